@@ -1,0 +1,62 @@
+cmake_minimum_required(VERSION 3.22)
+project(lumiere VERSION 0.1.0 LANGUAGES C CXX)
+
+# --- Options ---------------------------------------------------------------
+option(LUMIERE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(LUMIERE_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+option(LUMIERE_TESTS "Build the tests" ON)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter)
+if(LUMIERE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(LUMIERE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "LUMIERE_FUZZ needs clang (configure with -DCMAKE_CXX_COMPILER=clang++)")
+  endif()
+  # Instrument every library for coverage; the fuzz targets add the libFuzzer main.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# --- Dependencies: Debian bookworm packages only (scripts/setup installs them) ---
+find_package(PkgConfig REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(OpenImageIO 2.4 REQUIRED)
+find_package(TBB REQUIRED)
+find_package(CLI11 2.1 REQUIRED)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc calib3d)
+find_package(Ceres 2.1 REQUIRED)
+find_package(embree 3.13 REQUIRED)
+find_package(apriltag REQUIRED)
+pkg_check_modules(V4L2 REQUIRED IMPORTED_TARGET libv4l2)
+pkg_check_modules(LIBCAMERA IMPORTED_TARGET libcamera)
+pkg_check_modules(APRILTAG_PC QUIET apriltag)
+
+if(LUMIERE_TESTS)
+  find_package(GTest REQUIRED)
+  find_package(benchmark REQUIRED)
+  enable_testing()
+  include(GoogleTest)
+endif()
+
+include(cmake/LumiereHelpers.cmake)
+
+add_subdirectory(core)
+add_subdirectory(calib)
+add_subdirectory(capture)
+add_subdirectory(app)
+if(LUMIERE_TESTS)
+  add_subdirectory(tests)
+endif()

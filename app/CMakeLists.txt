@@ -1,0 +1,14 @@
+# The one executable. main.cpp parses and dispatches; each command is a file.
+set(LUMIERE_APRILTAG_VERSION "${APRILTAG_PC_VERSION}")
+if(NOT LUMIERE_APRILTAG_VERSION)
+  set(LUMIERE_APRILTAG_VERSION "${apriltag_VERSION}")
+endif()
+configure_file(build_info.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp @ONLY)
+
+add_executable(lumiere
+  main.cpp
+  info_command.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp
+)
+target_include_directories(lumiere PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(lumiere PRIVATE lumiere_core lumiere_capture CLI11::CLI11)

@@ -1,0 +1,15 @@
+// The commands of `lumiere`: each registers its subcommand and options on the
+// CLI11 app and returns the function that runs it (which returns the exit code).
+#pragma once
+
+#include <functional>
+
+#include <CLI/CLI.hpp>
+
+namespace lumiere {
+
+using CommandRun = std::function<int()>;
+
+CommandRun AddInfoCommand(CLI::App& app);
+
+}  // namespace lumiere

@@ -1,0 +1,58 @@
+// lumiere: a thin main (shared/STYLE.md): parse, run, one catch.
+// Exit codes: 0 success, 1 runtime failure, 2 bad input or bad usage.
+#include <cstdio>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "app/build_info.h"
+#include "app/commands.h"
+#include "core/error.h"
+
+namespace {
+
+void PrintVersion() {
+  std::cout << "lumiere " << lumiere::Version() << "\n";
+  for (const auto& [library, version] : lumiere::BuildLibraries())
+    std::cout << "  " << library << " " << version << "\n";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"lumiere: what every surface of a modelled room is made of, from one photo"};
+  app.require_subcommand(0, 1);
+  bool version = false;
+  app.add_flag("--version", version, "Print the version and the libraries lumiere was built with");
+
+  std::vector<std::pair<CLI::App*, lumiere::CommandRun>> commands;
+  commands.emplace_back(nullptr, lumiere::AddInfoCommand(app));
+  const auto subcommands = app.get_subcommands({});
+  for (size_t i = 0; i < commands.size(); ++i) commands[i].first = subcommands[i];
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+  try {
+    if (version) {
+      PrintVersion();
+      return 0;
+    }
+    for (auto& [command, run] : commands)
+      if (command->parsed()) return run();
+    std::cout << app.help();
+    return 0;
+  } catch (const lumiere::InputError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  } catch (...) {
+    std::cerr << "error: unknown failure\n";
+    return 1;
+  }
+}

@@ -1,0 +1,31 @@
+# lumiere_core: scene, bundle, camera model, images; later radiosity, rendering
+# and the inverse. It knows no device and no tag detector (shared/STYLE.md).
+add_library(lumiere_core
+  bundle.cpp
+  bundle_paths.cpp
+  camera.cpp
+  error.cpp
+  image_io.cpp
+  json_field.cpp
+  obj_reader.cpp
+  response.cpp
+  rigid3.cpp
+  scene.cpp
+  text_file.cpp
+)
+target_include_directories(lumiere_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(lumiere_core
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE OpenImageIO::OpenImageIO TBB::tbb)
+
+lumiere_test(lumiere_core_test
+  SOURCES
+    bundle_test.cpp
+    camera_test.cpp
+    image_io_test.cpp
+    json_field_test.cpp
+    obj_reader_test.cpp
+    response_test.cpp
+    rigid3_test.cpp
+    scene_test.cpp
+  DEPS lumiere_core OpenImageIO::OpenImageIO opencv_core opencv_calib3d)

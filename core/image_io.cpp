@@ -1,0 +1,94 @@
+#include "core/image_io.h"
+
+#include <unistd.h>
+
+#include <OpenImageIO/imageio.h>
+
+#include "core/error.h"
+
+namespace lumiere {
+namespace {
+
+ImageHeader HeaderOf(const OIIO::ImageInput& input, const OIIO::ImageSpec& spec) {
+  ImageHeader h;
+  h.width = spec.width;
+  h.height = spec.height;
+  h.channels = spec.nchannels;
+  h.is_float = spec.format.is_floating_point();
+  h.bits = spec.get_int_attribute("oiio:BitsPerSample", int(spec.format.size()) * 8);
+  h.format = input.format_name();
+  return h;
+}
+
+std::unique_ptr<OIIO::ImageInput> Open(const std::filesystem::path& path, const std::string& shown) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw InputError(shown, "", "image file not found");
+  auto input = OIIO::ImageInput::open(path.string());
+  if (!input) {
+    std::string why = OIIO::geterror();
+    if (why.empty()) why = "unknown format";
+    throw InputError(shown, "", "cannot read the image: " + why);
+  }
+  const OIIO::ImageSpec& spec = input->spec();
+  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0 || spec.depth > 1)
+    throw InputError(shown, "", "not a 2D image with at least one channel");
+  if (int64_t(spec.width) * spec.height > (int64_t(1) << 28))
+    throw InputError(shown, "", "image too large (" + std::to_string(spec.width) + "x" +
+                                    std::to_string(spec.height) + ")");
+  return input;
+}
+
+}  // namespace
+
+ImageHeader ReadImageHeader(const std::filesystem::path& path, const std::string& shown) {
+  auto input = Open(path, shown);
+  return HeaderOf(*input, input->spec());
+}
+
+Image ReadImageRgb(const std::filesystem::path& path, const std::string& shown, ImageHeader* header) {
+  auto input = Open(path, shown);
+  const OIIO::ImageSpec& spec = input->spec();
+  const ImageHeader h = HeaderOf(*input, spec);
+  if (header) *header = h;
+  // OIIO converts integer pixels to float as c / (2^bits_of_type - 1). For a
+  // PNG of fewer than 8 bits OIIO has already rescaled codes to the full
+  // 8-bit range, so c / 255 there equals c / (2^B - 1) as well.
+  std::vector<float> raw(size_t(spec.width) * spec.height * spec.nchannels);
+  if (!input->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, raw.data())) {
+    throw InputError(shown, "", "cannot decode the image: " + input->geterror());
+  }
+  // Colour channels: 1 (grey), 2 (grey + alpha), 3 (RGB), 4+ (RGB + alpha ...).
+  const int colour = spec.nchannels >= 3 ? 3 : 1;
+  Image out(spec.width, spec.height, 3);
+  for (size_t i = 0, n = size_t(spec.width) * spec.height; i < n; ++i) {
+    for (int c = 0; c < 3; ++c)
+      out.pixels[i * 3 + c] = raw[i * spec.nchannels + (colour == 3 ? c : 0)];
+  }
+  return out;
+}
+
+void WriteImage(const std::filesystem::path& path, const Image& image, bool full_float) {
+  const std::string extension = path.extension().string();
+  const std::string temporary = path.parent_path() / ("." + path.filename().string() + ".tmp." +
+                                                      std::to_string(::getpid()) + extension);
+  auto out = OIIO::ImageOutput::create(temporary);
+  if (!out) throw std::runtime_error("no image writer for " + path.string() + ": " + OIIO::geterror());
+  const bool exr = out->format_name() == std::string("openexr");
+  OIIO::TypeDesc type = exr ? (full_float ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::HALF) : OIIO::TypeDesc::UINT8;
+  OIIO::ImageSpec spec(image.width, image.height, image.channels, type);
+  if (exr) spec.attribute("compression", "zip");
+  if (!out->open(temporary, spec) ||
+      !out->write_image(OIIO::TypeDesc::FLOAT, image.pixels.data()) || !out->close()) {
+    std::error_code ec;
+    std::filesystem::remove(temporary, ec);
+    throw std::runtime_error("cannot write " + path.string() + ": " + out->geterror());
+  }
+  std::error_code ec;
+  std::filesystem::rename(temporary, path, ec);
+  if (ec) {
+    std::filesystem::remove(temporary, ec);
+    throw std::runtime_error("cannot rename into " + path.string() + ": " + ec.message());
+  }
+}
+
+}  // namespace lumiere

@@ -1,0 +1,26 @@
+// Image files through OpenImageIO: PNG (8/16-bit), JPEG, EXR, and whatever
+// else OIIO reads. Readers never crash on a bad file: they throw InputError.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include "core/image.h"
+
+namespace lumiere {
+
+// Reads the header only. `shown` names the file in errors.
+ImageHeader ReadImageHeader(const std::filesystem::path& path, const std::string& shown);
+
+// Reads the pixels as RGB floats, normalised as shared/spec/bundle.md says:
+// a code c of a B-bit integer image becomes c / (2^B - 1); float pixels are
+// kept as they are. Grey images are replicated to RGB; alpha is dropped.
+Image ReadImageRgb(const std::filesystem::path& path, const std::string& shown,
+                   ImageHeader* header = nullptr);
+
+// Writes an image atomically (temporary file, then rename); the format
+// follows the extension. Float data goes to EXR as half unless `full_float`;
+// to PNG/JPEG as 8-bit (values clamped to [0, 1], no transfer curve applied).
+void WriteImage(const std::filesystem::path& path, const Image& image, bool full_float = false);
+
+}  // namespace lumiere

@@ -1,0 +1,50 @@
+#include "core/text_file.h"
+
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <system_error>
+
+#include <unistd.h>
+
+#include "core/error.h"
+
+namespace lumiere {
+
+std::string ReadTextFile(const std::filesystem::path& path, const std::string& shown_name) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec))
+    throw InputError(shown_name, "", "file not found");
+  if (std::filesystem::is_directory(path, ec))
+    throw InputError(shown_name, "", "expected a file, found a folder");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(shown_name, "", std::string("cannot open: ") + std::strerror(errno));
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  if (in.bad()) throw InputError(shown_name, "", "read error");
+  return buffer.str();
+}
+
+void WriteFileAtomic(const std::filesystem::path& path, const std::string& contents) {
+  const std::filesystem::path temporary =
+      path.string() + ".tmp." + std::to_string(::getpid());
+  {
+    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
+    if (!out) throw std::runtime_error("cannot write " + temporary.string() + ": " + std::strerror(errno));
+    out << contents;
+    out.flush();
+    if (!out) {
+      std::filesystem::remove(temporary);
+      throw std::runtime_error("write failed: " + temporary.string());
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(temporary, path, ec);
+  if (ec) {
+    std::filesystem::remove(temporary);
+    throw std::runtime_error("cannot rename " + temporary.string() + " to " + path.string() + ": " + ec.message());
+  }
+}
+
+}  // namespace lumiere
