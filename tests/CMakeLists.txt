@@ -1,0 +1,13 @@
+# End-to-end tests: the real command line on bundles written by other code.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+
+set(info_test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_info.py)
+execute_process(COMMAND ${Python3_EXECUTABLE} ${info_test} - list
+                OUTPUT_VARIABLE info_cases OUTPUT_STRIP_TRAILING_WHITESPACE)
+foreach(case ${info_cases})
+  add_test(NAME info.${case} COMMAND ${Python3_EXECUTABLE} ${info_test} $<TARGET_FILE:lumiere> ${case})
+endforeach()
+
+# The default fixture, as the README's main job runs it.
+add_test(NAME info.cornell_fixture
+         COMMAND lumiere info ${PROJECT_SOURCE_DIR}/fixtures/cornell/bundle --json)

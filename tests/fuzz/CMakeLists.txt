@@ -1,0 +1,6 @@
+# libFuzzer targets (clang, -DLUMIERE_FUZZ=ON). tests/fuzz/run runs them.
+foreach(target obj_fuzz json_fuzz)
+  add_executable(${target} ${target}.cpp)
+  target_link_libraries(${target} PRIVATE lumiere_core)
+  target_link_options(${target} PRIVATE -fsanitize=fuzzer)
+endforeach()
