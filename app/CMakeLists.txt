@@ -7,8 +7,9 @@ configure_file(build_info.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp @ONL
 
 add_executable(lumiere
   main.cpp
+  detect_command.cpp
   info_command.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp
 )
 target_include_directories(lumiere PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(lumiere PRIVATE lumiere_core lumiere_capture CLI11::CLI11)
+target_link_libraries(lumiere PRIVATE lumiere_core lumiere_calib lumiere_capture CLI11::CLI11)

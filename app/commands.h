@@ -11,5 +11,6 @@ namespace lumiere {
 using CommandRun = std::function<int()>;
 
 CommandRun AddInfoCommand(CLI::App& app);
+CommandRun AddDetectCommand(CLI::App& app);
 
 }  // namespace lumiere

@@ -1,0 +1,13 @@
+# lumiere_calib: tag detection, registration, radiometric calibration.
+add_library(lumiere_calib
+  grey_image.cpp
+  tag_detector.cpp
+)
+target_include_directories(lumiere_calib PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(lumiere_calib
+  PUBLIC lumiere_core
+  PRIVATE apriltag::apriltag opencv_core opencv_imgcodecs)
+
+lumiere_test(lumiere_calib_test
+  SOURCES tag_detector_test.cpp
+  DEPS lumiere_calib)

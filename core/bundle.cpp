@@ -15,7 +15,7 @@ namespace fs = std::filesystem;
 
 const std::vector<std::string>& KnownTagFamilies() {
   static const std::vector<std::string> families = {
-      "tag36h11",         "tag25h9",          "tag16h5",           "tagCircle21h7",
+      "tag36h11",         "tag36h10",         "tag25h9",           "tag16h5",          "tagCircle21h7",
       "tagCircle49h12",   "tagCustom48h12",   "tagStandard41h12",  "tagStandard52h13"};
   return families;
 }

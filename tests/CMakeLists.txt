@@ -11,3 +11,11 @@ endforeach()
 # The default fixture, as the README's main job runs it.
 add_test(NAME info.cornell_fixture
          COMMAND lumiere info ${PROJECT_SOURCE_DIR}/fixtures/cornell/bundle --json)
+
+set(detect_test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_detect.py)
+execute_process(COMMAND ${Python3_EXECUTABLE} ${detect_test} - - list
+                OUTPUT_VARIABLE detect_cases OUTPUT_STRIP_TRAILING_WHITESPACE)
+foreach(case ${detect_cases})
+  add_test(NAME detect.${case}
+           COMMAND ${Python3_EXECUTABLE} ${detect_test} $<TARGET_FILE:lumiere> ${PROJECT_SOURCE_DIR} ${case})
+endforeach()

@@ -1,0 +1,43 @@
+#include "calib/grey_image.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <opencv2/imgcodecs.hpp>
+
+
+#include "core/error.h"
+#include "core/image_io.h"
+
+namespace lumiere {
+
+GreyImage ToGrey(const Image& rgb) {
+  GreyImage out;
+  out.width = rgb.width;
+  out.height = rgb.height;
+  out.pixels.resize(size_t(rgb.width) * rgb.height);
+  for (size_t i = 0; i < out.pixels.size(); ++i) {
+    const float* p = &rgb.pixels[i * rgb.channels];
+    const float luma = rgb.channels >= 3 ? 0.299f * p[0] + 0.587f * p[1] + 0.114f * p[2] : p[0];
+    out.pixels[i] = uint8_t(std::lround(std::clamp(luma, 0.0f, 1.0f) * 255.0f));
+  }
+  return out;
+}
+
+GreyImage ReadGreyImage(const std::filesystem::path& path, const std::string& shown) {
+  const ImageHeader header = ReadImageHeader(path, shown);  // existence and format checks
+  if (header.format == "jpeg") {
+    // libjpeg's grayscale output is the Y channel itself.
+    const cv::Mat grey = cv::imread(path.string(), cv::IMREAD_GRAYSCALE);
+    if (grey.empty() || grey.type() != CV_8UC1) throw InputError(shown, "", "cannot decode the JPEG");
+    GreyImage out;
+    out.width = grey.cols;
+    out.height = grey.rows;
+    out.pixels.resize(size_t(out.width) * out.height);
+    for (int y = 0; y < out.height; ++y) std::copy_n(grey.ptr<uint8_t>(y), out.width, &out.pixels[size_t(y) * out.width]);
+    return out;
+  }
+  return ToGrey(ReadImageRgb(path, shown));
+}
+
+}  // namespace lumiere

@@ -1,0 +1,59 @@
+// AprilTag detection with libapriltag (3.3), corners in OpenCV's pixel
+// convention: the library puts (0, 0) at the top-left corner of the first
+// pixel; lumiere at its centre, so every coordinate is the library's - 0.5.
+#pragma once
+
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "calib/grey_image.h"
+
+namespace lumiere {
+
+struct TagDetectorOptions {
+  std::string family = "tag36h11";
+  // The library's quad_decimate: detect quads on an image decimated by this
+  // factor (1 = full resolution), then refine. The library defaults to 2.
+  double decimate = 2.0;
+  double blur_sigma = 0.0;      // the library's quad_sigma, pixels
+  bool refine_edges = true;     // the library's refine_edges
+  double decode_sharpening = 0.25;
+  int max_hamming = 2;          // bit errors corrected (the library's default for tag36h11)
+  int threads = 1;
+
+  void Check() const;  // throws std::invalid_argument naming the option
+};
+
+struct TagDetection {
+  int id = 0;
+  // Corners in the library's order p[0..3] (bottom-left, bottom-right,
+  // top-right, top-left of the upright tag), OpenCV pixel convention.
+  std::array<Eigen::Vector2d, 4> corners;
+  Eigen::Vector2d centre;
+  int hamming = 0;      // bits corrected
+  double margin = 0;    // decision margin (higher = more confident)
+};
+
+class TagDetector {
+ public:
+  explicit TagDetector(const TagDetectorOptions& options);
+  ~TagDetector();
+  TagDetector(const TagDetector&) = delete;
+  TagDetector& operator=(const TagDetector&) = delete;
+
+  // Sorted by id, then by the corners (for reproducible output).
+  std::vector<TagDetection> Detect(const GreyImage& image) const;
+
+  const TagDetectorOptions& options() const { return options_; }
+
+ private:
+  struct Impl;
+  TagDetectorOptions options_;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace lumiere
