@@ -12,5 +12,6 @@ using CommandRun = std::function<int()>;
 
 CommandRun AddInfoCommand(CLI::App& app);
 CommandRun AddDetectCommand(CLI::App& app);
+CommandRun AddRegisterCommand(CLI::App& app);
 
 }  // namespace lumiere

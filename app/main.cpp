@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   std::vector<std::pair<CLI::App*, lumiere::CommandRun>> commands;
   commands.emplace_back(nullptr, lumiere::AddInfoCommand(app));
   commands.emplace_back(nullptr, lumiere::AddDetectCommand(app));
+  commands.emplace_back(nullptr, lumiere::AddRegisterCommand(app));
   const auto subcommands = app.get_subcommands({});
   for (size_t i = 0; i < commands.size(); ++i) commands[i].first = subcommands[i];
 

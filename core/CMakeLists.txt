@@ -6,17 +6,20 @@ add_library(lumiere_core
   camera.cpp
   error.cpp
   image_io.cpp
+  index_map.cpp
   json_field.cpp
   obj_reader.cpp
+  raycaster.cpp
   response.cpp
   rigid3.cpp
   scene.cpp
   text_file.cpp
+  usable_mask.cpp
 )
 target_include_directories(lumiere_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(lumiere_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE OpenImageIO::OpenImageIO TBB::tbb)
+  PRIVATE OpenImageIO::OpenImageIO TBB::tbb embree)
 
 lumiere_test(lumiere_core_test
   SOURCES
@@ -25,7 +28,9 @@ lumiere_test(lumiere_core_test
     image_io_test.cpp
     json_field_test.cpp
     obj_reader_test.cpp
+    raycaster_test.cpp
     response_test.cpp
     rigid3_test.cpp
     scene_test.cpp
+    usable_mask_test.cpp
   DEPS lumiere_core OpenImageIO::OpenImageIO opencv_core opencv_calib3d)

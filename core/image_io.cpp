@@ -67,18 +67,19 @@ Image ReadImageRgb(const std::filesystem::path& path, const std::string& shown, 
   return out;
 }
 
-void WriteImage(const std::filesystem::path& path, const Image& image, bool full_float) {
-  const std::string extension = path.extension().string();
-  const std::string temporary = path.parent_path() / ("." + path.filename().string() + ".tmp." +
-                                                      std::to_string(::getpid()) + extension);
+namespace {
+
+// Writes through a temporary file beside `path`, then renames it into place.
+void WriteAtomically(const std::filesystem::path& path, const OIIO::ImageSpec& spec, OIIO::TypeDesc data_type,
+                     const void* data) {
+  // ".NAME.tmp.PID.EXT": hidden, and the extension still names the format.
+  std::string name = ".";
+  name.append(path.filename().string()).append(".tmp.").append(std::to_string(::getpid()));
+  name.append(path.extension().string());
+  const std::string temporary = (path.parent_path() / name).string();
   auto out = OIIO::ImageOutput::create(temporary);
   if (!out) throw std::runtime_error("no image writer for " + path.string() + ": " + OIIO::geterror());
-  const bool exr = out->format_name() == std::string("openexr");
-  OIIO::TypeDesc type = exr ? (full_float ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::HALF) : OIIO::TypeDesc::UINT8;
-  OIIO::ImageSpec spec(image.width, image.height, image.channels, type);
-  if (exr) spec.attribute("compression", "zip");
-  if (!out->open(temporary, spec) ||
-      !out->write_image(OIIO::TypeDesc::FLOAT, image.pixels.data()) || !out->close()) {
+  if (!out->open(temporary, spec) || !out->write_image(data_type, data) || !out->close()) {
     std::error_code ec;
     std::filesystem::remove(temporary, ec);
     throw std::runtime_error("cannot write " + path.string() + ": " + out->geterror());
@@ -89,6 +90,24 @@ void WriteImage(const std::filesystem::path& path, const Image& image, bool full
     std::filesystem::remove(temporary, ec);
     throw std::runtime_error("cannot rename into " + path.string() + ": " + ec.message());
   }
+}
+
+}  // namespace
+
+void WriteImage(const std::filesystem::path& path, const Image& image, bool full_float) {
+  auto probe = OIIO::ImageOutput::create(path.string());
+  if (!probe) throw std::runtime_error("no image writer for " + path.string() + ": " + OIIO::geterror());
+  const bool exr = probe->format_name() == std::string("openexr");
+  const OIIO::TypeDesc type = exr ? (full_float ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::HALF) : OIIO::TypeDesc::UINT8;
+  OIIO::ImageSpec spec(image.width, image.height, image.channels, type);
+  if (exr) spec.attribute("compression", "zip");
+  WriteAtomically(path, spec, OIIO::TypeDesc::FLOAT, image.pixels.data());
+}
+
+void WriteImageU16(const std::filesystem::path& path, int width, int height, int channels,
+                   const std::vector<uint16_t>& codes) {
+  OIIO::ImageSpec spec(width, height, channels, OIIO::TypeDesc::UINT16);
+  WriteAtomically(path, spec, OIIO::TypeDesc::UINT16, codes.data());
 }
 
 }  // namespace lumiere

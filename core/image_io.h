@@ -3,7 +3,9 @@
 #pragma once
 
 #include <filesystem>
+#include <cstdint>
 #include <string>
+#include <vector>
 
 #include "core/image.h"
 
@@ -22,5 +24,9 @@ Image ReadImageRgb(const std::filesystem::path& path, const std::string& shown,
 // follows the extension. Float data goes to EXR as half unless `full_float`;
 // to PNG/JPEG as 8-bit (values clamped to [0, 1], no transfer curve applied).
 void WriteImage(const std::filesystem::path& path, const Image& image, bool full_float = false);
+
+// Writes 16-bit integer codes (an index map) atomically; PNG or TIFF.
+void WriteImageU16(const std::filesystem::path& path, int width, int height, int channels,
+                   const std::vector<uint16_t>& codes);
 
 }  // namespace lumiere

@@ -1,0 +1,65 @@
+// `lumiere register BUNDLE --out DIR`: registers the model onto the photo with
+// the AprilTags and writes registration.json, index.png, mask.png and
+// overlay.png.
+#include <iomanip>
+#include <iostream>
+
+#include "app/commands.h"
+#include "calib/register_bundle.h"
+
+namespace lumiere {
+
+CommandRun AddRegisterCommand(CLI::App& app) {
+  struct Options {
+    std::string bundle;
+    std::string out;
+    bool json = false;
+    RegisterOptions register_options;
+  };
+  auto options = std::make_shared<Options>();
+  CLI::App* command = app.add_subcommand("register", "Register the model onto the photo with the AprilTags");
+  command->add_option("BUNDLE", options->bundle, "The bundle folder")->required();
+  command->add_option("--out", options->out, "Output folder")->required();
+  command->add_flag("--refine-intrinsics", options->register_options.refine_intrinsics,
+                    "Refine focal length, principal point, k1 and k2 even when camera.json gives them");
+  command->add_option("--huber-px", options->register_options.registration.huber_px, "Robust loss scale, pixels")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  command->add_flag("--json", options->json, "Print registration.json on stdout");
+  return [options] {
+    const Bundle bundle = LoadBundle(options->bundle);
+    for (const Warning& w : bundle.warnings) std::cerr << "warning: " << w.ToString() << "\n";
+    const BundleRegistration r = RegisterBundle(bundle, options->register_options);
+    WriteRegistration(bundle, r, options->out);
+    if (options->json) {
+      std::cout << RegistrationJson(bundle, r).dump(2) << "\n";
+      return 0;
+    }
+    const Registration& reg = r.registration;
+    const Eigen::Vector3d centre = reg.cam_from_world.SourceOriginInTarget();
+    std::cout << std::fixed << std::setprecision(3);
+    if (r.from_known_pose) {
+      std::cout << "registered from camera.json's known pose\n";
+    } else {
+      std::cout << "registered " << bundle.frames[r.frame].file << ": RMS " << reg.rms_px << " px"
+                << (reg.reliable ? "" : " (unreliable)") << ", camera at (" << centre.x() << ", " << centre.y()
+                << ", " << centre.z() << ") m, from " << reg.initialisation << "\n";
+      for (const DetectionPass& p : r.passes)
+        std::cout << "  detection at decimation " << std::setprecision(0) << p.decimate << ": " << p.found << " tag(s) in " << std::setprecision(1)
+                  << p.milliseconds << " ms\n";
+      std::cout << std::setprecision(3);
+      for (const TagFit& t : reg.tags)
+        std::cout << "  tag " << t.id << ": " << (t.used ? "used" : "not used") << ", RMS " << t.rms_px << " px"
+                  << (t.used ? "" : " (" + t.why + ")") << "\n";
+      if (reg.intrinsics_refined)
+        std::cout << "  intrinsics refined: fx " << reg.camera.fx << " fy " << reg.camera.fy << " cx " << reg.camera.cx
+                  << " cy " << reg.camera.cy << " k1 " << reg.camera.distortion[0] << " k2 " << reg.camera.distortion[1]
+                  << "\n";
+    }
+    for (const std::string& note : reg.notes) std::cout << "  note: " << note << "\n";
+    std::cout << "wrote " << options->out << "/{registration.json, index.png, mask.png, overlay.png}\n";
+    return 0;
+  };
+}
+
+}  // namespace lumiere

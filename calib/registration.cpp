@@ -1,0 +1,340 @@
+#include "calib/registration.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <sstream>
+
+#include <ceres/ceres.h>
+#include <opencv2/calib3d.hpp>
+
+#include "calib/reprojection.h"
+
+namespace lumiere {
+namespace {
+
+// A registration with a larger RMS than this is an error, not a result: ten
+// times the 0.3 px goal means the model, the tags or the intrinsics are wrong.
+constexpr double kMaxRmsPx = 3.0;
+// Over this RMS the registration is flagged unreliable: contours would be off
+// by more than the usable-pixel mask's thickening covers. 1 px is about three
+// times the worst corner noise of the detector on the peer photographs.
+constexpr double kReliableRmsPx = 1.0;
+
+struct Observation {
+  int id = 0;
+  double margin = 0;
+  std::array<Eigen::Vector2d, 4> detected;
+  std::array<Eigen::Vector3d, 4> world;
+};
+
+std::string Format(double v, int digits = 2) {
+  std::ostringstream s;
+  s.setf(std::ios::fixed);
+  s.precision(digits);
+  s << v;
+  return s.str();
+}
+
+// Per-corner reprojection errors (pixels) of `obs` under a pose and camera.
+std::array<double, 4> CornerErrors(const Observation& obs, const Rigid3d& cam_from_world, const Camera& camera) {
+  std::array<double, 4> e{};
+  for (int c = 0; c < 4; ++c) {
+    const auto pixel = camera.Project(cam_from_world * obs.world[c]);
+    e[c] = pixel ? (*pixel - obs.detected[c]).norm() : 1e6;
+  }
+  return e;
+}
+
+double TagRms(const Observation& obs, const Rigid3d& cam_from_world, const Camera& camera) {
+  double sum = 0;
+  for (double e : CornerErrors(obs, cam_from_world, camera)) sum += e * e;
+  return std::sqrt(sum / 4);
+}
+
+double MedianError(const std::vector<Observation>& obs, const Rigid3d& pose, const Camera& camera) {
+  std::vector<double> errors;
+  for (const Observation& o : obs)
+    for (double e : CornerErrors(o, pose, camera)) errors.push_back(e);
+  std::nth_element(errors.begin(), errors.begin() + errors.size() / 2, errors.end());
+  return errors[errors.size() / 2];
+}
+
+Rigid3d FromRvecTvec(const cv::Mat& rvec, const cv::Mat& tvec) {
+  cv::Mat R;
+  cv::Rodrigues(rvec, R);
+  Rigid3d out;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) out.R(r, c) = R.at<double>(r, c);
+    out.t[r] = tvec.at<double>(r);
+  }
+  return out;
+}
+
+cv::Matx33d PinholeMatrix(const Camera& camera) {
+  return {camera.fx, 0, camera.cx, 0, camera.fy, camera.cy, 0, 0, 1};
+}
+
+struct Candidate {
+  Rigid3d cam_from_world;
+  std::string name;
+};
+
+// The tag's own frame: origin at corner 0, x along c0->c1, z its normal.
+Rigid3d WorldFromTag(const Observation& obs) {
+  const Eigen::Vector3d x = (obs.world[1] - obs.world[0]).normalized();
+  const Eigen::Vector3d z = x.cross(obs.world[3] - obs.world[0]).normalized();
+  Rigid3d world_from_tag;
+  world_from_tag.R.col(0) = x;
+  world_from_tag.R.col(1) = z.cross(x);
+  world_from_tag.R.col(2) = z;
+  world_from_tag.t = obs.world[0];
+  return world_from_tag;
+}
+
+std::vector<Candidate> InitialPoses(const std::vector<Observation>& obs, const Camera& camera) {
+  std::vector<Candidate> out;
+  const cv::Matx33d K = PinholeMatrix(camera);
+  auto undistorted = [&](const Eigen::Vector2d& p) {
+    const auto u = camera.UndistortPixel(p);
+    return u ? cv::Point2d(u->x(), u->y()) : cv::Point2d(p.x(), p.y());
+  };
+  for (const Observation& o : obs) {
+    const Rigid3d world_from_tag = WorldFromTag(o);
+    const Rigid3d tag_from_world = world_from_tag.Inverse();
+    std::vector<cv::Point3d> object;
+    std::vector<cv::Point2d> image;
+    for (int c = 0; c < 4; ++c) {
+      const Eigen::Vector3d p = tag_from_world * o.world[c];
+      object.emplace_back(p.x(), p.y(), 0.0);
+      image.push_back(undistorted(o.detected[c]));
+    }
+    std::vector<cv::Mat> rvecs, tvecs;
+    try {
+      cv::solvePnPGeneric(object, image, K, cv::noArray(), rvecs, tvecs, false, cv::SOLVEPNP_IPPE);
+    } catch (const cv::Exception&) {
+      continue;  // a degenerate quad: other tags may still do
+    }
+    for (size_t s = 0; s < rvecs.size(); ++s)
+      out.push_back({FromRvecTvec(rvecs[s], tvecs[s]) * tag_from_world,
+                     "tag " + std::to_string(o.id) + " (IPPE, solution " + std::to_string(s + 1) + ")"});
+  }
+  if (obs.size() >= 2) {
+    std::vector<cv::Point3d> object;
+    std::vector<cv::Point2d> image;
+    for (const Observation& o : obs)
+      for (int c = 0; c < 4; ++c) {
+        object.emplace_back(o.world[c].x(), o.world[c].y(), o.world[c].z());
+        image.push_back(undistorted(o.detected[c]));
+      }
+    cv::Mat rvec, tvec;
+    try {
+      if (cv::solvePnP(object, image, K, cv::noArray(), rvec, tvec, false, cv::SOLVEPNP_SQPNP))
+        out.push_back({FromRvecTvec(rvec, tvec), "all corners (SQPnP)"});
+    } catch (const cv::Exception&) {
+    }
+  }
+  return out;
+}
+
+struct Refined {
+  Rigid3d cam_from_world;
+  Camera camera;
+  std::string report;
+};
+
+Refined Refine(const std::vector<Observation>& obs, const Rigid3d& initial, const Camera& camera, bool intrinsics,
+               double huber_px) {
+  double pose[6];
+  ceres::RotationMatrixToAngleAxis(initial.R.data(), pose);  // Eigen is column-major, as Ceres expects
+  for (int i = 0; i < 3; ++i) pose[3 + i] = initial.t[i];
+  double K[5] = {camera.fx, camera.cx, camera.cy, camera.distortion[0], camera.distortion[1]};
+  const double aspect = camera.fy / camera.fx;
+  ceres::Problem problem;
+  for (const Observation& o : obs)
+    for (int c = 0; c < 4; ++c)
+      problem.AddResidualBlock(ReprojectionResidual::Create(o.world[c], o.detected[c], aspect, camera.distortion[2],
+                                                            camera.distortion[3], camera.distortion[4]),
+                               new ceres::HuberLoss(huber_px), pose, K);
+  if (!intrinsics) problem.SetParameterBlockConstant(K);
+  ceres::Solver::Options solver;
+  solver.linear_solver_type = ceres::DENSE_QR;
+  solver.max_num_iterations = 100;
+  solver.function_tolerance = 1e-12;
+  solver.parameter_tolerance = 1e-12;
+  solver.num_threads = 1;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver, &problem, &summary);
+  if (intrinsics) {
+    ceres::Covariance::Options covariance_options;
+    covariance_options.algorithm_type = ceres::DENSE_SVD;
+    covariance_options.null_space_rank = -1;
+    covariance_options.min_reciprocal_condition_number = 1e-14;
+    ceres::Covariance covariance(covariance_options);
+    std::vector<std::pair<const double*, const double*>> blocks = {{K, K}};
+    if (!covariance.Compute(blocks, &problem))
+      throw RegistrationError(
+          "the tags cannot fix the camera's intrinsics from this view (the problem is rank-deficient): give "
+          "camera.json, or show tags on two planes or more");
+  }
+  Refined out;
+  out.cam_from_world.t = Eigen::Vector3d(pose[3], pose[4], pose[5]);
+  ceres::AngleAxisToRotationMatrix(pose, out.cam_from_world.R.data());
+  out.camera = camera;
+  out.camera.fx = K[0];
+  out.camera.fy = K[0] * aspect;
+  out.camera.cx = K[1];
+  out.camera.cy = K[2];
+  out.camera.distortion[0] = K[3];
+  out.camera.distortion[1] = K[4];
+  out.report = summary.BriefReport();
+  return out;
+}
+
+}  // namespace
+
+void RegistrationOptions::Check() const {
+  if (!(huber_px > 0)) throw std::invalid_argument("the Huber scale must be positive (pixels)");
+  if (!(outlier_floor_px > 0)) throw std::invalid_argument("the outlier floor must be positive (pixels)");
+  if (!(outlier_factor > 1)) throw std::invalid_argument("the outlier factor must be over 1");
+}
+
+Registration Register(const std::vector<TagDetection>& detections, const TagSet& tags, const Camera& camera,
+                      const RegistrationOptions& options) {
+  options.Check();
+  Registration out;
+  std::vector<Observation> obs;
+  std::map<int, const TagDetection*> best;  // the most confident detection of each id
+  for (const TagDetection& d : detections) {
+    if (!tags.Find(d.id)) continue;
+    auto [it, inserted] = best.emplace(d.id, &d);
+    if (!inserted && d.margin > it->second->margin) it->second = &d;
+  }
+  std::string seen;
+  for (const TagDetection& d : detections) {
+    seen += (seen.empty() ? "" : ", ") + std::to_string(d.id);
+    TagFit fit;
+    fit.id = d.id;
+    fit.margin = d.margin;
+    fit.detected = d.corners;
+    if (!tags.Find(d.id)) {
+      fit.used = false;
+      fit.why = "not in tags.json";
+    } else if (best[d.id] != &d) {
+      fit.used = false;
+      fit.why = "id detected twice; the detection with the larger margin is used";
+    } else {
+      Observation o;
+      o.id = d.id;
+      o.margin = d.margin;
+      o.detected = d.corners;
+      o.world = tags.Find(d.id)->corners;
+      obs.push_back(o);
+    }
+    out.tags.push_back(fit);
+  }
+  if (obs.empty())
+    throw RegistrationError(detections.empty()
+                                ? "no AprilTag of family " + tags.family + " was detected in the photo"
+                                : "none of the detected tags (ids " + seen + ") is in tags.json");
+
+  // Initial pose: every candidate, with the focal lengths to try.
+  std::vector<Camera> cameras = {camera};
+  if (options.refine_intrinsics) {
+    for (double hfov = 30; hfov <= 120; hfov += 10) {
+      Camera c = camera;
+      c.fx = (camera.width / 2.0) / std::tan(hfov * M_PI / 360);
+      c.fy = c.fx * camera.fy / camera.fx;
+      cameras.push_back(c);
+    }
+  }
+  double best_score = 1e300;
+  Candidate chosen;
+  Camera chosen_camera = camera;
+  for (const Camera& c : cameras) {
+    for (const Candidate& candidate : InitialPoses(obs, c)) {
+      const double score = MedianError(obs, candidate.cam_from_world, c);
+      if (score < best_score) best_score = score, chosen = candidate, chosen_camera = c;
+    }
+  }
+  if (best_score > 1e5) throw RegistrationError("no initial pose puts the tags in front of the camera");
+  out.initialisation = chosen.name;
+  if (obs.size() == 1)
+    out.notes.push_back("one tag only: its pose ambiguity (IPPE's two solutions) is resolved by reprojection alone");
+
+  // Refine; then, while three tags or more remain, leave each out in turn:
+  // a tag that the others' pose predicts badly, against how well that pose
+  // fits the others, was moved (or misdeclared). Reject the worst, repeat.
+  // Two guards keep a wrong model or wrong intrinsics (which make every tag
+  // disagree) from being explained away as moved tags: the others must then
+  // fit to half the reliable RMS (detector noise, not a bias), and at most a
+  // third of the tags (at least one) may be rejected.
+  std::vector<Observation> used = obs;
+  Refined refined = Refine(used, chosen.cam_from_world, chosen_camera, options.refine_intrinsics, options.huber_px);
+  const size_t max_rejections = std::max<size_t>(1, obs.size() / 3);
+  while (used.size() >= 3 && obs.size() - used.size() < max_rejections) {
+    size_t worst = 0;
+    double worst_ratio = 0, worst_prediction = 0, worst_others = 0;
+    Refined worst_fit;
+    for (size_t i = 0; i < used.size(); ++i) {
+      std::vector<Observation> rest = used;
+      rest.erase(rest.begin() + i);
+      const Refined fit = Refine(rest, refined.cam_from_world, refined.camera, options.refine_intrinsics, options.huber_px);
+      const double prediction = TagRms(used[i], fit.cam_from_world, fit.camera);
+      double sum = 0;
+      for (const Observation& o : rest) sum += std::pow(TagRms(o, fit.cam_from_world, fit.camera), 2);
+      const double others = std::sqrt(sum / rest.size());
+      const double ratio = prediction / std::max(others, 1e-9);
+      if (prediction > options.outlier_floor_px && others <= kReliableRmsPx / 2 && ratio > worst_ratio)
+        worst = i, worst_ratio = ratio, worst_prediction = prediction, worst_others = others, worst_fit = fit;
+    }
+    if (worst_ratio <= options.outlier_factor) break;
+    for (TagFit& fit : out.tags)
+      if (fit.id == used[worst].id && fit.used) {
+        fit.used = false;
+        fit.why = "its corners disagree with the other tags: the pose they give puts it " + Format(worst_prediction) +
+                  " px (RMS) from where it was detected, while they fit to " + Format(worst_others) +
+                  " px; it was probably moved from its declared place";
+        out.notes.push_back("tag " + std::to_string(fit.id) + " rejected: " + fit.why);
+      }
+    used.erase(used.begin() + worst);
+    refined = worst_fit;
+  }
+  out.cam_from_world = refined.cam_from_world;
+  out.camera = refined.camera;
+  out.intrinsics_refined = options.refine_intrinsics;
+
+  double sum = 0;
+  int count = 0;
+  for (TagFit& fit : out.tags) {
+    const TagDetection* d = nullptr;
+    for (const TagDetection& candidate : detections)
+      if (candidate.id == fit.id && candidate.corners[0] == fit.detected[0]) d = &candidate;
+    const Tag* tag = tags.Find(fit.id);
+    if (!tag || !d) continue;
+    Observation o;
+    o.world = tag->corners;
+    o.detected = fit.detected;
+    const auto errors = CornerErrors(o, out.cam_from_world, out.camera);
+    double tag_sum = 0;
+    for (int c = 0; c < 4; ++c) {
+      const auto p = out.camera.Project(out.cam_from_world * tag->corners[c]);
+      fit.projected[c] = p ? *p : Eigen::Vector2d(NAN, NAN);
+      tag_sum += errors[c] * errors[c];
+    }
+    fit.rms_px = std::sqrt(tag_sum / 4);
+    if (fit.used) sum += tag_sum, count += 4;
+  }
+  out.rms_px = std::sqrt(sum / count);
+  out.reliable = out.rms_px <= kReliableRmsPx;
+  if (!out.reliable)
+    out.notes.push_back("reprojection RMS " + Format(out.rms_px) + " px is over " + Format(kReliableRmsPx, 1) +
+                        " px: the registration, and what is measured with it, is unreliable");
+  if (out.rms_px > kMaxRmsPx)
+    throw RegistrationError("the tags do not fit the model: reprojection RMS " + Format(out.rms_px) +
+                            " px over " + std::to_string(count / 4) +
+                            " tag(s) (at most 3 px is plausible): check tags.json, camera.json and the model's units");
+  return out;
+}
+
+}  // namespace lumiere

@@ -1,0 +1,71 @@
+// Model-to-photo registration from AprilTags: the camera pose (and, when
+// asked or when camera.json is absent, its intrinsics) that projects the
+// tags' declared world corners onto their detected corners.
+//
+// 1. Detections are matched to tags.json by id; ids not in tags.json are
+//    reported, not used.
+// 2. Initial poses: each tag alone by IPPE (both of its solutions), and all
+//    corners together (SQPnP) when there are two tags or more; each candidate
+//    is scored by the median reprojection error over every tag, which resolves
+//    the single-tag ambiguity from the other tags.
+// 3. Ceres refines the pose over all corners with a Huber loss.
+// 4. With three tags or more, each is left out in turn: a tag that the pose of
+//    the others predicts worse than outlier_factor x how well that pose fits
+//    them (and worse than outlier_floor_px) is rejected, saying why, and the
+//    pose is that of the others; only while the others then fit to 0.5 px,
+//    and for at most a third of the tags (at least one).
+#pragma once
+
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "calib/tag_detector.h"
+#include "core/bundle.h"
+#include "core/camera.h"
+#include "core/rigid3.h"
+
+namespace lumiere {
+
+// A registration that cannot be done from what the photo shows (exit 1).
+class RegistrationError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct RegistrationOptions {
+  bool refine_intrinsics = false;   // f (fx with fy/fx fixed), cx, cy, k1, k2
+  double huber_px = 1.0;            // robust loss scale, pixels
+  // A tag is rejected when the others' pose predicts its corners worse than
+  // outlier_factor x the RMS of their own fit, and worse than this floor.
+  double outlier_floor_px = 1.5;
+  double outlier_factor = 5.0;
+  void Check() const;
+};
+
+struct TagFit {
+  int id = 0;
+  bool used = true;
+  std::string why;            // when not used
+  double rms_px = 0;          // of its four corners under the final pose
+  double margin = 0;
+  std::array<Eigen::Vector2d, 4> detected;
+  std::array<Eigen::Vector2d, 4> projected;
+};
+
+struct Registration {
+  Rigid3d cam_from_world;
+  Camera camera;
+  bool intrinsics_refined = false;
+  double rms_px = 0;             // over the used corners
+  bool reliable = true;          // rms_px <= 1 px (see registration.cpp)
+  std::vector<TagFit> tags;      // every detection, used or not
+  std::string initialisation;    // which candidate won ("tag 3 (IPPE)", "all corners (SQPnP)")
+  std::vector<std::string> notes;  // anything the user should know (ambiguity, rejections)
+};
+
+Registration Register(const std::vector<TagDetection>& detections, const TagSet& tags, const Camera& camera,
+                      const RegistrationOptions& options);
+
+}  // namespace lumiere

@@ -1,0 +1,113 @@
+#include "core/raycaster.h"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include <embree3/rtcore.h>
+
+namespace lumiere {
+
+struct RayCaster::Impl {
+  RTCDevice device = nullptr;
+  RTCScene scene = nullptr;
+};
+
+namespace {
+
+void ThrowOnError(RTCDevice device, const char* what) {
+  const RTCError error = rtcGetDeviceError(device);
+  if (error != RTC_ERROR_NONE) throw std::runtime_error(std::string("Embree: ") + what + " failed (" + std::to_string(int(error)) + ")");
+}
+
+}  // namespace
+
+RayCaster::RayCaster(const Scene& scene, const std::vector<ExtraSurface>& extra) : impl_(new Impl) {
+  for (size_t o = 0; o < scene.objects.size(); ++o)
+    for (const Triangle& t : scene.objects[o].triangles)
+      triangles_.push_back({{scene.positions[t.v[0]], scene.positions[t.v[1]], scene.positions[t.v[2]]}, int(o)});
+  surface_count_ = int(scene.objects.size());
+  for (const ExtraSurface& s : extra) {
+    for (const auto& t : TriangulateLoop(s.loop))
+      triangles_.push_back({{s.loop[t[0]], s.loop[t[1]], s.loop[t[2]]}, surface_count_});
+    ++surface_count_;
+  }
+
+  impl_->device = rtcNewDevice("threads=1");  // callers parallelise over rays
+  if (!impl_->device) throw std::runtime_error("Embree: cannot create a device");
+  impl_->scene = rtcNewScene(impl_->device);
+  rtcSetSceneFlags(impl_->scene, RTC_SCENE_FLAG_ROBUST);
+  rtcSetSceneBuildQuality(impl_->scene, RTC_BUILD_QUALITY_HIGH);
+  if (!triangles_.empty()) {
+    RTCGeometry geometry = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(
+        geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), 3 * triangles_.size()));
+    auto* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+        geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), triangles_.size()));
+    ThrowOnError(impl_->device, "allocating the geometry");
+    for (size_t i = 0; i < triangles_.size(); ++i) {
+      for (int k = 0; k < 3; ++k) {
+        for (int c = 0; c < 3; ++c) vertices[(3 * i + k) * 3 + c] = float(triangles_[i].v[k][c]);
+        indices[3 * i + k] = unsigned(3 * i + k);
+      }
+    }
+    rtcCommitGeometry(geometry);
+    rtcAttachGeometry(impl_->scene, geometry);
+    rtcReleaseGeometry(geometry);
+  }
+  rtcCommitScene(impl_->scene);
+  ThrowOnError(impl_->device, "building the scene");
+}
+
+RayCaster::~RayCaster() {
+  if (impl_->scene) rtcReleaseScene(impl_->scene);
+  if (impl_->device) rtcReleaseDevice(impl_->device);
+}
+
+std::optional<RayHit> RayCaster::Intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                                           double t_near, double t_far) const {
+  const Eigen::Vector3d d = direction.normalized();
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCRayHit rh;
+  rh.ray.org_x = float(origin.x()), rh.ray.org_y = float(origin.y()), rh.ray.org_z = float(origin.z());
+  rh.ray.dir_x = float(d.x()), rh.ray.dir_y = float(d.y()), rh.ray.dir_z = float(d.z());
+  rh.ray.tnear = float(t_near);
+  rh.ray.tfar = float(std::min(t_far, double(std::numeric_limits<float>::max())));
+  rh.ray.mask = 0xFFFFFFFFu;
+  rh.ray.flags = 0;
+  rh.ray.time = 0;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(impl_->scene, &context, &rh);
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
+  RayHit hit;
+  hit.t = rh.ray.tfar;
+  hit.triangle = int(rh.hit.primID);
+  const Tri& tri = triangles_[hit.triangle];
+  hit.surface = tri.surface;
+  hit.normal = (tri.v[1] - tri.v[0]).cross(tri.v[2] - tri.v[0]).normalized();
+  hit.front = hit.normal.dot(d) < 0;
+  hit.barycentric = {rh.hit.u, rh.hit.v};
+  return hit;
+}
+
+bool RayCaster::Occluded(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, double t_near,
+                         double t_far) const {
+  const Eigen::Vector3d d = direction.normalized();
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCRay ray;
+  ray.org_x = float(origin.x()), ray.org_y = float(origin.y()), ray.org_z = float(origin.z());
+  ray.dir_x = float(d.x()), ray.dir_y = float(d.y()), ray.dir_z = float(d.z());
+  ray.tnear = float(t_near);
+  ray.tfar = float(t_far);
+  ray.mask = 0xFFFFFFFFu;
+  ray.flags = 0;
+  ray.time = 0;
+  rtcOccluded1(impl_->scene, &context, &ray);
+  return ray.tfar < 0;  // Embree sets tfar to -inf on a hit
+}
+
+}  // namespace lumiere
