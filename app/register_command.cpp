@@ -15,18 +15,25 @@ CommandRun AddRegisterCommand(CLI::App& app) {
     std::string out;
     bool json = false;
     RegisterOptions register_options;
+    std::string refine = "none";
   };
   auto options = std::make_shared<Options>();
   CLI::App* command = app.add_subcommand("register", "Register the model onto the photo with the AprilTags");
   command->add_option("BUNDLE", options->bundle, "The bundle folder")->required();
   command->add_option("--out", options->out, "Output folder")->required();
-  command->add_flag("--refine-intrinsics", options->register_options.refine_intrinsics,
-                    "Refine focal length, principal point, k1 and k2 even when camera.json gives them");
+  command->add_option("--refine-intrinsics", options->refine,
+                      "Refine camera.json's intrinsics: 'focal', or 'full' (focal, principal point, k1, k2). "
+                      "Without camera.json the focal length is refined")
+      ->check(CLI::IsMember({"none", "focal", "full"}))
+      ->capture_default_str();
   command->add_option("--huber-px", options->register_options.registration.huber_px, "Robust loss scale, pixels")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   command->add_flag("--json", options->json, "Print registration.json on stdout");
   return [options] {
+    options->register_options.refine_intrinsics = options->refine == "full"    ? IntrinsicsRefinement::kFull
+                                                  : options->refine == "focal" ? IntrinsicsRefinement::kFocal
+                                                                               : IntrinsicsRefinement::kNone;
     const Bundle bundle = LoadBundle(options->bundle);
     for (const Warning& w : bundle.warnings) std::cerr << "warning: " << w.ToString() << "\n";
     const BundleRegistration r = RegisterBundle(bundle, options->register_options);
@@ -51,7 +58,7 @@ CommandRun AddRegisterCommand(CLI::App& app) {
       for (const TagFit& t : reg.tags)
         std::cout << "  tag " << t.id << ": " << (t.used ? "used" : "not used") << ", RMS " << t.rms_px << " px"
                   << (t.used ? "" : " (" + t.why + ")") << "\n";
-      if (reg.intrinsics_refined)
+      if (reg.intrinsics_refined != IntrinsicsRefinement::kNone)
         std::cout << "  intrinsics refined: fx " << reg.camera.fx << " fy " << reg.camera.fy << " cx " << reg.camera.cx
                   << " cy " << reg.camera.cy << " k1 " << reg.camera.distortion[0] << " k2 " << reg.camera.distortion[1]
                   << "\n";

@@ -93,7 +93,9 @@ BundleRegistration RegisterBundle(const Bundle& bundle, const RegisterOptions& o
     if (found.size() < declared.size())
       out.detections = Detect(out.photo_grey, family, 1.0, options.detector_threads, &out.passes);
     RegistrationOptions registration = options.registration;
-    registration.refine_intrinsics = options.refine_intrinsics || !intrinsics_known;
+    registration.intrinsics = options.refine_intrinsics;
+    if (!intrinsics_known && registration.intrinsics == IntrinsicsRefinement::kNone)
+      registration.intrinsics = IntrinsicsRefinement::kFocal;
     out.registration = Register(out.detections, *bundle.tags, camera, registration);
   }
 
@@ -134,7 +136,9 @@ nlohmann::json RegistrationJson(const Bundle& bundle, const BundleRegistration& 
   const Eigen::Vector3d centre = reg.cam_from_world.SourceOriginInTarget();
   out["camera_centre_world"] = {centre.x(), centre.y(), centre.z()};
   out["reliable"] = reg.reliable;
-  out["intrinsics_refined"] = reg.intrinsics_refined;
+  out["intrinsics_refined"] = reg.intrinsics_refined == IntrinsicsRefinement::kNone    ? "none"
+                              : reg.intrinsics_refined == IntrinsicsRefinement::kFocal ? "focal"
+                                                                                       : "focal, principal point, k1, k2";
   out["initialisation"] = reg.initialisation;
   out["notes"] = reg.notes;
   out["frame"] = bundle.frames.empty() ? json(nullptr) : json(bundle.frames[r.frame].file);

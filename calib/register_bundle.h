@@ -20,9 +20,9 @@ namespace lumiere {
 
 struct RegisterOptions {
   RegistrationOptions registration;
-  // Refine the intrinsics even when camera.json gives them (they are always
-  // refined when camera.json is absent).
-  bool refine_intrinsics = false;
+  // Refine the intrinsics even when camera.json gives them. Without
+  // camera.json the focal length is always refined (kFocal at least).
+  IntrinsicsRefinement refine_intrinsics = IntrinsicsRefinement::kNone;
   // Horizontal field of view assumed for the initial guess without
   // camera.json, degrees (the refinement tries 30-120 as well).
   double guess_hfov_deg = 60.0;

@@ -143,8 +143,8 @@ struct Refined {
   std::string report;
 };
 
-Refined Refine(const std::vector<Observation>& obs, const Rigid3d& initial, const Camera& camera, bool intrinsics,
-               double huber_px) {
+Refined Refine(const std::vector<Observation>& obs, const Rigid3d& initial, const Camera& camera,
+               IntrinsicsRefinement intrinsics, double huber_px) {
   double pose[6];
   ceres::RotationMatrixToAngleAxis(initial.R.data(), pose);  // Eigen is column-major, as Ceres expects
   for (int i = 0; i < 3; ++i) pose[3 + i] = initial.t[i];
@@ -156,7 +156,9 @@ Refined Refine(const std::vector<Observation>& obs, const Rigid3d& initial, cons
       problem.AddResidualBlock(ReprojectionResidual::Create(o.world[c], o.detected[c], aspect, camera.distortion[2],
                                                             camera.distortion[3], camera.distortion[4]),
                                new ceres::HuberLoss(huber_px), pose, K);
-  if (!intrinsics) problem.SetParameterBlockConstant(K);
+  if (intrinsics == IntrinsicsRefinement::kNone) problem.SetParameterBlockConstant(K);
+  // Focal only: the principal point and k1, k2 stay as given.
+  if (intrinsics == IntrinsicsRefinement::kFocal) problem.SetManifold(K, new ceres::SubsetManifold(5, {1, 2, 3, 4}));
   ceres::Solver::Options solver;
   solver.linear_solver_type = ceres::DENSE_QR;
   solver.max_num_iterations = 100;
@@ -165,7 +167,7 @@ Refined Refine(const std::vector<Observation>& obs, const Rigid3d& initial, cons
   solver.num_threads = 1;
   ceres::Solver::Summary summary;
   ceres::Solve(solver, &problem, &summary);
-  if (intrinsics) {
+  if (intrinsics != IntrinsicsRefinement::kNone) {
     ceres::Covariance::Options covariance_options;
     covariance_options.algorithm_type = ceres::DENSE_SVD;
     covariance_options.null_space_rank = -1;
@@ -240,7 +242,7 @@ Registration Register(const std::vector<TagDetection>& detections, const TagSet&
 
   // Initial pose: every candidate, with the focal lengths to try.
   std::vector<Camera> cameras = {camera};
-  if (options.refine_intrinsics) {
+  if (options.intrinsics != IntrinsicsRefinement::kNone) {
     for (double hfov = 30; hfov <= 120; hfov += 10) {
       Camera c = camera;
       c.fx = (camera.width / 2.0) / std::tan(hfov * M_PI / 360);
@@ -270,7 +272,7 @@ Registration Register(const std::vector<TagDetection>& detections, const TagSet&
   // fit to half the reliable RMS (detector noise, not a bias), and at most a
   // third of the tags (at least one) may be rejected.
   std::vector<Observation> used = obs;
-  Refined refined = Refine(used, chosen.cam_from_world, chosen_camera, options.refine_intrinsics, options.huber_px);
+  Refined refined = Refine(used, chosen.cam_from_world, chosen_camera, options.intrinsics, options.huber_px);
   const size_t max_rejections = std::max<size_t>(1, obs.size() / 3);
   while (used.size() >= 3 && obs.size() - used.size() < max_rejections) {
     size_t worst = 0;
@@ -279,7 +281,7 @@ Registration Register(const std::vector<TagDetection>& detections, const TagSet&
     for (size_t i = 0; i < used.size(); ++i) {
       std::vector<Observation> rest = used;
       rest.erase(rest.begin() + i);
-      const Refined fit = Refine(rest, refined.cam_from_world, refined.camera, options.refine_intrinsics, options.huber_px);
+      const Refined fit = Refine(rest, refined.cam_from_world, refined.camera, options.intrinsics, options.huber_px);
       const double prediction = TagRms(used[i], fit.cam_from_world, fit.camera);
       double sum = 0;
       for (const Observation& o : rest) sum += std::pow(TagRms(o, fit.cam_from_world, fit.camera), 2);
@@ -302,7 +304,7 @@ Registration Register(const std::vector<TagDetection>& detections, const TagSet&
   }
   out.cam_from_world = refined.cam_from_world;
   out.camera = refined.camera;
-  out.intrinsics_refined = options.refine_intrinsics;
+  out.intrinsics_refined = options.intrinsics;
 
   double sum = 0;
   int count = 0;

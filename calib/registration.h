@@ -34,8 +34,20 @@ class RegistrationError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Which intrinsics registration refines. One view of a few tags fixes the
+// focal length well, but not the principal point and the radial distortion:
+// on the diffuse-room fixture (four 30-45 px tags) refining all five moved
+// the camera centre by 7 cm and the rotation by 1 degree, refining the focal
+// length alone left 7 mm and 0.11 degree with 0.1% focal error
+// (docs/registration.md). kFull is for views with many tags.
+enum class IntrinsicsRefinement {
+  kNone,   // camera.json's intrinsics as they are
+  kFocal,  // f (fx, with fy / fx fixed)
+  kFull,   // f, cx, cy, k1, k2
+};
+
 struct RegistrationOptions {
-  bool refine_intrinsics = false;   // f (fx with fy/fx fixed), cx, cy, k1, k2
+  IntrinsicsRefinement intrinsics = IntrinsicsRefinement::kNone;
   double huber_px = 1.0;            // robust loss scale, pixels
   // A tag is rejected when the others' pose predicts its corners worse than
   // outlier_factor x the RMS of their own fit, and worse than this floor.
@@ -57,7 +69,7 @@ struct TagFit {
 struct Registration {
   Rigid3d cam_from_world;
   Camera camera;
-  bool intrinsics_refined = false;
+  IntrinsicsRefinement intrinsics_refined = IntrinsicsRefinement::kNone;
   double rms_px = 0;             // over the used corners
   bool reliable = true;          // rms_px <= 1 px (see registration.cpp)
   std::vector<TagFit> tags;      // every detection, used or not

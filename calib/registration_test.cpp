@@ -128,11 +128,24 @@ TEST(Registration, RefinesIntrinsicsFromAPoorGuess) {
   guess.fx = guess.fy = 640;  // 27% off
   guess.distortion = {0, 0, 0, 0, 0};
   RegistrationOptions options;
-  options.refine_intrinsics = true;
+  options.intrinsics = IntrinsicsRefinement::kFull;
   const Registration r = Register(Detect(tags, TrueCamera(), TruePose(), 0.0), tags, guess, options);
-  EXPECT_TRUE(r.intrinsics_refined);
+  EXPECT_EQ(r.intrinsics_refined, IntrinsicsRefinement::kFull);
   EXPECT_NEAR(r.camera.fx, 500, 0.5);
   EXPECT_LT(CentreError(r.cam_from_world, TruePose()), 0.005);
+}
+
+TEST(Registration, RefinesTheFocalLengthAlone) {
+  const TagSet tags = RoomTags();
+  Camera guess = TrueCamera();
+  guess.fx = guess.fy = 400;
+  RegistrationOptions options;
+  options.intrinsics = IntrinsicsRefinement::kFocal;
+  const Registration r = Register(Detect(tags, TrueCamera(), TruePose(), 0.1), tags, guess, options);
+  EXPECT_NEAR(r.camera.fx, 500, 5);
+  EXPECT_EQ(r.camera.cx, guess.cx);
+  EXPECT_EQ(r.camera.distortion[0], guess.distortion[0]);
+  EXPECT_LT(CentreError(r.cam_from_world, TruePose()), 0.02);
 }
 
 TEST(Registration, FailsClearlyWithoutUsableTags) {

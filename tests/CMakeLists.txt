@@ -19,3 +19,21 @@ foreach(case ${detect_cases})
   add_test(NAME detect.${case}
            COMMAND ${Python3_EXECUTABLE} ${detect_test} $<TARGET_FILE:lumiere> ${PROJECT_SOURCE_DIR} ${case})
 endforeach()
+
+set(register_test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_register.py)
+execute_process(COMMAND ${Python3_EXECUTABLE} ${register_test} - - list
+                OUTPUT_VARIABLE register_cases OUTPUT_STRIP_TRAILING_WHITESPACE)
+foreach(case ${register_cases})
+  add_test(NAME register.${case}
+           COMMAND ${Python3_EXECUTABLE} ${register_test} $<TARGET_FILE:lumiere> ${PROJECT_SOURCE_DIR} ${case})
+endforeach()
+
+set(fixtures_test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_fixtures.py)
+execute_process(COMMAND ${Python3_EXECUTABLE} ${fixtures_test} - - list
+                OUTPUT_VARIABLE fixtures_cases OUTPUT_STRIP_TRAILING_WHITESPACE)
+foreach(case ${fixtures_cases})
+  add_test(NAME fixtures.${case}
+           COMMAND ${Python3_EXECUTABLE} ${fixtures_test} $<TARGET_FILE:lumiere> ${PROJECT_SOURCE_DIR} ${case})
+endforeach()
+
+lumiere_test(fixture_checks_test SOURCES fixture_checks_test.cpp DEPS lumiere_core nlohmann_json::nlohmann_json)

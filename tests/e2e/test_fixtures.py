@@ -1,0 +1,62 @@
+#!/usr/bin/env python3
+"""Checks of the fixtures themselves (fixtures/README.md), independent of
+lumiere's registration: every rendered tag lands where its tags.json corners
+project with the true camera (truth.json).
+
+usage: test_fixtures.py LUMIERE SOURCE_DIR CASE   (CASE 'list' prints the cases)"""
+import json
+import math
+import os
+import subprocess
+import sys
+
+
+def expect(condition, message):
+    if not condition:
+        raise AssertionError(message)
+
+
+def project(truth, point):
+    R, t, K = truth["cam_from_world"]["R"], truth["cam_from_world"]["t"], truth["camera"]
+    p = [sum(R[i][k] * point[k] for k in range(3)) + t[i] for i in range(3)]
+    return K["fx"] * p[0] / p[2] + K["cx"], K["fy"] * p[1] / p[2] + K["cy"]
+
+
+def fixtures_with_tags(source):
+    root = os.path.join(source, "fixtures")
+    for name in sorted(os.listdir(root)):
+        bundle = os.path.join(root, name, "bundle")
+        if os.path.exists(os.path.join(bundle, "tags.json")) and os.path.exists(os.path.join(root, name, "truth.json")):
+            yield name, bundle, json.load(open(os.path.join(root, name, "truth.json")))
+
+
+def case_tags_land_on_their_true_projections(lumiere, source):
+    """Detected at full resolution: each tag's corner RMS within 0.3 px of the
+    projection of its declared corners, every tag found."""
+    checked = 0
+    for name, bundle, truth in fixtures_with_tags(source):
+        frames = json.load(open(os.path.join(bundle, "frames.json")))["frames"]
+        ldr = [f["file"] for f in frames if not f["file"].endswith(".exr")]
+        p = subprocess.run([lumiere, "detect", "--json", "--decimate", "1", os.path.join(bundle, ldr[0])],
+                           capture_output=True, text=True, timeout=120)
+        expect(p.returncode == 0, p.stderr)
+        found = {d["id"]: d for d in json.loads(p.stdout)["detections"]}
+        tags = json.load(open(os.path.join(bundle, "tags.json")))["tags"]
+        for tag in tags:
+            expect(tag["id"] in found, f"{name}: tag {tag['id']} not detected")
+            errors = [math.dist(c, project(truth, w)) for c, w in zip(found[tag["id"]]["corners"], tag["corners"])]
+            rms = math.sqrt(sum(e * e for e in errors) / 4)
+            print(f"{name}: tag {tag['id']} RMS {rms:.3f} px, worst corner {max(errors):.3f} px")
+            expect(rms <= 0.3, f"{name}: tag {tag['id']} is {rms:.3f} px (RMS) from its true projection")
+            checked += 1
+    expect(checked > 0, "no fixture with tags")
+
+
+CASES = {name[5:]: fn for name, fn in globals().items() if name.startswith("case_")}
+
+if __name__ == "__main__":
+    if sys.argv[3] == "list":
+        print(";".join(CASES))
+    else:
+        CASES[sys.argv[3]](sys.argv[1], sys.argv[2])
+        print(sys.argv[3] + ": passed")
