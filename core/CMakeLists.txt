@@ -5,10 +5,13 @@ add_library(lumiere_core
   bundle_paths.cpp
   camera.cpp
   error.cpp
+  form_factor.cpp
   image_io.cpp
   index_map.cpp
   json_field.cpp
+  mesh.cpp
   obj_reader.cpp
+  radiosity.cpp
   raycaster.cpp
   response.cpp
   rigid3.cpp
@@ -25,9 +28,11 @@ lumiere_test(lumiere_core_test
   SOURCES
     bundle_test.cpp
     camera_test.cpp
+    form_factor_test.cpp
     image_io_test.cpp
     json_field_test.cpp
     obj_reader_test.cpp
+    radiosity_test.cpp
     raycaster_test.cpp
     response_test.cpp
     rigid3_test.cpp

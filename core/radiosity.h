@@ -1,0 +1,80 @@
+// Diffuse global illumination by radiosity (shared/METHOD.md, "Forward
+// rendering"): B_i = E_i + rho_i sum_j F_ij B_j over the mesh's elements.
+//
+// RadiositySystem holds everything that depends on geometry alone (the mesh
+// and the form-factor matrix with its visibility), computed once; a solve
+// for new reflectances or emissions reuses it and costs milliseconds, which
+// is what the inverse loop needs.
+//
+// Form factors: ray casting, point-to-polygon in closed form (form_factor.h)
+// from the receiver's centroid, or averaged over k^2 stratified receiver
+// points for near pairs (centroids closer than near_factor x the sum of the
+// elements' sizes), times the visibility fraction of v^2 stratified points
+// on the emitter element, by Embree rays.
+#pragma once
+
+#include <functional>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/mesh.h"
+#include "core/scene.h"
+
+namespace lumiere {
+
+class RayCaster;
+
+struct RadiosityOptions {
+  MeshOptions mesh;
+  int near_samples = 4;        // k: k^2 receiver points for near pairs
+  double near_factor = 2.0;
+  int visibility_samples = 2;  // v: v^2 visibility rays per element pair
+  double tolerance = 1e-7;     // Gauss-Seidel: stop when max |dB| <= tolerance x max B
+  int max_iterations = 500;
+  void Check() const;
+};
+
+// Called with the fraction done; returning false cancels (std::runtime_error
+// "cancelled").
+using Progress = std::function<bool(double)>;
+
+struct RadiositySolution {
+  std::vector<Eigen::Vector3d> B;  // radiosity per element (pi x radiance)
+  std::vector<Eigen::Vector3d> H;  // irradiance per element, sum_j F_ij B_j
+  int iterations = 0;
+  double residual = 0;  // max |dB| / max B at the last sweep
+};
+
+class RadiositySystem {
+ public:
+  // `occluders` may be null (no visibility: every pair sees each other).
+  RadiositySystem(const Scene& scene, const RadiosityOptions& options, const RayCaster* occluders,
+                  const Progress& progress = {});
+
+  const Mesh& mesh() const { return mesh_; }
+  int size() const { return int(mesh_.elements.size()); }
+  // Element i receiving from element j.
+  float F(int i, int j) const { return f_[size_t(i) * size() + j]; }
+
+  // Gauss-Seidel on the whole system. `rho` per object (linear RGB); the
+  // emission per element is pi x Ke of its polygon's material (`Ke` per
+  // object overrides, for emitters of unknown or fitted radiance, when given).
+  RadiositySolution Solve(const Scene& scene, const std::vector<Eigen::Vector3d>& rho,
+                          const std::vector<Eigen::Vector3d>* Ke = nullptr) const;
+
+  // Progressive refinement (shooting): shoots the element of largest unshot
+  // power (its largest channel x area) until the unshot power is under
+  // `energy_threshold` x the emitted power or after `max_shots`.
+  RadiositySolution Shoot(const Scene& scene, const std::vector<Eigen::Vector3d>& rho, double energy_threshold,
+                          int max_shots) const;
+
+  // The per-element emission (radiosity) Solve uses.
+  std::vector<Eigen::Vector3d> Emission(const Scene& scene, const std::vector<Eigen::Vector3d>* Ke) const;
+
+ private:
+  Mesh mesh_;
+  std::vector<float> f_;
+};
+
+}  // namespace lumiere

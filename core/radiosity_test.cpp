@@ -1,0 +1,128 @@
+#include "core/radiosity.h"
+
+#include <gtest/gtest.h>
+
+#include "core/obj_reader.h"
+#include "core/raycaster.h"
+
+namespace lumiere {
+namespace {
+
+// The unit cube's six inner faces, facing in; the ceiling's material emits.
+Scene UnitCube(double ke) {
+  Warnings w;
+  const std::string obj = R"(mtllib none.mtl
+v 0 0 0
+v 1 0 0
+v 1 1 0
+v 0 1 0
+v 0 0 1
+v 1 0 1
+v 1 1 1
+v 0 1 1
+o floor
+f 1 2 3 4
+o ceiling
+usemtl lamp
+f 5 8 7 6
+usemtl wall
+o wall_y0
+f 1 5 6 2
+o wall_x1
+f 2 6 7 3
+o wall_y1
+f 3 7 8 4
+o wall_x0
+f 4 8 5 1
+)";
+  Scene scene = ParseObj(obj, "cube.obj", &w).scene;
+  scene.materials[0].Ke = Eigen::Vector3d::Constant(ke);
+  scene.materials[0].defined = true;
+  return scene;
+}
+
+std::vector<double> FaceAverages(const RadiositySystem& system, const RadiositySolution& s) {
+  std::vector<double> sum(6, 0), area(6, 0);
+  for (int i = 0; i < system.size(); ++i) {
+    const Element& e = system.mesh().elements[i];
+    sum[e.object] += s.B[i].x() * e.area;
+    area[e.object] += e.area;
+  }
+  for (int o = 0; o < 6; ++o) sum[o] /= area[o];
+  return sum;
+}
+
+// Issue 5: the 6-patch unit cube with the ceiling emitting E = 1, rho = 0.5:
+// ceiling 1.090909, floor 0.181746, each wall 0.181836.
+TEST(Radiosity, UnitCubeWithAnEmittingCeiling) {
+  const Scene scene = UnitCube(1.0 / M_PI);  // radiance 1/pi: radiosity E = 1
+  RadiosityOptions options;
+  options.mesh.element_size = 1.5;  // one element per triangle: two per face
+  const RadiositySystem system(scene, options, nullptr);
+  const auto s = system.Solve(scene, std::vector<Eigen::Vector3d>(6, Eigen::Vector3d::Constant(0.5)));
+  const auto b = FaceAverages(system, s);
+  EXPECT_NEAR(b[1], 1.090909, 1.090909 * 0.01);
+  EXPECT_NEAR(b[0], 0.181746, 0.181746 * 0.01);
+  for (int wall = 2; wall < 6; ++wall) EXPECT_NEAR(b[wall], 0.181836, 0.181836 * 0.01) << wall;
+}
+
+TEST(Radiosity, RowSumsAreOneInAClosedRoomAndReciprocityHolds) {
+  const Scene scene = UnitCube(0.0);
+  RadiosityOptions options;
+  options.mesh.element_size = 0.5;
+  const RayCaster caster(scene);
+  const RadiositySystem system(scene, options, &caster);
+  double worst_row = 0, worst_reciprocity = 0;
+  for (int i = 0; i < system.size(); ++i) {
+    double row = 0;
+    for (int j = 0; j < system.size(); ++j) {
+      row += system.F(i, j);
+      const double ai = system.mesh().elements[i].area, aj = system.mesh().elements[j].area;
+      const double fij = system.F(i, j), fji = system.F(j, i);
+      if (fij > 1e-3) worst_reciprocity = std::max(worst_reciprocity, std::abs(ai * fij - aj * fji) / (ai * fij));
+    }
+    worst_row = std::max(worst_row, std::abs(row - 1));
+  }
+  EXPECT_LT(worst_row, 0.01);
+  EXPECT_LT(worst_reciprocity, 0.05);
+  RecordProperty("worst_row_sum_error", std::to_string(worst_row));
+  RecordProperty("worst_reciprocity_error", std::to_string(worst_reciprocity));
+}
+
+TEST(Radiosity, FurnaceGivesEOverOneMinusRho) {
+  Scene scene = UnitCube(0.0);
+  for (Object& o : scene.objects)
+    for (Polygon& p : o.polygons) p.material = 0;
+  scene.materials[0].Ke = Eigen::Vector3d::Constant(1.0 / M_PI);  // E = 1 everywhere
+  RadiosityOptions options;
+  options.mesh.element_size = 0.5;
+  const RadiositySystem system(scene, options, nullptr);
+  const auto s = system.Solve(scene, std::vector<Eigen::Vector3d>(6, Eigen::Vector3d::Constant(0.5)));
+  for (const auto& b : s.B) EXPECT_NEAR(b.x(), 2.0, 2.0 * 0.01);
+}
+
+TEST(Radiosity, ShootingConvergesToTheGatheringSolution) {
+  const Scene scene = UnitCube(1.0 / M_PI);
+  RadiosityOptions options;
+  options.mesh.element_size = 0.5;
+  const RadiositySystem system(scene, options, nullptr);
+  const std::vector<Eigen::Vector3d> rho(6, Eigen::Vector3d(0.5, 0.3, 0.7));
+  const auto gathered = system.Solve(scene, rho);
+  const auto shot = system.Shoot(scene, rho, 1e-7, 100000);
+  for (int i = 0; i < system.size(); ++i)
+    EXPECT_TRUE(shot.B[i].isApprox(gathered.B[i], 1e-5)) << i << ": " << shot.B[i].transpose() << " vs " << gathered.B[i].transpose() << " after " << shot.iterations;
+  // Stopped early, it has shot less and says so.
+  const auto partial = system.Shoot(scene, rho, 0.0, 3);
+  EXPECT_EQ(partial.iterations, 3);
+  EXPECT_LT(partial.B[0].x(), gathered.B[0].x());
+}
+
+TEST(Radiosity, CancelledByProgress) {
+  const Scene scene = UnitCube(1.0);
+  RadiosityOptions options;
+  options.mesh.element_size = 0.1;
+  EXPECT_THROW(RadiositySystem(scene, options, nullptr, [](double) { return false; }), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace lumiere
