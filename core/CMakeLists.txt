@@ -6,6 +6,7 @@ add_library(lumiere_core
   camera.cpp
   error.cpp
   form_factor.cpp
+  forward.cpp
   image_io.cpp
   index_map.cpp
   json_field.cpp
@@ -16,6 +17,7 @@ add_library(lumiere_core
   response.cpp
   rigid3.cpp
   scene.cpp
+  synthetic.cpp
   text_file.cpp
   usable_mask.cpp
 )

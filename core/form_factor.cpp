@@ -109,16 +109,32 @@ double PolygonToPolygonFormFactor(const std::vector<Eigen::Vector3d>& receiver,
 }
 
 
-double Visibility(const RayCaster& caster, const Eigen::Vector3d& x, const std::vector<Eigen::Vector3d>& targets,
-                  double epsilon) {
-  if (targets.empty()) return 0.0;
-  int visible = 0;
+double Visibility(const RayCaster& caster, const Eigen::Vector3d& x, const Eigen::Vector3d& n,
+                  const std::vector<Eigen::Vector3d>& targets, double epsilon) {
+  int visible = 0, counted = 0;
   for (const Eigen::Vector3d& target : targets) {
     const Eigen::Vector3d d = target - x;
+    if (d.dot(n) <= 0) continue;
+    ++counted;
     const double length = d.norm();
     if (length <= 2 * epsilon || !caster.Occluded(x, d / length, epsilon, length - epsilon)) ++visible;
   }
-  return double(visible) / targets.size();
+  return counted ? double(visible) / counted : 0.0;
+}
+
+double PairVisibility(const RayCaster& caster, const std::vector<Eigen::Vector3d>& origins, const Eigen::Vector3d& n,
+                      const std::vector<Eigen::Vector3d>& targets, int shift, double epsilon) {
+  if (origins.empty() || targets.empty()) return 0.0;
+  int visible = 0, counted = 0;
+  for (size_t a = 0; a < origins.size(); ++a) {
+    const Eigen::Vector3d& x = origins[a];
+    const Eigen::Vector3d d = targets[(a + shift) % targets.size()] - x;
+    if (d.dot(n) <= 0) continue;
+    ++counted;
+    const double length = d.norm();
+    if (length <= 2 * epsilon || !caster.Occluded(x, d / length, epsilon, length - epsilon)) ++visible;
+  }
+  return counted ? double(visible) / counted : 0.0;
 }
 
 }  // namespace lumiere

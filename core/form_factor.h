@@ -40,8 +40,18 @@ double PolygonToPolygonFormFactor(const std::vector<Eigen::Vector3d>& receiver,
 std::vector<Eigen::Vector3d> TrianglePoints(const std::array<Eigen::Vector3d, 3>& triangle, int k);
 
 // The fraction of `targets` visible from x (rays stop short of each target by
-// `epsilon` metres at both ends).
-double Visibility(const RayCaster& caster, const Eigen::Vector3d& x, const std::vector<Eigen::Vector3d>& targets,
-                  double epsilon = 1e-4);
+// `epsilon` metres at both ends). Targets behind x's tangent plane (normal n)
+// are left out: the form factor has already clipped those parts away, so
+// counting them as occluded would darken twice.
+double Visibility(const RayCaster& caster, const Eigen::Vector3d& x, const Eigen::Vector3d& n,
+                  const std::vector<Eigen::Vector3d>& targets, double epsilon = 1e-4);
+
+// Area-to-area visibility: the fraction of the rays from origins[a] to
+// targets[(a + shift) % m] that are unoccluded, one ray per origin (origins
+// spread over the receiver, targets over the emitter; a receiver partly
+// covered by another surface sees in part). Targets behind the receiver's
+// plane (normal n) are left out as above.
+double PairVisibility(const RayCaster& caster, const std::vector<Eigen::Vector3d>& origins, const Eigen::Vector3d& n,
+                      const std::vector<Eigen::Vector3d>& targets, int shift, double epsilon = 1e-4);
 
 }  // namespace lumiere

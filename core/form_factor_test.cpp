@@ -119,8 +119,11 @@ TEST(FormFactor, VisibilityCountsUnoccludedTargets) {
   Warnings w;
   const Scene scene = ParseObj("v -1 -1 1\nv -1 1 1\nv 1 1 1\nv 1 -1 1\no blocker\nf 1 2 3 4\n", "b.obj", &w).scene;
   const RayCaster caster(scene);
-  EXPECT_EQ(Visibility(caster, {0, 0, 0}, {{0, 0, 2}, {3, 0, 2}}), 0.5);
-  EXPECT_EQ(Visibility(caster, {0, 0, 0}, {{0, 0, 0.5}}), 1.0);
+  const Eigen::Vector3d up(0, 0, 1);
+  EXPECT_EQ(Visibility(caster, {0, 0, 0}, up, {{0, 0, 2}, {3, 0, 2}}), 0.5);
+  EXPECT_EQ(Visibility(caster, {0, 0, 0}, up, {{0, 0, 0.5}}), 1.0);
+  // Targets below the tangent plane do not count.
+  EXPECT_EQ(Visibility(caster, {0, 0, 0}, up, {{3, 0, 2}, {0, 0, -2}}), 1.0);
 }
 
 TEST(FormFactor, TrianglePointsAreStratified) {

@@ -1,6 +1,8 @@
 #include "core/mesh.h"
 
 #include <cmath>
+#include <map>
+#include <tuple>
 #include <stdexcept>
 
 #include "core/form_factor.h"
@@ -100,6 +102,24 @@ Mesh BuildMesh(const Scene& scene, const MeshOptions& options) {
     }
   }
   mesh.object_begin.push_back(int(mesh.elements.size()));
+  // Shared vertices: corners within 1e-7 m of each other, of one object, on
+  // elements whose normals agree within 1 degree.
+  std::map<std::tuple<long long, long long, long long, int>, std::vector<std::pair<int, Eigen::Vector3d>>> buckets;
+  for (Element& e : mesh.elements) {
+    for (int c = 0; c < e.corners; ++c) {
+      const Eigen::Vector3d& p = e.v[c];
+      const auto key = std::make_tuple(std::llround(p.x() * 1e7), std::llround(p.y() * 1e7), std::llround(p.z() * 1e7), e.object);
+      auto& bucket = buckets[key];
+      int id = -1;
+      for (const auto& [vertex, normal] : bucket)
+        if (normal.dot(e.normal) > std::cos(M_PI / 180)) id = vertex;
+      if (id < 0) {
+        id = mesh.vertex_count++;
+        bucket.emplace_back(id, e.normal);
+      }
+      e.vertex[c] = id;
+    }
+  }
   return mesh;
 }
 

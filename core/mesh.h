@@ -25,6 +25,7 @@ struct Element {
   double area = 0;
   int object = 0;   // index into Scene::objects
   int polygon = 0;  // index into Object::polygons
+  std::array<int, 4> vertex{-1, -1, -1, -1};  // shared mesh vertices of its corners
 
   // k^2 points stratified over the element (a k x k grid of cell centres on a
   // quadrilateral, the centroids of the k^2 sub-triangles on a triangle).
@@ -33,6 +34,9 @@ struct Element {
 
 struct Mesh {
   std::vector<Element> elements;
+  // Corners of elements of the same object that coincide and face the same
+  // way are one vertex (for interpolating element values across a surface).
+  int vertex_count = 0;
   // Elements of object o are [object_begin[o], object_begin[o + 1]).
   std::vector<int> object_begin;
 };

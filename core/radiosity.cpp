@@ -26,11 +26,18 @@ RadiositySystem::RadiositySystem(const Scene& scene, const RadiosityOptions& opt
   options.Check();
   const int n = size();
   f_.assign(size_t(n) * n, 0.0f);
-  std::vector<std::vector<Eigen::Vector3d>> visibility_points(n), receiver_points(n);
+  std::vector<std::vector<Eigen::Vector3d>> visibility_points(n), visibility_origins(n), receiver_points(n);
   for (int j = 0; j < n; ++j) {
     const Element& e = mesh_.elements[j];
     visibility_points[j] = e.Points(options.visibility_samples);
+    // Origins a little above the receiver, against self-hits.
+    for (const auto& p : visibility_points[j]) visibility_origins[j].push_back(p + 1e-5 * e.normal);
     receiver_points[j] = e.Points(options.near_samples);
+  }
+  std::vector<uint8_t> emits(n, 0);
+  for (int j = 0; j < n; ++j) {
+    const Element& e = mesh_.elements[j];
+    emits[j] = scene.PolygonEmits(scene.objects[e.object].polygons[e.polygon]);
   }
   std::atomic<int> done{0};
   std::atomic<bool> cancelled{false};
@@ -38,13 +45,23 @@ RadiositySystem::RadiositySystem(const Scene& scene, const RadiosityOptions& opt
     if (cancelled) return;
     const Element& r = mesh_.elements[i];
     const double size_i = std::sqrt(r.area);
-    // Visibility rays leave a little above the receiver, against self-hits.
-    const Eigen::Vector3d origin = r.centroid + 1e-5 * r.normal;
     for (int j = 0; j < n; ++j) {
       if (j == i) continue;
       const Element& e = mesh_.elements[j];
       const double distance = (e.centroid - r.centroid).norm();
       double f;
+      if (emits[j]) {
+        // Direct light varies most across a receiver (penumbrae, grazing
+        // light): average form factor and visibility over the receiver points.
+        f = 0;
+        for (const auto& p : receiver_points[i]) {
+          const double fp = PointToPolygonFormFactor(p, r.normal, e.v.data(), e.corners);
+          if (fp > 0 && occluders) f += fp * Visibility(*occluders, p + 1e-5 * r.normal, r.normal, visibility_points[j], 1e-4);
+          else f += fp;
+        }
+        f_[size_t(i) * n + j] = float(f / receiver_points[i].size());
+        continue;
+      }
       if (distance < options.near_factor * (size_i + std::sqrt(e.area))) {
         f = 0;
         for (const auto& p : receiver_points[i]) f += PointToPolygonFormFactor(p, r.normal, e.v.data(), e.corners);
@@ -52,7 +69,7 @@ RadiositySystem::RadiositySystem(const Scene& scene, const RadiosityOptions& opt
       } else {
         f = PointToPolygonFormFactor(r.centroid, r.normal, e.v.data(), e.corners);
       }
-      if (f > 1e-9 && occluders) f *= Visibility(*occluders, origin, visibility_points[j], 1e-4);
+      if (f > 1e-9 && occluders) f *= PairVisibility(*occluders, visibility_origins[i], r.normal, visibility_points[j], j, 1e-4);
       f_[size_t(i) * n + j] = float(f);
     }
     const int finished = ++done;

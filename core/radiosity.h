@@ -9,8 +9,12 @@
 // Form factors: ray casting, point-to-polygon in closed form (form_factor.h)
 // from the receiver's centroid, or averaged over k^2 stratified receiver
 // points for near pairs (centroids closer than near_factor x the sum of the
-// elements' sizes), times the visibility fraction of v^2 stratified points
-// on the emitter element, by Embree rays.
+// elements' sizes), times the visibility fraction of v^2 Embree rays, each
+// from one of v^2 stratified points on the receiver to one on the emitter
+// (so a receiver partly covered by another surface, as a ceiling above a
+// flush light, sees in part). Pairs whose emitter element emits
+// light are always averaged over the receiver points, visibility included
+// (direct light varies most across a receiver).
 #pragma once
 
 #include <functional>

@@ -33,7 +33,15 @@ RayCaster::RayCaster(const Scene& scene, const std::vector<ExtraSurface>& extra)
       triangles_.push_back({{s.loop[t[0]], s.loop[t[1]], s.loop[t[2]]}, surface_count_});
     ++surface_count_;
   }
+  Build();
+}
 
+RayCaster::RayCaster(std::vector<Tri> triangles, int surface_count)
+    : impl_(new Impl), triangles_(std::move(triangles)), surface_count_(surface_count) {
+  Build();
+}
+
+void RayCaster::Build() {
   impl_->device = rtcNewDevice("threads=1");  // callers parallelise over rays
   if (!impl_->device) throw std::runtime_error("Embree: cannot create a device");
   impl_->scene = rtcNewScene(impl_->device);

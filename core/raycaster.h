@@ -33,6 +33,12 @@ struct RayHit {
 class RayCaster {
  public:
   explicit RayCaster(const Scene& scene, const std::vector<ExtraSurface>& extra = {});
+  struct Tri {
+    std::array<Eigen::Vector3d, 3> v;
+    int surface = -1;
+  };
+  // Labelled triangles of any provenance (radiosity elements, say).
+  RayCaster(std::vector<Tri> triangles, int surface_count);
   ~RayCaster();
   RayCaster(const RayCaster&) = delete;
   RayCaster& operator=(const RayCaster&) = delete;
@@ -44,14 +50,11 @@ class RayCaster {
   bool Occluded(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, double t_near,
                 double t_far) const;
 
-  struct Tri {
-    std::array<Eigen::Vector3d, 3> v;
-    int surface = -1;
-  };
   const std::vector<Tri>& triangles() const { return triangles_; }
   int surface_count() const { return surface_count_; }
 
  private:
+  void Build();
   struct Impl;
   std::unique_ptr<Impl> impl_;
   std::vector<Tri> triangles_;

@@ -1,0 +1,41 @@
+#include "core/forward.h"
+
+#include "core/index_map.h"
+
+namespace lumiere {
+
+ForwardModel::ForwardModel(const Scene& scene, const TagSet* tags, const Camera& camera,
+                           const Rigid3d& cam_from_world, const ForwardOptions& options, const Progress& progress)
+    : scene_(scene), tags_(tags) {
+  options.Check();
+  // Radiosity visibility against the scene alone: the tag papers are too
+  // small to matter to the light transport (they are a few mm proud of their wall).
+  occluders_ = std::make_unique<RayCaster>(scene);
+  auto half = [&](double offset) -> Progress {
+    if (!progress) return {};
+    return [=](double f) { return progress(offset + 0.5 * f); };
+  };
+  system_ = std::make_unique<RadiositySystem>(scene, options.radiosity, occluders_.get(), half(0.0));
+  pixels_ = ComputePixelGeometry(scene, tags, *system_, camera, cam_from_world, options.synthetic, half(0.5));
+}
+
+std::vector<Eigen::Vector3d> ForwardModel::SceneKe() const {
+  std::vector<Eigen::Vector3d> ke(scene_.objects.size(), Eigen::Vector3d::Zero());
+  for (size_t o = 0; o < scene_.objects.size(); ++o)
+    for (const Polygon& p : scene_.objects[o].polygons)
+      if (const Material* m = scene_.MaterialOf(p); m && !m->ke_unknown && m->Ke.maxCoeff() > 0) ke[o] = m->Ke;
+  return ke;
+}
+
+ForwardResult ForwardModel::Render(const std::vector<Eigen::Vector3d>& rho,
+                                   const std::vector<Eigen::Vector3d>& Ke) const {
+  ForwardResult out;
+  out.radiosity = system_->Solve(scene_, rho, &Ke);
+  const auto emission = system_->Emission(scene_, &Ke);
+  const auto indirect = IndirectIrradiance(*system_, out.radiosity, emission);
+  out.pixel_irradiance = PixelIrradiance(pixels_, VertexValues(system_->mesh(), indirect), Ke);
+  out.image = RenderSynthetic(scene_, tags_, *system_, pixels_, out.pixel_irradiance, rho, Ke);
+  return out;
+}
+
+}  // namespace lumiere

@@ -1,0 +1,55 @@
+// The forward model of one registered view: the radiosity system of the
+// scene and the view's pixel geometry, both computed once; Render() then
+// gives the synthetic image for any reflectances and emitter radiances in
+// milliseconds (a Gauss-Seidel solve and per-pixel arithmetic).
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "core/bundle.h"
+#include "core/radiosity.h"
+#include "core/raycaster.h"
+#include "core/synthetic.h"
+
+namespace lumiere {
+
+struct ForwardOptions {
+  RadiosityOptions radiosity;
+  SyntheticOptions synthetic;
+  void Check() const {
+    radiosity.Check();
+    synthetic.Check();
+  }
+};
+
+struct ForwardResult {
+  RadiositySolution radiosity;
+  std::vector<Eigen::Vector3d> pixel_irradiance;  // per pixel (RGB)
+  Image image;                                    // radiance (unit of Ke)
+};
+
+class ForwardModel {
+ public:
+  ForwardModel(const Scene& scene, const TagSet* tags, const Camera& camera, const Rigid3d& cam_from_world,
+               const ForwardOptions& options, const Progress& progress = {});
+
+  // rho and Ke per object (Ke used only where the material emits).
+  ForwardResult Render(const std::vector<Eigen::Vector3d>& rho, const std::vector<Eigen::Vector3d>& Ke) const;
+
+  // Ke per object from the scene's materials (0 where unknown or not emitting).
+  std::vector<Eigen::Vector3d> SceneKe() const;
+
+  const RadiositySystem& system() const { return *system_; }
+  const PixelGeometry& pixels() const { return pixels_; }
+  const Scene& scene() const { return scene_; }
+
+ private:
+  const Scene& scene_;
+  const TagSet* tags_;
+  std::unique_ptr<RayCaster> occluders_;
+  std::unique_ptr<RadiositySystem> system_;
+  PixelGeometry pixels_;
+};
+
+}  // namespace lumiere

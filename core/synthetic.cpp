@@ -1,0 +1,196 @@
+#include "core/synthetic.h"
+
+#include <atomic>
+#include <cmath>
+#include <stdexcept>
+
+#include <tbb/parallel_for.h>
+
+#include "core/form_factor.h"
+#include "core/index_map.h"
+#include "core/raycaster.h"
+
+namespace lumiere {
+
+void SyntheticOptions::Check() const {
+  if (emitter_samples < 1 || emitter_samples > 16) throw std::invalid_argument("emitter samples must be 1 to 16");
+}
+
+PixelGeometry ComputePixelGeometry(const Scene& scene, const TagSet* tags, const RadiositySystem& system,
+                                   const Camera& camera, const Rigid3d& cam_from_world,
+                                   const SyntheticOptions& options, const Progress& progress) {
+  options.Check();
+  const Mesh& mesh = system.mesh();
+  // Primary visibility against the elements themselves (the hit names the
+  // element) and the tag papers; shadows against the scene and the papers.
+  const std::vector<ExtraSurface> papers = tags ? TagPapers(*tags) : std::vector<ExtraSurface>{};
+  std::vector<RayCaster::Tri> tris;
+  std::vector<std::array<int, 3>> tri_corners;  // which element corners each triangle spans
+  const int n = system.size();
+  for (int i = 0; i < n; ++i) {
+    const Element& e = mesh.elements[i];
+    tris.push_back({{e.v[0], e.v[1], e.v[2]}, i});
+    tri_corners.push_back({0, 1, 2});
+    if (e.corners == 4) {
+      tris.push_back({{e.v[0], e.v[2], e.v[3]}, i});
+      tri_corners.push_back({0, 2, 3});
+    }
+  }
+  for (size_t p = 0; p < papers.size(); ++p)
+    for (const auto& t : TriangulateLoop(papers[p].loop))
+      tris.push_back({{papers[p].loop[t[0]], papers[p].loop[t[1]], papers[p].loop[t[2]]}, n + int(p)});
+  const RayCaster primary(std::move(tris), n + int(papers.size()));
+  const RayCaster shadows(scene, papers);
+
+  PixelGeometry g;
+  g.width = camera.width;
+  g.height = camera.height;
+  struct EmitterPolygon {
+    int slot;
+    std::vector<Eigen::Vector3d> loop;
+    std::vector<Eigen::Vector3d> samples;
+  };
+  std::vector<EmitterPolygon> polygons;
+  for (size_t o = 0; o < scene.objects.size(); ++o) {
+    if (!scene.ObjectEmits(scene.objects[o])) continue;
+    g.emitters.push_back(int(o));
+    for (size_t p = 0; p < scene.objects[o].polygons.size(); ++p) {
+      const Polygon& polygon = scene.objects[o].polygons[p];
+      if (!scene.PolygonEmits(polygon)) continue;
+      EmitterPolygon ep;
+      ep.slot = int(g.emitters.size()) - 1;
+      for (int i : polygon.position) ep.loop.push_back(scene.positions[i]);
+      for (const Triangle& t : scene.objects[o].triangles)
+        if (t.polygon == int(p)) {
+          const double area = 0.5 * (scene.positions[t.v[1]] - scene.positions[t.v[0]])
+                                        .cross(scene.positions[t.v[2]] - scene.positions[t.v[0]]).norm();
+          // Samples in proportion to the triangle's share of the polygon.
+          const int k = std::max(1, int(std::lround(options.emitter_samples * std::sqrt(area / polygon.area))));
+          for (const auto& s : TrianglePoints({scene.positions[t.v[0]], scene.positions[t.v[1]], scene.positions[t.v[2]]}, k))
+            ep.samples.push_back(s);
+        }
+      polygons.push_back(std::move(ep));
+    }
+  }
+  const size_t pixels = size_t(g.width) * g.height;
+  const size_t slots = g.emitters.size();
+  g.element.assign(pixels, -1);
+  g.vertex.assign(pixels, {0, 0, 0});
+  g.weight.assign(pixels, {0, 0, 0});
+  g.object.assign(pixels, -1);
+  g.front.assign(pixels, 0);
+  g.g.assign(pixels * slots, 0.0f);
+  const Rigid3d world_from_cam = cam_from_world.Inverse();
+  std::atomic<int> rows{0};
+  std::atomic<bool> cancelled{false};
+  tbb::parallel_for(0, g.height, [&](int y) {
+    if (cancelled) return;
+    for (int x = 0; x < g.width; ++x) {
+      const auto ray = camera.Unproject({double(x), double(y)});
+      if (!ray) continue;
+      const Eigen::Vector3d d = world_from_cam.R * ray->normalized();
+      const auto hit = primary.Intersect(world_from_cam.t, d);
+      if (!hit) continue;
+      const size_t i = size_t(y) * g.width + x;
+      auto surface = hit;
+      if (hit->surface >= n) {
+        // A tag's paper: lit as the surface it lies on, found past it.
+        surface = primary.Intersect(world_from_cam.t, d, hit->t + 1e-6);
+        while (surface && surface->surface >= n) surface = primary.Intersect(world_from_cam.t, d, surface->t + 1e-6);
+        g.object[i] = -2;
+        g.front[i] = hit->front;
+        if (!surface || !hit->front) continue;
+        g.element[i] = surface->surface;
+      } else {
+        g.element[i] = hit->surface;
+        g.object[i] = mesh.elements[hit->surface].object;
+        g.front[i] = hit->front;
+        if (!hit->front) continue;
+      }
+      const Element& e = mesh.elements[surface->surface];
+      const auto& corners = tri_corners[surface->triangle];
+      const double u = surface->barycentric.x(), v = surface->barycentric.y();
+      g.vertex[i] = {e.vertex[corners[0]], e.vertex[corners[1]], e.vertex[corners[2]]};
+      g.weight[i] = {float(1 - u - v), float(u), float(v)};
+      const Eigen::Vector3d point = world_from_cam.t + hit->t * d + 1e-5 * e.normal;
+      for (const EmitterPolygon& ep : polygons) {
+        const double f = PointToPolygonFormFactor(point, e.normal, ep.loop);
+        if (f <= 0) continue;
+        g.g[i * slots + ep.slot] += float(f * Visibility(shadows, point, e.normal, ep.samples, 1e-4));
+      }
+    }
+    if (progress && (++rows % 16 == 0) && !progress(double(rows) / g.height)) cancelled = true;
+  });
+  if (cancelled) throw std::runtime_error("cancelled");
+  return g;
+}
+
+std::vector<Eigen::Vector3d> IndirectIrradiance(const RadiositySystem& system, const RadiositySolution& solution,
+                                                const std::vector<Eigen::Vector3d>& emission) {
+  const int n = system.size();
+  std::vector<Eigen::Vector3d> reflected(n);
+  for (int j = 0; j < n; ++j) reflected[j] = solution.B[j] - emission[j];
+  std::vector<Eigen::Vector3d> h(n, Eigen::Vector3d::Zero());
+  tbb::parallel_for(0, n, [&](int i) {
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (int j = 0; j < n; ++j) sum += double(system.F(i, j)) * reflected[j];
+    h[i] = sum;
+  });
+  return h;
+}
+
+std::vector<Eigen::Vector3d> VertexValues(const Mesh& mesh, const std::vector<Eigen::Vector3d>& per_element) {
+  std::vector<Eigen::Vector3d> sum(mesh.vertex_count, Eigen::Vector3d::Zero());
+  std::vector<double> weight(mesh.vertex_count, 0.0);
+  for (size_t i = 0; i < mesh.elements.size(); ++i) {
+    const Element& e = mesh.elements[i];
+    for (int c = 0; c < e.corners; ++c) {
+      sum[e.vertex[c]] += e.area * per_element[i];
+      weight[e.vertex[c]] += e.area;
+    }
+  }
+  for (int v = 0; v < mesh.vertex_count; ++v)
+    if (weight[v] > 0) sum[v] /= weight[v];
+  return sum;
+}
+
+std::vector<Eigen::Vector3d> PixelIrradiance(const PixelGeometry& geometry,
+                                             const std::vector<Eigen::Vector3d>& indirect,
+                                             const std::vector<Eigen::Vector3d>& Ke) {
+  const size_t pixels = geometry.element.size(), slots = geometry.emitters.size();
+  std::vector<Eigen::Vector3d> h(pixels, Eigen::Vector3d::Zero());
+  for (size_t i = 0; i < pixels; ++i) {
+    const int e = geometry.element[i];
+    if (e < 0 || !geometry.front[i]) continue;
+    // (A tag paper's element is the one it lies on.)
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (int k = 0; k < 3; ++k) sum += double(geometry.weight[i][k]) * indirect[geometry.vertex[i][k]];
+    for (size_t s = 0; s < slots; ++s) sum += M_PI * double(geometry.g[i * slots + s]) * Ke[geometry.emitters[s]];
+    h[i] = sum;
+  }
+  return h;
+}
+
+Image RenderSynthetic(const Scene& scene, const TagSet* tags, const RadiositySystem& system,
+                      const PixelGeometry& geometry, const std::vector<Eigen::Vector3d>& irradiance,
+                      const std::vector<Eigen::Vector3d>& rho, const std::vector<Eigen::Vector3d>& Ke) {
+  Image image(geometry.width, geometry.height, 3);
+  // Half of a tag's cells are black, on average.
+  const double paper = tags && tags->paper_albedo ? (tags->paper_albedo->white + tags->paper_albedo->black) / 2 : 0.5;
+  for (size_t i = 0; i < geometry.element.size(); ++i) {
+    const int o = geometry.object[i], e = geometry.element[i];
+    if (o == -1 || e < 0 || !geometry.front[i]) continue;
+    Eigen::Vector3d L;
+    if (o == -2) {
+      L = paper * irradiance[i] / M_PI;
+    } else {
+      L = rho[o].cwiseProduct(irradiance[i]) / M_PI;
+      const Polygon& polygon = scene.objects[o].polygons[system.mesh().elements[e].polygon];
+      if (scene.PolygonEmits(polygon)) L += Ke[o];
+    }
+    for (int c = 0; c < 3; ++c) image.pixels[3 * i + c] = float(L[c]);
+  }
+  return image;
+}
+
+}  // namespace lumiere

@@ -1,0 +1,73 @@
+// The synthetic image (shared/METHOD.md, "Final image"): the radiance each
+// pixel of the registered camera sees, from the radiosity solution, with the
+// emitters' direct light computed per pixel (analytic point-to-polygon form
+// factors with sampled visibility: sharp shadows where elements would blur
+// them) and the indirect light from the elements.
+//
+//   L(pixel) = Ke (front of an emitter) + rho / pi * (H_direct(x) + H_indirect(element))
+//
+// PixelGeometry holds everything that depends on geometry alone (each
+// pixel's primary hit, its element and its emitters' form factors), so the
+// inverse re-synthesises for new reflectances without a ray.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/bundle.h"
+#include "core/camera.h"
+#include "core/image.h"
+#include "core/radiosity.h"
+#include "core/rigid3.h"
+
+namespace lumiere {
+
+struct SyntheticOptions {
+  int emitter_samples = 4;  // k: k^2 stratified visibility rays to each emitter polygon per pixel
+  void Check() const;
+};
+
+struct PixelGeometry {
+  int width = 0, height = 0;
+  // The radiosity element seen through the pixel centre (for a tag paper,
+  // the element it lies on), -1 none; its object, -1 none, -2 a tag paper.
+  std::vector<int> element;
+  std::vector<int> object;
+  // Indirect light is interpolated linearly over the hit triangle of the
+  // element from the mesh vertices' values: three vertices and weights per pixel.
+  std::vector<std::array<int, 3>> vertex;
+  std::vector<std::array<float, 3>> weight;
+  std::vector<uint8_t> front;
+  // Per pixel, per emitter object (in `emitters` order): the unoccluded-
+  // fraction-weighted form factor to that object's emitting polygons. Direct
+  // irradiance = sum_e pi Ke_e g_e.
+  std::vector<int> emitters;  // object indices
+  std::vector<float> g;       // width * height * emitters.size()
+};
+
+PixelGeometry ComputePixelGeometry(const Scene& scene, const TagSet* tags, const RadiositySystem& system,
+                                   const Camera& camera, const Rigid3d& cam_from_world,
+                                   const SyntheticOptions& options, const Progress& progress = {});
+
+// The indirect irradiance per element, sum_j F_ij (B_j - E_j), and per mesh
+// vertex (the area-weighted mean of the elements around it).
+std::vector<Eigen::Vector3d> IndirectIrradiance(const RadiositySystem& system, const RadiositySolution& solution,
+                                                const std::vector<Eigen::Vector3d>& emission);
+std::vector<Eigen::Vector3d> VertexValues(const Mesh& mesh, const std::vector<Eigen::Vector3d>& per_element);
+
+// Irradiance reaching each pixel's surface point (RGB), for reflectances
+// `rho` and emitter radiances `Ke` (per object).
+std::vector<Eigen::Vector3d> PixelIrradiance(const PixelGeometry& geometry,
+                                             const std::vector<Eigen::Vector3d>& indirect_per_vertex,
+                                             const std::vector<Eigen::Vector3d>& Ke);
+
+// The synthetic radiance image (RGB, unit of Ke). Tag papers get the mean of
+// their white and black albedo (half the cells are black); empty pixels 0.
+Image RenderSynthetic(const Scene& scene, const TagSet* tags, const RadiositySystem& system,
+                      const PixelGeometry& geometry,
+                      const std::vector<Eigen::Vector3d>& irradiance, const std::vector<Eigen::Vector3d>& rho,
+                      const std::vector<Eigen::Vector3d>& Ke);
+
+}  // namespace lumiere
