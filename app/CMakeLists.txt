@@ -9,7 +9,9 @@ add_executable(lumiere
   main.cpp
   detect_command.cpp
   info_command.cpp
+  recover_command.cpp
   register_command.cpp
+  report.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp
 )
 target_include_directories(lumiere PRIVATE ${PROJECT_SOURCE_DIR})

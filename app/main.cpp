@@ -1,5 +1,6 @@
 // lumiere: a thin main (shared/STYLE.md): parse, run, one catch.
 // Exit codes: 0 success, 1 runtime failure, 2 bad input or bad usage.
+#include <csignal>
 #include <cstdio>
 #include <iostream>
 
@@ -10,6 +11,9 @@
 #include "core/error.h"
 
 namespace {
+
+volatile std::sig_atomic_t g_interrupted = 0;
+void OnSignal(int) { g_interrupted = 1; }
 
 void PrintVersion() {
   std::cout << "lumiere " << lumiere::Version() << "\n";
@@ -29,6 +33,7 @@ int main(int argc, char** argv) {
   commands.emplace_back(nullptr, lumiere::AddInfoCommand(app));
   commands.emplace_back(nullptr, lumiere::AddDetectCommand(app));
   commands.emplace_back(nullptr, lumiere::AddRegisterCommand(app));
+  commands.emplace_back(nullptr, lumiere::AddRecoverCommand(app, [] { return g_interrupted != 0; }));
   const auto subcommands = app.get_subcommands({});
   for (size_t i = 0; i < commands.size(); ++i) commands[i].first = subcommands[i];
 
@@ -38,6 +43,10 @@ int main(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? 0 : 2;
   }
+  // Ctrl-C and SIGTERM stop long work at its next progress report; staged
+  // outputs are then removed, so nothing is left half-written.
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
   try {
     if (version) {
       PrintVersion();
@@ -51,6 +60,10 @@ int main(int argc, char** argv) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;
   } catch (const std::exception& e) {
+    if (g_interrupted) {
+      std::cerr << "\ninterrupted: no output written\n";
+      return 130;
+    }
     std::cerr << "error: " << e.what() << "\n";
     return 1;
   } catch (...) {

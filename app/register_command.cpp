@@ -6,6 +6,7 @@
 
 #include "app/commands.h"
 #include "calib/register_bundle.h"
+#include "core/text_file.h"
 
 namespace lumiere {
 
@@ -37,7 +38,9 @@ CommandRun AddRegisterCommand(CLI::App& app) {
     const Bundle bundle = LoadBundle(options->bundle);
     for (const Warning& w : bundle.warnings) std::cerr << "warning: " << w.ToString() << "\n";
     const BundleRegistration r = RegisterBundle(bundle, options->register_options);
-    WriteRegistration(bundle, r, options->out);
+    StagedDir out(options->out);
+    WriteRegistration(bundle, r, out.path());
+    out.Commit();
     if (options->json) {
       std::cout << RegistrationJson(bundle, r).dump(2) << "\n";
       return 0;

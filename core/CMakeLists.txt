@@ -9,6 +9,7 @@ add_library(lumiere_core
   forward.cpp
   image_io.cpp
   index_map.cpp
+  inverse.cpp
   json_field.cpp
   mesh.cpp
   obj_reader.cpp

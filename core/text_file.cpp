@@ -47,4 +47,39 @@ void WriteFileAtomic(const std::filesystem::path& path, const std::string& conte
   }
 }
 
+StagedDir::StagedDir(const std::filesystem::path& final_path) : final_(final_path) {
+  std::filesystem::path parent = final_.parent_path();
+  if (parent.empty()) parent = ".";
+  std::filesystem::create_directories(parent);
+  std::string name = ".";
+  name.append(final_.filename().string()).append(".partial-").append(std::to_string(::getpid()));
+  staging_ = parent / name;
+  std::error_code ec;
+  std::filesystem::remove_all(staging_, ec);
+  std::filesystem::create_directories(staging_);
+}
+
+StagedDir::~StagedDir() {
+  if (committed_) return;
+  std::error_code ec;
+  std::filesystem::remove_all(staging_, ec);
+}
+
+void StagedDir::Commit() {
+  std::error_code ec;
+  std::filesystem::path old;
+  if (std::filesystem::exists(final_, ec)) {
+    old = staging_.string() + ".old";
+    std::filesystem::rename(final_, old, ec);
+    if (ec) throw std::runtime_error("cannot replace " + final_.string() + ": " + ec.message());
+  }
+  std::filesystem::rename(staging_, final_, ec);
+  if (ec) {
+    if (!old.empty()) std::filesystem::rename(old, final_, ec);
+    throw std::runtime_error("cannot write " + final_.string() + ": " + ec.message());
+  }
+  committed_ = true;
+  if (!old.empty()) std::filesystem::remove_all(old, ec);
+}
+
 }  // namespace lumiere

@@ -14,4 +14,24 @@ std::string ReadTextFile(const std::filesystem::path& path, const std::string& s
 // Writes `contents` to `path` atomically. Throws std::runtime_error on failure.
 void WriteFileAtomic(const std::filesystem::path& path, const std::string& contents);
 
+// An output folder written as a whole: everything goes into a staging folder
+// beside it (".NAME.partial-PID"), and Commit() puts it in place in one
+// rename (an earlier folder of that name is replaced). Destroyed without a
+// Commit(), it removes the staging folder: an interrupted or failed command
+// leaves no half-written output.
+class StagedDir {
+ public:
+  explicit StagedDir(const std::filesystem::path& final_path);
+  ~StagedDir();
+  StagedDir(const StagedDir&) = delete;
+  StagedDir& operator=(const StagedDir&) = delete;
+
+  const std::filesystem::path& path() const { return staging_; }
+  void Commit();
+
+ private:
+  std::filesystem::path final_, staging_;
+  bool committed_ = false;
+};
+
 }  // namespace lumiere

@@ -37,3 +37,11 @@ foreach(case ${fixtures_cases})
 endforeach()
 
 lumiere_test(fixture_checks_test SOURCES fixture_checks_test.cpp DEPS lumiere_core nlohmann_json::nlohmann_json)
+
+set(recover_test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_recover.py)
+execute_process(COMMAND ${Python3_EXECUTABLE} ${recover_test} - - list
+                OUTPUT_VARIABLE recover_cases OUTPUT_STRIP_TRAILING_WHITESPACE)
+foreach(case ${recover_cases})
+  add_test(NAME recover.${case}
+           COMMAND ${Python3_EXECUTABLE} ${recover_test} $<TARGET_FILE:lumiere> ${PROJECT_SOURCE_DIR} ${case})
+endforeach()

@@ -1,0 +1,183 @@
+#include "app/report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+
+#include "core/text_file.h"
+
+namespace lumiere {
+namespace {
+
+std::string Base64(const std::string& bytes) {
+  static const char* table = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  size_t i = 0;
+  for (; i + 2 < bytes.size(); i += 3) {
+    const uint32_t v = (uint8_t(bytes[i]) << 16) | (uint8_t(bytes[i + 1]) << 8) | uint8_t(bytes[i + 2]);
+    for (int k = 3; k >= 0; --k) out.push_back(table[(v >> (6 * k)) & 63]);
+  }
+  if (i + 1 == bytes.size()) {
+    const uint32_t v = uint8_t(bytes[i]) << 16;
+    out += {table[(v >> 18) & 63], table[(v >> 12) & 63], '=', '='};
+  } else if (i + 2 == bytes.size()) {
+    const uint32_t v = (uint8_t(bytes[i]) << 16) | (uint8_t(bytes[i + 1]) << 8);
+    out += {table[(v >> 18) & 63], table[(v >> 12) & 63], table[(v >> 6) & 63], '='};
+  }
+  return out;
+}
+
+std::string Escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '<') out += "&lt;";
+    else if (c == '>') out += "&gt;";
+    else if (c == '&') out += "&amp;";
+    else if (c == '"') out += "&quot;";
+    else out += c;
+  }
+  return out;
+}
+
+std::string Fixed(double v, int digits) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(digits) << v;
+  return s.str();
+}
+
+std::string Swatch(const nlohmann::json& rd) {
+  auto encode = [](double v) {
+    v = std::clamp(v, 0.0, 1.0);
+    return int(std::lround(255 * (v <= 0.0031308 ? 12.92 * v : 1.055 * std::pow(v, 1 / 2.4) - 0.055)));
+  };
+  std::ostringstream s;
+  s << "<span class=swatch style=\"background:rgb(" << encode(rd[0]) << "," << encode(rd[1]) << "," << encode(rd[2])
+    << ")\"></span>";
+  return s.str();
+}
+
+// An inline SVG line chart of y against its index.
+std::string LineChart(const std::vector<double>& y, const std::string& label) {
+  if (y.empty()) return "";
+  const double w = 360, h = 160, pad = 36;
+  const double top = *std::max_element(y.begin(), y.end()) * 1.1 + 1e-12;
+  std::ostringstream s;
+  s << "<svg width=" << w << " height=" << h << " role=img aria-label=\"" << Escape(label) << "\">";
+  s << "<line x1=" << pad << " y1=" << h - pad << " x2=" << w - 8 << " y2=" << h - pad << " stroke=#888 />";
+  s << "<line x1=" << pad << " y1=8 x2=" << pad << " y2=" << h - pad << " stroke=#888 />";
+  s << "<polyline fill=none stroke=#c33 stroke-width=2 points=\"";
+  for (size_t i = 0; i < y.size(); ++i) {
+    const double x = pad + (w - pad - 16) * (y.size() == 1 ? 0.5 : double(i) / (y.size() - 1));
+    s << x << "," << (h - pad) - (h - pad - 8) * y[i] / top << " ";
+  }
+  s << "\"/>";
+  for (size_t i = 0; i < y.size(); ++i) {
+    const double x = pad + (w - pad - 16) * (y.size() == 1 ? 0.5 : double(i) / (y.size() - 1));
+    s << "<circle cx=" << x << " cy=" << (h - pad) - (h - pad - 8) * y[i] / top << " r=3 fill=#c33 />";
+    s << "<text x=" << x << " y=" << h - pad + 14 << " font-size=10 text-anchor=middle>" << i + 1 << "</text>";
+  }
+  s << "<text x=" << pad - 4 << " y=14 font-size=10 text-anchor=end>" << Fixed(top, 3) << "</text>";
+  s << "<text x=" << pad - 4 << " y=" << h - pad << " font-size=10 text-anchor=end>0</text>";
+  s << "<text x=" << w / 2 << " y=" << h - 4 << " font-size=11 text-anchor=middle>" << Escape(label) << "</text>";
+  s << "</svg>";
+  return s.str();
+}
+
+}  // namespace
+
+float DisplayScale(const Image& radiance) {
+  std::vector<float> luma;
+  for (size_t i = 0; i + 2 < radiance.pixels.size(); i += 3)
+    luma.push_back(0.2126f * radiance.pixels[i] + 0.7152f * radiance.pixels[i + 1] + 0.0722f * radiance.pixels[i + 2]);
+  if (luma.empty()) return 1.0f;
+  std::nth_element(luma.begin(), luma.begin() + luma.size() * 99 / 100, luma.end());
+  const float p99 = luma[luma.size() * 99 / 100];
+  return p99 > 0 ? 0.9f / p99 : 1.0f;
+}
+
+Image ToDisplay(const Image& radiance, float scale) {
+  Image out = radiance;
+  for (float& v : out.pixels) {
+    const float x = std::clamp(v * scale, 0.0f, 1.0f);
+    v = x <= 0.0031308f ? 12.92f * x : 1.055f * std::pow(x, 1 / 2.4f) - 0.055f;
+  }
+  return out;
+}
+
+Image Diverging(const Image& d, float range) {
+  Image out(d.width, d.height, 3);
+  for (size_t i = 0; i < size_t(d.width) * d.height; ++i) {
+    const float v = (d.pixels[3 * i] + d.pixels[3 * i + 1] + d.pixels[3 * i + 2]) / 3;
+    const float t = std::clamp(v / range, -1.0f, 1.0f);
+    // white at 0, red (0.8, 0.1, 0.1) at +1, blue (0.1, 0.2, 0.8) at -1
+    const float r = t >= 0 ? 1 - 0.2f * t : 1 + 0.9f * t, g = t >= 0 ? 1 - 0.9f * t : 1 + 0.8f * t,
+                b = t >= 0 ? 1 - 0.9f * t : 1 + 0.2f * t;
+    out.pixels[3 * i] = r, out.pixels[3 * i + 1] = g, out.pixels[3 * i + 2] = b;
+  }
+  return out;
+}
+
+void WriteReport(const std::filesystem::path& path, const ReportInput& in) {
+  std::ostringstream h;
+  h << "<!doctype html><html lang=en><head><meta charset=utf-8><title>lumiere: " << Escape(in.bundle) << "</title>"
+    << "<style>body{font-family:sans-serif;margin:24px;max-width:1400px;color:#222}h1{font-size:22px}"
+       "h2{font-size:17px;margin-top:28px}figure{display:inline-block;margin:0 12px 12px 0;vertical-align:top}"
+       "figure img{border:1px solid #ccc;max-width:420px}figcaption{font-size:12px;color:#555;max-width:420px}"
+       "table{border-collapse:collapse;font-size:13px}td,th{border:1px solid #ccc;padding:3px 7px;text-align:right}"
+       "th{background:#f3f3f3}td.l{text-align:left}.swatch{display:inline-block;width:14px;height:14px;"
+       "border:1px solid #999;vertical-align:middle;margin-right:4px}.bad{color:#b00}"
+       ".bar{height:12px;width:300px;background:linear-gradient(to right,rgb(25,51,204),#fff,rgb(204,25,25));"
+       "border:1px solid #999}</style></head><body>";
+  h << "<h1>lumiere: " << Escape(in.bundle) << "</h1>";
+  const auto& reg = in.registration;
+  h << "<p>Registration: RMS " << (reg["rms_px"].is_null() ? std::string("- (known pose)") : Fixed(reg["rms_px"], 3) + " px")
+    << ", " << (reg.value("reliable", true) ? "reliable" : "<span class=bad>unreliable</span>") << ". ";
+  double total = 0;
+  for (const auto& [name, seconds] : in.stages) total += seconds;
+  h << "Total time " << Fixed(total, 2) << " s.</p>";
+
+  h << "<h2>Pictures</h2>";
+  for (const ReportPicture& p : in.pictures) {
+    std::ifstream f(p.png, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(f)), {});
+    h << "<figure><img alt=\"" << Escape(p.title) << "\" src=\"data:image/png;base64," << Base64(bytes)
+      << "\"><figcaption><b>" << Escape(p.title) << "</b>. " << Escape(p.caption) << "</figcaption></figure>";
+  }
+  h << "<p>Difference colour bar: <span style=\"display:inline-block;vertical-align:middle\"><span class=bar "
+       "style=\"display:block\"></span><span style=\"font-size:11px\">-"
+    << Fixed(in.difference_range, 4) << " &nbsp;&nbsp;&nbsp; 0 (photo = synthetic) &nbsp;&nbsp;&nbsp; +"
+    << Fixed(in.difference_range, 4) << " (photo brighter), radiance</span></span></p>";
+
+  h << "<h2>Materials</h2><table><tr><th>object</th><th>model</th><th>rd (linear RGB)</th><th>rd std. error</th>"
+       "<th>error</th><th>usable pixels</th><th>rungs tried</th><th>reliable</th></tr>";
+  for (const auto& [name, m] : in.materials["objects"].items()) {
+    h << "<tr><td class=l>" << Escape(name) << "</td><td class=l>" << m["model"].get<std::string>() << "</td><td class=l>";
+    if (m.contains("rd")) h << Swatch(m["rd"]) << Fixed(m["rd"][0], 3) << ", " << Fixed(m["rd"][1], 3) << ", " << Fixed(m["rd"][2], 3);
+    if (m.contains("Ke")) h << "Ke " << Fixed(m["Ke"][0], 2) << ", " << Fixed(m["Ke"][1], 2) << ", " << Fixed(m["Ke"][2], 2);
+    h << "</td><td>";
+    if (m.contains("rd_stderr")) h << Fixed(m["rd_stderr"][0], 4) << ", " << Fixed(m["rd_stderr"][1], 4) << ", " << Fixed(m["rd_stderr"][2], 4);
+    h << "</td><td>" << (m.contains("error") ? Fixed(m["error"], 4) : "") << "</td><td>" << m.value("pixels", 0) << "</td><td class=l>";
+    if (m.contains("rungs"))
+      for (const auto& r : m["rungs"]) h << r["model"].get<std::string>() << " " << Fixed(r["error"], 4) << " ";
+    h << "</td><td class=l>" << (m.value("reliable", true) ? "yes" : "<span class=bad>no</span>");
+    if (m.contains("why")) h << ": " << Escape(m["why"].get<std::string>());
+    h << "</td></tr>";
+  }
+  h << "</table>";
+  if (in.materials["lumiere"].contains("note")) h << "<p>" << Escape(in.materials["lumiere"]["note"].get<std::string>()) << "</p>";
+
+  h << "<h2>Convergence</h2>" << LineChart(in.error_per_iteration, "error (all observed pixels) per iteration");
+  h << "<h2>Time per stage</h2><table><tr><th>stage</th><th>seconds</th></tr>";
+  for (const auto& [name, seconds] : in.stages) h << "<tr><td class=l>" << Escape(name) << "</td><td>" << Fixed(seconds, 3) << "</td></tr>";
+  h << "</table>";
+  h << "<h2>Tags</h2><table><tr><th>id</th><th>used</th><th>RMS px</th><th>why</th></tr>";
+  for (const auto& t : reg["tags"])
+    h << "<tr><td>" << t["id"] << "</td><td>" << (t["used"].get<bool>() ? "yes" : "no") << "</td><td>"
+      << (t.contains("rms_px") ? Fixed(t["rms_px"], 3) : "") << "</td><td class=l>" << Escape(t.value("why", "")) << "</td></tr>";
+  h << "</table></body></html>\n";
+  WriteFileAtomic(path, h.str());
+}
+
+}  // namespace lumiere

@@ -1,0 +1,40 @@
+// report.html: one self-contained page (pictures embedded) that a person
+// reads to see what lumiere found and why.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "core/image.h"
+
+namespace lumiere {
+
+struct ReportPicture {
+  std::string title;
+  std::string caption;
+  std::filesystem::path png;  // written beforehand
+};
+
+struct ReportInput {
+  std::string bundle;
+  nlohmann::json materials;     // materials.json
+  nlohmann::json registration;  // registration.json
+  std::vector<ReportPicture> pictures;
+  std::vector<std::pair<std::string, double>> stages;  // name, seconds
+  std::vector<double> error_per_iteration;
+  double difference_range = 0;  // the colour bar's +/- radiance
+};
+
+// Radiance -> display: times `scale`, clamped, sRGB-encoded.
+Image ToDisplay(const Image& radiance, float scale);
+// Signed values -> blue (negative), white (0), red (positive), at +/- range.
+Image Diverging(const Image& signed_values, float range);
+// The scale that maps the 99th percentile luminance of `radiance` to 0.9.
+float DisplayScale(const Image& radiance);
+
+void WriteReport(const std::filesystem::path& path, const ReportInput& input);
+
+}  // namespace lumiere

@@ -1,0 +1,154 @@
+#include "core/inverse.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <stdexcept>
+
+namespace lumiere {
+
+void DiffuseRecoveryOptions::Check() const {
+  if (max_iterations < 1) throw std::invalid_argument("max iterations must be >= 1");
+  if (!(tolerance > 0)) throw std::invalid_argument("tolerance must be positive");
+}
+
+namespace {
+
+// The spec's error over a set of pixels: sum |photo - synthetic| / sum photo.
+struct ErrorSum {
+  double difference = 0, photo = 0;
+  double Value() const { return photo > 0 ? difference / photo : 0.0; }
+};
+
+}  // namespace
+
+DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& radiance, const std::vector<uint8_t>& usable,
+                               const DiffuseRecoveryOptions& options, const Progress& progress) {
+  options.Check();
+  const Scene& scene = forward.scene();
+  const PixelGeometry& g = forward.pixels();
+  const size_t objects = scene.objects.size(), pixels = g.object.size();
+  if (radiance.width != g.width || radiance.height != g.height)
+    throw std::invalid_argument("the photo and the camera differ in size");
+
+  DiffuseRecovery out;
+  out.objects.resize(objects);
+  out.Ke = forward.SceneKe();
+  std::vector<std::vector<size_t>> members(objects);
+  for (size_t i = 0; i < pixels; ++i)
+    if (usable[i] && g.object[i] >= 0 && g.element[i] >= 0 && g.front[i]) members[g.object[i]].push_back(i);
+
+  // Emitters: known Ke from the MTL, or the mean of their usable pixels.
+  std::vector<bool> fit(objects, false);
+  for (size_t o = 0; o < objects; ++o) {
+    ObjectFit& f = out.objects[o];
+    f.pixels = members[o].size();
+    if (scene.ObjectEmits(scene.objects[o])) {
+      f.model = "emitter";
+      bool unknown = false;
+      for (const Polygon& p : scene.objects[o].polygons)
+        if (const Material* m = scene.MaterialOf(p); m && m->ke_unknown) unknown = true;
+      if (unknown) {
+        if (members[o].empty()) {
+          f.reliable = false;
+          f.why = "emitter of unknown radiance with no usable (unsaturated) pixel: Ke cannot be estimated";
+        } else {
+          Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+          for (size_t i : members[o]) sum += Eigen::Vector3d(radiance.pixels[3 * i], radiance.pixels[3 * i + 1], radiance.pixels[3 * i + 2]);
+          out.Ke[o] = sum / double(members[o].size());
+          f.why = "Ke estimated as the mean radiance of " + std::to_string(members[o].size()) + " unsaturated pixels";
+        }
+      }
+      f.Ke = out.Ke[o];
+      continue;
+    }
+    if (f.pixels < options.min_pixels) {
+      f.model = "unobserved";
+      f.reliable = false;
+      f.why = std::to_string(f.pixels) + " usable pixels, fewer than " + std::to_string(options.min_pixels);
+      continue;
+    }
+    fit[o] = true;
+  }
+
+  out.rho.assign(objects, Eigen::Vector3d::Constant(0.5));
+  auto fill_unobserved = [&] {
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    double area = 0;
+    for (size_t o = 0; o < objects; ++o)
+      if (fit[o]) sum += scene.objects[o].Area() * out.rho[o], area += scene.objects[o].Area();
+    const Eigen::Vector3d mean = area > 0 ? Eigen::Vector3d(sum / area) : Eigen::Vector3d::Constant(0.5);
+    for (size_t o = 0; o < objects; ++o)
+      if (!fit[o]) out.rho[o] = mean;
+  };
+  fill_unobserved();
+
+  std::vector<Eigen::Vector3d> last_step(objects, Eigen::Vector3d::Zero());
+  for (out.iterations = 1; out.iterations <= options.max_iterations; ++out.iterations) {
+    out.final = forward.Render(out.rho, out.Ke);
+    double moved = 0;
+    ErrorSum total;
+    for (size_t o = 0; o < objects; ++o) {
+      if (!fit[o]) continue;
+      Eigen::Vector3d ls = Eigen::Vector3d::Zero(), ss = Eigen::Vector3d::Zero();
+      for (size_t i : members[o]) {
+        const Eigen::Vector3d S = out.final.pixel_irradiance[i] / M_PI;
+        for (int c = 0; c < 3; ++c) {
+          ls[c] += radiance.pixels[3 * i + c] * S[c];
+          ss[c] += S[c] * S[c];
+          total.difference += std::abs(radiance.pixels[3 * i + c] - out.rho[o][c] * S[c]);
+          total.photo += radiance.pixels[3 * i + c];
+        }
+      }
+      Eigen::Vector3d rd;
+      for (int c = 0; c < 3; ++c) {
+        const double target = ss[c] > 0 ? std::clamp(ls[c] / ss[c], 0.0, 1.0) : 0.0;
+        double step = target - out.rho[o][c];
+        // An update that reverses the last one is oscillating (objects lit
+        // mostly by each other feed back): take half the step.
+        if (step * last_step[o][c] < 0) step *= 0.5;
+        last_step[o][c] = step;
+        rd[c] = out.rho[o][c] + step;
+      }
+      moved = std::max(moved, (rd - out.rho[o]).cwiseAbs().maxCoeff());
+      out.rho[o] = rd;
+    }
+    out.error_per_iteration.push_back(total.Value());
+    // The unobserved objects' default is the observed mean after the first
+    // pass, then frozen: updated every pass it feeds back into the objects
+    // lit mostly by them (a ceiling) and the loop oscillates.
+    if (out.iterations == 1) fill_unobserved();
+    if (std::getenv("LUMIERE_DEBUG")) { std::fprintf(stderr, "it %d err %.4f moved %.5f", out.iterations, total.Value(), moved); for (size_t o = 0; o < objects; ++o) std::fprintf(stderr, " %.3f", out.rho[o].x()); std::fprintf(stderr, "\n"); }
+    if (progress && !progress(double(out.iterations) / options.max_iterations)) throw std::runtime_error("cancelled");
+    if (moved <= options.tolerance) break;
+  }
+  out.iterations = std::min(out.iterations, options.max_iterations);
+  // The final render with the final reflectances, and each object's figures.
+  out.final = forward.Render(out.rho, out.Ke);
+  for (size_t o = 0; o < objects; ++o) {
+    ObjectFit& f = out.objects[o];
+    f.rd = out.rho[o];
+    ErrorSum e;
+    Eigen::Vector3d residual2 = Eigen::Vector3d::Zero(), ss = Eigen::Vector3d::Zero();
+    for (size_t i : members[o]) {
+      const Eigen::Vector3d S = out.final.pixel_irradiance[i] / M_PI;
+      for (int c = 0; c < 3; ++c) {
+        const double photo = radiance.pixels[3 * i + c], synthetic = out.final.image.pixels[3 * i + c];
+        e.difference += std::abs(photo - synthetic);
+        e.photo += photo;
+        residual2[c] += (photo - synthetic) * (photo - synthetic);
+        ss[c] += S[c] * S[c];
+      }
+    }
+    f.error = e.Value();
+    // Least-squares standard error: sigma / sqrt(sum S^2), sigma from the
+    // residuals (pixels treated as independent, so a lower bound).
+    if (fit[o] && members[o].size() > 1)
+      for (int c = 0; c < 3; ++c)
+        f.rd_stderr[c] = ss[c] > 0 ? std::sqrt(residual2[c] / (members[o].size() - 1) / ss[c]) : 0.0;
+  }
+  return out;
+}
+
+}  // namespace lumiere

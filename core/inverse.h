@@ -1,0 +1,58 @@
+// Reflectance recovery, first rung of the hypothesis ladder
+// (shared/METHOD.md): every object perfectly diffuse.
+//
+// The loop of the reference method: synthesise with global illumination,
+// compare with the photo on each object's usable pixels, correct. Here the
+// correction is the least-squares reflectance of each object for the
+// irradiance of the current solution,
+//   rd_o = sum_p L_p S_p / sum_p S_p^2,  S_p = H_p / pi  (per channel),
+// which converges in a few solves (the reference stops after about four)
+// because only the indirect part of H depends on the reflectances.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/forward.h"
+#include "core/image.h"
+
+namespace lumiere {
+
+struct DiffuseRecoveryOptions {
+  int max_iterations = 20;
+  double tolerance = 1e-4;  // stop when no rd moves by more than this
+  // Fewer usable pixels than this (an 8 x 8 patch) and an object is
+  // `unobserved`: it still takes part in the illumination, with the
+  // area-weighted mean rd of the observed objects after the first pass.
+  size_t min_pixels = 64;
+  void Check() const;
+};
+
+struct ObjectFit {
+  std::string model = "diffuse";  // "diffuse", "emitter", "unobserved"
+  size_t pixels = 0;              // usable pixels used
+  Eigen::Vector3d rd = Eigen::Vector3d::Constant(0.5);
+  Eigen::Vector3d rd_stderr = Eigen::Vector3d::Zero();
+  Eigen::Vector3d Ke = Eigen::Vector3d::Zero();  // emitters
+  double error = 0;               // the spec's relative L1 error on its usable pixels
+  bool reliable = true;
+  std::string why;                // when not reliable, or how Ke was found
+};
+
+struct DiffuseRecovery {
+  std::vector<ObjectFit> objects;
+  std::vector<Eigen::Vector3d> rho;  // the reflectances used in the final render
+  std::vector<Eigen::Vector3d> Ke;
+  int iterations = 0;
+  std::vector<double> error_per_iteration;  // all observed pixels, the spec's error
+  ForwardResult final;
+};
+
+// `radiance`: the photo in radiance (unit of Ke); `usable`: per pixel (the
+// usable-pixel mask with saturated pixels already removed).
+DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& radiance, const std::vector<uint8_t>& usable,
+                               const DiffuseRecoveryOptions& options, const Progress& progress = {});
+
+}  // namespace lumiere

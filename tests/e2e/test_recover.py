@@ -1,0 +1,104 @@
+#!/usr/bin/env python3
+"""End-to-end tests of `lumiere recover` on the Blender-rendered fixtures,
+against their ground truth (truth.json, which lumiere never reads).
+
+usage: test_recover.py LUMIERE SOURCE_DIR CASE   (CASE 'list' prints the cases)"""
+import json
+import math
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+
+def expect(condition, message):
+    if not condition:
+        raise AssertionError(message)
+
+
+def recover(lumiere, bundle, out, *extra):
+    p = subprocess.run([lumiere, "recover", bundle, "--out", out, "--quiet", *extra],
+                       capture_output=True, text=True, timeout=600)
+    return p.returncode, p.stderr
+
+
+def case_room_diffuse_reflectances(lumiere, source):
+    """Issue 6's goal: diffuse rd RMS error <= 0.02 on the observed objects."""
+    fixture = os.path.join(source, "fixtures/room_diffuse")
+    truth = json.load(open(os.path.join(fixture, "truth.json")))["materials"]
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "out")
+        code, err = recover(lumiere, os.path.join(fixture, "bundle"), out)
+        expect(code == 0, err)
+        files = set(os.listdir(out))
+        for f in ("materials.json", "synthetic.exr", "difference.exr", "index.png", "registration.json", "report.html"):
+            expect(f in files, f"{f} missing from {sorted(files)}")
+        m = json.load(open(os.path.join(out, "materials.json")))
+        objects = m["objects"]
+        expect(set(objects) == set(truth), sorted(objects))
+        squares = []
+        for name, o in objects.items():
+            if truth[name]["type"] == "emitter":
+                expect(o["model"] == "emitter", (name, o))
+                continue
+            if o["model"] == "unobserved":
+                expect(o["pixels"] < 64 and not o["reliable"], (name, o))
+                continue
+            expect(o["model"] == "diffuse" and o["reliable"], (name, o))
+            expect(o["rungs"][0]["model"] == "diffuse" and o["error"] < 0.05, (name, o))
+            errors = [o["rd"][c] - truth[name]["rd"][c] for c in range(3)]
+            squares += [e * e for e in errors]
+            print(f"{name}: rd {o['rd']} (true {truth[name]['rd']}), error {o['error']:.4f}")
+        rms = math.sqrt(sum(squares) / len(squares))
+        print(f"RMS rd error over {len(squares) // 3} observed diffuse objects: {rms:.4f}")
+        expect(len(squares) >= 15, "too few observed objects")
+        expect(rms <= 0.02, rms)
+
+
+def case_interrupted_run_leaves_nothing(lumiere, source):
+    """SIGTERM and SIGKILL mid-run: no output folder, no staging folder; a rerun succeeds."""
+    fixture = os.path.join(source, "fixtures/room_diffuse")
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "out")
+        for sig in (signal.SIGTERM, signal.SIGKILL):
+            p = subprocess.Popen([lumiere, "recover", os.path.join(fixture, "bundle"), "--out", out, "--quiet",
+                                  "--element-size", "0.1"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+            time.sleep(1.5)  # inside the form factors at this element size
+            p.send_signal(sig)
+            p.wait(timeout=120)
+            expect(p.returncode != 0, f"finished before the signal ({sig})")
+            leftovers = sorted(os.listdir(tmp))
+            if sig == signal.SIGTERM:
+                expect(leftovers == [], f"left behind after SIGTERM: {leftovers}")
+            else:
+                # A killed process cannot clean up: only its hidden staging folder may remain, never `out`.
+                expect("out" not in leftovers and all(n.startswith(".out.partial-") for n in leftovers), leftovers)
+        code, err = recover(lumiere, os.path.join(fixture, "bundle"), out)
+        expect(code == 0 and os.path.exists(os.path.join(out, "materials.json")), err)
+
+
+def case_unknown_exposure_fails_clearly(lumiere, source):
+    fixture = os.path.join(source, "fixtures/room_diffuse")
+    with tempfile.TemporaryDirectory() as tmp:
+        bundle = os.path.join(tmp, "bundle")
+        shutil.copytree(os.path.join(fixture, "bundle"), bundle)
+        frames = json.load(open(os.path.join(bundle, "frames.json")))
+        for f in frames["frames"]:
+            f["exposure_scale"] = None
+        json.dump(frames, open(os.path.join(bundle, "frames.json"), "w"))
+        code, err = recover(lumiere, bundle, os.path.join(tmp, "out"))
+        expect(code == 1 and "exposure_scale" in err and "paper_albedo" in err, (code, err))
+        expect(not os.path.exists(os.path.join(tmp, "out")), "output written")
+
+
+CASES = {name[5:]: fn for name, fn in globals().items() if name.startswith("case_")}
+
+if __name__ == "__main__":
+    if sys.argv[3] == "list":
+        print(";".join(CASES))
+    else:
+        CASES[sys.argv[3]](sys.argv[1], sys.argv[2])
+        print(sys.argv[3] + ": passed")
