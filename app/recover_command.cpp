@@ -10,6 +10,7 @@
 
 #include "app/commands.h"
 #include "app/report.h"
+#include "calib/photometric.h"
 #include "calib/register_bundle.h"
 #include "core/forward.h"
 #include "core/image_io.h"
@@ -39,6 +40,22 @@ size_t RadianceFrame(const Bundle& bundle, size_t detection_frame) {
   for (size_t i = 0; i < bundle.frames.size(); ++i)
     if (bundle.frames[i].shot == shot && bundle.frames[i].header.is_float) return i;
   return detection_frame;
+}
+
+// Where the exposure scale came from, and how well the tags agree.
+nlohmann::json PhotometricJson(bool known, const Frame& frame, const DiffuseRecovery& recovery,
+                               const PhotometricReference& reference) {
+  if (known) return {{"source", "frames.json exposure_scale"}, {"exposure_scale", *frame.exposure_scale}};
+  nlohmann::json tags = nlohmann::json::array();
+  double mean = 0, spread = 0;
+  for (const auto& [id, s] : recovery.scale_per_tag) mean += s / recovery.scale_per_tag.size();
+  for (const auto& [id, s] : recovery.scale_per_tag) {
+    tags.push_back({{"id", id}, {"exposure_scale", s}});
+    spread = std::max(spread, std::abs(s / mean - 1));
+  }
+  return {{"source", "the tags' paper (paper_albedo)"}, {"exposure_scale", recovery.scale},
+          {"reference_pixels", reference.pixels.size()}, {"per_tag", tags},
+          {"largest_tag_deviation", spread}};
 }
 
 nlohmann::json Vec(const Eigen::Vector3d& v) {
@@ -98,11 +115,16 @@ CommandRun AddRecoverCommand(CLI::App& app, const std::function<bool()>& interru
 
     const size_t frame = RadianceFrame(bundle, reg.frame);
     const RadianceImage photo = LoadRadiance(bundle, bundle.frames[frame]);
-    if (!photo.scale_known)
-      throw std::runtime_error(
-          "frames.json gives no exposure_scale for " + bundle.frames[frame].file +
-          ": lumiere needs it to put the photo in radiance (the scale from the tags' paper_albedo or from a "
-          "visible emitter of known Ke is not implemented yet)");
+    // Without exposure_scale, the tags' paper of known albedo fixes it.
+    PhotometricReference reference;
+    if (!photo.scale_known) {
+      reference = TagPaperReference(bundle, reg, photo.saturated);
+      if (reference.pixels.empty())
+        throw std::runtime_error(
+            "frames.json gives no exposure_scale for " + bundle.frames[frame].file +
+            ", and no tag's paper can give it: lumiere needs exposure_scale, or tags with paper_albedo in tags.json "
+            "seen unsaturated in the photo (the scale from a visible emitter of known Ke is not implemented yet)");
+    }
     stages.emplace_back("radiance image", clock.Lap());
 
     const TagSet* tags = bundle.tags ? &*bundle.tags : nullptr;
@@ -117,7 +139,8 @@ CommandRun AddRecoverCommand(CLI::App& app, const std::function<bool()>& interru
       usable[i] = reg.mask.usable[i] && !photo.saturated[i] && reg.index_map.ids[i] >= 1 &&
                   int(reg.index_map.ids[i]) - 1 == forward.pixels().object[i];
     const DiffuseRecovery recovery =
-        RecoverDiffuse(forward, photo.radiance, usable, options->recovery, progress("recovery"));
+        RecoverDiffuse(forward, photo.radiance, usable, options->recovery,
+                       photo.scale_known ? nullptr : &reference, progress("recovery"));
     done();
     stages.emplace_back("recovery (" + std::to_string(recovery.iterations) + " iterations)", clock.Lap());
 
@@ -148,6 +171,7 @@ CommandRun AddRecoverCommand(CLI::App& app, const std::function<bool()>& interru
                        {"max_iterations", options->recovery.max_iterations},
                        {"min_pixels", options->recovery.min_pixels}}},
           {"iterations", recovery.iterations},
+          {"photometric_scale", PhotometricJson(photo.scale_known, bundle.frames[frame], recovery, reference)},
           {"note", "this version fits the first rung of the ladder (diffuse) only; the higher rungs (mirror, "
                    "glossy, anisotropic, textured) are not implemented yet and were not tried"}}},
         {"objects", objects}};
@@ -156,13 +180,13 @@ CommandRun AddRecoverCommand(CLI::App& app, const std::function<bool()>& interru
     const auto& dir = out.path();
     WriteFileAtomic(dir / "materials.json", materials.dump(1) + "\n");
     WriteImage(dir / "synthetic.exr", recovery.final.image);
-    Image difference = photo.radiance;
+    Image difference = recovery.radiance;
     for (size_t i = 0; i < difference.pixels.size(); ++i) difference.pixels[i] -= recovery.final.image.pixels[i];
     WriteImage(dir / "difference.exr", difference);
     WriteRegistration(bundle, reg, dir);
     // The report's pictures, the photo and the synthetic image at one display scale.
-    const float scale = DisplayScale(photo.radiance);
-    WriteImage(dir / "photo.png", ToDisplay(photo.radiance, scale));
+    const float scale = DisplayScale(recovery.radiance);
+    WriteImage(dir / "photo.png", ToDisplay(recovery.radiance, scale));
     WriteImage(dir / "synthetic.png", ToDisplay(recovery.final.image, scale));
     Image masked_difference = difference;
     for (size_t i = 0; i < usable.size(); ++i)

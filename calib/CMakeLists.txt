@@ -2,6 +2,7 @@
 add_library(lumiere_calib
   grey_image.cpp
   overlay.cpp
+  photometric.cpp
   register_bundle.cpp
   registration.cpp
   tag_detector.cpp

@@ -1,6 +1,7 @@
 #include "calib/tag_detector.h"
 
 #include <algorithm>
+#include <cstdlib>
 #include <functional>
 #include <map>
 #include <stdexcept>
@@ -42,6 +43,28 @@ const std::map<std::string, FamilyFunctions>& Families() {
 }
 
 }  // namespace
+
+TagBitmap DrawTag(const std::string& family, int id) {
+  const auto it = Families().find(family);
+  if (it == Families().end()) throw std::invalid_argument("unknown tag family '" + family + "'");
+  apriltag_family_t* f = it->second.create();
+  if (id < 0 || uint32_t(id) >= f->ncodes) {
+    it->second.destroy(f);
+    throw std::invalid_argument("tag id " + std::to_string(id) + " is not in " + family);
+  }
+  image_u8_t* bitmap = apriltag_to_image(f, id);
+  TagBitmap out;
+  out.black_square_cells = f->width_at_border;
+  out.cells.width = bitmap->width;
+  out.cells.height = bitmap->height;
+  for (int y = 0; y < bitmap->height; ++y)
+    for (int x = 0; x < bitmap->width; ++x) out.cells.pixels.push_back(bitmap->buf[y * bitmap->stride + x]);
+  // Debian's libapriltag does not export image_u8_destroy; this is what it does.
+  std::free(bitmap->buf);
+  std::free(bitmap);
+  it->second.destroy(f);
+  return out;
+}
 
 void TagDetectorOptions::Check() const {
   if (!Families().count(family)) throw std::invalid_argument("unknown tag family '" + family + "'");

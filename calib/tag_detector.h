@@ -38,6 +38,15 @@ struct TagDetection {
   double margin = 0;    // decision margin (higher = more confident)
 };
 
+// A tag's bitmap as libapriltag draws it (apriltag_to_image): one pixel per
+// cell, the whole tag with its white border, row 0 at the top of the upright
+// tag; `black_square_cells` is the black square's width in cells.
+struct TagBitmap {
+  GreyImage cells;
+  int black_square_cells = 0;
+};
+TagBitmap DrawTag(const std::string& family, int id);  // throws std::invalid_argument
+
 class TagDetector {
  public:
   explicit TagDetector(const TagDetectorOptions& options);

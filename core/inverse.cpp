@@ -23,17 +23,43 @@ struct ErrorSum {
 
 }  // namespace
 
-DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& radiance, const std::vector<uint8_t>& usable,
-                               const DiffuseRecoveryOptions& options, const Progress& progress) {
+namespace {
+
+// Least-squares scale s with v = s a S over the reference pixels (of one tag
+// when `tag` >= 0).
+double ReferenceScale(const PhotometricReference& ref, const Image& photo, const std::vector<Eigen::Vector3d>& H,
+                      int tag) {
+  double vs = 0, ss = 0;
+  for (size_t k = 0; k < ref.pixels.size(); ++k) {
+    if (tag >= 0 && ref.tag[k] != tag) continue;
+    const size_t i = ref.pixels[k];
+    for (int c = 0; c < 3; ++c) {
+      const double predicted = ref.albedo[k] * H[i][c] / M_PI;
+      vs += photo.pixels[3 * i + c] * predicted;
+      ss += predicted * predicted;
+    }
+  }
+  return ss > 0 ? vs / ss : 0.0;
+}
+
+}  // namespace
+
+DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, const std::vector<uint8_t>& usable,
+                               const DiffuseRecoveryOptions& options, const PhotometricReference* reference,
+                               const Progress& progress) {
   options.Check();
   const Scene& scene = forward.scene();
   const PixelGeometry& g = forward.pixels();
   const size_t objects = scene.objects.size(), pixels = g.object.size();
-  if (radiance.width != g.width || radiance.height != g.height)
+  if (photo.width != g.width || photo.height != g.height)
     throw std::invalid_argument("the photo and the camera differ in size");
 
   DiffuseRecovery out;
   out.objects.resize(objects);
+  out.radiance = photo;
+  Image& radiance = out.radiance;
+  if (reference && reference->pixels.empty())
+    throw std::invalid_argument("the photometric reference has no pixel");
   out.Ke = forward.SceneKe();
   std::vector<std::vector<size_t>> members(objects);
   for (size_t i = 0; i < pixels; ++i)
@@ -87,6 +113,12 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& radianc
   std::vector<Eigen::Vector3d> last_step(objects, Eigen::Vector3d::Zero());
   for (out.iterations = 1; out.iterations <= options.max_iterations; ++out.iterations) {
     out.final = forward.Render(out.rho, out.Ke);
+    if (reference) {
+      const double s = ReferenceScale(*reference, photo, out.final.pixel_irradiance, -1);
+      if (!(s > 0)) throw std::runtime_error("the tags' paper gives no photometric scale (no light reaches it)");
+      out.scale = s;
+      for (size_t i = 0; i < radiance.pixels.size(); ++i) radiance.pixels[i] = float(photo.pixels[i] / s);
+    }
     double moved = 0;
     ErrorSum total;
     for (size_t o = 0; o < objects; ++o) {
@@ -126,6 +158,12 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& radianc
   out.iterations = std::min(out.iterations, options.max_iterations);
   // The final render with the final reflectances, and each object's figures.
   out.final = forward.Render(out.rho, out.Ke);
+  if (reference) {
+    std::vector<int> tags = reference->tag;
+    std::sort(tags.begin(), tags.end());
+    tags.erase(std::unique(tags.begin(), tags.end()), tags.end());
+    for (int t : tags) out.scale_per_tag.emplace_back(t, ReferenceScale(*reference, photo, out.final.pixel_irradiance, t));
+  }
   for (size_t o = 0; o < objects; ++o) {
     ObjectFit& f = out.objects[o];
     f.rd = out.rho[o];

@@ -41,6 +41,15 @@ struct ObjectFit {
   std::string why;                // when not reliable, or how Ke was found
 };
 
+// Pixels of known albedo that fix the photometric scale when frames.json
+// gives no exposure_scale: the tags' paper (shared/spec/bundle.md,
+// paper_albedo). Per reference pixel: its index, its albedo, its tag.
+struct PhotometricReference {
+  std::vector<size_t> pixels;
+  std::vector<double> albedo;
+  std::vector<int> tag;
+};
+
 struct DiffuseRecovery {
   std::vector<ObjectFit> objects;
   std::vector<Eigen::Vector3d> rho;  // the reflectances used in the final render
@@ -48,11 +57,20 @@ struct DiffuseRecovery {
   int iterations = 0;
   std::vector<double> error_per_iteration;  // all observed pixels, the spec's error
   ForwardResult final;
+  // With a photometric reference: the exposure scale found (linear value per
+  // unit radiance), each tag's own, and the radiance image it gives.
+  double scale = 1.0;
+  std::vector<std::pair<int, double>> scale_per_tag;
+  Image radiance;
 };
 
-// `radiance`: the photo in radiance (unit of Ke); `usable`: per pixel (the
+// `photo`: the photo in radiance (unit of Ke), or, with a `reference`, in
+// linear values of unknown scale: the scale is then fitted in each pass as
+//   s = sum_p v_p a_p S_p / sum_p (a_p S_p)^2  over the reference pixels
+// (all channels), and the radiance is photo / s. `usable`: per pixel (the
 // usable-pixel mask with saturated pixels already removed).
-DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& radiance, const std::vector<uint8_t>& usable,
-                               const DiffuseRecoveryOptions& options, const Progress& progress = {});
+DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, const std::vector<uint8_t>& usable,
+                               const DiffuseRecoveryOptions& options, const PhotometricReference* reference = nullptr,
+                               const Progress& progress = {});
 
 }  // namespace lumiere

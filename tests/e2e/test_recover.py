@@ -80,7 +80,43 @@ def case_interrupted_run_leaves_nothing(lumiere, source):
         expect(code == 0 and os.path.exists(os.path.join(out, "materials.json")), err)
 
 
-def case_unknown_exposure_fails_clearly(lumiere, source):
+def rd_rms(objects, truth, label):
+    squares = []
+    for name, o in objects.items():
+        if o["model"] == "diffuse":
+            errors = [o["rd"][c] - truth[name]["rd"][c] for c in range(3)]
+            squares += [e * e for e in errors]
+            print(f"{label} {name}: rd {o['rd']} (true {truth[name]['rd']})")
+    return math.sqrt(sum(squares) / len(squares)), len(squares) // 3
+
+
+def case_eight_bit_photo_with_unknown_exposure(lumiere, source):
+    """Issue 6's goal: rd RMS <= 0.02 from one 8-bit photo of unknown exposure,
+    the tags' paper as the photometric reference."""
+    fixture = os.path.join(source, "fixtures/room_diffuse")
+    truth = json.load(open(os.path.join(fixture, "truth.json")))
+    with tempfile.TemporaryDirectory() as tmp:
+        bundle = os.path.join(tmp, "bundle")
+        shutil.copytree(os.path.join(fixture, "bundle"), bundle)
+        frames = json.load(open(os.path.join(bundle, "frames.json")))
+        frames["frames"] = [dict(f, exposure_scale=None) for f in frames["frames"] if f["file"].endswith(".png")]
+        json.dump(frames, open(os.path.join(bundle, "frames.json"), "w"))
+        out = os.path.join(tmp, "out")
+        code, err = recover(lumiere, bundle, out)
+        expect(code == 0, err)
+        m = json.load(open(os.path.join(out, "materials.json")))
+        scale = m["lumiere"]["photometric_scale"]
+        true_scale = truth["render"]["exposure_scale"]
+        print(f"scale {scale['exposure_scale']:.4f} (true {true_scale}), tags agree within "
+              f"{100 * scale['largest_tag_deviation']:.1f}%")
+        expect(scale["source"].startswith("the tags' paper"), scale)
+        expect(abs(scale["exposure_scale"] / true_scale - 1) < 0.05, scale)
+        rms, count = rd_rms(m["objects"], truth["materials"], "8-bit")
+        print(f"RMS rd error over {count} objects: {rms:.4f}")
+        expect(count >= 5 and rms <= 0.02, rms)
+
+
+def case_unknown_exposure_without_paper_fails_clearly(lumiere, source):
     fixture = os.path.join(source, "fixtures/room_diffuse")
     with tempfile.TemporaryDirectory() as tmp:
         bundle = os.path.join(tmp, "bundle")
@@ -89,6 +125,9 @@ def case_unknown_exposure_fails_clearly(lumiere, source):
         for f in frames["frames"]:
             f["exposure_scale"] = None
         json.dump(frames, open(os.path.join(bundle, "frames.json"), "w"))
+        tags = json.load(open(os.path.join(bundle, "tags.json")))
+        del tags["paper_albedo"]
+        json.dump(tags, open(os.path.join(bundle, "tags.json"), "w"))
         code, err = recover(lumiere, bundle, os.path.join(tmp, "out"))
         expect(code == 1 and "exposure_scale" in err and "paper_albedo" in err, (code, err))
         expect(not os.path.exists(os.path.join(tmp, "out")), "output written")
