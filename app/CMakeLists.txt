@@ -11,6 +11,7 @@ add_executable(lumiere
   info_command.cpp
   recover_command.cpp
   register_command.cpp
+  render_command.cpp
   report.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp
 )

@@ -15,5 +15,6 @@ CommandRun AddDetectCommand(CLI::App& app);
 CommandRun AddRegisterCommand(CLI::App& app);
 // `interrupted` says whether Ctrl-C or SIGTERM arrived.
 CommandRun AddRecoverCommand(CLI::App& app, const std::function<bool()>& interrupted);
+CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrupted);
 
 }  // namespace lumiere

@@ -11,6 +11,7 @@ add_library(lumiere_core
   index_map.cpp
   inverse.cpp
   json_field.cpp
+  materials_file.cpp
   mesh.cpp
   obj_reader.cpp
   radiosity.cpp

@@ -45,3 +45,12 @@ foreach(case ${recover_cases})
   add_test(NAME recover.${case}
            COMMAND ${Python3_EXECUTABLE} ${recover_test} $<TARGET_FILE:lumiere> ${PROJECT_SOURCE_DIR} ${case})
 endforeach()
+lumiere_test(forward_vs_cycles_test SOURCES forward_vs_cycles_test.cpp DEPS lumiere_core nlohmann_json::nlohmann_json)
+
+set(render_test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_render.py)
+execute_process(COMMAND ${Python3_EXECUTABLE} ${render_test} - - list
+                OUTPUT_VARIABLE render_cases OUTPUT_STRIP_TRAILING_WHITESPACE)
+foreach(case ${render_cases})
+  add_test(NAME render.${case}
+           COMMAND ${Python3_EXECUTABLE} ${render_test} $<TARGET_FILE:lumiere> ${PROJECT_SOURCE_DIR} ${case})
+endforeach()

@@ -1,0 +1,71 @@
+#!/usr/bin/env python3
+"""End-to-end tests of `lumiere render` through the command line.
+
+usage: test_render.py LUMIERE SOURCE_DIR CASE   (CASE 'list' prints the cases)"""
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+
+def expect(condition, message):
+    if not condition:
+        raise AssertionError(message)
+
+
+def true_materials(source, name):
+    truth = json.load(open(os.path.join(source, "fixtures", name, "truth.json")))
+    objects = {}
+    for n, m in truth["materials"].items():
+        objects[n] = {"model": "emitter", "Ke": m["Ke"]} if m["type"] == "emitter" else {"model": "diffuse", "rd": m["rd"]}
+        if m["type"] == "emitter" and "rd" in m:
+            objects[n]["rd"] = m["rd"]
+    return {"objects": objects}
+
+
+def run(lumiere, *args):
+    return subprocess.run([lumiere, *args], capture_output=True, text=True, timeout=300)
+
+
+def case_cornell_with_true_materials(lumiere, source):
+    with tempfile.TemporaryDirectory() as tmp:
+        materials = os.path.join(tmp, "materials.json")
+        json.dump(true_materials(source, "cornell"), open(materials, "w"))
+        out = os.path.join(tmp, "cornell.exr")
+        p = run(lumiere, "render", os.path.join(source, "fixtures/cornell/bundle"), "--materials", materials, "--out", out)
+        expect(p.returncode == 0, p.stderr)
+        table = json.load(open(os.path.join(tmp, "cornell.json")))
+        expect(os.path.getsize(out) > 1000 and table["elements"] > 100, table)
+        objects = table["objects"]
+        # The light is seen and has its radiance; the red wall is red, the green one green.
+        expect(abs(objects["light"]["mean_radiance_seen"][0] - 17) < 0.5, objects["light"])
+        red, green = objects["red"]["mean_radiance_seen"], objects["green"]["mean_radiance_seen"]
+        expect(red[0] > 3 * red[1] and green[1] > 3 * green[0], (red, green))
+
+
+def case_bad_materials(lumiere, source):
+    bundle = os.path.join(source, "fixtures/cornell/bundle")
+    with tempfile.TemporaryDirectory() as tmp:
+        materials = true_materials(source, "cornell")
+        del materials["objects"]["floor"]
+        path = os.path.join(tmp, "m.json")
+        json.dump(materials, open(path, "w"))
+        p = run(lumiere, "render", bundle, "--materials", path, "--out", os.path.join(tmp, "x.exr"))
+        expect(p.returncode == 2 and "m.json" in p.stderr and "'floor'" in p.stderr, p.stderr)
+        materials = true_materials(source, "cornell")
+        materials["objects"]["floor"] = {"model": "diffuse", "rd": [0.5, 1.5, 0.5]}
+        json.dump(materials, open(path, "w"))
+        p = run(lumiere, "render", bundle, "--materials", path, "--out", os.path.join(tmp, "x.exr"))
+        expect(p.returncode == 2 and "field 'objects.floor.rd[1]'" in p.stderr, p.stderr)
+        expect(not os.path.exists(os.path.join(tmp, "x.exr")), "image written after an error")
+
+
+CASES = {name[5:]: fn for name, fn in globals().items() if name.startswith("case_")}
+
+if __name__ == "__main__":
+    if sys.argv[3] == "list":
+        print(";".join(CASES))
+    else:
+        CASES[sys.argv[3]](sys.argv[1], sys.argv[2])
+        print(sys.argv[3] + ": passed")
