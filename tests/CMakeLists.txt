@@ -54,3 +54,8 @@ foreach(case ${render_cases})
   add_test(NAME render.${case}
            COMMAND ${Python3_EXECUTABLE} ${render_test} $<TARGET_FILE:lumiere> ${PROJECT_SOURCE_DIR} ${case})
 endforeach()
+
+add_test(NAME report.chromium
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_report.py $<TARGET_FILE:lumiere>
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(report.chromium PROPERTIES SKIP_RETURN_CODE 77)
