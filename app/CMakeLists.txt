@@ -8,6 +8,7 @@ configure_file(build_info.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp @ONL
 add_executable(lumiere
   main.cpp
   detect_command.cpp
+  export_command.cpp
   info_command.cpp
   recover_command.cpp
   register_command.cpp

@@ -16,5 +16,6 @@ CommandRun AddRegisterCommand(CLI::App& app);
 // `interrupted` says whether Ctrl-C or SIGTERM arrived.
 CommandRun AddRecoverCommand(CLI::App& app, const std::function<bool()>& interrupted);
 CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrupted);
+CommandRun AddExportCommand(CLI::App& app);
 
 }  // namespace lumiere

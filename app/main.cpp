@@ -35,6 +35,7 @@ int main(int argc, char** argv) {
   commands.emplace_back(nullptr, lumiere::AddRegisterCommand(app));
   commands.emplace_back(nullptr, lumiere::AddRecoverCommand(app, [] { return g_interrupted != 0; }));
   commands.emplace_back(nullptr, lumiere::AddRenderCommand(app, [] { return g_interrupted != 0; }));
+  commands.emplace_back(nullptr, lumiere::AddExportCommand(app));
   const auto subcommands = app.get_subcommands({});
   for (size_t i = 0; i < commands.size(); ++i) commands[i].first = subcommands[i];
 

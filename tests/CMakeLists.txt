@@ -59,3 +59,12 @@ add_test(NAME report.chromium
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_report.py $<TARGET_FILE:lumiere>
                  ${PROJECT_SOURCE_DIR})
 set_tests_properties(report.chromium PROPERTIES SKIP_RETURN_CODE 77)
+
+set(export_test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_export.py)
+execute_process(COMMAND ${Python3_EXECUTABLE} ${export_test} - - list
+                OUTPUT_VARIABLE export_cases OUTPUT_STRIP_TRAILING_WHITESPACE)
+foreach(case ${export_cases})
+  add_test(NAME export.${case}
+           COMMAND ${Python3_EXECUTABLE} ${export_test} $<TARGET_FILE:lumiere> ${PROJECT_SOURCE_DIR} ${case})
+  set_tests_properties(export.${case} PROPERTIES SKIP_RETURN_CODE 77)
+endforeach()
