@@ -8,6 +8,7 @@
 
 #include "app/build_info.h"
 #include "app/commands.h"
+#include "capture/frame_source.h"
 #include "core/error.h"
 
 namespace {
@@ -36,6 +37,8 @@ int main(int argc, char** argv) {
   commands.emplace_back(nullptr, lumiere::AddRecoverCommand(app, [] { return g_interrupted != 0; }));
   commands.emplace_back(nullptr, lumiere::AddRenderCommand(app, [] { return g_interrupted != 0; }));
   commands.emplace_back(nullptr, lumiere::AddExportCommand(app));
+  commands.emplace_back(nullptr, lumiere::AddCaptureCommand(app, [] { return g_interrupted != 0; }));
+  commands.emplace_back(nullptr, lumiere::AddDevicesCommand(app));
   const auto subcommands = app.get_subcommands({});
   for (size_t i = 0; i < commands.size(); ++i) commands[i].first = subcommands[i];
 
@@ -58,6 +61,9 @@ int main(int argc, char** argv) {
       if (command->parsed()) return run();
     std::cout << app.help();
     return 0;
+  } catch (const lumiere::CaptureError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return e.code();
   } catch (const lumiere::InputError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;

@@ -1,5 +1,7 @@
-// The camera back ends this build of lumiere_capture has: V4L2 (through
-// libv4l2) always, libcamera when it was found at build time.
+// The camera libraries this build of lumiere_capture links: libv4l2 always
+// (the V4L2 frame source uses the kernel's ioctls, v4l2_source.h), libcamera
+// when it was found at build time (linked and its version reported; a
+// libcamera frame source is not written yet).
 #pragma once
 
 #include <string>

@@ -68,3 +68,11 @@ foreach(case ${export_cases})
            COMMAND ${Python3_EXECUTABLE} ${export_test} $<TARGET_FILE:lumiere> ${PROJECT_SOURCE_DIR} ${case})
   set_tests_properties(export.${case} PROPERTIES SKIP_RETURN_CODE 77)
 endforeach()
+
+set(capture_test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_capture.py)
+execute_process(COMMAND ${Python3_EXECUTABLE} ${capture_test} - - list
+                OUTPUT_VARIABLE capture_cases OUTPUT_STRIP_TRAILING_WHITESPACE)
+foreach(case ${capture_cases})
+  add_test(NAME capture.${case}
+           COMMAND ${Python3_EXECUTABLE} ${capture_test} $<TARGET_FILE:lumiere> ${PROJECT_SOURCE_DIR} ${case})
+endforeach()

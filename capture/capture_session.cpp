@@ -1,0 +1,96 @@
+#include "capture/capture_session.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include <nlohmann/json.hpp>
+
+#include "core/image_io.h"
+#include "core/text_file.h"
+
+namespace lumiere {
+
+void CaptureOptions::Check() const {
+  if (frames < 0 || frames > 100000) throw CaptureError("--frames must be 0 (all) to 100000", 2);
+  if (exposure_us && !(*exposure_us > 0)) throw CaptureError("--exposure-us must be positive", 2);
+  if (gain && !(*gain >= 0)) throw CaptureError("--gain must be >= 0", 2);
+  if (!bracket_stops.empty() && !exposure_us) throw CaptureError("--bracket needs --exposure-us (its base)", 2);
+  for (double s : bracket_stops)
+    if (!std::isfinite(s) || std::abs(s) > 16) throw CaptureError("bracket stops must be within -16..16", 2);
+  if (timeout_ms < 1) throw CaptureError("--timeout-ms must be positive", 2);
+}
+
+CaptureSummary RunCapture(FrameSource& source, const CaptureOptions& options, const std::filesystem::path& out,
+                          const std::function<bool()>& interrupted) {
+  options.Check();
+  const auto start = std::chrono::steady_clock::now();
+  StagedDir staged(out);
+  std::filesystem::create_directories(staged.path() / "frames");
+  if (options.scene) {
+    for (const char* name : {"scene.obj", "scene.mtl", "tags.json", "camera.json", "groups.json"}) {
+      const auto from = *options.scene / name;
+      if (std::filesystem::exists(from)) std::filesystem::copy_file(from, staged.path() / name);
+    }
+  }
+  // One exposure, or each of the bracket's, in order.
+  std::vector<std::optional<double>> exposures;
+  if (options.bracket_stops.empty()) exposures.push_back(options.exposure_us);
+  for (double stop : options.bracket_stops) exposures.push_back(*options.exposure_us * std::pow(2.0, stop));
+
+  nlohmann::json frames = nlohmann::json::array();
+  CaptureSummary summary;
+  int shot = 0;
+  bool started = false;
+  for (const auto& exposure : exposures) {
+    const ExposureSettings applied = source.Configure({exposure, options.gain});
+    if (!started) {
+      source.Start();
+      started = true;
+    } else {
+      // The new exposure shows only after the pipeline has flushed.
+      for (int i = 0; i < source.SettleFrames(); ++i)
+        if (!source.Next(options.timeout_ms)) break;
+    }
+    for (int k = 0; options.frames == 0 || k < options.frames; ++k) {
+      if (interrupted()) throw std::runtime_error("interrupted");
+      auto frame = source.Next(options.timeout_ms);
+      if (!frame) {
+        summary.ended = source.Ended();
+        break;
+      }
+      char name[64];
+      std::snprintf(name, sizeof name, "frames/frame%04d", summary.frames);
+      std::string file = name;
+      if (!frame->encoded.empty()) {
+        file += frame->extension;
+        WriteFileAtomic(staged.path() / file, frame->encoded);
+      } else {
+        file += ".png";
+        WriteImage(staged.path() / file, frame->rgb);
+      }
+      nlohmann::json j = {{"file", file}, {"response", frame->response}, {"shot", frame->shot >= 0 ? frame->shot : shot},
+                          {"timestamp", frame->timestamp_s}, {"device", source.Device()}};
+      j["exposure_scale"] = frame->exposure_scale ? nlohmann::json(*frame->exposure_scale) : nlohmann::json(nullptr);
+      if (frame->exposure_time_s) j["exposure_time_s"] = *frame->exposure_time_s;
+      else if (applied.exposure_us) j["exposure_time_s"] = *applied.exposure_us * 1e-6;
+      if (frame->analog_gain) j["analog_gain"] = *frame->analog_gain;
+      else if (applied.gain) j["analog_gain"] = *applied.gain;
+      frames.push_back(j);
+      ++summary.frames;
+      ++shot;
+    }
+    if (!summary.ended.empty()) break;
+  }
+  source.Stop();
+  summary.dropped = source.Dropped();
+  if (summary.frames == 0)
+    throw CaptureError(source.Device() + ": no frame captured" + (summary.ended.empty() ? "" : " (" + summary.ended + ")"));
+  WriteFileAtomic(staged.path() / "frames.json",
+                  nlohmann::json{{"bundle_version", 1}, {"frames", frames}}.dump(1) + "\n");
+  staged.Commit();
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return summary;
+}
+
+}  // namespace lumiere

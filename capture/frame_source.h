@@ -1,0 +1,67 @@
+// Frame sources (shared/STYLE.md, after libcamera's `cam`): one interface,
+// several implementations (V4L2, replay of a recorded bundle). A capture
+// loop asks for frames with a timeout; device errors it can act on are
+// CaptureErrors naming the device and what to try.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "core/image.h"
+
+namespace lumiere {
+
+class CaptureError : public std::runtime_error {
+ public:
+  // `code`: the exit code the command should return (1 runtime, 2 bad use).
+  CaptureError(const std::string& message, int code = 1) : std::runtime_error(message), code_(code) {}
+  int code() const { return code_; }
+
+ private:
+  int code_;
+};
+
+struct CapturedFrame {
+  // The picture: either already encoded (a JPEG from an MJPEG camera, a
+  // replayed file) with the extension it needs, or 8-bit RGB pixels.
+  std::string encoded;
+  std::string extension;  // ".jpg", ".png", ".exr", ... when `encoded` is set
+  Image rgb;              // values c / 255 when `encoded` is empty
+  std::string response = "srgb";
+  std::optional<double> exposure_scale;
+  std::optional<double> exposure_time_s;
+  std::optional<double> analog_gain;
+  double timestamp_s = 0;
+  uint32_t sequence = 0;
+  int shot = -1;  // the recorded shot id (replay), -1 when the source has none
+};
+
+struct ExposureSettings {
+  std::optional<double> exposure_us;
+  std::optional<double> gain;
+};
+
+class FrameSource {
+ public:
+  virtual ~FrameSource() = default;
+  // Locks what would change between frames (auto-exposure, auto white
+  // balance, autofocus) and applies `settings`; returns what it set, as
+  // recorded in frames.json.
+  virtual ExposureSettings Configure(const ExposureSettings& settings) = 0;
+  virtual void Start() = 0;
+  // The next frame, or nullopt when the source has ended (replay exhausted,
+  // device gone: ended() then says why).
+  virtual std::optional<CapturedFrame> Next(int timeout_ms) = 0;
+  virtual void Stop() = 0;
+  virtual std::string Device() const = 0;
+  virtual std::string Ended() const { return ""; }
+  // Frames the device dropped (sequence gaps) so far.
+  virtual uint64_t Dropped() const { return 0; }
+  // Frames to discard after an exposure change before one shows it.
+  virtual int SettleFrames() const { return 0; }
+};
+
+}  // namespace lumiere
