@@ -1,6 +1,7 @@
 # lumiere_core: scene, bundle, camera model, images; later radiosity, rendering
 # and the inverse. It knows no device and no tag detector (shared/STYLE.md).
 add_library(lumiere_core
+  base64.cpp
   bundle.cpp
   bundle_paths.cpp
   camera.cpp
@@ -30,6 +31,7 @@ target_link_libraries(lumiere_core
 
 lumiere_test(lumiere_core_test
   SOURCES
+    base64_test.cpp
     bundle_test.cpp
     camera_test.cpp
     form_factor_test.cpp

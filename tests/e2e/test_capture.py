@@ -5,18 +5,11 @@ source is tested through its driver model in capture/v4l2_source_test.cpp).
 usage: test_capture.py LUMIERE SOURCE_DIR CASE   (CASE 'list' prints the cases)"""
 import json
 import os
-import subprocess
 import sys
 import tempfile
 
-
-def expect(condition, message):
-    if not condition:
-        raise AssertionError(message)
-
-
-def run(lumiere, *args):
-    return subprocess.run([lumiere, *args], capture_output=True, text=True, timeout=600)
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from harness import expect, main, run  # noqa: E402
 
 
 def case_replay_writes_a_bundle_that_info_and_recover_accept(lumiere, source):
@@ -51,11 +44,5 @@ def case_errors_write_nothing(lumiere, source):
         expect(os.listdir(tmp) == [], os.listdir(tmp))
 
 
-CASES = {name[5:]: fn for name, fn in globals().items() if name.startswith("case_")}
-
 if __name__ == "__main__":
-    if sys.argv[3] == "list":
-        print(";".join(CASES))
-    else:
-        CASES[sys.argv[3]](sys.argv[1], sys.argv[2])
-        print(sys.argv[3] + ": passed")
+    sys.exit(main(globals()))

@@ -8,15 +8,13 @@ import os
 import subprocess
 import sys
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from harness import expect, main  # noqa: E402
+
 
 def run(lumiere, *args):
     p = subprocess.run([lumiere, *args], capture_output=True, text=True, timeout=120)
     return p.returncode, p.stdout, p.stderr
-
-
-def expect(condition, message):
-    if not condition:
-        raise AssertionError(message)
 
 
 def expected_count(source, name, folder):
@@ -60,11 +58,5 @@ def case_bad_input(lumiere, source):
     expect(code == 2, err)
 
 
-CASES = {name[5:]: fn for name, fn in globals().items() if name.startswith("case_")}
-
 if __name__ == "__main__":
-    if sys.argv[3] == "list":
-        print(";".join(CASES))
-    else:
-        CASES[sys.argv[3]](sys.argv[1], sys.argv[2])
-        print(sys.argv[3] + ": passed")
+    sys.exit(main(globals()))

@@ -12,10 +12,8 @@ import subprocess
 import sys
 import tempfile
 
-
-def expect(condition, message):
-    if not condition:
-        raise AssertionError(message)
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from harness import expect, main  # noqa: E402
 
 
 def recovered(lumiere, source, tmp):
@@ -110,11 +108,5 @@ print("LUMIERE_RESULT " + json.dumps({{"materials": found, "meshes": len(bpy.dat
                 expect(all(abs(a - b) < 1e-5 for a, b in zip(result["materials"][name], m["rd"])), (name, result["materials"][name]))
 
 
-CASES = {name[5:]: fn for name, fn in globals().items() if name.startswith("case_")}
-
 if __name__ == "__main__":
-    if sys.argv[3] == "list":
-        print(";".join(CASES))
-    else:
-        CASES[sys.argv[3]](sys.argv[1], sys.argv[2])
-        print(sys.argv[3] + ": passed")
+    sys.exit(main(globals()))

@@ -10,10 +10,8 @@ import os
 import subprocess
 import sys
 
-
-def expect(condition, message):
-    if not condition:
-        raise AssertionError(message)
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from harness import expect, main  # noqa: E402
 
 
 def project(truth, point):
@@ -52,11 +50,5 @@ def case_tags_land_on_their_true_projections(lumiere, source):
     expect(checked > 0, "no fixture with tags")
 
 
-CASES = {name[5:]: fn for name, fn in globals().items() if name.startswith("case_")}
-
 if __name__ == "__main__":
-    if sys.argv[3] == "list":
-        print(";".join(CASES))
-    else:
-        CASES[sys.argv[3]](sys.argv[1], sys.argv[2])
-        print(sys.argv[3] + ": passed")
+    sys.exit(main(globals()))

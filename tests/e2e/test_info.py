@@ -13,16 +13,12 @@ import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import specbundle  # noqa: E402
+from harness import expect  # noqa: E402
 
 
 def run(lumiere, *args):
     p = subprocess.run([lumiere, *args], capture_output=True, text=True, timeout=60)
     return p.returncode, p.stdout, p.stderr
-
-
-def expect(condition, message):
-    if not condition:
-        raise AssertionError(message)
 
 
 def expect_error(lumiere, bundle, fragments):

@@ -13,10 +13,8 @@ import sys
 import tempfile
 import time
 
-
-def expect(condition, message):
-    if not condition:
-        raise AssertionError(message)
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from harness import expect, main  # noqa: E402
 
 
 def recover(lumiere, bundle, out, *extra):
@@ -133,11 +131,5 @@ def case_unknown_exposure_without_paper_fails_clearly(lumiere, source):
         expect(not os.path.exists(os.path.join(tmp, "out")), "output written")
 
 
-CASES = {name[5:]: fn for name, fn in globals().items() if name.startswith("case_")}
-
 if __name__ == "__main__":
-    if sys.argv[3] == "list":
-        print(";".join(CASES))
-    else:
-        CASES[sys.argv[3]](sys.argv[1], sys.argv[2])
-        print(sys.argv[3] + ": passed")
+    sys.exit(main(globals()))

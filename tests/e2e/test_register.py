@@ -13,15 +13,13 @@ import subprocess
 import sys
 import tempfile
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from harness import expect, main  # noqa: E402
+
 
 def run(lumiere, *args):
     p = subprocess.run([lumiere, *args], capture_output=True, text=True, timeout=300)
     return p.returncode, p.stdout, p.stderr
-
-
-def expect(condition, message):
-    if not condition:
-        raise AssertionError(message)
 
 
 def matmul(A, B):
@@ -131,11 +129,5 @@ def case_no_tags_fails_clearly(lumiere, source):
         expect(files == [], files)  # nothing half-written
 
 
-CASES = {name[5:]: fn for name, fn in globals().items() if name.startswith("case_")}
-
 if __name__ == "__main__":
-    if sys.argv[3] == "list":
-        print(";".join(CASES))
-    else:
-        CASES[sys.argv[3]](sys.argv[1], sys.argv[2])
-        print(sys.argv[3] + ": passed")
+    sys.exit(main(globals()))

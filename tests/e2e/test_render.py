@@ -4,14 +4,11 @@
 usage: test_render.py LUMIERE SOURCE_DIR CASE   (CASE 'list' prints the cases)"""
 import json
 import os
-import subprocess
 import sys
 import tempfile
 
-
-def expect(condition, message):
-    if not condition:
-        raise AssertionError(message)
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from harness import expect, main, run  # noqa: E402
 
 
 def true_materials(source, name):
@@ -22,10 +19,6 @@ def true_materials(source, name):
         if m["type"] == "emitter" and "rd" in m:
             objects[n]["rd"] = m["rd"]
     return {"objects": objects}
-
-
-def run(lumiere, *args):
-    return subprocess.run([lumiere, *args], capture_output=True, text=True, timeout=300)
 
 
 def case_cornell_with_true_materials(lumiere, source):
@@ -61,11 +54,5 @@ def case_bad_materials(lumiere, source):
         expect(not os.path.exists(os.path.join(tmp, "x.exr")), "image written after an error")
 
 
-CASES = {name[5:]: fn for name, fn in globals().items() if name.startswith("case_")}
-
 if __name__ == "__main__":
-    if sys.argv[3] == "list":
-        print(";".join(CASES))
-    else:
-        CASES[sys.argv[3]](sys.argv[1], sys.argv[2])
-        print(sys.argv[3] + ": passed")
+    sys.exit(main(globals()))

@@ -1,0 +1,27 @@
+"""What every end-to-end test script shares: assertions, running lumiere,
+and the case dispatch that CTest uses (`SCRIPT LUMIERE SOURCE_DIR CASE`, or
+`... list` for the case names)."""
+import subprocess
+import sys
+
+
+def expect(condition, message):
+    if not condition:
+        raise AssertionError(message)
+
+
+def run(lumiere, *args, timeout=600):
+    """Runs lumiere; returns the CompletedProcess (text output captured)."""
+    return subprocess.run([lumiere, *args], capture_output=True, text=True, timeout=timeout)
+
+
+def main(namespace):
+    """Runs the case named on the command line among the `case_*` functions
+    of `namespace` (a module's globals()), or lists them."""
+    cases = {name[5:]: fn for name, fn in namespace.items() if name.startswith("case_")}
+    if sys.argv[3] == "list":
+        print(";".join(cases))
+        return 0
+    cases[sys.argv[3]](sys.argv[1], sys.argv[2])
+    print(sys.argv[3] + ": passed")
+    return 0
