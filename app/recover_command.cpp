@@ -193,6 +193,7 @@ CommandRun AddRecoverCommand(CLI::App& app, const std::function<bool()>& interru
       if (!usable[i]) masked_difference.pixels[3 * i] = masked_difference.pixels[3 * i + 1] = masked_difference.pixels[3 * i + 2] = 0;
     const float range = 0.1f / scale;  // +/- 10% of the display's white
     WriteImage(dir / "difference.png", Diverging(masked_difference, range));
+    WriteImage(dir / "index_colour.png", IndexPicture(reg.index_map.ids, reg.index_map.width, reg.index_map.height));
     ReportInput report;
     report.bundle = options->bundle;
     report.materials = materials;
@@ -202,7 +203,16 @@ CommandRun AddRecoverCommand(CLI::App& app, const std::function<bool()>& interru
         {"Synthetic", "lumiere's re-rendering with the recovered materials, same scale", dir / "synthetic.png"},
         {"Difference", "photo minus synthetic on the usable pixels (colour bar below)", dir / "difference.png"},
         {"Registration", "model edges (cyan), projected (green) and detected (red) tag corners", dir / "overlay.png"},
+        {"Index map", "the surface each pixel sees, from the registered camera (tags brighter)", dir / "index_colour.png"},
         {"Usable pixels", "white: used for fitting (contours thickened, saturated pixels dropped)", dir / "mask.png"}};
+    for (size_t o = 0; o < bundle.scene.objects.size(); ++o) {
+      std::vector<size_t> members;
+      for (size_t i = 0; i < usable.size(); ++i)
+        if (usable[i] && forward.pixels().object[i] == int(o)) members.push_back(i);
+      if (members.size() >= options->recovery.min_pixels)
+        report.histograms.push_back(
+            MakeHistogram(bundle.scene.objects[o].name, recovery.radiance, recovery.final.image, members));
+    }
     report.error_per_iteration = recovery.error_per_iteration;
     report.difference_range = range;
     stages.emplace_back("write outputs", clock.Lap());

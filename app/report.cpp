@@ -68,7 +68,76 @@ std::string LineChart(const std::vector<double>& y, const std::string& label) {
   return s.str();
 }
 
+// Two histograms as overlaid step lines in an inline SVG.
+std::string HistogramChart(const ReportInput::Histogram& h) {
+  const double w = 260, height = 110, pad = 24;
+  double peak = 1e-12;
+  for (double v : h.photo) peak = std::max(peak, v);
+  for (double v : h.synthetic) peak = std::max(peak, v);
+  std::ostringstream s;
+  s << "<svg width=" << w << " height=" << height << " role=img aria-label=\"histogram " << Escape(h.object) << "\">";
+  auto line = [&](const std::vector<double>& bins, const char* colour) {
+    s << "<polyline fill=none stroke=" << colour << " stroke-width=1.5 points=\"";
+    for (size_t i = 0; i < bins.size(); ++i) {
+      const double x0 = pad + (w - pad - 6) * double(i) / bins.size(), x1 = pad + (w - pad - 6) * double(i + 1) / bins.size();
+      const double y = (height - pad) - (height - pad - 6) * bins[i] / peak;
+      s << x0 << "," << y << " " << x1 << "," << y << " ";
+    }
+    s << "\"/>";
+  };
+  s << "<line x1=" << pad << " y1=" << height - pad << " x2=" << w - 6 << " y2=" << height - pad << " stroke=#888 />";
+  line(h.photo, "#333");
+  line(h.synthetic, "#c33");
+  s << "<text x=" << pad << " y=" << height - 8 << " font-size=10>0</text><text x=" << w - 6 << " y=" << height - 8
+    << " font-size=10 text-anchor=end>" << Fixed(h.top, 3) << "</text>";
+  s << "<text x=" << w / 2 << " y=12 font-size=11 text-anchor=middle>" << Escape(h.object) << "</text></svg>";
+  return s.str();
+}
+
 }  // namespace
+
+ReportInput::Histogram MakeHistogram(const std::string& object, const Image& photo, const Image& synthetic,
+                                     const std::vector<size_t>& pixels, int bins) {
+  ReportInput::Histogram h;
+  h.object = object;
+  auto luminance = [](const Image& im, size_t i) {
+    return 0.2126 * im.pixels[3 * i] + 0.7152 * im.pixels[3 * i + 1] + 0.0722 * im.pixels[3 * i + 2];
+  };
+  std::vector<double> values;
+  for (size_t i : pixels) values.push_back(luminance(photo, i));
+  if (values.empty()) return h;
+  std::sort(values.begin(), values.end());
+  h.top = values[std::min(values.size() - 1, values.size() * 995 / 1000)] * 1.25 + 1e-12;
+  h.photo.assign(bins, 0);
+  h.synthetic.assign(bins, 0);
+  for (size_t i : pixels) {
+    h.photo[std::min(bins - 1, int(luminance(photo, i) / h.top * bins))] += 1.0 / pixels.size();
+    h.synthetic[std::min(bins - 1, int(std::max(0.0, luminance(synthetic, i)) / h.top * bins))] += 1.0 / pixels.size();
+  }
+  return h;
+}
+
+Image IndexPicture(const std::vector<uint16_t>& ids, int width, int height) {
+  Image out(width, height, 3);
+  for (size_t i = 0; i < ids.size(); ++i) {
+    if (!ids[i]) continue;
+    // A golden-ratio walk round the hue circle gives neighbours distinct colours.
+    const double hue = std::fmod(ids[i] * 0.61803398875, 1.0) * 6;
+    const double f = hue - std::floor(hue), v = ids[i] >= 1000 ? 1.0 : 0.85, lo = v * 0.25;
+    const double up = lo + (v - lo) * f, down = v - (v - lo) * f;
+    double r, g, b;
+    switch (int(hue)) {
+      case 0: r = v, g = up, b = lo; break;
+      case 1: r = down, g = v, b = lo; break;
+      case 2: r = lo, g = v, b = up; break;
+      case 3: r = lo, g = down, b = v; break;
+      case 4: r = up, g = lo, b = v; break;
+      default: r = v, g = lo, b = down; break;
+    }
+    out.pixels[3 * i] = float(r), out.pixels[3 * i + 1] = float(g), out.pixels[3 * i + 2] = float(b);
+  }
+  return out;
+}
 
 float DisplayScale(const Image& radiance) {
   std::vector<float> luma;
@@ -151,6 +220,11 @@ void WriteReport(const std::filesystem::path& path, const ReportInput& in) {
   h << "</table>";
   if (in.materials["lumiere"].contains("note")) h << "<p>" << Escape(in.materials["lumiere"]["note"].get<std::string>()) << "</p>";
 
+  if (!in.histograms.empty()) {
+    h << "<h2>Photo (black) and synthetic (red) radiance per object</h2><p>Luminance histograms over each object's "
+         "usable pixels.</p>";
+    for (const auto& histogram : in.histograms) h << HistogramChart(histogram) << " ";
+  }
   h << "<h2>Convergence</h2>" << LineChart(in.error_per_iteration, "error (all observed pixels) per iteration");
   h << "<h2>Time per stage</h2><table><tr><th>stage</th><th>seconds</th></tr>";
   for (const auto& [name, seconds] : in.stages) h << "<tr><td class=l>" << Escape(name) << "</td><td>" << Fixed(seconds, 3) << "</td></tr>";

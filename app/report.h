@@ -26,7 +26,23 @@ struct ReportInput {
   std::vector<std::pair<std::string, double>> stages;  // name, seconds
   std::vector<double> error_per_iteration;
   double difference_range = 0;  // the colour bar's +/- radiance
+  // Per object: the luminance histograms of its usable pixels in the photo
+  // and in the synthetic image, over [0, histogram_top] radiance.
+  struct Histogram {
+    std::string object;
+    std::vector<double> photo, synthetic;  // fractions of its pixels per bin
+    double top = 0;
+  };
+  std::vector<Histogram> histograms;
 };
+
+// Luminance histograms (bins over [0, top]) of `photo` and `synthetic` on
+// the pixels listed.
+ReportInput::Histogram MakeHistogram(const std::string& object, const Image& photo, const Image& synthetic,
+                                     const std::vector<size_t>& pixels, int bins = 32);
+
+// Index map -> a picture: each value its own colour (0, nothing, black).
+Image IndexPicture(const std::vector<uint16_t>& ids, int width, int height);
 
 // Radiance -> display: times `scale`, clamped, sRGB-encoded.
 Image ToDisplay(const Image& radiance, float scale);

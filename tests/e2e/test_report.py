@@ -86,7 +86,8 @@ def main():
         print(f"screenshot {width}x{height}: {len(colours)} distinct colours sampled, {dark} dark samples")
         assert len(colours) > 200 and dark > 100, (len(colours), dark)
         html = open(os.path.join(out, "report.html")).read()
-        for needle in ("Photo", "Synthetic", "Difference", "Registration", "Materials", "Convergence", "Time per stage"):
+        for needle in ("Photo", "Synthetic", "Difference", "Registration", "Index map", "Usable pixels", "Materials",
+                       "radiance per object", "Convergence", "Time per stage", "colour bar"):
             assert needle in html, needle
     print("report: passed")
     return 0
