@@ -84,9 +84,9 @@ INSTANTIATE_TEST_SUITE_P(AprilTag, PeerPhotos,
                          ::testing::Combine(::testing::Values("33369213973_9d9bb4cc96_c", "34085369442_304b6bafd9_c",
                                                               "34139872896_defdb2f8d9_c"),
                                             ::testing::Bool()),
-                         [](const auto& info) {
-                           return std::get<0>(info.param).substr(0, 11) +
-                                  (std::get<1>(info.param) ? "_default" : "_nodecimate");
+                         [](const auto& test) {
+                           return std::get<0>(test.param).substr(0, 11) +
+                                  (std::get<1>(test.param) ? "_default" : "_nodecimate");
                          });
 
 TEST(TagDetector, RejectsBadOptions) {

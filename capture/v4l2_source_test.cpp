@@ -176,7 +176,9 @@ TEST_F(CaptureSessionTest, ABracketWritesTheRightExposures) {
   for (const Frame& f : b.frames) {
     const Image image = ReadImageRgb(f.path, f.file);
     const double level = image.at(5, 5, 1);
-    if (previous > 0) EXPECT_NEAR(level / previous, 2.0, 0.15);
+    if (previous > 0) {
+      EXPECT_NEAR(level / previous, 2.0, 0.15);
+    }
     previous = level;
   }
 }

@@ -104,7 +104,7 @@ f 3 7 8 4
 o d
 f 4 8 5 1
 )", "box.obj", &w).scene;
-  for (const Eigen::Vector3d x : {Eigen::Vector3d(1, 1.5, 0.0), Eigen::Vector3d(0.3, 2.7, 0.0)}) {
+  for (const Eigen::Vector3d& x : {Eigen::Vector3d(1, 1.5, 0.0), Eigen::Vector3d(0.3, 2.7, 0.0)}) {
     double sum = 0;
     for (const Object& o : box.objects) {
       Loop loop;

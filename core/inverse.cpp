@@ -2,8 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <stdexcept>
 
 namespace lumiere {
@@ -151,7 +149,6 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
     // pass, then frozen: updated every pass it feeds back into the objects
     // lit mostly by them (a ceiling) and the loop oscillates.
     if (out.iterations == 1) fill_unobserved();
-    if (std::getenv("LUMIERE_DEBUG")) { std::fprintf(stderr, "it %d err %.4f moved %.5f", out.iterations, total.Value(), moved); for (size_t o = 0; o < objects; ++o) std::fprintf(stderr, " %.3f", out.rho[o].x()); std::fprintf(stderr, "\n"); }
     if (progress && !progress(double(out.iterations) / options.max_iterations)) throw std::runtime_error("cancelled");
     if (moved <= options.tolerance) break;
   }
@@ -172,10 +169,10 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
     for (size_t i : members[o]) {
       const Eigen::Vector3d S = out.final.pixel_irradiance[i] / M_PI;
       for (int c = 0; c < 3; ++c) {
-        const double photo = radiance.pixels[3 * i + c], synthetic = out.final.image.pixels[3 * i + c];
-        e.difference += std::abs(photo - synthetic);
-        e.photo += photo;
-        residual2[c] += (photo - synthetic) * (photo - synthetic);
+        const double measured = radiance.pixels[3 * i + c], synthetic = out.final.image.pixels[3 * i + c];
+        e.difference += std::abs(measured - synthetic);
+        e.photo += measured;
+        residual2[c] += (measured - synthetic) * (measured - synthetic);
         ss[c] += S[c] * S[c];
       }
     }
