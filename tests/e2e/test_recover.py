@@ -114,6 +114,21 @@ def case_eight_bit_photo_with_unknown_exposure(lumiere, source):
         expect(count >= 5 and rms <= 0.02, rms)
 
 
+def case_cornell_box_reflectances(lumiere, source):
+    """The measured Cornell box seen by its original camera (known pose, no tags)."""
+    fixture = os.path.join(source, "fixtures/cornell")
+    truth = json.load(open(os.path.join(fixture, "truth.json")))["materials"]
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "out")
+        code, err = recover(lumiere, os.path.join(fixture, "bundle"), out)
+        expect(code == 0, err)
+        m = json.load(open(os.path.join(out, "materials.json")))
+        expect(m["objects"]["light"]["model"] == "emitter", m["objects"]["light"])
+        rms, count = rd_rms(m["objects"], truth, "cornell")
+        print(f"RMS rd error over {count} objects: {rms:.4f}")
+        expect(count == 7 and rms <= 0.02, (count, rms))
+
+
 def case_unknown_exposure_without_paper_fails_clearly(lumiere, source):
     fixture = os.path.join(source, "fixtures/room_diffuse")
     with tempfile.TemporaryDirectory() as tmp:
