@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "core/base64.h"
+#include "core/display.h"
 #include "core/text_file.h"
 
 namespace lumiere {
@@ -31,10 +32,7 @@ std::string Fixed(double v, int digits) {
 }
 
 std::string Swatch(const nlohmann::json& rd) {
-  auto encode = [](double v) {
-    v = std::clamp(v, 0.0, 1.0);
-    return int(std::lround(255 * (v <= 0.0031308 ? 12.92 * v : 1.055 * std::pow(v, 1 / 2.4) - 0.055)));
-  };
+  auto encode = [](double v) { return int(std::lround(255 * SrgbEncode(v))); };
   std::ostringstream s;
   s << "<span class=swatch style=\"background:rgb(" << encode(rd[0]) << "," << encode(rd[1]) << "," << encode(rd[2])
     << ")\"></span>";
@@ -135,25 +133,6 @@ Image IndexPicture(const std::vector<uint16_t>& ids, int width, int height) {
       default: r = v, g = lo, b = down; break;
     }
     out.pixels[3 * i] = float(r), out.pixels[3 * i + 1] = float(g), out.pixels[3 * i + 2] = float(b);
-  }
-  return out;
-}
-
-float DisplayScale(const Image& radiance) {
-  std::vector<float> luma;
-  for (size_t i = 0; i + 2 < radiance.pixels.size(); i += 3)
-    luma.push_back(0.2126f * radiance.pixels[i] + 0.7152f * radiance.pixels[i + 1] + 0.0722f * radiance.pixels[i + 2]);
-  if (luma.empty()) return 1.0f;
-  std::nth_element(luma.begin(), luma.begin() + luma.size() * 99 / 100, luma.end());
-  const float p99 = luma[luma.size() * 99 / 100];
-  return p99 > 0 ? 0.9f / p99 : 1.0f;
-}
-
-Image ToDisplay(const Image& radiance, float scale) {
-  Image out = radiance;
-  for (float& v : out.pixels) {
-    const float x = std::clamp(v * scale, 0.0f, 1.0f);
-    v = x <= 0.0031308f ? 12.92f * x : 1.055f * std::pow(x, 1 / 2.4f) - 0.055f;
   }
   return out;
 }

@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/display.h"
 #include "core/image.h"
 
 namespace lumiere {
@@ -44,12 +45,8 @@ ReportInput::Histogram MakeHistogram(const std::string& object, const Image& pho
 // Index map -> a picture: each value its own colour (0, nothing, black).
 Image IndexPicture(const std::vector<uint16_t>& ids, int width, int height);
 
-// Radiance -> display: times `scale`, clamped, sRGB-encoded.
-Image ToDisplay(const Image& radiance, float scale);
 // Signed values -> blue (negative), white (0), red (positive), at +/- range.
 Image Diverging(const Image& signed_values, float range);
-// The scale that maps the 99th percentile luminance of `radiance` to 0.9.
-float DisplayScale(const Image& radiance);
 
 void WriteReport(const std::filesystem::path& path, const ReportInput& input);
 

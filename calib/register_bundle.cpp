@@ -6,6 +6,7 @@
 #include <set>
 
 #include "calib/overlay.h"
+#include "core/display.h"
 #include "core/image_io.h"
 #include "core/text_file.h"
 
@@ -21,19 +22,8 @@ GreyImage FrameForDetection(const Bundle& bundle, size_t frame) {
   const Frame& f = bundle.frames.at(frame);
   const std::string shown = (bundle.root / f.file).string();
   if (!f.header.is_float) return ReadGreyImage(f.path, shown);
-  Image linear = ReadImageRgb(f.path, shown);
-  std::vector<float> luma(size_t(linear.width) * linear.height);
-  for (size_t i = 0; i < luma.size(); ++i)
-    luma[i] = 0.2126f * linear.pixels[3 * i] + 0.7152f * linear.pixels[3 * i + 1] + 0.0722f * linear.pixels[3 * i + 2];
-  std::vector<float> sorted = luma;
-  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() * 99 / 100, sorted.end());
-  const float p99 = sorted[sorted.size() * 99 / 100];
-  const float scale = p99 > 0 ? 0.9f / p99 : 1.0f;
-  for (float& v : linear.pixels) {
-    const float x = std::clamp(v * scale, 0.0f, 1.0f);
-    v = x <= 0.0031308f ? 12.92f * x : 1.055f * std::pow(x, 1 / 2.4f) - 0.055f;  // IEC 61966-2-1
-  }
-  return ToGrey(linear);
+  const Image linear = ReadImageRgb(f.path, shown);
+  return ToGrey(ToDisplay(linear, DisplayScale(linear)));
 }
 
 namespace {

@@ -5,6 +5,7 @@ add_library(lumiere_core
   bundle.cpp
   bundle_paths.cpp
   camera.cpp
+  display.cpp
   error.cpp
   form_factor.cpp
   forward.cpp
@@ -34,6 +35,7 @@ lumiere_test(lumiere_core_test
     base64_test.cpp
     bundle_test.cpp
     camera_test.cpp
+    display_test.cpp
     form_factor_test.cpp
     image_io_test.cpp
     json_field_test.cpp

@@ -115,6 +115,25 @@ def case_intrinsics_refined_without_camera_json(lumiere, source):
         expect(d <= 0.02 and angle <= 0.35 and f_error <= 0.01, (d, angle, f_error))
 
 
+def case_float_frame_alone(lumiere, source):
+    """Only the EXR frame: detection runs on its display-scaled sRGB picture."""
+    fixture = os.path.join(source, "fixtures/room_diffuse")
+    truth = json.load(open(os.path.join(fixture, "truth.json")))
+    with tempfile.TemporaryDirectory() as tmp:
+        bundle = os.path.join(tmp, "bundle")
+        shutil.copytree(os.path.join(fixture, "bundle"), bundle)
+        frames = json.load(open(os.path.join(bundle, "frames.json")))
+        frames["frames"] = [f for f in frames["frames"] if f["file"].endswith(".exr")]
+        json.dump(frames, open(os.path.join(bundle, "frames.json"), "w"))
+        code, r, err, _ = register(lumiere, bundle)
+        expect(code == 0, err)
+        d, angle = pose_errors(r["cam_from_world"], truth["cam_from_world"])
+        print(f"EXR alone: rms {r['rms_px']:.3f} px, centre error {d * 1000:.1f} mm, rotation {angle:.3f} deg")
+        # Measured 9.3 mm and 0.147 degree (the 8-bit PNG: 5.5 mm, 0.088): the display-encoded
+        # float frame gives slightly noisier corners. Bounds: twice the issue's goals.
+        expect(r["frame"].endswith(".exr") and r["rms_px"] <= 0.3 and d <= 0.02 and angle <= 0.2, (r["rms_px"], d, angle))
+
+
 def case_no_tags_fails_clearly(lumiere, source):
     fixture = os.path.join(source, "fixtures/room_diffuse")
     with tempfile.TemporaryDirectory() as tmp:
