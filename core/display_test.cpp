@@ -12,7 +12,7 @@ TEST(Display, SrgbEncodeInvertsTheSrgbResponse) {
   for (double v : {0.0, 0.001, 0.0031308, 0.01, 0.2, 0.5, 0.99, 1.0})
     // The standard's two pieces meet to within about 1e-7 at the breakpoint.
     EXPECT_NEAR(srgb.ToLinear(SrgbEncode(v), 0), v, 1e-6) << v;
-  EXPECT_EQ(SrgbEncode(2.0), 1.0);  // clamped
+  EXPECT_DOUBLE_EQ(SrgbEncode(2.0), 1.0);  // clamped
 }
 
 TEST(Display, ScaleMapsThe99thPercentileTo09) {
