@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/commands.h"
+#include "core/json_field.h"
 #include "calib/tag_detector.h"
 #include "core/bundle.h"
 
@@ -69,7 +70,7 @@ CommandRun AddDetectCommand(CLI::App& app) {
       }
     }
     if (options->json)
-      std::cout << nlohmann::json{{"family", options->detector.family}, {"images", images}, {"detections", detections}}.dump(2)
+      std::cout << ToJsonText(nlohmann::json{{"family", options->detector.family}, {"images", images}, {"detections", detections}}, 2)
                 << "\n";
     return 0;
   };

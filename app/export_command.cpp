@@ -120,7 +120,7 @@ std::string Gltf(const Scene& scene, const std::vector<ExportMaterial>& material
               {"buffers", {{{"byteLength", buffer.size()},
                             {"uri", "data:application/octet-stream;base64," + Base64(buffer)}}}}};
   if (emissive_strength) out["extensionsUsed"] = {"KHR_materials_emissive_strength"};
-  return out.dump(1) + "\n";
+  return ToJsonText(out, 1) + "\n";
 }
 
 void WriteObj(const Scene& scene, const std::vector<ExportMaterial>& materials, const std::filesystem::path& path) {

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/commands.h"
+#include "core/json_field.h"
 #include "core/bundle.h"
 
 namespace lumiere {
@@ -187,7 +188,7 @@ CommandRun AddInfoCommand(CLI::App& app) {
     const Bundle bundle = LoadBundle(options->bundle);
     for (const Warning& w : bundle.warnings) std::cerr << "warning: " << w.ToString() << "\n";
     const nlohmann::json summary = Summarise(bundle);
-    if (options->json) std::cout << summary.dump(2) << "\n";
+    if (options->json) std::cout << ToJsonText(summary, 2) << "\n";
     else PrintText(summary, std::cout);
     return 0;
   };

@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "app/commands.h"
+#include "core/json_field.h"
 #include "app/report.h"
 #include "calib/photometric.h"
 #include "calib/register_bundle.h"
@@ -178,7 +179,7 @@ CommandRun AddRecoverCommand(CLI::App& app, const std::function<bool()>& interru
 
     StagedDir out(options->out);
     const auto& dir = out.path();
-    WriteFileAtomic(dir / "materials.json", materials.dump(1) + "\n");
+    WriteFileAtomic(dir / "materials.json", ToJsonText(materials, 1) + "\n");
     WriteImage(dir / "synthetic.exr", recovery.final.image);
     Image difference = recovery.radiance;
     for (size_t i = 0; i < difference.pixels.size(); ++i) difference.pixels[i] -= recovery.final.image.pixels[i];
@@ -221,7 +222,7 @@ CommandRun AddRecoverCommand(CLI::App& app, const std::function<bool()>& interru
     out.Commit();
 
     if (options->json) {
-      std::cout << materials.dump(2) << "\n";
+      std::cout << ToJsonText(materials, 2) << "\n";
     } else if (!options->quiet) {
       std::cout << std::fixed << std::setprecision(3);
       for (const auto& [name, m] : objects.items()) {

@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "app/commands.h"
+#include "core/json_field.h"
 #include "calib/register_bundle.h"
 #include "core/text_file.h"
 
@@ -42,7 +43,7 @@ CommandRun AddRegisterCommand(CLI::App& app) {
     WriteRegistration(bundle, r, out.path());
     out.Commit();
     if (options->json) {
-      std::cout << RegistrationJson(bundle, r).dump(2) << "\n";
+      std::cout << ToJsonText(RegistrationJson(bundle, r), 2) << "\n";
       return 0;
     }
     const Registration& reg = r.registration;

@@ -18,12 +18,12 @@ namespace {
 void ReadRegistration(const std::string& path, Camera* camera, Rigid3d* cam_from_world) {
   const nlohmann::json doc = ReadJsonFile(path, path);
   const JsonField top(doc, path);
-  const CameraFile parsed = ParseCamera(top["camera"].value().dump(), path + " (camera)");
+  const CameraFile parsed = ParseCamera(ToJsonText(top["camera"].value()), path + " (camera)");
   *camera = parsed.camera;
   const JsonField pose = top["cam_from_world"];
   const CameraFile with_pose = ParseCamera(
-      nlohmann::json{{"width", 1}, {"height", 1}, {"fx", 1}, {"fy", 1}, {"cx", 0}, {"cy", 0},
-                     {"cam_from_world", pose.value()}}.dump(),
+      ToJsonText(nlohmann::json{{"width", 1}, {"height", 1}, {"fx", 1}, {"fy", 1}, {"cx", 0}, {"cy", 0},
+                                {"cam_from_world", pose.value()}}),
       path + " (cam_from_world)");
   *cam_from_world = *with_pose.cam_from_world;
 }
@@ -103,7 +103,7 @@ CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrup
                                  {"seconds", seconds},
                                  {"objects", table}};
     WriteImage(options->out, result.image);
-    WriteFileAtomic(std::filesystem::path(options->out).replace_extension(".json"), info.dump(1) + "\n");
+    WriteFileAtomic(std::filesystem::path(options->out).replace_extension(".json"), ToJsonText(info, 1) + "\n");
     std::cout << "rendered " << options->out << " (" << camera.width << "x" << camera.height << ", "
               << forward.system().size() << " elements) in " << seconds << " s\n";
     return 0;

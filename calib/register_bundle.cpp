@@ -1,4 +1,5 @@
 #include "calib/register_bundle.h"
+#include "core/json_field.h"
 
 #include <algorithm>
 #include <chrono>
@@ -155,7 +156,7 @@ void WriteRegistration(const Bundle& bundle, const BundleRegistration& r, const 
   for (size_t i = 0; i < r.mask.usable.size(); ++i) mask.pixels[i] = r.mask.usable[i];
   WriteImage(dir / "mask.png", mask);
   WriteImage(dir / "overlay.png", DrawRegistrationOverlay(r.photo_grey, r));
-  WriteFileAtomic(dir / "registration.json", RegistrationJson(bundle, r).dump(1) + "\n");
+  WriteFileAtomic(dir / "registration.json", ToJsonText(RegistrationJson(bundle, r), 1) + "\n");
 }
 
 }  // namespace lumiere

@@ -1,4 +1,5 @@
 #include "capture/capture_session.h"
+#include "core/json_field.h"
 
 #include <chrono>
 #include <cmath>
@@ -87,7 +88,7 @@ CaptureSummary RunCapture(FrameSource& source, const CaptureOptions& options, co
   if (summary.frames == 0)
     throw CaptureError(source.Device() + ": no frame captured" + (summary.ended.empty() ? "" : " (" + summary.ended + ")"));
   WriteFileAtomic(staged.path() / "frames.json",
-                  nlohmann::json{{"bundle_version", 1}, {"frames", frames}}.dump(1) + "\n");
+                  ToJsonText(nlohmann::json{{"bundle_version", 1}, {"frames", frames}}, 1) + "\n");
   staged.Commit();
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return summary;

@@ -31,11 +31,21 @@ nlohmann::json ParseJson(std::string_view text, const std::string& file) {
     std::string message = e.what();
     if (auto colon = message.rfind(": "); colon != std::string::npos) message = message.substr(colon + 2);
     throw InputError(file, AtLineColumn(line, column), "JSON syntax error: " + message);
+  } catch (const nlohmann::json::exception& e) {
+    // Not a syntax error but a value the parser cannot hold (error 406: a
+    // number too large for a double, found by fuzzing).
+    std::string message = e.what();
+    if (auto bracket = message.find("] "); bracket != std::string::npos) message = message.substr(bracket + 2);
+    throw InputError(file, "", "JSON value out of range: " + message);
   }
 }
 
 nlohmann::json ReadJsonFile(const std::string& path, const std::string& shown_name) {
   return ParseJson(ReadTextFile(path, shown_name), shown_name);
+}
+
+std::string ToJsonText(const nlohmann::json& value, int indent) {
+  return value.dump(indent, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 std::string JsonKind(const nlohmann::json& value) {

@@ -64,6 +64,10 @@ class JsonField {
   std::string path_;
 };
 
+// JSON text for output: names from the user's files may hold bytes that are
+// not UTF-8, which are replaced (U+FFFD) rather than failing the write.
+std::string ToJsonText(const nlohmann::json& value, int indent = 1);
+
 // "a number", "a string", ... for messages.
 std::string JsonKind(const nlohmann::json& value);
 

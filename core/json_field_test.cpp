@@ -23,6 +23,18 @@ TEST(JsonField, TruncatedDocumentsAreSyntaxErrors) {
   EXPECT_THROW(ParseJson("", "x.json"), InputError);
 }
 
+// Found by the JSON fuzzer: nlohmann throws out_of_range, not parse_error,
+// for a number too large for a double; it must be an InputError, not abort().
+TEST(JsonField, NumbersTooLargeForADoubleAreInputErrors) {
+  try {
+    ParseJson("{\"walls\": [1, 7777777777e777777777777777777777777777]}", "groups.json");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), "groups.json");
+    EXPECT_NE(std::string(e.what()).find("out of range"), std::string::npos) << e.what();
+  }
+}
+
 TEST(JsonField, WrongTypesNameTheFieldPath) {
   const auto doc = ParseJson(R"({"tags": [{"id": 0}, {"id": "seven"}]})", "tags.json");
   const JsonField top(doc, "tags.json");
