@@ -14,7 +14,7 @@ if(LIBCAMERA_FOUND)
   target_compile_definitions(lumiere_capture PUBLIC LUMIERE_HAVE_LIBCAMERA=1)
   message(STATUS "libcamera ${LIBCAMERA_VERSION}: the libcamera back end is built")
 else()
-  message(STATUS "libcamera not found: lumiere builds without it")
+  message(STATUS "libcamera not found (or LUMIERE_WITH_LIBCAMERA=OFF): lumiere builds without it")
 endif()
 
 lumiere_test(lumiere_capture_test
