@@ -25,3 +25,23 @@ def main(namespace):
     cases[sys.argv[3]](sys.argv[1], sys.argv[2])
     print(sys.argv[3] + ": passed")
     return 0
+
+
+def copy_bundle(fixture, tmp):
+    """A scratch copy of FIXTURE/bundle inside tmp, for a test to edit; its path."""
+    import os
+    import shutil
+    bundle = os.path.join(tmp, "bundle")
+    shutil.copytree(os.path.join(fixture, "bundle"), bundle)
+    return bundle
+
+
+def edit_json(path, change):
+    """Reads the JSON file, lets change(document) edit it in place, writes it back."""
+    import json
+    with open(path) as f:
+        document = json.load(f)
+    change(document)
+    with open(path, "w") as f:
+        json.dump(document, f)
+    return document

@@ -6,7 +6,6 @@ usage: test_recover.py LUMIERE SOURCE_DIR CASE   (CASE 'list' prints the cases)"
 import json
 import math
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -14,7 +13,7 @@ import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from harness import expect, main  # noqa: E402
+from harness import copy_bundle, edit_json, expect, main  # noqa: E402
 
 
 def recover(lumiere, bundle, out, *extra):
@@ -94,11 +93,9 @@ def case_eight_bit_photo_with_unknown_exposure(lumiere, source):
     fixture = os.path.join(source, "fixtures/room_diffuse")
     truth = json.load(open(os.path.join(fixture, "truth.json")))
     with tempfile.TemporaryDirectory() as tmp:
-        bundle = os.path.join(tmp, "bundle")
-        shutil.copytree(os.path.join(fixture, "bundle"), bundle)
-        frames = json.load(open(os.path.join(bundle, "frames.json")))
-        frames["frames"] = [dict(f, exposure_scale=None) for f in frames["frames"] if f["file"].endswith(".png")]
-        json.dump(frames, open(os.path.join(bundle, "frames.json"), "w"))
+        bundle = copy_bundle(fixture, tmp)
+        edit_json(os.path.join(bundle, "frames.json"), lambda d: d.update(
+            frames=[dict(f, exposure_scale=None) for f in d["frames"] if f["file"].endswith(".png")]))
         out = os.path.join(tmp, "out")
         code, err = recover(lumiere, bundle, out)
         expect(code == 0, err)
@@ -132,15 +129,10 @@ def case_cornell_box_reflectances(lumiere, source):
 def case_unknown_exposure_without_paper_fails_clearly(lumiere, source):
     fixture = os.path.join(source, "fixtures/room_diffuse")
     with tempfile.TemporaryDirectory() as tmp:
-        bundle = os.path.join(tmp, "bundle")
-        shutil.copytree(os.path.join(fixture, "bundle"), bundle)
-        frames = json.load(open(os.path.join(bundle, "frames.json")))
-        for f in frames["frames"]:
-            f["exposure_scale"] = None
-        json.dump(frames, open(os.path.join(bundle, "frames.json"), "w"))
-        tags = json.load(open(os.path.join(bundle, "tags.json")))
-        del tags["paper_albedo"]
-        json.dump(tags, open(os.path.join(bundle, "tags.json"), "w"))
+        bundle = copy_bundle(fixture, tmp)
+        edit_json(os.path.join(bundle, "frames.json"),
+                  lambda d: d.update(frames=[dict(f, exposure_scale=None) for f in d["frames"]]))
+        edit_json(os.path.join(bundle, "tags.json"), lambda d: d.pop("paper_albedo"))
         code, err = recover(lumiere, bundle, os.path.join(tmp, "out"))
         expect(code == 1 and "exposure_scale" in err and "paper_albedo" in err, (code, err))
         expect(not os.path.exists(os.path.join(tmp, "out")), "output written")

@@ -14,7 +14,7 @@ import sys
 import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from harness import expect, main  # noqa: E402
+from harness import copy_bundle, edit_json, expect, main  # noqa: E402
 
 
 def run(lumiere, *args):
@@ -78,13 +78,12 @@ def case_moved_tag_is_rejected(lumiere, source):
     fixture = os.path.join(source, "fixtures/room_diffuse")
     truth = json.load(open(os.path.join(fixture, "truth.json")))
     with tempfile.TemporaryDirectory() as tmp:
-        bundle = os.path.join(tmp, "bundle")
-        shutil.copytree(os.path.join(fixture, "bundle"), bundle)
-        tags = json.load(open(os.path.join(bundle, "tags.json")))
-        # Declared 5 cm from where the photo shows it: as if moved after measuring.
-        moved = tags["tags"][2]
-        moved["corners"] = [[c[0], c[1] + 0.05, c[2]] for c in moved["corners"]]
-        json.dump(tags, open(os.path.join(bundle, "tags.json"), "w"))
+        bundle = copy_bundle(fixture, tmp)
+
+        def move(tags):  # declared 5 cm from where the photo shows it: as if moved after measuring
+            t = tags["tags"][2]
+            t["corners"] = [[c[0], c[1] + 0.05, c[2]] for c in t["corners"]]
+        moved = edit_json(os.path.join(bundle, "tags.json"), move)["tags"][2]
         code, r, err, _ = register(lumiere, bundle)
         expect(code == 0, err)
         by_id = {t["id"]: t for t in r["tags"]}
@@ -101,8 +100,7 @@ def case_intrinsics_refined_without_camera_json(lumiere, source):
     fixture = os.path.join(source, "fixtures/room_diffuse")
     truth = json.load(open(os.path.join(fixture, "truth.json")))
     with tempfile.TemporaryDirectory() as tmp:
-        bundle = os.path.join(tmp, "bundle")
-        shutil.copytree(os.path.join(fixture, "bundle"), bundle)
+        bundle = copy_bundle(fixture, tmp)
         os.remove(os.path.join(bundle, "camera.json"))
         code, r, err, _ = register(lumiere, bundle)
         expect(code == 0, err)
@@ -120,11 +118,9 @@ def case_float_frame_alone(lumiere, source):
     fixture = os.path.join(source, "fixtures/room_diffuse")
     truth = json.load(open(os.path.join(fixture, "truth.json")))
     with tempfile.TemporaryDirectory() as tmp:
-        bundle = os.path.join(tmp, "bundle")
-        shutil.copytree(os.path.join(fixture, "bundle"), bundle)
-        frames = json.load(open(os.path.join(bundle, "frames.json")))
-        frames["frames"] = [f for f in frames["frames"] if f["file"].endswith(".exr")]
-        json.dump(frames, open(os.path.join(bundle, "frames.json"), "w"))
+        bundle = copy_bundle(fixture, tmp)
+        edit_json(os.path.join(bundle, "frames.json"),
+                  lambda d: d.update(frames=[f for f in d["frames"] if f["file"].endswith(".exr")]))
         code, r, err, _ = register(lumiere, bundle)
         expect(code == 0, err)
         d, angle = pose_errors(r["cam_from_world"], truth["cam_from_world"])
@@ -137,12 +133,12 @@ def case_float_frame_alone(lumiere, source):
 def case_no_tags_fails_clearly(lumiere, source):
     fixture = os.path.join(source, "fixtures/room_diffuse")
     with tempfile.TemporaryDirectory() as tmp:
-        bundle = os.path.join(tmp, "bundle")
-        shutil.copytree(os.path.join(fixture, "bundle"), bundle)
-        tags = json.load(open(os.path.join(bundle, "tags.json")))
-        for t in tags["tags"]:
-            t["id"] += 100
-        json.dump(tags, open(os.path.join(bundle, "tags.json"), "w"))
+        bundle = copy_bundle(fixture, tmp)
+
+        def renumber(tags):
+            for t in tags["tags"]:
+                t["id"] += 100
+        edit_json(os.path.join(bundle, "tags.json"), renumber)
         code, r, err, files = register(lumiere, bundle)
         expect(code == 1 and "none of the detected tags (ids 0, 1, 2, 3) is in tags.json" in err, (code, err))
         expect(files == [], files)  # nothing half-written
