@@ -1,5 +1,5 @@
-// `lumiere capture --source v4l2:/dev/videoN | replay:DIR --out BUNDLE` and
-// `lumiere devices`.
+// `lumiere capture --source v4l2:/dev/videoN | libcamera:N | replay:DIR
+// --out BUNDLE [--then recover]` and `lumiere devices`.
 #include <algorithm>
 #include <filesystem>
 #include <iostream>
@@ -8,7 +8,11 @@
 #include <linux/videodev2.h>
 
 #include "app/commands.h"
+#include "app/recover.h"
 #include "capture/capture_session.h"
+#ifdef LUMIERE_HAVE_LIBCAMERA
+#include "capture/libcamera_source.h"
+#endif
 #include "capture/replay_source.h"
 #include "capture/v4l2_source.h"
 
@@ -35,7 +39,7 @@ std::vector<double> ParseStops(const std::string& text) {
 
 CommandRun AddCaptureCommand(CLI::App& app, const std::function<bool()>& interrupted) {
   struct Options {
-    std::string source, out, bracket, scene;
+    std::string source, out, bracket, scene, then;
     CaptureOptions capture;
     double exposure_us = 0, gain = -1;
     bool realtime = false;
@@ -44,14 +48,22 @@ CommandRun AddCaptureCommand(CLI::App& app, const std::function<bool()>& interru
   };
   auto options = std::make_shared<Options>();
   CLI::App* command = app.add_subcommand("capture", "Capture (or replay) frames into a bundle");
+#ifdef LUMIERE_HAVE_LIBCAMERA
+  command->add_option("--source", options->source, "v4l2:/dev/videoN, libcamera:N (index or id), or replay:BUNDLE")
+      ->required();
+#else
   command->add_option("--source", options->source, "v4l2:/dev/videoN, or replay:BUNDLE")->required();
+#endif
   command->add_option("--out", options->out, "The bundle to write (written whole, or not at all)")->required();
   command->add_option("--frames", options->frames, "Frames per exposure (default: 1 from a camera, all from a replay)");
   command->add_option("--exposure-us", options->exposure_us, "Manual exposure, microseconds (auto-exposure off)");
   command->add_option("--gain", options->gain, "Analogue gain, in the device's units");
   command->add_option("--bracket", options->bracket, "Exposure bracket in stops around --exposure-us, e.g. -2,-1,0,1,2");
   command->add_option("--scene", options->scene, "Take scene.obj, scene.mtl, tags.json, camera.json, groups.json from this folder");
-  command->add_option("--size", options->width, "Width asked of a V4L2 camera (height 3/4 of it)")->capture_default_str();
+  command->add_option("--size", options->width, "Width asked of a camera (height 3/4 of it)")->capture_default_str();
+  command->add_option("--then", options->then,
+                      "recover: then register and recover the new bundle into BUNDLE/out (the on-device flow)")
+      ->check(CLI::IsMember({"recover"}));
   command->add_flag("--realtime", options->realtime, "Replay at the recorded timing, not as fast as possible");
   command->add_option("--timeout-ms", options->capture.timeout_ms, "Frame timeout")->capture_default_str();
   return [options, interrupted] {
@@ -59,6 +71,9 @@ CommandRun AddCaptureCommand(CLI::App& app, const std::function<bool()>& interru
     if (options->gain >= 0) options->capture.gain = options->gain;
     if (!options->bracket.empty()) options->capture.bracket_stops = ParseStops(options->bracket);
     if (!options->scene.empty()) options->capture.scene = options->scene;
+    if (!options->then.empty() && options->scene.empty())
+      throw CaptureError("--then recover needs the room's model: give --scene DIR (scene.obj, scene.mtl, tags.json, "
+                         "camera.json)", 2);
     const std::string& s = options->source;
     std::unique_ptr<FrameSource> source;
     options->capture.frames = options->frames >= 0 ? options->frames : s.rfind("replay:", 0) == 0 ? 0 : 1;
@@ -67,22 +82,47 @@ CommandRun AddCaptureCommand(CLI::App& app, const std::function<bool()>& interru
       v4l2.width = options->width;
       v4l2.height = options->width * 3 / 4;
       source = std::make_unique<V4l2Source>(SystemV4l2Device(), s.substr(5), v4l2);
+#ifdef LUMIERE_HAVE_LIBCAMERA
+    } else if (s.rfind("libcamera:", 0) == 0) {
+      LibcameraOptions libcamera;
+      libcamera.width = options->width;
+      libcamera.height = options->width * 3 / 4;
+      source = std::make_unique<LibcameraSource>(s.substr(10), libcamera);
+#endif
     } else if (s.rfind("replay:", 0) == 0) {
       source = std::make_unique<ReplaySource>(s.substr(7), options->realtime);
     } else {
-      throw CaptureError("--source '" + s + "': expected v4l2:/dev/videoN or replay:BUNDLE", 2);
+#ifdef LUMIERE_HAVE_LIBCAMERA
+      throw CaptureError("--source '" + s + "': expected v4l2:/dev/videoN, libcamera:N or replay:BUNDLE", 2);
+#else
+      throw CaptureError("--source '" + s + "': expected v4l2:/dev/videoN or replay:BUNDLE" +
+                             (s.rfind("libcamera:", 0) == 0 ? " (this lumiere was built without libcamera)" : ""),
+                         2);
+#endif
     }
     const CaptureSummary summary = RunCapture(*source, options->capture, options->out, interrupted);
-    std::cout << "captured " << summary.frames << " frame(s) from " << source->Device() << " in " << summary.seconds
+    const std::string device = source->Device();
+    source.reset();  // the camera is free before the long work
+    std::cout << "captured " << summary.frames << " frame(s) from " << device << " in " << summary.seconds
               << " s (" << summary.frames / std::max(summary.seconds, 1e-9) << " frames/s), " << summary.dropped
               << " dropped" << (summary.ended.empty() ? "" : "; the source ended: " + summary.ended) << "; wrote "
               << options->out << "\n";
-    return 0;
+    if (options->then.empty()) return 0;
+    // The on-device flow: the bundle just written, registered and recovered.
+    RecoverSettings recover;
+    recover.bundle = options->out;
+    recover.out = (std::filesystem::path(options->out) / "out").string();
+    return RunRecover(recover, interrupted);
   };
 }
 
 CommandRun AddDevicesCommand(CLI::App& app) {
+#ifdef LUMIERE_HAVE_LIBCAMERA
+  CLI::App* command =
+      app.add_subcommand("devices", "List the V4L2 and libcamera cameras with their formats and controls");
+#else
   CLI::App* command = app.add_subcommand("devices", "List the V4L2 cameras with their formats and controls");
+#endif
   (void)command;
   return [] {
     int found = 0;
@@ -119,6 +159,18 @@ CommandRun AddDevicesCommand(CLI::App& app) {
       std::cout << "\n";
     }
     if (!found) std::cout << "no V4L2 capture device found\n";
+#ifdef LUMIERE_HAVE_LIBCAMERA
+    const auto cameras = ListLibcameraCameras();
+    for (size_t i = 0; i < cameras.size(); ++i) {
+      const LibcameraCameraInfo& c = cameras[i];
+      std::cout << "libcamera:" << i << ": " << c.id << (c.model.empty() ? "" : " (" + c.model + ")") << "\n  formats:";
+      for (const auto& f : c.formats) std::cout << " " << f;
+      std::cout << "\n  controls:";
+      for (const auto& control : c.controls) std::cout << " " << control;
+      std::cout << "\n";
+    }
+    if (cameras.empty()) std::cout << "no libcamera camera found\n";
+#endif
     return 0;
   };
 }

@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "app/commands.h"
+#include "app/recover.h"
 #include "core/json_field.h"
 #include "app/report.h"
 #include "calib/photometric.h"
@@ -67,14 +68,7 @@ nlohmann::json Vec(const Eigen::Vector3d& v) {
 }  // namespace
 
 CommandRun AddRecoverCommand(CLI::App& app, const std::function<bool()>& interrupted) {
-  struct Options {
-    std::string bundle, out;
-    bool quiet = false, json = false;
-    ForwardOptions forward;
-    DiffuseRecoveryOptions recovery;
-    double element_size = 0;
-  };
-  auto options = std::make_shared<Options>();
+  auto options = std::make_shared<RecoverSettings>();
   CLI::App* command = app.add_subcommand(
       "recover", "Register, simulate the global illumination and recover each surface's diffuse reflectance");
   command->add_option("BUNDLE", options->bundle, "The bundle folder")->required();
@@ -87,163 +81,164 @@ CommandRun AddRecoverCommand(CLI::App& app, const std::function<bool()>& interru
       ->capture_default_str();
   command->add_flag("--quiet", options->quiet, "No progress or summary on the terminal");
   command->add_flag("--json", options->json, "Print materials.json on stdout");
+  return [options, interrupted] { return RunRecover(*options, interrupted); };
+}
 
-  return [options, interrupted] {
-    const bool show = !options->quiet && ::isatty(2);
-    auto progress = [&](const char* stage) -> Progress {
-      return [=](double f) {
-        if (show) std::fprintf(stderr, "\r%-12s %3d%%", stage, int(100 * f));
-        return !interrupted();
-      };
+int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupted) {
+  const bool show = !settings.quiet && ::isatty(2);
+  auto progress = [&](const char* stage) -> Progress {
+    return [=](double f) {
+      if (show) std::fprintf(stderr, "\r%-12s %3d%%", stage, int(100 * f));
+      return !interrupted();
     };
-    auto done = [&] {
-      if (show) std::fprintf(stderr, "\r%-20s\r", "");
-    };
-    std::vector<std::pair<std::string, double>> stages;
-    Stopwatch clock;
-    const Bundle bundle = LoadBundle(options->bundle);
-    // A sixteenth of the model's largest extent: 0.25 m in a 4 m room, 35 mm
-    // in the Cornell box; both within 1% and 2% of Cycles with the true
-    // materials (docs/forward.md).
-    options->forward.radiosity.mesh.element_size =
-        options->element_size > 0 ? options->element_size : bundle.scene.Bounds().sizes().maxCoeff() / 16;
-    if (!options->quiet)
-      for (const Warning& w : bundle.warnings) std::cerr << "warning: " << w.ToString() << "\n";
-    stages.emplace_back("load bundle", clock.Lap());
-
-    const BundleRegistration reg = RegisterBundle(bundle, {});
-    stages.emplace_back("register (detect, pose, index map, mask)", clock.Lap());
-
-    const size_t frame = RadianceFrame(bundle, reg.frame);
-    const RadianceImage photo = LoadRadiance(bundle, bundle.frames[frame]);
-    // Without exposure_scale, the tags' paper of known albedo fixes it.
-    PhotometricReference reference;
-    if (!photo.scale_known) {
-      reference = TagPaperReference(bundle, reg, photo.saturated);
-      if (reference.pixels.empty())
-        throw std::runtime_error(
-            "frames.json gives no exposure_scale for " + bundle.frames[frame].file +
-            ", and no tag's paper can give it: lumiere needs exposure_scale, or tags with paper_albedo in tags.json "
-            "seen unsaturated in the photo (the scale from a visible emitter of known Ke is not implemented yet)");
-    }
-    stages.emplace_back("radiance image", clock.Lap());
-
-    const TagSet* tags = bundle.tags ? &*bundle.tags : nullptr;
-    const ForwardModel forward(bundle.scene, tags, reg.registration.camera, reg.registration.cam_from_world,
-                               options->forward, progress("radiosity"));
-    done();
-    stages.emplace_back("form factors and pixel geometry (" + std::to_string(forward.system().size()) + " elements)",
-                        clock.Lap());
-
-    std::vector<uint8_t> usable(reg.mask.usable.size(), 0);
-    for (size_t i = 0; i < usable.size(); ++i)
-      usable[i] = reg.mask.usable[i] && !photo.saturated[i] && reg.index_map.ids[i] >= 1 &&
-                  int(reg.index_map.ids[i]) - 1 == forward.pixels().object[i];
-    const DiffuseRecovery recovery =
-        RecoverDiffuse(forward, photo.radiance, usable, options->recovery,
-                       photo.scale_known ? nullptr : &reference, progress("recovery"));
-    done();
-    stages.emplace_back("recovery (" + std::to_string(recovery.iterations) + " iterations)", clock.Lap());
-
-    // materials.json (shared/spec/bundle.md).
-    nlohmann::json objects = nlohmann::json::object();
-    for (size_t o = 0; o < bundle.scene.objects.size(); ++o) {
-      const ObjectFit& f = recovery.objects[o];
-      nlohmann::json j = {{"model", f.model}, {"pixels", f.pixels}, {"reliable", f.reliable}};
-      if (f.model == "emitter") {
-        j["Ke"] = Vec(f.Ke);
-      } else {
-        j["rd"] = Vec(f.rd);
-        if (f.model == "diffuse") {
-          j["rd_stderr"] = Vec(f.rd_stderr);
-          j["error"] = std::round(f.error * 1e6) / 1e6;
-          j["rungs"] = {{{"model", "diffuse"}, {"error", j["error"]}}};
-        }
-      }
-      if (!f.why.empty()) j["why"] = f.why;
-      objects[bundle.scene.objects[o].name] = j;
-    }
-    nlohmann::json materials = {
-        {"lumiere",
-         {{"version", "0.1.0"},
-          {"bundle", options->bundle},
-          {"frame", bundle.frames[frame].file},
-          {"options", {{"element_size_m", options->forward.radiosity.mesh.element_size},
-                       {"max_iterations", options->recovery.max_iterations},
-                       {"min_pixels", options->recovery.min_pixels}}},
-          {"iterations", recovery.iterations},
-          {"photometric_scale", PhotometricJson(photo.scale_known, bundle.frames[frame], recovery, reference)},
-          {"note", "this version fits the first rung of the ladder (diffuse) only; the higher rungs (mirror, "
-                   "glossy, anisotropic, textured) are not implemented yet and were not tried"}}},
-        {"objects", objects}};
-
-    StagedDir out(options->out);
-    const auto& dir = out.path();
-    WriteFileAtomic(dir / "materials.json", ToJsonText(materials, 1) + "\n");
-    WriteImage(dir / "synthetic.exr", recovery.final.image);
-    Image difference = recovery.radiance;
-    for (size_t i = 0; i < difference.pixels.size(); ++i) difference.pixels[i] -= recovery.final.image.pixels[i];
-    WriteImage(dir / "difference.exr", difference);
-    WriteRegistration(bundle, reg, dir);
-    // The report's pictures, the photo and the synthetic image at one display scale.
-    const float scale = DisplayScale(recovery.radiance);
-    WriteImage(dir / "photo.png", ToDisplay(recovery.radiance, scale));
-    WriteImage(dir / "synthetic.png", ToDisplay(recovery.final.image, scale));
-    Image masked_difference = difference;
-    for (size_t i = 0; i < usable.size(); ++i)
-      if (!usable[i]) masked_difference.pixels[3 * i] = masked_difference.pixels[3 * i + 1] = masked_difference.pixels[3 * i + 2] = 0;
-    const float range = 0.1f / scale;  // +/- 10% of the display's white
-    WriteImage(dir / "difference.png", Diverging(masked_difference, range));
-    WriteImage(dir / "index_colour.png", IndexPicture(reg.index_map.ids, reg.index_map.width, reg.index_map.height));
-    ReportInput report;
-    report.bundle = options->bundle;
-    report.materials = materials;
-    report.registration = RegistrationJson(bundle, reg);
-    report.pictures = {
-        {"Photo", bundle.frames[frame].file + ", in radiance, display-scaled", dir / "photo.png"},
-        {"Synthetic", "lumiere's re-rendering with the recovered materials, same scale", dir / "synthetic.png"},
-        {"Difference", "photo minus synthetic on the usable pixels (colour bar below)", dir / "difference.png"},
-        {"Registration", "model edges (cyan), projected (green) and detected (red) tag corners", dir / "overlay.png"},
-        {"Index map", "the surface each pixel sees, from the registered camera (tags brighter)", dir / "index_colour.png"},
-        {"Usable pixels", "white: used for fitting (contours thickened, saturated pixels dropped)", dir / "mask.png"}};
-    for (size_t o = 0; o < bundle.scene.objects.size(); ++o) {
-      std::vector<size_t> members;
-      for (size_t i = 0; i < usable.size(); ++i)
-        if (usable[i] && forward.pixels().object[i] == int(o)) members.push_back(i);
-      if (members.size() >= options->recovery.min_pixels)
-        report.histograms.push_back(
-            MakeHistogram(bundle.scene.objects[o].name, recovery.radiance, recovery.final.image, members));
-    }
-    report.error_per_iteration = recovery.error_per_iteration;
-    report.difference_range = range;
-    stages.emplace_back("write outputs", clock.Lap());
-    report.stages = stages;
-    WriteReport(dir / "report.html", report);
-    out.Commit();
-
-    if (options->json) {
-      std::cout << ToJsonText(materials, 2) << "\n";
-    } else if (!options->quiet) {
-      std::cout << std::fixed << std::setprecision(3);
-      for (const auto& [name, m] : objects.items()) {
-        std::cout << "  " << std::left << std::setw(16) << name << std::right << std::setw(11)
-                  << m["model"].get<std::string>();
-        if (m.contains("rd")) std::cout << "  rd " << m["rd"][0].get<double>() << " " << m["rd"][1].get<double>() << " " << m["rd"][2].get<double>();
-        if (m.contains("error")) std::cout << "  error " << m["error"].get<double>();
-        if (m.contains("Ke")) std::cout << "  Ke " << m["Ke"][0].get<double>() << " " << m["Ke"][1].get<double>() << " " << m["Ke"][2].get<double>();
-        if (m.contains("why")) std::cout << "  (" << m["why"].get<std::string>() << ")";
-        std::cout << "\n";
-      }
-      double total = 0;
-      for (const auto& [name, seconds] : stages) {
-        std::cout << "  " << std::setprecision(2) << std::setw(6) << seconds << " s  " << name << "\n";
-        total += seconds;
-      }
-      std::cout << "recovered in " << total << " s; wrote " << options->out << "/ (materials.json, synthetic.exr, "
-                << "difference.exr, index.png, registration.json, report.html)\n";
-    }
-    return 0;
   };
+  auto done = [&] {
+    if (show) std::fprintf(stderr, "\r%-20s\r", "");
+  };
+  std::vector<std::pair<std::string, double>> stages;
+  Stopwatch clock;
+  const Bundle bundle = LoadBundle(settings.bundle);
+  // A sixteenth of the model's largest extent: 0.25 m in a 4 m room, 35 mm
+  // in the Cornell box; both within 1% and 2% of Cycles with the true
+  // materials (docs/forward.md).
+  settings.forward.radiosity.mesh.element_size =
+      settings.element_size > 0 ? settings.element_size : bundle.scene.Bounds().sizes().maxCoeff() / 16;
+  if (!settings.quiet)
+    for (const Warning& w : bundle.warnings) std::cerr << "warning: " << w.ToString() << "\n";
+  stages.emplace_back("load bundle", clock.Lap());
+
+  const BundleRegistration reg = RegisterBundle(bundle, {});
+  stages.emplace_back("register (detect, pose, index map, mask)", clock.Lap());
+
+  const size_t frame = RadianceFrame(bundle, reg.frame);
+  const RadianceImage photo = LoadRadiance(bundle, bundle.frames[frame]);
+  // Without exposure_scale, the tags' paper of known albedo fixes it.
+  PhotometricReference reference;
+  if (!photo.scale_known) {
+    reference = TagPaperReference(bundle, reg, photo.saturated);
+    if (reference.pixels.empty())
+      throw std::runtime_error(
+          "frames.json gives no exposure_scale for " + bundle.frames[frame].file +
+          ", and no tag's paper can give it: lumiere needs exposure_scale, or tags with paper_albedo in tags.json "
+          "seen unsaturated in the photo (the scale from a visible emitter of known Ke is not implemented yet)");
+  }
+  stages.emplace_back("radiance image", clock.Lap());
+
+  const TagSet* tags = bundle.tags ? &*bundle.tags : nullptr;
+  const ForwardModel forward(bundle.scene, tags, reg.registration.camera, reg.registration.cam_from_world,
+                             settings.forward, progress("radiosity"));
+  done();
+  stages.emplace_back("form factors and pixel geometry (" + std::to_string(forward.system().size()) + " elements)",
+                      clock.Lap());
+
+  std::vector<uint8_t> usable(reg.mask.usable.size(), 0);
+  for (size_t i = 0; i < usable.size(); ++i)
+    usable[i] = reg.mask.usable[i] && !photo.saturated[i] && reg.index_map.ids[i] >= 1 &&
+                int(reg.index_map.ids[i]) - 1 == forward.pixels().object[i];
+  const DiffuseRecovery recovery =
+      RecoverDiffuse(forward, photo.radiance, usable, settings.recovery,
+                     photo.scale_known ? nullptr : &reference, progress("recovery"));
+  done();
+  stages.emplace_back("recovery (" + std::to_string(recovery.iterations) + " iterations)", clock.Lap());
+
+  // materials.json (shared/spec/bundle.md).
+  nlohmann::json objects = nlohmann::json::object();
+  for (size_t o = 0; o < bundle.scene.objects.size(); ++o) {
+    const ObjectFit& f = recovery.objects[o];
+    nlohmann::json j = {{"model", f.model}, {"pixels", f.pixels}, {"reliable", f.reliable}};
+    if (f.model == "emitter") {
+      j["Ke"] = Vec(f.Ke);
+    } else {
+      j["rd"] = Vec(f.rd);
+      if (f.model == "diffuse") {
+        j["rd_stderr"] = Vec(f.rd_stderr);
+        j["error"] = std::round(f.error * 1e6) / 1e6;
+        j["rungs"] = {{{"model", "diffuse"}, {"error", j["error"]}}};
+      }
+    }
+    if (!f.why.empty()) j["why"] = f.why;
+    objects[bundle.scene.objects[o].name] = j;
+  }
+  nlohmann::json materials = {
+      {"lumiere",
+       {{"version", "0.1.0"},
+        {"bundle", settings.bundle},
+        {"frame", bundle.frames[frame].file},
+        {"options", {{"element_size_m", settings.forward.radiosity.mesh.element_size},
+                     {"max_iterations", settings.recovery.max_iterations},
+                     {"min_pixels", settings.recovery.min_pixels}}},
+        {"iterations", recovery.iterations},
+        {"photometric_scale", PhotometricJson(photo.scale_known, bundle.frames[frame], recovery, reference)},
+        {"note", "this version fits the first rung of the ladder (diffuse) only; the higher rungs (mirror, "
+                 "glossy, anisotropic, textured) are not implemented yet and were not tried"}}},
+      {"objects", objects}};
+
+  StagedDir out(settings.out);
+  const auto& dir = out.path();
+  WriteFileAtomic(dir / "materials.json", ToJsonText(materials, 1) + "\n");
+  WriteImage(dir / "synthetic.exr", recovery.final.image);
+  Image difference = recovery.radiance;
+  for (size_t i = 0; i < difference.pixels.size(); ++i) difference.pixels[i] -= recovery.final.image.pixels[i];
+  WriteImage(dir / "difference.exr", difference);
+  WriteRegistration(bundle, reg, dir);
+  // The report's pictures, the photo and the synthetic image at one display scale.
+  const float scale = DisplayScale(recovery.radiance);
+  WriteImage(dir / "photo.png", ToDisplay(recovery.radiance, scale));
+  WriteImage(dir / "synthetic.png", ToDisplay(recovery.final.image, scale));
+  Image masked_difference = difference;
+  for (size_t i = 0; i < usable.size(); ++i)
+    if (!usable[i]) masked_difference.pixels[3 * i] = masked_difference.pixels[3 * i + 1] = masked_difference.pixels[3 * i + 2] = 0;
+  const float range = 0.1f / scale;  // +/- 10% of the display's white
+  WriteImage(dir / "difference.png", Diverging(masked_difference, range));
+  WriteImage(dir / "index_colour.png", IndexPicture(reg.index_map.ids, reg.index_map.width, reg.index_map.height));
+  ReportInput report;
+  report.bundle = settings.bundle;
+  report.materials = materials;
+  report.registration = RegistrationJson(bundle, reg);
+  report.pictures = {
+      {"Photo", bundle.frames[frame].file + ", in radiance, display-scaled", dir / "photo.png"},
+      {"Synthetic", "lumiere's re-rendering with the recovered materials, same scale", dir / "synthetic.png"},
+      {"Difference", "photo minus synthetic on the usable pixels (colour bar below)", dir / "difference.png"},
+      {"Registration", "model edges (cyan), projected (green) and detected (red) tag corners", dir / "overlay.png"},
+      {"Index map", "the surface each pixel sees, from the registered camera (tags brighter)", dir / "index_colour.png"},
+      {"Usable pixels", "white: used for fitting (contours thickened, saturated pixels dropped)", dir / "mask.png"}};
+  for (size_t o = 0; o < bundle.scene.objects.size(); ++o) {
+    std::vector<size_t> members;
+    for (size_t i = 0; i < usable.size(); ++i)
+      if (usable[i] && forward.pixels().object[i] == int(o)) members.push_back(i);
+    if (members.size() >= settings.recovery.min_pixels)
+      report.histograms.push_back(
+          MakeHistogram(bundle.scene.objects[o].name, recovery.radiance, recovery.final.image, members));
+  }
+  report.error_per_iteration = recovery.error_per_iteration;
+  report.difference_range = range;
+  stages.emplace_back("write outputs", clock.Lap());
+  report.stages = stages;
+  WriteReport(dir / "report.html", report);
+  out.Commit();
+
+  if (settings.json) {
+    std::cout << ToJsonText(materials, 2) << "\n";
+  } else if (!settings.quiet) {
+    std::cout << std::fixed << std::setprecision(3);
+    for (const auto& [name, m] : objects.items()) {
+      std::cout << "  " << std::left << std::setw(16) << name << std::right << std::setw(11)
+                << m["model"].get<std::string>();
+      if (m.contains("rd")) std::cout << "  rd " << m["rd"][0].get<double>() << " " << m["rd"][1].get<double>() << " " << m["rd"][2].get<double>();
+      if (m.contains("error")) std::cout << "  error " << m["error"].get<double>();
+      if (m.contains("Ke")) std::cout << "  Ke " << m["Ke"][0].get<double>() << " " << m["Ke"][1].get<double>() << " " << m["Ke"][2].get<double>();
+      if (m.contains("why")) std::cout << "  (" << m["why"].get<std::string>() << ")";
+      std::cout << "\n";
+    }
+    double total = 0;
+    for (const auto& [name, seconds] : stages) {
+      std::cout << "  " << std::setprecision(2) << std::setw(6) << seconds << " s  " << name << "\n";
+      total += seconds;
+    }
+    std::cout << "recovered in " << total << " s; wrote " << settings.out << "/ (materials.json, synthetic.exr, "
+              << "difference.exr, index.png, registration.json, report.html)\n";
+  }
+  return 0;
 }
 
 }  // namespace lumiere

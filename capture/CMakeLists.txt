@@ -1,7 +1,9 @@
-# lumiere_capture: the appliance's eyes (frame sources: V4L2, replay).
+# lumiere_capture: the appliance's eyes (frame sources: V4L2, libcamera, replay).
 add_library(lumiere_capture
   backends.cpp
   capture_session.cpp
+  exposure_confirmation.cpp
+  pixel_format.cpp
   replay_source.cpp
   v4l2_device.cpp
   v4l2_source.cpp
@@ -10,6 +12,7 @@ target_include_directories(lumiere_capture PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(lumiere_capture PUBLIC lumiere_core PRIVATE PkgConfig::V4L2 nlohmann_json::nlohmann_json)
 target_compile_definitions(lumiere_capture PRIVATE LUMIERE_V4L2_VERSION="${V4L2_VERSION}")
 if(LIBCAMERA_FOUND)
+  target_sources(lumiere_capture PRIVATE libcamera_source.cpp)
   target_link_libraries(lumiere_capture PRIVATE PkgConfig::LIBCAMERA)
   target_compile_definitions(lumiere_capture PUBLIC LUMIERE_HAVE_LIBCAMERA=1)
   message(STATUS "libcamera ${LIBCAMERA_VERSION}: the libcamera back end is built")
@@ -18,7 +21,8 @@ else()
 endif()
 
 lumiere_test(lumiere_capture_test
-  SOURCES backends_test.cpp fake_v4l2_device.cpp v4l2_source_test.cpp
+  SOURCES backends_test.cpp exposure_confirmation_test.cpp fake_v4l2_device.cpp libcamera_source_test.cpp
+          pixel_format_test.cpp v4l2_source_test.cpp
   DEPS lumiere_capture opencv_core opencv_imgcodecs)
 if(TARGET lumiere_capture_test AND LIBCAMERA_FOUND)
   target_compile_definitions(lumiere_capture_test PRIVATE LUMIERE_LIBCAMERA_BUILD_VERSION="${LIBCAMERA_VERSION}")

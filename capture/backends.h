@@ -1,7 +1,7 @@
 // The camera libraries this build of lumiere_capture links: libv4l2 always
 // (the V4L2 frame source uses the kernel's ioctls, v4l2_source.h), libcamera
-// when it was found at build time (linked and its version reported; a
-// libcamera frame source is not written yet).
+// when it was found at build time (libcamera_source.h; the version reported
+// is the one loaded at run time).
 #pragma once
 
 #include <string>

@@ -7,6 +7,8 @@
 
 #include <linux/videodev2.h>
 
+#include "capture/pixel_format.h"
+
 namespace lumiere {
 
 std::string FourCC(uint32_t c) {
@@ -231,28 +233,10 @@ CapturedFrame V4l2Source::Convert(const Buffer& buffer, size_t bytes_used) const
     f.extension = ".jpg";
     return f;
   }
-  f.rgb = Image(width_, height_, 3);
-  auto put = [&](int x, int y, double r, double g, double b) {
-    float* p = &f.rgb.pixels[(size_t(y) * width_ + x) * 3];
-    p[0] = float(std::clamp(r, 0.0, 255.0) / 255), p[1] = float(std::clamp(g, 0.0, 255.0) / 255),
-    p[2] = float(std::clamp(b, 0.0, 255.0) / 255);
-  };
-  const int stride = bytes_per_line_ > 0 ? bytes_per_line_ : width_ * (pixel_format_ == V4L2_PIX_FMT_GREY ? 1 : pixel_format_ == V4L2_PIX_FMT_RGB24 ? 3 : 2);
-  for (int y = 0; y < height_; ++y) {
-    const uint8_t* row = src + size_t(y) * stride;
-    if (size_t(y + 1) * stride > bytes_used && pixel_format_ != V4L2_PIX_FMT_MJPEG) break;  // a short frame
-    for (int x = 0; x < width_; ++x) {
-      if (pixel_format_ == V4L2_PIX_FMT_GREY) {
-        put(x, y, row[x], row[x], row[x]);
-      } else if (pixel_format_ == V4L2_PIX_FMT_RGB24) {
-        put(x, y, row[3 * x], row[3 * x + 1], row[3 * x + 2]);
-      } else {  // YUYV: Y0 U Y1 V for two pixels, BT.601 limited range
-        const uint8_t* pair = row + (x / 2) * 4;
-        const double Y = 1.164 * ((x % 2 ? pair[2] : pair[0]) - 16.0), U = pair[1] - 128.0, V = pair[3] - 128.0;
-        put(x, y, Y + 1.596 * V, Y - 0.392 * U - 0.813 * V, Y + 2.017 * U);
-      }
-    }
-  }
+  const PackedLayout layout = pixel_format_ == V4L2_PIX_FMT_GREY   ? PackedLayout::kGrey
+                              : pixel_format_ == V4L2_PIX_FMT_RGB24 ? PackedLayout::kRgb
+                                                                    : PackedLayout::kYuyv;
+  f.rgb = PackedToRgb(layout, src, bytes_used, width_, height_, bytes_per_line_);
   return f;
 }
 

@@ -201,7 +201,8 @@ TEST_F(CaptureSessionTest, AFailedCaptureWritesNothing) {
 // With LUMIERE_TEST_DEVICE=/dev/videoN, the same code on a real camera.
 TEST(V4l2Source, RealDeviceWhenOneIsNamed) {
   const char* device = std::getenv("LUMIERE_TEST_DEVICE");
-  if (!device) GTEST_SKIP() << "set LUMIERE_TEST_DEVICE=/dev/videoN to test a real camera";
+  if (!device || std::string(device).rfind("/dev/", 0) != 0)
+    GTEST_SKIP() << "set LUMIERE_TEST_DEVICE=/dev/videoN to test a real V4L2 camera";
   V4l2Source source(SystemV4l2Device(), device);
   source.Configure({});
   source.Start();

@@ -1,9 +1,12 @@
 #!/usr/bin/env python3
 """End-to-end tests of `lumiere capture` from a replayed bundle (the V4L2
-source is tested through its driver model in capture/v4l2_source_test.cpp).
+source is tested through its driver model in capture/v4l2_source_test.cpp),
+the on-device flow (`--then recover`), and what the libcamera source does on
+a machine without a camera.
 
 usage: test_capture.py LUMIERE SOURCE_DIR CASE   (CASE 'list' prints the cases)"""
 import json
+import math
 import os
 import sys
 import tempfile
@@ -42,6 +45,56 @@ def case_errors_write_nothing(lumiere, source):
                 "--bracket", "-1,x", "--exposure-us", "1000", "--out", out)
         expect(p.returncode == 2 and "'x'" in p.stderr, p.stderr)
         expect(os.listdir(tmp) == [], os.listdir(tmp))
+
+
+def case_then_recover_writes_materials_into_the_bundle(lumiere, source):
+    fixture = os.path.join(source, "fixtures/room_diffuse")
+    truth = json.load(open(os.path.join(fixture, "truth.json")))["materials"]
+    with tempfile.TemporaryDirectory() as tmp:
+        bundle = os.path.join(tmp, "captured")
+        p = run(lumiere, "capture", "--source", "replay:" + os.path.join(fixture, "bundle"), "--scene",
+                os.path.join(fixture, "bundle"), "--out", bundle, "--then", "recover")
+        expect(p.returncode == 0 and "captured 2 frame(s)" in p.stdout and "recovered in" in p.stdout,
+               p.stdout + p.stderr)
+        m = json.load(open(os.path.join(bundle, "out", "materials.json")))
+        squares = [(o["rd"][c] - truth[name]["rd"][c]) ** 2
+                   for name, o in m["objects"].items() if o["model"] == "diffuse" for c in range(3)]
+        rms = math.sqrt(sum(squares) / len(squares))
+        print(f"--then recover: rd RMS {rms:.4f} over {len(squares) // 3} objects")
+        # The same goal as `recover` on the fixture itself (issue 6): the
+        # capture must hand recovery an equivalent bundle.
+        expect(len(squares) >= 15 and rms <= 0.02, rms)
+        p = run(lumiere, "info", bundle)
+        expect(p.returncode == 0, p.stderr)
+
+
+def case_then_recover_needs_a_scene(lumiere, source):
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "b")
+        p = run(lumiere, "capture", "--source", "replay:" + os.path.join(source, "fixtures/room_diffuse/bundle"),
+                "--out", out, "--then", "recover")
+        expect(p.returncode == 2 and "--scene DIR" in p.stderr, p.stderr)
+        p = run(lumiere, "capture", "--source", "replay:" + os.path.join(source, "fixtures/room_diffuse/bundle"),
+                "--out", out, "--then", "render")
+        expect(p.returncode == 2 and "--then" in p.stderr, p.stderr)
+        expect(os.listdir(tmp) == [], os.listdir(tmp))
+
+
+def case_libcamera_without_a_camera(lumiere, source):
+    version = run(lumiere, "--version").stdout
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "b")
+        p = run(lumiere, "capture", "--source", "libcamera:99", "--out", out)
+        if "libcamera absent" in version:
+            expect(p.returncode == 2 and "built without libcamera" in p.stderr, p.stderr)
+        else:
+            expect(p.returncode == 1 and "libcamera:99: no such camera" in p.stderr and "sees" in p.stderr, p.stderr)
+            expect("WARN" not in p.stderr and "INFO" not in p.stderr, "libcamera's own log leaked: " + p.stderr)
+        expect(os.listdir(tmp) == [], os.listdir(tmp))
+        p = run(lumiere, "devices")
+        expect(p.returncode == 0, p.stderr)
+        if "libcamera absent" not in version:
+            expect("libcamera" in p.stdout, p.stdout)
 
 
 if __name__ == "__main__":
