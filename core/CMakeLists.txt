@@ -2,6 +2,7 @@
 # and the inverse. It knows no device and no tag detector (shared/STYLE.md).
 add_library(lumiere_core
   base64.cpp
+  bracket.cpp
   bundle.cpp
   bundle_paths.cpp
   camera.cpp
@@ -19,6 +20,7 @@ add_library(lumiere_core
   radiosity.cpp
   raycaster.cpp
   response.cpp
+  response_recovery.cpp
   rigid3.cpp
   scene.cpp
   synthetic.cpp
@@ -43,6 +45,7 @@ lumiere_test(lumiere_core_test
     radiosity_test.cpp
     raycaster_test.cpp
     response_test.cpp
+    response_recovery_test.cpp
     rigid3_test.cpp
     scene_test.cpp
     usable_mask_test.cpp
