@@ -1,5 +1,6 @@
 # Benchmarks (Google Benchmark): ratios against a baseline measured in the
 # same run; never run as tests. scripts/bench runs them.
-add_executable(lumiere_bench detect_bench.cpp forward_bench.cpp)
-target_link_libraries(lumiere_bench PRIVATE lumiere_calib lumiere_core apriltag::apriltag benchmark::benchmark_main)
+add_executable(lumiere_bench detect_bench.cpp forward_bench.cpp replay_bench.cpp)
+target_link_libraries(lumiere_bench PRIVATE lumiere_calib lumiere_capture lumiere_core apriltag::apriltag
+                      OpenImageIO::OpenImageIO benchmark::benchmark_main)
 target_compile_definitions(lumiere_bench PRIVATE LUMIERE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -29,7 +29,7 @@ struct CapturedFrame {
   // replayed file) with the extension it needs, or 8-bit RGB pixels.
   std::string encoded;
   std::string extension;  // ".jpg", ".png", ".exr", ... when `encoded` is set
-  Image rgb;              // values c / 255 when `encoded` is empty
+  Image rgb;              // values c / 255 when `encoded` is empty; a decoding replay fills both
   std::string response = "srgb";
   std::optional<double> exposure_scale;
   std::optional<double> exposure_time_s;

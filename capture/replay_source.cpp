@@ -2,12 +2,13 @@
 
 #include <thread>
 
+#include "core/image_io.h"
 #include "core/text_file.h"
 
 namespace lumiere {
 
-ReplaySource::ReplaySource(const std::filesystem::path& bundle, bool realtime)
-    : bundle_(LoadBundle(bundle)), realtime_(realtime) {}
+ReplaySource::ReplaySource(const std::filesystem::path& bundle, bool realtime, bool decode)
+    : bundle_(LoadBundle(bundle)), realtime_(realtime), decode_(decode) {}
 
 void ReplaySource::Start() {
   next_ = 0;
@@ -20,6 +21,7 @@ std::optional<CapturedFrame> ReplaySource::Next(int) {
   CapturedFrame out;
   out.encoded = ReadTextFile(f.path, (bundle_.root / f.file).string());
   out.extension = f.path.extension().string();
+  if (decode_) out.rgb = DecodeImageRgb(out.encoded, out.extension, (bundle_.root / f.file).string());
   out.response = f.response->Name();
   out.exposure_scale = f.exposure_scale;
   out.exposure_time_s = f.exposure_time_s;

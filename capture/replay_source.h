@@ -1,6 +1,8 @@
 // Replay of a recorded bundle as a FrameSource: its frames in order, as
 // their files are (no re-encoding), with their recorded metadata; as fast as
-// possible, or at the recorded timing (timestamps) when `realtime`.
+// possible, or at the recorded timing (timestamps) when `realtime`. With
+// `decode`, each frame also comes decoded (CapturedFrame::rgb, normalised as
+// the spec says), for a consumer in the same process.
 #pragma once
 
 #include <chrono>
@@ -13,7 +15,7 @@ namespace lumiere {
 
 class ReplaySource final : public FrameSource {
  public:
-  ReplaySource(const std::filesystem::path& bundle, bool realtime);
+  ReplaySource(const std::filesystem::path& bundle, bool realtime, bool decode = false);
   ExposureSettings Configure(const ExposureSettings& settings) override { return settings; }
   void Start() override;
   std::optional<CapturedFrame> Next(int timeout_ms) override;
@@ -24,6 +26,7 @@ class ReplaySource final : public FrameSource {
  private:
   Bundle bundle_;
   bool realtime_;
+  bool decode_;
   size_t next_ = 0;
   std::chrono::steady_clock::time_point start_;
   std::optional<double> first_timestamp_;

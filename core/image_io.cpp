@@ -1,7 +1,10 @@
 #include "core/image_io.h"
 
+#include <algorithm>
+
 #include <unistd.h>
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
 #include "core/error.h"
@@ -20,10 +23,8 @@ ImageHeader HeaderOf(const OIIO::ImageInput& input, const OIIO::ImageSpec& spec)
   return h;
 }
 
-std::unique_ptr<OIIO::ImageInput> Open(const std::filesystem::path& path, const std::string& shown) {
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw InputError(shown, "", "image file not found");
-  auto input = OIIO::ImageInput::open(path.string());
+// A 2D image of sane size, or an InputError naming `shown`.
+std::unique_ptr<OIIO::ImageInput> Checked(std::unique_ptr<OIIO::ImageInput> input, const std::string& shown) {
   if (!input) {
     std::string why = OIIO::geterror();
     if (why.empty()) why = "unknown format";
@@ -38,6 +39,43 @@ std::unique_ptr<OIIO::ImageInput> Open(const std::filesystem::path& path, const 
   return input;
 }
 
+std::unique_ptr<OIIO::ImageInput> Open(const std::filesystem::path& path, const std::string& shown) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw InputError(shown, "", "image file not found");
+  return Checked(OIIO::ImageInput::open(path.string()), shown);
+}
+
+// The pixels of an open image as RGB floats (see ReadImageRgb).
+Image ReadRgb(OIIO::ImageInput& input, const std::string& shown, ImageHeader* header) {
+  const OIIO::ImageSpec& spec = input.spec();
+  const ImageHeader h = HeaderOf(input, spec);
+  if (header) *header = h;
+  // OIIO converts integer pixels to float as c / (2^bits_of_type - 1). For a
+  // PNG of fewer than 8 bits OIIO has already rescaled codes to the full
+  // 8-bit range, so c / 255 there equals c / (2^B - 1) as well.
+  Image out(spec.width, spec.height, 3);
+  auto fail = [&] { throw InputError(shown, "", "cannot decode the image: " + input.geterror()); };
+  if (spec.nchannels == 3) {  // the common case: straight into the result, no copy
+    if (!input.read_image(0, 0, 0, 3, OIIO::TypeDesc::FLOAT, out.pixels.data())) fail();
+    return out;
+  }
+  // Otherwise in strips of rows (no second whole-image buffer: fresh memory
+  // costs a page fault per 4 KiB, which dominated decoding here). Colour
+  // channels: 1 (grey), 2 (grey + alpha), 4+ (RGB + alpha ...).
+  const int colour = spec.nchannels >= 3 ? 3 : 1;
+  const int strip = 32;
+  std::vector<float> raw(size_t(spec.width) * strip * spec.nchannels);
+  for (int y0 = 0; y0 < spec.height; y0 += strip) {
+    const int y1 = std::min(spec.height, y0 + strip);
+    if (!input.read_scanlines(0, 0, spec.y + y0, spec.y + y1, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, raw.data()))
+      fail();
+    float* dst = &out.pixels[size_t(y0) * spec.width * 3];
+    for (size_t i = 0, n = size_t(spec.width) * (y1 - y0); i < n; ++i)
+      for (int c = 0; c < 3; ++c) dst[i * 3 + c] = raw[i * spec.nchannels + (colour == 3 ? c : 0)];
+  }
+  return out;
+}
+
 }  // namespace
 
 ImageHeader ReadImageHeader(const std::filesystem::path& path, const std::string& shown) {
@@ -47,24 +85,25 @@ ImageHeader ReadImageHeader(const std::filesystem::path& path, const std::string
 
 Image ReadImageRgb(const std::filesystem::path& path, const std::string& shown, ImageHeader* header) {
   auto input = Open(path, shown);
-  const OIIO::ImageSpec& spec = input->spec();
-  const ImageHeader h = HeaderOf(*input, spec);
-  if (header) *header = h;
-  // OIIO converts integer pixels to float as c / (2^bits_of_type - 1). For a
-  // PNG of fewer than 8 bits OIIO has already rescaled codes to the full
-  // 8-bit range, so c / 255 there equals c / (2^B - 1) as well.
-  std::vector<float> raw(size_t(spec.width) * spec.height * spec.nchannels);
-  if (!input->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, raw.data())) {
-    throw InputError(shown, "", "cannot decode the image: " + input->geterror());
+  return ReadRgb(*input, shown, header);
+}
+
+Image DecodeImageRgb(const std::string& bytes, const std::string& extension, const std::string& shown,
+                     ImageHeader* header) {
+  OIIO::Filesystem::IOMemReader memory(bytes.data(), bytes.size());
+  // The name only tells OIIO the format; the bytes come from `memory`.
+  std::string name = "memory";
+  name += extension;
+  auto input = OIIO::ImageInput::create(name, false, nullptr, &memory);
+  if (input && !input->supports("ioproxy"))
+    throw InputError(shown, "", "OpenImageIO cannot decode " + extension + " from memory");
+  OIIO::ImageSpec spec;
+  if (!input || !input->set_ioproxy(&memory) || !input->open(name, spec)) {
+    std::string why = input ? input->geterror() : OIIO::geterror();
+    throw InputError(shown, "", "cannot read the image: " + (why.empty() ? std::string("unknown format") : why));
   }
-  // Colour channels: 1 (grey), 2 (grey + alpha), 3 (RGB), 4+ (RGB + alpha ...).
-  const int colour = spec.nchannels >= 3 ? 3 : 1;
-  Image out(spec.width, spec.height, 3);
-  for (size_t i = 0, n = size_t(spec.width) * spec.height; i < n; ++i) {
-    for (int c = 0; c < 3; ++c)
-      out.pixels[i * 3 + c] = raw[i * spec.nchannels + (colour == 3 ? c : 0)];
-  }
-  return out;
+  input = Checked(std::move(input), shown);
+  return ReadRgb(*input, shown, header);
 }
 
 namespace {

@@ -20,6 +20,11 @@ ImageHeader ReadImageHeader(const std::filesystem::path& path, const std::string
 Image ReadImageRgb(const std::filesystem::path& path, const std::string& shown,
                    ImageHeader* header = nullptr);
 
+// The same from an encoded file held in memory (a replayed frame);
+// `extension` (".png", ".exr", ".jpg") names the format.
+Image DecodeImageRgb(const std::string& bytes, const std::string& extension, const std::string& shown,
+                     ImageHeader* header = nullptr);
+
 // Writes an image atomically (temporary file, then rename); the format
 // follows the extension. Float data goes to EXR as half unless `full_float`;
 // to PNG/JPEG as 8-bit (values clamped to [0, 1], no transfer curve applied).

@@ -69,6 +69,25 @@ TEST_F(ImageIoTest, ExrValuesAreKeptAsTheyAre) {
   EXPECT_EQ(image.channels, 3);  // alpha dropped
 }
 
+TEST_F(ImageIoTest, DecodingFromMemoryMatchesReadingTheFile) {
+  const auto png = WriteCodes<uint8_t>("m.png", 3, {0, 128, 255, 1, 2, 3}, OIIO::TypeDesc::UINT8);
+  const auto exr = WriteCodes<float>("m.exr", 3, {12.5f, 0.001f, 3.0f}, OIIO::TypeDesc::FLOAT);
+  for (const auto& path : {png, exr}) {
+    std::ifstream in(path, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    ImageHeader header;
+    const Image decoded = DecodeImageRgb(bytes, path.extension().string(), "m", &header);
+    EXPECT_EQ(decoded.pixels, ReadImageRgb(path, "m").pixels) << path;
+    EXPECT_EQ(header.is_float, path.extension() == ".exr");
+  }
+  try {
+    DecodeImageRgb("not a png", ".png", "frames/bad.png");
+    FAIL() << "garbage decoded";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("frames/bad.png"), std::string::npos) << e.what();
+  }
+}
+
 TEST_F(ImageIoTest, RoundTripsThroughTheAtomicWriter) {
   Image image(3, 2, 3);
   for (size_t i = 0; i < image.pixels.size(); ++i) image.pixels[i] = float(i) * 0.25f;
