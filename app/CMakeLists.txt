@@ -14,6 +14,7 @@ add_executable(lumiere
   recover_command.cpp
   register_command.cpp
   render_command.cpp
+  response_command.cpp
   report.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp
 )

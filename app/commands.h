@@ -17,6 +17,7 @@ CommandRun AddRegisterCommand(CLI::App& app);
 CommandRun AddRecoverCommand(CLI::App& app, const std::function<bool()>& interrupted);
 CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrupted);
 CommandRun AddExportCommand(CLI::App& app);
+CommandRun AddResponseCommand(CLI::App& app);
 CommandRun AddCaptureCommand(CLI::App& app, const std::function<bool()>& interrupted);
 CommandRun AddDevicesCommand(CLI::App& app);
 

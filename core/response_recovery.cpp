@@ -51,7 +51,7 @@ nlohmann::json RecoveredResponse::ToResponseFile() const {
   nlohmann::json fit = nlohmann::json::array();
   for (int c = 0; c < 3; ++c)
     fit.push_back({{"rms_stops", rms_stops[c]}, {"samples", samples[c]}, {"measurements", measurements[c]},
-                   {"monotonic_fixes", monotonic_fixes[c]}});
+                   {"monotonic_fixes", monotonic_fixes[c]}, {"measured_codes", measured_codes[c]}});
   return {{"bits", bits},
           {"channels", channels},
           {"saturation_code", saturation_code},
@@ -153,11 +153,13 @@ RecoveredResponse RecoverResponse(const Bracket& b, const ResponseRecoveryOption
     std::vector<Triplet> entries;
     std::vector<double> rhs;
     int row = 0;
+    out.measured_codes[c] = {o.MaxCode(), 0};
     for (int i = 0; i < n; ++i)
       for (const Exposure& e : b.exposures) {
         const int z = e.codes[pixels[i] * 3 + c];
         if (!o.Usable(z)) continue;  // black or saturated: not a measurement
         const double w = HatWeight(z, o.MaxCode());
+        out.measured_codes[c] = {std::min(out.measured_codes[c][0], z), std::max(out.measured_codes[c][1], z)};
         entries.emplace_back(row, z, w);
         entries.emplace_back(row, codes + i, -w);
         rhs.push_back(w * std::log(e.relative_exposure));

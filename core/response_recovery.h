@@ -71,6 +71,9 @@ struct RecoveredResponse {
   std::array<int, 3> samples{};       // sample pixels used per channel
   std::array<int, 3> measurements{};  // data rows per channel
   std::array<int, 3> monotonic_fixes{};  // codes raised to keep the table non-decreasing
+  // The lowest and highest code measured per channel: outside, g is the
+  // smoothness term's extrapolation, not a measurement.
+  std::array<std::array<int, 2>, 3> measured_codes{};
   double lambda = 0;
 
   double Linear(int code, int channel) const;

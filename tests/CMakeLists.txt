@@ -32,10 +32,12 @@ lumiere_e2e(recover test_recover.py)
 lumiere_e2e(render test_render.py)
 lumiere_e2e(export test_export.py)
 lumiere_e2e(capture test_capture.py)
+lumiere_e2e(response test_response.py)
 
 # Checks against the fixtures' closed forms and Cycles renders, in C++.
 lumiere_test(fixture_checks_test SOURCES fixture_checks_test.cpp DEPS lumiere_core nlohmann_json::nlohmann_json)
 lumiere_test(forward_vs_cycles_test SOURCES forward_vs_cycles_test.cpp DEPS lumiere_core nlohmann_json::nlohmann_json)
+lumiere_test(response_fixture_test SOURCES response_fixture_test.cpp DEPS lumiere_core nlohmann_json::nlohmann_json)
 
 add_test(NAME report.chromium
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_report.py $<TARGET_FILE:lumiere>
