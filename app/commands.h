@@ -13,6 +13,7 @@ using CommandRun = std::function<int()>;
 CommandRun AddInfoCommand(CLI::App& app);
 CommandRun AddDetectCommand(CLI::App& app);
 CommandRun AddRegisterCommand(CLI::App& app);
+CommandRun AddCalibrateCommand(CLI::App& app);
 // `interrupted` says whether Ctrl-C or SIGTERM arrived.
 CommandRun AddRecoverCommand(CLI::App& app, const std::function<bool()>& interrupted);
 CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrupted);

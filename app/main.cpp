@@ -34,6 +34,7 @@ int main(int argc, char** argv) {
   commands.emplace_back(nullptr, lumiere::AddInfoCommand(app));
   commands.emplace_back(nullptr, lumiere::AddDetectCommand(app));
   commands.emplace_back(nullptr, lumiere::AddRegisterCommand(app));
+  commands.emplace_back(nullptr, lumiere::AddCalibrateCommand(app));
   commands.emplace_back(nullptr, lumiere::AddRecoverCommand(app, [] { return g_interrupted != 0; }));
   commands.emplace_back(nullptr, lumiere::AddRenderCommand(app, [] { return g_interrupted != 0; }));
   commands.emplace_back(nullptr, lumiere::AddExportCommand(app));

@@ -1,6 +1,7 @@
 # lumiere_calib: tag detection, registration, radiometric calibration.
 add_library(lumiere_calib
   grey_image.cpp
+  intrinsics.cpp
   overlay.cpp
   photometric.cpp
   register_bundle.cpp
@@ -13,5 +14,5 @@ target_link_libraries(lumiere_calib
   PRIVATE apriltag::apriltag opencv_core opencv_imgcodecs opencv_imgproc opencv_calib3d Ceres::ceres)
 
 lumiere_test(lumiere_calib_test
-  SOURCES registration_test.cpp tag_detector_test.cpp
-  DEPS lumiere_calib)
+  SOURCES intrinsics_test.cpp registration_test.cpp tag_detector_test.cpp
+  DEPS lumiere_calib opencv_core opencv_imgproc opencv_calib3d)

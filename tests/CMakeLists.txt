@@ -27,6 +27,7 @@ add_test(NAME info.cornell_fixture
 
 lumiere_e2e(detect test_detect.py)
 lumiere_e2e(register test_register.py)
+lumiere_e2e(calibrate test_calibrate.py)
 lumiere_e2e(fixtures test_fixtures.py)
 lumiere_e2e(recover test_recover.py)
 lumiere_e2e(render test_render.py)
