@@ -13,7 +13,7 @@ import sys
 import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from harness import expect, main, run  # noqa: E402
+from harness import copy_bundle, expect, main, run  # noqa: E402
 
 OPENCV_DATA = "/usr/share/doc/opencv-doc/examples/data"
 # OpenCV's result (left_intrinsics.yml: 13 views, CALIB_FIX_ASPECT_RATIO).
@@ -64,6 +64,14 @@ def case_opencv_photos_meet_the_goals(lumiere, source):
     expect((camera["width"], camera["height"]) == (640, 480), camera)
     expect(len(camera["distortion"]) == 5, camera["distortion"])
     expect(all(camera[k] == c[k] for k in ("fx", "fy", "cx", "cy")), camera)
+    # ... which lumiere's own bundle reader takes (its extra `calibration` field ignored).
+    with tempfile.TemporaryDirectory() as tmp:
+        bundle = copy_bundle(os.path.join(source, "fixtures/room_diffuse"), tmp)
+        with open(os.path.join(bundle, "camera.json"), "w") as f:
+            json.dump(camera, f)
+        info = run(lumiere, "info", bundle, "--json")
+        expect(info.returncode == 0, info.stderr)
+        expect(f"{c['fx']:.2f}" in run(lumiere, "info", bundle).stdout, "camera.json not read back")
 
 
 def case_opencv_photos_one_focal(lumiere, source):
