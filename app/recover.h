@@ -16,6 +16,7 @@ struct RecoverSettings {
   ForwardOptions forward;
   DiffuseRecoveryOptions recovery;
   double element_size = 0;  // metres; 0: the model's largest extent / 16
+  std::string registration;  // reuse this registration.json (no detection)
 };
 
 // Registers, simulates, recovers and writes DIR whole (or nothing); returns

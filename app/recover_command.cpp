@@ -79,6 +79,8 @@ CommandRun AddRecoverCommand(CLI::App& app, const std::function<bool()>& interru
   command->add_option("--iterations", options->recovery.max_iterations, "Most inverse iterations")
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
+  command->add_option("--registration", options->registration,
+                      "Reuse an earlier registration.json (from `lumiere register`) instead of detecting the tags");
   command->add_flag("--quiet", options->quiet, "No progress or summary on the terminal");
   command->add_flag("--json", options->json, "Print materials.json on stdout");
   return [options, interrupted] { return RunRecover(*options, interrupted); };
@@ -107,7 +109,10 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
     for (const Warning& w : bundle.warnings) std::cerr << "warning: " << w.ToString() << "\n";
   stages.emplace_back("load bundle", clock.Lap());
 
-  const BundleRegistration reg = RegisterBundle(bundle, {});
+  RegisterOptions register_options;
+  if (!settings.registration.empty()) register_options.reuse = settings.registration;
+  register_options.every_shot = false;  // recovery uses one view; `lumiere register` reports every shot's pose
+  const BundleRegistration reg = RegisterBundle(bundle, register_options);
   stages.emplace_back("register (detect, pose, index map, mask)", clock.Lap());
 
   const size_t frame = RadianceFrame(bundle, reg.frame);
@@ -156,7 +161,14 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
         j["rungs"] = {{{"model", "diffuse"}, {"error", j["error"]}}};
       }
     }
-    if (!f.why.empty()) j["why"] = f.why;
+    if (!reg.registration.reliable && f.model != "unobserved") {
+      // Every measurement goes through the pose: a poor one spoils them all.
+      j["reliable"] = false;
+      j["why"] = (f.why.empty() ? "" : f.why + "; ") + std::string("the registration is unreliable (") +
+                 (reg.registration.notes.empty() ? "see registration.json" : reg.registration.notes.back()) + ")";
+    } else if (!f.why.empty()) {
+      j["why"] = f.why;
+    }
     objects[bundle.scene.objects[o].name] = j;
   }
   nlohmann::json materials = {

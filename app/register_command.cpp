@@ -18,6 +18,7 @@ CommandRun AddRegisterCommand(CLI::App& app) {
     bool json = false;
     RegisterOptions register_options;
     std::string refine = "none";
+    std::string reuse;
   };
   auto options = std::make_shared<Options>();
   CLI::App* command = app.add_subcommand("register", "Register the model onto the photo with the AprilTags");
@@ -31,8 +32,11 @@ CommandRun AddRegisterCommand(CLI::App& app) {
   command->add_option("--huber-px", options->register_options.registration.huber_px, "Robust loss scale, pixels")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  command->add_option("--registration", options->reuse,
+                      "Reuse an earlier registration.json (no detection): only the index map, mask and overlay are made");
   command->add_flag("--json", options->json, "Print registration.json on stdout");
   return [options] {
+    if (!options->reuse.empty()) options->register_options.reuse = options->reuse;
     options->register_options.refine_intrinsics = options->refine == "full"    ? IntrinsicsRefinement::kFull
                                                   : options->refine == "focal" ? IntrinsicsRefinement::kFocal
                                                                                : IntrinsicsRefinement::kNone;
@@ -51,6 +55,8 @@ CommandRun AddRegisterCommand(CLI::App& app) {
     std::cout << std::fixed << std::setprecision(3);
     if (r.from_known_pose) {
       std::cout << "registered from camera.json's known pose\n";
+    } else if (!r.reused.empty()) {
+      std::cout << "reused the registration in " << r.reused << " (RMS " << reg.rms_px << " px when it was made)\n";
     } else {
       std::cout << "registered " << bundle.frames[r.frame].file << ": RMS " << reg.rms_px << " px"
                 << (reg.reliable ? "" : " (unreliable)") << ", camera at (" << centre.x() << ", " << centre.y()
@@ -66,6 +72,14 @@ CommandRun AddRegisterCommand(CLI::App& app) {
         std::cout << "  intrinsics refined: fx " << reg.camera.fx << " fy " << reg.camera.fy << " cx " << reg.camera.cx
                   << " cy " << reg.camera.cy << " k1 " << reg.camera.distortion[0] << " k2 " << reg.camera.distortion[1]
                   << "\n";
+    }
+    for (const ShotPose& p : r.shots) {
+      std::cout << "  shot " << p.shot << " (" << bundle.frames[p.frame].file << "): ";
+      if (p.registered)
+        std::cout << "RMS " << p.registration.rms_px << " px, " << std::setprecision(1) << p.moved_m * 1000
+                  << " mm and " << std::setprecision(3) << p.turned_deg << " degrees from the reference shot\n";
+      else
+        std::cout << "not registered (" << p.why << ")\n";
     }
     for (const std::string& note : reg.notes) std::cout << "  note: " << note << "\n";
     std::cout << "wrote " << options->out << "/{registration.json, index.png, mask.png, overlay.png}\n";

@@ -4,7 +4,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <iomanip>
 #include <set>
+#include <sstream>
 
 #include "calib/overlay.h"
 #include "core/display.h"
@@ -43,7 +45,47 @@ std::vector<TagDetection> Detect(const GreyImage& image, const std::string& fami
   return found;
 }
 
+// The detection frame of a shot: its first integer-coded frame, else its first.
+size_t ShotFrame(const Bundle& bundle, int shot) {
+  std::optional<size_t> first;
+  for (size_t i = 0; i < bundle.frames.size(); ++i) {
+    if (bundle.frames[i].shot != shot) continue;
+    if (!bundle.frames[i].header.is_float) return i;
+    if (!first) first = i;
+  }
+  return *first;
+}
+
+double RotationDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  const double c = std::clamp(((a.transpose() * b).trace() - 1) / 2, -1.0, 1.0);
+  return std::acos(c) * 180 / M_PI;
+}
+
 }  // namespace
+
+Registration ReadRegistration(const std::filesystem::path& path, const std::string& shown) {
+  const nlohmann::json doc = ReadJsonFile(path.string(), shown);
+  const JsonField top(doc, shown);
+  top.ExpectObject();
+  Registration r;
+  r.cam_from_world = ParsePose(top["cam_from_world"]);
+  r.camera = ParseIntrinsics(top["camera"]);
+  if (auto rms = top.Optional("rms_px")) r.rms_px = rms->Number();
+  if (auto reliable = top.Optional("reliable")) r.reliable = reliable->Boolean();
+  if (auto tags = top.Optional("tags")) {
+    for (size_t i = 0, n = tags->ArraySize(); i < n; ++i) {
+      const JsonField t = (*tags)[i];
+      TagFit fit;
+      fit.id = t["id"].NonNegativeInteger();
+      if (auto used = t.Optional("used")) fit.used = used->Boolean();
+      if (auto rms = t.Optional("rms_px")) fit.rms_px = rms->Number();
+      if (auto why = t.Optional("why")) fit.why = why->String();
+      r.tags.push_back(fit);
+    }
+  }
+  r.initialisation = "reused from " + shown;
+  return r;
+}
 
 BundleRegistration RegisterBundle(const Bundle& bundle, const RegisterOptions& options) {
   options.registration.Check();
@@ -65,7 +107,17 @@ BundleRegistration RegisterBundle(const Bundle& bundle, const RegisterOptions& o
     camera.cy = (camera.height - 1) / 2.0;
   }
 
-  if (!has_tags) {
+  if (options.reuse) {
+    const std::string shown = options.reuse->string();
+    out.registration = ReadRegistration(*options.reuse, shown);
+    out.reused = shown;
+    const Camera& c = out.registration.camera;
+    if (c.width != out.photo_grey.width || c.height != out.photo_grey.height)
+      throw InputError(shown, "field 'camera'",
+                       "the registration is for a " + std::to_string(c.width) + "x" + std::to_string(c.height) +
+                           " photo; " + bundle.frames[out.frame].file + " is " + std::to_string(out.photo_grey.width) +
+                           "x" + std::to_string(out.photo_grey.height));
+  } else if (!has_tags) {
     if (!bundle.KnownPose())
       throw RegistrationError("no tags in tags.json and no known pose in camera.json: nothing to register with");
     out.from_known_pose = true;
@@ -88,6 +140,57 @@ BundleRegistration RegisterBundle(const Bundle& bundle, const RegisterOptions& o
     if (!intrinsics_known && registration.intrinsics == IntrinsicsRefinement::kNone)
       registration.intrinsics = IntrinsicsRefinement::kFocal;
     out.registration = Register(out.detections, *bundle.tags, camera, registration);
+    std::set<int> missing = declared;
+    for (const TagDetection& d : out.detections) missing.erase(d.id);
+    if (!missing.empty()) {
+      std::string list;
+      for (int id : missing) list += (list.empty() ? "" : ", ") + std::to_string(id);
+      out.registration.notes.push_back("tag(s) " + list + " of tags.json not detected (covered, out of view, too "
+                                       "small, blurred or at a grazing angle)");
+    }
+  }
+
+  // A pose per shot: each other shot registered on its own detection frame,
+  // with the reference's intrinsics (they are one camera).
+  std::set<int> shot_ids;
+  for (const Frame& f : bundle.frames) shot_ids.insert(f.shot);
+  if (options.every_shot && has_tags && !options.reuse && !out.from_known_pose && shot_ids.size() > 1) {
+    for (int shot : shot_ids) {
+      ShotPose pose;
+      pose.shot = shot;
+      pose.frame = ShotFrame(bundle, shot);
+      if (pose.frame == out.frame) {
+        pose.registered = true;
+        pose.registration = out.registration;
+      } else {
+        try {
+          const GreyImage grey = FrameForDetection(bundle, pose.frame);
+          std::vector<DetectionPass> passes;
+          const auto detections = Detect(grey, bundle.tags->family, 1.0, options.detector_threads, &passes);
+          RegistrationOptions registration = options.registration;
+          registration.intrinsics = IntrinsicsRefinement::kNone;
+          pose.registration = Register(detections, *bundle.tags, out.registration.camera, registration);
+          pose.registered = true;
+        } catch (const RegistrationError& e) {
+          pose.why = e.what();  // an under-exposed bracket frame may show no tag
+        }
+      }
+      if (pose.registered) {
+        pose.moved_m = (pose.registration.cam_from_world.SourceOriginInTarget() -
+                        out.registration.cam_from_world.SourceOriginInTarget())
+                           .norm();
+        pose.turned_deg = RotationDeg(pose.registration.cam_from_world.R, out.registration.cam_from_world.R);
+        if (pose.moved_m > kShotMovedM || pose.turned_deg > kShotTurnedDeg) {
+          std::ostringstream note;
+          note << std::fixed << std::setprecision(0) << "shot " << shot << " (" << bundle.frames[pose.frame].file
+               << ") was taken from another pose: " << pose.moved_m * 1000 << " mm and " << std::setprecision(2)
+               << pose.turned_deg << " degrees from the reference shot's; each shot's pose is in registration.json's "
+               << "frames";
+          out.registration.notes.push_back(note.str());
+        }
+      }
+      out.shots.push_back(std::move(pose));
+    }
   }
 
   const TagSet* tags = has_tags ? &*bundle.tags : nullptr;
@@ -118,6 +221,18 @@ nlohmann::json RegistrationJson(const Bundle& bundle, const BundleRegistration& 
     if (!t.used) j["why"] = t.why;
     tags.push_back(j);
   }
+  // Declared tags the detector did not find (covered, out of view, too
+  // small, blurred or grazing): listed, so that their absence is visible.
+  if (bundle.tags && !r.from_known_pose && r.reused.empty()) {
+    for (const Tag& declared : bundle.tags->tags) {
+      bool seen = false;
+      for (const TagFit& t : reg.tags) seen = seen || t.id == declared.id;
+      if (!seen)
+        tags.push_back({{"id", declared.id}, {"used", false},
+                        {"why", "declared in tags.json but not detected in the photo (covered, out of view, too "
+                                "small, blurred or at a grazing angle)"}});
+    }
+  }
   out["tags"] = tags;
   json legend = json::object();
   for (const auto& [value, name] : IndexLegend(bundle.scene, bundle.tags ? &*bundle.tags : nullptr))
@@ -127,6 +242,10 @@ nlohmann::json RegistrationJson(const Bundle& bundle, const BundleRegistration& 
   const Eigen::Vector3d centre = reg.cam_from_world.SourceOriginInTarget();
   out["camera_centre_world"] = {centre.x(), centre.y(), centre.z()};
   out["reliable"] = reg.reliable;
+  if (!r.from_known_pose && r.reused.empty()) {
+    out["position_sigma_m"] = reg.position_sigma_m;
+    out["rotation_sigma_deg"] = reg.rotation_sigma_deg;
+  }
   out["intrinsics_refined"] = reg.intrinsics_refined == IntrinsicsRefinement::kNone    ? "none"
                               : reg.intrinsics_refined == IntrinsicsRefinement::kFocal ? "focal"
                                                                                        : "focal, principal point, k1, k2";
@@ -136,6 +255,29 @@ nlohmann::json RegistrationJson(const Bundle& bundle, const BundleRegistration& 
   json passes = json::array();
   for (const DetectionPass& p : r.passes) passes.push_back({{"decimate", p.decimate}, {"found", p.found}, {"ms", p.milliseconds}});
   out["detection_passes"] = passes;
+  if (!r.reused.empty()) out["reused"] = r.reused;
+  if (!r.shots.empty()) {
+    json shots = json::array();
+    for (const ShotPose& p : r.shots) {
+      json j = {{"shot", p.shot}, {"file", bundle.frames[p.frame].file}, {"registered", p.registered}};
+      if (p.registered) {
+        const Rigid3d& T = p.registration.cam_from_world;
+        json Rs = json::array();
+        for (int i = 0; i < 3; ++i) Rs.push_back({T.R(i, 0), T.R(i, 1), T.R(i, 2)});
+        const Eigen::Vector3d centre_world = T.SourceOriginInTarget();
+        j["cam_from_world"] = {{"R", Rs}, {"t", {T.t.x(), T.t.y(), T.t.z()}}};
+        j["camera_centre_world"] = {centre_world.x(), centre_world.y(), centre_world.z()};
+        j["rms_px"] = p.registration.rms_px;
+        j["reliable"] = p.registration.reliable;
+        j["moved_m"] = p.moved_m;
+        j["turned_deg"] = p.turned_deg;
+      } else {
+        j["why"] = p.why;
+      }
+      shots.push_back(j);
+    }
+    out["frames"] = shots;
+  }
   out["mask"] = {{"contour_radius_px", r.mask_radius}, {"unthickened", r.mask.unthickened}};
   json pixels = json::object();
   size_t usable_total = 0;

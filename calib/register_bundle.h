@@ -27,6 +27,23 @@ struct RegisterOptions {
   // camera.json, degrees (the refinement tries 30-120 as well).
   double guess_hfov_deg = 60.0;
   int detector_threads = 1;
+  // Reuse an earlier registration.json (`--registration FILE`): no
+  // detection, no pose estimate; its camera must be for this photo's size.
+  std::optional<std::filesystem::path> reuse;
+  // Register every shot of the bundle, not only the one recovered from (a
+  // pose per frame; shots whose poses differ are reported).
+  bool every_shot = true;
+};
+
+// The pose of one shot (its detection frame) in a bundle of several.
+struct ShotPose {
+  int shot = 0;
+  size_t frame = 0;
+  bool registered = false;
+  std::string why;       // when not registered
+  Registration registration;
+  double moved_m = 0;    // camera centre's distance from the reference shot's
+  double turned_deg = 0; // rotation from the reference shot's
 };
 
 struct DetectionPass {
@@ -41,6 +58,8 @@ struct BundleRegistration {
   std::vector<TagDetection> detections;
   std::vector<DetectionPass> passes;
   bool from_known_pose = false;        // camera.json's pose, no tags used
+  std::string reused;                  // the registration.json reused, if any
+  std::vector<ShotPose> shots;         // every shot's own pose (bundles of several shots)
   IndexMap index_map;
   UsableMask mask;
   int mask_radius = 0;
@@ -57,6 +76,17 @@ size_t DetectionFrame(const Bundle& bundle);
 GreyImage FrameForDetection(const Bundle& bundle, size_t frame);
 
 BundleRegistration RegisterBundle(const Bundle& bundle, const RegisterOptions& options);
+
+// Reads a registration.json (the spec's fields: cam_from_world, camera,
+// rms_px; lumiere's `reliable` and `tags` when present). Errors name the file
+// and the field.
+Registration ReadRegistration(const std::filesystem::path& path, const std::string& shown);
+
+// Two poses differ (a camera that moved between shots) when the centres are
+// more than this apart, or the rotation more than kShotTurnedDeg: ten times
+// the registration's own error on the clean fixtures (5.5 mm, 0.09 degrees).
+inline constexpr double kShotMovedM = 0.05;
+inline constexpr double kShotTurnedDeg = 1.0;
 
 // registration.json in the spec's form, plus what lumiere adds (notes,
 // reliability, the detection passes, the mask radius).

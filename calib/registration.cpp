@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <optional>
 #include <sstream>
 
 #include <ceres/ceres.h>
@@ -20,6 +21,17 @@ constexpr double kMaxRmsPx = 3.0;
 // by more than the usable-pixel mask's thickening covers. 1 px is about three
 // times the worst corner noise of the detector on the peer photographs.
 constexpr double kReliableRmsPx = 1.0;
+// The detector's corner noise on clean renders of 30-45 px tags (the diffuse
+// room: 0.20-0.25 px RMS per tag), the floor of the noise assumed for the
+// pose's uncertainty.
+constexpr double kCornerNoisePx = 0.2;
+// A pose whose expected error is over twice the registration goal (1 cm,
+// 0.1 degree) is flagged unreliable: the tags cannot fix it well enough
+// (too few, too small, too blurred, too grazing). On the degraded fixtures
+// the measured error is 0.6-2.4 times the expected one while several tags
+// are seen (docs/registration.md).
+constexpr double kReliablePositionSigmaM = 0.02;
+constexpr double kReliableRotationSigmaDeg = 0.2;
 
 struct Observation {
   int id = 0;
@@ -193,6 +205,89 @@ Refined Refine(const std::vector<Observation>& obs, const Rigid3d& initial, cons
   return out;
 }
 
+// The covariance of the pose (angle-axis, translation) at `at`, for corners
+// of noise `sigma_px`: Ceres' covariance of the pose block at the solution,
+// with the intrinsics free where they were refined. Nullopt when the tags do
+// not fix the pose (rank-deficient).
+using PoseCov = Eigen::Matrix<double, 6, 6, Eigen::RowMajor>;
+std::optional<PoseCov> PoseCovariance(const std::vector<Observation>& obs, const Rigid3d& at, const Camera& camera,
+                                      IntrinsicsRefinement intrinsics, double huber_px, double sigma_px) {
+  double pose[6];
+  ceres::RotationMatrixToAngleAxis(at.R.data(), pose);
+  for (int i = 0; i < 3; ++i) pose[3 + i] = at.t[i];
+  double K[5] = {camera.fx, camera.cx, camera.cy, camera.distortion[0], camera.distortion[1]};
+  ceres::Problem problem;
+  for (const Observation& o : obs)
+    for (int c = 0; c < 4; ++c)
+      problem.AddResidualBlock(ReprojectionResidual::Create(o.world[c], o.detected[c], camera.fy / camera.fx,
+                                                            camera.distortion[2], camera.distortion[3],
+                                                            camera.distortion[4]),
+                               new ceres::HuberLoss(huber_px), pose, K);
+  if (intrinsics == IntrinsicsRefinement::kNone) problem.SetParameterBlockConstant(K);
+  if (intrinsics == IntrinsicsRefinement::kFocal) problem.SetManifold(K, new ceres::SubsetManifold(5, {1, 2, 3, 4}));
+  ceres::Covariance::Options options;
+  options.algorithm_type = ceres::DENSE_SVD;
+  options.null_space_rank = -1;
+  ceres::Covariance covariance(options);
+  if (!covariance.Compute(std::vector<std::pair<const double*, const double*>>{{pose, pose}}, &problem))
+    return std::nullopt;
+  PoseCov cov;
+  covariance.GetCovarianceBlock(pose, pose, cov.data());
+  return PoseCov(cov * (sigma_px * sigma_px));
+}
+
+// d f(pose) / d pose by central differences, for f: 6 parameters -> N values.
+template <int N, typename F>
+Eigen::Matrix<double, N, 6> NumericJacobian(const Rigid3d& at, const F& f) {
+  double pose[6];
+  ceres::RotationMatrixToAngleAxis(at.R.data(), pose);
+  for (int i = 0; i < 3; ++i) pose[3 + i] = at.t[i];
+  Eigen::Matrix<double, N, 6> J;
+  const double eps = 1e-7;
+  for (int i = 0; i < 6; ++i) {
+    double plus[6], minus[6];
+    std::copy(pose, pose + 6, plus);
+    std::copy(pose, pose + 6, minus);
+    plus[i] += eps;
+    minus[i] -= eps;
+    J.col(i) = (f(plus) - f(minus)) / (2 * eps);
+  }
+  return J;
+}
+
+Rigid3d PoseOf(const double* p) {
+  Rigid3d T;
+  ceres::AngleAxisToRotationMatrix(p, T.R.data());
+  T.t = Eigen::Vector3d(p[3], p[4], p[5]);
+  return T;
+}
+
+// The pose's expected errors: the root of the trace of the covariance of the
+// camera centre (metres) and of the rotation error vector (degrees).
+std::pair<double, double> PoseUncertainty(const Rigid3d& at, const PoseCov& cov) {
+  const auto Jc = NumericJacobian<3>(at, [](const double* p) { return Eigen::Vector3d(PoseOf(p).SourceOriginInTarget()); });
+  const auto Jr = NumericJacobian<3>(at, [&](const double* p) {
+    const Eigen::Matrix3d delta = at.R.transpose() * PoseOf(p).R;
+    Eigen::Vector3d v;
+    ceres::RotationMatrixToAngleAxis(delta.data(), v.data());
+    return v;
+  });
+  return {std::sqrt((Jc * cov * Jc.transpose()).trace()), std::sqrt((Jr * cov * Jr.transpose()).trace()) * 180 / M_PI};
+}
+
+// How far (RMS over its corners, pixels) the pose's uncertainty alone may
+// move the projection of a tag: what a prediction of it can be trusted to.
+double PredictionSigmaPx(const Observation& o, const Rigid3d& at, const Camera& camera, const PoseCov& cov) {
+  const auto J = NumericJacobian<8>(at, [&](const double* p) {
+    Eigen::Matrix<double, 8, 1> v = Eigen::Matrix<double, 8, 1>::Zero();
+    const Rigid3d T = PoseOf(p);
+    for (int c = 0; c < 4; ++c)
+      if (const auto px = camera.Project(T * o.world[c])) v.segment<2>(2 * c) = *px;
+    return v;
+  });
+  return std::sqrt((J * cov * J.transpose()).trace() / 4);
+}
+
 }  // namespace
 
 void RegistrationOptions::Check() const {
@@ -286,7 +381,13 @@ Registration Register(const std::vector<TagDetection>& detections, const TagSet&
       double sum = 0;
       for (const Observation& o : rest) sum += std::pow(TagRms(o, fit.cam_from_world, fit.camera), 2);
       const double others = std::sqrt(sum / rest.size());
-      const double ratio = prediction / std::max(others, 1e-9);
+      // The disagreement counts against what the others' fit leaves and what
+      // their pose's uncertainty allows at this tag (two tags on one wall
+      // predict a third on another poorly: that is no sign it moved).
+      const auto cov = PoseCovariance(rest, fit.cam_from_world, fit.camera, options.intrinsics, options.huber_px,
+                                      std::max(others, kCornerNoisePx));
+      const double allowed = cov ? PredictionSigmaPx(used[i], fit.cam_from_world, fit.camera, *cov) : INFINITY;
+      const double ratio = prediction / std::max(std::hypot(others, allowed), 1e-9);
       if (prediction > options.outlier_floor_px && others <= kReliableRmsPx / 2 && ratio > worst_ratio)
         worst = i, worst_ratio = ratio, worst_prediction = prediction, worst_others = others, worst_fit = fit;
     }
@@ -328,10 +429,26 @@ Registration Register(const std::vector<TagDetection>& detections, const TagSet&
     if (fit.used) sum += tag_sum, count += 4;
   }
   out.rms_px = std::sqrt(sum / count);
+  // The corners' noise: what the fit left, but never less than the
+  // detector's own on clean renders (with few corners the residual says
+  // little: one tag leaves 2 degrees of freedom).
+  const double sigma_px = std::max(out.rms_px, kCornerNoisePx);
+  const auto cov = PoseCovariance(used, out.cam_from_world, out.camera, options.intrinsics, options.huber_px, sigma_px);
+  const auto uncertainty = cov ? PoseUncertainty(out.cam_from_world, *cov) : std::make_pair(double(INFINITY), double(INFINITY));
+  out.position_sigma_m = uncertainty.first;
+  out.rotation_sigma_deg = uncertainty.second;
   out.reliable = out.rms_px <= kReliableRmsPx;
   if (!out.reliable)
     out.notes.push_back("reprojection RMS " + Format(out.rms_px) + " px is over " + Format(kReliableRmsPx, 1) +
                         " px: the registration, and what is measured with it, is unreliable");
+  if (out.position_sigma_m > kReliablePositionSigmaM || out.rotation_sigma_deg > kReliableRotationSigmaDeg) {
+    out.reliable = false;
+    out.notes.push_back("the tags fix the pose poorly: its expected error is " + Format(out.position_sigma_m * 1000, 0) +
+                        " mm and " + Format(out.rotation_sigma_deg) + " degrees (over " +
+                        Format(kReliablePositionSigmaM * 1000, 0) + " mm or " + Format(kReliableRotationSigmaDeg, 1) +
+                        "), from " + std::to_string(used.size()) + " tag(s) at " + Format(sigma_px) +
+                        " px corner noise: the registration, and what is measured with it, is unreliable");
+  }
   if (out.rms_px > kMaxRmsPx)
     throw RegistrationError("the tags do not fit the model: reprojection RMS " + Format(out.rms_px) +
                             " px over " + std::to_string(count / 4) +

@@ -71,6 +71,10 @@ struct Registration {
   Camera camera;
   IntrinsicsRefinement intrinsics_refined = IntrinsicsRefinement::kNone;
   double rms_px = 0;             // over the used corners
+  // Expected errors of the pose (1 sigma, from the covariance and the
+  // corners' noise): camera centre in metres, rotation in degrees.
+  double position_sigma_m = 0;
+  double rotation_sigma_deg = 0;
   bool reliable = true;          // rms_px <= 1 px (see registration.cpp)
   std::vector<TagFit> tags;      // every detection, used or not
   std::string initialisation;    // which candidate won ("tag 3 (IPPE)", "all corners (SQPnP)")

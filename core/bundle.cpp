@@ -41,21 +41,6 @@ Eigen::Vector3d Vector3(const JsonField& f) {
   return {a[0], a[1], a[2]};
 }
 
-Rigid3d ParsePose(const JsonField& pose) {
-  pose.ExpectObject();
-  const JsonField R = pose["R"];
-  if (R.ArraySize() != 3) R.Fail("a 3x3 rotation matrix (3 rows of 3 numbers)");
-  Rigid3d out;
-  for (int r = 0; r < 3; ++r) {
-    const auto row = R[r].Numbers<3>();
-    for (int c = 0; c < 3; ++c) out.R(r, c) = row[c];
-  }
-  if (!IsRotation(out.R, 1e-6))
-    R.Error("not a rotation matrix: R^T R must be the identity and det R = +1 (within 1e-6)");
-  out.t = Vector3(pose["t"]);
-  return out;
-}
-
 // The bundle folder as the user named it, without a trailing slash.
 std::string ShownDir(const fs::path& root) {
   std::string r = root.string();
@@ -117,12 +102,24 @@ TagSet ParseTags(const std::string& text, const std::string& file, Warnings* war
   return set;
 }
 
-CameraFile ParseCamera(const std::string& text, const std::string& file) {
-  const nlohmann::json doc = ParseJson(text, file);
-  const JsonField top(doc, file);
+Rigid3d ParsePose(const JsonField& pose) {
+  pose.ExpectObject();
+  const JsonField R = pose["R"];
+  if (R.ArraySize() != 3) R.Fail("a 3x3 rotation matrix (3 rows of 3 numbers)");
+  Rigid3d out;
+  for (int r = 0; r < 3; ++r) {
+    const auto row = R[r].Numbers<3>();
+    for (int c = 0; c < 3; ++c) out.R(r, c) = row[c];
+  }
+  if (!IsRotation(out.R, 1e-6))
+    R.Error("not a rotation matrix: R^T R must be the identity and det R = +1 (within 1e-6)");
+  out.t = Vector3(pose["t"]);
+  return out;
+}
+
+Camera ParseIntrinsics(const JsonField& top) {
   top.ExpectObject();
-  CameraFile out;
-  Camera& c = out.camera;
+  Camera c;
   c.width = top["width"].Integer();
   if (c.width <= 0 || c.width > 65536) top["width"].Fail("a width from 1 to 65536 pixels");
   c.height = top["height"].Integer();
@@ -136,6 +133,14 @@ CameraFile ParseCamera(const std::string& text, const std::string& file) {
     if (n != 0 && n != 4 && n != 5) d->Fail("[k1, k2, p1, p2, k3] (5 numbers, or 4 with k3 = 0)");
     for (size_t i = 0; i < n; ++i) c.distortion[i] = (*d)[i].Number();
   }
+  return c;
+}
+
+CameraFile ParseCamera(const std::string& text, const std::string& file) {
+  const nlohmann::json doc = ParseJson(text, file);
+  const JsonField top(doc, file);
+  CameraFile out;
+  out.camera = ParseIntrinsics(top);
   if (auto pose = top.Optional("cam_from_world")) out.cam_from_world = ParsePose(*pose);
   return out;
 }

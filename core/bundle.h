@@ -23,6 +23,8 @@
 
 namespace lumiere {
 
+class JsonField;
+
 // The AprilTag families libapriltag 3.3 provides.
 const std::vector<std::string>& KnownTagFamilies();
 
@@ -111,6 +113,10 @@ Bundle LoadBundle(const std::filesystem::path& root, const BundleOptions& option
 // errors; `bundle_root` resolves the paths that frames.json names.
 TagSet ParseTags(const std::string& text, const std::string& file, Warnings* warnings);
 CameraFile ParseCamera(const std::string& text, const std::string& file);
+// The pieces camera.json and registration.json share: the intrinsics object
+// (width, height, fx, fy, cx, cy, distortion) and a {"R", "t"} pose.
+Camera ParseIntrinsics(const JsonField& object);
+Rigid3d ParsePose(const JsonField& pose);
 std::map<std::string, std::vector<std::string>> ParseGroups(const std::string& text,
                                                             const std::string& file,
                                                             const Scene& scene);

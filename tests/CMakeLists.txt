@@ -33,6 +33,7 @@ lumiere_e2e(recover test_recover.py)
 lumiere_e2e(render test_render.py)
 lumiere_e2e(export test_export.py)
 lumiere_e2e(capture test_capture.py)
+lumiere_e2e(stability test_stability.py)
 lumiere_e2e(response test_response.py)
 
 # Checks against the fixtures' closed forms and Cycles renders, in C++.

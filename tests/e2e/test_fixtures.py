@@ -28,9 +28,28 @@ def fixtures_with_tags(source):
             yield name, bundle, json.load(open(os.path.join(root, name, "truth.json")))
 
 
+# Tags seen more obliquely than this (the angle between the tag's normal and
+# the ray to its centre) need not be detected: libapriltag found a 30-70 px
+# tag at 74 degrees and lost one at 78 on room_grazing; 70 keeps a margin.
+MAX_REQUIRED_ANGLE_DEG = 70
+
+
+def viewing_angle(truth, tag):
+    corners = tag["corners"]
+    centre = [sum(c[i] for c in corners) / 4 for i in range(3)]
+    a = [corners[1][i] - corners[0][i] for i in range(3)]
+    b = [corners[3][i] - corners[0][i] for i in range(3)]
+    n = [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    ray = [truth["camera_centre_world"][i] - centre[i] for i in range(3)]
+    cos = abs(sum(n[i] * ray[i] for i in range(3))) / (math.hypot(*n) * math.hypot(*ray))
+    return math.degrees(math.acos(min(1.0, cos)))
+
+
 def case_tags_land_on_their_true_projections(lumiere, source):
     """Detected at full resolution: each tag's corner RMS within 0.3 px of the
-    projection of its declared corners, every tag found."""
+    projection of its declared corners; every tag found, except one that the
+    fixture covers on purpose (truth.json covered_tags) or sees at a grazing
+    angle."""
     checked = 0
     for name, bundle, truth in fixtures_with_tags(source):
         frames = json.load(open(os.path.join(bundle, "frames.json")))["frames"]
@@ -41,7 +60,13 @@ def case_tags_land_on_their_true_projections(lumiere, source):
         found = {d["id"]: d for d in json.loads(p.stdout)["detections"]}
         tags = json.load(open(os.path.join(bundle, "tags.json")))["tags"]
         for tag in tags:
-            expect(tag["id"] in found, f"{name}: tag {tag['id']} not detected")
+            if tag["id"] not in found:
+                angle = viewing_angle(truth, tag)
+                excused = tag["id"] in truth.get("covered_tags", []) or angle > MAX_REQUIRED_ANGLE_DEG
+                print(f"{name}: tag {tag['id']} not detected (seen at {angle:.0f} degrees"
+                      f"{', covered' if tag['id'] in truth.get('covered_tags', []) else ''})")
+                expect(excused, f"{name}: tag {tag['id']} not detected")
+                continue
             errors = [math.dist(c, project(truth, w)) for c, w in zip(found[tag["id"]]["corners"], tag["corners"])]
             rms = math.sqrt(sum(e * e for e in errors) / 4)
             print(f"{name}: tag {tag['id']} RMS {rms:.3f} px, worst corner {max(errors):.3f} px")
