@@ -32,6 +32,10 @@ constexpr double kCornerNoisePx = 0.2;
 // are seen (docs/registration.md).
 constexpr double kReliablePositionSigmaM = 0.02;
 constexpr double kReliableRotationSigmaDeg = 0.2;
+// Ten times the goals: a pose the tags cannot fix at all (one or two small
+// tags, a blurred photo) is an error, not an unreliable result.
+constexpr double kMaxPositionSigmaM = 0.1;
+constexpr double kMaxRotationSigmaDeg = 1.0;
 
 struct Observation {
   int id = 0;
@@ -203,6 +207,13 @@ Refined Refine(const std::vector<Observation>& obs, const Rigid3d& initial, cons
   out.camera.distortion[1] = K[4];
   out.report = summary.BriefReport();
   return out;
+}
+
+// " 1 2 5": the ids of the tags used, for messages.
+std::string IdList(const std::vector<Observation>& obs) {
+  std::string ids;
+  for (const Observation& o : obs) ids += " " + std::to_string(o.id);
+  return ids;
 }
 
 // The covariance of the pose (angle-axis, translation) at `at`, for corners
@@ -429,6 +440,10 @@ Registration Register(const std::vector<TagDetection>& detections, const TagSet&
     if (fit.used) sum += tag_sum, count += 4;
   }
   out.rms_px = std::sqrt(sum / count);
+  if (out.rms_px > kMaxRmsPx)
+    throw RegistrationError("the tags do not fit the model: reprojection RMS " + Format(out.rms_px) +
+                            " px over " + std::to_string(count / 4) +
+                            " tag(s) (at most 3 px is plausible): check tags.json, camera.json and the model's units");
   // The corners' noise: what the fit left, but never less than the
   // detector's own on clean renders (with few corners the residual says
   // little: one tag leaves 2 degrees of freedom).
@@ -441,6 +456,15 @@ Registration Register(const std::vector<TagDetection>& detections, const TagSet&
   if (!out.reliable)
     out.notes.push_back("reprojection RMS " + Format(out.rms_px) + " px is over " + Format(kReliableRmsPx, 1) +
                         " px: the registration, and what is measured with it, is unreliable");
+  // (Not when the full intrinsics were asked for from one view: then the
+  // pose is as poorly fixed as the principal point, which the user chose.)
+  if (options.intrinsics != IntrinsicsRefinement::kFull &&
+      (out.position_sigma_m > kMaxPositionSigmaM || out.rotation_sigma_deg > kMaxRotationSigmaDeg))
+    throw RegistrationError("the tags cannot fix the pose: from " + std::to_string(used.size()) + " tag(s) (ids" +
+                            IdList(used) + ") its expected error is " + Format(out.position_sigma_m * 1000, 0) + " mm and " +
+                            Format(out.rotation_sigma_deg) + " degrees (at most " +
+                            Format(kMaxPositionSigmaM * 1000, 0) + " mm and " + Format(kMaxRotationSigmaDeg, 1) +
+                            " can be used): show more tags, larger or sharper");
   if (out.position_sigma_m > kReliablePositionSigmaM || out.rotation_sigma_deg > kReliableRotationSigmaDeg) {
     out.reliable = false;
     out.notes.push_back("the tags fix the pose poorly: its expected error is " + Format(out.position_sigma_m * 1000, 0) +
@@ -449,10 +473,6 @@ Registration Register(const std::vector<TagDetection>& detections, const TagSet&
                         "), from " + std::to_string(used.size()) + " tag(s) at " + Format(sigma_px) +
                         " px corner noise: the registration, and what is measured with it, is unreliable");
   }
-  if (out.rms_px > kMaxRmsPx)
-    throw RegistrationError("the tags do not fit the model: reprojection RMS " + Format(out.rms_px) +
-                            " px over " + std::to_string(count / 4) +
-                            " tag(s) (at most 3 px is plausible): check tags.json, camera.json and the model's units");
   return out;
 }
 

@@ -72,9 +72,10 @@ def case_jpeg(lumiere, source):
 
 
 def case_blur(lumiere, source):
-    for name in ("blur_0.7", "blur_1.5", "blur_3"):
-        check(lumiere, degraded(source, name), False)
-    check(lumiere, degraded(source, "blur_6"), None)
+    check(lumiere, degraded(source, "blur_0.7"), False)
+    # Two tags, then one, then none: the tags cannot fix the pose (exit 1).
+    for name in ("blur_1.5", "blur_3", "blur_6"):
+        check(lumiere, degraded(source, name), None)
 
 
 def case_exposure(lumiere, source):
@@ -106,6 +107,23 @@ def case_grazing_tags(lumiere, source):
     missing = [t["id"] for t in r["tags"] if not t["used"]]
     expect(all("not detected" in t["why"] for t in r["tags"] if not t["used"]), r["tags"])
     expect(r["reliable"] and d <= GOAL_M and angle <= GOAL_DEG, (missing, d, angle))
+
+
+def case_recovery_follows_the_registration(lumiere, source):
+    """A photo whose pose the tags fix poorly (blur 0.7 px: 25 mm off) gives
+    materials all flagged unreliable, saying why; one they cannot fix
+    (blur 1.5 px) stops recovery with exit 1 and writes nothing."""
+    with tempfile.TemporaryDirectory() as tmp:
+        p = run(lumiere, "recover", os.path.join(degraded(source, "blur_0.7"), "bundle"), "--out",
+                os.path.join(tmp, "a"), "--json")
+        expect(p.returncode == 0, p.stderr)
+        measured = [o for o in json.loads(p.stdout)["objects"].values() if o["model"] == "diffuse"]
+        expect(len(measured) >= 5 and all(not o["reliable"] and "registration is unreliable" in o["why"]
+                                          for o in measured), measured)
+        p = run(lumiere, "recover", os.path.join(degraded(source, "blur_1.5"), "bundle"), "--out",
+                os.path.join(tmp, "b"))
+        expect(p.returncode == 1 and "cannot fix the pose" in p.stderr, p.stderr)
+        expect(sorted(os.listdir(tmp)) == ["a"], os.listdir(tmp))
 
 
 if __name__ == "__main__":
