@@ -12,6 +12,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "calib/opencv_pose.h"
 #include "core/error.h"
 
 namespace lumiere {
@@ -25,17 +26,6 @@ std::string SizeText(int width, int height) {
 
 cv::Mat AsMat(const GreyImage& image) {
   return cv::Mat(image.height, image.width, CV_8UC1, const_cast<uint8_t*>(image.pixels.data()));
-}
-
-Rigid3d FromRvecTvec(const cv::Mat& rvec, const cv::Mat& tvec) {
-  cv::Mat R;
-  cv::Rodrigues(rvec, R);
-  Rigid3d out;
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) out.R(r, c) = R.at<double>(r, c);
-    out.t[r] = tvec.at<double>(r);
-  }
-  return out;
 }
 
 // The half-size of cornerSubPix's search window: OpenCV's calibration sample

@@ -248,13 +248,7 @@ TEST(Calibrate, NonPlanarTagsNeedAndUseAGuess) {
   for (int k = 0; k < 5; ++k) {
     // From inside the room, looking at the corner (0, 2.5, 0.6).
     const Eigen::Vector3d centre(1.6 + 0.15 * k, 0.2 + 0.1 * (k % 3), 1.4 + 0.05 * k);
-    const Eigen::Vector3d z = (Eigen::Vector3d(0.5, 2.0, 0.6) - centre).normalized();
-    const Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ()).normalized();
-    Rigid3d pose;
-    pose.R.row(0) = x;
-    pose.R.row(1) = z.cross(x);
-    pose.R.row(2) = z;
-    pose.t = -pose.R * centre;
+    const Rigid3d pose = CamFromWorldLookingAt(centre, {0.5, 2.0, 0.6});
     views.push_back(SyntheticView(points, truth, pose, Name("bundle", size_t(k)), 0.05, unsigned(k + 7)));
   }
   CalibrationOptions options;

@@ -9,6 +9,7 @@
 #include <ceres/ceres.h>
 #include <opencv2/calib3d.hpp>
 
+#include "calib/opencv_pose.h"
 #include "calib/reprojection.h"
 
 namespace lumiere {
@@ -74,17 +75,6 @@ double MedianError(const std::vector<Observation>& obs, const Rigid3d& pose, con
     for (double e : CornerErrors(o, pose, camera)) errors.push_back(e);
   std::nth_element(errors.begin(), errors.begin() + errors.size() / 2, errors.end());
   return errors[errors.size() / 2];
-}
-
-Rigid3d FromRvecTvec(const cv::Mat& rvec, const cv::Mat& tvec) {
-  cv::Mat R;
-  cv::Rodrigues(rvec, R);
-  Rigid3d out;
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) out.R(r, c) = R.at<double>(r, c);
-    out.t[r] = tvec.at<double>(r);
-  }
-  return out;
 }
 
 cv::Matx33d PinholeMatrix(const Camera& camera) {

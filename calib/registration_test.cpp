@@ -19,15 +19,7 @@ Camera TrueCamera() {
 
 Rigid3d TruePose() {
   // At (3.4, 0.35, 1.55) looking at (1.2, 2.5, 1.05), z up (the room fixture's view).
-  const Eigen::Vector3d centre(3.4, 0.35, 1.55);
-  const Eigen::Vector3d z = (Eigen::Vector3d(1.2, 2.5, 1.05) - centre).normalized();
-  const Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ()).normalized();
-  Rigid3d pose;
-  pose.R.row(0) = x;
-  pose.R.row(1) = z.cross(x);
-  pose.R.row(2) = z;
-  pose.t = -pose.R * centre;
-  return pose;
+  return CamFromWorldLookingAt({3.4, 0.35, 1.55}, {1.2, 2.5, 1.05});
 }
 
 Tag MakeTag(int id, const Eigen::Vector3d& centre, const Eigen::Vector3d& right, const Eigen::Vector3d& up) {

@@ -25,6 +25,11 @@ struct Rigid3d {
   Eigen::Vector3d SourceOriginInTarget() const { return -(R.transpose() * t); }
 };
 
+// The pose of a camera at `centre` looking at `target` (OpenCV axes: z
+// forward, y down), its x axis horizontal with respect to `up`.
+Rigid3d CamFromWorldLookingAt(const Eigen::Vector3d& centre, const Eigen::Vector3d& target,
+                              const Eigen::Vector3d& up = Eigen::Vector3d::UnitZ());
+
 // True when R is a rotation: R^T R = I and det R = +1 within `tolerance`.
 bool IsRotation(const Eigen::Matrix3d& R, double tolerance = 1e-6);
 
