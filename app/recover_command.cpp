@@ -55,9 +55,10 @@ nlohmann::json PhotometricJson(bool known, const Frame& frame, const DiffuseReco
     tags.push_back({{"id", id}, {"exposure_scale", s}});
     spread = std::max(spread, std::abs(s / mean - 1));
   }
-  return {{"source", "the tags' paper (paper_albedo)"}, {"exposure_scale", recovery.scale},
-          {"reference_pixels", reference.pixels.size()}, {"per_tag", tags},
-          {"largest_tag_deviation", spread}};
+  nlohmann::json out = {{"source", reference.source}, {"exposure_scale", recovery.scale},
+                        {"reference_pixels", reference.pixels.size()}};
+  if (!tags.empty()) out["per_tag"] = tags, out["largest_tag_deviation"] = spread;
+  return out;
 }
 
 nlohmann::json Vec(const Eigen::Vector3d& v) {
@@ -121,11 +122,14 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
   PhotometricReference reference;
   if (!photo.scale_known) {
     reference = TagPaperReference(bundle, reg, photo.saturated);
+    std::string no_emitter;
+    if (reference.pixels.empty()) reference = EmitterReference(bundle, reg, photo.saturated, &no_emitter);
     if (reference.pixels.empty())
       throw std::runtime_error(
           "frames.json gives no exposure_scale for " + bundle.frames[frame].file +
-          ", and no tag's paper can give it: lumiere needs exposure_scale, or tags with paper_albedo in tags.json "
-          "seen unsaturated in the photo (the scale from a visible emitter of known Ke is not implemented yet)");
+          ", and neither the tags' paper nor an emitter can give it (" + no_emitter +
+          "): lumiere needs exposure_scale, tags with paper_albedo in tags.json seen unsaturated, or an unsaturated "
+          "visible emitter of known Ke");
   }
   stages.emplace_back("radiance image", clock.Lap());
 

@@ -52,6 +52,45 @@ PhotometricReference TagPaperReference(const Bundle& bundle, const BundleRegistr
         ref.tag.push_back(tag->id);
       }
   }
+  ref.source = "the tags' paper (paper_albedo)";
+  return ref;
+}
+
+PhotometricReference EmitterReference(const Bundle& bundle, const BundleRegistration& r,
+                                      const std::vector<uint8_t>& saturated, std::string* why_not) {
+  PhotometricReference ref;
+  std::string names, refused;
+  const Scene& scene = bundle.scene;
+  for (size_t o = 0; o < scene.objects.size(); ++o) {
+    const Object& object = scene.objects[o];
+    if (!scene.ObjectEmits(object)) continue;
+    const Material* material = object.polygons.empty() ? nullptr : scene.MaterialOf(object.polygons[0]);
+    if (!material || material->ke_unknown) {
+      refused += "; " + object.name + ": Ke unknown";
+      continue;
+    }
+    std::vector<size_t> pixels;
+    size_t clipped = 0;
+    for (size_t i = 0; i < r.index_map.ids.size(); ++i) {
+      if (r.index_map.ids[i] != uint16_t(o + 1) || !r.mask.usable[i]) continue;
+      if (saturated[i]) ++clipped;
+      else pixels.push_back(i);
+    }
+    if (pixels.size() < kMinEmitterPixels) {
+      refused += "; " + object.name + ": " + std::to_string(pixels.size()) + " usable unsaturated pixels (" +
+                 std::to_string(clipped) + " saturated), fewer than " + std::to_string(kMinEmitterPixels);
+      continue;
+    }
+    for (size_t i : pixels) {
+      ref.pixels.push_back(i);
+      ref.albedo.push_back(0.5);
+      ref.tag.push_back(kEmitterReference);
+      ref.emission.push_back(material->Ke);
+    }
+    names += (names.empty() ? "" : ", ") + object.name;
+  }
+  ref.source = "the visible emitter(s) of known Ke (" + names + ")";
+  if (why_not) *why_not = refused.empty() ? "no emitter in the model" : refused.substr(2);
   return ref;
 }
 

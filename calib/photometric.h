@@ -15,4 +15,14 @@ namespace lumiere {
 PhotometricReference TagPaperReference(const Bundle& bundle, const BundleRegistration& registration,
                                        const std::vector<uint8_t>& saturated);
 
+// The other reference (shared/spec/bundle.md, exposure_scale): the usable,
+// unsaturated pixels of the visible emitters of known Ke, each predicted as
+// Ke plus what it reflects. An emitter's own reflectance is not known; the
+// forward model's default for it (0.5) is used, which on the Cornell box
+// (true 0.78) leaves a bias of about 1% of the light's radiance. Emitters
+// with fewer than kMinEmitterPixels such pixels are not used.
+inline constexpr size_t kMinEmitterPixels = 16;  // a 4 x 4 patch: the light is often small
+PhotometricReference EmitterReference(const Bundle& bundle, const BundleRegistration& registration,
+                                      const std::vector<uint8_t>& saturated, std::string* why_not);
+
 }  // namespace lumiere

@@ -32,7 +32,7 @@ double ReferenceScale(const PhotometricReference& ref, const Image& photo, const
     if (tag >= 0 && ref.tag[k] != tag) continue;
     const size_t i = ref.pixels[k];
     for (int c = 0; c < 3; ++c) {
-      const double predicted = ref.albedo[k] * H[i][c] / M_PI;
+      const double predicted = ref.albedo[k] * H[i][c] / M_PI + (ref.emission.empty() ? 0.0 : ref.emission[k][c]);
       vs += photo.pixels[3 * i + c] * predicted;
       ss += predicted * predicted;
     }
@@ -113,7 +113,7 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
     out.final = forward.Render(out.rho, out.Ke);
     if (reference) {
       const double s = ReferenceScale(*reference, photo, out.final.pixel_irradiance, -1);
-      if (!(s > 0)) throw std::runtime_error("the tags' paper gives no photometric scale (no light reaches it)");
+      if (!(s > 0)) throw std::runtime_error(reference->source + " gives no photometric scale (no light reaches it)");
       out.scale = s;
       for (size_t i = 0; i < radiance.pixels.size(); ++i) radiance.pixels[i] = float(photo.pixels[i] / s);
     }
@@ -159,7 +159,8 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
     std::vector<int> tags = reference->tag;
     std::sort(tags.begin(), tags.end());
     tags.erase(std::unique(tags.begin(), tags.end()), tags.end());
-    for (int t : tags) out.scale_per_tag.emplace_back(t, ReferenceScale(*reference, photo, out.final.pixel_irradiance, t));
+    for (int t : tags)
+      if (t >= 0) out.scale_per_tag.emplace_back(t, ReferenceScale(*reference, photo, out.final.pixel_irradiance, t));
   }
   for (size_t o = 0; o < objects; ++o) {
     ObjectFit& f = out.objects[o];

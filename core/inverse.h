@@ -41,13 +41,18 @@ struct ObjectFit {
   std::string why;                // when not reliable, or how Ke was found
 };
 
-// Pixels of known albedo that fix the photometric scale when frames.json
+// Pixels of known radiance that fix the photometric scale when frames.json
 // gives no exposure_scale: the tags' paper (shared/spec/bundle.md,
-// paper_albedo). Per reference pixel: its index, its albedo, its tag.
+// paper_albedo), or a visible emitter of known Ke. Per reference pixel: its
+// index, its albedo, what it emits (zero for paper), its tag (or
+// kEmitterReference). Predicted radiance: albedo x irradiance / pi + emission.
+inline constexpr int kEmitterReference = -2;
 struct PhotometricReference {
   std::vector<size_t> pixels;
   std::vector<double> albedo;
   std::vector<int> tag;
+  std::vector<Eigen::Vector3d> emission;  // empty: none emits
+  std::string source;  // for the output: "the tags' paper (paper_albedo)", "emitter lamp (Ke)"
 };
 
 struct DiffuseRecovery {

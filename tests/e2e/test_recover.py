@@ -138,5 +138,36 @@ def case_unknown_exposure_without_paper_fails_clearly(lumiere, source):
         expect(not os.path.exists(os.path.join(tmp, "out")), "output written")
 
 
+def case_unknown_exposure_from_a_visible_emitter(lumiere, source):
+    """No exposure_scale and no tags: the Cornell box's light (Ke known, seen
+    unsaturated in the EXR) fixes the scale; in the 8-bit PNG it is clipped,
+    and the error says so."""
+    fixture = os.path.join(source, "fixtures/cornell")
+    truth = json.load(open(os.path.join(fixture, "truth.json")))["materials"]
+    with tempfile.TemporaryDirectory() as tmp:
+        bundle = copy_bundle(fixture, tmp)
+        edit_json(os.path.join(bundle, "frames.json"),
+                  lambda d: d.update(frames=[dict(f, exposure_scale=None) for f in d["frames"]
+                                             if f["file"].endswith(".exr")]))
+        out = os.path.join(tmp, "out")
+        code, err = recover(lumiere, bundle, out)
+        expect(code == 0, err)
+        m = json.load(open(os.path.join(out, "materials.json")))
+        scale = m["lumiere"]["photometric_scale"]
+        print("photometric scale:", scale)
+        # The true scale is 1 (the render's); the light's own reflection, taken
+        # at the default 0.5 for its true 0.78, biases it by about 1%.
+        expect("emitter" in scale["source"] and "light" in scale["source"] and abs(scale["exposure_scale"] - 1) <= 0.02,
+               scale)
+        rms, count = rd_rms(m["objects"], truth, "cornell, emitter scale")
+        expect(count == 7 and rms <= 0.02, (count, rms))
+        edit_json(os.path.join(bundle, "frames.json"),
+                  lambda d: d.update(frames=[{"file": "frames/frame0.png", "response": "srgb", "exposure_scale": None,
+                                              "shot": 0}]))
+        code, err = recover(lumiere, bundle, os.path.join(tmp, "png"))
+        expect(code == 1 and "light" in err and "saturated" in err, (code, err))
+        expect(not os.path.exists(os.path.join(tmp, "png")), "output written")
+
+
 if __name__ == "__main__":
     sys.exit(main(globals()))
