@@ -16,6 +16,7 @@ add_executable(lumiere
   register_command.cpp
   render_command.cpp
   response_command.cpp
+  flatfield_command.cpp
   report.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp
 )

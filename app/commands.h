@@ -19,6 +19,7 @@ CommandRun AddRecoverCommand(CLI::App& app, const std::function<bool()>& interru
 CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrupted);
 CommandRun AddExportCommand(CLI::App& app);
 CommandRun AddResponseCommand(CLI::App& app);
+CommandRun AddFlatFieldCommand(CLI::App& app);
 CommandRun AddCaptureCommand(CLI::App& app, const std::function<bool()>& interrupted);
 CommandRun AddDevicesCommand(CLI::App& app);
 

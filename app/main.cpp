@@ -39,6 +39,7 @@ int main(int argc, char** argv) {
   commands.emplace_back(nullptr, lumiere::AddRenderCommand(app, [] { return g_interrupted != 0; }));
   commands.emplace_back(nullptr, lumiere::AddExportCommand(app));
   commands.emplace_back(nullptr, lumiere::AddResponseCommand(app));
+  commands.emplace_back(nullptr, lumiere::AddFlatFieldCommand(app));
   commands.emplace_back(nullptr, lumiere::AddCaptureCommand(app, [] { return g_interrupted != 0; }));
   commands.emplace_back(nullptr, lumiere::AddDevicesCommand(app));
   const auto subcommands = app.get_subcommands({});

@@ -185,6 +185,10 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
                      {"min_pixels", settings.recovery.min_pixels}}},
         {"iterations", recovery.iterations},
         {"photometric_scale", PhotometricJson(photo.scale_known, bundle.frames[frame], recovery, reference)},
+        {"radiometry", {{"response", bundle.frames[frame].response->Name()},
+                        {"black_level", bundle.frames[frame].black_level.value_or(0.0)},
+                        {"flat_field", bundle.frames[frame].flat_field ? nlohmann::json(*bundle.frames[frame].flat_field)
+                                                                       : nlohmann::json(nullptr)}}},
         {"note", "this version fits the first rung of the ladder (diffuse) only; the higher rungs (mirror, "
                  "glossy, anisotropic, textured) are not implemented yet and were not tried"}}},
       {"objects", objects}};

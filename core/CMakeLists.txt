@@ -21,6 +21,7 @@ add_library(lumiere_core
   raycaster.cpp
   response.cpp
   response_recovery.cpp
+  flat_field.cpp
   rigid3.cpp
   scene.cpp
   synthetic.cpp

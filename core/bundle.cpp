@@ -223,6 +223,17 @@ std::vector<Frame> ParseFrames(const std::string& text, const std::string& file,
       else frame.timestamp = std::to_string(ts->Number());
     }
     if (auto d = f.Optional("device")) frame.device = d->String();
+    if (auto b = f.Optional("black_level")) {
+      frame.black_level = b->Number();
+      if (*frame.black_level < 0 || *frame.black_level >= 1) b->Fail("a linear black level in [0, 1)");
+    }
+    if (auto ff = f.Optional("flat_field")) {
+      frame.flat_field = ff->String();
+      const auto flat = ResolveInside(bundle_root, *frame.flat_field);
+      if (!flat) ff->Error("the path '" + *frame.flat_field + "' leaves the bundle folder");
+      if (!fs::exists(*flat)) ff->Error("flat-field image '" + *frame.flat_field + "' not found in the bundle");
+      frame.flat_field_path = *flat;
+    }
     out.push_back(std::move(frame));
   }
   return out;
@@ -319,6 +330,19 @@ RadianceImage LoadRadiance(const Bundle& bundle, const Frame& frame) {
   const Response& response = *frame.response;
   out.scale_known = frame.exposure_scale.has_value();
   const double inverse_scale = out.scale_known ? 1.0 / *frame.exposure_scale : 1.0;
+  Image flat;
+  if (frame.flat_field) {
+    const std::string shown = Shown(bundle.root, *frame.flat_field);
+    flat = ReadImageRgb(frame.flat_field_path, shown);
+    if (flat.width != image.width || flat.height != image.height)
+      throw InputError(shown, "", "the flat field is " + std::to_string(flat.width) + "x" + std::to_string(flat.height) +
+                                      "; " + frame.file + " is " + std::to_string(image.width) + "x" +
+                                      std::to_string(image.height));
+    for (float g : flat.pixels)
+      if (!(g > 0.01f) || !std::isfinite(g))
+        throw InputError(shown, "", "a flat field holds relative sensitivities: every value must be over 0.01");
+  }
+  const double black = frame.black_level.value_or(0.0);
   out.saturated.assign(size_t(image.width) * image.height, 0);
   for (size_t i = 0, n = out.saturated.size(); i < n; ++i) {
     bool saturated = false;
@@ -326,7 +350,9 @@ RadianceImage LoadRadiance(const Bundle& bundle, const Frame& frame) {
       float& v = image.pixels[i * 3 + c];
       // Float (EXR) frames carry no code ceiling: they do not saturate here.
       if (!header.is_float && response.Saturated(v)) saturated = true;
-      v = float(response.ToLinear(v, c) * inverse_scale);
+      double linear = response.ToLinear(v, c) - black;
+      if (!flat.pixels.empty()) linear /= flat.pixels[i * 3 + c];
+      v = float(linear * inverse_scale);
     }
     out.saturated[i] = saturated;
   }

@@ -68,6 +68,12 @@ struct Frame {
   std::optional<double> analog_gain;
   std::optional<std::string> timestamp;  // as written (a number or a string)
   std::optional<std::string> device;
+  // lumiere's extensions (docs/radiometry.md), applied before any
+  // measurement: a black level subtracted from the linear value, and a
+  // flat field (relative sensitivity per pixel) it is divided by.
+  std::optional<double> black_level;
+  std::optional<std::string> flat_field;  // as written, relative to the bundle
+  std::filesystem::path flat_field_path;
   ImageHeader header;
 };
 

@@ -142,5 +142,44 @@ def case_subset_of_shots(lumiere, source):
         expect(p.returncode == 0, p.stderr)
 
 
+def rd_rms(materials, truth):
+    squares = [(o["rd"][c] - truth[n]["rd"][c]) ** 2
+               for n, o in materials.items() if o["model"] == "diffuse" for c in range(3)]
+    return math.sqrt(sum(squares) / len(squares)), len(squares) // 3
+
+
+def case_flat_field_and_black_level(lumiere, source):
+    """The vignetted room (corners at 0.6, black level 0.01, made by
+    fixtures/tools/degrade.cpp): `flatfield` recovers both from its uniform
+    and dark frames, and with them in frames.json `recover` meets the 0.02
+    goal that it misses without them."""
+    fixture = os.path.join(source, "fixtures/room_degraded/vignette")
+    truth = json.load(open(os.path.join(fixture, "truth.json")))
+    with tempfile.TemporaryDirectory() as tmp:
+        bundle = copy_bundle(fixture, tmp)
+        p = run(lumiere, "recover", bundle, "--out", os.path.join(tmp, "raw"), "--json")
+        expect(p.returncode == 0, p.stderr)
+        raw, count = rd_rms(json.loads(p.stdout)["objects"], truth["materials"])
+        p = run(lumiere, "flatfield", os.path.join(bundle, "calib/flat0.png"), os.path.join(bundle, "calib/flat1.png"),
+                "--dark", os.path.join(bundle, "calib/dark0.png"), "--out", os.path.join(bundle, "flat.exr"), "--json")
+        expect(p.returncode == 0, p.stderr)
+        fit = json.loads(p.stdout)
+        print("flat field fit:", fit)
+        vignetting = truth["degradation"]["vignetting"]
+        # 1 code of noise on 8-bit codes near 0.1 linear is about 0.0003 linear.
+        expect(abs(fit["black_level"] - vignetting["black_level_linear"]) <= 0.001, fit)
+        expect(all(abs(c - vignetting["corner"]) <= 0.01 for c in fit["corner_falloff"]), fit)
+        edit_json(os.path.join(bundle, "frames.json"),
+                  lambda d: d["frames"][0].update(flat_field="flat.exr", black_level=fit["black_level"]))
+        p = run(lumiere, "recover", bundle, "--out", os.path.join(tmp, "corrected"), "--json")
+        expect(p.returncode == 0, p.stderr)
+        corrected, _ = rd_rms(json.loads(p.stdout)["objects"], truth["materials"])
+        print(f"rd RMS over {count} objects: {raw:.4f} uncorrected, {corrected:.4f} corrected")
+        expect(raw > 0.02 and corrected <= 0.02, (raw, corrected))
+        edit_json(os.path.join(bundle, "frames.json"), lambda d: d["frames"][0].update(flat_field="none.exr"))
+        p = run(lumiere, "recover", bundle, "--out", os.path.join(tmp, "bad"))
+        expect(p.returncode == 2 and "flat_field" in p.stderr and "none.exr" in p.stderr, p.stderr)
+
+
 if __name__ == "__main__":
     sys.exit(main(globals()))
