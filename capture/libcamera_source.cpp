@@ -127,6 +127,20 @@ struct LibcameraSource::Impl {
   uint64_t dropped = 0;
   std::string ended;
 
+  // Also when the constructor failed half-way: nothing stays acquired or mapped.
+  ~Impl() {
+    if (camera) {
+      camera->requestCompleted.disconnect(this);
+      camera->disconnected.disconnect(this);
+    }
+    requests.clear();
+    for (const auto& [fd, mapping] : mappings) munmap(mapping.first, mapping.second);
+    allocator.reset();
+    if (acquired) camera->release();
+    camera.reset();  // before the manager stops
+    if (manager) manager->stop();
+  }
+
   std::string Name() const { return "libcamera:" + id + (model.empty() ? "" : " (" + model + ")"); }
   [[noreturn]] void Fail(const std::string& what, int error, int code = 1) const {
     throw CaptureError(Name() + ": " + what + (error ? std::string(": ") + std::strerror(error) : ""), code);
@@ -256,21 +270,10 @@ LibcameraSource::LibcameraSource(const std::string& camera, const LibcameraOptio
 }
 
 LibcameraSource::~LibcameraSource() {
-  Impl& m = *impl_;
   try {
     Stop();
   } catch (...) {
   }
-  if (m.camera) {
-    m.camera->requestCompleted.disconnect(&m);
-    m.camera->disconnected.disconnect(&m);
-  }
-  m.requests.clear();
-  for (const auto& [fd, mapping] : m.mappings) munmap(mapping.first, mapping.second);
-  m.allocator.reset();
-  if (m.acquired) m.camera->release();
-  m.camera.reset();  // before the manager stops
-  if (m.manager) m.manager->stop();
 }
 
 std::string LibcameraSource::Device() const { return impl_->Name(); }
