@@ -153,8 +153,9 @@ def case_a_pose_per_shot(lumiere, source):
             d, angle = pose_errors(shots[shot]["cam_from_world"], truth["cam_from_world"])
             print(f"shot {shot}: rms {shots[shot]['rms_px']:.3f} px, centre error {d * 1000:.1f} mm, rotation {angle:.3f} deg")
             # Position: the goal. Rotation: the reliability flag's
-            # promise, twice the goal (the 256-sample second view measured
-            # 0.122 degree, short of the 0.1 goal; the first 0.088).
+            # promise, twice the goal. The second view misses the 0.1 degree
+            # goal: 0.122 at 256 samples, 0.126 at 1024 (its geometry, not
+            # the render's noise); the first gives 0.088.
             expect(shots[shot]["rms_px"] <= 0.3 and d <= 0.01 and angle <= 0.2 and shots[shot]["reliable"],
                    (shot, d, angle))
         true_move = math.dist(json.load(open(os.path.join(first, "truth.json")))["camera_centre_world"],
