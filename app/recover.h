@@ -17,6 +17,7 @@ struct RecoverSettings {
   DiffuseRecoveryOptions recovery;
   double element_size = 0;  // metres; 0: the model's largest extent / 16
   std::string registration;  // reuse this registration.json (no detection)
+  bool single_frame = false;  // read one frame even when the shots form a bracket
 };
 
 // Registers, simulates, recovers and writes DIR whole (or nothing); returns

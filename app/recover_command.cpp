@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <iomanip>
 #include <iostream>
+#include <optional>
+#include <set>
 
 #include <unistd.h>
 
@@ -14,6 +16,7 @@
 #include "app/report.h"
 #include "calib/photometric.h"
 #include "calib/register_bundle.h"
+#include "core/bracket.h"
 #include "core/forward.h"
 #include "core/image_io.h"
 #include "core/inverse.h"
@@ -42,6 +45,51 @@ size_t RadianceFrame(const Bundle& bundle, size_t detection_frame) {
   for (size_t i = 0; i < bundle.frames.size(); ++i)
     if (bundle.frames[i].shot == shot && bundle.frames[i].header.is_float) return i;
   return detection_frame;
+}
+
+// The radiance image from an exposure bracket: when the bundle's frames form
+// one (two shots or more, 8-bit frames with exposure_time_s, one response,
+// no black level or flat field), the shots merged through the frames' own
+// response (Debevec's hat weights, black and saturated codes masked;
+// docs/radiometry.md). Nullopt otherwise: recovery then reads one frame.
+std::optional<RadianceImage> MergedRadiance(const Bundle& bundle, nlohmann::json* description) {
+  std::set<int> shots;
+  for (const Frame& f : bundle.frames) {
+    shots.insert(f.shot);
+    if (!f.header.is_float && (!f.exposure_time_s || f.black_level || f.flat_field)) return std::nullopt;
+  }
+  if (shots.size() < 2) return std::nullopt;
+  BundleBracket b;
+  try {
+    b = LoadBracket(bundle);
+  } catch (const InputError&) {
+    return std::nullopt;  // not a bracket lumiere can merge: one frame is used, as before
+  }
+  const Response& response = *bundle.frames[b.frames[0]].response;
+  for (size_t i : b.frames)
+    if (bundle.frames[i].response->Name() != response.Name()) return std::nullopt;
+  RecoveredResponse table;  // the frames' response as a table, with the default masks
+  const int top = (1 << table.bits) - 1;
+  for (int z = 0; z <= top; ++z)
+    if (response.Saturated(double(z) / top)) {
+      table.saturation_code = std::min(table.saturation_code, z);
+      break;
+    }
+  for (int c = 0; c < 3; ++c)
+    for (int z = 0; z <= top; ++z)
+      table.log_linear[c].push_back(std::log(std::max(response.ToLinear(double(z) / top, c), 1e-9)));
+  const MergedBracket merged = MergeBracket(b.bracket, table);
+  RadianceImage out;
+  out.radiance = merged.radiance;
+  out.saturated = merged.saturated;
+  out.scale_known = b.scale_per_exposure.has_value();
+  if (out.scale_known)
+    for (float& v : out.radiance.pixels) v = float(v / *b.scale_per_exposure);
+  nlohmann::json files = nlohmann::json::array();
+  for (size_t i : b.frames) files.push_back(bundle.frames[i].file);
+  *description = {{"shots", b.frames.size()}, {"frames", files}, {"response", response.Name()},
+                  {"saturated_in_every_shot", merged.saturated_pixels}};
+  return out;
 }
 
 // Where the exposure scale came from, and how well the tags agree.
@@ -80,6 +128,8 @@ CommandRun AddRecoverCommand(CLI::App& app, const std::function<bool()>& interru
   command->add_option("--iterations", options->recovery.max_iterations, "Most inverse iterations")
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
+  command->add_flag("--single-frame", options->single_frame,
+                    "Read one frame even when the shots form an exposure bracket (default: merge the bracket)");
   command->add_option("--registration", options->registration,
                       "Reuse an earlier registration.json (from `lumiere register`) instead of detecting the tags");
   command->add_flag("--quiet", options->quiet, "No progress or summary on the terminal");
@@ -117,7 +167,10 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
   stages.emplace_back("register (detect, pose, index map, mask)", clock.Lap());
 
   const size_t frame = RadianceFrame(bundle, reg.frame);
-  const RadianceImage photo = LoadRadiance(bundle, bundle.frames[frame]);
+  nlohmann::json bracket_used;
+  std::optional<RadianceImage> merged;
+  if (!settings.single_frame) merged = MergedRadiance(bundle, &bracket_used);
+  const RadianceImage photo = merged ? std::move(*merged) : LoadRadiance(bundle, bundle.frames[frame]);
   // Without exposure_scale, the tags' paper of known albedo fixes it.
   PhotometricReference reference;
   if (!photo.scale_known) {
@@ -188,7 +241,8 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
         {"radiometry", {{"response", bundle.frames[frame].response->Name()},
                         {"black_level", bundle.frames[frame].black_level.value_or(0.0)},
                         {"flat_field", bundle.frames[frame].flat_field ? nlohmann::json(*bundle.frames[frame].flat_field)
-                                                                       : nlohmann::json(nullptr)}}},
+                                                                       : nlohmann::json(nullptr)},
+                        {"bracket", bracket_used}}},
         {"note", "this version fits the first rung of the ladder (diffuse) only; the higher rungs (mirror, "
                  "glossy, anisotropic, textured) are not implemented yet and were not tried"}}},
       {"objects", objects}};

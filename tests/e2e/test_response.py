@@ -148,6 +148,30 @@ def rd_rms(materials, truth):
     return math.sqrt(sum(squares) / len(squares)), len(squares) // 3
 
 
+def case_recover_merges_the_bracket(lumiere, source):
+    """The on-device radiometry flow: `response` recovers the curve from the
+    bracket, frames.json points at it, and `recover` merges the five shots
+    through it (rd within the 0.02 goal); --single-frame reads one frame."""
+    truth = json.load(open(os.path.join(fixture(source), "truth.json")))["materials"]
+    with tempfile.TemporaryDirectory() as tmp:
+        bundle = copy_bundle(fixture(source), tmp)
+        p = run(lumiere, "response", bundle, "--out", os.path.join(tmp, "response"))
+        expect(p.returncode == 0, p.stderr)
+        shutil.copy(os.path.join(tmp, "response", "response.json"), os.path.join(bundle, "response.json"))
+        edit_json(os.path.join(bundle, "frames.json"),
+                  lambda d: [f.update(response="response.json") for f in d["frames"]])
+        p = run(lumiere, "recover", bundle, "--out", os.path.join(tmp, "merged"), "--json")
+        expect(p.returncode == 0, p.stderr)
+        m = json.loads(p.stdout)
+        bracket = m["lumiere"]["radiometry"]["bracket"]
+        merged, count = rd_rms(m["objects"], truth)
+        print(f"merged bracket of {bracket['shots']} shots: rd RMS {merged:.4f} over {count} objects")
+        expect(bracket["shots"] == 5 and bracket["response"] == "response.json", bracket)
+        expect(count >= 5 and merged <= 0.02, merged)
+        p = run(lumiere, "recover", bundle, "--out", os.path.join(tmp, "single"), "--json", "--single-frame")
+        expect(p.returncode == 0 and json.loads(p.stdout)["lumiere"]["radiometry"]["bracket"] is None, p.stderr)
+
+
 def case_flat_field_and_black_level(lumiere, source):
     """The vignetted room (corners at 0.6, black level 0.01, made by
     fixtures/tools/degrade.cpp): `flatfield` recovers both from its uniform
