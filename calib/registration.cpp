@@ -149,22 +149,49 @@ struct Refined {
   std::string report;
 };
 
+// A pose as Ceres' parameters: angle-axis, then translation.
+void PoseParameters(const Rigid3d& T, double* p) {
+  ceres::RotationMatrixToAngleAxis(T.R.data(), p);  // Eigen is column-major, as Ceres expects
+  for (int i = 0; i < 3; ++i) p[3 + i] = T.t[i];
+}
+
+Rigid3d PoseOf(const double* p) {
+  Rigid3d T;
+  ceres::AngleAxisToRotationMatrix(p, T.R.data());
+  T.t = Eigen::Vector3d(p[3], p[4], p[5]);
+  return T;
+}
+
+// The registration's least-squares problem over the corners of `obs`: the
+// pose block (from `at`) and the intrinsics block K = (fx, cx, cy, k1, k2)
+// (from `camera`), K constant, or free in the focal length alone, or free,
+// as `intrinsics` says; a Huber loss of `huber_px`.
+struct PoseProblem {
+  PoseProblem(const std::vector<Observation>& obs, const Rigid3d& at, const Camera& camera,
+              IntrinsicsRefinement intrinsics, double huber_px)
+      : K{camera.fx, camera.cx, camera.cy, camera.distortion[0], camera.distortion[1]} {
+    PoseParameters(at, pose);
+    for (const Observation& o : obs)
+      for (int c = 0; c < 4; ++c)
+        problem.AddResidualBlock(ReprojectionResidual::Create(o.world[c], o.detected[c], camera.fy / camera.fx,
+                                                              camera.distortion[2], camera.distortion[3],
+                                                              camera.distortion[4]),
+                                 new ceres::HuberLoss(huber_px), pose, K);
+    if (intrinsics == IntrinsicsRefinement::kNone) problem.SetParameterBlockConstant(K);
+    // Focal only: the principal point and k1, k2 stay as given.
+    if (intrinsics == IntrinsicsRefinement::kFocal) problem.SetManifold(K, new ceres::SubsetManifold(5, {1, 2, 3, 4}));
+  }
+  double pose[6];
+  double K[5];
+  ceres::Problem problem;
+};
+
 Refined Refine(const std::vector<Observation>& obs, const Rigid3d& initial, const Camera& camera,
                IntrinsicsRefinement intrinsics, double huber_px) {
-  double pose[6];
-  ceres::RotationMatrixToAngleAxis(initial.R.data(), pose);  // Eigen is column-major, as Ceres expects
-  for (int i = 0; i < 3; ++i) pose[3 + i] = initial.t[i];
-  double K[5] = {camera.fx, camera.cx, camera.cy, camera.distortion[0], camera.distortion[1]};
+  PoseProblem fit(obs, initial, camera, intrinsics, huber_px);
+  const double* pose = fit.pose;
+  const double* K = fit.K;
   const double aspect = camera.fy / camera.fx;
-  ceres::Problem problem;
-  for (const Observation& o : obs)
-    for (int c = 0; c < 4; ++c)
-      problem.AddResidualBlock(ReprojectionResidual::Create(o.world[c], o.detected[c], aspect, camera.distortion[2],
-                                                            camera.distortion[3], camera.distortion[4]),
-                               new ceres::HuberLoss(huber_px), pose, K);
-  if (intrinsics == IntrinsicsRefinement::kNone) problem.SetParameterBlockConstant(K);
-  // Focal only: the principal point and k1, k2 stay as given.
-  if (intrinsics == IntrinsicsRefinement::kFocal) problem.SetManifold(K, new ceres::SubsetManifold(5, {1, 2, 3, 4}));
   ceres::Solver::Options solver;
   solver.linear_solver_type = ceres::DENSE_QR;
   solver.max_num_iterations = 100;
@@ -172,7 +199,7 @@ Refined Refine(const std::vector<Observation>& obs, const Rigid3d& initial, cons
   solver.parameter_tolerance = 1e-12;
   solver.num_threads = 1;
   ceres::Solver::Summary summary;
-  ceres::Solve(solver, &problem, &summary);
+  ceres::Solve(solver, &fit.problem, &summary);
   if (intrinsics != IntrinsicsRefinement::kNone) {
     ceres::Covariance::Options covariance_options;
     covariance_options.algorithm_type = ceres::DENSE_SVD;
@@ -180,14 +207,13 @@ Refined Refine(const std::vector<Observation>& obs, const Rigid3d& initial, cons
     covariance_options.min_reciprocal_condition_number = 1e-14;
     ceres::Covariance covariance(covariance_options);
     std::vector<std::pair<const double*, const double*>> blocks = {{K, K}};
-    if (!covariance.Compute(blocks, &problem))
+    if (!covariance.Compute(blocks, &fit.problem))
       throw RegistrationError(
           "the tags cannot fix the camera's intrinsics from this view (the problem is rank-deficient): give "
           "camera.json, or show tags on two planes or more");
   }
   Refined out;
-  out.cam_from_world.t = Eigen::Vector3d(pose[3], pose[4], pose[5]);
-  ceres::AngleAxisToRotationMatrix(pose, out.cam_from_world.R.data());
+  out.cam_from_world = PoseOf(pose);
   out.camera = camera;
   out.camera.fx = K[0];
   out.camera.fy = K[0] * aspect;
@@ -213,24 +239,13 @@ std::string IdList(const std::vector<Observation>& obs) {
 using PoseCov = Eigen::Matrix<double, 6, 6, Eigen::RowMajor>;
 std::optional<PoseCov> PoseCovariance(const std::vector<Observation>& obs, const Rigid3d& at, const Camera& camera,
                                       IntrinsicsRefinement intrinsics, double huber_px, double sigma_px) {
-  double pose[6];
-  ceres::RotationMatrixToAngleAxis(at.R.data(), pose);
-  for (int i = 0; i < 3; ++i) pose[3 + i] = at.t[i];
-  double K[5] = {camera.fx, camera.cx, camera.cy, camera.distortion[0], camera.distortion[1]};
-  ceres::Problem problem;
-  for (const Observation& o : obs)
-    for (int c = 0; c < 4; ++c)
-      problem.AddResidualBlock(ReprojectionResidual::Create(o.world[c], o.detected[c], camera.fy / camera.fx,
-                                                            camera.distortion[2], camera.distortion[3],
-                                                            camera.distortion[4]),
-                               new ceres::HuberLoss(huber_px), pose, K);
-  if (intrinsics == IntrinsicsRefinement::kNone) problem.SetParameterBlockConstant(K);
-  if (intrinsics == IntrinsicsRefinement::kFocal) problem.SetManifold(K, new ceres::SubsetManifold(5, {1, 2, 3, 4}));
+  PoseProblem fit(obs, at, camera, intrinsics, huber_px);
+  const double* pose = fit.pose;
   ceres::Covariance::Options options;
   options.algorithm_type = ceres::DENSE_SVD;
   options.null_space_rank = -1;
   ceres::Covariance covariance(options);
-  if (!covariance.Compute(std::vector<std::pair<const double*, const double*>>{{pose, pose}}, &problem))
+  if (!covariance.Compute(std::vector<std::pair<const double*, const double*>>{{pose, pose}}, &fit.problem))
     return std::nullopt;
   PoseCov cov;
   covariance.GetCovarianceBlock(pose, pose, cov.data());
@@ -241,8 +256,7 @@ std::optional<PoseCov> PoseCovariance(const std::vector<Observation>& obs, const
 template <int N, typename F>
 Eigen::Matrix<double, N, 6> NumericJacobian(const Rigid3d& at, const F& f) {
   double pose[6];
-  ceres::RotationMatrixToAngleAxis(at.R.data(), pose);
-  for (int i = 0; i < 3; ++i) pose[3 + i] = at.t[i];
+  PoseParameters(at, pose);
   Eigen::Matrix<double, N, 6> J;
   const double eps = 1e-7;
   for (int i = 0; i < 6; ++i) {
@@ -254,13 +268,6 @@ Eigen::Matrix<double, N, 6> NumericJacobian(const Rigid3d& at, const F& f) {
     J.col(i) = (f(plus) - f(minus)) / (2 * eps);
   }
   return J;
-}
-
-Rigid3d PoseOf(const double* p) {
-  Rigid3d T;
-  ceres::AngleAxisToRotationMatrix(p, T.R.data());
-  T.t = Eigen::Vector3d(p[3], p[4], p[5]);
-  return T;
 }
 
 // The pose's expected errors: the root of the trace of the covariance of the
