@@ -27,6 +27,7 @@ add_library(lumiere_core
   synthetic.cpp
   text_file.cpp
   usable_mask.cpp
+  ward.cpp
 )
 target_include_directories(lumiere_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(lumiere_core
@@ -50,4 +51,5 @@ lumiere_test(lumiere_core_test
     rigid3_test.cpp
     scene_test.cpp
     usable_mask_test.cpp
+    ward_test.cpp
   DEPS lumiere_core OpenImageIO::OpenImageIO opencv_core opencv_calib3d)
