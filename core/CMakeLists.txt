@@ -9,7 +9,9 @@ add_library(lumiere_core
   display.cpp
   error.cpp
   form_factor.cpp
+  form_factor_rows.cpp
   forward.cpp
+  hemicube.cpp
   image_io.cpp
   index_map.cpp
   inverse.cpp
@@ -53,3 +55,7 @@ lumiere_test(lumiere_core_test
     usable_mask_test.cpp
     ward_test.cpp
   DEPS lumiere_core OpenImageIO::OpenImageIO opencv_core opencv_calib3d)
+
+# The hemicube form factors (Z-buffer and A-buffer) against closed forms and
+# the aliasing test of issue 5.
+lumiere_test(lumiere_hemicube_test SOURCES hemicube_test.cpp DEPS lumiere_core)

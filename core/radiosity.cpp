@@ -2,12 +2,13 @@
 
 #include <atomic>
 #include <cmath>
+#include <memory>
 #include <stdexcept>
+#include <string>
 
 #include <tbb/parallel_for.h>
 
-#include "core/form_factor.h"
-#include "core/raycaster.h"
+#include "core/form_factor_rows.h"
 
 namespace lumiere {
 
@@ -18,6 +19,10 @@ void RadiosityOptions::Check() const {
   if (!(near_factor >= 0)) throw std::invalid_argument("near factor must be >= 0");
   if (!(tolerance > 0)) throw std::invalid_argument("tolerance must be positive");
   if (max_iterations < 1) throw std::invalid_argument("max iterations must be >= 1");
+  if (hemicube_cells < 2 || hemicube_cells > 4096 || hemicube_cells % 2)
+    throw std::invalid_argument("hemicube cells must be even, 2 to 4096, got " + std::to_string(hemicube_cells));
+  if (hemicube_samples < 1 || hemicube_samples > 16)
+    throw std::invalid_argument("hemicube samples must be 1 to 16, got " + std::to_string(hemicube_samples));
 }
 
 RadiositySystem::RadiositySystem(const Scene& scene, const RadiosityOptions& options, const RayCaster* occluders,
@@ -26,52 +31,12 @@ RadiositySystem::RadiositySystem(const Scene& scene, const RadiosityOptions& opt
   options.Check();
   const int n = size();
   f_.assign(size_t(n) * n, 0.0f);
-  std::vector<std::vector<Eigen::Vector3d>> visibility_points(n), visibility_origins(n), receiver_points(n);
-  for (int j = 0; j < n; ++j) {
-    const Element& e = mesh_.elements[j];
-    visibility_points[j] = e.Points(options.visibility_samples);
-    // Origins a little above the receiver, against self-hits.
-    for (const auto& p : visibility_points[j]) visibility_origins[j].push_back(p + 1e-5 * e.normal);
-    receiver_points[j] = e.Points(options.near_samples);
-  }
-  std::vector<uint8_t> emits(n, 0);
-  for (int j = 0; j < n; ++j) {
-    const Element& e = mesh_.elements[j];
-    emits[j] = scene.PolygonEmits(scene.objects[e.object].polygons[e.polygon]);
-  }
+  const std::unique_ptr<FormFactorRows> rows = MakeFormFactorRows(scene, mesh_, options, occluders);
   std::atomic<int> done{0};
   std::atomic<bool> cancelled{false};
   tbb::parallel_for(0, n, [&](int i) {
     if (cancelled) return;
-    const Element& r = mesh_.elements[i];
-    const double size_i = std::sqrt(r.area);
-    for (int j = 0; j < n; ++j) {
-      if (j == i) continue;
-      const Element& e = mesh_.elements[j];
-      const double distance = (e.centroid - r.centroid).norm();
-      double f;
-      if (emits[j]) {
-        // Direct light varies most across a receiver (penumbrae, grazing
-        // light): average form factor and visibility over the receiver points.
-        f = 0;
-        for (const auto& p : receiver_points[i]) {
-          const double fp = PointToPolygonFormFactor(p, r.normal, e.v.data(), e.corners);
-          if (fp > 0 && occluders) f += fp * Visibility(*occluders, p + 1e-5 * r.normal, r.normal, visibility_points[j], 1e-4);
-          else f += fp;
-        }
-        f_[size_t(i) * n + j] = float(f / receiver_points[i].size());
-        continue;
-      }
-      if (distance < options.near_factor * (size_i + std::sqrt(e.area))) {
-        f = 0;
-        for (const auto& p : receiver_points[i]) f += PointToPolygonFormFactor(p, r.normal, e.v.data(), e.corners);
-        f /= receiver_points[i].size();
-      } else {
-        f = PointToPolygonFormFactor(r.centroid, r.normal, e.v.data(), e.corners);
-      }
-      if (f > 1e-9 && occluders) f *= PairVisibility(*occluders, visibility_origins[i], r.normal, visibility_points[j], j, 1e-4);
-      f_[size_t(i) * n + j] = float(f);
-    }
+    rows->Row(i, &f_[size_t(i) * n]);
     const int finished = ++done;
     if (progress && (finished % 64 == 0 || finished == n) && !progress(double(finished) / n)) cancelled = true;
   });

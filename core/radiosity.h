@@ -15,6 +15,10 @@
 // flush light, sees in part). Pairs whose emitter element emits
 // light are always averaged over the receiver points, visibility included
 // (direct light varies most across a receiver).
+//
+// Or by hemicube, with a Z-buffer or with the A-buffer (hemicube.h,
+// form_factor_rows.h): RadiosityOptions::method chooses, ray casting by
+// default; docs/form_factors.md compares them.
 #pragma once
 
 #include <functional>
@@ -22,6 +26,7 @@
 
 #include <Eigen/Core>
 
+#include "core/form_factor_rows.h"
 #include "core/mesh.h"
 #include "core/scene.h"
 
@@ -34,6 +39,18 @@ struct RadiosityOptions {
   int near_samples = 4;        // k: k^2 receiver points for near pairs
   double near_factor = 2.0;
   int visibility_samples = 2;  // v: v^2 visibility rays per element pair
+  FormFactorMethod method = FormFactorMethod::kRayCast;
+  // Hemicube methods: R, cells across the top face (R x R top, R x R/2 per
+  // side; even, 2 to 4096), and k: k^2 hemicubes per receiving element,
+  // stratified over it (1: at its centroid). Defaults from the closed-form
+  // tests (hemicube_test.cpp, docs/form_factors.md).
+  int hemicube_cells = 64;
+  int hemicube_samples = 1;
+  // Hemicube methods: near pairs (as above) and emitters take the closed-form
+  // form factor averaged over the k^2 (near_samples) receiver points times
+  // the hemicube's visibility (its value over the closed form at the same
+  // points), since a hemicube gives the form factor of a point, not of an area.
+  bool hemicube_near_averaging = true;
   double tolerance = 1e-7;     // Gauss-Seidel: stop when max |dB| <= tolerance x max B
   int max_iterations = 500;
   void Check() const;

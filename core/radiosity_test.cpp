@@ -1,5 +1,7 @@
 #include "core/radiosity.h"
 
+#include <cstdio>
+
 #include <gtest/gtest.h>
 
 #include "core/obj_reader.h"
@@ -52,23 +54,36 @@ std::vector<double> FaceAverages(const RadiositySystem& system, const RadiosityS
   return sum;
 }
 
+// Each closed-form test below runs for each form-factor method at its
+// default setting.
+class Radiosity : public ::testing::TestWithParam<FormFactorMethod> {
+ protected:
+  RadiosityOptions Options() const {
+    RadiosityOptions options;
+    options.method = GetParam();
+    return options;
+  }
+};
+
 // Issue 5: the 6-patch unit cube with the ceiling emitting E = 1, rho = 0.5:
 // ceiling 1.090909, floor 0.181746, each wall 0.181836.
-TEST(Radiosity, UnitCubeWithAnEmittingCeiling) {
+TEST_P(Radiosity, UnitCubeWithAnEmittingCeiling) {
   const Scene scene = UnitCube(1.0 / M_PI);  // radiance 1/pi: radiosity E = 1
-  RadiosityOptions options;
+  RadiosityOptions options = Options();
   options.mesh.element_size = 1.5;  // one element per triangle: two per face
   const RadiositySystem system(scene, options, nullptr);
   const auto s = system.Solve(scene, std::vector<Eigen::Vector3d>(6, Eigen::Vector3d::Constant(0.5)));
   const auto b = FaceAverages(system, s);
+  std::printf("%s unit cube: ceiling %.6f floor %.6f walls %.6f %.6f %.6f %.6f\n", MethodName(GetParam()).c_str(),
+              b[1], b[0], b[2], b[3], b[4], b[5]);
   EXPECT_NEAR(b[1], 1.090909, 1.090909 * 0.01);
   EXPECT_NEAR(b[0], 0.181746, 0.181746 * 0.01);
   for (int wall = 2; wall < 6; ++wall) EXPECT_NEAR(b[wall], 0.181836, 0.181836 * 0.01) << wall;
 }
 
-TEST(Radiosity, RowSumsAreOneInAClosedRoomAndReciprocityHolds) {
+TEST_P(Radiosity, RowSumsAreOneInAClosedRoomAndReciprocityHolds) {
   const Scene scene = UnitCube(0.0);
-  RadiosityOptions options;
+  RadiosityOptions options = Options();
   options.mesh.element_size = 0.5;
   const RayCaster caster(scene);
   const RadiositySystem system(scene, options, &caster);
@@ -83,22 +98,44 @@ TEST(Radiosity, RowSumsAreOneInAClosedRoomAndReciprocityHolds) {
     }
     worst_row = std::max(worst_row, std::abs(row - 1));
   }
+  std::printf("%s closed room: worst row-sum error %.5f, worst reciprocity error %.4f\n",
+              MethodName(GetParam()).c_str(), worst_row, worst_reciprocity);
   EXPECT_LT(worst_row, 0.01);
-  EXPECT_LT(worst_reciprocity, 0.05);
+  // The Z-buffer's point sampling of far pairs costs it some reciprocity (6.0% measured).
+  EXPECT_LT(worst_reciprocity, GetParam() == FormFactorMethod::kHemicube ? 0.07 : 0.05);
   RecordProperty("worst_row_sum_error", std::to_string(worst_row));
   RecordProperty("worst_reciprocity_error", std::to_string(worst_reciprocity));
 }
 
-TEST(Radiosity, FurnaceGivesEOverOneMinusRho) {
+TEST_P(Radiosity, FurnaceGivesEOverOneMinusRho) {
   Scene scene = UnitCube(0.0);
   for (Object& o : scene.objects)
     for (Polygon& p : o.polygons) p.material = 0;
   scene.materials[0].Ke = Eigen::Vector3d::Constant(1.0 / M_PI);  // E = 1 everywhere
-  RadiosityOptions options;
+  RadiosityOptions options = Options();
   options.mesh.element_size = 0.5;
   const RadiositySystem system(scene, options, nullptr);
   const auto s = system.Solve(scene, std::vector<Eigen::Vector3d>(6, Eigen::Vector3d::Constant(0.5)));
   for (const auto& b : s.B) EXPECT_NEAR(b.x(), 2.0, 2.0 * 0.01);
+}
+
+INSTANTIATE_TEST_SUITE_P(Methods, Radiosity,
+                         ::testing::Values(FormFactorMethod::kRayCast, FormFactorMethod::kHemicube,
+                                           FormFactorMethod::kABuffer),
+                         [](const auto& param_info) { return MethodName(param_info.param); });
+
+TEST(Radiosity, MethodNamesAndOptionsAreChecked) {
+  for (const std::string name : {"raycast", "hemicube", "abuffer"})
+    EXPECT_EQ(MethodName(ParseFormFactorMethod(name)), name);
+  try {
+    ParseFormFactorMethod("zbuffer");
+    ADD_FAILURE() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("raycast, hemicube or abuffer, got 'zbuffer'"), std::string::npos);
+  }
+  RadiosityOptions options;
+  options.hemicube_cells = 33;
+  EXPECT_THROW(options.Check(), std::invalid_argument);
 }
 
 TEST(Radiosity, ShootingConvergesToTheGatheringSolution) {

@@ -1,0 +1,179 @@
+#include "core/form_factor_rows.h"
+
+#include <cmath>
+#include <stdexcept>
+#include <vector>
+
+#include <tbb/enumerable_thread_specific.h>
+
+#include "core/form_factor.h"
+#include "core/hemicube.h"
+#include "core/radiosity.h"
+#include "core/raycaster.h"
+
+namespace lumiere {
+namespace {
+
+// Ray casting (radiosity.h's header comment gives the method).
+class RayCastRows : public FormFactorRows {
+ public:
+  RayCastRows(const Scene& scene, const Mesh& mesh, const RadiosityOptions& options, const RayCaster* occluders)
+      : mesh_(mesh), options_(options), occluders_(occluders) {
+    const int n = int(mesh.elements.size());
+    visibility_points_.resize(n);
+    visibility_origins_.resize(n);
+    receiver_points_.resize(n);
+    emits_.assign(n, 0);
+    for (int j = 0; j < n; ++j) {
+      const Element& e = mesh.elements[j];
+      visibility_points_[j] = e.Points(options.visibility_samples);
+      // Origins a little above the receiver, against self-hits.
+      for (const auto& p : visibility_points_[j]) visibility_origins_[j].push_back(p + 1e-5 * e.normal);
+      receiver_points_[j] = e.Points(options.near_samples);
+      emits_[j] = scene.PolygonEmits(scene.objects[e.object].polygons[e.polygon]);
+    }
+  }
+
+  void Row(int i, float* row) const override {
+    const int n = int(mesh_.elements.size());
+    const Element& r = mesh_.elements[i];
+    const double size_i = std::sqrt(r.area);
+    for (int j = 0; j < n; ++j) {
+      row[j] = 0.0f;
+      if (j == i) continue;
+      const Element& e = mesh_.elements[j];
+      const double distance = (e.centroid - r.centroid).norm();
+      double f;
+      if (emits_[j]) {
+        // Direct light varies most across a receiver (penumbrae, grazing
+        // light): average form factor and visibility over the receiver points.
+        f = 0;
+        for (const auto& p : receiver_points_[i]) {
+          const double fp = PointToPolygonFormFactor(p, r.normal, e.v.data(), e.corners);
+          if (fp > 0 && occluders_)
+            f += fp * Visibility(*occluders_, p + 1e-5 * r.normal, r.normal, visibility_points_[j], 1e-4);
+          else
+            f += fp;
+        }
+        row[j] = float(f / receiver_points_[i].size());
+        continue;
+      }
+      if (distance < options_.near_factor * (size_i + std::sqrt(e.area))) {
+        f = 0;
+        for (const auto& p : receiver_points_[i]) f += PointToPolygonFormFactor(p, r.normal, e.v.data(), e.corners);
+        f /= receiver_points_[i].size();
+      } else {
+        f = PointToPolygonFormFactor(r.centroid, r.normal, e.v.data(), e.corners);
+      }
+      if (f > 1e-9 && occluders_)
+        f *= PairVisibility(*occluders_, visibility_origins_[i], r.normal, visibility_points_[j], j, 1e-4);
+      row[j] = float(f);
+    }
+  }
+
+ private:
+  const Mesh& mesh_;
+  RadiosityOptions options_;
+  const RayCaster* occluders_;
+  std::vector<std::vector<Eigen::Vector3d>> visibility_points_, visibility_origins_, receiver_points_;
+  std::vector<uint8_t> emits_;
+};
+
+// Hemicubes at k^2 stratified points of the receiver (its centroid for
+// k = 1), averaged; one hemicube per thread.
+class HemicubeRows : public FormFactorRows {
+ public:
+  HemicubeRows(const Scene& scene, const Mesh& mesh, const RadiosityOptions& options, const RayCaster* occluders,
+               HemicubeBuffer buffer)
+      : mesh_(mesh),
+        options_(options),
+        samples_(options.hemicube_samples),
+        hemicubes_([cells = options.hemicube_cells, buffer] { return Hemicube(cells, buffer); }) {
+    for (size_t j = 0; j < mesh.elements.size(); ++j) {
+      const Element& e = mesh.elements[j];
+      polygons_.push_back({e.v.data(), e.corners, int(j)});
+      receiver_points_.push_back(e.Points(options.near_samples));
+      emits_.push_back(scene.PolygonEmits(scene.objects[e.object].polygons[e.polygon]));
+    }
+    if (occluders) {
+      // Only the extra surfaces: the scene's own triangles are the elements.
+      for (const RayCaster::Tri& t : occluders->triangles())
+        if (t.surface >= int(scene.objects.size())) extra_.push_back(t.v);
+      for (const auto& t : extra_) polygons_.push_back({t.data(), 3, -1});
+    }
+  }
+
+  void Row(int i, float* row) const override {
+    const int n = int(mesh_.elements.size());
+    const Element& r = mesh_.elements[i];
+    thread_local std::vector<double> sum;
+    sum.assign(n, 0.0);
+    const std::vector<Eigen::Vector3d> points =
+        samples_ == 1 ? std::vector<Eigen::Vector3d>{r.centroid} : r.Points(samples_);
+    Hemicube& hemicube = hemicubes_.local();
+    // Points a little above the receiver, so that its neighbours in the same
+    // plane are seen edge-on (zero area), not from behind by rounding.
+    for (const auto& p : points) hemicube.Accumulate(p + 1e-7 * r.normal, r.normal, polygons_, 1.0 / points.size(), sum.data(), i);
+    for (int j = 0; j < n; ++j) row[j] = float(sum[j]);
+    row[i] = 0.0f;
+    if (!options_.hemicube_near_averaging) return;
+    // Near pairs and emitters: the unoccluded form factor averaged over the
+    // receiver points (as ray casting does) times the hemicube's visibility,
+    // its value over the closed form at the same hemicube points.
+    const double size_i = std::sqrt(r.area);
+    for (int j = 0; j < n; ++j) {
+      const Element& e = mesh_.elements[j];
+      if (j == i || !(emits_[j] || (e.centroid - r.centroid).norm() <
+                                       options_.near_factor * (size_i + std::sqrt(e.area))))
+        continue;
+      double at_hemicubes = 0, averaged = 0;
+      for (const auto& p : points) at_hemicubes += PointToPolygonFormFactor(p, r.normal, e.v.data(), e.corners);
+      at_hemicubes /= points.size();
+      if (!(at_hemicubes > 1e-6)) continue;  // no visibility estimate: keep the hemicube's value
+      for (const auto& p : receiver_points_[i]) averaged += PointToPolygonFormFactor(p, r.normal, e.v.data(), e.corners);
+      averaged /= receiver_points_[i].size();
+      row[j] = float(averaged * std::min(1.0, sum[j] / at_hemicubes));
+    }
+  }
+
+ private:
+  const Mesh& mesh_;
+  RadiosityOptions options_;
+  std::vector<std::vector<Eigen::Vector3d>> receiver_points_;
+  std::vector<uint8_t> emits_;
+  int samples_;
+  std::vector<std::array<Eigen::Vector3d, 3>> extra_;
+  std::vector<HemicubePolygon> polygons_;
+  mutable tbb::enumerable_thread_specific<Hemicube> hemicubes_;
+};
+
+}  // namespace
+
+std::string MethodName(FormFactorMethod method) {
+  switch (method) {
+    case FormFactorMethod::kRayCast: return "raycast";
+    case FormFactorMethod::kHemicube: return "hemicube";
+    case FormFactorMethod::kABuffer: return "abuffer";
+  }
+  return "?";
+}
+
+FormFactorMethod ParseFormFactorMethod(const std::string& name) {
+  for (FormFactorMethod m : {FormFactorMethod::kRayCast, FormFactorMethod::kHemicube, FormFactorMethod::kABuffer})
+    if (MethodName(m) == name) return m;
+  throw std::invalid_argument("form-factor method must be raycast, hemicube or abuffer, got '" + name + "'");
+}
+
+std::unique_ptr<FormFactorRows> MakeFormFactorRows(const Scene& scene, const Mesh& mesh,
+                                                   const RadiosityOptions& options, const RayCaster* occluders) {
+  switch (options.method) {
+    case FormFactorMethod::kRayCast: return std::make_unique<RayCastRows>(scene, mesh, options, occluders);
+    case FormFactorMethod::kHemicube:
+      return std::make_unique<HemicubeRows>(scene, mesh, options, occluders, HemicubeBuffer::kZBuffer);
+    case FormFactorMethod::kABuffer:
+      return std::make_unique<HemicubeRows>(scene, mesh, options, occluders, HemicubeBuffer::kABuffer);
+  }
+  throw std::invalid_argument("unknown form-factor method");
+}
+
+}  // namespace lumiere
