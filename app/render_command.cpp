@@ -34,6 +34,8 @@ CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrup
   struct Options {
     std::string bundle, materials, out, registration;
     double element_size = 0;
+    std::string method = "raycast";
+    int hemicube_cells = 0;
     ForwardOptions forward;
   };
   auto options = std::make_shared<Options>();
@@ -48,6 +50,18 @@ CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrup
   command->add_option("--element-size", options->element_size,
                       "Radiosity element size, metres (default: the model's largest extent / 16)")
       ->check(CLI::Range(0.005, 10.0));
+  command->add_option("--method", options->method,
+                      "Form factors: raycast (closed form + Embree visibility), hemicube (Z-buffer) or abuffer "
+                      "(A-buffer hemicube); docs/form_factors.md")
+      ->check(CLI::IsMember({"raycast", "hemicube", "abuffer"}))
+      ->capture_default_str();
+  command->add_option("--hemicube-cells", options->hemicube_cells,
+                      "Hemicube resolution R (R x R top cells, even; default " +
+                          std::to_string(RadiosityOptions{}.hemicube_cells) + ")")
+      ->check(CLI::Range(2, 4096))
+      ->check([](const std::string& value) {
+        return std::stoi(value) % 2 ? "hemicube cells must be even, got " + value : std::string();
+      });
   return [options, interrupted] {
     const auto start = std::chrono::steady_clock::now();
     const Bundle bundle = LoadBundle(options->bundle);
@@ -65,6 +79,8 @@ CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrup
       camera = reg.registration.camera;
       cam_from_world = reg.registration.cam_from_world;
     }
+    options->forward.radiosity.method = ParseFormFactorMethod(options->method);
+    if (options->hemicube_cells > 0) options->forward.radiosity.hemicube_cells = options->hemicube_cells;
     options->forward.radiosity.mesh.element_size =
         options->element_size > 0 ? options->element_size : bundle.scene.Bounds().sizes().maxCoeff() / 16;
     const ForwardModel forward(bundle.scene, bundle.tags ? &*bundle.tags : nullptr, camera, cam_from_world,
@@ -99,6 +115,8 @@ CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrup
     const nlohmann::json info = {{"image", options->out},
                                  {"elements", forward.system().size()},
                                  {"element_size_m", options->forward.radiosity.mesh.element_size},
+                                 {"method", options->method},
+                                 {"hemicube_cells", options->forward.radiosity.hemicube_cells},
                                  {"iterations", result.radiosity.iterations},
                                  {"seconds", seconds},
                                  {"objects", table}};

@@ -37,6 +37,39 @@ def case_cornell_with_true_materials(lumiere, source):
         expect(red[0] > 3 * red[1] and green[1] > 3 * green[0], (red, green))
 
 
+def case_form_factor_methods_agree(lumiere, source):
+    """Each form-factor method renders the Cornell box (elements of 0.1 m, to
+    keep it short); the hemicubes' per-object mean radiance agrees with ray
+    casting's within 20% (measured: the Z-buffer's ceiling, lit by indirect
+    light alone, 17% darker (A-buffer 15%), the other objects within 7.3%;
+    docs/form_factors.md)."""
+    bundle = os.path.join(source, "fixtures/cornell/bundle")
+    with tempfile.TemporaryDirectory() as tmp:
+        materials = os.path.join(tmp, "materials.json")
+        json.dump(true_materials(source, "cornell"), open(materials, "w"))
+        tables = {}
+        for method in ("raycast", "hemicube", "abuffer"):
+            out = os.path.join(tmp, method + ".exr")
+            p = run(lumiere, "render", bundle, "--materials", materials, "--out", out, "--element-size", "0.1",
+                    "--method", method)
+            expect(p.returncode == 0, p.stderr)
+            tables[method] = json.load(open(os.path.join(tmp, method + ".json")))
+            expect(tables[method]["method"] == method and tables[method]["hemicube_cells"] == 64, tables[method])
+        for method in ("hemicube", "abuffer"):
+            for name, row in tables["raycast"]["objects"].items():
+                if row["pixels"] < 100:
+                    continue
+                ref, got = row["mean_radiance_seen"], tables[method]["objects"][name]["mean_radiance_seen"]
+                for c in range(3):
+                    expect(abs(got[c] - ref[c]) <= 0.20 * ref[c] + 1e-4, (method, name, got, ref))
+        p = run(lumiere, "render", bundle, "--materials", materials, "--out", os.path.join(tmp, "x.exr"),
+                "--method", "zbuffer")
+        expect(p.returncode != 0 and "raycast" in p.stderr and "abuffer" in p.stderr, p.stderr)
+        p = run(lumiere, "render", bundle, "--materials", materials, "--out", os.path.join(tmp, "x.exr"),
+                "--method", "hemicube", "--hemicube-cells", "33")
+        expect(p.returncode != 0 and "even" in p.stderr, p.stderr)
+
+
 def case_bad_materials(lumiere, source):
     bundle = os.path.join(source, "fixtures/cornell/bundle")
     with tempfile.TemporaryDirectory() as tmp:

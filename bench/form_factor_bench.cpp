@@ -1,0 +1,247 @@
+// Form-factor methods (docs/form_factors.md): the time of one row of the
+// form-factor matrix by each method on the same scene and row (Google
+// Benchmark, in lumiere_bench), and, built as lumiere_form_factor_chart
+// (LUMIERE_FORM_FACTOR_CHART), a program that writes into a folder
+//   aliasing.csv / aliasing.svg  issue 5's aliasing error (0.1 x 0.1 square at
+//                                distance 1, 100 placements in one top cell)
+//                                of the Z-buffer and the A-buffer at 16 to
+//                                256 cells;
+//   cornell.csv                  each method's relative mean absolute
+//                                radiance error against the Cycles reference
+//                                on the Cornell fixture (as
+//                                tests/forward_vs_cycles_test.cpp measures it)
+//                                and its form-factor time.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#ifndef LUMIERE_FORM_FACTOR_CHART
+#include <benchmark/benchmark.h>
+#endif
+
+#include "core/bundle.h"
+#include "core/form_factor.h"
+#include "core/form_factor_rows.h"
+#include "core/forward.h"
+#include "core/hemicube.h"
+#include "core/image_io.h"
+#include "core/index_map.h"
+#include "core/mesh.h"
+#include "core/radiosity.h"
+#include "core/raycaster.h"
+#include "core/usable_mask.h"
+
+namespace {
+
+using lumiere::FormFactorMethod;
+
+struct AliasingError {
+  double mean = 0, max = 0;
+};
+
+[[maybe_unused]] AliasingError Aliasing(int cells, lumiere::HemicubeBuffer buffer) {
+  std::mt19937 random(5);  // the seed of hemicube_test.cpp
+  std::uniform_real_distribution<double> within(0.0, 2.0 / cells);
+  lumiere::Hemicube hemicube(cells, buffer);
+  AliasingError e;
+  for (int k = 0; k < 100; ++k) {
+    const double cx = within(random), cy = within(random), h = 0.05;
+    const std::vector<Eigen::Vector3d> square = {
+        {cx - h, cy - h, 1}, {cx - h, cy + h, 1}, {cx + h, cy + h, 1}, {cx + h, cy - h, 1}};
+    const double exact = lumiere::PointToPolygonFormFactor({0, 0, 0}, {0, 0, 1}, square);
+    double f = 0;
+    hemicube.Accumulate({0, 0, 0}, {0, 0, 1}, {{square.data(), 4, 0}}, 1.0, &f);
+    const double error = std::abs(f - exact) / exact;
+    e.mean += error / 100;
+    e.max = std::max(e.max, error);
+  }
+  return e;
+}
+
+std::string Source(const std::string& path) { return std::string(LUMIERE_SOURCE_DIR) + "/" + path; }
+
+// The Cornell fixture's scene and true pose.
+struct Cornell {
+  lumiere::Bundle bundle = lumiere::LoadBundle(Source("fixtures/cornell/bundle"));
+  nlohmann::json truth;
+  lumiere::Rigid3d pose;
+  Cornell() {
+    std::ifstream in(Source("fixtures/cornell/truth.json"));
+    truth = nlohmann::json::parse(in);
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) pose.R(r, c) = truth["cam_from_world"]["R"][r][c];
+      pose.t[r] = truth["cam_from_world"]["t"][r];
+    }
+  }
+  double ElementSize() const { return bundle.scene.Bounds().sizes().maxCoeff() / 16; }  // recover's default
+};
+
+const Cornell& TheCornell() {
+  static const Cornell cornell;
+  return cornell;
+}
+
+#ifndef LUMIERE_FORM_FACTOR_CHART
+// One row (the middle element's) of the Cornell box's matrix at the default
+// element size, per method (0 ray cast, 1 Z-buffer, 2 A-buffer) and hemicube
+// resolution (range 1).
+void BM_FormFactorRow(benchmark::State& state) {
+  const Cornell& cornell = TheCornell();
+  lumiere::RadiosityOptions options;
+  options.mesh.element_size = cornell.ElementSize();
+  options.method = FormFactorMethod(state.range(0));
+  options.hemicube_cells = int(state.range(1));
+  const lumiere::Mesh mesh = lumiere::BuildMesh(cornell.bundle.scene, options.mesh);
+  const lumiere::RayCaster caster(cornell.bundle.scene);
+  const auto rows = lumiere::MakeFormFactorRows(cornell.bundle.scene, mesh, options, &caster);
+  std::vector<float> row(mesh.elements.size());
+  const int i = int(mesh.elements.size() / 2);
+  for (auto _ : state) {
+    rows->Row(i, row.data());
+    benchmark::DoNotOptimize(row.data());
+  }
+  state.SetLabel(lumiere::MethodName(options.method));
+  state.counters["elements"] = double(mesh.elements.size());
+}
+
+BENCHMARK(BM_FormFactorRow)
+    ->Args({0, 64})
+    ->Args({1, 32})
+    ->Args({1, 64})
+    ->Args({1, 128})
+    ->Args({2, 32})
+    ->Args({2, 64})
+    ->Args({2, 128})
+    ->Unit(benchmark::kMillisecond);
+#else
+// The Cornell comparison of tests/forward_vs_cycles_test.cpp for one method.
+struct CornellRun {
+  double error = 0, seconds = 0;
+  int elements = 0;
+};
+CornellRun CornellError(FormFactorMethod method, int cells) {
+  const Cornell& cornell = TheCornell();
+  const lumiere::Bundle& bundle = cornell.bundle;
+  const lumiere::Camera& camera = bundle.camera->camera;
+  lumiere::ForwardOptions options;
+  options.radiosity.mesh.element_size = cornell.ElementSize();
+  options.radiosity.method = method;
+  options.radiosity.hemicube_cells = cells;
+  const lumiere::TagSet* tags = bundle.tags ? &*bundle.tags : nullptr;
+  const auto start = std::chrono::steady_clock::now();
+  const lumiere::ForwardModel forward(bundle.scene, tags, camera, cornell.pose, options);
+  CornellRun run;
+  run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  run.elements = forward.system().size();
+  std::vector<Eigen::Vector3d> rho(bundle.scene.objects.size(), Eigen::Vector3d::Zero());
+  for (size_t o = 0; o < rho.size(); ++o) {
+    const auto& m = cornell.truth["materials"][bundle.scene.objects[o].name];
+    if (m.contains("rd")) rho[o] = {m["rd"][0].get<double>(), m["rd"][1].get<double>(), m["rd"][2].get<double>()};
+  }
+  const lumiere::ForwardResult result = forward.Render(rho, forward.SceneKe());
+  const lumiere::Image reference = lumiere::ReadImageRgb(Source("fixtures/cornell/bundle/frames/frame0.exr"), "frame0.exr");
+  const double scale = cornell.truth["render"]["exposure_scale"];
+  const lumiere::IndexMap map = lumiere::RenderIndexMap(bundle.scene, tags, camera, cornell.pose);
+  lumiere::UsableMaskOptions mask_options;
+  mask_options.radius = 2;  // contours +- 1 pixel
+  const lumiere::UsableMask mask = lumiere::ComputeUsableMask(map, mask_options);
+  double difference = 0, sum = 0;
+  for (size_t i = 0; i < mask.usable.size(); ++i) {
+    const int object = int(map.ids[i]) - 1;
+    if (!mask.usable[i] || object < 0 || object >= int(bundle.scene.objects.size()) ||
+        bundle.scene.ObjectEmits(bundle.scene.objects[object]))
+      continue;
+    for (int c = 0; c < 3; ++c) {
+      difference += std::abs(result.image.pixels[3 * i + c] - reference.pixels[3 * i + c] / scale);
+      sum += reference.pixels[3 * i + c] / scale;
+    }
+  }
+  run.error = difference / sum;
+  return run;
+}
+
+// A log-log chart of the mean error against the resolution, both buffers.
+void WriteSvg(const std::string& path, const std::vector<int>& cells, const std::vector<AliasingError>& z,
+              const std::vector<AliasingError>& a) {
+  const double w = 560, h = 360, left = 70, right = 20, top = 30, bottom = 50;
+  const double x0 = std::log2(cells.front()), x1 = std::log2(cells.back()), y0 = -3, y1 = 0;  // 0.1% to 100%
+  auto X = [&](int c) { return left + (std::log2(c) - x0) / (x1 - x0) * (w - left - right); };
+  auto Y = [&](double e) { return top + (y1 - std::log10(std::max(e, 1e-3))) / (y1 - y0) * (h - top - bottom); };
+  std::ofstream out(path);
+  out << "<svg xmlns='http://www.w3.org/2000/svg' width='" << w << "' height='" << h << "' font-family='sans-serif' "
+      << "font-size='12'>\n<rect width='100%' height='100%' fill='white'/>\n"
+      << "<text x='" << left << "' y='18'>Hemicube aliasing: mean |relative error|, 0.1 x 0.1 square at distance 1"
+      << "</text>\n";
+  for (int d = 0; d <= 3; ++d) {
+    const double e = std::pow(10.0, -d);
+    out << "<line x1='" << left << "' x2='" << w - right << "' y1='" << Y(e) << "' y2='" << Y(e)
+        << "' stroke='#ddd'/><text x='" << left - 8 << "' y='" << Y(e) + 4 << "' text-anchor='end'>" << 100 * e
+        << "%</text>\n";
+  }
+  for (int c : cells)
+    out << "<text x='" << X(c) << "' y='" << h - bottom + 18 << "' text-anchor='middle'>" << c << "</text>\n";
+  out << "<text x='" << (left + w - right) / 2 << "' y='" << h - 10 << "' text-anchor='middle'>cells across the top "
+      << "face</text>\n";
+  auto line = [&](const std::vector<AliasingError>& e, const char* colour, const char* name, int row) {
+    out << "<polyline fill='none' stroke='" << colour << "' stroke-width='2' points='";
+    for (size_t k = 0; k < cells.size(); ++k) out << X(cells[k]) << "," << Y(e[k].mean) << " ";
+    out << "'/>\n";
+    for (size_t k = 0; k < cells.size(); ++k)
+      out << "<circle cx='" << X(cells[k]) << "' cy='" << Y(e[k].mean) << "' r='3' fill='" << colour << "'/>\n";
+    out << "<text x='" << w - right - 150 << "' y='" << top + 20 + 16 * row << "' fill='" << colour << "'>" << name
+        << "</text>\n";
+  };
+  line(z, "#c0392b", "Z-buffer", 0);
+  line(a, "#2471a3", "A-buffer (8 x 8)", 1);
+  out << "</svg>\n";
+}
+#endif
+
+}  // namespace
+
+#ifdef LUMIERE_FORM_FACTOR_CHART
+// usage: lumiere_form_factor_chart OUT_DIR [--no-cornell]
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: %s OUT_DIR [--no-cornell]\n", argv[0]);
+    return 2;
+  }
+  const std::string dir = argv[1];
+  const std::vector<int> cells = {16, 32, 64, 128, 256};
+  std::vector<AliasingError> z, a;
+  std::ofstream csv(dir + "/aliasing.csv");
+  if (!csv) {
+    std::fprintf(stderr, "cannot write %s/aliasing.csv (is the folder there?)\n", dir.c_str());
+    return 1;
+  }
+  csv << "cells,zbuffer_mean,zbuffer_max,abuffer_mean,abuffer_max\n";
+  for (int c : cells) {
+    z.push_back(Aliasing(c, lumiere::HemicubeBuffer::kZBuffer));
+    a.push_back(Aliasing(c, lumiere::HemicubeBuffer::kABuffer));
+    csv << c << "," << z.back().mean << "," << z.back().max << "," << a.back().mean << "," << a.back().max << "\n";
+    std::printf("%d cells: Z-buffer %.2f%% mean / %.2f%% max, A-buffer %.2f%% / %.2f%%\n", c, 100 * z.back().mean,
+                100 * z.back().max, 100 * a.back().mean, 100 * a.back().max);
+  }
+  WriteSvg(dir + "/aliasing.svg", cells, z, a);
+  if (argc > 2 && std::string(argv[2]) == "--no-cornell") return 0;
+  std::ofstream cornell(dir + "/cornell.csv");
+  cornell << "method,cells,elements,relative_error,forward_build_s\n";
+  const std::vector<std::pair<FormFactorMethod, int>> runs = {
+      {FormFactorMethod::kRayCast, 64}, {FormFactorMethod::kHemicube, 64}, {FormFactorMethod::kHemicube, 128},
+      {FormFactorMethod::kABuffer, 32}, {FormFactorMethod::kABuffer, 64}};
+  for (const auto& [method, c] : runs) {
+    const CornellRun run = CornellError(method, c);
+    cornell << lumiere::MethodName(method) << "," << c << "," << run.elements << "," << run.error << ","
+            << run.seconds << "\n";
+    std::printf("Cornell %s (%d cells): %.2f%% in %.2f s (form factors + pixel geometry, %d elements)\n",
+                lumiere::MethodName(method).c_str(), c, 100 * run.error, run.seconds, run.elements);
+  }
+  return 0;
+}
+#endif
