@@ -7,6 +7,7 @@
 
 #include "core/forward.h"
 #include "core/inverse.h"
+#include "core/ladder.h"
 
 namespace lumiere {
 
@@ -15,6 +16,7 @@ struct RecoverSettings {
   bool quiet = false, json = false;
   ForwardOptions forward;
   DiffuseRecoveryOptions recovery;
+  LadderOptions ladder;
   double element_size = 0;  // metres; 0: the model's largest extent / 16
   std::string registration;  // reuse this registration.json (no detection)
   bool single_frame = false;  // read one frame even when the shots form a bracket

@@ -119,7 +119,8 @@ nlohmann::json Vec(const Eigen::Vector3d& v) {
 CommandRun AddRecoverCommand(CLI::App& app, const std::function<bool()>& interrupted) {
   auto options = std::make_shared<RecoverSettings>();
   CLI::App* command = app.add_subcommand(
-      "recover", "Register, simulate the global illumination and recover each surface's diffuse reflectance");
+      "recover", "Register, simulate the global illumination and recover each surface's reflectance by the simplest model that "
+      "explains the photo (diffuse, mirror, diffuse + mirror, isotropic Ward)");
   command->add_option("BUNDLE", options->bundle, "The bundle folder")->required();
   command->add_option("--out", options->out, "Output folder (replaced as a whole when done)")->required();
   command->add_option("--element-size", options->element_size,
@@ -197,34 +198,72 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
   for (size_t i = 0; i < usable.size(); ++i)
     usable[i] = reg.mask.usable[i] && !photo.saturated[i] && reg.index_map.ids[i] >= 1 &&
                 int(reg.index_map.ids[i]) - 1 == forward.pixels().object[i];
-  const DiffuseRecovery recovery =
-      RecoverDiffuse(forward, photo.radiance, usable, settings.recovery,
-                     photo.scale_known ? nullptr : &reference, progress("recovery"));
+  // The tags' paper measures the forward model's bias (the ladder's thresholds).
+  PhotometricReference paper;
+  if (photo.scale_known || reference.emission.size()) paper = TagPaperReference(bundle, reg, photo.saturated);
+  const PhotometricReference& bias_reference = photo.scale_known || reference.emission.size() ? paper : reference;
+  const Recovery result =
+      RecoverMaterials(forward, photo.radiance, usable, settings.recovery, settings.ladder,
+                       photo.scale_known ? nullptr : &reference, progress("recovery"),
+                       bias_reference.pixels.empty() ? nullptr : &bias_reference);
+  const DiffuseRecovery& recovery = result.diffuse;
   done();
-  stages.emplace_back("recovery (" + std::to_string(recovery.iterations) + " iterations)", clock.Lap());
+  stages.emplace_back("recovery (" + std::to_string(recovery.iterations) + " iterations, " +
+                          std::to_string(result.rounds) + (result.rounds == 1 ? " round)" : " rounds)"),
+                      clock.Lap());
 
   // materials.json (shared/spec/bundle.md).
+  auto round = [](double x) { return std::round(x * 1e6) / 1e6; };
   nlohmann::json objects = nlohmann::json::object();
   for (size_t o = 0; o < bundle.scene.objects.size(); ++o) {
     const ObjectFit& f = recovery.objects[o];
+    const LadderObject& lo = result.ladder[o];
     nlohmann::json j = {{"model", f.model}, {"pixels", f.pixels}, {"reliable", f.reliable}};
+    if (f.pixels_through_mirror > 0) j["pixels_through_mirror"] = f.pixels_through_mirror;
+    std::string why = f.why;
     if (f.model == "emitter") {
       j["Ke"] = Vec(f.Ke);
+    } else if (lo.chosen >= 0) {
+      const Rung& r = lo.rungs[lo.chosen];
+      j["model"] = r.model;
+      j["rd"] = Vec(r.model == "diffuse" ? f.rd : r.rd);
+      if (r.model == "diffuse") j["rd_stderr"] = Vec(f.rd_stderr);
+      if (r.model != "diffuse") j["rs"] = Vec(r.rs);
+      if (r.model == "isotropic") {
+        j["alpha"] = round(r.alpha);
+        j["rs_stderr"] = Vec(lo.rs_stderr);
+        j["alpha_stderr"] = round(lo.alpha_stderr);
+      }
+      if (!r.variant.empty()) j["variant"] = r.variant;
+      j["error"] = round(r.model == "diffuse" && lo.rungs.size() == 1 ? f.error : r.error);
+      j["threshold"] = round(lo.threshold);
+      j["noise"] = round(lo.noise);
+      nlohmann::json rungs = nlohmann::json::array();
+      for (const Rung& t : lo.rungs) {
+        nlohmann::json rj = {{"model", t.model}, {"error", round(t.model == "diffuse" && lo.rungs.size() == 1 ? f.error : t.error)}};
+        if (!t.variant.empty()) rj["variant"] = t.variant;
+        if (lo.rungs.size() > 1) rj["bic"] = round(t.bic);
+        rungs.push_back(rj);
+      }
+      j["rungs"] = rungs;
+      j["highlight_visible"] = lo.highlight_visible;
+      if (!lo.untested.empty()) j["higher_rungs"] = lo.untested;
+      if (!lo.confirmed) {
+        j["reliable"] = false;
+        why = (why.empty() ? "" : why + "; ") + std::string("no rung tried explains its pixels within its threshold ") +
+              std::to_string(lo.threshold).substr(0, 5) + " (kept: " + r.model + ", error " +
+              std::to_string(r.error).substr(0, 5) + ")";
+      }
     } else {
       j["rd"] = Vec(f.rd);
-      if (f.model == "diffuse") {
-        j["rd_stderr"] = Vec(f.rd_stderr);
-        j["error"] = std::round(f.error * 1e6) / 1e6;
-        j["rungs"] = {{{"model", "diffuse"}, {"error", j["error"]}}};
-      }
     }
     if (!reg.registration.reliable && f.model != "unobserved") {
       // Every measurement goes through the pose: a poor one spoils them all.
       j["reliable"] = false;
-      j["why"] = (f.why.empty() ? "" : f.why + "; ") + std::string("the registration is unreliable (") +
+      j["why"] = (why.empty() ? "" : why + "; ") + std::string("the registration is unreliable (") +
                  (reg.registration.notes.empty() ? "see registration.json" : reg.registration.notes.back()) + ")";
-    } else if (!f.why.empty()) {
-      j["why"] = f.why;
+    } else if (!why.empty()) {
+      j["why"] = why;
     }
     objects[bundle.scene.objects[o].name] = j;
   }
@@ -243,22 +282,26 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
                         {"flat_field", bundle.frames[frame].flat_field ? nlohmann::json(*bundle.frames[frame].flat_field)
                                                                        : nlohmann::json(nullptr)},
                         {"bracket", bracket_used}}},
-        {"note", "this version fits the first rung of the ladder (diffuse) only; the higher rungs (mirror, "
-                 "glossy, anisotropic, textured) are not implemented yet and were not tried"}}},
+        {"ladder", {{"rungs", {"diffuse", "specular (perfect, imperfect)", "diffuse_specular", "isotropic"}},
+                    {"not_implemented", {"anisotropic", "textured"}},
+                    {"bias", round(result.bias)},
+                    {"bias_source", result.bias_source},
+                    {"threshold_factor", settings.ladder.threshold_factor},
+                    {"rounds", result.rounds}}}}},
       {"objects", objects}};
 
   StagedDir out(settings.out);
   const auto& dir = out.path();
   WriteFileAtomic(dir / "materials.json", ToJsonText(materials, 1) + "\n");
-  WriteImage(dir / "synthetic.exr", recovery.final.image);
+  WriteImage(dir / "synthetic.exr", result.image);
   Image difference = recovery.radiance;
-  for (size_t i = 0; i < difference.pixels.size(); ++i) difference.pixels[i] -= recovery.final.image.pixels[i];
+  for (size_t i = 0; i < difference.pixels.size(); ++i) difference.pixels[i] -= result.image.pixels[i];
   WriteImage(dir / "difference.exr", difference);
   WriteRegistration(bundle, reg, dir);
   // The report's pictures, the photo and the synthetic image at one display scale.
   const float scale = DisplayScale(recovery.radiance);
   WriteImage(dir / "photo.png", ToDisplay(recovery.radiance, scale));
-  WriteImage(dir / "synthetic.png", ToDisplay(recovery.final.image, scale));
+  WriteImage(dir / "synthetic.png", ToDisplay(result.image, scale));
   Image masked_difference = difference;
   for (size_t i = 0; i < usable.size(); ++i)
     if (!usable[i]) masked_difference.pixels[3 * i] = masked_difference.pixels[3 * i + 1] = masked_difference.pixels[3 * i + 2] = 0;
@@ -282,7 +325,7 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
       if (usable[i] && forward.pixels().object[i] == int(o)) members.push_back(i);
     if (members.size() >= settings.recovery.min_pixels)
       report.histograms.push_back(
-          MakeHistogram(bundle.scene.objects[o].name, recovery.radiance, recovery.final.image, members));
+          MakeHistogram(bundle.scene.objects[o].name, recovery.radiance, result.image, members));
   }
   report.error_per_iteration = recovery.error_per_iteration;
   report.difference_range = range;

@@ -15,6 +15,7 @@ add_library(lumiere_core
   image_io.cpp
   index_map.cpp
   inverse.cpp
+  ladder.cpp
   json_field.cpp
   materials_file.cpp
   mesh.cpp
@@ -26,6 +27,7 @@ add_library(lumiere_core
   flat_field.cpp
   rigid3.cpp
   scene.cpp
+  specular.cpp
   synthetic.cpp
   text_file.cpp
   usable_mask.cpp
@@ -34,7 +36,7 @@ add_library(lumiere_core
 target_include_directories(lumiere_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(lumiere_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE OpenImageIO::OpenImageIO TBB::tbb embree)
+  PRIVATE OpenImageIO::OpenImageIO TBB::tbb embree Ceres::ceres)
 
 lumiere_test(lumiere_core_test
   SOURCES
@@ -52,6 +54,7 @@ lumiere_test(lumiere_core_test
     response_recovery_test.cpp
     rigid3_test.cpp
     scene_test.cpp
+    specular_test.cpp
     usable_mask_test.cpp
     ward_test.cpp
   DEPS lumiere_core OpenImageIO::OpenImageIO opencv_core opencv_calib3d)

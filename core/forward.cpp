@@ -6,7 +6,7 @@ namespace lumiere {
 
 ForwardModel::ForwardModel(const Scene& scene, const TagSet* tags, const Camera& camera,
                            const Rigid3d& cam_from_world, const ForwardOptions& options, const Progress& progress)
-    : scene_(scene), tags_(tags) {
+    : scene_(scene), tags_(tags), camera_(camera), cam_from_world_(cam_from_world) {
   options.Check();
   // Radiosity visibility against the scene alone: the tag papers are too
   // small to matter to the light transport (they are a few mm proud of their wall).
@@ -16,7 +16,8 @@ ForwardModel::ForwardModel(const Scene& scene, const TagSet* tags, const Camera&
     return [=](double f) { return progress(offset + 0.5 * f); };
   };
   system_ = std::make_unique<RadiositySystem>(scene, options.radiosity, occluders_.get(), half(0.0));
-  pixels_ = ComputePixelGeometry(scene, tags, *system_, camera, cam_from_world, options.synthetic, half(0.5));
+  tracer_ = std::make_unique<SurfaceTracer>(scene, tags, *system_, options.synthetic);
+  pixels_ = tracer_->TraceCamera(camera, cam_from_world, half(0.5));
 }
 
 std::vector<Eigen::Vector3d> ForwardModel::SceneKe() const {
@@ -33,7 +34,8 @@ ForwardResult ForwardModel::Render(const std::vector<Eigen::Vector3d>& rho,
   out.radiosity = system_->Solve(scene_, rho, &Ke);
   const auto emission = system_->Emission(scene_, &Ke);
   const auto indirect = IndirectIrradiance(*system_, out.radiosity, emission);
-  out.pixel_irradiance = PixelIrradiance(pixels_, VertexValues(system_->mesh(), indirect), Ke);
+  out.indirect_vertex = VertexValues(system_->mesh(), indirect);
+  out.pixel_irradiance = PixelIrradiance(pixels_, out.indirect_vertex, Ke);
   out.image = RenderSynthetic(scene_, tags_, *system_, pixels_, out.pixel_irradiance, rho, Ke);
   return out;
 }

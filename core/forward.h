@@ -26,6 +26,7 @@ struct ForwardOptions {
 struct ForwardResult {
   RadiositySolution radiosity;
   std::vector<Eigen::Vector3d> pixel_irradiance;  // per pixel (RGB)
+  std::vector<Eigen::Vector3d> indirect_vertex;   // indirect irradiance per mesh vertex (for secondary hits)
   Image image;                                    // radiance (unit of Ke)
 };
 
@@ -42,6 +43,11 @@ class ForwardModel {
 
   const RadiositySystem& system() const { return *system_; }
   const PixelGeometry& pixels() const { return pixels_; }
+  // For secondary rays (mirror reflections, core/specular.h).
+  const SurfaceTracer& tracer() const { return *tracer_; }
+  const TagSet* tags() const { return tags_; }
+  const Camera& camera() const { return camera_; }
+  const Rigid3d& cam_from_world() const { return cam_from_world_; }
   const Scene& scene() const { return scene_; }
 
  private:
@@ -49,6 +55,9 @@ class ForwardModel {
   const TagSet* tags_;
   std::unique_ptr<RayCaster> occluders_;
   std::unique_ptr<RadiositySystem> system_;
+  std::unique_ptr<SurfaceTracer> tracer_;
+  Camera camera_;
+  Rigid3d cam_from_world_;
   PixelGeometry pixels_;
 };
 

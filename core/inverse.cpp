@@ -44,7 +44,7 @@ double ReferenceScale(const PhotometricReference& ref, const Image& photo, const
 
 DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, const std::vector<uint8_t>& usable,
                                const DiffuseRecoveryOptions& options, const PhotometricReference* reference,
-                               const Progress& progress) {
+                               const Progress& progress, const DiffuseConstraints* constraints) {
   options.Check();
   const Scene& scene = forward.scene();
   const PixelGeometry& g = forward.pixels();
@@ -63,11 +63,23 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
   for (size_t i = 0; i < pixels; ++i)
     if (usable[i] && g.object[i] >= 0 && g.element[i] >= 0 && g.front[i]) members[g.object[i]].push_back(i);
 
+  // Observations through confirmed mirrors (usable entries hitting an object's front).
+  std::vector<std::vector<size_t>> mirrored(objects);  // indices into constraints->mirror_entries
+  const SpecularView* mview = constraints ? constraints->mirror_view : nullptr;
+  if (mview)
+    for (size_t u = 0; u < constraints->mirror_entries.size(); ++u) {
+      const size_t k = constraints->mirror_entries[u];
+      const int o = mview->reflected.object[k];
+      if (o >= 0 && mview->reflected.element[k] >= 0 && mview->reflected.front[k]) mirrored[o].push_back(u);
+    }
+  auto held = [&](size_t o) { return constraints && !constraints->held.empty() && constraints->held[o].has_value(); };
+
   // Emitters: known Ke from the MTL, or the mean of their usable pixels.
   std::vector<bool> fit(objects, false);
   for (size_t o = 0; o < objects; ++o) {
     ObjectFit& f = out.objects[o];
     f.pixels = members[o].size();
+    f.pixels_through_mirror = mirrored[o].size();
     if (scene.ObjectEmits(scene.objects[o])) {
       f.model = "emitter";
       bool unknown = false;
@@ -87,16 +99,24 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
       f.Ke = out.Ke[o];
       continue;
     }
-    if (f.pixels < options.min_pixels) {
+    if (held(o)) {
+      f.model = "held";
+      continue;
+    }
+    if (f.pixels + f.pixels_through_mirror < options.min_pixels) {
       f.model = "unobserved";
       f.reliable = false;
-      f.why = std::to_string(f.pixels) + " usable pixels, fewer than " + std::to_string(options.min_pixels);
+      f.why = std::to_string(f.pixels) + " usable pixels" +
+              (mview ? " (" + std::to_string(f.pixels_through_mirror) + " through mirrors)" : std::string()) +
+              ", fewer than " + std::to_string(options.min_pixels);
       continue;
     }
     fit[o] = true;
   }
 
   out.rho.assign(objects, Eigen::Vector3d::Constant(0.5));
+  for (size_t o = 0; o < objects; ++o)
+    if (held(o)) out.rho[o] = *constraints->held[o];
   auto fill_unobserved = [&] {
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     double area = 0;
@@ -104,7 +124,7 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
       if (fit[o]) sum += scene.objects[o].Area() * out.rho[o], area += scene.objects[o].Area();
     const Eigen::Vector3d mean = area > 0 ? Eigen::Vector3d(sum / area) : Eigen::Vector3d::Constant(0.5);
     for (size_t o = 0; o < objects; ++o)
-      if (!fit[o]) out.rho[o] = mean;
+      if (!fit[o] && !held(o)) out.rho[o] = mean;
   };
   fill_unobserved();
 
@@ -119,9 +139,20 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
     }
     double moved = 0;
     ErrorSum total;
+    std::vector<Eigen::Vector3d> hit_irradiance;
+    if (mview) hit_irradiance = PixelIrradiance(mview->reflected, out.final.indirect_vertex, out.Ke);
     for (size_t o = 0; o < objects; ++o) {
       if (!fit[o]) continue;
       Eigen::Vector3d ls = Eigen::Vector3d::Zero(), ss = Eigen::Vector3d::Zero();
+      for (size_t u : mirrored[o]) {
+        const size_t k = constraints->mirror_entries[u], i = mview->pixels[k];
+        const Eigen::Vector3d S = hit_irradiance[k] / M_PI, Sm = out.final.pixel_irradiance[i] / M_PI;
+        for (int c = 0; c < 3; ++c) {
+          const double seen = (radiance.pixels[3 * i + c] - constraints->mirror_rd[u][c] * Sm[c]) / constraints->mirror_rs[u][c];
+          ls[c] += seen * S[c];
+          ss[c] += S[c] * S[c];
+        }
+      }
       for (size_t i : members[o]) {
         const Eigen::Vector3d S = out.final.pixel_irradiance[i] / M_PI;
         for (int c = 0; c < 3; ++c) {
@@ -177,12 +208,27 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
         ss[c] += S[c] * S[c];
       }
     }
+    if (members[o].empty() && !mirrored[o].empty()) {
+      // Seen only through mirrors: the error of the observations there.
+      const auto irradiance = PixelIrradiance(mview->reflected, out.final.indirect_vertex, out.Ke);
+      for (size_t u : mirrored[o]) {
+        const size_t k = constraints->mirror_entries[u], i = mview->pixels[k];
+        const Eigen::Vector3d S = irradiance[k] / M_PI, Sm = out.final.pixel_irradiance[i] / M_PI;
+        for (int c = 0; c < 3; ++c) {
+          const double seen = (radiance.pixels[3 * i + c] - constraints->mirror_rd[u][c] * Sm[c]) / constraints->mirror_rs[u][c];
+          e.difference += std::abs(seen - out.rho[o][c] * S[c]);
+          e.photo += seen;
+          residual2[c] += (seen - out.rho[o][c] * S[c]) * (seen - out.rho[o][c] * S[c]);
+          ss[c] += S[c] * S[c];
+        }
+      }
+    }
     f.error = e.Value();
     // Least-squares standard error: sigma / sqrt(sum S^2), sigma from the
     // residuals (pixels treated as independent, so a lower bound).
-    if (fit[o] && members[o].size() > 1)
-      for (int c = 0; c < 3; ++c)
-        f.rd_stderr[c] = ss[c] > 0 ? std::sqrt(residual2[c] / (members[o].size() - 1) / ss[c]) : 0.0;
+    const size_t n = members[o].empty() ? mirrored[o].size() : members[o].size();
+    if (fit[o] && n > 1)
+      for (int c = 0; c < 3; ++c) f.rd_stderr[c] = ss[c] > 0 ? std::sqrt(residual2[c] / (n - 1) / ss[c]) : 0.0;
   }
   return out;
 }

@@ -10,6 +10,7 @@
 // because only the indirect part of H depends on the reflectances.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,7 @@
 
 #include "core/forward.h"
 #include "core/image.h"
+#include "core/specular.h"
 
 namespace lumiere {
 
@@ -31,8 +33,9 @@ struct DiffuseRecoveryOptions {
 };
 
 struct ObjectFit {
-  std::string model = "diffuse";  // "diffuse", "emitter", "unobserved"
+  std::string model = "diffuse";  // "diffuse", "emitter", "unobserved", "held"
   size_t pixels = 0;              // usable pixels used
+  size_t pixels_through_mirror = 0;  // observations through confirmed mirrors
   Eigen::Vector3d rd = Eigen::Vector3d::Constant(0.5);
   Eigen::Vector3d rd_stderr = Eigen::Vector3d::Zero();
   Eigen::Vector3d Ke = Eigen::Vector3d::Zero();  // emitters
@@ -53,6 +56,19 @@ struct PhotometricReference {
   std::vector<int> tag;
   std::vector<Eigen::Vector3d> emission;  // empty: none emits
   std::string source;  // for the output: "the tags' paper (paper_albedo)", "emitter lamp (Ke)"
+};
+
+// What the ladder (core/ladder.h) fixes for a further diffuse pass: objects
+// held at a reflectance (confirmed specular: they are not refitted), and
+// objects seen through confirmed mirrors. Entry k of `mirror_view` is image
+// pixel mirror_view->pixels[k], whose radiance is rd_m S + rs_m L(hit) for
+// the mirror's rd_m, rs_m: so L(hit) = (L - rd_m S) / rs_m observes the
+// object hit, with the irradiance at the hit.
+struct DiffuseConstraints {
+  std::vector<std::optional<Eigen::Vector3d>> held;  // per object; empty: none held
+  const SpecularView* mirror_view = nullptr;
+  std::vector<size_t> mirror_entries;                 // the entries used
+  std::vector<Eigen::Vector3d> mirror_rd, mirror_rs;  // per used entry: its mirror's
 };
 
 struct DiffuseRecovery {
@@ -76,6 +92,6 @@ struct DiffuseRecovery {
 // usable-pixel mask with saturated pixels already removed).
 DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, const std::vector<uint8_t>& usable,
                                const DiffuseRecoveryOptions& options, const PhotometricReference* reference = nullptr,
-                               const Progress& progress = {});
+                               const Progress& progress = {}, const DiffuseConstraints* constraints = nullptr);
 
 }  // namespace lumiere

@@ -16,49 +16,44 @@ void SyntheticOptions::Check() const {
   if (emitter_samples < 1 || emitter_samples > 16) throw std::invalid_argument("emitter samples must be 1 to 16");
 }
 
-PixelGeometry ComputePixelGeometry(const Scene& scene, const TagSet* tags, const RadiositySystem& system,
-                                   const Camera& camera, const Rigid3d& cam_from_world,
-                                   const SyntheticOptions& options, const Progress& progress) {
+struct SurfaceTracer::EmitterPolygon {
+  int slot;
+  std::vector<Eigen::Vector3d> loop;
+  std::vector<Eigen::Vector3d> samples;
+};
+
+SurfaceTracer::SurfaceTracer(const Scene& scene, const TagSet* tags, const RadiositySystem& system,
+                             const SyntheticOptions& options)
+    : system_(system) {
   options.Check();
   const Mesh& mesh = system.mesh();
-  // Primary visibility against the elements themselves (the hit names the
-  // element) and the tag papers; shadows against the scene and the papers.
+  // Visibility against the elements themselves (the hit names the element)
+  // and the tag papers; shadows against the scene and the papers.
   const std::vector<ExtraSurface> papers = tags ? TagPapers(*tags) : std::vector<ExtraSurface>{};
   std::vector<RayCaster::Tri> tris;
-  std::vector<std::array<int, 3>> tri_corners;  // which element corners each triangle spans
   const int n = system.size();
   for (int i = 0; i < n; ++i) {
     const Element& e = mesh.elements[i];
     tris.push_back({{e.v[0], e.v[1], e.v[2]}, i});
-    tri_corners.push_back({0, 1, 2});
+    tri_corners_.push_back({0, 1, 2});
     if (e.corners == 4) {
       tris.push_back({{e.v[0], e.v[2], e.v[3]}, i});
-      tri_corners.push_back({0, 2, 3});
+      tri_corners_.push_back({0, 2, 3});
     }
   }
   for (size_t p = 0; p < papers.size(); ++p)
     for (const auto& t : TriangulateLoop(papers[p].loop))
       tris.push_back({{papers[p].loop[t[0]], papers[p].loop[t[1]], papers[p].loop[t[2]]}, n + int(p)});
-  const RayCaster primary(std::move(tris), n + int(papers.size()));
-  const RayCaster shadows(scene, papers);
-
-  PixelGeometry g;
-  g.width = camera.width;
-  g.height = camera.height;
-  struct EmitterPolygon {
-    int slot;
-    std::vector<Eigen::Vector3d> loop;
-    std::vector<Eigen::Vector3d> samples;
-  };
-  std::vector<EmitterPolygon> polygons;
+  surfaces_ = std::make_unique<RayCaster>(std::move(tris), n + int(papers.size()));
+  shadows_ = std::make_unique<RayCaster>(scene, papers);
   for (size_t o = 0; o < scene.objects.size(); ++o) {
     if (!scene.ObjectEmits(scene.objects[o])) continue;
-    g.emitters.push_back(int(o));
+    emitters_.push_back(int(o));
     for (size_t p = 0; p < scene.objects[o].polygons.size(); ++p) {
       const Polygon& polygon = scene.objects[o].polygons[p];
       if (!scene.PolygonEmits(polygon)) continue;
       EmitterPolygon ep;
-      ep.slot = int(g.emitters.size()) - 1;
+      ep.slot = int(emitters_.size()) - 1;
       for (int i : polygon.position) ep.loop.push_back(scene.positions[i]);
       for (const Triangle& t : scene.objects[o].triangles)
         if (t.polygon == int(p)) {
@@ -69,17 +64,74 @@ PixelGeometry ComputePixelGeometry(const Scene& scene, const TagSet* tags, const
           for (const auto& s : TrianglePoints({scene.positions[t.v[0]], scene.positions[t.v[1]], scene.positions[t.v[2]]}, k))
             ep.samples.push_back(s);
         }
-      polygons.push_back(std::move(ep));
+      polygons_.push_back(std::move(ep));
     }
   }
-  const size_t pixels = size_t(g.width) * g.height;
-  const size_t slots = g.emitters.size();
-  g.element.assign(pixels, -1);
-  g.vertex.assign(pixels, {0, 0, 0});
-  g.weight.assign(pixels, {0, 0, 0});
-  g.object.assign(pixels, -1);
-  g.front.assign(pixels, 0);
-  g.g.assign(pixels * slots, 0.0f);
+}
+
+SurfaceTracer::~SurfaceTracer() = default;
+
+PixelGeometry SurfaceTracer::Allocate(int width, int height) const {
+  PixelGeometry g;
+  g.width = width;
+  g.height = height;
+  const size_t count = size_t(width) * height;
+  g.element.assign(count, -1);
+  g.vertex.assign(count, {0, 0, 0});
+  g.weight.assign(count, {0, 0, 0});
+  g.object.assign(count, -1);
+  g.front.assign(count, 0);
+  g.emitters = emitters_;
+  g.g.assign(count * emitters_.size(), 0.0f);
+  return g;
+}
+
+std::optional<SurfaceHit> SurfaceTracer::Trace(const Eigen::Vector3d& origin, const Eigen::Vector3d& d, double t_near,
+                                               PixelGeometry* g, size_t i) const {
+  const int n = system_.size();
+  const Mesh& mesh = system_.mesh();
+  const auto hit = surfaces_->Intersect(origin, d, t_near);
+  if (!hit) return std::nullopt;
+  auto surface = hit;
+  if (hit->surface >= n) {
+    // A tag's paper: lit as the surface it lies on, found past it.
+    surface = surfaces_->Intersect(origin, d, hit->t + 1e-6);
+    while (surface && surface->surface >= n) surface = surfaces_->Intersect(origin, d, surface->t + 1e-6);
+    g->object[i] = -2;
+    g->front[i] = hit->front;
+    if (!surface || !hit->front) return std::nullopt;
+    g->element[i] = surface->surface;
+  } else {
+    g->element[i] = hit->surface;
+    g->object[i] = mesh.elements[hit->surface].object;
+    g->front[i] = hit->front;
+    if (!hit->front) return std::nullopt;
+  }
+  const Element& e = mesh.elements[surface->surface];
+  const auto& corners = tri_corners_[surface->triangle];
+  const double u = surface->barycentric.x(), v = surface->barycentric.y();
+  g->vertex[i] = {e.vertex[corners[0]], e.vertex[corners[1]], e.vertex[corners[2]]};
+  g->weight[i] = {float(1 - u - v), float(u), float(v)};
+  const Eigen::Vector3d point = origin + hit->t * d + 1e-5 * e.normal;
+  const size_t slots = emitters_.size();
+  for (const EmitterPolygon& ep : polygons_) {
+    const double f = PointToPolygonFormFactor(point, e.normal, ep.loop);
+    if (f <= 0) continue;
+    g->g[i * slots + ep.slot] += float(f * Visibility(*shadows_, point, e.normal, ep.samples, 1e-4));
+  }
+  return SurfaceHit{point, e.normal};
+}
+
+PixelGeometry ComputePixelGeometry(const Scene& scene, const TagSet* tags, const RadiositySystem& system,
+                                   const Camera& camera, const Rigid3d& cam_from_world,
+                                   const SyntheticOptions& options, const Progress& progress) {
+  const SurfaceTracer tracer(scene, tags, system, options);
+  return tracer.TraceCamera(camera, cam_from_world, progress);
+}
+
+PixelGeometry SurfaceTracer::TraceCamera(const Camera& camera, const Rigid3d& cam_from_world,
+                                         const Progress& progress) const {
+  PixelGeometry g = Allocate(camera.width, camera.height);
   const Rigid3d world_from_cam = cam_from_world.Inverse();
   std::atomic<int> rows{0};
   std::atomic<bool> cancelled{false};
@@ -88,36 +140,7 @@ PixelGeometry ComputePixelGeometry(const Scene& scene, const TagSet* tags, const
     for (int x = 0; x < g.width; ++x) {
       const auto ray = camera.Unproject({double(x), double(y)});
       if (!ray) continue;
-      const Eigen::Vector3d d = world_from_cam.R * ray->normalized();
-      const auto hit = primary.Intersect(world_from_cam.t, d);
-      if (!hit) continue;
-      const size_t i = size_t(y) * g.width + x;
-      auto surface = hit;
-      if (hit->surface >= n) {
-        // A tag's paper: lit as the surface it lies on, found past it.
-        surface = primary.Intersect(world_from_cam.t, d, hit->t + 1e-6);
-        while (surface && surface->surface >= n) surface = primary.Intersect(world_from_cam.t, d, surface->t + 1e-6);
-        g.object[i] = -2;
-        g.front[i] = hit->front;
-        if (!surface || !hit->front) continue;
-        g.element[i] = surface->surface;
-      } else {
-        g.element[i] = hit->surface;
-        g.object[i] = mesh.elements[hit->surface].object;
-        g.front[i] = hit->front;
-        if (!hit->front) continue;
-      }
-      const Element& e = mesh.elements[surface->surface];
-      const auto& corners = tri_corners[surface->triangle];
-      const double u = surface->barycentric.x(), v = surface->barycentric.y();
-      g.vertex[i] = {e.vertex[corners[0]], e.vertex[corners[1]], e.vertex[corners[2]]};
-      g.weight[i] = {float(1 - u - v), float(u), float(v)};
-      const Eigen::Vector3d point = world_from_cam.t + hit->t * d + 1e-5 * e.normal;
-      for (const EmitterPolygon& ep : polygons) {
-        const double f = PointToPolygonFormFactor(point, e.normal, ep.loop);
-        if (f <= 0) continue;
-        g.g[i * slots + ep.slot] += float(f * Visibility(shadows, point, e.normal, ep.samples, 1e-4));
-      }
+      Trace(world_from_cam.t, world_from_cam.R * ray->normalized(), 0.0, &g, size_t(y) * g.width + x);
     }
     if (progress && (++rows % 16 == 0) && !progress(double(rows) / g.height)) cancelled = true;
   });
@@ -173,7 +196,8 @@ std::vector<Eigen::Vector3d> PixelIrradiance(const PixelGeometry& geometry,
 
 Image RenderSynthetic(const Scene& scene, const TagSet* tags, const RadiositySystem& system,
                       const PixelGeometry& geometry, const std::vector<Eigen::Vector3d>& irradiance,
-                      const std::vector<Eigen::Vector3d>& rho, const std::vector<Eigen::Vector3d>& Ke) {
+                      const std::vector<Eigen::Vector3d>& rho, const std::vector<Eigen::Vector3d>& Ke,
+                      bool emission) {
   Image image(geometry.width, geometry.height, 3);
   // Half of a tag's cells are black, on average.
   const double paper = tags && tags->paper_albedo ? (tags->paper_albedo->white + tags->paper_albedo->black) / 2 : 0.5;
@@ -186,7 +210,7 @@ Image RenderSynthetic(const Scene& scene, const TagSet* tags, const RadiositySys
     } else {
       L = rho[o].cwiseProduct(irradiance[i]) / M_PI;
       const Polygon& polygon = scene.objects[o].polygons[system.mesh().elements[e].polygon];
-      if (scene.PolygonEmits(polygon)) L += Ke[o];
+      if (emission && scene.PolygonEmits(polygon)) L += Ke[o];
     }
     for (int c = 0; c < 3; ++c) image.pixels[3 * i + c] = float(L[c]);
   }

@@ -12,6 +12,8 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
+#include <optional>
 #include <vector>
 
 #include <Eigen/Core>
@@ -47,6 +49,47 @@ struct PixelGeometry {
   std::vector<float> g;       // width * height * emitters.size()
 };
 
+class RayCaster;
+
+struct SurfaceHit {
+  Eigen::Vector3d point;   // just off the surface, on its front
+  Eigen::Vector3d normal;  // the element's unit normal
+};
+
+// Rays into the scene's radiosity elements and tag papers: fills one entry of
+// a PixelGeometry (element, object, interpolation, emitters' form factors)
+// per ray, for camera rays and for the ladder's secondary rays (mirror
+// reflections: core/specular.h) alike. A PixelGeometry of W x 1 entries
+// holds W rays of any origin.
+class SurfaceTracer {
+ public:
+  SurfaceTracer(const Scene& scene, const TagSet* tags, const RadiositySystem& system,
+                const SyntheticOptions& options);
+  ~SurfaceTracer();
+  SurfaceTracer(const SurfaceTracer&) = delete;
+  SurfaceTracer& operator=(const SurfaceTracer&) = delete;
+
+  // An empty geometry of width x height entries.
+  PixelGeometry Allocate(int width, int height) const;
+  // Entry i of `g` from the first surface along origin + t d (t > t_near, d
+  // unit); the hit's point and normal, nullopt when it hits nothing, a back
+  // or a tag paper's back.
+  std::optional<SurfaceHit> Trace(const Eigen::Vector3d& origin, const Eigen::Vector3d& d, double t_near,
+                                  PixelGeometry* g, size_t i) const;
+  // Every pixel centre of the camera.
+  PixelGeometry TraceCamera(const Camera& camera, const Rigid3d& cam_from_world, const Progress& progress = {}) const;
+  const RayCaster& shadows() const { return *shadows_; }
+  const std::vector<int>& emitters() const { return emitters_; }
+
+ private:
+  struct EmitterPolygon;
+  const RadiositySystem& system_;
+  std::unique_ptr<RayCaster> surfaces_, shadows_;
+  std::vector<std::array<int, 3>> tri_corners_;  // which element corners each triangle spans
+  std::vector<int> emitters_;
+  std::vector<EmitterPolygon> polygons_;
+};
+
 PixelGeometry ComputePixelGeometry(const Scene& scene, const TagSet* tags, const RadiositySystem& system,
                                    const Camera& camera, const Rigid3d& cam_from_world,
                                    const SyntheticOptions& options, const Progress& progress = {});
@@ -65,9 +108,10 @@ std::vector<Eigen::Vector3d> PixelIrradiance(const PixelGeometry& geometry,
 
 // The synthetic radiance image (RGB, unit of Ke). Tag papers get the mean of
 // their white and black albedo (half the cells are black); empty pixels 0.
+// Without `emission`, emitters show only what they reflect.
 Image RenderSynthetic(const Scene& scene, const TagSet* tags, const RadiositySystem& system,
                       const PixelGeometry& geometry,
                       const std::vector<Eigen::Vector3d>& irradiance, const std::vector<Eigen::Vector3d>& rho,
-                      const std::vector<Eigen::Vector3d>& Ke);
+                      const std::vector<Eigen::Vector3d>& Ke, bool emission = true);
 
 }  // namespace lumiere

@@ -1,0 +1,512 @@
+#include "core/ladder.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <stdexcept>
+
+#include <ceres/ceres.h>
+#include <tbb/parallel_for.h>
+
+#include "core/ward.h"
+
+namespace lumiere {
+
+void LadderOptions::Check() const {
+  if (!(threshold_factor >= 1)) throw std::invalid_argument("the ladder's threshold factor must be >= 1");
+  if (!(default_bias > 0 && default_bias < 1)) throw std::invalid_argument("the ladder's default bias must be in (0, 1)");
+  if (!(min_mirror_rs > 0 && min_mirror_rs <= 1)) throw std::invalid_argument("min mirror rs must be in (0, 1]");
+  specular.Check();
+}
+
+namespace {
+
+Eigen::Vector3d PixelOf(const Image& image, size_t i) {
+  return {image.pixels[3 * i], image.pixels[3 * i + 1], image.pixels[3 * i + 2]};
+}
+
+// The relative L1 error that image noise alone gives on an object's pixels:
+// sigma per channel from the differences of horizontally neighbouring usable
+// pixels of the object (1.4826 median |d| / sqrt 2, robust to its edges and
+// shading gradients), E|n| = sigma sqrt(2 / pi), over the mean radiance.
+double NoiseError(const Image& radiance, const std::vector<size_t>& members, const std::vector<int>& member_of,
+                  int object, int width, double* sigma_out) {
+  std::vector<double> d[3];
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (size_t i : members) {
+    mean += PixelOf(radiance, i);
+    if ((i + 1) % width == 0 || member_of[i + 1] != object) continue;
+    for (int c = 0; c < 3; ++c) d[c].push_back(std::abs(radiance.pixels[3 * (i + 1) + c] - radiance.pixels[3 * i + c]));
+  }
+  if (members.empty() || d[0].size() < 16) return 0;
+  mean /= double(members.size());
+  double sigma = 0;
+  for (auto& v : d) {
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    sigma += 1.4826 * v[v.size() / 2] / std::sqrt(2.0);
+  }
+  if (sigma_out) *sigma_out = sigma / 3;
+  return mean.sum() > 0 ? sigma * std::sqrt(2 / M_PI) / mean.sum() : 0.0;
+}
+
+// Per entry of one object: the photo L and the predictors of its rungs.
+struct ObjectData {
+  std::vector<size_t> entries;  // into the SpecularView
+  std::vector<Eigen::Vector3d> L, S, R, G;
+};
+
+struct Scores {
+  double error = 0, rss = 0;
+};
+
+template <typename Predict>
+Scores Score(const ObjectData& d, Predict predict) {
+  Scores s;
+  double photo = 0, diff = 0;
+  for (size_t j = 0; j < d.L.size(); ++j) {
+    const Eigen::Vector3d r = d.L[j] - predict(j);
+    diff += r.cwiseAbs().sum();
+    photo += d.L[j].sum();
+    s.rss += r.squaredNorm();
+  }
+  s.error = photo > 0 ? diff / photo : 0.0;
+  return s;
+}
+
+double Bic(double rss, size_t n, int k) { return double(n) * std::log(std::max(rss, 1e-300) / double(n)) + k * std::log(double(n)); }
+
+// min sum (L - a X - b Y)^2 over a, b >= 0, a + b <= 1 (one channel): the
+// interior least-squares solution when feasible, else the best on the
+// boundary (a = 0, b = 0, a + b = 1).
+std::pair<double, double> TwoTermFit(double xx, double xy, double yy, double lx, double ly, double ll) {
+  auto rss = [&](double a, double b) { return ll - 2 * a * lx - 2 * b * ly + a * a * xx + 2 * a * b * xy + b * b * yy; };
+  const double det = xx * yy - xy * xy;
+  if (det > 1e-12 * std::max(1e-300, xx * yy)) {
+    const double a = (lx * yy - ly * xy) / det, b = (ly * xx - lx * xy) / det;
+    if (a >= 0 && b >= 0 && a + b <= 1) return {a, b};
+  }
+  std::vector<std::pair<double, double>> candidates = {{0.0, yy > 0 ? std::clamp(ly / yy, 0.0, 1.0) : 0.0},
+                                                       {xx > 0 ? std::clamp(lx / xx, 0.0, 1.0) : 0.0, 0.0}};
+  // a + b = 1: b = 1 - a, minimise over a in [0, 1].
+  const double dxx = xx - 2 * xy + yy;
+  if (dxx > 0) {
+    const double a = std::clamp((lx - ly - xy + yy) / dxx, 0.0, 1.0);
+    candidates.push_back({a, 1 - a});
+  }
+  return *std::min_element(candidates.begin(), candidates.end(),
+                           [&](const auto& p, const auto& q) { return rss(p.first, p.second) < rss(q.first, q.second); });
+}
+
+// Per channel fit of L = a X + b Y.
+template <typename X, typename Y>
+std::pair<Eigen::Vector3d, Eigen::Vector3d> FitTwo(const ObjectData& d, X x, Y y, const std::vector<size_t>* subset = nullptr) {
+  Eigen::Vector3d a, b;
+  for (int c = 0; c < 3; ++c) {
+    double xx = 0, xy = 0, yy = 0, lx = 0, ly = 0, ll = 0;
+    const size_t n = subset ? subset->size() : d.L.size();
+    for (size_t t = 0; t < n; ++t) {
+      const size_t j = subset ? (*subset)[t] : t;
+      const double X_ = x(j)[c], Y_ = y(j)[c], L = d.L[j][c];
+      xx += X_ * X_, xy += X_ * Y_, yy += Y_ * Y_, lx += L * X_, ly += L * Y_, ll += L * L;
+    }
+    std::tie(a[c], b[c]) = TwoTermFit(xx, xy, yy, lx, ly, ll);
+  }
+  return {a, b};
+}
+
+// The isotropic Ward residual of one pixel (three channels):
+//   r_c = (rd_c S_c + rs_c (D_c(alpha) + G_c) - L_c),
+//   D_c(alpha) = sum_k w_k Ke_{k,c} f_s(l_k, v; alpha, alpha)  (core/specular.h)
+// Parameters: rd[3], rs[3], log(alpha)[1] (alpha > 0 by construction).
+struct WardResidual {
+  WardResidual(const SpecularView& view, size_t k, const Eigen::Vector3d& L, const Eigen::Vector3d& S,
+               const Eigen::Vector3d& G, const std::vector<Eigen::Vector3d>& Ke)
+      : L_(L), S_(S), G_(G) {
+    const WardFrame frame(view.normal[k], view.normal[k].unitOrthogonal());
+    v = frame.ToLocal(view.view[k]);
+    for (int s = view.offset[k]; s < view.offset[k + 1]; ++s) {
+      l.push_back(frame.ToLocal(view.sample_direction[s].cast<double>()));
+      wke.push_back(double(view.sample_weight[s]) * Ke[view.reflected.emitters[view.sample_slot[s]]]);
+    }
+  }
+  template <typename T>
+  bool operator()(const T* rd, const T* rs, const T* log_alpha, T* r) const {
+    using std::exp;
+    const T alpha = exp(log_alpha[0]);
+    T D[3] = {T(0), T(0), T(0)};
+    for (size_t s = 0; s < l.size(); ++s) {
+      const T f = WardSpecular(l[s], v, alpha, alpha);
+      for (int c = 0; c < 3; ++c) D[c] += wke[s][c] * f;
+    }
+    for (int c = 0; c < 3; ++c) r[c] = rd[c] * S_[c] + rs[c] * (D[c] + G_[c]) - L_[c];
+    return true;
+  }
+  static ceres::CostFunction* Create(const SpecularView& view, size_t k, const Eigen::Vector3d& L,
+                                     const Eigen::Vector3d& S, const Eigen::Vector3d& G,
+                                     const std::vector<Eigen::Vector3d>& Ke) {
+    return new ceres::AutoDiffCostFunction<WardResidual, 3, 3, 3, 1>(new WardResidual(view, k, L, S, G, Ke));
+  }
+  const Eigen::Vector3d L_, S_, G_;
+  Eigen::Vector3d v;
+  std::vector<Eigen::Vector3d> l, wke;
+};
+
+// rd_c + rs_c <= 1 (the spec's energy bound) as a one-sided penalty.
+struct EnergyBound {
+  template <typename T>
+  bool operator()(const T* rd, const T* rs, T* r) const {
+    for (int c = 0; c < 3; ++c) {
+      const T excess = rd[c] + rs[c] - T(1);
+      r[c] = excess > T(0) ? T(100) * excess : T(0);
+    }
+    return true;
+  }
+  static ceres::CostFunction* Create() { return new ceres::AutoDiffCostFunction<EnergyBound, 3, 3, 3>(new EnergyBound); }
+};
+
+std::vector<Eigen::Vector3d> GlossyAll(const SpecularView& view, const ObjectData& d, const std::vector<Eigen::Vector3d>& Ke,
+                                       double alpha, const std::vector<size_t>& subset) {
+  std::vector<Eigen::Vector3d> D(d.L.size(), Eigen::Vector3d::Zero());
+  tbb::parallel_for(size_t(0), subset.size(), [&](size_t t) {
+    const size_t j = subset[t];
+    D[j] = GlossyDirect(view, d.entries[j], Ke, alpha, alpha, view.normal[d.entries[j]].unitOrthogonal());
+  });
+  return D;
+}
+
+struct WardFit {
+  Rung rung;
+  Eigen::Vector3d rs_stderr = Eigen::Vector3d::Zero();
+  double alpha_stderr = 0;
+};
+
+// Isotropic Ward: alpha by variable projection on a log grid (rd, rs linear
+// for each alpha), then rd, rs, alpha refined together by Ceres (Huber loss
+// at 3 sigma of the noise), on at most 3000 pixels spread over the object.
+WardFit FitIsotropic(const SpecularView& view, const ObjectData& d, const std::vector<Eigen::Vector3d>& Ke,
+                     double sigma) {
+  std::vector<size_t> subset;
+  const size_t step = std::max<size_t>(1, d.L.size() / 3000);
+  for (size_t j = 0; j < d.L.size(); j += step) subset.push_back(j);
+  double best = 1e300, best_alpha = 0.1;
+  Eigen::Vector3d rd0 = Eigen::Vector3d::Zero(), rs0 = Eigen::Vector3d::Zero();
+  for (int g = 0; g <= 24; ++g) {
+    const double alpha = 0.01 * std::pow(60.0, g / 24.0);  // 0.01 .. 0.6
+    const auto D = GlossyAll(view, d, Ke, alpha, subset);
+    const auto [rd, rs] = FitTwo(d, [&](size_t j) { return d.S[j]; }, [&](size_t j) { return Eigen::Vector3d(D[j] + d.G[j]); }, &subset);
+    double rss = 0;
+    for (size_t j : subset) rss += (d.L[j] - rd.cwiseProduct(d.S[j]) - rs.cwiseProduct(D[j] + d.G[j])).squaredNorm();
+    if (rss < best) best = rss, best_alpha = alpha, rd0 = rd, rs0 = rs;
+  }
+  double rd[3] = {rd0[0], rd0[1], rd0[2]}, rs[3] = {rs0[0], rs0[1], rs0[2]}, log_alpha = std::log(best_alpha);
+  ceres::Problem problem;
+  const double huber = 3 * std::max(sigma, 1e-6);
+  for (size_t j : subset)
+    problem.AddResidualBlock(WardResidual::Create(view, d.entries[j], d.L[j], d.S[j], d.G[j], Ke),
+                             new ceres::HuberLoss(huber), rd, rs, &log_alpha);
+  problem.AddResidualBlock(EnergyBound::Create(), nullptr, rd, rs);
+  for (int c = 0; c < 3; ++c) {
+    problem.SetParameterLowerBound(rd, c, 0.0), problem.SetParameterUpperBound(rd, c, 1.0);
+    problem.SetParameterLowerBound(rs, c, 0.0), problem.SetParameterUpperBound(rs, c, 1.0);
+  }
+  problem.SetParameterLowerBound(&log_alpha, 0, std::log(0.005));
+  problem.SetParameterUpperBound(&log_alpha, 0, std::log(1.0));
+  ceres::Solver::Options solver;
+  solver.max_num_iterations = 50;
+  solver.num_threads = 2;
+  solver.linear_solver_type = ceres::DENSE_QR;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver, &problem, &summary);
+
+  WardFit out;
+  out.rung.model = "isotropic";
+  out.rung.parameters = 7;
+  out.rung.rd = {rd[0], rd[1], rd[2]};
+  out.rung.rs = {rs[0], rs[1], rs[2]};
+  out.rung.alpha = std::exp(log_alpha);
+  // Standard errors: Ceres' (J^T J)^-1 times the residual variance (pixels
+  // treated as independent: a lower bound).
+  double rss = 0;
+  std::vector<size_t> all(d.L.size());
+  for (size_t j = 0; j < all.size(); ++j) all[j] = j;
+  const auto D = GlossyAll(view, d, Ke, out.rung.alpha, all);
+  for (size_t j : subset)
+    rss += (d.L[j] - out.rung.rd.cwiseProduct(d.S[j]) - out.rung.rs.cwiseProduct(D[j] + d.G[j])).squaredNorm();
+  const double variance = rss / std::max<double>(1, 3.0 * subset.size() - 7);
+  ceres::Covariance::Options covariance_options;
+  ceres::Covariance covariance(covariance_options);
+  const std::vector<std::pair<const double*, const double*>> blocks = {{rs, rs}, {&log_alpha, &log_alpha}};
+  if (covariance.Compute(blocks, &problem)) {
+    double crs[9], ca;
+    covariance.GetCovarianceBlock(rs, rs, crs);
+    covariance.GetCovarianceBlock(&log_alpha, &log_alpha, &ca);
+    for (int c = 0; c < 3; ++c) out.rs_stderr[c] = std::sqrt(std::max(0.0, crs[4 * c] * variance));
+    out.alpha_stderr = out.rung.alpha * std::sqrt(std::max(0.0, ca * variance));
+  }
+  const Scores s = Score(d, [&](size_t j) { return Eigen::Vector3d(out.rung.rd.cwiseProduct(d.S[j]) + out.rung.rs.cwiseProduct(D[j] + d.G[j])); });
+  out.rung.error = s.error;
+  out.rung.bic = Bic(s.rss, 3 * d.L.size(), 7);
+  return out;
+}
+
+// Every rung above diffuse for one object (the diffuse rung given).
+void ClimbLadder(const SpecularView& view, const ObjectData& d, const std::vector<Eigen::Vector3d>& Ke,
+                 const Eigen::Vector3d& rd_diffuse, double sigma, LadderObject* out) {
+  const size_t n = 3 * d.L.size();
+  out->rungs.clear();
+  Rung diffuse;
+  diffuse.model = "diffuse";
+  diffuse.parameters = 3;
+  diffuse.rd = rd_diffuse;
+  Scores s = Score(d, [&](size_t j) { return Eigen::Vector3d(rd_diffuse.cwiseProduct(d.S[j])); });
+  diffuse.error = s.error, diffuse.bic = Bic(s.rss, n, 3);
+  out->rungs.push_back(diffuse);
+
+  Rung perfect;
+  perfect.model = "specular", perfect.variant = "perfect", perfect.rs = Eigen::Vector3d::Ones();
+  s = Score(d, [&](size_t j) { return d.R[j]; });
+  perfect.error = s.error, perfect.bic = Bic(s.rss, n, 0);
+  out->rungs.push_back(perfect);
+
+  Rung imperfect;
+  imperfect.model = "specular", imperfect.variant = "imperfect", imperfect.parameters = 3;
+  for (int c = 0; c < 3; ++c) {
+    double lr = 0, rr = 0;
+    for (size_t j = 0; j < d.L.size(); ++j) lr += d.L[j][c] * d.R[j][c], rr += d.R[j][c] * d.R[j][c];
+    imperfect.rs[c] = rr > 0 ? std::clamp(lr / rr, 0.0, 1.0) : 0.0;
+  }
+  s = Score(d, [&](size_t j) { return Eigen::Vector3d(imperfect.rs.cwiseProduct(d.R[j])); });
+  imperfect.error = s.error, imperfect.bic = Bic(s.rss, n, 3);
+  out->rungs.push_back(imperfect);
+
+  Rung both;
+  both.model = "diffuse_specular", both.parameters = 6;
+  std::tie(both.rd, both.rs) = FitTwo(d, [&](size_t j) { return d.S[j]; }, [&](size_t j) { return d.R[j]; });
+  s = Score(d, [&](size_t j) { return Eigen::Vector3d(both.rd.cwiseProduct(d.S[j]) + both.rs.cwiseProduct(d.R[j])); });
+  both.error = s.error, both.bic = Bic(s.rss, n, 6);
+  out->rungs.push_back(both);
+
+  const WardFit ward = FitIsotropic(view, d, Ke, sigma);
+  out->rungs.push_back(ward.rung);
+
+  // The first rung under the threshold that beats every lower rung's BIC.
+  out->chosen = -1;
+  double lowest = out->rungs[0].bic;
+  for (size_t r = 1; r < out->rungs.size(); ++r) {
+    if (out->rungs[r].error <= out->threshold && out->rungs[r].bic < lowest) {
+      out->chosen = int(r);
+      out->confirmed = true;
+      break;
+    }
+    lowest = std::min(lowest, out->rungs[r].bic);
+  }
+  if (out->chosen < 0) {
+    // None explains the pixels within the threshold: the rung of lowest BIC,
+    // but above diffuse only when it removes more error than the threshold
+    // itself (more than bias and noise could account for).
+    out->confirmed = false;
+    out->chosen = 0;
+    int best = 0;
+    for (size_t r = 1; r < out->rungs.size(); ++r)
+      if (out->rungs[r].bic < out->rungs[best].bic) best = int(r);
+    if (best > 0 && out->rungs[0].error - out->rungs[best].error > out->threshold) out->chosen = best;
+  }
+  if (out->rungs[out->chosen].model == "isotropic") out->rs_stderr = ward.rs_stderr, out->alpha_stderr = ward.alpha_stderr;
+}
+
+// The photo and predictors for the view's entries of each object.
+std::vector<ObjectData> Gather(const ForwardModel& forward, const SpecularView& view, const DiffuseRecovery& diffuse,
+                               size_t objects) {
+  const auto R = ReflectedRadiance(forward, view, diffuse.final, diffuse.rho, diffuse.Ke);
+  const PixelGeometry& g = forward.pixels();
+  const size_t slots = g.emitters.size();
+  std::vector<ObjectData> data(objects);
+  for (size_t k = 0; k < view.pixels.size(); ++k) {
+    const int o = view.object[k];
+    if (o < 0 || view.normal[k].isZero()) continue;
+    const size_t i = view.pixels[k];
+    const Eigen::Vector3d H = diffuse.final.pixel_irradiance[i];
+    Eigen::Vector3d direct = Eigen::Vector3d::Zero();
+    for (size_t e = 0; e < slots; ++e) direct += M_PI * double(g.g[i * slots + e]) * diffuse.Ke[g.emitters[e]];
+    ObjectData& d = data[o];
+    d.entries.push_back(k);
+    d.L.push_back(PixelOf(diffuse.radiance, i));
+    d.S.push_back(H / M_PI);
+    d.R.push_back(R[k]);
+    d.G.push_back((H - direct).cwiseMax(0.0) / M_PI);
+  }
+  return data;
+}
+
+bool IsMirror(const Rung& r, double min_rs) { return (r.model == "specular" || r.model == "diffuse_specular") && r.rs.minCoeff() >= min_rs; }
+
+Eigen::Vector3d Predict(const Rung& r, const SpecularView& view, size_t k, const Eigen::Vector3d& S,
+                        const Eigen::Vector3d& R, const Eigen::Vector3d& G, const std::vector<Eigen::Vector3d>& Ke) {
+  if (r.model == "isotropic")
+    return r.rd.cwiseProduct(S) +
+           r.rs.cwiseProduct(GlossyDirect(view, k, Ke, r.alpha, r.alpha, view.normal[k].unitOrthogonal()) + G);
+  return r.rd.cwiseProduct(S) + r.rs.cwiseProduct(R);
+}
+
+}  // namespace
+
+Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const std::vector<uint8_t>& usable,
+                          const DiffuseRecoveryOptions& diffuse_options, const LadderOptions& options,
+                          const PhotometricReference* reference, const Progress& progress,
+                          const PhotometricReference* paper) {
+  options.Check();
+  const Scene& scene = forward.scene();
+  const PixelGeometry& g = forward.pixels();
+  const size_t objects = scene.objects.size(), pixels = g.object.size();
+  auto stage = [&](double from, double to) -> Progress {
+    if (!progress) return {};
+    return [=](double f) { return progress(from + (to - from) * f); };
+  };
+  Recovery out;
+  out.diffuse = RecoverDiffuse(forward, photo, usable, diffuse_options, reference, stage(0.0, 0.4));
+  out.ladder.resize(objects);
+  const Image& radiance = out.diffuse.radiance;
+
+  // The forward model's bias where the answer is known: the tags' paper.
+  out.bias = options.default_bias;
+  out.bias_source = "default (no paper of known albedo seen)";
+  // The relative L1 error left on the paper after its own least-squares
+  // scale: the forward model's error in shape across the view (a global
+  // scale error is absorbed by every object's rd alike, so it does not count).
+  if (paper && !paper->pixels.empty() && paper->emission.empty()) {
+    double la = 0, aa = 0;
+    for (size_t k = 0; k < paper->pixels.size(); ++k)
+      for (int c = 0; c < 3; ++c) {
+        const size_t i = paper->pixels[k];
+        const double p = paper->albedo[k] * out.diffuse.final.pixel_irradiance[i][c] / M_PI;
+        la += radiance.pixels[3 * i + c] * p, aa += p * p;
+      }
+    const double s = aa > 0 ? la / aa : 1.0;
+    double diff = 0, sum = 0;
+    for (size_t k = 0; k < paper->pixels.size(); ++k) {
+      const size_t i = paper->pixels[k];
+      for (int c = 0; c < 3; ++c) {
+        const double L = radiance.pixels[3 * i + c];
+        diff += std::abs(L - s * paper->albedo[k] * out.diffuse.final.pixel_irradiance[i][c] / M_PI);
+        sum += L;
+      }
+    }
+    if (sum > 0) {
+      out.bias = diff / sum;
+      out.bias_source = "the tags' paper (" + std::to_string(paper->pixels.size()) + " pixels)";
+    }
+  }
+
+  std::vector<std::vector<size_t>> members(objects);
+  for (size_t i = 0; i < pixels; ++i)
+    if (usable[i] && g.object[i] >= 0 && g.element[i] >= 0 && g.front[i]) members[g.object[i]].push_back(i);
+  std::vector<double> sigma(objects, 0);
+  std::vector<size_t> candidates_pixels;
+  std::vector<bool> candidate(objects, false);
+  for (size_t o = 0; o < objects; ++o) {
+    LadderObject& lo = out.ladder[o];
+    const ObjectFit& f = out.diffuse.objects[o];
+    if (f.model != "diffuse") continue;
+    lo.noise = NoiseError(radiance, members[o], g.object, int(o), g.width, &sigma[o]);
+    lo.threshold = options.threshold_factor * std::max(lo.noise, out.bias);
+    Rung diffuse;
+    diffuse.model = "diffuse", diffuse.parameters = 3, diffuse.rd = f.rd, diffuse.error = f.error;
+    lo.rungs = {diffuse};
+    lo.chosen = 0;
+    lo.confirmed = f.error <= lo.threshold;
+    if (lo.confirmed) continue;
+    candidate[o] = true;
+    candidates_pixels.insert(candidates_pixels.end(), members[o].begin(), members[o].end());
+  }
+  // Where a confirmed diffuse object's highlight could not have shown.
+  {
+    std::vector<uint8_t> sees(pixels, 0);
+    tbb::parallel_for(size_t(0), pixels, [&](size_t i) {
+      const int o = g.object[i];
+      if (o >= 0 && usable[i] && out.diffuse.objects[o].model == "diffuse") sees[i] = MirrorSeesEmitter(forward, i);
+    });
+    for (size_t o = 0; o < objects; ++o) {
+      for (size_t i : members[o]) out.ladder[o].highlight_visible |= bool(sees[i]);
+      LadderObject& lo = out.ladder[o];
+      if (out.diffuse.objects[o].model == "diffuse" && lo.confirmed)
+        lo.untested = lo.highlight_visible
+                          ? "diffuse explains its pixels within the threshold, including where it would show a highlight"
+                          : "no pixel's mirror direction sees an emitter: a highlight could not show from this view, so "
+                            "the specular and glossy rungs could not be tested";
+    }
+  }
+  if (candidates_pixels.empty()) {
+    out.image = out.diffuse.final.image;
+    return out;
+  }
+
+  SpecularView view = ComputeSpecularView(forward, candidates_pixels, options.specular);
+  if (progress && !progress(0.5)) throw std::runtime_error("cancelled");
+  auto climb = [&](const DiffuseRecovery& diffuse) {
+    const std::vector<ObjectData> data = Gather(forward, view, diffuse, objects);
+    for (size_t o = 0; o < objects; ++o)
+      if (candidate[o] && !data[o].L.empty()) {
+        LadderObject& lo = out.ladder[o];
+        const Eigen::Vector3d rd = diffuse.objects[o].model == "held" ? lo.rungs[0].rd : diffuse.objects[o].rd;
+        ClimbLadder(view, data[o], diffuse.Ke, rd, sigma[o], &lo);
+      }
+  };
+  climb(out.diffuse);
+
+  // Round 2: specular objects held, the surfaces their mirrors show observed.
+  DiffuseConstraints constraints;
+  constraints.held.assign(objects, std::nullopt);
+  bool any = false;
+  for (size_t o = 0; o < objects; ++o)
+    if (candidate[o] && out.ladder[o].chosen > 0) constraints.held[o] = out.ladder[o].rungs[out.ladder[o].chosen].rd, any = true;
+  if (any) {
+    constraints.mirror_view = &view;
+    for (size_t k = 0; k < view.pixels.size(); ++k) {
+      const int o = view.object[k];
+      if (o < 0 || !candidate[o] || out.ladder[o].chosen <= 0) continue;
+      const Rung& r = out.ladder[o].rungs[out.ladder[o].chosen];
+      if (!out.ladder[o].confirmed || !IsMirror(r, options.min_mirror_rs)) continue;
+      const int seen = view.reflected.object[k];
+      if (seen < 0 || constraints.held[seen] || scene.ObjectEmits(scene.objects[seen])) continue;
+      constraints.mirror_entries.push_back(k);
+      constraints.mirror_rd.push_back(r.rd);
+      constraints.mirror_rs.push_back(r.rs);
+    }
+    const std::vector<ObjectFit> first = out.diffuse.objects;
+    out.diffuse = RecoverDiffuse(forward, photo, usable, diffuse_options, reference, stage(0.5, 0.9), &constraints);
+    out.rounds = 2;
+    // The held objects keep their first-round diffuse figures for the diffuse rung.
+    for (size_t o = 0; o < objects; ++o)
+      if (out.diffuse.objects[o].model == "held") {
+        const size_t through = out.diffuse.objects[o].pixels_through_mirror;
+        out.diffuse.objects[o] = first[o];
+        out.diffuse.objects[o].pixels_through_mirror = through;
+      }
+    climb(out.diffuse);
+  }
+
+  // The synthetic image: the specular objects' rungs on all their pixels.
+  out.image = out.diffuse.final.image;
+  std::vector<size_t> all;
+  for (size_t i = 0; i < pixels; ++i) {
+    const int o = g.object[i];
+    if (o >= 0 && candidate[o] && out.ladder[o].chosen > 0 && g.front[i]) all.push_back(i);
+  }
+  if (!all.empty()) {
+    const SpecularView full = ComputeSpecularView(forward, all, options.specular);
+    const std::vector<ObjectData> data = Gather(forward, full, out.diffuse, objects);
+    for (size_t o = 0; o < objects; ++o) {
+      const ObjectData& d = data[o];
+      if (d.L.empty()) continue;
+      const Rung& r = out.ladder[o].rungs[out.ladder[o].chosen];
+      for (size_t j = 0; j < d.L.size(); ++j) {
+        const size_t k = d.entries[j], i = full.pixels[k];
+        const Eigen::Vector3d L = Predict(r, full, k, d.S[j], d.R[j], d.G[j], out.diffuse.Ke);
+        for (int c = 0; c < 3; ++c) out.image.pixels[3 * i + c] = float(L[c]);
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace lumiere

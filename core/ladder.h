@@ -1,0 +1,83 @@
+// The hypothesis ladder (shared/METHOD.md): every object starts diffuse and
+// moves up only while the error between photo and synthetic image on its
+// pixels stays above its threshold:
+//   diffuse -> perfect mirror -> imperfect mirror -> diffuse + specular
+//   -> isotropic Ward.
+// (The anisotropic and textured rungs are not implemented: an object that
+// needs them ends on the best rung tried, flagged unreliable.)
+//
+// Threshold of object o (docs/forward.md, "The ladder"):
+//   T_o = factor x max(noise_o, bias),
+// noise_o the relative L1 error that the image noise alone gives on o's
+// pixels (sigma from the differences of neighbouring pixels, a robust
+// estimate independent of any model), bias the relative L1 error of the
+// forward model where the answer is known (the tags' paper of known albedo),
+// or `default_bias` without a paper reference.
+//
+// A rung is confirmed when its error is under T_o and its Bayesian
+// information criterion (n ln(RSS / n) + k ln n, n pixel channels, k
+// parameters) beats every lower rung's: the improvement must be larger than
+// its extra parameters would buy on noise alone. When no rung gets under
+// T_o, the rung of lowest BIC is kept and the object is flagged unreliable.
+//
+// Rounds: a diffuse recovery of everything; the ladder for the objects above
+// their threshold; then a diffuse recovery again with the confirmed specular
+// objects held (their rd in the radiosity, their rs in the image) and the
+// surfaces seen in confirmed mirrors observed there; then the specular
+// objects refitted with that solution.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "core/inverse.h"
+#include "core/specular.h"
+
+namespace lumiere {
+
+struct LadderOptions {
+  double threshold_factor = 4.0;  // T = factor x max(noise, bias); docs/forward.md says how it was chosen
+  double default_bias = 0.03;     // relative L1 error of the forward model when no paper measures it
+  double min_mirror_rs = 0.2;     // a mirror observes what it reflects only where rs >= this in every channel
+  SpecularOptions specular;
+  void Check() const;
+};
+
+struct Rung {
+  std::string model;  // the spec's names: diffuse, specular, diffuse_specular, isotropic
+  std::string variant;  // "perfect" / "imperfect" for the mirrors
+  double error = 0;   // the spec's relative L1 error
+  double bic = 0;
+  int parameters = 0;
+  Eigen::Vector3d rd = Eigen::Vector3d::Zero(), rs = Eigen::Vector3d::Zero();
+  double alpha = 0;
+};
+
+struct LadderObject {
+  std::vector<Rung> rungs;  // every rung tried, in ladder order
+  int chosen = -1;          // index into rungs, -1: not on the ladder (emitter, unobserved)
+  double threshold = 0, noise = 0;
+  bool confirmed = false;   // the chosen rung is under the threshold
+  std::string untested;     // why the higher rungs were not tested, when they were not
+  Eigen::Vector3d rs_stderr = Eigen::Vector3d::Zero();
+  double alpha_stderr = 0;
+  bool highlight_visible = false;  // some pixel's mirror direction sees an emitter
+};
+
+struct Recovery {
+  DiffuseRecovery diffuse;            // the last diffuse round (rd, Ke, scale, final radiosity)
+  std::vector<LadderObject> ladder;   // per object
+  Image image;                        // the synthetic image with the specular terms
+  double bias = 0;                    // the forward model's measured relative error (or the default)
+  std::string bias_source;
+  int rounds = 1;
+};
+
+Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const std::vector<uint8_t>& usable,
+                          const DiffuseRecoveryOptions& diffuse_options, const LadderOptions& options,
+                          const PhotometricReference* reference = nullptr, const Progress& progress = {},
+                          const PhotometricReference* paper = nullptr);
+// `reference` fixes the photometric scale (as RecoverDiffuse); `paper`, the
+// tags' paper, measures the forward model's bias (it may be the same).
+
+}  // namespace lumiere

@@ -1,0 +1,145 @@
+#include "core/specular.h"
+
+#include <optional>
+#include <stdexcept>
+
+#include <tbb/parallel_for.h>
+
+#include "core/form_factor.h"
+#include "core/raycaster.h"
+#include "core/ward.h"
+
+namespace lumiere {
+
+void SpecularOptions::Check() const {
+  if (emitter_samples < 1 || emitter_samples > 32) throw std::invalid_argument("specular emitter samples must be 1 to 32");
+}
+
+namespace {
+
+struct PrimaryHit {
+  Eigen::Vector3d point, normal, view;  // view: unit, towards the camera
+};
+
+// The surface seen through pixel i's centre (the scene and the tag papers).
+std::optional<PrimaryHit> Primary(const ForwardModel& forward, size_t i) {
+  const Camera& camera = forward.camera();
+  const auto ray = camera.Unproject({double(i % camera.width), double(i / camera.width)});
+  if (!ray) return std::nullopt;
+  const Rigid3d world_from_cam = forward.cam_from_world().Inverse();
+  const Eigen::Vector3d d = world_from_cam.R * ray->normalized();
+  const auto hit = forward.tracer().shadows().Intersect(world_from_cam.t, d);
+  if (!hit || !hit->front) return std::nullopt;
+  return PrimaryHit{world_from_cam.t + hit->t * d + 1e-5 * hit->normal, hit->normal, -d};
+}
+
+Eigen::Vector3d Reflect(const Eigen::Vector3d& view, const Eigen::Vector3d& n) { return 2 * view.dot(n) * n - view; }
+
+// Stratified points on every emitting triangle, with their area and normal.
+struct EmitterSample {
+  Eigen::Vector3d point, normal;
+  double area;
+  int slot;
+};
+
+std::vector<EmitterSample> EmitterSamples(const Scene& scene, const std::vector<int>& emitters, int k) {
+  std::vector<EmitterSample> out;
+  for (size_t slot = 0; slot < emitters.size(); ++slot) {
+    const Object& object = scene.objects[emitters[slot]];
+    for (const Triangle& t : object.triangles) {
+      if (!scene.PolygonEmits(object.polygons[t.polygon])) continue;
+      const Eigen::Vector3d a = scene.positions[t.v[0]], b = scene.positions[t.v[1]], c = scene.positions[t.v[2]];
+      const Eigen::Vector3d cross = (b - a).cross(c - a);
+      const double area = 0.5 * cross.norm();
+      if (area <= 0) continue;
+      for (const auto& p : TrianglePoints({a, b, c}, k))
+        out.push_back({p, cross.normalized(), area / (k * k), int(slot)});
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+SpecularView ComputeSpecularView(const ForwardModel& forward, const std::vector<size_t>& pixels,
+                                 const SpecularOptions& options) {
+  options.Check();
+  const SurfaceTracer& tracer = forward.tracer();
+  SpecularView view;
+  const size_t count = pixels.size();
+  view.pixels = pixels;
+  view.object.assign(count, -1);
+  view.view.assign(count, Eigen::Vector3d::Zero());
+  view.normal.assign(count, Eigen::Vector3d::Zero());
+  view.reflected = tracer.Allocate(int(count), 1);
+  const std::vector<EmitterSample> emitters = EmitterSamples(forward.scene(), tracer.emitters(), options.emitter_samples);
+  std::vector<std::vector<std::pair<int, float>>> samples(count);  // (emitter sample, weight)
+  tbb::parallel_for(size_t(0), count, [&](size_t k) {
+    const size_t i = pixels[k];
+    view.object[k] = forward.pixels().object[i];
+    const auto hit = Primary(forward, i);
+    if (!hit) return;
+    view.view[k] = hit->view;
+    view.normal[k] = hit->normal;
+    tracer.Trace(hit->point, Reflect(hit->view, hit->normal), 0.0, &view.reflected, k);
+    for (size_t s = 0; s < emitters.size(); ++s) {
+      const EmitterSample& e = emitters[s];
+      Eigen::Vector3d l = e.point - hit->point;
+      const double r = l.norm();
+      l /= r;
+      const double cos_l = l.dot(hit->normal), cos_e = -l.dot(e.normal);
+      if (cos_l <= 0 || cos_e <= 0) continue;
+      if (tracer.shadows().Occluded(hit->point, l, 1e-4, r - 1e-4)) continue;
+      samples[k].emplace_back(int(s), float(cos_l * e.area * cos_e / (r * r)));
+    }
+  });
+  view.offset.assign(count + 1, 0);
+  for (size_t k = 0; k < count; ++k) view.offset[k + 1] = view.offset[k] + int(samples[k].size());
+  view.sample_direction.resize(view.offset[count]);
+  view.sample_slot.resize(view.offset[count]);
+  view.sample_weight.resize(view.offset[count]);
+  tbb::parallel_for(size_t(0), count, [&](size_t k) {
+    const auto hit = Primary(forward, pixels[k]);
+    for (size_t j = 0; j < samples[k].size(); ++j) {
+      const EmitterSample& e = emitters[samples[k][j].first];
+      const size_t at = view.offset[k] + j;
+      view.sample_direction[at] = (e.point - hit->point).normalized().cast<float>();
+      view.sample_slot[at] = e.slot;
+      view.sample_weight[at] = samples[k][j].second;
+    }
+  });
+  return view;
+}
+
+bool MirrorSeesEmitter(const ForwardModel& forward, size_t pixel) {
+  const auto hit = Primary(forward, pixel);
+  if (!hit) return false;
+  const auto seen = forward.tracer().shadows().Intersect(hit->point, Reflect(hit->view, hit->normal));
+  const Scene& scene = forward.scene();
+  return seen && seen->front && seen->surface < int(scene.objects.size()) &&
+         scene.ObjectEmits(scene.objects[seen->surface]);
+}
+
+std::vector<Eigen::Vector3d> ReflectedRadiance(const ForwardModel& forward, const SpecularView& view,
+                                               const ForwardResult& solution, const std::vector<Eigen::Vector3d>& rho,
+                                               const std::vector<Eigen::Vector3d>& Ke) {
+  const auto irradiance = PixelIrradiance(view.reflected, solution.indirect_vertex, Ke);
+  const Image L = RenderSynthetic(forward.scene(), forward.tags(), forward.system(), view.reflected, irradiance, rho, Ke);
+  std::vector<Eigen::Vector3d> out(view.pixels.size());
+  for (size_t k = 0; k < out.size(); ++k) out[k] = {L.pixels[3 * k], L.pixels[3 * k + 1], L.pixels[3 * k + 2]};
+  return out;
+}
+
+Eigen::Vector3d GlossyDirect(const SpecularView& view, size_t k, const std::vector<Eigen::Vector3d>& Ke, double ax,
+                             double ay, const Eigen::Vector3d& x) {
+  const WardFrame frame(view.normal[k], x);
+  const Eigen::Vector3d v = frame.ToLocal(view.view[k]);
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (int s = view.offset[k]; s < view.offset[k + 1]; ++s) {
+    const Eigen::Vector3d l = frame.ToLocal(view.sample_direction[s].cast<double>());
+    sum += double(view.sample_weight[s]) * WardSpecular(l, v, ax, ay) * Ke[view.reflected.emitters[view.sample_slot[s]]];
+  }
+  return sum;
+}
+
+}  // namespace lumiere

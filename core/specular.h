@@ -1,0 +1,68 @@
+// What the specular rungs of the ladder need per pixel (shared/METHOD.md,
+// "The hypothesis ladder", rungs 2-5): for each pixel of an object under
+// test, the surface its mirror direction sees (a second index map: METHOD.md,
+// "Seen through a mirror") and, for the glossy rungs, the emitters' light as
+// stratified samples over each emitter polygon with their visibility.
+//
+// The model of an object's pixel, in radiance (the BRDF of the spec,
+// f = rd / pi + rs f_s):
+//   L = rd S + rs R                       (mirror, diffuse + mirror)
+//   L = rd S + rs (D(alpha) + A G)        (isotropic Ward)
+// S = H / pi (H the irradiance of the radiosity solution at the pixel), R the
+// radiance along the mirror direction (the radiosity solution at the
+// surface hit there, or an emitter's Ke), D the Ward lobe over the
+// emitters' samples, D = sum_k Ke f_s(l_k, v) cos(theta_k) d omega_k, and
+// A G the lobe's albedo times the indirect irradiance / pi: the rest of the
+// room reflected by the lobe, taken as uniform (exact for a uniform room,
+// an approximation elsewhere; docs/forward.md).
+#pragma once
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/forward.h"
+
+namespace lumiere {
+
+struct SpecularOptions {
+  int emitter_samples = 12;  // k: k^2 points on each emitter polygon per pixel for the glossy lobe
+  void Check() const;
+};
+
+struct SpecularView {
+  std::vector<size_t> pixels;  // image pixel indices (row-major)
+  std::vector<int> object;     // each pixel's object
+  std::vector<Eigen::Vector3d> view;    // unit, from the surface towards the camera (world)
+  std::vector<Eigen::Vector3d> normal;  // the surface's unit normal
+  // The first surface along the mirror direction of each entry (entry k of
+  // a pixels.size() x 1 geometry; object -1 when it hits nothing).
+  PixelGeometry reflected;
+  // Glossy direct light: for entry k, samples [offset[k], offset[k + 1]):
+  // the unit direction to the sample (world), its emitter slot (in
+  // reflected.emitters order) and cos(theta_l) d omega with visibility.
+  std::vector<int> offset;
+  std::vector<Eigen::Vector3f> sample_direction;
+  std::vector<int> sample_slot;
+  std::vector<float> sample_weight;
+};
+
+// The view for the given pixels (each must see an object's front).
+SpecularView ComputeSpecularView(const ForwardModel& forward, const std::vector<size_t>& pixels,
+                                 const SpecularOptions& options);
+
+// Whether the mirror direction of pixel i sees an emitter's front: where no
+// pixel of an object does, its highlight cannot show from this view.
+bool MirrorSeesEmitter(const ForwardModel& forward, size_t pixel);
+
+// R per entry for a solution (reflectances rho, emitter radiances Ke).
+std::vector<Eigen::Vector3d> ReflectedRadiance(const ForwardModel& forward, const SpecularView& view,
+                                               const ForwardResult& solution, const std::vector<Eigen::Vector3d>& rho,
+                                               const std::vector<Eigen::Vector3d>& Ke);
+
+// D per entry (RGB) for an isotropic or anisotropic lobe (x: the anisotropy
+// direction, world; any tangent for an isotropic one).
+Eigen::Vector3d GlossyDirect(const SpecularView& view, size_t k, const std::vector<Eigen::Vector3d>& Ke, double ax,
+                             double ay, const Eigen::Vector3d& x);
+
+}  // namespace lumiere

@@ -1,0 +1,98 @@
+#include "core/specular.h"
+
+#include <gtest/gtest.h>
+
+#include "core/obj_reader.h"
+#include "core/ward.h"
+
+namespace lumiere {
+namespace {
+
+// A 1 m square floor (z = 0, facing up) under a 0.1 m square lamp at z = 1
+// (facing down) centred over (0.5, 0.75); a camera at (0.5, 0.25, 1) looking
+// at the floor's centre, where the lamp's mirror image is.
+struct MirrorScene {
+  Scene scene;
+  Camera camera;
+  Rigid3d cam_from_world;
+  MirrorScene() {
+    Warnings w;
+    const std::string obj = R"(
+v 0 0 0
+v 1 0 0
+v 1 1 0
+v 0 1 0
+v 0.45 0.7 1
+v 0.55 0.7 1
+v 0.55 0.8 1
+v 0.45 0.8 1
+o floor
+f 1 2 3 4
+o lamp
+usemtl lamp
+f 5 8 7 6
+)";
+    scene = ParseObj(obj, "mirror.obj", &w).scene;
+    scene.materials[0].Ke = Eigen::Vector3d(10, 5, 2);
+    scene.materials[0].defined = true;
+    camera.width = camera.height = 101;
+    camera.fx = camera.fy = 200;
+    camera.cx = camera.cy = 50;
+    cam_from_world = CamFromWorldLookingAt({0.5, 0.25, 1}, {0.5, 0.5, 0}, {0, 1, 0});
+  }
+};
+
+ForwardOptions Options() {
+  ForwardOptions o;
+  o.radiosity.mesh.element_size = 0.25;
+  return o;
+}
+
+size_t CentrePixel(const Camera& c) { return size_t(50) * c.width + 50; }
+
+// The mirror direction of the floor's centre hits the lamp's front: R = Ke.
+TEST(Specular, MirrorDirectionSeesTheLampsRadiance) {
+  const MirrorScene s;
+  const ForwardModel forward(s.scene, nullptr, s.camera, s.cam_from_world, Options());
+  const size_t centre = CentrePixel(s.camera);
+  ASSERT_EQ(forward.pixels().object[centre], 0);
+  const SpecularView view = ComputeSpecularView(forward, {centre, 0}, SpecularOptions{});
+  EXPECT_EQ(view.reflected.object[0], 1);
+  const std::vector<Eigen::Vector3d> rho = {Eigen::Vector3d::Constant(0.5), Eigen::Vector3d::Zero()};
+  const auto result = forward.Render(rho, forward.SceneKe());
+  const auto R = ReflectedRadiance(forward, view, result, rho, forward.SceneKe());
+  EXPECT_NEAR((R[0] - Eigen::Vector3d(10, 5, 2)).norm(), 0, 1e-6);
+  EXPECT_TRUE(MirrorSeesEmitter(forward, centre));
+  // Pixel 0 (a corner of the view) reflects into the empty sky.
+  EXPECT_FALSE(MirrorSeesEmitter(forward, 0));
+}
+
+// The glossy direct term against the integral over the lamp by a fine
+// midpoint rule (200 x 200 points): Ke sum f_s(l, v) cos(theta_l) cos(theta_e) dA / r^2.
+TEST(Specular, GlossyDirectIntegratesTheLobeOverTheLamp) {
+  const MirrorScene s;
+  const ForwardModel forward(s.scene, nullptr, s.camera, s.cam_from_world, Options());
+  const size_t centre = CentrePixel(s.camera);
+  const SpecularView view = ComputeSpecularView(forward, {centre}, SpecularOptions{});
+  const Eigen::Vector3d x(0.5, 0.5, 0), camera(0.5, 0.25, 1);
+  const Eigen::Vector3d v = (camera - x).normalized();
+  const WardFrame frame(Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitX());
+  for (double alpha : {0.05, 0.1, 0.3}) {
+    double integral = 0;
+    const int n = 200;
+    for (int a = 0; a < n; ++a)
+      for (int b = 0; b < n; ++b) {
+        const Eigen::Vector3d y(0.45 + 0.1 * (a + 0.5) / n, 0.7 + 0.1 * (b + 0.5) / n, 1.0);
+        const Eigen::Vector3d l = (y - x).normalized();
+        const double r2 = (y - x).squaredNorm();
+        integral += WardSpecular(frame.ToLocal(l), frame.ToLocal(v), alpha, alpha) * l.z() * l.z() / r2 *
+                    (0.01 / (n * n));
+      }
+    const Eigen::Vector3d expected = Eigen::Vector3d(10, 5, 2) * integral;
+    const Eigen::Vector3d D = GlossyDirect(view, 0, forward.SceneKe(), alpha, alpha, Eigen::Vector3d::UnitX());
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(D[c], expected[c], 0.01 * expected[c]) << "alpha " << alpha;
+  }
+}
+
+}  // namespace
+}  // namespace lumiere
