@@ -132,7 +132,7 @@ class HemicubeRows : public FormFactorRows {
       if (!(at_hemicubes > 1e-6)) continue;  // no visibility estimate: keep the hemicube's value
       for (const auto& p : receiver_points_[i]) averaged += PointToPolygonFormFactor(p, r.normal, e.v.data(), e.corners);
       averaged /= receiver_points_[i].size();
-      row[j] = float(averaged * std::min(1.0, sum[j] / at_hemicubes));
+      row[j] = float(averaged * (sum[j] / at_hemicubes));
     }
   }
 

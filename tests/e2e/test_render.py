@@ -40,9 +40,8 @@ def case_cornell_with_true_materials(lumiere, source):
 def case_form_factor_methods_agree(lumiere, source):
     """Each form-factor method renders the Cornell box (elements of 0.1 m, to
     keep it short); the hemicubes' per-object mean radiance agrees with ray
-    casting's within 20% (measured: the Z-buffer's ceiling, lit by indirect
-    light alone, 17% darker (A-buffer 15%), the other objects within 7.3%;
-    docs/form_factors.md)."""
+    casting's within 20% (measured: within 13% for the Z-buffer, 14% for the
+    A-buffer; docs/form_factors.md)."""
     bundle = os.path.join(source, "fixtures/cornell/bundle")
     with tempfile.TemporaryDirectory() as tmp:
         materials = os.path.join(tmp, "materials.json")
