@@ -248,6 +248,7 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
       j["rungs"] = rungs;
       j["highlight_visible"] = lo.highlight_visible;
       if (!lo.untested.empty()) j["higher_rungs"] = lo.untested;
+      if (!lo.overturned.empty()) j["ladder_note"] = lo.overturned;
       if (!lo.confirmed) {
         j["reliable"] = false;
         why = (why.empty() ? "" : why + "; ") + std::string("no rung tried explains its pixels within its threshold ") +

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 
 #include <ceres/ceres.h>
@@ -53,6 +54,20 @@ double NoiseError(const Image& radiance, const std::vector<size_t>& members, con
 struct ObjectData {
   std::vector<size_t> entries;  // into the SpecularView
   std::vector<Eigen::Vector3d> L, S, R, G;
+  // R is known: the mirror direction sees an emitter, a tag's paper, nothing,
+  // or a surface observed directly. (What it sees of a surface observed only
+  // through this mirror is rs x that surface's rd: the two cannot be told
+  // apart there.)
+  std::vector<uint8_t> known;
+  ObjectData Known() const {
+    ObjectData k;
+    for (size_t j = 0; j < L.size(); ++j)
+      if (known[j]) {
+        k.entries.push_back(entries[j]), k.L.push_back(L[j]), k.S.push_back(S[j]), k.R.push_back(R[j]);
+        k.G.push_back(G[j]), k.known.push_back(1);
+      }
+    return k;
+  }
 };
 
 struct Scores {
@@ -182,11 +197,11 @@ struct WardFit {
 
 // Isotropic Ward: alpha by variable projection on a log grid (rd, rs linear
 // for each alpha), then rd, rs, alpha refined together by Ceres (Huber loss
-// at 3 sigma of the noise), on at most 3000 pixels spread over the object.
+// at 3 sigma of the noise), on about 1000 pixels spread over the object.
 WardFit FitIsotropic(const SpecularView& view, const ObjectData& d, const std::vector<Eigen::Vector3d>& Ke,
                      double sigma) {
   std::vector<size_t> subset;
-  const size_t step = std::max<size_t>(1, d.L.size() / 3000);
+  const size_t step = std::max<size_t>(1, d.L.size() / 1000);
   for (size_t j = 0; j < d.L.size(); j += step) subset.push_back(j);
   double best = 1e300, best_alpha = 0.1;
   Eigen::Vector3d rd0 = Eigen::Vector3d::Zero(), rs0 = Eigen::Vector3d::Zero();
@@ -234,6 +249,10 @@ WardFit FitIsotropic(const SpecularView& view, const ObjectData& d, const std::v
     rss += (d.L[j] - out.rung.rd.cwiseProduct(d.S[j]) - out.rung.rs.cwiseProduct(D[j] + d.G[j])).squaredNorm();
   const double variance = rss / std::max<double>(1, 3.0 * subset.size() - 7);
   ceres::Covariance::Options covariance_options;
+  // SVD with the pseudo-inverse: a channel without highlight leaves rs and
+  // alpha poorly determined, which must widen their errors, not fail.
+  covariance_options.algorithm_type = ceres::DENSE_SVD;
+  covariance_options.null_space_rank = -1;
   ceres::Covariance covariance(covariance_options);
   const std::vector<std::pair<const double*, const double*>> blocks = {{rs, rs}, {&log_alpha, &log_alpha}};
   if (covariance.Compute(blocks, &problem)) {
@@ -249,24 +268,44 @@ WardFit FitIsotropic(const SpecularView& view, const ObjectData& d, const std::v
   return out;
 }
 
-// Every rung above diffuse for one object (the diffuse rung given).
-void ClimbLadder(const SpecularView& view, const ObjectData& d, const std::vector<Eigen::Vector3d>& Ke,
-                 const Eigen::Vector3d& rd_diffuse, double sigma, LadderObject* out) {
+// Climbs the ladder for one object from its diffuse rung (rd given), rung by
+// rung, stopping at the first confirmed one. Every rung is fitted and scored
+// on the pixels whose mirror direction sees something known (ObjectData::
+// known) when there are at least `min_known` of them, else on all.
+void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vector<Eigen::Vector3d>& Ke,
+                 const Eigen::Vector3d& rd_diffuse, double sigma, size_t min_known, LadderObject* out) {
+  const ObjectData known = all.Known();
+  const ObjectData& d = known.L.size() >= min_known ? known : all;
+  out->known_fraction = all.L.empty() ? 0.0 : double(known.L.size()) / double(all.L.size());
   const size_t n = 3 * d.L.size();
   out->rungs.clear();
+  out->confirmed = false;
+  out->chosen = -1;
+  double lowest = 0;
+  // Adds a rung; true when it is confirmed (under the threshold, and a lower
+  // BIC than every rung below it).
+  auto add = [&](Rung r, const std::optional<Scores>& s) {
+    if (s) r.error = s->error, r.bic = Bic(s->rss, n, r.parameters);
+    out->rungs.push_back(r);
+    if (out->rungs.size() == 1) {
+      lowest = r.bic;
+      return false;
+    }
+    if (r.error <= out->threshold && r.bic < lowest) {
+      out->chosen = int(out->rungs.size()) - 1;
+      out->confirmed = true;
+      return true;
+    }
+    lowest = std::min(lowest, r.bic);
+    return false;
+  };
   Rung diffuse;
-  diffuse.model = "diffuse";
-  diffuse.parameters = 3;
-  diffuse.rd = rd_diffuse;
-  Scores s = Score(d, [&](size_t j) { return Eigen::Vector3d(rd_diffuse.cwiseProduct(d.S[j])); });
-  diffuse.error = s.error, diffuse.bic = Bic(s.rss, n, 3);
-  out->rungs.push_back(diffuse);
+  diffuse.model = "diffuse", diffuse.parameters = 3, diffuse.rd = rd_diffuse;
+  add(diffuse, Score(d, [&](size_t j) { return Eigen::Vector3d(rd_diffuse.cwiseProduct(d.S[j])); }));
 
   Rung perfect;
   perfect.model = "specular", perfect.variant = "perfect", perfect.rs = Eigen::Vector3d::Ones();
-  s = Score(d, [&](size_t j) { return d.R[j]; });
-  perfect.error = s.error, perfect.bic = Bic(s.rss, n, 0);
-  out->rungs.push_back(perfect);
+  if (add(perfect, Score(d, [&](size_t j) { return d.R[j]; }))) return;
 
   Rung imperfect;
   imperfect.model = "specular", imperfect.variant = "imperfect", imperfect.parameters = 3;
@@ -275,42 +314,27 @@ void ClimbLadder(const SpecularView& view, const ObjectData& d, const std::vecto
     for (size_t j = 0; j < d.L.size(); ++j) lr += d.L[j][c] * d.R[j][c], rr += d.R[j][c] * d.R[j][c];
     imperfect.rs[c] = rr > 0 ? std::clamp(lr / rr, 0.0, 1.0) : 0.0;
   }
-  s = Score(d, [&](size_t j) { return Eigen::Vector3d(imperfect.rs.cwiseProduct(d.R[j])); });
-  imperfect.error = s.error, imperfect.bic = Bic(s.rss, n, 3);
-  out->rungs.push_back(imperfect);
+  if (add(imperfect, Score(d, [&](size_t j) { return Eigen::Vector3d(imperfect.rs.cwiseProduct(d.R[j])); }))) return;
 
   Rung both;
   both.model = "diffuse_specular", both.parameters = 6;
   std::tie(both.rd, both.rs) = FitTwo(d, [&](size_t j) { return d.S[j]; }, [&](size_t j) { return d.R[j]; });
-  s = Score(d, [&](size_t j) { return Eigen::Vector3d(both.rd.cwiseProduct(d.S[j]) + both.rs.cwiseProduct(d.R[j])); });
-  both.error = s.error, both.bic = Bic(s.rss, n, 6);
-  out->rungs.push_back(both);
+  if (add(both, Score(d, [&](size_t j) { return Eigen::Vector3d(both.rd.cwiseProduct(d.S[j]) + both.rs.cwiseProduct(d.R[j])); })))
+    return;
 
-  const WardFit ward = FitIsotropic(view, d, Ke, sigma);
-  out->rungs.push_back(ward.rung);
-
-  // The first rung under the threshold that beats every lower rung's BIC.
-  out->chosen = -1;
-  double lowest = out->rungs[0].bic;
-  for (size_t r = 1; r < out->rungs.size(); ++r) {
-    if (out->rungs[r].error <= out->threshold && out->rungs[r].bic < lowest) {
-      out->chosen = int(r);
-      out->confirmed = true;
-      break;
-    }
-    lowest = std::min(lowest, out->rungs[r].bic);
+  const WardFit ward = FitIsotropic(view, d, Ke, sigma);  // scored by the fit itself
+  if (add(ward.rung, std::nullopt)) {
+    out->rs_stderr = ward.rs_stderr, out->alpha_stderr = ward.alpha_stderr;
+    return;
   }
-  if (out->chosen < 0) {
-    // None explains the pixels within the threshold: the rung of lowest BIC,
-    // but above diffuse only when it removes more error than the threshold
-    // itself (more than bias and noise could account for).
-    out->confirmed = false;
-    out->chosen = 0;
-    int best = 0;
-    for (size_t r = 1; r < out->rungs.size(); ++r)
-      if (out->rungs[r].bic < out->rungs[best].bic) best = int(r);
-    if (best > 0 && out->rungs[0].error - out->rungs[best].error > out->threshold) out->chosen = best;
-  }
+  // None explains the pixels within the threshold: the rung of lowest BIC,
+  // but above diffuse only when it removes more error than the threshold
+  // itself (more than bias and noise could account for).
+  out->chosen = 0;
+  int best = 0;
+  for (size_t r = 1; r < out->rungs.size(); ++r)
+    if (out->rungs[r].bic < out->rungs[best].bic) best = int(r);
+  if (best > 0 && out->rungs[0].error - out->rungs[best].error > out->threshold) out->chosen = best;
   if (out->rungs[out->chosen].model == "isotropic") out->rs_stderr = ward.rs_stderr, out->alpha_stderr = ward.alpha_stderr;
 }
 
@@ -334,6 +358,9 @@ std::vector<ObjectData> Gather(const ForwardModel& forward, const SpecularView& 
     d.S.push_back(H / M_PI);
     d.R.push_back(R[k]);
     d.G.push_back((H - direct).cwiseMax(0.0) / M_PI);
+    const int seen = view.reflected.object[k];
+    d.known.push_back(seen < 0 || forward.scene().ObjectEmits(forward.scene().objects[seen]) ||
+                      (diffuse.objects[seen].model == "diffuse" && diffuse.objects[seen].pixels > 0));
   }
   return data;
 }
@@ -418,6 +445,43 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
     candidate[o] = true;
     candidates_pixels.insert(candidates_pixels.end(), members[o].begin(), members[o].end());
   }
+  // As few parameters, a better fit: an object that diffuse explains within
+  // its threshold but a mirror explains better (perfect: no parameter;
+  // imperfect: three, as many as diffuse) goes on up the ladder. Checked on
+  // every 4th usable pixel, where the mirror direction sees something known.
+  {
+    std::vector<size_t> sample;
+    for (size_t o = 0; o < objects; ++o)
+      if (out.diffuse.objects[o].model == "diffuse" && out.ladder[o].confirmed)
+        for (size_t j = 0; j < members[o].size(); j += 4) sample.push_back(members[o][j]);
+    SpecularOptions mirror_only = options.specular;
+    mirror_only.glossy = false;
+    const SpecularView mv = ComputeSpecularView(forward, sample, mirror_only);
+    const std::vector<ObjectData> data = Gather(forward, mv, out.diffuse, objects);
+    for (size_t o = 0; o < objects; ++o) {
+      if (data[o].L.empty()) continue;
+      const ObjectData k = data[o].Known();
+      if (k.L.size() < diffuse_options.min_pixels / 4) continue;
+      const Eigen::Vector3d rd = out.diffuse.objects[o].rd;
+      const Scores diffuse = Score(k, [&](size_t j) { return Eigen::Vector3d(rd.cwiseProduct(k.S[j])); });
+      Eigen::Vector3d rs;
+      for (int c = 0; c < 3; ++c) {
+        double lr = 0, rr = 0;
+        for (size_t j = 0; j < k.L.size(); ++j) lr += k.L[j][c] * k.R[j][c], rr += k.R[j][c] * k.R[j][c];
+        rs[c] = rr > 0 ? std::clamp(lr / rr, 0.0, 1.0) : 0.0;
+      }
+      const Scores mirror = Score(k, [&](size_t j) { return Eigen::Vector3d(rs.cwiseProduct(k.R[j])); });
+      if (mirror.error < diffuse.error && mirror.rss < diffuse.rss) {
+        LadderObject& lo = out.ladder[o];
+        lo.confirmed = false;
+        lo.overturned = "diffuse was within the threshold, but a mirror explains its pixels better with as many "
+                        "parameters (error " + std::to_string(mirror.error).substr(0, 5) + " vs " +
+                        std::to_string(diffuse.error).substr(0, 5) + ")";
+        candidate[o] = true;
+        candidates_pixels.insert(candidates_pixels.end(), members[o].begin(), members[o].end());
+      }
+    }
+  }
   // Where a confirmed diffuse object's highlight could not have shown.
   {
     std::vector<uint8_t> sees(pixels, 0);
@@ -448,7 +512,7 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
       if (candidate[o] && !data[o].L.empty()) {
         LadderObject& lo = out.ladder[o];
         const Eigen::Vector3d rd = diffuse.objects[o].model == "held" ? lo.rungs[0].rd : diffuse.objects[o].rd;
-        ClimbLadder(view, data[o], diffuse.Ke, rd, sigma[o], &lo);
+        ClimbLadder(view, data[o], diffuse.Ke, rd, sigma[o], diffuse_options.min_pixels, &lo);
       }
   };
   climb(out.diffuse);

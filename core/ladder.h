@@ -19,6 +19,10 @@
 // parameters) beats every lower rung's: the improvement must be larger than
 // its extra parameters would buy on noise alone. When no rung gets under
 // T_o, the rung of lowest BIC is kept and the object is flagged unreliable.
+// One exception to "stop at the first rung under the threshold": a mirror
+// with no more parameters than diffuse (perfect: none; imperfect: rs) that
+// fits better is never passed over for diffuse (the order of the ladder
+// breaks ties of complexity, it does not excuse a worse fit).
 //
 // Rounds: a diffuse recovery of everything; the ladder for the objects above
 // their threshold; then a diffuse recovery again with the confirmed specular
@@ -59,9 +63,11 @@ struct LadderObject {
   double threshold = 0, noise = 0;
   bool confirmed = false;   // the chosen rung is under the threshold
   std::string untested;     // why the higher rungs were not tested, when they were not
+  std::string overturned;   // why a diffuse confirmation was set aside (a mirror explains it better)
   Eigen::Vector3d rs_stderr = Eigen::Vector3d::Zero();
   double alpha_stderr = 0;
   bool highlight_visible = false;  // some pixel's mirror direction sees an emitter
+  double known_fraction = 0;       // of its pixels, those whose mirror direction sees something known
 };
 
 struct Recovery {

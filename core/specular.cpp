@@ -82,6 +82,7 @@ SpecularView ComputeSpecularView(const ForwardModel& forward, const std::vector<
     view.view[k] = hit->view;
     view.normal[k] = hit->normal;
     tracer.Trace(hit->point, Reflect(hit->view, hit->normal), 0.0, &view.reflected, k);
+    if (!options.glossy) return;
     for (size_t s = 0; s < emitters.size(); ++s) {
       const EmitterSample& e = emitters[s];
       Eigen::Vector3d l = e.point - hit->point;

@@ -26,7 +26,8 @@
 namespace lumiere {
 
 struct SpecularOptions {
-  int emitter_samples = 12;  // k: k^2 points on each emitter polygon per pixel for the glossy lobe
+  int emitter_samples = 8;  // k: k^2 points on each emitter triangle per pixel for the glossy lobe
+  bool glossy = true;       // false: the mirror direction only (no emitter samples)
   void Check() const;
 };
 

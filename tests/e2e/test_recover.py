@@ -55,6 +55,50 @@ def case_room_diffuse_reflectances(lumiere, source):
         expect(rms <= 0.02, rms)
 
 
+def case_ladder_room(lumiere, source):
+    """Issue 6's ladder on room_ladder (Cycles: mirrors, diffuse + mirror, Ward
+    panels with and without a visible highlight, an anisotropic plate, a
+    textured poster): each object on its rung with the goals' tolerances
+    (mirror rs within 0.05, Ward alpha within 25%), diffuse objects never
+    higher, the glossy panel whose highlight cannot show left diffuse with the
+    reason, the wall seen only in the mirror observed there, and objects whose
+    rung lumiere lacks (textured) flagged unreliable."""
+    fixture = os.path.join(source, "fixtures/room_ladder")
+    truth = json.load(open(os.path.join(fixture, "truth.json")))
+    materials = truth["materials"]
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "out")
+        code, err = recover(lumiere, os.path.join(fixture, "bundle"), out)
+        expect(code == 0, err)
+        objects = json.load(open(os.path.join(out, "materials.json")))["objects"]
+        for name, o in sorted(objects.items()):
+            print(f"{name}: {o['model']} rd {o.get('rd')} rs {o.get('rs')} alpha {o.get('alpha')} "
+                  f"error {o.get('error')} (true {materials[name]})"[:400])
+        for name, t in materials.items():
+            o = objects[name]
+            if t["type"] == "diffuse" and o["pixels"] >= 64:
+                expect(o["model"] == "diffuse", (name, o))
+        mirror = objects["mirror"]
+        expect(mirror["model"] == "specular" and mirror["reliable"], mirror)
+        expect(max(abs(mirror["rs"][c] - materials["mirror"]["rs"][c]) for c in range(3)) <= 0.05, mirror)
+        varnish = objects["varnish"]
+        expect(varnish["model"] == "diffuse_specular", varnish)
+        expect(max(abs(varnish["rs"][c] - materials["varnish"]["rs"][c]) for c in range(3)) <= 0.05, varnish)
+        panel = objects["panel"]
+        expect(panel["model"] == "isotropic" and panel["reliable"], panel)
+        expect(abs(panel["alpha"] / materials["panel"]["alpha"] - 1) <= 0.25, panel)
+        expect(max(abs(panel["rs"][c] - materials["panel"]["rs"][c]) for c in range(3)) <= 0.05, panel)
+        hidden = objects["panel_hidden"]
+        expect(hidden["model"] == "diffuse" and not hidden["highlight_visible"], hidden)
+        expect("could not be tested" in hidden.get("higher_rungs", ""), hidden)
+        for name in truth["seen_only_through_mirror"]:
+            seen = objects[name]
+            expect(seen["model"] == "diffuse" and seen.get("pixels_through_mirror", 0) >= 64, (name, seen))
+            expect(max(abs(seen["rd"][c] - materials[name]["rd"][c]) for c in range(3)) <= 0.05, (name, seen))
+        poster = objects["poster"]
+        expect(not poster["reliable"] and "threshold" in poster["why"], poster)
+
+
 def case_interrupted_run_leaves_nothing(lumiere, source):
     """SIGTERM and SIGKILL mid-run: no output folder, no staging folder; a rerun succeeds."""
     fixture = os.path.join(source, "fixtures/room_diffuse")
