@@ -11,6 +11,7 @@ add_executable(lumiere
   capture_command.cpp
   detect_command.cpp
   export_command.cpp
+  export_material.cpp
   info_command.cpp
   recover_command.cpp
   register_command.cpp
