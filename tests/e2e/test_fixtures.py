@@ -75,5 +75,36 @@ def case_tags_land_on_their_true_projections(lumiere, source):
     expect(checked > 0, "no fixture with tags")
 
 
+def case_ladder_truth_as_promised(lumiere, source):
+    """room_ladder (fixtures/README.md): each ladder object well seen, the
+    front wall seen only through the mirror, the lamp's highlight where it
+    was placed and not on panel_hidden, the poster's texture beside the
+    bundle (never inside it) and texels of at least 4 px."""
+    root = os.path.join(source, "fixtures", "room_ladder")
+    truth = json.load(open(os.path.join(root, "truth.json")))
+    direct, through = truth["pixels_direct"], truth["pixels_through_mirror"]
+    for name in ("mirror", "mirror_tinted", "varnish", "panel", "panel_hidden", "brushed", "poster"):
+        print(f"room_ladder: {name} {direct.get(name, 0)} px directly")
+        expect(direct.get(name, 0) >= 2000, f"room_ladder: {name} has {direct.get(name, 0)} px")
+    expect("wall_front" in truth["seen_only_through_mirror"], truth["seen_only_through_mirror"])
+    seen = truth["pixels_through_each_mirror"]["mirror"].get("wall_front", 0)
+    print(f"room_ladder: wall_front {seen} px through the mirror, {through.get('wall_front', 0)} through both")
+    expect(seen >= 3000, f"room_ladder: wall_front {seen} px through the mirror")
+    expected = {"varnish": True, "panel": True, "brushed": True, "panel_hidden": False}
+    for name, visible in expected.items():
+        expect(truth["highlight_visible"][name] == visible, f"room_ladder: {name} highlight_visible")
+    poster = truth["materials"]["poster"]
+    expect(min(poster["texel_px_min"]) >= 4, poster["texel_px_min"])
+    rows = json.load(open(os.path.join(root, poster["map"])))["rd"]
+    expect(len(rows) == poster["texels"][1] and all(len(r) == poster["texels"][0] for r in rows), "poster map size")
+    mean = [sum(t[c] for r in rows for t in r) / (len(rows) * len(rows[0])) for c in range(3)]
+    expect(max(abs(mean[c] - poster["rd"][c]) for c in range(3)) < 1e-9, "poster mean rd")
+    inside = [f for _, _, files in os.walk(os.path.join(root, "bundle")) for f in files if "rd" in f]
+    expect(not inside, f"truth inside the bundle: {inside}")
+    for name, m in truth["materials"].items():
+        if "rs" in m:
+            expect(max(m["rd"][c] + m["rs"][c] for c in range(3)) <= 1, f"{name}: rd + rs > 1")
+
+
 if __name__ == "__main__":
     sys.exit(main(globals()))
