@@ -52,7 +52,7 @@ std::vector<ExportMaterial> ReadExportMaterials(const std::string& file, const n
     else if (auto rd = entry->Optional("rd"); rd && model != "specular")
       m.rd = Reflectance(*rd);  // an emitter's or unobserved object's, when given
     else if (model != "specular")
-      m.rd = Eigen::Vector3d::Constant(0.5);  // unknown: mid grey
+      m.rd = Eigen::Vector3d::Constant(-1);  // unknown: mid grey, below
     if (model == "specular" || model == "diffuse_specular" || model == "isotropic" || model == "anisotropic")
       m.rs = Reflectance((*entry)["rs"]);
     if (model == "isotropic") m.alpha_x = m.alpha_y = Roughness((*entry)["alpha"]);
@@ -77,7 +77,10 @@ std::vector<ExportMaterial> ReadExportMaterials(const std::string& file, const n
     m.extras = {{"lumiere_model", model}};
     for (const char* key : {"error", "reliable", "why", "pixels"})
       if (entry->value().contains(key)) m.extras[key] = entry->value()[key];
-    if (model == "unobserved") m.extras["note"] = "not observed: exported as mid grey";
+    if (m.rd.x() < 0) {
+      m.rd = Eigen::Vector3d::Constant(0.5);
+      m.extras["note"] = "no rd: exported as mid grey";
+    }
     out.push_back(m);
   }
   return out;

@@ -422,5 +422,42 @@ def case_blender_imports_the_gltf(lumiere, source):
                 expect(close(m["base"], g[name]["baseColorFactor"][:3], 1e-5), (name, m, g[name]))
 
 
+def case_recovered_ladder_exports(lumiere, source):
+    """room_ladder's recovery (mirrors, diffuse + specular, isotropic Ward) exports with every object mapped."""
+    bundle = os.path.join(source, "fixtures/room_ladder/bundle")
+    if not os.path.isfile(os.path.join(bundle, "scene.obj")):
+        print("skipped: fixtures/room_ladder/bundle is not there (being regenerated?)")
+        sys.exit(77)
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "out")
+        p = subprocess.run([lumiere, "recover", bundle, "--out", out, "--quiet"], capture_output=True, text=True,
+                           timeout=600)
+        expect(p.returncode == 0, p.stderr)
+        objects = json.load(open(os.path.join(out, "materials.json")))["objects"]
+        path = os.path.join(tmp, "ladder.gltf")
+        export(lumiere, out, "gltf", path)
+        g = json.load(open(path))
+        check_buffers(g)
+        by_name = {m["name"]: m for m in g["materials"]}
+        expect(sorted(by_name) == sorted(objects), sorted(by_name))
+        models = set()
+        for name, m in objects.items():
+            gm, models = by_name[name], models | {m["model"]}
+            pbr = gm["pbrMetallicRoughness"]
+            expect(gm["extras"]["lumiere_model"] == m["model"], gm)
+            if m["model"] == "specular":
+                expect(pbr["metallicFactor"] == 1 and close(pbr["baseColorFactor"][:3], m["rs"]), (name, gm))
+            elif m["model"] in ("diffuse_specular", "isotropic"):
+                expect(close(gltf_f0(gm), m["rs"]) and close(pbr["baseColorFactor"][:3], m["rd"]), (name, gm))
+                expect(close(pbr["roughnessFactor"], m["alpha"] ** 0.5 if "alpha" in m else 0), (name, gm))
+        print("models exported:", sorted(models))
+        expect(models & {"specular", "diffuse_specular", "isotropic"}, models)
+        blender = shutil.which("blender")
+        if blender:
+            result = blender_import(blender, path, tmp)
+            print(f"blender imported {len(result['materials'])} materials, {result['meshes']} meshes (room_ladder)")
+            expect(len(result["materials"]) == len(objects) and result["meshes"] == len(objects), result)
+
+
 if __name__ == "__main__":
     sys.exit(main(globals()))
