@@ -67,6 +67,43 @@ std::string LineChart(const std::vector<double>& y, const std::string& label) {
 }
 
 // Two histograms as overlaid step lines in an inline SVG.
+// One object's climb of the ladder: each rung tried as a bar of its error
+// (log scale, 0.001 to 10), the threshold as a dashed line, the rung kept
+// filled: why it stopped where it did.
+std::string LadderChart(const std::string& name, const nlohmann::json& m) {
+  const auto& rungs = m["rungs"];
+  const double w = 60 + 70.0 * rungs.size(), h = 170, pad = 30, bottom = h - 44;
+  auto y = [&](double e) {
+    const double t = (std::log10(std::clamp(e, 1e-3, 10.0)) + 3) / 4;  // 0.001 -> 0, 10 -> 1
+    return bottom - (bottom - 12) * t;
+  };
+  std::ostringstream s;
+  s << "<svg width=" << w << " height=" << h << " role=img aria-label=\"ladder of " << Escape(name) << "\">";
+  s << "<text x=" << pad << " y=10 font-size=11>" << Escape(name) << ": " << Escape(m["model"].get<std::string>())
+    << "</text>";
+  for (double e : {0.001, 0.01, 0.1, 1.0, 10.0})
+    s << "<text x=" << pad - 3 << " y=" << y(e) + 3 << " font-size=9 text-anchor=end>" << e << "</text>"
+      << "<line x1=" << pad << " y1=" << y(e) << " x2=" << w - 4 << " y2=" << y(e) << " stroke=#eee />";
+  for (size_t r = 0; r < rungs.size(); ++r) {
+    const double e = rungs[r]["error"].get<double>(), x = pad + 10 + 70.0 * r;
+    const bool kept = rungs[r]["model"] == m["model"] && rungs[r].value("variant", "") == m.value("variant", "");
+    s << "<rect x=" << x << " y=" << y(e) << " width=44 height=" << bottom - y(e) << " fill=" << (kept ? "#36c" : "none")
+      << " stroke=#36c />";
+    std::string label = rungs[r]["model"].get<std::string>();
+    if (rungs[r].contains("variant")) label = rungs[r]["variant"].get<std::string>() + " mirror";
+    if (label == "diffuse_specular") label = "diff.+mirror";
+    s << "<text x=" << x + 22 << " y=" << bottom + 12 << " font-size=9 text-anchor=middle>" << Escape(label) << "</text>"
+      << "<text x=" << x + 22 << " y=" << bottom + 23 << " font-size=9 text-anchor=middle>" << Fixed(e, 4) << "</text>";
+  }
+  if (m.contains("threshold"))
+    s << "<line x1=" << pad << " y1=" << y(m["threshold"].get<double>()) << " x2=" << w - 4 << " y2="
+      << y(m["threshold"].get<double>()) << " stroke=#c33 stroke-dasharray=4,3 />"
+      << "<text x=" << w - 4 << " y=" << y(m["threshold"].get<double>()) - 3
+      << " font-size=9 text-anchor=end fill=#c33>threshold " << Fixed(m["threshold"], 3) << "</text>";
+  s << "</svg>";
+  return s.str();
+}
+
 std::string HistogramChart(const ReportInput::Histogram& h) {
   const double w = 260, height = 110, pad = 24;
   double peak = 1e-12;
@@ -182,14 +219,25 @@ void WriteReport(const std::filesystem::path& path, const ReportInput& in) {
     << Fixed(in.difference_range, 4) << " (photo brighter), radiance</span></span></p>";
 
   h << "<h2>Materials</h2><table><tr><th>object</th><th>model</th><th>rd (linear RGB)</th><th>rd std. error</th>"
-       "<th>error</th><th>usable pixels</th><th>rungs tried</th><th>reliable</th></tr>";
+       "<th>rs (std. error)</th><th>alpha (std. error)</th>"
+       "<th>error</th><th>threshold</th><th>usable pixels</th><th>rungs tried</th><th>reliable</th></tr>";
   for (const auto& [name, m] : in.materials["objects"].items()) {
     h << "<tr><td class=l>" << Escape(name) << "</td><td class=l>" << m["model"].get<std::string>() << "</td><td class=l>";
     if (m.contains("rd")) h << Swatch(m["rd"]) << Fixed(m["rd"][0], 3) << ", " << Fixed(m["rd"][1], 3) << ", " << Fixed(m["rd"][2], 3);
     if (m.contains("Ke")) h << "Ke " << Fixed(m["Ke"][0], 2) << ", " << Fixed(m["Ke"][1], 2) << ", " << Fixed(m["Ke"][2], 2);
     h << "</td><td>";
     if (m.contains("rd_stderr")) h << Fixed(m["rd_stderr"][0], 4) << ", " << Fixed(m["rd_stderr"][1], 4) << ", " << Fixed(m["rd_stderr"][2], 4);
-    h << "</td><td>" << (m.contains("error") ? Fixed(m["error"], 4) : "") << "</td><td>" << m.value("pixels", 0) << "</td><td class=l>";
+    h << "</td><td>";
+    if (m.contains("rs")) {
+      h << Fixed(m["rs"][0], 3) << ", " << Fixed(m["rs"][1], 3) << ", " << Fixed(m["rs"][2], 3);
+      if (m.contains("rs_stderr")) h << " (" << Fixed(m["rs_stderr"][0], 4) << ")";
+    }
+    h << "</td><td>";
+    if (m.contains("alpha")) h << Fixed(m["alpha"], 4) << " (" << Fixed(m.value("alpha_stderr", 0.0), 4) << ")";
+    h << "</td><td>" << (m.contains("error") ? Fixed(m["error"], 4) : "") << "</td><td>"
+      << (m.contains("threshold") ? Fixed(m["threshold"], 4) : "") << "</td><td>" << m.value("pixels", 0);
+    if (m.contains("pixels_through_mirror")) h << " + " << m["pixels_through_mirror"].get<size_t>() << " in mirrors";
+    h << "</td><td class=l>";
     if (m.contains("rungs"))
       for (const auto& r : m["rungs"]) h << r["model"].get<std::string>() << " " << Fixed(r["error"], 4) << " ";
     h << "</td><td class=l>" << (m.value("reliable", true) ? "yes" : "<span class=bad>no</span>");
@@ -198,6 +246,20 @@ void WriteReport(const std::filesystem::path& path, const ReportInput& in) {
   }
   h << "</table>";
   if (in.materials["lumiere"].contains("note")) h << "<p>" << Escape(in.materials["lumiere"]["note"].get<std::string>()) << "</p>";
+  {
+    std::ostringstream charts;
+    for (const auto& [name, m] : in.materials["objects"].items())
+      if (m.contains("rungs") && m["rungs"].size() > 1) charts << LadderChart(name, m) << " ";
+    if (!charts.str().empty())
+      h << "<h2>The ladder</h2><p>Each object that diffuse did not explain within its threshold (dashed): the error "
+           "of every rung tried (log scale), the rung kept filled. A rung is kept when it is under the threshold and "
+           "its BIC beats every rung below it (docs/forward.md).</p>"
+        << charts.str();
+    for (const auto& [name, m] : in.materials["objects"].items()) {
+      if (m.contains("higher_rungs")) h << "<p class=l><b>" << Escape(name) << "</b>: " << Escape(m["higher_rungs"].get<std::string>()) << "</p>";
+      if (m.contains("ladder_note")) h << "<p class=l><b>" << Escape(name) << "</b>: " << Escape(m["ladder_note"].get<std::string>()) << "</p>";
+    }
+  }
 
   if (!in.histograms.empty()) {
     h << "<h2>Photo (black) and synthetic (red) radiance per object</h2><p>Luminance histograms over each object's "

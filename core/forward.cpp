@@ -28,12 +28,14 @@ std::vector<Eigen::Vector3d> ForwardModel::SceneKe() const {
   return ke;
 }
 
-ForwardResult ForwardModel::Render(const std::vector<Eigen::Vector3d>& rho,
-                                   const std::vector<Eigen::Vector3d>& Ke) const {
+ForwardResult ForwardModel::Render(const std::vector<Eigen::Vector3d>& rho, const std::vector<Eigen::Vector3d>& Ke,
+                                   const std::vector<Eigen::Vector3d>* mirror_light) const {
   ForwardResult out;
-  out.radiosity = system_->Solve(scene_, rho, &Ke);
+  out.radiosity = system_->Solve(scene_, rho, &Ke, mirror_light);
   const auto emission = system_->Emission(scene_, &Ke);
-  const auto indirect = IndirectIrradiance(*system_, out.radiosity, emission);
+  auto indirect = IndirectIrradiance(*system_, out.radiosity, emission);
+  if (mirror_light)
+    for (size_t i = 0; i < indirect.size(); ++i) indirect[i] += (*mirror_light)[i];
   out.indirect_vertex = VertexValues(system_->mesh(), indirect);
   out.pixel_irradiance = PixelIrradiance(pixels_, out.indirect_vertex, Ke);
   out.image = RenderSynthetic(scene_, tags_, *system_, pixels_, out.pixel_irradiance, rho, Ke);

@@ -36,7 +36,11 @@ class ForwardModel {
                const ForwardOptions& options, const Progress& progress = {});
 
   // rho and Ke per object (Ke used only where the material emits).
-  ForwardResult Render(const std::vector<Eigen::Vector3d>& rho, const std::vector<Eigen::Vector3d>& Ke) const;
+  // `mirror_light`: irradiance per element reflected by confirmed mirrors
+  // (core/specular.h), lit as direct light and interpolated over the pixels
+  // like the indirect light.
+  ForwardResult Render(const std::vector<Eigen::Vector3d>& rho, const std::vector<Eigen::Vector3d>& Ke,
+                       const std::vector<Eigen::Vector3d>* mirror_light = nullptr) const;
 
   // Ke per object from the scene's materials (0 where unknown or not emitting).
   std::vector<Eigen::Vector3d> SceneKe() const;

@@ -40,6 +40,14 @@ double ReferenceScale(const PhotometricReference& ref, const Image& photo, const
   return ss > 0 ? vs / ss : 0.0;
 }
 
+// The forward render, with the mirrors' light when the constraints carry it.
+ForwardResult Render(const ForwardModel& forward, const std::vector<Eigen::Vector3d>& rho,
+                     const std::vector<Eigen::Vector3d>& Ke, const DiffuseConstraints* constraints) {
+  if (!constraints || !constraints->light) return forward.Render(rho, Ke);
+  const std::vector<Eigen::Vector3d> light = constraints->light->Irradiance(constraints->light_rs, Ke);
+  return forward.Render(rho, Ke, &light);
+}
+
 }  // namespace
 
 DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, const std::vector<uint8_t>& usable,
@@ -130,7 +138,7 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
 
   std::vector<Eigen::Vector3d> last_step(objects, Eigen::Vector3d::Zero());
   for (out.iterations = 1; out.iterations <= options.max_iterations; ++out.iterations) {
-    out.final = forward.Render(out.rho, out.Ke);
+    out.final = Render(forward, out.rho, out.Ke, constraints);
     if (reference) {
       const double s = ReferenceScale(*reference, photo, out.final.pixel_irradiance, -1);
       if (!(s > 0)) throw std::runtime_error(reference->source + " gives no photometric scale (no light reaches it)");
@@ -185,7 +193,7 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
   }
   out.iterations = std::min(out.iterations, options.max_iterations);
   // The final render with the final reflectances, and each object's figures.
-  out.final = forward.Render(out.rho, out.Ke);
+  out.final = Render(forward, out.rho, out.Ke, constraints);
   if (reference) {
     std::vector<int> tags = reference->tag;
     std::sort(tags.begin(), tags.end());

@@ -69,6 +69,10 @@ struct DiffuseConstraints {
   const SpecularView* mirror_view = nullptr;
   std::vector<size_t> mirror_entries;                 // the entries used
   std::vector<Eigen::Vector3d> mirror_rd, mirror_rs;  // per used entry: its mirror's
+  // The emitters' light the confirmed mirrors reflect onto the elements, with
+  // each mirror's rs (in light->mirrors order).
+  const MirrorLight* light = nullptr;
+  std::vector<Eigen::Vector3d> light_rs;
 };
 
 struct DiffuseRecovery {

@@ -71,7 +71,7 @@ struct ObjectData {
 };
 
 struct Scores {
-  double error = 0, rss = 0;
+  double error = 0, sad = 0;  // the spec's relative L1 error; the sum of absolute residuals
 };
 
 template <typename Predict>
@@ -82,13 +82,19 @@ Scores Score(const ObjectData& d, Predict predict) {
     const Eigen::Vector3d r = d.L[j] - predict(j);
     diff += r.cwiseAbs().sum();
     photo += d.L[j].sum();
-    s.rss += r.squaredNorm();
   }
+  s.sad = diff;
   s.error = photo > 0 ? diff / photo : 0.0;
   return s;
 }
 
-double Bic(double rss, size_t n, int k) { return double(n) * std::log(std::max(rss, 1e-300) / double(n)) + k * std::log(double(n)); }
+// BIC with Laplace-distributed residuals (the spec's error is L1, and the
+// residuals of a good rung have a few large ones at edges and highlights,
+// which a Gaussian criterion would let decide): -2 ln L = 2 n ln(2 b) + 2 n
+// with b = SAD / n, so up to a constant 2 n ln(SAD / n) + k ln n.
+double Bic(double sad, size_t n, int k) {
+  return 2.0 * double(n) * std::log(std::max(sad, 1e-300) / double(n)) + k * std::log(double(n));
+}
 
 // min sum (L - a X - b Y)^2 over a, b >= 0, a + b <= 1 (one channel): the
 // interior least-squares solution when feasible, else the best on the
@@ -112,19 +118,27 @@ std::pair<double, double> TwoTermFit(double xx, double xy, double yy, double lx,
                            [&](const auto& p, const auto& q) { return rss(p.first, p.second) < rss(q.first, q.second); });
 }
 
-// Per channel fit of L = a X + b Y.
+// Per channel fit of L = a X + b Y minimising the sum of absolute residuals
+// (the spec's error), by iteratively reweighted least squares (weights
+// 1 / max(|r|, 1e-3 mean L), six passes from the least-squares start).
 template <typename X, typename Y>
 std::pair<Eigen::Vector3d, Eigen::Vector3d> FitTwo(const ObjectData& d, X x, Y y, const std::vector<size_t>* subset = nullptr) {
-  Eigen::Vector3d a, b;
+  Eigen::Vector3d a = Eigen::Vector3d::Zero(), b = Eigen::Vector3d::Zero();
+  const size_t n = subset ? subset->size() : d.L.size();
   for (int c = 0; c < 3; ++c) {
-    double xx = 0, xy = 0, yy = 0, lx = 0, ly = 0, ll = 0;
-    const size_t n = subset ? subset->size() : d.L.size();
-    for (size_t t = 0; t < n; ++t) {
-      const size_t j = subset ? (*subset)[t] : t;
-      const double X_ = x(j)[c], Y_ = y(j)[c], L = d.L[j][c];
-      xx += X_ * X_, xy += X_ * Y_, yy += Y_ * Y_, lx += L * X_, ly += L * Y_, ll += L * L;
+    double mean = 0;
+    for (size_t t = 0; t < n; ++t) mean += d.L[subset ? (*subset)[t] : t][c] / double(std::max<size_t>(n, 1));
+    const double floor = std::max(1e-3 * mean, 1e-12);
+    for (int pass = 0; pass < 7; ++pass) {
+      double xx = 0, xy = 0, yy = 0, lx = 0, ly = 0, ll = 0;
+      for (size_t t = 0; t < n; ++t) {
+        const size_t j = subset ? (*subset)[t] : t;
+        const double X_ = x(j)[c], Y_ = y(j)[c], L = d.L[j][c];
+        const double w = pass == 0 ? 1.0 : 1.0 / std::max(std::abs(L - a[c] * X_ - b[c] * Y_), floor);
+        xx += w * X_ * X_, xy += w * X_ * Y_, yy += w * Y_ * Y_, lx += w * L * X_, ly += w * L * Y_, ll += w * L * L;
+      }
+      std::tie(a[c], b[c]) = TwoTermFit(xx, xy, yy, lx, ly, ll);
     }
-    std::tie(a[c], b[c]) = TwoTermFit(xx, xy, yy, lx, ly, ll);
   }
   return {a, b};
 }
@@ -210,7 +224,7 @@ WardFit FitIsotropic(const SpecularView& view, const ObjectData& d, const std::v
     const auto D = GlossyAll(view, d, Ke, alpha, subset);
     const auto [rd, rs] = FitTwo(d, [&](size_t j) { return d.S[j]; }, [&](size_t j) { return Eigen::Vector3d(D[j] + d.G[j]); }, &subset);
     double rss = 0;
-    for (size_t j : subset) rss += (d.L[j] - rd.cwiseProduct(d.S[j]) - rs.cwiseProduct(D[j] + d.G[j])).squaredNorm();
+    for (size_t j : subset) rss += (d.L[j] - rd.cwiseProduct(d.S[j]) - rs.cwiseProduct(D[j] + d.G[j])).cwiseAbs().sum();
     if (rss < best) best = rss, best_alpha = alpha, rd0 = rd, rs0 = rs;
   }
   double rd[3] = {rd0[0], rd0[1], rd0[2]}, rs[3] = {rs0[0], rs0[1], rs0[2]}, log_alpha = std::log(best_alpha);
@@ -264,7 +278,7 @@ WardFit FitIsotropic(const SpecularView& view, const ObjectData& d, const std::v
   }
   const Scores s = Score(d, [&](size_t j) { return Eigen::Vector3d(out.rung.rd.cwiseProduct(d.S[j]) + out.rung.rs.cwiseProduct(D[j] + d.G[j])); });
   out.rung.error = s.error;
-  out.rung.bic = Bic(s.rss, 3 * d.L.size(), 7);
+  out.rung.bic = Bic(s.sad, 3 * d.L.size(), 7);
   return out;
 }
 
@@ -285,7 +299,7 @@ void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vec
   // Adds a rung; true when it is confirmed (under the threshold, and a lower
   // BIC than every rung below it).
   auto add = [&](Rung r, const std::optional<Scores>& s) {
-    if (s) r.error = s->error, r.bic = Bic(s->rss, n, r.parameters);
+    if (s) r.error = s->error, r.bic = Bic(s->sad, n, r.parameters);
     out->rungs.push_back(r);
     if (out->rungs.size() == 1) {
       lowest = r.bic;
@@ -309,11 +323,7 @@ void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vec
 
   Rung imperfect;
   imperfect.model = "specular", imperfect.variant = "imperfect", imperfect.parameters = 3;
-  for (int c = 0; c < 3; ++c) {
-    double lr = 0, rr = 0;
-    for (size_t j = 0; j < d.L.size(); ++j) lr += d.L[j][c] * d.R[j][c], rr += d.R[j][c] * d.R[j][c];
-    imperfect.rs[c] = rr > 0 ? std::clamp(lr / rr, 0.0, 1.0) : 0.0;
-  }
+  imperfect.rs = FitTwo(d, [](size_t) { return Eigen::Vector3d::Zero().eval(); }, [&](size_t j) { return d.R[j]; }).second;
   if (add(imperfect, Score(d, [&](size_t j) { return Eigen::Vector3d(imperfect.rs.cwiseProduct(d.R[j])); }))) return;
 
   Rung both;
@@ -360,7 +370,8 @@ std::vector<ObjectData> Gather(const ForwardModel& forward, const SpecularView& 
     d.G.push_back((H - direct).cwiseMax(0.0) / M_PI);
     const int seen = view.reflected.object[k];
     d.known.push_back(seen < 0 || forward.scene().ObjectEmits(forward.scene().objects[seen]) ||
-                      (diffuse.objects[seen].model == "diffuse" && diffuse.objects[seen].pixels > 0));
+                      (diffuse.objects[seen].model == "diffuse" &&
+                       (diffuse.objects[seen].pixels > 0 || diffuse.objects[seen].pixels_through_mirror > 0)));
   }
   return data;
 }
@@ -448,105 +459,119 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
   // As few parameters, a better fit: an object that diffuse explains within
   // its threshold but a mirror explains better (perfect: no parameter;
   // imperfect: three, as many as diffuse) goes on up the ladder. Checked on
-  // every 4th usable pixel, where the mirror direction sees something known.
-  {
+  // every 4th usable pixel, where the mirror direction sees something known;
+  // after each round, since what a mirror shows may have become known then.
+  auto overturn = [&]() {
+    bool added = false;
     std::vector<size_t> sample;
     for (size_t o = 0; o < objects; ++o)
-      if (out.diffuse.objects[o].model == "diffuse" && out.ladder[o].confirmed)
+      if (!candidate[o] && out.diffuse.objects[o].model == "diffuse" && out.ladder[o].confirmed)
         for (size_t j = 0; j < members[o].size(); j += 4) sample.push_back(members[o][j]);
     SpecularOptions mirror_only = options.specular;
     mirror_only.glossy = false;
     const SpecularView mv = ComputeSpecularView(forward, sample, mirror_only);
     const std::vector<ObjectData> data = Gather(forward, mv, out.diffuse, objects);
     for (size_t o = 0; o < objects; ++o) {
-      if (data[o].L.empty()) continue;
+      if (data[o].L.empty() || candidate[o]) continue;
       const ObjectData k = data[o].Known();
       if (k.L.size() < diffuse_options.min_pixels / 4) continue;
       const Eigen::Vector3d rd = out.diffuse.objects[o].rd;
       const Scores diffuse = Score(k, [&](size_t j) { return Eigen::Vector3d(rd.cwiseProduct(k.S[j])); });
-      Eigen::Vector3d rs;
-      for (int c = 0; c < 3; ++c) {
-        double lr = 0, rr = 0;
-        for (size_t j = 0; j < k.L.size(); ++j) lr += k.L[j][c] * k.R[j][c], rr += k.R[j][c] * k.R[j][c];
-        rs[c] = rr > 0 ? std::clamp(lr / rr, 0.0, 1.0) : 0.0;
-      }
+      const Eigen::Vector3d rs =
+          FitTwo(k, [](size_t) { return Eigen::Vector3d::Zero().eval(); }, [&](size_t j) { return k.R[j]; }).second;
       const Scores mirror = Score(k, [&](size_t j) { return Eigen::Vector3d(rs.cwiseProduct(k.R[j])); });
-      if (mirror.error < diffuse.error && mirror.rss < diffuse.rss) {
+      if (mirror.error < diffuse.error) {
         LadderObject& lo = out.ladder[o];
         lo.confirmed = false;
         lo.overturned = "diffuse was within the threshold, but a mirror explains its pixels better with as many "
                         "parameters (error " + std::to_string(mirror.error).substr(0, 5) + " vs " +
-                        std::to_string(diffuse.error).substr(0, 5) + ")";
+                        std::to_string(diffuse.error).substr(0, 5) + " where what it reflects is known)";
         candidate[o] = true;
         candidates_pixels.insert(candidates_pixels.end(), members[o].begin(), members[o].end());
+        added = true;
       }
     }
-  }
-  // Where a confirmed diffuse object's highlight could not have shown.
-  {
-    std::vector<uint8_t> sees(pixels, 0);
-    tbb::parallel_for(size_t(0), pixels, [&](size_t i) {
-      const int o = g.object[i];
-      if (o >= 0 && usable[i] && out.diffuse.objects[o].model == "diffuse") sees[i] = MirrorSeesEmitter(forward, i);
-    });
-    for (size_t o = 0; o < objects; ++o) {
-      for (size_t i : members[o]) out.ladder[o].highlight_visible |= bool(sees[i]);
-      LadderObject& lo = out.ladder[o];
-      if (out.diffuse.objects[o].model == "diffuse" && lo.confirmed)
-        lo.untested = lo.highlight_visible
-                          ? "diffuse explains its pixels within the threshold, including where it would show a highlight"
-                          : "no pixel's mirror direction sees an emitter: a highlight could not show from this view, so "
-                            "the specular and glossy rungs could not be tested";
-    }
-  }
-  if (candidates_pixels.empty()) {
-    out.image = out.diffuse.final.image;
-    return out;
-  }
+    return added;
+  };
 
-  SpecularView view = ComputeSpecularView(forward, candidates_pixels, options.specular);
-  if (progress && !progress(0.5)) throw std::runtime_error("cancelled");
+  SpecularView view;
   auto climb = [&](const DiffuseRecovery& diffuse) {
     const std::vector<ObjectData> data = Gather(forward, view, diffuse, objects);
     for (size_t o = 0; o < objects; ++o)
       if (candidate[o] && !data[o].L.empty()) {
         LadderObject& lo = out.ladder[o];
-        const Eigen::Vector3d rd = diffuse.objects[o].model == "held" ? lo.rungs[0].rd : diffuse.objects[o].rd;
-        ClimbLadder(view, data[o], diffuse.Ke, rd, sigma[o], diffuse_options.min_pixels, &lo);
+        ClimbLadder(view, data[o], diffuse.Ke, diffuse.objects[o].rd, sigma[o], diffuse_options.min_pixels, &lo);
       }
   };
-  climb(out.diffuse);
-
-  // Round 2: specular objects held, the surfaces their mirrors show observed.
-  DiffuseConstraints constraints;
-  constraints.held.assign(objects, std::nullopt);
-  bool any = false;
-  for (size_t o = 0; o < objects; ++o)
-    if (candidate[o] && out.ladder[o].chosen > 0) constraints.held[o] = out.ladder[o].rungs[out.ladder[o].chosen].rd, any = true;
-  if (any) {
+  // Rounds: climb with the current diffuse solution; then recover the
+  // diffuse objects again with the specular ones held, the surfaces their
+  // mirrors show observed there and the lamp's light they throw; climb again
+  // with that solution. Another round only while objects join the climb.
+  const std::vector<ObjectFit> first_round = out.diffuse.objects;
+  MirrorLight light;
+  for (int round = 1; round <= 3; ++round) {
+    const bool added = overturn();
+    if (candidates_pixels.empty() || (round > 1 && !added)) break;
+    view = ComputeSpecularView(forward, candidates_pixels, options.specular);
+    if (progress && !progress(0.4 + 0.15 * round)) throw std::runtime_error("cancelled");
+    climb(out.diffuse);
+    DiffuseConstraints constraints;
+    constraints.held.assign(objects, std::nullopt);
+    bool any = false;
+    for (size_t o = 0; o < objects; ++o)
+      if (candidate[o] && out.ladder[o].chosen > 0) constraints.held[o] = out.ladder[o].rungs[out.ladder[o].chosen].rd, any = true;
+    if (!any) continue;
     constraints.mirror_view = &view;
+    std::vector<int> mirror_objects;
+    for (size_t o = 0; o < objects; ++o)
+      // Glossy objects too, as mirrors of their rs: the lobe blurs the
+      // lamp's image (by about alpha radians) but moves the same power.
+      if (candidate[o] && out.ladder[o].confirmed && out.ladder[o].chosen > 0) {
+        mirror_objects.push_back(int(o));
+        constraints.light_rs.push_back(out.ladder[o].rungs[out.ladder[o].chosen].rs);
+      }
     for (size_t k = 0; k < view.pixels.size(); ++k) {
       const int o = view.object[k];
-      if (o < 0 || !candidate[o] || out.ladder[o].chosen <= 0) continue;
+      if (o < 0 || !candidate[o] || out.ladder[o].chosen <= 0 || !out.ladder[o].confirmed) continue;
       const Rung& r = out.ladder[o].rungs[out.ladder[o].chosen];
-      if (!out.ladder[o].confirmed || !IsMirror(r, options.min_mirror_rs)) continue;
+      if (!IsMirror(r, options.min_mirror_rs)) continue;
       const int seen = view.reflected.object[k];
       if (seen < 0 || constraints.held[seen] || scene.ObjectEmits(scene.objects[seen])) continue;
       constraints.mirror_entries.push_back(k);
       constraints.mirror_rd.push_back(r.rd);
       constraints.mirror_rs.push_back(r.rs);
     }
-    const std::vector<ObjectFit> first = out.diffuse.objects;
-    out.diffuse = RecoverDiffuse(forward, photo, usable, diffuse_options, reference, stage(0.5, 0.9), &constraints);
-    out.rounds = 2;
+    if (!mirror_objects.empty()) {
+      light = ComputeMirrorLight(forward, mirror_objects);
+      constraints.light = &light;
+    }
+    out.diffuse = RecoverDiffuse(forward, photo, usable, diffuse_options, reference, {}, &constraints);
+    out.rounds = round + 1;
     // The held objects keep their first-round diffuse figures for the diffuse rung.
     for (size_t o = 0; o < objects; ++o)
       if (out.diffuse.objects[o].model == "held") {
         const size_t through = out.diffuse.objects[o].pixels_through_mirror;
-        out.diffuse.objects[o] = first[o];
+        out.diffuse.objects[o] = first_round[o];
         out.diffuse.objects[o].pixels_through_mirror = through;
       }
     climb(out.diffuse);
+  }
+  // Where a confirmed diffuse object's highlight could not have shown.
+  {
+    std::vector<uint8_t> sees(pixels, 0);
+    tbb::parallel_for(size_t(0), pixels, [&](size_t i) {
+      const int o = g.object[i];
+      if (o >= 0 && usable[i] && !candidate[o] && out.diffuse.objects[o].model == "diffuse") sees[i] = MirrorSeesEmitter(forward, i);
+    });
+    for (size_t o = 0; o < objects; ++o) {
+      for (size_t i : members[o]) out.ladder[o].highlight_visible |= bool(sees[i]);
+      LadderObject& lo = out.ladder[o];
+      if (!candidate[o] && out.diffuse.objects[o].model == "diffuse" && lo.confirmed)
+        lo.untested = lo.highlight_visible
+                          ? "diffuse explains its pixels within the threshold, including where it would show a highlight"
+                          : "no pixel's mirror direction sees an emitter: a highlight could not show from this view, so "
+                            "the glossy rungs could not be tested";
+    }
   }
 
   // The synthetic image: the specular objects' rungs on all their pixels.

@@ -57,9 +57,12 @@ std::vector<Eigen::Vector3d> RadiositySystem::Emission(const Scene& scene,
 }
 
 RadiositySolution RadiositySystem::Solve(const Scene& scene, const std::vector<Eigen::Vector3d>& rho,
-                                         const std::vector<Eigen::Vector3d>* Ke) const {
+                                         const std::vector<Eigen::Vector3d>* Ke,
+                                         const std::vector<Eigen::Vector3d>* extra) const {
   const int n = size();
-  const std::vector<Eigen::Vector3d> E = Emission(scene, Ke);
+  std::vector<Eigen::Vector3d> E = Emission(scene, Ke);
+  if (extra)
+    for (int i = 0; i < n; ++i) E[i] += rho[mesh_.elements[i].object].cwiseProduct((*extra)[i]);
   RadiositySolution s;
   s.B = E;
   s.H.assign(n, Eigen::Vector3d::Zero());

@@ -81,8 +81,11 @@ class RadiositySystem {
   // Gauss-Seidel on the whole system. `rho` per object (linear RGB); the
   // emission per element is pi x Ke of its polygon's material (`Ke` per
   // object overrides, for emitters of unknown or fitted radiance, when given).
+  // `extra`: irradiance per element from outside the system (light reflected
+  // by mirrors: core/specular.h MirrorLight), reflected as rho x extra.
   RadiositySolution Solve(const Scene& scene, const std::vector<Eigen::Vector3d>& rho,
-                          const std::vector<Eigen::Vector3d>* Ke = nullptr) const;
+                          const std::vector<Eigen::Vector3d>* Ke = nullptr,
+                          const std::vector<Eigen::Vector3d>* extra = nullptr) const;
 
   // Progressive refinement (shooting): shoots the element of largest unshot
   // power (its largest channel x area) until the unshot power is under

@@ -143,4 +143,55 @@ Eigen::Vector3d GlossyDirect(const SpecularView& view, size_t k, const std::vect
   return sum;
 }
 
+MirrorLight ComputeMirrorLight(const ForwardModel& forward, const std::vector<int>& mirrors, int emitter_samples) {
+  const Scene& scene = forward.scene();
+  const Mesh& mesh = forward.system().mesh();
+  const RayCaster& caster = forward.tracer().shadows();
+  MirrorLight out;
+  out.mirrors = mirrors;
+  out.emitters = forward.tracer().emitters();
+  const std::vector<EmitterSample> samples = EmitterSamples(scene, out.emitters, emitter_samples);
+  const size_t n = mesh.elements.size(), M = mirrors.size(), E = out.emitters.size();
+  out.factor.assign(n * M * E, 0.0f);
+  tbb::parallel_for(size_t(0), n, [&](size_t i) {
+    const Element& element = mesh.elements[i];
+    const Eigen::Vector3d x = element.centroid + 1e-5 * element.normal;
+    for (size_t m = 0; m < M; ++m) {
+      if (element.object == mirrors[m]) continue;
+      for (const Polygon& polygon : scene.objects[mirrors[m]].polygons) {
+        const Eigen::Vector3d p0 = scene.positions[polygon.position[0]], nm = polygon.front;
+        if ((x - p0).dot(nm) <= 0) continue;  // behind the mirror
+        for (const EmitterSample& e : samples) {
+          if ((e.point - p0).dot(nm) <= 0) continue;  // the emitter behind the mirror
+          const Eigen::Vector3d image = e.point - 2 * (e.point - p0).dot(nm) * nm;
+          const Eigen::Vector3d image_normal = e.normal - 2 * e.normal.dot(nm) * nm;
+          Eigen::Vector3d d = image - x;
+          const double r = d.norm();
+          d /= r;
+          const double cos_i = d.dot(element.normal), cos_e = -d.dot(image_normal);
+          if (cos_i <= 0 || cos_e <= 0) continue;
+          const auto hit = caster.Intersect(x, d, 1e-6, r);
+          if (!hit || hit->surface != mirrors[m] || !hit->front) continue;
+          const Eigen::Vector3d on_mirror = x + hit->t * d + 1e-5 * nm;
+          const Eigen::Vector3d to_lamp = e.point - on_mirror;
+          const double s = to_lamp.norm();
+          if (caster.Occluded(on_mirror, to_lamp / s, 1e-4, s - 1e-4)) continue;
+          out.factor[(i * M + m) * E + e.slot] += float(e.area * cos_i * cos_e / (r * r));
+        }
+      }
+    }
+  });
+  return out;
+}
+
+std::vector<Eigen::Vector3d> MirrorLight::Irradiance(const std::vector<Eigen::Vector3d>& rs,
+                                                     const std::vector<Eigen::Vector3d>& Ke) const {
+  const size_t M = mirrors.size(), E = emitters.size(), n = M * E > 0 ? factor.size() / (M * E) : 0;
+  std::vector<Eigen::Vector3d> h(n, Eigen::Vector3d::Zero());
+  for (size_t i = 0; i < n; ++i)
+    for (size_t m = 0; m < M; ++m)
+      for (size_t e = 0; e < E; ++e) h[i] += double(factor[(i * M + m) * E + e]) * rs[m].cwiseProduct(Ke[emitters[e]]);
+  return h;
+}
+
 }  // namespace lumiere

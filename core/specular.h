@@ -66,4 +66,22 @@ std::vector<Eigen::Vector3d> ReflectedRadiance(const ForwardModel& forward, cons
 Eigen::Vector3d GlossyDirect(const SpecularView& view, size_t k, const std::vector<Eigen::Vector3d>& Ke, double ax,
                              double ay, const Eigen::Vector3d& x);
 
+// The emitters' light reflected once by planar mirrors onto the radiosity
+// elements (METHOD.md, "Specular transport in radiosity": each emitter's
+// mirror image is a virtual emitter seen through the mirror): for element i,
+//   H_i = sum_m rs_m sum_e Ke_e sum_k A_k cos(theta_i) cos(theta_k') / r^2,
+// over stratified samples k of emitter e reflected in mirror m's plane, kept
+// when the segment from the element's centroid to the image crosses the
+// mirror's front first and the reflected segment reaches the real sample
+// unoccluded.
+struct MirrorLight {
+  std::vector<int> mirrors;                      // object indices
+  std::vector<int> emitters;                     // object indices (slots)
+  std::vector<float> factor;                     // elements x mirrors x emitters
+  // Per element, for reflectances rs per mirror and Ke per object.
+  std::vector<Eigen::Vector3d> Irradiance(const std::vector<Eigen::Vector3d>& rs,
+                                          const std::vector<Eigen::Vector3d>& Ke) const;
+};
+MirrorLight ComputeMirrorLight(const ForwardModel& forward, const std::vector<int>& mirrors, int emitter_samples = 6);
+
 }  // namespace lumiere

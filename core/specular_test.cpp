@@ -94,5 +94,60 @@ TEST(Specular, GlossyDirectIntegratesTheLobeOverTheLamp) {
   }
 }
 
+// Light through a mirror, against the closed form of the lamp's image: a
+// 0.1 m lamp at z = 1 facing down over a mirror floor, and a 0.2 m receiver
+// at z = 1 facing down, 0.5 m beside it. Irradiance = rs Ke A cos cos / r^2
+// to the lamp's image at z = -1 (small source: within 2%).
+TEST(Specular, MirrorLightIsTheLampsImage) {
+  Warnings w;
+  const std::string obj = R"(
+v 0 0 0
+v 1 0 0
+v 1 1 0
+v 0 1 0
+v 0.45 0.7 1
+v 0.55 0.7 1
+v 0.55 0.8 1
+v 0.45 0.8 1
+v 0.4 0.15 1
+v 0.6 0.15 1
+v 0.6 0.35 1
+v 0.4 0.35 1
+o floor
+f 1 2 3 4
+o lamp
+usemtl lamp
+f 5 8 7 6
+usemtl wall
+o receiver
+f 9 12 11 10
+)";
+  Scene scene = ParseObj(obj, "mirror_light.obj", &w).scene;
+  scene.materials[0].Ke = Eigen::Vector3d(10, 5, 2);
+  scene.materials[0].defined = true;
+  Camera camera;
+  camera.width = camera.height = 11;
+  camera.fx = camera.fy = 10;
+  camera.cx = camera.cy = 5;
+  const ForwardModel forward(scene, nullptr, camera, CamFromWorldLookingAt({0.5, -1, 0.5}, {0.5, 0.5, 0.5}), Options());
+  const MirrorLight light = ComputeMirrorLight(forward, {0}, 8);
+  const Eigen::Vector3d rs(0.9, 0.8, 0.7);
+  const auto h = light.Irradiance({rs}, forward.SceneKe());
+  const Mesh& mesh = forward.system().mesh();
+  const Eigen::Vector3d x(0.5, 0.25, 1), image(0.5, 0.75, -1);
+  const Eigen::Vector3d d = (image - x).normalized();
+  const double expected = 0.01 * (-d.z()) * (-d.z()) / (image - x).squaredNorm();
+  int receivers = 0;
+  for (size_t i = 0; i < mesh.elements.size(); ++i) {
+    if (mesh.elements[i].object == 2) {
+      ++receivers;
+      for (int c = 0; c < 3; ++c) EXPECT_NEAR(h[i][c], rs[c] * forward.SceneKe()[1][c] * expected, 0.02 * h[i][c] + 1e-9);
+    } else if (mesh.elements[i].object == 0) {
+      EXPECT_EQ(h[i].norm(), 0.0);  // the mirror does not light itself
+    }
+  }
+  EXPECT_EQ(receivers, 1);
+}
+
 }  // namespace
 }  // namespace lumiere
