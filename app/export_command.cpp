@@ -13,6 +13,8 @@
 // json: one entry per object, the model's parameters and both mappings.
 // maps: per object NAME_rd/_rs/_alpha... as linear EXR and sRGB PNG.
 // docs/export.md gives every mapping with its source and what it loses.
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -21,8 +23,6 @@
 #include <map>
 #include <set>
 #include <sstream>
-
-#include <unistd.h>
 
 #include "app/commands.h"
 #include "app/export_material.h"
@@ -109,9 +109,12 @@ std::string Gltf(const Scene& scene, const std::vector<ExportMaterial>& material
     while (buffer.size() % 4) buffer.push_back('\0');
     const size_t offset = buffer.size(), bytes = data.size() * 4;
     buffer.append(reinterpret_cast<const char*>(data.data()), bytes);
-    buffer_views.push_back({{"buffer", 0}, {"byteOffset", offset}, {"byteLength", bytes}, {"target", target}});
-    accessors.push_back({{"bufferView", buffer_views.size() - 1}, {"componentType", 5126},
-                         {"count", data.size() / components}, {"type", type}});
+    buffer_views.push_back(
+        {{"buffer", 0}, {"byteOffset", offset}, {"byteLength", bytes}, {"target", target}});
+    accessors.push_back({{"bufferView", buffer_views.size() - 1},
+                         {"componentType", 5126},
+                         {"count", data.size() / components},
+                         {"type", type}});
     return accessors.size() - 1;
   };
   for (size_t o = 0; o < scene.objects.size(); ++o) {
@@ -126,7 +129,8 @@ std::string Gltf(const Scene& scene, const std::vector<ExportMaterial>& material
     Eigen::Vector3f lo = Eigen::Vector3f::Constant(1e30f), hi = Eigen::Vector3f::Constant(-1e30f);
     for (const Triangle& t : object.triangles) {
       const Eigen::Vector3d n = (scene.positions[t.v[1]] - scene.positions[t.v[0]])
-                                    .cross(scene.positions[t.v[2]] - scene.positions[t.v[0]]).normalized();
+                                    .cross(scene.positions[t.v[2]] - scene.positions[t.v[0]])
+                                    .normalized();
       Eigen::Vector3d tangent = Eigen::Vector3d::UnitX();
       if (g.anisotropy) {
         // The direction projected onto the triangle's plane; the rougher axis
@@ -160,7 +164,8 @@ std::string Gltf(const Scene& scene, const std::vector<ExportMaterial>& material
     attributes["NORMAL"] = append(normals, 3, "VEC3", 34962);
     if (g.anisotropy) attributes["TANGENT"] = append(tangents, 4, "VEC4", 34962);
     if (textured) attributes["TEXCOORD_0"] = append(uvs, 2, "VEC2", 34962);
-    meshes.push_back({{"name", object.name}, {"primitives", {{{"attributes", attributes}, {"material", o}}}}});
+    meshes.push_back(
+        {{"name", object.name}, {"primitives", {{{"attributes", attributes}, {"material", o}}}}});
     nodes.push_back({{"name", object.name}, {"mesh", o}});
 
     json pbr = {{"baseColorFactor", {g.base_color.x(), g.base_color.y(), g.base_color.z(), 1.0}},
@@ -197,16 +202,17 @@ std::string Gltf(const Scene& scene, const std::vector<ExportMaterial>& material
   }
   json scene_nodes = json::array();
   for (size_t i = 0; i < nodes.size(); ++i) scene_nodes.push_back(i);
-  json out = {{"asset", {{"version", "2.0"}, {"generator", "lumiere"}}},
-              {"scene", 0},
-              {"scenes", {{{"nodes", scene_nodes}}}},
-              {"nodes", nodes},
-              {"meshes", meshes},
-              {"materials", gltf_materials},
-              {"accessors", accessors},
-              {"bufferViews", buffer_views},
-              {"buffers", {{{"byteLength", buffer.size()},
-                            {"uri", "data:application/octet-stream;base64," + Base64(buffer)}}}}};
+  json out = {
+      {"asset", {{"version", "2.0"}, {"generator", "lumiere"}}},
+      {"scene", 0},
+      {"scenes", {{{"nodes", scene_nodes}}}},
+      {"nodes", nodes},
+      {"meshes", meshes},
+      {"materials", gltf_materials},
+      {"accessors", accessors},
+      {"bufferViews", buffer_views},
+      {"buffers",
+       {{{"byteLength", buffer.size()}, {"uri", "data:application/octet-stream;base64," + Base64(buffer)}}}}};
   if (!images.empty()) {
     out["images"] = images;
     out["textures"] = textures;
@@ -229,9 +235,11 @@ void WriteObj(const Scene& scene, const std::vector<ExportMaterial>& materials, 
   const fs::path mtl = fs::path(path).replace_extension(".mtl");
   std::ostringstream obj, m;
   obj.precision(9);
-  obj << "# lumiere export: the recovered materials on the bundle's geometry\nmtllib " << mtl.filename().string() << "\n";
+  obj << "# lumiere export: the recovered materials on the bundle's geometry\nmtllib "
+      << mtl.filename().string() << "\n";
   m << "# lumiere export (docs/export.md): Kd = rd, Ks = rs (linear), Ns = 2 / alpha^2 - 2 capped at "
-    << kMaxPhongExponent << " (Walter et al. 2007),\n# illum 3 for mirror lobes, Ke for emitters, map_Kd the rd map\n";
+    << kMaxPhongExponent
+    << " (Walter et al. 2007),\n# illum 3 for mirror lobes, Ke for emitters, map_Kd the rd map\n";
   for (const auto& p : scene.positions) obj << "v " << p.x() << " " << p.y() << " " << p.z() << "\n";
   int vt_count = 0;
   for (size_t o = 0; o < scene.objects.size(); ++o) {
@@ -271,10 +279,14 @@ void WriteObj(const Scene& scene, const std::vector<ExportMaterial>& materials, 
   WriteFileAtomic(path, obj.str());
 }
 
-std::string JsonExport(const std::vector<ExportMaterial>& materials, const Scene& scene, const std::string& file) {
+std::string JsonExport(const std::vector<ExportMaterial>& materials, const Scene& scene,
+                       const std::string& file) {
   nlohmann::json objects = nlohmann::json::object();
-  for (size_t o = 0; o < scene.objects.size(); ++o) objects[scene.objects[o].name] = MaterialJson(materials[o]);
-  return ToJsonText({{"lumiere_export", {{"materials", file}, {"mappings", "docs/export.md"}}}, {"objects", objects}}, 1) +
+  for (size_t o = 0; o < scene.objects.size(); ++o)
+    objects[scene.objects[o].name] = MaterialJson(materials[o]);
+  return ToJsonText({{"lumiere_export", {{"materials", file}, {"mappings", "docs/export.md"}}},
+                     {"objects", objects}},
+                    1) +
          "\n";
 }
 
@@ -330,8 +342,9 @@ void WriteMaps(const Scene& scene, const std::vector<ExportMaterial>& materials,
     index[scene.objects[o].name] = {{"model", m.model}, {"files", files}};
   }
   WriteFileAtomic(staged.path() / "maps.json",
-                  ToJsonText({{"encoding", {{"exr", "linear float"},
-                                            {"png", "8-bit; rd, rs sRGB-encoded (IEC 61966-2-1); alpha* linear grey"}}},
+                  ToJsonText({{"encoding",
+                               {{"exr", "linear float"},
+                                {"png", "8-bit; rd, rs sRGB-encoded (IEC 61966-2-1); alpha* linear grey"}}},
                               {"objects", index}},
                              1) +
                       "\n");
@@ -349,13 +362,16 @@ CommandRun AddExportCommand(CLI::App& app) {
   CLI::App* command = app.add_subcommand(
       "export", "Export recovered materials (glTF 2.0, OBJ + MTL, JSON, or per-object maps)");
   command->add_option("DIR", options->dir, "A recover output folder (holding materials.json)")->required();
-  command->add_option("--format", options->format,
-                      "gltf (with the geometry), obj (+ .mtl), json (parameters and their glTF/MTL mappings), "
-                      "maps (a folder of EXR + PNG maps)")
+  command
+      ->add_option("--format", options->format,
+                   "gltf (with the geometry), obj (+ .mtl), json (parameters and their glTF/MTL mappings), "
+                   "maps (a folder of EXR + PNG maps)")
       ->check(CLI::IsMember({"gltf", "obj", "json", "maps"}))
       ->capture_default_str();
-  command->add_option("--out", options->out, "The file to write (.gltf, .obj with a .mtl beside it, .json), or for "
-                                             "maps the folder (written as a whole)")
+  command
+      ->add_option("--out", options->out,
+                   "The file to write (.gltf, .obj with a .mtl beside it, .json), or for "
+                   "maps the folder (written as a whole)")
       ->required();
   command->add_option("--bundle", options->bundle, "The bundle (default: the one materials.json names)");
   command->add_option("--map-size", options->map_size, "Edge in texels of the constant maps (--format maps)")
@@ -369,10 +385,14 @@ CommandRun AddExportCommand(CLI::App& app) {
     if (bundle_path.empty()) bundle_path = JsonField(doc, file)["lumiere"]["bundle"].String();
     const Bundle bundle = LoadBundle(bundle_path);
     const auto materials = ReadExportMaterials(file, doc, bundle.scene);
-    if (options->format == "gltf") WriteFileAtomic(options->out, Gltf(bundle.scene, materials, dir));
-    else if (options->format == "obj") WriteObj(bundle.scene, materials, dir, options->out);
-    else if (options->format == "json") WriteFileAtomic(options->out, JsonExport(materials, bundle.scene, file));
-    else WriteMaps(bundle.scene, materials, dir, options->out, options->map_size);
+    if (options->format == "gltf")
+      WriteFileAtomic(options->out, Gltf(bundle.scene, materials, dir));
+    else if (options->format == "obj")
+      WriteObj(bundle.scene, materials, dir, options->out);
+    else if (options->format == "json")
+      WriteFileAtomic(options->out, JsonExport(materials, bundle.scene, file));
+    else
+      WriteMaps(bundle.scene, materials, dir, options->out, options->map_size);
     std::cout << "wrote " << options->out << " (" << bundle.scene.objects.size() << " objects, "
               << bundle.scene.TriangleCount() << " triangles)\n";
     return 0;

@@ -44,7 +44,8 @@ std::vector<ExportMaterial> ReadExportMaterials(const std::string& file, const n
                        model == "emitter" || model == "unobserved";
     if (!known)
       (*entry)["model"].Fail(
-          "one of diffuse, specular, diffuse_specular, isotropic, anisotropic, textured, emitter, unobserved");
+          "one of diffuse, specular, diffuse_specular, isotropic, anisotropic, textured, emitter, "
+          "unobserved");
     // rd: required where the model has a diffuse term (a mirror's is 0).
     if (model == "diffuse" || model == "diffuse_specular" || model == "isotropic" || model == "anisotropic" ||
         model == "textured")
@@ -171,14 +172,17 @@ nlohmann::json MaterialJson(const ExportMaterial& m) {
   if (!m.map.empty()) j["map"] = m.map;
   if (model == "emitter") j["Ke"] = vec(m.Ke);
   const GltfMapping g = MapToGltf(m);
-  json gltf = {{"baseColorFactor", vec(g.base_color)}, {"metallicFactor", g.metallic}, {"roughnessFactor", g.roughness}};
+  json gltf = {{"baseColorFactor", vec(g.base_color)},
+               {"metallicFactor", g.metallic},
+               {"roughnessFactor", g.roughness}};
   if (g.specular)
     gltf["KHR_materials_specular"] = {{"specularFactor", g.specular_factor},
                                       {"specularColorFactor", vec(g.specular_color)}};
   if (g.anisotropy)
-    gltf["KHR_materials_anisotropy"] = {{"anisotropyStrength", g.anisotropy_strength},
-                                        {"anisotropyRotation", 0.0},
-                                        {"tangent", g.rougher_along_direction ? "direction" : "normal x direction"}};
+    gltf["KHR_materials_anisotropy"] = {
+        {"anisotropyStrength", g.anisotropy_strength},
+        {"anisotropyRotation", 0.0},
+        {"tangent", g.rougher_along_direction ? "direction" : "normal x direction"}};
   if (model == "emitter") gltf["emissive"] = vec(m.Ke);
   j["gltf"] = gltf;
   const MtlMapping t = MapToMtl(m);

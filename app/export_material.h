@@ -4,12 +4,11 @@
 // mapping are beside its function and in docs/export.md.
 #pragma once
 
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <nlohmann/json.hpp>
 
 #include "core/scene.h"
 
@@ -21,10 +20,11 @@ namespace lumiere {
 // along n x direction (alpha_x = alpha_y = alpha when isotropic); a
 // `specular` object is a mirror of reflectance rs.
 struct ExportMaterial {
-  std::string model;  // diffuse, specular, diffuse_specular, isotropic, anisotropic, textured, emitter, unobserved
+  std::string
+      model;  // diffuse, specular, diffuse_specular, isotropic, anisotropic, textured, emitter, unobserved
   Eigen::Vector3d rd = Eigen::Vector3d::Zero();
   Eigen::Vector3d rs = Eigen::Vector3d::Zero();
-  double alpha_x = 0, alpha_y = 0;  // Ward RMS slopes; 0 = a mirror lobe
+  double alpha_x = 0, alpha_y = 0;           // Ward RMS slopes; 0 = a mirror lobe
   std::optional<Eigen::Vector3d> direction;  // world unit vector (anisotropic)
   std::string map;                           // rd map, relative to the recover folder ("" = none)
   Eigen::Vector3d Ke = Eigen::Vector3d::Zero();
