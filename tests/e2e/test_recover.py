@@ -59,7 +59,8 @@ def case_ladder_room(lumiere, source):
     """Issue 6's ladder on room_ladder (Cycles: mirrors, diffuse + mirror, Ward
     panels with and without a visible highlight, an anisotropic plate, a
     textured poster): each object on its rung with the goals' tolerances
-    (mirror rs within 0.05, Ward alpha within 25%), diffuse objects never
+    (mirror rs within 0.05, Ward alpha within 25%; the tinted mirror shows only
+    a wall that only the other mirror shows), diffuse objects never
     higher, the glossy panel whose highlight cannot show left diffuse with the
     reason, the wall seen only in the mirror observed there, and objects whose
     rung lumiere lacks (textured) flagged unreliable."""
@@ -81,6 +82,9 @@ def case_ladder_room(lumiere, source):
         mirror = objects["mirror"]
         expect(mirror["model"] == "specular" and mirror["reliable"], mirror)
         expect(max(abs(mirror["rs"][c] - materials["mirror"]["rs"][c]) for c in range(3)) <= 0.05, mirror)
+        tinted = objects["mirror_tinted"]
+        expect(tinted["model"] == "specular" and tinted["reliable"], tinted)
+        expect(max(abs(tinted["rs"][c] - materials["mirror_tinted"]["rs"][c]) for c in range(3)) <= 0.05, tinted)
         varnish = objects["varnish"]
         expect(varnish["model"] == "diffuse_specular", varnish)
         expect(max(abs(varnish["rs"][c] - materials["varnish"]["rs"][c]) for c in range(3)) <= 0.05, varnish)
