@@ -7,6 +7,7 @@ configure_file(build_info.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp @ONL
 
 add_executable(lumiere
   main.cpp
+  output.cpp
   calibrate_command.cpp
   capture_command.cpp
   detect_command.cpp

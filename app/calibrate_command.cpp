@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/commands.h"
+#include "app/output.h"
 #include "calib/intrinsics.h"
 #include "calib/register_bundle.h"
 #include "calib/tag_detector.h"
@@ -77,11 +78,11 @@ nlohmann::json SummaryJson(const Calibration& cal, const std::string& target,
 
 }  // namespace
 
-CommandRun AddCalibrateCommand(CLI::App& app) {
+CommandRun AddCalibrateCommand(CLI::App& app, const std::function<bool()>& interrupted) {
   struct Options {
     std::vector<std::string> inputs;
     std::string out;
-    bool json = false;
+    OutputFlags output;
     std::string chessboard, aprilgrid;
     bool bundles = false;
     double square = 0, tag_size = 0, spacing = 0;
@@ -106,9 +107,14 @@ CommandRun AddCalibrateCommand(CLI::App& app) {
   command->add_option("--min-views", options->min_views, "Usable views needed")
       ->check(CLI::Range(size_t(1), size_t(1000)))
       ->capture_default_str();
-  command->add_flag("--json", options->json, "Print a summary as JSON on stdout");
+  AddOutputFlags(command, &options->output, "Print a summary as JSON on stdout");
 
-  return [options] {
+  return [options, interrupted] {
+    // Detection over the views is the long part: one progress step per input.
+    ProgressLine line(options->output.quiet, interrupted);
+    auto step = [&](size_t done) {
+      if (!line.Count("detect", done, options->inputs.size())) throw std::runtime_error("interrupted");
+    };
     const int targets = int(!options->chessboard.empty()) + int(!options->aprilgrid.empty()) + int(options->bundles);
     if (targets != 1)
       throw InputError("calibrate", "", "give exactly one target: --chessboard CxR, --aprilgrid CxR, or --bundles");
@@ -129,8 +135,10 @@ CommandRun AddCalibrateCommand(CLI::App& app) {
       CheckTarget("--chessboard", [&] { board.Check(); });
       target = "chessboard " + options->chessboard;
       calibration.min_corners = board.Corners();
-      for (const std::string& file : options->inputs)
+      for (const std::string& file : options->inputs) {
+        step(views.size());
         views.push_back(FindChessboardCorners(ReadGreyImage(file, file), board, file));
+      }
     } else if (!options->aprilgrid.empty()) {
       AprilgridTarget grid;
       const auto size = GridSizeOption("--aprilgrid", options->aprilgrid, "tags");
@@ -146,15 +154,19 @@ CommandRun AddCalibrateCommand(CLI::App& app) {
       TagDetectorOptions detector_options;
       detector_options.decimate = 1.0;  // small tags far away count
       const TagDetector detector(detector_options);
-      for (const std::string& file : options->inputs)
+      for (const std::string& file : options->inputs) {
+        step(views.size());
         views.push_back(FindAprilgridCorners(ReadGreyImage(file, file), grid, detector, file));
+      }
     } else {
       target = "bundles";
       calibration.min_corners = kMinBundleCorners;
       std::map<std::string, std::unique_ptr<TagDetector>> detectors;  // by family
       for (const std::string& root : options->inputs) {
+        step(views.size());
         const Bundle bundle = LoadBundle(root);
-        for (const Warning& w : bundle.warnings) std::cerr << "warning: " << w.ToString() << "\n";
+        line.Done();
+        PrintWarnings(options->output, bundle.warnings);
         std::string tags_file = root;
         tags_file.append("/tags.json");
         if (!bundle.tags || bundle.tags->tags.empty())
@@ -186,10 +198,12 @@ CommandRun AddCalibrateCommand(CLI::App& app) {
       calibration.use_guess = true;
     }
 
+    line.Count("detect", views.size(), options->inputs.size());
+    line.Done();
     for (const ViewCorners& v : views)
-      for (const std::string& note : v.notes) std::cerr << "note: " << v.name << ": " << note << "\n";
+      for (const std::string& note : v.notes) PrintWarning(options->output, v.name + ": " + note, "note");
     for (const ViewFit& v : ScreenViews(views, calibration))
-      if (!v.used) std::cerr << "dropped view " << v.name << ": " << v.why << "\n";
+      if (!v.used) PrintWarning(options->output, "dropped view " + v.name + ": " + v.why, "");
     const Calibration cal = Calibrate(views, calibration);
 
     nlohmann::json camera = CameraJson(cal.camera);
@@ -197,13 +211,15 @@ CommandRun AddCalibrateCommand(CLI::App& app) {
     camera["calibration"] = summary;  // extra field: readers of camera.json ignore it
     WriteFileAtomic(options->out, ToJsonText(camera, 2) + "\n");
 
-    if (options->json) {
+    if (options->output.json) {
       nlohmann::json out = summary;
       out["camera"] = CameraJson(cal.camera);
       out["out"] = options->out;
-      std::cout << ToJsonText(out, 2) << "\n";
+      out["written"] = {options->out};
+      PrintJson(out);
       return 0;
     }
+    if (options->output.quiet) return 0;
     std::cout << std::fixed << std::setprecision(3);
     for (const ViewFit& v : cal.views) {
       if (v.used)

@@ -8,6 +8,7 @@
 #include <linux/videodev2.h>
 
 #include "app/commands.h"
+#include "app/output.h"
 #include "app/recover.h"
 #include "capture/capture_session.h"
 #ifdef LUMIERE_HAVE_LIBCAMERA
@@ -15,6 +16,7 @@
 #endif
 #include "capture/replay_source.h"
 #include "capture/v4l2_source.h"
+#include "core/json_field.h"
 
 namespace lumiere {
 namespace {
@@ -45,6 +47,7 @@ CommandRun AddCaptureCommand(CLI::App& app, const std::function<bool()>& interru
     bool realtime = false;
     int frames = -1;
     int width = 1280, height = 960;
+    OutputFlags output;
   };
   auto options = std::make_shared<Options>();
   CLI::App* command = app.add_subcommand("capture", "Capture (or replay) frames into a bundle");
@@ -66,6 +69,8 @@ CommandRun AddCaptureCommand(CLI::App& app, const std::function<bool()>& interru
       ->check(CLI::IsMember({"recover"}));
   command->add_flag("--realtime", options->realtime, "Replay at the recorded timing, not as fast as possible");
   command->add_option("--timeout-ms", options->capture.timeout_ms, "Frame timeout")->capture_default_str();
+  AddOutputFlags(command, &options->output,
+                 "Print what was captured as JSON on stdout (with --then recover, the recovered materials.json in it)");
   return [options, interrupted] {
     if (options->exposure_us > 0) options->capture.exposure_us = options->exposure_us;
     if (options->gain >= 0) options->capture.gain = options->gain;
@@ -100,10 +105,33 @@ CommandRun AddCaptureCommand(CLI::App& app, const std::function<bool()>& interru
                          2);
 #endif
     }
-    const CaptureSummary summary = RunCapture(*source, options->capture, options->out, interrupted);
+    // RunCapture asks `interrupted` once before each frame: the progress line counts them.
+    ProgressLine line(options->output.quiet, interrupted);
+    const size_t expected = options->capture.frames > 0
+                                ? size_t(options->capture.frames) * std::max<size_t>(1, options->capture.bracket_stops.size())
+                                : 0;
+    size_t taken = 0;
+    const CaptureSummary summary = RunCapture(*source, options->capture, options->out, [&] {
+      const size_t n = taken++;
+      return !line.Count("capture", expected ? std::min(n, expected) : n, expected);
+    });
+    line.Done();
     const std::string device = source->Device();
     source.reset();  // the camera is free before the long work
-    std::cout << "captured " << summary.frames << " frame(s) from " << device << " in " << summary.seconds
+    nlohmann::json doc = {{"bundle", options->out},
+                          {"device", device},
+                          {"frames", summary.frames},
+                          {"dropped", summary.dropped},
+                          {"seconds", summary.seconds},
+                          {"frames_per_second", summary.frames / std::max(summary.seconds, 1e-9)},
+                          {"ended", summary.ended.empty() ? nlohmann::json(nullptr) : nlohmann::json(summary.ended)},
+                          {"written", FilesUnder(options->out)}};
+    if (options->output.json && options->then.empty()) {
+      PrintJson(doc);
+      return 0;
+    }
+    if (options->output.Text())
+      std::cout << "captured " << summary.frames << " frame(s) from " << device << " in " << summary.seconds
               << " s (" << summary.frames / std::max(summary.seconds, 1e-9) << " frames/s), " << summary.dropped
               << " dropped" << (summary.ended.empty() ? "" : "; the source ended: " + summary.ended) << "; wrote "
               << options->out << "\n";
@@ -112,7 +140,15 @@ CommandRun AddCaptureCommand(CLI::App& app, const std::function<bool()>& interru
     RecoverSettings recover;
     recover.bundle = options->out;
     recover.out = (std::filesystem::path(options->out) / "out").string();
-    return RunRecover(recover, interrupted);
+    // With --json, recovery's text stays off stdout (its progress too): the
+    // one document holds the materials.
+    recover.quiet = options->output.quiet || options->output.json;
+    const int code = RunRecover(recover, interrupted);
+    if (code != 0 || !options->output.json) return code;
+    const std::string materials = (std::filesystem::path(recover.out) / "materials.json").string();
+    doc["recover"] = {{"out", recover.out}, {"materials", ReadJsonFile(materials, materials)}};
+    PrintJson(doc);
+    return 0;
   };
 }
 
@@ -123,9 +159,10 @@ CommandRun AddDevicesCommand(CLI::App& app) {
 #else
   CLI::App* command = app.add_subcommand("devices", "List the V4L2 cameras with their formats and controls");
 #endif
-  (void)command;
-  return [] {
-    int found = 0;
+  auto output = std::make_shared<OutputFlags>();
+  AddOutputFlags(command, output.get(), "Print the cameras as JSON on stdout");
+  return [output] {
+    nlohmann::json v4l2 = nlohmann::json::array();
     std::vector<std::filesystem::path> nodes;
     std::error_code ec;
     for (const auto& entry : std::filesystem::directory_iterator("/dev", ec))
@@ -138,38 +175,66 @@ CommandRun AddDevicesCommand(CLI::App& app) {
       if (device->Ioctl(VIDIOC_QUERYCAP, &cap) < 0) continue;
       const uint32_t caps = (cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities;
       if (!(caps & V4L2_CAP_VIDEO_CAPTURE)) continue;
-      ++found;
-      std::cout << node.string() << ": " << reinterpret_cast<const char*>(cap.card) << " ("
-                << reinterpret_cast<const char*>(cap.driver) << ")\n  formats:";
+      nlohmann::json formats = nlohmann::json::array(), controls = nlohmann::json::array();
       for (uint32_t i = 0;; ++i) {
         v4l2_fmtdesc fmt{};
         fmt.index = i;
         fmt.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
         if (device->Ioctl(VIDIOC_ENUM_FMT, &fmt) < 0) break;
-        std::cout << " " << FourCC(fmt.pixelformat);
+        formats.push_back(FourCC(fmt.pixelformat));
       }
-      std::cout << "\n  controls:";
       v4l2_queryctrl q{};
       q.id = V4L2_CTRL_FLAG_NEXT_CTRL;
       while (device->Ioctl(VIDIOC_QUERYCTRL, &q) == 0) {
         if (!(q.flags & V4L2_CTRL_FLAG_DISABLED) && q.type != V4L2_CTRL_TYPE_CTRL_CLASS)
-          std::cout << " " << reinterpret_cast<const char*>(q.name) << " [" << q.minimum << ", " << q.maximum << "]";
+          controls.push_back({{"name", reinterpret_cast<const char*>(q.name)}, {"min", q.minimum}, {"max", q.maximum}});
         q.id |= V4L2_CTRL_FLAG_NEXT_CTRL;
       }
-      std::cout << "\n";
+      v4l2.push_back({{"node", node.string()},
+                      {"card", reinterpret_cast<const char*>(cap.card)},
+                      {"driver", reinterpret_cast<const char*>(cap.driver)},
+                      {"formats", formats},
+                      {"controls", controls}});
     }
-    if (!found) std::cout << "no V4L2 capture device found\n";
+    nlohmann::json doc = {{"v4l2", v4l2}};
 #ifdef LUMIERE_HAVE_LIBCAMERA
+    nlohmann::json libcamera = nlohmann::json::array();
     const auto cameras = ListLibcameraCameras();
-    for (size_t i = 0; i < cameras.size(); ++i) {
-      const LibcameraCameraInfo& c = cameras[i];
-      std::cout << "libcamera:" << i << ": " << c.id << (c.model.empty() ? "" : " (" + c.model + ")") << "\n  formats:";
-      for (const auto& f : c.formats) std::cout << " " << f;
+    for (size_t i = 0; i < cameras.size(); ++i)
+      libcamera.push_back({{"source", "libcamera:" + std::to_string(i)},
+                           {"id", cameras[i].id},
+                           {"model", cameras[i].model},
+                           {"formats", cameras[i].formats},
+                           {"controls", cameras[i].controls}});
+    doc["libcamera"] = libcamera;
+#endif
+    if (output->json) {
+      PrintJson(doc);
+      return 0;
+    }
+    if (output->quiet) return 0;
+    for (const auto& d : doc["v4l2"]) {
+      std::cout << d["node"].get<std::string>() << ": " << d["card"].get<std::string>() << " ("
+                << d["driver"].get<std::string>() << ")\n  formats:";
+      for (const auto& f : d["formats"]) std::cout << " " << f.get<std::string>();
       std::cout << "\n  controls:";
-      for (const auto& control : c.controls) std::cout << " " << control;
+      for (const auto& c : d["controls"])
+        std::cout << " " << c["name"].get<std::string>() << " [" << c["min"].get<int64_t>() << ", "
+                  << c["max"].get<int64_t>() << "]";
       std::cout << "\n";
     }
-    if (cameras.empty()) std::cout << "no libcamera camera found\n";
+    if (doc["v4l2"].empty()) std::cout << "no V4L2 capture device found\n";
+#ifdef LUMIERE_HAVE_LIBCAMERA
+    for (const auto& c : doc["libcamera"]) {
+      const std::string model = c["model"].get<std::string>();
+      std::cout << c["source"].get<std::string>() << ": " << c["id"].get<std::string>()
+                << (model.empty() ? "" : " (" + model + ")") << "\n  formats:";
+      for (const auto& f : c["formats"]) std::cout << " " << f.get<std::string>();
+      std::cout << "\n  controls:";
+      for (const auto& control : c["controls"]) std::cout << " " << control.get<std::string>();
+      std::cout << "\n";
+    }
+    if (doc["libcamera"].empty()) std::cout << "no libcamera camera found\n";
 #endif
     return 0;
   };

@@ -11,10 +11,11 @@ namespace lumiere {
 using CommandRun = std::function<int()>;
 
 CommandRun AddInfoCommand(CLI::App& app);
-CommandRun AddDetectCommand(CLI::App& app);
+// `interrupted` says whether Ctrl-C or SIGTERM arrived. Every command takes
+// --json and --quiet (app/output.h, docs/cli.md).
+CommandRun AddDetectCommand(CLI::App& app, const std::function<bool()>& interrupted);
 CommandRun AddRegisterCommand(CLI::App& app);
-CommandRun AddCalibrateCommand(CLI::App& app);
-// `interrupted` says whether Ctrl-C or SIGTERM arrived.
+CommandRun AddCalibrateCommand(CLI::App& app, const std::function<bool()>& interrupted);
 CommandRun AddRecoverCommand(CLI::App& app, const std::function<bool()>& interrupted);
 CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrupted);
 CommandRun AddExportCommand(CLI::App& app);

@@ -8,23 +8,24 @@
 #include <nlohmann/json.hpp>
 
 #include "app/commands.h"
+#include "app/output.h"
 #include "core/json_field.h"
 #include "calib/tag_detector.h"
 #include "core/bundle.h"
 
 namespace lumiere {
 
-CommandRun AddDetectCommand(CLI::App& app) {
+CommandRun AddDetectCommand(CLI::App& app, const std::function<bool()>& interrupted) {
   struct Options {
     std::vector<std::string> images;
-    bool json = false;
+    OutputFlags output;
     TagDetectorOptions detector;
     bool no_refine_edges = false;
   };
   auto options = std::make_shared<Options>();
   CLI::App* command = app.add_subcommand("detect", "Detect AprilTags in images");
   command->add_option("IMAGE", options->images, "Image files (PNG, JPEG, EXR, ...)")->required();
-  command->add_flag("--json", options->json, "Print the detections as JSON on stdout");
+  AddOutputFlags(command, &options->output, "Print the detections as JSON on stdout");
   command->add_option("--family", options->detector.family, "Tag family")
       ->check(CLI::IsMember(KnownTagFamilies()))
       ->capture_default_str();
@@ -40,21 +41,27 @@ CommandRun AddDetectCommand(CLI::App& app) {
       ->check(CLI::Range(1, 64))
       ->capture_default_str();
 
-  return [options] {
+  return [options, interrupted] {
+    const bool text = options->output.Text();
+    ProgressLine line(options->output.quiet, interrupted);
     options->detector.refine_edges = !options->no_refine_edges;
     const TagDetector detector(options->detector);
     nlohmann::json detections = nlohmann::json::array();
     nlohmann::json images = nlohmann::json::array();
-    for (const std::string& file : options->images) {
+    for (size_t n = 0; n < options->images.size(); ++n) {
+      const std::string& file = options->images[n];
+      if (!line.Count("detect", n, options->images.size())) throw std::runtime_error("interrupted");
       const GreyImage image = ReadGreyImage(file, file);
       const auto start = std::chrono::steady_clock::now();
       const auto found = detector.Detect(image);
       const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
       images.push_back({{"file", file}, {"width", image.width}, {"height", image.height},
                         {"tags", found.size()}, {"time_ms", ms}});
-      if (!options->json)
+      if (text) {
+        line.Done();
         std::cout << file << ": " << found.size() << " tag(s) of " << options->detector.family << " in "
                   << std::fixed << std::setprecision(1) << ms << " ms\n";
+      }
       for (const TagDetection& d : found) {
         nlohmann::json corners = nlohmann::json::array();
         // 1e-4 px is far below the detector's precision.
@@ -62,16 +69,16 @@ CommandRun AddDetectCommand(CLI::App& app) {
         for (const auto& c : d.corners) corners.push_back({round4(c.x()), round4(c.y())});
         detections.push_back({{"image", file}, {"id", d.id}, {"corners", corners},
                               {"hamming", d.hamming}, {"margin", std::round(d.margin * 10) / 10}});
-        if (!options->json) {
+        if (text) {
           std::cout << "  id " << std::setw(4) << d.id << std::setprecision(2);
           for (const auto& c : d.corners) std::cout << "  (" << c.x() << ", " << c.y() << ")";
           std::cout << "  hamming " << d.hamming << "  margin " << std::setprecision(1) << d.margin << "\n";
         }
       }
     }
-    if (options->json)
-      std::cout << ToJsonText(nlohmann::json{{"family", options->detector.family}, {"images", images}, {"detections", detections}}, 2)
-                << "\n";
+    line.Done();
+    if (options->output.json)
+      PrintJson({{"family", options->detector.family}, {"images", images}, {"detections", detections}});
     return 0;
   };
 }

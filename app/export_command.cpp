@@ -26,6 +26,7 @@
 
 #include "app/commands.h"
 #include "app/export_material.h"
+#include "app/output.h"
 #include "core/base64.h"
 #include "core/bundle.h"
 #include "core/display.h"
@@ -357,6 +358,7 @@ CommandRun AddExportCommand(CLI::App& app) {
   struct Options {
     std::string dir, format = "gltf", out, bundle;
     int map_size = 4;
+    OutputFlags output;
   };
   auto options = std::make_shared<Options>();
   CLI::App* command = app.add_subcommand(
@@ -377,6 +379,7 @@ CommandRun AddExportCommand(CLI::App& app) {
   command->add_option("--map-size", options->map_size, "Edge in texels of the constant maps (--format maps)")
       ->check(CLI::Range(1, 4096))
       ->capture_default_str();
+  AddOutputFlags(command, &options->output, "Print what was written as JSON on stdout");
   return [options] {
     const fs::path dir(options->dir);
     const std::string file = (dir / "materials.json").string();
@@ -384,6 +387,7 @@ CommandRun AddExportCommand(CLI::App& app) {
     std::string bundle_path = options->bundle;
     if (bundle_path.empty()) bundle_path = JsonField(doc, file)["lumiere"]["bundle"].String();
     const Bundle bundle = LoadBundle(bundle_path);
+    PrintWarnings(options->output, bundle.warnings);
     const auto materials = ReadExportMaterials(file, doc, bundle.scene);
     if (options->format == "gltf")
       WriteFileAtomic(options->out, Gltf(bundle.scene, materials, dir));
@@ -393,6 +397,22 @@ CommandRun AddExportCommand(CLI::App& app) {
       WriteFileAtomic(options->out, JsonExport(materials, bundle.scene, file));
     else
       WriteMaps(bundle.scene, materials, dir, options->out, options->map_size);
+    if (options->output.json) {
+      nlohmann::json written = {options->out};
+      if (options->format == "obj") written.push_back(fs::path(options->out).replace_extension(".mtl").string());
+      if (options->format == "maps") written = FilesUnder(options->out);
+      nlohmann::json models = nlohmann::json::object();
+      for (size_t o = 0; o < bundle.scene.objects.size(); ++o) models[bundle.scene.objects[o].name] = materials[o].model;
+      PrintJson({{"format", options->format},
+                 {"out", options->out},
+                 {"bundle", bundle_path},
+                 {"objects", bundle.scene.objects.size()},
+                 {"triangles", bundle.scene.TriangleCount()},
+                 {"models", models},
+                 {"written", written}});
+      return 0;
+    }
+    if (options->output.quiet) return 0;
     std::cout << "wrote " << options->out << " (" << bundle.scene.objects.size() << " objects, "
               << bundle.scene.TriangleCount() << " triangles)\n";
     return 0;

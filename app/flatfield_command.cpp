@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/commands.h"
+#include "app/output.h"
 #include "core/error.h"
 #include "core/flat_field.h"
 #include "core/image_io.h"
@@ -19,7 +20,7 @@ CommandRun AddFlatFieldCommand(CLI::App& app) {
   struct Options {
     std::vector<std::string> uniform, dark;
     std::string out, response = "srgb";
-    bool json = false;
+    OutputFlags output;
   };
   auto options = std::make_shared<Options>();
   CLI::App* command = app.add_subcommand(
@@ -30,7 +31,7 @@ CommandRun AddFlatFieldCommand(CLI::App& app) {
   command->add_option("--dark", options->dark, "Dark frames (lens capped, same settings): the black level");
   command->add_option("--response", options->response, "The photos' response: linear, srgb or gamma:G")
       ->capture_default_str();
-  command->add_flag("--json", options->json, "Print the fit as JSON");
+  AddOutputFlags(command, &options->output, "Print the fit as JSON on stdout");
   return [options] {
     std::unique_ptr<Response> response;
     try {
@@ -67,10 +68,11 @@ CommandRun AddFlatFieldCommand(CLI::App& app) {
                                     {"fit_rms", fit.fit_rms},
                                     {"saturated_pixels", fit.saturated},
                                     {"photos", options->uniform.size()},
-                                    {"dark_frames", options->dark.size()}};
-    if (options->json) {
-      std::cout << ToJsonText(summary, 2) << "\n";
-    } else {
+                                    {"dark_frames", options->dark.size()},
+                                    {"written", {options->out}}};
+    if (options->output.json) {
+      PrintJson(summary);
+    } else if (!options->output.quiet) {
       std::cout << std::fixed << std::setprecision(4) << "flat field: corners at " << fit.corner_falloff[0] << " "
                 << fit.corner_falloff[1] << " " << fit.corner_falloff[2] << " of the centre (R G B), fit RMS "
                 << 100 * fit.fit_rms << "%, " << fit.saturated << " saturated pixels left out; black level "

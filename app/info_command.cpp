@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/commands.h"
+#include "app/output.h"
 #include "core/json_field.h"
 #include "core/bundle.h"
 
@@ -178,18 +179,18 @@ void PrintText(const nlohmann::json& s, std::ostream& out) {
 CommandRun AddInfoCommand(CLI::App& app) {
   struct Options {
     std::string bundle;
-    bool json = false;
+    OutputFlags output;
   };
   auto options = std::make_shared<Options>();
   CLI::App* command = app.add_subcommand("info", "Validate a capture bundle and summarise it");
   command->add_option("BUNDLE", options->bundle, "The bundle folder")->required();
-  command->add_flag("--json", options->json, "Print the summary as JSON on stdout");
+  AddOutputFlags(command, &options->output, "Print the summary as JSON on stdout");
   return [options] {
     const Bundle bundle = LoadBundle(options->bundle);
-    for (const Warning& w : bundle.warnings) std::cerr << "warning: " << w.ToString() << "\n";
+    PrintWarnings(options->output, bundle.warnings);
     const nlohmann::json summary = Summarise(bundle);
-    if (options->json) std::cout << ToJsonText(summary, 2) << "\n";
-    else PrintText(summary, std::cout);
+    if (options->output.json) PrintJson(summary);
+    else if (!options->output.quiet) PrintText(summary, std::cout);
     return 0;
   };
 }

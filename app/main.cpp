@@ -32,9 +32,9 @@ int main(int argc, char** argv) {
 
   std::vector<std::pair<CLI::App*, lumiere::CommandRun>> commands;
   commands.emplace_back(nullptr, lumiere::AddInfoCommand(app));
-  commands.emplace_back(nullptr, lumiere::AddDetectCommand(app));
+  commands.emplace_back(nullptr, lumiere::AddDetectCommand(app, [] { return g_interrupted != 0; }));
   commands.emplace_back(nullptr, lumiere::AddRegisterCommand(app));
-  commands.emplace_back(nullptr, lumiere::AddCalibrateCommand(app));
+  commands.emplace_back(nullptr, lumiere::AddCalibrateCommand(app, [] { return g_interrupted != 0; }));
   commands.emplace_back(nullptr, lumiere::AddRecoverCommand(app, [] { return g_interrupted != 0; }));
   commands.emplace_back(nullptr, lumiere::AddRenderCommand(app, [] { return g_interrupted != 0; }));
   commands.emplace_back(nullptr, lumiere::AddExportCommand(app));

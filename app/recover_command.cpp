@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "app/commands.h"
+#include "app/output.h"
 #include "app/recover.h"
 #include "core/json_field.h"
 #include "app/report.h"
@@ -139,16 +140,9 @@ CommandRun AddRecoverCommand(CLI::App& app, const std::function<bool()>& interru
 }
 
 int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupted) {
-  const bool show = !settings.quiet && ::isatty(2);
-  auto progress = [&](const char* stage) -> Progress {
-    return [=](double f) {
-      if (show) std::fprintf(stderr, "\r%-12s %3d%%", stage, int(100 * f));
-      return !interrupted();
-    };
-  };
-  auto done = [&] {
-    if (show) std::fprintf(stderr, "\r%-20s\r", "");
-  };
+  ProgressLine line(settings.quiet, interrupted);
+  auto progress = [&](const char* stage) { return line.Stage(stage); };
+  auto done = [&] { line.Done(); };
   std::vector<std::pair<std::string, double>> stages;
   Stopwatch clock;
   const Bundle bundle = LoadBundle(settings.bundle);

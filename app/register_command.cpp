@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "app/commands.h"
+#include "app/output.h"
 #include "core/json_field.h"
 #include "calib/register_bundle.h"
 #include "core/text_file.h"
@@ -15,7 +16,7 @@ CommandRun AddRegisterCommand(CLI::App& app) {
   struct Options {
     std::string bundle;
     std::string out;
-    bool json = false;
+    OutputFlags output;
     RegisterOptions register_options;
     std::string refine = "none";
     std::string reuse;
@@ -34,22 +35,26 @@ CommandRun AddRegisterCommand(CLI::App& app) {
       ->capture_default_str();
   command->add_option("--registration", options->reuse,
                       "Reuse an earlier registration.json (no detection): only the index map, mask and overlay are made");
-  command->add_flag("--json", options->json, "Print registration.json on stdout");
+  AddOutputFlags(command, &options->output,
+                 "Print registration.json on stdout, with \"written\": the files written");
   return [options] {
     if (!options->reuse.empty()) options->register_options.reuse = options->reuse;
     options->register_options.refine_intrinsics = options->refine == "full"    ? IntrinsicsRefinement::kFull
                                                   : options->refine == "focal" ? IntrinsicsRefinement::kFocal
                                                                                : IntrinsicsRefinement::kNone;
     const Bundle bundle = LoadBundle(options->bundle);
-    for (const Warning& w : bundle.warnings) std::cerr << "warning: " << w.ToString() << "\n";
+    PrintWarnings(options->output, bundle.warnings);
     const BundleRegistration r = RegisterBundle(bundle, options->register_options);
     StagedDir out(options->out);
     WriteRegistration(bundle, r, out.path());
     out.Commit();
-    if (options->json) {
-      std::cout << ToJsonText(RegistrationJson(bundle, r), 2) << "\n";
+    if (options->output.json) {
+      nlohmann::json doc = RegistrationJson(bundle, r);
+      doc["written"] = FilesUnder(options->out);
+      PrintJson(doc);
       return 0;
     }
+    if (options->output.quiet) return 0;
     const Registration& reg = r.registration;
     const Eigen::Vector3d centre = reg.cam_from_world.SourceOriginInTarget();
     std::cout << std::fixed << std::setprecision(3);

@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "app/commands.h"
+#include "app/output.h"
 #include "calib/register_bundle.h"
 #include "core/forward.h"
 #include "core/image_io.h"
@@ -37,6 +38,7 @@ CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrup
     std::string method = "raycast";
     int hemicube_cells = 0;
     ForwardOptions forward;
+    OutputFlags output;
   };
   auto options = std::make_shared<Options>();
   CLI::App* command = app.add_subcommand("render", "Render the bundle's view with given materials (radiosity)");
@@ -62,9 +64,12 @@ CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrup
       ->check([](const std::string& value) {
         return std::stoi(value) % 2 ? "hemicube cells must be even, got " + value : std::string();
       });
+  AddOutputFlags(command, &options->output,
+                 "Print the radiance table (the JSON written beside the image) on stdout, with \"written\"");
   return [options, interrupted] {
     const auto start = std::chrono::steady_clock::now();
     const Bundle bundle = LoadBundle(options->bundle);
+    PrintWarnings(options->output, bundle.warnings);
     const MaterialsForRendering materials =
         ParseMaterials(ReadTextFile(options->materials, options->materials), options->materials, bundle.scene);
     Camera camera;
@@ -83,8 +88,10 @@ CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrup
     if (options->hemicube_cells > 0) options->forward.radiosity.hemicube_cells = options->hemicube_cells;
     options->forward.radiosity.mesh.element_size =
         options->element_size > 0 ? options->element_size : bundle.scene.Bounds().sizes().maxCoeff() / 16;
+    ProgressLine line(options->output.quiet, interrupted);
     const ForwardModel forward(bundle.scene, bundle.tags ? &*bundle.tags : nullptr, camera, cam_from_world,
-                               options->forward, [&](double) { return !interrupted(); });
+                               options->forward, line.Stage("radiosity"));
+    line.Done();
     const ForwardResult result = forward.Render(materials.rho, materials.Ke);
     // The per-object radiance table: mean radiance over the object's pixels
     // and its area-weighted radiosity / pi over all its elements.
@@ -120,8 +127,18 @@ CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrup
                                  {"iterations", result.radiosity.iterations},
                                  {"seconds", seconds},
                                  {"objects", table}};
+    const std::filesystem::path table_file = std::filesystem::path(options->out).replace_extension(".json");
     WriteImage(options->out, result.image);
-    WriteFileAtomic(std::filesystem::path(options->out).replace_extension(".json"), ToJsonText(info, 1) + "\n");
+    WriteFileAtomic(table_file, ToJsonText(info, 1) + "\n");
+    if (options->output.json) {
+      nlohmann::json doc = info;
+      doc["width"] = camera.width;
+      doc["height"] = camera.height;
+      doc["written"] = {options->out, table_file.string()};
+      PrintJson(doc);
+      return 0;
+    }
+    if (options->output.quiet) return 0;
     std::cout << "rendered " << options->out << " (" << camera.width << "x" << camera.height << ", "
               << forward.system().size() << " elements) in " << seconds << " s\n";
     return 0;

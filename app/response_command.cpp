@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/commands.h"
+#include "app/output.h"
 #include "core/bracket.h"
 #include "core/error.h"
 #include "core/image_io.h"
@@ -20,7 +21,7 @@ CommandRun AddResponseCommand(CLI::App& app) {
   struct Options {
     std::string bundle, out;
     std::vector<int> shots;
-    bool json = false, quiet = false;
+    OutputFlags output;
     ResponseRecoveryOptions recovery;
   };
   auto options = std::make_shared<Options>();
@@ -46,16 +47,13 @@ CommandRun AddResponseCommand(CLI::App& app) {
                       "Codes at or above 255 minus this are saturated (not used)")
       ->check(CLI::Range(0, 60))
       ->capture_default_str();
-  command->add_flag("--json", options->json, "Print the summary as JSON on stdout");
-  command->add_flag("--quiet", options->quiet, "No warnings or summary on the terminal");
+  AddOutputFlags(command, &options->output, "Print the summary (summary.json) as JSON on stdout");
 
   return [options] {
     const Bundle bundle = LoadBundle(options->bundle);
     const BundleBracket bracket = LoadBracket(bundle, options->shots);
-    if (!options->quiet) {
-      for (const Warning& w : bundle.warnings) std::cerr << "warning: " << w.ToString() << "\n";
-      for (const Warning& w : bracket.warnings) std::cerr << "warning: " << w.ToString() << "\n";
-    }
+    PrintWarnings(options->output, bundle.warnings);
+    PrintWarnings(options->output, bracket.warnings);
     const RecoveredResponse response = RecoverResponse(bracket.bracket, options->recovery);
     MergedBracket merged = MergeBracket(bracket.bracket, response);
     // Linear per unit relative exposure -> radiance (unit of Ke) when
@@ -104,9 +102,10 @@ CommandRun AddResponseCommand(CLI::App& app) {
     WriteFileAtomic(dir / "summary.json", ToJsonText(summary, 1) + "\n");
     out.Commit();
 
-    if (options->json) {
-      std::cout << ToJsonText(summary, 2) << "\n";
-    } else if (!options->quiet) {
+    if (options->output.json) {
+      summary["written"] = FilesUnder(options->out);
+      PrintJson(summary);
+    } else if (!options->output.quiet) {
       std::cout << std::fixed << std::setprecision(4);
       std::cout << "bracket of " << frames.size() << " exposures; response (Debevec-Malik, lambda "
                 << response.lambda << ", codes " << response.black_code + 1 << ".." << response.saturation_code - 1
