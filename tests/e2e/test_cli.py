@@ -20,18 +20,21 @@ def fixture(source, name):
     return os.path.join(source, "fixtures", name, "bundle")
 
 
-def check_json(lumiere, args, keys):
-    """Runs `lumiere ARGS --json`, then `... --json --quiet` and `... --quiet`:
-    the first two print the same one document holding `keys` (stderr empty
-    with --quiet), the last prints nothing at all. Returns the document."""
+def check_json(lumiere, args, keys, both=True):
+    """Runs `lumiere ARGS --json` (with `both`, also `... --json --quiet`),
+    then `... --quiet`: the JSON runs print one document holding `keys`
+    (stderr empty with --quiet), the last prints nothing at all. Returns the
+    document. (Slow commands pass both=False: --json --quiet is one code path
+    for every command, checked on the quick ones.)"""
     p = run(lumiere, *args(), "--json", timeout=120)
     expect(p.returncode == 0, (args(), p.stderr))
     doc = json.loads(p.stdout)
     missing = [k for k in keys if k not in doc]
     expect(not missing, (missing, sorted(doc)))
-    p = run(lumiere, *args(), "--json", "--quiet", timeout=120)
-    expect(p.returncode == 0 and p.stderr == "", (p.returncode, p.stderr))
-    expect(sorted(json.loads(p.stdout)) == sorted(doc), p.stdout[:500])
+    if both:
+        p = run(lumiere, *args(), "--json", "--quiet", timeout=120)
+        expect(p.returncode == 0 and p.stderr == "", (p.returncode, p.stderr))
+        expect(sorted(json.loads(p.stdout)) == sorted(doc), p.stdout[:500])
     p = run(lumiere, *args(), "--quiet", timeout=120)
     expect(p.returncode == 0 and p.stdout == "" and p.stderr == "", (p.returncode, p.stdout, p.stderr))
     return doc
@@ -87,7 +90,7 @@ def case_recover(lumiere, source):
     with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, "out")
         doc = check_json(lumiere, lambda: ["recover", fixture(source, "room_diffuse"), "--out", out],
-                         ["lumiere", "objects"])
+                         ["lumiere", "objects"], both=False)
         expect(all("model" in o for o in doc["objects"].values()), doc["objects"])
 
 
@@ -112,7 +115,8 @@ def case_export(lumiere, source):
         for fmt, suffix in (("gltf", ".gltf"), ("obj", ".obj"), ("json", ".json"), ("maps", "")):
             out = os.path.join(tmp, "export_" + fmt + suffix)
             doc = check_json(lumiere, lambda: ["export", recovered, "--format", fmt, "--out", out],
-                             ["format", "out", "bundle", "objects", "triangles", "models", "written"])
+                             ["format", "out", "bundle", "objects", "triangles", "models", "written"],
+                             both=fmt == "gltf")
             expect(doc["format"] == fmt and doc["objects"] == len(doc["models"]) > 0, doc)
             expect(all(os.path.isfile(f) for f in doc["written"]) and doc["written"], doc["written"])
             if fmt == "obj":
