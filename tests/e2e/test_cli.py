@@ -211,5 +211,23 @@ def case_progress_only_on_a_terminal_and_not_quiet(lumiere, source):
         expect(p.returncode == 0 and "radiosity" not in p.stderr, p.stderr)
 
 
+def case_ctrl_c_stops_render_leaving_nothing(lumiere, source):
+    """SIGINT during the radiosity (fine elements, so that it lasts) stops
+    render at its next progress step: exit 130, no image, no table."""
+    import signal
+    import time
+    with tempfile.TemporaryDirectory() as tmp:
+        materials = os.path.join(tmp, "materials.json")
+        true_materials(source, "cornell", materials)
+        p = subprocess.Popen([lumiere, "render", fixture(source, "cornell"), "--materials", materials, "--out",
+                              os.path.join(tmp, "c.exr"), "--element-size", "0.02", "--quiet"],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        time.sleep(1.0)
+        p.send_signal(signal.SIGINT)
+        out, err = p.communicate(timeout=60)
+        expect(p.returncode == 130 and "interrupted" in err, (p.returncode, err))
+        expect(sorted(os.listdir(tmp)) == ["materials.json"], os.listdir(tmp))
+
+
 if __name__ == "__main__":
     sys.exit(main(globals()))
