@@ -50,7 +50,12 @@ constexpr std::array<std::array<uint64_t, 32>, 32> MakeEdgeTable() {
   return table;
 }
 
-constexpr std::array<std::array<uint64_t, 32>, 32> kEdgeTable = MakeEdgeTable();
+// Built once, on first use (a constexpr table exceeds clang's constant-
+// evaluation step limit: 32 x 32 x 64 cross products).
+const std::array<std::array<uint64_t, 32>, 32>& EdgeTable() {
+  static const std::array<std::array<uint64_t, 32>, 32> table = MakeEdgeTable();
+  return table;
+}
 
 // Edge function E(X, Y) = ex X + ey Y + e0, positive on the polygon's inner
 // side; (ox, oy) a point of the line and (dx, dy) its direction with the
@@ -115,7 +120,7 @@ uint64_t CellMask(const Edge* edges, int count, int cx, int cy) {
       if (e00 + 0.5 * (e.ex + e.ey) < 0) return 0;
       continue;
     }
-    mask &= kEdgeTable[entry][exit];
+    mask &= EdgeTable()[entry][exit];
     if (!mask) return 0;
   }
   return mask;
@@ -155,7 +160,7 @@ uint64_t EdgeMask(int entry, int exit) {
   if (entry < 0 || entry > 31 || exit < 0 || exit > 31)
     throw std::out_of_range("edge table positions must be 0 to 31, got " + std::to_string(entry) + ", " +
                             std::to_string(exit));
-  return kEdgeTable[entry][exit];
+  return EdgeTable()[entry][exit];
 }
 
 int BoundaryPosition(const Eigen::Vector2d& p) {
