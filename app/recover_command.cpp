@@ -121,7 +121,7 @@ CommandRun AddRecoverCommand(CLI::App& app, const std::function<bool()>& interru
   auto options = std::make_shared<RecoverSettings>();
   CLI::App* command = app.add_subcommand(
       "recover", "Register, simulate the global illumination and recover each surface's reflectance by the simplest model that "
-      "explains the photo (diffuse, mirror, diffuse + mirror, isotropic Ward)");
+      "explains the photo (diffuse, mirror, diffuse + mirror, isotropic or anisotropic Ward)");
   command->add_option("BUNDLE", options->bundle, "The bundle folder")->required();
   command->add_option("--out", options->out, "Output folder (replaced as a whole when done)")->required();
   command->add_option("--element-size", options->element_size,
@@ -129,6 +129,11 @@ CommandRun AddRecoverCommand(CLI::App& app, const std::function<bool()>& interru
       ->check(CLI::Range(0.005, 10.0));
   command->add_option("--iterations", options->recovery.max_iterations, "Most inverse iterations")
       ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  command->add_option("--threshold-factor", options->ladder.threshold_factor,
+                      "The ladder's thresholds: this factor times the larger of the image noise and the forward "
+                      "model's error on the tags' paper (docs/forward.md)")
+      ->check(CLI::Range(1.0, 100.0))
       ->capture_default_str();
   command->add_flag("--single-frame", options->single_frame,
                     "Read one frame even when the shots form an exposure bracket (default: merge the bracket)");
@@ -228,6 +233,20 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
         j["rs_stderr"] = Vec(lo.rs_stderr);
         j["alpha_stderr"] = round(lo.alpha_stderr);
       }
+      if (r.model == "anisotropic") {
+        j["alpha_x"] = round(r.alpha);
+        j["alpha_y"] = round(r.alpha_y);
+        j["direction"] = Vec(r.direction);
+        j["rs_stderr"] = Vec(lo.rs_stderr);
+        j["alpha_x_stderr"] = round(lo.alpha_stderr);
+        j["alpha_y_stderr"] = round(lo.alpha_y_stderr);
+        j["direction_stderr_deg"] = round(lo.direction_stderr_deg);
+      }
+      if (!lo.angle_curve.empty()) {
+        nlohmann::json curve = nlohmann::json::array();
+        for (const auto& [angle, error] : lo.angle_curve) curve.push_back({angle, round(error)});
+        j["angle_curve"] = curve;  // the anisotropy direction search: [degrees, error]
+      }
       if (!r.variant.empty()) j["variant"] = r.variant;
       j["error"] = round(r.model == "diffuse" && lo.rungs.size() == 1 ? f.error : r.error);
       j["threshold"] = round(lo.threshold);
@@ -277,8 +296,8 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
                         {"flat_field", bundle.frames[frame].flat_field ? nlohmann::json(*bundle.frames[frame].flat_field)
                                                                        : nlohmann::json(nullptr)},
                         {"bracket", bracket_used}}},
-        {"ladder", {{"rungs", {"diffuse", "specular (perfect, imperfect)", "diffuse_specular", "isotropic"}},
-                    {"not_implemented", {"anisotropic", "textured"}},
+        {"ladder", {{"rungs", {"diffuse", "specular (perfect, imperfect)", "diffuse_specular", "isotropic", "anisotropic"}},
+                    {"not_implemented", {"textured"}},
                     {"bias", round(result.bias)},
                     {"bias_source", result.bias_source},
                     {"threshold_factor", settings.ladder.threshold_factor},

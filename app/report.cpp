@@ -104,6 +104,33 @@ std::string LadderChart(const std::string& name, const nlohmann::json& m) {
   return s.str();
 }
 
+// The anisotropy direction search: the best error at each angle of the
+// direction about the normal (METHOD.md: one clear minimum), the angle found marked.
+std::string AngleChart(const std::string& name, const nlohmann::json& curve) {
+  const double w = 360, h = 160, pad = 40;
+  double top = 0, low = 1e300;
+  for (const auto& p : curve) top = std::max(top, p[1].get<double>()), low = std::min(low, p[1].get<double>());
+  top *= 1.05;
+  auto X = [&](double deg) { return pad + (w - pad - 12) * (deg + 90) / 180; };
+  auto Y = [&](double e) { return (h - pad) - (h - pad - 12) * e / std::max(top, 1e-12); };
+  std::ostringstream s;
+  s << "<svg width=" << w << " height=" << h << " role=img aria-label=\"anisotropy direction search of " << Escape(name) << "\">";
+  s << "<line x1=" << pad << " y1=" << h - pad << " x2=" << w - 8 << " y2=" << h - pad << " stroke=#888 />";
+  s << "<line x1=" << pad << " y1=8 x2=" << pad << " y2=" << h - pad << " stroke=#888 />";
+  s << "<polyline fill=none stroke=#36c stroke-width=2 points=\"";
+  for (const auto& p : curve) s << X(p[0].get<double>()) << "," << Y(p[1].get<double>()) << " ";
+  s << "\"/>";
+  for (const auto& p : curve)
+    if (p[1].get<double>() == low) s << "<circle cx=" << X(p[0].get<double>()) << " cy=" << Y(low) << " r=4 fill=#c33 />";
+  for (int deg : {-90, -45, 0, 45, 90})
+    s << "<text x=" << X(deg) << " y=" << h - pad + 14 << " font-size=10 text-anchor=middle>" << deg << "</text>";
+  s << "<text x=" << pad - 4 << " y=16 font-size=10 text-anchor=end>" << Fixed(top, 3) << "</text>";
+  s << "<text x=" << pad - 4 << " y=" << h - pad << " font-size=10 text-anchor=end>0</text>";
+  s << "<text x=" << w / 2 << " y=" << h - 4 << " font-size=11 text-anchor=middle>" << Escape(name)
+    << ": error vs direction angle (degrees)</text></svg>";
+  return s.str();
+}
+
 std::string HistogramChart(const ReportInput::Histogram& h) {
   const double w = 260, height = 110, pad = 24;
   double peak = 1e-12;
@@ -234,6 +261,9 @@ void WriteReport(const std::filesystem::path& path, const ReportInput& in) {
     }
     h << "</td><td>";
     if (m.contains("alpha")) h << Fixed(m["alpha"], 4) << " (" << Fixed(m.value("alpha_stderr", 0.0), 4) << ")";
+    if (m.contains("alpha_x"))
+      h << "x " << Fixed(m["alpha_x"], 4) << " (" << Fixed(m.value("alpha_x_stderr", 0.0), 4) << "), y "
+        << Fixed(m["alpha_y"], 4) << " (" << Fixed(m.value("alpha_y_stderr", 0.0), 4) << ")";
     h << "</td><td>" << (m.contains("error") ? Fixed(m["error"], 4) : "") << "</td><td>"
       << (m.contains("threshold") ? Fixed(m["threshold"], 4) : "") << "</td><td>" << m.value("pixels", 0);
     if (m.contains("pixels_through_mirror")) h << " + " << m["pixels_through_mirror"].get<size_t>() << " in mirrors";
@@ -255,6 +285,8 @@ void WriteReport(const std::filesystem::path& path, const ReportInput& in) {
            "of every rung tried (log scale), the rung kept filled. A rung is kept when it is under the threshold and "
            "its BIC beats every rung below it (docs/forward.md).</p>"
         << charts.str();
+    for (const auto& [name, m] : in.materials["objects"].items())
+      if (m.contains("angle_curve")) h << AngleChart(name, m["angle_curve"]) << " ";
     for (const auto& [name, m] : in.materials["objects"].items()) {
       if (m.contains("higher_rungs")) h << "<p class=l><b>" << Escape(name) << "</b>: " << Escape(m["higher_rungs"].get<std::string>()) << "</p>";
       if (m.contains("ladder_note")) h << "<p class=l><b>" << Escape(name) << "</b>: " << Escape(m["ladder_note"].get<std::string>()) << "</p>";

@@ -282,6 +282,146 @@ WardFit FitIsotropic(const SpecularView& view, const ObjectData& d, const std::v
   return out;
 }
 
+// The anisotropic Ward residual of one pixel: as WardResidual, with the
+// direction x rotated by theta about the normal from the object's base
+// tangent t0 (x = cos theta t0 + sin theta (n x t0)).
+// Parameters: rd[3], rs[3], log(alpha_x, alpha_y)[2], theta[1].
+struct AnisotropicResidual {
+  AnisotropicResidual(const SpecularView& view, size_t k, const Eigen::Vector3d& t0, const Eigen::Vector3d& L,
+                      const Eigen::Vector3d& S, const Eigen::Vector3d& G, const std::vector<Eigen::Vector3d>& Ke)
+      : L_(L), S_(S), G_(G) {
+    const WardFrame frame(view.normal[k], t0);
+    const Eigen::Vector3d v = frame.ToLocal(view.view[k]);
+    for (int s = view.offset[k]; s < view.offset[k + 1]; ++s) {
+      const Eigen::Vector3d l = frame.ToLocal(view.sample_direction[s].cast<double>());
+      if (l.z() <= 0 || v.z() <= 0) continue;
+      h.push_back(l + v);
+      wke.push_back(double(view.sample_weight[s]) * Ke[view.reflected.emitters[view.sample_slot[s]]]);
+    }
+  }
+  template <typename T>
+  bool operator()(const T* rd, const T* rs, const T* log_alpha, const T* theta, T* r) const {
+    using std::cos, std::exp, std::sin;
+    const T ax = exp(log_alpha[0]), ay = exp(log_alpha[1]), c = cos(theta[0]), s = sin(theta[0]);
+    T D[3] = {T(0), T(0), T(0)};
+    for (size_t k = 0; k < h.size(); ++k) {
+      const T hx = c * h[k].x() + s * h[k].y(), hy = -s * h[k].x() + c * h[k].y();
+      const T f = WardOfHalfVector(hx, hy, h[k].z(), h[k].squaredNorm(), ax, ay);
+      for (int ch = 0; ch < 3; ++ch) D[ch] += wke[k][ch] * f;
+    }
+    for (int ch = 0; ch < 3; ++ch) r[ch] = rd[ch] * S_[ch] + rs[ch] * (D[ch] + G_[ch]) - L_[ch];
+    return true;
+  }
+  const Eigen::Vector3d L_, S_, G_;
+  std::vector<Eigen::Vector3d> h, wke;
+};
+
+struct AnisotropicFit {
+  Rung rung;
+  Eigen::Vector3d rs_stderr = Eigen::Vector3d::Zero();
+  double ax_stderr = 0, ay_stderr = 0, theta_stderr_deg = 0;
+  std::vector<std::pair<double, double>> curve;
+};
+
+Eigen::Vector3d Direction(const Eigen::Vector3d& n, const Eigen::Vector3d& t0, double theta) {
+  return (std::cos(theta) * t0 + std::sin(theta) * n.cross(t0)).normalized();
+}
+
+// Anisotropic Ward: the direction by a search of its angle about the normal
+// (METHOD.md, "Anisotropy direction": sampled every 7.5 degrees over -90..90,
+// each with roughness ratios 1 to 8 about the isotropic fit's alpha, rd and
+// rs by variable projection; the best error per angle is the curve kept for
+// the report), then everything refined together by Ceres.
+AnisotropicFit FitAnisotropic(const SpecularView& view, const ObjectData& d, const std::vector<Eigen::Vector3d>& Ke,
+                              double sigma, const Rung& isotropic) {
+  std::vector<size_t> subset;
+  const size_t step = std::max<size_t>(1, d.L.size() / 1000);
+  for (size_t j = 0; j < d.L.size(); j += step) subset.push_back(j);
+  const Eigen::Vector3d n = view.normal[d.entries[0]], t0 = n.unitOrthogonal();
+  AnisotropicFit out;
+  double best = 1e300, best_theta = 0, best_ax = isotropic.alpha, best_ay = isotropic.alpha;
+  Eigen::Vector3d rd0 = isotropic.rd, rs0 = isotropic.rs;
+  for (int a = 0; a < 24; ++a) {
+    const double theta = (-90 + 7.5 * a) * M_PI / 180;
+    const Eigen::Vector3d x = Direction(n, t0, theta);
+    double curve_best = 1e300;
+    for (double q : {1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0}) {
+      const double ax = isotropic.alpha / std::sqrt(q), ay = isotropic.alpha * std::sqrt(q);
+      std::vector<Eigen::Vector3d> D(d.L.size(), Eigen::Vector3d::Zero());
+      tbb::parallel_for(size_t(0), subset.size(), [&](size_t t) {
+        const size_t j = subset[t];
+        D[j] = GlossyDirect(view, d.entries[j], Ke, ax, ay, x);
+      });
+      const auto [rd, rs] = FitTwo(d, [&](size_t j) { return d.S[j]; }, [&](size_t j) { return Eigen::Vector3d(D[j] + d.G[j]); }, &subset);
+      double sad = 0, photo = 0;
+      for (size_t j : subset) {
+        sad += (d.L[j] - rd.cwiseProduct(d.S[j]) - rs.cwiseProduct(D[j] + d.G[j])).cwiseAbs().sum();
+        photo += d.L[j].sum();
+      }
+      curve_best = std::min(curve_best, sad / std::max(photo, 1e-300));
+      if (sad < best) best = sad, best_theta = theta, best_ax = ax, best_ay = ay, rd0 = rd, rs0 = rs;
+    }
+    out.curve.emplace_back(-90 + 7.5 * a, curve_best);
+  }
+  double rd[3] = {rd0[0], rd0[1], rd0[2]}, rs[3] = {rs0[0], rs0[1], rs0[2]};
+  double log_alpha[2] = {std::log(best_ax), std::log(best_ay)}, theta = best_theta;
+  ceres::Problem problem;
+  const double huber = 3 * std::max(sigma, 1e-6);
+  for (size_t j : subset)
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<AnisotropicResidual, 3, 3, 3, 2, 1>(
+                                 new AnisotropicResidual(view, d.entries[j], t0, d.L[j], d.S[j], d.G[j], Ke)),
+                             new ceres::HuberLoss(huber), rd, rs, log_alpha, &theta);
+  problem.AddResidualBlock(EnergyBound::Create(), nullptr, rd, rs);
+  for (int c = 0; c < 3; ++c) {
+    problem.SetParameterLowerBound(rd, c, 0.0), problem.SetParameterUpperBound(rd, c, 1.0);
+    problem.SetParameterLowerBound(rs, c, 0.0), problem.SetParameterUpperBound(rs, c, 1.0);
+  }
+  for (int c = 0; c < 2; ++c)
+    problem.SetParameterLowerBound(log_alpha, c, std::log(0.005)), problem.SetParameterUpperBound(log_alpha, c, 0.0);
+  ceres::Solver::Options solver;
+  solver.max_num_iterations = 50;
+  solver.num_threads = 2;
+  solver.linear_solver_type = ceres::DENSE_QR;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver, &problem, &summary);
+  // The convention: alpha_x <= alpha_y (x the smoother axis, along the brushing).
+  double ax = std::exp(log_alpha[0]), ay = std::exp(log_alpha[1]);
+  if (ax > ay) std::swap(ax, ay), theta += M_PI / 2;
+  out.rung.model = "anisotropic";
+  out.rung.parameters = 9;
+  out.rung.rd = {rd[0], rd[1], rd[2]};
+  out.rung.rs = {rs[0], rs[1], rs[2]};
+  out.rung.alpha = ax;
+  out.rung.alpha_y = ay;
+  out.rung.direction = Direction(n, t0, theta);
+  std::vector<Eigen::Vector3d> D(d.L.size());
+  tbb::parallel_for(size_t(0), d.L.size(), [&](size_t j) {
+    D[j] = GlossyDirect(view, d.entries[j], Ke, ax, ay, out.rung.direction);
+  });
+  double rss = 0;
+  for (size_t j : subset) rss += (d.L[j] - out.rung.rd.cwiseProduct(d.S[j]) - out.rung.rs.cwiseProduct(D[j] + d.G[j])).squaredNorm();
+  const double variance = rss / std::max<double>(1, 3.0 * subset.size() - 9);
+  ceres::Covariance::Options covariance_options;
+  covariance_options.algorithm_type = ceres::DENSE_SVD;
+  covariance_options.null_space_rank = -1;
+  ceres::Covariance covariance(covariance_options);
+  if (covariance.Compute({{rs, rs}, {log_alpha, log_alpha}, {&theta, &theta}}, &problem)) {
+    double crs[9], ca[4], ct;
+    covariance.GetCovarianceBlock(rs, rs, crs);
+    covariance.GetCovarianceBlock(log_alpha, log_alpha, ca);
+    covariance.GetCovarianceBlock(&theta, &theta, &ct);
+    for (int c = 0; c < 3; ++c) out.rs_stderr[c] = std::sqrt(std::max(0.0, crs[4 * c] * variance));
+    const bool swapped = std::exp(log_alpha[0]) > std::exp(log_alpha[1]);
+    out.ax_stderr = ax * std::sqrt(std::max(0.0, ca[swapped ? 3 : 0] * variance));
+    out.ay_stderr = ay * std::sqrt(std::max(0.0, ca[swapped ? 0 : 3] * variance));
+    out.theta_stderr_deg = std::sqrt(std::max(0.0, ct * variance)) * 180 / M_PI;
+  }
+  const Scores s = Score(d, [&](size_t j) { return Eigen::Vector3d(out.rung.rd.cwiseProduct(d.S[j]) + out.rung.rs.cwiseProduct(D[j] + d.G[j])); });
+  out.rung.error = s.error;
+  out.rung.bic = Bic(s.sad, 3 * d.L.size(), 9);
+  return out;
+}
+
 // Climbs the ladder for one object from its diffuse rung (rd given), rung by
 // rung, stopping at the first confirmed one. Every rung is fitted and scored
 // on the pixels whose mirror direction sees something known (ObjectData::
@@ -337,6 +477,26 @@ void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vec
     out->rs_stderr = ward.rs_stderr, out->alpha_stderr = ward.alpha_stderr;
     return;
   }
+  // A lobe to shape: the anisotropic search only where the isotropic lobe
+  // explains at least a tenth of the diffuse rung's error (a poster or a
+  // misregistered object gains nothing from it, and the search is the
+  // ladder's costliest step).
+  AnisotropicFit aniso;
+  auto keep_aniso = [&] {
+    out->rs_stderr = aniso.rs_stderr, out->alpha_stderr = aniso.ax_stderr;
+    out->alpha_y_stderr = aniso.ay_stderr, out->direction_stderr_deg = aniso.theta_stderr_deg;
+  };
+  if (ward.rung.error < 0.9 * out->rungs[0].error) {
+    aniso = FitAnisotropic(view, d, Ke, sigma, ward.rung);
+    out->angle_curve = aniso.curve;
+    if (add(aniso.rung, std::nullopt)) {
+      keep_aniso();
+      return;
+    }
+  } else {
+    out->untested = "the isotropic lobe explains almost nothing of the diffuse rung's error, so the anisotropic rung "
+                    "was not tried";
+  }
   // None explains the pixels within the threshold: the rung of lowest BIC,
   // but above diffuse only when it removes more error than the threshold
   // itself (more than bias and noise could account for).
@@ -346,6 +506,7 @@ void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vec
     if (out->rungs[r].bic < out->rungs[best].bic) best = int(r);
   if (best > 0 && out->rungs[0].error - out->rungs[best].error > out->threshold) out->chosen = best;
   if (out->rungs[out->chosen].model == "isotropic") out->rs_stderr = ward.rs_stderr, out->alpha_stderr = ward.alpha_stderr;
+  if (out->rungs[out->chosen].model == "anisotropic") keep_aniso();
 }
 
 // The photo and predictors for the view's entries of each object.
@@ -383,6 +544,8 @@ Eigen::Vector3d Predict(const Rung& r, const SpecularView& view, size_t k, const
   if (r.model == "isotropic")
     return r.rd.cwiseProduct(S) +
            r.rs.cwiseProduct(GlossyDirect(view, k, Ke, r.alpha, r.alpha, view.normal[k].unitOrthogonal()) + G);
+  if (r.model == "anisotropic")
+    return r.rd.cwiseProduct(S) + r.rs.cwiseProduct(GlossyDirect(view, k, Ke, r.alpha, r.alpha_y, r.direction) + G);
   return r.rd.cwiseProduct(S) + r.rs.cwiseProduct(R);
 }
 
@@ -411,28 +574,30 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
   // The relative L1 error left on the paper after its own least-squares
   // scale: the forward model's error in shape across the view (a global
   // scale error is absorbed by every object's rd alike, so it does not count).
-  if (paper && !paper->pixels.empty() && paper->emission.empty()) {
+  auto paper_error = [&](const DiffuseRecovery& diffuse) {
     double la = 0, aa = 0;
     for (size_t k = 0; k < paper->pixels.size(); ++k)
       for (int c = 0; c < 3; ++c) {
         const size_t i = paper->pixels[k];
-        const double p = paper->albedo[k] * out.diffuse.final.pixel_irradiance[i][c] / M_PI;
-        la += radiance.pixels[3 * i + c] * p, aa += p * p;
+        const double p = paper->albedo[k] * diffuse.final.pixel_irradiance[i][c] / M_PI;
+        la += diffuse.radiance.pixels[3 * i + c] * p, aa += p * p;
       }
     const double s = aa > 0 ? la / aa : 1.0;
     double diff = 0, sum = 0;
     for (size_t k = 0; k < paper->pixels.size(); ++k) {
       const size_t i = paper->pixels[k];
       for (int c = 0; c < 3; ++c) {
-        const double L = radiance.pixels[3 * i + c];
-        diff += std::abs(L - s * paper->albedo[k] * out.diffuse.final.pixel_irradiance[i][c] / M_PI);
+        const double L = diffuse.radiance.pixels[3 * i + c];
+        diff += std::abs(L - s * paper->albedo[k] * diffuse.final.pixel_irradiance[i][c] / M_PI);
         sum += L;
       }
     }
-    if (sum > 0) {
-      out.bias = diff / sum;
-      out.bias_source = "the tags' paper (" + std::to_string(paper->pixels.size()) + " pixels)";
-    }
+    return sum > 0 ? diff / sum : -1.0;
+  };
+  const bool has_paper = paper && !paper->pixels.empty() && paper->emission.empty();
+  if (has_paper && paper_error(out.diffuse) >= 0) {
+    out.bias = paper_error(out.diffuse);
+    out.bias_source = "the tags' paper (" + std::to_string(paper->pixels.size()) + " pixels)";
   }
 
   std::vector<std::vector<size_t>> members(objects);

@@ -2,9 +2,9 @@
 // moves up only while the error between photo and synthetic image on its
 // pixels stays above its threshold:
 //   diffuse -> perfect mirror -> imperfect mirror -> diffuse + specular
-//   -> isotropic Ward.
-// (The anisotropic and textured rungs are not implemented: an object that
-// needs them ends on the best rung tried, flagged unreliable.)
+//   -> isotropic Ward -> anisotropic Ward.
+// (The textured rung is not implemented: an object that needs it ends on the
+// best rung tried, flagged unreliable.)
 //
 // Threshold of object o (docs/forward.md, "The ladder"):
 //   T_o = factor x max(noise_o, bias),
@@ -54,7 +54,9 @@ struct Rung {
   double bic = 0;
   int parameters = 0;
   Eigen::Vector3d rd = Eigen::Vector3d::Zero(), rs = Eigen::Vector3d::Zero();
-  double alpha = 0;
+  double alpha = 0;    // isotropic; for anisotropic, alpha_x (along direction)
+  double alpha_y = 0;  // anisotropic
+  Eigen::Vector3d direction = Eigen::Vector3d::Zero();  // anisotropic: world unit x
 };
 
 struct LadderObject {
@@ -66,6 +68,11 @@ struct LadderObject {
   std::string overturned;   // why a diffuse confirmation was set aside (a mirror explains it better)
   Eigen::Vector3d rs_stderr = Eigen::Vector3d::Zero();
   double alpha_stderr = 0;
+  double alpha_y_stderr = 0, direction_stderr_deg = 0;  // anisotropic
+  // Anisotropic rung: the best error at each angle of the direction about the
+  // normal (degrees, -90..90 from the object's first tangent), METHOD.md's
+  // error-vs-angle curve.
+  std::vector<std::pair<double, double>> angle_curve;
   bool highlight_visible = false;  // some pixel's mirror direction sees an emitter
   double known_fraction = 0;       // of its pixels, those whose mirror direction sees something known
 };

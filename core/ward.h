@@ -20,17 +20,23 @@
 
 namespace lumiere {
 
+// f_s from the unnormalised half vector h = l + v: its tangent components
+// (along x and y; templates, so that a fitted rotation of x can be
+// differentiated), its normal component hn and h.h.
+template <typename T>
+T WardOfHalfVector(const T& hx, const T& hy, double hn, double hh, const T& ax, const T& ay) {
+  using std::exp;
+  const T a = hx / ax, b = hy / ay;
+  return T(hh / (M_PI * hn * hn * hn * hn)) / (ax * ay) * exp(-(a * a + b * b) / T(hn * hn));
+}
+
 // f_s for directions l (towards the light) and v (towards the viewer) in the
 // local frame, both unit and on the front (z > 0); 0 otherwise.
 template <typename T>
 T WardSpecular(const Eigen::Vector3d& l, const Eigen::Vector3d& v, const T& ax, const T& ay) {
   if (l.z() <= 0 || v.z() <= 0) return T(0);
   const Eigen::Vector3d h = l + v;
-  const double hn = h.z();
-  const T a = T(h.x()) / ax, b = T(h.y()) / ay;
-  const double hh = h.squaredNorm();
-  using std::exp;
-  return T(hh / (M_PI * hn * hn * hn * hn)) / (ax * ay) * exp(-(a * a + b * b) / T(hn * hn));
+  return WardOfHalfVector(T(h.x()), T(h.y()), h.z(), h.squaredNorm(), ax, ay);
 }
 
 // A direction sampled from the lobe for viewer v (local frame): the half
