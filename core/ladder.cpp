@@ -193,6 +193,33 @@ struct EnergyBound {
   static ceres::CostFunction* Create() { return new ceres::AutoDiffCostFunction<EnergyBound, 3, 3, 3>(new EnergyBound); }
 };
 
+// The Ward fits' bounds and solve: rd, rs in [0, 1] with rd + rs <= 1 (a
+// one-sided penalty), each alpha in [0.005, 1] (log parameters).
+void SolveWard(ceres::Problem* problem, double* rd, double* rs, double* log_alpha, int alphas) {
+  problem->AddResidualBlock(EnergyBound::Create(), nullptr, rd, rs);
+  for (int c = 0; c < 3; ++c) {
+    problem->SetParameterLowerBound(rd, c, 0.0), problem->SetParameterUpperBound(rd, c, 1.0);
+    problem->SetParameterLowerBound(rs, c, 0.0), problem->SetParameterUpperBound(rs, c, 1.0);
+  }
+  for (int c = 0; c < alphas; ++c)
+    problem->SetParameterLowerBound(log_alpha, c, std::log(0.005)), problem->SetParameterUpperBound(log_alpha, c, 0.0);
+  ceres::Solver::Options solver;
+  solver.max_num_iterations = 50;
+  solver.num_threads = 2;
+  solver.linear_solver_type = ceres::DENSE_QR;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver, problem, &summary);
+}
+
+// SVD with the pseudo-inverse: a channel without highlight leaves rs and
+// alpha poorly determined, which must widen their errors, not fail.
+ceres::Covariance::Options WardCovarianceOptions() {
+  ceres::Covariance::Options options;
+  options.algorithm_type = ceres::DENSE_SVD;
+  options.null_space_rank = -1;
+  return options;
+}
+
 std::vector<Eigen::Vector3d> GlossyAll(const SpecularView& view, const ObjectData& d, const std::vector<Eigen::Vector3d>& Ke,
                                        double alpha, const std::vector<size_t>& subset) {
   std::vector<Eigen::Vector3d> D(d.L.size(), Eigen::Vector3d::Zero());
@@ -233,19 +260,7 @@ WardFit FitIsotropic(const SpecularView& view, const ObjectData& d, const std::v
   for (size_t j : subset)
     problem.AddResidualBlock(WardResidual::Create(view, d.entries[j], d.L[j], d.S[j], d.G[j], Ke),
                              new ceres::HuberLoss(huber), rd, rs, &log_alpha);
-  problem.AddResidualBlock(EnergyBound::Create(), nullptr, rd, rs);
-  for (int c = 0; c < 3; ++c) {
-    problem.SetParameterLowerBound(rd, c, 0.0), problem.SetParameterUpperBound(rd, c, 1.0);
-    problem.SetParameterLowerBound(rs, c, 0.0), problem.SetParameterUpperBound(rs, c, 1.0);
-  }
-  problem.SetParameterLowerBound(&log_alpha, 0, std::log(0.005));
-  problem.SetParameterUpperBound(&log_alpha, 0, std::log(1.0));
-  ceres::Solver::Options solver;
-  solver.max_num_iterations = 50;
-  solver.num_threads = 2;
-  solver.linear_solver_type = ceres::DENSE_QR;
-  ceres::Solver::Summary summary;
-  ceres::Solve(solver, &problem, &summary);
+  SolveWard(&problem, rd, rs, &log_alpha, 1);
 
   WardFit out;
   out.rung.model = "isotropic";
@@ -262,12 +277,7 @@ WardFit FitIsotropic(const SpecularView& view, const ObjectData& d, const std::v
   for (size_t j : subset)
     rss += (d.L[j] - out.rung.rd.cwiseProduct(d.S[j]) - out.rung.rs.cwiseProduct(D[j] + d.G[j])).squaredNorm();
   const double variance = rss / std::max<double>(1, 3.0 * subset.size() - 7);
-  ceres::Covariance::Options covariance_options;
-  // SVD with the pseudo-inverse: a channel without highlight leaves rs and
-  // alpha poorly determined, which must widen their errors, not fail.
-  covariance_options.algorithm_type = ceres::DENSE_SVD;
-  covariance_options.null_space_rank = -1;
-  ceres::Covariance covariance(covariance_options);
+  ceres::Covariance covariance(WardCovarianceOptions());
   const std::vector<std::pair<const double*, const double*>> blocks = {{rs, rs}, {&log_alpha, &log_alpha}};
   if (covariance.Compute(blocks, &problem)) {
     double crs[9], ca;
@@ -371,19 +381,7 @@ AnisotropicFit FitAnisotropic(const SpecularView& view, const ObjectData& d, con
     problem.AddResidualBlock(new ceres::AutoDiffCostFunction<AnisotropicResidual, 3, 3, 3, 2, 1>(
                                  new AnisotropicResidual(view, d.entries[j], t0, d.L[j], d.S[j], d.G[j], Ke)),
                              new ceres::HuberLoss(huber), rd, rs, log_alpha, &theta);
-  problem.AddResidualBlock(EnergyBound::Create(), nullptr, rd, rs);
-  for (int c = 0; c < 3; ++c) {
-    problem.SetParameterLowerBound(rd, c, 0.0), problem.SetParameterUpperBound(rd, c, 1.0);
-    problem.SetParameterLowerBound(rs, c, 0.0), problem.SetParameterUpperBound(rs, c, 1.0);
-  }
-  for (int c = 0; c < 2; ++c)
-    problem.SetParameterLowerBound(log_alpha, c, std::log(0.005)), problem.SetParameterUpperBound(log_alpha, c, 0.0);
-  ceres::Solver::Options solver;
-  solver.max_num_iterations = 50;
-  solver.num_threads = 2;
-  solver.linear_solver_type = ceres::DENSE_QR;
-  ceres::Solver::Summary summary;
-  ceres::Solve(solver, &problem, &summary);
+  SolveWard(&problem, rd, rs, log_alpha, 2);
   // The convention: alpha_x <= alpha_y (x the smoother axis, along the brushing).
   double ax = std::exp(log_alpha[0]), ay = std::exp(log_alpha[1]);
   if (ax > ay) std::swap(ax, ay), theta += M_PI / 2;
@@ -401,10 +399,7 @@ AnisotropicFit FitAnisotropic(const SpecularView& view, const ObjectData& d, con
   double rss = 0;
   for (size_t j : subset) rss += (d.L[j] - out.rung.rd.cwiseProduct(d.S[j]) - out.rung.rs.cwiseProduct(D[j] + d.G[j])).squaredNorm();
   const double variance = rss / std::max<double>(1, 3.0 * subset.size() - 9);
-  ceres::Covariance::Options covariance_options;
-  covariance_options.algorithm_type = ceres::DENSE_SVD;
-  covariance_options.null_space_rank = -1;
-  ceres::Covariance covariance(covariance_options);
+  ceres::Covariance covariance(WardCovarianceOptions());
   if (covariance.Compute({{rs, rs}, {log_alpha, log_alpha}, {&theta, &theta}}, &problem)) {
     double crs[9], ca[4], ct;
     covariance.GetCovarianceBlock(rs, rs, crs);
