@@ -269,7 +269,9 @@ void WriteReport(const std::filesystem::path& path, const ReportInput& in) {
     if (m.contains("pixels_through_mirror")) h << " + " << m["pixels_through_mirror"].get<size_t>() << " in mirrors";
     h << "</td><td class=l>";
     if (m.contains("rungs"))
-      for (const auto& r : m["rungs"]) h << r["model"].get<std::string>() << " " << Fixed(r["error"], 4) << " ";
+      for (const auto& r : m["rungs"])
+        h << (r.contains("variant") ? r["variant"].get<std::string>() + " mirror" : r["model"].get<std::string>()) << " "
+          << Fixed(r["error"], 4) << "<br>";
     h << "</td><td class=l>" << (m.value("reliable", true) ? "yes" : "<span class=bad>no</span>");
     if (m.contains("why")) h << ": " << Escape(m["why"].get<std::string>());
     h << "</td></tr>";
