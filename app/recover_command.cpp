@@ -270,6 +270,10 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
       }
     } else {
       j["rd"] = Vec(f.rd);
+      if (f.model == "diffuse") {  // observed only through mirrors: not on the ladder
+        j["rd_stderr"] = Vec(f.rd_stderr);
+        j["error"] = round(f.error);
+      }
     }
     if (!reg.registration.reliable && f.model != "unobserved") {
       // Every measurement goes through the pose: a poor one spoils them all.

@@ -81,6 +81,15 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
       if (o >= 0 && mview->reflected.element[k] >= 0 && mview->reflected.front[k]) mirrored[o].push_back(u);
     }
   auto held = [&](size_t o) { return constraints && !constraints->held.empty() && constraints->held[o].has_value(); };
+  // Observation u through its mirror: the radiance of the surface hit,
+  // (L - rd_m S_m) / rs_m, and S = H / pi there (irradiance of the hits given).
+  auto through = [&](size_t u, const std::vector<Eigen::Vector3d>& hit_irradiance) {
+    const size_t k = constraints->mirror_entries[u], i = mview->pixels[k];
+    const Eigen::Vector3d Sm = out.final.pixel_irradiance[i] / M_PI;
+    const Eigen::Vector3d L(radiance.pixels[3 * i], radiance.pixels[3 * i + 1], radiance.pixels[3 * i + 2]);
+    const Eigen::Vector3d seen = (L - constraints->mirror_rd[u].cwiseProduct(Sm)).cwiseQuotient(constraints->mirror_rs[u]);
+    return std::pair<Eigen::Vector3d, Eigen::Vector3d>(seen, hit_irradiance[k] / M_PI);
+  };
 
   // Emitters: known Ke from the MTL, or the mean of their usable pixels.
   std::vector<bool> fit(objects, false);
@@ -153,13 +162,9 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
       if (!fit[o]) continue;
       Eigen::Vector3d ls = Eigen::Vector3d::Zero(), ss = Eigen::Vector3d::Zero();
       for (size_t u : mirrored[o]) {
-        const size_t k = constraints->mirror_entries[u], i = mview->pixels[k];
-        const Eigen::Vector3d S = hit_irradiance[k] / M_PI, Sm = out.final.pixel_irradiance[i] / M_PI;
-        for (int c = 0; c < 3; ++c) {
-          const double seen = (radiance.pixels[3 * i + c] - constraints->mirror_rd[u][c] * Sm[c]) / constraints->mirror_rs[u][c];
-          ls[c] += seen * S[c];
-          ss[c] += S[c] * S[c];
-        }
+        const auto [seen, S] = through(u, hit_irradiance);
+        ls += seen.cwiseProduct(S);
+        ss += S.cwiseProduct(S);
       }
       for (size_t i : members[o]) {
         const Eigen::Vector3d S = out.final.pixel_irradiance[i] / M_PI;
@@ -220,15 +225,12 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
       // Seen only through mirrors: the error of the observations there.
       const auto irradiance = PixelIrradiance(mview->reflected, out.final.indirect_vertex, out.Ke);
       for (size_t u : mirrored[o]) {
-        const size_t k = constraints->mirror_entries[u], i = mview->pixels[k];
-        const Eigen::Vector3d S = irradiance[k] / M_PI, Sm = out.final.pixel_irradiance[i] / M_PI;
-        for (int c = 0; c < 3; ++c) {
-          const double seen = (radiance.pixels[3 * i + c] - constraints->mirror_rd[u][c] * Sm[c]) / constraints->mirror_rs[u][c];
-          e.difference += std::abs(seen - out.rho[o][c] * S[c]);
-          e.photo += seen;
-          residual2[c] += (seen - out.rho[o][c] * S[c]) * (seen - out.rho[o][c] * S[c]);
-          ss[c] += S[c] * S[c];
-        }
+        const auto [seen, S] = through(u, irradiance);
+        const Eigen::Vector3d r = seen - out.rho[o].cwiseProduct(S);
+        e.difference += r.cwiseAbs().sum();
+        e.photo += seen.sum();
+        residual2 += r.cwiseProduct(r);
+        ss += S.cwiseProduct(S);
       }
     }
     f.error = e.Value();
