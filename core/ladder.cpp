@@ -718,19 +718,31 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
   }
   // Where a confirmed diffuse object's highlight could not have shown.
   {
+    // Over all the object's pixels: where the highlight would show may be
+    // saturated (or at a contour), and then it could not be tested either.
     std::vector<uint8_t> sees(pixels, 0);
     tbb::parallel_for(size_t(0), pixels, [&](size_t i) {
       const int o = g.object[i];
-      if (o >= 0 && usable[i] && !candidate[o] && out.diffuse.objects[o].model == "diffuse") sees[i] = MirrorSeesEmitter(forward, i);
+      if (o >= 0 && g.front[i] && !candidate[o] && out.diffuse.objects[o].model == "diffuse")
+        sees[i] = MirrorSeesEmitter(forward, i);
     });
+    std::vector<bool> seen_usable(objects, false);
+    for (size_t i = 0; i < pixels; ++i)
+      if (sees[i]) {
+        out.ladder[g.object[i]].highlight_visible = true;
+        if (usable[i]) seen_usable[g.object[i]] = true;
+      }
     for (size_t o = 0; o < objects; ++o) {
-      for (size_t i : members[o]) out.ladder[o].highlight_visible |= bool(sees[i]);
       LadderObject& lo = out.ladder[o];
-      if (!candidate[o] && out.diffuse.objects[o].model == "diffuse" && lo.confirmed)
-        lo.untested = lo.highlight_visible
-                          ? "diffuse explains its pixels within the threshold, including where it would show a highlight"
-                          : "no pixel's mirror direction sees an emitter: a highlight could not show from this view, so "
-                            "the glossy rungs could not be tested";
+      if (candidate[o] || out.diffuse.objects[o].model != "diffuse" || !lo.confirmed) continue;
+      if (seen_usable[o])
+        lo.untested = "diffuse explains its pixels within the threshold, including where it would show a highlight";
+      else if (lo.highlight_visible)
+        lo.untested = "the pixels where a highlight would show are not usable (saturated, or at a contour), so the "
+                      "glossy rungs could not be tested from this photo";
+      else
+        lo.untested = "no pixel's mirror direction sees an emitter: a highlight could not show from this view, so "
+                      "the glossy rungs could not be tested";
     }
   }
 
