@@ -73,7 +73,13 @@ SpecularView ComputeSpecularView(const ForwardModel& forward, const std::vector<
   view.normal.assign(count, Eigen::Vector3d::Zero());
   view.reflected = tracer.Allocate(int(count), 1);
   const std::vector<EmitterSample> emitters = EmitterSamples(forward.scene(), tracer.emitters(), options.emitter_samples);
-  std::vector<std::vector<std::pair<int, float>>> samples(count);  // (emitter sample, weight)
+  // Per entry, the visible emitter samples: (slot, direction, weight).
+  struct Sample {
+    int slot;
+    Eigen::Vector3f direction;
+    float weight;
+  };
+  std::vector<std::vector<Sample>> samples(count);
   tbb::parallel_for(size_t(0), count, [&](size_t k) {
     const size_t i = pixels[k];
     view.object[k] = forward.pixels().object[i];
@@ -83,32 +89,27 @@ SpecularView ComputeSpecularView(const ForwardModel& forward, const std::vector<
     view.normal[k] = hit->normal;
     tracer.Trace(hit->point, Reflect(hit->view, hit->normal), 0.0, &view.reflected, k);
     if (!options.glossy) return;
-    for (size_t s = 0; s < emitters.size(); ++s) {
-      const EmitterSample& e = emitters[s];
+    for (const EmitterSample& e : emitters) {
       Eigen::Vector3d l = e.point - hit->point;
       const double r = l.norm();
       l /= r;
       const double cos_l = l.dot(hit->normal), cos_e = -l.dot(e.normal);
       if (cos_l <= 0 || cos_e <= 0) continue;
       if (tracer.shadows().Occluded(hit->point, l, 1e-4, r - 1e-4)) continue;
-      samples[k].emplace_back(int(s), float(cos_l * e.area * cos_e / (r * r)));
+      samples[k].push_back({e.slot, l.cast<float>(), float(cos_l * e.area * cos_e / (r * r))});
     }
   });
   view.offset.assign(count + 1, 0);
   for (size_t k = 0; k < count; ++k) view.offset[k + 1] = view.offset[k] + int(samples[k].size());
-  view.sample_direction.resize(view.offset[count]);
-  view.sample_slot.resize(view.offset[count]);
-  view.sample_weight.resize(view.offset[count]);
-  tbb::parallel_for(size_t(0), count, [&](size_t k) {
-    const auto hit = Primary(forward, pixels[k]);
-    for (size_t j = 0; j < samples[k].size(); ++j) {
-      const EmitterSample& e = emitters[samples[k][j].first];
-      const size_t at = view.offset[k] + j;
-      view.sample_direction[at] = (e.point - hit->point).normalized().cast<float>();
-      view.sample_slot[at] = e.slot;
-      view.sample_weight[at] = samples[k][j].second;
+  view.sample_direction.reserve(view.offset[count]);
+  view.sample_slot.reserve(view.offset[count]);
+  view.sample_weight.reserve(view.offset[count]);
+  for (const auto& entry : samples)
+    for (const Sample& s : entry) {
+      view.sample_direction.push_back(s.direction);
+      view.sample_slot.push_back(s.slot);
+      view.sample_weight.push_back(s.weight);
     }
-  });
   return view;
 }
 
