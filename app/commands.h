@@ -23,5 +23,6 @@ CommandRun AddResponseCommand(CLI::App& app);
 CommandRun AddFlatFieldCommand(CLI::App& app);
 CommandRun AddCaptureCommand(CLI::App& app, const std::function<bool()>& interrupted);
 CommandRun AddDevicesCommand(CLI::App& app);
+CommandRun AddBenchCommand(CLI::App& app, const std::function<bool()>& interrupted);
 
 }  // namespace lumiere

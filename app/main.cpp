@@ -42,6 +42,7 @@ int main(int argc, char** argv) {
   commands.emplace_back(nullptr, lumiere::AddFlatFieldCommand(app));
   commands.emplace_back(nullptr, lumiere::AddCaptureCommand(app, [] { return g_interrupted != 0; }));
   commands.emplace_back(nullptr, lumiere::AddDevicesCommand(app));
+  commands.emplace_back(nullptr, lumiere::AddBenchCommand(app, [] { return g_interrupted != 0; }));
   const auto subcommands = app.get_subcommands({});
   for (size_t i = 0; i < commands.size(); ++i) commands[i].first = subcommands[i];
 

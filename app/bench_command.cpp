@@ -1,0 +1,771 @@
+// `lumiere bench [--quick] --out DIR`: speed against accuracy, measured on
+// this machine, as CSV tables and log-log SVG charts (docs/benchmarks.md):
+//   form_factors*.csv/.svg  form-factor error vs time per method on Howell's
+//                           closed forms (issue 9, item 1);
+//   radiosity.csv/.svg      progressive refinement's error vs time against a
+//                           converged Gauss-Seidel solve, Cornell box (item 2);
+//   scaling_*.csv/.svg      time vs pixels and vs elements with the fitted
+//                           log-log slope (item 5);
+//   detection.csv/.svg      tag detection time vs resolution and decimation
+//                           (item 6).
+// Items 3 (against Blender Cycles) and 4 (recovery vs a time budget) and
+// hierarchical radiosity are not implemented; the output says so.
+// Everything is measured before anything is written; each file is then
+// written to a temporary name and renamed, so Ctrl-C leaves no partial file.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <thread>
+
+#include <opencv2/imgproc.hpp>
+
+#include "app/build_info.h"
+#include "app/chart.h"
+#include "app/commands.h"
+#include "app/output.h"
+#include "calib/grey_image.h"
+#include "calib/tag_detector.h"
+#include "core/bundle.h"
+#include "core/form_factor.h"
+#include "core/hemicube.h"
+#include "core/json_field.h"
+#include "core/radiosity.h"
+#include "core/raycaster.h"
+#include "core/synthetic.h"
+#include "core/text_file.h"
+
+#ifndef LUMIERE_SOURCE_DIR
+#define LUMIERE_SOURCE_DIR "."
+#endif
+
+namespace lumiere {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using Loop = std::vector<Eigen::Vector3d>;
+
+double Since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+
+std::string Fmt(double v, const char* format = "%.6g") {
+  char text[48];
+  std::snprintf(text, sizeof text, format, v);
+  return text;
+}
+
+// The machine and the run, noted at the top of every CSV.
+struct Machine {
+  unsigned cores = 0;
+  std::string cpu = "unknown";
+  std::string date;  // UTC, ISO 8601
+
+  static Machine This() {
+    Machine m;
+    m.cores = std::thread::hardware_concurrency();
+    std::ifstream info("/proc/cpuinfo");
+    for (std::string line; std::getline(info, line);)
+      if (line.rfind("model name", 0) == 0) {
+        const size_t colon = line.find(':');
+        if (colon != std::string::npos) m.cpu = line.substr(line.find_first_not_of(" \t", colon + 1));
+        break;
+      }
+    const std::time_t now = std::time(nullptr);
+    char text[32];
+    std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+    m.date = text;
+    return m;
+  }
+  std::string Line() const { return std::to_string(cores) + " cores, " + cpu + ", " + date; }
+};
+
+// A CSV table: '#' comment lines (the machine first), a header, rows.
+struct Table {
+  std::vector<std::string> notes;
+  std::vector<std::string> columns;
+  std::vector<std::vector<std::string>> rows;
+
+  std::string Text(const Machine& machine, bool quick) const {
+    std::string text = "# lumiere bench" + std::string(quick ? " --quick" : "") + ", lumiere " + Version() + "\n";
+    text += "# machine: " + machine.Line() + " (wall times)\n";
+    for (const std::string& n : notes) text += "# " + n + "\n";
+    auto line = [&](const std::vector<std::string>& cells) {
+      for (size_t i = 0; i < cells.size(); ++i) text += (i ? "," : "") + cells[i];
+      text += "\n";
+    };
+    line(columns);
+    for (const auto& r : rows) line(r);
+    return text;
+  }
+};
+
+// Ctrl-C between measurements: the progress line asks; a stop throws, and
+// main reports "interrupted" with exit code 130 (nothing has been written).
+class Steps {
+ public:
+  Steps(bool quiet, std::function<bool()> interrupted) : line_(quiet, std::move(interrupted)) {}
+  void Step(const std::string& stage, size_t done, size_t total) {
+    if (!line_.Count(stage, done, total)) throw std::runtime_error("cancelled");
+  }
+  void Done() { line_.Done(); }
+
+ private:
+  ProgressLine line_;
+};
+
+// Mean wall time of fn() over repetitions until `min_seconds` have passed
+// (one run at least, after one untimed warm-up when a run is short).
+template <class F>
+double TimeIt(F&& fn, double min_seconds) {
+  auto start = Clock::now();
+  fn();
+  double first = Since(start);
+  if (first >= min_seconds) return first;
+  int runs = 0;
+  start = Clock::now();
+  do {
+    fn();
+    ++runs;
+  } while (Since(start) < min_seconds);
+  return Since(start) / runs;
+}
+
+// ---------------------------------------------------------------- item 1
+// Howell's closed forms (docs/form_factors.md, core/form_factor_test.cpp,
+// core/hemicube_test.cpp).
+struct AnalyticCase {
+  std::string name;
+  Loop receiver, emitter;  // receiver empty: the point (0, 0, 0) facing +z
+  double exact = 0;
+  int hemicube_points = 16;  // n: n x n hemicubes on a quad receiver, n^2 per triangle otherwise
+  // In the summary's mean and max (the cases whose hemicubes share the
+  // closed-form tests' 16 x 16 receiver points).
+  bool summarised = true;
+};
+
+Loop Rectangle(double w, double d, double h, bool facing_down) {
+  Loop r = {{0, 0, h}, {w, 0, h}, {w, d, h}, {0, d, h}};
+  if (facing_down) std::reverse(r.begin(), r.end());
+  return r;
+}
+
+Loop Disc(double radius, double h, int sides, bool facing_down) {
+  Loop d;
+  for (int i = 0; i < sides; ++i)
+    d.emplace_back(radius * std::cos(2 * M_PI * i / sides), radius * std::sin(2 * M_PI * i / sides), h);
+  if (facing_down) std::reverse(d.begin(), d.end());
+  return d;
+}
+
+std::vector<AnalyticCase> AnalyticCases() {
+  std::vector<AnalyticCase> cases;
+  cases.push_back({"point_under_unit_square", {}, {{-0.5, -0.5, 1}, {-0.5, 0.5, 1}, {0.5, 0.5, 1}, {0.5, -0.5, 1}},
+                   0.239456});
+  cases.push_back({"parallel_unit_squares", Rectangle(1, 1, 0, false), Rectangle(1, 1, 1, true), 0.199825});
+  cases.push_back({"plates_1x1.5_0.5_apart", Rectangle(1, 1.5, 0, false), Rectangle(1, 1.5, 0.5, true), 0.475576});
+  cases.push_back({"perpendicular_unit_squares", Rectangle(1, 1, 0, false),
+                   {{0, 0, 0}, {0, 1, 0}, {0, 1, 1}, {0, 0, 1}}, 0.200044});
+  // A 128-gon fanned into 126 triangles: 4^2 hemicubes per triangle (2016)
+  // keep the 512-cell buffers affordable; the tests use 16^2.
+  // Ray casting at 4^2 points per triangle errs by 0.48% there: that floor
+  // is the receiver's sampling, not the hemicube's; the summary leaves it out.
+  cases.push_back({"coaxial_discs_r_eq_h", Disc(1, 0, 128, false), Disc(1, 1, 128, true), 0.381966, 4, false});
+  return cases;
+}
+
+// The emitter as hemicube polygons: itself with at most 8 corners, else
+// convex pieces of the first corner and 7 consecutive ones.
+struct Pieces {
+  std::vector<Loop> loops;
+  std::vector<HemicubePolygon> list;
+};
+Pieces AsPolygons(const Loop& loop) {
+  Pieces p;
+  if (loop.size() <= 8) {
+    p.loops.push_back(loop);
+  } else {
+    for (size_t k = 1; k + 1 < loop.size(); k += 6) {
+      Loop piece = {loop[0]};
+      for (size_t m = k; m < std::min(loop.size(), k + 7); ++m) piece.push_back(loop[m]);
+      p.loops.push_back(piece);
+    }
+  }
+  for (const Loop& l : p.loops) p.list.push_back({l.data(), int(l.size()), 0});
+  return p;
+}
+
+// F(receiver -> emitter) by hemicubes over receiver points, weighted as
+// PolygonToPolygonFormFactor does (hemicube_test.cpp's HemicubePatch).
+double HemicubeForm(const AnalyticCase& c, Hemicube& hemicube) {
+  const Pieces target = AsPolygons(c.emitter);
+  double f = 0;
+  if (c.receiver.empty()) {
+    hemicube.Accumulate({0, 0, 0}, {0, 0, 1}, target.list, 1.0, &f);
+    return f;
+  }
+  const Loop& r = c.receiver;
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+  for (size_t i = 0; i < r.size(); ++i) normal += r[i].cross(r[(i + 1) % r.size()]);
+  normal.normalize();
+  const int n = c.hemicube_points;
+  if (r.size() == 4) {
+    const Eigen::Vector3d u = r[1] - r[0], v = r[3] - r[0];
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j)
+        hemicube.Accumulate(r[0] + (i + 0.5) / n * u + (j + 0.5) / n * v, normal, target.list, 1.0 / (n * n), &f);
+    return f;
+  }
+  double area = 0;
+  for (size_t k = 1; k + 1 < r.size(); ++k) {
+    const std::array<Eigen::Vector3d, 3> tri = {r[0], r[k], r[k + 1]};
+    const double a = 0.5 * (tri[1] - tri[0]).cross(tri[2] - tri[0]).norm();
+    const auto points = TrianglePoints(tri, n);
+    for (const auto& p : points) hemicube.Accumulate(p, normal, target.list, a / points.size(), &f);
+    area += a;
+  }
+  return f / area;
+}
+
+double RayCastForm(const AnalyticCase& c, int samples) {
+  if (c.receiver.empty()) return PointToPolygonFormFactor({0, 0, 0}, {0, 0, 1}, c.emitter);
+  return PolygonToPolygonFormFactor(c.receiver, c.emitter, samples);
+}
+
+struct Section {
+  std::vector<std::pair<std::string, std::string>> files;  // name, contents
+  nlohmann::json summary;
+  std::vector<std::string> lines;  // for people
+};
+
+struct BenchSettings {
+  bool quick = false;
+  std::filesystem::path fixtures;
+  double min_seconds = 0.1;  // per timed measurement
+};
+
+Section FormFactors(const BenchSettings& s, const Machine& machine, Steps& steps) {
+  const std::vector<AnalyticCase> cases = AnalyticCases();
+  struct Setting {
+    std::string method;  // raycast, zbuffer, abuffer
+    int value;           // receiver samples n (n x n) or hemicube cells R
+  };
+  std::vector<Setting> settings;
+  for (int n : s.quick ? std::vector<int>{1, 2, 4, 8, 16} : std::vector<int>{1, 2, 4, 8, 16, 32})
+    settings.push_back({"raycast", n});
+  const std::vector<int> cells =
+      s.quick ? std::vector<int>{16, 32, 64, 128} : std::vector<int>{16, 32, 64, 128, 256, 512};
+  for (int r : cells) settings.push_back({"zbuffer", r});
+  for (int r : cells) settings.push_back({"abuffer", r});
+
+  Table per_case, summary;
+  per_case.notes = {"form factor F(receiver -> emitter) per case against Howell's closed form (docs/form_factors.md)",
+                    "raycast: the closed form averaged over n x n receiver points (n^2 per triangle of a disc); "
+                    "no occluder, so no visibility ray is cast",
+                    "zbuffer / abuffer: hemicube of R x R top cells at 16 x 16 receiver points (discs: 4^2 per "
+                    "triangle, 2016)",
+                    "seconds: one evaluation of the case"};
+  per_case.columns = {"method", "setting", "samples_or_cells", "case", "value", "exact", "relative_error", "seconds"};
+  summary.notes = {"per method and setting over the four polygon cases of form_factors.csv (the hemicubes at 16 x 16 "
+                   "receiver points): mean and max relative error, total time of one evaluation of each",
+                   "the coaxial discs apart (the hemicubes at 4^2 points per triangle, whose sampling alone errs by "
+                   "0.48%: ray casting at 4x4)",
+                   "time_ratio: seconds over ray casting's at 16 x 16 receiver points (the closed-form tests' "
+                   "setting) in this run"};
+  summary.columns = {"method", "setting", "samples_or_cells", "mean_relative_error", "max_relative_error", "seconds",
+                     "time_ratio_vs_raycast_16", "discs_relative_error", "discs_seconds"};
+  struct Row {
+    double mean = 0, max = 0, seconds = 0, disc_error = 0, disc_seconds = 0;
+  };
+  const double summarised = double(std::count_if(cases.begin(), cases.end(), [](auto& c) { return c.summarised; }));
+  std::vector<Row> results;
+  nlohmann::json json_rows = nlohmann::json::array();
+  for (size_t k = 0; k < settings.size(); ++k) {
+    steps.Step("form factors", k, settings.size());
+    const Setting& setting = settings[k];
+    std::unique_ptr<Hemicube> hemicube;
+    if (setting.method != "raycast")
+      hemicube = std::make_unique<Hemicube>(
+          setting.value, setting.method == "zbuffer" ? HemicubeBuffer::kZBuffer : HemicubeBuffer::kABuffer);
+    Row row;
+    nlohmann::json errors = nlohmann::json::object();
+    for (const AnalyticCase& c : cases) {
+      double value = 0;
+      auto evaluate = [&] { value = hemicube ? HemicubeForm(c, *hemicube) : RayCastForm(c, setting.value); };
+      const double seconds = TimeIt(evaluate, s.min_seconds / cases.size());
+      const double error = std::abs(value - c.exact) / c.exact;
+      if (c.summarised) {
+        row.mean += error / summarised;
+        row.max = std::max(row.max, error);
+        row.seconds += seconds;
+      } else {
+        row.disc_error = error;
+        row.disc_seconds = seconds;
+      }
+      errors[c.name] = error;
+      const std::string label = setting.method == "raycast" ? std::to_string(setting.value) + "x" +
+                                                                  std::to_string(setting.value) + " points"
+                                                            : std::to_string(setting.value) + " cells";
+      per_case.rows.push_back({setting.method, label, std::to_string(setting.value), c.name, Fmt(value, "%.9f"),
+                               Fmt(c.exact, "%.6f"), Fmt(error, "%.3e"), Fmt(seconds, "%.4e")});
+    }
+    results.push_back(row);
+    json_rows.push_back({{"method", setting.method},
+                         {"samples_or_cells", setting.value},
+                         {"mean_relative_error", row.mean},
+                         {"max_relative_error", row.max},
+                         {"seconds", row.seconds},
+                         {"discs_relative_error", row.disc_error},
+                         {"discs_seconds", row.disc_seconds},
+                         {"relative_error", errors}});
+  }
+  // The baseline: ray casting at 16 x 16 (present in both modes).
+  double baseline = 0;
+  for (size_t k = 0; k < settings.size(); ++k)
+    if (settings[k].method == "raycast" && settings[k].value == 16) baseline = results[k].seconds;
+  for (size_t k = 0; k < settings.size(); ++k) {
+    const double ratio = results[k].seconds / baseline;
+    json_rows[k]["time_ratio_vs_raycast_16"] = ratio;
+    summary.rows.push_back({settings[k].method,
+                            settings[k].method == "raycast" ? std::to_string(settings[k].value) + "x" +
+                                                                  std::to_string(settings[k].value) + " points"
+                                                            : std::to_string(settings[k].value) + " cells",
+                            std::to_string(settings[k].value), Fmt(results[k].mean, "%.3e"),
+                            Fmt(results[k].max, "%.3e"), Fmt(results[k].seconds, "%.4e"), Fmt(ratio, "%.3f"),
+                            Fmt(results[k].disc_error, "%.3e"), Fmt(results[k].disc_seconds, "%.4e")});
+  }
+
+  Chart chart;
+  chart.title = "Form factors: error vs time on Howell's closed forms";
+  chart.x_label = "seconds (one evaluation of each of the 4 polygon cases)";
+  chart.y_label = "mean relative error (4 polygon cases)";
+  chart.notes = {"ray cast: 1x1 to " + std::to_string(s.quick ? 16 : 32) + "x" + std::to_string(s.quick ? 16 : 32) +
+                     " receiver points; hemicubes (16 x 16 points): " + std::to_string(cells.front()) + " to " +
+                     std::to_string(cells.back()) + " cells; " + machine.Line()};
+  for (const char* method : {"raycast", "zbuffer", "abuffer"}) {
+    ChartSeries series;
+    series.name = std::string(method) == "raycast"   ? "ray cast (receiver points)"
+                  : std::string(method) == "zbuffer" ? "Z-buffer hemicube (cells)"
+                                                     : "A-buffer hemicube (cells)";
+    for (size_t k = 0; k < settings.size(); ++k)
+      if (settings[k].method == method) {
+        series.x.push_back(results[k].seconds);
+        series.y.push_back(std::max(results[k].mean, 1e-9));
+      }
+    chart.series.push_back(series);
+  }
+
+  Section out;
+  out.files = {{"form_factors.csv", per_case.Text(machine, s.quick)},
+               {"form_factors_summary.csv", summary.Text(machine, s.quick)},
+               {"form_factors.svg", LogLogSvg(chart)}};
+  out.summary = json_rows;
+  for (size_t k = 0; k < settings.size(); ++k)
+    if ((settings[k].method == "raycast" && (settings[k].value == 4 || settings[k].value == 16)) ||
+        (settings[k].method != "raycast" && settings[k].value == 64))
+      out.lines.push_back("form factors  " + settings[k].method + " " + std::to_string(settings[k].value) +
+                          (settings[k].method == "raycast" ? "x" + std::to_string(settings[k].value) : " cells") +
+                          ": mean error " + Fmt(100 * results[k].mean, "%.3f") + "%, max " +
+                          Fmt(100 * results[k].max, "%.3f") + "%, " + Fmt(1e3 * results[k].seconds, "%.3g") +
+                          " ms (x" + Fmt(results[k].seconds / baseline, "%.3g") + " raycast 16x16); discs " +
+                          Fmt(100 * results[k].disc_error, "%.3f") + "%");
+  return out;
+}
+
+// ---------------------------------------------------------------- items 2, 5
+// The Cornell fixture: scene, known pose, true reflectances.
+struct Cornell {
+  Bundle bundle;
+  std::vector<Eigen::Vector3d> rho;
+  double extent = 0;
+
+  explicit Cornell(const std::filesystem::path& fixtures) {
+    const std::filesystem::path root = fixtures / "cornell";
+    bundle = LoadBundle(root / "bundle");
+    if (!bundle.KnownPose() || !bundle.camera)
+      throw InputError((root / "bundle/camera.json").string(), "field 'cam_from_world'",
+                       "the bench needs the Cornell box's known pose");
+    const std::string truth_path = (root / "truth.json").string();
+    const nlohmann::json truth = ReadJsonFile(truth_path, truth_path);
+    rho.assign(bundle.scene.objects.size(), Eigen::Vector3d::Zero());
+    for (size_t o = 0; o < rho.size(); ++o) {
+      const auto& m = truth.at("materials").at(bundle.scene.objects[o].name);
+      if (m.contains("rd")) rho[o] = {m["rd"][0].get<double>(), m["rd"][1].get<double>(), m["rd"][2].get<double>()};
+    }
+    extent = bundle.scene.Bounds().sizes().maxCoeff();
+  }
+};
+
+// Area-weighted relative RMS difference of B (all channels) from `reference`.
+double RelativeRms(const Mesh& mesh, const std::vector<Eigen::Vector3d>& B,
+                   const std::vector<Eigen::Vector3d>& reference) {
+  double d = 0, r = 0;
+  for (size_t i = 0; i < B.size(); ++i) {
+    d += mesh.elements[i].area * (B[i] - reference[i]).squaredNorm();
+    r += mesh.elements[i].area * reference[i].squaredNorm();
+  }
+  return std::sqrt(d / r);
+}
+
+Section Radiosity(const BenchSettings& s, const Machine& machine, const Cornell& cornell, Steps& steps) {
+  RadiosityOptions options;
+  const int divisions = s.quick ? 8 : 16;  // 16: recover's default element size (extent / 16)
+  options.mesh.element_size = cornell.extent / divisions;
+  const RayCaster occluders(cornell.bundle.scene);
+  steps.Step("radiosity", 0, 0);
+  const auto build_start = Clock::now();
+  const RadiositySystem system(cornell.bundle.scene, options, &occluders);
+  const double build_seconds = Since(build_start);
+  const Scene& scene = cornell.bundle.scene;
+  RadiositySolution reference;
+  const double solve_seconds = TimeIt([&] { reference = system.Solve(scene, cornell.rho); }, s.min_seconds);
+
+  Table table;
+  table.notes = {"Cornell box (fixtures/cornell, true reflectances), " + std::to_string(system.size()) +
+                     " elements of " + Fmt(1e3 * options.mesh.element_size, "%.1f") +
+                     " mm, ray-cast form factors built once in " + Fmt(build_seconds, "%.3f") + " s (not counted)",
+                 "reference: Gauss-Seidel (RadiositySystem::Solve, max |dB| <= 1e-7 max B) after " +
+                     std::to_string(reference.iterations) + " sweeps in " + Fmt(solve_seconds, "%.4e") + " s",
+                 "progressive refinement (RadiositySystem::Shoot): the element of largest unshot power shot N "
+                 "times, then the irradiance gathered once (counted)",
+                 "error: area-weighted relative RMS of B over the elements against the reference",
+                 "hierarchical radiosity: not implemented (no hierarchical epsilon to sweep)"};
+  table.columns = {"method", "shots", "seconds", "relative_rms_error", "unshot_fraction", "time_ratio_vs_solve"};
+  table.rows.push_back({"gauss_seidel_reference", std::to_string(reference.iterations) + " sweeps",
+                        Fmt(solve_seconds, "%.4e"), "0", "", "1"});
+  std::vector<int> shots;
+  for (int k = 1; k <= 8 * system.size(); k *= 2) shots.push_back(k);
+  ChartSeries series;
+  series.name = "progressive refinement (shots)";
+  nlohmann::json rows = nlohmann::json::array();
+  double error_at_n = 0, seconds_at_n = 0;
+  int shots_at_n = 0;
+  int first_under_1pct = -1;
+  for (size_t k = 0; k < shots.size(); ++k) {
+    steps.Step("radiosity", k + 1, shots.size());
+    RadiositySolution shot;
+    const double seconds = TimeIt([&] { shot = system.Shoot(scene, cornell.rho, 0.0, shots[k]); }, s.min_seconds);
+    const double error = RelativeRms(system.mesh(), shot.B, reference.B);
+    table.rows.push_back({"progressive_refinement", std::to_string(shots[k]), Fmt(seconds, "%.4e"),
+                          Fmt(error, "%.3e"), Fmt(shot.residual, "%.3e"), Fmt(seconds / solve_seconds, "%.3f")});
+    rows.push_back({{"shots", shots[k]}, {"seconds", seconds}, {"relative_rms_error", error}});
+    series.x.push_back(seconds);
+    series.y.push_back(error);
+    if (first_under_1pct < 0 && error < 0.01) first_under_1pct = int(k);
+    if (shots[k] <= system.size()) error_at_n = error, seconds_at_n = seconds, shots_at_n = shots[k];
+  }
+  Chart chart;
+  chart.title = "Radiosity: progressive refinement's error vs time (Cornell box)";
+  chart.x_label = "seconds (N shots, 1 to " + std::to_string(shots.back()) + ", and the final gather)";
+  chart.y_label = "relative RMS error of B";
+  chart.notes = {std::to_string(system.size()) + " elements; reference: Gauss-Seidel, " + Fmt(1e3 * solve_seconds, "%.3g") +
+                     " ms; hierarchical radiosity: not implemented",
+                 machine.Line()};
+  chart.series.push_back(series);
+
+  Section out;
+  out.files = {{"radiosity.csv", table.Text(machine, s.quick)}, {"radiosity.svg", LogLogSvg(chart)}};
+  out.summary = {{"elements", system.size()},
+                 {"form_factor_seconds", build_seconds},
+                 {"solve_seconds", solve_seconds},
+                 {"solve_iterations", reference.iterations},
+                 {"progressive", rows},
+                 {"hierarchical", "not implemented"}};
+  out.lines.push_back("radiosity     Cornell " + std::to_string(system.size()) + " elements: Gauss-Seidel " +
+                      Fmt(1e3 * solve_seconds, "%.3g") + " ms (" + std::to_string(reference.iterations) +
+                      " sweeps); progressive refinement " + Fmt(100 * error_at_n, "%.3g") + "% after " +
+                      std::to_string(shots_at_n) + " shots in " +
+                      Fmt(1e3 * seconds_at_n, "%.3g") + " ms");
+  if (first_under_1pct >= 0)
+    out.lines.push_back("              under 1% from " + std::to_string(shots[first_under_1pct]) + " shots (" +
+                        Fmt(1e3 * series.x[first_under_1pct], "%.3g") + " ms, x" +
+                        Fmt(series.x[first_under_1pct] / solve_seconds, "%.2f") + " the solve)");
+  out.lines.push_back("              hierarchical radiosity: not implemented");
+  return out;
+}
+
+// A camera like `camera` with `scale` times its pixels across (same field of view).
+Camera Scaled(const Camera& camera, double scale) {
+  Camera c = camera;
+  c.width = std::max(1, int(std::lround(camera.width * scale)));
+  c.height = std::max(1, int(std::lround(camera.height * scale)));
+  const double sx = double(c.width) / camera.width, sy = double(c.height) / camera.height;
+  c.fx *= sx, c.fy *= sy;
+  c.cx = (camera.cx + 0.5) * sx - 0.5, c.cy = (camera.cy + 0.5) * sy - 0.5;
+  return c;
+}
+
+Section Scaling(const BenchSettings& s, const Machine& machine, const Cornell& cornell, Steps& steps) {
+  const Scene& scene = cornell.bundle.scene;
+  const TagSet* tags = cornell.bundle.tags ? &*cornell.bundle.tags : nullptr;
+  const RayCaster occluders(scene);
+  Section out;
+
+  // Time vs elements: the form-factor matrix (ray cast) and one Gauss-Seidel solve.
+  const std::vector<int> divisions = s.quick ? std::vector<int>{4, 6, 8, 12} : std::vector<int>{4, 6, 8, 12, 16, 24};
+  Table elements;
+  elements.notes = {"Cornell box at element sizes of extent / D (extent " + Fmt(cornell.extent, "%.3f") +
+                        " m; recover's default D = 16): ray-cast form factors (RadiositySystem, TBB over " +
+                        std::to_string(machine.cores) + " cores) and one Gauss-Seidel solve",
+                    "slope: least squares of log10 seconds on log10 elements over the rows of the series"};
+  elements.columns = {"series", "divisions", "element_size_m", "elements", "seconds", "slope"};
+  ChartSeries form_factors{"form factors (ray cast)", {}, {}, true, true};
+  ChartSeries solve{"Gauss-Seidel solve", {}, {}, true, true};
+  std::vector<double> element_size;
+  for (size_t k = 0; k < divisions.size(); ++k) {
+    steps.Step("scaling", k, divisions.size() + 4);
+    RadiosityOptions options;
+    options.mesh.element_size = cornell.extent / divisions[k];
+    std::unique_ptr<RadiositySystem> system;
+    const double build = TimeIt(
+        [&] { system = std::make_unique<RadiositySystem>(scene, options, &occluders); }, s.quick ? 0.0 : s.min_seconds);
+    const double solve_time = TimeIt([&] { system->Solve(scene, cornell.rho); }, s.min_seconds);
+    element_size.push_back(options.mesh.element_size);
+    form_factors.x.push_back(system->size()), form_factors.y.push_back(build);
+    solve.x.push_back(system->size()), solve.y.push_back(solve_time);
+  }
+  const double ff_slope = FitPowerLaw(form_factors.x, form_factors.y).slope;
+  const double solve_slope = FitPowerLaw(solve.x, solve.y).slope;
+  for (const auto& [series, slope, name] : {std::tuple{&form_factors, ff_slope, "form_factors"},
+                                            std::tuple{&solve, solve_slope, "solve"}})
+    for (size_t k = 0; k < divisions.size(); ++k)
+      elements.rows.push_back({name, std::to_string(divisions[k]), Fmt(element_size[k], "%.4f"),
+                               Fmt(series->x[k], "%.0f"), Fmt(series->y[k], "%.4e"), Fmt(slope, "%.3f")});
+  elements.notes.push_back("fitted slopes: form_factors " + Fmt(ff_slope, "%.3f") + ", solve " +
+                           Fmt(solve_slope, "%.3f"));
+  Chart element_chart;
+  element_chart.title = "Scaling: time vs elements (Cornell box)";
+  element_chart.x_label = "elements";
+  element_chart.y_label = "seconds";
+  element_chart.notes = {"dashed: the fitted power law; " + machine.Line()};
+  element_chart.series = {form_factors, solve};
+
+  // Time vs pixels: the view's pixel geometry (each pixel's primary hit,
+  // element, and the emitter form factors with 4^2 shadow rays: what render
+  // and recover build per view) and the re-render from it (per-pixel
+  // arithmetic, the inverse's inner loop) at several resolutions.
+  RadiosityOptions options;
+  options.mesh.element_size = cornell.extent / 8;
+  const RadiositySystem system(scene, options, &occluders);
+  const SyntheticOptions synthetic;
+  const SurfaceTracer tracer(scene, tags, system, synthetic);
+  const RadiositySolution solution = system.Solve(scene, cornell.rho);
+  const auto emission = system.Emission(scene, nullptr);
+  std::vector<Eigen::Vector3d> ke(scene.objects.size(), Eigen::Vector3d::Zero());
+  for (size_t o = 0; o < scene.objects.size(); ++o)
+    for (const Polygon& p : scene.objects[o].polygons)
+      if (const Material* m = scene.MaterialOf(p); m && !m->ke_unknown && m->Ke.maxCoeff() > 0) ke[o] = m->Ke;
+  const auto vertex = VertexValues(system.mesh(), IndirectIrradiance(system, solution, emission));
+  const std::vector<double> scales = s.quick ? std::vector<double>{0.25, 0.5, 1} : std::vector<double>{0.25, 0.5, 1, 2};
+  Table pixels;
+  pixels.notes = {"Cornell box's view (" + std::to_string(cornell.bundle.camera->camera.width) + "x" +
+                      std::to_string(cornell.bundle.camera->camera.height) + " native) at scaled resolutions, " +
+                      std::to_string(system.size()) + " elements",
+                  "pixel_geometry: SurfaceTracer::TraceCamera (primary hit, element, emitter form factors with " +
+                      std::to_string(synthetic.emitter_samples * synthetic.emitter_samples) +
+                      " shadow rays per emitter polygon; TBB)",
+                  "rerender: PixelIrradiance + RenderSynthetic from that geometry (the inverse's inner loop)",
+                  "slope: least squares of log10 seconds on log10 pixels over the rows of the series"};
+  pixels.columns = {"series", "width", "height", "pixels", "seconds", "slope"};
+  ChartSeries geometry{"pixel geometry (rays)", {}, {}, true, true};
+  ChartSeries rerender{"re-render (arithmetic)", {}, {}, true, true};
+  std::vector<std::pair<int, int>> sizes;
+  for (size_t k = 0; k < scales.size(); ++k) {
+    steps.Step("scaling", divisions.size() + k, divisions.size() + 4);
+    const Camera camera = Scaled(cornell.bundle.camera->camera, scales[k]);
+    PixelGeometry g;
+    const double trace = TimeIt([&] { g = tracer.TraceCamera(camera, *cornell.bundle.KnownPose()); }, s.min_seconds);
+    const double render = TimeIt(
+        [&] {
+          const auto irradiance = PixelIrradiance(g, vertex, ke);
+          RenderSynthetic(scene, tags, system, g, irradiance, cornell.rho, ke);
+        },
+        s.min_seconds);
+    sizes.emplace_back(camera.width, camera.height);
+    geometry.x.push_back(double(camera.width) * camera.height), geometry.y.push_back(trace);
+    rerender.x.push_back(double(camera.width) * camera.height), rerender.y.push_back(render);
+  }
+  const double geometry_slope = FitPowerLaw(geometry.x, geometry.y).slope;
+  const double render_slope = FitPowerLaw(rerender.x, rerender.y).slope;
+  for (const auto& [series, slope, name] : {std::tuple{&geometry, geometry_slope, "pixel_geometry"},
+                                            std::tuple{&rerender, render_slope, "rerender"}})
+    for (size_t k = 0; k < scales.size(); ++k)
+      pixels.rows.push_back({name, std::to_string(sizes[k].first), std::to_string(sizes[k].second),
+                             Fmt(series->x[k], "%.0f"), Fmt(series->y[k], "%.4e"), Fmt(slope, "%.3f")});
+  pixels.notes.push_back("fitted slopes: pixel_geometry " + Fmt(geometry_slope, "%.3f") + ", rerender " +
+                         Fmt(render_slope, "%.3f"));
+  Chart pixel_chart;
+  pixel_chart.title = "Scaling: time vs pixels (Cornell box's view)";
+  pixel_chart.x_label = "pixels";
+  pixel_chart.y_label = "seconds";
+  pixel_chart.notes = {"dashed: the fitted power law; " + std::to_string(system.size()) + " elements; " +
+                       machine.Line()};
+  pixel_chart.series = {geometry, rerender};
+
+  out.files = {{"scaling_elements.csv", elements.Text(machine, s.quick)},
+               {"scaling_elements.svg", LogLogSvg(element_chart)},
+               {"scaling_pixels.csv", pixels.Text(machine, s.quick)},
+               {"scaling_pixels.svg", LogLogSvg(pixel_chart)}};
+  out.summary = {{"elements", {{"elements", form_factors.x},
+                               {"form_factor_seconds", form_factors.y},
+                               {"solve_seconds", solve.y},
+                               {"form_factor_slope", ff_slope},
+                               {"solve_slope", solve_slope}}},
+                 {"pixels", {{"pixels", geometry.x},
+                             {"pixel_geometry_seconds", geometry.y},
+                             {"rerender_seconds", rerender.y},
+                             {"pixel_geometry_slope", geometry_slope},
+                             {"rerender_slope", render_slope}}}};
+  out.lines.push_back("scaling       vs elements (" + Fmt(form_factors.x.front(), "%.0f") + " to " +
+                      Fmt(form_factors.x.back(), "%.0f") + "): form factors slope " + Fmt(ff_slope, "%.2f") +
+                      ", solve slope " + Fmt(solve_slope, "%.2f"));
+  out.lines.push_back("              vs pixels (" + Fmt(geometry.x.front(), "%.0f") + " to " +
+                      Fmt(geometry.x.back(), "%.0f") + "): pixel geometry slope " + Fmt(geometry_slope, "%.2f") +
+                      " (" + Fmt(geometry.y.back(), "%.3g") + " s at the largest), re-render slope " +
+                      Fmt(render_slope, "%.2f"));
+  return out;
+}
+
+// ---------------------------------------------------------------- item 6
+Section Detection(const BenchSettings& s, const Machine& machine, Steps& steps) {
+  const std::filesystem::path photo_path = s.fixtures / "room_diffuse/bundle/frames/frame0.png";
+  const GreyImage photo = ReadGreyImage(photo_path, photo_path.string());
+  const cv::Mat native(photo.height, photo.width, CV_8UC1, const_cast<uint8_t*>(photo.pixels.data()));
+  const std::vector<double> scales =
+      s.quick ? std::vector<double>{0.5, 1, 2} : std::vector<double>{0.5, 0.75, 1, 1.5, 2, 3};
+  const std::vector<double> decimations = {1, 2, 4};
+  Table table;
+  table.notes = {"the diffuse room's photo (fixtures/room_diffuse frame0.png, " + std::to_string(photo.width) + "x" +
+                     std::to_string(photo.height) + ", four tags of 30-45 px) resized by OpenCV (area down, "
+                     "bilinear up); lumiere's TagDetector (libapriltag tag36h11), one thread",
+                 "time_ratio: seconds over decimation 1's at the same resolution in this run"};
+  table.columns = {"scale", "width", "height", "pixels", "decimation", "seconds", "tags_found", "time_ratio_vs_dec1"};
+  std::vector<ChartSeries> series;
+  for (double d : decimations) series.push_back({"decimation " + Fmt(d, "%g"), {}, {}, true, true});
+  nlohmann::json rows = nlohmann::json::array();
+  std::vector<std::string> lines;
+  size_t step = 0;
+  for (double scale : scales) {
+    cv::Mat resized;
+    cv::resize(native, resized, cv::Size(), scale, scale, scale < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
+    GreyImage image;
+    image.width = resized.cols, image.height = resized.rows;
+    image.pixels.assign(resized.data, resized.data + size_t(resized.cols) * resized.rows);
+    double dec1 = 0;
+    for (size_t k = 0; k < decimations.size(); ++k) {
+      steps.Step("detection", step++, scales.size() * decimations.size());
+      TagDetectorOptions options;
+      options.decimate = decimations[k];
+      const TagDetector detector(options);
+      size_t found = 0;
+      const double seconds = TimeIt([&] { found = detector.Detect(image).size(); }, s.min_seconds);
+      if (k == 0) dec1 = seconds;
+      const double pixels = double(image.width) * image.height;
+      table.rows.push_back({Fmt(scale, "%g"), std::to_string(image.width), std::to_string(image.height),
+                            Fmt(pixels, "%.0f"), Fmt(decimations[k], "%g"), Fmt(seconds, "%.4e"),
+                            std::to_string(found), Fmt(seconds / dec1, "%.3f")});
+      rows.push_back({{"width", image.width},
+                      {"height", image.height},
+                      {"decimation", decimations[k]},
+                      {"seconds", seconds},
+                      {"tags_found", found}});
+      series[k].x.push_back(pixels), series[k].y.push_back(seconds);
+      if (scale == 1) lines.push_back("decimation " + Fmt(decimations[k], "%g") + " " + Fmt(1e3 * seconds, "%.3g") +
+                                      " ms (" + std::to_string(found) + " tags)");
+    }
+  }
+  std::string slopes;
+  for (const ChartSeries& c : series) slopes += (slopes.empty() ? "" : ", ") + c.name + " " + Fmt(FitPowerLaw(c.x, c.y).slope, "%.3f");
+  table.notes.push_back("fitted slopes of log10 seconds on log10 pixels: " + slopes);
+  Chart chart;
+  chart.title = "Tag detection: time vs resolution and decimation";
+  chart.x_label = "pixels";
+  chart.y_label = "seconds per image";
+  chart.notes = {"tags found per run in detection.csv; dashed: the fitted power law; " + machine.Line()};
+  chart.series = series;
+
+  Section out;
+  out.files = {{"detection.csv", table.Text(machine, s.quick)}, {"detection.svg", LogLogSvg(chart)}};
+  out.summary = rows;
+  std::string line = "detection     " + std::to_string(photo.width) + "x" + std::to_string(photo.height) + ": ";
+  for (size_t i = 0; i < lines.size(); ++i) line += (i ? ", " : "") + lines[i];
+  out.lines.push_back(line);
+  return out;
+}
+
+const std::vector<std::string> kNotImplemented = {
+    "item 3, forward-render error vs time against Blender Cycles: not implemented",
+    "item 4, recovery accuracy vs time budget (--budget): not implemented (recover has no --budget)",
+    "hierarchical radiosity (item 2's hierarchical epsilon): not implemented"};
+
+}  // namespace
+
+CommandRun AddBenchCommand(CLI::App& app, const std::function<bool()>& interrupted) {
+  struct Options {
+    bool quick = false;
+    std::string out;
+    std::string fixtures = std::string(LUMIERE_SOURCE_DIR) + "/fixtures";
+    OutputFlags output;
+  };
+  auto options = std::make_shared<Options>();
+  CLI::App* command = app.add_subcommand(
+      "bench", "Speed against accuracy on this machine: CSV tables and log-log SVG charts (docs/benchmarks.md)");
+  command->add_flag("--quick", options->quick, "Fewer settings and shorter timings (well under 2 minutes)");
+  command->add_option("--out", options->out, "The folder to write the tables and charts into")->required();
+  command->add_option("--fixtures", options->fixtures,
+                      "The fixtures folder (cornell, room_diffuse); default: the source tree's")
+      ->capture_default_str();
+  AddOutputFlags(command, &options->output,
+                 "Print the measurements (per section), the machine, what is not implemented, and \"written\"");
+  return [options, interrupted] {
+    const auto start = Clock::now();
+    BenchSettings settings;
+    settings.quick = options->quick;
+    settings.fixtures = options->fixtures;
+    settings.min_seconds = options->quick ? 0.05 : 0.3;
+    const Machine machine = Machine::This();
+    Steps steps(options->output.quiet, interrupted);
+    const Cornell cornell(settings.fixtures);
+    std::vector<Section> sections;
+    sections.push_back(FormFactors(settings, machine, steps));
+    sections.push_back(Radiosity(settings, machine, cornell, steps));
+    sections.push_back(Scaling(settings, machine, cornell, steps));
+    sections.push_back(Detection(settings, machine, steps));
+    steps.Done();
+    // All measured: write each file atomically.
+    const std::filesystem::path out(options->out);
+    std::filesystem::create_directories(out);
+    nlohmann::json written = nlohmann::json::array();
+    for (const Section& section : sections)
+      for (const auto& [name, contents] : section.files) {
+        WriteFileAtomic(out / name, contents);
+        written.push_back((out / name).string());
+      }
+    const double seconds = Since(start);
+    if (options->output.json) {
+      nlohmann::json doc = {{"quick", options->quick},
+                            {"machine", {{"cores", machine.cores}, {"cpu", machine.cpu}, {"date", machine.date}}},
+                            {"form_factors", sections[0].summary},
+                            {"radiosity", sections[1].summary},
+                            {"scaling", sections[2].summary},
+                            {"detection", sections[3].summary},
+                            {"not_implemented", kNotImplemented},
+                            {"seconds", seconds},
+                            {"written", written}};
+      PrintJson(doc);
+      return 0;
+    }
+    if (options->output.quiet) return 0;
+    std::cout << "bench" << (options->quick ? " --quick" : "") << " on " << machine.Line() << "\n";
+    for (const Section& section : sections)
+      for (const std::string& line : section.lines) std::cout << "  " << line << "\n";
+    for (const std::string& line : kNotImplemented) std::cout << "  " << line << "\n";
+    std::cout << "wrote " << written.size() << " files into " << options->out << " in " << Fmt(seconds, "%.1f")
+              << " s\n";
+    return 0;
+  };
+}
+
+}  // namespace lumiere

@@ -1,0 +1,159 @@
+#!/usr/bin/env python3
+"""End-to-end tests of `lumiere bench` through the command line: every table
+and chart of `--quick` is written and well-formed, and the form-factor errors
+are those docs/form_factors.md states. No timing is asserted.
+
+usage: test_bench.py LUMIERE SOURCE_DIR CASE   (CASE 'list' prints the cases)"""
+import csv
+import io
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+import xml.etree.ElementTree as ElementTree
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from harness import expect, main, run  # noqa: E402
+
+TABLES = ["form_factors.csv", "form_factors_summary.csv", "radiosity.csv", "scaling_elements.csv",
+          "scaling_pixels.csv", "detection.csv"]
+CHARTS = ["form_factors.svg", "radiosity.svg", "scaling_elements.svg", "scaling_pixels.svg", "detection.svg"]
+
+# docs/form_factors.md, "Measured accuracy": the hemicubes at 64 cells over
+# 16 x 16 receiver points (the discs are sampled differently by the bench).
+DOCUMENTED_64 = {
+    "zbuffer": {"point_under_unit_square": 0.239501, "parallel_unit_squares": 0.199972,
+                "plates_1x1.5_0.5_apart": 0.476217, "perpendicular_unit_squares": 0.200234},
+    "abuffer": {"point_under_unit_square": 0.239501, "parallel_unit_squares": 0.199972,
+                "plates_1x1.5_0.5_apart": 0.476185, "perpendicular_unit_squares": 0.200040},
+}
+
+
+def read_table(path):
+    """(comment lines, rows as dicts) of one of the bench's CSV files; checks
+    that every row has the header's cells."""
+    with open(path) as f:
+        text = f.read()
+    comments = [line for line in text.splitlines() if line.startswith("#")]
+    body = "\n".join(line for line in text.splitlines() if not line.startswith("#"))
+    reader = csv.reader(io.StringIO(body))
+    header = next(reader)
+    rows = []
+    for cells in reader:
+        expect(len(cells) == len(header), f"{path}: {cells} against {header}")
+        rows.append(dict(zip(header, cells)))
+    expect(rows, f"{path}: no rows")
+    return comments, rows
+
+
+def check_chart(path):
+    root = ElementTree.parse(path).getroot()
+    expect(root.tag.endswith("svg"), f"{path}: root {root.tag}")
+    tags = [e.tag.split("}")[-1] for e in root.iter()]
+    expect(tags.count("circle") >= 3 and "text" in tags, f"{path}: no points or no labels")
+    return "".join(e.text or "" for e in root.iter())
+
+
+def case_quick(lumiere, source):
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "bench")
+        p = run(lumiere, "bench", "--quick", "--out", out, "--json", timeout=300)
+        expect(p.returncode == 0, p.stderr)
+        doc = json.loads(p.stdout)
+        expect(sorted(os.listdir(out)) == sorted(TABLES + CHARTS), os.listdir(out))
+        expect(sorted(doc["written"]) == sorted(os.path.join(out, f) for f in TABLES + CHARTS), doc["written"])
+        expect(doc["quick"] is True and doc["machine"]["cores"] >= 1 and doc["machine"]["cpu"], doc["machine"])
+        expect(any("Cycles" in n for n in doc["not_implemented"]) and any("--budget" in n for n in doc["not_implemented"])
+               and any("hierarchical" in n for n in doc["not_implemented"]), doc["not_implemented"])
+
+        tables = {}
+        for name in TABLES:
+            comments, rows = read_table(os.path.join(out, name))
+            expect(any("machine: " in c and "cores" in c and doc["machine"]["cpu"] in c for c in comments),
+                   f"{name}: no machine line in {comments}")
+            tables[name] = rows
+        texts = {name: check_chart(os.path.join(out, name)) for name in CHARTS}
+
+        # Form factors: every case, method and setting; errors as documented.
+        rows = tables["form_factors.csv"]
+        by = {(r["method"], int(r["samples_or_cells"]), r["case"]): r for r in rows}
+        cases = {r["case"] for r in rows}
+        expect(len(cases) == 5, cases)
+        for key, r in by.items():
+            value, exact, error = float(r["value"]), float(r["exact"]), float(r["relative_error"])
+            expect(abs(abs(value - exact) / exact - error) < 1e-3 * error + 1e-6, r)
+            expect(float(r["seconds"]) > 0, r)
+        for case in cases:
+            # Ray casting at the closed-form tests' 16 x 16 receiver points, and
+            # both hemicubes at their default 64 cells: within 1%.
+            for key in (("raycast", 16, case), ("zbuffer", 64, case), ("abuffer", 64, case)):
+                expect(float(by[key]["relative_error"]) < 0.01, by[key])
+        # The point-to-polygon closed form is exact.
+        expect(float(by[("raycast", 1, "point_under_unit_square")]["relative_error"]) < 1e-5, by)
+        for method, values in DOCUMENTED_64.items():
+            for case, value in values.items():
+                expect(abs(float(by[(method, 64, case)]["value"]) - value) < 2e-6, (by[(method, 64, case)], value))
+        # The 32-cell Z-buffer's documented failure: parallel squares 0.220944 (+10.6%).
+        z32 = by[("zbuffer", 32, "parallel_unit_squares")]
+        expect(abs(float(z32["value"]) - 0.220944) < 2e-6 and float(z32["relative_error"]) > 0.05, z32)
+        summary = {(r["method"], int(r["samples_or_cells"])): r for r in tables["form_factors_summary.csv"]}
+        expect(float(summary[("raycast", 1)]["mean_relative_error"]) >
+               5 * float(summary[("raycast", 16)]["mean_relative_error"]), summary)
+        expect(float(summary[("raycast", 16)]["time_ratio_vs_raycast_16"]) == 1.0, summary[("raycast", 16)])
+        expect(all(name in texts["form_factors.svg"] for name in ("ray cast", "Z-buffer", "A-buffer")),
+               texts["form_factors.svg"])
+
+        # Radiosity: progressive refinement converges on the Gauss-Seidel reference.
+        shots = [r for r in tables["radiosity.csv"] if r["method"] == "progressive_refinement"]
+        errors = [float(r["relative_rms_error"]) for r in shots]
+        expect(len(shots) >= 8 and errors[0] > 100 * errors[-1] and errors[-1] < 1e-3, errors)
+        expect(all(b <= a * 1.0001 for a, b in zip(errors, errors[1:])), errors)
+        expect("hierarchical radiosity: not implemented" in open(os.path.join(out, "radiosity.csv")).read(), "")
+        expect("not implemented" in texts["radiosity.svg"], texts["radiosity.svg"])
+
+        # Scaling: each series has its fitted slope in the CSV and on the chart.
+        for name, series in (("scaling_elements", {"form_factors", "solve"}),
+                             ("scaling_pixels", {"pixel_geometry", "rerender"})):
+            rows = tables[name + ".csv"]
+            expect({r["series"] for r in rows} == series, rows)
+            for r in rows:
+                expect(math.isfinite(float(r["slope"])) and float(r["seconds"]) > 0, r)
+            expect(texts[name + ".svg"].count("slope") == 2, texts[name + ".svg"])
+        elements = [int(r["elements"]) for r in tables["scaling_elements.csv"] if r["series"] == "solve"]
+        expect(elements == sorted(elements) and elements[-1] > 4 * elements[0], elements)
+
+        # Detection: the four tags at the photo's own resolution, both decimations.
+        rows = tables["detection.csv"]
+        native = [r for r in rows if r["scale"] == "1"]
+        expect(len(native) == 3 and all(int(r["tags_found"]) == 4 for r in native if r["decimation"] in ("1", "2")),
+               native)
+        expect({r["decimation"] for r in rows} == {"1", "2", "4"} and len({r["scale"] for r in rows}) >= 3, rows)
+
+
+def case_help(lumiere, source):
+    """--help lists the shared flags and no option for what is not implemented."""
+    p = run(lumiere, "bench", "--help")
+    expect(p.returncode == 0 and all(f in p.stdout for f in ("--quick", "--out", "--json", "--quiet")), p.stdout)
+    expect("--budget" not in p.stdout and "blender" not in p.stdout.lower(), p.stdout)
+
+
+def case_interrupted_writes_nothing(lumiere, source):
+    """Ctrl-C (SIGINT) during the measurements: exit 130, no file in DIR."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "bench")
+        p = subprocess.Popen([lumiere, "bench", "--quick", "--out", out], stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True)
+        time.sleep(1.5)
+        p.send_signal(signal.SIGINT)
+        _, stderr = p.communicate(timeout=60)
+        expect(p.returncode == 130, (p.returncode, stderr))
+        expect("interrupted" in stderr, stderr)
+        expect(not os.path.exists(out) and os.listdir(tmp) == [], os.listdir(tmp))
+
+
+if __name__ == "__main__":
+    sys.exit(main(globals()))
