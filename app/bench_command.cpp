@@ -343,7 +343,8 @@ Section FormFactors(const BenchSettings& s, const Machine& machine, Steps& steps
   chart.y_label = "mean relative error (4 polygon cases)";
   chart.notes = {"ray cast: 1x1 to " + std::to_string(s.quick ? 16 : 32) + "x" + std::to_string(s.quick ? 16 : 32) +
                      " receiver points; hemicubes (16 x 16 points): " + std::to_string(cells.front()) + " to " +
-                     std::to_string(cells.back()) + " cells; " + machine.Line()};
+                     std::to_string(cells.back()) + " cells",
+                 machine.Line()};
   for (const char* method : {"raycast", "zbuffer", "abuffer"}) {
     ChartSeries series;
     series.name = std::string(method) == "raycast"   ? "ray cast (receiver points)"
@@ -520,7 +521,7 @@ Section Scaling(const BenchSettings& s, const Machine& machine, const Cornell& c
     options.mesh.element_size = cornell.extent / divisions[k];
     std::unique_ptr<RadiositySystem> system;
     const double build = TimeIt(
-        [&] { system = std::make_unique<RadiositySystem>(scene, options, &occluders); }, s.quick ? 0.0 : s.min_seconds);
+        [&] { system = std::make_unique<RadiositySystem>(scene, options, &occluders); }, s.min_seconds);
     const double solve_time = TimeIt([&] { system->Solve(scene, cornell.rho); }, s.min_seconds);
     element_size.push_back(options.mesh.element_size);
     form_factors.x.push_back(system->size()), form_factors.y.push_back(build);
@@ -539,7 +540,7 @@ Section Scaling(const BenchSettings& s, const Machine& machine, const Cornell& c
   element_chart.title = "Scaling: time vs elements (Cornell box)";
   element_chart.x_label = "elements";
   element_chart.y_label = "seconds";
-  element_chart.notes = {"dashed: the fitted power law; " + machine.Line()};
+  element_chart.notes = {"dashed: the fitted power law", machine.Line()};
   element_chart.series = {form_factors, solve};
 
   // Time vs pixels: the view's pixel geometry (each pixel's primary hit,
@@ -600,7 +601,7 @@ Section Scaling(const BenchSettings& s, const Machine& machine, const Cornell& c
   pixel_chart.title = "Scaling: time vs pixels (Cornell box's view)";
   pixel_chart.x_label = "pixels";
   pixel_chart.y_label = "seconds";
-  pixel_chart.notes = {"dashed: the fitted power law; " + std::to_string(system.size()) + " elements; " +
+  pixel_chart.notes = {"dashed: the fitted power law; " + std::to_string(system.size()) + " elements",
                        machine.Line()};
   pixel_chart.series = {geometry, rerender};
 
@@ -683,7 +684,7 @@ Section Detection(const BenchSettings& s, const Machine& machine, Steps& steps) 
   chart.title = "Tag detection: time vs resolution and decimation";
   chart.x_label = "pixels";
   chart.y_label = "seconds per image";
-  chart.notes = {"tags found per run in detection.csv; dashed: the fitted power law; " + machine.Line()};
+  chart.notes = {"tags found per run in detection.csv; dashed: the fitted power law", machine.Line()};
   chart.series = series;
 
   Section out;

@@ -29,39 +29,57 @@ std::string Number(double v) {
   char text[32];
   if (v >= 1e-3 && v < 1e5)
     std::snprintf(text, sizeof text, "%g", v);
-  else
-    std::snprintf(text, sizeof text, "1e%d", int(std::lround(std::log10(v))));
+  else {
+    const int exponent = int(std::floor(std::log10(v) + 1e-9));
+    std::snprintf(text, sizeof text, "%ge%d", std::round(v / std::pow(10.0, exponent) * 100) / 100, exponent);
+  }
   return text;
 }
 
-// An axis over whole decades [10^lo, 10^hi] covering the values.
+// An axis over [lo, hi], each a 1, 2 or 5 times a power of ten, covering the values.
 struct Axis {
-  int lo = 0, hi = 1;
+  double lo = 1, hi = 10;
+  static double Step(int decade, int k) { return std::pow(10.0, decade) * (k == 0 ? 1 : k == 1 ? 2 : 5); }
   static Axis Covering(double min, double max) {
     Axis a;
-    a.lo = int(std::floor(std::log10(min) + 1e-9));
-    a.hi = int(std::ceil(std::log10(max) - 1e-9));
-    if (a.hi <= a.lo) a.hi = a.lo + 1;
+    const int d_min = int(std::floor(std::log10(min) + 1e-9)), d_max = int(std::floor(std::log10(max) - 1e-9));
+    a.lo = Step(d_min, 0);
+    for (int k = 2; k >= 0; --k)
+      if (Step(d_min, k) <= min * (1 + 1e-9)) {
+        a.lo = Step(d_min, k);
+        break;
+      }
+    a.hi = Step(d_max + 1, 0);
+    for (int k = 0; k < 3; ++k)
+      if (Step(d_max, k) >= max * (1 - 1e-9)) {
+        a.hi = Step(d_max, k);
+        break;
+      }
+    if (a.hi <= a.lo * (1 + 1e-9)) a.lo /= 2, a.hi *= 2;
     return a;
   }
-  // 0 at 10^lo, 1 at 10^hi.
-  double Fraction(double v) const { return (std::log10(v) - lo) / (hi - lo); }
-  // Tick values: 1, 2, 5 per decade over at most 3 decades, else decades.
+  double Decades() const { return std::log10(hi / lo); }
+  // 0 at lo, 1 at hi.
+  double Fraction(double v) const { return std::log10(v / lo) / Decades(); }
+  // Tick values within the axis: 1, 2, 5 per decade over at most 3 decades, else decades.
   std::vector<double> Ticks() const {
     std::vector<double> t;
-    for (int d = lo; d <= hi; ++d) {
-      t.push_back(std::pow(10.0, d));
-      if (hi - lo <= 3 && d < hi)
-        for (double m : {2.0, 5.0}) t.push_back(m * std::pow(10.0, d));
-    }
+    for (int d = int(std::floor(std::log10(lo) + 1e-9)); d <= int(std::ceil(std::log10(hi) - 1e-9)); ++d)
+      for (int k = 0; k < (Decades() <= 3 ? 3 : 1); ++k) {
+        const double v = Step(d, k);
+        if (v >= lo * (1 - 1e-9) && v <= hi * (1 + 1e-9)) t.push_back(v);
+      }
     return t;
   }
-  // Whether the tick gets a label (every decade, or every k-th on wide ranges).
+  // Whether the tick gets a label: all on narrow axes, else decades (every
+  // k-th on wide ranges) and the ends.
   bool Labelled(double v) const {
+    if (Decades() <= 1.5) return true;
+    const bool end = std::abs(std::log10(v / lo)) < 1e-9 || std::abs(std::log10(v / hi)) < 1e-9;
     const double l = std::log10(v);
-    if (std::abs(l - std::round(l)) > 1e-9) return hi - lo <= 1;
-    const int step = (hi - lo + 7) / 8;
-    return (int(std::lround(l)) - lo) % step == 0;
+    if (std::abs(l - std::round(l)) > 1e-9) return end;
+    const int step = int(Decades() + 7) / 8;
+    return end || int(std::lround(l)) % std::max(step, 1) == 0;
   }
 };
 
@@ -104,7 +122,7 @@ std::string LogLogSvg(const Chart& chart) {
   if (!(x_max > 0)) x_min = y_min = 1, x_max = y_max = 10;  // no points: an empty frame
   const Axis ax = Axis::Covering(x_min, x_max), ay = Axis::Covering(y_min, y_max);
 
-  const double legend_width = 230;
+  const double legend_width = 250;
   const double left = 72, right = legend_width + 16, top = 36 + 15 * chart.notes.size(), bottom = 48;
   const double w = chart.width, h = chart.height;
   const double plot_w = w - left - right, plot_h = h - top - bottom;

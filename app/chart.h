@@ -2,7 +2,8 @@
 // several series (lines with markers, or markers alone), axis labels with
 // ticks at 1, 2 and 5 per decade (or per decade alone on wide ranges), a
 // legend, and each series' fitted power law (the slope of a least-squares
-// line through log10 y against log10 x) in the legend when asked for.
+// line through log10 y against log10 x) in the legend when asked for. Axes
+// run between 1, 2 or 5 times powers of ten around the data.
 #pragma once
 
 #include <string>
@@ -22,7 +23,7 @@ struct Chart {
   std::string x_label, y_label;
   std::vector<ChartSeries> series;
   std::vector<std::string> notes;  // lines under the title (e.g. what is not measured)
-  int width = 640, height = 420;   // pixels
+  int width = 800, height = 440;   // pixels
 };
 
 // The least-squares line log10 y = slope log10 x + intercept through the
