@@ -25,6 +25,9 @@
 #include <benchmark/benchmark.h>
 #endif
 
+#ifdef LUMIERE_FORM_FACTOR_CHART
+#include "app/chart.h"
+#endif
 #include "core/bundle.h"
 #include "core/form_factor.h"
 #include "core/form_factor_rows.h"
@@ -169,37 +172,19 @@ CornellRun CornellError(FormFactorMethod method, int cells) {
 // A log-log chart of the mean error against the resolution, both buffers.
 void WriteSvg(const std::string& path, const std::vector<int>& cells, const std::vector<AliasingError>& z,
               const std::vector<AliasingError>& a) {
-  const double w = 560, h = 360, left = 70, right = 20, top = 30, bottom = 50;
-  const double x0 = std::log2(cells.front()), x1 = std::log2(cells.back()), y0 = -3, y1 = 0;  // 0.1% to 100%
-  auto X = [&](int c) { return left + (std::log2(c) - x0) / (x1 - x0) * (w - left - right); };
-  auto Y = [&](double e) { return top + (y1 - std::log10(std::max(e, 1e-3))) / (y1 - y0) * (h - top - bottom); };
-  std::ofstream out(path);
-  out << "<svg xmlns='http://www.w3.org/2000/svg' width='" << w << "' height='" << h << "' font-family='sans-serif' "
-      << "font-size='12'>\n<rect width='100%' height='100%' fill='white'/>\n"
-      << "<text x='" << left << "' y='18'>Hemicube aliasing: mean |relative error|, 0.1 x 0.1 square at distance 1"
-      << "</text>\n";
-  for (int d = 0; d <= 3; ++d) {
-    const double e = std::pow(10.0, -d);
-    out << "<line x1='" << left << "' x2='" << w - right << "' y1='" << Y(e) << "' y2='" << Y(e)
-        << "' stroke='#ddd'/><text x='" << left - 8 << "' y='" << Y(e) + 4 << "' text-anchor='end'>" << 100 * e
-        << "%</text>\n";
+  lumiere::Chart chart;
+  chart.title = "Hemicube aliasing: mean |relative error|, 0.1 x 0.1 square at distance 1";
+  chart.x_label = "cells across the top face";
+  chart.y_label = "mean relative error";
+  lumiere::ChartSeries zbuffer, abuffer;
+  zbuffer.name = "Z-buffer";
+  abuffer.name = "A-buffer (8 x 8)";
+  for (size_t k = 0; k < cells.size(); ++k) {
+    zbuffer.x.push_back(cells[k]), zbuffer.y.push_back(z[k].mean);
+    abuffer.x.push_back(cells[k]), abuffer.y.push_back(a[k].mean);
   }
-  for (int c : cells)
-    out << "<text x='" << X(c) << "' y='" << h - bottom + 18 << "' text-anchor='middle'>" << c << "</text>\n";
-  out << "<text x='" << (left + w - right) / 2 << "' y='" << h - 10 << "' text-anchor='middle'>cells across the top "
-      << "face</text>\n";
-  auto line = [&](const std::vector<AliasingError>& e, const char* colour, const char* name, int row) {
-    out << "<polyline fill='none' stroke='" << colour << "' stroke-width='2' points='";
-    for (size_t k = 0; k < cells.size(); ++k) out << X(cells[k]) << "," << Y(e[k].mean) << " ";
-    out << "'/>\n";
-    for (size_t k = 0; k < cells.size(); ++k)
-      out << "<circle cx='" << X(cells[k]) << "' cy='" << Y(e[k].mean) << "' r='3' fill='" << colour << "'/>\n";
-    out << "<text x='" << w - right - 150 << "' y='" << top + 20 + 16 * row << "' fill='" << colour << "'>" << name
-        << "</text>\n";
-  };
-  line(z, "#c0392b", "Z-buffer", 0);
-  line(a, "#2471a3", "A-buffer (8 x 8)", 1);
-  out << "</svg>\n";
+  chart.series = {zbuffer, abuffer};
+  std::ofstream(path) << lumiere::LogLogSvg(chart);
 }
 #endif
 
