@@ -1,7 +1,10 @@
 #include "core/raycaster.h"
 
+#include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
+#include <mutex>
 #include <stdexcept>
 #include <string>
 
@@ -21,7 +24,49 @@ void ThrowOnError(RTCDevice device, const char* what) {
   if (error != RTC_ERROR_NONE) throw std::runtime_error(std::string("Embree: ") + what + " failed (" + std::to_string(int(error)) + ")");
 }
 
+// The ray counters: one per thread, written by its thread only (a relaxed
+// load and store, no locked instruction), read by RaysTraced.
+struct RayCounters {
+  std::mutex mutex;
+  std::vector<const std::atomic<uint64_t>*> live;
+  uint64_t ended = 0;  // the rays of threads that have ended
+};
+
+RayCounters& Counters() {
+  static RayCounters* counters = new RayCounters;  // never destroyed: threads may end after static destruction
+  return *counters;
+}
+
+struct ThreadRays {
+  std::atomic<uint64_t> count{0};
+  ThreadRays() {
+    RayCounters& c = Counters();
+    const std::lock_guard<std::mutex> lock(c.mutex);
+    c.live.push_back(&count);
+  }
+  ~ThreadRays() {
+    RayCounters& c = Counters();
+    const std::lock_guard<std::mutex> lock(c.mutex);
+    c.ended += count.load(std::memory_order_relaxed);
+    c.live.erase(std::find(c.live.begin(), c.live.end(), &count));
+  }
+};
+
+thread_local ThreadRays thread_rays;
+
+void CountRay() {
+  thread_rays.count.store(thread_rays.count.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
+}
+
 }  // namespace
+
+uint64_t RayCaster::RaysTraced() {
+  RayCounters& c = Counters();
+  const std::lock_guard<std::mutex> lock(c.mutex);
+  uint64_t total = c.ended;
+  for (const std::atomic<uint64_t>* count : c.live) total += count->load(std::memory_order_relaxed);
+  return total;
+}
 
 RayCaster::RayCaster(const Scene& scene, const std::vector<ExtraSurface>& extra) : impl_(new Impl) {
   for (size_t o = 0; o < scene.objects.size(); ++o)
@@ -89,6 +134,7 @@ std::optional<RayHit> RayCaster::Intersect(const Eigen::Vector3d& origin, const 
   rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
   rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
   rtcIntersect1(impl_->scene, &context, &rh);
+  CountRay();
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
   RayHit hit;
   hit.t = rh.ray.tfar;
@@ -115,6 +161,7 @@ bool RayCaster::Occluded(const Eigen::Vector3d& origin, const Eigen::Vector3d& d
   ray.flags = 0;
   ray.time = 0;
   rtcOccluded1(impl_->scene, &context, &ray);
+  CountRay();
   return ray.tfar < 0;  // Embree sets tfar to -inf on a hit
 }
 

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -52,6 +53,12 @@ class RayCaster {
 
   const std::vector<Tri>& triangles() const { return triangles_; }
   int surface_count() const { return surface_count_; }
+
+  // Rays traced so far (Intersect and Occluded calls) by every RayCaster of
+  // the process, on every thread. Each thread counts its own (one
+  // uncontended increment per ray); the sum is exact once the threads that
+  // traced are idle or ended. A stage's rays: the difference of two readings.
+  static uint64_t RaysTraced();
 
  private:
   void Build();

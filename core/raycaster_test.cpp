@@ -1,5 +1,10 @@
 #include "core/raycaster.h"
 
+#include <condition_variable>
+#include <mutex>
+#include <thread>
+#include <vector>
+
 #include <gtest/gtest.h>
 
 #include "core/obj_reader.h"
@@ -57,6 +62,51 @@ TEST(RayCaster, ExtraSurfacesGetTheirOwnLabels) {
   ASSERT_TRUE(hit);
   EXPECT_EQ(hit->surface, 2);
   EXPECT_NEAR(hit->t, 2.99, 1e-6);
+}
+
+TEST(RayCaster, CountsEveryRayTraced) {
+  const Scene scene = TwoSquares();
+  const RayCaster caster(scene);
+  const uint64_t before = RayCaster::RaysTraced();
+  for (int i = 0; i < 7; ++i) caster.Intersect({0.1 + 0.25 * i, 1, 3}, {0, 0, -1});  // hits and misses alike
+  for (int i = 0; i < 5; ++i) caster.Occluded({1, 1, 0.001}, {0, 0, 1}, 0, 0.2 * i);
+  EXPECT_EQ(RayCaster::RaysTraced() - before, 12u);
+  const RayCaster other(scene);  // the count is the process's, over every caster
+  other.Intersect({1, 1, 3}, {0, 0, -1});
+  EXPECT_EQ(RayCaster::RaysTraced() - before, 13u);
+}
+
+TEST(RayCaster, CountsRaysOfEveryThreadAliveOrEnded) {
+  const Scene scene = TwoSquares();
+  const RayCaster caster(scene);
+  const uint64_t before = RayCaster::RaysTraced();
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 4; ++t)
+    threads.emplace_back([&caster] {
+      for (int i = 0; i < 1000; ++i) caster.Occluded({1, 1, 0.001}, {0, 0, 1}, 0, 5);
+    });
+  for (std::thread& t : threads) t.join();
+  EXPECT_EQ(RayCaster::RaysTraced() - before, 4000u);  // the threads have ended
+  // A thread still alive (idle, waiting to end) is counted too.
+  std::mutex mutex;
+  std::condition_variable changed;
+  bool traced = false, finish = false;
+  std::thread alive([&] {
+    for (int i = 0; i < 250; ++i) caster.Intersect({1, 1, 3}, {0, 0, -1});
+    std::unique_lock<std::mutex> lock(mutex);
+    traced = true;
+    changed.notify_all();
+    changed.wait(lock, [&] { return finish; });
+  });
+  {
+    std::unique_lock<std::mutex> lock(mutex);
+    changed.wait(lock, [&] { return traced; });
+    EXPECT_EQ(RayCaster::RaysTraced() - before, 4250u);
+    finish = true;
+    changed.notify_all();
+  }
+  alive.join();
+  EXPECT_EQ(RayCaster::RaysTraced() - before, 4250u);
 }
 
 }  // namespace
