@@ -17,6 +17,7 @@
 #include <cmath>
 #include <cstdio>
 #include <ctime>
+#include <time.h>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -62,6 +63,7 @@ struct Machine {
   unsigned cores = 0;
   std::string cpu = "unknown";
   std::string date;  // UTC, ISO 8601
+  std::string load;  // the 1-minute load average (other work on the machine)
 
   static Machine This() {
     Machine m;
@@ -73,6 +75,7 @@ struct Machine {
         if (colon != std::string::npos) m.cpu = line.substr(line.find_first_not_of(" \t", colon + 1));
         break;
       }
+    std::ifstream("/proc/loadavg") >> m.load;
     const std::time_t now = std::time(nullptr);
     char text[32];
     std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
@@ -90,7 +93,8 @@ struct Table {
 
   std::string Text(const Machine& machine, bool quick) const {
     std::string text = "# lumiere bench" + std::string(quick ? " --quick" : "") + ", lumiere " + Version() + "\n";
-    text += "# machine: " + machine.Line() + " (wall times)\n";
+    text += "# machine: " + machine.Line() + ", load average " + machine.load +
+            " at the start; seconds: wall time, cpu_seconds: this process's CPU time (all threads)\n";
     for (const std::string& n : notes) text += "# " + n + "\n";
     auto line = [&](const std::vector<std::string>& cells) {
       for (size_t i = 0; i < cells.size(); ++i) text += (i ? "," : "") + cells[i];
@@ -116,21 +120,38 @@ class Steps {
   ProgressLine line_;
 };
 
-// Mean wall time of fn() over repetitions until `min_seconds` have passed
-// (one run at least, after one untimed warm-up when a run is short).
+// This process's CPU time, all threads, seconds.
+double CpuSeconds() {
+  timespec t{};
+  ::clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * t.tv_nsec;
+}
+
+// Wall time (what the charts show) and CPU time of one run. On a machine
+// shared with other work the wall time of single-threaded code is inflated
+// and its CPU time is not.
+struct Timing {
+  double wall = 0, cpu = 0;
+  operator double() const { return wall; }
+};
+
+// Mean times of fn() over repetitions until `min_seconds` of wall time have
+// passed (one run at least, after one untimed warm-up when a run is short).
 template <class F>
-double TimeIt(F&& fn, double min_seconds) {
+Timing TimeIt(F&& fn, double min_seconds) {
   auto start = Clock::now();
+  double cpu = CpuSeconds();
   fn();
-  double first = Since(start);
-  if (first >= min_seconds) return first;
+  const Timing first{Since(start), CpuSeconds() - cpu};
+  if (first.wall >= min_seconds) return first;
   int runs = 0;
   start = Clock::now();
+  cpu = CpuSeconds();
   do {
     fn();
     ++runs;
   } while (Since(start) < min_seconds);
-  return Since(start) / runs;
+  return {Since(start) / runs, (CpuSeconds() - cpu) / runs};
 }
 
 // ---------------------------------------------------------------- item 1
@@ -267,7 +288,8 @@ Section FormFactors(const BenchSettings& s, const Machine& machine, Steps& steps
                     "zbuffer / abuffer: hemicube of R x R top cells at 16 x 16 receiver points (discs: 4^2 per "
                     "triangle, 2016)",
                     "seconds: one evaluation of the case"};
-  per_case.columns = {"method", "setting", "samples_or_cells", "case", "value", "exact", "relative_error", "seconds"};
+  per_case.columns = {"method",         "setting", "samples_or_cells", "case",       "value",
+                      "exact",          "relative_error", "seconds",  "cpu_seconds"};
   summary.notes = {"per method and setting over the four polygon cases of form_factors.csv (the hemicubes at 16 x 16 "
                    "receiver points): mean and max relative error, total time of one evaluation of each",
                    "the coaxial discs apart (the hemicubes at 4^2 points per triangle, whose sampling alone errs by "
@@ -275,9 +297,9 @@ Section FormFactors(const BenchSettings& s, const Machine& machine, Steps& steps
                    "time_ratio: seconds over ray casting's at 16 x 16 receiver points (the closed-form tests' "
                    "setting) in this run"};
   summary.columns = {"method", "setting", "samples_or_cells", "mean_relative_error", "max_relative_error", "seconds",
-                     "time_ratio_vs_raycast_16", "discs_relative_error", "discs_seconds"};
+                     "time_ratio_vs_raycast_16", "cpu_seconds", "discs_relative_error", "discs_seconds"};
   struct Row {
-    double mean = 0, max = 0, seconds = 0, disc_error = 0, disc_seconds = 0;
+    double mean = 0, max = 0, seconds = 0, cpu_seconds = 0, disc_error = 0, disc_seconds = 0;
   };
   const double summarised = double(std::count_if(cases.begin(), cases.end(), [](auto& c) { return c.summarised; }));
   std::vector<Row> results;
@@ -294,12 +316,13 @@ Section FormFactors(const BenchSettings& s, const Machine& machine, Steps& steps
     for (const AnalyticCase& c : cases) {
       double value = 0;
       auto evaluate = [&] { value = hemicube ? HemicubeForm(c, *hemicube) : RayCastForm(c, setting.value); };
-      const double seconds = TimeIt(evaluate, s.min_seconds / cases.size());
+      const Timing seconds = TimeIt(evaluate, s.min_seconds / cases.size());
       const double error = std::abs(value - c.exact) / c.exact;
       if (c.summarised) {
         row.mean += error / summarised;
         row.max = std::max(row.max, error);
         row.seconds += seconds;
+        row.cpu_seconds += seconds.cpu;
       } else {
         row.disc_error = error;
         row.disc_seconds = seconds;
@@ -309,7 +332,8 @@ Section FormFactors(const BenchSettings& s, const Machine& machine, Steps& steps
                                                                   std::to_string(setting.value) + " points"
                                                             : std::to_string(setting.value) + " cells";
       per_case.rows.push_back({setting.method, label, std::to_string(setting.value), c.name, Fmt(value, "%.9f"),
-                               Fmt(c.exact, "%.6f"), Fmt(error, "%.3e"), Fmt(seconds, "%.4e")});
+                               Fmt(c.exact, "%.6f"), Fmt(error, "%.3e"), Fmt(seconds, "%.4e"),
+                               Fmt(seconds.cpu, "%.4e")});
     }
     results.push_back(row);
     json_rows.push_back({{"method", setting.method},
@@ -317,6 +341,7 @@ Section FormFactors(const BenchSettings& s, const Machine& machine, Steps& steps
                          {"mean_relative_error", row.mean},
                          {"max_relative_error", row.max},
                          {"seconds", row.seconds},
+                         {"cpu_seconds", row.cpu_seconds},
                          {"discs_relative_error", row.disc_error},
                          {"discs_seconds", row.disc_seconds},
                          {"relative_error", errors}});
@@ -334,7 +359,8 @@ Section FormFactors(const BenchSettings& s, const Machine& machine, Steps& steps
                                                             : std::to_string(settings[k].value) + " cells",
                             std::to_string(settings[k].value), Fmt(results[k].mean, "%.3e"),
                             Fmt(results[k].max, "%.3e"), Fmt(results[k].seconds, "%.4e"), Fmt(ratio, "%.3f"),
-                            Fmt(results[k].disc_error, "%.3e"), Fmt(results[k].disc_seconds, "%.4e")});
+                            Fmt(results[k].cpu_seconds, "%.4e"), Fmt(results[k].disc_error, "%.3e"),
+                            Fmt(results[k].disc_seconds, "%.4e")});
   }
 
   Chart chart;
@@ -421,7 +447,7 @@ Section Radiosity(const BenchSettings& s, const Machine& machine, const Cornell&
   const double build_seconds = Since(build_start);
   const Scene& scene = cornell.bundle.scene;
   RadiositySolution reference;
-  const double solve_seconds = TimeIt([&] { reference = system.Solve(scene, cornell.rho); }, s.min_seconds);
+  const Timing solve_seconds = TimeIt([&] { reference = system.Solve(scene, cornell.rho); }, s.min_seconds);
 
   Table table;
   table.notes = {"Cornell box (fixtures/cornell, true reflectances), " + std::to_string(system.size()) +
@@ -433,9 +459,10 @@ Section Radiosity(const BenchSettings& s, const Machine& machine, const Cornell&
                  "times, then the irradiance gathered once (counted)",
                  "error: area-weighted relative RMS of B over the elements against the reference",
                  "hierarchical radiosity: not implemented (no hierarchical epsilon to sweep)"};
-  table.columns = {"method", "shots", "seconds", "relative_rms_error", "unshot_fraction", "time_ratio_vs_solve"};
+  table.columns = {"method",          "shots", "seconds", "relative_rms_error", "unshot_fraction",
+                   "time_ratio_vs_solve", "cpu_seconds"};
   table.rows.push_back({"gauss_seidel_reference", std::to_string(reference.iterations) + " sweeps",
-                        Fmt(solve_seconds, "%.4e"), "0", "", "1"});
+                        Fmt(solve_seconds, "%.4e"), "0", "", "1", Fmt(solve_seconds.cpu, "%.4e")});
   std::vector<int> shots;
   for (int k = 1; k <= 8 * system.size(); k *= 2) shots.push_back(k);
   ChartSeries series;
@@ -447,11 +474,13 @@ Section Radiosity(const BenchSettings& s, const Machine& machine, const Cornell&
   for (size_t k = 0; k < shots.size(); ++k) {
     steps.Step("radiosity", k + 1, shots.size());
     RadiositySolution shot;
-    const double seconds = TimeIt([&] { shot = system.Shoot(scene, cornell.rho, 0.0, shots[k]); }, s.min_seconds);
+    const Timing seconds = TimeIt([&] { shot = system.Shoot(scene, cornell.rho, 0.0, shots[k]); }, s.min_seconds);
     const double error = RelativeRms(system.mesh(), shot.B, reference.B);
     table.rows.push_back({"progressive_refinement", std::to_string(shots[k]), Fmt(seconds, "%.4e"),
-                          Fmt(error, "%.3e"), Fmt(shot.residual, "%.3e"), Fmt(seconds / solve_seconds, "%.3f")});
-    rows.push_back({{"shots", shots[k]}, {"seconds", seconds}, {"relative_rms_error", error}});
+                          Fmt(error, "%.3e"), Fmt(shot.residual, "%.3e"), Fmt(seconds / solve_seconds, "%.3f"),
+                          Fmt(seconds.cpu, "%.4e")});
+    rows.push_back({{"shots", shots[k]}, {"seconds", seconds.wall}, {"cpu_seconds", seconds.cpu},
+                    {"relative_rms_error", error}});
     series.x.push_back(seconds);
     series.y.push_back(error);
     if (first_under_1pct < 0 && error < 0.01) first_under_1pct = int(k);
@@ -470,7 +499,8 @@ Section Radiosity(const BenchSettings& s, const Machine& machine, const Cornell&
   out.files = {{"radiosity.csv", table.Text(machine, s.quick)}, {"radiosity.svg", LogLogSvg(chart)}};
   out.summary = {{"elements", system.size()},
                  {"form_factor_seconds", build_seconds},
-                 {"solve_seconds", solve_seconds},
+                 {"solve_seconds", solve_seconds.wall},
+                 {"solve_cpu_seconds", solve_seconds.cpu},
                  {"solve_iterations", reference.iterations},
                  {"progressive", rows},
                  {"hierarchical", "not implemented"}};
@@ -642,7 +672,8 @@ Section Detection(const BenchSettings& s, const Machine& machine, Steps& steps) 
                      std::to_string(photo.height) + ", four tags of 30-45 px) resized by OpenCV (area down, "
                      "bilinear up); lumiere's TagDetector (libapriltag tag36h11), one thread",
                  "time_ratio: seconds over decimation 1's at the same resolution in this run"};
-  table.columns = {"scale", "width", "height", "pixels", "decimation", "seconds", "tags_found", "time_ratio_vs_dec1"};
+  table.columns = {"scale",   "width",      "height",     "pixels",           "decimation",
+                   "seconds", "tags_found", "time_ratio_vs_dec1", "cpu_seconds"};
   std::vector<ChartSeries> series;
   for (double d : decimations) series.push_back({"decimation " + Fmt(d, "%g"), {}, {}, true, true});
   nlohmann::json rows = nlohmann::json::array();
@@ -661,16 +692,17 @@ Section Detection(const BenchSettings& s, const Machine& machine, Steps& steps) 
       options.decimate = decimations[k];
       const TagDetector detector(options);
       size_t found = 0;
-      const double seconds = TimeIt([&] { found = detector.Detect(image).size(); }, s.min_seconds);
+      const Timing seconds = TimeIt([&] { found = detector.Detect(image).size(); }, s.min_seconds);
       if (k == 0) dec1 = seconds;
       const double pixels = double(image.width) * image.height;
       table.rows.push_back({Fmt(scale, "%g"), std::to_string(image.width), std::to_string(image.height),
                             Fmt(pixels, "%.0f"), Fmt(decimations[k], "%g"), Fmt(seconds, "%.4e"),
-                            std::to_string(found), Fmt(seconds / dec1, "%.3f")});
+                            std::to_string(found), Fmt(seconds / dec1, "%.3f"), Fmt(seconds.cpu, "%.4e")});
       rows.push_back({{"width", image.width},
                       {"height", image.height},
                       {"decimation", decimations[k]},
-                      {"seconds", seconds},
+                      {"seconds", seconds.wall},
+                      {"cpu_seconds", seconds.cpu},
                       {"tags_found", found}});
       series[k].x.push_back(pixels), series[k].y.push_back(seconds);
       if (scale == 1) lines.push_back("decimation " + Fmt(decimations[k], "%g") + " " + Fmt(1e3 * seconds, "%.3g") +
@@ -747,7 +779,7 @@ CommandRun AddBenchCommand(CLI::App& app, const std::function<bool()>& interrupt
     const double seconds = Since(start);
     if (options->output.json) {
       nlohmann::json doc = {{"quick", options->quick},
-                            {"machine", {{"cores", machine.cores}, {"cpu", machine.cpu}, {"date", machine.date}}},
+                            {"machine", {{"cores", machine.cores}, {"cpu", machine.cpu}, {"date", machine.date}, {"load_average", machine.load}}},
                             {"form_factors", sections[0].summary},
                             {"radiosity", sections[1].summary},
                             {"scaling", sections[2].summary},
