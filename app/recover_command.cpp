@@ -1,7 +1,10 @@
 // `lumiere recover BUNDLE --out DIR`: registers the camera, simulates the
 // room's global illumination and recovers each object's reflectance (the
 // diffuse rung of the ladder), writing the spec's material output.
+#include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <iomanip>
 #include <iostream>
@@ -21,23 +24,50 @@
 #include "core/forward.h"
 #include "core/image_io.h"
 #include "core/inverse.h"
+#include "core/raycaster.h"
 #include "core/text_file.h"
 
 namespace lumiere {
 namespace {
 
+// The run's stages: each one's time and the rays it traced.
 class Stopwatch {
  public:
-  double Lap() {
+  void Lap(std::string key, std::string name) {
     const auto now = std::chrono::steady_clock::now();
-    const double s = std::chrono::duration<double>(now - last_).count();
+    const uint64_t rays = RayCaster::RaysTraced();
+    stages_.push_back({std::move(key), std::move(name), std::chrono::duration<double>(now - last_).count(), rays - rays_});
     last_ = now;
-    return s;
+    rays_ = rays;
   }
+  const std::vector<ReportStage>& stages() const { return stages_; }
 
  private:
   std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+  uint64_t rays_ = RayCaster::RaysTraced();
+  std::vector<ReportStage> stages_;
 };
+
+// materials.json's `rays`: the rays traced per stage (writing the outputs
+// traces none), and their total.
+nlohmann::json RaysJson(const std::vector<ReportStage>& stages) {
+  nlohmann::json per_stage = nlohmann::json::object();
+  uint64_t total = 0;
+  for (const ReportStage& s : stages) per_stage[s.key] = s.rays, total += s.rays;
+  return {{"total", total}, {"per_stage", per_stage}};
+}
+
+// The spec's relative L1 error over the pixels flagged in `usable`.
+double RelativeError(const Image& photo, const Image& synthetic, const std::vector<uint8_t>& usable) {
+  double difference = 0, sum = 0;
+  for (size_t i = 0; i < usable.size(); ++i)
+    if (usable[i])
+      for (int c = 0; c < 3; ++c) {
+        difference += std::abs(photo.pixels[3 * i + c] - synthetic.pixels[3 * i + c]);
+        sum += photo.pixels[3 * i + c];
+      }
+  return sum > 0 ? difference / sum : 0.0;
+}
 
 // The frame whose radiance is measured: the most faithful of the detection
 // frame's shot (a float frame if there is one), never two of one shot.
@@ -148,7 +178,6 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
   ProgressLine line(settings.quiet, interrupted);
   auto progress = [&](const char* stage) { return line.Stage(stage); };
   auto done = [&] { line.Done(); };
-  std::vector<std::pair<std::string, double>> stages;
   Stopwatch clock;
   const Bundle bundle = LoadBundle(settings.bundle);
   // A sixteenth of the model's largest extent: 0.25 m in a 4 m room, 35 mm
@@ -158,13 +187,13 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
       settings.element_size > 0 ? settings.element_size : bundle.scene.Bounds().sizes().maxCoeff() / 16;
   if (!settings.quiet)
     for (const Warning& w : bundle.warnings) std::cerr << "warning: " << w.ToString() << "\n";
-  stages.emplace_back("load bundle", clock.Lap());
+  clock.Lap("load_bundle", "load bundle");
 
   RegisterOptions register_options;
   if (!settings.registration.empty()) register_options.reuse = settings.registration;
   register_options.every_shot = false;  // recovery uses one view; `lumiere register` reports every shot's pose
   const BundleRegistration reg = RegisterBundle(bundle, register_options);
-  stages.emplace_back("register (detect, pose, index map, mask)", clock.Lap());
+  clock.Lap("register", "register (detect, pose, index map, mask)");
 
   const size_t frame = RadianceFrame(bundle, reg.frame);
   nlohmann::json bracket_used;
@@ -184,14 +213,14 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
           "): lumiere needs exposure_scale, tags with paper_albedo in tags.json seen unsaturated, or an unsaturated "
           "visible emitter of known Ke");
   }
-  stages.emplace_back("radiance image", clock.Lap());
+  clock.Lap("radiance_image", "radiance image");
 
   const TagSet* tags = bundle.tags ? &*bundle.tags : nullptr;
   const ForwardModel forward(bundle.scene, tags, reg.registration.camera, reg.registration.cam_from_world,
                              settings.forward, progress("radiosity"));
   done();
-  stages.emplace_back("form factors and pixel geometry (" + std::to_string(forward.system().size()) + " elements)",
-                      clock.Lap());
+  clock.Lap("form_factors_and_pixel_geometry",
+            "form factors and pixel geometry (" + std::to_string(forward.system().size()) + " elements)");
 
   std::vector<uint8_t> usable(reg.mask.usable.size(), 0);
   for (size_t i = 0; i < usable.size(); ++i)
@@ -207,12 +236,16 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
                        bias_reference.pixels.empty() ? nullptr : &bias_reference);
   const DiffuseRecovery& recovery = result.diffuse;
   done();
-  stages.emplace_back("recovery (" + std::to_string(recovery.iterations) + " iterations, " +
-                          std::to_string(result.rounds) + (result.rounds == 1 ? " round)" : " rounds)"),
-                      clock.Lap());
+  clock.Lap("recovery", "recovery (" + std::to_string(result.error_per_iteration.size()) + " diffuse passes, " +
+                          std::to_string(result.rounds) + (result.rounds == 1 ? " round)" : " rounds)"));
 
   // materials.json (shared/spec/bundle.md).
   auto round = [](double x) { return std::round(x * 1e6) / 1e6; };
+  auto rounded = [&](const std::vector<double>& v) {
+    nlohmann::json out = nlohmann::json::array();
+    for (double x : v) out.push_back(round(x));
+    return out;
+  };
   nlohmann::json objects = nlohmann::json::object();
   for (size_t o = 0; o < bundle.scene.objects.size(); ++o) {
     const ObjectFit& f = recovery.objects[o];
@@ -275,6 +308,15 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
         j["error"] = round(f.error);
       }
     }
+    // The object's error in every diffuse pass of every round (null: not fitted in that pass).
+    nlohmann::json history = nlohmann::json::array();
+    bool fitted = false;
+    for (const std::vector<double>& pass : result.object_error_per_iteration) {
+      const bool here = o < pass.size() && pass[o] >= 0;
+      history.push_back(here ? nlohmann::json(round(pass[o])) : nlohmann::json(nullptr));
+      fitted = fitted || here;
+    }
+    if (fitted) j["error_per_iteration"] = history;
     if (!reg.registration.reliable && f.model != "unobserved") {
       // Every measurement goes through the pose: a poor one spoils them all.
       j["reliable"] = false;
@@ -305,7 +347,10 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
                     {"bias", round(result.bias)},
                     {"bias_source", result.bias_source},
                     {"threshold_factor", settings.ladder.threshold_factor},
-                    {"rounds", result.rounds}}}}},
+                    {"rounds", result.rounds}}},
+        {"convergence", {{"error_per_iteration", rounded(result.error_per_iteration)},
+                         {"round_start", result.round_start}}},
+        {"rays", RaysJson(clock.stages())}}},
       {"objects", objects}};
 
   StagedDir out(settings.out);
@@ -345,10 +390,20 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
       report.histograms.push_back(
           MakeHistogram(bundle.scene.objects[o].name, recovery.radiance, result.image, members));
   }
-  report.error_per_iteration = recovery.error_per_iteration;
+  report.error_per_iteration = result.error_per_iteration;
+  report.round_start = result.round_start;
+  for (size_t o = 0; o < bundle.scene.objects.size(); ++o) {
+    std::vector<double> history;
+    for (const std::vector<double>& pass : result.object_error_per_iteration)
+      history.push_back(o < pass.size() ? pass[o] : -1.0);
+    if (std::any_of(history.begin(), history.end(), [](double e) { return e >= 0; }))
+      report.object_error_per_iteration.emplace_back(bundle.scene.objects[o].name, history);
+  }
+  report.elements = forward.system().size();
+  report.final_error = RelativeError(recovery.radiance, result.image, usable);
   report.difference_range = range;
-  stages.emplace_back("write outputs", clock.Lap());
-  report.stages = stages;
+  clock.Lap("write_outputs", "write outputs");
+  report.stages = clock.stages();
   WriteReport(dir / "report.html", report);
   out.Commit();
 
@@ -366,9 +421,10 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
       std::cout << "\n";
     }
     double total = 0;
-    for (const auto& [name, seconds] : stages) {
-      std::cout << "  " << std::setprecision(2) << std::setw(6) << seconds << " s  " << name << "\n";
-      total += seconds;
+    for (const ReportStage& s : clock.stages()) {
+      std::cout << "  " << std::setprecision(2) << std::setw(6) << s.seconds << " s " << std::setw(12) << s.rays
+                << " rays  " << s.name << "\n";
+      total += s.seconds;
     }
     std::cout << "recovered in " << total << " s; wrote " << settings.out << "/ (materials.json, synthetic.exr, "
               << "difference.exr, index.png, registration.json, report.html)\n";

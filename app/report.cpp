@@ -39,34 +39,83 @@ std::string Swatch(const nlohmann::json& rd) {
   return s.str();
 }
 
-// An inline SVG line chart of y against its index.
-std::string LineChart(const std::vector<double>& y, const std::string& label) {
-  if (y.empty()) return "";
-  const double w = 360, h = 160, pad = 36;
-  const double top = *std::max_element(y.begin(), y.end()) * 1.1 + 1e-12;
+// 1234567 -> "1,234,567".
+std::string Thousands(uint64_t n) {
+  std::string digits = std::to_string(n), out;
+  for (size_t i = 0; i < digits.size(); ++i) {
+    if (i > 0 && (digits.size() - i) % 3 == 0) out += ',';
+    out += digits[i];
+  }
+  return out;
+}
+
+// An inline SVG line chart of an error history over the diffuse passes of
+// every round (x: pass 1..n; y: log scale, whole decades): a dashed line
+// where each later round begins (each round's passes drawn as their own
+// line), gaps where y < 0 (not fitted in that pass), the last value written
+// at its end.
+std::string HistoryChart(const std::vector<double>& y, const std::vector<int>& round_start, const std::string& label,
+                         double w, double h) {
+  double high = 0, low = 1e300;
+  for (double v : y)
+    if (v >= 0) high = std::max(high, v), low = std::min(low, std::max(v, 1e-4));
+  if (high <= 0) return "";
+  const int decade_low = int(std::floor(std::log10(low))), decade_high = std::max(decade_low + 1, int(std::ceil(std::log10(high))));
+  const double left = 40, right = 44, up = 14, bottom = h - 30;
+  auto X = [&](double i) { return left + (w - left - right) * (y.size() == 1 ? 0.5 : i / (y.size() - 1)); };
+  auto Y = [&](double e) {
+    const double t = (std::log10(std::max(e, 1e-4)) - decade_low) / (decade_high - decade_low);
+    return bottom - (bottom - up) * t;
+  };
+  auto starts_round = [&](size_t i) { return std::find(round_start.begin(), round_start.end(), int(i)) != round_start.end(); };
+  const double dot = y.size() > 40 ? 1.5 : 2.5;
   std::ostringstream s;
   s << "<svg width=" << w << " height=" << h << " role=img aria-label=\"" << Escape(label) << "\">";
-  s << "<line x1=" << pad << " y1=" << h - pad << " x2=" << w - 8 << " y2=" << h - pad << " stroke=#888 />";
-  s << "<line x1=" << pad << " y1=8 x2=" << pad << " y2=" << h - pad << " stroke=#888 />";
-  s << "<polyline fill=none stroke=#c33 stroke-width=2 points=\"";
-  for (size_t i = 0; i < y.size(); ++i) {
-    const double x = pad + (w - pad - 16) * (y.size() == 1 ? 0.5 : double(i) / (y.size() - 1));
-    s << x << "," << (h - pad) - (h - pad - 8) * y[i] / top << " ";
+  for (int d = decade_low; d <= decade_high; ++d)
+    s << "<line x1=" << left << " y1=" << Y(std::pow(10.0, d)) << " x2=" << w - right + 6 << " y2=" << Y(std::pow(10.0, d))
+      << " stroke=" << (d == decade_low ? "#888" : "#eee") << " />"
+      << "<text x=" << left - 4 << " y=" << Y(std::pow(10.0, d)) + 3 << " font-size=9 text-anchor=end>" << std::pow(10.0, d)
+      << "</text>";
+  s << "<line x1=" << left << " y1=" << up - 4 << " x2=" << left << " y2=" << bottom << " stroke=#888 />";
+  for (size_t r = 0; r < round_start.size(); ++r) {
+    const int first = round_start[r];
+    if (first < 0 || size_t(first) >= y.size()) continue;
+    const double x = first == 0 ? X(0) : (X(first - 1) + X(first)) / 2;
+    if (first > 0)
+      s << "<line class=round x1=" << x << " y1=" << up - 4 << " x2=" << x << " y2=" << bottom
+        << " stroke=#36c stroke-dasharray=4,3 />";
+    s << "<text x=" << x + 3 << " y=" << up - 4 << " font-size=9 fill=#36c>round " << r + 1 << "</text>";
   }
-  s << "\"/>";
-  for (size_t i = 0; i < y.size(); ++i) {
-    const double x = pad + (w - pad - 16) * (y.size() == 1 ? 0.5 : double(i) / (y.size() - 1));
-    s << "<circle cx=" << x << " cy=" << (h - pad) - (h - pad - 8) * y[i] / top << " r=3 fill=#c33 />";
-    s << "<text x=" << x << " y=" << h - pad + 14 << " font-size=10 text-anchor=middle>" << i + 1 << "</text>";
+  // One polyline per run of fitted passes within a round.
+  for (size_t i = 0; i < y.size();) {
+    if (y[i] < 0) {
+      ++i;
+      continue;
+    }
+    s << "<polyline fill=none stroke=#c33 stroke-width=1.5 points=\"";
+    do {
+      s << X(i) << "," << Y(y[i]) << " ";
+      ++i;
+    } while (i < y.size() && y[i] >= 0 && !starts_round(i));
+    s << "\"/>";
   }
-  s << "<text x=" << pad - 4 << " y=14 font-size=10 text-anchor=end>" << Fixed(top, 3) << "</text>";
-  s << "<text x=" << pad - 4 << " y=" << h - pad << " font-size=10 text-anchor=end>0</text>";
-  s << "<text x=" << w / 2 << " y=" << h - 4 << " font-size=11 text-anchor=middle>" << Escape(label) << "</text>";
-  s << "</svg>";
+  size_t last = y.size();
+  for (size_t i = 0; i < y.size(); ++i)
+    if (y[i] >= 0) s << "<circle cx=" << X(i) << " cy=" << Y(y[i]) << " r=" << dot << " fill=#c33 />", last = i;
+  if (last < y.size())
+    s << "<text x=" << X(last) + 5 << " y=" << Y(y[last]) + 3 << " font-size=9 fill=#c33>" << Fixed(y[last], 4)
+      << "</text>";
+  // Pass numbers: the first, each round's first and the last.
+  std::vector<size_t> ticks = {0, y.size() - 1};
+  for (int first : round_start)
+    if (first > 0 && size_t(first) < y.size()) ticks.push_back(size_t(first));
+  for (size_t i : ticks)
+    s << "<text x=" << X(i) << " y=" << bottom + 12 << " font-size=9 text-anchor=middle>" << i + 1 << "</text>";
+  s << "<text x=" << (left + w - right) / 2 << " y=" << h - 4 << " font-size=11 text-anchor=middle>" << Escape(label)
+    << "</text></svg>";
   return s.str();
 }
 
-// Two histograms as overlaid step lines in an inline SVG.
 // One object's climb of the ladder: each rung tried as a bar of its error
 // (log scale, 0.001 to 10), the threshold as a dashed line, the rung kept
 // filled: why it stopped where it did.
@@ -131,6 +180,7 @@ std::string AngleChart(const std::string& name, const nlohmann::json& curve) {
   return s.str();
 }
 
+// Two histograms as overlaid step lines in an inline SVG.
 std::string HistogramChart(const ReportInput::Histogram& h) {
   const double w = 260, height = 110, pad = 24;
   double peak = 1e-12;
@@ -224,14 +274,15 @@ void WriteReport(const std::filesystem::path& path, const ReportInput& in) {
        "th{background:#f3f3f3}td.l{text-align:left}.swatch{display:inline-block;width:14px;height:14px;"
        "border:1px solid #999;vertical-align:middle;margin-right:4px}.bad{color:#b00}"
        ".bar{height:12px;width:300px;background:linear-gradient(to right,rgb(25,51,204),#fff,rgb(204,25,25));"
-       "border:1px solid #999}</style></head><body>";
+       "border:1px solid #999}.objects{display:flex;flex-wrap:wrap;gap:4px 12px}</style></head><body>";
   h << "<h1>lumiere: " << Escape(in.bundle) << "</h1>";
   const auto& reg = in.registration;
   h << "<p>Registration: RMS " << (reg["rms_px"].is_null() ? std::string("- (known pose)") : Fixed(reg["rms_px"], 3) + " px")
     << ", " << (reg.value("reliable", true) ? "reliable" : "<span class=bad>unreliable</span>") << ". ";
   double total = 0;
-  for (const auto& [name, seconds] : in.stages) total += seconds;
-  h << "Total time " << Fixed(total, 2) << " s.</p>";
+  uint64_t rays = 0;
+  for (const ReportStage& s : in.stages) total += s.seconds, rays += s.rays;
+  h << "Total time " << Fixed(total, 2) << " s, " << Thousands(rays) << " rays traced (run figures below).</p>";
 
   h << "<h2>Pictures</h2>";
   for (const ReportPicture& p : in.pictures) {
@@ -300,10 +351,31 @@ void WriteReport(const std::filesystem::path& path, const ReportInput& in) {
          "usable pixels.</p>";
     for (const auto& histogram : in.histograms) h << HistogramChart(histogram) << " ";
   }
-  h << "<h2>Convergence</h2>" << LineChart(in.error_per_iteration, "error (all observed pixels) per iteration");
-  h << "<h2>Time per stage</h2><table><tr><th>stage</th><th>seconds</th></tr>";
-  for (const auto& [name, seconds] : in.stages) h << "<tr><td class=l>" << Escape(name) << "</td><td>" << Fixed(seconds, 3) << "</td></tr>";
-  h << "</table>";
+  h << "<h2>Convergence</h2><p>The error (the spec's, relative L1) in every diffuse pass of every round of the "
+       "ladder, in order; a dashed line where a round begins (the later rounds hold the confirmed specular objects "
+       "and observe the surfaces seen in mirrors). Log scale.</p>"
+    << HistoryChart(in.error_per_iteration, in.round_start, "error (all observed pixels) per pass", 760, 200);
+  if (!in.object_error_per_iteration.empty()) {
+    h << "<h3 style=\"font-size:15px\">Error per pass, per object</h3><p>Each fitted object's error on its own "
+         "pixels as a diffuse surface (the rungs above diffuse are in the ladder's charts); gaps where it was not "
+         "fitted (a confirmed specular object, held in the later rounds). Log scale.</p><div class=objects>";
+    for (const auto& [name, history] : in.object_error_per_iteration)
+      h << "<div class=object id=\"convergence-" << Escape(name) << "\">"
+        << HistoryChart(history, in.round_start, name, 300, 150) << "</div>";
+    h << "</div>";
+  }
+  h << "<h2>Run figures</h2><p>" << in.elements << " radiosity elements; " << in.error_per_iteration.size()
+    << " diffuse passes in " << in.round_start.size() << (in.round_start.size() == 1 ? " round" : " rounds")
+    << "; final error " << Fixed(in.final_error, 4)
+    << " (all usable pixels, the final synthetic image with the specular terms); " << Thousands(rays)
+    << " rays traced; " << Fixed(total, 2) << " s.</p>";
+  h << "<table><caption style=\"text-align:left;font-size:13px\">Time per stage and rays traced</caption>"
+       "<tr><th>stage</th><th>seconds</th><th>rays</th></tr>";
+  for (const ReportStage& s : in.stages)
+    h << "<tr><td class=l>" << Escape(s.name) << "</td><td>" << Fixed(s.seconds, 3) << "</td><td class=rays>"
+      << Thousands(s.rays) << "</td></tr>";
+  h << "<tr><th class=l>total</th><th>" << Fixed(total, 3) << "</th><th class=rays>" << Thousands(rays)
+    << "</th></tr></table>";
   h << "<h2>Tags</h2><table><tr><th>id</th><th>used</th><th>RMS px</th><th>why</th></tr>";
   for (const auto& t : reg["tags"])
     h << "<tr><td>" << t["id"] << "</td><td>" << (t["used"].get<bool>() ? "yes" : "no") << "</td><td>"

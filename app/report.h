@@ -2,8 +2,10 @@
 // reads to see what lumiere found and why.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -19,13 +21,28 @@ struct ReportPicture {
   std::filesystem::path png;  // written beforehand
 };
 
+// One stage of the run: its time and the rays it traced (RayCaster::RaysTraced).
+struct ReportStage {
+  std::string key;   // materials.json's name for it: "register", "recovery", ...
+  std::string name;  // for people, with its figures
+  double seconds = 0;
+  uint64_t rays = 0;
+};
+
 struct ReportInput {
   std::string bundle;
   nlohmann::json materials;     // materials.json
   nlohmann::json registration;  // registration.json
   std::vector<ReportPicture> pictures;
-  std::vector<std::pair<std::string, double>> stages;  // name, seconds
+  std::vector<ReportStage> stages;
+  size_t elements = 0;     // radiosity elements
+  double final_error = 0;  // the spec's error over all usable pixels, final synthetic image
+  // Every diffuse pass of every round (core/ladder.h's Recovery): the error
+  // over all observed pixels, where each round's passes begin, and per
+  // fitted object (name) its own error per pass, -1 where not fitted.
   std::vector<double> error_per_iteration;
+  std::vector<int> round_start;
+  std::vector<std::pair<std::string, std::vector<double>>> object_error_per_iteration;
   double difference_range = 0;  // the colour bar's +/- radiance
   // Per object: the luminance histograms of its usable pixels in the photo
   // and in the synthetic image, over [0, histogram_top] radiance.

@@ -1,10 +1,15 @@
 #!/usr/bin/env python3
-"""The report in headless Chromium (issue 8): recover a fixture, open its
-report.html, check the page loads with no console error and that its
-screenshot is not blank. Skipped (exit 77) when chromium is not installed.
+"""The report (issue 8): recover room_diffuse and room_ladder; check the run
+figures (rays per stage) and the convergence history (all rounds, per
+object) in report.html and materials.json; then open room_diffuse's report
+in headless Chromium and check the page loads with no console error and that
+its screenshot is not blank. The Chromium part is skipped (exit 77, after
+the other checks) when chromium is not installed.
 
 usage: test_report.py LUMIERE SOURCE_DIR"""
+import json
 import os
+import re
 import shutil
 import struct
 import subprocess
@@ -54,17 +59,95 @@ def png_rows(path):
     return width, height, bpp, rows
 
 
+def recover(lumiere, bundle, out):
+    p = subprocess.run([lumiere, "recover", bundle, "--out", out, "--quiet"], capture_output=True, text=True,
+                       timeout=900)
+    assert p.returncode == 0, p.stderr
+    return json.load(open(os.path.join(out, "materials.json"))), open(os.path.join(out, "report.html")).read()
+
+
+def thousands(n):
+    return f"{n:,}"
+
+
+def check_run_figures(materials, html):
+    """Rays per stage in materials.json (lumiere.rays) and in the report's table."""
+    rays = materials["lumiere"]["rays"]
+    stages = rays["per_stage"]
+    for key in ("load_bundle", "register", "radiance_image", "form_factors_and_pixel_geometry", "recovery"):
+        assert key in stages and isinstance(stages[key], int) and stages[key] >= 0, (key, stages)
+    assert rays["total"] == sum(stages.values()), rays
+    # The index map casts one ray per pixel at least; form factors and the
+    # pixel geometry cast many more.
+    assert stages["register"] > 0 and stages["form_factors_and_pixel_geometry"] > stages["register"], stages
+    assert "Run figures" in html and "Time per stage" in html, "no run figures"
+    cells = re.findall(r"<td class=rays>([0-9,]+)</td>", html)
+    assert len(cells) == len(stages) + 1, cells  # the stages, and writing the outputs
+    for key in ("register", "form_factors_and_pixel_geometry", "recovery"):
+        assert thousands(stages[key]) in cells, (key, stages[key], cells)
+    total = re.findall(r"<th class=rays>([0-9,]+)</th>", html)
+    assert total == [thousands(rays["total"])], (total, rays["total"])  # writing the outputs traces none
+    assert thousands(rays["total"]) + " rays traced" in html
+
+
+def check_convergence(materials, html):
+    """The whole history, its rounds, and each fitted object's own history."""
+    history = materials["lumiere"]["convergence"]
+    errors, starts = history["error_per_iteration"], history["round_start"]
+    rounds = materials["lumiere"]["ladder"]["rounds"]
+    assert len(starts) == rounds and starts[0] == 0 and starts == sorted(starts) and starts[-1] < len(errors), history
+    assert all(e >= 0 for e in errors), errors
+    chart = re.search(r'<svg [^>]*aria-label="error \(all observed pixels\) per pass">.*?</svg>', html)
+    assert chart, "no convergence chart"
+    assert chart.group(0).count("<line class=round ") == rounds - 1, (chart.group(0).count("<line class=round "), rounds)
+    fitted = 0
+    for name, m in materials["objects"].items():
+        if m["model"] in ("emitter", "unobserved"):
+            assert "error_per_iteration" not in m, name
+            continue
+        if "error_per_iteration" not in m:
+            continue
+        fitted += 1
+        e = m["error_per_iteration"]
+        assert len(e) == len(errors), (name, len(e), len(errors))
+        assert any(v is not None for v in e) and all(v is None or v >= 0 for v in e), (name, e)
+        chart = re.search(f'<div class=object id="convergence-{re.escape(name)}">(.*?)</div>', html)
+        assert chart and chart.group(1).count("<line class=round ") == rounds - 1, name
+        assert chart.group(1).count("<circle ") == sum(v is not None for v in e), name  # a dot per fitted pass
+    assert fitted >= 3, fitted
+    assert html.count("<div class=object id=") == fitted, (html.count("<div class=object id="), fitted)
+    return errors, starts
+
+
 def main():
     lumiere, source = sys.argv[1], sys.argv[2]
     chromium = shutil.which("chromium") or shutil.which("chromium-browser")
-    if not chromium:
-        print("skipped: chromium is not installed (apt-get install chromium)")
-        return 77
     with tempfile.TemporaryDirectory() as tmp:
+        # room_ladder: several rounds; the confirmed mirrors are held (not
+        # refitted) in the last.
+        materials, html = recover(lumiere, os.path.join(source, "fixtures/room_ladder/bundle"),
+                                  os.path.join(tmp, "ladder"))
+        check_run_figures(materials, html)
+        errors, starts = check_convergence(materials, html)
+        assert len(starts) >= 2, starts
+        held = [name for name, m in materials["objects"].items()
+                if m["model"] == "specular" and "error_per_iteration" in m]
+        assert held, "no mirror with a history"
+        for name in held:
+            e = materials["objects"][name]["error_per_iteration"]
+            assert e[0] is not None and all(v is None for v in e[starts[-1]:]), (name, e)
+
         out = os.path.join(tmp, "out")
-        p = subprocess.run([lumiere, "recover", os.path.join(source, "fixtures/room_diffuse/bundle"), "--out", out,
-                            "--quiet"], capture_output=True, text=True, timeout=600)
-        assert p.returncode == 0, p.stderr
+        materials, html = recover(lumiere, os.path.join(source, "fixtures/room_diffuse/bundle"), out)
+        check_run_figures(materials, html)
+        check_convergence(materials, html)
+        for needle in ("Photo", "Synthetic", "Difference", "Registration", "Index map", "Usable pixels", "Materials",
+                       "radiance per object", "Convergence", "Error per pass, per object", "Time per stage",
+                       "colour bar"):
+            assert needle in html, needle
+        if not chromium:
+            print("skipped: chromium is not installed (apt-get install chromium); the report's content passed")
+            return 77
         shot = os.path.join(tmp, "report.png")
         p = subprocess.run([chromium, "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
                             "--disable-component-update", "--disable-sync", "--no-first-run",
@@ -85,10 +168,6 @@ def main():
                 dark += sum(row[x:x + 3]) < 300
         print(f"screenshot {width}x{height}: {len(colours)} distinct colours sampled, {dark} dark samples")
         assert len(colours) > 200 and dark > 100, (len(colours), dark)
-        html = open(os.path.join(out, "report.html")).read()
-        for needle in ("Photo", "Synthetic", "Difference", "Registration", "Index map", "Usable pixels", "Materials",
-                       "radiance per object", "Convergence", "Time per stage", "colour bar"):
-            assert needle in html, needle
     print("report: passed")
     return 0
 
