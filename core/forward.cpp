@@ -29,13 +29,16 @@ std::vector<Eigen::Vector3d> ForwardModel::SceneKe() const {
 }
 
 ForwardResult ForwardModel::Render(const std::vector<Eigen::Vector3d>& rho, const std::vector<Eigen::Vector3d>& Ke,
-                                   const std::vector<Eigen::Vector3d>* mirror_light) const {
+                                   const std::vector<Eigen::Vector3d>* mirror_light,
+                                   const ReflectedLinks* links) const {
   ForwardResult out;
-  out.radiosity = system_->Solve(scene_, rho, &Ke, mirror_light);
+  out.radiosity = system_->Solve(scene_, rho, &Ke, mirror_light, links);
   const auto emission = system_->Emission(scene_, &Ke);
   auto indirect = IndirectIrradiance(*system_, out.radiosity, emission);
   if (mirror_light)
     for (size_t i = 0; i < indirect.size(); ++i) indirect[i] += (*mirror_light)[i];
+  if (links)
+    for (size_t i = 0; i < indirect.size(); ++i) indirect[i] += links->Gather(int(i), out.radiosity.B, emission);
   out.indirect_vertex = VertexValues(system_->mesh(), indirect);
   out.pixel_irradiance = PixelIrradiance(pixels_, out.indirect_vertex, Ke);
   out.image = RenderSynthetic(scene_, tags_, *system_, pixels_, out.pixel_irradiance, rho, Ke);

@@ -38,9 +38,12 @@ class ForwardModel {
   // rho and Ke per object (Ke used only where the material emits).
   // `mirror_light`: irradiance per element reflected by confirmed mirrors
   // (core/specular.h), lit as direct light and interpolated over the pixels
-  // like the indirect light.
+  // like the indirect light. `links`: the light the rest of the room
+  // reflects, reflected again by those mirrors (radiosity.h ReflectedLinks),
+  // part of the radiosity system and of the indirect light.
   ForwardResult Render(const std::vector<Eigen::Vector3d>& rho, const std::vector<Eigen::Vector3d>& Ke,
-                       const std::vector<Eigen::Vector3d>* mirror_light = nullptr) const;
+                       const std::vector<Eigen::Vector3d>* mirror_light = nullptr,
+                       const ReflectedLinks* links = nullptr) const;
 
   // Ke per object from the scene's materials (0 where unknown or not emitting).
   std::vector<Eigen::Vector3d> SceneKe() const;

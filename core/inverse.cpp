@@ -40,19 +40,38 @@ double ReferenceScale(const PhotometricReference& ref, const Image& photo, const
   return ss > 0 ? vs / ss : 0.0;
 }
 
+// Per channel, the least-squares scale photo / predicted over the paper.
+Eigen::Vector3d PaperScale(const PhotometricReference& paper, const Image& radiance,
+                           const std::vector<Eigen::Vector3d>& H) {
+  Eigen::Vector3d vp = Eigen::Vector3d::Zero(), pp = Eigen::Vector3d::Zero();
+  for (size_t k = 0; k < paper.pixels.size(); ++k) {
+    const size_t i = paper.pixels[k];
+    for (int c = 0; c < 3; ++c) {
+      const double predicted = paper.albedo[k] * H[i][c] / M_PI;
+      vp[c] += radiance.pixels[3 * i + c] * predicted;
+      pp[c] += predicted * predicted;
+    }
+  }
+  Eigen::Vector3d s;
+  for (int c = 0; c < 3; ++c) s[c] = pp[c] > 0 ? vp[c] / pp[c] : 0.0;
+  return s;
+}
+
 // The forward render, with the mirrors' light when the constraints carry it.
 ForwardResult Render(const ForwardModel& forward, const std::vector<Eigen::Vector3d>& rho,
                      const std::vector<Eigen::Vector3d>& Ke, const DiffuseConstraints* constraints) {
   if (!constraints || !constraints->light) return forward.Render(rho, Ke);
   const std::vector<Eigen::Vector3d> light = constraints->light->Irradiance(constraints->light_rs, Ke);
-  return forward.Render(rho, Ke, &light);
+  const ReflectedLinks links = constraints->light->Links(constraints->light_rs);
+  return forward.Render(rho, Ke, &light, &links);
 }
 
 }  // namespace
 
 DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, const std::vector<uint8_t>& usable,
                                const DiffuseRecoveryOptions& options, const PhotometricReference* reference,
-                               const Progress& progress, const DiffuseConstraints* constraints) {
+                               const Progress& progress, const DiffuseConstraints* constraints,
+                               const PhotometricReference* paper) {
   options.Check();
   const Scene& scene = forward.scene();
   const PixelGeometry& g = forward.pixels();
@@ -144,6 +163,34 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
       if (!fit[o] && !held(o)) out.rho[o] = mean;
   };
   fill_unobserved();
+  // The unobserved objects fitted to the paper (exposure known).
+  std::vector<size_t> unobserved;
+  for (size_t o = 0; o < objects; ++o)
+    if (out.objects[o].model == "unobserved") unobserved.push_back(o);
+  const bool paper_fit = paper && !reference && !paper->pixels.empty() && paper->emission.empty() && !unobserved.empty();
+  Eigen::Vector3d paper_step = Eigen::Vector3d::Zero();
+  Eigen::Vector3i paper_fitted = Eigen::Vector3i::Zero();  // per channel: 1 once a step was taken
+  auto fit_to_paper = [&]() {
+    const Eigen::Vector3d shared = out.rho[unobserved[0]];
+    const Eigen::Vector3d s = PaperScale(*paper, radiance, out.final.pixel_irradiance);
+    Eigen::Vector3d delta;
+    for (int c = 0; c < 3; ++c) delta[c] = shared[c] < 0.9 ? 0.05 : -0.05;
+    std::vector<Eigen::Vector3d> probe = out.rho;
+    for (size_t o : unobserved) probe[o] = shared + delta;
+    const Eigen::Vector3d s2 = PaperScale(*paper, radiance, Render(forward, probe, out.Ke, constraints).pixel_irradiance);
+    Eigen::Vector3d next = shared;
+    for (int c = 0; c < 3; ++c) {
+      const double slope = (s2[c] - s[c]) / delta[c];  // negative: more light, a smaller scale
+      if (!(-slope > kPaperSensitivity) || !(s[c] > 0)) continue;
+      double step = (1.0 - s[c]) / slope;
+      if (step * paper_step[c] < 0) step *= 0.5;
+      paper_step[c] = step;
+      next[c] = std::clamp(shared[c] + step, 0.0, 0.95);
+      paper_fitted[c] = 1;
+    }
+    for (size_t o : unobserved) out.rho[o] = next;
+    return (next - shared).cwiseAbs().maxCoeff();
+  };
 
   std::vector<Eigen::Vector3d> last_step(objects, Eigen::Vector3d::Zero());
   for (out.iterations = 1; out.iterations <= options.max_iterations; ++out.iterations) {
@@ -158,8 +205,10 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
     ErrorSum total;
     std::vector<Eigen::Vector3d> hit_irradiance;
     if (mview) hit_irradiance = PixelIrradiance(mview->reflected, out.final.indirect_vertex, out.Ke);
+    std::vector<double>& object_error = out.object_error_per_iteration.emplace_back(objects, -1.0);
     for (size_t o = 0; o < objects; ++o) {
       if (!fit[o]) continue;
+      ErrorSum own;
       Eigen::Vector3d ls = Eigen::Vector3d::Zero(), ss = Eigen::Vector3d::Zero();
       for (size_t u : mirrored[o]) {
         const auto [seen, S] = through(u, hit_irradiance);
@@ -171,10 +220,12 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
         for (int c = 0; c < 3; ++c) {
           ls[c] += radiance.pixels[3 * i + c] * S[c];
           ss[c] += S[c] * S[c];
-          total.difference += std::abs(radiance.pixels[3 * i + c] - out.rho[o][c] * S[c]);
-          total.photo += radiance.pixels[3 * i + c];
+          own.difference += std::abs(radiance.pixels[3 * i + c] - out.rho[o][c] * S[c]);
+          own.photo += radiance.pixels[3 * i + c];
         }
       }
+      total.difference += own.difference, total.photo += own.photo;
+      if (!members[o].empty()) object_error[o] = own.Value();
       Eigen::Vector3d rd;
       for (int c = 0; c < 3; ++c) {
         const double target = ss[c] > 0 ? std::clamp(ls[c] / ss[c], 0.0, 1.0) : 0.0;
@@ -193,10 +244,24 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
     // pass, then frozen: updated every pass it feeds back into the objects
     // lit mostly by them (a ceiling) and the loop oscillates.
     if (out.iterations == 1) fill_unobserved();
+    else if (paper_fit) moved = std::max(moved, fit_to_paper());
     if (progress && !progress(double(out.iterations) / options.max_iterations)) throw std::runtime_error("cancelled");
     if (moved <= options.tolerance) break;
   }
   out.iterations = std::min(out.iterations, options.max_iterations);
+  if (paper_fit)
+    for (size_t o : unobserved) {
+      ObjectFit& f = out.objects[o];
+      if (paper_fitted.minCoeff() == 0)
+        f.why += "; rd the observed objects' mean (their light hardly reaches the tags' paper, so the paper cannot "
+                 "fix it)";
+      else if (out.rho[o].maxCoeff() >= 0.95 || out.rho[o].minCoeff() <= 0.0)
+        f.why += "; rd fitted to the tags' paper of known albedo, and at its bound: the paper asks for light the "
+                 "unobserved objects cannot give, so the forward model misses light elsewhere";
+      else
+        f.why += "; rd fitted with the other unobserved objects so that the tags' paper of known albedo matches "
+                 "the photo";
+    }
   // The final render with the final reflectances, and each object's figures.
   out.final = Render(forward, out.rho, out.Ke, constraints);
   if (reference) {

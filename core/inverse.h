@@ -27,7 +27,10 @@ struct DiffuseRecoveryOptions {
   double tolerance = 1e-4;  // stop when no rd moves by more than this
   // Fewer usable pixels than this (an 8 x 8 patch) and an object is
   // `unobserved`: it still takes part in the illumination, with the
-  // area-weighted mean rd of the observed objects after the first pass.
+  // area-weighted mean rd of the observed objects after the first pass;
+  // or, with the exposure known and a paper of known albedo seen, with one
+  // reflectance (per channel) shared by the unobserved objects, fitted so
+  // that the paper's predicted radiance matches the photo (RecoverDiffuse).
   size_t min_pixels = 64;
   void Check() const;
 };
@@ -81,6 +84,9 @@ struct DiffuseRecovery {
   std::vector<Eigen::Vector3d> Ke;
   int iterations = 0;
   std::vector<double> error_per_iteration;  // all observed pixels, the spec's error
+  // [iteration][object]: each fitted object's error on its own pixels in
+  // that pass (-1 for objects not fitted).
+  std::vector<std::vector<double>> object_error_per_iteration;
   ForwardResult final;
   // With a photometric reference: the exposure scale found (linear value per
   // unit radiance), each tag's own, and the radiance image it gives.
@@ -94,8 +100,21 @@ struct DiffuseRecovery {
 //   s = sum_p v_p a_p S_p / sum_p (a_p S_p)^2  over the reference pixels
 // (all channels), and the radiance is photo / s. `usable`: per pixel (the
 // usable-pixel mask with saturated pixels already removed).
+//
+// `paper`: with the exposure known (no `reference`), the tags' paper of
+// known albedo. The light the unobserved objects reflect reaches the paper
+// too, so the paper's brightness fixes their reflectance: from the second
+// pass on, their shared rd is moved per channel by a Newton step (its
+// derivative by a finite difference, one extra render) towards the paper's
+// least-squares scale photo / predicted = 1. Where that derivative is under
+// kPaperSensitivity (the unobserved objects' light hardly reaches the
+// paper) they keep the mean default. The paper's scale is then no longer a
+// check of the exposure: the forward model's bias the ladder measures on it
+// (core/ladder.h) is after its own scale in any case.
+inline constexpr double kPaperSensitivity = 0.05;  // d(paper scale) / d(rd): rd 0.1 moves the paper by 0.5 %
 DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, const std::vector<uint8_t>& usable,
                                const DiffuseRecoveryOptions& options, const PhotometricReference* reference = nullptr,
-                               const Progress& progress = {}, const DiffuseConstraints* constraints = nullptr);
+                               const Progress& progress = {}, const DiffuseConstraints* constraints = nullptr,
+                               const PhotometricReference* paper = nullptr);
 
 }  // namespace lumiere

@@ -559,7 +559,16 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
     return [=](double f) { return progress(from + (to - from) * f); };
   };
   Recovery out;
-  out.diffuse = RecoverDiffuse(forward, photo, usable, diffuse_options, reference, stage(0.0, 0.4));
+  auto keep_history = [&out] {
+    out.round_start.push_back(int(out.error_per_iteration.size()));
+    const DiffuseRecovery& d = out.diffuse;
+    out.error_per_iteration.insert(out.error_per_iteration.end(), d.error_per_iteration.begin(),
+                                   d.error_per_iteration.end());
+    out.object_error_per_iteration.insert(out.object_error_per_iteration.end(), d.object_error_per_iteration.begin(),
+                                          d.object_error_per_iteration.end());
+  };
+  out.diffuse = RecoverDiffuse(forward, photo, usable, diffuse_options, reference, stage(0.0, 0.4), nullptr, paper);
+  keep_history();
   out.ladder.resize(objects);
   const Image& radiance = out.diffuse.radiance;
 
@@ -705,7 +714,8 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
       light = ComputeMirrorLight(forward, mirror_objects);
       constraints.light = &light;
     }
-    out.diffuse = RecoverDiffuse(forward, photo, usable, diffuse_options, reference, {}, &constraints);
+    out.diffuse = RecoverDiffuse(forward, photo, usable, diffuse_options, reference, {}, &constraints, paper);
+    keep_history();
     out.rounds = round + 1;
     // The held objects keep their first-round diffuse figures for the diffuse rung.
     for (size_t o = 0; o < objects; ++o)

@@ -84,6 +84,12 @@ struct Recovery {
   double bias = 0;                    // the forward model's measured relative error (or the default)
   std::string bias_source;
   int rounds = 1;
+  // Every diffuse pass of every round, in order: the error over all observed
+  // pixels and each object's (as DiffuseRecovery's), and where each round's
+  // passes begin.
+  std::vector<double> error_per_iteration;
+  std::vector<std::vector<double>> object_error_per_iteration;
+  std::vector<int> round_start;
 };
 
 Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const std::vector<uint8_t>& usable,

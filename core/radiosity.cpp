@@ -58,9 +58,11 @@ std::vector<Eigen::Vector3d> RadiositySystem::Emission(const Scene& scene,
 
 RadiositySolution RadiositySystem::Solve(const Scene& scene, const std::vector<Eigen::Vector3d>& rho,
                                          const std::vector<Eigen::Vector3d>* Ke,
-                                         const std::vector<Eigen::Vector3d>* extra) const {
+                                         const std::vector<Eigen::Vector3d>* extra,
+                                         const ReflectedLinks* links) const {
   const int n = size();
   std::vector<Eigen::Vector3d> E = Emission(scene, Ke);
+  const std::vector<Eigen::Vector3d> emission = links ? E : std::vector<Eigen::Vector3d>();
   if (extra)
     for (int i = 0; i < n; ++i) E[i] += rho[mesh_.elements[i].object].cwiseProduct((*extra)[i]);
   RadiositySolution s;
@@ -72,6 +74,7 @@ RadiositySolution RadiositySystem::Solve(const Scene& scene, const std::vector<E
       const float* row = &f_[size_t(i) * n];
       Eigen::Vector3d h = Eigen::Vector3d::Zero();
       for (int j = 0; j < n; ++j) h += double(row[j]) * s.B[j];
+      if (links) h += links->Gather(i, s.B, emission);
       const Eigen::Vector3d b = E[i] + rho[mesh_.elements[i].object].cwiseProduct(h);
       change = std::max(change, (b - s.B[i]).cwiseAbs().maxCoeff());
       largest = std::max(largest, b.maxCoeff());
@@ -86,6 +89,7 @@ RadiositySolution RadiositySystem::Solve(const Scene& scene, const std::vector<E
     const float* row = &f_[size_t(i) * n];
     Eigen::Vector3d h = Eigen::Vector3d::Zero();
     for (int j = 0; j < n; ++j) h += double(row[j]) * s.B[j];
+    if (links) h += links->Gather(i, s.B, emission);
     s.H[i] = h;
   }
   return s;

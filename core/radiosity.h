@@ -56,6 +56,27 @@ struct RadiosityOptions {
   void Check() const;
 };
 
+// Reflected light reaching element i from element j by way of a specular
+// reflector (a planar mirror: core/specular.h MirrorLight): the form factor
+// from i to j's mirror image, seen through the mirror, times the mirror's rs,
+// applied to j's reflected radiosity B_j - E_j (what emitters emit reaches
+// the elements through mirrors as MirrorLight's sampled direct light).
+// Sparse, by receiver: links offset[i] to offset[i + 1].
+struct ReflectedLinks {
+  std::vector<int> offset;  // elements + 1 (empty: no links)
+  std::vector<int> source;
+  std::vector<Eigen::Vector3f> weight;
+  // sum over i's links of weight x (B - emission)[source].
+  Eigen::Vector3d Gather(int i, const std::vector<Eigen::Vector3d>& B,
+                         const std::vector<Eigen::Vector3d>& emission) const {
+    Eigen::Vector3d h = Eigen::Vector3d::Zero();
+    if (offset.empty()) return h;
+    for (int k = offset[i]; k < offset[i + 1]; ++k)
+      h += weight[k].cast<double>().cwiseProduct(B[source[k]] - emission[source[k]]);
+    return h;
+  }
+};
+
 // Called with the fraction done; returning false cancels (std::runtime_error
 // "cancelled").
 using Progress = std::function<bool(double)>;
@@ -83,9 +104,12 @@ class RadiositySystem {
   // object overrides, for emitters of unknown or fitted radiance, when given).
   // `extra`: irradiance per element from outside the system (light reflected
   // by mirrors: core/specular.h MirrorLight), reflected as rho x extra.
+  // `links`: radiosity reaching elements through mirrors, part of the system
+  // (H_i = sum_j F_ij B_j + links.Gather(i, B, emission)).
   RadiositySolution Solve(const Scene& scene, const std::vector<Eigen::Vector3d>& rho,
                           const std::vector<Eigen::Vector3d>* Ke = nullptr,
-                          const std::vector<Eigen::Vector3d>* extra = nullptr) const;
+                          const std::vector<Eigen::Vector3d>* extra = nullptr,
+                          const ReflectedLinks* links = nullptr) const;
 
   // Progressive refinement (shooting): shoots the element of largest unshot
   // power (its largest channel x area) until the unshot power is under

@@ -1,5 +1,6 @@
 #include "core/specular.h"
 
+#include <array>
 #include <optional>
 #include <stdexcept>
 
@@ -144,6 +145,74 @@ Eigen::Vector3d GlossyDirect(const SpecularView& view, size_t k, const std::vect
   return sum;
 }
 
+namespace {
+
+// Where the segment from x to y crosses the polygon (planar, any shape;
+// crossing-number test in the plane of its two largest normal axes).
+std::optional<Eigen::Vector3d> Crossing(const Scene& scene, const Polygon& polygon, const Eigen::Vector3d& x,
+                                        const Eigen::Vector3d& y) {
+  const Eigen::Vector3d p0 = scene.positions[polygon.position[0]], n = polygon.front;
+  const double dx = (x - p0).dot(n), dy = (y - p0).dot(n);
+  if (dx * dy >= 0) return std::nullopt;
+  const Eigen::Vector3d q = x + (dx / (dx - dy)) * (y - x);
+  int drop = 0;
+  n.cwiseAbs().maxCoeff(&drop);
+  const int u = (drop + 1) % 3, v = (drop + 2) % 3;
+  bool inside = false;
+  const size_t count = polygon.position.size();
+  for (size_t a = 0, b = count - 1; a < count; b = a++) {
+    const Eigen::Vector3d& pa = scene.positions[polygon.position[a]];
+    const Eigen::Vector3d& pb = scene.positions[polygon.position[b]];
+    if ((pa[v] > q[v]) != (pb[v] > q[v]) &&
+        q[u] < (pb[u] - pa[u]) * (q[v] - pa[v]) / (pb[v] - pa[v]) + pa[u])
+      inside = !inside;
+  }
+  if (!inside) return std::nullopt;
+  return q;
+}
+
+// The links of MirrorLight for element i (appended to `source`, `mirror`,
+// `factor`).
+void MirrorLinks(const Scene& scene, const Mesh& mesh, const RayCaster& caster, const std::vector<int>& mirrors,
+                 size_t i, std::vector<int>* source, std::vector<int>* mirror, std::vector<float>* factor) {
+  const Element& receiver = mesh.elements[i];
+  const Eigen::Vector3d x = receiver.centroid + 1e-5 * receiver.normal;
+  for (size_t m = 0; m < mirrors.size(); ++m) {
+    if (receiver.object == mirrors[m]) continue;
+    for (const Polygon& polygon : scene.objects[mirrors[m]].polygons) {
+      const Eigen::Vector3d p0 = scene.positions[polygon.position[0]], nm = polygon.front;
+      if ((x - p0).dot(nm) <= 0) continue;  // behind the mirror
+      for (size_t j = 0; j < mesh.elements.size(); ++j) {
+        const Element& e = mesh.elements[j];
+        if (e.object == mirrors[m]) continue;
+        const double height = (e.centroid - p0).dot(nm);
+        if (height <= 0) continue;  // behind the mirror
+        const Eigen::Vector3d image = e.centroid - 2 * height * nm;
+        const Eigen::Vector3d image_normal = e.normal - 2 * e.normal.dot(nm) * nm;
+        if ((x - image).dot(image_normal) <= 0 || (image - x).dot(receiver.normal) <= 0) continue;
+        const auto q = Crossing(scene, polygon, x, image);
+        if (!q) continue;
+        const Eigen::Vector3d to_q = *q - x, from_q = e.centroid - *q;
+        if (caster.Occluded(x, to_q.normalized(), 1e-6, to_q.norm() * (1 - 1e-6))) continue;
+        if (caster.Occluded(*q + 1e-6 * nm, from_q.normalized(), 1e-6, from_q.norm() * (1 - 1e-5))) continue;
+        // The image polygon, its corners in reverse (a reflection turns the loop).
+        std::array<Eigen::Vector3d, 4> corners;
+        for (int c = 0; c < e.corners; ++c) {
+          const Eigen::Vector3d& v = e.v[e.corners - 1 - c];
+          corners[c] = v - 2 * (v - p0).dot(nm) * nm;
+        }
+        const double f = PointToPolygonFormFactor(x, receiver.normal, corners.data(), e.corners);
+        if (!(f > 0)) continue;
+        source->push_back(int(j));
+        mirror->push_back(int(m));
+        factor->push_back(float(f));
+      }
+    }
+  }
+}
+
+}  // namespace
+
 MirrorLight ComputeMirrorLight(const ForwardModel& forward, const std::vector<int>& mirrors, int emitter_samples) {
   const Scene& scene = forward.scene();
   const Mesh& mesh = forward.system().mesh();
@@ -182,6 +251,29 @@ MirrorLight ComputeMirrorLight(const ForwardModel& forward, const std::vector<in
       }
     }
   });
+  // The links, per receiver in parallel, then packed by receiver.
+  std::vector<std::vector<int>> source(n), mirror(n);
+  std::vector<std::vector<float>> factor(n);
+  tbb::parallel_for(size_t(0), n, [&](size_t i) {
+    MirrorLinks(scene, mesh, caster, mirrors, i, &source[i], &mirror[i], &factor[i]);
+  });
+  out.link_offset.assign(n + 1, 0);
+  for (size_t i = 0; i < n; ++i) {
+    out.link_offset[i + 1] = out.link_offset[i] + int(source[i].size());
+    out.link_source.insert(out.link_source.end(), source[i].begin(), source[i].end());
+    out.link_mirror.insert(out.link_mirror.end(), mirror[i].begin(), mirror[i].end());
+    out.link_factor.insert(out.link_factor.end(), factor[i].begin(), factor[i].end());
+  }
+  return out;
+}
+
+ReflectedLinks MirrorLight::Links(const std::vector<Eigen::Vector3d>& rs) const {
+  if (rs.size() != mirrors.size()) throw std::invalid_argument("MirrorLight::Links: one rs per mirror expected");
+  ReflectedLinks out;
+  out.offset = link_offset;
+  out.source = link_source;
+  out.weight.resize(link_factor.size());
+  for (size_t k = 0; k < link_factor.size(); ++k) out.weight[k] = (double(link_factor[k]) * rs[link_mirror[k]]).cast<float>();
   return out;
 }
 

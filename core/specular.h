@@ -74,13 +74,28 @@ Eigen::Vector3d GlossyDirect(const SpecularView& view, size_t k, const std::vect
 // when the segment from the element's centroid to the image crosses the
 // mirror's front first and the reflected segment reaches the real sample
 // unoccluded.
+//
+// And the rest of the room's light, which the mirrors reflect as they do the
+// lamp's (METHOD.md: a specular receiver re-emits all it receives from each
+// source's mirror image): a link from receiver i to every element j, for
+// the light j reflects, with the form factor from i's centroid to j's image
+// (closed form, point to polygon), kept when the segment from the centroid
+// to the image of j's centroid crosses the mirror polygon, reaches it
+// unoccluded and goes on from it to j unoccluded. A mirror in a closed room
+// of uniform rho and emission then leaves the radiosity uniform, as the
+// mirror-image room says (specular_test.cpp).
 struct MirrorLight {
   std::vector<int> mirrors;                      // object indices
   std::vector<int> emitters;                     // object indices (slots)
   std::vector<float> factor;                     // elements x mirrors x emitters
+  // Links by receiver: [link_offset[i], link_offset[i + 1]).
+  std::vector<int> link_offset, link_source, link_mirror;
+  std::vector<float> link_factor;
   // Per element, for reflectances rs per mirror and Ke per object.
   std::vector<Eigen::Vector3d> Irradiance(const std::vector<Eigen::Vector3d>& rs,
                                           const std::vector<Eigen::Vector3d>& Ke) const;
+  // The links for reflectances rs per mirror, for RadiositySystem::Solve.
+  ReflectedLinks Links(const std::vector<Eigen::Vector3d>& rs) const;
 };
 MirrorLight ComputeMirrorLight(const ForwardModel& forward, const std::vector<int>& mirrors, int emitter_samples = 6);
 

@@ -149,5 +149,57 @@ f 9 12 11 10
   EXPECT_EQ(receivers, 1);
 }
 
+// A closed unit cube whose floor is a perfect mirror and whose five other
+// faces emit Ke 1 and reflect rho 0.5: the mirror and the cube make the
+// closed 1 x 1 x 2 box of the cube and its image, uniform, so every wall's
+// radiosity is pi Ke / (1 - rho) = 2 pi. Without the light the mirror
+// reflects, the walls lose what falls on the floor.
+TEST(Specular, MirrorInAFurnaceKeepsTheRadiosityUniform) {
+  Warnings w;
+  const std::string obj = R"(
+v 0 0 0
+v 1 0 0
+v 1 1 0
+v 0 1 0
+v 0 0 1
+v 1 0 1
+v 1 1 1
+v 0 1 1
+o mirror
+f 1 2 3 4
+o walls
+usemtl glow
+f 8 7 6 5
+f 1 4 8 5
+f 6 7 3 2
+f 5 6 2 1
+f 4 3 7 8
+)";
+  Scene scene = ParseObj(obj, "mirror_furnace.obj", &w).scene;
+  scene.materials[0].Ke = Eigen::Vector3d(1, 1, 1);
+  scene.materials[0].defined = true;
+  Camera camera;
+  camera.width = camera.height = 11;
+  camera.fx = camera.fy = 10;
+  camera.cx = camera.cy = 5;
+  const ForwardModel forward(scene, nullptr, camera, CamFromWorldLookingAt({0.5, 0.5, 0.9}, {0.5, 0.5, 0}, {0, 1, 0}),
+                             Options());
+  const MirrorLight light = ComputeMirrorLight(forward, {0}, 8);
+  const std::vector<Eigen::Vector3d> rs = {Eigen::Vector3d::Ones()};
+  const std::vector<Eigen::Vector3d> rho = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Constant(0.5)};
+  const auto extra = light.Irradiance(rs, forward.SceneKe());
+  const ReflectedLinks links = light.Links(rs);
+  const RadiositySolution with = forward.system().Solve(scene, rho, nullptr, &extra, &links);
+  const RadiositySolution without = forward.system().Solve(scene, rho);
+  const Mesh& mesh = forward.system().mesh();
+  double lowest_without = 1e9;
+  for (size_t i = 0; i < mesh.elements.size(); ++i) {
+    if (mesh.elements[i].object != 1) continue;
+    EXPECT_NEAR(with.B[i].x(), 2 * M_PI, 2 * M_PI * 0.01) << "element " << i;
+    lowest_without = std::min(lowest_without, without.B[i].x());
+  }
+  EXPECT_LT(lowest_without, 2 * M_PI * 0.9);
+}
+
 }  // namespace
 }  // namespace lumiere
