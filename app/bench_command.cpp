@@ -114,6 +114,9 @@ class Steps {
   void Step(const std::string& stage, size_t done, size_t total) {
     if (!line_.Count(stage, done, total)) throw std::runtime_error("cancelled");
   }
+  // For long calls (form factors, pixel geometry): a percentage line, and a
+  // cancel ("cancelled" thrown by the callee) on Ctrl-C.
+  Progress Stage(const std::string& stage) { return line_.Stage(stage); }
   void Done() { line_.Done(); }
 
  private:
@@ -443,7 +446,7 @@ Section Radiosity(const BenchSettings& s, const Machine& machine, const Cornell&
   const RayCaster occluders(cornell.bundle.scene);
   steps.Step("radiosity", 0, 0);
   const auto build_start = Clock::now();
-  const RadiositySystem system(cornell.bundle.scene, options, &occluders);
+  const RadiositySystem system(cornell.bundle.scene, options, &occluders, steps.Stage("radiosity"));
   const double build_seconds = Since(build_start);
   const Scene& scene = cornell.bundle.scene;
   RadiositySolution reference;
@@ -551,7 +554,8 @@ Section Scaling(const BenchSettings& s, const Machine& machine, const Cornell& c
     options.mesh.element_size = cornell.extent / divisions[k];
     std::unique_ptr<RadiositySystem> system;
     const double build = TimeIt(
-        [&] { system = std::make_unique<RadiositySystem>(scene, options, &occluders); }, s.min_seconds);
+        [&] { system = std::make_unique<RadiositySystem>(scene, options, &occluders, steps.Stage("scaling")); },
+        s.min_seconds);
     const double solve_time = TimeIt([&] { system->Solve(scene, cornell.rho); }, s.min_seconds);
     element_size.push_back(options.mesh.element_size);
     form_factors.x.push_back(system->size()), form_factors.y.push_back(build);
@@ -579,7 +583,7 @@ Section Scaling(const BenchSettings& s, const Machine& machine, const Cornell& c
   // arithmetic, the inverse's inner loop) at several resolutions.
   RadiosityOptions options;
   options.mesh.element_size = cornell.extent / 8;
-  const RadiositySystem system(scene, options, &occluders);
+  const RadiositySystem system(scene, options, &occluders, steps.Stage("scaling"));
   const SyntheticOptions synthetic;
   const SurfaceTracer tracer(scene, tags, system, synthetic);
   const RadiositySolution solution = system.Solve(scene, cornell.rho);
@@ -607,7 +611,8 @@ Section Scaling(const BenchSettings& s, const Machine& machine, const Cornell& c
     steps.Step("scaling", divisions.size() + k, divisions.size() + 4);
     const Camera camera = Scaled(cornell.bundle.camera->camera, scales[k]);
     PixelGeometry g;
-    const double trace = TimeIt([&] { g = tracer.TraceCamera(camera, *cornell.bundle.KnownPose()); }, s.min_seconds);
+    const double trace = TimeIt(
+        [&] { g = tracer.TraceCamera(camera, *cornell.bundle.KnownPose(), steps.Stage("scaling")); }, s.min_seconds);
     const double render = TimeIt(
         [&] {
           const auto irradiance = PixelIrradiance(g, vertex, ke);
