@@ -12,18 +12,18 @@
 // hierarchical radiosity are not implemented; the output says so.
 // Everything is measured before anything is written; each file is then
 // written to a temporary name and renamed, so Ctrl-C leaves no partial file.
+#include <time.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
-#include <time.h>
 #include <fstream>
 #include <iostream>
 #include <memory>
-#include <thread>
-
 #include <opencv2/imgproc.hpp>
+#include <thread>
 
 #include "app/build_info.h"
 #include "app/chart.h"
@@ -92,7 +92,8 @@ struct Table {
   std::vector<std::vector<std::string>> rows;
 
   std::string Text(const Machine& machine, bool quick) const {
-    std::string text = "# lumiere bench" + std::string(quick ? " --quick" : "") + ", lumiere " + Version() + "\n";
+    std::string text =
+        "# lumiere bench" + std::string(quick ? " --quick" : "") + ", lumiere " + Version() + "\n";
     text += "# machine: " + machine.Line() + ", load average " + machine.load +
             " at the start; seconds: wall time, cpu_seconds: this process's CPU time (all threads)\n";
     for (const std::string& n : notes) text += "# " + n + "\n";
@@ -186,17 +187,23 @@ Loop Disc(double radius, double h, int sides, bool facing_down) {
 
 std::vector<AnalyticCase> AnalyticCases() {
   std::vector<AnalyticCase> cases;
-  cases.push_back({"point_under_unit_square", {}, {{-0.5, -0.5, 1}, {-0.5, 0.5, 1}, {0.5, 0.5, 1}, {0.5, -0.5, 1}},
+  cases.push_back({"point_under_unit_square",
+                   {},
+                   {{-0.5, -0.5, 1}, {-0.5, 0.5, 1}, {0.5, 0.5, 1}, {0.5, -0.5, 1}},
                    0.239456});
   cases.push_back({"parallel_unit_squares", Rectangle(1, 1, 0, false), Rectangle(1, 1, 1, true), 0.199825});
-  cases.push_back({"plates_1x1.5_0.5_apart", Rectangle(1, 1.5, 0, false), Rectangle(1, 1.5, 0.5, true), 0.475576});
-  cases.push_back({"perpendicular_unit_squares", Rectangle(1, 1, 0, false),
-                   {{0, 0, 0}, {0, 1, 0}, {0, 1, 1}, {0, 0, 1}}, 0.200044});
+  cases.push_back(
+      {"plates_1x1.5_0.5_apart", Rectangle(1, 1.5, 0, false), Rectangle(1, 1.5, 0.5, true), 0.475576});
+  cases.push_back({"perpendicular_unit_squares",
+                   Rectangle(1, 1, 0, false),
+                   {{0, 0, 0}, {0, 1, 0}, {0, 1, 1}, {0, 0, 1}},
+                   0.200044});
   // A 128-gon fanned into 126 triangles: 4^2 hemicubes per triangle (2016)
   // keep the 512-cell buffers affordable; the tests use 16^2.
   // Ray casting at 4^2 points per triangle errs by 0.48% there: that floor
   // is the receiver's sampling, not the hemicube's; the summary leaves it out.
-  cases.push_back({"coaxial_discs_r_eq_h", Disc(1, 0, 128, false), Disc(1, 1, 128, true), 0.381966, 4, false});
+  cases.push_back(
+      {"coaxial_discs_r_eq_h", Disc(1, 0, 128, false), Disc(1, 1, 128, true), 0.381966, 4, false});
   return cases;
 }
 
@@ -239,7 +246,8 @@ double HemicubeForm(const AnalyticCase& c, Hemicube& hemicube) {
     const Eigen::Vector3d u = r[1] - r[0], v = r[3] - r[0];
     for (int i = 0; i < n; ++i)
       for (int j = 0; j < n; ++j)
-        hemicube.Accumulate(r[0] + (i + 0.5) / n * u + (j + 0.5) / n * v, normal, target.list, 1.0 / (n * n), &f);
+        hemicube.Accumulate(r[0] + (i + 0.5) / n * u + (j + 0.5) / n * v, normal, target.list, 1.0 / (n * n),
+                            &f);
     return f;
   }
   double area = 0;
@@ -285,26 +293,37 @@ Section FormFactors(const BenchSettings& s, const Machine& machine, Steps& steps
   for (int r : cells) settings.push_back({"abuffer", r});
 
   Table per_case, summary;
-  per_case.notes = {"form factor F(receiver -> emitter) per case against Howell's closed form (docs/form_factors.md)",
-                    "raycast: the closed form averaged over n x n receiver points (n^2 per triangle of a disc); "
-                    "no occluder, so no visibility ray is cast",
-                    "zbuffer / abuffer: hemicube of R x R top cells at 16 x 16 receiver points (discs: 4^2 per "
-                    "triangle, 2016)",
-                    "seconds: one evaluation of the case"};
-  per_case.columns = {"method",         "setting", "samples_or_cells", "case",       "value",
-                      "exact",          "relative_error", "seconds",  "cpu_seconds"};
-  summary.notes = {"per method and setting over the four polygon cases of form_factors.csv (the hemicubes at 16 x 16 "
-                   "receiver points): mean and max relative error, total time of one evaluation of each",
-                   "the coaxial discs apart (the hemicubes at 4^2 points per triangle, whose sampling alone errs by "
-                   "0.48%: ray casting at 4x4)",
-                   "time_ratio: seconds over ray casting's at 16 x 16 receiver points (the closed-form tests' "
-                   "setting) in this run"};
-  summary.columns = {"method", "setting", "samples_or_cells", "mean_relative_error", "max_relative_error", "seconds",
-                     "time_ratio_vs_raycast_16", "cpu_seconds", "discs_relative_error", "discs_seconds"};
+  per_case.notes = {
+      "form factor F(receiver -> emitter) per case against Howell's closed form (docs/form_factors.md)",
+      "raycast: the closed form averaged over n x n receiver points (n^2 per triangle of a disc); "
+      "no occluder, so no visibility ray is cast",
+      "zbuffer / abuffer: hemicube of R x R top cells at 16 x 16 receiver points (discs: 4^2 per "
+      "triangle, 2016)",
+      "seconds: one evaluation of the case"};
+  per_case.columns = {"method", "setting",        "samples_or_cells", "case",       "value",
+                      "exact",  "relative_error", "seconds",          "cpu_seconds"};
+  summary.notes = {
+      "per method and setting over the four polygon cases of form_factors.csv (the hemicubes at 16 x 16 "
+      "receiver points): mean and max relative error, total time of one evaluation of each",
+      "the coaxial discs apart (the hemicubes at 4^2 points per triangle, whose sampling alone errs by "
+      "0.48%: ray casting at 4x4)",
+      "time_ratio: seconds over ray casting's at 16 x 16 receiver points (the closed-form tests' "
+      "setting) in this run"};
+  summary.columns = {"method",
+                     "setting",
+                     "samples_or_cells",
+                     "mean_relative_error",
+                     "max_relative_error",
+                     "seconds",
+                     "time_ratio_vs_raycast_16",
+                     "cpu_seconds",
+                     "discs_relative_error",
+                     "discs_seconds"};
   struct Row {
     double mean = 0, max = 0, seconds = 0, cpu_seconds = 0, disc_error = 0, disc_seconds = 0;
   };
-  const double summarised = double(std::count_if(cases.begin(), cases.end(), [](auto& c) { return c.summarised; }));
+  const double summarised =
+      double(std::count_if(cases.begin(), cases.end(), [](auto& c) { return c.summarised; }));
   std::vector<Row> results;
   nlohmann::json json_rows = nlohmann::json::array();
   for (size_t k = 0; k < settings.size(); ++k) {
@@ -334,9 +353,9 @@ Section FormFactors(const BenchSettings& s, const Machine& machine, Steps& steps
       const std::string label = setting.method == "raycast" ? std::to_string(setting.value) + "x" +
                                                                   std::to_string(setting.value) + " points"
                                                             : std::to_string(setting.value) + " cells";
-      per_case.rows.push_back({setting.method, label, std::to_string(setting.value), c.name, Fmt(value, "%.9f"),
-                               Fmt(c.exact, "%.6f"), Fmt(error, "%.3e"), Fmt(seconds, "%.4e"),
-                               Fmt(seconds.cpu, "%.4e")});
+      per_case.rows.push_back({setting.method, label, std::to_string(setting.value), c.name,
+                               Fmt(value, "%.9f"), Fmt(c.exact, "%.6f"), Fmt(error, "%.3e"),
+                               Fmt(seconds, "%.4e"), Fmt(seconds.cpu, "%.4e")});
     }
     results.push_back(row);
     json_rows.push_back({{"method", setting.method},
@@ -356,23 +375,23 @@ Section FormFactors(const BenchSettings& s, const Machine& machine, Steps& steps
   for (size_t k = 0; k < settings.size(); ++k) {
     const double ratio = results[k].seconds / baseline;
     json_rows[k]["time_ratio_vs_raycast_16"] = ratio;
-    summary.rows.push_back({settings[k].method,
-                            settings[k].method == "raycast" ? std::to_string(settings[k].value) + "x" +
-                                                                  std::to_string(settings[k].value) + " points"
-                                                            : std::to_string(settings[k].value) + " cells",
-                            std::to_string(settings[k].value), Fmt(results[k].mean, "%.3e"),
-                            Fmt(results[k].max, "%.3e"), Fmt(results[k].seconds, "%.4e"), Fmt(ratio, "%.3f"),
-                            Fmt(results[k].cpu_seconds, "%.4e"), Fmt(results[k].disc_error, "%.3e"),
-                            Fmt(results[k].disc_seconds, "%.4e")});
+    summary.rows.push_back(
+        {settings[k].method,
+         settings[k].method == "raycast"
+             ? std::to_string(settings[k].value) + "x" + std::to_string(settings[k].value) + " points"
+             : std::to_string(settings[k].value) + " cells",
+         std::to_string(settings[k].value), Fmt(results[k].mean, "%.3e"), Fmt(results[k].max, "%.3e"),
+         Fmt(results[k].seconds, "%.4e"), Fmt(ratio, "%.3f"), Fmt(results[k].cpu_seconds, "%.4e"),
+         Fmt(results[k].disc_error, "%.3e"), Fmt(results[k].disc_seconds, "%.4e")});
   }
 
   Chart chart;
   chart.title = "Form factors: error vs time on Howell's closed forms";
   chart.x_label = "seconds (one evaluation of each of the 4 polygon cases)";
   chart.y_label = "mean relative error (4 polygon cases)";
-  chart.notes = {"ray cast: 1x1 to " + std::to_string(s.quick ? 16 : 32) + "x" + std::to_string(s.quick ? 16 : 32) +
-                     " receiver points; hemicubes (16 x 16 points): " + std::to_string(cells.front()) + " to " +
-                     std::to_string(cells.back()) + " cells",
+  chart.notes = {"ray cast: 1x1 to " + std::to_string(s.quick ? 16 : 32) + "x" +
+                     std::to_string(s.quick ? 16 : 32) + " receiver points; hemicubes (16 x 16 points): " +
+                     std::to_string(cells.front()) + " to " + std::to_string(cells.back()) + " cells",
                  machine.Line()};
   for (const char* method : {"raycast", "zbuffer", "abuffer"}) {
     ChartSeries series;
@@ -395,12 +414,13 @@ Section FormFactors(const BenchSettings& s, const Machine& machine, Steps& steps
   for (size_t k = 0; k < settings.size(); ++k)
     if ((settings[k].method == "raycast" && (settings[k].value == 4 || settings[k].value == 16)) ||
         (settings[k].method != "raycast" && settings[k].value == 64))
-      out.lines.push_back("form factors  " + settings[k].method + " " + std::to_string(settings[k].value) +
-                          (settings[k].method == "raycast" ? "x" + std::to_string(settings[k].value) : " cells") +
-                          ": mean error " + Fmt(100 * results[k].mean, "%.3f") + "%, max " +
-                          Fmt(100 * results[k].max, "%.3f") + "%, " + Fmt(1e3 * results[k].seconds, "%.3g") +
-                          " ms (x" + Fmt(results[k].seconds / baseline, "%.3g") + " raycast 16x16); discs " +
-                          Fmt(100 * results[k].disc_error, "%.3f") + "%");
+      out.lines.push_back(
+          "form factors  " + settings[k].method + " " + std::to_string(settings[k].value) +
+          (settings[k].method == "raycast" ? "x" + std::to_string(settings[k].value) : " cells") +
+          ": mean error " + Fmt(100 * results[k].mean, "%.3f") + "%, max " +
+          Fmt(100 * results[k].max, "%.3f") + "%, " + Fmt(1e3 * results[k].seconds, "%.3g") + " ms (x" +
+          Fmt(results[k].seconds / baseline, "%.3g") + " raycast 16x16); discs " +
+          Fmt(100 * results[k].disc_error, "%.3f") + "%");
   return out;
 }
 
@@ -422,7 +442,8 @@ struct Cornell {
     rho.assign(bundle.scene.objects.size(), Eigen::Vector3d::Zero());
     for (size_t o = 0; o < rho.size(); ++o) {
       const auto& m = truth.at("materials").at(bundle.scene.objects[o].name);
-      if (m.contains("rd")) rho[o] = {m["rd"][0].get<double>(), m["rd"][1].get<double>(), m["rd"][2].get<double>()};
+      if (m.contains("rd"))
+        rho[o] = {m["rd"][0].get<double>(), m["rd"][1].get<double>(), m["rd"][2].get<double>()};
     }
     extent = bundle.scene.Bounds().sizes().maxCoeff();
   }
@@ -453,17 +474,19 @@ Section Radiosity(const BenchSettings& s, const Machine& machine, const Cornell&
   const Timing solve_seconds = TimeIt([&] { reference = system.Solve(scene, cornell.rho); }, s.min_seconds);
 
   Table table;
-  table.notes = {"Cornell box (fixtures/cornell, true reflectances), " + std::to_string(system.size()) +
-                     " elements of " + Fmt(1e3 * options.mesh.element_size, "%.1f") +
-                     " mm, ray-cast form factors built once in " + Fmt(build_seconds, "%.3f") + " s (not counted)",
-                 "reference: Gauss-Seidel (RadiositySystem::Solve, max |dB| <= 1e-7 max B) after " +
-                     std::to_string(reference.iterations) + " sweeps in " + Fmt(solve_seconds, "%.4e") + " s",
-                 "progressive refinement (RadiositySystem::Shoot): the element of largest unshot power shot N "
-                 "times, then the irradiance gathered once (counted)",
-                 "error: area-weighted relative RMS of B over the elements against the reference",
-                 "hierarchical radiosity: not implemented (no hierarchical epsilon to sweep)"};
-  table.columns = {"method",          "shots", "seconds", "relative_rms_error", "unshot_fraction",
-                   "time_ratio_vs_solve", "cpu_seconds"};
+  table.notes = {
+      "Cornell box (fixtures/cornell, true reflectances), " + std::to_string(system.size()) +
+          " elements of " + Fmt(1e3 * options.mesh.element_size, "%.1f") +
+          " mm, ray-cast form factors built once in " + Fmt(build_seconds, "%.3f") + " s (not counted)",
+      "reference: Gauss-Seidel (RadiositySystem::Solve, max |dB| <= 1e-7 max B) after " +
+          std::to_string(reference.iterations) + " sweeps in " + Fmt(solve_seconds, "%.4e") + " s",
+      "progressive refinement (RadiositySystem::Shoot): the element of largest unshot power shot N "
+      "times, then the irradiance gathered once (counted)",
+      "error: area-weighted relative RMS of B over the elements against the reference",
+      "hierarchical radiosity: not implemented (no hierarchical epsilon to sweep)"};
+  table.columns = {
+      "method",     "shots", "seconds", "relative_rms_error", "unshot_fraction", "time_ratio_vs_solve",
+      "cpu_seconds"};
   table.rows.push_back({"gauss_seidel_reference", std::to_string(reference.iterations) + " sweeps",
                         Fmt(solve_seconds, "%.4e"), "0", "", "1", Fmt(solve_seconds.cpu, "%.4e")});
   std::vector<int> shots;
@@ -477,12 +500,15 @@ Section Radiosity(const BenchSettings& s, const Machine& machine, const Cornell&
   for (size_t k = 0; k < shots.size(); ++k) {
     steps.Step("radiosity", k + 1, shots.size());
     RadiositySolution shot;
-    const Timing seconds = TimeIt([&] { shot = system.Shoot(scene, cornell.rho, 0.0, shots[k]); }, s.min_seconds);
+    const Timing seconds =
+        TimeIt([&] { shot = system.Shoot(scene, cornell.rho, 0.0, shots[k]); }, s.min_seconds);
     const double error = RelativeRms(system.mesh(), shot.B, reference.B);
     table.rows.push_back({"progressive_refinement", std::to_string(shots[k]), Fmt(seconds, "%.4e"),
-                          Fmt(error, "%.3e"), Fmt(shot.residual, "%.3e"), Fmt(seconds / solve_seconds, "%.3f"),
-                          Fmt(seconds.cpu, "%.4e")});
-    rows.push_back({{"shots", shots[k]}, {"seconds", seconds.wall}, {"cpu_seconds", seconds.cpu},
+                          Fmt(error, "%.3e"), Fmt(shot.residual, "%.3e"),
+                          Fmt(seconds / solve_seconds, "%.3f"), Fmt(seconds.cpu, "%.4e")});
+    rows.push_back({{"shots", shots[k]},
+                    {"seconds", seconds.wall},
+                    {"cpu_seconds", seconds.cpu},
                     {"relative_rms_error", error}});
     series.x.push_back(seconds);
     series.y.push_back(error);
@@ -493,8 +519,8 @@ Section Radiosity(const BenchSettings& s, const Machine& machine, const Cornell&
   chart.title = "Radiosity: progressive refinement's error vs time (Cornell box)";
   chart.x_label = "seconds (N shots, 1 to " + std::to_string(shots.back()) + ", and the final gather)";
   chart.y_label = "relative RMS error of B";
-  chart.notes = {std::to_string(system.size()) + " elements; reference: Gauss-Seidel, " + Fmt(1e3 * solve_seconds, "%.3g") +
-                     " ms; hierarchical radiosity: not implemented",
+  chart.notes = {std::to_string(system.size()) + " elements; reference: Gauss-Seidel, " +
+                     Fmt(1e3 * solve_seconds, "%.3g") + " ms; hierarchical radiosity: not implemented",
                  machine.Line()};
   chart.series.push_back(series);
 
@@ -510,11 +536,10 @@ Section Radiosity(const BenchSettings& s, const Machine& machine, const Cornell&
   out.lines.push_back("radiosity     Cornell " + std::to_string(system.size()) + " elements: Gauss-Seidel " +
                       Fmt(1e3 * solve_seconds, "%.3g") + " ms (" + std::to_string(reference.iterations) +
                       " sweeps); progressive refinement " + Fmt(100 * error_at_n, "%.3g") + "% after " +
-                      std::to_string(shots_at_n) + " shots in " +
-                      Fmt(1e3 * seconds_at_n, "%.3g") + " ms");
+                      std::to_string(shots_at_n) + " shots in " + Fmt(1e3 * seconds_at_n, "%.3g") + " ms");
   if (first_under_1pct >= 0)
-    out.lines.push_back("              under 1% from " + std::to_string(shots[first_under_1pct]) + " shots (" +
-                        Fmt(1e3 * series.x[first_under_1pct], "%.3g") + " ms, x" +
+    out.lines.push_back("              under 1% from " + std::to_string(shots[first_under_1pct]) +
+                        " shots (" + Fmt(1e3 * series.x[first_under_1pct], "%.3g") + " ms, x" +
                         Fmt(series.x[first_under_1pct] / solve_seconds, "%.2f") + " the solve)");
   out.lines.push_back("              hierarchical radiosity: not implemented");
   return out;
@@ -538,7 +563,8 @@ Section Scaling(const BenchSettings& s, const Machine& machine, const Cornell& c
   Section out;
 
   // Time vs elements: the form-factor matrix (ray cast) and one Gauss-Seidel solve.
-  const std::vector<int> divisions = s.quick ? std::vector<int>{4, 6, 8, 12} : std::vector<int>{4, 6, 8, 12, 16, 24};
+  const std::vector<int> divisions =
+      s.quick ? std::vector<int>{4, 6, 8, 12} : std::vector<int>{4, 6, 8, 12, 16, 24};
   Table elements;
   elements.notes = {"Cornell box at element sizes of extent / D (extent " + Fmt(cornell.extent, "%.3f") +
                         " m; recover's default D = 16): ray-cast form factors (RadiositySystem, TBB over " +
@@ -554,7 +580,9 @@ Section Scaling(const BenchSettings& s, const Machine& machine, const Cornell& c
     options.mesh.element_size = cornell.extent / divisions[k];
     std::unique_ptr<RadiositySystem> system;
     const double build = TimeIt(
-        [&] { system = std::make_unique<RadiositySystem>(scene, options, &occluders, steps.Stage("scaling")); },
+        [&] {
+          system = std::make_unique<RadiositySystem>(scene, options, &occluders, steps.Stage("scaling"));
+        },
         s.min_seconds);
     const double solve_time = TimeIt([&] { system->Solve(scene, cornell.rho); }, s.min_seconds);
     element_size.push_back(options.mesh.element_size);
@@ -563,8 +591,8 @@ Section Scaling(const BenchSettings& s, const Machine& machine, const Cornell& c
   }
   const double ff_slope = FitPowerLaw(form_factors.x, form_factors.y).slope;
   const double solve_slope = FitPowerLaw(solve.x, solve.y).slope;
-  for (const auto& [series, slope, name] : {std::tuple{&form_factors, ff_slope, "form_factors"},
-                                            std::tuple{&solve, solve_slope, "solve"}})
+  for (const auto& [series, slope, name] :
+       {std::tuple{&form_factors, ff_slope, "form_factors"}, std::tuple{&solve, solve_slope, "solve"}})
     for (size_t k = 0; k < divisions.size(); ++k)
       elements.rows.push_back({name, std::to_string(divisions[k]), Fmt(element_size[k], "%.4f"),
                                Fmt(series->x[k], "%.0f"), Fmt(series->y[k], "%.4e"), Fmt(slope, "%.3f")});
@@ -593,16 +621,18 @@ Section Scaling(const BenchSettings& s, const Machine& machine, const Cornell& c
     for (const Polygon& p : scene.objects[o].polygons)
       if (const Material* m = scene.MaterialOf(p); m && !m->ke_unknown && m->Ke.maxCoeff() > 0) ke[o] = m->Ke;
   const auto vertex = VertexValues(system.mesh(), IndirectIrradiance(system, solution, emission));
-  const std::vector<double> scales = s.quick ? std::vector<double>{0.25, 0.5, 1} : std::vector<double>{0.25, 0.5, 1, 2};
+  const std::vector<double> scales =
+      s.quick ? std::vector<double>{0.25, 0.5, 1} : std::vector<double>{0.25, 0.5, 1, 2};
   Table pixels;
-  pixels.notes = {"Cornell box's view (" + std::to_string(cornell.bundle.camera->camera.width) + "x" +
-                      std::to_string(cornell.bundle.camera->camera.height) + " native) at scaled resolutions, " +
-                      std::to_string(system.size()) + " elements",
-                  "pixel_geometry: SurfaceTracer::TraceCamera (primary hit, element, emitter form factors with " +
-                      std::to_string(synthetic.emitter_samples * synthetic.emitter_samples) +
-                      " shadow rays per emitter polygon; TBB)",
-                  "rerender: PixelIrradiance + RenderSynthetic from that geometry (the inverse's inner loop)",
-                  "slope: least squares of log10 seconds on log10 pixels over the rows of the series"};
+  pixels.notes = {
+      "Cornell box's view (" + std::to_string(cornell.bundle.camera->camera.width) + "x" +
+          std::to_string(cornell.bundle.camera->camera.height) + " native) at scaled resolutions, " +
+          std::to_string(system.size()) + " elements",
+      "pixel_geometry: SurfaceTracer::TraceCamera (primary hit, element, emitter form factors with " +
+          std::to_string(synthetic.emitter_samples * synthetic.emitter_samples) +
+          " shadow rays per emitter polygon; TBB)",
+      "rerender: PixelIrradiance + RenderSynthetic from that geometry (the inverse's inner loop)",
+      "slope: least squares of log10 seconds on log10 pixels over the rows of the series"};
   pixels.columns = {"series", "width", "height", "pixels", "seconds", "slope"};
   ChartSeries geometry{"pixel geometry (rays)", {}, {}, true, true};
   ChartSeries rerender{"re-render (arithmetic)", {}, {}, true, true};
@@ -611,8 +641,9 @@ Section Scaling(const BenchSettings& s, const Machine& machine, const Cornell& c
     steps.Step("scaling", divisions.size() + k, divisions.size() + 4);
     const Camera camera = Scaled(cornell.bundle.camera->camera, scales[k]);
     PixelGeometry g;
-    const double trace = TimeIt(
-        [&] { g = tracer.TraceCamera(camera, *cornell.bundle.KnownPose(), steps.Stage("scaling")); }, s.min_seconds);
+    const double trace =
+        TimeIt([&] { g = tracer.TraceCamera(camera, *cornell.bundle.KnownPose(), steps.Stage("scaling")); },
+               s.min_seconds);
     const double render = TimeIt(
         [&] {
           const auto irradiance = PixelIrradiance(g, vertex, ke);
@@ -644,23 +675,25 @@ Section Scaling(const BenchSettings& s, const Machine& machine, const Cornell& c
                {"scaling_elements.svg", LogLogSvg(element_chart)},
                {"scaling_pixels.csv", pixels.Text(machine, s.quick)},
                {"scaling_pixels.svg", LogLogSvg(pixel_chart)}};
-  out.summary = {{"elements", {{"elements", form_factors.x},
-                               {"form_factor_seconds", form_factors.y},
-                               {"solve_seconds", solve.y},
-                               {"form_factor_slope", ff_slope},
-                               {"solve_slope", solve_slope}}},
-                 {"pixels", {{"pixels", geometry.x},
-                             {"pixel_geometry_seconds", geometry.y},
-                             {"rerender_seconds", rerender.y},
-                             {"pixel_geometry_slope", geometry_slope},
-                             {"rerender_slope", render_slope}}}};
+  out.summary = {{"elements",
+                  {{"elements", form_factors.x},
+                   {"form_factor_seconds", form_factors.y},
+                   {"solve_seconds", solve.y},
+                   {"form_factor_slope", ff_slope},
+                   {"solve_slope", solve_slope}}},
+                 {"pixels",
+                  {{"pixels", geometry.x},
+                   {"pixel_geometry_seconds", geometry.y},
+                   {"rerender_seconds", rerender.y},
+                   {"pixel_geometry_slope", geometry_slope},
+                   {"rerender_slope", render_slope}}}};
   out.lines.push_back("scaling       vs elements (" + Fmt(form_factors.x.front(), "%.0f") + " to " +
                       Fmt(form_factors.x.back(), "%.0f") + "): form factors slope " + Fmt(ff_slope, "%.2f") +
                       ", solve slope " + Fmt(solve_slope, "%.2f"));
   out.lines.push_back("              vs pixels (" + Fmt(geometry.x.front(), "%.0f") + " to " +
-                      Fmt(geometry.x.back(), "%.0f") + "): pixel geometry slope " + Fmt(geometry_slope, "%.2f") +
-                      " (" + Fmt(geometry.y.back(), "%.3g") + " s at the largest), re-render slope " +
-                      Fmt(render_slope, "%.2f"));
+                      Fmt(geometry.x.back(), "%.0f") + "): pixel geometry slope " +
+                      Fmt(geometry_slope, "%.2f") + " (" + Fmt(geometry.y.back(), "%.3g") +
+                      " s at the largest), re-render slope " + Fmt(render_slope, "%.2f"));
   return out;
 }
 
@@ -673,12 +706,14 @@ Section Detection(const BenchSettings& s, const Machine& machine, Steps& steps) 
       s.quick ? std::vector<double>{0.5, 1, 2} : std::vector<double>{0.5, 0.75, 1, 1.5, 2, 3};
   const std::vector<double> decimations = {1, 2, 4};
   Table table;
-  table.notes = {"the diffuse room's photo (fixtures/room_diffuse frame0.png, " + std::to_string(photo.width) + "x" +
-                     std::to_string(photo.height) + ", four tags of 30-45 px) resized by OpenCV (area down, "
+  table.notes = {"the diffuse room's photo (fixtures/room_diffuse frame0.png, " +
+                     std::to_string(photo.width) + "x" + std::to_string(photo.height) +
+                     ", four tags of 30-45 px) resized by OpenCV (area down, "
                      "bilinear up); lumiere's TagDetector (libapriltag tag36h11), one thread",
                  "time_ratio: seconds over decimation 1's at the same resolution in this run"};
-  table.columns = {"scale",   "width",      "height",     "pixels",           "decimation",
-                   "seconds", "tags_found", "time_ratio_vs_dec1", "cpu_seconds"};
+  table.columns = {"scale",      "width",   "height",     "pixels",
+                   "decimation", "seconds", "tags_found", "time_ratio_vs_dec1",
+                   "cpu_seconds"};
   std::vector<ChartSeries> series;
   for (double d : decimations) series.push_back({"decimation " + Fmt(d, "%g"), {}, {}, true, true});
   nlohmann::json rows = nlohmann::json::array();
@@ -710,12 +745,14 @@ Section Detection(const BenchSettings& s, const Machine& machine, Steps& steps) 
                       {"cpu_seconds", seconds.cpu},
                       {"tags_found", found}});
       series[k].x.push_back(pixels), series[k].y.push_back(seconds);
-      if (scale == 1) lines.push_back("decimation " + Fmt(decimations[k], "%g") + " " + Fmt(1e3 * seconds, "%.3g") +
-                                      " ms (" + std::to_string(found) + " tags)");
+      if (scale == 1)
+        lines.push_back("decimation " + Fmt(decimations[k], "%g") + " " + Fmt(1e3 * seconds, "%.3g") +
+                        " ms (" + std::to_string(found) + " tags)");
     }
   }
   std::string slopes;
-  for (const ChartSeries& c : series) slopes += (slopes.empty() ? "" : ", ") + c.name + " " + Fmt(FitPowerLaw(c.x, c.y).slope, "%.3f");
+  for (const ChartSeries& c : series)
+    slopes += (slopes.empty() ? "" : ", ") + c.name + " " + Fmt(FitPowerLaw(c.x, c.y).slope, "%.3f");
   table.notes.push_back("fitted slopes of log10 seconds on log10 pixels: " + slopes);
   Chart chart;
   chart.title = "Tag detection: time vs resolution and decimation";
@@ -727,7 +764,8 @@ Section Detection(const BenchSettings& s, const Machine& machine, Steps& steps) 
   Section out;
   out.files = {{"detection.csv", table.Text(machine, s.quick)}, {"detection.svg", LogLogSvg(chart)}};
   out.summary = rows;
-  std::string line = "detection     " + std::to_string(photo.width) + "x" + std::to_string(photo.height) + ": ";
+  std::string line =
+      "detection     " + std::to_string(photo.width) + "x" + std::to_string(photo.height) + ": ";
   for (size_t i = 0; i < lines.size(); ++i) line += (i ? ", " : "") + lines[i];
   out.lines.push_back(line);
   return out;
@@ -749,14 +787,17 @@ CommandRun AddBenchCommand(CLI::App& app, const std::function<bool()>& interrupt
   };
   auto options = std::make_shared<Options>();
   CLI::App* command = app.add_subcommand(
-      "bench", "Speed against accuracy on this machine: CSV tables and log-log SVG charts (docs/benchmarks.md)");
+      "bench",
+      "Speed against accuracy on this machine: CSV tables and log-log SVG charts (docs/benchmarks.md)");
   command->add_flag("--quick", options->quick, "Fewer settings and shorter timings (well under 2 minutes)");
   command->add_option("--out", options->out, "The folder to write the tables and charts into")->required();
-  command->add_option("--fixtures", options->fixtures,
-                      "The fixtures folder (cornell, room_diffuse); default: the source tree's")
+  command
+      ->add_option("--fixtures", options->fixtures,
+                   "The fixtures folder (cornell, room_diffuse); default: the source tree's")
       ->capture_default_str();
-  AddOutputFlags(command, &options->output,
-                 "Print the measurements (per section), the machine, what is not implemented, and \"written\"");
+  AddOutputFlags(
+      command, &options->output,
+      "Print the measurements (per section), the machine, what is not implemented, and \"written\"");
   return [options, interrupted] {
     const auto start = Clock::now();
     BenchSettings settings;
@@ -784,7 +825,11 @@ CommandRun AddBenchCommand(CLI::App& app, const std::function<bool()>& interrupt
     const double seconds = Since(start);
     if (options->output.json) {
       nlohmann::json doc = {{"quick", options->quick},
-                            {"machine", {{"cores", machine.cores}, {"cpu", machine.cpu}, {"date", machine.date}, {"load_average", machine.load}}},
+                            {"machine",
+                             {{"cores", machine.cores},
+                              {"cpu", machine.cpu},
+                              {"date", machine.date},
+                              {"load_average", machine.load}}},
                             {"form_factors", sections[0].summary},
                             {"radiosity", sections[1].summary},
                             {"scaling", sections[2].summary},
@@ -800,8 +845,8 @@ CommandRun AddBenchCommand(CLI::App& app, const std::function<bool()>& interrupt
     for (const Section& section : sections)
       for (const std::string& line : section.lines) std::cout << "  " << line << "\n";
     for (const std::string& line : kNotImplemented) std::cout << "  " << line << "\n";
-    std::cout << "wrote " << written.size() << " files into " << options->out << " in " << Fmt(seconds, "%.1f")
-              << " s\n";
+    std::cout << "wrote " << written.size() << " files into " << options->out << " in "
+              << Fmt(seconds, "%.1f") << " s\n";
     return 0;
   };
 }

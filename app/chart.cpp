@@ -1,26 +1,31 @@
 #include "app/chart.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <sstream>
 
-#include <Eigen/Dense>
-
 namespace lumiere {
 namespace {
 
-const char* const kColours[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf"};
+const char* const kColours[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd",
+                                "#ff7f0e", "#8c564b", "#e377c2", "#17becf"};
 
 std::string Escape(const std::string& text) {
   std::string out;
   for (char c : text) {
-    if (c == '&') out += "&amp;";
-    else if (c == '<') out += "&lt;";
-    else if (c == '>') out += "&gt;";
-    else if (c == '\'') out += "&apos;";
-    else out += c;
+    if (c == '&')
+      out += "&amp;";
+    else if (c == '<')
+      out += "&lt;";
+    else if (c == '>')
+      out += "&gt;";
+    else if (c == '\'')
+      out += "&apos;";
+    else
+      out += c;
   }
   return out;
 }
@@ -42,7 +47,8 @@ struct Axis {
   static double Step(int decade, int k) { return std::pow(10.0, decade) * (k == 0 ? 1 : k == 1 ? 2 : 5); }
   static Axis Covering(double min, double max) {
     Axis a;
-    const int d_min = int(std::floor(std::log10(min) + 1e-9)), d_max = int(std::floor(std::log10(max) - 1e-9));
+    const int d_min = int(std::floor(std::log10(min) + 1e-9)),
+              d_max = int(std::floor(std::log10(max) - 1e-9));
     a.lo = Step(d_min, 0);
     for (int k = 2; k >= 0; --k)
       if (Step(d_min, k) <= min * (1 + 1e-9)) {
@@ -131,32 +137,35 @@ std::string LogLogSvg(const Chart& chart) {
 
   std::ostringstream out;
   out.precision(5);
-  out << "<svg xmlns='http://www.w3.org/2000/svg' width='" << w << "' height='" << h << "' viewBox='0 0 " << w << " "
-      << h << "' font-family='sans-serif' font-size='12'>\n";
+  out << "<svg xmlns='http://www.w3.org/2000/svg' width='" << w << "' height='" << h << "' viewBox='0 0 " << w
+      << " " << h << "' font-family='sans-serif' font-size='12'>\n";
   out << "<rect width='100%' height='100%' fill='white'/>\n";
-  out << "<text x='" << left << "' y='20' font-size='14' font-weight='bold'>" << Escape(chart.title) << "</text>\n";
+  out << "<text x='" << left << "' y='20' font-size='14' font-weight='bold'>" << Escape(chart.title)
+      << "</text>\n";
   for (size_t i = 0; i < chart.notes.size(); ++i)
-    out << "<text x='" << left << "' y='" << 36 + 15 * i << "' fill='#555'>" << Escape(chart.notes[i]) << "</text>\n";
+    out << "<text x='" << left << "' y='" << 36 + 15 * i << "' fill='#555'>" << Escape(chart.notes[i])
+        << "</text>\n";
   // Grid, ticks and their labels.
   for (double t : ax.Ticks()) {
     const bool major = ax.Labelled(t);
-    out << "<line x1='" << X(t) << "' x2='" << X(t) << "' y1='" << top << "' y2='" << top + plot_h << "' stroke='"
-        << (major ? "#ccc" : "#eee") << "'/>\n";
+    out << "<line x1='" << X(t) << "' x2='" << X(t) << "' y1='" << top << "' y2='" << top + plot_h
+        << "' stroke='" << (major ? "#ccc" : "#eee") << "'/>\n";
     if (major)
       out << "<text x='" << X(t) << "' y='" << top + plot_h + 16 << "' text-anchor='middle'>" << Number(t)
           << "</text>\n";
   }
   for (double t : ay.Ticks()) {
     const bool major = ay.Labelled(t);
-    out << "<line x1='" << left << "' x2='" << left + plot_w << "' y1='" << Y(t) << "' y2='" << Y(t) << "' stroke='"
-        << (major ? "#ccc" : "#eee") << "'/>\n";
+    out << "<line x1='" << left << "' x2='" << left + plot_w << "' y1='" << Y(t) << "' y2='" << Y(t)
+        << "' stroke='" << (major ? "#ccc" : "#eee") << "'/>\n";
     if (major)
-      out << "<text x='" << left - 6 << "' y='" << Y(t) + 4 << "' text-anchor='end'>" << Number(t) << "</text>\n";
+      out << "<text x='" << left - 6 << "' y='" << Y(t) + 4 << "' text-anchor='end'>" << Number(t)
+          << "</text>\n";
   }
   out << "<rect x='" << left << "' y='" << top << "' width='" << plot_w << "' height='" << plot_h
       << "' fill='none' stroke='#333'/>\n";
-  out << "<text x='" << left + plot_w / 2 << "' y='" << h - 10 << "' text-anchor='middle'>" << Escape(chart.x_label)
-      << "</text>\n";
+  out << "<text x='" << left + plot_w / 2 << "' y='" << h - 10 << "' text-anchor='middle'>"
+      << Escape(chart.x_label) << "</text>\n";
   out << "<text transform='translate(16 " << top + plot_h / 2 << ") rotate(-90)' text-anchor='middle'>"
       << Escape(chart.y_label) << "</text>\n";
 
@@ -185,13 +194,13 @@ std::string LogLogSvg(const Chart& chart) {
         for (size_t i = 0; i < std::min(s.x.size(), s.y.size()); ++i)
           if (Usable(s.x[i], s.y[i])) lo = std::min(lo, s.x[i]), hi = std::max(hi, s.x[i]);
         auto fitted = [&](double x) { return std::pow(10.0, fit.intercept + fit.slope * std::log10(x)); };
-        out << "<line x1='" << X(lo) << "' y1='" << Y(fitted(lo)) << "' x2='" << X(hi) << "' y2='" << Y(fitted(hi))
-            << "' stroke='" << colour << "' stroke-dasharray='5 4' stroke-width='1'/>\n";
+        out << "<line x1='" << X(lo) << "' y1='" << Y(fitted(lo)) << "' x2='" << X(hi) << "' y2='"
+            << Y(fitted(hi)) << "' stroke='" << colour << "' stroke-dasharray='5 4' stroke-width='1'/>\n";
       }
     }
     const double ly = top + 8 + 18 * k, lx = w - legend_width;
-    out << "<line x1='" << lx << "' x2='" << lx + 18 << "' y1='" << ly << "' y2='" << ly << "' stroke='" << colour
-        << "' stroke-width='" << (s.line ? 1.8 : 0) << "'/><circle cx='" << lx + 9 << "' cy='" << ly
+    out << "<line x1='" << lx << "' x2='" << lx + 18 << "' y1='" << ly << "' y2='" << ly << "' stroke='"
+        << colour << "' stroke-width='" << (s.line ? 1.8 : 0) << "'/><circle cx='" << lx + 9 << "' cy='" << ly
         << "' r='3' fill='" << colour << "'/>\n";
     out << "<text x='" << lx + 24 << "' y='" << ly + 4 << "'>" << Escape(label) << "</text>\n";
   }
