@@ -34,3 +34,5 @@ target_link_libraries(lumiere PRIVATE lumiere_core lumiere_calib lumiere_capture
 # bench's default --fixtures: the source tree's fixtures/.
 set_source_files_properties(bench_command.cpp PROPERTIES
                             COMPILE_DEFINITIONS LUMIERE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+lumiere_test(lumiere_chart_test SOURCES chart_test.cpp DEPS lumiere_chart)
