@@ -523,6 +523,7 @@ Section Radiosity(const BenchSettings& s, const Machine& machine, const Cornell&
                      Fmt(1e3 * solve_seconds, "%.3g") + " ms; hierarchical radiosity: not implemented",
                  machine.Line()};
   chart.series.push_back(series);
+  chart.x_marks = {{solve_seconds, "Gauss-Seidel solve (the reference)"}};
 
   Section out;
   out.files = {{"radiosity.csv", table.Text(machine, s.quick)}, {"radiosity.svg", LogLogSvg(chart)}};

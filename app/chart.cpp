@@ -126,6 +126,8 @@ std::string LogLogSvg(const Chart& chart) {
         y_min = std::min(y_min, s.y[i]), y_max = std::max(y_max, s.y[i]);
       }
   if (!(x_max > 0)) x_min = y_min = 1, x_max = y_max = 10;  // no points: an empty frame
+  for (const auto& [x, label] : chart.x_marks)
+    if (x > 0 && std::isfinite(x)) x_min = std::min(x_min, x), x_max = std::max(x_max, x);
   const Axis ax = Axis::Covering(x_min, x_max), ay = Axis::Covering(y_min, y_max);
 
   const double legend_width = 250;
@@ -169,6 +171,14 @@ std::string LogLogSvg(const Chart& chart) {
   out << "<text transform='translate(16 " << top + plot_h / 2 << ") rotate(-90)' text-anchor='middle'>"
       << Escape(chart.y_label) << "</text>\n";
 
+  for (size_t k = 0; k < chart.x_marks.size(); ++k) {
+    const auto& [x, label] = chart.x_marks[k];
+    if (!(x > 0 && std::isfinite(x))) continue;
+    out << "<line x1='" << X(x) << "' x2='" << X(x) << "' y1='" << top << "' y2='" << top + plot_h
+        << "' stroke='#555' stroke-dasharray='3 3'/>\n";
+    out << "<text x='" << X(x) + 4 << "' y='" << top + 14 + 14 * k << "' fill='#555'>" << Escape(label)
+        << "</text>\n";
+  }
   // Series, then the legend beside the plot.
   for (size_t k = 0; k < chart.series.size(); ++k) {
     const ChartSeries& s = chart.series[k];

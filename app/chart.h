@@ -7,6 +7,7 @@
 #pragma once
 
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace lumiere {
@@ -23,7 +24,9 @@ struct Chart {
   std::string x_label, y_label;
   std::vector<ChartSeries> series;
   std::vector<std::string> notes;  // lines under the title (e.g. what is not measured)
-  int width = 800, height = 440;   // pixels
+  // Vertical dashed lines at x (positive) with a label (e.g. a baseline's time).
+  std::vector<std::pair<double, std::string>> x_marks;
+  int width = 800, height = 440;  // pixels
 };
 
 // The least-squares line log10 y = slope log10 x + intercept through the

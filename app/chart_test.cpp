@@ -31,7 +31,10 @@ TEST(LogLogSvg, DrawsEverySeriesWithItsSlopeAndEscapesText) {
   chart.y_label = "seconds";
   chart.series.push_back({"quadratic", {100, 200, 400}, {0.01, 0.04, 0.16}, true, true});
   chart.series.push_back({"scatter", {150, 300, 0}, {0.5, 0.2, 0.1}, false, false});
+  chart.x_marks = {{1000, "baseline"}};  // beyond the points: the axis reaches it
   const std::string svg = LogLogSvg(chart);
+  EXPECT_NE(svg.find(">baseline<"), std::string::npos);
+  EXPECT_NE(svg.find(">1000<"), std::string::npos);
   EXPECT_EQ(svg.rfind("<svg ", 0), 0u);
   EXPECT_NE(svg.find("</svg>"), std::string::npos);
   EXPECT_NE(svg.find("time &lt;vs&gt; size &amp; more"), std::string::npos);
