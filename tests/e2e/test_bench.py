@@ -19,7 +19,7 @@ import xml.etree.ElementTree as ElementTree
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from harness import expect, main, run  # noqa: E402
 
-TABLES = ["form_factors.csv", "form_factors_summary.csv", "radiosity.csv", "scaling_elements.csv",
+TABLES = ["form_factors.csv", "form_factors_summary.csv", "form_factor_rows.csv", "radiosity.csv", "scaling_elements.csv",
           "scaling_pixels.csv", "detection.csv"]
 CHARTS = ["form_factors.svg", "radiosity.svg", "scaling_elements.svg", "scaling_pixels.svg", "detection.svg"]
 
@@ -106,6 +106,19 @@ def case_quick(lumiere, source):
         expect(float(summary[("raycast", 16)]["time_ratio_vs_raycast_16"]) == 1.0, summary[("raycast", 16)])
         expect(all(name in texts["form_factors.svg"] for name in ("ray cast", "Z-buffer", "A-buffer")),
                texts["form_factors.svg"])
+
+        # Cornell rows: every method sees the same share of the hemisphere (row
+        # sums within 1% of ray casting's); the A-buffer's rows are nearer ray
+        # casting's than the Z-buffer's at equal cells (the Z-buffer aliases).
+        rows = {(r["method"], int(r["samples_or_cells"])): r for r in tables["form_factor_rows.csv"]}
+        expect(len(rows) == 9 and float(rows[("raycast", 2)]["l1_vs_raycast"]) == 0, rows)
+        reference_sum = float(rows[("raycast", 2)]["row_sum"])
+        expect(0.5 < reference_sum <= 1.0, rows)
+        for r in rows.values():
+            expect(abs(float(r["row_sum"]) - reference_sum) < 0.01 * reference_sum, r)
+        for cells in (32, 64, 128):
+            expect(float(rows[("abuffer", cells)]["l1_vs_raycast"]) < float(rows[("zbuffer", cells)]["l1_vs_raycast"]),
+                   (rows[("abuffer", cells)], rows[("zbuffer", cells)]))
 
         # Radiosity: progressive refinement converges on the Gauss-Seidel reference.
         shots = [r for r in tables["radiosity.csv"] if r["method"] == "progressive_refinement"]
