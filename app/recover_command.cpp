@@ -21,6 +21,7 @@
 #include "calib/photometric.h"
 #include "calib/register_bundle.h"
 #include "core/bracket.h"
+#include "core/display.h"
 #include "core/forward.h"
 #include "core/image_io.h"
 #include "core/inverse.h"
@@ -247,6 +248,7 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
     return out;
   };
   nlohmann::json objects = nlohmann::json::object();
+  std::vector<std::pair<std::string, std::shared_ptr<const TextureMap>>> textured;  // maps/ to write
   for (size_t o = 0; o < bundle.scene.objects.size(); ++o) {
     const ObjectFit& f = recovery.objects[o];
     const LadderObject& lo = result.ladder[o];
@@ -279,6 +281,14 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
         nlohmann::json curve = nlohmann::json::array();
         for (const auto& [angle, error] : lo.angle_curve) curve.push_back({angle, round(error)});
         j["angle_curve"] = curve;  // the anisotropy direction search: [degrees, error]
+      }
+      if (r.model == "textured") {
+        const std::string name = bundle.scene.objects[o].name;
+        j["map"] = "maps/" + name + "_rd.exr";
+        j["map_png"] = "maps/" + name + "_rd.png";
+        j["texels"] = {r.texture->width, r.texture->height};
+        j["texels_unseen"] = r.texture->width * r.texture->height - r.texture->seen;
+        textured.emplace_back(name, r.texture);
       }
       if (!r.variant.empty()) j["variant"] = r.variant;
       j["error"] = round(r.model == "diffuse" && lo.rungs.size() == 1 ? f.error : r.error);
@@ -342,8 +352,8 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
                         {"flat_field", bundle.frames[frame].flat_field ? nlohmann::json(*bundle.frames[frame].flat_field)
                                                                        : nlohmann::json(nullptr)},
                         {"bracket", bracket_used}}},
-        {"ladder", {{"rungs", {"diffuse", "specular (perfect, imperfect)", "diffuse_specular", "isotropic", "anisotropic"}},
-                    {"not_implemented", {"textured"}},
+        {"ladder", {{"rungs", {"diffuse", "specular (perfect, imperfect)", "diffuse_specular", "isotropic", "anisotropic",
+                               "textured"}},
                     {"bias", round(result.bias)},
                     {"bias_source", result.bias_source},
                     {"threshold_factor", settings.ladder.threshold_factor},
@@ -357,6 +367,22 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
   const auto& dir = out.path();
   WriteFileAtomic(dir / "materials.json", ToJsonText(materials, 1) + "\n");
   WriteImage(dir / "synthetic.exr", result.image);
+  // maps/ (the spec's orientation: first row the top): linear EXR, NaN where
+  // no pixel fell; sRGB PNG, transparent there.
+  if (!textured.empty()) std::filesystem::create_directories(dir / "maps");
+  for (const auto& [name, map] : textured) {
+    Image linear(map->width, map->height, 3), png(map->width, map->height, 4);
+    for (size_t t = 0; t < map->rd.size(); ++t) {
+      const bool seen = map->rd[t].allFinite();
+      for (int c = 0; c < 3; ++c) {
+        linear.pixels[3 * t + c] = float(map->rd[t][c]);
+        png.pixels[4 * t + c] = seen ? float(SrgbEncode(map->rd[t][c])) : 0.0f;
+      }
+      png.pixels[4 * t + 3] = seen ? 1.0f : 0.0f;
+    }
+    WriteImage(dir / "maps" / (name + "_rd.exr"), linear, true);
+    WriteImage(dir / "maps" / (name + "_rd.png"), png);
+  }
   Image difference = recovery.radiance;
   for (size_t i = 0; i < difference.pixels.size(); ++i) difference.pixels[i] -= result.image.pixels[i];
   WriteImage(dir / "difference.exr", difference);

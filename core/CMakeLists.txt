@@ -29,6 +29,7 @@ add_library(lumiere_core
   scene.cpp
   specular.cpp
   synthetic.cpp
+  texture.cpp
   text_file.cpp
   usable_mask.cpp
   ward.cpp
@@ -55,6 +56,7 @@ lumiere_test(lumiere_core_test
     rigid3_test.cpp
     scene_test.cpp
     specular_test.cpp
+    texture_test.cpp
     usable_mask_test.cpp
     ward_test.cpp
   DEPS lumiere_core OpenImageIO::OpenImageIO opencv_core opencv_calib3d)

@@ -9,6 +9,7 @@
 #include <ceres/ceres.h>
 #include <tbb/parallel_for.h>
 
+#include "core/texture.h"
 #include "core/ward.h"
 
 namespace lumiere {
@@ -50,6 +51,12 @@ double NoiseError(const Image& radiance, const std::vector<size_t>& members, con
   return mean.sum() > 0 ? sigma * std::sqrt(2 / M_PI) / mean.sum() : 0.0;
 }
 
+// A texel's rd; the map's mean where the texel is unknown or unseen.
+Eigen::Vector3d TexelRd(const TextureMap& map, int texel) {
+  if (texel < 0 || !map.rd[texel].allFinite()) return map.mean;
+  return map.rd[texel];
+}
+
 // Per entry of one object: the photo L and the predictors of its rungs.
 struct ObjectData {
   std::vector<size_t> entries;  // into the SpecularView
@@ -59,12 +66,13 @@ struct ObjectData {
   // through this mirror is rs x that surface's rd: the two cannot be told
   // apart there.)
   std::vector<uint8_t> known;
+  std::vector<int> texel;  // its texel in the object's TextureFrame, -1 none
   ObjectData Known() const {
     ObjectData k;
     for (size_t j = 0; j < L.size(); ++j)
       if (known[j]) {
         k.entries.push_back(entries[j]), k.L.push_back(L[j]), k.S.push_back(S[j]), k.R.push_back(R[j]);
-        k.G.push_back(G[j]), k.known.push_back(1);
+        k.G.push_back(G[j]), k.known.push_back(1), k.texel.push_back(texel[j]);
       }
     return k;
   }
@@ -422,7 +430,8 @@ AnisotropicFit FitAnisotropic(const SpecularView& view, const ObjectData& d, con
 // on the pixels whose mirror direction sees something known (ObjectData::
 // known) when there are at least `min_known` of them, else on all.
 void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vector<Eigen::Vector3d>& Ke,
-                 const Eigen::Vector3d& rd_diffuse, double sigma, size_t min_known, LadderObject* out) {
+                 const Eigen::Vector3d& rd_diffuse, double sigma, size_t min_known, const TextureFrame* frame,
+                 const std::string& no_frame, LadderObject* out) {
   const ObjectData known = all.Known();
   const ObjectData& d = known.L.size() >= min_known ? known : all;
   out->known_fraction = all.L.empty() ? 0.0 : double(known.L.size()) / double(all.L.size());
@@ -492,6 +501,20 @@ void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vec
     out->untested = "the isotropic lobe explains almost nothing of the diffuse rung's error, so the anisotropic rung "
                     "was not tried";
   }
+  // Textured: rd per texel, fitted on all the object's pixels, scored as the
+  // rungs below it.
+  if (frame) {
+    Rung textured;
+    textured.model = "textured";
+    textured.texture = std::make_shared<const TextureMap>(FitTexture(*frame, all.texel, all.L, all.S));
+    textured.parameters = 3 * textured.texture->seen;
+    textured.rd = textured.texture->mean;
+    const TextureMap& map = *textured.texture;
+    if (add(textured, Score(d, [&](size_t j) { return Eigen::Vector3d(TexelRd(map, d.texel[j]).cwiseProduct(d.S[j])); })))
+      return;
+  } else {
+    out->untested += std::string(out->untested.empty() ? "" : "; ") + "the textured rung was not tried: " + no_frame;
+  }
   // None explains the pixels within the threshold: the rung of lowest BIC,
   // but above diffuse only when it removes more error than the threshold
   // itself (more than bias and noise could account for).
@@ -506,7 +529,9 @@ void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vec
 
 // The photo and predictors for the view's entries of each object.
 std::vector<ObjectData> Gather(const ForwardModel& forward, const SpecularView& view, const DiffuseRecovery& diffuse,
-                               size_t objects) {
+                               size_t objects, const std::vector<std::optional<TextureFrame>>& frames) {
+  const Rigid3d world_from_cam = forward.cam_from_world().Inverse();
+  const Mesh& mesh = forward.system().mesh();
   const auto R = ReflectedRadiance(forward, view, diffuse.final, diffuse.rho, diffuse.Ke);
   const PixelGeometry& g = forward.pixels();
   const size_t slots = g.emitters.size();
@@ -524,6 +549,21 @@ std::vector<ObjectData> Gather(const ForwardModel& forward, const SpecularView& 
     d.S.push_back(H / M_PI);
     d.R.push_back(R[k]);
     d.G.push_back((H - direct).cwiseMax(0.0) / M_PI);
+    // Its texel: the pixel centre's ray on the plane of the element it sees.
+    int texel = -1;
+    if (frames[o] && g.element[i] >= 0) {
+      const Element& e = mesh.elements[g.element[i]];
+      const auto ray = forward.camera().Unproject({double(i % g.width), double(i / g.width)});
+      if (ray) {
+        const Eigen::Vector3d dir = world_from_cam.R * *ray;
+        const double den = dir.dot(e.normal);
+        if (std::abs(den) > 1e-12) {
+          const Eigen::Vector3d p = world_from_cam.t + (e.centroid - world_from_cam.t).dot(e.normal) / den * dir;
+          if (const auto uv = frames[o]->Uv(p)) texel = frames[o]->Texel(*uv);
+        }
+      }
+    }
+    d.texel.push_back(texel);
     const int seen = view.reflected.object[k];
     d.known.push_back(seen < 0 || forward.scene().ObjectEmits(forward.scene().objects[seen]) ||
                       (diffuse.objects[seen].model == "diffuse" &&
@@ -535,12 +575,14 @@ std::vector<ObjectData> Gather(const ForwardModel& forward, const SpecularView& 
 bool IsMirror(const Rung& r, double min_rs) { return (r.model == "specular" || r.model == "diffuse_specular") && r.rs.minCoeff() >= min_rs; }
 
 Eigen::Vector3d Predict(const Rung& r, const SpecularView& view, size_t k, const Eigen::Vector3d& S,
-                        const Eigen::Vector3d& R, const Eigen::Vector3d& G, const std::vector<Eigen::Vector3d>& Ke) {
+                        const Eigen::Vector3d& R, const Eigen::Vector3d& G, const std::vector<Eigen::Vector3d>& Ke,
+                        int texel) {
   if (r.model == "isotropic")
     return r.rd.cwiseProduct(S) +
            r.rs.cwiseProduct(GlossyDirect(view, k, Ke, r.alpha, r.alpha, view.normal[k].unitOrthogonal()) + G);
   if (r.model == "anisotropic")
     return r.rd.cwiseProduct(S) + r.rs.cwiseProduct(GlossyDirect(view, k, Ke, r.alpha, r.alpha_y, r.direction) + G);
+  if (r.model == "textured") return TexelRd(*r.texture, texel).cwiseProduct(S);
   return r.rd.cwiseProduct(S) + r.rs.cwiseProduct(R);
 }
 
@@ -607,6 +649,12 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
   std::vector<std::vector<size_t>> members(objects);
   for (size_t i = 0; i < pixels; ++i)
     if (usable[i] && g.object[i] >= 0 && g.element[i] >= 0 && g.front[i]) members[g.object[i]].push_back(i);
+  // Each object's texture frame, for the textured rung.
+  std::vector<std::optional<TextureFrame>> frames(objects);
+  std::vector<std::string> no_frame(objects);
+  for (size_t o = 0; o < objects; ++o)
+    frames[o] = MakeTextureFrame(scene, int(o), forward.camera(), forward.cam_from_world(), members[o].size(),
+                                 &no_frame[o]);
   std::vector<double> sigma(objects, 0);
   std::vector<size_t> candidates_pixels;
   std::vector<bool> candidate(objects, false);
@@ -639,7 +687,7 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
     SpecularOptions mirror_only = options.specular;
     mirror_only.glossy = false;
     const SpecularView mv = ComputeSpecularView(forward, sample, mirror_only);
-    const std::vector<ObjectData> data = Gather(forward, mv, out.diffuse, objects);
+    const std::vector<ObjectData> data = Gather(forward, mv, out.diffuse, objects, frames);
     for (size_t o = 0; o < objects; ++o) {
       if (data[o].L.empty() || candidate[o]) continue;
       const ObjectData k = data[o].Known();
@@ -665,11 +713,12 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
 
   SpecularView view;
   auto climb = [&](const DiffuseRecovery& diffuse) {
-    const std::vector<ObjectData> data = Gather(forward, view, diffuse, objects);
+    const std::vector<ObjectData> data = Gather(forward, view, diffuse, objects, frames);
     for (size_t o = 0; o < objects; ++o)
       if (candidate[o] && !data[o].L.empty()) {
         LadderObject& lo = out.ladder[o];
-        ClimbLadder(view, data[o], diffuse.Ke, diffuse.objects[o].rd, sigma[o], diffuse_options.min_pixels, &lo);
+        ClimbLadder(view, data[o], diffuse.Ke, diffuse.objects[o].rd, sigma[o], diffuse_options.min_pixels,
+                    frames[o] ? &*frames[o] : nullptr, no_frame[o], &lo);
       }
   };
   // Rounds: climb with the current diffuse solution; then recover the
@@ -765,14 +814,14 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
   }
   if (!all.empty()) {
     const SpecularView full = ComputeSpecularView(forward, all, options.specular);
-    const std::vector<ObjectData> data = Gather(forward, full, out.diffuse, objects);
+    const std::vector<ObjectData> data = Gather(forward, full, out.diffuse, objects, frames);
     for (size_t o = 0; o < objects; ++o) {
       const ObjectData& d = data[o];
       if (d.L.empty()) continue;
       const Rung& r = out.ladder[o].rungs[out.ladder[o].chosen];
       for (size_t j = 0; j < d.L.size(); ++j) {
         const size_t k = d.entries[j], i = full.pixels[k];
-        const Eigen::Vector3d L = Predict(r, full, k, d.S[j], d.R[j], d.G[j], out.diffuse.Ke);
+        const Eigen::Vector3d L = Predict(r, full, k, d.S[j], d.R[j], d.G[j], out.diffuse.Ke, d.texel[j]);
         for (int c = 0; c < 3; ++c) out.image.pixels[3 * i + c] = float(L[c]);
       }
     }

@@ -2,9 +2,8 @@
 // moves up only while the error between photo and synthetic image on its
 // pixels stays above its threshold:
 //   diffuse -> perfect mirror -> imperfect mirror -> diffuse + specular
-//   -> isotropic Ward -> anisotropic Ward.
-// (The textured rung is not implemented: an object that needs it ends on the
-// best rung tried, flagged unreliable.)
+//   -> isotropic Ward -> anisotropic Ward -> textured (core/texture.h; for
+//   objects that can be unwarped, rd per texel, 3 parameters a texel).
 //
 // Threshold of object o (docs/forward.md, "The ladder"):
 //   T_o = factor x max(noise_o, bias),
@@ -31,11 +30,13 @@
 // objects refitted with that solution.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "core/inverse.h"
 #include "core/specular.h"
+#include "core/texture.h"
 
 namespace lumiere {
 
@@ -57,6 +58,7 @@ struct Rung {
   double alpha = 0;    // isotropic; for anisotropic, alpha_x (along direction)
   double alpha_y = 0;  // anisotropic
   Eigen::Vector3d direction = Eigen::Vector3d::Zero();  // anisotropic: world unit x
+  std::shared_ptr<const TextureMap> texture;              // textured (rd: the seen texels' mean)
 };
 
 struct LadderObject {

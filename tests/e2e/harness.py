@@ -27,6 +27,24 @@ def main(namespace):
     return 0
 
 
+def oiio_pixels(path):
+    """The pixels of an image file as float tuples, row by row, through oiiotool; None without it."""
+    import shutil
+    tool = shutil.which("oiiotool")
+    if not tool:
+        return None
+    p = subprocess.run([tool, "--dumpdata", path], capture_output=True, text=True)
+    expect(p.returncode == 0, p.stderr)
+    pixels = []
+    for line in p.stdout.splitlines():
+        if line.strip().startswith("Pixel ("):
+            values = line.split(":", 1)[1]
+            if "(" in values:  # integer codes, then "(normalised values)"
+                values = values.split("(", 1)[1].rstrip(")")
+            pixels.append(tuple(float(v) for v in values.split()))
+    return pixels
+
+
 def copy_bundle(fixture, tmp):
     """A scratch copy of FIXTURE/bundle inside tmp, for a test to edit; its path."""
     import os

@@ -17,7 +17,7 @@ import tempfile
 import zlib
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from harness import expect, main  # noqa: E402
+from harness import expect, main, oiio_pixels  # noqa: E402
 
 
 def recovered(lumiere, source, tmp):
@@ -112,23 +112,6 @@ def floats(g, buffer, index):
     n = {"VEC2": 2, "VEC3": 3, "VEC4": 4}[accessor["type"]]
     flat = struct.unpack_from("<%df" % (accessor["count"] * n), buffer, view["byteOffset"])
     return [flat[i:i + n] for i in range(0, len(flat), n)]
-
-
-def oiio_pixels(path):
-    """The pixels of an image file as float tuples, row by row, through oiiotool; None without it."""
-    tool = shutil.which("oiiotool")
-    if not tool:
-        return None
-    p = subprocess.run([tool, "--dumpdata", path], capture_output=True, text=True)
-    expect(p.returncode == 0, p.stderr)
-    pixels = []
-    for line in p.stdout.splitlines():
-        if line.strip().startswith("Pixel ("):
-            values = line.split(":", 1)[1]
-            if "(" in values:  # integer codes, then "(normalised values)"
-                values = values.split("(", 1)[1].rstrip(")")
-            pixels.append(tuple(float(v) for v in values.split()))
-    return pixels
 
 
 def srgb(v):

@@ -13,7 +13,7 @@ import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from harness import copy_bundle, edit_json, expect, main  # noqa: E402
+from harness import copy_bundle, edit_json, expect, main, oiio_pixels  # noqa: E402
 
 
 def recover(lumiere, bundle, out, *extra):
@@ -62,8 +62,8 @@ def case_ladder_room(lumiere, source):
     (mirror rs within 0.05, Ward alpha within 25%; the tinted mirror shows only
     a wall that only the other mirror shows), diffuse objects never
     higher, the glossy panel whose highlight cannot show left diffuse with the
-    reason, the wall seen only in the mirror observed there, and objects whose
-    rung lumiere lacks (textured) flagged unreliable."""
+    reason, the wall seen only in the mirror observed there, and the poster
+    textured with its per-texel rd."""
     fixture = os.path.join(source, "fixtures/room_ladder")
     truth = json.load(open(os.path.join(fixture, "truth.json")))
     materials = truth["materials"]
@@ -99,8 +99,30 @@ def case_ladder_room(lumiere, source):
             seen = objects[name]
             expect(seen["model"] == "diffuse" and seen.get("pixels_through_mirror", 0) >= 64, (name, seen))
             expect(max(abs(seen["rd"][c] - materials[name]["rd"][c]) for c in range(3)) <= 0.05, (name, seen))
+        # The textured rung: per-texel rd RMS <= 0.04 (issue 6), the map read
+        # at the centre of each of the truth's texels (both maps' first row is
+        # the top; the truth's texels are several pixels wide, so the map's
+        # texel there lies inside one of them).
         poster = objects["poster"]
-        expect(not poster["reliable"] and "threshold" in poster["why"], poster)
+        expect(poster["model"] == "textured" and poster["reliable"], poster)
+        expect(os.path.exists(os.path.join(out, poster["map_png"])), poster)
+        pixels = oiio_pixels(os.path.join(out, poster["map"]))
+        expect(pixels is not None, "oiiotool (openimageio-tools) is needed to read the map")
+        width, height = poster["texels"]
+        expect(len(pixels) == width * height, (len(pixels), width, height))
+        true_map = json.load(open(os.path.join(fixture, materials["poster"]["map"])))
+        tw, th = true_map["texels"]
+        squares = []
+        for row in range(th):
+            for col in range(tw):
+                x = min(width - 1, int((col + 0.5) / tw * width))
+                y = min(height - 1, int((row + 0.5) / th * height))
+                got = pixels[y * width + x]
+                expect(all(v == v for v in got), ("texel not seen", col, row))
+                squares += [(got[c] - true_map["rd"][row][col][c]) ** 2 for c in range(3)]
+        rms = math.sqrt(sum(squares) / len(squares))
+        print(f"poster: {width}x{height} texels, per-texel rd RMS {rms:.4f} over the truth's {tw}x{th}")
+        expect(rms <= 0.04, rms)
 
 
 def case_anisotropic_rung(lumiere, source):
