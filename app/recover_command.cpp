@@ -408,6 +408,10 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
       {"Registration", "model edges (cyan), projected (green) and detected (red) tag corners", dir / "overlay.png"},
       {"Index map", "the surface each pixel sees, from the registered camera (tags brighter)", dir / "index_colour.png"},
       {"Usable pixels", "white: used for fitting (contours thickened, saturated pixels dropped)", dir / "mask.png"}};
+  for (const auto& [name, map] : textured)
+    report.pictures.push_back({name + " rd map", std::to_string(map->width) + " x " + std::to_string(map->height) +
+                                                      " texels (maps/" + name + "_rd.png; transparent: not seen)",
+                               dir / "maps" / (name + "_rd.png"), true});
   for (size_t o = 0; o < bundle.scene.objects.size(); ++o) {
     std::vector<size_t> members;
     for (size_t i = 0; i < usable.size(); ++i)

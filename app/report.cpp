@@ -269,7 +269,7 @@ void WriteReport(const std::filesystem::path& path, const ReportInput& in) {
   h << "<!doctype html><html lang=en><head><meta charset=utf-8><title>lumiere: " << Escape(in.bundle) << "</title>"
     << "<style>body{font-family:sans-serif;margin:24px;max-width:1400px;color:#222}h1{font-size:22px}"
        "h2{font-size:17px;margin-top:28px}figure{display:inline-block;margin:0 12px 12px 0;vertical-align:top}"
-       "figure img{border:1px solid #ccc;max-width:420px}figcaption{font-size:12px;color:#555;max-width:420px}"
+       "figure img{border:1px solid #ccc;max-width:420px}figure img.map{width:240px;image-rendering:pixelated}figcaption{font-size:12px;color:#555;max-width:420px}"
        "table{border-collapse:collapse;font-size:13px}td,th{border:1px solid #ccc;padding:3px 7px;text-align:right}"
        "th{background:#f3f3f3}td.l{text-align:left}.swatch{display:inline-block;width:14px;height:14px;"
        "border:1px solid #999;vertical-align:middle;margin-right:4px}.bad{color:#b00}"
@@ -288,7 +288,8 @@ void WriteReport(const std::filesystem::path& path, const ReportInput& in) {
   for (const ReportPicture& p : in.pictures) {
     std::ifstream f(p.png, std::ios::binary);
     const std::string bytes((std::istreambuf_iterator<char>(f)), {});
-    h << "<figure><img alt=\"" << Escape(p.title) << "\" src=\"data:image/png;base64," << Base64(bytes)
+    h << "<figure><img " << (p.texels ? "class=map " : "") << "alt=\"" << Escape(p.title)
+      << "\" src=\"data:image/png;base64," << Base64(bytes)
       << "\"><figcaption><b>" << Escape(p.title) << "</b>. " << Escape(p.caption) << "</figcaption></figure>";
   }
   h << "<p>Difference colour bar: <span style=\"display:inline-block;vertical-align:middle\"><span class=bar "

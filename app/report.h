@@ -19,6 +19,7 @@ struct ReportPicture {
   std::string title;
   std::string caption;
   std::filesystem::path png;  // written beforehand
+  bool texels = false;        // a texture map: shown enlarged, texels kept sharp
 };
 
 // One stage of the run: its time and the rays it traced (RayCaster::RaysTraced).
