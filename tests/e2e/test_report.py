@@ -136,6 +136,11 @@ def main():
         for name in held:
             e = materials["objects"][name]["error_per_iteration"]
             assert e[0] is not None and all(v is None for v in e[starts[-1]:]), (name, e)
+        # The textured poster's rd map is among the pictures.
+        textured = [name for name, m in materials["objects"].items() if m["model"] == "textured"]
+        assert textured, "no textured object"
+        for name in textured:
+            assert f'class=map alt="{name} rd map"' in html, name
 
         out = os.path.join(tmp, "out")
         materials, html = recover(lumiere, os.path.join(source, "fixtures/room_diffuse/bundle"), out)
