@@ -142,14 +142,16 @@ struct Timing {
 };
 
 // Mean times of fn() over repetitions until `min_seconds` of wall time have
-// passed (one run at least, after one untimed warm-up when a run is short).
+// passed, one run at least, after one untimed warm-up (a first run pays for
+// its fresh pages: 4x on 1280x960 tag detection here). Runs of a second or
+// more are timed once, warm-up included.
 template <class F>
 Timing TimeIt(F&& fn, double min_seconds) {
   auto start = Clock::now();
   double cpu = CpuSeconds();
   fn();
   const Timing first{Since(start), CpuSeconds() - cpu};
-  if (first.wall >= min_seconds) return first;
+  if (first.wall >= std::max(min_seconds, 1.0)) return first;
   int runs = 0;
   start = Clock::now();
   cpu = CpuSeconds();
