@@ -5,6 +5,7 @@
 #include <cmath>
 #include <optional>
 #include <stdexcept>
+#include <utility>
 
 #include <ceres/ceres.h>
 #include <tbb/parallel_for.h>
@@ -712,13 +713,18 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
   };
 
   SpecularView view;
+  // Objects already climbed with the current diffuse solution: a new round's
+  // first climb redoes only the objects that joined (the view of a pixel does
+  // not depend on which other pixels it is computed with).
+  std::vector<bool> climbed(objects, false);
   auto climb = [&](const DiffuseRecovery& diffuse) {
     const std::vector<ObjectData> data = Gather(forward, view, diffuse, objects, frames);
     for (size_t o = 0; o < objects; ++o)
-      if (candidate[o] && !data[o].L.empty()) {
+      if (candidate[o] && !climbed[o] && !data[o].L.empty()) {
         LadderObject& lo = out.ladder[o];
         ClimbLadder(view, data[o], diffuse.Ke, diffuse.objects[o].rd, sigma[o], diffuse_options.min_pixels,
                     frames[o] ? &*frames[o] : nullptr, no_frame[o], &lo);
+        climbed[o] = true;
       }
   };
   // Rounds: climb with the current diffuse solution; then recover the
@@ -730,7 +736,15 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
   for (int round = 1; round <= 3; ++round) {
     const bool added = overturn();
     if (candidates_pixels.empty() || (round > 1 && !added)) break;
-    view = ComputeSpecularView(forward, candidates_pixels, options.specular);
+    {
+      // The view of the pixels that joined (a previous round's are kept).
+      std::vector<uint8_t> in_view(pixels, 0);
+      for (size_t i : view.pixels) in_view[i] = 1;
+      std::vector<size_t> joined;
+      for (size_t i : candidates_pixels)
+        if (!in_view[i]) joined.push_back(i);
+      AppendSpecularView(&view, ComputeSpecularView(forward, joined, options.specular));
+    }
     if (progress && !progress(0.4 + 0.15 * round)) throw std::runtime_error("cancelled");
     climb(out.diffuse);
     DiffuseConstraints constraints;
@@ -744,7 +758,8 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
     for (size_t o = 0; o < objects; ++o)
       // Glossy objects too, as mirrors of their rs: the lobe blurs the
       // lamp's image (by about alpha radians) but moves the same power.
-      if (candidate[o] && out.ladder[o].confirmed && out.ladder[o].chosen > 0) {
+      if (candidate[o] && out.ladder[o].confirmed && out.ladder[o].chosen > 0 &&
+          out.ladder[o].rungs[out.ladder[o].chosen].rs.maxCoeff() > 0) {
         mirror_objects.push_back(int(o));
         constraints.light_rs.push_back(out.ladder[o].rungs[out.ladder[o].chosen].rs);
       }
@@ -765,6 +780,7 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
     }
     out.diffuse = RecoverDiffuse(forward, photo, usable, diffuse_options, reference, {}, &constraints, paper);
     keep_history();
+    climbed.assign(objects, false);
     out.rounds = round + 1;
     // The held objects keep their first-round diffuse figures for the diffuse rung.
     for (size_t o = 0; o < objects; ++o)
@@ -813,11 +829,18 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
     if (o >= 0 && candidate[o] && out.ladder[o].chosen > 0 && g.front[i]) all.push_back(i);
   }
   if (!all.empty()) {
-    const SpecularView full = ComputeSpecularView(forward, all, options.specular);
+    // The rounds' view, and the pixels it lacks (not usable: contours, saturated).
+    SpecularView full = std::move(view);
+    std::vector<uint8_t> in_view(pixels, 0);
+    for (size_t i : full.pixels) in_view[i] = 1;
+    std::vector<size_t> rest;
+    for (size_t i : all)
+      if (!in_view[i]) rest.push_back(i);
+    AppendSpecularView(&full, ComputeSpecularView(forward, rest, options.specular));
     const std::vector<ObjectData> data = Gather(forward, full, out.diffuse, objects, frames);
     for (size_t o = 0; o < objects; ++o) {
       const ObjectData& d = data[o];
-      if (d.L.empty()) continue;
+      if (d.L.empty() || !candidate[o] || out.ladder[o].chosen <= 0) continue;
       const Rung& r = out.ladder[o].rungs[out.ladder[o].chosen];
       for (size_t j = 0; j < d.L.size(); ++j) {
         const size_t k = d.entries[j], i = full.pixels[k];

@@ -41,7 +41,7 @@
 namespace lumiere {
 
 struct LadderOptions {
-  double threshold_factor = 4.0;  // T = factor x max(noise, bias); docs/forward.md says how it was chosen
+  double threshold_factor = 4.7;  // T = factor x max(noise, bias); docs/forward.md says how it was chosen
   double default_bias = 0.03;     // relative L1 error of the forward model when no paper measures it
   double min_mirror_rs = 0.2;     // a mirror observes what it reflects only where rs >= this in every channel
   SpecularOptions specular;

@@ -114,6 +114,33 @@ SpecularView ComputeSpecularView(const ForwardModel& forward, const std::vector<
   return view;
 }
 
+void AppendSpecularView(SpecularView* to, const SpecularView& more) {
+  if (to->pixels.empty()) {
+    *to = more;
+    return;
+  }
+  if (to->reflected.emitters != more.reflected.emitters)
+    throw std::invalid_argument("AppendSpecularView: views of different scenes");
+  auto append = [](auto& a, const auto& b) { a.insert(a.end(), b.begin(), b.end()); };
+  append(to->pixels, more.pixels);
+  append(to->object, more.object);
+  append(to->view, more.view);
+  append(to->normal, more.normal);
+  PixelGeometry& r = to->reflected;
+  append(r.element, more.reflected.element);
+  append(r.object, more.reflected.object);
+  append(r.vertex, more.reflected.vertex);
+  append(r.weight, more.reflected.weight);
+  append(r.front, more.reflected.front);
+  append(r.g, more.reflected.g);
+  r.width = int(to->pixels.size());
+  const int base = to->offset.back();
+  for (size_t k = 1; k < more.offset.size(); ++k) to->offset.push_back(base + more.offset[k]);
+  append(to->sample_direction, more.sample_direction);
+  append(to->sample_slot, more.sample_slot);
+  append(to->sample_weight, more.sample_weight);
+}
+
 bool MirrorSeesEmitter(const ForwardModel& forward, size_t pixel) {
   const auto hit = Primary(forward, pixel);
   if (!hit) return false;

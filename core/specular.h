@@ -52,6 +52,10 @@ struct SpecularView {
 SpecularView ComputeSpecularView(const ForwardModel& forward, const std::vector<size_t>& pixels,
                                  const SpecularOptions& options);
 
+// Appends `more`'s entries to `to` (a view of the same forward model and
+// options): the view of each pixel does not depend on the others.
+void AppendSpecularView(SpecularView* to, const SpecularView& more);
+
 // Whether the mirror direction of pixel i sees an emitter's front: where no
 // pixel of an object does, its highlight cannot show from this view.
 bool MirrorSeesEmitter(const ForwardModel& forward, size_t pixel);

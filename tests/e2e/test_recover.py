@@ -127,9 +127,9 @@ def case_ladder_room(lumiere, source):
 
 def case_anisotropic_rung(lumiere, source):
     """The anisotropic rung on room_ladder's brushed plate. At the default
-    threshold factor (4) the isotropic rung already explains the plate within
-    its threshold there (0.100 < 0.115: the room's forward-model error on the
-    paper is 2.9%), so this case lowers the factor to 2 to make the ladder
+    threshold factor (4.7) the isotropic rung already explains the plate within
+    its threshold there (0.100 < 0.144: the room's forward-model error on the
+    paper is 3.1%), so this case lowers the factor to 2 to make the ladder
     climb on. Checked: the rung, the direction within issue 6's 5 degrees,
     alpha_x within 25%, and the direction search's error-vs-angle curve with
     one clear minimum. (alpha_y comes out 0.117 for 0.2: a shortfall, not
