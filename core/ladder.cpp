@@ -573,6 +573,16 @@ std::vector<ObjectData> Gather(const ForwardModel& forward, const SpecularView& 
   return data;
 }
 
+// The image pixels of `wanted` that `view` lacks (`pixels`: the image's count).
+std::vector<size_t> NotInView(const SpecularView& view, const std::vector<size_t>& wanted, size_t pixels) {
+  std::vector<uint8_t> in_view(pixels, 0);
+  for (size_t i : view.pixels) in_view[i] = 1;
+  std::vector<size_t> out;
+  for (size_t i : wanted)
+    if (!in_view[i]) out.push_back(i);
+  return out;
+}
+
 bool IsMirror(const Rung& r, double min_rs) { return (r.model == "specular" || r.model == "diffuse_specular") && r.rs.minCoeff() >= min_rs; }
 
 Eigen::Vector3d Predict(const Rung& r, const SpecularView& view, size_t k, const Eigen::Vector3d& S,
@@ -736,15 +746,8 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
   for (int round = 1; round <= 3; ++round) {
     const bool added = overturn();
     if (candidates_pixels.empty() || (round > 1 && !added)) break;
-    {
-      // The view of the pixels that joined (a previous round's are kept).
-      std::vector<uint8_t> in_view(pixels, 0);
-      for (size_t i : view.pixels) in_view[i] = 1;
-      std::vector<size_t> joined;
-      for (size_t i : candidates_pixels)
-        if (!in_view[i]) joined.push_back(i);
-      AppendSpecularView(&view, ComputeSpecularView(forward, joined, options.specular));
-    }
+    // The view of the pixels that joined (a previous round's are kept).
+    AppendSpecularView(&view, ComputeSpecularView(forward, NotInView(view, candidates_pixels, pixels), options.specular));
     if (progress && !progress(0.4 + 0.15 * round)) throw std::runtime_error("cancelled");
     climb(out.diffuse);
     DiffuseConstraints constraints;
@@ -831,12 +834,7 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
   if (!all.empty()) {
     // The rounds' view, and the pixels it lacks (not usable: contours, saturated).
     SpecularView full = std::move(view);
-    std::vector<uint8_t> in_view(pixels, 0);
-    for (size_t i : full.pixels) in_view[i] = 1;
-    std::vector<size_t> rest;
-    for (size_t i : all)
-      if (!in_view[i]) rest.push_back(i);
-    AppendSpecularView(&full, ComputeSpecularView(forward, rest, options.specular));
+    AppendSpecularView(&full, ComputeSpecularView(forward, NotInView(full, all, pixels), options.specular));
     const std::vector<ObjectData> data = Gather(forward, full, out.diffuse, objects, frames);
     for (size_t o = 0; o < objects; ++o) {
       const ObjectData& d = data[o];

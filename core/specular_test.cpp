@@ -50,6 +50,15 @@ ForwardOptions Options() {
 
 size_t CentrePixel(const Camera& c) { return size_t(50) * c.width + 50; }
 
+// An 11 x 11 pixel camera of 10 px focal length (for scenes whose pixels do not matter).
+Camera SmallCamera() {
+  Camera camera;
+  camera.width = camera.height = 11;
+  camera.fx = camera.fy = 10;
+  camera.cx = camera.cy = 5;
+  return camera;
+}
+
 // The mirror direction of the floor's centre hits the lamp's front: R = Ke.
 TEST(Specular, MirrorDirectionSeesTheLampsRadiance) {
   const MirrorScene s;
@@ -125,10 +134,7 @@ f 9 12 11 10
   Scene scene = ParseObj(obj, "mirror_light.obj", &w).scene;
   scene.materials[0].Ke = Eigen::Vector3d(10, 5, 2);
   scene.materials[0].defined = true;
-  Camera camera;
-  camera.width = camera.height = 11;
-  camera.fx = camera.fy = 10;
-  camera.cx = camera.cy = 5;
+  const Camera camera = SmallCamera();
   const ForwardModel forward(scene, nullptr, camera, CamFromWorldLookingAt({0.5, -1, 0.5}, {0.5, 0.5, 0.5}), Options());
   const MirrorLight light = ComputeMirrorLight(forward, {0}, 8);
   const Eigen::Vector3d rs(0.9, 0.8, 0.7);
@@ -178,10 +184,7 @@ f 4 3 7 8
   Scene scene = ParseObj(obj, "mirror_furnace.obj", &w).scene;
   scene.materials[0].Ke = Eigen::Vector3d(1, 1, 1);
   scene.materials[0].defined = true;
-  Camera camera;
-  camera.width = camera.height = 11;
-  camera.fx = camera.fy = 10;
-  camera.cx = camera.cy = 5;
+  const Camera camera = SmallCamera();
   const ForwardModel forward(scene, nullptr, camera, CamFromWorldLookingAt({0.5, 0.5, 0.9}, {0.5, 0.5, 0}, {0, 1, 0}),
                              Options());
   const MirrorLight light = ComputeMirrorLight(forward, {0}, 8);
