@@ -503,8 +503,16 @@ void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vec
                     "was not tried";
   }
   // Textured: rd per texel, fitted on all the object's pixels, scored as the
-  // rungs below it.
-  if (frame) {
+  // rungs below it. Not where a specular rung explains at least a tenth of
+  // the diffuse rung's error (the anisotropic rule's tenth, the other way):
+  // a texture would bake the reflection in.
+  double specular_best = out->rungs[0].error;
+  for (size_t r = 1; r < out->rungs.size(); ++r) specular_best = std::min(specular_best, out->rungs[r].error);
+  if (specular_best < 0.9 * out->rungs[0].error) {
+    out->untested += std::string(out->untested.empty() ? "" : "; ") +
+                     "a specular rung explains more than a tenth of the diffuse rung's error, so the textured rung, "
+                     "which would take the reflection for a texture, was not tried";
+  } else if (frame) {
     Rung textured;
     textured.model = "textured";
     textured.texture = std::make_shared<const TextureMap>(FitTexture(*frame, all.texel, all.L, all.S));

@@ -140,7 +140,14 @@ def case_anisotropic_rung(lumiere, source):
         out = os.path.join(tmp, "out")
         code, err = recover(lumiere, os.path.join(fixture, "bundle"), out, "--threshold-factor", "2")
         expect(code == 0, err)
-        b = json.load(open(os.path.join(out, "materials.json")))["objects"]["brushed"]
+        objects = json.load(open(os.path.join(out, "materials.json")))["objects"]
+        # At this lower threshold a mirror misses it on its mirror rungs; the
+        # textured rung must not take its reflection for a texture.
+        materials = json.load(open(os.path.join(fixture, "truth.json")))["materials"]
+        for name, t in materials.items():
+            if t["type"] != "textured":
+                expect(objects[name]["model"] != "textured", (name, objects[name]))
+        b = objects["brushed"]
         print({k: v for k, v in b.items() if k not in ("angle_curve", "rungs")})
         expect(b["model"] == "anisotropic", b)
         cosine = abs(sum(a * t for a, t in zip(b["direction"], truth["direction"])))
