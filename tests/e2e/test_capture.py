@@ -8,8 +8,11 @@ usage: test_capture.py LUMIERE SOURCE_DIR CASE   (CASE 'list' prints the cases)"
 import json
 import math
 import os
+import signal
+import subprocess
 import sys
 import tempfile
+import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from harness import expect, main, run  # noqa: E402
@@ -66,6 +69,40 @@ def case_then_recover_writes_materials_into_the_bundle(lumiere, source):
         expect(len(squares) >= 15 and rms <= 0.02, rms)
         p = run(lumiere, "info", bundle)
         expect(p.returncode == 0, p.stderr)
+
+
+def case_killed_capture_leaves_no_partial_output(lumiere, source):
+    """Issue 9: `capture --then recover` killed (SIGKILL) early (while it
+    captures) and late (while it recovers): no half-written bundle or
+    materials folder under its own name (a killed process cannot clean up:
+    only hidden `.NAME.partial-PID` staging folders may remain); whatever
+    bundle exists is whole; a rerun succeeds."""
+    fixture = os.path.join(source, "fixtures/room_diffuse")
+    with tempfile.TemporaryDirectory() as tmp:
+        bundle = os.path.join(tmp, "captured")
+        command = [lumiere, "capture", "--source", "replay:" + os.path.join(fixture, "bundle"), "--scene",
+                   os.path.join(fixture, "bundle"), "--out", bundle, "--then", "recover", "--quiet"]
+        for delay in (0.05, 1.0):
+            p = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            time.sleep(delay)
+            p.send_signal(signal.SIGKILL)
+            p.wait(timeout=120)
+            expect(p.returncode == -signal.SIGKILL, f"finished before the signal at {delay} s")
+            visible = [n for n in os.listdir(tmp) if not n.startswith(".")]
+            expect(all(n == "captured" for n in visible), visible)
+            expect(all(n.startswith(".captured.partial-") for n in os.listdir(tmp) if n.startswith(".")),
+                   os.listdir(tmp))
+            if os.path.exists(bundle):
+                info = run(lumiere, "info", bundle)
+                expect(info.returncode == 0, f"a partial bundle after SIGKILL at {delay} s: {info.stderr}")
+                inside = os.listdir(bundle)
+                expect("out" not in inside and all(n.startswith(".out.partial-") for n in inside if n.startswith(".")),
+                       inside)
+            print(f"SIGKILL at {delay} s: {sorted(os.listdir(tmp))}, "
+                  f"bundle {'whole' if os.path.exists(bundle) else 'absent'}")
+        p = run(lumiere, *command[1:])
+        expect(p.returncode == 0 and os.path.exists(os.path.join(bundle, "out", "materials.json")),
+               p.stdout + p.stderr)
 
 
 def case_then_recover_needs_a_scene(lumiere, source):
