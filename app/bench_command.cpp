@@ -40,6 +40,7 @@
 #include "core/radiosity.h"
 #include "core/raycaster.h"
 #include "core/synthetic.h"
+#include "core/test_loops.h"
 #include "core/text_file.h"
 
 #ifndef LUMIERE_SOURCE_DIR
@@ -50,8 +51,6 @@ namespace lumiere {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-using Loop = std::vector<Eigen::Vector3d>;
-
 double Since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
 std::string Fmt(double v, const char* format = "%.6g") {
@@ -174,20 +173,6 @@ struct AnalyticCase {
   // closed-form tests' 16 x 16 receiver points).
   bool summarised = true;
 };
-
-Loop Rectangle(double w, double d, double h, bool facing_down) {
-  Loop r = {{0, 0, h}, {w, 0, h}, {w, d, h}, {0, d, h}};
-  if (facing_down) std::reverse(r.begin(), r.end());
-  return r;
-}
-
-Loop Disc(double radius, double h, int sides, bool facing_down) {
-  Loop d;
-  for (int i = 0; i < sides; ++i)
-    d.emplace_back(radius * std::cos(2 * M_PI * i / sides), radius * std::sin(2 * M_PI * i / sides), h);
-  if (facing_down) std::reverse(d.begin(), d.end());
-  return d;
-}
 
 std::vector<AnalyticCase> AnalyticCases() {
   std::vector<AnalyticCase> cases;

@@ -8,27 +8,10 @@
 
 #include "core/obj_reader.h"
 #include "core/raycaster.h"
+#include "core/test_loops.h"
 
 namespace lumiere {
 namespace {
-
-using Loop = std::vector<Eigen::Vector3d>;
-
-// An axis-aligned rectangle in the plane z = h, counter-clockwise seen from
-// below (its front faces -z) or from above.
-Loop Rectangle(double w, double d, double h, bool facing_down) {
-  Loop r = {{0, 0, h}, {w, 0, h}, {w, d, h}, {0, d, h}};
-  if (facing_down) std::reverse(r.begin(), r.end());
-  return r;
-}
-
-Loop Disc(double radius, double h, int sides, bool facing_down) {
-  Loop d;
-  for (int i = 0; i < sides; ++i)
-    d.emplace_back(radius * std::cos(2 * M_PI * i / sides), radius * std::sin(2 * M_PI * i / sides), h);
-  if (facing_down) std::reverse(d.begin(), d.end());
-  return d;
-}
 
 // The tolerance issue 5 sets for every method at its default setting.
 constexpr double kRelative = 0.01;

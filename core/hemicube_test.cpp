@@ -12,25 +12,10 @@
 
 #include "core/form_factor.h"
 #include "core/radiosity.h"
+#include "core/test_loops.h"
 
 namespace lumiere {
 namespace {
-
-using Loop = std::vector<Eigen::Vector3d>;
-
-Loop Rectangle(double w, double d, double h, bool facing_down) {
-  Loop r = {{0, 0, h}, {w, 0, h}, {w, d, h}, {0, d, h}};
-  if (facing_down) std::reverse(r.begin(), r.end());
-  return r;
-}
-
-Loop Disc(double radius, double h, int sides, bool facing_down) {
-  Loop d;
-  for (int i = 0; i < sides; ++i)
-    d.emplace_back(radius * std::cos(2 * M_PI * i / sides), radius * std::sin(2 * M_PI * i / sides), h);
-  if (facing_down) std::reverse(d.begin(), d.end());
-  return d;
-}
 
 // A convex loop as hemicube polygons: itself when it has at most 8 corners,
 // else convex pieces fanned from its first corner.
