@@ -241,8 +241,9 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
     }
     out.error_per_iteration.push_back(total.Value());
     // The unobserved objects' default is the observed mean after the first
-    // pass, then frozen: updated every pass it feeds back into the objects
-    // lit mostly by them (a ceiling) and the loop oscillates.
+    // pass, then frozen (updated every pass it feeds back into the objects
+    // lit mostly by them, a ceiling, and the loop oscillates), or from then
+    // on fitted to the paper.
     if (out.iterations == 1) fill_unobserved();
     else if (paper_fit) moved = std::max(moved, fit_to_paper());
     if (progress && !progress(double(out.iterations) / options.max_iterations)) throw std::runtime_error("cancelled");
