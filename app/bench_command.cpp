@@ -691,10 +691,7 @@ Section Scaling(const BenchSettings& s, const Machine& machine, const Cornell& c
   const SurfaceTracer tracer(scene, tags, system, synthetic);
   const RadiositySolution solution = system.Solve(scene, cornell.rho);
   const auto emission = system.Emission(scene, nullptr);
-  std::vector<Eigen::Vector3d> ke(scene.objects.size(), Eigen::Vector3d::Zero());
-  for (size_t o = 0; o < scene.objects.size(); ++o)
-    for (const Polygon& p : scene.objects[o].polygons)
-      if (const Material* m = scene.MaterialOf(p); m && !m->ke_unknown && m->Ke.maxCoeff() > 0) ke[o] = m->Ke;
+  const std::vector<Eigen::Vector3d> ke = scene.KnownKe();
   const auto vertex = VertexValues(system.mesh(), IndirectIrradiance(system, solution, emission));
   const std::vector<double> scales =
       s.quick ? std::vector<double>{0.25, 0.5, 1} : std::vector<double>{0.25, 0.5, 1, 2};

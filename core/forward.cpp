@@ -20,13 +20,7 @@ ForwardModel::ForwardModel(const Scene& scene, const TagSet* tags, const Camera&
   pixels_ = tracer_->TraceCamera(camera, cam_from_world, half(0.5));
 }
 
-std::vector<Eigen::Vector3d> ForwardModel::SceneKe() const {
-  std::vector<Eigen::Vector3d> ke(scene_.objects.size(), Eigen::Vector3d::Zero());
-  for (size_t o = 0; o < scene_.objects.size(); ++o)
-    for (const Polygon& p : scene_.objects[o].polygons)
-      if (const Material* m = scene_.MaterialOf(p); m && !m->ke_unknown && m->Ke.maxCoeff() > 0) ke[o] = m->Ke;
-  return ke;
-}
+std::vector<Eigen::Vector3d> ForwardModel::SceneKe() const { return scene_.KnownKe(); }
 
 ForwardResult ForwardModel::Render(const std::vector<Eigen::Vector3d>& rho, const std::vector<Eigen::Vector3d>& Ke,
                                    const std::vector<Eigen::Vector3d>* mirror_light,

@@ -19,6 +19,7 @@ MaterialsForRendering ParseMaterials(const std::string& text, const std::string&
       if (a[c] < 0 || (unit && a[c] > 1)) f[c].Fail(unit ? "a reflectance in [0, 1]" : "a radiance >= 0");
     return Eigen::Vector3d(a[0], a[1], a[2]);
   };
+  const std::vector<Eigen::Vector3d> known_ke = scene.KnownKe();  // where the entry gives no Ke
   for (size_t o = 0; o < scene.objects.size(); ++o) {
     const std::string& name = scene.objects[o].name;
     const auto entry = objects.Optional(name, false);
@@ -28,8 +29,7 @@ MaterialsForRendering ParseMaterials(const std::string& text, const std::string&
       if (auto ke = entry->Optional("Ke")) {
         out.Ke[o] = rgb(*ke, false);
       } else {
-        for (const Polygon& p : scene.objects[o].polygons)
-          if (const Material* m = scene.MaterialOf(p); m && m->IsEmitter() && !m->ke_unknown) out.Ke[o] = m->Ke;
+        out.Ke[o] = known_ke[o];
         if (out.Ke[o].isZero()) (*entry)["Ke"];  // throws: missing, and the MTL does not know it either
       }
       if (auto rd = entry->Optional("rd")) out.rho[o] = rgb(*rd, true);

@@ -44,6 +44,14 @@ bool Scene::ObjectEmits(const Object& object) const {
                      [&](const Polygon& p) { return PolygonEmits(p); });
 }
 
+std::vector<Eigen::Vector3d> Scene::KnownKe() const {
+  std::vector<Eigen::Vector3d> ke(objects.size(), Eigen::Vector3d::Zero());
+  for (size_t o = 0; o < objects.size(); ++o)
+    for (const Polygon& p : objects[o].polygons)
+      if (const Material* m = MaterialOf(p); m && !m->ke_unknown && m->Ke.maxCoeff() > 0) ke[o] = m->Ke;
+  return ke;
+}
+
 size_t Scene::TriangleCount() const {
   size_t n = 0;
   for (const Object& o : objects) n += o.triangles.size();

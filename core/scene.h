@@ -68,6 +68,8 @@ struct Scene {
   bool PolygonEmits(const Polygon& polygon) const;
   // An object emits when any of its polygons does.
   bool ObjectEmits(const Object& object) const;
+  // Ke per object from its materials (0 where unknown or not emitting).
+  std::vector<Eigen::Vector3d> KnownKe() const;
 
   size_t TriangleCount() const;
   // Bounds of the vertices that faces use.
