@@ -249,6 +249,7 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
   };
   nlohmann::json objects = nlohmann::json::object();
   std::vector<std::pair<std::string, std::shared_ptr<const TextureMap>>> textured;  // maps/ to write
+  std::vector<std::pair<std::string, std::vector<double>>> histories;              // per fitted object
   for (size_t o = 0; o < bundle.scene.objects.size(); ++o) {
     const ObjectFit& f = recovery.objects[o];
     const LadderObject& lo = result.ladder[o];
@@ -318,15 +319,17 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
         j["error"] = round(f.error);
       }
     }
-    // The object's error in every diffuse pass of every round (null: not fitted in that pass).
-    nlohmann::json history = nlohmann::json::array();
-    bool fitted = false;
-    for (const std::vector<double>& pass : result.object_error_per_iteration) {
-      const bool here = o < pass.size() && pass[o] >= 0;
-      history.push_back(here ? nlohmann::json(round(pass[o])) : nlohmann::json(nullptr));
-      fitted = fitted || here;
+    // The object's error in every diffuse pass of every round (-1, null in
+    // materials.json: not fitted in that pass), for materials.json and the report.
+    std::vector<double> history;
+    for (const std::vector<double>& pass : result.object_error_per_iteration)
+      history.push_back(o < pass.size() ? pass[o] : -1.0);
+    if (std::any_of(history.begin(), history.end(), [](double e) { return e >= 0; })) {
+      nlohmann::json h = nlohmann::json::array();
+      for (double e : history) h.push_back(e >= 0 ? nlohmann::json(round(e)) : nlohmann::json(nullptr));
+      j["error_per_iteration"] = h;
+      histories.emplace_back(bundle.scene.objects[o].name, std::move(history));
     }
-    if (fitted) j["error_per_iteration"] = history;
     if (!reg.registration.reliable && f.model != "unobserved") {
       // Every measurement goes through the pose: a poor one spoils them all.
       j["reliable"] = false;
@@ -422,13 +425,7 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
   }
   report.error_per_iteration = result.error_per_iteration;
   report.round_start = result.round_start;
-  for (size_t o = 0; o < bundle.scene.objects.size(); ++o) {
-    std::vector<double> history;
-    for (const std::vector<double>& pass : result.object_error_per_iteration)
-      history.push_back(o < pass.size() ? pass[o] : -1.0);
-    if (std::any_of(history.begin(), history.end(), [](double e) { return e >= 0; }))
-      report.object_error_per_iteration.emplace_back(bundle.scene.objects[o].name, history);
-  }
+  report.object_error_per_iteration = std::move(histories);
   report.elements = forward.system().size();
   report.final_error = RelativeError(recovery.radiance, result.image, usable);
   report.difference_range = range;
