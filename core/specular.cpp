@@ -3,6 +3,7 @@
 #include <array>
 #include <optional>
 #include <stdexcept>
+#include <utility>
 
 #include <tbb/parallel_for.h>
 
@@ -114,9 +115,9 @@ SpecularView ComputeSpecularView(const ForwardModel& forward, const std::vector<
   return view;
 }
 
-void AppendSpecularView(SpecularView* to, const SpecularView& more) {
+void AppendSpecularView(SpecularView* to, SpecularView more) {
   if (to->pixels.empty()) {
-    *to = more;
+    *to = std::move(more);
     return;
   }
   if (to->reflected.emitters != more.reflected.emitters)

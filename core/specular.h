@@ -54,7 +54,7 @@ SpecularView ComputeSpecularView(const ForwardModel& forward, const std::vector<
 
 // Appends `more`'s entries to `to` (a view of the same forward model and
 // options): the view of each pixel does not depend on the others.
-void AppendSpecularView(SpecularView* to, const SpecularView& more);
+void AppendSpecularView(SpecularView* to, SpecularView more);
 
 // Whether the mirror direction of pixel i sees an emitter's front: where no
 // pixel of an object does, its highlight cannot show from this view.
