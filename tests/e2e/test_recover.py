@@ -197,19 +197,17 @@ def rd_rms(objects, truth, label):
 
 def case_eight_bit_photo_with_unknown_exposure(lumiere, source):
     """Issue 6's goal: rd RMS <= 0.02 from one 8-bit photo of unknown exposure,
-    the tags' paper as the photometric reference."""
-    fixture = os.path.join(source, "fixtures/room_diffuse")
+    the tags' paper as the photometric reference (fixtures/room_variants/unknown_exposure:
+    room_diffuse's PNG with exposure_scale null)."""
+    fixture = os.path.join(source, "fixtures/room_variants/unknown_exposure")
     truth = json.load(open(os.path.join(fixture, "truth.json")))
     with tempfile.TemporaryDirectory() as tmp:
-        bundle = copy_bundle(fixture, tmp)
-        edit_json(os.path.join(bundle, "frames.json"), lambda d: d.update(
-            frames=[dict(f, exposure_scale=None) for f in d["frames"] if f["file"].endswith(".png")]))
         out = os.path.join(tmp, "out")
-        code, err = recover(lumiere, bundle, out)
+        code, err = recover(lumiere, os.path.join(fixture, "bundle"), out)
         expect(code == 0, err)
         m = json.load(open(os.path.join(out, "materials.json")))
         scale = m["lumiere"]["photometric_scale"]
-        true_scale = truth["render"]["exposure_scale"]
+        true_scale = truth["variant"]["exposure_scale"]
         print(f"scale {scale['exposure_scale']:.4f} (true {true_scale}), tags agree within "
               f"{100 * scale['largest_tag_deviation']:.1f}%")
         expect(scale["source"].startswith("the tags' paper"), scale)
@@ -217,6 +215,48 @@ def case_eight_bit_photo_with_unknown_exposure(lumiere, source):
         rms, count = rd_rms(m["objects"], truth["materials"], "8-bit")
         print(f"RMS rd error over {count} objects: {rms:.4f}")
         expect(count >= 5 and rms <= 0.02, rms)
+
+
+def case_emitter_of_unknown_radiance(lumiere, source):
+    """fixtures/room_variants/unknown_ke: the Cornell box's EXR with its light declared
+    `Ke -1 -1 -1`. Its radiance is the mean of its unsaturated pixels (measured 17.14, 12.10,
+    4.03 for true 17, 12, 4: its own reflection of the room, 0.78 x irradiance / pi, is in
+    those pixels too), then the reflectances as with Ke known (RMS 0.0079). Bounds: Ke within
+    2% (the light's reflected share, about 0.8%, and its pixel noise), rd the goal."""
+    fixture = os.path.join(source, "fixtures/room_variants/unknown_ke")
+    truth = json.load(open(os.path.join(fixture, "truth.json")))
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "out")
+        code, err = recover(lumiere, os.path.join(fixture, "bundle"), out)
+        expect(code == 0, err)
+        m = json.load(open(os.path.join(out, "materials.json")))
+        light = m["objects"][truth["variant"]["object"]]
+        true_ke = truth["variant"]["Ke"]
+        print(f"Ke {light['Ke']} (true {true_ke}): {light.get('why', '')}")
+        expect(light["model"] == "emitter" and "estimated" in light.get("why", ""), light)
+        expect(all(abs(light["Ke"][c] / true_ke[c] - 1) <= 0.02 for c in range(3)), light["Ke"])
+        rms, count = rd_rms(m["objects"], truth["materials"], "unknown Ke")
+        print(f"RMS rd error over {count} objects: {rms:.4f}")
+        expect(count == 7 and rms <= 0.02, (count, rms))
+
+
+def case_model_with_a_wall_three_centimetres_off(lumiere, source):
+    """fixtures/room_variants/wall_off: room_diffuse's PNG (exposure known) with the back wall
+    declared 3 cm further away than it is. The tags keep their places, so the registration is
+    unchanged; the index map is off along the back wall's edges, and the forward model puts the
+    wall 3 cm too far from the light. Measured: RMS rd error 0.0103 over 6 objects (0.0035 with
+    the true model), the back wall +0.016 and the ceiling -0.021 worst: within the goal, every
+    object reliable. Bound: the goal (0.02)."""
+    fixture = os.path.join(source, "fixtures/room_variants/wall_off")
+    truth = json.load(open(os.path.join(fixture, "truth.json")))
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "out")
+        code, err = recover(lumiere, os.path.join(fixture, "bundle"), out)
+        expect(code == 0, err)
+        m = json.load(open(os.path.join(out, "materials.json")))
+        rms, count = rd_rms(m["objects"], truth["materials"], "wall off")
+        print(f"RMS rd error over {count} objects: {rms:.4f}")
+        expect(count == 6 and rms <= 0.02, (count, rms))
 
 
 def case_cornell_box_reflectances(lumiere, source):

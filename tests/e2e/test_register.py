@@ -75,28 +75,25 @@ def case_room_diffuse_meets_the_goals(lumiere, source):
 
 
 def case_moved_tag_is_rejected(lumiere, source):
-    fixture = os.path.join(source, "fixtures/room_diffuse")
+    """fixtures/room_variants/tag_moved: room_diffuse's photo with tag 2 declared 5 cm from where
+    it was rendered, as if moved after measuring (truth.json's `variant`)."""
+    fixture = os.path.join(source, "fixtures/room_variants/tag_moved")
     truth = json.load(open(os.path.join(fixture, "truth.json")))
-    with tempfile.TemporaryDirectory() as tmp:
-        bundle = copy_bundle(fixture, tmp)
-
-        def move(tags):  # declared 5 cm from where the photo shows it: as if moved after measuring
-            t = tags["tags"][2]
-            t["corners"] = [[c[0], c[1] + 0.05, c[2]] for c in t["corners"]]
-        moved = edit_json(os.path.join(bundle, "tags.json"), move)["tags"][2]
-        code, r, err, _ = register(lumiere, bundle)
-        expect(code == 0, err)
-        by_id = {t["id"]: t for t in r["tags"]}
-        expect(not by_id[moved["id"]]["used"] and "moved" in by_id[moved["id"]]["why"], by_id[moved["id"]])
-        expect(sum(t["used"] for t in r["tags"]) == len(r["tags"]) - 1, r["tags"])
-        d, angle = pose_errors(r["cam_from_world"], truth["cam_from_world"])
-        print(f"without the moved tag: rms {r['rms_px']:.3f} px, centre error {d * 1000:.1f} mm, rotation {angle:.3f} deg"
-              f" (expected {r['position_sigma_m'] * 1000:.1f} mm, {r['rotation_sigma_deg']:.3f} deg; reliable {r['reliable']})")
-        # Three tags left (two on one wall): the pose is less constrained than
-        # with four; measured 23 mm and 0.40 degree. Bounds: 3 cm, 0.5 degree.
-        expect(r["rms_px"] <= 0.3 and d <= 0.03 and angle <= 0.5, (r["rms_px"], d, angle))
-        # Beyond twice the goals, so it must say so (expected error 15 mm, 0.25 degree).
-        expect(not r["reliable"] and any("fix the pose poorly" in n for n in r["notes"]), r["notes"])
+    moved = {"id": truth["variant"]["tag"]}
+    bundle = os.path.join(fixture, "bundle")
+    code, r, err, _ = register(lumiere, bundle)
+    expect(code == 0, err)
+    by_id = {t["id"]: t for t in r["tags"]}
+    expect(not by_id[moved["id"]]["used"] and "moved" in by_id[moved["id"]]["why"], by_id[moved["id"]])
+    expect(sum(t["used"] for t in r["tags"]) == len(r["tags"]) - 1, r["tags"])
+    d, angle = pose_errors(r["cam_from_world"], truth["cam_from_world"])
+    print(f"without the moved tag: rms {r['rms_px']:.3f} px, centre error {d * 1000:.1f} mm, rotation {angle:.3f} deg"
+          f" (expected {r['position_sigma_m'] * 1000:.1f} mm, {r['rotation_sigma_deg']:.3f} deg; reliable {r['reliable']})")
+    # Three tags left (two on one wall): the pose is less constrained than
+    # with four; measured 23 mm and 0.40 degree. Bounds: 3 cm, 0.5 degree.
+    expect(r["rms_px"] <= 0.3 and d <= 0.03 and angle <= 0.5, (r["rms_px"], d, angle))
+    # Beyond twice the goals, so it must say so (expected error 15 mm, 0.25 degree).
+    expect(not r["reliable"] and any("fix the pose poorly" in n for n in r["notes"]), r["notes"])
 
 
 def case_reused_registration(lumiere, source):
