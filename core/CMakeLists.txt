@@ -12,6 +12,7 @@ add_library(lumiere_core
   form_factor_rows.cpp
   forward.cpp
   hemicube.cpp
+  hierarchical.cpp
   image_io.cpp
   index_map.cpp
   inverse.cpp
@@ -46,6 +47,7 @@ lumiere_test(lumiere_core_test
     camera_test.cpp
     display_test.cpp
     form_factor_test.cpp
+    hierarchical_test.cpp
     image_io_test.cpp
     json_field_test.cpp
     obj_reader_test.cpp
