@@ -87,30 +87,48 @@ def case_opencv_photos_one_focal(lumiere, source):
     expect(abs(c["cx"] - OPENCV_CX) <= 3 and abs(c["cy"] - OPENCV_CY) <= 3, (c["cx"], c["cy"]))
 
 
-def case_blender_chessboard_recovers_the_truth(lumiere, source):
-    """fixtures/calibration/chessboard: 12 Cycles renders through a known camera with k1, k2
-    (render_chessboard.py). Measured: fx 559.87, fy 559.93 (truth 560), cx 319.52, cy 239.50
-    (319.5, 239.5), RMS 0.049 px; with --fix-k3 k1 -0.1793 (-0.18), k2 0.038 (0.05). Bounds:
-    0.2% and 0.3 px (about the standard deviations x 1.5 and OpenCV's 0.25-0.4 px), k1 within
-    0.005, k2 within 0.03 (k2 trades off against the others)."""
-    fixture = os.path.join(source, "fixtures/calibration/chessboard")
+def blender_target_recovers_the_truth(lumiere, source, target, args, max_rms, k1_tolerance, k2_tolerance):
+    """fixtures/calibration/TARGET: 12 Cycles renders through a known camera with k1, k2
+    (render_calibration.py), calibrated with all five distortion terms free and with k3 fixed."""
+    fixture = os.path.join(source, "fixtures/calibration", target)
     truth = json.load(open(os.path.join(fixture, "truth.json")))["camera"]
     photos = sorted(glob.glob(os.path.join(fixture, "view*.png")))
     expect(len(photos) == 12, photos)
     for extra in ([], ["--fix-k3"]):
-        p, s, _ = calibrate(lumiere, "--chessboard", "9x6", "--square", "0.025", *extra, *photos)
+        p, s, _ = calibrate(lumiere, *args, *extra, *photos)
         expect(p.returncode == 0, p.stderr)
         c = s["camera"]
-        print(f"{' '.join(extra) or 'all free'}: fx {c['fx']:.2f} fy {c['fy']:.2f} cx {c['cx']:.2f} "
+        print(f"{target}, {' '.join(extra) or 'all free'}: fx {c['fx']:.2f} fy {c['fy']:.2f} cx {c['cx']:.2f} "
               f"cy {c['cy']:.2f} k1 {c['distortion'][0]:.4f} k2 {c['distortion'][1]:.4f} RMS {s['rms_px']:.3f} px")
-        expect(s["used_views"] == 12 and s["rms_px"] < 0.1, s)
+        expect(s["used_views"] == 12 and s["rms_px"] < max_rms, s)
         for k in ("fx", "fy"):
             expect(abs(c[k] / truth[k] - 1) <= 0.002, (k, c[k], truth[k]))
         for k in ("cx", "cy"):
             expect(abs(c[k] - truth[k]) <= 0.3, (k, c[k], truth[k]))
         if extra:
-            expect(abs(c["distortion"][0] - truth["distortion"][0]) <= 0.005, c["distortion"])
-            expect(abs(c["distortion"][1] - truth["distortion"][1]) <= 0.03, c["distortion"])
+            expect(abs(c["distortion"][0] - truth["distortion"][0]) <= k1_tolerance, c["distortion"])
+            expect(abs(c["distortion"][1] - truth["distortion"][1]) <= k2_tolerance, c["distortion"])
+
+
+def case_blender_chessboard_recovers_the_truth(lumiere, source):
+    """Measured: fx 559.87, fy 559.93 (truth 560), cx 319.52, cy 239.50 (319.5, 239.5), RMS
+    0.049 px; with --fix-k3 k1 -0.1793 (-0.18), k2 0.038 (0.05). Bounds: 0.2% and 0.3 px (about
+    the standard deviations x 1.5 and OpenCV's 0.25-0.4 px), k1 within 0.005, k2 within 0.03
+    (k2 trades off against the others)."""
+    blender_target_recovers_the_truth(lumiere, source, "chessboard", ["--chessboard", "9x6", "--square", "0.025"],
+                                      max_rms=0.1, k1_tolerance=0.005, k2_tolerance=0.03)
+
+
+def case_blender_aprilgrid_recovers_the_truth(lumiere, source):
+    """Kalibr's 6x6 aprilgrid (88 mm tags, spacing 0.3). Measured: fx 559.56, fy 559.58, cx 319.63,
+    cy 239.50, RMS 0.154 px over 1640 corners; with --fix-k3 k1 -0.1852, k2 0.060. The AprilTag
+    corners (straight-edge fits, bent by the distortion near the image's edges) are about 3 times
+    as noisy as the chessboard's saddle points (RMS 0.15 vs 0.05 px): the same focal and
+    principal-point bounds, RMS under 0.3 px (registration's goal) and the distortion bounds
+    3 times the chessboard's."""
+    blender_target_recovers_the_truth(lumiere, source, "aprilgrid",
+                                      ["--aprilgrid", "6x6", "--tag-size", "0.088", "--spacing", "0.3"],
+                                      max_rms=0.3, k1_tolerance=0.015, k2_tolerance=0.09)
 
 
 def case_bad_chessboard_syntax_is_exit_2(lumiere, source):

@@ -75,6 +75,59 @@ def case_tags_land_on_their_true_projections(lumiere, source):
     expect(checked > 0, "no fixture with tags")
 
 
+def aprilgrid_corners(grid, tag_id):
+    """Kalibr's layout (calib/intrinsics.h): tag k at column k % cols, row k // cols from the
+    bottom-left, corners p[0..3] bottom-left, bottom-right, top-right, top-left, y up."""
+    size, pitch = grid["tag_size_m"], (1 + grid["spacing"]) * grid["tag_size_m"]
+    x0, y0 = (tag_id % grid["tags"][0]) * pitch, (tag_id // grid["tags"][0]) * pitch
+    return [[x0, y0, 0], [x0 + size, y0, 0], [x0 + size, y0 + size, 0], [x0, y0 + size, 0]]
+
+
+def project_distorted(camera, cam_from_board, point):
+    """OpenCV's model with k1, k2 (the fixture's distortion; p1 = p2 = k3 = 0)."""
+    R, t = cam_from_board["R"], cam_from_board["t"]
+    p = [sum(R[i][k] * point[k] for k in range(3)) + t[i] for i in range(3)]
+    x, y = p[0] / p[2], p[1] / p[2]
+    k1, k2 = camera["distortion"][:2]
+    r2 = x * x + y * y
+    f = 1 + k1 * r2 + k2 * r2 * r2
+    return camera["fx"] * x * f + camera["cx"], camera["fy"] * y * f + camera["cy"]
+
+
+def case_aprilgrid_tags_land_on_their_true_projections(lumiere, source):
+    """fixtures/calibration/aprilgrid: the detected tags' corner RMS within 0.3 px of the
+    distorted projection of their Kalibr-layout corners through the true camera and pose (the
+    rooms' check, with the lens distortion); at least 24 of the 36 tags in every view (Kalibr's
+    minimum is 4: the views are meant to be full). Kalibr's corner squares touch each tag's
+    corners, and libapriltag's quad fit now and then takes one in at an oblique view (measured:
+    1 of 410 tags, 1.5 px, view10 tag 19; the others 0.12-0.28 px): at most 1% of the tags
+    may be off, and none by more than 2 px."""
+    root = os.path.join(source, "fixtures", "calibration", "aprilgrid")
+    truth = json.load(open(os.path.join(root, "truth.json")))
+    grid, camera = truth["aprilgrid"], truth["camera"]
+    worst, tags, off = 0.0, 0, []
+    for view in truth["views"]:
+        p = subprocess.run([lumiere, "detect", "--json", "--decimate", "1", os.path.join(root, view["file"])],
+                           capture_output=True, text=True, timeout=120)
+        expect(p.returncode == 0, p.stderr)
+        found = json.loads(p.stdout)["detections"]
+        expect(len(found) >= 24, f"{view['file']}: {len(found)} tags")
+        for d in found:
+            expect(d["id"] < grid["tags"][0] * grid["tags"][1], f"{view['file']}: stray tag {d['id']}")
+            errors = [math.dist(c, project_distorted(camera, view["cam_from_board"], w))
+                      for c, w in zip(d["corners"], aprilgrid_corners(grid, d["id"]))]
+            rms = math.sqrt(sum(e * e for e in errors) / 4)
+            tags += 1
+            if rms > 0.3:
+                off.append(f"{view['file']} tag {d['id']} {rms:.3f} px")
+            else:
+                worst = max(worst, rms)
+            expect(rms <= 2, f"{view['file']}: tag {d['id']} is {rms:.3f} px (RMS) from its true projection")
+        print(f"aprilgrid {view['file']}: {len(found)} tags")
+    print(f"aprilgrid: {tags} tags, worst within 0.3 px {worst:.3f} px; beyond: {off or 'none'}")
+    expect(len(off) <= 0.01 * tags, off)
+
+
 def case_ladder_truth_as_promised(lumiere, source):
     """room_ladder (fixtures/README.md): each ladder object well seen, the
     front wall seen only through the mirror, the lamp's highlight where it
