@@ -7,6 +7,7 @@
 #include "app/output.h"
 #include "calib/register_bundle.h"
 #include "core/forward.h"
+#include "core/hierarchical.h"
 #include "core/image_io.h"
 #include "core/json_field.h"
 #include "core/materials_file.h"
@@ -29,6 +30,57 @@ void ReadRegistration(const std::string& path, Camera* camera, Rigid3d* cam_from
   *cam_from_world = *with_pose.cam_from_world;
 }
 
+// What either method renders: the mesh the pixels see, the radiosity per
+// element of it, the view's pixels and the image.
+struct Rendered {
+  std::unique_ptr<ForwardModel> forward;  // ray casting and the hemicubes
+  std::unique_ptr<Mesh> mesh;             // hierarchical radiosity, sampled on this mesh
+  std::unique_ptr<SurfaceTracer> tracer;
+  PixelGeometry pixels;
+  std::vector<Eigen::Vector3d> B;
+  Image image;
+  nlohmann::json about;  // method-specific fields of the table
+
+  const Mesh& Elements() const { return forward ? forward->system().mesh() : *mesh; }
+  const PixelGeometry& Pixels() const { return forward ? forward->pixels() : pixels; }
+};
+
+// Hierarchical radiosity (core/hierarchical.h) for the indirect light, then
+// the synthetic image as ForwardModel makes it (core/synthetic.h): each
+// pixel's direct light from the emitters, and the indirect irradiance
+// gathered over the hierarchy's links at each element of a regular mesh
+// (HierarchicalRadiosity::GatherIndirect), interpolated over the elements'
+// vertices.
+Rendered RenderHierarchical(const Scene& scene, const TagSet* tags, const Camera& camera,
+                            const Rigid3d& cam_from_world, const ForwardOptions& forward,
+                            const HierarchicalOptions& options, const MaterialsForRendering& materials,
+                            ProgressLine& line) {
+  Rendered out;
+  const RayCaster occluders(scene);
+  const HierarchicalRadiosity solution(scene, materials.rho, options, &occluders, &materials.Ke,
+                                       line.Stage("hierarchical radiosity"));
+  out.mesh = std::make_unique<Mesh>(BuildMesh(scene, forward.radiosity.mesh));
+  out.tracer = std::make_unique<SurfaceTracer>(scene, tags, *out.mesh, forward.synthetic);
+  out.pixels = out.tracer->TraceCamera(camera, cam_from_world, line.Stage("pixels"));
+  line.Done();
+  const auto indirect = solution.GatherIndirect(*out.mesh, &occluders, options.visibility_samples);
+  const auto irradiance = PixelIrradiance(out.pixels, VertexValues(*out.mesh, indirect), materials.Ke);
+  out.image = RenderSynthetic(scene, tags, *out.mesh, out.pixels, irradiance, materials.rho, materials.Ke);
+  out.B = solution.SampleMesh(*out.mesh, HierarchicalRadiosity::Quantity::kRadiosity);
+  const HierarchicalStats& stats = solution.stats();
+  out.about = {{"iterations", stats.iterations},
+               {"hierarchical",
+                {{"epsilon", options.epsilon},
+                 {"min_contribution", options.min_contribution},
+                 {"min_area_m2", stats.min_area},
+                 {"links", stats.links},
+                 {"nodes", stats.nodes},
+                 {"leaves", stats.leaves},
+                 {"iterations", stats.iterations},
+                 {"residual", stats.residual}}}};
+  return out;
+}
+
 }  // namespace
 
 CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrupted) {
@@ -38,6 +90,7 @@ CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrup
     std::string method = "raycast";
     int hemicube_cells = 0;
     ForwardOptions forward;
+    HierarchicalOptions hierarchical;
     OutputFlags output;
   };
   auto options = std::make_shared<Options>();
@@ -54,8 +107,18 @@ CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrup
       ->check(CLI::Range(0.005, 10.0));
   command->add_option("--method", options->method,
                       "Form factors: raycast (closed form + Embree visibility), hemicube (Z-buffer) or abuffer "
-                      "(A-buffer hemicube); docs/form_factors.md")
-      ->check(CLI::IsMember({"raycast", "hemicube", "abuffer"}))
+                      "(A-buffer hemicube); docs/form_factors.md. Or hierarchical: hierarchical radiosity "
+                      "(quadtrees and links refined by BF, docs/forward.md) for the indirect light")
+      ->check(CLI::IsMember({"raycast", "hemicube", "abuffer", "hierarchical"}))
+      ->capture_default_str();
+  command->add_option("--epsilon", options->hierarchical.epsilon,
+                      "Hierarchical radiosity's BF threshold: a link is refined while its error estimate exceeds "
+                      "epsilon x the radiosity it carries")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  command->add_option("--emitter-samples", options->forward.synthetic.emitter_samples,
+                      "k: k^2 shadow rays from each pixel to each emitter polygon")
+      ->check(CLI::Range(1, 16))
       ->capture_default_str();
   command->add_option("--hemicube-cells", options->hemicube_cells,
                       "Hemicube resolution R (R x R top cells, even; default " +
@@ -84,30 +147,42 @@ CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrup
       camera = reg.registration.camera;
       cam_from_world = reg.registration.cam_from_world;
     }
-    options->forward.radiosity.method = ParseFormFactorMethod(options->method);
+    const bool hierarchical = options->method == "hierarchical";
+    if (!hierarchical) options->forward.radiosity.method = ParseFormFactorMethod(options->method);
     if (options->hemicube_cells > 0) options->forward.radiosity.hemicube_cells = options->hemicube_cells;
     options->forward.radiosity.mesh.element_size =
         options->element_size > 0 ? options->element_size : bundle.scene.Bounds().sizes().maxCoeff() / 16;
     ProgressLine line(options->output.quiet, interrupted);
-    const ForwardModel forward(bundle.scene, bundle.tags ? &*bundle.tags : nullptr, camera, cam_from_world,
-                               options->forward, line.Stage("radiosity"));
-    line.Done();
-    const ForwardResult result = forward.Render(materials.rho, materials.Ke);
+    const TagSet* tags = bundle.tags ? &*bundle.tags : nullptr;
+    Rendered rendered;
+    if (hierarchical) {
+      rendered = RenderHierarchical(bundle.scene, tags, camera, cam_from_world, options->forward,
+                                    options->hierarchical, materials, line);
+    } else {
+      rendered.forward = std::make_unique<ForwardModel>(bundle.scene, tags, camera, cam_from_world, options->forward,
+                                                        line.Stage("radiosity"));
+      line.Done();
+      ForwardResult result = rendered.forward->Render(materials.rho, materials.Ke);
+      rendered.B = std::move(result.radiosity.B);
+      rendered.image = std::move(result.image);
+      rendered.about = {{"iterations", result.radiosity.iterations}};
+    }
+    const Mesh& mesh = rendered.Elements();
     // The per-object radiance table: mean radiance over the object's pixels
     // and its area-weighted radiosity / pi over all its elements.
-    const auto& g = forward.pixels();
+    const auto& g = rendered.Pixels();
     const size_t objects = bundle.scene.objects.size();
     std::vector<Eigen::Vector3d> pixel_sum(objects, Eigen::Vector3d::Zero()), element_sum(objects, Eigen::Vector3d::Zero());
     std::vector<size_t> pixel_count(objects, 0);
     std::vector<double> area(objects, 0);
     for (size_t i = 0; i < g.object.size(); ++i)
       if (g.object[i] >= 0 && g.front[i]) {
-        for (int c = 0; c < 3; ++c) pixel_sum[g.object[i]][c] += result.image.pixels[3 * i + c];
+        for (int c = 0; c < 3; ++c) pixel_sum[g.object[i]][c] += rendered.image.pixels[3 * i + c];
         ++pixel_count[g.object[i]];
       }
-    for (int e = 0; e < forward.system().size(); ++e) {
-      const Element& el = forward.system().mesh().elements[e];
-      element_sum[el.object] += el.area * result.radiosity.B[e] / M_PI;
+    for (size_t e = 0; e < mesh.elements.size(); ++e) {
+      const Element& el = mesh.elements[e];
+      element_sum[el.object] += el.area * rendered.B[e] / M_PI;
       area[el.object] += el.area;
     }
     nlohmann::json table = nlohmann::json::object();
@@ -119,16 +194,16 @@ CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrup
                                              {"mean_radiance", {mean.x(), mean.y(), mean.z()}}};
     }
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    const nlohmann::json info = {{"image", options->out},
-                                 {"elements", forward.system().size()},
-                                 {"element_size_m", options->forward.radiosity.mesh.element_size},
-                                 {"method", options->method},
-                                 {"hemicube_cells", options->forward.radiosity.hemicube_cells},
-                                 {"iterations", result.radiosity.iterations},
-                                 {"seconds", seconds},
-                                 {"objects", table}};
+    nlohmann::json info = {{"image", options->out},
+                           {"elements", mesh.elements.size()},
+                           {"element_size_m", options->forward.radiosity.mesh.element_size},
+                           {"method", options->method},
+                           {"hemicube_cells", options->forward.radiosity.hemicube_cells},
+                           {"seconds", seconds},
+                           {"objects", table}};
+    info.update(rendered.about);
     const std::filesystem::path table_file = std::filesystem::path(options->out).replace_extension(".json");
-    WriteImage(options->out, result.image);
+    WriteImage(options->out, rendered.image);
     WriteFileAtomic(table_file, ToJsonText(info, 1) + "\n");
     if (options->output.json) {
       nlohmann::json doc = info;
@@ -140,7 +215,7 @@ CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrup
     }
     if (options->output.quiet) return 0;
     std::cout << "rendered " << options->out << " (" << camera.width << "x" << camera.height << ", "
-              << forward.system().size() << " elements) in " << seconds << " s\n";
+              << mesh.elements.size() << " elements) in " << seconds << " s\n";
     return 0;
   };
 }

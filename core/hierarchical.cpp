@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <string>
 
+#include <tbb/parallel_for.h>
+
 #include "core/form_factor.h"
 #include "core/raycaster.h"
 
@@ -187,7 +189,17 @@ HierarchicalLink HierarchicalRadiosity::EstimateLink(int p, int q) const {
   // a source can agree where the kernel varies (a floor under the ceiling:
   // the same F at all four Gauss points, 0.15 at the corners).
   for (int c = 0; c < receiver.corners; ++c) at(receiver.v[c]);
-  const double unoccluded = sum / points.size();
+  double unoccluded = sum / points.size();
+  if (low <= 0 && high > 0) {
+    // A horizon: part of p is behind q's plane (or q behind p's). The
+    // integrand is cut there and the Gauss points may all fall on one side
+    // (a floor's four behind a block's side that its edge sees): the mean
+    // over 4 x 4 stratified points instead.
+    const std::vector<Eigen::Vector3d> dense = receiver.Points(4);
+    sum = 0;
+    for (const Eigen::Vector3d& x : dense) sum += at(x);
+    unoccluded = sum / dense.size();
+  }
   link.spread = float(high - low);
   if (occluders_ && unoccluded > 0) {
     const int v = options_.visibility_samples;
@@ -195,18 +207,21 @@ HierarchicalLink HierarchicalRadiosity::EstimateLink(int p, int q) const {
     link.visible = float(PairVisibility(*occluders_, receiver.Points(v), receiver.normal, source.Points(v),
                                         (p * 7 + q * 13) % (v * v)));
   }
+  link.unoccluded = float(unoccluded);
   link.F = float(unoccluded * link.visible);
   return link;
 }
 
 double HierarchicalRadiosity::Error(int p, const HierarchicalLink& link) const {
-  if (link.visible <= 0) return 0;  // every ray blocked: taken as fully hidden
   const HierarchicalNode &receiver = nodes_[p], &source = nodes_[link.source];
   const double b = source.B.maxCoeff();
   double variation = 0;  // B across the source's children
   if (!source.Leaf())
     for (int c : source.children) variation = std::max(variation, (nodes_[c].B - source.B).cwiseAbs().maxCoeff());
-  const double shadow = link.visible < 1 ? b * link.F / link.visible : 0;
+  // Every ray blocked counts as a shadow too: v^2 rays between large
+  // elements all blocked do not make them hidden from each other (taking
+  // them so lost 11% of the Cornell floor's light).
+  const double shadow = link.visible < 1 ? b * link.unoccluded : 0;
   return receiver.rho.maxCoeff() * (b * link.spread + shadow + link.F * variation);
 }
 
@@ -218,9 +233,8 @@ double HierarchicalRadiosity::Error(int p, const HierarchicalLink& link) const {
 // sign: a corner sees less of every source than its element's mean) sum to
 // at most epsilon of its reflected radiosity.
 bool HierarchicalRadiosity::TooCoarse(int p, const HierarchicalLink& link) const {
-  if (link.visible <= 0) return false;
   const double carried = nodes_[p].rho.maxCoeff() * nodes_[link.source].B.maxCoeff() *
-                         std::max(double(link.F) / link.visible, double(link.spread));
+                         std::max(double(link.unoccluded), double(link.spread));
   return Error(p, link) > options_.epsilon * std::max(carried, floor_);
 }
 
@@ -253,9 +267,10 @@ void HierarchicalRadiosity::Subdivide(int node) {
 
 // A link of zero form factor is kept while some of p might see q (a spread:
 // the wall's corner sees the block's face, its Gauss points behind that
-// face do not), to be refined once q has radiosity.
+// face do not; or rays all blocked between elements that face each other),
+// to be refined once q has radiosity.
 void HierarchicalRadiosity::Link(int p, int q, const HierarchicalLink& link) {
-  if (link.F > 0 || (link.spread > 0 && link.visible > 0)) nodes_[p].links.push_back(link);
+  if (link.unoccluded > 0 || link.spread > 0) nodes_[p].links.push_back(link);
 }
 
 // HSA's Refine: link p <- q when its error is small enough or neither may be
@@ -351,6 +366,31 @@ std::vector<Eigen::Vector3d> HierarchicalRadiosity::SampleMesh(const Mesh& mesh,
     }
     out[i] /= double(points.size());
   }
+  return out;
+}
+
+std::vector<Eigen::Vector3d> HierarchicalRadiosity::GatherIndirect(const Mesh& mesh, const RayCaster* occluders,
+                                                                   int visibility_samples) const {
+  std::vector<Eigen::Vector3d> out(mesh.elements.size(), Eigen::Vector3d::Zero());
+  const int v = visibility_samples;
+  tbb::parallel_for(0, int(mesh.elements.size()), [&](int i) {
+    const Element& e = mesh.elements[i];
+    const std::vector<Eigen::Vector3d> origins = e.Points(v);
+    Eigen::Vector3d h = Eigen::Vector3d::Zero();
+    for (int a = LeafAt(e.object, e.polygon, e.centroid); a >= 0; a = nodes_[a].parent)
+      for (const HierarchicalLink& link : nodes_[a].links) {
+        const HierarchicalNode& q = nodes_[link.source];
+        const Eigen::Vector3d reflected = q.B - q.E;
+        if (!(reflected.maxCoeff() > 0)) continue;
+        const double f = PointToPolygonFormFactor(e.centroid, e.normal, q.geometry.v.data(), q.geometry.corners);
+        if (f <= 0) continue;
+        const double visible =
+            occluders ? PairVisibility(*occluders, origins, e.normal, q.geometry.Points(v), (i + link.source) % (v * v))
+                      : 1.0;
+        h += f * visible * reflected;
+      }
+    out[i] = h;
+  });
   return out;
 }
 

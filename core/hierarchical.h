@@ -48,7 +48,7 @@ struct HierarchicalOptions {
   // BF threshold, dimensionless: a link's error estimate (above) may be up to
   // epsilon x the radiosity it carries to its receiver (rho_p B_q F_pq,
   // unoccluded) before it is refined.
-  double epsilon = 0.1;
+  double epsilon = 0.5;
   // Links carrying less than min_contribution x the scene's mean emitted
   // radiosity (sum E A / sum A) are judged as if they carried that much (the
   // faint links need no relative accuracy).
@@ -65,6 +65,7 @@ struct HierarchicalOptions {
 struct HierarchicalLink {
   int source = -1;   // the emitting node q (index into nodes())
   float F = 0;       // F_pq, visibility included
+  float unoccluded = 0;  // F_pq without visibility
   float spread = 0;  // F_max - F_min over the receiver's quadrature points and corners (unoccluded)
   float visible = 1; // visible fraction of the link's rays
 };
@@ -126,6 +127,18 @@ class HierarchicalRadiosity {
   // B, H and synthetic.h's IndirectIrradiance give per element.
   enum class Quantity { kRadiosity, kIrradiance, kIndirectIrradiance };
   std::vector<Eigen::Vector3d> SampleMesh(const Mesh& mesh, Quantity quantity, int k = 2) const;
+
+  // A final gather over the hierarchy's links: the reflected part of the
+  // irradiance at each element of `mesh`, sum over the links of its leaf and
+  // the leaf's ancestors of F(centroid -> q) V (B_q - E_q), with the
+  // point-to-polygon closed form from the element's own centroid and the
+  // visible fraction of v^2 rays from its points to q's. A leaf's links
+  // cover every source once, so this keeps the hierarchy's sources but
+  // replaces the receiver's mean form factor by the element's own: the
+  // piecewise-constant receiver error, which dominates (Cornell box, epsilon
+  // 0.3: 10-20% per element), is gone. `occluders` may be null.
+  std::vector<Eigen::Vector3d> GatherIndirect(const Mesh& mesh, const RayCaster* occluders,
+                                              int visibility_samples = 2) const;
 
  private:
   HierarchicalLink EstimateLink(int p, int q) const;

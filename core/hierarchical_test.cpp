@@ -8,6 +8,7 @@
 
 #include "core/obj_reader.h"
 #include "core/raycaster.h"
+#include "core/synthetic.h"
 
 namespace lumiere {
 namespace {
@@ -270,6 +271,38 @@ TEST(Hierarchical, SmallerEpsilonGivesMoreLinksAndASmallerError) {
     previous_links = h.stats().links;
   }
   EXPECT_LT(previous_error, 0.05);
+}
+
+// The final gather over the links (each element's own form factor to the
+// linked sources) comes nearer the Gauss-Seidel indirect irradiance
+// (synthetic.h IndirectIrradiance) than the leaves' piecewise-constant one.
+TEST(Hierarchical, FinalGatherBeatsTheLeavesOnIndirectLight) {
+  const Scene scene = LitRoomWithABlock();
+  const RayCaster caster(scene);
+  const std::vector<Eigen::Vector3d> rho = Grey(scene, 0.6);
+  RadiosityOptions fine;
+  fine.mesh.element_size = 1.0 / 8;
+  const RadiositySystem system(scene, fine, &caster);
+  const auto reference = IndirectIrradiance(system, system.Solve(scene, rho), system.Emission(scene, nullptr));
+  HierarchicalOptions options;
+  options.epsilon = 0.5;
+  options.min_area = 1.0 / 256;
+  const HierarchicalRadiosity h(scene, rho, options, &caster);
+  auto error = [&](const std::vector<Eigen::Vector3d>& H) {
+    double d = 0, r = 0;
+    for (int i = 0; i < system.size(); ++i) {
+      const double a = system.mesh().elements[i].area;
+      d += a * (H[i] - reference[i]).cwiseAbs().sum();
+      r += a * reference[i].cwiseAbs().sum();
+    }
+    return d / r;
+  };
+  const double leaves = error(h.SampleMesh(system.mesh(), HierarchicalRadiosity::Quantity::kIndirectIrradiance));
+  const double gathered = error(h.GatherIndirect(system.mesh(), &caster));
+  std::printf("hierarchical indirect irradiance vs Gauss-Seidel (relative L1): leaves %.4f, final gather %.4f\n",
+              leaves, gathered);
+  EXPECT_LT(gathered, leaves);
+  EXPECT_LT(gathered, 0.05);
 }
 
 TEST(Hierarchical, OptionsAreChecked) {

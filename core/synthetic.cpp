@@ -24,14 +24,17 @@ struct SurfaceTracer::EmitterPolygon {
 
 SurfaceTracer::SurfaceTracer(const Scene& scene, const TagSet* tags, const RadiositySystem& system,
                              const SyntheticOptions& options)
-    : system_(system) {
+    : SurfaceTracer(scene, tags, system.mesh(), options) {}
+
+SurfaceTracer::SurfaceTracer(const Scene& scene, const TagSet* tags, const Mesh& mesh,
+                             const SyntheticOptions& options)
+    : mesh_(mesh) {
   options.Check();
-  const Mesh& mesh = system.mesh();
   // Visibility against the elements themselves (the hit names the element)
   // and the tag papers; shadows against the scene and the papers.
   const std::vector<ExtraSurface> papers = tags ? TagPapers(*tags) : std::vector<ExtraSurface>{};
   std::vector<RayCaster::Tri> tris;
-  const int n = system.size();
+  const int n = int(mesh.elements.size());
   for (int i = 0; i < n; ++i) {
     const Element& e = mesh.elements[i];
     tris.push_back({{e.v[0], e.v[1], e.v[2]}, i});
@@ -88,8 +91,8 @@ PixelGeometry SurfaceTracer::Allocate(int width, int height) const {
 
 std::optional<SurfaceHit> SurfaceTracer::Trace(const Eigen::Vector3d& origin, const Eigen::Vector3d& d, double t_near,
                                                PixelGeometry* g, size_t i) const {
-  const int n = system_.size();
-  const Mesh& mesh = system_.mesh();
+  const int n = int(mesh_.elements.size());
+  const Mesh& mesh = mesh_;
   const auto hit = surfaces_->Intersect(origin, d, t_near);
   if (!hit) return std::nullopt;
   auto surface = hit;
@@ -198,6 +201,12 @@ Image RenderSynthetic(const Scene& scene, const TagSet* tags, const RadiositySys
                       const PixelGeometry& geometry, const std::vector<Eigen::Vector3d>& irradiance,
                       const std::vector<Eigen::Vector3d>& rho, const std::vector<Eigen::Vector3d>& Ke,
                       bool emission) {
+  return RenderSynthetic(scene, tags, system.mesh(), geometry, irradiance, rho, Ke, emission);
+}
+
+Image RenderSynthetic(const Scene& scene, const TagSet* tags, const Mesh& mesh, const PixelGeometry& geometry,
+                      const std::vector<Eigen::Vector3d>& irradiance, const std::vector<Eigen::Vector3d>& rho,
+                      const std::vector<Eigen::Vector3d>& Ke, bool emission) {
   Image image(geometry.width, geometry.height, 3);
   // Half of a tag's cells are black, on average.
   const double paper = tags && tags->paper_albedo ? (tags->paper_albedo->white + tags->paper_albedo->black) / 2 : 0.5;
@@ -209,7 +218,7 @@ Image RenderSynthetic(const Scene& scene, const TagSet* tags, const RadiositySys
       L = paper * irradiance[i] / M_PI;
     } else {
       L = rho[o].cwiseProduct(irradiance[i]) / M_PI;
-      const Polygon& polygon = scene.objects[o].polygons[system.mesh().elements[e].polygon];
+      const Polygon& polygon = scene.objects[o].polygons[mesh.elements[e].polygon];
       if (emission && scene.PolygonEmits(polygon)) L += Ke[o];
     }
     for (int c = 0; c < 3; ++c) image.pixels[3 * i + c] = float(L[c]);

@@ -65,6 +65,8 @@ class SurfaceTracer {
  public:
   SurfaceTracer(const Scene& scene, const TagSet* tags, const RadiositySystem& system,
                 const SyntheticOptions& options);
+  // Over any mesh of the scene's elements (hierarchical radiosity's: core/hierarchical.h).
+  SurfaceTracer(const Scene& scene, const TagSet* tags, const Mesh& mesh, const SyntheticOptions& options);
   ~SurfaceTracer();
   SurfaceTracer(const SurfaceTracer&) = delete;
   SurfaceTracer& operator=(const SurfaceTracer&) = delete;
@@ -83,7 +85,7 @@ class SurfaceTracer {
 
  private:
   struct EmitterPolygon;
-  const RadiositySystem& system_;
+  const Mesh& mesh_;
   std::unique_ptr<RayCaster> surfaces_, shadows_;
   std::vector<std::array<int, 3>> tri_corners_;  // which element corners each triangle spans
   std::vector<int> emitters_;
@@ -111,6 +113,9 @@ std::vector<Eigen::Vector3d> PixelIrradiance(const PixelGeometry& geometry,
 // Without `emission`, emitters show only what they reflect.
 Image RenderSynthetic(const Scene& scene, const TagSet* tags, const RadiositySystem& system,
                       const PixelGeometry& geometry,
+                      const std::vector<Eigen::Vector3d>& irradiance, const std::vector<Eigen::Vector3d>& rho,
+                      const std::vector<Eigen::Vector3d>& Ke, bool emission = true);
+Image RenderSynthetic(const Scene& scene, const TagSet* tags, const Mesh& mesh, const PixelGeometry& geometry,
                       const std::vector<Eigen::Vector3d>& irradiance, const std::vector<Eigen::Vector3d>& rho,
                       const std::vector<Eigen::Vector3d>& Ke, bool emission = true);
 

@@ -8,7 +8,7 @@ import sys
 import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from harness import expect, main, run  # noqa: E402
+from harness import expect, main, oiio_pixels, run  # noqa: E402
 
 
 def true_materials(source, name):
@@ -67,6 +67,52 @@ def case_form_factor_methods_agree(lumiere, source):
         p = run(lumiere, "render", bundle, "--materials", materials, "--out", os.path.join(tmp, "x.exr"),
                 "--method", "hemicube", "--hemicube-cells", "33")
         expect(p.returncode != 0 and "even" in p.stderr, p.stderr)
+
+
+def relative_error(image, reference, scale):
+    """Relative mean absolute radiance error over the pixels that do not see
+    the light (reference radiance under 2), contours included."""
+    d = s = 0.0
+    for a, b in zip(image, reference):
+        b = [x / scale for x in b]
+        if max(b) >= 2:
+            continue
+        d += sum(abs(x - y) for x, y in zip(a, b))
+        s += sum(b)
+    return d / s
+
+
+def case_hierarchical_against_cycles(lumiere, source):
+    """`--method hierarchical` renders the Cornell box with the true
+    materials; its radiance error against Cycles (all pixels but the
+    light's, contours included) stays within 2 points of ray casting's on the
+    same element mesh (measured: 4.2% against 2.8% at 0.05 m elements,
+    epsilon 0.5), and the table says what the hierarchy held."""
+    bundle = os.path.join(source, "fixtures/cornell/bundle")
+    truth = json.load(open(os.path.join(source, "fixtures/cornell/truth.json")))
+    reference = oiio_pixels(os.path.join(bundle, "frames/frame0.exr"))
+    if reference is None:
+        print("oiiotool not installed: not compared with Cycles")
+        return
+    with tempfile.TemporaryDirectory() as tmp:
+        materials = os.path.join(tmp, "materials.json")
+        json.dump(true_materials(source, "cornell"), open(materials, "w"))
+        errors = {}
+        for method in ("raycast", "hierarchical"):
+            out = os.path.join(tmp, method + ".exr")
+            p = run(lumiere, "render", bundle, "--materials", materials, "--out", out, "--element-size", "0.05",
+                    "--method", method)
+            expect(p.returncode == 0, p.stderr)
+            table = json.load(open(os.path.join(tmp, method + ".json")))
+            expect(table["method"] == method, table)
+            errors[method] = relative_error(oiio_pixels(out), reference, truth["render"]["exposure_scale"])
+        h = table["hierarchical"]
+        expect(h["epsilon"] == 0.5 and h["links"] > h["leaves"] > 17 and h["residual"] < 1e-3, h)
+        print("relative error against Cycles: raycast %.4f, hierarchical %.4f" % (errors["raycast"], errors["hierarchical"]))
+        expect(errors["hierarchical"] <= errors["raycast"] + 0.02, errors)
+        p = run(lumiere, "render", bundle, "--materials", materials, "--out", os.path.join(tmp, "x.exr"),
+                "--method", "hierarchical", "--epsilon", "0")
+        expect(p.returncode != 0 and "epsilon" in p.stderr, p.stderr)
 
 
 def case_bad_materials(lumiere, source):
