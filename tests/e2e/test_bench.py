@@ -19,8 +19,8 @@ import xml.etree.ElementTree as ElementTree
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from harness import expect, main, run  # noqa: E402
 
-TABLES = ["form_factors.csv", "form_factors_summary.csv", "form_factor_rows.csv", "radiosity.csv", "scaling_elements.csv",
-          "scaling_pixels.csv", "detection.csv"]
+TABLES = ["form_factors.csv", "form_factors_summary.csv", "form_factor_rows.csv", "radiosity.csv", "hierarchical.csv",
+          "scaling_elements.csv", "scaling_pixels.csv", "detection.csv"]
 CHARTS = ["form_factors.svg", "radiosity.svg", "scaling_elements.svg", "scaling_pixels.svg", "detection.svg"]
 
 # docs/form_factors.md, "Measured accuracy": the hemicubes at 64 cells over
@@ -68,7 +68,7 @@ def case_quick(lumiere, source):
         expect(sorted(doc["written"]) == sorted(os.path.join(out, f) for f in TABLES + CHARTS), doc["written"])
         expect(doc["quick"] is True and doc["machine"]["cores"] >= 1 and doc["machine"]["cpu"], doc["machine"])
         expect(any("Cycles" in n for n in doc["not_implemented"]) and any("--budget" in n for n in doc["not_implemented"])
-               and any("hierarchical" in n for n in doc["not_implemented"]), doc["not_implemented"])
+               and not any("hierarchical" in n for n in doc["not_implemented"]), doc["not_implemented"])
 
         tables = {}
         for name in TABLES:
@@ -125,8 +125,24 @@ def case_quick(lumiere, source):
         errors = [float(r["relative_rms_error"]) for r in shots]
         expect(len(shots) >= 8 and errors[0] > 100 * errors[-1] and errors[-1] < 1e-3, errors)
         expect(all(b <= a * 1.0001 for a, b in zip(errors, errors[1:])), errors)
-        expect("hierarchical radiosity: not implemented" in open(os.path.join(out, "radiosity.csv")).read(), "")
-        expect("not implemented" in texts["radiosity.svg"], texts["radiosity.svg"])
+        expect("not implemented" not in open(os.path.join(out, "radiosity.csv")).read(), "")
+
+        # Hierarchical radiosity: a row per epsilon, largest first, with
+        # finite errors against the same reference, more links and smaller
+        # errors (B without the light, and the final gather's indirect light)
+        # as epsilon falls; its series is on radiosity.svg.
+        rows = tables["hierarchical.csv"]
+        eps = [float(r["epsilon"]) for r in rows]
+        expect(len(rows) >= 4 and eps == sorted(eps, reverse=True), eps)
+        for key in ("relative_rms_error", "surfaces_relative_rms_error", "indirect_relative_l1", "seconds"):
+            expect(all(math.isfinite(float(r[key])) and float(r[key]) > 0 for r in rows), (key, rows))
+        links = [int(r["links"]) for r in rows]
+        expect(all(b >= a for a, b in zip(links, links[1:])) and links[-1] > 10 * links[0], links)
+        for key in ("surfaces_relative_rms_error", "indirect_relative_l1"):
+            errors = [float(r[key]) for r in rows]
+            expect(all(b <= a * 1.0001 for a, b in zip(errors, errors[1:])) and errors[-1] < 0.5 * errors[0], (key, errors))
+        expect(doc["radiosity"]["hierarchical"][0]["epsilon"] == eps[0], doc["radiosity"]["hierarchical"])
+        expect("hierarchical radiosity (epsilon)" in texts["radiosity.svg"], texts["radiosity.svg"])
 
         # Scaling: each series has its fitted slope in the CSV and on the chart.
         for name, series in (("scaling_elements", {"form_factors", "solve"}),
