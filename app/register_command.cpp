@@ -66,9 +66,14 @@ CommandRun AddRegisterCommand(CLI::App& app) {
       std::cout << "registered " << bundle.frames[r.frame].file << ": RMS " << reg.rms_px << " px"
                 << (reg.reliable ? "" : " (unreliable)") << ", camera at (" << centre.x() << ", " << centre.y()
                 << ", " << centre.z() << ") m, from " << reg.initialisation << "\n";
-      for (const DetectionPass& p : r.passes)
-        std::cout << "  detection at decimation " << std::setprecision(0) << p.decimate << ": " << p.found << " tag(s) in " << std::setprecision(1)
-                  << p.milliseconds << " ms\n";
+      for (const DetectionPass& p : r.passes) {
+        if (p.linear)
+          std::cout << "  detection in linear light: " << p.found << " tag(s), corners of " << p.corners_from
+                    << " taken from it, in " << std::setprecision(1) << p.milliseconds << " ms\n";
+        else
+          std::cout << "  detection at decimation " << std::setprecision(0) << p.decimate << ": " << p.found
+                    << " tag(s) in " << std::setprecision(1) << p.milliseconds << " ms\n";
+      }
       std::cout << std::setprecision(3);
       for (const TagFit& t : reg.tags)
         std::cout << "  tag " << t.id << ": " << (t.used ? "used" : "not used") << ", RMS " << t.rms_px << " px"

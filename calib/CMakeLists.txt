@@ -1,5 +1,6 @@
 # lumiere_calib: tag detection, registration, radiometric calibration.
 add_library(lumiere_calib
+  edge_blur.cpp
   grey_image.cpp
   intrinsics.cpp
   overlay.cpp
@@ -14,5 +15,5 @@ target_link_libraries(lumiere_calib
   PRIVATE apriltag::apriltag opencv_core opencv_imgcodecs opencv_imgproc opencv_calib3d Ceres::ceres)
 
 lumiere_test(lumiere_calib_test
-  SOURCES intrinsics_test.cpp registration_test.cpp tag_detector_test.cpp
+  SOURCES edge_blur_test.cpp intrinsics_test.cpp registration_test.cpp tag_detector_test.cpp
   DEPS lumiere_calib opencv_core opencv_imgproc opencv_calib3d)

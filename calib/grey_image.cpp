@@ -24,6 +24,21 @@ GreyImage ToGrey(const Image& rgb) {
   return out;
 }
 
+GreyImage LinearGrey(const Image& rgb, const Response& response, double scale) {
+  GreyImage out;
+  out.width = rgb.width;
+  out.height = rgb.height;
+  out.pixels.resize(size_t(rgb.width) * rgb.height);
+  const float weights[3] = {0.299f, 0.587f, 0.114f};
+  for (size_t i = 0; i < out.pixels.size(); ++i) {
+    const float* p = &rgb.pixels[i * rgb.channels];
+    double y = 0;
+    for (int c = 0; c < 3; ++c) y += weights[c] * response.ToLinear(p[rgb.channels >= 3 ? c : 0], c);
+    out.pixels[i] = uint8_t(std::lround(std::clamp(y * scale, 0.0, 1.0) * 255.0));
+  }
+  return out;
+}
+
 GreyImage ReadGreyImage(const std::filesystem::path& path, const std::string& shown) {
   const ImageHeader header = ReadImageHeader(path, shown);  // existence and format checks
   if (header.format == "jpeg") {

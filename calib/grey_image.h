@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/image.h"
+#include "core/response.h"
 
 namespace lumiere {
 
@@ -28,5 +29,13 @@ GreyImage ReadGreyImage(const std::filesystem::path& path, const std::string& sh
 
 // Rec. 601 luma of normalised RGB codes in [0, 1], rounded to 8 bits.
 GreyImage ToGrey(const Image& rgb);
+
+// The same weights on values linear in radiance: each channel through
+// `response`, times `scale`, clamped to [0, 1] and rounded to 8 bits. Lens
+// blur and the pixels' area mix black and white in linear light, so a tag's
+// edge lies where the linear value is halfway between the two; in the
+// gamma-encoded codes the halfway point sits in the black, and the detector's
+// quads come out small (0.2 px inward on the fixtures: docs/registration.md).
+GreyImage LinearGrey(const Image& rgb, const Response& response, double scale);
 
 }  // namespace lumiere

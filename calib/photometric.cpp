@@ -14,6 +14,7 @@ PhotometricReference TagPaperReference(const Bundle& bundle, const BundleRegistr
   const Camera& camera = r.registration.camera;
   const Rigid3d world_from_cam = r.registration.cam_from_world.Inverse();
   const IndexMap& map = r.index_map;
+  const double blur_px = r.blur ? r.blur->sigma_px : 0.0;
   for (const TagFit& fit : r.registration.tags) {
     const Tag* tag = bundle.tags->Find(fit.id);
     if (!fit.used || !tag) continue;
@@ -42,7 +43,7 @@ PhotometricReference TagPaperReference(const Bundle& bundle, const BundleRegistr
         Eigen::Vector2d c, cx, cy;
         if (!cells(x, y, &c) || !cells(x + 1, y, &cx) || !cells(x, y + 1, &cy)) continue;
         const double footprint = std::max((cx - c).norm(), (cy - c).norm());  // cells per pixel
-        const double margin = (0.5 + r.registration.rms_px) * footprint;
+        const double margin = (0.5 + r.registration.rms_px + kPaperBlurSigmas * blur_px) * footprint;
         const int col = int(std::floor(c.x())), row = int(std::floor(c.y()));
         if (col < 0 || row < 0 || col >= bitmap.cells.width || row >= bitmap.cells.height) continue;
         const double fx = c.x() - col, fy = c.y() - row;

@@ -1,8 +1,11 @@
 // The photometric reference of the tags' paper (shared/spec/bundle.md,
 // paper_albedo): the pixels of each used tag that lie well inside one of its
 // cells, with that cell's albedo (white or black), read from the tag's
-// bitmap. Pixels within (0.5 + rms_px) pixel footprints of a cell boundary
-// are left out (mixed pixels, misregistration), and so are saturated ones.
+// bitmap. Pixels within (0.5 + rms_px + 3 sigma) pixel footprints of a cell
+// boundary are left out (mixed pixels, misregistration, and the photo's blur
+// sigma measured at the tags' edges: calib/edge_blur.h), and so are saturated
+// ones. 3 sigma: a blurred step still moves a pixel 2.3% of the black-white
+// contrast at 2 sigma, 0.13% at 3 (a black cell of albedo 0.04 is 5% of it).
 #pragma once
 
 #include <vector>
@@ -12,6 +15,7 @@
 
 namespace lumiere {
 
+inline constexpr double kPaperBlurSigmas = 3.0;
 PhotometricReference TagPaperReference(const Bundle& bundle, const BundleRegistration& registration,
                                        const std::vector<uint8_t>& saturated);
 

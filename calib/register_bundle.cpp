@@ -8,6 +8,7 @@
 #include <set>
 #include <sstream>
 
+#include "calib/edge_blur.h"
 #include "calib/overlay.h"
 #include "core/display.h"
 #include "core/image_io.h"
@@ -27,6 +28,77 @@ GreyImage FrameForDetection(const Bundle& bundle, size_t frame) {
   if (!f.header.is_float) return ReadGreyImage(f.path, shown);
   const Image linear = ReadImageRgb(f.path, shown);
   return ToGrey(ToDisplay(linear, DisplayScale(linear)));
+}
+
+GreyImage LinearFrameForDetection(const Bundle& bundle, size_t frame) {
+  const Frame& f = bundle.frames.at(frame);
+  const std::string shown = (bundle.root / f.file).string();
+  const Image rgb = ReadImageRgb(f.path, shown);
+  if (f.header.is_float) return LinearGrey(rgb, LinearResponse(), DisplayScale(rgb));
+  const Response& response = f.response ? *f.response : static_cast<const Response&>(SrgbResponse());
+  return LinearGrey(rgb, response, 1.0 / response.ToLinear(1.0, 1));
+}
+
+namespace {
+
+// The window of `image` around a detection: its corners' bounding box grown by
+// half its size (the white border and some wall) and at least 8 px.
+struct Window {
+  int x0, y0, x1, y1;
+};
+
+Window AroundTag(const TagDetection& d, int width, int height) {
+  Eigen::Vector2d lo = d.corners[0], hi = d.corners[0];
+  for (const Eigen::Vector2d& c : d.corners) lo = lo.cwiseMin(c), hi = hi.cwiseMax(c);
+  const double grow = std::max(8.0, 0.5 * (hi - lo).maxCoeff());
+  return {std::max(0, int(std::floor(lo.x() - grow))), std::max(0, int(std::floor(lo.y() - grow))),
+          std::min(width, int(std::ceil(hi.x() + grow)) + 1), std::min(height, int(std::ceil(hi.y() + grow)) + 1)};
+}
+
+GreyImage Crop(const GreyImage& image, const Window& w) {
+  GreyImage out;
+  out.width = w.x1 - w.x0;
+  out.height = w.y1 - w.y0;
+  out.pixels.resize(size_t(out.width) * out.height);
+  for (int y = 0; y < out.height; ++y)
+    std::copy_n(&image.pixels[size_t(y + w.y0) * image.width + w.x0], out.width, &out.pixels[size_t(y) * out.width]);
+  return out;
+}
+
+}  // namespace
+
+DetectionPass CornersInLinearLight(const GreyImage& linear, const std::string& family, int threads,
+                                   std::vector<TagDetection>* detections) {
+  TagDetectorOptions options;
+  options.family = family;
+  options.decimate = 1.0;
+  options.threads = threads;
+  const TagDetector detector(options);
+  const auto start = std::chrono::steady_clock::now();
+  DetectionPass pass{1.0, 0, 0, true, 0};
+  // Each tag again in its own window: a whole-frame pass costs several times
+  // as much (400 vs 110 ms on room_grazing under load).
+  for (TagDetection& d : *detections) {
+    const Window w = AroundTag(d, linear.width, linear.height);
+    if (w.x1 - w.x0 < 8 || w.y1 - w.y0 < 8) continue;
+    const std::vector<TagDetection> found = detector.Detect(Crop(linear, w));
+    const auto same = [&](const TagDetection& e) { return e.id == d.id; };
+    if (std::count_if(found.begin(), found.end(), same) != 1) continue;
+    ++pass.found;
+    TagDetection again = *std::find_if(found.begin(), found.end(), same);
+    const Eigen::Vector2d offset(w.x0, w.y0);
+    double moved = 0;
+    for (int c = 0; c < 4; ++c) {
+      again.corners[c] += offset;
+      moved = std::max(moved, (again.corners[c] - d.corners[c]).norm());
+    }
+    if (moved > kLinearCornerMatchPx) continue;
+    d.corners = again.corners;
+    d.centre = again.centre + offset;
+    ++pass.corners_from;
+  }
+  pass.milliseconds = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  return pass;
 }
 
 namespace {
@@ -135,6 +207,8 @@ BundleRegistration RegisterBundle(const Bundle& bundle, const RegisterOptions& o
       if (declared.count(d.id)) found.insert(d.id);
     if (found.size() < declared.size())
       out.detections = Detect(out.photo_grey, family, 1.0, options.detector_threads, &out.passes);
+    out.photo_linear = LinearFrameForDetection(bundle, out.frame);
+    out.passes.push_back(CornersInLinearLight(out.photo_linear, family, options.detector_threads, &out.detections));
     RegistrationOptions registration = options.registration;
     registration.intrinsics = options.refine_intrinsics;
     if (!intrinsics_known && registration.intrinsics == IntrinsicsRefinement::kNone)
@@ -166,7 +240,9 @@ BundleRegistration RegisterBundle(const Bundle& bundle, const RegisterOptions& o
         try {
           const GreyImage grey = FrameForDetection(bundle, pose.frame);
           std::vector<DetectionPass> passes;
-          const auto detections = Detect(grey, bundle.tags->family, 1.0, options.detector_threads, &passes);
+          auto detections = Detect(grey, bundle.tags->family, 1.0, options.detector_threads, &passes);
+          CornersInLinearLight(LinearFrameForDetection(bundle, pose.frame), bundle.tags->family,
+                               options.detector_threads, &detections);
           RegistrationOptions registration = options.registration;
           registration.intrinsics = IntrinsicsRefinement::kNone;
           pose.registration = Register(detections, *bundle.tags, out.registration.camera, registration);
@@ -193,6 +269,10 @@ BundleRegistration RegisterBundle(const Bundle& bundle, const RegisterOptions& o
     }
   }
 
+  if (has_tags && !out.from_known_pose) {
+    if (out.photo_linear.pixels.empty()) out.photo_linear = LinearFrameForDetection(bundle, out.frame);
+    out.blur = MeasureEdgeBlur(out.photo_linear, *bundle.tags, out.registration);
+  }
   const TagSet* tags = has_tags ? &*bundle.tags : nullptr;
   out.index_map = RenderIndexMap(bundle.scene, tags, out.registration.camera, out.registration.cam_from_world);
   out.mask_radius = ContourRadius(out.registration.rms_px);
@@ -253,8 +333,14 @@ nlohmann::json RegistrationJson(const Bundle& bundle, const BundleRegistration& 
   out["notes"] = reg.notes;
   out["frame"] = bundle.frames.empty() ? json(nullptr) : json(bundle.frames[r.frame].file);
   json passes = json::array();
-  for (const DetectionPass& p : r.passes) passes.push_back({{"decimate", p.decimate}, {"found", p.found}, {"ms", p.milliseconds}});
+  for (const DetectionPass& p : r.passes) {
+    json pass = {{"decimate", p.decimate}, {"found", p.found}, {"ms", p.milliseconds}};
+    if (p.linear) pass["linear_light"] = true, pass["corners_from"] = p.corners_from;
+    passes.push_back(pass);
+  }
   out["detection_passes"] = passes;
+  if (r.blur)
+    out["edge_blur"] = {{"sigma_px", r.blur->sigma_px}, {"spread_px", r.blur->spread_px}, {"edges", r.blur->edges}};
   if (!r.reused.empty()) out["reused"] = r.reused;
   if (!r.shots.empty()) {
     json shots = json::array();

@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "calib/edge_blur.h"
 #include "calib/registration.h"
 #include "calib/tag_detector.h"
 #include "core/bundle.h"
@@ -50,6 +51,8 @@ struct DetectionPass {
   double decimate = 2;
   size_t found = 0;
   double milliseconds = 0;
+  bool linear = false;      // on the frame in linear light (LinearFrameForDetection)
+  size_t corners_from = 0;  // linear pass: the tags whose corners it gave
 };
 
 struct BundleRegistration {
@@ -64,6 +67,8 @@ struct BundleRegistration {
   UsableMask mask;
   int mask_radius = 0;
   GreyImage photo_grey;                // what was detected on (for the overlay)
+  GreyImage photo_linear;              // the same in linear light (LinearFrameForDetection)
+  std::optional<EdgeBlur> blur;        // measured at the used tags' edges (calib/edge_blur.h)
 };
 
 // The frame detections run on: the first frame with integer codes (an 8- or
@@ -74,6 +79,21 @@ size_t DetectionFrame(const Bundle& bundle);
 // as they are; float frames scaled so their 99th-percentile luminance is 0.9,
 // then sRGB-encoded.
 GreyImage FrameForDetection(const Bundle& bundle, size_t frame);
+
+// The same frame in linear light for the corners: an integer frame through its
+// response (linear 1 at code 1), a float frame at FrameForDetection's scale,
+// without the sRGB encoding.
+GreyImage LinearFrameForDetection(const Bundle& bundle, size_t frame);
+
+// A linear-light pass at full resolution, in a window around each detected
+// tag, gives the corners of the tags it finds again within
+// kLinearCornerMatchPx of each corner (the gamma-encoded pass's bias is
+// 0.2-0.3 px; a larger move is some other quad); the others keep the first
+// pass's corners (in dark parts of a picture the linear 8 bits are too coarse
+// for the detector). The ids and their decoding stay the first pass's.
+inline constexpr double kLinearCornerMatchPx = 1.0;
+DetectionPass CornersInLinearLight(const GreyImage& linear, const std::string& family, int threads,
+                                   std::vector<TagDetection>* detections);
 
 BundleRegistration RegisterBundle(const Bundle& bundle, const RegisterOptions& options);
 

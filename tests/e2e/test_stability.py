@@ -72,9 +72,12 @@ def case_jpeg(lumiere, source):
 
 
 def case_blur(lumiere, source):
-    check(lumiere, degraded(source, "blur_0.7"), False)
-    # Two tags, then one, then none: the tags cannot fix the pose (exit 1).
-    for name in ("blur_1.5", "blur_3", "blur_6"):
+    """Corners from the linear-light pass (docs/registration.md): blur 0.7 px is registered
+    within the goals (measured 2.3 mm, 0.038 degree); at 1.5 px two tags are left and the pose
+    is flagged unreliable; at 3 and 6 px one tag or none: exit 1."""
+    check(lumiere, degraded(source, "blur_0.7"), True)
+    check(lumiere, degraded(source, "blur_1.5"), False)
+    for name in ("blur_3", "blur_6"):
         check(lumiere, degraded(source, name), None)
 
 
@@ -110,20 +113,45 @@ def case_grazing_tags(lumiere, source):
 
 
 def case_recovery_follows_the_registration(lumiere, source):
-    """A photo whose pose the tags fix poorly (blur 0.7 px: 25 mm off) gives
-    materials all flagged unreliable, saying why; one they cannot fix
-    (blur 1.5 px) stops recovery with exit 1 and writes nothing."""
+    """A photo whose pose the tags fix poorly (blur 1.5 px: two tags left, 40 mm expected
+    error) gives materials all flagged unreliable, saying why; one they cannot fix
+    (blur 3 px: one tag) stops recovery with exit 1 and writes nothing."""
     with tempfile.TemporaryDirectory() as tmp:
-        p = run(lumiere, "recover", os.path.join(degraded(source, "blur_0.7"), "bundle"), "--out",
+        p = run(lumiere, "recover", os.path.join(degraded(source, "blur_1.5"), "bundle"), "--out",
                 os.path.join(tmp, "a"), "--json")
         expect(p.returncode == 0, p.stderr)
         measured = [o for o in json.loads(p.stdout)["objects"].values() if o["model"] == "diffuse"]
         expect(len(measured) >= 5 and all(not o["reliable"] and "registration is unreliable" in o["why"]
                                           for o in measured), measured)
-        p = run(lumiere, "recover", os.path.join(degraded(source, "blur_1.5"), "bundle"), "--out",
+        p = run(lumiere, "recover", os.path.join(degraded(source, "blur_3"), "bundle"), "--out",
                 os.path.join(tmp, "b"))
         expect(p.returncode == 1 and "cannot fix the pose" in p.stderr, p.stderr)
         expect(sorted(os.listdir(tmp)) == ["a"], os.listdir(tmp))
+
+
+def case_blurred_paper_is_left_out(lumiere, source):
+    """Blur 0.7 px: the pose is good, but the tags' paper cells mix black and white. The blur
+    measured at the tags' edges (calib/edge_blur.h; 0.62 px here, 0.03-0.06 on the clean
+    renders) widens the paper's margin by 3 sigma, so no blurred pixel is taken for the paper.
+    Measured: rd RMS 0.0165 over 6 objects, reliable (0.027 when the paper was used as is)."""
+    fixture = degraded(source, "blur_0.7")
+    truth = json.load(open(os.path.join(fixture, "truth.json")))["materials"]
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "out")
+        p = run(lumiere, "recover", os.path.join(fixture, "bundle"), "--out", out, "--json")
+        expect(p.returncode == 0, p.stderr)
+        registration = json.load(open(os.path.join(out, "registration.json")))
+        blur = registration["edge_blur"]["sigma_px"]
+        print(f"edge blur {blur:.3f} px")
+        expect(0.5 <= blur <= 0.9, blur)
+        squares = []
+        for name, o in json.loads(p.stdout)["objects"].items():
+            if o["model"] == "diffuse":
+                expect(o["reliable"], (name, o))
+                squares += [(o["rd"][c] - truth[name]["rd"][c]) ** 2 for c in range(3)]
+        rms = math.sqrt(sum(squares) / len(squares))
+        print(f"RMS rd error over {len(squares) // 3} objects: {rms:.4f}")
+        expect(len(squares) >= 15 and rms <= 0.02, rms)
 
 
 if __name__ == "__main__":
