@@ -1,5 +1,8 @@
 // Image files through OpenImageIO: PNG (8/16-bit), JPEG, EXR, and whatever
 // else OIIO reads. Readers never crash on a bad file: they throw InputError.
+// They refuse, from the header and before any pixel memory is allocated, an
+// image of more than `max_pixels` pixels (width x height; kMaxImagePixels by
+// default, and never more) or more than kMaxImageChannels channels.
 #pragma once
 
 #include <filesystem>
@@ -11,19 +14,29 @@
 
 namespace lumiere {
 
+// 2^26 = 67,108,864 pixels (a 61-megapixel 9504 x 6336 photo fits): decoded
+// to RGB floats that is 805 MB, plus OpenImageIO's own buffer of the file's
+// codes (up to 537 MB for 16-bit RGBA), so under 1.4 GB in all. A header
+// declaring more is refused: a few bytes of a damaged or hostile file must
+// not make the reader ask for gigabytes.
+inline constexpr int64_t kMaxImagePixels = int64_t(1) << 26;
+// RGB, alpha and a few extra layers; the reader keeps three.
+inline constexpr int kMaxImageChannels = 16;
+
 // Reads the header only. `shown` names the file in errors.
-ImageHeader ReadImageHeader(const std::filesystem::path& path, const std::string& shown);
+ImageHeader ReadImageHeader(const std::filesystem::path& path, const std::string& shown,
+                            int64_t max_pixels = kMaxImagePixels);
 
 // Reads the pixels as RGB floats, normalised as shared/spec/bundle.md says:
 // a code c of a B-bit integer image becomes c / (2^B - 1); float pixels are
 // kept as they are. Grey images are replicated to RGB; alpha is dropped.
 Image ReadImageRgb(const std::filesystem::path& path, const std::string& shown,
-                   ImageHeader* header = nullptr);
+                   ImageHeader* header = nullptr, int64_t max_pixels = kMaxImagePixels);
 
 // The same from an encoded file held in memory (a replayed frame);
 // `extension` (".png", ".exr", ".jpg") names the format.
 Image DecodeImageRgb(const std::string& bytes, const std::string& extension, const std::string& shown,
-                     ImageHeader* header = nullptr);
+                     ImageHeader* header = nullptr, int64_t max_pixels = kMaxImagePixels);
 
 // Writes an image atomically (temporary file, then rename); the format
 // follows the extension. Float data goes to EXR as half unless `full_float`;

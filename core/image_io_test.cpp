@@ -118,5 +118,146 @@ TEST_F(ImageIoTest, BadFilesAreInputErrors) {
   EXPECT_THROW(ReadImageRgb(dir_ / "cut.png", "cut.png"), InputError);
 }
 
+// A PNG with no pixel data: a header declaring `width` x `height` 8-bit
+// RGB, as a damaged file may.
+std::string PngHeaderOnly(uint32_t width, uint32_t height) {
+  auto crc32 = [](const std::string& bytes) {  // PNG's CRC-32 (ISO 3309), bitwise
+    uint32_t crc = 0xffffffffu;
+    for (unsigned char b : bytes) {
+      crc ^= b;
+      for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ (0xedb88320u & (0u - (crc & 1u)));
+    }
+    return crc ^ 0xffffffffu;
+  };
+  auto be32 = [](uint32_t v) {
+    return std::string{char(v >> 24), char(v >> 16), char(v >> 8), char(v)};
+  };
+  auto chunk = [&](const std::string& type_and_data) {
+    return be32(uint32_t(type_and_data.size() - 4)) + type_and_data + be32(crc32(type_and_data));
+  };
+  // libpng reads the header up to the first IDAT chunk: one of 2 bytes (a zlib header, no data).
+  return std::string("\x89PNG\r\n\x1a\n", 8) + chunk("IHDR" + be32(width) + be32(height) + std::string{8, 2, 0, 0, 0}) +
+         chunk("IDAT\x78\x9c") + chunk("IEND");
+}
+
+TEST_F(ImageIoTest, ADeclaredSizeOverTheLimitIsRefusedBeforeAnyPixelIsAllocated) {
+  // 100000 x 100000 RGB would ask for 120 GB of floats: refused from the
+  // header (an InputError naming the file, the size and the limit), not a
+  // std::bad_alloc or an out-of-memory kill.
+  const std::string bytes = PngHeaderOnly(100000, 100000);
+  std::ofstream(dir_ / "huge.png", std::ios::binary) << bytes;
+  for (int route = 0; route < 3; ++route) {
+    try {
+      if (route == 0) ReadImageRgb(dir_ / "huge.png", "frames/huge.png");
+      if (route == 1) ReadImageHeader(dir_ / "huge.png", "frames/huge.png");
+      if (route == 2) DecodeImageRgb(bytes, ".png", "frames/huge.png");
+      FAIL() << "route " << route << ": a 10-gigapixel header was accepted";
+    } catch (const InputError& e) {
+      const std::string what = e.what();
+      EXPECT_EQ(e.file(), "frames/huge.png");
+      EXPECT_NE(what.find("100000 x 100000"), std::string::npos) << what;
+      EXPECT_NE(what.find(std::to_string(kMaxImagePixels)), std::string::npos) << what;
+    }
+  }
+}
+
+// Found by tests/fuzz/image_fuzz (each a timeout: OpenEXR allocated what a
+// damaged header declared, gigabytes, while OIIO opened the file, before
+// the pixel limit was checked): a real EXR's header with one field changed.
+TEST_F(ImageIoTest, ExrHeadersAskingForGigabytesAreRefusedBeforeOpenExrSeesThem) {
+  const auto good = WriteCodes<float>("small.exr", 3, std::vector<float>(3 * 16, 0.5f), OIIO::TypeDesc::FLOAT);
+  std::string bytes;
+  {
+    std::ifstream in(good, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  auto put32 = [](std::string* b, size_t at, uint32_t v) {
+    for (int k = 0; k < 4; ++k) (*b)[at + k] = char(v >> (8 * k));
+  };
+  const std::string data_window("dataWindow\0box2i\0", 17);
+  const size_t at = bytes.find(data_window);
+  ASSERT_NE(at, std::string::npos);
+  const size_t value = at + data_window.size() + 4;  // after the int32 size
+  struct Case {
+    std::string name, bytes, expected;
+  };
+  std::vector<Case> cases;
+  {  // a data window of 200000 x 200000 pixels (OpenEXR's buffers for 256 of its rows: 600 MB)
+    std::string b = bytes;
+    put32(&b, value + 8, 199999), put32(&b, value + 12, 199999);
+    cases.push_back({"window", b, "200000 x 200000"});
+  }
+  {  // the window's attribute declares 2 GB of value
+    std::string b = bytes;
+    put32(&b, value - 4, 0x7fffff00u);
+    cases.push_back({"attribute", b, "attribute 'dataWindow' declares 2147483392 bytes"});
+  }
+  {  // one row of 2^24 pixels: within the pixel limit, but 256 such rows are not
+    std::string b = bytes;
+    put32(&b, value, 0), put32(&b, value + 4, 0), put32(&b, value + 8, (1u << 24) - 1), put32(&b, value + 12, 0);
+    cases.push_back({"row", b, "16777216 pixels x 3 channels a row"});
+  }
+  {  // the channel list declares a byte more than it holds (OpenEXR would read the next attribute from there)
+    std::string b = bytes;
+    const std::string channels("channels\0chlist\0", 16);
+    const size_t c = b.find(channels);
+    ASSERT_NE(c, std::string::npos);
+    const size_t size_at = c + channels.size();
+    uint32_t declared = 0;
+    for (int k = 0; k < 4; ++k) declared |= uint32_t(uint8_t(b[size_at + k])) << (8 * k);
+    put32(&b, size_at, declared + 1);
+    cases.push_back({"chlist", b, "channel list does not fill"});
+  }
+  for (const Case& c : cases) {
+    std::ofstream(dir_ / "bad.exr", std::ios::binary) << c.bytes;
+    for (int route = 0; route < 2; ++route) {
+      try {
+        if (route == 0) DecodeImageRgb(c.bytes, ".exr", "frames/bad.exr");
+        if (route == 1) ReadImageRgb(dir_ / "bad.exr", "frames/bad.exr");
+        FAIL() << c.name << ", route " << route << ": accepted";
+      } catch (const InputError& e) {
+        EXPECT_EQ(e.file(), "frames/bad.exr");
+        EXPECT_NE(std::string(e.what()).find(c.expected), std::string::npos) << c.name << ": " << e.what();
+      }
+    }
+  }
+  EXPECT_EQ(DecodeImageRgb(bytes, ".exr", "small.exr").width, 16);  // the file unchanged still reads
+}
+
+TEST_F(ImageIoTest, ThePixelLimitCanBeLowered) {
+  const auto path = WriteCodes<uint8_t>("row.png", 3, std::vector<uint8_t>(3 * 64, 9), OIIO::TypeDesc::UINT8);
+  EXPECT_EQ(ReadImageRgb(path, "row.png", nullptr, 64).width, 64);  // exactly at the limit: read
+  try {
+    ReadImageRgb(path, "row.png", nullptr, 63);
+    FAIL() << "64 pixels read under a limit of 63";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("64 x 1 = 64 pixels, the most lumiere reads is 63"), std::string::npos)
+        << e.what();
+  }
+}
+
+TEST_F(ImageIoTest, TooManyChannelsAreRefused) {
+  const int channels = kMaxImageChannels + 1;
+  const auto path = WriteCodes<float>("deep.exr", channels, std::vector<float>(2 * channels, 0.5f), OIIO::TypeDesc::FLOAT);
+  try {
+    ReadImageRgb(path, "deep.exr");
+    FAIL() << channels << " channels read";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(std::to_string(channels) + " channels"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(ImageIoTest, GreyWithAlphaKeepsTheGrey) {
+  // Two channels (grey + alpha), channel 0 replicated; one row, so the
+  // strip is as tall as the image. (Alpha is opaque: OIIO premultiplies.)
+  const auto path = WriteCodes<uint8_t>("ga.png", 2, {10, 255, 200, 255}, OIIO::TypeDesc::UINT8);
+  const Image image = ReadImageRgb(path, "ga.png");
+  ASSERT_EQ(image.width, 2);
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_FLOAT_EQ(image.at(0, 0, c), 10.0f / 255.0f);
+    EXPECT_FLOAT_EQ(image.at(1, 0, c), 200.0f / 255.0f);
+  }
+}
+
 }  // namespace
 }  // namespace lumiere

@@ -1,5 +1,5 @@
 # libFuzzer targets (clang, -DLUMIERE_FUZZ=ON). tests/fuzz/run runs them.
-foreach(target obj_fuzz json_fuzz)
+foreach(target obj_fuzz json_fuzz image_fuzz)
   add_executable(${target} ${target}.cpp)
   target_link_libraries(${target} PRIVATE lumiere_core)
   target_link_options(${target} PRIVATE -fsanitize=fuzzer)
