@@ -110,8 +110,10 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
     return std::pair<Eigen::Vector3d, Eigen::Vector3d>(seen, hit_irradiance[k] / M_PI);
   };
 
-  // Emitters: known Ke from the MTL, or the mean of their usable pixels.
+  // Emitters: known Ke from the MTL, or the mean of their usable pixels, or
+  // (unseen) fitted to the paper.
   std::vector<bool> fit(objects, false);
+  std::vector<size_t> ke_fit;
   for (size_t o = 0; o < objects; ++o) {
     ObjectFit& f = out.objects[o];
     f.pixels = members[o].size();
@@ -123,8 +125,16 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
         if (const Material* m = scene.MaterialOf(p); m && m->ke_unknown) unknown = true;
       if (unknown) {
         if (members[o].empty()) {
-          f.reliable = false;
-          f.why = "emitter of unknown radiance with no usable (unsaturated) pixel: Ke cannot be estimated";
+          // Unseen: a free parameter, scaled each pass so that the tags' paper
+          // of known albedo matches the photo (the solution is linear in the
+          // emission), which needs the exposure known and the paper seen.
+          if (!paper || reference || paper->pixels.empty() || !paper->emission.empty())
+            throw std::runtime_error(scene.objects[o].name + ": an emitter of unknown radiance (Ke -1 -1 -1) with no "
+                                     "usable (unsaturated) pixel, and no tags' paper of known albedo in a photo of "
+                                     "known exposure_scale to fit it to: give its Ke, or show it, or the tags");
+          ke_fit.push_back(o);
+          out.Ke[o] = Eigen::Vector3d::Ones();
+          f.why = "Ke fitted so that the tags' paper of known albedo matches the photo (the emitter is not seen)";
         } else {
           Eigen::Vector3d sum = Eigen::Vector3d::Zero();
           for (size_t i : members[o]) sum += Eigen::Vector3d(radiance.pixels[3 * i], radiance.pixels[3 * i + 1], radiance.pixels[3 * i + 2]);
@@ -167,7 +177,9 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
   std::vector<size_t> unobserved;
   for (size_t o = 0; o < objects; ++o)
     if (out.objects[o].model == "unobserved") unobserved.push_back(o);
-  const bool paper_fit = paper && !reference && !paper->pixels.empty() && paper->emission.empty() && !unobserved.empty();
+  // (The paper fixes one unknown: the unseen emitters' Ke when there are any.)
+  const bool paper_fit = paper && !reference && !paper->pixels.empty() && paper->emission.empty() &&
+                         !unobserved.empty() && ke_fit.empty();
   Eigen::Vector3d paper_step = Eigen::Vector3d::Zero();
   Eigen::Vector3i paper_fitted = Eigen::Vector3i::Zero();  // per channel: 1 once a step was taken
   auto fit_to_paper = [&]() {
@@ -195,13 +207,21 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
   std::vector<Eigen::Vector3d> last_step(objects, Eigen::Vector3d::Zero());
   for (out.iterations = 1; out.iterations <= options.max_iterations; ++out.iterations) {
     out.final = Render(forward, out.rho, out.Ke, constraints);
+    double moved = 0;
+    if (!ke_fit.empty()) {
+      // One scale for all unseen emitters (their ratio stays 1 : 1).
+      const Eigen::Vector3d s = PaperScale(*paper, radiance, out.final.pixel_irradiance);
+      if (!(s.minCoeff() > 0)) throw std::runtime_error("the tags' paper gives no scale for the unseen emitters' Ke (no light reaches it)");
+      for (size_t o : ke_fit) out.Ke[o] = out.Ke[o].cwiseProduct(s);
+      moved = (s - Eigen::Vector3d::Ones()).cwiseAbs().maxCoeff();
+      out.final = Render(forward, out.rho, out.Ke, constraints);
+    }
     if (reference) {
       const double s = ReferenceScale(*reference, photo, out.final.pixel_irradiance, -1);
       if (!(s > 0)) throw std::runtime_error(reference->source + " gives no photometric scale (no light reaches it)");
       out.scale = s;
       for (size_t i = 0; i < radiance.pixels.size(); ++i) radiance.pixels[i] = float(photo.pixels[i] / s);
     }
-    double moved = 0;
     ErrorSum total;
     std::vector<Eigen::Vector3d> hit_irradiance;
     if (mview) hit_irradiance = PixelIrradiance(mview->reflected, out.final.indirect_vertex, out.Ke);
@@ -263,6 +283,7 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
         f.why += "; rd fitted with the other unobserved objects so that the tags' paper of known albedo matches "
                  "the photo";
     }
+  for (size_t o : ke_fit) out.objects[o].Ke = out.Ke[o];
   // The final render with the final reflectances, and each object's figures.
   out.final = Render(forward, out.rho, out.Ke, constraints);
   if (reference) {

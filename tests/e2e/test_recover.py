@@ -240,6 +240,39 @@ def case_emitter_of_unknown_radiance(lumiere, source):
         expect(count == 7 and rms <= 0.02, (count, rms))
 
 
+def case_unseen_emitter_of_unknown_radiance(lumiere, source):
+    """fixtures/room_variants/unknown_ke_unseen: room_diffuse's PNG (exposure known) with the
+    lamp, which the camera does not see, declared `Ke -1 -1 -1`. Its Ke is a free parameter
+    scaled each pass so that the tags' paper matches the photo. Measured: Ke 20.50, 19.81,
+    17.67 for 20, 19, 17 (2.5-4.3% high: with the paper spent on Ke, the unobserved walls keep
+    the observed mean, and Ke makes up the light the forward model then misses, 2.9% at the
+    paper on this room: docs/forward.md), rd RMS 0.0098. Bounds: Ke within 6% (twice that
+    shortfall), rd the goal. With the exposure unknown as well, the paper cannot fix both:
+    exit 1 naming the lamp, nothing written."""
+    fixture = os.path.join(source, "fixtures/room_variants/unknown_ke_unseen")
+    truth = json.load(open(os.path.join(fixture, "truth.json")))
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "out")
+        code, err = recover(lumiere, os.path.join(fixture, "bundle"), out)
+        expect(code == 0, err)
+        m = json.load(open(os.path.join(out, "materials.json")))
+        lamp = m["objects"][truth["variant"]["object"]]
+        true_ke = truth["variant"]["Ke"]
+        print(f"Ke {lamp['Ke']} (true {true_ke}): {lamp.get('why', '')}")
+        expect("fitted" in lamp.get("why", "") and "paper" in lamp["why"], lamp)
+        expect(all(abs(lamp["Ke"][c] / true_ke[c] - 1) <= 0.06 for c in range(3)), lamp["Ke"])
+        rms, count = rd_rms(m["objects"], truth["materials"], "unseen Ke")
+        print(f"RMS rd error over {count} objects: {rms:.4f}")
+        expect(count == 6 and rms <= 0.02, (count, rms))
+
+        bundle = copy_bundle(fixture, tmp)
+        edit_json(os.path.join(bundle, "frames.json"),
+                  lambda d: d.update(frames=[dict(f, exposure_scale=None) for f in d["frames"]]))
+        code, err = recover(lumiere, bundle, os.path.join(tmp, "unknown"))
+        expect(code == 1 and "lamp" in err and "Ke" in err and "exposure_scale" in err, (code, err))
+        expect(not os.path.exists(os.path.join(tmp, "unknown")), "output written")
+
+
 def case_model_with_a_wall_three_centimetres_off(lumiere, source):
     """fixtures/room_variants/wall_off: room_diffuse's PNG (exposure known) with the back wall
     declared 3 cm further away than it is. The tags keep their places, so the registration is
