@@ -221,7 +221,7 @@ TEST(Hierarchical, LinksConserveEnergyAndAreReciprocal) {
     // refinement (25% apart at 1/64 m^2, 9% at 1/256): left out. The others
     // are limited by the leaves that straddle the other's plane at min_area
     // (half in front, half behind: the wall x0 and the block's side y0,
-    // 10% apart at 1/64 m^2).
+    // 11.5% apart at 1/64 m^2).
     for (int Q = 0; Q < roots; ++Q)
       if ((transfer[P][Q] > 0.01 * root_area[P] || transfer[Q][P] > 0.01 * root_area[Q]) &&
           !Touch(nodes[h.roots()[P]].geometry, nodes[h.roots()[Q]].geometry))
