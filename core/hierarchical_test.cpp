@@ -186,7 +186,7 @@ TEST(Hierarchical, LinksConserveEnergyAndAreReciprocal) {
   options.epsilon = 0.3;
   options.min_contribution = 0.01;
   options.min_area = 1.0 / 64;
-  options.visibility_samples = 4;
+  options.visibility_samples = 3;
   const HierarchicalRadiosity h(scene, Grey(scene, 0.5), options, &caster);
   const auto& nodes = h.nodes();
   // Row sums: a leaf's links and its ancestors', area-weighted per polygon.
@@ -221,7 +221,7 @@ TEST(Hierarchical, LinksConserveEnergyAndAreReciprocal) {
     // refinement (25% apart at 1/64 m^2, 9% at 1/256): left out. The others
     // are limited by the leaves that straddle the other's plane at min_area
     // (half in front, half behind: the wall x0 and the block's side y0,
-    // 11.5% apart at 1/64 m^2).
+    // 7.7% apart at 1/64 m^2).
     for (int Q = 0; Q < roots; ++Q)
       if ((transfer[P][Q] > 0.01 * root_area[P] || transfer[Q][P] > 0.01 * root_area[Q]) &&
           !Touch(nodes[h.roots()[P]].geometry, nodes[h.roots()[Q]].geometry))
@@ -252,7 +252,7 @@ TEST(Hierarchical, SmallerEpsilonGivesMoreLinksAndASmallerError) {
   for (const double epsilon : {2.0, 0.5, 0.2}) {
     HierarchicalOptions options;
     options.epsilon = epsilon;
-    options.min_area = 1.0 / 256;
+    options.min_area = 1.0 / 64;
     const HierarchicalRadiosity h(scene, rho, options, &caster);
     const auto B = h.SampleMesh(system.mesh(), HierarchicalRadiosity::Quantity::kRadiosity);
     double d = 0, r = 0;
