@@ -217,6 +217,28 @@ def case_eight_bit_photo_with_unknown_exposure(lumiere, source):
         expect(count >= 5 and rms <= 0.02, rms)
 
 
+def variant_materials(lumiere, fixture, tmp):
+    """Recovers FIXTURE/bundle into TMP/out; its materials.json."""
+    out = os.path.join(tmp, "out")
+    code, err = recover(lumiere, os.path.join(fixture, "bundle"), out)
+    expect(code == 0, err)
+    return json.load(open(os.path.join(out, "materials.json")))
+
+
+def expect_ke(emitter, true_ke, bound, how):
+    """The emitter's recovered Ke within `bound` (relative) of the truth per channel, its `why`
+    saying `how` it was found."""
+    print(f"Ke {emitter['Ke']} (true {true_ke}): {emitter.get('why', '')}")
+    expect(emitter["model"] == "emitter" and how in emitter.get("why", ""), emitter)
+    expect(all(abs(emitter["Ke"][c] / true_ke[c] - 1) <= bound for c in range(3)), emitter["Ke"])
+
+
+def expect_rd_goal(materials, truth, label, count):
+    rms, n = rd_rms(materials["objects"], truth["materials"], label)
+    print(f"RMS rd error over {n} objects: {rms:.4f}")
+    expect(n == count and rms <= 0.02, (n, rms))
+
+
 def case_emitter_of_unknown_radiance(lumiere, source):
     """fixtures/room_variants/unknown_ke: the Cornell box's EXR with its light declared
     `Ke -1 -1 -1`. Its radiance is the mean of its unsaturated pixels (measured 17.14, 12.10,
@@ -226,18 +248,9 @@ def case_emitter_of_unknown_radiance(lumiere, source):
     fixture = os.path.join(source, "fixtures/room_variants/unknown_ke")
     truth = json.load(open(os.path.join(fixture, "truth.json")))
     with tempfile.TemporaryDirectory() as tmp:
-        out = os.path.join(tmp, "out")
-        code, err = recover(lumiere, os.path.join(fixture, "bundle"), out)
-        expect(code == 0, err)
-        m = json.load(open(os.path.join(out, "materials.json")))
-        light = m["objects"][truth["variant"]["object"]]
-        true_ke = truth["variant"]["Ke"]
-        print(f"Ke {light['Ke']} (true {true_ke}): {light.get('why', '')}")
-        expect(light["model"] == "emitter" and "estimated" in light.get("why", ""), light)
-        expect(all(abs(light["Ke"][c] / true_ke[c] - 1) <= 0.02 for c in range(3)), light["Ke"])
-        rms, count = rd_rms(m["objects"], truth["materials"], "unknown Ke")
-        print(f"RMS rd error over {count} objects: {rms:.4f}")
-        expect(count == 7 and rms <= 0.02, (count, rms))
+        m = variant_materials(lumiere, fixture, tmp)
+        expect_ke(m["objects"][truth["variant"]["object"]], truth["variant"]["Ke"], 0.02, "estimated")
+        expect_rd_goal(m, truth, "unknown Ke", 7)
 
 
 def case_unseen_emitter_of_unknown_radiance(lumiere, source):
@@ -252,18 +265,9 @@ def case_unseen_emitter_of_unknown_radiance(lumiere, source):
     fixture = os.path.join(source, "fixtures/room_variants/unknown_ke_unseen")
     truth = json.load(open(os.path.join(fixture, "truth.json")))
     with tempfile.TemporaryDirectory() as tmp:
-        out = os.path.join(tmp, "out")
-        code, err = recover(lumiere, os.path.join(fixture, "bundle"), out)
-        expect(code == 0, err)
-        m = json.load(open(os.path.join(out, "materials.json")))
-        lamp = m["objects"][truth["variant"]["object"]]
-        true_ke = truth["variant"]["Ke"]
-        print(f"Ke {lamp['Ke']} (true {true_ke}): {lamp.get('why', '')}")
-        expect("fitted" in lamp.get("why", "") and "paper" in lamp["why"], lamp)
-        expect(all(abs(lamp["Ke"][c] / true_ke[c] - 1) <= 0.06 for c in range(3)), lamp["Ke"])
-        rms, count = rd_rms(m["objects"], truth["materials"], "unseen Ke")
-        print(f"RMS rd error over {count} objects: {rms:.4f}")
-        expect(count == 6 and rms <= 0.02, (count, rms))
+        m = variant_materials(lumiere, fixture, tmp)
+        expect_ke(m["objects"][truth["variant"]["object"]], truth["variant"]["Ke"], 0.06, "fitted so that the tags' paper")
+        expect_rd_goal(m, truth, "unseen Ke", 6)
 
         bundle = copy_bundle(fixture, tmp)
         edit_json(os.path.join(bundle, "frames.json"),
@@ -283,13 +287,7 @@ def case_model_with_a_wall_three_centimetres_off(lumiere, source):
     fixture = os.path.join(source, "fixtures/room_variants/wall_off")
     truth = json.load(open(os.path.join(fixture, "truth.json")))
     with tempfile.TemporaryDirectory() as tmp:
-        out = os.path.join(tmp, "out")
-        code, err = recover(lumiere, os.path.join(fixture, "bundle"), out)
-        expect(code == 0, err)
-        m = json.load(open(os.path.join(out, "materials.json")))
-        rms, count = rd_rms(m["objects"], truth["materials"], "wall off")
-        print(f"RMS rd error over {count} objects: {rms:.4f}")
-        expect(count == 6 and rms <= 0.02, (count, rms))
+        expect_rd_goal(variant_materials(lumiere, fixture, tmp), truth, "wall off", 6)
 
 
 def case_cornell_box_reflectances(lumiere, source):
