@@ -76,5 +76,13 @@ TEST(ForwardVsCycles, DiffuseRoomWithinThreePercent) {
   EXPECT_LE(error, 0.03);
 }
 
+// The closed-form test's unit cube (rho 0.5, the ceiling emitting E = 1),
+// rendered: the meshed solution against the continuous one.
+TEST(ForwardVsCycles, UnitCubeWithEmittingCeilingWithinThreePercent) {
+  const double error = RelativeError("cube_ceiling");
+  RecordProperty("relative_error", std::to_string(error));
+  EXPECT_LE(error, 0.03);
+}
+
 }  // namespace
 }  // namespace lumiere
