@@ -106,7 +106,7 @@ HierarchicalRadiosity::HierarchicalRadiosity(const Scene& scene, const std::vect
   }
   min_area_ = options.min_area > 0 ? options.min_area : std::pow(scene.Bounds().sizes().maxCoeff() / 64, 2);
   // With nothing emitting every B is 0 and no link needs refining.
-  floor_ = options.min_contribution * emitted / area;
+  floor_ = area > 0 ? options.min_contribution * emitted / area : 0;
   stats_.roots = int(roots_.size());
   stats_.floor = floor_;
   stats_.min_area = min_area_;
