@@ -67,9 +67,13 @@ std::optional<EdgeBlur> MeasureEdgeBlur(const GreyImage& linear, const TagSet& t
       const double half = std::min(kMaxHalfWidthPx, kCellFraction * length / 8);
       EdgeSamples e;
       size_t inside = 0, outside = 0;
-      const Eigen::Vector2d lo = a.cwiseMin(b).array() - half - 1, hi = a.cwiseMax(b).array() + half + 1;
-      for (int y = std::max(0, int(lo.y())); y <= std::min(linear.height - 1, int(hi.y())); ++y)
-        for (int x = std::max(0, int(lo.x())); x <= std::min(linear.width - 1, int(hi.x())); ++x) {
+      // The band's box, clamped to the picture before any conversion to int
+      // (a corner near the camera's plane projects arbitrarily far).
+      const Eigen::Vector2d size(linear.width - 1, linear.height - 1);
+      const Eigen::Vector2d lo = (a.cwiseMin(b).array() - half - 1).matrix().cwiseMax(Eigen::Vector2d::Zero()).cwiseMin(size);
+      const Eigen::Vector2d hi = (a.cwiseMax(b).array() + half + 1).matrix().cwiseMax(Eigen::Vector2d::Zero()).cwiseMin(size);
+      for (int y = int(lo.y()); y <= int(hi.y()); ++y)
+        for (int x = int(lo.x()); x <= int(hi.x()); ++x) {
           const Eigen::Vector2d q(x, y);
           const double u = (q - a).dot(t) / length, d = (q - a).dot(n);
           if (u < 0.2 || u > 0.8 || std::abs(d) > half) continue;

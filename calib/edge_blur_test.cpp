@@ -83,6 +83,9 @@ TEST(EdgeBlur, UnusedOrUnseenTagsGiveNothing) {
   s.registration.tags[0].used = true;
   s.registration.cam_from_world.t = Eigen::Vector3d(0, 0, -2);  // behind the camera
   EXPECT_FALSE(MeasureEdgeBlur(s.linear, s.tags, s.registration));
+  // Just in front of the camera's plane: corners 10^5 px out, no band in the picture.
+  s.registration.cam_from_world.t = Eigen::Vector3d(0, 0, -0.9995);
+  EXPECT_FALSE(MeasureEdgeBlur(s.linear, s.tags, s.registration));
 }
 
 }  // namespace
