@@ -120,12 +120,12 @@ def case_blender_chessboard_recovers_the_truth(lumiere, source):
 
 
 def case_blender_aprilgrid_recovers_the_truth(lumiere, source):
-    """Kalibr's 6x6 aprilgrid (88 mm tags, spacing 0.3). Measured: fx 559.56, fy 559.58, cx 319.63,
-    cy 239.50, RMS 0.154 px over 1640 corners; with --fix-k3 k1 -0.1852, k2 0.060. The AprilTag
-    corners (straight-edge fits, bent by the distortion near the image's edges) are about 3 times
-    as noisy as the chessboard's saddle points (RMS 0.15 vs 0.05 px): the same focal and
-    principal-point bounds, RMS under 0.3 px (registration's goal) and the distortion bounds
-    3 times the chessboard's."""
+    """Kalibr's 6x6 aprilgrid layout (88 mm tags, spacing 0.3). Measured: fx 559.60, fy 559.63,
+    cx 319.72, cy 239.52, RMS 0.136 px over 1720 corners; with --fix-k3 k1 -0.1852, k2 0.061.
+    The AprilTag corners (straight-edge fits, bent by the distortion near the image's edges)
+    are about 3 times as noisy as the chessboard's saddle points (RMS 0.14 vs 0.05 px): the
+    same focal and principal-point bounds, RMS under 0.3 px (registration's goal) and the
+    distortion bounds 3 times the chessboard's."""
     blender_target_recovers_the_truth(lumiere, source, "aprilgrid",
                                       ["--aprilgrid", "6x6", "--tag-size", "0.088", "--spacing", "0.3"],
                                       max_rms=0.3, k1_tolerance=0.015, k2_tolerance=0.09)

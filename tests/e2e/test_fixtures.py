@@ -95,17 +95,14 @@ def project_distorted(camera, cam_from_board, point):
 
 
 def case_aprilgrid_tags_land_on_their_true_projections(lumiere, source):
-    """fixtures/calibration/aprilgrid: the detected tags' corner RMS within 0.3 px of the
-    distorted projection of their Kalibr-layout corners through the true camera and pose (the
+    """fixtures/calibration/aprilgrid: each detected tag's corner RMS within 0.3 px of the
+    distorted projection of its Kalibr-layout corners through the true camera and pose (the
     rooms' check, with the lens distortion); at least 24 of the 36 tags in every view (Kalibr's
-    minimum is 4: the views are meant to be full). Kalibr's corner squares touch each tag's
-    corners, and libapriltag's quad fit now and then takes one in at an oblique view (measured:
-    1 of 410 tags, 1.5 px, view10 tag 19; the others 0.12-0.28 px): at most 1% of the tags
-    may be off, and none by more than 2 px."""
+    minimum is 4: the views are meant to be full). Measured: 430 tags, the worst 0.27 px."""
     root = os.path.join(source, "fixtures", "calibration", "aprilgrid")
     truth = json.load(open(os.path.join(root, "truth.json")))
     grid, camera = truth["aprilgrid"], truth["camera"]
-    worst, tags, off = 0.0, 0, []
+    worst, tags = 0.0, 0
     for view in truth["views"]:
         p = subprocess.run([lumiere, "detect", "--json", "--decimate", "1", os.path.join(root, view["file"])],
                            capture_output=True, text=True, timeout=120)
@@ -118,14 +115,10 @@ def case_aprilgrid_tags_land_on_their_true_projections(lumiere, source):
                       for c, w in zip(d["corners"], aprilgrid_corners(grid, d["id"]))]
             rms = math.sqrt(sum(e * e for e in errors) / 4)
             tags += 1
-            if rms > 0.3:
-                off.append(f"{view['file']} tag {d['id']} {rms:.3f} px")
-            else:
-                worst = max(worst, rms)
-            expect(rms <= 2, f"{view['file']}: tag {d['id']} is {rms:.3f} px (RMS) from its true projection")
+            worst = max(worst, rms)
+            expect(rms <= 0.3, f"{view['file']}: tag {d['id']} is {rms:.3f} px (RMS) from its true projection")
         print(f"aprilgrid {view['file']}: {len(found)} tags")
-    print(f"aprilgrid: {tags} tags, worst within 0.3 px {worst:.3f} px; beyond: {off or 'none'}")
-    expect(len(off) <= 0.01 * tags, off)
+    print(f"aprilgrid: {tags} tags, the worst {worst:.3f} px (RMS) from its true projection")
 
 
 def case_ladder_truth_as_promised(lumiere, source):
