@@ -236,6 +236,15 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
                        photo.scale_known ? nullptr : &reference, progress("recovery"),
                        bias_reference.pixels.empty() ? nullptr : &bias_reference);
   const DiffuseRecovery& recovery = result.diffuse;
+  // The tags' paper as a test of the radiometric chain (core/inverse.h, docs/stability.md).
+  const PaperCheck paper_check = CheckPaper(recovery, bias_reference, settings.recovery.min_pixels);
+  const bool paper_wrong = paper_check.Error() > settings.recovery.max_paper_error;
+  const std::string paper_why =
+      "the tags' paper of known albedo comes out wrong in this photo: its black cells at " +
+      std::to_string(paper_check.ratio).substr(0, 5) + " x the white cells' scale, an rd error of " +
+      std::to_string(paper_check.Error()).substr(0, 5) + " on them, over " +
+      std::to_string(settings.recovery.max_paper_error).substr(0, 5) +
+      " (a wrong response curve, a pose off by a pixel or more, or a spoiled image)";
   done();
   clock.Lap("recovery", "recovery (" + std::to_string(result.error_per_iteration.size()) + " diffuse passes, " +
                           std::to_string(result.rounds) + (result.rounds == 1 ? " round)" : " rounds)"));
@@ -330,6 +339,10 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
       j["error_per_iteration"] = h;
       histories.emplace_back(bundle.scene.objects[o].name, std::move(history));
     }
+    if (paper_wrong && f.model != "unobserved" && f.model != "emitter") {
+      j["reliable"] = false;
+      why = (why.empty() ? "" : why + "; ") + paper_why;
+    }
     if (!reg.registration.reliable && f.model != "unobserved") {
       // Every measurement goes through the pose: a poor one spoils them all.
       j["reliable"] = false;
@@ -355,6 +368,16 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
                         {"flat_field", bundle.frames[frame].flat_field ? nlohmann::json(*bundle.frames[frame].flat_field)
                                                                        : nlohmann::json(nullptr)},
                         {"bracket", bracket_used}}},
+        {"paper_check", {{"measured", paper_check.measured},
+                         {"white_pixels", paper_check.white_pixels},
+                         {"black_pixels", paper_check.black_pixels},
+                         {"white_radiance", round(paper_check.white_radiance)},
+                         {"black_radiance", round(paper_check.black_radiance)},
+                         {"ratio", round(paper_check.ratio)},
+                         {"ratio_stderr", round(paper_check.ratio_stderr)},
+                         {"rd_error", round(paper_check.Error())},
+                         {"max_rd_error", settings.recovery.max_paper_error},
+                         {"passed", !paper_wrong}}},
         {"ladder", {{"rungs", {"diffuse", "specular (perfect, imperfect)", "diffuse_specular", "isotropic", "anisotropic",
                                "textured"}},
                     {"bias", round(result.bias)},

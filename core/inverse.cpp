@@ -9,6 +9,7 @@ namespace lumiere {
 void DiffuseRecoveryOptions::Check() const {
   if (max_iterations < 1) throw std::invalid_argument("max iterations must be >= 1");
   if (!(tolerance > 0)) throw std::invalid_argument("tolerance must be positive");
+  if (!(max_paper_error > 0)) throw std::invalid_argument("max_paper_error must be positive");
 }
 
 namespace {
@@ -327,6 +328,50 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
     if (fit[o] && n > 1)
       for (int c = 0; c < 3; ++c) f.rd_stderr[c] = ss[c] > 0 ? std::sqrt(residual2[c] / (n - 1) / ss[c]) : 0.0;
   }
+  return out;
+}
+
+PaperCheck CheckPaper(const DiffuseRecovery& diffuse, const PhotometricReference& paper, size_t min_pixels) {
+  PaperCheck out;
+  if (paper.pixels.empty() || !paper.emission.empty()) return out;
+  const double white = *std::max_element(paper.albedo.begin(), paper.albedo.end());
+  const double black = *std::min_element(paper.albedo.begin(), paper.albedo.end());
+  if (!(black < white)) return out;
+  // Per kind of cell (0 white, 1 black): sums for the least-squares scale
+  // sum v p / sum p^2, p = albedo x S, and for the mean radiance.
+  double vp[2] = {0, 0}, pp[2] = {0, 0}, v[2] = {0, 0};
+  size_t n[2] = {0, 0};
+  auto value = [&](size_t k, int c) { return double(diffuse.radiance.pixels[3 * paper.pixels[k] + c]); };
+  auto predicted = [&](size_t k, int c) {
+    return paper.albedo[k] * diffuse.final.pixel_irradiance[paper.pixels[k]][c] / M_PI;
+  };
+  for (size_t k = 0; k < paper.pixels.size(); ++k) {
+    const int kind = paper.albedo[k] == white ? 0 : 1;
+    ++n[kind];
+    for (int c = 0; c < 3; ++c) {
+      const double p = predicted(k, c);
+      vp[kind] += value(k, c) * p, pp[kind] += p * p, v[kind] += value(k, c);
+    }
+  }
+  out.white_pixels = n[0], out.black_pixels = n[1];
+  out.white_albedo = white, out.black_albedo = black;
+  if (n[0] < min_pixels || n[1] < min_pixels || pp[0] <= 0 || pp[1] <= 0 || vp[0] <= 0) return out;
+  out.measured = true;
+  out.white_scale = vp[0] / pp[0], out.black_scale = vp[1] / pp[1];
+  out.white_radiance = v[0] / (3.0 * n[0]), out.black_radiance = v[1] / (3.0 * n[1]);
+  out.ratio = out.black_scale / out.white_scale;
+  // Standard error of the black scale: sqrt(sum r^2 / (m - 1) / sum p^2)
+  // over its m pixel channels (pixels treated as independent), relative to
+  // the white scale, whose own is smaller by about the albedo ratio.
+  double r2 = 0;
+  for (size_t k = 0; k < paper.pixels.size(); ++k)
+    if (paper.albedo[k] != white)
+      for (int c = 0; c < 3; ++c) {
+        const double r = value(k, c) - out.black_scale * predicted(k, c);
+        r2 += r * r;
+      }
+  const double m = 3.0 * n[1];
+  out.ratio_stderr = std::sqrt(r2 / (m - 1) / pp[1]) / out.white_scale;
   return out;
 }
 

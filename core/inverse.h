@@ -10,6 +10,7 @@
 // because only the indirect part of H depends on the reflectances.
 #pragma once
 
+#include <cmath>
 #include <optional>
 #include <string>
 #include <vector>
@@ -32,6 +33,9 @@ struct DiffuseRecoveryOptions {
   // reflectance (per channel) shared by the unobserved objects, fitted so
   // that the paper's predicted radiance matches the photo (RecoverDiffuse).
   size_t min_pixels = 64;
+  // The most rd error allowed on the tags' black paper (PaperCheck): issue
+  // 6's goal for a diffuse rd. Over it, nothing in the photo is reliable.
+  double max_paper_error = 0.02;
   void Check() const;
 };
 
@@ -116,5 +120,29 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
                                const DiffuseRecoveryOptions& options, const PhotometricReference* reference = nullptr,
                                const Progress& progress = {}, const DiffuseConstraints* constraints = nullptr,
                                const PhotometricReference* paper = nullptr);
+
+// The tags' paper as a test of the whole radiometric chain (response curve,
+// registration, blur, noise, compression) on this photo. Its white and black
+// cells have known albedos (paper_albedo) and, side by side on one tag, the
+// same irradiance, so the forward model's own errors cancel between them:
+// with a right chain, photo / (albedo x S) is the same on both. A wrong
+// response curve, a pose a pixel off (cells mixed) or a spoiled image makes
+// them differ. `ratio` = black scale / white scale (least squares over each
+// kind of cell, all channels): the black paper recovered as any surface
+// would be, with the white paper as the reference, comes out as
+// black_albedo x ratio, an rd error of Error() = black_albedo |ratio - 1|.
+// A photo on which the method misses a known reflectance by more than the
+// goal cannot be trusted to meet it elsewhere (docs/stability.md).
+struct PaperCheck {
+  bool measured = false;   // both kinds of cell seen, enough pixels of each
+  size_t white_pixels = 0, black_pixels = 0;
+  double white_albedo = 0, black_albedo = 0;
+  double white_radiance = 0, black_radiance = 0;  // means over the cells' pixels, channels averaged
+  double white_scale = 1, black_scale = 1;
+  double ratio = 1;
+  double ratio_stderr = 0;  // from the scatter of the black cells' pixels (they dominate it)
+  double Error() const { return measured ? black_albedo * std::abs(ratio - 1) : 0.0; }
+};
+PaperCheck CheckPaper(const DiffuseRecovery& diffuse, const PhotometricReference& paper, size_t min_pixels);
 
 }  // namespace lumiere

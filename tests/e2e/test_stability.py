@@ -8,15 +8,21 @@ is an unreliable flag or a clear error, never a silently wrong pose. Where
 each degradation breaks, as measured, is in docs/registration.md; the cases
 below pin both sides of those points.
 
+Recovery on spoiled photos (the recovery_* cases): below the break points
+measured by bench/stability_maps.py (docs/stability.md) every observed
+diffuse object is reliable and the rd RMS meets issue 6's goal (0.02);
+beyond them they are flagged unreliable with the reason.
+
 usage: test_stability.py LUMIERE SOURCE_DIR CASE   (CASE 'list' prints the cases)"""
 import json
 import math
 import os
+import shutil
 import sys
 import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from harness import expect, main, run  # noqa: E402
+from harness import edit_json, expect, main, run  # noqa: E402
 from test_register import pose_errors  # noqa: E402
 
 # Registration's goals (issue 4) and the reliability flag's promise: twice them.
@@ -152,6 +158,104 @@ def case_blurred_paper_is_left_out(lumiere, source):
         rms = math.sqrt(sum(squares) / len(squares))
         print(f"RMS rd error over {len(squares) // 3} objects: {rms:.4f}")
         expect(len(squares) >= 15 and rms <= 0.02, rms)
+
+
+# Issue 6's goal for a diffuse rd (RMS over the observed diffuse objects).
+GOAL_RD = 0.02
+
+
+def recover_rd(lumiere, bundle, tmp, *extra):
+    """recover --json on BUNDLE; (rd RMS over the observed diffuse objects against
+    room_diffuse's truth, those objects' materials.json entries, the paper check)."""
+    p = run(lumiere, "recover", bundle, "--out", os.path.join(tmp, "out"), "--json", "--quiet", *extra)
+    expect(p.returncode == 0, p.stderr)
+    m = json.loads(p.stdout)
+    truth = json.load(open(os.path.join(os.path.dirname(__file__), "../../fixtures/room_diffuse/truth.json")))
+    squares, measured = [], []
+    for name, o in m["objects"].items():
+        if truth["materials"][name]["type"] == "diffuse" and o["model"] == "diffuse":
+            squares += [(o["rd"][c] - truth["materials"][name]["rd"][c]) ** 2 for c in range(3)]
+            measured.append(o)
+    expect(len(measured) >= 5, m["objects"])
+    rms = math.sqrt(sum(squares) / len(squares))
+    check = m["lumiere"]["paper_check"]
+    print(f"{' '.join(extra) or os.path.basename(os.path.dirname(bundle))}: rd RMS {rms:.4f}, reliable "
+          f"{sum(o['reliable'] for o in measured)} of {len(measured)}, paper ratio {check['ratio']}, "
+          f"paper rd error {check['rd_error']}")
+    return rms, measured, check
+
+
+def expect_reliable_within_goal(rms, measured):
+    expect(all(o["reliable"] for o in measured), [o.get("why") for o in measured])
+    expect(rms <= GOAL_RD, rms)
+
+
+def expect_flagged_by_the_paper(measured, check):
+    expect(check["measured"] and not check["passed"], check)
+    expect(all(not o["reliable"] and "tags' paper of known albedo comes out wrong" in o["why"] for o in measured),
+           [o.get("why") for o in measured])
+
+
+def png_bundle(source, tmp, name, **frame):
+    """A copy of room_diffuse's bundle with only its 8-bit sRGB PNG frame, `frame` changed in it."""
+    bundle = os.path.join(tmp, name)
+    shutil.copytree(os.path.join(source, "fixtures/room_diffuse/bundle"), bundle)
+    edit_json(os.path.join(bundle, "frames.json"), lambda d: d.update(
+        frames=[dict(f, **frame) for f in d["frames"] if f["file"].endswith(".png")]))
+    return bundle
+
+
+def case_recovery_noise(lumiere, source):
+    """20 codes of noise (the worst fixture): reliable and within the goal
+    (rd RMS 0.0076 measured)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        rms, measured, _ = recover_rd(lumiere, os.path.join(degraded(source, "noise_20"), "bundle"), tmp)
+        expect_reliable_within_goal(rms, measured)
+
+
+def case_recovery_wrong_response(lumiere, source):
+    """The sRGB PNG declared as a pure power law: gamma 2.2 (sRGB's usual
+    stand-in) stays within the goal and reliable; gamma 1.6 (rd RMS 0.078
+    measured) is flagged, the tags' paper coming out wrong."""
+    with tempfile.TemporaryDirectory() as tmp:
+        rms, measured, _ = recover_rd(lumiere, png_bundle(source, tmp, "g22", response="gamma:2.2"), tmp)
+        expect_reliable_within_goal(rms, measured)
+        rms, measured, check = recover_rd(lumiere, png_bundle(source, tmp, "g16", response="gamma:1.6"), tmp)
+        expect(rms > GOAL_RD, rms)  # the case is beyond the break point, or it tests nothing
+        expect_flagged_by_the_paper(measured, check)
+
+
+def turned(cam_from_world, pixels, fx):
+    """cam_from_world turned about the camera's own y axis so that the model
+    lands `pixels` off sideways on the photo (its centre kept)."""
+    a = math.atan(pixels / fx)
+    ry = [[math.cos(a), 0, math.sin(a)], [0, 1, 0], [-math.sin(a), 0, math.cos(a)]]
+    R, t = cam_from_world["R"], cam_from_world["t"]
+    return {"R": [[sum(ry[i][k] * R[k][j] for k in range(3)) for j in range(3)] for i in range(3)],
+            "t": [sum(ry[i][k] * t[k] for k in range(3)) for i in range(3)]}
+
+
+def case_recovery_misregistration(lumiere, source):
+    """A pose that looks reliable but is off: 0.5 px stays within the goal;
+    2 px (rd RMS 0.096 measured) is flagged by the tags' paper, whose black
+    and white cells mix."""
+    fixture = os.path.join(source, "fixtures/room_diffuse")
+    truth = json.load(open(os.path.join(fixture, "truth.json")))
+    camera = json.load(open(os.path.join(fixture, "bundle/camera.json")))
+    tags = json.load(open(os.path.join(fixture, "bundle/tags.json")))["tags"]
+    with tempfile.TemporaryDirectory() as tmp:
+        bundle = png_bundle(source, tmp, "png")
+        for pixels, beyond in ((0.5, False), (2, True)):
+            registration = os.path.join(tmp, f"registration_{pixels}.json")
+            with open(registration, "w") as f:
+                json.dump({"cam_from_world": turned(truth["cam_from_world"], pixels, camera["fx"]), "camera": camera,
+                           "reliable": True, "rms_px": 0.1, "tags": [{"id": t["id"], "used": True} for t in tags]}, f)
+            rms, measured, check = recover_rd(lumiere, bundle, tmp, "--registration", registration)
+            if beyond:
+                expect(rms > GOAL_RD, rms)
+                expect_flagged_by_the_paper(measured, check)
+            else:
+                expect_reliable_within_goal(rms, measured)
 
 
 if __name__ == "__main__":
