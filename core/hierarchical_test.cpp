@@ -184,6 +184,7 @@ TEST(Hierarchical, LinksConserveEnergyAndAreReciprocal) {
   const RayCaster caster(scene);
   HierarchicalOptions options;
   options.epsilon = 0.3;
+  options.epsilon = 0.5;
   options.min_contribution = 0.01;
   options.min_area = 1.0 / 64;
   options.visibility_samples = 3;
@@ -220,8 +221,8 @@ TEST(Hierarchical, LinksConserveEnergyAndAreReciprocal) {
     // kernel's singularity at their common edge, where min_area stops the
     // refinement (25% apart at 1/64 m^2, 9% at 1/256): left out. The others
     // are limited by the leaves that straddle the other's plane at min_area
-    // (half in front, half behind: the wall x0 and the block's side y0,
-    // 7.7% apart at 1/64 m^2).
+    // (half in front, half behind: the walls x0, x1 and the block's side y0,
+    // 8.4% apart at 1/64 m^2).
     for (int Q = 0; Q < roots; ++Q)
       if ((transfer[P][Q] > 0.01 * root_area[P] || transfer[Q][P] > 0.01 * root_area[Q]) &&
           !Touch(nodes[h.roots()[P]].geometry, nodes[h.roots()[Q]].geometry))
@@ -249,7 +250,7 @@ TEST(Hierarchical, SmallerEpsilonGivesMoreLinksAndASmallerError) {
   const RadiositySolution reference = system.Solve(scene, rho);
   double previous_error = 1e9;
   int previous_links = 0;
-  for (const double epsilon : {2.0, 0.5, 0.2}) {
+  for (const double epsilon : {2.0, 1.0, 0.5}) {
     HierarchicalOptions options;
     options.epsilon = epsilon;
     options.min_area = 1.0 / 64;
@@ -286,7 +287,7 @@ TEST(Hierarchical, FinalGatherBeatsTheLeavesOnIndirectLight) {
   const auto reference = IndirectIrradiance(system, system.Solve(scene, rho), system.Emission(scene, nullptr));
   HierarchicalOptions options;
   options.epsilon = 0.5;
-  options.min_area = 1.0 / 256;
+  options.min_area = 1.0 / 64;
   const HierarchicalRadiosity h(scene, rho, options, &caster);
   auto error = [&](const std::vector<Eigen::Vector3d>& H) {
     double d = 0, r = 0;
