@@ -392,16 +392,20 @@ def main(argv):
                 print(f"{name} {label}: exit {code}, rd RMS {row['rd_rms']:.4f}, reliable {row['reliable']} of "
                       f"{row['observed']}, paper ratio {row['paper_ratio']}, paper rd error {row['paper_error']} "
                       f"({seconds:.1f} s) {note} {'; '.join(row['why'])[:200]}", flush=True)
-        breaks = break_points(rows, REFERENCE.get(name, rows[0]["level"]))
         summary[name] = {"rows": [{k: r[k] for k in ("level", "label", "exit", "rd_rms", "observed", "reliable",
                                                      "paper_ratio", "paper_error", "seconds", "per_object", "why",
                                                      "note")} for r in rows]}
         write_outputs(out, name, rows, summary)
-        temporary = summary_path + ".tmp"
-        with open(temporary, "w") as f:
-            json.dump(summary, f, indent=1, allow_nan=True)
-        os.replace(temporary, summary_path)
+        write_json(summary_path, summary)
     return 0
+
+
+def write_json(path, document):
+    """Writes through a temporary file, then renames it into place."""
+    temporary = path + ".tmp"
+    with open(temporary, "w") as f:
+        json.dump(document, f, indent=1, allow_nan=True)
+    os.replace(temporary, path)
 
 
 def write_outputs(out, name, rows, summary):
@@ -423,10 +427,7 @@ def replot(out):
     for name, sweep in summary.items():
         rows = [dict({"seconds": float("nan"), "paper_ratio": "", "paper_error": ""}, **r) for r in sweep["rows"]]
         write_outputs(out, name, rows, summary)
-    temporary = summary_path + ".tmp"
-    with open(temporary, "w") as f:
-        json.dump(summary, f, indent=1, allow_nan=True)
-    os.replace(temporary, summary_path)
+    write_json(summary_path, summary)
     return 0
 
 
