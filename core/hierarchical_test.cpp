@@ -35,7 +35,7 @@ std::string BoxObj(const std::string& prefix, const Eigen::Vector3d& lo, const E
       obj += "o " + name + "\nusemtl " + (a == 2 && side ? top : rest) + "\n";
       for (const auto& v : loop) obj += "v " + std::to_string(v.x()) + " " + std::to_string(v.y()) + " " + std::to_string(v.z()) + "\n";
       obj += "f";
-      for (int k = 1; k <= 4; ++k) obj += " " + std::to_string(*base + k);
+      for (int k = 1; k <= 4; ++k) obj.append(" ").append(std::to_string(*base + k));  // not " " + s: GCC 12's -Wrestrict false positive
       obj += "\n";
       *base += 4;
     }
