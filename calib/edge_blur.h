@@ -25,7 +25,7 @@ struct EdgeBlur {
   size_t samples = 0;   // pixels fitted
 };
 
-// `linear`: the detection frame in linear light (LinearFrameForDetection).
+// `linear`: the detection frame in linear light (ReadDetectionPictures' `linear`).
 // Only the used tags count; nullopt when no edge has enough pixels (8 on each
 // side).
 std::optional<EdgeBlur> MeasureEdgeBlur(const GreyImage& linear, const TagSet& tags, const Registration& registration);

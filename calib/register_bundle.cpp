@@ -22,22 +22,25 @@ size_t DetectionFrame(const Bundle& bundle) {
   return 0;
 }
 
-GreyImage FrameForDetection(const Bundle& bundle, size_t frame) {
-  const Frame& f = bundle.frames.at(frame);
-  const std::string shown = (bundle.root / f.file).string();
-  if (!f.header.is_float) return ReadGreyImage(f.path, shown);
-  const Image linear = ReadImageRgb(f.path, shown);
-  return ToGrey(ToDisplay(linear, DisplayScale(linear)));
-}
-
-GreyImage LinearFrameForDetection(const Bundle& bundle, size_t frame) {
+DetectionPictures ReadDetectionPictures(const Bundle& bundle, size_t frame) {
   const Frame& f = bundle.frames.at(frame);
   const std::string shown = (bundle.root / f.file).string();
   const Image rgb = ReadImageRgb(f.path, shown);
-  if (f.header.is_float) return LinearGrey(rgb, LinearResponse(), DisplayScale(rgb));
+  DetectionPictures out;
+  if (f.header.is_float) {
+    const float scale = DisplayScale(rgb);
+    out.grey = ToGrey(ToDisplay(rgb, scale));
+    out.linear = LinearGrey(rgb, LinearResponse(), scale);
+    return out;
+  }
+  // A JPEG's grey is its luma as libjpeg decodes it (ReadGreyImage, calib/grey_image.h).
+  out.grey = f.header.format == "jpeg" ? ReadGreyImage(f.path, shown) : ToGrey(rgb);
   const Response& response = f.response ? *f.response : static_cast<const Response&>(SrgbResponse());
-  return LinearGrey(rgb, response, 1.0 / response.ToLinear(1.0, 1));
+  out.linear = LinearGrey(rgb, response, 1.0 / response.ToLinear(1.0, 1));
+  return out;
 }
+
+GreyImage FrameForDetection(const Bundle& bundle, size_t frame) { return ReadDetectionPictures(bundle, frame).grey; }
 
 namespace {
 
@@ -164,7 +167,9 @@ BundleRegistration RegisterBundle(const Bundle& bundle, const RegisterOptions& o
   BundleRegistration out;
   if (bundle.frames.empty()) throw RegistrationError("a render-only bundle has no photo to register");
   out.frame = DetectionFrame(bundle);
-  out.photo_grey = FrameForDetection(bundle, out.frame);
+  DetectionPictures pictures = ReadDetectionPictures(bundle, out.frame);
+  out.photo_grey = std::move(pictures.grey);
+  out.photo_linear = std::move(pictures.linear);
   const bool has_tags = bundle.tags && !bundle.tags->tags.empty();
 
   Camera camera;
@@ -207,7 +212,6 @@ BundleRegistration RegisterBundle(const Bundle& bundle, const RegisterOptions& o
       if (declared.count(d.id)) found.insert(d.id);
     if (found.size() < declared.size())
       out.detections = Detect(out.photo_grey, family, 1.0, options.detector_threads, &out.passes);
-    out.photo_linear = LinearFrameForDetection(bundle, out.frame);
     out.passes.push_back(CornersInLinearLight(out.photo_linear, family, options.detector_threads, &out.detections));
     RegistrationOptions registration = options.registration;
     registration.intrinsics = options.refine_intrinsics;
@@ -238,11 +242,10 @@ BundleRegistration RegisterBundle(const Bundle& bundle, const RegisterOptions& o
         pose.registration = out.registration;
       } else {
         try {
-          const GreyImage grey = FrameForDetection(bundle, pose.frame);
+          const DetectionPictures pictures_of_shot = ReadDetectionPictures(bundle, pose.frame);
           std::vector<DetectionPass> passes;
-          auto detections = Detect(grey, bundle.tags->family, 1.0, options.detector_threads, &passes);
-          CornersInLinearLight(LinearFrameForDetection(bundle, pose.frame), bundle.tags->family,
-                               options.detector_threads, &detections);
+          auto detections = Detect(pictures_of_shot.grey, bundle.tags->family, 1.0, options.detector_threads, &passes);
+          CornersInLinearLight(pictures_of_shot.linear, bundle.tags->family, options.detector_threads, &detections);
           RegistrationOptions registration = options.registration;
           registration.intrinsics = IntrinsicsRefinement::kNone;
           pose.registration = Register(detections, *bundle.tags, out.registration.camera, registration);
@@ -270,7 +273,6 @@ BundleRegistration RegisterBundle(const Bundle& bundle, const RegisterOptions& o
   }
 
   if (has_tags && !out.from_known_pose) {
-    if (out.photo_linear.pixels.empty()) out.photo_linear = LinearFrameForDetection(bundle, out.frame);
     out.blur = MeasureEdgeBlur(out.photo_linear, *bundle.tags, out.registration);
   }
   const TagSet* tags = has_tags ? &*bundle.tags : nullptr;

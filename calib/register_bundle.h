@@ -51,7 +51,7 @@ struct DetectionPass {
   double decimate = 2;
   size_t found = 0;
   double milliseconds = 0;
-  bool linear = false;      // on the frame in linear light (LinearFrameForDetection)
+  bool linear = false;      // on the frame in linear light (ReadDetectionPictures)
   size_t corners_from = 0;  // linear pass: the tags whose corners it gave
 };
 
@@ -67,7 +67,7 @@ struct BundleRegistration {
   UsableMask mask;
   int mask_radius = 0;
   GreyImage photo_grey;                // what was detected on (for the overlay)
-  GreyImage photo_linear;              // the same in linear light (LinearFrameForDetection)
+  GreyImage photo_linear;              // the same in linear light (ReadDetectionPictures)
   std::optional<EdgeBlur> blur;        // measured at the used tags' edges (calib/edge_blur.h)
 };
 
@@ -75,15 +75,21 @@ struct BundleRegistration {
 // 16-bit photo as the camera wrote it), else the first frame.
 size_t DetectionFrame(const Bundle& bundle);
 
-// An 8-bit grey picture of a frame for detection and display: integer frames
-// as they are; float frames scaled so their 99th-percentile luminance is 0.9,
-// then sRGB-encoded.
-GreyImage FrameForDetection(const Bundle& bundle, size_t frame);
+// The two 8-bit grey pictures of a frame that detection uses, from one read
+// of it. `grey` for detection and display: integer frames as they are (a
+// JPEG's libjpeg luma, other files the Rec. 601 luma of their codes); float
+// frames scaled so their 99th-percentile luminance is 0.9, then
+// sRGB-encoded. `linear` the same in linear light, for the corners: an
+// integer frame through its response (linear 1 at code 1), a float frame at
+// that scale without the sRGB encoding.
+struct DetectionPictures {
+  GreyImage grey;
+  GreyImage linear;
+};
+DetectionPictures ReadDetectionPictures(const Bundle& bundle, size_t frame);
 
-// The same frame in linear light for the corners: an integer frame through its
-// response (linear 1 at code 1), a float frame at FrameForDetection's scale,
-// without the sRGB encoding.
-GreyImage LinearFrameForDetection(const Bundle& bundle, size_t frame);
+// ReadDetectionPictures' `grey` alone.
+GreyImage FrameForDetection(const Bundle& bundle, size_t frame);
 
 // A linear-light pass at full resolution, in a window around each detected
 // tag, gives the corners of the tags it finds again within
