@@ -28,17 +28,16 @@
 #ifdef LUMIERE_FORM_FACTOR_CHART
 #include "app/chart.h"
 #endif
+#include "bench/forward_error.h"
 #include "core/bundle.h"
 #include "core/form_factor.h"
 #include "core/form_factor_rows.h"
 #include "core/forward.h"
 #include "core/hemicube.h"
 #include "core/image_io.h"
-#include "core/index_map.h"
 #include "core/mesh.h"
 #include "core/radiosity.h"
 #include "core/raycaster.h"
-#include "core/usable_mask.h"
 
 namespace {
 
@@ -150,22 +149,8 @@ CornellRun CornellError(FormFactorMethod method, int cells) {
   const lumiere::ForwardResult result = forward.Render(rho, forward.SceneKe());
   const lumiere::Image reference = lumiere::ReadImageRgb(Source("fixtures/cornell/bundle/frames/frame0.exr"), "frame0.exr");
   const double scale = cornell.truth["render"]["exposure_scale"];
-  const lumiere::IndexMap map = lumiere::RenderIndexMap(bundle.scene, tags, camera, cornell.pose);
-  lumiere::UsableMaskOptions mask_options;
-  mask_options.radius = 2;  // contours +- 1 pixel
-  const lumiere::UsableMask mask = lumiere::ComputeUsableMask(map, mask_options);
-  double difference = 0, sum = 0;
-  for (size_t i = 0; i < mask.usable.size(); ++i) {
-    const int object = int(map.ids[i]) - 1;
-    if (!mask.usable[i] || object < 0 || object >= int(bundle.scene.objects.size()) ||
-        bundle.scene.ObjectEmits(bundle.scene.objects[object]))
-      continue;
-    for (int c = 0; c < 3; ++c) {
-      difference += std::abs(result.image.pixels[3 * i + c] - reference.pixels[3 * i + c] / scale);
-      sum += reference.pixels[3 * i + c] / scale;
-    }
-  }
-  run.error = difference / sum;
+  run.error = lumiere::RelativeRadianceError(lumiere::PixelsCounted(bundle.scene, tags, camera, cornell.pose),
+                                             result.image, reference, scale);
   return run;
 }
 

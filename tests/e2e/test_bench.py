@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """End-to-end tests of `lumiere bench` through the command line: every table
 and chart of `--quick` is written and well-formed, and the form-factor errors
-are those docs/form_factors.md states. No timing is asserted.
+are those docs/form_factors.md states; the forward render's comparison with
+Cycles has sane errors and times, with Cycles' points when blender is on
+PATH and the reason when it is not. No timing is asserted.
 
 usage: test_bench.py LUMIERE SOURCE_DIR CASE   (CASE 'list' prints the cases)"""
 import csv
@@ -9,6 +11,7 @@ import io
 import json
 import math
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -20,8 +23,12 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from harness import expect, main, run  # noqa: E402
 
 TABLES = ["form_factors.csv", "form_factors_summary.csv", "form_factor_rows.csv", "radiosity.csv", "hierarchical.csv",
-          "scaling_elements.csv", "scaling_pixels.csv", "detection.csv"]
-CHARTS = ["form_factors.svg", "radiosity.svg", "scaling_elements.svg", "scaling_pixels.svg", "detection.svg"]
+          "scaling_elements.csv", "scaling_pixels.csv", "detection.csv", "forward_vs_cycles.csv"]
+CHARTS = ["form_factors.svg", "radiosity.svg", "scaling_elements.svg", "scaling_pixels.svg", "detection.svg",
+          "forward_vs_cycles.svg"]
+FORWARD_COLUMNS = ["renderer", "series", "setting", "value", "width", "height", "elements", "relative_error",
+                   "seconds", "cpu_seconds", "timing", "default"]
+LUMIERE_SERIES = {"raycast_elements", "zbuffer", "abuffer", "hierarchical", "emitter_samples", "render_process"}
 
 # docs/form_factors.md, "Measured accuracy": the hemicubes at 64 cells over
 # 16 x 16 receiver points (the discs are sampled differently by the bench).
@@ -67,8 +74,8 @@ def case_quick(lumiere, source):
         expect(sorted(os.listdir(out)) == sorted(TABLES + CHARTS), os.listdir(out))
         expect(sorted(doc["written"]) == sorted(os.path.join(out, f) for f in TABLES + CHARTS), doc["written"])
         expect(doc["quick"] is True and doc["machine"]["cores"] >= 1 and doc["machine"]["cpu"], doc["machine"])
-        expect(any("Cycles" in n for n in doc["not_implemented"]) and any("--budget" in n for n in doc["not_implemented"])
-               and not any("hierarchical" in n for n in doc["not_implemented"]), doc["not_implemented"])
+        expect(any("--budget" in n for n in doc["not_implemented"])
+               and not any("hierarchical" in n or "Cycles" in n for n in doc["not_implemented"]), doc["not_implemented"])
 
         tables = {}
         for name in TABLES:
@@ -162,12 +169,52 @@ def case_quick(lumiere, source):
                native)
         expect({r["decimation"] for r in rows} == {"1", "2", "4"} and len({r["scale"] for r in rows}) >= 3, rows)
 
+        check_forward_vs_cycles(out, tables["forward_vs_cycles.csv"], doc["forward_vs_cycles"],
+                                texts["forward_vs_cycles.svg"])
+
+
+def check_forward_vs_cycles(out, rows, summary, chart):
+    """forward_vs_cycles.csv: its columns; every error in (0, 1) and every time
+    positive; each lumiere series; the default ray-cast render under 5%
+    (tests/forward_vs_cycles_test.cpp asks 3% at the native size), the same
+    image whether rendered in-process or by `lumiere render`; the ray-cast
+    error falling as the elements shrink; Cycles' points, their error falling
+    with the samples, when blender is on PATH, else the reason it was skipped."""
+    with open(os.path.join(out, "forward_vs_cycles.csv")) as f:
+        header = next(line for line in f if not line.startswith("#")).strip().split(",")
+    expect(header == FORWARD_COLUMNS, header)
+    for r in rows:
+        expect(0 < float(r["relative_error"]) < 1 and float(r["seconds"]) > 0 and float(r["cpu_seconds"]) >= 0, r)
+        expect(r["renderer"] in ("lumiere", "cycles") and r["timing"] in ("in_process", "whole_process", "cycles_render"),
+               r)
+        expect(int(r["width"]) == summary["width"] and int(r["height"]) == summary["height"], r)
+    expect({r["series"] for r in rows if r["renderer"] == "lumiere"} == LUMIERE_SERIES, rows)
+    default = [r for r in rows if r["default"] == "1"]
+    expect(len(default) == 1 and default[0]["series"] == "raycast_elements" and default[0]["value"] == "16", default)
+    expect(float(default[0]["relative_error"]) < 0.05, default)
+    process = [r for r in rows if r["series"] == "render_process" and r["value"] == "16"]
+    expect(len(process) == 1 and process[0]["timing"] == "whole_process", process)
+    # The command's half-float EXR against the in-process floats.
+    expect(abs(float(process[0]["relative_error"]) - float(default[0]["relative_error"])) < 1e-3, (process, default))
+    raycast = sorted(((int(r["value"]), float(r["relative_error"])) for r in rows if r["series"] == "raycast_elements"))
+    expect(len(raycast) >= 3 and all(b[1] < a[1] for a, b in zip(raycast, raycast[1:])), raycast)
+    expect(summary["counted_pixels"] > 0.5 * summary["width"] * summary["height"], summary["counted_pixels"])
+    cycles = sorted(((int(r["value"]), float(r["relative_error"])) for r in rows if r["renderer"] == "cycles"))
+    if shutil.which("blender"):
+        expect(summary["cycles"]["ran"] is True, summary["cycles"])
+        expect(len(cycles) >= 2 and all(b[1] < a[1] for a, b in zip(cycles, cycles[1:])), cycles)
+        expect("Blender Cycles" in chart, chart)
+    else:
+        expect(summary["cycles"]["ran"] is False and "blender" in summary["cycles"]["skipped"], summary["cycles"])
+        expect(not cycles, cycles)
+        expect("cycles: skipped" in open(os.path.join(out, "forward_vs_cycles.csv")).read(), "no skip note")
+
 
 def case_help(lumiere, source):
     """--help lists the shared flags and no option for what is not implemented."""
     p = run(lumiere, "bench", "--help")
     expect(p.returncode == 0 and all(f in p.stdout for f in ("--quick", "--out", "--json", "--quiet")), p.stdout)
-    expect("--budget" not in p.stdout and "blender" not in p.stdout.lower(), p.stdout)
+    expect("--budget" not in p.stdout, p.stdout)
 
 
 def case_interrupted_writes_nothing(lumiere, source):
