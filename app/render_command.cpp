@@ -1,6 +1,9 @@
 // `lumiere render BUNDLE --materials FILE --out IMAGE.exr`: forward rendering
 // of the bundle's view with given materials (materials.json's form).
+#include <algorithm>
+#include <atomic>
 #include <chrono>
+#include <cmath>
 #include <iostream>
 
 #include "app/commands.h"
@@ -11,6 +14,7 @@
 #include "core/image_io.h"
 #include "core/json_field.h"
 #include "core/materials_file.h"
+#include "core/raycaster.h"
 #include "core/text_file.h"
 
 namespace lumiere {
@@ -29,6 +33,43 @@ void ReadRegistration(const std::string& path, Camera* camera, Rigid3d* cam_from
       path + " (cam_from_world)");
   *cam_from_world = *with_pose.cam_from_world;
 }
+
+// The same camera at `scale` times its resolution: the image plane keeps its
+// field of view, so the focal lengths scale with the width and height, and
+// the principal point with the pixel grid (pixel centres at integer
+// coordinates: the edge of the image, -0.5, stays where it was). The
+// distortion is in normalised coordinates and does not change.
+Camera ScaledCamera(const Camera& camera, double scale) {
+  Camera out = camera;
+  out.width = std::max(1, int(std::lround(camera.width * scale)));
+  out.height = std::max(1, int(std::lround(camera.height * scale)));
+  const double sx = double(out.width) / camera.width, sy = double(out.height) / camera.height;
+  out.fx = camera.fx * sx;
+  out.fy = camera.fy * sy;
+  out.cx = (camera.cx + 0.5) * sx - 0.5;
+  out.cy = (camera.cy + 0.5) * sy - 0.5;
+  return out;
+}
+
+// Wall time and rays of the command's stages (since the previous mark).
+class StageClock {
+ public:
+  void Mark(const std::string& stage) {
+    const auto now = std::chrono::steady_clock::now();
+    const uint64_t rays = RayCaster::RaysTraced();
+    seconds_[stage] = std::chrono::duration<double>(now - last_).count();
+    rays_[stage] = rays - last_rays_;
+    last_ = now;
+    last_rays_ = rays;
+  }
+  const nlohmann::json& seconds() const { return seconds_; }
+  const nlohmann::json& rays() const { return rays_; }
+
+ private:
+  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+  uint64_t last_rays_ = RayCaster::RaysTraced();
+  nlohmann::json seconds_ = nlohmann::json::object(), rays_ = nlohmann::json::object();
+};
 
 // What either method renders: the mesh the pixels see, the radiosity per
 // element of it, the view's pixels and the image.
@@ -54,15 +95,17 @@ struct Rendered {
 Rendered RenderHierarchical(const Scene& scene, const TagSet* tags, const Camera& camera,
                             const Rigid3d& cam_from_world, const ForwardOptions& forward,
                             const HierarchicalOptions& options, const MaterialsForRendering& materials,
-                            ProgressLine& line) {
+                            ProgressLine& line, StageClock& clock) {
   Rendered out;
   const RayCaster occluders(scene);
   const HierarchicalRadiosity solution(scene, materials.rho, options, &occluders, &materials.Ke,
                                        line.Stage("hierarchical radiosity"));
+  clock.Mark("hierarchy");
   out.mesh = std::make_unique<Mesh>(BuildMesh(scene, forward.radiosity.mesh));
   out.tracer = std::make_unique<SurfaceTracer>(scene, tags, *out.mesh, forward.synthetic);
   out.pixels = out.tracer->TraceCamera(camera, cam_from_world, line.Stage("pixels"));
   line.Done();
+  clock.Mark("pixels");
   const auto indirect = solution.GatherIndirect(*out.mesh, &occluders, options.visibility_samples);
   const auto irradiance = PixelIrradiance(out.pixels, VertexValues(*out.mesh, indirect), materials.Ke);
   out.image = RenderSynthetic(scene, tags, *out.mesh, out.pixels, irradiance, materials.rho, materials.Ke);
@@ -87,6 +130,7 @@ CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrup
   struct Options {
     std::string bundle, materials, out, registration;
     double element_size = 0;
+    double scale = 1;
     std::string method = "raycast";
     int hemicube_cells = 0;
     ForwardOptions forward;
@@ -116,6 +160,16 @@ CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrup
                       "epsilon x the radiosity it carries")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  command->add_option("--scale", options->scale,
+                      "Output resolution as a fraction of the camera's (0.5: 256 x 256 for a 512 x 512 camera); "
+                      "the intrinsics scale with it, the field of view stays")
+      ->check(CLI::Range(0.01, 4.0))
+      ->capture_default_str();
+  command->add_option("--single-ray-below", options->forward.radiosity.single_ray_below,
+                      "Ray casting: far pairs whose form factor is under this take one visibility ray instead of "
+                      "4 (0: off; docs/forward.md)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   command->add_option("--emitter-samples", options->forward.synthetic.emitter_samples,
                       "k: k^2 shadow rays from each pixel to each emitter polygon")
       ->check(CLI::Range(1, 16))
@@ -131,6 +185,7 @@ CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrup
                  "Print the radiance table (the JSON written beside the image) on stdout, with \"written\"");
   return [options, interrupted] {
     const auto start = std::chrono::steady_clock::now();
+    StageClock clock;
     const Bundle bundle = LoadBundle(options->bundle);
     PrintWarnings(options->output, bundle.warnings);
     const MaterialsForRendering materials =
@@ -147,6 +202,7 @@ CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrup
       camera = reg.registration.camera;
       cam_from_world = reg.registration.cam_from_world;
     }
+    if (options->scale != 1) camera = ScaledCamera(camera, options->scale);
     const bool hierarchical = options->method == "hierarchical";
     if (!hierarchical) options->forward.radiosity.method = ParseFormFactorMethod(options->method);
     if (options->hemicube_cells > 0) options->forward.radiosity.hemicube_cells = options->hemicube_cells;
@@ -155,18 +211,28 @@ CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrup
     ProgressLine line(options->output.quiet, interrupted);
     const TagSet* tags = bundle.tags ? &*bundle.tags : nullptr;
     Rendered rendered;
+    clock.Mark("bundle");
     if (hierarchical) {
       rendered = RenderHierarchical(bundle.scene, tags, camera, cam_from_world, options->forward,
-                                    options->hierarchical, materials, line);
+                                    options->hierarchical, materials, line, clock);
     } else {
-      rendered.forward = std::make_unique<ForwardModel>(bundle.scene, tags, camera, cam_from_world, options->forward,
-                                                        line.Stage("radiosity"));
+      // ForwardModel's progress runs to 0.5 over the form factors, then over
+      // the pixels: the first call past 0.5 splits its time.
+      const Progress shown = line.Stage("radiosity");
+      std::atomic<bool> form_factors_done{false};  // called from the worker threads
+      rendered.forward = std::make_unique<ForwardModel>(
+          bundle.scene, tags, camera, cam_from_world, options->forward, [&](double fraction) {
+            if (fraction > 0.5 && !form_factors_done.exchange(true)) clock.Mark("form_factors");
+            return shown(fraction);
+          });
       line.Done();
+      clock.Mark("pixels");
       ForwardResult result = rendered.forward->Render(materials.rho, materials.Ke);
       rendered.B = std::move(result.radiosity.B);
       rendered.image = std::move(result.image);
       rendered.about = {{"iterations", result.radiosity.iterations}};
     }
+    clock.Mark("render");
     const Mesh& mesh = rendered.Elements();
     // The per-object radiance table: mean radiance over the object's pixels
     // and its area-weighted radiosity / pi over all its elements.
@@ -193,6 +259,11 @@ CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrup
                                              {"mean_radiance_seen", {seen.x(), seen.y(), seen.z()}},
                                              {"mean_radiance", {mean.x(), mean.y(), mean.z()}}};
     }
+    clock.Mark("table");
+    WriteImage(options->out, rendered.image);
+    clock.Mark("image");
+    // Since the command began (the process's own start and the libraries'
+    // loading come before it: docs/forward.md).
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     nlohmann::json info = {{"image", options->out},
                            {"elements", mesh.elements.size()},
@@ -200,15 +271,16 @@ CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrup
                            {"method", options->method},
                            {"hemicube_cells", options->forward.radiosity.hemicube_cells},
                            {"seconds", seconds},
+                           {"width", camera.width},
+                           {"height", camera.height},
+                           {"stage_seconds", clock.seconds()},
+                           {"stage_rays", clock.rays()},
                            {"objects", table}};
     info.update(rendered.about);
     const std::filesystem::path table_file = std::filesystem::path(options->out).replace_extension(".json");
-    WriteImage(options->out, rendered.image);
     WriteFileAtomic(table_file, ToJsonText(info, 1) + "\n");
     if (options->output.json) {
       nlohmann::json doc = info;
-      doc["width"] = camera.width;
-      doc["height"] = camera.height;
       doc["written"] = {options->out, table_file.string()};
       PrintJson(doc);
       return 0;

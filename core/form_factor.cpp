@@ -137,4 +137,19 @@ double PairVisibility(const RayCaster& caster, const std::vector<Eigen::Vector3d
   return counted ? double(visible) / counted : 0.0;
 }
 
+double UnoccludedVisibility(const Eigen::Vector3d& x, const Eigen::Vector3d& n,
+                            const std::vector<Eigen::Vector3d>& targets) {
+  for (const Eigen::Vector3d& target : targets)
+    if ((target - x).dot(n) > 0) return 1.0;
+  return 0.0;
+}
+
+double UnoccludedPairVisibility(const std::vector<Eigen::Vector3d>& origins, const Eigen::Vector3d& n,
+                                const std::vector<Eigen::Vector3d>& targets, int shift) {
+  if (origins.empty() || targets.empty()) return 0.0;
+  for (size_t a = 0; a < origins.size(); ++a)
+    if ((targets[(a + shift) % targets.size()] - origins[a]).dot(n) > 0) return 1.0;
+  return 0.0;
+}
+
 }  // namespace lumiere

@@ -54,4 +54,13 @@ double Visibility(const RayCaster& caster, const Eigen::Vector3d& x, const Eigen
 double PairVisibility(const RayCaster& caster, const std::vector<Eigen::Vector3d>& origins, const Eigen::Vector3d& n,
                       const std::vector<Eigen::Vector3d>& targets, int shift, double epsilon = 1e-4);
 
+// What Visibility and PairVisibility give where nothing can be in the way
+// (OccluderPlanes::MayOcclude false, core/raycaster.h), without a ray: 1 when
+// some target (some origin's target) is in front of the receiver's plane,
+// else 0.
+double UnoccludedVisibility(const Eigen::Vector3d& x, const Eigen::Vector3d& n,
+                            const std::vector<Eigen::Vector3d>& targets);
+double UnoccludedPairVisibility(const std::vector<Eigen::Vector3d>& origins, const Eigen::Vector3d& n,
+                                const std::vector<Eigen::Vector3d>& targets, int shift);
+
 }  // namespace lumiere

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
 
 #include "core/form_factor.h"
 #include "core/hemicube.h"
@@ -31,7 +32,23 @@ class RayCastRows : public FormFactorRows {
       for (const auto& p : visibility_points_[j]) visibility_origins_[j].push_back(p + 1e-5 * e.normal);
       receiver_points_[j] = e.Points(options.near_samples);
       emits_[j] = scene.PolygonEmits(scene.objects[e.object].polygons[e.polygon]);
+      centroids_.push_back({e.centroid});
     }
+    if (!occluders) return;
+    // Which pairs no occluder can come between: their rays are not cast
+    // (the same visibility, exactly: raycaster.h OccluderPlanes).
+    planes_ = std::make_unique<OccluderPlanes>(*occluders);
+    origin_sides_.resize(n);
+    target_sides_.resize(n);
+    near_origin_sides_.resize(n);
+    tbb::parallel_for(0, n, [&](int j) {
+      const Element& e = mesh.elements[j];
+      origin_sides_[j] = planes_->Classify(visibility_origins_[j]);
+      target_sides_[j] = planes_->Classify(visibility_points_[j]);
+      std::vector<Eigen::Vector3d> origins;
+      for (const auto& p : receiver_points_[j]) origins.push_back(p + 1e-5 * e.normal);
+      near_origin_sides_[j] = planes_->Classify(origins);
+    });
   }
 
   void Row(int i, float* row) const override {
@@ -48,35 +65,50 @@ class RayCastRows : public FormFactorRows {
         // Direct light varies most across a receiver (penumbrae, grazing
         // light): average form factor and visibility over the receiver points.
         f = 0;
+        const bool may_occlude = occluders_ && planes_->MayOcclude(near_origin_sides_[i], target_sides_[j]);
         for (const auto& p : receiver_points_[i]) {
           const double fp = PointToPolygonFormFactor(p, r.normal, e.v.data(), e.corners);
-          if (fp > 0 && occluders_)
+          if (!(fp > 0) || !occluders_)
+            f += fp;
+          else if (may_occlude)
             f += fp * Visibility(*occluders_, p + 1e-5 * r.normal, r.normal, visibility_points_[j], 1e-4);
           else
-            f += fp;
+            f += fp * UnoccludedVisibility(p + 1e-5 * r.normal, r.normal, visibility_points_[j]);
         }
         row[j] = float(f / receiver_points_[i].size());
         continue;
       }
-      if (distance < options_.near_factor * (size_i + std::sqrt(e.area))) {
+      const bool near = distance < options_.near_factor * (size_i + std::sqrt(e.area));
+      if (near) {
         f = 0;
         for (const auto& p : receiver_points_[i]) f += PointToPolygonFormFactor(p, r.normal, e.v.data(), e.corners);
         f /= receiver_points_[i].size();
       } else {
         f = PointToPolygonFormFactor(r.centroid, r.normal, e.v.data(), e.corners);
       }
-      if (f > 1e-9 && occluders_)
-        f *= PairVisibility(*occluders_, visibility_origins_[i], r.normal, visibility_points_[j], j, 1e-4);
+      if (f > 1e-9 && occluders_) f *= PairVisible(i, j, f, near);
       row[j] = float(f);
     }
   }
 
  private:
+  // The visible fraction of far or near pair i <- j of unoccluded form factor f.
+  double PairVisible(int i, int j, double f, bool near) const {
+    const Element& r = mesh_.elements[i];
+    if (!planes_->MayOcclude(origin_sides_[i], target_sides_[j]))
+      return UnoccludedPairVisibility(visibility_origins_[i], r.normal, visibility_points_[j], j);
+    if (!near && f < options_.single_ray_below)
+      return Visibility(*occluders_, r.centroid + 1e-5 * r.normal, r.normal, centroids_[j], 1e-4);
+    return PairVisibility(*occluders_, visibility_origins_[i], r.normal, visibility_points_[j], j, 1e-4);
+  }
+
   const Mesh& mesh_;
   RadiosityOptions options_;
   const RayCaster* occluders_;
-  std::vector<std::vector<Eigen::Vector3d>> visibility_points_, visibility_origins_, receiver_points_;
+  std::vector<std::vector<Eigen::Vector3d>> visibility_points_, visibility_origins_, receiver_points_, centroids_;
   std::vector<uint8_t> emits_;
+  std::unique_ptr<OccluderPlanes> planes_;
+  std::vector<OccluderPlanes::Sides> origin_sides_, target_sides_, near_origin_sides_;
 };
 
 // Hemicubes at k^2 stratified points of the receiver (its centroid for

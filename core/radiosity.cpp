@@ -17,6 +17,8 @@ void RadiosityOptions::Check() const {
   if (near_samples < 1 || near_samples > 32) throw std::invalid_argument("near samples must be 1 to 32");
   if (visibility_samples < 1 || visibility_samples > 16) throw std::invalid_argument("visibility samples must be 1 to 16");
   if (!(near_factor >= 0)) throw std::invalid_argument("near factor must be >= 0");
+  if (!(single_ray_below >= 0 && single_ray_below <= 1))
+    throw std::invalid_argument("single-ray form-factor threshold must be 0 to 1, got " + std::to_string(single_ray_below));
   if (!(tolerance > 0)) throw std::invalid_argument("tolerance must be positive");
   if (max_iterations < 1) throw std::invalid_argument("max iterations must be >= 1");
   if (hemicube_cells < 2 || hemicube_cells > 4096 || hemicube_cells % 2)

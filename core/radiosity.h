@@ -39,6 +39,10 @@ struct RadiosityOptions {
   int near_samples = 4;        // k: k^2 receiver points for near pairs
   double near_factor = 2.0;
   int visibility_samples = 2;  // v: v^2 visibility rays per element pair
+  // Ray casting: pairs that are neither near nor lit by an emitter and whose
+  // unoccluded form factor is under this take one visibility ray, centroid
+  // to centroid, instead of v^2 (0: off). Their visibility is then 0 or 1.
+  double single_ray_below = 0;
   FormFactorMethod method = FormFactorMethod::kRayCast;
   // Hemicube methods: R, cells across the top face (R x R top, R x R/2 per
   // side; even, 2 to 4096), and k: k^2 hemicubes per receiving element,

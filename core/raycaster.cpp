@@ -165,4 +165,77 @@ bool RayCaster::Occluded(const Eigen::Vector3d& origin, const Eigen::Vector3d& d
   return ray.tfar < 0;  // Embree sets tfar to -inf on a hit
 }
 
+OccluderPlanes::OccluderPlanes(const RayCaster& caster) {
+  const auto& triangles = caster.triangles();
+  enabled_ = triangles.size() <= kMaxTriangles;
+  if (!enabled_) return;
+  words_ = (triangles.size() + 63) / 64;
+  for (const RayCaster::Tri& t : triangles) {
+    const Eigen::Vector3d n = (t.v[1] - t.v[0]).cross(t.v[2] - t.v[0]);
+    const double length = n.norm();
+    // A degenerate triangle has no plane: Embree cannot hit it either.
+    normal_.push_back(length > 0 ? Eigen::Vector3d(n / length) : Eigen::Vector3d::Zero());
+    offset_.push_back(length > 0 ? normal_.back().dot(t.v[0]) : 0.0);
+    Eigen::AlignedBox3d box;
+    for (const auto& v : t.v) box.extend(v);
+    // A margin for the rays' float coordinates.
+    box_.push_back(Eigen::AlignedBox3d(box.min().array() - 1e-6, box.max().array() + 1e-6));
+    surface_.push_back(t.surface);
+  }
+  // A triangle's plane supports its surface when no vertex of the surface
+  // lies in front of it.
+  supporting_.assign(caster.surface_count(), std::vector<uint64_t>(words_, 0));
+  for (size_t t = 0; t < triangles.size(); ++t) {
+    if (normal_[t].isZero() || surface_[t] < 0 || surface_[t] >= caster.surface_count()) continue;
+    bool supports = true;
+    for (size_t u = 0; u < triangles.size() && supports; ++u)
+      if (surface_[u] == surface_[t])
+        for (const auto& v : triangles[u].v) supports = supports && normal_[t].dot(v) - offset_[t] <= kOnPlane;
+    if (supports) supporting_[surface_[t]][t / 64] |= uint64_t(1) << (t % 64);
+  }
+}
+
+OccluderPlanes::Sides OccluderPlanes::Classify(const std::vector<Eigen::Vector3d>& points) const {
+  Sides s;
+  for (const auto& p : points) s.box.extend(p);
+  if (!enabled_) return s;
+  s.front.assign(words_, 0);
+  s.behind.assign(words_, 0);
+  s.on.assign(words_, 0);
+  for (size_t t = 0; t < normal_.size(); ++t) {
+    const uint64_t bit = uint64_t(1) << (t % 64);
+    if (normal_[t].isZero()) continue;
+    for (const auto& p : points) {
+      const double d = normal_[t].dot(p) - offset_[t];
+      if (d > kOnPlane)
+        s.front[t / 64] |= bit;
+      else if (d < -kOnPlane)
+        s.behind[t / 64] |= bit;
+      else
+        s.on[t / 64] |= bit;
+    }
+  }
+  return s;
+}
+
+bool OccluderPlanes::MayOcclude(const Sides& a, const Sides& b) const {
+  if (!enabled_) return true;
+  const Eigen::AlignedBox3d box = a.box.merged(b.box);
+  for (size_t w = 0; w < words_; ++w) {
+    uint64_t crossing = (a.front[w] & b.behind[w]) | (a.behind[w] & b.front[w]) | (a.on[w] & b.on[w]);
+    while (crossing) {
+      const int bit = __builtin_ctzll(crossing);
+      crossing &= crossing - 1;
+      if (!box_[w * 64 + bit].intersects(box)) continue;
+      // Every point strictly in front of one of the surface's supporting planes?
+      const std::vector<uint64_t>& supporting = supporting_[surface_[w * 64 + bit]];
+      bool separated = false;
+      for (size_t k = 0; k < words_ && !separated; ++k)
+        separated = (supporting[k] & a.front[k] & ~a.behind[k] & ~a.on[k] & b.front[k] & ~b.behind[k] & ~b.on[k]) != 0;
+      if (!separated) return true;
+    }
+  }
+  return false;
+}
+
 }  // namespace lumiere

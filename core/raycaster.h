@@ -11,6 +11,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "core/scene.h"
 
@@ -66,6 +67,46 @@ class RayCaster {
   std::unique_ptr<Impl> impl_;
   std::vector<Tri> triangles_;
   int surface_count_ = 0;
+};
+
+// A conservative test, without casting a ray, of whether any of a caster's
+// triangles can meet a segment from one point set to another (a receiver's
+// ray origins and an emitter's ray targets, say). A segment meets a
+// triangle's plane between its ends only when its ends lie strictly on
+// opposite sides of it, or both on it; it meets the triangle only where the
+// bounding box of both sets overlaps the triangle's; and it meets none of a
+// surface's triangles when all the points lie strictly in front of one of
+// that surface's supporting planes (the plane of one of its triangles with
+// all of its vertices behind or on it: a face of a convex block). Where no
+// triangle passes the three tests, every segment between the sets is
+// unoccluded (hits at the ends themselves, which the rays' t_near and t_far
+// margins leave out, aside). The sides of a set are kept as bit sets over the
+// triangles, so a pair costs a few word operations per 64 triangles; above
+// kMaxTriangles the test is off (MayOcclude always true).
+class OccluderPlanes {
+ public:
+  static constexpr size_t kMaxTriangles = 4096;
+  explicit OccluderPlanes(const RayCaster& caster);
+
+  // Which side of each triangle's plane the points of a set lie on (a point
+  // within kOnPlane metres of a plane is on it).
+  struct Sides {
+    std::vector<uint64_t> front, behind, on;  // one bit per triangle: some point there
+    Eigen::AlignedBox3d box;
+  };
+  static constexpr double kOnPlane = 1e-9;
+  Sides Classify(const std::vector<Eigen::Vector3d>& points) const;
+  // Whether a triangle may meet a segment from a point of `a` to one of `b`.
+  bool MayOcclude(const Sides& a, const Sides& b) const;
+
+ private:
+  bool enabled_ = false;
+  size_t words_ = 0;
+  std::vector<Eigen::Vector3d> normal_;
+  std::vector<double> offset_;  // the plane n . x = offset
+  std::vector<Eigen::AlignedBox3d> box_;
+  std::vector<int> surface_;                       // per triangle
+  std::vector<std::vector<uint64_t>> supporting_;  // per surface: its supporting planes' triangles
 };
 
 }  // namespace lumiere

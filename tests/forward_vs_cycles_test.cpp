@@ -3,8 +3,10 @@
 // a relative mean absolute radiance error <= 3% (the light and object edges
 // left out).
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <stdexcept>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -24,44 +26,95 @@ std::string Fixture(const std::string& path) {
   return std::string(source ? source : ".") + "/fixtures/" + path;
 }
 
-double RelativeError(const std::string& name) {
-  const Bundle bundle = LoadBundle(Fixture(name + "/bundle"));
-  std::ifstream in(Fixture(name + "/truth.json"));
-  const auto truth = nlohmann::json::parse(in);
+// A fixture's bundle, its true pose and reflectances, and the Cycles frame
+// in radiance.
+struct Fixtured {
+  Bundle bundle;
   Rigid3d pose;
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) pose.R(r, c) = truth["cam_from_world"]["R"][r][c];
-    pose.t[r] = truth["cam_from_world"]["t"][r];
+  std::vector<Eigen::Vector3d> rho;
+  Image reference;  // radiance: frame0.exr over the exposure scale
+
+  explicit Fixtured(const std::string& name) : bundle(LoadBundle(Fixture(name + "/bundle"))) {
+    std::ifstream in(Fixture(name + "/truth.json"));
+    const auto truth = nlohmann::json::parse(in);
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) pose.R(r, c) = truth["cam_from_world"]["R"][r][c];
+      pose.t[r] = truth["cam_from_world"]["t"][r];
+    }
+    rho.assign(bundle.scene.objects.size(), Eigen::Vector3d::Zero());
+    for (size_t o = 0; o < rho.size(); ++o) {
+      const auto& m = truth["materials"][bundle.scene.objects[o].name];
+      if (m.contains("rd")) rho[o] = {m["rd"][0].get<double>(), m["rd"][1].get<double>(), m["rd"][2].get<double>()};
+    }
+    reference = ReadImageRgb(Fixture(name + "/bundle/frames/frame0.exr"), "frame0.exr");
+    const double scale = truth["render"]["exposure_scale"];
+    for (float& v : reference.pixels) v = float(v / scale);
   }
-  const Camera& camera = bundle.camera->camera;
+  const TagSet* tags() const { return bundle.tags ? &*bundle.tags : nullptr; }
+  const Camera& camera() const { return bundle.camera->camera; }
+};
+
+// The camera at 1 / factor of its resolution (render --scale, app/render_command.cpp).
+Camera Downscaled(const Camera& camera, int factor) {
+  Camera out = camera;
+  out.width = camera.width / factor;
+  out.height = camera.height / factor;
+  out.fx = camera.fx / factor;
+  out.fy = camera.fy / factor;
+  out.cx = (camera.cx + 0.5) / factor - 0.5;
+  out.cy = (camera.cy + 0.5) / factor - 0.5;
+  return out;
+}
+
+ForwardOptions Defaults() {
   ForwardOptions options;
-  options.radiosity.mesh.element_size = bundle.scene.Bounds().sizes().maxCoeff() / 16;  // recover's default
-  const TagSet* tags = bundle.tags ? &*bundle.tags : nullptr;
-  const ForwardModel forward(bundle.scene, tags, camera, pose, options);
-  std::vector<Eigen::Vector3d> rho(bundle.scene.objects.size(), Eigen::Vector3d::Zero());
-  for (size_t o = 0; o < rho.size(); ++o) {
-    const auto& m = truth["materials"][bundle.scene.objects[o].name];
-    if (m.contains("rd")) rho[o] = {m["rd"][0].get<double>(), m["rd"][1].get<double>(), m["rd"][2].get<double>()};
-  }
-  const ForwardResult result = forward.Render(rho, forward.SceneKe());
-  const Image reference = ReadImageRgb(Fixture(name + "/bundle/frames/frame0.exr"), "frame0.exr");
-  const double scale = truth["render"]["exposure_scale"];
-  const IndexMap map = RenderIndexMap(bundle.scene, tags, camera, pose);
+  options.radiosity.mesh.element_size = 0;
+  return options;
+}
+
+// The relative mean absolute radiance error of `image` (the fixture's view
+// at its camera's resolution or an integer fraction of it) against the
+// Cycles frame, box-downsampled to the image's size: over the usable pixels
+// of the image's own index map (contours +- 1 pixel of it left out) that see
+// an object which does not emit.
+double RelativeError(const Fixtured& f, const Image& image) {
+  const int factor = f.reference.width / image.width;
+  if (factor < 1 || image.width * factor != f.reference.width || image.height * factor != f.reference.height)
+    throw std::invalid_argument("the image must be the reference's size over an integer");
+  const Camera camera = Downscaled(f.camera(), factor);
+  const IndexMap map = RenderIndexMap(f.bundle.scene, f.tags(), camera, f.pose);
   UsableMaskOptions mask_options;
   mask_options.radius = 2;  // contours +- 1 pixel
   const UsableMask mask = ComputeUsableMask(map, mask_options);
   double difference = 0, sum = 0;
-  for (size_t i = 0; i < mask.usable.size(); ++i) {
-    const int object = int(map.ids[i]) - 1;
-    if (!mask.usable[i] || object < 0 || object >= int(bundle.scene.objects.size()) ||
-        bundle.scene.ObjectEmits(bundle.scene.objects[object]))
-      continue;
-    for (int c = 0; c < 3; ++c) {
-      difference += std::abs(result.image.pixels[3 * i + c] - reference.pixels[3 * i + c] / scale);
-      sum += reference.pixels[3 * i + c] / scale;
+  for (int y = 0; y < image.height; ++y)
+    for (int x = 0; x < image.width; ++x) {
+      const size_t i = size_t(y) * image.width + x;
+      const int object = int(map.ids[i]) - 1;
+      if (!mask.usable[i] || object < 0 || object >= int(f.bundle.scene.objects.size()) ||
+          f.bundle.scene.ObjectEmits(f.bundle.scene.objects[object]))
+        continue;
+      for (int c = 0; c < 3; ++c) {
+        double reference = 0;
+        for (int dy = 0; dy < factor; ++dy)
+          for (int dx = 0; dx < factor; ++dx) reference += f.reference.at(x * factor + dx, y * factor + dy, c);
+        reference /= factor * factor;
+        difference += std::abs(image.at(x, y, c) - reference);
+        sum += reference;
+      }
     }
-  }
   return difference / sum;
+}
+
+// The forward model's image of the fixture with the true materials, at
+// 1 / factor of the camera's resolution; an element size of 0 is recover's
+// default (a sixteenth of the model's largest extent).
+double RelativeError(const std::string& name, ForwardOptions options = Defaults(), int factor = 1) {
+  const Fixtured f(name);
+  if (options.radiosity.mesh.element_size == 0)
+    options.radiosity.mesh.element_size = f.bundle.scene.Bounds().sizes().maxCoeff() / 16;
+  const ForwardModel forward(f.bundle.scene, f.tags(), Downscaled(f.camera(), factor), f.pose, options);
+  return RelativeError(f, forward.Render(f.rho, forward.SceneKe()).image);
 }
 
 TEST(ForwardVsCycles, CornellBoxWithinThreePercent) {
@@ -82,6 +135,30 @@ TEST(ForwardVsCycles, UnitCubeWithEmittingCeilingWithinThreePercent) {
   const double error = RelativeError("cube_ceiling");
   RecordProperty("relative_error", std::to_string(error));
   EXPECT_LE(error, 0.03);
+}
+
+// Issue 5's speed setting (docs/forward.md): the view at 256 x 256 (render
+// --scale 0.5) against the frame box-downsampled 2 x 2, with 6 cm elements
+// and one visibility ray for far pairs of form factor under 0.003 (render
+// --single-ray-below): measured 2.15%, under the goal's 3%.
+TEST(ForwardVsCycles, CornellBoxAtHalfResolutionWithinThreePercent) {
+  ForwardOptions options;
+  options.radiosity.mesh.element_size = 0.06;
+  options.radiosity.single_ray_below = 0.003;
+  const double error = RelativeError("cornell", options, 2);
+  RecordProperty("relative_error", std::to_string(error));
+  EXPECT_LE(error, 0.03);
+}
+
+// Any image of the Cornell view (LUMIERE_CORNELL_IMAGE: an EXR that
+// `lumiere render` wrote, at 1 or 1 / n of the resolution) measured as
+// above, for the tables of docs/forward.md; skipped without it.
+TEST(ForwardVsCycles, CornellImageFromEnvironment) {
+  const char* path = std::getenv("LUMIERE_CORNELL_IMAGE");
+  if (!path) GTEST_SKIP() << "LUMIERE_CORNELL_IMAGE not set";
+  const double error = RelativeError(Fixtured("cornell"), ReadImageRgb(path, path));
+  std::printf("relative error %.4f\n", error);
+  RecordProperty("relative_error", std::to_string(error));
 }
 
 }  // namespace

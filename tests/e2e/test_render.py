@@ -115,6 +115,62 @@ def case_hierarchical_against_cycles(lumiere, source):
         expect(p.returncode != 0 and "epsilon" in p.stderr, p.stderr)
 
 
+def downsampled(pixels, width, factor):
+    """Row-major RGB pixels of an image `width` wide, box-averaged over factor x factor blocks."""
+    height = len(pixels) // width
+    out = []
+    for y in range(0, height - factor + 1, factor):
+        for x in range(0, width - factor + 1, factor):
+            block = [pixels[(y + dy) * width + x + dx] for dy in range(factor) for dx in range(factor)]
+            out.append(tuple(sum(p[c] for p in block) / len(block) for c in range(3)))
+    return out
+
+
+def case_half_resolution(lumiere, source):
+    """`--scale 0.5` renders the Cornell view at 256 x 256, the intrinsics
+    halved (the field of view kept): the light covers a quarter of the
+    pixels it covers at full size, each object's mean radiance is the same
+    within 2%, and the error against Cycles' frame box-downsampled 2 x 2 (the
+    metric above: every pixel but the light's, contours included, which
+    weigh twice as much at half the resolution) stays within 1.5 points of
+    the full-size image's against the frame itself (measured at 0.07 m
+    elements: 4.07% against 3.82%; docs/forward.md)."""
+    bundle = os.path.join(source, "fixtures/cornell/bundle")
+    truth = json.load(open(os.path.join(source, "fixtures/cornell/truth.json")))
+    reference = oiio_pixels(os.path.join(bundle, "frames/frame0.exr"))
+    with tempfile.TemporaryDirectory() as tmp:
+        materials = os.path.join(tmp, "materials.json")
+        json.dump(true_materials(source, "cornell"), open(materials, "w"))
+        tables, errors = {}, {}
+        for scale in ("1", "0.5"):
+            out = os.path.join(tmp, "s%s.exr" % scale)
+            p = run(lumiere, "render", bundle, "--materials", materials, "--out", out, "--element-size", "0.07",
+                    "--scale", scale)
+            expect(p.returncode == 0, p.stderr)
+            tables[scale] = json.load(open(os.path.join(tmp, "s%s.json" % scale)))
+            if reference is not None:
+                image = oiio_pixels(out)
+                expect(len(image) == tables[scale]["width"] * tables[scale]["height"], len(image))
+                ref = reference if scale == "1" else downsampled(reference, 512, 2)
+                errors[scale] = relative_error(image, ref, truth["render"]["exposure_scale"])
+        full, half = tables["1"], tables["0.5"]
+        expect((full["width"], full["height"], half["width"], half["height"]) == (512, 512, 256, 256), (full, half))
+        expect(set(half["stage_seconds"]) >= {"bundle", "form_factors", "pixels", "render", "image"}, half)
+        light = full["objects"]["light"]["pixels"], half["objects"]["light"]["pixels"]
+        expect(abs(light[1] - light[0] / 4) <= 0.1 * light[0] / 4, light)
+        for name, row in full["objects"].items():
+            if row["pixels"] < 100:
+                continue
+            got, ref = half["objects"][name]["mean_radiance_seen"], row["mean_radiance_seen"]
+            expect(all(abs(g - r) <= 0.02 * r + 1e-4 for g, r in zip(got, ref)), (name, got, ref))
+        if reference is not None:
+            print("relative error against Cycles: 512 x 512 %.4f, 256 x 256 %.4f" % (errors["1"], errors["0.5"]))
+            expect(errors["0.5"] <= errors["1"] + 0.015, errors)
+        p = run(lumiere, "render", bundle, "--materials", materials, "--out", os.path.join(tmp, "x.exr"),
+                "--scale", "0")
+        expect(p.returncode != 0 and "scale" in p.stderr, p.stderr)
+
+
 def case_bad_materials(lumiere, source):
     bundle = os.path.join(source, "fixtures/cornell/bundle")
     with tempfile.TemporaryDirectory() as tmp:
