@@ -170,6 +170,11 @@ CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrup
                       "4 (0: off; docs/forward.md)")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
+  command->add_option("--emitter-pair-samples", options->forward.radiosity.emitter_pair_samples,
+                      "Ray casting: k, k^2 receiver points for the element pairs whose source emits (0: as near "
+                      "pairs, 4 x 4; docs/forward.md)")
+      ->check(CLI::Range(0, 32))
+      ->capture_default_str();
   command->add_option("--emitter-samples", options->forward.synthetic.emitter_samples,
                       "k: k^2 shadow rays from each pixel to each emitter polygon")
       ->check(CLI::Range(1, 16))

@@ -24,6 +24,7 @@ class RayCastRows : public FormFactorRows {
     visibility_points_.resize(n);
     visibility_origins_.resize(n);
     receiver_points_.resize(n);
+    lit_points_.resize(n);
     emits_.assign(n, 0);
     for (int j = 0; j < n; ++j) {
       const Element& e = mesh.elements[j];
@@ -31,6 +32,7 @@ class RayCastRows : public FormFactorRows {
       // Origins a little above the receiver, against self-hits.
       for (const auto& p : visibility_points_[j]) visibility_origins_[j].push_back(p + 1e-5 * e.normal);
       receiver_points_[j] = e.Points(options.near_samples);
+      lit_points_[j] = e.Points(options.emitter_pair_samples > 0 ? options.emitter_pair_samples : options.near_samples);
       emits_[j] = scene.PolygonEmits(scene.objects[e.object].polygons[e.polygon]);
       centroids_.push_back({e.centroid});
     }
@@ -40,14 +42,14 @@ class RayCastRows : public FormFactorRows {
     planes_ = std::make_unique<OccluderPlanes>(*occluders);
     origin_sides_.resize(n);
     target_sides_.resize(n);
-    near_origin_sides_.resize(n);
+    lit_origin_sides_.resize(n);
     tbb::parallel_for(0, n, [&](int j) {
       const Element& e = mesh.elements[j];
       origin_sides_[j] = planes_->Classify(visibility_origins_[j]);
       target_sides_[j] = planes_->Classify(visibility_points_[j]);
       std::vector<Eigen::Vector3d> origins;
-      for (const auto& p : receiver_points_[j]) origins.push_back(p + 1e-5 * e.normal);
-      near_origin_sides_[j] = planes_->Classify(origins);
+      for (const auto& p : lit_points_[j]) origins.push_back(p + 1e-5 * e.normal);
+      lit_origin_sides_[j] = planes_->Classify(origins);
     });
   }
 
@@ -65,8 +67,8 @@ class RayCastRows : public FormFactorRows {
         // Direct light varies most across a receiver (penumbrae, grazing
         // light): average form factor and visibility over the receiver points.
         f = 0;
-        const bool may_occlude = occluders_ && planes_->MayOcclude(near_origin_sides_[i], target_sides_[j]);
-        for (const auto& p : receiver_points_[i]) {
+        const bool may_occlude = occluders_ && planes_->MayOcclude(lit_origin_sides_[i], target_sides_[j]);
+        for (const auto& p : lit_points_[i]) {
           const double fp = PointToPolygonFormFactor(p, r.normal, e.v.data(), e.corners);
           if (!(fp > 0) || !occluders_)
             f += fp;
@@ -75,7 +77,7 @@ class RayCastRows : public FormFactorRows {
           else
             f += fp * UnoccludedVisibility(p + 1e-5 * r.normal, r.normal, visibility_points_[j]);
         }
-        row[j] = float(f / receiver_points_[i].size());
+        row[j] = float(f / lit_points_[i].size());
         continue;
       }
       const bool near = distance < options_.near_factor * (size_i + std::sqrt(e.area));
@@ -105,10 +107,12 @@ class RayCastRows : public FormFactorRows {
   const Mesh& mesh_;
   RadiosityOptions options_;
   const RayCaster* occluders_;
-  std::vector<std::vector<Eigen::Vector3d>> visibility_points_, visibility_origins_, receiver_points_, centroids_;
+  // Receiver points for near pairs and for emitters' pairs.
+  std::vector<std::vector<Eigen::Vector3d>> visibility_points_, visibility_origins_, receiver_points_, lit_points_,
+      centroids_;
   std::vector<uint8_t> emits_;
   std::unique_ptr<OccluderPlanes> planes_;
-  std::vector<OccluderPlanes::Sides> origin_sides_, target_sides_, near_origin_sides_;
+  std::vector<OccluderPlanes::Sides> origin_sides_, target_sides_, lit_origin_sides_;
 };
 
 // Hemicubes at k^2 stratified points of the receiver (its centroid for

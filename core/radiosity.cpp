@@ -15,6 +15,8 @@ namespace lumiere {
 void RadiosityOptions::Check() const {
   mesh.Check();
   if (near_samples < 1 || near_samples > 32) throw std::invalid_argument("near samples must be 1 to 32");
+  if (emitter_pair_samples < 0 || emitter_pair_samples > 32)
+    throw std::invalid_argument("emitter pair samples must be 0 to 32, got " + std::to_string(emitter_pair_samples));
   if (visibility_samples < 1 || visibility_samples > 16) throw std::invalid_argument("visibility samples must be 1 to 16");
   if (!(near_factor >= 0)) throw std::invalid_argument("near factor must be >= 0");
   if (!(single_ray_below >= 0 && single_ray_below <= 1))

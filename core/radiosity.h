@@ -37,6 +37,9 @@ class RayCaster;
 struct RadiosityOptions {
   MeshOptions mesh;
   int near_samples = 4;        // k: k^2 receiver points for near pairs
+  // Ray casting: k^2 receiver points (each with v^2 rays) for the pairs whose
+  // source emits; 0: near_samples.
+  int emitter_pair_samples = 0;
   double near_factor = 2.0;
   int visibility_samples = 2;  // v: v^2 visibility rays per element pair
   // Ray casting: pairs that are neither near nor lit by an emitter and whose

@@ -163,9 +163,24 @@ def case_half_resolution(lumiere, source):
                 continue
             got, ref = half["objects"][name]["mean_radiance_seen"], row["mean_radiance_seen"]
             expect(all(abs(g - r) <= 0.02 * r + 1e-4 for g, r in zip(got, ref)), (name, got, ref))
+        # Fewer visibility rays (far pairs of small form factor, the emitters' pairs): fewer
+        # form-factor rays, the image within half a point (measured 4.07% and 4.03%).
+        out = os.path.join(tmp, "fewer.exr")
+        p = run(lumiere, "render", bundle, "--materials", materials, "--out", out, "--element-size", "0.07",
+                "--scale", "0.5", "--single-ray-below", "0.003", "--emitter-pair-samples", "2")
+        expect(p.returncode == 0, p.stderr)
+        fewer = json.load(open(os.path.join(tmp, "fewer.json")))
+        expect(fewer["stage_rays"]["form_factors"] < 0.7 * half["stage_rays"]["form_factors"], (fewer, half))
         if reference is not None:
-            print("relative error against Cycles: 512 x 512 %.4f, 256 x 256 %.4f" % (errors["1"], errors["0.5"]))
+            errors["fewer"] = relative_error(oiio_pixels(out), downsampled(reference, 512, 2),
+                                             truth["render"]["exposure_scale"])
+            print("relative error against Cycles: 512 x 512 %.4f, 256 x 256 %.4f, fewer rays %.4f"
+                  % (errors["1"], errors["0.5"], errors["fewer"]))
             expect(errors["0.5"] <= errors["1"] + 0.015, errors)
+            expect(abs(errors["fewer"] - errors["0.5"]) <= 0.005, errors)
+        for flag, value in (("--single-ray-below", "1.5"), ("--emitter-pair-samples", "-1")):
+            p = run(lumiere, "render", bundle, "--materials", materials, "--out", os.path.join(tmp, "x.exr"), flag, value)
+            expect(p.returncode != 0 and flag in p.stderr, (flag, p.stderr))
         p = run(lumiere, "render", bundle, "--materials", materials, "--out", os.path.join(tmp, "x.exr"),
                 "--scale", "0")
         expect(p.returncode != 0 and "scale" in p.stderr, p.stderr)
