@@ -20,6 +20,7 @@ struct RecoverSettings {
   double element_size = 0;  // metres; 0: the model's largest extent / 16
   std::string registration;  // reuse this registration.json (no detection)
   bool single_frame = false;  // read one frame even when the shots form a bracket
+  double budget = 0;          // seconds for the whole command (core/budget.h); 0: the defaults, no deadline
 };
 
 // Registers, simulates, recovers and writes DIR whole (or nothing); returns

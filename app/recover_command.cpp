@@ -6,10 +6,13 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <memory>
 #include <optional>
 #include <set>
+#include <sstream>
 
 #include <unistd.h>
 
@@ -21,6 +24,7 @@
 #include "calib/photometric.h"
 #include "calib/register_bundle.h"
 #include "core/bracket.h"
+#include "core/budget.h"
 #include "core/display.h"
 #include "core/forward.h"
 #include "core/image_io.h"
@@ -30,6 +34,38 @@
 
 namespace lumiere {
 namespace {
+
+// `--budget`: the forward model's share of what is left after registration,
+// and the writing's seconds per pixel (reserved first). Measured at the
+// defaults on a quiet machine: recovery takes 1.4 (room_diffuse) to 5.1
+// (room_ladder) times the forward model, and its cost falls with the same
+// settings (elements, samples, passes), so the forward model gets 1 / (1 +
+// 5) of the time: the budget is met on the costlier room, and a simple room
+// spends less than it was given. Writing takes 1.3-2.5 us a pixel (640 x
+// 480 and 1280 x 960).
+constexpr double kForwardShare = 1.0 / 6;
+constexpr double kWriteSecondsPerPixel = 2e-6;
+
+// When this process started (the budget counts its start, loading some 280
+// shared libraries, too): now less its age from /proc/self/stat (clock
+// ticks since boot) and /proc/uptime; now where those cannot be read.
+std::chrono::steady_clock::time_point ProcessStart() {
+  const auto now = std::chrono::steady_clock::now();
+  std::ifstream stat("/proc/self/stat"), uptime("/proc/uptime");
+  std::string text((std::istreambuf_iterator<char>(stat)), std::istreambuf_iterator<char>());
+  const size_t paren = text.rfind(')');  // the command name may hold spaces
+  double up = 0;
+  if (paren == std::string::npos || !(uptime >> up)) return now;
+  std::istringstream fields(text.substr(paren + 2));
+  std::string field;
+  for (int i = 3; i <= 22 && fields >> field; ++i)  // field 22: starttime
+    if (i == 22) {
+      const double age = up - std::stod(field) / double(sysconf(_SC_CLK_TCK));
+      if (age >= 0 && age < 3600) return now - std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                      std::chrono::duration<double>(age));
+    }
+  return now;
+}
 
 // The run's stages: each one's time and the rays it traced.
 class Stopwatch {
@@ -155,9 +191,16 @@ CommandRun AddRecoverCommand(CLI::App& app, const std::function<bool()>& interru
       "explains the photo (diffuse, mirror, diffuse + mirror, isotropic or anisotropic Ward)");
   command->add_option("BUNDLE", options->bundle, "The bundle folder")->required();
   command->add_option("--out", options->out, "Output folder (replaced as a whole when done)")->required();
-  command->add_option("--element-size", options->element_size,
-                      "Radiosity element size, metres (default: the model's largest extent / 16)")
-      ->check(CLI::Range(0.005, 10.0));
+  CLI::Option* element_size =
+      command->add_option("--element-size", options->element_size,
+                          "Radiosity element size, metres (default: the model's largest extent / 16)")
+          ->check(CLI::Range(0.005, 10.0));
+  command->add_option("--budget", options->budget,
+                      "Seconds for the whole command, from its start: the finest setting (elements, rays, passes) "
+                      "predicted to fit, from a pilot on this scene and machine; a plan, not a deadline "
+                      "(docs/forward.md, \"Time budget\")")
+      ->check(CLI::Range(0.1, 3600.0))
+      ->excludes(element_size);
   command->add_option("--iterations", options->recovery.max_iterations, "Most inverse iterations")
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
@@ -176,6 +219,7 @@ CommandRun AddRecoverCommand(CLI::App& app, const std::function<bool()>& interru
 }
 
 int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupted) {
+  const auto started = ProcessStart();
   ProgressLine line(settings.quiet, interrupted);
   auto progress = [&](const char* stage) { return line.Stage(stage); };
   auto done = [&] { line.Done(); };
@@ -200,7 +244,7 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
   nlohmann::json bracket_used;
   std::optional<RadianceImage> merged;
   if (!settings.single_frame) merged = MergedRadiance(bundle, &bracket_used);
-  const RadianceImage photo = merged ? std::move(*merged) : LoadRadiance(bundle, bundle.frames[frame]);
+  RadianceImage photo = merged ? std::move(*merged) : LoadRadiance(bundle, bundle.frames[frame]);
   // Without exposure_scale, the tags' paper of known albedo fixes it.
   PhotometricReference reference;
   if (!photo.scale_known) {
@@ -217,22 +261,63 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
   clock.Lap("radiance_image", "radiance image");
 
   const TagSet* tags = bundle.tags ? &*bundle.tags : nullptr;
-  const ForwardModel forward(bundle.scene, tags, reg.registration.camera, reg.registration.cam_from_world,
-                             settings.forward, progress("radiosity"));
+  nlohmann::json budget_json = nullptr;
+  std::optional<BudgetPlan> plan;
+  if (settings.budget > 0) {
+    // What is left after registration and the writing (kWriteSecondsPerPixel)
+    // goes a sixth to the forward model, the rest to recovery (core/budget.h,
+    // docs/forward.md). A plan, not a deadline: nothing is cut short.
+    const double pixels = double(reg.registration.camera.width) * reg.registration.camera.height;
+    const double write = kWriteSecondsPerPixel * pixels;
+    const double left = settings.budget - std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count() - write;
+    plan = PlanBudget(bundle.scene, tags, reg.registration.camera, reg.registration.cam_from_world,
+                      settings.forward.radiosity, settings.forward.radiosity.mesh.element_size,
+                      kForwardShare * std::max(left, 0.0));
+    settings.forward.radiosity.mesh.element_size = plan->element_size;
+    settings.forward.synthetic.emitter_samples = plan->setting.emitter_samples;
+    settings.ladder.specular.emitter_samples = plan->setting.glossy_samples;
+    settings.recovery.max_iterations = std::min(settings.recovery.max_iterations, plan->setting.max_iterations);
+    settings.ladder.max_climb_pixels = plan->setting.climb_pixels;
+    budget_json = {{"seconds", settings.budget},
+                   {"element_size_m", plan->element_size},
+                   {"elements", plan->elements},
+                   {"emitter_samples", plan->setting.emitter_samples},
+                   {"glossy_samples", plan->setting.glossy_samples},
+                   {"max_iterations", settings.recovery.max_iterations},
+                   {"climb_pixels", plan->setting.climb_pixels},
+                   {"predicted_forward_s", plan->predicted_forward_s},
+                   {"forward_share_s", kForwardShare * std::max(left, 0.0)},
+                   {"fits", plan->fits},
+                   {"pilot_s", plan->pilot_s}};
+    if (!settings.quiet) {
+      std::cerr << "budget " << settings.budget << " s: elements " << plan->element_size << " m (" << plan->elements
+                << "), " << plan->setting.emitter_samples * plan->setting.emitter_samples << " shadow rays, "
+                << plan->setting.glossy_samples * plan->setting.glossy_samples << " glossy samples; forward model "
+                << "predicted " << plan->predicted_forward_s << " s\n";
+      if (!plan->fits)
+        std::cerr << "warning: even the coarsest setting is predicted over the budget's share for the forward model\n";
+    }
+    clock.Lap("budget", "budget plan (pilot)");
+  }
+  auto forward = std::make_unique<const ForwardModel>(bundle.scene, tags, reg.registration.camera,
+                                                      reg.registration.cam_from_world, settings.forward,
+                                                      progress("radiosity"));
   done();
+  const size_t elements = forward->system().size();
   clock.Lap("form_factors_and_pixel_geometry",
-            "form factors and pixel geometry (" + std::to_string(forward.system().size()) + " elements)");
+            "form factors and pixel geometry (" + std::to_string(elements) + " elements)");
+  if (plan) budget_json["forward_s"] = clock.stages().back().seconds;
 
   std::vector<uint8_t> usable(reg.mask.usable.size(), 0);
   for (size_t i = 0; i < usable.size(); ++i)
     usable[i] = reg.mask.usable[i] && !photo.saturated[i] && reg.index_map.ids[i] >= 1 &&
-                int(reg.index_map.ids[i]) - 1 == forward.pixels().object[i];
+                int(reg.index_map.ids[i]) - 1 == forward->pixels().object[i];
   // The tags' paper measures the forward model's bias (the ladder's thresholds).
   PhotometricReference paper;
   if (photo.scale_known || reference.emission.size()) paper = TagPaperReference(bundle, reg, photo.saturated);
   const PhotometricReference& bias_reference = photo.scale_known || reference.emission.size() ? paper : reference;
-  const Recovery result =
-      RecoverMaterials(forward, photo.radiance, usable, settings.recovery, settings.ladder,
+  Recovery result =
+      RecoverMaterials(*forward, photo.radiance, usable, settings.recovery, settings.ladder,
                        photo.scale_known ? nullptr : &reference, progress("recovery"),
                        bias_reference.pixels.empty() ? nullptr : &bias_reference);
   const DiffuseRecovery& recovery = result.diffuse;
@@ -246,6 +331,15 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
       std::to_string(settings.recovery.max_paper_error).substr(0, 5) +
       " (a wrong response curve, a pose off by a pixel or more, or a spoiled image)";
   done();
+  // Writing needs none of the forward model, the photo as read (recovery has
+  // it in radiance) or the last pass's per-pixel irradiance: released here,
+  // they would be most of what the outputs' pictures add to the peak
+  // (docs/benchmarks.md, memory).
+  std::vector<int> pixel_object = forward->pixels().object;  // for the report's histograms
+  forward.reset();
+  photo.radiance = Image();
+  result.diffuse.final.pixel_irradiance = {};
+  result.diffuse.final.image = Image();
   clock.Lap("recovery", "recovery (" + std::to_string(result.error_per_iteration.size()) + " diffuse passes, " +
                           std::to_string(result.rounds) + (result.rounds == 1 ? " round)" : " rounds)"));
 
@@ -386,7 +480,8 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
                     {"rounds", result.rounds}}},
         {"convergence", {{"error_per_iteration", rounded(result.error_per_iteration)},
                          {"round_start", result.round_start}}},
-        {"rays", RaysJson(clock.stages())}}},
+        {"rays", RaysJson(clock.stages())},
+        {"budget", budget_json}}},
       {"objects", objects}};
 
   StagedDir out(settings.out);
@@ -412,16 +507,15 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
   Image difference = recovery.radiance;
   for (size_t i = 0; i < difference.pixels.size(); ++i) difference.pixels[i] -= result.image.pixels[i];
   WriteImage(dir / "difference.exr", difference);
+  for (size_t i = 0; i < usable.size(); ++i)  // the report's picture shows the usable pixels only
+    if (!usable[i]) difference.pixels[3 * i] = difference.pixels[3 * i + 1] = difference.pixels[3 * i + 2] = 0;
   WriteRegistration(bundle, reg, dir);
   // The report's pictures, the photo and the synthetic image at one display scale.
   const float scale = DisplayScale(recovery.radiance);
   WriteImage(dir / "photo.png", ToDisplay(recovery.radiance, scale));
   WriteImage(dir / "synthetic.png", ToDisplay(result.image, scale));
-  Image masked_difference = difference;
-  for (size_t i = 0; i < usable.size(); ++i)
-    if (!usable[i]) masked_difference.pixels[3 * i] = masked_difference.pixels[3 * i + 1] = masked_difference.pixels[3 * i + 2] = 0;
   const float range = 0.1f / scale;  // +/- 10% of the display's white
-  WriteImage(dir / "difference.png", Diverging(masked_difference, range));
+  WriteImage(dir / "difference.png", Diverging(difference, range));
   WriteImage(dir / "index_colour.png", IndexPicture(reg.index_map.ids, reg.index_map.width, reg.index_map.height));
   ReportInput report;
   report.bundle = settings.bundle;
@@ -441,7 +535,7 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
   for (size_t o = 0; o < bundle.scene.objects.size(); ++o) {
     std::vector<size_t> members;
     for (size_t i = 0; i < usable.size(); ++i)
-      if (usable[i] && forward.pixels().object[i] == int(o)) members.push_back(i);
+      if (usable[i] && pixel_object[i] == int(o)) members.push_back(i);
     if (members.size() >= settings.recovery.min_pixels)
       report.histograms.push_back(
           MakeHistogram(bundle.scene.objects[o].name, recovery.radiance, result.image, members));
@@ -449,7 +543,7 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
   report.error_per_iteration = result.error_per_iteration;
   report.round_start = result.round_start;
   report.object_error_per_iteration = std::move(histories);
-  report.elements = forward.system().size();
+  report.elements = elements;
   report.final_error = RelativeError(recovery.radiance, result.image, usable);
   report.difference_range = range;
   clock.Lap("write_outputs", "write outputs");

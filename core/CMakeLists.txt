@@ -3,6 +3,7 @@
 add_library(lumiere_core
   base64.cpp
   bracket.cpp
+  budget.cpp
   bundle.cpp
   bundle_paths.cpp
   camera.cpp
@@ -49,6 +50,7 @@ lumiere_test(lumiere_core_test
     form_factor_test.cpp
     hierarchical_test.cpp
     image_io_test.cpp
+    inverse_test.cpp
     json_field_test.cpp
     obj_reader_test.cpp
     radiosity_test.cpp

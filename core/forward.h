@@ -25,7 +25,7 @@ struct ForwardOptions {
 
 struct ForwardResult {
   RadiositySolution radiosity;
-  std::vector<Eigen::Vector3d> pixel_irradiance;  // per pixel (RGB)
+  std::vector<Eigen::Vector3f> pixel_irradiance;  // per pixel (RGB)
   std::vector<Eigen::Vector3d> indirect_vertex;   // indirect irradiance per mesh vertex (for secondary hits)
   Image image;                                    // radiance (unit of Ke)
 };

@@ -26,7 +26,7 @@ namespace {
 
 // Least-squares scale s with v = s a S over the reference pixels (of one tag
 // when `tag` >= 0).
-double ReferenceScale(const PhotometricReference& ref, const Image& photo, const std::vector<Eigen::Vector3d>& H,
+double ReferenceScale(const PhotometricReference& ref, const Image& photo, const std::vector<Eigen::Vector3f>& H,
                       int tag) {
   double vs = 0, ss = 0;
   for (size_t k = 0; k < ref.pixels.size(); ++k) {
@@ -43,7 +43,7 @@ double ReferenceScale(const PhotometricReference& ref, const Image& photo, const
 
 // Per channel, the least-squares scale photo / predicted over the paper.
 Eigen::Vector3d PaperScale(const PhotometricReference& paper, const Image& radiance,
-                           const std::vector<Eigen::Vector3d>& H) {
+                           const std::vector<Eigen::Vector3f>& H) {
   Eigen::Vector3d vp = Eigen::Vector3d::Zero(), pp = Eigen::Vector3d::Zero();
   for (size_t k = 0; k < paper.pixels.size(); ++k) {
     const size_t i = paper.pixels[k];
@@ -103,12 +103,12 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
   auto held = [&](size_t o) { return constraints && !constraints->held.empty() && constraints->held[o].has_value(); };
   // Observation u through its mirror: the radiance of the surface hit,
   // (L - rd_m S_m) / rs_m, and S = H / pi there (irradiance of the hits given).
-  auto through = [&](size_t u, const std::vector<Eigen::Vector3d>& hit_irradiance) {
+  auto through = [&](size_t u, const std::vector<Eigen::Vector3f>& hit_irradiance) {
     const size_t k = constraints->mirror_entries[u], i = mview->pixels[k];
-    const Eigen::Vector3d Sm = out.final.pixel_irradiance[i] / M_PI;
+    const Eigen::Vector3d Sm = out.final.pixel_irradiance[i].cast<double>() / M_PI;
     const Eigen::Vector3d L(radiance.pixels[3 * i], radiance.pixels[3 * i + 1], radiance.pixels[3 * i + 2]);
     const Eigen::Vector3d seen = (L - constraints->mirror_rd[u].cwiseProduct(Sm)).cwiseQuotient(constraints->mirror_rs[u]);
-    return std::pair<Eigen::Vector3d, Eigen::Vector3d>(seen, hit_irradiance[k] / M_PI);
+    return std::pair<Eigen::Vector3d, Eigen::Vector3d>(seen, hit_irradiance[k].cast<double>() / M_PI);
   };
 
   // Emitters: known Ke from the MTL, or the mean of their usable pixels, or
@@ -190,6 +190,7 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
     for (int c = 0; c < 3; ++c) delta[c] = shared[c] < 0.9 ? 0.05 : -0.05;
     std::vector<Eigen::Vector3d> probe = out.rho;
     for (size_t o : unobserved) probe[o] = shared + delta;
+    out.final = ForwardResult();  // the next pass renders anew: not held beside the probe's render
     const Eigen::Vector3d s2 = PaperScale(*paper, radiance, Render(forward, probe, out.Ke, constraints).pixel_irradiance);
     Eigen::Vector3d next = shared;
     for (int c = 0; c < 3; ++c) {
@@ -205,9 +206,15 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
     return (next - shared).cwiseAbs().maxCoeff();
   };
 
+  // The last render is released before the next is made: two at once were
+  // the peak of recover's memory (issue 9).
+  auto rerender = [&] {
+    out.final = ForwardResult();
+    out.final = Render(forward, out.rho, out.Ke, constraints);
+  };
   std::vector<Eigen::Vector3d> last_step(objects, Eigen::Vector3d::Zero());
   for (out.iterations = 1; out.iterations <= options.max_iterations; ++out.iterations) {
-    out.final = Render(forward, out.rho, out.Ke, constraints);
+    rerender();
     double moved = 0;
     if (!ke_fit.empty()) {
       // One scale for all unseen emitters (their ratio stays 1 : 1).
@@ -215,7 +222,7 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
       if (!(s.minCoeff() > 0)) throw std::runtime_error("the tags' paper gives no scale for the unseen emitters' Ke (no light reaches it)");
       for (size_t o : ke_fit) out.Ke[o] = out.Ke[o].cwiseProduct(s);
       moved = (s - Eigen::Vector3d::Ones()).cwiseAbs().maxCoeff();
-      out.final = Render(forward, out.rho, out.Ke, constraints);
+      rerender();
     }
     if (reference) {
       const double s = ReferenceScale(*reference, photo, out.final.pixel_irradiance, -1);
@@ -224,7 +231,7 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
       for (size_t i = 0; i < radiance.pixels.size(); ++i) radiance.pixels[i] = float(photo.pixels[i] / s);
     }
     ErrorSum total;
-    std::vector<Eigen::Vector3d> hit_irradiance;
+    std::vector<Eigen::Vector3f> hit_irradiance;
     if (mview) hit_irradiance = PixelIrradiance(mview->reflected, out.final.indirect_vertex, out.Ke);
     std::vector<double>& object_error = out.object_error_per_iteration.emplace_back(objects, -1.0);
     for (size_t o = 0; o < objects; ++o) {
@@ -237,7 +244,7 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
         ss += S.cwiseProduct(S);
       }
       for (size_t i : members[o]) {
-        const Eigen::Vector3d S = out.final.pixel_irradiance[i] / M_PI;
+        const Eigen::Vector3d S = out.final.pixel_irradiance[i].cast<double>() / M_PI;
         for (int c = 0; c < 3; ++c) {
           ls[c] += radiance.pixels[3 * i + c] * S[c];
           ss[c] += S[c] * S[c];
@@ -286,7 +293,7 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
     }
   for (size_t o : ke_fit) out.objects[o].Ke = out.Ke[o];
   // The final render with the final reflectances, and each object's figures.
-  out.final = Render(forward, out.rho, out.Ke, constraints);
+  rerender();
   if (reference) {
     std::vector<int> tags = reference->tag;
     std::sort(tags.begin(), tags.end());
@@ -300,7 +307,7 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
     ErrorSum e;
     Eigen::Vector3d residual2 = Eigen::Vector3d::Zero(), ss = Eigen::Vector3d::Zero();
     for (size_t i : members[o]) {
-      const Eigen::Vector3d S = out.final.pixel_irradiance[i] / M_PI;
+      const Eigen::Vector3d S = out.final.pixel_irradiance[i].cast<double>() / M_PI;
       for (int c = 0; c < 3; ++c) {
         const double measured = radiance.pixels[3 * i + c], synthetic = out.final.image.pixels[3 * i + c];
         e.difference += std::abs(measured - synthetic);

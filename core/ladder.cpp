@@ -24,6 +24,12 @@ void LadderOptions::Check() const {
 
 namespace {
 
+// The most pixels of one object that the check for a better mirror takes
+// (RecoverMaterials): every 4th up to 131,072 usable pixels, as in a 640 x
+// 480 photo; fewer at higher resolutions, where the sample's view would
+// otherwise be the largest thing recover holds.
+constexpr size_t kOverturnSample = 32768;
+
 Eigen::Vector3d PixelOf(const Image& image, size_t i) {
   return {image.pixels[3 * i], image.pixels[3 * i + 1], image.pixels[3 * i + 2]};
 }
@@ -76,6 +82,26 @@ struct ObjectData {
         k.G.push_back(G[j]), k.known.push_back(1), k.texel.push_back(texel[j]);
       }
     return k;
+  }
+  // Every `stride`-th entry.
+  ObjectData Every(size_t stride) const {
+    ObjectData e;
+    for (size_t j = 0; j < L.size(); j += stride) {
+      e.entries.push_back(entries[j]), e.L.push_back(L[j]), e.S.push_back(S[j]), e.R.push_back(R[j]);
+      e.G.push_back(G[j]), e.known.push_back(known[j]), e.texel.push_back(texel[j]);
+    }
+    return e;
+  }
+  // The same, in place (no second copy held).
+  void KeepKnown() {
+    size_t n = 0;
+    for (size_t j = 0; j < L.size(); ++j)
+      if (known[j]) {
+        entries[n] = entries[j], L[n] = L[j], S[n] = S[j], R[n] = R[j], G[n] = G[j], texel[n] = texel[j];
+        known[n++] = 1;
+      }
+    for (auto* v : {&L, &S, &R, &G}) v->resize(n);
+    entries.resize(n), known.resize(n), texel.resize(n);
   }
 };
 
@@ -549,7 +575,7 @@ std::vector<ObjectData> Gather(const ForwardModel& forward, const SpecularView& 
     const int o = view.object[k];
     if (o < 0 || view.normal[k].isZero()) continue;
     const size_t i = view.pixels[k];
-    const Eigen::Vector3d H = diffuse.final.pixel_irradiance[i];
+    const Eigen::Vector3d H = diffuse.final.pixel_irradiance[i].cast<double>();
     Eigen::Vector3d direct = Eigen::Vector3d::Zero();
     for (size_t e = 0; e < slots; ++e) direct += M_PI * double(g.g[i * slots + e]) * diffuse.Ke[g.emitters[e]];
     ObjectData& d = data[o];
@@ -644,7 +670,7 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
     for (size_t k = 0; k < paper->pixels.size(); ++k)
       for (int c = 0; c < 3; ++c) {
         const size_t i = paper->pixels[k];
-        const double p = paper->albedo[k] * diffuse.final.pixel_irradiance[i][c] / M_PI;
+        const double p = paper->albedo[k] * double(diffuse.final.pixel_irradiance[i][c]) / M_PI;
         la += diffuse.radiance.pixels[3 * i + c] * p, aa += p * p;
       }
     const double s = aa > 0 ? la / aa : 1.0;
@@ -653,7 +679,7 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
       const size_t i = paper->pixels[k];
       for (int c = 0; c < 3; ++c) {
         const double L = diffuse.radiance.pixels[3 * i + c];
-        diff += std::abs(L - s * paper->albedo[k] * diffuse.final.pixel_irradiance[i][c] / M_PI);
+        diff += std::abs(L - s * paper->albedo[k] * double(diffuse.final.pixel_irradiance[i][c]) / M_PI);
         sum += L;
       }
     }
@@ -695,21 +721,25 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
   // As few parameters, a better fit: an object that diffuse explains within
   // its threshold but a mirror explains better (perfect: no parameter;
   // imperfect: three, as many as diffuse) goes on up the ladder. Checked on
-  // every 4th usable pixel, where the mirror direction sees something known;
-  // after each round, since what a mirror shows may have become known then.
+  // every 4th usable pixel (every n-th, so that at most kOverturnSample are
+  // taken: two mean L1 errors compared, a few thousand pixels tell them
+  // apart), where the mirror direction sees something known; after each
+  // round, since what a mirror shows may have become known then. One object
+  // at a time: its view and data are all that is held (issue 9's memory goal;
+  // a view of every object's sample was most of recover's peak).
   auto overturn = [&]() {
     bool added = false;
-    std::vector<size_t> sample;
-    for (size_t o = 0; o < objects; ++o)
-      if (!candidate[o] && out.diffuse.objects[o].model == "diffuse" && out.ladder[o].confirmed)
-        for (size_t j = 0; j < members[o].size(); j += 4) sample.push_back(members[o][j]);
     SpecularOptions mirror_only = options.specular;
     mirror_only.glossy = false;
-    const SpecularView mv = ComputeSpecularView(forward, sample, mirror_only);
-    const std::vector<ObjectData> data = Gather(forward, mv, out.diffuse, objects, frames);
     for (size_t o = 0; o < objects; ++o) {
-      if (data[o].L.empty() || candidate[o]) continue;
-      const ObjectData k = data[o].Known();
+      if (candidate[o] || out.diffuse.objects[o].model != "diffuse" || !out.ladder[o].confirmed) continue;
+      std::vector<size_t> sample;
+      const size_t stride = std::max<size_t>(4, (members[o].size() + kOverturnSample - 1) / kOverturnSample);
+      for (size_t j = 0; j < members[o].size(); j += stride) sample.push_back(members[o][j]);
+      if (sample.empty()) continue;
+      const SpecularView mv = ComputeSpecularView(forward, sample, mirror_only);
+      ObjectData k = std::move(Gather(forward, mv, out.diffuse, objects, frames)[o]);
+      k.KeepKnown();
       if (k.L.size() < diffuse_options.min_pixels / 4) continue;
       const Eigen::Vector3d rd = out.diffuse.objects[o].rd;
       const Scores diffuse = Score(k, [&](size_t j) { return Eigen::Vector3d(rd.cwiseProduct(k.S[j])); });
@@ -740,7 +770,9 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
     for (size_t o = 0; o < objects; ++o)
       if (candidate[o] && !climbed[o] && !data[o].L.empty()) {
         LadderObject& lo = out.ladder[o];
-        ClimbLadder(view, data[o], diffuse.Ke, diffuse.objects[o].rd, sigma[o], diffuse_options.min_pixels,
+        const size_t cap = options.max_climb_pixels, count = data[o].L.size();
+        const ObjectData sampled = cap > 0 && count > cap ? data[o].Every((count + cap - 1) / cap) : ObjectData();
+        ClimbLadder(view, sampled.L.empty() ? data[o] : sampled, diffuse.Ke, diffuse.objects[o].rd, sigma[o], diffuse_options.min_pixels,
                     frames[o] ? &*frames[o] : nullptr, no_frame[o], &lo);
         climbed[o] = true;
       }
@@ -789,6 +821,10 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
       light = ComputeMirrorLight(forward, mirror_objects);
       constraints.light = &light;
     }
+    // The last round's render and radiance are not needed for the next: released
+    // first, not held beside the new ones (recover's peak memory, issue 9).
+    out.diffuse.final = ForwardResult();
+    out.diffuse.radiance = Image();
     out.diffuse = RecoverDiffuse(forward, photo, usable, diffuse_options, reference, {}, &constraints, paper);
     keep_history();
     climbed.assign(objects, false);

@@ -44,6 +44,9 @@ struct LadderOptions {
   double threshold_factor = 4.7;  // T = factor x max(noise, bias); docs/forward.md says how it was chosen
   double default_bias = 0.03;     // relative L1 error of the forward model when no paper measures it
   double min_mirror_rs = 0.2;     // a mirror observes what it reflects only where rs >= this in every channel
+  // The most pixels of an object its rungs are fitted and scored on (every
+  // n-th of them); 0: all. `recover --budget` sets it (core/budget.h).
+  size_t max_climb_pixels = 0;
   SpecularOptions specular;
   void Check() const;
 };

@@ -81,7 +81,7 @@ PixelGeometry SurfaceTracer::Allocate(int width, int height) const {
   const size_t count = size_t(width) * height;
   g.element.assign(count, -1);
   g.vertex.assign(count, {0, 0, 0});
-  g.weight.assign(count, {0, 0, 0});
+  g.weight.assign(count, {0, 0});
   g.object.assign(count, -1);
   g.front.assign(count, 0);
   g.emitters = emitters_;
@@ -114,7 +114,7 @@ std::optional<SurfaceHit> SurfaceTracer::Trace(const Eigen::Vector3d& origin, co
   const auto& corners = tri_corners_[surface->triangle];
   const double u = surface->barycentric.x(), v = surface->barycentric.y();
   g->vertex[i] = {e.vertex[corners[0]], e.vertex[corners[1]], e.vertex[corners[2]]};
-  g->weight[i] = {float(1 - u - v), float(u), float(v)};
+  g->weight[i] = {float(u), float(v)};
   const Eigen::Vector3d point = origin + hit->t * d + 1e-5 * e.normal;
   const size_t slots = emitters_.size();
   for (const EmitterPolygon& ep : polygons_) {
@@ -180,32 +180,34 @@ std::vector<Eigen::Vector3d> VertexValues(const Mesh& mesh, const std::vector<Ei
   return sum;
 }
 
-std::vector<Eigen::Vector3d> PixelIrradiance(const PixelGeometry& geometry,
+std::vector<Eigen::Vector3f> PixelIrradiance(const PixelGeometry& geometry,
                                              const std::vector<Eigen::Vector3d>& indirect,
                                              const std::vector<Eigen::Vector3d>& Ke) {
   const size_t pixels = geometry.element.size(), slots = geometry.emitters.size();
-  std::vector<Eigen::Vector3d> h(pixels, Eigen::Vector3d::Zero());
+  std::vector<Eigen::Vector3f> h(pixels, Eigen::Vector3f::Zero());
   for (size_t i = 0; i < pixels; ++i) {
     const int e = geometry.element[i];
     if (e < 0 || !geometry.front[i]) continue;
     // (A tag paper's element is the one it lies on.)
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    for (int k = 0; k < 3; ++k) sum += double(geometry.weight[i][k]) * indirect[geometry.vertex[i][k]];
+    const double u = geometry.weight[i][0], v = geometry.weight[i][1];
+    sum += (1 - u - v) * indirect[geometry.vertex[i][0]] + u * indirect[geometry.vertex[i][1]] +
+           v * indirect[geometry.vertex[i][2]];
     for (size_t s = 0; s < slots; ++s) sum += M_PI * double(geometry.g[i * slots + s]) * Ke[geometry.emitters[s]];
-    h[i] = sum;
+    h[i] = sum.cast<float>();
   }
   return h;
 }
 
 Image RenderSynthetic(const Scene& scene, const TagSet* tags, const RadiositySystem& system,
-                      const PixelGeometry& geometry, const std::vector<Eigen::Vector3d>& irradiance,
+                      const PixelGeometry& geometry, const std::vector<Eigen::Vector3f>& irradiance,
                       const std::vector<Eigen::Vector3d>& rho, const std::vector<Eigen::Vector3d>& Ke,
                       bool emission) {
   return RenderSynthetic(scene, tags, system.mesh(), geometry, irradiance, rho, Ke, emission);
 }
 
 Image RenderSynthetic(const Scene& scene, const TagSet* tags, const Mesh& mesh, const PixelGeometry& geometry,
-                      const std::vector<Eigen::Vector3d>& irradiance, const std::vector<Eigen::Vector3d>& rho,
+                      const std::vector<Eigen::Vector3f>& irradiance, const std::vector<Eigen::Vector3d>& rho,
                       const std::vector<Eigen::Vector3d>& Ke, bool emission) {
   Image image(geometry.width, geometry.height, 3);
   // Half of a tag's cells are black, on average.
@@ -215,9 +217,9 @@ Image RenderSynthetic(const Scene& scene, const TagSet* tags, const Mesh& mesh, 
     if (o == -1 || e < 0 || !geometry.front[i]) continue;
     Eigen::Vector3d L;
     if (o == -2) {
-      L = paper * irradiance[i] / M_PI;
+      L = paper * irradiance[i].cast<double>() / M_PI;
     } else {
-      L = rho[o].cwiseProduct(irradiance[i]) / M_PI;
+      L = rho[o].cwiseProduct(irradiance[i].cast<double>()) / M_PI;
       const Polygon& polygon = scene.objects[o].polygons[mesh.elements[e].polygon];
       if (emission && scene.PolygonEmits(polygon)) L += Ke[o];
     }

@@ -38,9 +38,10 @@ struct PixelGeometry {
   std::vector<int> element;
   std::vector<int> object;
   // Indirect light is interpolated linearly over the hit triangle of the
-  // element from the mesh vertices' values: three vertices and weights per pixel.
+  // element from the mesh vertices' values: three vertices per pixel, and the
+  // barycentric weights of the second and third (the first's is 1 - both).
   std::vector<std::array<int, 3>> vertex;
-  std::vector<std::array<float, 3>> weight;
+  std::vector<std::array<float, 2>> weight;
   std::vector<uint8_t> front;
   // Per pixel, per emitter object (in `emitters` order): the unoccluded-
   // fraction-weighted form factor to that object's emitting polygons. Direct
@@ -103,8 +104,9 @@ std::vector<Eigen::Vector3d> IndirectIrradiance(const RadiositySystem& system, c
 std::vector<Eigen::Vector3d> VertexValues(const Mesh& mesh, const std::vector<Eigen::Vector3d>& per_element);
 
 // Irradiance reaching each pixel's surface point (RGB), for reflectances
-// `rho` and emitter radiances `Ke` (per object).
-std::vector<Eigen::Vector3d> PixelIrradiance(const PixelGeometry& geometry,
+// `rho` and emitter radiances `Ke` (per object). In floats, as the image
+// is: the inverse holds one or two of these per pixel (issue 9's memory goal).
+std::vector<Eigen::Vector3f> PixelIrradiance(const PixelGeometry& geometry,
                                              const std::vector<Eigen::Vector3d>& indirect_per_vertex,
                                              const std::vector<Eigen::Vector3d>& Ke);
 
@@ -113,10 +115,10 @@ std::vector<Eigen::Vector3d> PixelIrradiance(const PixelGeometry& geometry,
 // Without `emission`, emitters show only what they reflect.
 Image RenderSynthetic(const Scene& scene, const TagSet* tags, const RadiositySystem& system,
                       const PixelGeometry& geometry,
-                      const std::vector<Eigen::Vector3d>& irradiance, const std::vector<Eigen::Vector3d>& rho,
+                      const std::vector<Eigen::Vector3f>& irradiance, const std::vector<Eigen::Vector3d>& rho,
                       const std::vector<Eigen::Vector3d>& Ke, bool emission = true);
 Image RenderSynthetic(const Scene& scene, const TagSet* tags, const Mesh& mesh, const PixelGeometry& geometry,
-                      const std::vector<Eigen::Vector3d>& irradiance, const std::vector<Eigen::Vector3d>& rho,
+                      const std::vector<Eigen::Vector3f>& irradiance, const std::vector<Eigen::Vector3d>& rho,
                       const std::vector<Eigen::Vector3d>& Ke, bool emission = true);
 
 }  // namespace lumiere

@@ -348,5 +348,40 @@ def case_unknown_exposure_from_a_visible_emitter(lumiere, source):
         expect(not os.path.exists(os.path.join(tmp, "png")), "output written")
 
 
+def case_budget_trades_accuracy_for_time(lumiere, source):
+    """`--budget`: a budget no setting can meet gets the coarsest plan (and
+    says so), a generous one recover's defaults; the coarse plan still
+    recovers room_diffuse within issue 6's rd goal, every object still
+    diffuse (docs/forward.md, "Time budget"). --budget and --element-size
+    together are refused."""
+    fixture = os.path.join(source, "fixtures/room_diffuse")
+    truth = json.load(open(os.path.join(fixture, "truth.json")))["materials"]
+    bundle = os.path.join(fixture, "bundle")
+    with tempfile.TemporaryDirectory() as tmp:
+        plans = {}
+        for budget in ("0.2", "1000"):
+            out = os.path.join(tmp, budget)
+            code, err = recover(lumiere, bundle, out, "--budget", budget)
+            expect(code == 0, err)
+            m = json.load(open(os.path.join(out, "materials.json")))
+            plans[budget] = m["lumiere"]["budget"]
+            rms, count = rd_rms(m["objects"], truth, "budget " + budget)
+            print(f"budget {budget} s: {plans[budget]}; rd RMS {rms:.4f} over {count} objects")
+            expect(count == 6 and rms <= 0.02, (count, rms))
+            expect(m["lumiere"]["options"]["element_size_m"] == plans[budget]["element_size_m"], m["lumiere"]["options"])
+        tight, generous = plans["0.2"], plans["1000"]
+        expect(not tight["fits"] and generous["fits"], plans)
+        expect(tight["element_size_m"] > 1.9 * generous["element_size_m"], plans)
+        expect(tight["elements"] < generous["elements"] / 3, plans)
+        expect(tight["emitter_samples"] < generous["emitter_samples"] == 4, plans)
+        expect(generous["max_iterations"] == 20 and generous["climb_pixels"] == 0, generous)
+        code, err = recover(lumiere, bundle, os.path.join(tmp, "none"))
+        expect(code == 0, err)
+        expect(json.load(open(os.path.join(tmp, "none", "materials.json")))["lumiere"]["budget"] is None, "budget")
+        code, err = recover(lumiere, bundle, os.path.join(tmp, "both"), "--budget", "5", "--element-size", "0.3")
+        expect(code != 0 and "excludes" in err, err)
+        expect(not os.path.exists(os.path.join(tmp, "both")), "output written")
+
+
 if __name__ == "__main__":
     sys.exit(main(globals()))
