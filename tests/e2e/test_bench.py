@@ -3,7 +3,8 @@
 and chart of `--quick` is written and well-formed, and the form-factor errors
 are those docs/form_factors.md states; the forward render's comparison with
 Cycles has sane errors and times, with Cycles' points when blender is on
-PATH and the reason when it is not. No timing is asserted.
+PATH and the reason when it is not; recovery against `--budget` keeps the
+rungs and the rd goal. No timing is asserted.
 
 usage: test_bench.py LUMIERE SOURCE_DIR CASE   (CASE 'list' prints the cases)"""
 import csv
@@ -23,9 +24,10 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from harness import expect, main, run  # noqa: E402
 
 TABLES = ["form_factors.csv", "form_factors_summary.csv", "form_factor_rows.csv", "radiosity.csv", "hierarchical.csv",
-          "scaling_elements.csv", "scaling_pixels.csv", "detection.csv", "forward_vs_cycles.csv"]
+          "scaling_elements.csv", "scaling_pixels.csv", "detection.csv", "forward_vs_cycles.csv",
+          "recovery_budget.csv"]
 CHARTS = ["form_factors.svg", "radiosity.svg", "scaling_elements.svg", "scaling_pixels.svg", "detection.svg",
-          "forward_vs_cycles.svg"]
+          "forward_vs_cycles.svg", "recovery_budget.svg"]
 FORWARD_COLUMNS = ["renderer", "series", "setting", "value", "width", "height", "elements", "relative_error",
                    "seconds", "cpu_seconds", "timing", "default"]
 LUMIERE_SERIES = {"raycast_elements", "zbuffer", "abuffer", "hierarchical", "emitter_samples", "render_process"}
@@ -74,8 +76,7 @@ def case_quick(lumiere, source):
         expect(sorted(os.listdir(out)) == sorted(TABLES + CHARTS), os.listdir(out))
         expect(sorted(doc["written"]) == sorted(os.path.join(out, f) for f in TABLES + CHARTS), doc["written"])
         expect(doc["quick"] is True and doc["machine"]["cores"] >= 1 and doc["machine"]["cpu"], doc["machine"])
-        expect(any("--budget" in n for n in doc["not_implemented"])
-               and not any("hierarchical" in n or "Cycles" in n for n in doc["not_implemented"]), doc["not_implemented"])
+        expect(doc["not_implemented"] == [], doc["not_implemented"])
 
         tables = {}
         for name in TABLES:
@@ -172,6 +173,18 @@ def case_quick(lumiere, source):
         check_forward_vs_cycles(out, tables["forward_vs_cycles.csv"], doc["forward_vs_cycles"],
                                 texts["forward_vs_cycles.svg"])
 
+        # Recovery vs --budget (room_diffuse in --quick): the defaults' row has
+        # no plan; a budget no setting meets gets a coarser one that says so;
+        # every run keeps every object diffuse and within issue 6's rd goal.
+        rows = {r["budget_s"]: r for r in tables["recovery_budget.csv"]}
+        expect(set(rows) == {"0.5", "3", "none"} and all(r["fixture"] == "room_diffuse" for r in rows.values()), rows)
+        expect(rows["none"]["element_size_m"] == "" and rows["0.5"]["fits"] == "false", rows)
+        expect(float(rows["0.5"]["element_size_m"]) > 0.25 and int(rows["0.5"]["emitter_samples"]) < 4, rows["0.5"])
+        for r in rows.values():
+            expect(float(r["seconds"]) > 0 and 0 < float(r["diffuse_rd_rms"]) <= 0.02, r)
+            expect(int(r["right_rungs"]) == int(r["observed_objects"]) >= 5, r)
+        expect("room_diffuse diffuse rd RMS" in texts["recovery_budget.svg"], texts["recovery_budget.svg"])
+
 
 def check_forward_vs_cycles(out, rows, summary, chart):
     """forward_vs_cycles.csv: its columns; every error in (0, 1) and every time
@@ -211,10 +224,9 @@ def check_forward_vs_cycles(out, rows, summary, chart):
 
 
 def case_help(lumiere, source):
-    """--help lists the shared flags and no option for what is not implemented."""
+    """--help lists the shared flags."""
     p = run(lumiere, "bench", "--help")
     expect(p.returncode == 0 and all(f in p.stdout for f in ("--quick", "--out", "--json", "--quiet")), p.stdout)
-    expect("--budget" not in p.stdout, p.stdout)
 
 
 def case_interrupted_writes_nothing(lumiere, source):
