@@ -1638,7 +1638,8 @@ void ScoreRungs(const nlohmann::json& objects, const nlohmann::json& truth, Budg
 Section RecoveryBudget(const BenchSettings& s, const Machine& machine, Steps& steps) {
   // --quick: room_diffuse at a budget nothing meets, a tight one and the
   // defaults; the full run: room_ladder (every rung) at 2 to 16 s as well.
-  std::vector<std::pair<std::string, std::vector<std::string>>> runs = {{"room_diffuse", {"0.5", "3", "none"}}};
+  std::vector<std::pair<std::string, std::vector<std::string>>> runs = {
+      {"room_diffuse", {"0.5", "3", "none"}}};
   if (!s.quick) runs.push_back({"room_ladder", {"2", "4", "8", "16", "none"}});
   size_t total = 0, done = 0;
   for (const auto& r : runs) total += r.second.size();
@@ -1650,14 +1651,13 @@ Section RecoveryBudget(const BenchSettings& s, const Machine& machine, Steps& st
     for (const std::string& budget : budgets) {
       steps.Step("recovery budget", done++, total);
       TempDir out;
-      std::vector<std::string> args = {"recover", (folder / "bundle").string(), "--out", (out.path() / "r").string(),
-                                       "--quiet"};
+      std::vector<std::string> args = {"recover", (folder / "bundle").string(), "--out",
+                                       (out.path() / "r").string(), "--quiet"};
       if (budget != "none") args.insert(args.end(), {"--budget", budget});
       const ChildRun run = RunChild(std::filesystem::read_symlink("/proc/self/exe"), args, Environment(),
                                     out.path() / "recover.log", steps.Stage("recovery budget"));
       if (!run.ok) throw std::runtime_error("recovery budget: " + fixture + ": " + run.failure);
-      const nlohmann::json m =
-          ReadJsonFile((out.path() / "r/materials.json").string(), "materials.json");
+      const nlohmann::json m = ReadJsonFile((out.path() / "r/materials.json").string(), "materials.json");
       BudgetPoint p;
       p.fixture = fixture, p.budget = budget, p.seconds = run.seconds;
       p.plan = m.at("lumiere").at("budget");
@@ -1668,13 +1668,20 @@ Section RecoveryBudget(const BenchSettings& s, const Machine& machine, Steps& st
   steps.Done();
 
   Table table;
-  table.notes = {"whole `lumiere recover` processes (seconds: wall from the spawn to the exit; cpu_seconds: the child's user + system)",
-                 "budget none: recover's defaults; the plan's columns from materials.json lumiere.budget (docs/forward.md, \"Time budget\")",
-                 "diffuse_rd_rms: over the diffuse objects recovered diffuse; mirror_rs_error: the largest |rs - true| of the "
-                 "specular and diffuse_specular objects on their rung; ward_alpha_error: the largest |alpha / true - 1| of the "
-                 "isotropic ones; right_rungs: objects on their true rung of the observed ones (empty: none of that rung)"};
-  table.columns = {"fixture", "budget_s", "seconds", "cpu_seconds", "element_size_m", "emitter_samples", "fits",
-                   "diffuse_rd_rms", "mirror_rs_error", "ward_alpha_error", "right_rungs", "observed_objects"};
+  table.notes = {
+      "whole `lumiere recover` processes (seconds: wall from the spawn to the exit; cpu_seconds: the child's "
+      "user + system)",
+      "budget none: recover's defaults; the plan's columns from materials.json lumiere.budget "
+      "(docs/forward.md, \"Time budget\")",
+      "diffuse_rd_rms: over the diffuse objects recovered diffuse; mirror_rs_error: the largest |rs - true| "
+      "of the "
+      "specular and diffuse_specular objects on their rung; ward_alpha_error: the largest |alpha / true - 1| "
+      "of the "
+      "isotropic ones; right_rungs: objects on their true rung of the observed ones (empty: none of that "
+      "rung)"};
+  table.columns = {"fixture",         "budget_s",         "seconds",     "cpu_seconds",
+                   "element_size_m",  "emitter_samples",  "fits",        "diffuse_rd_rms",
+                   "mirror_rs_error", "ward_alpha_error", "right_rungs", "observed_objects"};
   auto cell = [](double v) { return std::isnan(v) ? std::string() : Fmt(v); };
   nlohmann::json rows = nlohmann::json::array();
   std::vector<std::string> lines;
@@ -1683,12 +1690,16 @@ Section RecoveryBudget(const BenchSettings& s, const Machine& machine, Steps& st
     table.rows.push_back({p.fixture, p.budget, Fmt(p.seconds.wall), Fmt(p.seconds.cpu),
                           planned ? Fmt(p.plan.at("element_size_m").get<double>()) : "",
                           planned ? std::to_string(p.plan.at("emitter_samples").get<int>()) : "",
-                          planned ? (p.plan.at("fits").get<bool>() ? "true" : "false") : "", cell(p.diffuse_rd_rms),
-                          cell(p.mirror_rs_error), cell(p.ward_alpha_error), std::to_string(p.right_rungs),
-                          std::to_string(p.ladder_objects)});
-    rows.push_back({{"fixture", p.fixture}, {"budget", p.budget}, {"seconds", p.seconds.wall},
-                    {"diffuse_rd_rms", std::isnan(p.diffuse_rd_rms) ? nlohmann::json(nullptr) : nlohmann::json(p.diffuse_rd_rms)},
-                    {"right_rungs", p.right_rungs}, {"observed_objects", p.ladder_objects}});
+                          planned ? (p.plan.at("fits").get<bool>() ? "true" : "false") : "",
+                          cell(p.diffuse_rd_rms), cell(p.mirror_rs_error), cell(p.ward_alpha_error),
+                          std::to_string(p.right_rungs), std::to_string(p.ladder_objects)});
+    rows.push_back({{"fixture", p.fixture},
+                    {"budget", p.budget},
+                    {"seconds", p.seconds.wall},
+                    {"diffuse_rd_rms", std::isnan(p.diffuse_rd_rms) ? nlohmann::json(nullptr)
+                                                                    : nlohmann::json(p.diffuse_rd_rms)},
+                    {"right_rungs", p.right_rungs},
+                    {"observed_objects", p.ladder_objects}});
     lines.push_back(p.fixture + " budget " + p.budget + ": " + Fmt(p.seconds.wall, "%.3g") + " s, rd RMS " +
                     cell(p.diffuse_rd_rms) + ", " + std::to_string(p.right_rungs) + "/" +
                     std::to_string(p.ladder_objects) + " on their rung");
@@ -1697,8 +1708,10 @@ Section RecoveryBudget(const BenchSettings& s, const Machine& machine, Steps& st
   chart.title = "Recovery: accuracy vs time for `recover --budget`, per rung";
   chart.x_label = "seconds (whole recover process)";
   chart.y_label = "error (rd RMS; rs abs; alpha relative)";
-  chart.notes = {"each marker a budget (rightmost: the defaults); errors under 1e-4 drawn at 1e-4; recovery_budget.csv has the plans",
-                 machine.Line()};
+  chart.notes = {
+      "each marker a budget (rightmost: the defaults); errors under 1e-4 drawn at 1e-4; recovery_budget.csv "
+      "has the plans",
+      machine.Line()};
   for (const auto& [fixture, budgets] : runs) {
     ChartSeries rd{fixture + " diffuse rd RMS", {}, {}, true, false};
     ChartSeries rs{fixture + " mirror rs error", {}, {}, true, false};
@@ -1707,14 +1720,17 @@ Section RecoveryBudget(const BenchSettings& s, const Machine& machine, Steps& st
       if (p.fixture != fixture) continue;
       const double t = p.seconds.wall;
       if (!std::isnan(p.diffuse_rd_rms)) rd.x.push_back(t), rd.y.push_back(p.diffuse_rd_rms);
-      if (!std::isnan(p.mirror_rs_error)) rs.x.push_back(t), rs.y.push_back(std::max(p.mirror_rs_error, 1e-4));
-      if (!std::isnan(p.ward_alpha_error)) alpha.x.push_back(t), alpha.y.push_back(std::max(p.ward_alpha_error, 1e-4));
+      if (!std::isnan(p.mirror_rs_error))
+        rs.x.push_back(t), rs.y.push_back(std::max(p.mirror_rs_error, 1e-4));
+      if (!std::isnan(p.ward_alpha_error))
+        alpha.x.push_back(t), alpha.y.push_back(std::max(p.ward_alpha_error, 1e-4));
     }
     for (ChartSeries* c : {&rd, &rs, &alpha})
       if (!c->x.empty()) chart.series.push_back(*c);
   }
   Section out;
-  out.files = {{"recovery_budget.csv", table.Text(machine, s.quick)}, {"recovery_budget.svg", LogLogSvg(chart)}};
+  out.files = {{"recovery_budget.csv", table.Text(machine, s.quick)},
+               {"recovery_budget.svg", LogLogSvg(chart)}};
   out.summary = rows;
   for (const std::string& l : lines) out.lines.push_back("budget        " + l);
   return out;

@@ -61,8 +61,9 @@ std::chrono::steady_clock::time_point ProcessStart() {
   for (int i = 3; i <= 22 && fields >> field; ++i)  // field 22: starttime
     if (i == 22) {
       const double age = up - std::stod(field) / double(sysconf(_SC_CLK_TCK));
-      if (age >= 0 && age < 3600) return now - std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                                      std::chrono::duration<double>(age));
+      if (age >= 0 && age < 3600)
+        return now - std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                         std::chrono::duration<double>(age));
     }
   return now;
 }
@@ -269,14 +270,17 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
     // docs/forward.md). A plan, not a deadline: nothing is cut short.
     const double pixels = double(reg.registration.camera.width) * reg.registration.camera.height;
     const double write = kWriteSecondsPerPixel * pixels;
-    const double left = settings.budget - std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count() - write;
+    const double left = settings.budget -
+                        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count() -
+                        write;
     plan = PlanBudget(bundle.scene, tags, reg.registration.camera, reg.registration.cam_from_world,
                       settings.forward.radiosity, settings.forward.radiosity.mesh.element_size,
                       kForwardShare * std::max(left, 0.0));
     settings.forward.radiosity.mesh.element_size = plan->element_size;
     settings.forward.synthetic.emitter_samples = plan->setting.emitter_samples;
     settings.ladder.specular.emitter_samples = plan->setting.glossy_samples;
-    settings.recovery.max_iterations = std::min(settings.recovery.max_iterations, plan->setting.max_iterations);
+    settings.recovery.max_iterations =
+        std::min(settings.recovery.max_iterations, plan->setting.max_iterations);
     settings.ladder.max_climb_pixels = plan->setting.climb_pixels;
     budget_json = {{"seconds", settings.budget},
                    {"element_size_m", plan->element_size},
@@ -290,12 +294,14 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
                    {"fits", plan->fits},
                    {"pilot_s", plan->pilot_s}};
     if (!settings.quiet) {
-      std::cerr << "budget " << settings.budget << " s: elements " << plan->element_size << " m (" << plan->elements
-                << "), " << plan->setting.emitter_samples * plan->setting.emitter_samples << " shadow rays, "
-                << plan->setting.glossy_samples * plan->setting.glossy_samples << " glossy samples; forward model "
+      std::cerr << "budget " << settings.budget << " s: elements " << plan->element_size << " m ("
+                << plan->elements << "), " << plan->setting.emitter_samples * plan->setting.emitter_samples
+                << " shadow rays, " << plan->setting.glossy_samples * plan->setting.glossy_samples
+                << " glossy samples; forward model "
                 << "predicted " << plan->predicted_forward_s << " s\n";
       if (!plan->fits)
-        std::cerr << "warning: even the coarsest setting is predicted over the budget's share for the forward model\n";
+        std::cerr << "warning: even the coarsest setting is predicted over the budget's share for the "
+                     "forward model\n";
     }
     clock.Lap("budget", "budget plan (pilot)");
   }

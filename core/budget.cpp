@@ -1,10 +1,10 @@
 #include "core/budget.h"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <chrono>
 #include <memory>
-
-#include <tbb/parallel_for.h>
 
 #include "core/mesh.h"
 #include "core/raycaster.h"
@@ -19,9 +19,10 @@ double Since(Clock::time_point start) { return std::chrono::duration<double>(Clo
 
 constexpr int kPilotStride = 4;  // every 4th pixel of the view
 
-// The form factors with elements `factor` times the default size, and the seconds they took.
+// The form factors at `element_size` (metres), and the seconds they took.
 std::unique_ptr<const RadiositySystem> BuildPilot(const Scene& scene, const RayCaster& occluders,
-                                                  RadiosityOptions options, double element_size, double* seconds) {
+                                                  RadiosityOptions options, double element_size,
+                                                  double* seconds) {
   options.mesh.element_size = element_size;
   const auto start = Clock::now();
   auto system = std::make_unique<const RadiositySystem>(scene, options, &occluders);
@@ -51,14 +52,16 @@ double TracePilot(const Scene& scene, const TagSet* tags, const RadiositySystem&
 
 }  // namespace
 
-BudgetPlan PlanBudget(const Scene& scene, const TagSet* tags, const Camera& camera, const Rigid3d& cam_from_world,
-                      const RadiosityOptions& radiosity, double default_element_size, double forward_seconds) {
+BudgetPlan PlanBudget(const Scene& scene, const TagSet* tags, const Camera& camera,
+                      const Rigid3d& cam_from_world, const RadiosityOptions& radiosity,
+                      double default_element_size, double forward_seconds) {
   const auto start = Clock::now();
   BudgetPlan plan;
   const RayCaster occluders(scene);
   double t1 = 0, t2 = 0;
   const auto system = BuildPilot(scene, occluders, radiosity, default_element_size * 2.83, &t1);
-  const double n1 = system->size(), n2 = BuildPilot(scene, occluders, radiosity, default_element_size * 2.0, &t2)->size();
+  const double n1 = system->size(),
+               n2 = BuildPilot(scene, occluders, radiosity, default_element_size * 2.0, &t2)->size();
   const double d = n2 * n2 - n1 * n1;
   plan.a = d > 0 ? std::max(0.0, (t2 - t1) / d) : t2 / std::max(1.0, n2 * n2);
   plan.t0 = std::max(0.0, t1 - plan.a * n1 * n1);

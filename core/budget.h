@@ -36,25 +36,26 @@ struct BudgetSetting {
   size_t climb_pixels;
 };
 inline constexpr BudgetSetting kSettings[] = {{1.0, 4, 8, 20, 0},      {1.0, 3, 6, 16, 20000},
-                                              {1.41, 3, 6, 12, 10000},  {1.41, 2, 4, 10, 6000},
-                                              {2.0, 2, 4, 8, 4000},     {2.0, 1, 2, 6, 2000}};
+                                              {1.41, 3, 6, 12, 10000}, {1.41, 2, 4, 10, 6000},
+                                              {2.0, 2, 4, 8, 4000},    {2.0, 1, 2, 6, 2000}};
 // (Coarser than twice the default, 0.5 m in a 4 m room, the forward model's
 // own error on large walls passes the ladder's thresholds: room_diffuse's
 // ceiling came out diffuse_specular at 2.83 and 4 times.)
 
 struct BudgetPlan {
   BudgetSetting setting = kSettings[0];
-  double element_size = 0;         // metres
-  int elements = 0;                // of that mesh
-  double predicted_forward_s = 0;  // form factors and pixel geometry
-  bool fits = true;                // false: even the coarsest is predicted over the forward share
+  double element_size = 0;               // metres
+  int elements = 0;                      // of that mesh
+  double predicted_forward_s = 0;        // form factors and pixel geometry
+  bool fits = true;                      // false: even the coarsest is predicted over the forward share
   double t0 = 0, a = 0, c0 = 0, c1 = 0;  // the pilot's cost model (seconds)
-  double pilot_s = 0;              // what the pilot took
+  double pilot_s = 0;                    // what the pilot took
 };
 
 // `forward_seconds`: the forward model's share of the budget.
 // `default_element_size`: recover's element size without a budget.
-BudgetPlan PlanBudget(const Scene& scene, const TagSet* tags, const Camera& camera, const Rigid3d& cam_from_world,
-                      const RadiosityOptions& radiosity, double default_element_size, double forward_seconds);
+BudgetPlan PlanBudget(const Scene& scene, const TagSet* tags, const Camera& camera,
+                      const Rigid3d& cam_from_world, const RadiosityOptions& radiosity,
+                      double default_element_size, double forward_seconds);
 
 }  // namespace lumiere

@@ -2,10 +2,10 @@
 // the radiometric chain, on pictures made here with a known answer.
 #include "core/inverse.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <random>
-
-#include <gtest/gtest.h>
 
 namespace lumiere {
 namespace {

@@ -771,9 +771,10 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
       if (candidate[o] && !climbed[o] && !data[o].L.empty()) {
         LadderObject& lo = out.ladder[o];
         const size_t cap = options.max_climb_pixels, count = data[o].L.size();
-        const ObjectData sampled = cap > 0 && count > cap ? data[o].Every((count + cap - 1) / cap) : ObjectData();
-        ClimbLadder(view, sampled.L.empty() ? data[o] : sampled, diffuse.Ke, diffuse.objects[o].rd, sigma[o], diffuse_options.min_pixels,
-                    frames[o] ? &*frames[o] : nullptr, no_frame[o], &lo);
+        const ObjectData sampled =
+            cap > 0 && count > cap ? data[o].Every((count + cap - 1) / cap) : ObjectData();
+        ClimbLadder(view, sampled.L.empty() ? data[o] : sampled, diffuse.Ke, diffuse.objects[o].rd, sigma[o],
+                    diffuse_options.min_pixels, frames[o] ? &*frames[o] : nullptr, no_frame[o], &lo);
         climbed[o] = true;
       }
   };

@@ -12,11 +12,10 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "bench/forward_error.h"
 #include "core/bundle.h"
 #include "core/forward.h"
 #include "core/image_io.h"
-#include "core/index_map.h"
-#include "core/usable_mask.h"
 
 namespace lumiere {
 namespace {
@@ -74,36 +73,15 @@ ForwardOptions Defaults() {
 
 // The relative mean absolute radiance error of `image` (the fixture's view
 // at its camera's resolution or an integer fraction of it) against the
-// Cycles frame, box-downsampled to the image's size: over the usable pixels
-// of the image's own index map (contours +- 1 pixel of it left out) that see
-// an object which does not emit.
+// Cycles frame, box-downsampled to the image's size: bench/forward_error.h's
+// metric (the usable pixels of the image's own index map, contours +- 1
+// pixel of it left out, that see an object which does not emit).
 double RelativeError(const Fixtured& f, const Image& image) {
   const int factor = f.reference.width / image.width;
   if (factor < 1 || image.width * factor != f.reference.width || image.height * factor != f.reference.height)
     throw std::invalid_argument("the image must be the reference's size over an integer");
-  const Camera camera = Downscaled(f.camera(), factor);
-  const IndexMap map = RenderIndexMap(f.bundle.scene, f.tags(), camera, f.pose);
-  UsableMaskOptions mask_options;
-  mask_options.radius = 2;  // contours +- 1 pixel
-  const UsableMask mask = ComputeUsableMask(map, mask_options);
-  double difference = 0, sum = 0;
-  for (int y = 0; y < image.height; ++y)
-    for (int x = 0; x < image.width; ++x) {
-      const size_t i = size_t(y) * image.width + x;
-      const int object = int(map.ids[i]) - 1;
-      if (!mask.usable[i] || object < 0 || object >= int(f.bundle.scene.objects.size()) ||
-          f.bundle.scene.ObjectEmits(f.bundle.scene.objects[object]))
-        continue;
-      for (int c = 0; c < 3; ++c) {
-        double reference = 0;
-        for (int dy = 0; dy < factor; ++dy)
-          for (int dx = 0; dx < factor; ++dx) reference += f.reference.at(x * factor + dx, y * factor + dy, c);
-        reference /= factor * factor;
-        difference += std::abs(image.at(x, y, c) - reference);
-        sum += reference;
-      }
-    }
-  return difference / sum;
+  const CountedPixels counted = PixelsCounted(f.bundle.scene, f.tags(), Downscaled(f.camera(), factor), f.pose);
+  return RelativeRadianceError(counted, image, BoxDownsample(f.reference, factor), 1.0);
 }
 
 // The forward model's image of the fixture with the true materials, at

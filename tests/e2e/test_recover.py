@@ -6,6 +6,7 @@ usage: test_recover.py LUMIERE SOURCE_DIR CASE   (CASE 'list' prints the cases)"
 import json
 import math
 import os
+import resource
 import signal
 import subprocess
 import sys
@@ -381,6 +382,25 @@ def case_budget_trades_accuracy_for_time(lumiere, source):
         code, err = recover(lumiere, bundle, os.path.join(tmp, "both"), "--budget", "5", "--element-size", "0.3")
         expect(code != 0 and "excludes" in err, err)
         expect(not os.path.exists(os.path.join(tmp, "both")), "output written")
+
+
+def case_peak_memory_of_a_1280x960_photo(lumiere, source):
+    """Issue 9: the peak resident set of `recover` on fixtures/room_large
+    (room_diffuse at 1280 x 960) under 300 MiB, and the recovery as good as
+    at 640 x 480 (docs/forward.md, "Memory"). This process's only child is
+    the command, so RUSAGE_CHILDREN's maximum is its own."""
+    fixture = os.path.join(source, "fixtures/room_large")
+    truth = json.load(open(os.path.join(fixture, "truth.json")))["materials"]
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "out")
+        code, err = recover(lumiere, os.path.join(fixture, "bundle"), out)
+        expect(code == 0, err)
+        peak_mib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024  # KiB on Linux
+        m = json.load(open(os.path.join(out, "materials.json")))
+        rms, count = rd_rms(m["objects"], truth, "1280x960")
+        print(f"peak resident set {peak_mib:.1f} MiB; rd RMS {rms:.4f} over {count} objects")
+        expect(peak_mib < 300, peak_mib)
+        expect(count == 6 and rms <= 0.02, (count, rms))
 
 
 if __name__ == "__main__":
