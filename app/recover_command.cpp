@@ -40,9 +40,9 @@ namespace {
 // defaults on a quiet machine: recovery takes 1.4 (room_diffuse) to 5.1
 // (room_ladder) times the forward model, and its cost falls with the same
 // settings (elements, samples, passes), so the forward model gets 1 / (1 +
-// 5) of the time: the budget is met on the costlier room, and a simple room
-// spends less than it was given. Writing takes 1.3-2.5 us a pixel (640 x
-// 480 and 1280 x 960).
+// 5) of the time, the costlier room's ratio (a simple room spends less than
+// it was given; room_ladder still overruns by 30-60%: docs/forward.md, "Time
+// budget"). Writing takes 1.3-2.5 us a pixel (640 x 480 and 1280 x 960).
 constexpr double kForwardShare = 1.0 / 6;
 constexpr double kWriteSecondsPerPixel = 2e-6;
 
@@ -340,7 +340,7 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
   // Writing needs none of the forward model, the photo as read (recovery has
   // it in radiance) or the last pass's per-pixel irradiance: released here,
   // they would be most of what the outputs' pictures add to the peak
-  // (docs/benchmarks.md, memory).
+  // (docs/forward.md, the ladder's "Memory").
   std::vector<int> pixel_object = forward->pixels().object;  // for the report's histograms
   forward.reset();
   photo.radiance = Image();
