@@ -74,23 +74,16 @@ struct ObjectData {
   // apart there.)
   std::vector<uint8_t> known;
   std::vector<int> texel;  // its texel in the object's TextureFrame, -1 none
+  // Appends entry j of `d`.
+  void Push(const ObjectData& d, size_t j) {
+    entries.push_back(d.entries[j]), L.push_back(d.L[j]), S.push_back(d.S[j]), R.push_back(d.R[j]);
+    G.push_back(d.G[j]), known.push_back(d.known[j]), texel.push_back(d.texel[j]);
+  }
   ObjectData Known() const {
     ObjectData k;
     for (size_t j = 0; j < L.size(); ++j)
-      if (known[j]) {
-        k.entries.push_back(entries[j]), k.L.push_back(L[j]), k.S.push_back(S[j]), k.R.push_back(R[j]);
-        k.G.push_back(G[j]), k.known.push_back(1), k.texel.push_back(texel[j]);
-      }
+      if (known[j]) k.Push(*this, j);
     return k;
-  }
-  // Every `stride`-th entry.
-  ObjectData Every(size_t stride) const {
-    ObjectData e;
-    for (size_t j = 0; j < L.size(); j += stride) {
-      e.entries.push_back(entries[j]), e.L.push_back(L[j]), e.S.push_back(S[j]), e.R.push_back(R[j]);
-      e.G.push_back(G[j]), e.known.push_back(known[j]), e.texel.push_back(texel[j]);
-    }
-    return e;
   }
   // The same, in place (no second copy held).
   void KeepKnown() {
@@ -102,6 +95,12 @@ struct ObjectData {
       }
     for (auto* v : {&L, &S, &R, &G}) v->resize(n);
     entries.resize(n), known.resize(n), texel.resize(n);
+  }
+  // Every `stride`-th entry.
+  ObjectData Every(size_t stride) const {
+    ObjectData e;
+    for (size_t j = 0; j < L.size(); j += stride) e.Push(*this, j);
+    return e;
   }
 };
 

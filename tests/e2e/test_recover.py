@@ -219,7 +219,7 @@ def case_eight_bit_photo_with_unknown_exposure(lumiere, source):
 
 
 def variant_materials(lumiere, fixture, tmp):
-    """Recovers FIXTURE/bundle into TMP/out; its materials.json."""
+    """Recovers FIXTURE/bundle into TMP/out; its materials.json (the variants' and room_large's)."""
     out = os.path.join(tmp, "out")
     code, err = recover(lumiere, os.path.join(fixture, "bundle"), out)
     expect(code == 0, err)
@@ -392,11 +392,8 @@ def case_peak_memory_of_a_1280x960_photo(lumiere, source):
     fixture = os.path.join(source, "fixtures/room_large")
     truth = json.load(open(os.path.join(fixture, "truth.json")))["materials"]
     with tempfile.TemporaryDirectory() as tmp:
-        out = os.path.join(tmp, "out")
-        code, err = recover(lumiere, os.path.join(fixture, "bundle"), out)
-        expect(code == 0, err)
+        m = variant_materials(lumiere, fixture, tmp)
         peak_mib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024  # KiB on Linux
-        m = json.load(open(os.path.join(out, "materials.json")))
         rms, count = rd_rms(m["objects"], truth, "1280x960")
         print(f"peak resident set {peak_mib:.1f} MiB; rd RMS {rms:.4f} over {count} objects")
         expect(peak_mib < 300, peak_mib)
