@@ -12,7 +12,7 @@ add_library(lumiere_calib
 target_include_directories(lumiere_calib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(lumiere_calib
   PUBLIC lumiere_core
-  PRIVATE apriltag::apriltag opencv_core opencv_imgcodecs opencv_imgproc opencv_calib3d Ceres::ceres)
+  PRIVATE apriltag::apriltag opencv_core opencv_imgproc opencv_calib3d Ceres::ceres)
 
 lumiere_test(lumiere_calib_test
   SOURCES edge_blur_test.cpp intrinsics_test.cpp registration_test.cpp tag_detector_test.cpp

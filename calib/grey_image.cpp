@@ -3,9 +3,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include <opencv2/imgcodecs.hpp>
-
-
 #include "core/error.h"
 #include "core/image_io.h"
 
@@ -42,14 +39,11 @@ GreyImage LinearGrey(const Image& rgb, const Response& response, double scale) {
 GreyImage ReadGreyImage(const std::filesystem::path& path, const std::string& shown) {
   const ImageHeader header = ReadImageHeader(path, shown);  // existence and format checks
   if (header.format == "jpeg") {
-    // libjpeg's grayscale output is the Y channel itself.
-    const cv::Mat grey = cv::imread(path.string(), cv::IMREAD_GRAYSCALE);
-    if (grey.empty() || grey.type() != CV_8UC1) throw InputError(shown, "", "cannot decode the JPEG");
+    LumaCodes luma = ReadJpegLuma(path, shown);  // libjpeg's grayscale output (core/image_io.h)
     GreyImage out;
-    out.width = grey.cols;
-    out.height = grey.rows;
-    out.pixels.resize(size_t(out.width) * out.height);
-    for (int y = 0; y < out.height; ++y) std::copy_n(grey.ptr<uint8_t>(y), out.width, &out.pixels[size_t(y) * out.width]);
+    out.width = luma.width;
+    out.height = luma.height;
+    out.pixels = std::move(luma.codes);
     return out;
   }
   return ToGrey(ReadImageRgb(path, shown));

@@ -39,7 +39,21 @@ add_library(lumiere_core
 target_include_directories(lumiere_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(lumiere_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE OpenImageIO::OpenImageIO TBB::tbb embree Ceres::ceres)
+  PRIVATE OpenEXR::OpenEXR ZLIB::ZLIB TBB::tbb embree Ceres::ceres ${CMAKE_DL_LIBS})
+
+# OpenImageIO and OpenCV's imgcodecs (about 260 shared libraries in Debian's
+# builds) in a module that image_io.cpp loads with dlopen at the first image
+# that needs it (core/image_codecs.h). It is built beside the executable, and
+# its path in this build tree is compiled in for the tests and benchmarks.
+add_library(lumiere_image_codecs MODULE image_codecs_oiio.cpp)
+target_include_directories(lumiere_image_codecs PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(lumiere_image_codecs PRIVATE OpenImageIO::OpenImageIO opencv_core opencv_imgcodecs)
+set_target_properties(lumiere_image_codecs PROPERTIES
+  LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/app
+  CXX_VISIBILITY_PRESET hidden)
+add_dependencies(lumiere_core lumiere_image_codecs)
+target_compile_definitions(lumiere_core PRIVATE
+  LUMIERE_IMAGE_CODECS_BUILD_PATH="$<TARGET_FILE:lumiere_image_codecs>")
 
 lumiere_test(lumiere_core_test
   SOURCES

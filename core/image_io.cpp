@@ -1,32 +1,32 @@
 #include "core/image_io.h"
 
+#include <Imath/half.h>
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfInputFile.h>
+#include <OpenEXR/ImfOutputFile.h>
+#include <OpenEXR/ImfVersion.h>
+#include <dlfcn.h>
+#include <unistd.h>
+#include <zlib.h>
+
 #include <algorithm>
+#include <cctype>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <functional>
+#include <memory>
+#include <optional>
 #include <stdexcept>
 
-#include <unistd.h>
-
-#include <OpenImageIO/filesystem.h>
-#include <OpenImageIO/imageio.h>
-
 #include "core/error.h"
+#include "core/image_codecs.h"
 
 namespace lumiere {
 namespace {
-
-ImageHeader HeaderOf(const OIIO::ImageInput& input, const OIIO::ImageSpec& spec) {
-  ImageHeader h;
-  h.width = spec.width;
-  h.height = spec.height;
-  h.channels = spec.nchannels;
-  h.is_float = spec.format.is_floating_point();
-  h.bits = spec.get_int_attribute("oiio:BitsPerSample", int(spec.format.size()) * 8);
-  h.format = input.format_name();
-  return h;
-}
-
 // The limits of image_io.h on a header's width, height and channel count.
 void CheckSize(int64_t width, int64_t height, int64_t channels, int64_t max_pixels, const std::string& shown) {
   // (The product in double: an EXR's sides may each reach 2^32.)
@@ -40,23 +40,6 @@ void CheckSize(int64_t width, int64_t height, int64_t channels, int64_t max_pixe
   if (channels > kMaxImageChannels)
     throw InputError(shown, "", "image has " + std::to_string(channels) + " channels, the most lumiere reads is " +
                                     std::to_string(kMaxImageChannels));
-}
-
-// A 2D image within the limits (image_io.h), or an InputError naming `shown`;
-// checked on the header, before any pixel is read or allocated.
-std::unique_ptr<OIIO::ImageInput> Checked(std::unique_ptr<OIIO::ImageInput> input, const std::string& shown,
-                                          int64_t max_pixels) {
-  if (!input) {
-    std::string why = OIIO::geterror();
-    if (why.empty()) why = "unknown format";
-    throw InputError(shown, "", "cannot read the image: " + why);
-  }
-  if (max_pixels > kMaxImagePixels) throw std::invalid_argument("max_pixels over kMaxImagePixels");
-  const OIIO::ImageSpec& spec = input->spec();
-  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0 || spec.depth > 1)
-    throw InputError(shown, "", "not a 2D image with at least one channel");
-  CheckSize(spec.width, spec.height, spec.nchannels, max_pixels, shown);
-  return input;
 }
 
 // The size of an OpenEXR attribute value of a fixed-size type, 0 otherwise
@@ -170,117 +153,242 @@ void CheckExrHeader(uint64_t size, const Read& read, int64_t max_pixels, const s
   }
 }
 
-std::unique_ptr<OIIO::ImageInput> Open(const std::filesystem::path& path, const std::string& shown,
-                                       int64_t max_pixels) {
+// Bytes of a file at an offset, for the header checks (false past the end).
+class FileBytes {
+ public:
+  FileBytes(const std::filesystem::path& path, uint64_t size) : in_(path, std::ios::binary), size_(size) {}
+  bool operator()(uint64_t offset, size_t n, void* out) const {
+    return offset + n <= size_ && in_.seekg(std::streamoff(offset)) &&
+           in_.read(static_cast<char*>(out), std::streamsize(n));
+  }
+  uint64_t size() const { return size_; }
+
+ private:
+  mutable std::ifstream in_;
+  uint64_t size_;
+};
+
+uint32_t BigEndian32(const unsigned char* b) {
+  return uint32_t(b[0]) << 24 | uint32_t(b[1]) << 16 | uint32_t(b[2]) << 8 | uint32_t(b[3]);
+}
+
+// A PNG's header as OpenImageIO gives it, read here when that is beyond
+// doubt; otherwise nullopt, and the module's OpenImageIO (libpng) decides.
+// The PNG specification (3rd ed., 5.2-5.3, 11.2.1): an 8-byte signature,
+// then chunks of a big-endian length, a 4-letter type, the data and the
+// CRC-32 of type and data; IHDR first (width, height, bit depth, colour
+// type, compression, filter and interlace methods). Read here: 8- or 16-bit
+// grey (1 channel), RGB (3), grey + alpha (2) or RGBA (4), the fields as
+// libpng's png_check_IHDR accepts them (sides up to its default limit of
+// 10^6), every chunk up to the first IDAT whole with its CRC right, and none
+// of them critical (an upper-case first letter) nor one that changes what
+// libpng makes of the pixels or OpenImageIO of the bits: PLTE, tRNS (libpng
+// expands both to RGB / alpha), sBIT.
+std::optional<ImageHeader> PngHeader(FileBytes& read) {
+  static const unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  unsigned char b[8];
+  if (!read(0, 8, b) || std::memcmp(b, kSignature, 8) != 0) return std::nullopt;
+  ImageHeader h;
+  uint64_t at = 8;
+  for (int chunk = 0; chunk < 64; ++chunk) {
+    if (!read(at, 8, b)) return std::nullopt;
+    const uint32_t length = BigEndian32(b);
+    const std::string type(reinterpret_cast<const char*>(b + 4), 4);
+    if (type == "IDAT") return chunk > 0 ? std::optional<ImageHeader>(h) : std::nullopt;
+    if (length > (1u << 20) || (chunk == 0) != (type == "IHDR")) return std::nullopt;
+    std::vector<unsigned char> data(4 + size_t(length) + 4);  // type, data, CRC
+    if (!read(at + 4, data.size(), data.data())) return std::nullopt;
+    if (crc32(crc32(0, nullptr, 0), data.data(), uInt(4 + length)) != BigEndian32(&data[4 + length]))
+      return std::nullopt;
+    if (chunk == 0) {
+      const unsigned char* d = &data[4];
+      const uint32_t width = BigEndian32(d), height = BigEndian32(d + 4);
+      static const int kChannels[7] = {1, 0, 3, 0, 2, 0, 4};  // by colour type
+      if (length != 13 || width < 1 || width > 1000000 || height < 1 || height > 1000000 ||
+          (d[8] != 8 && d[8] != 16) || d[9] > 6 || kChannels[d[9]] == 0 || d[10] != 0 || d[11] != 0 ||
+          d[12] > 1)
+        return std::nullopt;
+      h.width = int(width), h.height = int(height), h.channels = kChannels[d[9]], h.bits = d[8];
+      h.is_float = false;
+      h.format = "png";
+    } else if (std::isupper(static_cast<unsigned char>(type[0])) || type == "tRNS" || type == "sBIT") {
+      return std::nullopt;
+    }
+    at += 8 + uint64_t(length) + 4;
+  }
+  return std::nullopt;
+}
+
+// An OpenEXR file's header as OpenImageIO gives it, read here with OpenEXR
+// itself (after CheckExrHeader) for a single-part image file whose channels
+// are all half or all float, none subsampled; otherwise nullopt, and the
+// module's OpenImageIO decides.
+std::optional<ImageHeader> ExrHeader(const std::filesystem::path& path, FileBytes& read) {
+  unsigned char b[8];
+  if (!read(0, 8, b) || !Imf::isImfMagic(reinterpret_cast<const char*>(b))) return std::nullopt;
+  const int version = int(uint32_t(b[4]) | uint32_t(b[5]) << 8 | uint32_t(b[6]) << 16 | uint32_t(b[7]) << 24);
+  if (Imf::isMultiPart(version) || Imf::isNonImage(version)) return std::nullopt;
+  try {
+    Imf::InputFile file(path.c_str());
+    const Imf::Header& header = file.header();
+    std::optional<Imf::PixelType> type;
+    int channels = 0;
+    for (auto c = header.channels().begin(); c != header.channels().end(); ++c, ++channels) {
+      const Imf::Channel& channel = c.channel();
+      if ((type && *type != channel.type) || channel.xSampling != 1 || channel.ySampling != 1)
+        return std::nullopt;
+      type = channel.type;
+    }
+    if (!type || (*type != Imf::HALF && *type != Imf::FLOAT)) return std::nullopt;
+    const Imath::Box2i window = header.dataWindow();
+    ImageHeader h;
+    h.width = window.max.x - window.min.x + 1;
+    h.height = window.max.y - window.min.y + 1;
+    if (h.width <= 0 || h.height <= 0) return std::nullopt;
+    h.channels = channels;
+    h.is_float = true;
+    h.bits = *type == Imf::HALF ? 16 : 32;
+    h.format = "openexr";
+    return h;
+  } catch (const std::exception&) {
+    return std::nullopt;  // the module's OpenImageIO says why
+  }
+}
+
+void CheckLimit(int64_t max_pixels) {
+  if (max_pixels > kMaxImagePixels) throw std::invalid_argument("max_pixels over kMaxImagePixels");
+}
+
+std::string Lowercase(std::string s) {
+  for (char& c : s) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+const codecs::Table& Codecs() {
+  static const codecs::Table& table = codecs::LoadModule(codecs::ModuleCandidates());
+  return table;
+}
+
+// An image open in the module, its header checked against the limits of
+// image_io.h (a 2D image with at least one channel), before any pixel is
+// read or allocated; or an InputError naming `shown`.
+class Opened {
+ public:
+  Opened(const std::string& path, const std::string* bytes, const std::string& extension,
+         const std::string& shown, int64_t max_pixels)
+      : codecs_(Codecs()) {
+    std::string error;
+    reader_ = codecs_.open(path, bytes, extension, &error);
+    if (!reader_) throw InputError(shown, "", error);
+    int depth = 1;
+    codecs_.header(*reader_, &header_, &depth);
+    if (header_.width <= 0 || header_.height <= 0 || header_.channels <= 0 || depth > 1) {
+      codecs_.close(reader_);
+      throw InputError(shown, "", "not a 2D image with at least one channel");
+    }
+    try {
+      CheckSize(header_.width, header_.height, header_.channels, max_pixels, shown);
+    } catch (...) {
+      codecs_.close(reader_);
+      throw;
+    }
+  }
+  ~Opened() { codecs_.close(reader_); }
+  Opened(const Opened&) = delete;
+  Opened& operator=(const Opened&) = delete;
+
+  const ImageHeader& header() const { return header_; }
+
+  Image ReadRgb(const std::string& shown, ImageHeader* header) {
+    if (header) *header = header_;
+    Image out;
+    std::string error;
+    if (!codecs_.read_rgb(*reader_, &out, &error)) throw InputError(shown, "", error);
+    return out;
+  }
+
+ private:
+  const codecs::Table& codecs_;
+  codecs::Reader* reader_ = nullptr;
+  ImageHeader header_;
+};
+
+// The file's EXR header checked (CheckExrHeader), then opened in the module.
+std::unique_ptr<Opened> OpenFile(const std::filesystem::path& path, const std::string& shown,
+                                 int64_t max_pixels, std::optional<ImageHeader>* native = nullptr) {
+  CheckLimit(max_pixels);
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw InputError(shown, "", "image file not found");
   const uint64_t size = std::filesystem::file_size(path, ec);
   if (!ec) {
-    std::ifstream in(path, std::ios::binary);
-    CheckExrHeader(size, [&](uint64_t offset, size_t n, void* out) {
-      return offset + n <= size && in.seekg(std::streamoff(offset)) && in.read(static_cast<char*>(out), std::streamsize(n));
-    }, max_pixels, shown);
+    FileBytes read(path, size);
+    CheckExrHeader(size, read, max_pixels, shown);
+    if (native) {
+      *native = PngHeader(read);
+      if (!*native) *native = ExrHeader(path, read);
+      if (*native) {
+        CheckSize((*native)->width, (*native)->height, (*native)->channels, max_pixels, shown);
+        return nullptr;
+      }
+    }
   }
-  return Checked(OIIO::ImageInput::open(path.string()), shown, max_pixels);
-}
-
-// The pixels of an open image as RGB floats (see ReadImageRgb).
-Image ReadRgb(OIIO::ImageInput& input, const std::string& shown, ImageHeader* header) {
-  const OIIO::ImageSpec& spec = input.spec();
-  const ImageHeader h = HeaderOf(input, spec);
-  if (header) *header = h;
-  // OIIO converts integer pixels to float as c / (2^bits_of_type - 1). For a
-  // PNG of fewer than 8 bits OIIO has already rescaled codes to the full
-  // 8-bit range, so c / 255 there equals c / (2^B - 1) as well.
-  Image out(spec.width, spec.height, 3);
-  auto fail = [&] { throw InputError(shown, "", "cannot decode the image: " + input.geterror()); };
-  const int colour = spec.nchannels >= 3 ? 3 : 1;  // RGB (+ alpha ...), or grey (+ alpha): replicated
-  if (!spec.channelformats.empty() || spec.tile_width > 0) {
-    // Channels of different types, or tiles (EXR): OIIO converts the whole image.
-    std::vector<float> raw(size_t(spec.width) * spec.height * colour);
-    if (!input.read_image(0, 0, 0, colour, OIIO::TypeDesc::FLOAT, raw.data())) fail();
-    for (size_t i = 0, n = size_t(spec.width) * spec.height; i < n; ++i)
-      for (int c = 0; c < 3; ++c) out.pixels[i * 3 + c] = raw[i * colour + (colour == 3 ? c : 0)];
-    return out;
-  }
-  // Otherwise strips of rows in the file's own type and all its channels,
-  // converted here (OIIO's convert_pixel_values: the same c / (2^bits - 1)).
-  // OIIO 2.4's read_scanlines allocates a 64 MB buffer on every call whatever
-  // the image's size (a quarter of a second each under AddressSanitizer);
-  // read_native_scanlines into a strip (at most as large as the result,
-  // reused) avoids that and a second whole-image copy.
-  const int strip = std::min(32, spec.height);
-  const size_t strip_values = size_t(spec.width) * strip * spec.nchannels;
-  std::vector<unsigned char> native(strip_values * spec.format.size());
-  std::vector<float> raw(strip_values);
-  for (int y0 = 0; y0 < spec.height; y0 += strip) {
-    const int y1 = std::min(spec.height, y0 + strip);
-    const size_t n = size_t(spec.width) * (y1 - y0);
-    if (!input.read_native_scanlines(0, 0, spec.y + y0, spec.y + y1, 0, native.data()) ||
-        !OIIO::convert_pixel_values(spec.format, native.data(), OIIO::TypeDesc::FLOAT, raw.data(),
-                                    int(n * spec.nchannels)))
-      fail();
-    float* dst = &out.pixels[size_t(y0) * spec.width * 3];
-    for (size_t i = 0; i < n; ++i)
-      for (int c = 0; c < 3; ++c) dst[i * 3 + c] = raw[i * spec.nchannels + (colour == 3 ? c : 0)];
-  }
-  return out;
+  return std::make_unique<Opened>(path.string(), nullptr, "", shown, max_pixels);
 }
 
 }  // namespace
 
 ImageHeader ReadImageHeader(const std::filesystem::path& path, const std::string& shown, int64_t max_pixels) {
-  auto input = Open(path, shown, max_pixels);
-  return HeaderOf(*input, input->spec());
+  std::optional<ImageHeader> native;
+  const auto opened = OpenFile(path, shown, max_pixels, &native);
+  return opened ? opened->header() : *native;
 }
 
 Image ReadImageRgb(const std::filesystem::path& path, const std::string& shown, ImageHeader* header,
                    int64_t max_pixels) {
-  auto input = Open(path, shown, max_pixels);
-  return ReadRgb(*input, shown, header);
+  return OpenFile(path, shown, max_pixels)->ReadRgb(shown, header);
 }
 
 Image DecodeImageRgb(const std::string& bytes, const std::string& extension, const std::string& shown,
                      ImageHeader* header, int64_t max_pixels) {
-  CheckExrHeader(bytes.size(), [&](uint64_t offset, size_t n, void* out) {
-    if (offset + n > bytes.size()) return false;
-    std::memcpy(out, bytes.data() + offset, n);
-    return true;
-  }, max_pixels, shown);
-  OIIO::Filesystem::IOMemReader memory(bytes.data(), bytes.size());
-  // The name only tells OIIO the format; the bytes come from `memory`.
-  std::string name = "memory";
-  name += extension;
-  auto input = OIIO::ImageInput::create(name, false, nullptr, &memory);
-  if (input && !input->supports("ioproxy"))
-    throw InputError(shown, "", "OpenImageIO cannot decode " + extension + " from memory");
-  OIIO::ImageSpec spec;
-  if (!input || !input->set_ioproxy(&memory) || !input->open(name, spec)) {
-    std::string why = input ? input->geterror() : OIIO::geterror();
-    throw InputError(shown, "", "cannot read the image: " + (why.empty() ? std::string("unknown format") : why));
-  }
-  input = Checked(std::move(input), shown, max_pixels);
-  return ReadRgb(*input, shown, header);
+  CheckLimit(max_pixels);
+  CheckExrHeader(
+      bytes.size(),
+      [&](uint64_t offset, size_t n, void* out) {
+        if (offset + n > bytes.size()) return false;
+        std::memcpy(out, bytes.data() + offset, n);
+        return true;
+      },
+      max_pixels, shown);
+  return Opened("", &bytes, extension, shown, max_pixels).ReadRgb(shown, header);
 }
+
+LumaCodes ReadJpegLuma(const std::filesystem::path& path, const std::string& shown) {
+  LumaCodes out;
+  std::string error;
+  if (!Codecs().read_jpeg_luma(path.string(), &out, &error)) throw InputError(shown, "", error);
+  return out;
+}
+
+void LoadImageCodecs() { Codecs(); }
 
 namespace {
 
-// Writes through a temporary file beside `path`, then renames it into place.
-void WriteAtomically(const std::filesystem::path& path, const OIIO::ImageSpec& spec, OIIO::TypeDesc data_type,
-                     const void* data) {
+// Calls write(temporary) on a temporary file beside `path`, then renames it
+// into place; the temporary file is removed if either fails.
+void WriteAtomically(const std::filesystem::path& path,
+                     const std::function<void(const std::string&)>& write) {
   // ".NAME.tmp.PID.EXT": hidden, and the extension still names the format.
   std::string name = ".";
   name.append(path.filename().string()).append(".tmp.").append(std::to_string(::getpid()));
   name.append(path.extension().string());
   const std::string temporary = (path.parent_path() / name).string();
-  auto out = OIIO::ImageOutput::create(temporary);
-  if (!out) throw std::runtime_error("no image writer for " + path.string() + ": " + OIIO::geterror());
-  if (!out->open(temporary, spec) || !out->write_image(data_type, data) || !out->close()) {
-    std::error_code ec;
-    std::filesystem::remove(temporary, ec);
-    throw std::runtime_error("cannot write " + path.string() + ": " + out->geterror());
-  }
   std::error_code ec;
+  try {
+    write(temporary);
+  } catch (...) {
+    std::filesystem::remove(temporary, ec);
+    throw;
+  }
   std::filesystem::rename(temporary, path, ec);
   if (ec) {
     std::filesystem::remove(temporary, ec);
@@ -288,22 +396,115 @@ void WriteAtomically(const std::filesystem::path& path, const OIIO::ImageSpec& s
   }
 }
 
+// An EXR written with OpenEXR as the module's OpenImageIO writes it: one
+// part, scan lines, ZIP compression, half (or float) channels named as
+// OpenImageIO names 1 to 4 channels (Y; R G; R G B; R G B A), the data and
+// display windows the image. Float pixels become half by rounding to the
+// nearest (Imath's half(float), as OpenImageIO converts).
+void WriteExr(const std::string& temporary, const std::string& shown, const Image& image, bool full_float) {
+  static const char* const kNames[4][4] = {{"Y"}, {"R", "G"}, {"R", "G", "B"}, {"R", "G", "B", "A"}};
+  try {
+    Imf::Header header(image.width, image.height);
+    header.compression() = Imf::ZIP_COMPRESSION;
+    const Imf::PixelType type = full_float ? Imf::FLOAT : Imf::HALF;
+    // OpenEXR writes a channel from a slice of its own type only.
+    std::vector<Imath::half> halves;
+    if (!full_float) halves.assign(image.pixels.begin(), image.pixels.end());
+    const char* data = full_float ? reinterpret_cast<const char*>(image.pixels.data())
+                                  : reinterpret_cast<const char*>(halves.data());
+    const size_t value = full_float ? sizeof(float) : sizeof(Imath::half);
+    const size_t pixel = value * image.channels;
+    Imf::FrameBuffer frame;
+    for (int c = 0; c < image.channels; ++c) {
+      const char* name = kNames[image.channels - 1][c];
+      header.channels().insert(name, Imf::Channel(type));
+      frame.insert(name, Imf::Slice(type, const_cast<char*>(data + value * c), pixel, pixel * image.width));
+    }
+    Imf::OutputFile file(temporary.c_str(), header);
+    file.setFrameBuffer(frame);
+    file.writePixels(image.height);
+  } catch (const std::exception& e) {
+    throw std::runtime_error("cannot write " + shown + ": " + e.what());
+  }
+}
+
 }  // namespace
 
 void WriteImage(const std::filesystem::path& path, const Image& image, bool full_float) {
-  auto probe = OIIO::ImageOutput::create(path.string());
-  if (!probe) throw std::runtime_error("no image writer for " + path.string() + ": " + OIIO::geterror());
-  const bool exr = probe->format_name() == std::string("openexr");
-  const OIIO::TypeDesc type = exr ? (full_float ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::HALF) : OIIO::TypeDesc::UINT8;
-  OIIO::ImageSpec spec(image.width, image.height, image.channels, type);
-  if (exr) spec.attribute("compression", "zip");
-  WriteAtomically(path, spec, OIIO::TypeDesc::FLOAT, image.pixels.data());
+  if (image.pixels.size() != size_t(image.width) * image.height * image.channels)
+    throw std::invalid_argument("WriteImage: the image's pixels do not match its size");
+  const bool exr = Lowercase(path.extension().string()) == ".exr";
+  WriteAtomically(path, [&](const std::string& temporary) {
+    if (exr && image.width > 0 && image.height > 0 && image.channels >= 1 && image.channels <= 4) {
+      WriteExr(temporary, path.string(), image, full_float);
+      return;
+    }
+    std::string error;
+    if (!Codecs().write_image(temporary, path.string(), image, full_float, &error))
+      throw std::runtime_error(error);
+  });
 }
 
 void WriteImageU16(const std::filesystem::path& path, int width, int height, int channels,
                    const std::vector<uint16_t>& codes) {
-  OIIO::ImageSpec spec(width, height, channels, OIIO::TypeDesc::UINT16);
-  WriteAtomically(path, spec, OIIO::TypeDesc::UINT16, codes.data());
+  WriteAtomically(path, [&](const std::string& temporary) {
+    std::string error;
+    if (!Codecs().write_u16(temporary, path.string(), width, height, channels, codes, &error))
+      throw std::runtime_error(error);
+  });
 }
 
+namespace codecs {
+namespace {
+
+// The module at `path`, or null with *why.
+const Table* TryLoad(const std::filesystem::path& path, std::string* why) {
+  void* handle = ::dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+  if (!handle) {
+    const char* error = ::dlerror();
+    *why = error ? error : "dlopen failed";
+    return nullptr;
+  }
+  using Entry = const Table* (*)();
+  const auto entry = reinterpret_cast<Entry>(::dlsym(handle, "lumiere_image_codecs_table"));
+  const Table* table = entry ? entry() : nullptr;
+  if (!table || table->abi_version != kAbiVersion) {
+    *why = !entry ? "it has no lumiere_image_codecs_table"
+                  : "its interface is version " + std::to_string(table ? table->abi_version : 0) +
+                        ", lumiere's " + std::to_string(kAbiVersion) + " (a module from another build)";
+    ::dlclose(handle);
+    return nullptr;
+  }
+  return table;  // never closed: the process keeps OpenImageIO to its end
+}
+
+}  // namespace
+
+const Table& LoadModule(const std::vector<std::filesystem::path>& candidates) {
+  std::string tried;
+  for (const auto& path : candidates) {
+    std::string why;
+    if (const Table* table = TryLoad(path, &why)) return *table;
+    tried += "\n  " + path.string() + ": " + why;
+  }
+  throw std::runtime_error(std::string("cannot load lumiere's image codec module ") + kModuleFile +
+                           " (OpenImageIO, OpenCV imgcodecs), which this image needs; tried:" + tried +
+                           "\n(" + kModuleVariable + " may name its path)");
+}
+
+std::vector<std::filesystem::path> ModuleCandidates() {
+  if (const char* named = std::getenv(kModuleVariable); named && *named)
+    return {std::filesystem::absolute(named)};
+  std::vector<std::filesystem::path> out;
+  std::error_code ec;
+  const std::filesystem::path executable = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) out.push_back(executable.parent_path() / kModuleFile);
+#ifdef LUMIERE_IMAGE_CODECS_BUILD_PATH
+  if (out.empty() || out.front() != LUMIERE_IMAGE_CODECS_BUILD_PATH)
+    out.emplace_back(LUMIERE_IMAGE_CODECS_BUILD_PATH);
+#endif
+  return out;
+}
+
+}  // namespace codecs
 }  // namespace lumiere

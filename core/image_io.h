@@ -1,5 +1,9 @@
-// Image files through OpenImageIO: PNG (8/16-bit), JPEG, EXR, and whatever
-// else OIIO reads. Readers never crash on a bad file: they throw InputError.
+// Image files: PNG (8/16-bit), JPEG, EXR, and whatever else OpenImageIO
+// reads. Readers never crash on a bad file: they throw InputError.
+// OpenImageIO (and OpenCV's imgcodecs) live in a module loaded at the first
+// call that needs them (core/image_codecs.h); PNG and EXR headers are read
+// and EXR files written without it (OpenEXR). A module that cannot be
+// loaded is a std::runtime_error naming it and where it was looked for.
 // They refuse, from the header and before any pixel memory is allocated, an
 // image of more than `max_pixels` pixels (width x height; kMaxImagePixels by
 // default, and never more) or more than kMaxImageChannels channels.
@@ -46,5 +50,20 @@ void WriteImage(const std::filesystem::path& path, const Image& image, bool full
 // Writes 16-bit integer codes (an index map) atomically; PNG or TIFF.
 void WriteImageU16(const std::filesystem::path& path, int width, int height, int channels,
                    const std::vector<uint16_t>& codes);
+
+// 8-bit codes, row-major, stride = width.
+struct LumaCodes {
+  int width = 0;
+  int height = 0;
+  std::vector<uint8_t> codes;
+};
+
+// A JPEG's luma (Y) as libjpeg decodes it to grey (OpenCV's imread with
+// IMREAD_GRAYSCALE), for the tag detector (calib/grey_image.h).
+LumaCodes ReadJpegLuma(const std::filesystem::path& path, const std::string& shown);
+
+// Loads the codec module now rather than at the first image that needs it
+// (a fuzzer, so that its coverage is there from the start).
+void LoadImageCodecs();
 
 }  // namespace lumiere

@@ -1,12 +1,15 @@
 #include "core/image_io.h"
 
+#include <OpenImageIO/imageio.h>
+#include <gtest/gtest.h>
+
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
-
-#include <gtest/gtest.h>
-#include <OpenImageIO/imageio.h>
+#include <stdexcept>
 
 #include "core/error.h"
+#include "core/image_codecs.h"
 
 namespace lumiere {
 namespace {
@@ -257,6 +260,119 @@ TEST_F(ImageIoTest, GreyWithAlphaKeepsTheGrey) {
     EXPECT_FLOAT_EQ(image.at(0, 0, c), 10.0f / 255.0f);
     EXPECT_FLOAT_EQ(image.at(1, 0, c), 200.0f / 255.0f);
   }
+}
+
+// ReadImageHeader reads PNG and EXR headers without OpenImageIO (image_io.h):
+// what it gives must be what OpenImageIO gives for the same file.
+TEST_F(ImageIoTest, HeadersReadWithoutOpenImageIoAreOpenImageIosHeaders) {
+  std::vector<fs::path> files;
+  for (int channels : {1, 2, 3, 4}) {
+    files.push_back(WriteCodes<uint8_t>("h8_" + std::to_string(channels) + ".png", channels,
+                                        std::vector<uint8_t>(5 * channels, 9), OIIO::TypeDesc::UINT8));
+    files.push_back(WriteCodes<uint16_t>("h16_" + std::to_string(channels) + ".png", channels,
+                                         std::vector<uint16_t>(5 * channels, 999), OIIO::TypeDesc::UINT16));
+    files.push_back(WriteCodes<float>("hh_" + std::to_string(channels) + ".exr", channels,
+                                      std::vector<float>(5 * channels, 0.5f), OIIO::TypeDesc::HALF));
+    files.push_back(WriteCodes<float>("hf_" + std::to_string(channels) + ".exr", channels,
+                                      std::vector<float>(5 * channels, 0.5f), OIIO::TypeDesc::FLOAT));
+  }
+  // Integer EXR channels and a JPEG: read by the module's OpenImageIO.
+  files.push_back(WriteCodes<uint32_t>("hu.exr", 3, std::vector<uint32_t>(15, 7), OIIO::TypeDesc::UINT32));
+  files.push_back(WriteCodes<uint8_t>("hj.jpg", 3, std::vector<uint8_t>(15, 99), OIIO::TypeDesc::UINT8));
+  if (const char* source = std::getenv("LUMIERE_SOURCE_DIR"))
+    for (const char* frame : {"frame0.exr", "frame0.png"})
+      files.push_back(fs::path(source) / "fixtures/cornell/bundle/frames" / frame);
+  for (const auto& path : files) {
+    auto input = OIIO::ImageInput::open(path.string());
+    ASSERT_TRUE(input) << path;
+    const OIIO::ImageSpec& spec = input->spec();
+    const ImageHeader h = ReadImageHeader(path, path.filename().string());
+    EXPECT_EQ(h.width, spec.width) << path;
+    EXPECT_EQ(h.height, spec.height) << path;
+    EXPECT_EQ(h.channels, spec.nchannels) << path;
+    EXPECT_EQ(h.bits, spec.get_int_attribute("oiio:BitsPerSample", int(spec.format.size()) * 8)) << path;
+    EXPECT_EQ(h.is_float, spec.format.is_floating_point()) << path;
+    EXPECT_EQ(h.format, input->format_name()) << path;
+  }
+}
+
+// WriteImage writes EXR with OpenEXR (image_io.h): the same file, as
+// OpenImageIO reads it, as OpenImageIO writes it from the same floats.
+TEST_F(ImageIoTest, ExrWrittenWithOpenExrReadsAsOpenImageIosOwn) {
+  for (int channels : {1, 2, 3, 4})
+    for (bool full_float : {false, true}) {
+      Image image(5, 3, channels);
+      for (size_t i = 0; i < image.pixels.size(); ++i)
+        image.pixels[i] = 0.1f + float(i) / 3.0f - (i % 7 == 0 ? 2 : 0);
+      const fs::path ours = dir_ / ("ours" + std::to_string(channels) + ".exr");
+      WriteImage(ours, image, full_float);
+      const fs::path theirs = dir_ / ("theirs" + std::to_string(channels) + ".exr");
+      {
+        auto out = OIIO::ImageOutput::create(theirs.string());
+        OIIO::ImageSpec spec(image.width, image.height, channels,
+                             full_float ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::HALF);
+        spec.attribute("compression", "zip");
+        ASSERT_TRUE(out->open(theirs.string(), spec));
+        ASSERT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, image.pixels.data()));
+        out->close();
+      }
+      auto read = [&](const fs::path& path, OIIO::ImageSpec* spec) {
+        auto input = OIIO::ImageInput::open(path.string());
+        EXPECT_TRUE(input) << path;
+        *spec = input->spec();
+        std::vector<float> values(image.pixels.size());
+        EXPECT_TRUE(input->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, values.data()));
+        return values;
+      };
+      OIIO::ImageSpec a, b;
+      const std::vector<float> mine = read(ours, &a), reference = read(theirs, &b);
+      const std::string what = std::to_string(channels) + (full_float ? " float" : " half");
+      EXPECT_EQ(mine, reference) << what;
+      EXPECT_EQ(a.channelnames, b.channelnames) << what;
+      EXPECT_EQ(a.format, b.format) << what;
+      EXPECT_EQ(a.get_string_attribute("compression"), "zip") << what;
+      if (full_float) EXPECT_EQ(mine, image.pixels) << what;
+    }
+  for (const auto& entry : fs::directory_iterator(dir_))
+    EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << "temporary file left";
+}
+
+TEST_F(ImageIoTest, PngAndJpegGoThroughTheModule) {
+  Image image(4, 2, 3);
+  for (size_t i = 0; i < image.pixels.size(); ++i) image.pixels[i] = float(i * 10) / 255.0f;
+  WriteImage(dir_ / "w.png", image);
+  ImageHeader header;
+  const Image back = ReadImageRgb(dir_ / "w.png", "w.png", &header);
+  ASSERT_EQ(back.pixels.size(), image.pixels.size());
+  for (size_t i = 0; i < image.pixels.size(); ++i) EXPECT_NEAR(back.pixels[i], image.pixels[i], 1e-6) << i;
+  EXPECT_EQ(header.format, "png");
+  // A JPEG of one grey: its luma within a code or two of it.
+  const auto jpeg = WriteCodes<uint8_t>("g.jpg", 3, std::vector<uint8_t>(3 * 16, 120), OIIO::TypeDesc::UINT8);
+  const LumaCodes luma = ReadJpegLuma(jpeg, "g.jpg");
+  ASSERT_EQ(luma.width, 16);
+  ASSERT_EQ(luma.height, 1);
+  ASSERT_EQ(luma.codes.size(), 16u);
+  for (uint8_t code : luma.codes) EXPECT_NEAR(code, 120, 2);
+  EXPECT_THROW(ReadJpegLuma(dir_ / "w.png.missing", "missing.jpg"), InputError);
+}
+
+TEST_F(ImageIoTest, AModuleThatCannotBeLoadedIsAnErrorNamingItAndWhereItWasLooked) {
+  const fs::path missing = dir_ / "nowhere" / codecs::kModuleFile;
+  const fs::path text = dir_ / "text.so";
+  std::ofstream(text) << "not a shared library";
+  try {
+    codecs::LoadModule({missing, text});
+    FAIL() << "loaded a module from nothing";
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(codecs::kModuleFile), std::string::npos) << what;
+    EXPECT_NE(what.find(missing.string() + ": "), std::string::npos) << what;
+    EXPECT_NE(what.find(text.string() + ": "), std::string::npos) << what;
+    EXPECT_NE(what.find(codecs::kModuleVariable), std::string::npos) << what;
+  }
+  // Where this build put it is among the places looked.
+  const codecs::Table& table = codecs::LoadModule(codecs::ModuleCandidates());
+  EXPECT_EQ(table.abi_version, codecs::kAbiVersion);
 }
 
 }  // namespace

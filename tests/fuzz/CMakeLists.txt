@@ -4,3 +4,5 @@ foreach(target obj_fuzz json_fuzz image_fuzz)
   target_link_libraries(${target} PRIVATE lumiere_core)
   target_link_options(${target} PRIVATE -fsanitize=fuzzer)
 endforeach()
+# image_fuzz sets OpenImageIO's threads itself (the reader's module links it).
+target_link_libraries(image_fuzz PRIVATE OpenImageIO::OpenImageIO)

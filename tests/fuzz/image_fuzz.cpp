@@ -23,6 +23,7 @@ constexpr int64_t kFuzzMaxPixels = int64_t(1) << 20;
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
   OIIO::attribute("threads", 1);  // no worker pool: the same input decodes the same way every time
   OIIO::attribute("exr_threads", 0);
+  lumiere::LoadImageCodecs();  // the module that decodes (core/image_codecs.h), its coverage counted from the start
   return 0;
 }
 
