@@ -20,6 +20,7 @@ struct SurfaceTracer::EmitterPolygon {
   int slot;
   std::vector<Eigen::Vector3d> loop;
   std::vector<Eigen::Vector3d> samples;
+  OccluderPlanes::Sides sides;  // the samples' sides of the occluders' planes
 };
 
 SurfaceTracer::SurfaceTracer(const Scene& scene, const TagSet* tags, const RadiositySystem& system,
@@ -49,6 +50,7 @@ SurfaceTracer::SurfaceTracer(const Scene& scene, const TagSet* tags, const Mesh&
       tris.push_back({{papers[p].loop[t[0]], papers[p].loop[t[1]], papers[p].loop[t[2]]}, n + int(p)});
   surfaces_ = std::make_unique<RayCaster>(std::move(tris), n + int(papers.size()));
   shadows_ = std::make_unique<RayCaster>(scene, papers);
+  planes_ = std::make_unique<OccluderPlanes>(*shadows_);
   for (size_t o = 0; o < scene.objects.size(); ++o) {
     if (!scene.ObjectEmits(scene.objects[o])) continue;
     emitters_.push_back(int(o));
@@ -67,6 +69,7 @@ SurfaceTracer::SurfaceTracer(const Scene& scene, const TagSet* tags, const Mesh&
           for (const auto& s : TrianglePoints({scene.positions[t.v[0]], scene.positions[t.v[1]], scene.positions[t.v[2]]}, k))
             ep.samples.push_back(s);
         }
+      ep.sides = planes_->Classify(ep.samples);
       polygons_.push_back(std::move(ep));
     }
   }
@@ -117,10 +120,16 @@ std::optional<SurfaceHit> SurfaceTracer::Trace(const Eigen::Vector3d& origin, co
   g->weight[i] = {float(u), float(v)};
   const Eigen::Vector3d point = origin + hit->t * d + 1e-5 * e.normal;
   const size_t slots = emitters_.size();
+  std::optional<OccluderPlanes::Sides> sides;  // the point's, once a polygon is seen
   for (const EmitterPolygon& ep : polygons_) {
     const double f = PointToPolygonFormFactor(point, e.normal, ep.loop);
     if (f <= 0) continue;
-    g->g[i * slots + ep.slot] += float(f * Visibility(*shadows_, point, e.normal, ep.samples, 1e-4));
+    if (!sides) sides = planes_->Classify({point});
+    // Rays only where an occluder can come between (the same visibility: raycaster.h).
+    const double visible = planes_->MayOcclude(*sides, ep.sides)
+                               ? Visibility(*shadows_, point, e.normal, ep.samples, 1e-4)
+                               : UnoccludedVisibility(point, e.normal, ep.samples);
+    g->g[i * slots + ep.slot] += float(f * visible);
   }
   return SurfaceHit{point, e.normal};
 }

@@ -51,6 +51,7 @@ struct PixelGeometry {
 };
 
 class RayCaster;
+class OccluderPlanes;
 
 struct SurfaceHit {
   Eigen::Vector3d point;   // just off the surface, on its front
@@ -88,6 +89,9 @@ class SurfaceTracer {
   struct EmitterPolygon;
   const Mesh& mesh_;
   std::unique_ptr<RayCaster> surfaces_, shadows_;
+  // Which shadow rays something can block (core/raycaster.h): the others are
+  // not cast, with the same visibility.
+  std::unique_ptr<OccluderPlanes> planes_;
   std::vector<std::array<int, 3>> tri_corners_;  // which element corners each triangle spans
   std::vector<int> emitters_;
   std::vector<EmitterPolygon> polygons_;
