@@ -38,23 +38,40 @@ Eigen::Vector3d PixelOf(const Image& image, size_t i) {
 // sigma per channel from the differences of horizontally neighbouring usable
 // pixels of the object (1.4826 median |d| / sqrt 2, robust to its edges and
 // shading gradients), E|n| = sigma sqrt(2 / pi), over the mean radiance.
-double NoiseError(const Image& radiance, const std::vector<size_t>& members, const std::vector<int>& member_of,
-                  int object, int width, double* sigma_out) {
-  std::vector<double> d[3];
+//
+// `curved_out`: the same from second differences L(i-1) - 2 L(i) + L(i+1)
+// (variance 6 sigma^2), which cancel the shading's local slope: a highlight's
+// steep gradient passes for noise in first differences (room_ladder's brushed
+// plate: 0.0246 from them, 0.0017 from second differences; on its diffuse
+// objects the two agree within 5-19%). The glossy rungs' thresholds use it
+// (GlossyThreshold).
+double NoiseError(const Image& radiance, const std::vector<size_t>& members,
+                  const std::vector<int>& member_of, int object, int width, double* sigma_out,
+                  double* curved_out = nullptr) {
+  std::vector<double> d[3], d2[3];
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (size_t i : members) {
     mean += PixelOf(radiance, i);
     if ((i + 1) % width == 0 || member_of[i + 1] != object) continue;
     for (int c = 0; c < 3; ++c) d[c].push_back(std::abs(radiance.pixels[3 * (i + 1) + c] - radiance.pixels[3 * i + c]));
+    if (i % width == 0 || member_of[i - 1] != object) continue;
+    for (int c = 0; c < 3; ++c)
+      d2[c].push_back(std::abs(radiance.pixels[3 * (i + 1) + c] - 2 * radiance.pixels[3 * i + c] +
+                               radiance.pixels[3 * (i - 1) + c]));
   }
   if (members.empty() || d[0].size() < 16) return 0;
   mean /= double(members.size());
-  double sigma = 0;
-  for (auto& v : d) {
-    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-    sigma += 1.4826 * v[v.size() / 2] / std::sqrt(2.0);
-  }
+  auto median_sigma = [](std::vector<double>* v, double scale) {
+    if (v->empty()) return 0.0;
+    std::nth_element(v->begin(), v->begin() + v->size() / 2, v->end());
+    return 1.4826 * (*v)[v->size() / 2] / scale;
+  };
+  double sigma = 0, sigma2 = 0;
+  for (int c = 0; c < 3; ++c)
+    sigma += median_sigma(&d[c], std::sqrt(2.0)), sigma2 += median_sigma(&d2[c], std::sqrt(6.0));
   if (sigma_out) *sigma_out = sigma / 3;
+  if (curved_out)
+    *curved_out = mean.sum() > 0 && d2[0].size() >= 16 ? sigma2 * std::sqrt(2 / M_PI) / mean.sum() : 0.0;
   return mean.sum() > 0 ? sigma * std::sqrt(2 / M_PI) / mean.sum() : 0.0;
 }
 
@@ -107,6 +124,38 @@ struct ObjectData {
 struct Scores {
   double error = 0, sad = 0;  // the spec's relative L1 error; the sum of absolute residuals
 };
+
+// The relative error of the lamp's light through a Ward lobe as the glossy
+// rungs compute it (8 x 8 points per emitter triangle): within 1% of a 200 x
+// 200 midpoint integral over the lamp for alpha 0.05 to 0.3
+// (specular_test.cpp, GlossyDirectIntegratesTheLobeOverTheLamp).
+constexpr double kLobeBias = 0.01;
+
+// What a rung's threshold is made of (docs/forward.md, "Thresholds").
+struct ThresholdTerms {
+  double factor = 0;        // LadderOptions::threshold_factor
+  double bias = 0;          // the forward model's, measured on the tags' paper (or the default)
+  double curved_noise = 0;  // the object's noise from second differences (NoiseError)
+};
+
+// A glossy rung's own threshold: factor x max(noise, bias of its prediction).
+// Its prediction rd S + rs (D + G) has two parts: rd S + rs G comes from the
+// radiosity solution, whose error the paper measures (bias); rs D, the lamp
+// through the lobe, is computed directly from the lamp (kLobeBias). So its
+// bias is theirs weighted by each part's share of the photo's radiance. The
+// noise: second differences, as a highlight's slope is not noise.
+// D: the lobe's light from the lamp at each of d's pixels, for the rung's lobe.
+double GlossyThreshold(const ObjectData& d, const ThresholdTerms& terms, const Rung& r,
+                       const std::vector<Eigen::Vector3d>& D) {
+  double radiosity = 0, lobe = 0, photo = 0;
+  for (size_t j = 0; j < d.L.size(); ++j) {
+    radiosity += (r.rd.cwiseProduct(d.S[j]) + r.rs.cwiseProduct(d.G[j])).cwiseAbs().sum();
+    lobe += r.rs.cwiseProduct(D[j]).cwiseAbs().sum();
+    photo += d.L[j].sum();
+  }
+  const double bias = photo > 0 ? (terms.bias * radiosity + kLobeBias * lobe) / photo : terms.bias;
+  return terms.factor * std::max(terms.curved_noise, bias);
+}
 
 template <typename Predict>
 Scores Score(const ObjectData& d, Predict predict) {
@@ -274,7 +323,7 @@ struct WardFit {
 // for each alpha), then rd, rs, alpha refined together by Ceres (Huber loss
 // at 3 sigma of the noise), on about 1000 pixels spread over the object.
 WardFit FitIsotropic(const SpecularView& view, const ObjectData& d, const std::vector<Eigen::Vector3d>& Ke,
-                     double sigma) {
+                     double sigma, const ThresholdTerms& terms) {
   std::vector<size_t> subset;
   const size_t step = std::max<size_t>(1, d.L.size() / 1000);
   for (size_t j = 0; j < d.L.size(); j += step) subset.push_back(j);
@@ -323,6 +372,7 @@ WardFit FitIsotropic(const SpecularView& view, const ObjectData& d, const std::v
   const Scores s = Score(d, [&](size_t j) { return Eigen::Vector3d(out.rung.rd.cwiseProduct(d.S[j]) + out.rung.rs.cwiseProduct(D[j] + d.G[j])); });
   out.rung.error = s.error;
   out.rung.bic = Bic(s.sad, 3 * d.L.size(), 7);
+  out.rung.threshold = GlossyThreshold(d, terms, out.rung, D);
   return out;
 }
 
@@ -376,8 +426,9 @@ Eigen::Vector3d Direction(const Eigen::Vector3d& n, const Eigen::Vector3d& t0, d
 // each with roughness ratios 1 to 8 about the isotropic fit's alpha, rd and
 // rs by variable projection; the best error per angle is the curve kept for
 // the report), then everything refined together by Ceres.
-AnisotropicFit FitAnisotropic(const SpecularView& view, const ObjectData& d, const std::vector<Eigen::Vector3d>& Ke,
-                              double sigma, const Rung& isotropic) {
+AnisotropicFit FitAnisotropic(const SpecularView& view, const ObjectData& d,
+                              const std::vector<Eigen::Vector3d>& Ke, double sigma, const Rung& isotropic,
+                              const ThresholdTerms& terms) {
   std::vector<size_t> subset;
   const size_t step = std::max<size_t>(1, d.L.size() / 1000);
   for (size_t j = 0; j < d.L.size(); j += step) subset.push_back(j);
@@ -448,6 +499,7 @@ AnisotropicFit FitAnisotropic(const SpecularView& view, const ObjectData& d, con
   const Scores s = Score(d, [&](size_t j) { return Eigen::Vector3d(out.rung.rd.cwiseProduct(d.S[j]) + out.rung.rs.cwiseProduct(D[j] + d.G[j])); });
   out.rung.error = s.error;
   out.rung.bic = Bic(s.sad, 3 * d.L.size(), 9);
+  out.rung.threshold = GlossyThreshold(d, terms, out.rung, D);
   return out;
 }
 
@@ -456,8 +508,9 @@ AnisotropicFit FitAnisotropic(const SpecularView& view, const ObjectData& d, con
 // on the pixels whose mirror direction sees something known (ObjectData::
 // known) when there are at least `min_known` of them, else on all.
 void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vector<Eigen::Vector3d>& Ke,
-                 const Eigen::Vector3d& rd_diffuse, double sigma, size_t min_known, const TextureFrame* frame,
-                 const std::string& no_frame, LadderObject* out) {
+                 const Eigen::Vector3d& rd_diffuse, double sigma, const ThresholdTerms& terms,
+                 size_t min_known, const TextureFrame* frame, const std::string& no_frame,
+                 LadderObject* out) {
   const ObjectData known = all.Known();
   const ObjectData& d = known.L.size() >= min_known ? known : all;
   out->known_fraction = all.L.empty() ? 0.0 : double(known.L.size()) / double(all.L.size());
@@ -466,8 +519,8 @@ void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vec
   out->confirmed = false;
   out->chosen = -1;
   double lowest = 0;
-  // Adds a rung; true when it is confirmed (under the threshold, and a lower
-  // BIC than every rung below it).
+  // Adds a rung; true when it is confirmed (under its threshold: the
+  // object's, or the glossy rungs' own, and a lower BIC than every rung below it).
   auto add = [&](Rung r, const std::optional<Scores>& s) {
     if (s) r.error = s->error, r.bic = Bic(s->sad, n, r.parameters);
     out->rungs.push_back(r);
@@ -475,7 +528,7 @@ void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vec
       lowest = r.bic;
       return false;
     }
-    if (r.error <= out->threshold && r.bic < lowest) {
+    if (r.error <= (r.threshold > 0 ? r.threshold : out->threshold) && r.bic < lowest) {
       out->chosen = int(out->rungs.size()) - 1;
       out->confirmed = true;
       return true;
@@ -502,7 +555,7 @@ void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vec
   if (add(both, Score(d, [&](size_t j) { return Eigen::Vector3d(both.rd.cwiseProduct(d.S[j]) + both.rs.cwiseProduct(d.R[j])); })))
     return;
 
-  const WardFit ward = FitIsotropic(view, d, Ke, sigma);  // scored by the fit itself
+  const WardFit ward = FitIsotropic(view, d, Ke, sigma, terms);  // scored by the fit itself
   if (add(ward.rung, std::nullopt)) {
     out->rs_stderr = ward.rs_stderr, out->alpha_stderr = ward.alpha_stderr;
     return;
@@ -517,7 +570,7 @@ void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vec
     out->alpha_y_stderr = aniso.ay_stderr, out->direction_stderr_deg = aniso.theta_stderr_deg;
   };
   if (ward.rung.error < 0.9 * out->rungs[0].error) {
-    aniso = FitAnisotropic(view, d, Ke, sigma, ward.rung);
+    aniso = FitAnisotropic(view, d, Ke, sigma, ward.rung, terms);
     out->angle_curve = aniso.curve;
     if (add(aniso.rung, std::nullopt)) {
       keep_aniso();
@@ -699,14 +752,14 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
   for (size_t o = 0; o < objects; ++o)
     frames[o] = MakeTextureFrame(scene, int(o), forward.camera(), forward.cam_from_world(), members[o].size(),
                                  &no_frame[o]);
-  std::vector<double> sigma(objects, 0);
+  std::vector<double> sigma(objects, 0), curved_noise(objects, 0);
   std::vector<size_t> candidates_pixels;
   std::vector<bool> candidate(objects, false);
   for (size_t o = 0; o < objects; ++o) {
     LadderObject& lo = out.ladder[o];
     const ObjectFit& f = out.diffuse.objects[o];
     if (f.model != "diffuse") continue;
-    lo.noise = NoiseError(radiance, members[o], g.object, int(o), g.width, &sigma[o]);
+    lo.noise = NoiseError(radiance, members[o], g.object, int(o), g.width, &sigma[o], &curved_noise[o]);
     lo.threshold = options.threshold_factor * std::max(lo.noise, out.bias);
     Rung diffuse;
     diffuse.model = "diffuse", diffuse.parameters = 3, diffuse.rd = f.rd, diffuse.error = f.error;
@@ -773,7 +826,8 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
         const ObjectData sampled =
             cap > 0 && count > cap ? data[o].Every((count + cap - 1) / cap) : ObjectData();
         ClimbLadder(view, sampled.L.empty() ? data[o] : sampled, diffuse.Ke, diffuse.objects[o].rd, sigma[o],
-                    diffuse_options.min_pixels, frames[o] ? &*frames[o] : nullptr, no_frame[o], &lo);
+                    {options.threshold_factor, out.bias, curved_noise[o]}, diffuse_options.min_pixels,
+                    frames[o] ? &*frames[o] : nullptr, no_frame[o], &lo);
         climbed[o] = true;
       }
   };

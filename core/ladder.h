@@ -12,6 +12,11 @@
 // estimate independent of any model), bias the relative L1 error of the
 // forward model where the answer is known (the tags' paper of known albedo),
 // or `default_bias` without a paper reference.
+// The glossy rungs (isotropic, anisotropic Ward) have their own (Rung::
+// threshold): the bias weighted by the share of their prediction that comes
+// from the radiosity solution (the lamp through the lobe is computed directly,
+// within 1%), and the noise from second differences (a highlight's slope is
+// not noise).
 //
 // A rung is confirmed when its error is under T_o and its Bayesian
 // information criterion (n ln(RSS / n) + k ln n, n pixel channels, k
@@ -55,6 +60,8 @@ struct Rung {
   std::string model;  // the spec's names: diffuse, specular, diffuse_specular, isotropic
   std::string variant;  // "perfect" / "imperfect" for the mirrors
   double error = 0;   // the spec's relative L1 error
+  // The glossy rungs' own threshold (docs/forward.md, "Thresholds"); 0: the object's.
+  double threshold = 0;
   double bic = 0;
   int parameters = 0;
   Eigen::Vector3d rd = Eigen::Vector3d::Zero(), rs = Eigen::Vector3d::Zero();

@@ -96,6 +96,8 @@ def case_ladder_room(lumiere, source):
         hidden = objects["panel_hidden"]
         expect(hidden["model"] == "diffuse" and not hidden["highlight_visible"], hidden)
         expect("could not be tested" in hidden.get("higher_rungs", ""), hidden)
+        brushed = objects["brushed"]  # its parameters: case_anisotropic_rung
+        expect(brushed["model"] == "anisotropic" and brushed["reliable"], brushed)
         for name in truth["seen_only_through_mirror"]:
             seen = objects[name]
             expect(seen["model"] == "diffuse" and seen.get("pixels_through_mirror", 0) >= 64, (name, seen))
@@ -127,30 +129,30 @@ def case_ladder_room(lumiere, source):
 
 
 def case_anisotropic_rung(lumiere, source):
-    """The anisotropic rung on room_ladder's brushed plate. At the default
-    threshold factor (4.7) the isotropic rung already explains the plate within
-    its threshold there (0.100 < 0.144: the room's forward-model error on the
-    paper is 3.1%), so this case lowers the factor to 2 to make the ladder
-    climb on. Checked: the rung, the direction within issue 6's 5 degrees,
-    alpha_x within 25%, and the direction search's error-vs-angle curve with
-    one clear minimum. (alpha_y comes out 0.117 for 0.2: a shortfall, not
+    """The anisotropic rung on room_ladder's brushed plate, at the default
+    settings (issue 6: every observed object on its rung). The isotropic rung
+    leaves 0.100 there; its own threshold (docs/forward.md, "Thresholds": the
+    lamp's lobe is most of the plate's light, and the highlight's slope is not
+    noise) is 0.048, so the ladder climbs on. Checked: the rung, the direction
+    within issue 6's 5 degrees, alpha_x within 25%, the direction search's
+    error-vs-angle curve with one clear minimum, and no object other than the
+    poster textured. (alpha_y comes out 0.117 for 0.2: a shortfall, not
     asserted; docs/forward.md.)"""
     fixture = os.path.join(source, "fixtures/room_ladder")
     truth = json.load(open(os.path.join(fixture, "truth.json")))["materials"]["brushed"]
     with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, "out")
-        code, err = recover(lumiere, os.path.join(fixture, "bundle"), out, "--threshold-factor", "2")
+        code, err = recover(lumiere, os.path.join(fixture, "bundle"), out)
         expect(code == 0, err)
         objects = json.load(open(os.path.join(out, "materials.json")))["objects"]
-        # At this lower threshold a mirror misses it on its mirror rungs; the
-        # textured rung must not take its reflection for a texture.
+        # The textured rung must not take a reflection for a texture.
         materials = json.load(open(os.path.join(fixture, "truth.json")))["materials"]
         for name, t in materials.items():
             if t["type"] != "textured":
                 expect(objects[name]["model"] != "textured", (name, objects[name]))
         b = objects["brushed"]
         print({k: v for k, v in b.items() if k not in ("angle_curve", "rungs")})
-        expect(b["model"] == "anisotropic", b)
+        expect(b["model"] == "anisotropic" and b["reliable"], b)
         cosine = abs(sum(a * t for a, t in zip(b["direction"], truth["direction"])))
         angle = math.degrees(math.acos(min(1.0, cosine)))
         print(f"direction {angle:.2f} degrees from the truth; alpha_x {b['alpha_x']} (true {truth['alpha_x']}), "
