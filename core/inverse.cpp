@@ -1,5 +1,6 @@
 #include "core/inverse.h"
 
+#include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -10,6 +11,8 @@ void DiffuseRecoveryOptions::Check() const {
   if (max_iterations < 1) throw std::invalid_argument("max iterations must be >= 1");
   if (!(tolerance > 0)) throw std::invalid_argument("tolerance must be positive");
   if (!(max_paper_error > 0)) throw std::invalid_argument("max_paper_error must be positive");
+  if (!(derivative_tolerance > 0 && derivative_tolerance < 1))
+    throw std::invalid_argument("derivative_tolerance must be in (0, 1)");
 }
 
 namespace {
@@ -65,6 +68,19 @@ ForwardResult Render(const ForwardModel& forward, const std::vector<Eigen::Vecto
   const std::vector<Eigen::Vector3d> light = constraints->light->Irradiance(constraints->light_rs, Ke);
   const ReflectedLinks links = constraints->light->Links(constraints->light_rs);
   return forward.Render(rho, Ke, &light, &links);
+}
+
+// The derivatives of the indirect irradiance at `at` (rendered by Render
+// with these rho and Ke), with the mirrors' light when the constraints carry it.
+IndirectDerivatives Derivatives(const ForwardModel& forward, const std::vector<Eigen::Vector3d>& rho,
+                                const std::vector<Eigen::Vector3d>& Ke, const DiffuseConstraints* constraints,
+                                const ForwardResult& at, const std::vector<std::vector<int>>& groups,
+                                double tolerance, const IndirectDerivatives* start) {
+  if (!constraints || !constraints->light)
+    return forward.Derivatives(rho, at.radiosity, groups, tolerance, nullptr, nullptr, start);
+  const std::vector<Eigen::Vector3d> light = constraints->light->Irradiance(constraints->light_rs, Ke);
+  const ReflectedLinks links = constraints->light->Links(constraints->light_rs);
+  return forward.Derivatives(rho, at.radiosity, groups, tolerance, &light, &links, start);
 }
 
 }  // namespace
@@ -192,6 +208,7 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
     for (size_t o : unobserved) probe[o] = shared + delta;
     out.final = ForwardResult();  // the next pass renders anew: not held beside the probe's render
     const Eigen::Vector3d s2 = PaperScale(*paper, radiance, Render(forward, probe, out.Ke, constraints).pixel_irradiance);
+    ++out.solves;
     Eigen::Vector3d next = shared;
     for (int c = 0; c < 3; ++c) {
       const double slope = (s2[c] - s[c]) / delta[c];  // negative: more light, a smaller scale
@@ -211,8 +228,169 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
   auto rerender = [&] {
     out.final = ForwardResult();
     out.final = Render(forward, out.rho, out.Ke, constraints);
+    ++out.solves;
   };
   std::vector<Eigen::Vector3d> last_step(objects, Eigen::Vector3d::Zero());
+  // kJoint: the unknowns (per channel), each fitted object's rd, then, when
+  // fitted to the paper, the unobserved objects' shared rd; one derivative
+  // group per unknown.
+  std::vector<std::vector<int>> groups;
+  for (size_t o = 0; o < objects; ++o)
+    if (fit[o]) groups.push_back({int(o)});
+  const int fitted_groups = int(groups.size());
+  if (paper_fit) groups.emplace_back(unobserved.begin(), unobserved.end());
+  IndirectDerivatives derivatives;
+  double last_joint_move = 1;
+  const PixelGeometry& g_camera = g;
+  // Per object and channel: the least-squares sums of this pass (photo
+  // radiance x S, S^2), and of the photo's part that scales with 1 / s.
+  std::vector<Eigen::Vector3d> sum_ls(objects), sum_ss(objects), sum_ls_scaled(objects);
+  std::vector<Eigen::Vector3f> hit_irradiance;
+  // One Newton step on every least-squares condition at once (kJoint; see
+  // DiffuseSolver). Per channel c and unknown k, with S = H / pi and L the
+  // photo's radiance (photo / s with a reference):
+  //   g_o = sum_p L_p S_p - rd_o sum_p S_p^2 (the mirrors' observations alike),
+  //   dg_o/dx_k = sum_p (dL_p S_p + L_p dS_p) - [o = k] sum_p S_p^2 - 2 rd_o sum_p S_p dS_p,
+  //   dL_p = -L_p ds / s,  ds = sum_q (v_q - 2 s P_q) a_q dS_q / sum_q P_q^2
+  // over the reference's pixels q (P = a S + e: the scale couples the
+  // channels); the paper's condition on the unobserved rd u:
+  //   h = sum_q v_q P_q - sum_q P_q^2 (its scale photo / predicted is 1).
+  // Returns the largest move, or -1 where the system has no solution.
+  auto joint_step = [&]() -> double {
+    const int m = int(groups.size()), N = 3 * m;
+    // The derivatives anew after a large step only: a small step hardly
+    // changes them, and Newton with the last ones (the chord method) still
+    // converges, linearly at a rate about their change.
+    if (derivatives.groups == 0 || last_joint_move > kJointRefresh) {
+      derivatives = Derivatives(forward, out.rho, out.Ke, constraints, out.final, groups,
+                                options.derivative_tolerance, &derivatives);
+      out.derivative_solves += m;
+      out.derivative_sweeps += derivatives.sweeps;
+    }
+    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(N, N);
+    Eigen::VectorXd cond = Eigen::VectorXd::Zero(N);
+    const std::vector<Eigen::Vector3f>& H = out.final.pixel_irradiance;
+    // The scale's derivatives.
+    Eigen::VectorXd ds = Eigen::VectorXd::Zero(N);
+    if (reference) {
+      double pp = 0;
+      for (size_t q = 0; q < reference->pixels.size(); ++q) {
+        const size_t i = reference->pixels[q];
+        for (int c = 0; c < 3; ++c) {
+          const double P = reference->albedo[q] * H[i][c] / M_PI +
+                           (reference->emission.empty() ? 0.0 : reference->emission[q][c]);
+          pp += P * P;
+        }
+      }
+      for (size_t q = 0; q < reference->pixels.size(); ++q) {
+        const size_t i = reference->pixels[q];
+        for (int k = 0; k < m; ++k) {
+          const Eigen::Vector3d dS = derivatives.At(g_camera, i, k) / M_PI;
+          for (int c = 0; c < 3; ++c) {
+            const double P = reference->albedo[q] * H[i][c] / M_PI +
+                             (reference->emission.empty() ? 0.0 : reference->emission[q][c]);
+            ds[3 * k + c] += (photo.pixels[3 * i + c] - 2 * out.scale * P) * reference->albedo[q] * dS[c];
+          }
+        }
+      }
+      ds /= pp;
+    }
+    for (int r = 0; r < fitted_groups; ++r) {
+      const size_t o = size_t(groups[r][0]);
+      const Eigen::Vector3d rd = out.rho[o];
+      for (int c = 0; c < 3; ++c) {
+        cond[3 * r + c] = sum_ls[o][c] - rd[c] * sum_ss[o][c];
+        J(3 * r + c, 3 * r + c) -= sum_ss[o][c];
+        if (reference) J.row(3 * r + c) -= sum_ls_scaled[o][c] / out.scale * ds.transpose();
+      }
+      for (size_t i : members[o]) {
+        const Eigen::Vector3d S = H[i].cast<double>() / M_PI;
+        const Eigen::Vector3d L(radiance.pixels[3 * i], radiance.pixels[3 * i + 1],
+                                radiance.pixels[3 * i + 2]);
+        const Eigen::Vector3d w = L - 2 * rd.cwiseProduct(S);
+        for (int k = 0; k < m; ++k) {
+          const Eigen::Vector3d dS = derivatives.At(g_camera, i, k) / M_PI;
+          for (int c = 0; c < 3; ++c) J(3 * r + c, 3 * k + c) += w[c] * dS[c];
+        }
+      }
+      for (size_t u : mirrored[o]) {
+        // seen = (L_m - rd_m S_m) / rs_m at the mirror's pixel, S at the hit.
+        const auto [seen, S] = through(u, hit_irradiance);
+        const size_t e = constraints->mirror_entries[u], i = mview->pixels[e];
+        const Eigen::Vector3d w = seen - 2 * rd.cwiseProduct(S);
+        const Eigen::Vector3d ratio = constraints->mirror_rd[u].cwiseQuotient(constraints->mirror_rs[u]);
+        for (int k = 0; k < m; ++k) {
+          const Eigen::Vector3d dSm = derivatives.At(g_camera, i, k) / M_PI;
+          const Eigen::Vector3d dS = derivatives.At(mview->reflected, e, k) / M_PI;
+          for (int c = 0; c < 3; ++c) J(3 * r + c, 3 * k + c) += w[c] * dS[c] - ratio[c] * dSm[c] * S[c];
+        }
+      }
+      for (int c = 0; c < 3; ++c)
+        if (!(sum_ss[o][c] > 0)) {  // no light on it: rd 0, as the iteration's
+          J.row(3 * r + c).setZero();
+          J(3 * r + c, 3 * r + c) = 1;
+          cond[3 * r + c] = -rd[c];
+        }
+    }
+    Eigen::Vector3i paper_free = Eigen::Vector3i::Zero();
+    if (paper_fit) {
+      const int r = fitted_groups;
+      Eigen::VectorXd pp_row = Eigen::VectorXd::Zero(N);
+      Eigen::Vector3d vp = Eigen::Vector3d::Zero(), pp = Eigen::Vector3d::Zero();
+      for (size_t q = 0; q < paper->pixels.size(); ++q) {
+        const size_t i = paper->pixels[q];
+        const double a = paper->albedo[q];
+        for (int c = 0; c < 3; ++c) {
+          const double P = a * H[i][c] / M_PI, v = radiance.pixels[3 * i + c];
+          vp[c] += v * P, pp[c] += P * P;
+        }
+      }
+      const Eigen::Vector3d s = vp.cwiseQuotient(pp);
+      for (size_t q = 0; q < paper->pixels.size(); ++q) {
+        const size_t i = paper->pixels[q];
+        const double a = paper->albedo[q];
+        for (int k = 0; k < m; ++k) {
+          const Eigen::Vector3d dS = derivatives.At(g_camera, i, k) / M_PI;
+          for (int c = 0; c < 3; ++c) {
+            const double P = a * H[i][c] / M_PI, v = radiance.pixels[3 * i + c];
+            J(3 * r + c, 3 * k + c) += (v - 2 * P) * a * dS[c];
+            // d(scale)/du: the iteration's sensitivity test.
+            if (k == r) pp_row[3 * r + c] += (v - 2 * s[c] * P) * a * dS[c];
+          }
+        }
+      }
+      for (int c = 0; c < 3; ++c) {
+        cond[3 * r + c] = vp[c] - pp[c];
+        const double slope = pp[c] > 0 ? pp_row[3 * r + c] / pp[c] : 0.0;
+        if (-slope > kPaperSensitivity && s[c] > 0) {
+          paper_free[c] = 1;
+          continue;
+        }
+        J.row(3 * r + c).setZero();  // the mean default kept
+        J(3 * r + c, 3 * r + c) = 1;
+        cond[3 * r + c] = 0;
+      }
+    }
+    const Eigen::VectorXd delta = J.colPivHouseholderQr().solve(-cond);
+    if (!delta.allFinite() || (J * delta + cond).norm() > 1e-6 * std::max(cond.norm(), 1e-300)) return -1.0;
+    double moved = 0;
+    for (int r = 0; r < fitted_groups; ++r) {
+      const size_t o = size_t(groups[r][0]);
+      const Eigen::Vector3d rd = (out.rho[o] + delta.segment<3>(3 * r)).cwiseMax(0.0).cwiseMin(1.0);
+      moved = std::max(moved, (rd - out.rho[o]).cwiseAbs().maxCoeff());
+      out.rho[o] = rd;
+    }
+    if (paper_fit) {
+      const Eigen::Vector3d shared = out.rho[unobserved[0]];
+      Eigen::Vector3d next = shared;
+      for (int c = 0; c < 3; ++c)
+        if (paper_free[c])
+          next[c] = std::clamp(shared[c] + delta[3 * fitted_groups + c], 0.0, 0.95), paper_fitted[c] = 1;
+      for (size_t o : unobserved) out.rho[o] = next;
+      moved = std::max(moved, (next - shared).cwiseAbs().maxCoeff());
+    }
+    return moved;
+  };
   for (out.iterations = 1; out.iterations <= options.max_iterations; ++out.iterations) {
     rerender();
     double moved = 0;
@@ -231,22 +409,34 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
       for (size_t i = 0; i < radiance.pixels.size(); ++i) radiance.pixels[i] = float(photo.pixels[i] / s);
     }
     ErrorSum total;
-    std::vector<Eigen::Vector3f> hit_irradiance;
     if (mview) hit_irradiance = PixelIrradiance(mview->reflected, out.final.indirect_vertex, out.Ke);
     std::vector<double>& object_error = out.object_error_per_iteration.emplace_back(objects, -1.0);
     for (size_t o = 0; o < objects; ++o) {
       if (!fit[o]) continue;
       ErrorSum own;
-      Eigen::Vector3d ls = Eigen::Vector3d::Zero(), ss = Eigen::Vector3d::Zero();
+      Eigen::Vector3d& ls = sum_ls[o];
+      Eigen::Vector3d& ss = sum_ss[o];
+      ls.setZero(), ss.setZero();
       for (size_t u : mirrored[o]) {
         const auto [seen, S] = through(u, hit_irradiance);
         ls += seen.cwiseProduct(S);
         ss += S.cwiseProduct(S);
       }
+      // The part of ls that scales as 1 / s: the photo's radiance, through the mirrors too.
+      Eigen::Vector3d& scaled = sum_ls_scaled[o];
+      scaled.setZero();
+      for (size_t u : mirrored[o]) {
+        const auto [seen, S] = through(u, hit_irradiance);
+        const size_t i = mview->pixels[constraints->mirror_entries[u]];
+        const Eigen::Vector3d L(radiance.pixels[3 * i], radiance.pixels[3 * i + 1],
+                                radiance.pixels[3 * i + 2]);
+        scaled += (L.cwiseQuotient(constraints->mirror_rs[u])).cwiseProduct(S);
+      }
       for (size_t i : members[o]) {
         const Eigen::Vector3d S = out.final.pixel_irradiance[i].cast<double>() / M_PI;
         for (int c = 0; c < 3; ++c) {
           ls[c] += radiance.pixels[3 * i + c] * S[c];
+          scaled[c] += radiance.pixels[3 * i + c] * S[c];
           ss[c] += S[c] * S[c];
           own.difference += std::abs(radiance.pixels[3 * i + c] - out.rho[o][c] * S[c]);
           own.photo += radiance.pixels[3 * i + c];
@@ -254,26 +444,39 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
       }
       total.difference += own.difference, total.photo += own.photo;
       if (!members[o].empty()) object_error[o] = own.Value();
-      Eigen::Vector3d rd;
-      for (int c = 0; c < 3; ++c) {
-        const double target = ss[c] > 0 ? std::clamp(ls[c] / ss[c], 0.0, 1.0) : 0.0;
-        double step = target - out.rho[o][c];
-        // An update that reverses the last one is oscillating (objects lit
-        // mostly by each other feed back): take half the step.
-        if (step * last_step[o][c] < 0) step *= 0.5;
-        last_step[o][c] = step;
-        rd[c] = out.rho[o][c] + step;
-      }
-      moved = std::max(moved, (rd - out.rho[o]).cwiseAbs().maxCoeff());
-      out.rho[o] = rd;
     }
+    // The first pass is the iteration's in both (a start near the answer,
+    // and the unobserved objects' mean after it).
+    const bool joint = options.solver == DiffuseSolver::kJoint && out.iterations > 1;
+    const double joint_moved = joint ? joint_step() : -1.0;
+    last_joint_move = joint_moved;
+    if (joint && joint_moved < 0) ++out.joint_fallbacks;
+    if (joint_moved >= 0)
+      moved = std::max(moved, joint_moved);
+    else
+      for (size_t o = 0; o < objects; ++o) {
+        if (!fit[o]) continue;
+        Eigen::Vector3d rd;
+        for (int c = 0; c < 3; ++c) {
+          const double target = sum_ss[o][c] > 0 ? std::clamp(sum_ls[o][c] / sum_ss[o][c], 0.0, 1.0) : 0.0;
+          double step = target - out.rho[o][c];
+          // An update that reverses the last one is oscillating (objects lit
+          // mostly by each other feed back): take half the step.
+          if (step * last_step[o][c] < 0) step *= 0.5;
+          last_step[o][c] = step;
+          rd[c] = out.rho[o][c] + step;
+        }
+        moved = std::max(moved, (rd - out.rho[o]).cwiseAbs().maxCoeff());
+        out.rho[o] = rd;
+      }
     out.error_per_iteration.push_back(total.Value());
     // The unobserved objects' default is the observed mean after the first
     // pass, then frozen (updated every pass it feeds back into the objects
     // lit mostly by them, a ceiling, and the loop oscillates), or from then
-    // on fitted to the paper.
+    // on fitted to the paper (kJoint: in the Newton step).
     if (out.iterations == 1) fill_unobserved();
-    else if (paper_fit) moved = std::max(moved, fit_to_paper());
+    else if (paper_fit && joint_moved < 0)
+      moved = std::max(moved, fit_to_paper());
     if (progress && !progress(double(out.iterations) / options.max_iterations)) throw std::runtime_error("cancelled");
     if (moved <= options.tolerance) break;
   }

@@ -23,9 +23,28 @@
 
 namespace lumiere {
 
+// How RecoverDiffuse corrects the reflectances from the second pass on
+// (docs/forward.md, "Diffuse recovery", compares them).
+//  - kIterate: each observed object's rd set to its own least-squares value
+//    for the current irradiance (the reference's iterative correction), one
+//    radiosity solve per pass.
+//  - kJoint: Newton on all those least-squares conditions at once
+//    (sum_p (L_p - rd_o S_p) S_p = 0 for every observed object o and
+//    channel, with the photometric scale and the paper's condition on the
+//    unobserved objects' rd when they are fitted), whose Jacobian takes the
+//    irradiance's derivatives by every rd from the radiosity system
+//    (ForwardModel::Derivatives): one solve for the pass and one right-hand
+//    side per unknown. The same fixed point, reached in fewer passes.
+enum class DiffuseSolver { kIterate, kJoint };
+
 struct DiffuseRecoveryOptions {
   int max_iterations = 20;
   double tolerance = 1e-4;  // stop when no rd moves by more than this
+  DiffuseSolver solver = DiffuseSolver::kIterate;
+  // kJoint: the derivative solves' Gauss-Seidel tolerance (relative, as
+  // RadiosityOptions::tolerance): Newton needs its Jacobian only roughly (an
+  // error e in it slows it to linear convergence at a rate about e).
+  double derivative_tolerance = 1e-4;
   // Fewer usable pixels than this (an 8 x 8 patch) and an object is
   // `unobserved`: it still takes part in the illumination, with the
   // area-weighted mean rd of the observed objects after the first pass;
@@ -87,6 +106,14 @@ struct DiffuseRecovery {
   std::vector<Eigen::Vector3d> rho;  // the reflectances used in the final render
   std::vector<Eigen::Vector3d> Ke;
   int iterations = 0;
+  // Radiosity solves: renders (the final one and the paper's probes
+  // included), and kJoint's derivative right-hand sides with their
+  // Gauss-Seidel sweeps (each sweep over all of them at once).
+  int solves = 0;
+  int derivative_solves = 0, derivative_sweeps = 0;
+  // kJoint: passes whose Newton system had no solution, which took the
+  // iteration's update instead.
+  int joint_fallbacks = 0;
   std::vector<double> error_per_iteration;  // all observed pixels, the spec's error
   // [iteration][object]: each fitted object's error on its own pixels in
   // that pass (-1 for objects not fitted).
@@ -115,6 +142,9 @@ struct DiffuseRecovery {
 // paper) they keep the mean default. The paper's scale is then no longer a
 // check of the exposure: the forward model's bias the ladder measures on it
 // (core/ladder.h) is after its own scale in any case.
+// kJoint: the derivatives are computed again only after a step that moved
+// some rd by more than this (measured: docs/forward.md, "Diffuse recovery").
+inline constexpr double kJointRefresh = 0.01;
 inline constexpr double kPaperSensitivity = 0.05;  // d(paper scale) / d(rd): rd 0.1 moves the paper by 0.5 %
 DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, const std::vector<uint8_t>& usable,
                                const DiffuseRecoveryOptions& options, const PhotometricReference* reference = nullptr,
