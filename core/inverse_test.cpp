@@ -260,6 +260,24 @@ struct CubeRecovery {
   }
 };
 
+// The truth with a grey floor (one albedo for all channels), and the floor's
+// pixels as a reference of that albedo (as the tags' paper is).
+const std::vector<Eigen::Vector3d> kGreyFloorTruth = [] {
+  auto t = kCubeTruth;
+  t[0] = Eigen::Vector3d::Constant(t[0].mean());
+  return t;
+}();
+PhotometricReference FloorReference(const PixelGeometry& g) {
+  PhotometricReference reference;
+  for (size_t i = 0; i < g.object.size(); ++i)
+    if (g.object[i] == 0 && g.element[i] >= 0 && g.front[i]) {
+      reference.pixels.push_back(i);
+      reference.albedo.push_back(kGreyFloorTruth[0].x());
+      reference.tag.push_back(0);
+    }
+  return reference;
+}
+
 TEST(JointDiffuse, RecoversKnownReflectancesInTheCubeInFewerPasses) {
   const CubeRecovery cube;
   const auto iterate = RecoverDiffuse(cube.forward, cube.photo, cube.usable,
@@ -284,21 +302,8 @@ TEST(JointDiffuse, RecoversKnownReflectancesInTheCubeInFewerPasses) {
 TEST(JointDiffuse, FitsThePhotometricScaleWithTheReflectances) {
   CubeRecovery cube;
   const double exposure = 3.7;
-  for (float& v : cube.photo.pixels) v *= float(exposure);
-  PhotometricReference reference;
-  const PixelGeometry& g = cube.forward.pixels();
-  for (size_t i = 0; i < g.object.size(); ++i)
-    if (g.object[i] == 0 && g.element[i] >= 0 && g.front[i]) {
-      reference.pixels.push_back(i);
-      reference.albedo.push_back(kCubeTruth[0].mean());
-      reference.tag.push_back(0);
-    }
-  // One albedo for all channels: the floor grey in this test.
-  const std::vector<Eigen::Vector3d> truth = [] {
-    auto t = kCubeTruth;
-    t[0] = Eigen::Vector3d::Constant(t[0].mean());
-    return t;
-  }();
+  const PhotometricReference reference = FloorReference(cube.forward.pixels());
+  const std::vector<Eigen::Vector3d>& truth = kGreyFloorTruth;
   cube.photo = cube.forward.Render(truth, cube.forward.SceneKe()).image;
   for (float& v : cube.photo.pixels) v *= float(exposure);
   const auto joint = RecoverDiffuse(cube.forward, cube.photo, cube.usable,
@@ -315,20 +320,10 @@ TEST(JointDiffuse, FitsThePhotometricScaleWithTheReflectances) {
 TEST(JointDiffuse, FitsTheUnobservedWallToThePaper) {
   CubeRecovery cube;
   const PixelGeometry& g = cube.forward.pixels();
-  PhotometricReference paper;
-  for (size_t i = 0; i < g.object.size(); ++i) {
+  for (size_t i = 0; i < g.object.size(); ++i)
     if (g.object[i] == 5) cube.usable[i] = 0;
-    if (g.object[i] == 0 && g.element[i] >= 0 && g.front[i]) {
-      paper.pixels.push_back(i);
-      paper.albedo.push_back(kCubeTruth[0].mean());
-      paper.tag.push_back(0);
-    }
-  }
-  const std::vector<Eigen::Vector3d> truth = [] {
-    auto t = kCubeTruth;
-    t[0] = Eigen::Vector3d::Constant(t[0].mean());
-    return t;
-  }();
+  const PhotometricReference paper = FloorReference(g);
+  const std::vector<Eigen::Vector3d>& truth = kGreyFloorTruth;
   cube.photo = cube.forward.Render(truth, cube.forward.SceneKe()).image;
   const auto iterate = RecoverDiffuse(cube.forward, cube.photo, cube.usable,
                                       cube.Options(DiffuseSolver::kIterate), nullptr, {}, &cube.held, &paper);
