@@ -205,6 +205,15 @@ CommandRun AddRecoverCommand(CLI::App& app, const std::function<bool()>& interru
   command->add_option("--iterations", options->recovery.max_iterations, "Most inverse iterations")
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
+  command
+      ->add_option_function<std::string>(
+          "--diffuse-solver",
+          [options](const std::string& name) {
+            options->recovery.solver = name == "joint" ? DiffuseSolver::kJoint : DiffuseSolver::kIterate;
+          },
+          "How the diffuse passes correct the reflectances: iterate (each object to its own least squares, "
+          "the default) or joint (Newton on all at once; docs/forward.md)")
+      ->check(CLI::IsMember({"iterate", "joint"}));
   command->add_option("--threshold-factor", options->ladder.threshold_factor,
                       "The ladder's thresholds: this factor times the larger of the image noise and the forward "
                       "model's error on the tags' paper (docs/forward.md)")
