@@ -371,8 +371,29 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
         cond[3 * r + c] = 0;
       }
     }
-    const Eigen::VectorXd delta = J.colPivHouseholderQr().solve(-cond);
+    Eigen::VectorXd delta = J.colPivHouseholderQr().solve(-cond);
     if (!delta.allFinite() || (J * delta + cond).norm() > 1e-6 * std::max(cond.norm(), 1e-300)) return -1.0;
+    // Unknowns the step takes past a bound (rd in [0, 1], the unobserved
+    // one in [0, 0.95]) are held there and the others solved again (an
+    // active set, once): a step computed for a move that cannot happen
+    // moves the others wrongly.
+    bool bounded = false;
+    for (int r = 0; r < m; ++r)
+      for (int c = 0; c < 3; ++c) {
+        const bool shared = r == fitted_groups;
+        if (shared && !paper_free[c]) continue;
+        const double now = out.rho[size_t(shared ? unobserved[0] : groups[r][0])][c];
+        const double to = std::clamp(now + delta[3 * r + c], 0.0, shared ? 0.95 : 1.0);
+        if (to == now + delta[3 * r + c]) continue;
+        J.row(3 * r + c).setZero();
+        J(3 * r + c, 3 * r + c) = 1;
+        cond[3 * r + c] = now - to;
+        bounded = true;
+      }
+    if (bounded) {
+      delta = J.colPivHouseholderQr().solve(-cond);
+      if (!delta.allFinite()) return -1.0;
+    }
     double moved = 0;
     for (int r = 0; r < fitted_groups; ++r) {
       const size_t o = size_t(groups[r][0]);
