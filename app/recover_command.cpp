@@ -211,8 +211,8 @@ CommandRun AddRecoverCommand(CLI::App& app, const std::function<bool()>& interru
           [options](const std::string& name) {
             options->recovery.solver = name == "joint" ? DiffuseSolver::kJoint : DiffuseSolver::kIterate;
           },
-          "How the diffuse passes correct the reflectances: iterate (each object to its own least squares, "
-          "the default) or joint (Newton on all at once; docs/forward.md)")
+          "How the diffuse passes correct the reflectances: joint (Newton on all at once, the default) or "
+          "iterate (each object to its own least squares in turn; docs/forward.md)")
       ->check(CLI::IsMember({"iterate", "joint"}));
   command->add_option("--threshold-factor", options->ladder.threshold_factor,
                       "The ladder's thresholds: this factor times the larger of the image noise and the forward "

@@ -40,7 +40,7 @@ enum class DiffuseSolver { kIterate, kJoint };
 struct DiffuseRecoveryOptions {
   int max_iterations = 20;
   double tolerance = 1e-4;  // stop when no rd moves by more than this
-  DiffuseSolver solver = DiffuseSolver::kIterate;
+  DiffuseSolver solver = DiffuseSolver::kJoint;
   // kJoint: the derivative solves' Gauss-Seidel tolerance (relative, as
   // RadiosityOptions::tolerance): Newton needs its Jacobian only roughly (an
   // error e in it slows it to linear convergence at a rate about e).
