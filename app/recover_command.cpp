@@ -26,11 +26,14 @@
 #include "core/bracket.h"
 #include "core/budget.h"
 #include "core/display.h"
+#include "core/edge_alignment.h"
 #include "core/forward.h"
 #include "core/image_io.h"
 #include "core/inverse.h"
+#include "core/radiometric_check.h"
 #include "core/raycaster.h"
 #include "core/text_file.h"
+#include "core/usable_mask.h"
 
 namespace lumiere {
 namespace {
@@ -254,11 +257,27 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
   nlohmann::json bracket_used;
   std::optional<RadianceImage> merged;
   if (!settings.single_frame) merged = MergedRadiance(bundle, &bracket_used);
-  RadianceImage photo = merged ? std::move(*merged) : LoadRadiance(bundle, bundle.frames[frame]);
+  Image frame_values;  // the frame's codes, for the noise check (core/radiometric_check.h)
+  ImageHeader frame_header;
+  RadianceImage photo =
+      merged ? std::move(*merged) : LoadRadiance(bundle, bundle.frames[frame], &frame_values, &frame_header);
+  const PhotometricReference tag_paper = TagPaperReference(bundle, reg, photo.saturated);
+  // What noise through the response curve does to each object's mean (a
+  // merged bracket has no one frame of codes: not measured there).
+  NoiseBias noise;
+  if (!merged) {
+    noise = MeasureNoiseBias(frame_values, frame_header, *bundle.frames[frame].response,
+                             bundle.frames[frame].black_level.value_or(0.0), reg.index_map, reg.mask.usable,
+                             photo.saturated, bundle.scene.objects.size(), tag_paper);
+    frame_values = Image();
+  }
+  // Where the photo's edges are against the model's (core/edge_alignment.h).
+  const EdgeAlignment edges = MeasureEdgeAlignment(photo.radiance, reg.index_map);
+  const bool edges_off = edges.measured && edges.Offset() > reg.mask_radius;
   // Without exposure_scale, the tags' paper of known albedo fixes it.
   PhotometricReference reference;
   if (!photo.scale_known) {
-    reference = TagPaperReference(bundle, reg, photo.saturated);
+    reference = tag_paper;
     std::string no_emitter;
     if (reference.pixels.empty()) reference = EmitterReference(bundle, reg, photo.saturated, &no_emitter);
     if (reference.pixels.empty())
@@ -327,9 +346,13 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
   for (size_t i = 0; i < usable.size(); ++i)
     usable[i] = reg.mask.usable[i] && !photo.saturated[i] && reg.index_map.ids[i] >= 1 &&
                 int(reg.index_map.ids[i]) - 1 == forward->pixels().object[i];
+  // A JPEG's blocks that an edge crosses hold the coding's error: not measurements (core/usable_mask.h).
+  size_t jpeg_dropped = 0;
+  if (!merged && frame_header.format == "jpeg")
+    jpeg_dropped = DropCompressionBlocks(reg.index_map, kJpegBlock, settings.recovery.min_pixels, &usable);
   // The tags' paper measures the forward model's bias (the ladder's thresholds).
   PhotometricReference paper;
-  if (photo.scale_known || reference.emission.size()) paper = TagPaperReference(bundle, reg, photo.saturated);
+  if (photo.scale_known || reference.emission.size()) paper = tag_paper;
   const PhotometricReference& bias_reference = photo.scale_known || reference.emission.size() ? paper : reference;
   Recovery result =
       RecoverMaterials(*forward, photo.radiance, usable, settings.recovery, settings.ladder,
@@ -345,6 +368,8 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
       std::to_string(paper_check.Error()).substr(0, 5) + " on them, over " +
       std::to_string(settings.recovery.max_paper_error).substr(0, 5) +
       " (a wrong response curve, a pose off by a pixel or more, or a spoiled image)";
+  // The chain's error the paper shows beyond what the noise explains (core/radiometric_check.h).
+  const CurveCheck chain = CheckCurve(paper_check, noise);
   done();
   // Writing needs none of the forward model, the photo as read (recovery has
   // it in radiance) or the last pass's per-pixel irradiance: released here,
@@ -452,6 +477,50 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
       j["reliable"] = false;
       why = (why.empty() ? "" : why + "; ") + paper_why;
     }
+    if (edges_off && f.model != "unobserved") {
+      std::ostringstream text;
+      text << std::setprecision(2) << "the photo's edges lie " << (edges.at_window ? "at least " : "") << edges.Offset()
+           << " px from the model's (" << edges.dx << ", " << edges.dy << "), more than the usable pixels' "
+           << reg.mask_radius << " px margin from the contours: the pose or the model is off, and its pixels "
+           << "mix with its neighbours'";
+      j["reliable"] = false;
+      why = (why.empty() ? "" : why + "; ") + text.str();
+    }
+    if (f.model != "unobserved" && f.model != "emitter" && o < noise.objects.size() && noise.objects[o].pixels > 0) {
+      // What the photo's noise and response curve do to this rd, predicted
+      // from the photo (core/radiometric_check.h); over the goal, it is not
+      // a measurement of the surface.
+      const Eigen::Vector3d rd = lo.chosen >= 0 && lo.rungs[lo.chosen].model != "diffuse" ? lo.rungs[lo.chosen].rd : f.rd;
+      const CodeStatistics& stats = noise.objects[o];
+      const double noise_error = NoiseRdError(stats, rd);
+      const double curve_error = CurveRdError(chain, rd);
+      j["radiometric_check"] = {{"noise_codes", round(stats.sigma * ((1 << noise.bits) - 1))},
+                                {"noise_bias", Vec(stats.noise_bias)},
+                                {"noise_rd_error", round(noise_error)},
+                                {"curve_rd_error", round(curve_error)}};
+      const double goal = settings.recovery.max_paper_error;
+      auto text = [](double x, int precision) {
+        std::ostringstream out;
+        out << std::setprecision(precision) << x;
+        return out.str();
+      };
+      if (noise.measured && noise_error > goal) {
+        j["reliable"] = false;
+        why = (why.empty() ? "" : why + "; ") + "the photo's noise (" +
+              text(stats.sigma * ((1 << noise.bits) - 1), 3) +
+              " codes) through its response curve, clipped and with saturated codes dropped, moves this object's "
+              "mean by " + text(100 * stats.noise_bias.mean(), 2) + "%: an rd error of about " +
+              text(noise_error, 2) + ", over " + text(goal, 2);
+      }
+      if (curve_error > goal) {
+        j["reliable"] = false;
+        why = (why.empty() ? "" : why + "; ") + "the tags' paper shows the photo's values off linear in radiance " +
+              "(its black cells at " + text(paper_check.ratio, 4) + " x the white cells' scale, where the noise " +
+              "explains " + text(chain.noise_ratio, 4) + ": a wrong response curve, or a spoiled image); " +
+              text(100 * chain.relative_error, 2) + "% of this object's rd is " + text(curve_error, 2) + ", over " +
+              text(goal, 2);
+      }
+    }
     if (!reg.registration.reliable && f.model != "unobserved") {
       // Every measurement goes through the pose: a poor one spoils them all.
       j["reliable"] = false;
@@ -476,7 +545,8 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
                         {"black_level", bundle.frames[frame].black_level.value_or(0.0)},
                         {"flat_field", bundle.frames[frame].flat_field ? nlohmann::json(*bundle.frames[frame].flat_field)
                                                                        : nlohmann::json(nullptr)},
-                        {"bracket", bracket_used}}},
+                        {"bracket", bracket_used},
+                        {"jpeg_block_pixels_dropped", jpeg_dropped}}},
         {"paper_check", {{"measured", paper_check.measured},
                          {"white_pixels", paper_check.white_pixels},
                          {"black_pixels", paper_check.black_pixels},
@@ -487,6 +557,20 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
                          {"rd_error", round(paper_check.Error())},
                          {"max_rd_error", settings.recovery.max_paper_error},
                          {"passed", !paper_wrong}}},
+        {"edge_alignment", {{"measured", edges.measured},
+                            {"dx_px", round(edges.dx)},
+                            {"dy_px", round(edges.dy)},
+                            {"at_window", edges.at_window},
+                            {"contour_pairs", edges.contour_pairs},
+                            {"contrast_gain", round(edges.contrast_gain)},
+                            {"max_offset_px", reg.mask_radius},
+                            {"passed", !edges_off}}},
+        {"radiometric_check", {{"noise_measured", noise.measured},
+                               {"noise_codes", round(noise.sigma * ((1 << noise.bits) - 1))},
+                               {"curve_measured", chain.measured},
+                               {"noise_ratio", round(chain.noise_ratio)},
+                               {"relative_error", round(chain.relative_error)},
+                               {"max_rd_error", settings.recovery.max_paper_error}}},
         {"ladder", {{"rungs", {"diffuse", "specular (perfect, imperfect)", "diffuse_specular", "isotropic", "anisotropic",
                                "textured"}},
                     {"bias", round(result.bias)},

@@ -8,6 +8,7 @@ add_library(lumiere_core
   bundle_paths.cpp
   camera.cpp
   display.cpp
+  edge_alignment.cpp
   error.cpp
   form_factor.cpp
   form_factor_rows.cpp
@@ -22,6 +23,7 @@ add_library(lumiere_core
   materials_file.cpp
   mesh.cpp
   obj_reader.cpp
+  radiometric_check.cpp
   radiosity.cpp
   raycaster.cpp
   response.cpp
@@ -67,6 +69,7 @@ lumiere_test(lumiere_core_test
     inverse_test.cpp
     json_field_test.cpp
     obj_reader_test.cpp
+    photo_checks_test.cpp
     radiosity_test.cpp
     raycaster_test.cpp
     response_test.cpp

@@ -323,10 +323,12 @@ Bundle LoadBundle(const fs::path& root, const BundleOptions& options) {
   return b;
 }
 
-RadianceImage LoadRadiance(const Bundle& bundle, const Frame& frame) {
+RadianceImage LoadRadiance(const Bundle& bundle, const Frame& frame, Image* values, ImageHeader* header_out) {
   RadianceImage out;
   ImageHeader header;
   Image image = ReadImageRgb(frame.path, Shown(bundle.root, frame.file), &header);
+  if (values) *values = image;
+  if (header_out) *header_out = header;
   const Response& response = *frame.response;
   out.scale_known = frame.exposure_scale.has_value();
   const double inverse_scale = out.scale_known ? 1.0 / *frame.exposure_scale : 1.0;

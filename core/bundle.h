@@ -138,7 +138,10 @@ struct RadianceImage {
   std::vector<uint8_t> saturated;
   bool scale_known = false;
 };
-RadianceImage LoadRadiance(const Bundle& bundle, const Frame& frame);
+// `values` / `header`, when given: the frame as read, before the response
+// (core/radiometric_check.h measures its noise on the codes).
+RadianceImage LoadRadiance(const Bundle& bundle, const Frame& frame, Image* values = nullptr,
+                           ImageHeader* header = nullptr);
 
 // Warnings about a model's scale (see kMaxPlausibleExtent), empty when fine.
 std::optional<std::string> ScaleWarning(double extent_m);

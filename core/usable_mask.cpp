@@ -58,3 +58,37 @@ UsableMask ComputeUsableMask(const IndexMap& map, const UsableMaskOptions& optio
 }
 
 }  // namespace lumiere
+
+namespace lumiere {
+
+size_t DropCompressionBlocks(const IndexMap& map, int block, size_t min_pixels, std::vector<uint8_t>* usable) {
+  const int w = map.width, h = map.height;
+  std::vector<uint8_t> kept = *usable;
+  for (int by = 0; by < h; by += block)
+    for (int bx = 0; bx < w; bx += block) {
+      // The block and a pixel around it (the decoder's chroma upsampling
+      // blends across block borders): one index value, or it is dropped.
+      const int x0 = std::max(bx - 1, 0), y0 = std::max(by - 1, 0);
+      const int x1 = std::min(bx + block + 1, w), y1 = std::min(by + block + 1, h);
+      const uint16_t id = map.at(x0, y0);
+      bool mixed = false;
+      for (int y = y0; y < y1 && !mixed; ++y)
+        for (int x = x0; x < x1 && !mixed; ++x) mixed = map.at(x, y) != id;
+      if (!mixed) continue;
+      for (int y = by; y < std::min(by + block, h); ++y)
+        for (int x = bx; x < std::min(bx + block, w); ++x) kept[size_t(y) * w + x] = 0;
+    }
+  // An object the blocks would leave with fewer than min_pixels keeps its
+  // pixels: too small to measure either way, it is not made unobserved here.
+  std::map<uint16_t, size_t> before, after;
+  for (size_t i = 0; i < kept.size(); ++i) {
+    if ((*usable)[i]) ++before[map.ids[i]];
+    if (kept[i]) ++after[map.ids[i]];
+  }
+  size_t dropped = 0;
+  for (size_t i = 0; i < kept.size(); ++i)
+    if ((*usable)[i] && !kept[i] && after[map.ids[i]] >= min_pixels) (*usable)[i] = 0, ++dropped;
+  return dropped;
+}
+
+}  // namespace lumiere

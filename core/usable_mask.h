@@ -34,4 +34,14 @@ struct UsableMask {
 // Back-facing and empty pixels are never usable.
 UsableMask ComputeUsableMask(const IndexMap& map, const UsableMaskOptions& options);
 
+// JPEG codes each block of pixels on its own (8 x 8 DCT blocks, 16 x 16
+// with the usual 4:2:0 chroma subsampling): the error a coarse quantisation
+// leaves (ringing, a neighbour's colour bled in) stays inside the blocks an
+// edge crosses, whatever the usable mask's radius. Drops from `usable` every
+// pixel of a block (aligned to the image's origin) that sees more than one
+// index value, a pixel around it included, except where that would leave an
+// object fewer than `min_pixels`. Returns the pixels dropped.
+inline constexpr int kJpegBlock = 16;
+size_t DropCompressionBlocks(const IndexMap& map, int block, size_t min_pixels, std::vector<uint8_t>* usable);
+
 }  // namespace lumiere
