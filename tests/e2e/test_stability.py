@@ -18,6 +18,7 @@ import json
 import math
 import os
 import shutil
+import subprocess
 import sys
 import tempfile
 
@@ -205,24 +206,88 @@ def png_bundle(source, tmp, name, **frame):
     return bundle
 
 
+def recover_objects(lumiere, bundle, tmp, *extra):
+    """recover --json on BUNDLE: materials.json, and per observed diffuse object of
+    room_diffuse's truth (name, materials.json entry, its rd RMS error)."""
+    p = run(lumiere, "recover", bundle, "--out", os.path.join(tmp, "out"), "--json", "--quiet", *extra)
+    expect(p.returncode == 0, p.stderr)
+    m = json.loads(p.stdout)
+    truth = json.load(open(os.path.join(os.path.dirname(__file__), "../../fixtures/room_diffuse/truth.json")))
+    objects = []
+    for name, o in m["objects"].items():
+        if truth["materials"][name]["type"] == "diffuse" and o["model"] == "diffuse":
+            e = math.sqrt(sum((o["rd"][c] - truth["materials"][name]["rd"][c]) ** 2 for c in range(3)) / 3)
+            objects.append((name, o, e))
+            print(f"  {name}: rd error {e:.4f}, reliable {o['reliable']}"
+                  f"{'' if o['reliable'] else ': ' + o['why'][:120]}")
+    expect(len(objects) >= 5, m["objects"])
+    return m, objects
+
+
+def expect_never_silently_wrong(objects, reason):
+    """Every object over the goal is flagged, and with `reason` among its reasons."""
+    for name, o, e in objects:
+        if e > GOAL_RD:
+            expect(not o["reliable"] and reason in o["why"], (name, e, o.get("why")))
+
+
+def noisy_png_bundle(source, tmp, codes):
+    """room_diffuse's PNG bundle with Gaussian noise of `codes` on the sRGB codes (seed 7),
+    made from its EXR as bench/stability_maps.py makes the levels beyond the fixtures'."""
+    bundle = png_bundle(source, tmp, f"noise_{codes}")
+    frames = os.path.join(bundle, "frames")
+    p = subprocess.run(["oiiotool", os.path.join(frames, "frame0.exr"), "--colorconvert", "linear", "sRGB",
+                        f"--noise:type=gaussian:mean=0:stddev={codes / 255:.5f}:seed=7", "-d", "uint8",
+                        "-o", os.path.join(frames, "frame0.png")], capture_output=True, text=True)
+    expect(p.returncode == 0, p.stderr)
+    return bundle
+
+
 def case_recovery_noise(lumiere, source):
-    """20 codes of noise (the worst fixture): reliable and within the goal
-    (rd RMS 0.0076 measured)."""
+    """20 codes of noise (the worst fixture): every object within the goal (rd RMS 0.0076
+    measured), and reliable but where the noise check's prediction is over it (the ceiling,
+    lit only indirectly: predicted 0.036, measured 0.0055; docs/stability.md). 30 codes
+    (rd RMS 0.034, silently wrong before the check): every object over the goal is flagged,
+    the noise named."""
     with tempfile.TemporaryDirectory() as tmp:
-        rms, measured, _ = recover_rd(lumiere, os.path.join(degraded(source, "noise_20"), "bundle"), tmp)
-        expect_reliable_within_goal(rms, measured)
+        _, objects = recover_objects(lumiere, os.path.join(degraded(source, "noise_20"), "bundle"), tmp)
+        expect(all(e <= GOAL_RD for _, _, e in objects), objects)
+        expect(sum(o["reliable"] for _, o, _ in objects) >= len(objects) - 1, objects)
+        expect(all(o["reliable"] or "the photo's noise" in o["why"] for _, o, _ in objects), objects)
+        m, objects = recover_objects(lumiere, noisy_png_bundle(source, tmp, 30), tmp)
+        expect(sum(e > GOAL_RD for _, _, e in objects) >= 3, objects)  # beyond the break, or it tests nothing
+        expect_never_silently_wrong(objects, "the photo's noise")
+        expect(25 <= m["lumiere"]["radiometric_check"]["noise_codes"] <= 35, m["lumiere"]["radiometric_check"])
 
 
 def case_recovery_wrong_response(lumiere, source):
-    """The sRGB PNG declared as a pure power law: gamma 2.2 (sRGB's usual
-    stand-in) stays within the goal and reliable; gamma 1.6 (rd RMS 0.078
-    measured) is flagged, the tags' paper coming out wrong."""
+    """The sRGB PNG declared sRGB: reliable and within the goal. Declared gamma 2.0 (rd RMS
+    0.023 measured, silently wrong before the chain check): every object over the goal is
+    flagged by what the tags' paper shows beyond the noise. Gamma 1.6 (rd RMS 0.078) is
+    flagged by the paper check itself."""
     with tempfile.TemporaryDirectory() as tmp:
-        rms, measured, _ = recover_rd(lumiere, png_bundle(source, tmp, "g22", response="gamma:2.2"), tmp)
+        rms, measured, _ = recover_rd(lumiere, png_bundle(source, tmp, "srgb"), tmp)
         expect_reliable_within_goal(rms, measured)
+        _, objects = recover_objects(lumiere, png_bundle(source, tmp, "g20", response="gamma:2.0"), tmp)
+        expect(any(e > GOAL_RD for _, _, e in objects), objects)
+        expect_never_silently_wrong(objects, "the tags' paper shows the photo's values off linear")
         rms, measured, check = recover_rd(lumiere, png_bundle(source, tmp, "g16", response="gamma:1.6"), tmp)
         expect(rms > GOAL_RD, rms)  # the case is beyond the break point, or it tests nothing
         expect_flagged_by_the_paper(measured, check)
+
+
+def case_recovery_jpeg(lumiere, source):
+    """JPEG: the blocks an edge crosses are dropped (their pixels hold the coding's error).
+    Quality 50: every object reliable and within the goal (rd RMS 0.0107 measured). Quality
+    20 (0.028 before, silently wrong): every object over the goal is flagged by the paper's
+    chain check."""
+    with tempfile.TemporaryDirectory() as tmp:
+        m, objects = recover_objects(lumiere, os.path.join(degraded(source, "jpeg_50"), "bundle"), tmp)
+        expect(m["lumiere"]["radiometry"]["jpeg_block_pixels_dropped"] > 0, m["lumiere"]["radiometry"])
+        expect(all(o["reliable"] and e <= GOAL_RD for _, o, e in objects), objects)
+        _, objects = recover_objects(lumiere, os.path.join(degraded(source, "jpeg_20"), "bundle"), tmp)
+        expect(any(e > GOAL_RD for _, _, e in objects), objects)
+        expect_never_silently_wrong(objects, "the tags' paper shows the photo's values off linear")
 
 
 def turned(cam_from_world, pixels, fx):
@@ -236,22 +301,30 @@ def turned(cam_from_world, pixels, fx):
 
 
 def case_recovery_misregistration(lumiere, source):
-    """A pose that looks reliable but is off: 0.5 px stays within the goal;
-    2 px (rd RMS 0.096 measured) is flagged by the tags' paper, whose black
-    and white cells mix."""
+    """A pose that looks reliable but is off: 0.5 px stays within the goal; 2 px (rd RMS
+    0.096 measured) is flagged by the tags' paper, whose black and white cells mix; 5 px,
+    where the paper is no longer measured (0.095, silently wrong before), by the model's
+    edges against the photo's (core/edge_alignment.h), which it places 5 px off."""
     fixture = os.path.join(source, "fixtures/room_diffuse")
     truth = json.load(open(os.path.join(fixture, "truth.json")))
     camera = json.load(open(os.path.join(fixture, "bundle/camera.json")))
     tags = json.load(open(os.path.join(fixture, "bundle/tags.json")))["tags"]
     with tempfile.TemporaryDirectory() as tmp:
         bundle = png_bundle(source, tmp, "png")
-        for pixels, beyond in ((0.5, False), (2, True)):
+        for pixels in (0.5, 2, 5):
             registration = os.path.join(tmp, f"registration_{pixels}.json")
             with open(registration, "w") as f:
                 json.dump({"cam_from_world": turned(truth["cam_from_world"], pixels, camera["fx"]), "camera": camera,
                            "reliable": True, "rms_px": 0.1, "tags": [{"id": t["id"], "used": True} for t in tags]}, f)
+            if pixels == 5:
+                m, objects = recover_objects(lumiere, bundle, tmp, "--registration", registration)
+                edges = m["lumiere"]["edge_alignment"]
+                expect(edges["measured"] and not edges["passed"] and abs(abs(edges["dx_px"]) - 5) < 0.5, edges)
+                expect(any(e > GOAL_RD for _, _, e in objects), objects)
+                expect(all(not o["reliable"] and "the photo's edges lie" in o["why"] for _, o, _ in objects), objects)
+                continue
             rms, measured, check = recover_rd(lumiere, bundle, tmp, "--registration", registration)
-            if beyond:
+            if pixels == 2:
                 expect(rms > GOAL_RD, rms)
                 expect_flagged_by_the_paper(measured, check)
             else:
