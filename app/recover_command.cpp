@@ -33,7 +33,6 @@
 #include "core/radiometric_check.h"
 #include "core/raycaster.h"
 #include "core/text_file.h"
-#include "core/unobserved_light.h"
 #include "core/usable_mask.h"
 
 namespace lumiere {
@@ -371,13 +370,6 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
       " (a wrong response curve, a pose off by a pixel or more, or a spoiled image)";
   // The chain's error the paper shows beyond what the noise explains (core/radiometric_check.h).
   const CurveCheck chain = CheckCurve(paper_check, noise);
-  // How much the guess for the unobserved objects' rd (the observed mean,
-  // where the paper did not fit it) moves each observed rd (core/unobserved_light.h).
-  std::vector<size_t> guessed;
-  for (size_t o = 0; o < recovery.objects.size(); ++o)
-    if (recovery.objects[o].model == "unobserved" && recovery.objects[o].why.find("rd fitted") == std::string::npos)
-      guessed.push_back(o);
-  const UnobservedSensitivity unobserved = MeasureUnobservedSensitivity(*forward, recovery, usable, guessed);
   done();
   // Writing needs none of the forward model, the photo as read (recovery has
   // it in radiance) or the last pass's per-pixel irradiance: released here,
@@ -493,17 +485,6 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
            << "mix with its neighbours'";
       j["reliable"] = false;
       why = (why.empty() ? "" : why + "; ") + text.str();
-    }
-    if (unobserved.measured && f.model == "diffuse") {
-      j["unobserved_rd_error"] = round(unobserved.rd_error[o]);
-      if (unobserved.rd_error[o] > settings.recovery.max_paper_error) {
-        std::ostringstream text;
-        text << std::setprecision(2) << "its light depends on the unobserved objects, whose rd is a guess (the "
-             << "observed objects' mean): moved by their spread (" << unobserved.spread.mean()
-             << "), its rd moves by " << unobserved.rd_error[o] << ", over " << settings.recovery.max_paper_error;
-        j["reliable"] = false;
-        why = (why.empty() ? "" : why + "; ") + text.str();
-      }
     }
     if (f.model != "unobserved" && f.model != "emitter" && o < noise.objects.size() && noise.objects[o].pixels > 0) {
       // What the photo's noise and response curve do to this rd, predicted
