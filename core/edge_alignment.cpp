@@ -65,9 +65,12 @@ EdgeAlignment MeasureEdgeAlignment(const Image& photo, const IndexMap& map, int 
   std::vector<Pair> pairs;
   for (int y = radius; y < h - radius - 1; ++y)
     for (int x = radius; x < w - radius - 1; ++x) {
+      // Against nothing (id 0: the photo there is whatever lies beyond the
+      // model, often a dark void whose floored log is all noise) no pair.
       const uint16_t id = map.at(x, y);
-      if (map.at(x + 1, y) != id) pairs.push_back({x, y, true});
-      if (map.at(x, y + 1) != id) pairs.push_back({x, y, false});
+      if (id == 0) continue;
+      if (map.at(x + 1, y) != id && map.at(x + 1, y) != 0) pairs.push_back({x, y, true});
+      if (map.at(x, y + 1) != id && map.at(x, y + 1) != 0) pairs.push_back({x, y, false});
     }
   out.contour_pairs = pairs.size();
   if (pairs.size() < kMinPairs) return out;
