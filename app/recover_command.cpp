@@ -368,8 +368,11 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
       std::to_string(paper_check.Error()).substr(0, 5) + " on them, over " +
       std::to_string(settings.recovery.max_paper_error).substr(0, 5) +
       " (a wrong response curve, a pose off by a pixel or more, or a spoiled image)";
-  // The chain's error the paper shows beyond what the noise explains (core/radiometric_check.h).
-  const CurveCheck chain = CheckCurve(paper_check, noise);
+  // The chain's error the paper shows beyond what the noise explains
+  // (core/radiometric_check.h). Not on a merged bracket: its paper ratio is
+  // the merge's own (room_bracket: 1.39 with every rd within the goal;
+  // docs/stability.md), not a measure of one frame's curve.
+  const CurveCheck chain = merged ? CurveCheck{} : CheckCurve(paper_check, noise);
   done();
   // Writing needs none of the forward model, the photo as read (recovery has
   // it in radiance) or the last pass's per-pixel irradiance: released here,
