@@ -446,6 +446,7 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
         nlohmann::json rj = {{"model", t.model}, {"error", round(t.model == "diffuse" && lo.rungs.size() == 1 ? f.error : t.error)}};
         if (!t.variant.empty()) rj["variant"] = t.variant;
         if (lo.rungs.size() > 1) rj["bic"] = round(t.bic);
+        if (t.threshold > 0) rj["threshold"] = round(t.threshold);  // a glossy rung's own (docs/forward.md)
         rungs.push_back(rj);
       }
       j["rungs"] = rungs;
