@@ -265,6 +265,9 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
   // What noise through the response curve does to each object's mean (a
   // merged bracket has no one frame of codes: not measured there).
   NoiseBias noise;
+  auto codes = [&](double sigma) {  // normalised code units to codes (0 for float frames)
+    return noise.measured && noise.bits > 0 && noise.bits < 31 ? sigma * double((1u << noise.bits) - 1) : 0.0;
+  };
   if (!merged) {
     noise = MeasureNoiseBias(frame_values, frame_header, *bundle.frames[frame].response,
                              bundle.frames[frame].black_level.value_or(0.0), reg.index_map, reg.mask.usable,
@@ -353,11 +356,11 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
   // The tags' paper measures the forward model's bias (the ladder's thresholds).
   PhotometricReference paper;
   if (photo.scale_known || reference.emission.size()) paper = tag_paper;
-  const PhotometricReference& bias_reference = photo.scale_known || reference.emission.size() ? paper : reference;
-  Recovery result =
-      RecoverMaterials(*forward, photo.radiance, usable, settings.recovery, settings.ladder,
-                       photo.scale_known ? nullptr : &reference, progress("recovery"),
-                       bias_reference.pixels.empty() ? nullptr : &bias_reference);
+  const PhotometricReference& bias_reference =
+      photo.scale_known || reference.emission.size() ? paper : reference;
+  Recovery result = RecoverMaterials(*forward, photo.radiance, usable, settings.recovery, settings.ladder,
+                                     photo.scale_known ? nullptr : &reference, progress("recovery"),
+                                     bias_reference.pixels.empty() ? nullptr : &bias_reference);
   const DiffuseRecovery& recovery = result.diffuse;
   // The tags' paper as a test of the radiometric chain (core/inverse.h, docs/stability.md).
   const PaperCheck paper_check = CheckPaper(recovery, bias_reference, settings.recovery.min_pixels);
@@ -483,22 +486,25 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
     }
     if (edges_off && f.model != "unobserved") {
       std::ostringstream text;
-      text << std::setprecision(2) << "the photo's edges lie " << (edges.at_window ? "at least " : "") << edges.Offset()
-           << " px from the model's (" << edges.dx << ", " << edges.dy << "), more than the usable pixels' "
-           << reg.mask_radius << " px margin from the contours: the pose or the model is off, and its pixels "
+      text << std::setprecision(2) << "the photo's edges lie " << (edges.at_window ? "at least " : "")
+           << edges.Offset() << " px from the model's (" << edges.dx << ", " << edges.dy
+           << "), more than the usable pixels' " << reg.mask_radius
+           << " px margin from the contours: the pose or the model is off, and its pixels "
            << "mix with its neighbours'";
       j["reliable"] = false;
       why = (why.empty() ? "" : why + "; ") + text.str();
     }
-    if (f.model != "unobserved" && f.model != "emitter" && o < noise.objects.size() && noise.objects[o].pixels > 0) {
+    if (f.model != "unobserved" && f.model != "emitter" && o < noise.objects.size() &&
+        noise.objects[o].pixels > 0) {
       // What the photo's noise and response curve do to this rd, predicted
       // from the photo (core/radiometric_check.h); over the goal, it is not
       // a measurement of the surface.
-      const Eigen::Vector3d rd = lo.chosen >= 0 && lo.rungs[lo.chosen].model != "diffuse" ? lo.rungs[lo.chosen].rd : f.rd;
+      const Eigen::Vector3d rd =
+          lo.chosen >= 0 && lo.rungs[lo.chosen].model != "diffuse" ? lo.rungs[lo.chosen].rd : f.rd;
       const CodeStatistics& stats = noise.objects[o];
       const double noise_error = NoiseRdError(stats, rd);
       const double curve_error = CurveRdError(chain, rd);
-      j["radiometric_check"] = {{"noise_codes", round(stats.sigma * ((1 << noise.bits) - 1))},
+      j["radiometric_check"] = {{"noise_codes", round(codes(stats.sigma))},
                                 {"noise_bias", Vec(stats.noise_bias)},
                                 {"noise_rd_error", round(noise_error)},
                                 {"curve_rd_error", round(curve_error)}};
@@ -510,26 +516,28 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
       };
       if (noise.measured && noise_error > goal) {
         j["reliable"] = false;
-        why = (why.empty() ? "" : why + "; ") + "the photo's noise (" +
-              text(stats.sigma * ((1 << noise.bits) - 1), 3) +
-              " codes) through its response curve, clipped and with saturated codes dropped, moves this object's "
-              "mean by " + text(100 * stats.noise_bias.mean(), 2) + "%: an rd error of about " +
-              text(noise_error, 2) + ", over " + text(goal, 2);
+        why = (why.empty() ? "" : why + "; ") + "the photo's noise (" + text(codes(stats.sigma), 3) +
+              " codes) through its response curve, clipped and with saturated codes dropped, moves this "
+              "object's mean by " +
+              text(100 * stats.noise_bias.mean(), 2) + "%: an rd error of about " + text(noise_error, 2) +
+              ", over " + text(goal, 2);
       }
       if (curve_error > goal) {
         j["reliable"] = false;
-        why = (why.empty() ? "" : why + "; ") + "the tags' paper shows the photo's values off linear in radiance " +
-              "(its black cells at " + text(paper_check.ratio, 4) + " x the white cells' scale, where the noise " +
-              "explains " + text(chain.noise_ratio, 4) + ": a wrong response curve, or a spoiled image); " +
-              text(100 * chain.relative_error, 2) + "% of this object's rd is " + text(curve_error, 2) + ", over " +
-              text(goal, 2);
+        why = (why.empty() ? "" : why + "; ") +
+              "the tags' paper shows the photo's values off linear in radiance " + "(its black cells at " +
+              text(paper_check.ratio, 4) + " x the white cells' scale, where the noise " + "explains " +
+              text(chain.noise_ratio, 4) + ": a wrong response curve, or a spoiled image); " +
+              text(100 * chain.relative_error, 2) + "% of this object's rd is " + text(curve_error, 2) +
+              ", over " + text(goal, 2);
       }
     }
     if (!reg.registration.reliable && f.model != "unobserved") {
       // Every measurement goes through the pose: a poor one spoils them all.
       j["reliable"] = false;
       j["why"] = (why.empty() ? "" : why + "; ") + std::string("the registration is unreliable (") +
-                 (reg.registration.notes.empty() ? "see registration.json" : reg.registration.notes.back()) + ")";
+                 (reg.registration.notes.empty() ? "see registration.json" : reg.registration.notes.back()) +
+                 ")";
     } else if (!why.empty()) {
       j["why"] = why;
     }
@@ -540,49 +548,56 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
        {{"version", "0.1.0"},
         {"bundle", settings.bundle},
         {"frame", bundle.frames[frame].file},
-        {"options", {{"element_size_m", settings.forward.radiosity.mesh.element_size},
-                     {"max_iterations", settings.recovery.max_iterations},
-                     {"min_pixels", settings.recovery.min_pixels}}},
+        {"options",
+         {{"element_size_m", settings.forward.radiosity.mesh.element_size},
+          {"max_iterations", settings.recovery.max_iterations},
+          {"min_pixels", settings.recovery.min_pixels}}},
         {"iterations", recovery.iterations},
         {"photometric_scale", PhotometricJson(photo.scale_known, bundle.frames[frame], recovery, reference)},
-        {"radiometry", {{"response", bundle.frames[frame].response->Name()},
-                        {"black_level", bundle.frames[frame].black_level.value_or(0.0)},
-                        {"flat_field", bundle.frames[frame].flat_field ? nlohmann::json(*bundle.frames[frame].flat_field)
-                                                                       : nlohmann::json(nullptr)},
-                        {"bracket", bracket_used},
-                        {"jpeg_block_pixels_dropped", jpeg_dropped}}},
-        {"paper_check", {{"measured", paper_check.measured},
-                         {"white_pixels", paper_check.white_pixels},
-                         {"black_pixels", paper_check.black_pixels},
-                         {"white_radiance", round(paper_check.white_radiance)},
-                         {"black_radiance", round(paper_check.black_radiance)},
-                         {"ratio", round(paper_check.ratio)},
-                         {"ratio_stderr", round(paper_check.ratio_stderr)},
-                         {"rd_error", round(paper_check.Error())},
-                         {"max_rd_error", settings.recovery.max_paper_error},
-                         {"passed", !paper_wrong}}},
-        {"edge_alignment", {{"measured", edges.measured},
-                            {"dx_px", round(edges.dx)},
-                            {"dy_px", round(edges.dy)},
-                            {"at_window", edges.at_window},
-                            {"contour_pairs", edges.contour_pairs},
-                            {"contrast_gain", round(edges.contrast_gain)},
-                            {"max_offset_px", reg.mask_radius},
-                            {"passed", !edges_off}}},
-        {"radiometric_check", {{"noise_measured", noise.measured},
-                               {"noise_codes", round(noise.sigma * ((1 << noise.bits) - 1))},
-                               {"curve_measured", chain.measured},
-                               {"noise_ratio", round(chain.noise_ratio)},
-                               {"relative_error", round(chain.relative_error)},
-                               {"max_rd_error", settings.recovery.max_paper_error}}},
-        {"ladder", {{"rungs", {"diffuse", "specular (perfect, imperfect)", "diffuse_specular", "isotropic", "anisotropic",
-                               "textured"}},
-                    {"bias", round(result.bias)},
-                    {"bias_source", result.bias_source},
-                    {"threshold_factor", settings.ladder.threshold_factor},
-                    {"rounds", result.rounds}}},
-        {"convergence", {{"error_per_iteration", rounded(result.error_per_iteration)},
-                         {"round_start", result.round_start}}},
+        {"radiometry",
+         {{"response", bundle.frames[frame].response->Name()},
+          {"black_level", bundle.frames[frame].black_level.value_or(0.0)},
+          {"flat_field", bundle.frames[frame].flat_field ? nlohmann::json(*bundle.frames[frame].flat_field)
+                                                         : nlohmann::json(nullptr)},
+          {"bracket", bracket_used},
+          {"jpeg_block_pixels_dropped", jpeg_dropped}}},
+        {"paper_check",
+         {{"measured", paper_check.measured},
+          {"white_pixels", paper_check.white_pixels},
+          {"black_pixels", paper_check.black_pixels},
+          {"white_radiance", round(paper_check.white_radiance)},
+          {"black_radiance", round(paper_check.black_radiance)},
+          {"ratio", round(paper_check.ratio)},
+          {"ratio_stderr", round(paper_check.ratio_stderr)},
+          {"rd_error", round(paper_check.Error())},
+          {"max_rd_error", settings.recovery.max_paper_error},
+          {"passed", !paper_wrong}}},
+        {"edge_alignment",
+         {{"measured", edges.measured},
+          {"dx_px", round(edges.dx)},
+          {"dy_px", round(edges.dy)},
+          {"at_window", edges.at_window},
+          {"contour_pairs", edges.contour_pairs},
+          {"contrast_gain", round(edges.contrast_gain)},
+          {"max_offset_px", reg.mask_radius},
+          {"passed", !edges_off}}},
+        {"radiometric_check",
+         {{"noise_measured", noise.measured},
+          {"noise_codes", round(codes(noise.sigma))},
+          {"curve_measured", chain.measured},
+          {"noise_ratio", round(chain.noise_ratio)},
+          {"relative_error", round(chain.relative_error)},
+          {"max_rd_error", settings.recovery.max_paper_error}}},
+        {"ladder",
+         {{"rungs",
+           {"diffuse", "specular (perfect, imperfect)", "diffuse_specular", "isotropic", "anisotropic",
+            "textured"}},
+          {"bias", round(result.bias)},
+          {"bias_source", result.bias_source},
+          {"threshold_factor", settings.ladder.threshold_factor},
+          {"rounds", result.rounds}}},
+        {"convergence",
+         {{"error_per_iteration", rounded(result.error_per_iteration)}, {"round_start", result.round_start}}},
         {"rays", RaysJson(clock.stages())},
         {"budget", budget_json}}},
       {"objects", objects}};

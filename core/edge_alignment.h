@@ -23,9 +23,9 @@ namespace lumiere {
 inline constexpr int kEdgeSearchRadius = 8;  // pixels each way
 
 struct EdgeAlignment {
-  bool measured = false;    // enough contour pixels with contrast across them
-  double dx = 0, dy = 0;    // photo edges minus model edges, pixels
-  bool at_window = false;   // the best offset is on the window's border: at least that far
+  bool measured = false;   // enough contour pixels with contrast across them
+  double dx = 0, dy = 0;   // photo edges minus model edges, pixels
+  bool at_window = false;  // the best offset is on the window's border: at least that far
   size_t contour_pairs = 0;
   double contrast_gain = 0;  // best mean step / the mean step at offset 0
   double Offset() const;     // length of (dx, dy)

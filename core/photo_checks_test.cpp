@@ -2,13 +2,14 @@
 // response curve and the curve's error the paper shows
 // (core/radiometric_check.h), and the model's edges against the photo's
 // (core/edge_alignment.h).
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <random>
 
-#include <gtest/gtest.h>
-
 #include "core/edge_alignment.h"
 #include "core/radiometric_check.h"
+#include "core/usable_mask.h"
 
 namespace lumiere {
 namespace {
@@ -31,7 +32,8 @@ NoisyPhoto Noisy(double linear, double sigma_codes, unsigned seed) {
   p.map.ids.assign(size_t(w) * h, 1);
   p.usable.assign(size_t(w) * h, 1);
   p.saturated.assign(size_t(w) * h, 0);
-  const double code = 255.0 * (linear <= 0.0031308 ? 12.92 * linear : 1.055 * std::pow(linear, 1 / 2.4) - 0.055);
+  const double code =
+      255.0 * (linear <= 0.0031308 ? 12.92 * linear : 1.055 * std::pow(linear, 1 / 2.4) - 0.055);
   std::mt19937 random(seed);
   std::normal_distribution<double> noise(0.0, sigma_codes);
   // The right half a mid-grey second object (index 2, code 128): the
@@ -121,8 +123,10 @@ TEST(CurveCheck, TheNoisesOwnPartIsNotTakenForACurve) {
   NoiseBias noise;
   noise.measured = true;
   noise.white.pixels = noise.black.pixels = 100;
-  noise.white.mean_linear = Eigen::Vector3d::Constant(0.5), noise.black.mean_linear = Eigen::Vector3d::Constant(0.025);
-  noise.white.noise_bias = Eigen::Vector3d::Constant(0.01), noise.black.noise_bias = Eigen::Vector3d::Constant(0.2);
+  noise.white.mean_linear = Eigen::Vector3d::Constant(0.5),
+  noise.black.mean_linear = Eigen::Vector3d::Constant(0.025);
+  noise.white.noise_bias = Eigen::Vector3d::Constant(0.01),
+  noise.black.noise_bias = Eigen::Vector3d::Constant(0.2);
   paper.ratio = 1.2 / 1.01;  // all of it the noise's
   const CurveCheck curve = CheckCurve(paper, noise);
   EXPECT_NEAR(curve.noise_ratio, 1.2 / 1.01, 1e-12);
@@ -192,6 +196,33 @@ TEST(EdgeAlignment, AFlatPhotoMeasuresNothing) {
   IndexMap one = s.map;
   std::fill(one.ids.begin(), one.ids.end(), 1);  // no contour
   EXPECT_FALSE(MeasureEdgeAlignment(Rectangles(0, 0).photo, one).measured);
+}
+
+TEST(JpegBlocks, DropsTheBlocksAnEdgeCrossesAndKeepsSmallObjects) {
+  // 64 x 32: object 1 left of x = 20, object 2 right of it, object 3 a 4 x 4
+  // patch at (50, 4) inside object 2's area.
+  IndexMap map;
+  map.width = 64, map.height = 32;
+  map.ids.resize(size_t(64) * 32);
+  for (int y = 0; y < 32; ++y)
+    for (int x = 0; x < 64; ++x)
+      map.ids[size_t(y) * 64 + x] = x < 20 ? 1 : (x >= 50 && x < 54 && y >= 4 && y < 8 ? 3 : 2);
+  std::vector<uint8_t> usable(map.ids.size(), 1);
+  const size_t dropped = DropCompressionBlocks(map, 16, 8, &usable);
+  auto at = [&](int x, int y) { return usable[size_t(y) * 64 + x]; };
+  // Columns 16-31 hold the edge at x = 20; 0-15 see object 1 alone but the
+  // pixel around the block reaches x = 16, still object 1: kept.
+  EXPECT_EQ(at(3, 3), 1);
+  EXPECT_EQ(at(16, 3), 0);
+  EXPECT_EQ(at(31, 30), 0);
+  EXPECT_EQ(at(40, 20), 1);  // block 32-47 x 16-31: object 2 alone
+  // Object 3 (16 pixels) would lose all of them: it keeps them; its block's
+  // pixels of object 2 are dropped.
+  EXPECT_EQ(at(51, 5), 1);
+  EXPECT_EQ(at(60, 2), 0);
+  size_t zeros = 0;
+  for (uint8_t u : usable) zeros += !u;
+  EXPECT_EQ(dropped, zeros);
 }
 
 }  // namespace

@@ -37,7 +37,8 @@ double SigmaOf(std::vector<float>& differences) { return 1.4826 * Median(differe
 
 NoiseBias MeasureNoiseBias(const Image& values, const ImageHeader& header, const Response& response,
                            double black_level, const IndexMap& map, const std::vector<uint8_t>& usable,
-                           const std::vector<uint8_t>& saturated, size_t objects, const PhotometricReference& paper) {
+                           const std::vector<uint8_t>& saturated, size_t objects,
+                           const PhotometricReference& paper) {
   NoiseBias out;
   out.bits = header.bits;
   out.objects.resize(objects);
@@ -66,7 +67,8 @@ NoiseBias MeasureNoiseBias(const Image& values, const ImageHeader& header, const
   for (size_t i = 0; i < n; ++i)
     if (kept(i)) {
       ++stats[set[i]].pixels;
-      for (int c = 0; c < 3; ++c) sum[set[i]][c] += response.ToLinear(values.pixels[3 * i + c], c) - black_level;
+      for (int c = 0; c < 3; ++c)
+        sum[set[i]][c] += response.ToLinear(values.pixels[3 * i + c], c) - black_level;
     }
   for (size_t s = 0; s < sets; ++s)
     if (stats[s].pixels > 0) stats[s].mean_linear = sum[s] / double(stats[s].pixels);
@@ -182,7 +184,8 @@ CurveCheck CheckCurve(const PaperCheck& paper, const NoiseBias& noise) {
   if (noise.measured && noise.white.pixels > 0 && noise.black.pixels > 0)
     out.noise_ratio = (1.0 + bias(noise.black)) / (1.0 + bias(noise.white));
   // Only what is beyond two standard errors of the ratio is taken as the chain's.
-  out.relative_error = std::max(0.0, std::abs(paper.ratio / out.noise_ratio - 1.0) - 2.0 * paper.ratio_stderr);
+  out.relative_error =
+      std::max(0.0, std::abs(paper.ratio / out.noise_ratio - 1.0) - 2.0 * paper.ratio_stderr);
   return out;
 }
 

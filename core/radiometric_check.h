@@ -24,10 +24,9 @@
 // an sRGB photo, that bounds every object's error but one (docs/stability.md).
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "core/image.h"
 #include "core/index_map.h"
@@ -39,7 +38,7 @@ namespace lumiere {
 // One set of pixels: an object's usable pixels, or one kind of paper cell.
 struct CodeStatistics {
   size_t pixels = 0;
-  double sigma = 0;                                  // noise, normalised code units (1 = full scale)
+  double sigma = 0;                                       // noise, normalised code units (1 = full scale)
   Eigen::Vector3d mean_linear = Eigen::Vector3d::Zero();  // mean g(v) - black level, per channel
   Eigen::Vector3d noise_bias = Eigen::Vector3d::Zero();   // predicted relative bias of that mean
 };
@@ -48,7 +47,7 @@ struct NoiseBias {
   // An integer-coded frame: float frames have no codes to clip or curve, and
   // keep noise_bias 0 (pixels and mean_linear are measured on any frame).
   bool measured = false;
-  double sigma = 0;       // the whole photo's noise, normalised code units
+  double sigma = 0;  // the whole photo's noise, normalised code units
   int bits = 8;
   std::vector<CodeStatistics> objects;  // by object index (index value - 1)
   CodeStatistics white, black;          // the tags' paper cells (pixels 0 without paper)
@@ -67,7 +66,8 @@ inline constexpr int kCleanWindow = 3;
 // albedos (may be empty). Objects are the index map's values 1..objects.
 NoiseBias MeasureNoiseBias(const Image& values, const ImageHeader& header, const Response& response,
                            double black_level, const IndexMap& map, const std::vector<uint8_t>& usable,
-                           const std::vector<uint8_t>& saturated, size_t objects, const PhotometricReference& paper);
+                           const std::vector<uint8_t>& saturated, size_t objects,
+                           const PhotometricReference& paper);
 
 // The noise's predicted rd error on an object of reflectance `rd`: the RMS
 // over channels of rd_c x bias_c (issue 6's goal is an RMS). The light the

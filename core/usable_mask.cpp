@@ -57,11 +57,8 @@ UsableMask ComputeUsableMask(const IndexMap& map, const UsableMaskOptions& optio
   return out;
 }
 
-}  // namespace lumiere
-
-namespace lumiere {
-
-size_t DropCompressionBlocks(const IndexMap& map, int block, size_t min_pixels, std::vector<uint8_t>* usable) {
+size_t DropCompressionBlocks(const IndexMap& map, int block, size_t min_pixels,
+                             std::vector<uint8_t>* usable) {
   const int w = map.width, h = map.height;
   std::vector<uint8_t> kept = *usable;
   for (int by = 0; by < h; by += block)
@@ -80,11 +77,9 @@ size_t DropCompressionBlocks(const IndexMap& map, int block, size_t min_pixels, 
     }
   // An object the blocks would leave with fewer than min_pixels keeps its
   // pixels: too small to measure either way, it is not made unobserved here.
-  std::map<uint16_t, size_t> before, after;
-  for (size_t i = 0; i < kept.size(); ++i) {
-    if ((*usable)[i]) ++before[map.ids[i]];
+  std::map<uint16_t, size_t> after;
+  for (size_t i = 0; i < kept.size(); ++i)
     if (kept[i]) ++after[map.ids[i]];
-  }
   size_t dropped = 0;
   for (size_t i = 0; i < kept.size(); ++i)
     if ((*usable)[i] && !kept[i] && after[map.ids[i]] >= min_pixels) (*usable)[i] = 0, ++dropped;
