@@ -331,7 +331,9 @@ TEST_F(ImageIoTest, ExrWrittenWithOpenExrReadsAsOpenImageIosOwn) {
       EXPECT_EQ(a.channelnames, b.channelnames) << what;
       EXPECT_EQ(a.format, b.format) << what;
       EXPECT_EQ(a.get_string_attribute("compression"), "zip") << what;
-      if (full_float) EXPECT_EQ(mine, image.pixels) << what;
+      if (full_float) {
+        EXPECT_EQ(mine, image.pixels) << what;
+      }
     }
   for (const auto& entry : fs::directory_iterator(dir_))
     EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << "temporary file left";

@@ -178,7 +178,9 @@ TEST(OccluderPlanes, NeverClearsABlockedSegment) {
         if (length < 1e-3) continue;
         const bool occluded = caster.Occluded(p, (q - p) / length, 1e-4, length - 1e-4);
         blocked += occluded;
-        if (occluded) ASSERT_TRUE(may) << "trial " << trial;
+        if (occluded) {
+          ASSERT_TRUE(may) << "trial " << trial;
+        }
       }
     cleared += !may;
   }
