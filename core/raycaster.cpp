@@ -87,7 +87,10 @@ RayCaster::RayCaster(std::vector<Tri> triangles, int surface_count)
 }
 
 void RayCaster::Build() {
-  impl_->device = rtcNewDevice("threads=1");  // callers parallelise over rays
+  // No "threads=N": with TBB tasking Embree would hold a tbb::global_control
+  // max_allowed_parallelism of N for the whole process while the device lives,
+  // which made every tbb::parallel_for in lumiere run on one thread.
+  impl_->device = rtcNewDevice(nullptr);
   if (!impl_->device) throw std::runtime_error("Embree: cannot create a device");
   impl_->scene = rtcNewScene(impl_->device);
   rtcSetSceneFlags(impl_->scene, RTC_SCENE_FLAG_ROBUST);
