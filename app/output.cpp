@@ -41,8 +41,15 @@ ProgressLine::ProgressLine(bool quiet, std::function<bool()> interrupted)
 
 Progress ProgressLine::Stage(const std::string& stage) {
   return [this, stage](double f) {
+    const int percent = int(100 * f);
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (stage == stage_ && percent <= percent_) return !interrupted_();
+      stage_ = stage;
+      percent_ = percent;
+    }
     char text[96];
-    std::snprintf(text, sizeof text, "%-12s %3d%%", stage.c_str(), int(100 * f));
+    std::snprintf(text, sizeof text, "%-12s %3d%%", stage.c_str(), percent);
     Show(text);
     return !interrupted_();
   };
@@ -60,12 +67,16 @@ bool ProgressLine::Count(const std::string& stage, size_t done, size_t total) {
 
 void ProgressLine::Show(const std::string& text) {
   if (!show_) return;
+  std::lock_guard<std::mutex> lock(mutex_);
   std::fprintf(stderr, "\r%-*s", int(std::max(width_, text.size())), text.c_str());
   std::fflush(stderr);
   width_ = std::max(width_, text.size());
 }
 
 void ProgressLine::Done() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  stage_.clear();
+  percent_ = -1;
   if (!show_ || width_ == 0) return;
   std::fprintf(stderr, "\r%-*s\r", int(width_), "");
   std::fflush(stderr);

@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <filesystem>
 #include <functional>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -62,7 +63,13 @@ class ProgressLine {
 
   bool show_;
   std::function<bool()> interrupted_;
+  // Stage callbacks are called from worker threads (the form-factor rows, the
+  // pixel rows): the line is drawn under a lock, and a stage's percentage
+  // never goes back (calls can arrive out of order).
+  std::mutex mutex_;
   size_t width_ = 0;  // of the line now shown, 0 when none
+  std::string stage_;
+  int percent_ = -1;  // the last shown for stage_
 };
 
 }  // namespace lumiere

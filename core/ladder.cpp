@@ -288,7 +288,10 @@ void SolveWard(ceres::Problem* problem, double* rd, double* rs, double* log_alph
     problem->SetParameterLowerBound(log_alpha, c, std::log(0.005)), problem->SetParameterUpperBound(log_alpha, c, 0.0);
   ceres::Solver::Options solver;
   solver.max_num_iterations = 50;
-  solver.num_threads = 2;
+  // One thread: Ceres sums the threads' residual blocks in the order they
+  // finish, so with more the fit would change from run to run; the objects
+  // are climbed in parallel instead (RecoverMaterials).
+  solver.num_threads = 1;
   solver.linear_solver_type = ceres::DENSE_QR;
   ceres::Solver::Summary summary;
   ceres::Solve(solver, problem, &summary);
@@ -819,17 +822,21 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
   std::vector<bool> climbed(objects, false);
   auto climb = [&](const DiffuseRecovery& diffuse) {
     const std::vector<ObjectData> data = Gather(forward, view, diffuse, objects, frames);
+    std::vector<size_t> climbing;
     for (size_t o = 0; o < objects; ++o)
-      if (candidate[o] && !climbed[o] && !data[o].L.empty()) {
-        LadderObject& lo = out.ladder[o];
-        const size_t cap = options.max_climb_pixels, count = data[o].L.size();
-        const ObjectData sampled =
-            cap > 0 && count > cap ? data[o].Every((count + cap - 1) / cap) : ObjectData();
-        ClimbLadder(view, sampled.L.empty() ? data[o] : sampled, diffuse.Ke, diffuse.objects[o].rd, sigma[o],
-                    {options.threshold_factor, out.bias, curved_noise[o]}, diffuse_options.min_pixels,
-                    frames[o] ? &*frames[o] : nullptr, no_frame[o], &lo);
-        climbed[o] = true;
-      }
+      if (candidate[o] && !climbed[o] && !data[o].L.empty()) climbing.push_back(o);
+    // The objects climb side by side: each writes only its own LadderObject,
+    // and its fits are serial (SolveWard), so the result does not depend on
+    // the thread count.
+    tbb::parallel_for(size_t(0), climbing.size(), [&](size_t c) {
+      const size_t o = climbing[c];
+      const size_t cap = options.max_climb_pixels, count = data[o].L.size();
+      const ObjectData sampled = cap > 0 && count > cap ? data[o].Every((count + cap - 1) / cap) : ObjectData();
+      ClimbLadder(view, sampled.L.empty() ? data[o] : sampled, diffuse.Ke, diffuse.objects[o].rd, sigma[o],
+                  {options.threshold_factor, out.bias, curved_noise[o]}, diffuse_options.min_pixels,
+                  frames[o] ? &*frames[o] : nullptr, no_frame[o], &out.ladder[o]);
+    }, tbb::simple_partitioner());
+    for (size_t o : climbing) climbed[o] = true;
   };
   // Rounds: climb with the current diffuse solution; then recover the
   // diffuse objects again with the specular ones held, the surfaces their
