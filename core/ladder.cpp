@@ -230,10 +230,13 @@ std::pair<Eigen::Vector3d, Eigen::Vector3d> FitTwo(const ObjectData& d, X x, Y y
 //   r_c = (rd_c S_c + rs_c (D_c(alpha) + G_c) - L_c),
 //   D_c(alpha) = sum_k w_k Ke_{k,c} f_s(l_k, v; alpha, alpha)  (core/specular.h)
 // Parameters: rd[3], rs[3], log(alpha)[1] (alpha > 0 by construction).
-struct WardResidual {
-  WardResidual(const SpecularView& view, size_t k, const Eigen::Vector3d& L, const Eigen::Vector3d& S,
-               const Eigen::Vector3d& G, const std::vector<Eigen::Vector3d>& Ke)
-      : L_(L), S_(S), G_(G) {
+// The isotropic lobe's radiance at one pixel, D_c = sum_s w_s Ke_c f(l_s, v;
+// alpha), as a function of log alpha alone: its own autodiff cost function,
+// so that the lobe's sum over samples carries a derivative of one
+// component, not of all seven (WardResidual takes it through
+// ceres::CostFunctionToFunctor).
+struct IsotropicLobe {
+  IsotropicLobe(const SpecularView& view, size_t k, const std::vector<Eigen::Vector3d>& Ke) {
     const WardFrame frame(view.normal[k], view.normal[k].unitOrthogonal());
     v = frame.ToLocal(view.view[k]);
     for (int s = view.offset[k]; s < view.offset[k + 1]; ++s) {
@@ -242,14 +245,30 @@ struct WardResidual {
     }
   }
   template <typename T>
-  bool operator()(const T* rd, const T* rs, const T* log_alpha, T* r) const {
+  bool operator()(const T* log_alpha, T* D) const {
     using std::exp;
     const T alpha = exp(log_alpha[0]);
-    T D[3] = {T(0), T(0), T(0)};
+    D[0] = D[1] = D[2] = T(0);
     for (size_t s = 0; s < l.size(); ++s) {
       const T f = WardSpecular(l[s], v, alpha, alpha);
       for (int c = 0; c < 3; ++c) D[c] += wke[s][c] * f;
     }
+    return true;
+  }
+  Eigen::Vector3d v;
+  std::vector<Eigen::Vector3d> l, wke;
+};
+
+// The isotropic Ward residual of one pixel: rd S + rs (D + G) - L per channel.
+// Parameters: rd[3], rs[3], log(alpha)[1].
+struct WardResidual {
+  WardResidual(const SpecularView& view, size_t k, const Eigen::Vector3d& L, const Eigen::Vector3d& S,
+               const Eigen::Vector3d& G, const std::vector<Eigen::Vector3d>& Ke)
+      : L_(L), S_(S), G_(G), lobe_(new ceres::AutoDiffCostFunction<IsotropicLobe, 3, 1>(new IsotropicLobe(view, k, Ke))) {}
+  template <typename T>
+  bool operator()(const T* rd, const T* rs, const T* log_alpha, T* r) const {
+    T D[3];
+    if (!lobe_(log_alpha, D)) return false;
     for (int c = 0; c < 3; ++c) r[c] = rd[c] * S_[c] + rs[c] * (D[c] + G_[c]) - L_[c];
     return true;
   }
@@ -259,8 +278,7 @@ struct WardResidual {
     return new ceres::AutoDiffCostFunction<WardResidual, 3, 3, 3, 1>(new WardResidual(view, k, L, S, G, Ke));
   }
   const Eigen::Vector3d L_, S_, G_;
-  Eigen::Vector3d v;
-  std::vector<Eigen::Vector3d> l, wke;
+  ceres::CostFunctionToFunctor<3, 1> lobe_;
 };
 
 // rd_c + rs_c <= 1 (the spec's energy bound) as a one-sided penalty.
@@ -379,14 +397,12 @@ WardFit FitIsotropic(const SpecularView& view, const ObjectData& d, const std::v
   return out;
 }
 
-// The anisotropic Ward residual of one pixel: as WardResidual, with the
-// direction x rotated by theta about the normal from the object's base
-// tangent t0 (x = cos theta t0 + sin theta (n x t0)).
-// Parameters: rd[3], rs[3], log(alpha_x, alpha_y)[2], theta[1].
-struct AnisotropicResidual {
-  AnisotropicResidual(const SpecularView& view, size_t k, const Eigen::Vector3d& t0, const Eigen::Vector3d& L,
-                      const Eigen::Vector3d& S, const Eigen::Vector3d& G, const std::vector<Eigen::Vector3d>& Ke)
-      : L_(L), S_(S), G_(G) {
+// The anisotropic lobe's radiance at one pixel as a function of log(alpha_x,
+// alpha_y)[2] and theta[1] alone, the direction x rotated by theta about the
+// normal from the object's base tangent t0 (x = cos theta t0 + sin theta
+// (n x t0)); as IsotropicLobe, its own autodiff cost function.
+struct AnisotropicLobe {
+  AnisotropicLobe(const SpecularView& view, size_t k, const Eigen::Vector3d& t0, const std::vector<Eigen::Vector3d>& Ke) {
     const WardFrame frame(view.normal[k], t0);
     const Eigen::Vector3d v = frame.ToLocal(view.view[k]);
     for (int s = view.offset[k]; s < view.offset[k + 1]; ++s) {
@@ -397,20 +413,36 @@ struct AnisotropicResidual {
     }
   }
   template <typename T>
-  bool operator()(const T* rd, const T* rs, const T* log_alpha, const T* theta, T* r) const {
+  bool operator()(const T* log_alpha, const T* theta, T* D) const {
     using std::cos, std::exp, std::sin;
     const T ax = exp(log_alpha[0]), ay = exp(log_alpha[1]), c = cos(theta[0]), s = sin(theta[0]);
-    T D[3] = {T(0), T(0), T(0)};
+    D[0] = D[1] = D[2] = T(0);
     for (size_t k = 0; k < h.size(); ++k) {
       const T hx = c * h[k].x() + s * h[k].y(), hy = -s * h[k].x() + c * h[k].y();
       const T f = WardOfHalfVector(hx, hy, h[k].z(), h[k].squaredNorm(), ax, ay);
       for (int ch = 0; ch < 3; ++ch) D[ch] += wke[k][ch] * f;
     }
+    return true;
+  }
+  std::vector<Eigen::Vector3d> h, wke;
+};
+
+// The anisotropic Ward residual of one pixel: as WardResidual, with the lobe
+// of AnisotropicLobe. Parameters: rd[3], rs[3], log(alpha_x, alpha_y)[2], theta[1].
+struct AnisotropicResidual {
+  AnisotropicResidual(const SpecularView& view, size_t k, const Eigen::Vector3d& t0, const Eigen::Vector3d& L,
+                      const Eigen::Vector3d& S, const Eigen::Vector3d& G, const std::vector<Eigen::Vector3d>& Ke)
+      : L_(L), S_(S), G_(G),
+        lobe_(new ceres::AutoDiffCostFunction<AnisotropicLobe, 3, 2, 1>(new AnisotropicLobe(view, k, t0, Ke))) {}
+  template <typename T>
+  bool operator()(const T* rd, const T* rs, const T* log_alpha, const T* theta, T* r) const {
+    T D[3];
+    if (!lobe_(log_alpha, theta, D)) return false;
     for (int ch = 0; ch < 3; ++ch) r[ch] = rd[ch] * S_[ch] + rs[ch] * (D[ch] + G_[ch]) - L_[ch];
     return true;
   }
   const Eigen::Vector3d L_, S_, G_;
-  std::vector<Eigen::Vector3d> h, wke;
+  ceres::CostFunctionToFunctor<3, 2, 1> lobe_;
 };
 
 struct AnisotropicFit {
