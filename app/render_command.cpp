@@ -170,6 +170,10 @@ CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrup
                       "4 (0: off; docs/forward.md)")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
+  command->add_option("--far-factor", options->forward.radiosity.far_factor,
+                      "Ray casting: pairs farther apart than this x the larger element's size take the differential "
+                      "form factor instead of the closed form (0: off, else >= 1; docs/forward.md)")
+      ->capture_default_str();
   command->add_option("--emitter-pair-samples", options->forward.radiosity.emitter_pair_samples,
                       "Ray casting: k, k^2 receiver points for the element pairs whose source emits (0: as near "
                       "pairs, 4 x 4; docs/forward.md)")

@@ -85,6 +85,8 @@ class RayCastRows : public FormFactorRows {
         f = 0;
         for (const auto& p : receiver_points_[i]) f += PointToPolygonFormFactor(p, r.normal, e.v.data(), e.corners);
         f /= receiver_points_[i].size();
+      } else if (options_.far_factor > 0 && distance > options_.far_factor * std::max(size_i, std::sqrt(e.area)) &&
+                 Differential(r, e, &f)) {
       } else {
         f = PointToPolygonFormFactor(r.centroid, r.normal, e.v.data(), e.corners);
       }
@@ -94,6 +96,19 @@ class RayCastRows : public FormFactorRows {
   }
 
  private:
+  // The differential form factor from receiver r's centroid to source e,
+  // where every corner of e is above r's plane and r's centroid in front of
+  // e (so that nothing is clipped at either horizon); false elsewhere.
+  static bool Differential(const Element& r, const Element& e, double* f) {
+    for (int k = 0; k < e.corners; ++k)
+      if (!((e.v[k] - r.centroid).dot(r.normal) > 0)) return false;
+    const Eigen::Vector3d d = e.centroid - r.centroid;
+    const double rr = d.squaredNorm(), ci = d.dot(r.normal), cj = -d.dot(e.normal);
+    if (!(cj > 0)) return false;
+    *f = ci * cj * e.area / (M_PI * rr * rr);
+    return true;
+  }
+
   // The visible fraction of far or near pair i <- j of unoccluded form factor f.
   double PairVisible(int i, int j, double f, bool near) const {
     const Element& r = mesh_.elements[i];

@@ -19,6 +19,8 @@ void RadiosityOptions::Check() const {
     throw std::invalid_argument("emitter pair samples must be 0 to 32, got " + std::to_string(emitter_pair_samples));
   if (visibility_samples < 1 || visibility_samples > 16) throw std::invalid_argument("visibility samples must be 1 to 16");
   if (!(near_factor >= 0)) throw std::invalid_argument("near factor must be >= 0");
+  if (!(far_factor == 0 || far_factor >= 1))
+    throw std::invalid_argument("far-pair factor must be 0 (off) or >= 1, got " + std::to_string(far_factor));
   if (!(single_ray_below >= 0 && single_ray_below <= 1))
     throw std::invalid_argument("single-ray form-factor threshold must be 0 to 1, got " + std::to_string(single_ray_below));
   if (!(tolerance > 0)) throw std::invalid_argument("tolerance must be positive");

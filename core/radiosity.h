@@ -46,6 +46,16 @@ struct RadiosityOptions {
   // unoccluded form factor is under this take one visibility ray, centroid
   // to centroid, instead of v^2 (0: off). Their visibility is then 0 or 1.
   double single_ray_below = 0;
+  // Ray casting: pairs that are neither near nor lit by an emitter, whose
+  // centroids are farther apart than this x the larger element's size
+  // (sqrt of its area) and whose source lies wholly above the receiver's
+  // horizon, take the differential form factor cos_i cos_j A_j / (pi r^2)
+  // from the receiver's centroid instead of the closed form (0: off, else
+  // >= 1). Its error against the closed form goes as (size / r)^2, of either
+  // sign: 0.33 (size / r)^2 for a square on the receiver's axis, at most
+  // 0.59 (size / r)^2 over every pair of a meshed cube, so under 1% (the
+  // closed-form tests' tolerance) from 8 (radiosity_test.cpp, docs/forward.md).
+  double far_factor = 0;
   FormFactorMethod method = FormFactorMethod::kRayCast;
   // Hemicube methods: R, cells across the top face (R x R top, R x R/2 per
   // side; even, 2 to 4096), and k: k^2 hemicubes per receiving element,

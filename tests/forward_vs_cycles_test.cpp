@@ -116,13 +116,17 @@ TEST(ForwardVsCycles, UnitCubeWithEmittingCeilingWithinThreePercent) {
 }
 
 // Issue 5's speed setting (docs/forward.md): the view at 256 x 256 (render
-// --scale 0.5) against the frame box-downsampled 2 x 2, with 6 cm elements
-// and one visibility ray for far pairs of form factor under 0.003 (render
-// --single-ray-below): measured 2.15%, under the goal's 3%.
+// --scale 0.5) against the frame box-downsampled 2 x 2, with 6 cm elements,
+// one visibility ray for far pairs of form factor under 0.003 (render
+// --single-ray-below), 2 x 2 receiver points for the emitters' pairs
+// (--emitter-pair-samples) and the differential form factor beyond 8
+// element sizes (--far-factor): measured 2.12%, under the goal's 3%.
 TEST(ForwardVsCycles, CornellBoxAtHalfResolutionWithinThreePercent) {
   ForwardOptions options;
   options.radiosity.mesh.element_size = 0.06;
   options.radiosity.single_ray_below = 0.003;
+  options.radiosity.emitter_pair_samples = 2;
+  options.radiosity.far_factor = 8;
   const double error = RelativeError("cornell", options, 2);
   RecordProperty("relative_error", std::to_string(error));
   EXPECT_LE(error, 0.03);
