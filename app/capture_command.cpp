@@ -92,7 +92,7 @@ CommandRun AddCaptureCommand(CLI::App& app, const std::function<bool()>& interru
       LibcameraOptions libcamera;
       libcamera.width = options->width;
       libcamera.height = options->width * 3 / 4;
-      source = std::make_unique<LibcameraSource>(s.substr(10), libcamera);
+      source = OpenLibcameraSource(s.substr(10), libcamera);
 #endif
     } else if (s.rfind("replay:", 0) == 0) {
       source = std::make_unique<ReplaySource>(s.substr(7), options->realtime);

@@ -12,8 +12,20 @@ target_include_directories(lumiere_capture PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(lumiere_capture PUBLIC lumiere_core PRIVATE PkgConfig::V4L2 nlohmann_json::nlohmann_json)
 target_compile_definitions(lumiere_capture PRIVATE LUMIERE_V4L2_VERSION="${V4L2_VERSION}")
 if(LIBCAMERA_FOUND)
-  target_sources(lumiere_capture PRIVATE libcamera_source.cpp)
-  target_link_libraries(lumiere_capture PRIVATE PkgConfig::LIBCAMERA)
+  # libcamera (with LTTng, GnuTLS, udev) in a module that libcamera_loader.cpp
+  # loads with dlopen at the first camera call (capture/libcamera_module.h),
+  # beside the executable; its path in this build tree is compiled in for the
+  # tests. It holds its own copy of the small helpers the source uses.
+  add_library(lumiere_libcamera MODULE libcamera_source.cpp exposure_confirmation.cpp pixel_format.cpp)
+  target_include_directories(lumiere_libcamera PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(lumiere_libcamera PRIVATE PkgConfig::LIBCAMERA)
+  set_target_properties(lumiere_libcamera PROPERTIES
+    LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/app
+    CXX_VISIBILITY_PRESET hidden)
+  add_dependencies(lumiere_capture lumiere_libcamera)
+  target_sources(lumiere_capture PRIVATE libcamera_loader.cpp)
+  target_compile_definitions(lumiere_capture PRIVATE
+    LUMIERE_LIBCAMERA_MODULE_BUILD_PATH="$<TARGET_FILE:lumiere_libcamera>")
   target_compile_definitions(lumiere_capture PUBLIC LUMIERE_HAVE_LIBCAMERA=1)
   message(STATUS "libcamera ${LIBCAMERA_VERSION}: the libcamera back end is built")
 else()

@@ -14,6 +14,7 @@
 #include <libcamera/libcamera.h>
 
 #include "capture/exposure_confirmation.h"
+#include "capture/libcamera_module.h"
 #include "capture/pixel_format.h"
 
 namespace lumiere {
@@ -70,7 +71,7 @@ void ManualExposure(const lc::ControlInfoMap& info, lc::ControlList& list) {
 
 }  // namespace
 
-std::vector<LibcameraCameraInfo> ListLibcameraCameras() {
+std::vector<LibcameraCameraInfo> ListCameras() {
   QuietLogging();
   lc::CameraManager manager;
   if (manager.start() < 0) return {};
@@ -401,4 +402,35 @@ void LibcameraSource::Stop() {
   m.completed.clear();
 }
 
+// The module's table (libcamera_module.h): no exception leaves these.
+namespace {
+
+std::string Version() { return lc::CameraManager::version(); }
+
+bool List(std::vector<LibcameraCameraInfo>* out, std::string* error) {
+  try {
+    *out = ListCameras();
+    return true;
+  } catch (const std::exception& e) {
+    *error = e.what();
+    return false;
+  }
+}
+
+FrameSource* Open(const std::string& camera, const LibcameraOptions& options, std::string* error, int* code) {
+  try {
+    return new LibcameraSource(camera, options);
+  } catch (const CaptureError& e) {
+    *error = e.what(), *code = e.code();
+  } catch (const std::exception& e) {
+    *error = e.what(), *code = 1;
+  }
+  return nullptr;
+}
+
+const camera_module::Table kTable = {camera_module::kAbiVersion, &Version, &List, &Open};
+
+}  // namespace
 }  // namespace lumiere
+
+extern "C" __attribute__((visibility("default"))) const void* lumiere_libcamera_table() { return &lumiere::kTable; }

@@ -9,6 +9,11 @@
 // exposure change, frames count only once their metadata shows it
 // (exposure_confirmation.h). Built only where libcamera was found
 // (LUMIERE_HAVE_LIBCAMERA); the header needs no libcamera.
+//
+// libcamera (with LTTng, GnuTLS, udev...) lives in a module,
+// liblumiere_libcamera.so (capture/libcamera_module.h), loaded by the first
+// of the functions below: the other commands do not load it at their start
+// (it was about a third of the process start of `lumiere render`).
 #pragma once
 
 #include <memory>
@@ -42,7 +47,13 @@ struct LibcameraCameraInfo {
 
 // The cameras libcamera sees (an empty list on a machine without one).
 std::vector<LibcameraCameraInfo> ListLibcameraCameras();
+// A source on `camera`: an index into ListLibcameraCameras() ("0") or a
+// camera id. A CaptureError when there is no such camera (or no module).
+std::unique_ptr<FrameSource> OpenLibcameraSource(const std::string& camera, const LibcameraOptions& options = {});
+// The version of the libcamera the module loads.
+std::string LibcameraVersion();
 
+// The source itself: inside the module only (libcamera_source.cpp).
 class LibcameraSource final : public FrameSource {
  public:
   // `camera`: an index into ListLibcameraCameras() ("0") or a camera id.

@@ -19,7 +19,7 @@ TEST(LibcameraSource, AMissingCameraIsAClearError) {
   const auto cameras = ListLibcameraCameras();
   const std::string index = std::to_string(cameras.size());  // one past the last
   try {
-    LibcameraSource source(index);
+    const auto source = OpenLibcameraSource(index);
     FAIL() << "opened camera " << index << " of " << cameras.size();
   } catch (const CaptureError& e) {
     const std::string message = e.what();
@@ -27,14 +27,15 @@ TEST(LibcameraSource, AMissingCameraIsAClearError) {
     EXPECT_NE(message.find("sees " + std::to_string(cameras.size()) + " camera(s)"), std::string::npos) << message;
     EXPECT_EQ(e.code(), 1);
   }
-  EXPECT_THROW(LibcameraSource("no-such-camera-id"), CaptureError);
+  EXPECT_THROW(OpenLibcameraSource("no-such-camera-id"), CaptureError);
 }
 
 TEST(LibcameraSource, RealCameraWhenOneIsNamed) {
   const char* device = std::getenv("LUMIERE_TEST_DEVICE");
   if (!device || std::string(device).rfind("libcamera:", 0) != 0)
     GTEST_SKIP() << "set LUMIERE_TEST_DEVICE=libcamera:0 to test a real libcamera camera";
-  LibcameraSource source(std::string(device).substr(10));
+  const auto opened = OpenLibcameraSource(std::string(device).substr(10));
+  FrameSource& source = *opened;
   source.Configure({});
   source.Start();
   auto first = source.Next(5000);

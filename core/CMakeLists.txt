@@ -22,6 +22,7 @@ add_library(lumiere_core
   json_field.cpp
   materials_file.cpp
   mesh.cpp
+  module_loader.cpp
   obj_reader.cpp
   radiometric_check.cpp
   radiosity.cpp

@@ -7,7 +7,6 @@
 #include <OpenEXR/ImfInputFile.h>
 #include <OpenEXR/ImfOutputFile.h>
 #include <OpenEXR/ImfVersion.h>
-#include <dlfcn.h>
 #include <unistd.h>
 #include <zlib.h>
 
@@ -24,6 +23,7 @@
 
 #include "core/error.h"
 #include "core/image_codecs.h"
+#include "core/module_loader.h"
 
 namespace lumiere {
 namespace {
@@ -455,55 +455,22 @@ void WriteImageU16(const std::filesystem::path& path, int width, int height, int
 }
 
 namespace codecs {
-namespace {
-
-// The module at `path`, or null with *why.
-const Table* TryLoad(const std::filesystem::path& path, std::string* why) {
-  void* handle = ::dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
-  if (!handle) {
-    const char* error = ::dlerror();
-    *why = error ? error : "dlopen failed";
-    return nullptr;
-  }
-  using Entry = const Table* (*)();
-  const auto entry = reinterpret_cast<Entry>(::dlsym(handle, "lumiere_image_codecs_table"));
-  const Table* table = entry ? entry() : nullptr;
-  if (!table || table->abi_version != kAbiVersion) {
-    *why = !entry ? "it has no lumiere_image_codecs_table"
-                  : "its interface is version " + std::to_string(table ? table->abi_version : 0) +
-                        ", lumiere's " + std::to_string(kAbiVersion) + " (a module from another build)";
-    ::dlclose(handle);
-    return nullptr;
-  }
-  return table;  // never closed: the process keeps OpenImageIO to its end
-}
-
-}  // namespace
 
 const Table& LoadModule(const std::vector<std::filesystem::path>& candidates) {
   std::string tried;
-  for (const auto& path : candidates) {
-    std::string why;
-    if (const Table* table = TryLoad(path, &why)) return *table;
-    tried += "\n  " + path.string() + ": " + why;
-  }
+  if (const void* table = LoadModuleTable(candidates, "lumiere_image_codecs_table", kAbiVersion, &tried))
+    return *static_cast<const Table*>(table);
   throw std::runtime_error(std::string("cannot load lumiere's image codec module ") + kModuleFile +
                            " (OpenImageIO, OpenCV imgcodecs), which this image needs; tried:" + tried +
                            "\n(" + kModuleVariable + " may name its path)");
 }
 
 std::vector<std::filesystem::path> ModuleCandidates() {
-  if (const char* named = std::getenv(kModuleVariable); named && *named)
-    return {std::filesystem::absolute(named)};
-  std::vector<std::filesystem::path> out;
-  std::error_code ec;
-  const std::filesystem::path executable = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (!ec) out.push_back(executable.parent_path() / kModuleFile);
 #ifdef LUMIERE_IMAGE_CODECS_BUILD_PATH
-  if (out.empty() || out.front() != LUMIERE_IMAGE_CODECS_BUILD_PATH)
-    out.emplace_back(LUMIERE_IMAGE_CODECS_BUILD_PATH);
+  return lumiere::ModuleCandidates(kModuleFile, kModuleVariable, LUMIERE_IMAGE_CODECS_BUILD_PATH);
+#else
+  return lumiere::ModuleCandidates(kModuleFile, kModuleVariable, nullptr);
 #endif
-  return out;
 }
 
 }  // namespace codecs
