@@ -33,6 +33,7 @@
 #include "core/radiometric_check.h"
 #include "core/raycaster.h"
 #include "core/text_file.h"
+#include "core/unobserved_light.h"
 #include "core/usable_mask.h"
 
 namespace lumiere {
@@ -376,6 +377,15 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
   // the merge's own (room_bracket: 1.39 with every rd within the goal;
   // docs/stability.md), not a measure of one frame's curve.
   const CurveCheck chain = merged ? CurveCheck{} : CheckCurve(paper_check, noise);
+  // Where no paper is seen at all, nothing in the photo checks the light of
+  // the unobserved objects, whose rd is a guess (the observed mean): how far
+  // that guess moves each observed rd (core/unobserved_light.h). With the
+  // paper in view it sets the scale or fits them, and this is not measured.
+  std::vector<size_t> guessed;
+  if (bias_reference.pixels.empty())
+    for (size_t o = 0; o < recovery.objects.size(); ++o)
+      if (recovery.objects[o].model == "unobserved") guessed.push_back(o);
+  const UnobservedSensitivity unobserved = MeasureUnobservedSensitivity(*forward, recovery, usable, guessed);
   done();
   // Writing needs none of the forward model, the photo as read (recovery has
   // it in radiance) or the last pass's per-pixel irradiance: released here,
@@ -493,6 +503,17 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
            << "mix with its neighbours'";
       j["reliable"] = false;
       why = (why.empty() ? "" : why + "; ") + text.str();
+    }
+    if (unobserved.measured && f.model == "diffuse") {
+      j["unobserved_rd_error"] = round(unobserved.rd_error[o]);
+      if (unobserved.rd_error[o] > settings.recovery.max_paper_error) {
+        std::ostringstream text;
+        text << std::setprecision(2) << "no tags' paper is seen to check the light of the unobserved objects, whose "
+             << "rd is a guess (the observed objects' mean): moved by their spread (" << unobserved.spread.mean()
+             << "), this rd moves by " << unobserved.rd_error[o] << ", over " << settings.recovery.max_paper_error;
+        j["reliable"] = false;
+        why = (why.empty() ? "" : why + "; ") + text.str();
+      }
     }
     if (f.model != "unobserved" && f.model != "emitter" && o < noise.objects.size() &&
         noise.objects[o].pixels > 0) {

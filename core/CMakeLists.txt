@@ -35,6 +35,7 @@ add_library(lumiere_core
   specular.cpp
   synthetic.cpp
   texture.cpp
+  unobserved_light.cpp
   text_file.cpp
   usable_mask.cpp
   ward.cpp

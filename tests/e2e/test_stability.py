@@ -331,5 +331,51 @@ def case_recovery_misregistration(lumiere, source):
                 expect_reliable_within_goal(rms, measured)
 
 
+def case_recovery_without_paper(lumiere, source):
+    """room_diffuse's PNG and camera scaled to 1/16 (40 x 30 pixels, box filter), the true pose
+    given without tags, so that no paper is seen: the ceiling becomes unobserved and its guessed
+    rd (the observed mean, 0.5 against its true 0.8) takes the others over the goal (rd RMS
+    0.042, silently wrong before the check). The unobserved-light check flags three of the
+    four observed objects (measured 0.035-0.052; the floor, 0.0206, predicted 0.019, is not:
+    docs/stability.md). With the paper in view (the full-size photo and its tags) it is not
+    run."""
+    truth = json.load(open(os.path.join(source, "fixtures/room_diffuse/truth.json")))
+    with tempfile.TemporaryDirectory() as tmp:
+        bundle = png_bundle(source, tmp, "small")
+        camera_path = os.path.join(bundle, "camera.json")
+        camera = json.load(open(camera_path))
+        s = 16
+        small = dict(camera, width=camera["width"] // s, height=camera["height"] // s, fx=camera["fx"] / s,
+                     fy=camera["fy"] / s, cx=(camera["cx"] + 0.5) / s - 0.5, cy=(camera["cy"] + 0.5) / s - 0.5)
+        json.dump(small, open(camera_path, "w"))
+        frames = os.path.join(bundle, "frames")
+        p = subprocess.run(["oiiotool", os.path.join(frames, "frame0.exr"), "--resize",
+                            f"{small['width']}x{small['height']}", "--colorconvert", "linear", "sRGB", "-d", "uint8",
+                            "-o", os.path.join(frames, "frame0.png")], capture_output=True, text=True)
+        expect(p.returncode == 0, p.stderr)
+        registration = os.path.join(tmp, "registration.json")
+        json.dump({"cam_from_world": truth["cam_from_world"], "camera": small, "frame": "frames/frame0.png",
+                   "reliable": True, "notes": []}, open(registration, "w"))
+        p = run(lumiere, "recover", bundle, "--out", os.path.join(tmp, "out"), "--json", "--quiet",
+                "--registration", registration)
+        expect(p.returncode == 0, p.stderr)
+        m = json.loads(p.stdout)
+        errors = {}
+        for name, o in m["objects"].items():
+            if o["model"] == "diffuse":
+                errors[name] = math.sqrt(sum((o["rd"][c] - truth["materials"][name]["rd"][c]) ** 2 for c in range(3)) / 3)
+                print(f"  {name}: rd error {errors[name]:.4f}, predicted {o.get('unobserved_rd_error')}, "
+                      f"reliable {o['reliable']}")
+        expect(m["objects"]["ceiling"]["model"] == "unobserved", m["objects"]["ceiling"])
+        over = [n for n, e in errors.items() if e > GOAL_RD]
+        expect(len(over) >= 3, errors)  # beyond the break, or it tests nothing
+        flagged = [n for n in over if not m["objects"][n]["reliable"] and
+                   "no tags' paper is seen to check the light of the unobserved objects" in m["objects"][n]["why"]]
+        expect(len(flagged) >= 3, (flagged, errors))
+        # With the paper seen, the check is not run.
+        _, objects = recover_objects(lumiere, png_bundle(source, tmp, "full"), os.path.join(tmp, "full_out"))
+        expect(all("unobserved_rd_error" not in o for _, o, _ in objects), objects)
+
+
 if __name__ == "__main__":
     sys.exit(main(globals()))
