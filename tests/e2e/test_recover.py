@@ -134,10 +134,11 @@ def case_anisotropic_rung(lumiere, source):
     leaves 0.100 there; its own threshold (docs/forward.md, "Thresholds": the
     lamp's lobe is most of the plate's light, and the highlight's slope is not
     noise) is 0.048, so the ladder climbs on. Checked: the rung, the direction
-    within issue 6's 5 degrees, alpha_x within 25%, the direction search's
-    error-vs-angle curve with one clear minimum, and no object other than the
-    poster textured. (alpha_y comes out 0.117 for 0.2: a shortfall, not
-    asserted; docs/forward.md.)"""
+    within issue 6's 5 degrees, alpha_x and alpha_y within 25% (measured 0.0498
+    and 0.211 for 0.05 and 0.2, since the fixture's lamp is sampled by next-event
+    estimation only: Blender 3.4 draws anisotropic Beckmann samples from an
+    isotropic lobe, fixtures/README.md), the direction search's error-vs-angle
+    curve with one clear minimum, and no object other than the poster textured."""
     fixture = os.path.join(source, "fixtures/room_ladder")
     truth = json.load(open(os.path.join(fixture, "truth.json")))["materials"]["brushed"]
     with tempfile.TemporaryDirectory() as tmp:
@@ -159,6 +160,7 @@ def case_anisotropic_rung(lumiere, source):
               f"alpha_y {b['alpha_y']} (true {truth['alpha_y']})")
         expect(angle <= 5, angle)
         expect(abs(b["alpha_x"] / truth["alpha_x"] - 1) <= 0.25, b)
+        expect(abs(b["alpha_y"] / truth["alpha_y"] - 1) <= 0.25, b)
         curve = [e for _, e in b["angle_curve"]]
         low = curve.index(min(curve))
         expect(all(curve[i] >= curve[i + 1] - 1e-6 for i in range(low)) and
