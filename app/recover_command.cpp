@@ -385,7 +385,7 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
   if (bias_reference.pixels.empty())
     for (size_t o = 0; o < recovery.objects.size(); ++o)
       if (recovery.objects[o].model == "unobserved") guessed.push_back(o);
-  const UnobservedSensitivity unobserved = MeasureUnobservedSensitivity(*forward, recovery, usable, guessed);
+  const UnobservedSensitivity unobserved = MeasureUnobservedSensitivity(*forward, recovery, guessed);
   done();
   // Writing needs none of the forward model, the photo as read (recovery has
   // it in radiance) or the last pass's per-pixel irradiance: released here,

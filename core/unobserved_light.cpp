@@ -1,17 +1,18 @@
 #include "core/unobserved_light.h"
 
-#include <algorithm>
 #include <cmath>
 
 namespace lumiere {
 
 UnobservedSensitivity MeasureUnobservedSensitivity(const ForwardModel& forward, const DiffuseRecovery& recovery,
-                                                   const std::vector<uint8_t>& usable,
                                                    const std::vector<size_t>& guessed) {
   UnobservedSensitivity out;
   const size_t objects = recovery.objects.size();
   out.rd_error.assign(objects, 0.0);
-  if (guessed.empty()) return out;
+  const RadiositySystem& system = forward.system();
+  const RadiositySolution& solution = recovery.final.radiosity;
+  const int n = system.size();
+  if (guessed.empty() || solution.H.size() != size_t(n)) return out;
   const Scene& scene = forward.scene();
   auto observed = [&](size_t o) { return recovery.objects[o].model == "diffuse"; };
   Eigen::Vector3d mean = Eigen::Vector3d::Zero(), square = Eigen::Vector3d::Zero();
@@ -25,28 +26,39 @@ UnobservedSensitivity MeasureUnobservedSensitivity(const ForwardModel& forward, 
   mean /= area, square /= area;
   out.spread = (square - mean.cwiseProduct(mean)).cwiseMax(0.0).cwiseSqrt();
   out.measured = true;
-  // Each observed object's summed irradiance over its usable pixels, with
-  // the guess moved up and down.
-  auto irradiance = [&](double sign) {
-    std::vector<Eigen::Vector3d> rho = recovery.rho;
-    for (size_t o : guessed) rho[o] = (rho[o] + sign * out.spread).cwiseMax(0.0).cwiseMin(1.0);
-    const ForwardResult r = forward.Render(rho, recovery.Ke);
-    std::vector<Eigen::Vector3d> sum(objects, Eigen::Vector3d::Zero());
-    const std::vector<int>& object = forward.pixels().object;
-    for (size_t i = 0; i < usable.size(); ++i)
-      if (usable[i] && object[i] >= 0 && size_t(object[i]) < objects)
-        sum[object[i]] += r.pixel_irradiance[i].cast<double>();
-    return sum;
-  };
-  const std::vector<Eigen::Vector3d> up = irradiance(+1), down = irradiance(-1);
+  const Mesh& mesh = system.mesh();
+  std::vector<uint8_t> is_guessed(objects, 0);
+  for (size_t o : guessed) is_guessed[o] = 1;
+  std::vector<int> unseen;  // the guessed objects' elements
+  for (int e = 0; e < n; ++e)
+    if (is_guessed[mesh.elements[e].object]) unseen.push_back(e);
+  // The guess moved by d for every unobserved object at once (they all take
+  // the same mean, so their errors go together): the unobserved radiosity by
+  // dB_u = d H_u + rho_u sum_u' F_uu' dB_u' (their irradiance, and their light
+  // on each other; Gauss-Seidel, a few sweeps converge it), and each observed
+  // element's irradiance by sum_u F_iu dB_u. The observed objects' radiosity
+  // stays: their pixels pin it.
+  std::vector<Eigen::Vector3d> dB(n, Eigen::Vector3d::Zero());
+  for (int sweep = 0; sweep < 8; ++sweep)
+    for (int u : unseen) {
+      Eigen::Vector3d h = Eigen::Vector3d::Zero();
+      for (int v : unseen) h += double(system.F(u, v)) * dB[v];
+      dB[u] = out.spread.cwiseProduct(solution.H[u]) + recovery.rho[mesh.elements[u].object].cwiseProduct(h);
+    }
+  std::vector<Eigen::Vector3d> dH(objects, Eigen::Vector3d::Zero()), H(objects, Eigen::Vector3d::Zero());
+  for (int i = 0; i < n; ++i) {
+    const Element& e = mesh.elements[i];
+    if (!observed(e.object)) continue;
+    Eigen::Vector3d dh = Eigen::Vector3d::Zero();
+    for (int u : unseen) dh += double(system.F(i, u)) * dB[u];
+    dH[e.object] += e.area * dh;
+    H[e.object] += e.area * solution.H[i];
+  }
   for (size_t o = 0; o < objects; ++o) {
     if (!observed(o)) continue;
     double squares = 0;
-    for (int c = 0; c < 3; ++c) {
-      const double total = up[o][c] + down[o][c];
-      const double r = total > 0 ? std::abs(up[o][c] - down[o][c]) / total : 0.0;
-      squares += std::pow(recovery.objects[o].rd[c] * r, 2);
-    }
+    for (int c = 0; c < 3; ++c)
+      if (H[o][c] > 0) squares += std::pow(recovery.objects[o].rd[c] * dH[o][c] / H[o][c], 2);
     out.rd_error[o] = std::sqrt(squares / 3.0);
   }
   return out;

@@ -140,7 +140,10 @@ def case_blurred_paper_is_left_out(lumiere, source):
     """Blur 0.7 px: the pose is good, but the tags' paper cells mix black and white. The blur
     measured at the tags' edges (calib/edge_blur.h; 0.62 px here, 0.03-0.06 on the clean
     renders) widens the paper's margin by 3 sigma, so no blurred pixel is taken for the paper.
-    Measured: rd RMS 0.0165 over 6 objects, reliable (0.027 when the paper was used as is)."""
+    Measured: rd RMS 0.0165 over 6 objects (0.027 when the paper was used as is). With no paper
+    seen, the unobserved objects' light is checked instead: the ceiling (0.0277, silently wrong
+    before) is flagged, and with it three objects under the goal (0.015-0.019, predicted
+    0.032-0.043: the check's prior is pessimistic here; docs/stability.md)."""
     fixture = degraded(source, "blur_0.7")
     truth = json.load(open(os.path.join(fixture, "truth.json")))["materials"]
     with tempfile.TemporaryDirectory() as tmp:
@@ -151,11 +154,15 @@ def case_blurred_paper_is_left_out(lumiere, source):
         blur = registration["edge_blur"]["sigma_px"]
         print(f"edge blur {blur:.3f} px")
         expect(0.5 <= blur <= 0.9, blur)
+        m = json.loads(p.stdout)
+        expect(not m["lumiere"]["paper_check"]["measured"], m["lumiere"]["paper_check"])
         squares = []
-        for name, o in json.loads(p.stdout)["objects"].items():
+        for name, o in m["objects"].items():
             if o["model"] == "diffuse":
-                expect(o["reliable"], (name, o))
-                squares += [(o["rd"][c] - truth[name]["rd"][c]) ** 2 for c in range(3)]
+                e = [(o["rd"][c] - truth[name]["rd"][c]) ** 2 for c in range(3)]
+                squares += e
+                if math.sqrt(sum(e) / 3) > GOAL_RD:  # never silently wrong
+                    expect(not o["reliable"] and "light of the unobserved objects" in o["why"], (name, o))
         rms = math.sqrt(sum(squares) / len(squares))
         print(f"RMS rd error over {len(squares) // 3} objects: {rms:.4f}")
         expect(len(squares) >= 15 and rms <= 0.02, rms)
