@@ -1154,6 +1154,7 @@ struct LumiereSetting {
   double epsilon = HierarchicalOptions{}.epsilon;
   int emitter_samples =
       SyntheticOptions{}.emitter_samples;  // k: k^2 shadow rays per pixel and emitter polygon
+  std::vector<std::string> render_args;    // more options for the whole-process `lumiere render`
 };
 
 // The image `lumiere render` makes for `setting`, composed as
@@ -1327,6 +1328,7 @@ std::optional<ForwardPoint> RenderProcess(const Cornell& cornell, const Camera& 
                                    "--method",       setting.method,
                                    "--quiet"};
   if (setting.method == "hierarchical") args.insert(args.end(), {"--epsilon", Fmt(setting.epsilon, "%.17g")});
+  args.insert(args.end(), setting.render_args.begin(), setting.render_args.end());
   const ChildRun run = RunChild(std::filesystem::read_symlink("/proc/self/exe"), args, Environment(),
                                 folder.path() / "render.log", steps.Stage("forward vs Cycles"));
   if (!run.ok) {
@@ -1337,7 +1339,7 @@ std::optional<ForwardPoint> RenderProcess(const Cornell& cornell, const Camera& 
   ForwardPoint p;
   p.renderer = "lumiere", p.series = "render_process", p.timing = "whole_process";
   p.setting = "lumiere render " + setting.setting + " (whole process)";
-  p.value = setting.method == "hierarchical" ? setting.epsilon : setting.divisions;
+  p.value = setting.value != 0 ? setting.value : setting.method == "hierarchical" ? setting.epsilon : setting.divisions;
   p.elements = table.at("elements").get<int>();
   p.error = RelativeRadianceError(counted, ReadImageRgb(image_file, image_file.string()), reference,
                                   cornell.exposure_scale);
@@ -1393,7 +1395,7 @@ Section ForwardVsCycles(const BenchSettings& s, const Machine& machine, const Co
   std::vector<ForwardPoint> points;
   const std::vector<LumiereSetting> settings = LumiereSettings(s.quick);
   for (size_t k = 0; k < settings.size(); ++k) {
-    steps.Step("forward vs Cycles", k, settings.size() + 2);
+    steps.Step("forward vs Cycles", k, settings.size() + 3);
     const LumiereSetting& setting = settings[k];
     ForwardPoint p;
     p.renderer = "lumiere", p.series = setting.series, p.setting = setting.setting, p.value = setting.value;
@@ -1405,14 +1407,22 @@ Section ForwardVsCycles(const BenchSettings& s, const Machine& machine, const Co
     p.error = RelativeRadianceError(counted, image, reference, cornell.exposure_scale);
     points.push_back(p);
   }
-  // The defaults of both solvers as whole processes.
+  // The defaults of both solvers as whole processes, and issue 5's speed
+  // setting (docs/forward.md, "Synthetic image": 6 cm elements, one ray for
+  // far pairs under 0.003, 2 x 2 points for the emitters' pairs, the
+  // differential form factor beyond 8 element sizes).
   std::vector<std::string> process_failures;
-  for (const char* method : {"raycast", "hierarchical"}) {
-    steps.Step("forward vs Cycles", settings.size() + (method[0] == 'h'), settings.size() + 2);
+  for (const char* method : {"raycast", "hierarchical", "speed"}) {
+    steps.Step("forward vs Cycles", settings.size() + (method[0] == 'h') + 2 * (method[0] == 's'), settings.size() + 3);
     LumiereSetting setting;
-    setting.method = method;
-    setting.setting = std::string(method) == "raycast" ? "ray cast extent/16"
-                                                       : "hierarchical epsilon " + Fmt(setting.epsilon, "%g");
+    setting.method = method[0] == 'h' ? "hierarchical" : "raycast";
+    setting.setting = method[0] == 'r'   ? "ray cast extent/16"
+                      : method[0] == 'h' ? "hierarchical epsilon " + Fmt(setting.epsilon, "%g")
+                                         : "ray cast 0.06 m (issue 5's speed setting)";
+    if (method[0] == 's') setting.value = 0.06;
+    if (method[0] == 's')
+      setting.render_args = {"--element-size", "0.06", "--single-ray-below", "0.003", "--emitter-pair-samples", "2",
+                             "--far-factor", "8"};
     std::string failure;
     if (auto p = RenderProcess(cornell, camera, setting, s.fixtures / "cornell/bundle", counted, reference,
                                steps, &failure))

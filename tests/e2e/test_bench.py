@@ -207,6 +207,9 @@ def check_forward_vs_cycles(out, rows, summary, chart):
     expect(float(default[0]["relative_error"]) < 0.05, default)
     process = [r for r in rows if r["series"] == "render_process" and r["value"] == "16"]
     expect(len(process) == 1 and process[0]["timing"] == "whole_process", process)
+    # Issue 5's speed setting as a whole process, under the 3% goal (2.12% measured at 256 x 256).
+    speed = [r for r in rows if r["series"] == "render_process" and "speed setting" in r["setting"]]
+    expect(len(speed) == 1 and float(speed[0]["relative_error"]) <= 0.03, speed)
     # The command's half-float EXR against the in-process floats.
     expect(abs(float(process[0]["relative_error"]) - float(default[0]["relative_error"])) < 1e-3, (process, default))
     raycast = sorted(((int(r["value"]), float(r["relative_error"])) for r in rows if r["series"] == "raycast_elements"))
