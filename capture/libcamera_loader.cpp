@@ -14,15 +14,16 @@ const camera_module::Table& Module() {
   static const camera_module::Table* table = [] {
     using namespace camera_module;
 #ifdef LUMIERE_LIBCAMERA_MODULE_BUILD_PATH
-    const auto candidates = ModuleCandidates(kModuleFile, kModuleVariable, LUMIERE_LIBCAMERA_MODULE_BUILD_PATH);
+    const auto candidates =
+        ModuleCandidates(kModuleFile, kModuleVariable, LUMIERE_LIBCAMERA_MODULE_BUILD_PATH);
 #else
     const auto candidates = ModuleCandidates(kModuleFile, kModuleVariable, nullptr);
 #endif
     std::string tried;
     const void* loaded = LoadModuleTable(candidates, "lumiere_libcamera_table", kAbiVersion, &tried);
     if (!loaded)
-      throw CaptureError(std::string("cannot load lumiere's libcamera module ") + kModuleFile + "; tried:" + tried +
-                         "\n(" + kModuleVariable + " may name its path)");
+      throw CaptureError(std::string("cannot load lumiere's libcamera module ") + kModuleFile +
+                         "; tried:" + tried + "\n(" + kModuleVariable + " may name its path)");
     return static_cast<const Table*>(loaded);
   }();
   return *table;

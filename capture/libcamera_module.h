@@ -29,7 +29,8 @@ struct Table {
   // ListLibcameraCameras(); false with *error.
   bool (*list)(std::vector<LibcameraCameraInfo>* out, std::string* error);
   // A new LibcameraSource (the caller owns it); null with *error and the exit *code.
-  FrameSource* (*open)(const std::string& camera, const LibcameraOptions& options, std::string* error, int* code);
+  FrameSource* (*open)(const std::string& camera, const LibcameraOptions& options, std::string* error,
+                       int* code);
 };
 
 }  // namespace lumiere::camera_module

@@ -85,7 +85,8 @@ class RayCastRows : public FormFactorRows {
         f = 0;
         for (const auto& p : receiver_points_[i]) f += PointToPolygonFormFactor(p, r.normal, e.v.data(), e.corners);
         f /= receiver_points_[i].size();
-      } else if (options_.far_factor > 0 && distance > options_.far_factor * std::max(size_i, std::sqrt(e.area)) &&
+      } else if (options_.far_factor > 0 &&
+                 distance > options_.far_factor * std::max(size_i, std::sqrt(e.area)) &&
                  Differential(r, e, &f)) {
       } else {
         f = PointToPolygonFormFactor(r.centroid, r.normal, e.v.data(), e.corners);

@@ -264,7 +264,10 @@ struct IsotropicLobe {
 struct WardResidual {
   WardResidual(const SpecularView& view, size_t k, const Eigen::Vector3d& L, const Eigen::Vector3d& S,
                const Eigen::Vector3d& G, const std::vector<Eigen::Vector3d>& Ke)
-      : L_(L), S_(S), G_(G), lobe_(new ceres::AutoDiffCostFunction<IsotropicLobe, 3, 1>(new IsotropicLobe(view, k, Ke))) {}
+      : L_(L),
+        S_(S),
+        G_(G),
+        lobe_(new ceres::AutoDiffCostFunction<IsotropicLobe, 3, 1>(new IsotropicLobe(view, k, Ke))) {}
   template <typename T>
   bool operator()(const T* rd, const T* rs, const T* log_alpha, T* r) const {
     T D[3];
@@ -402,7 +405,8 @@ WardFit FitIsotropic(const SpecularView& view, const ObjectData& d, const std::v
 // normal from the object's base tangent t0 (x = cos theta t0 + sin theta
 // (n x t0)); as IsotropicLobe, its own autodiff cost function.
 struct AnisotropicLobe {
-  AnisotropicLobe(const SpecularView& view, size_t k, const Eigen::Vector3d& t0, const std::vector<Eigen::Vector3d>& Ke) {
+  AnisotropicLobe(const SpecularView& view, size_t k, const Eigen::Vector3d& t0,
+                  const std::vector<Eigen::Vector3d>& Ke) {
     const WardFrame frame(view.normal[k], t0);
     const Eigen::Vector3d v = frame.ToLocal(view.view[k]);
     for (int s = view.offset[k]; s < view.offset[k + 1]; ++s) {
@@ -431,9 +435,14 @@ struct AnisotropicLobe {
 // of AnisotropicLobe. Parameters: rd[3], rs[3], log(alpha_x, alpha_y)[2], theta[1].
 struct AnisotropicResidual {
   AnisotropicResidual(const SpecularView& view, size_t k, const Eigen::Vector3d& t0, const Eigen::Vector3d& L,
-                      const Eigen::Vector3d& S, const Eigen::Vector3d& G, const std::vector<Eigen::Vector3d>& Ke)
-      : L_(L), S_(S), G_(G),
-        lobe_(new ceres::AutoDiffCostFunction<AnisotropicLobe, 3, 2, 1>(new AnisotropicLobe(view, k, t0, Ke))) {}
+                      const Eigen::Vector3d& S, const Eigen::Vector3d& G,
+                      const std::vector<Eigen::Vector3d>& Ke)
+      : L_(L),
+        S_(S),
+        G_(G),
+        lobe_(
+            new ceres::AutoDiffCostFunction<AnisotropicLobe, 3, 2, 1>(new AnisotropicLobe(view, k, t0, Ke))) {
+  }
   template <typename T>
   bool operator()(const T* rd, const T* rs, const T* log_alpha, const T* theta, T* r) const {
     T D[3];
@@ -860,14 +869,19 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
     // The objects climb side by side: each writes only its own LadderObject,
     // and its fits are serial (SolveWard), so the result does not depend on
     // the thread count.
-    tbb::parallel_for(size_t(0), climbing.size(), [&](size_t c) {
-      const size_t o = climbing[c];
-      const size_t cap = options.max_climb_pixels, count = data[o].L.size();
-      const ObjectData sampled = cap > 0 && count > cap ? data[o].Every((count + cap - 1) / cap) : ObjectData();
-      ClimbLadder(view, sampled.L.empty() ? data[o] : sampled, diffuse.Ke, diffuse.objects[o].rd, sigma[o],
-                  {options.threshold_factor, out.bias, curved_noise[o]}, diffuse_options.min_pixels,
-                  frames[o] ? &*frames[o] : nullptr, no_frame[o], &out.ladder[o]);
-    }, tbb::simple_partitioner());
+    tbb::parallel_for(
+        size_t(0), climbing.size(),
+        [&](size_t c) {
+          const size_t o = climbing[c];
+          const size_t cap = options.max_climb_pixels, count = data[o].L.size();
+          const ObjectData sampled =
+              cap > 0 && count > cap ? data[o].Every((count + cap - 1) / cap) : ObjectData();
+          ClimbLadder(view, sampled.L.empty() ? data[o] : sampled, diffuse.Ke, diffuse.objects[o].rd,
+                      sigma[o], {options.threshold_factor, out.bias, curved_noise[o]},
+                      diffuse_options.min_pixels, frames[o] ? &*frames[o] : nullptr, no_frame[o],
+                      &out.ladder[o]);
+        },
+        tbb::simple_partitioner());
     for (size_t o : climbing) climbed[o] = true;
   };
   // Rounds: climb with the current diffuse solution; then recover the

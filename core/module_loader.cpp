@@ -9,7 +9,8 @@ namespace lumiere {
 namespace {
 
 // The table at `path`, or null with *why.
-const void* TryLoad(const std::filesystem::path& path, const char* entry_name, int abi_version, std::string* why) {
+const void* TryLoad(const std::filesystem::path& path, const char* entry_name, int abi_version,
+                    std::string* why) {
   void* handle = ::dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
   if (!handle) {
     const char* error = ::dlerror();
@@ -33,7 +34,8 @@ const void* TryLoad(const std::filesystem::path& path, const char* entry_name, i
 
 }  // namespace
 
-std::vector<std::filesystem::path> ModuleCandidates(const char* file, const char* variable, const char* build_path) {
+std::vector<std::filesystem::path> ModuleCandidates(const char* file, const char* variable,
+                                                    const char* build_path) {
   if (const char* named = std::getenv(variable); named && *named) return {std::filesystem::absolute(named)};
   std::vector<std::filesystem::path> out;
   std::error_code ec;

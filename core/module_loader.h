@@ -14,7 +14,8 @@ namespace lumiere {
 // Where a module is looked for: the path that `variable` names when it is
 // set (that one only), else beside the executable, then `build_path` (its
 // place in the build tree, for the tests; null for none).
-std::vector<std::filesystem::path> ModuleCandidates(const char* file, const char* variable, const char* build_path);
+std::vector<std::filesystem::path> ModuleCandidates(const char* file, const char* variable,
+                                                    const char* build_path);
 
 // The table of the first candidate that loads, has `entry` and whose table
 // is of `abi_version`; null when none does, with *tried listing each path

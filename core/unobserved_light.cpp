@@ -4,7 +4,8 @@
 
 namespace lumiere {
 
-UnobservedSensitivity MeasureUnobservedSensitivity(const ForwardModel& forward, const DiffuseRecovery& recovery,
+UnobservedSensitivity MeasureUnobservedSensitivity(const ForwardModel& forward,
+                                                   const DiffuseRecovery& recovery,
                                                    const std::vector<size_t>& guessed) {
   UnobservedSensitivity out;
   const size_t objects = recovery.objects.size();

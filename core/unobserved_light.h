@@ -35,7 +35,8 @@ struct UnobservedSensitivity {
 // d = the spread of the guess: the area-weighted standard deviation of the
 // observed objects' rd per channel, how far another surface of this room may
 // be from their mean. `guessed`: the unobserved objects whose rd is the mean.
-UnobservedSensitivity MeasureUnobservedSensitivity(const ForwardModel& forward, const DiffuseRecovery& recovery,
+UnobservedSensitivity MeasureUnobservedSensitivity(const ForwardModel& forward,
+                                                   const DiffuseRecovery& recovery,
                                                    const std::vector<size_t>& guessed);
 
 }  // namespace lumiere
