@@ -85,11 +85,11 @@ class RayCastRows : public FormFactorRows {
         f = 0;
         for (const auto& p : receiver_points_[i]) f += PointToPolygonFormFactor(p, r.normal, e.v.data(), e.corners);
         f /= receiver_points_[i].size();
-      } else if (options_.far_factor > 0 &&
-                 distance > options_.far_factor * std::max(size_i, std::sqrt(e.area)) &&
-                 Differential(r, e, &f)) {
       } else {
-        f = PointToPolygonFormFactor(r.centroid, r.normal, e.v.data(), e.corners);
+        const bool far =
+            options_.far_factor > 0 && distance > options_.far_factor * std::max(size_i, std::sqrt(e.area));
+        if (!far || !Differential(r, e, &f))
+          f = PointToPolygonFormFactor(r.centroid, r.normal, e.v.data(), e.corners);
       }
       if (f > 1e-9 && occluders_) f *= PairVisible(i, j, f, near);
       row[j] = float(f);
