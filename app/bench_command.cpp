@@ -62,6 +62,7 @@
 #include "core/synthetic.h"
 #include "core/test_loops.h"
 #include "core/text_file.h"
+#include "core/seconds.h"
 
 #ifndef LUMIERE_SOURCE_DIR
 #define LUMIERE_SOURCE_DIR "."
@@ -70,8 +71,7 @@
 namespace lumiere {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double Since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+using Clock = SteadyClock;
 
 std::string Fmt(double v, const char* format = "%.6g") {
   char text[48];
@@ -169,7 +169,7 @@ Timing TimeIt(F&& fn, double min_seconds) {
   auto start = Clock::now();
   double cpu = CpuSeconds();
   fn();
-  const Timing first{Since(start), CpuSeconds() - cpu};
+  const Timing first{SecondsSince(start), CpuSeconds() - cpu};
   if (first.wall >= std::max(min_seconds, 1.0)) return first;
   int runs = 0;
   start = Clock::now();
@@ -177,8 +177,8 @@ Timing TimeIt(F&& fn, double min_seconds) {
   do {
     fn();
     ++runs;
-  } while (Since(start) < min_seconds);
-  return {Since(start) / runs, (CpuSeconds() - cpu) / runs};
+  } while (SecondsSince(start) < min_seconds);
+  return {SecondsSince(start) / runs, (CpuSeconds() - cpu) / runs};
 }
 
 // ---------------------------------------------------------------- item 1
@@ -664,7 +664,7 @@ Section Radiosity(const BenchSettings& s, const Machine& machine, const Cornell&
   steps.Step("radiosity", 0, 0);
   const auto build_start = Clock::now();
   const RadiositySystem system(cornell.bundle.scene, options, &occluders, steps.Stage("radiosity"));
-  const double build_seconds = Since(build_start);
+  const double build_seconds = SecondsSince(build_start);
   const Scene& scene = cornell.bundle.scene;
   RadiositySolution reference;
   const Timing solve_seconds = TimeIt([&] { reference = system.Solve(scene, cornell.rho); }, s.min_seconds);
@@ -1115,7 +1115,7 @@ ChildRun RunChild(const std::filesystem::path& program, const std::vector<std::s
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
-  run.seconds.wall = Since(start);
+  run.seconds.wall = SecondsSince(start);
   run.seconds.cpu = double(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
                     1e-6 * double(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
   run.ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
@@ -1798,7 +1798,7 @@ CommandRun AddBenchCommand(CLI::App& app, const std::function<bool()>& interrupt
         WriteFileAtomic(out / name, contents);
         written.push_back((out / name).string());
       }
-    const double seconds = Since(start);
+    const double seconds = SecondsSince(start);
     if (options->output.json) {
       nlohmann::json doc = {{"quick", options->quick},
                             {"machine",

@@ -359,10 +359,29 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
   if (photo.scale_known || reference.emission.size()) paper = tag_paper;
   const PhotometricReference& bias_reference =
       photo.scale_known || reference.emission.size() ? paper : reference;
+  // The ladder plans its glossy samples and climbs for what the budget leaves (core/ladder.h).
+  if (plan)
+    settings.ladder.seconds =
+        std::max(1e-3, settings.budget - kWriteSecondsPerPixel * double(usable.size()) -
+                           std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
   Recovery result = RecoverMaterials(*forward, photo.radiance, usable, settings.recovery, settings.ladder,
                                      photo.scale_known ? nullptr : &reference, progress("recovery"),
                                      bias_reference.pixels.empty() ? nullptr : &bias_reference);
   const DiffuseRecovery& recovery = result.diffuse;
+  if (plan && result.plan.glossy_samples > 0)
+    budget_json["ladder"] = {{"seconds", settings.ladder.seconds},
+                             {"available_s", result.plan.available_s},
+                             {"glossy_samples", result.plan.glossy_samples},
+                             {"predicted_s", result.plan.predicted_s},
+                             {"fits", result.plan.fits},
+                             {"pilot_s", result.plan.pilot_s},
+                             {"skipped", result.plan.skipped}};
+  if (plan && !settings.quiet && result.plan.glossy_samples > 0) {
+    std::cerr << "budget: the ladder at " << result.plan.glossy_samples * result.plan.glossy_samples
+              << " glossy samples, predicted " << result.plan.predicted_s << " s of " << result.plan.available_s
+              << " s left\n";
+    for (const std::string& s : result.plan.skipped) std::cerr << "budget: skipped " << s << "\n";
+  }
   // The tags' paper as a test of the radiometric chain (core/inverse.h, docs/stability.md).
   const PaperCheck paper_check = CheckPaper(recovery, bias_reference, settings.recovery.min_pixels);
   const bool paper_wrong = paper_check.Error() > settings.recovery.max_paper_error;
@@ -468,9 +487,11 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
       if (!lo.overturned.empty()) j["ladder_note"] = lo.overturned;
       if (!lo.confirmed) {
         j["reliable"] = false;
-        why = (why.empty() ? "" : why + "; ") + std::string("no rung tried explains its pixels within its threshold ") +
-              std::to_string(lo.threshold).substr(0, 5) + " (kept: " + r.model + ", error " +
-              std::to_string(r.error).substr(0, 5) + ")";
+        why = (why.empty() ? "" : why + "; ") +
+              (!lo.cut.empty() ? lo.cut + " (kept: " + r.model + ")"
+                               : std::string("no rung tried explains its pixels within its threshold ") +
+                                     std::to_string(lo.threshold).substr(0, 5) + " (kept: " + r.model + ", error " +
+                                     std::to_string(r.error).substr(0, 5) + ")");
       }
     } else {
       j["rd"] = Vec(f.rd);

@@ -9,13 +9,12 @@
 #include "core/mesh.h"
 #include "core/raycaster.h"
 #include "core/synthetic.h"
+#include "core/seconds.h"
 
 namespace lumiere {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double Since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+using Clock = SteadyClock;
 
 constexpr int kPilotStride = 4;  // every 4th pixel of the view
 
@@ -26,7 +25,7 @@ std::unique_ptr<const RadiositySystem> BuildPilot(const Scene& scene, const RayC
   options.mesh.element_size = element_size;
   const auto start = Clock::now();
   auto system = std::make_unique<const RadiositySystem>(scene, options, &occluders);
-  *seconds = Since(start);
+  *seconds = SecondsSince(start);
   return system;
 }
 
@@ -47,7 +46,7 @@ double TracePilot(const Scene& scene, const TagSet* tags, const RadiositySystem&
     if (ray) tracer.Trace(world_from_cam.t, world_from_cam.R * ray->normalized(), 0.0, &g, j);
   });
   *traced = count;
-  return Since(start);
+  return SecondsSince(start);
 }
 
 }  // namespace
@@ -84,7 +83,7 @@ BudgetPlan PlanBudget(const Scene& scene, const TagSet* tags, const Camera& came
     if (plan.predicted_forward_s <= forward_seconds) break;
   }
   plan.fits = plan.predicted_forward_s <= forward_seconds;
-  plan.pilot_s = Since(start);
+  plan.pilot_s = SecondsSince(start);
   return plan;
 }
 

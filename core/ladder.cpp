@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <optional>
 #include <stdexcept>
@@ -12,6 +13,7 @@
 
 #include "core/texture.h"
 #include "core/ward.h"
+#include "core/seconds.h"
 
 namespace lumiere {
 
@@ -19,6 +21,7 @@ void LadderOptions::Check() const {
   if (!(threshold_factor >= 1)) throw std::invalid_argument("the ladder's threshold factor must be >= 1");
   if (!(default_bias > 0 && default_bias < 1)) throw std::invalid_argument("the ladder's default bias must be in (0, 1)");
   if (!(min_mirror_rs > 0 && min_mirror_rs <= 1)) throw std::invalid_argument("min mirror rs must be in (0, 1]");
+  if (!(seconds >= 0)) throw std::invalid_argument("the ladder's seconds must be >= 0");
   specular.Check();
 }
 
@@ -29,6 +32,13 @@ namespace {
 // 480 photo; fewer at higher resolutions, where the sample's view would
 // otherwise be the largest thing recover holds.
 constexpr size_t kOverturnSample = 32768;
+
+using Clock = SteadyClock;
+
+// The glossy sample counts a time limit chooses from (k, k^2 per emitter
+// triangle), most first; the pilot climbs at the last but one (k = 2).
+constexpr int kGlossyChoices[] = {8, 6, 4, 3, 2, 1};
+constexpr int kPilotGlossy = 2;
 
 Eigen::Vector3d PixelOf(const Image& image, size_t i) {
   return {image.pixels[3 * i], image.pixels[3 * i + 1], image.pixels[3 * i + 2]};
@@ -309,6 +319,11 @@ void SolveWard(ceres::Problem* problem, double* rd, double* rs, double* log_alph
     problem->SetParameterLowerBound(log_alpha, c, std::log(0.005)), problem->SetParameterUpperBound(log_alpha, c, 0.0);
   ceres::Solver::Options solver;
   solver.max_num_iterations = 50;
+  // Stop once a step lowers the cost by less than 1e-4 of it: a change of
+  // 5e-5 in the RMS residual, some thousand times below the image noise.
+  // Ceres' default (1e-6) spent 30-40 more iterations creeping along the
+  // rd >= 0 bound for a change of 0.03% in alpha (docs/forward.md, "The ladder").
+  solver.function_tolerance = 1e-4;
   // One thread: Ceres sums the threads' residual blocks in the order they
   // finish, so with more the fit would change from run to run; the objects
   // are climbed in parallel instead (RecoverMaterials).
@@ -346,15 +361,19 @@ struct WardFit {
 // Isotropic Ward: alpha by variable projection on a log grid (rd, rs linear
 // for each alpha), then rd, rs, alpha refined together by Ceres (Huber loss
 // at 3 sigma of the noise), on about 1000 pixels spread over the object.
+// `seed`, an earlier climb's isotropic rung of this object (or null): its
+// alpha joins the grid.
 WardFit FitIsotropic(const SpecularView& view, const ObjectData& d, const std::vector<Eigen::Vector3d>& Ke,
-                     double sigma, const ThresholdTerms& terms) {
+                     double sigma, const ThresholdTerms& terms, const Rung* seed) {
   std::vector<size_t> subset;
   const size_t step = std::max<size_t>(1, d.L.size() / 1000);
   for (size_t j = 0; j < d.L.size(); j += step) subset.push_back(j);
   double best = 1e300, best_alpha = 0.1;
   Eigen::Vector3d rd0 = Eigen::Vector3d::Zero(), rs0 = Eigen::Vector3d::Zero();
-  for (int g = 0; g <= 24; ++g) {
-    const double alpha = 0.01 * std::pow(60.0, g / 24.0);  // 0.01 .. 0.6
+  std::vector<double> grid;
+  for (int g = 0; g <= 24; ++g) grid.push_back(0.01 * std::pow(60.0, g / 24.0));  // 0.01 .. 0.6
+  if (seed && seed->model == "isotropic" && seed->alpha > 0) grid.push_back(seed->alpha);
+  for (double alpha : grid) {
     const auto D = GlossyAll(view, d, Ke, alpha, subset);
     const auto [rd, rs] = FitTwo(d, [&](size_t j) { return d.S[j]; }, [&](size_t j) { return Eigen::Vector3d(D[j] + d.G[j]); }, &subset);
     double rss = 0;
@@ -469,10 +488,16 @@ Eigen::Vector3d Direction(const Eigen::Vector3d& n, const Eigen::Vector3d& t0, d
 // (METHOD.md, "Anisotropy direction": sampled every 7.5 degrees over -90..90,
 // each with roughness ratios 1 to 8 about the isotropic fit's alpha, rd and
 // rs by variable projection; the best error per angle is the curve kept for
-// the report), then everything refined together by Ceres.
+// the report); then, at the best angle, both roughnesses on a log grid
+// about the best pair (the ratios keep the isotropic fit's geometric mean,
+// which a highlight elongated by anisotropy sets too low); then everything
+// refined together by Ceres. `seed`, an earlier climb's anisotropic rung of
+// this object (or null), is a start too when it fits better than the
+// search's best: a re-climb after the diffuse objects were refined then
+// starts next to its answer.
 AnisotropicFit FitAnisotropic(const SpecularView& view, const ObjectData& d,
                               const std::vector<Eigen::Vector3d>& Ke, double sigma, const Rung& isotropic,
-                              const ThresholdTerms& terms) {
+                              const ThresholdTerms& terms, const Rung* seed) {
   std::vector<size_t> subset;
   const size_t step = std::max<size_t>(1, d.L.size() / 1000);
   for (size_t j = 0; j < d.L.size(); j += step) subset.push_back(j);
@@ -480,27 +505,39 @@ AnisotropicFit FitAnisotropic(const SpecularView& view, const ObjectData& d,
   AnisotropicFit out;
   double best = 1e300, best_theta = 0, best_ax = isotropic.alpha, best_ay = isotropic.alpha;
   Eigen::Vector3d rd0 = isotropic.rd, rs0 = isotropic.rs;
+  // The subset's L1 error of the lobe (theta, ax, ay) with rd and rs by
+  // variable projection, relative to the photo; the best is kept.
+  std::vector<Eigen::Vector3d> D(d.L.size(), Eigen::Vector3d::Zero());
+  auto try_lobe = [&](double theta, double ax, double ay) {
+    const Eigen::Vector3d x = Direction(n, t0, theta);
+    tbb::parallel_for(size_t(0), subset.size(), [&](size_t t) {
+      const size_t j = subset[t];
+      D[j] = GlossyDirect(view, d.entries[j], Ke, ax, ay, x);
+    });
+    const auto [rd, rs] = FitTwo(d, [&](size_t j) { return d.S[j]; }, [&](size_t j) { return Eigen::Vector3d(D[j] + d.G[j]); }, &subset);
+    double sad = 0, photo = 0;
+    for (size_t j : subset) {
+      sad += (d.L[j] - rd.cwiseProduct(d.S[j]) - rs.cwiseProduct(D[j] + d.G[j])).cwiseAbs().sum();
+      photo += d.L[j].sum();
+    }
+    if (sad < best) best = sad, best_theta = theta, best_ax = ax, best_ay = ay, rd0 = rd, rs0 = rs;
+    return sad / std::max(photo, 1e-300);
+  };
   for (int a = 0; a < 24; ++a) {
     const double theta = (-90 + 7.5 * a) * M_PI / 180;
-    const Eigen::Vector3d x = Direction(n, t0, theta);
     double curve_best = 1e300;
-    for (double q : {1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0}) {
-      const double ax = isotropic.alpha / std::sqrt(q), ay = isotropic.alpha * std::sqrt(q);
-      std::vector<Eigen::Vector3d> D(d.L.size(), Eigen::Vector3d::Zero());
-      tbb::parallel_for(size_t(0), subset.size(), [&](size_t t) {
-        const size_t j = subset[t];
-        D[j] = GlossyDirect(view, d.entries[j], Ke, ax, ay, x);
-      });
-      const auto [rd, rs] = FitTwo(d, [&](size_t j) { return d.S[j]; }, [&](size_t j) { return Eigen::Vector3d(D[j] + d.G[j]); }, &subset);
-      double sad = 0, photo = 0;
-      for (size_t j : subset) {
-        sad += (d.L[j] - rd.cwiseProduct(d.S[j]) - rs.cwiseProduct(D[j] + d.G[j])).cwiseAbs().sum();
-        photo += d.L[j].sum();
-      }
-      curve_best = std::min(curve_best, sad / std::max(photo, 1e-300));
-      if (sad < best) best = sad, best_theta = theta, best_ax = ax, best_ay = ay, rd0 = rd, rs0 = rs;
-    }
+    for (double q : {1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0})
+      curve_best = std::min(curve_best, try_lobe(theta, isotropic.alpha / std::sqrt(q), isotropic.alpha * std::sqrt(q)));
     out.curve.emplace_back(-90 + 7.5 * a, curve_best);
+  }
+  if (seed && seed->model == "anisotropic" && seed->alpha > 0 && seed->alpha_y > 0)
+    try_lobe(std::atan2(seed->direction.dot(n.cross(t0)), seed->direction.dot(t0)), seed->alpha, seed->alpha_y);
+  // Both roughnesses at the best angle, factors of 2^(1/2) then 2^(1/4) about the best.
+  for (double f : {std::sqrt(2.0), std::pow(2.0, 0.25)}) {
+    const double theta = best_theta, ax0 = best_ax, ay0 = best_ay;
+    for (int i = -2; i <= 2; ++i)
+      for (int j = -2; j <= 2; ++j)
+        if (i || j) try_lobe(theta, std::clamp(ax0 * std::pow(f, i), 0.005, 1.0), std::clamp(ay0 * std::pow(f, j), 0.005, 1.0));
   }
   double rd[3] = {rd0[0], rd0[1], rd0[2]}, rs[3] = {rs0[0], rs0[1], rs0[2]};
   double log_alpha[2] = {std::log(best_ax), std::log(best_ay)}, theta = best_theta;
@@ -521,7 +558,6 @@ AnisotropicFit FitAnisotropic(const SpecularView& view, const ObjectData& d,
   out.rung.alpha = ax;
   out.rung.alpha_y = ay;
   out.rung.direction = Direction(n, t0, theta);
-  std::vector<Eigen::Vector3d> D(d.L.size());
   tbb::parallel_for(size_t(0), d.L.size(), [&](size_t j) {
     D[j] = GlossyDirect(view, d.entries[j], Ke, ax, ay, out.rung.direction);
   });
@@ -559,6 +595,13 @@ void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vec
   const ObjectData& d = known.L.size() >= min_known ? known : all;
   out->known_fraction = all.L.empty() ? 0.0 : double(known.L.size()) / double(all.L.size());
   const size_t n = 3 * d.L.size();
+  // An earlier climb's Ward rungs (a re-climb with a refined diffuse
+  // solution): starts for the fits.
+  std::optional<Rung> seed_isotropic, seed_anisotropic;
+  for (const Rung& r : out->rungs) {
+    if (r.model == "isotropic") seed_isotropic = r;
+    if (r.model == "anisotropic") seed_anisotropic = r;
+  }
   out->rungs.clear();
   out->confirmed = false;
   out->chosen = -1;
@@ -599,7 +642,7 @@ void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vec
   if (add(both, Score(d, [&](size_t j) { return Eigen::Vector3d(both.rd.cwiseProduct(d.S[j]) + both.rs.cwiseProduct(d.R[j])); })))
     return;
 
-  const WardFit ward = FitIsotropic(view, d, Ke, sigma, terms);  // scored by the fit itself
+  const WardFit ward = FitIsotropic(view, d, Ke, sigma, terms, seed_isotropic ? &*seed_isotropic : nullptr);  // scored by the fit itself
   if (add(ward.rung, std::nullopt)) {
     out->rs_stderr = ward.rs_stderr, out->alpha_stderr = ward.alpha_stderr;
     return;
@@ -614,7 +657,7 @@ void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vec
     out->alpha_y_stderr = aniso.ay_stderr, out->direction_stderr_deg = aniso.theta_stderr_deg;
   };
   if (ward.rung.error < 0.9 * out->rungs[0].error) {
-    aniso = FitAnisotropic(view, d, Ke, sigma, ward.rung, terms);
+    aniso = FitAnisotropic(view, d, Ke, sigma, ward.rung, terms, seed_anisotropic ? &*seed_anisotropic : nullptr);
     out->angle_curve = aniso.curve;
     if (add(aniso.rung, std::nullopt)) {
       keep_aniso();
@@ -750,7 +793,10 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
     out.object_error_per_iteration.insert(out.object_error_per_iteration.end(), d.object_error_per_iteration.begin(),
                                           d.object_error_per_iteration.end());
   };
+  const auto started = Clock::now();
+  auto left = [&] { return options.seconds - SecondsSince(started); };
   out.diffuse = RecoverDiffuse(forward, photo, usable, diffuse_options, reference, stage(0.0, 0.4), nullptr, paper);
+  const double diffuse_s = SecondsSince(started);
   keep_history();
   out.ladder.resize(objects);
   const Image& radiance = out.diffuse.radiance;
@@ -856,13 +902,15 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
     return added;
   };
 
+  SpecularOptions specular = options.specular;
   SpecularView view;
   // Objects already climbed with the current diffuse solution: a new round's
   // first climb redoes only the objects that joined (the view of a pixel does
   // not depend on which other pixels it is computed with).
   std::vector<bool> climbed(objects, false);
-  auto climb = [&](const DiffuseRecovery& diffuse) {
-    const std::vector<ObjectData> data = Gather(forward, view, diffuse, objects, frames);
+  // Climbs the candidates not yet climbed, seen in `on`, into `into`.
+  auto climb_into = [&](const SpecularView& on, const DiffuseRecovery& diffuse, std::vector<LadderObject>* into) {
+    const std::vector<ObjectData> data = Gather(forward, on, diffuse, objects, frames);
     std::vector<size_t> climbing;
     for (size_t o = 0; o < objects; ++o)
       if (candidate[o] && !climbed[o] && !data[o].L.empty()) climbing.push_back(o);
@@ -876,13 +924,59 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
           const size_t cap = options.max_climb_pixels, count = data[o].L.size();
           const ObjectData sampled =
               cap > 0 && count > cap ? data[o].Every((count + cap - 1) / cap) : ObjectData();
-          ClimbLadder(view, sampled.L.empty() ? data[o] : sampled, diffuse.Ke, diffuse.objects[o].rd,
+          ClimbLadder(on, sampled.L.empty() ? data[o] : sampled, diffuse.Ke, diffuse.objects[o].rd,
                       sigma[o], {options.threshold_factor, out.bias, curved_noise[o]},
                       diffuse_options.min_pixels, frames[o] ? &*frames[o] : nullptr, no_frame[o],
-                      &out.ladder[o]);
+                      &(*into)[o]);
         },
         tbb::simple_partitioner());
-    for (size_t o : climbing) climbed[o] = true;
+    return climbing;
+  };
+  double climb_s = 0;  // the last full climb's seconds
+  auto climb = [&](const DiffuseRecovery& diffuse) {
+    const auto start = Clock::now();
+    for (size_t o : climb_into(view, diffuse, &out.ladder)) climbed[o] = true;
+    climb_s = SecondsSince(start);
+  };
+  // A time limit: the ladder climbed at k = 2 on a sample of each
+  // candidate's pixels (a quarter, at least the Ward fits' 1000, all of a
+  // smaller object), so its Ward fits see as many pixels as the real
+  // ones. Predicted at k: the pilot's view scaled by the pixels, both parts
+  // by (k / 2)^2 (an upper bound: the mirror ray and the per-pixel work do
+  // not grow with k); the ladder then costs the view, two climbs and a
+  // diffuse recovery again (as the first one).
+  auto plan_glossy = [&]() {
+    const auto start = Clock::now();
+    LadderPlan& plan = out.plan;
+    plan.available_s = left();
+    std::vector<size_t> sample;
+    for (size_t o = 0; o < objects; ++o) {
+      if (!candidate[o]) continue;
+      const size_t n = members[o].size(), keep = std::min(n, std::max<size_t>(n / 4, 1000));
+      const size_t stride = std::max<size_t>(1, n / std::max<size_t>(keep, 1));
+      for (size_t j = 0; j < n; j += stride) sample.push_back(members[o][j]);
+    }
+    SpecularOptions pilot_options = options.specular;
+    pilot_options.emitter_samples = kPilotGlossy;
+    const SpecularView pilot = ComputeSpecularView(forward, sample, pilot_options);
+    const double view_s = SecondsSince(start) * double(candidates_pixels.size()) / double(std::max<size_t>(sample.size(), 1));
+    const auto climb_start = Clock::now();
+    std::vector<LadderObject> scratch = out.ladder;
+    climb_into(pilot, out.diffuse, &scratch);
+    const double pilot_climb_s = SecondsSince(climb_start);
+    plan.pilot_s = SecondsSince(start);
+    plan.fits = false;
+    for (int k : kGlossyChoices) {
+      if (k > options.specular.emitter_samples) continue;
+      const double scale = double(k * k) / (kPilotGlossy * kPilotGlossy);
+      plan.glossy_samples = k;
+      plan.predicted_s = scale * (view_s + 2 * pilot_climb_s) + diffuse_s;
+      if (plan.predicted_s <= left()) {
+        plan.fits = true;
+        break;
+      }
+    }
+    specular.emitter_samples = plan.glossy_samples;
   };
   // Rounds: climb with the current diffuse solution; then recover the
   // diffuse objects again with the specular ones held, the surfaces their
@@ -890,11 +984,29 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
   // with that solution. Another round only while objects join the climb.
   const std::vector<ObjectFit> first_round = out.diffuse.objects;
   MirrorLight light;
+  double view_rate = 0;  // seconds a pixel of the view took (round 1)
   for (int round = 1; round <= 3; ++round) {
     const bool added = overturn();
     if (candidates_pixels.empty() || (round > 1 && !added)) break;
+    if (options.seconds > 0 && round == 1) plan_glossy();
+    const std::vector<size_t> joined = NotInView(view, candidates_pixels, pixels);
+    // A later round costs the view of the pixels that joined and a diffuse
+    // recovery (as the first); its climbs are guarded on their own.
+    const double round_s = view_rate * double(joined.size()) + diffuse_s;
+    if (options.seconds > 0 && round > 1 && round_s > left()) {
+      const std::string times = "predicted " + std::to_string(round_s).substr(0, 4) + " s, " +
+                                std::to_string(std::max(left(), 0.0)).substr(0, 4) + " s left";
+      const std::string why = "the time budget left no room for round " + std::to_string(round) +
+                              ", where it joined the climb (" + times + ")";
+      out.plan.skipped.push_back("round " + std::to_string(round) + " (" + times + ")");
+      for (size_t o = 0; o < objects; ++o)
+        if (candidate[o] && out.ladder[o].rungs.size() == 1) out.ladder[o].cut = why;
+      break;
+    }
     // The view of the pixels that joined (a previous round's are kept).
-    AppendSpecularView(&view, ComputeSpecularView(forward, NotInView(view, candidates_pixels, pixels), options.specular));
+    const auto view_start = Clock::now();
+    AppendSpecularView(&view, ComputeSpecularView(forward, joined, specular));
+    if (round == 1) view_rate = SecondsSince(view_start) / double(std::max<size_t>(joined.size(), 1));
     if (progress && !progress(0.4 + 0.15 * round)) throw std::runtime_error("cancelled");
     climb(out.diffuse);
     DiffuseConstraints constraints;
@@ -943,7 +1055,15 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
         out.diffuse.objects[o] = first_round[o];
         out.diffuse.objects[o].pixels_through_mirror = through;
       }
-    climb(out.diffuse);
+    // The climb again with the refined solution, unless a time limit is
+    // predicted short of it (its last climb's seconds): then the fits of the
+    // climb before stand, on the earlier solution.
+    if (options.seconds > 0 && climb_s > left())
+      out.plan.skipped.push_back("the climb of round " + std::to_string(round) + " on the refined diffuse solution ("
+                                 + std::to_string(climb_s).substr(0, 4) + " s the last time, " +
+                                 std::to_string(std::max(left(), 0.0)).substr(0, 4) + " s were left)");
+    else
+      climb(out.diffuse);
   }
   // Where a confirmed diffuse object's highlight could not have shown.
   {
@@ -985,7 +1105,7 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
   if (!all.empty()) {
     // The rounds' view, and the pixels it lacks (not usable: contours, saturated).
     SpecularView full = std::move(view);
-    AppendSpecularView(&full, ComputeSpecularView(forward, NotInView(full, all, pixels), options.specular));
+    AppendSpecularView(&full, ComputeSpecularView(forward, NotInView(full, all, pixels), specular));
     const std::vector<ObjectData> data = Gather(forward, full, out.diffuse, objects, frames);
     for (size_t o = 0; o < objects; ++o) {
       const ObjectData& d = data[o];

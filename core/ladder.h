@@ -52,6 +52,12 @@ struct LadderOptions {
   // The most pixels of an object its rungs are fitted and scored on (every
   // n-th of them); 0: all. `recover --budget` sets it (core/budget.h).
   size_t max_climb_pixels = 0;
+  // The seconds RecoverMaterials may take from its start (`recover
+  // --budget`); 0: no limit. With a limit, a pilot of the ladder chooses the
+  // glossy samples (at most specular.emitter_samples) that fit what the
+  // first diffuse recovery leaves, and later climbs and rounds that would not
+  // fit are skipped, each named in Recovery::plan (docs/forward.md, "Time budget").
+  double seconds = 0;
   SpecularOptions specular;
   void Check() const;
 };
@@ -78,6 +84,7 @@ struct LadderObject {
   bool confirmed = false;   // the chosen rung is under the threshold
   std::string untested;     // why the higher rungs were not tested, when they were not
   std::string overturned;   // why a diffuse confirmation was set aside (a mirror explains it better)
+  std::string cut;          // why a time limit (LadderOptions::seconds) left its climb out
   Eigen::Vector3d rs_stderr = Eigen::Vector3d::Zero();
   double alpha_stderr = 0;
   double alpha_y_stderr = 0, direction_stderr_deg = 0;  // anisotropic
@@ -87,6 +94,16 @@ struct LadderObject {
   std::vector<std::pair<double, double>> angle_curve;
   bool highlight_visible = false;  // some pixel's mirror direction sees an emitter
   double known_fraction = 0;       // of its pixels, those whose mirror direction sees something known
+};
+
+// What a time limit (LadderOptions::seconds) made of the ladder.
+struct LadderPlan {
+  int glossy_samples = 0;         // k chosen (k^2 per emitter triangle); 0: no limit was set
+  double pilot_s = 0;             // the pilot's seconds
+  double predicted_s = 0;         // the ladder's predicted seconds at that k
+  double available_s = 0;         // what the first diffuse recovery left
+  bool fits = true;               // false: even the fewest samples were predicted over
+  std::vector<std::string> skipped;  // the climbs and rounds left out for time, and why
 };
 
 struct Recovery {
@@ -102,6 +119,7 @@ struct Recovery {
   std::vector<double> error_per_iteration;
   std::vector<std::vector<double>> object_error_per_iteration;
   std::vector<int> round_start;
+  LadderPlan plan;
 };
 
 Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const std::vector<uint8_t>& usable,

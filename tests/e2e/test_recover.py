@@ -388,6 +388,54 @@ def case_budget_trades_accuracy_for_time(lumiere, source):
         expect(not os.path.exists(os.path.join(tmp, "both")), "output written")
 
 
+def case_budget_on_the_ladder_room(lumiere, source):
+    """`--budget` on a glossy room (room_ladder): the ladder plans its glossy
+    samples for what the first diffuse recovery leaves (core/ladder.h). A
+    budget nothing can meet gets the fewest samples with `fits: false`; the
+    climbs and rounds it leaves out are named, and every object whose climb
+    was cut says so (`reliable: false`, the time budget as the reason); the
+    observed diffuse objects still come out diffuse within issue 6's rd goal.
+    A generous budget gets the default samples, leaves nothing out and puts
+    every object on its rung. No timing is asserted (the bench measures it)."""
+    fixture = os.path.join(source, "fixtures/room_ladder")
+    truth = json.load(open(os.path.join(fixture, "truth.json")))["materials"]
+    bundle = os.path.join(fixture, "bundle")
+    with tempfile.TemporaryDirectory() as tmp:
+        runs = {}
+        for budget in ("0.5", "1000"):
+            out = os.path.join(tmp, budget)
+            code, err = recover(lumiere, bundle, out, "--budget", budget)
+            expect(code == 0, err)
+            m = json.load(open(os.path.join(out, "materials.json")))
+            runs[budget] = m
+            ladder = m["lumiere"]["budget"]["ladder"]
+            print(f"budget {budget} s: ladder {ladder}")
+            objects = m["objects"]
+            squares = []
+            for name, t in truth.items():
+                o = objects[name]
+                print(f"  {name}: {o['model']} reliable {o['reliable']} {o.get('why', '')}"[:300])
+                if t["type"] == "diffuse" and o["pixels"] >= 64:
+                    expect(o["model"] == "diffuse", (budget, name, o["model"]))
+                    squares += [(o["rd"][c] - t["rd"][c]) ** 2 for c in range(3)]
+            rms = math.sqrt(sum(squares) / len(squares))
+            print(f"  diffuse rd RMS {rms:.4f} over {len(squares) // 3} objects")
+            expect(rms <= 0.02, (budget, rms))
+            cut = [n for n, o in objects.items() if "time budget" in o.get("why", "")]
+            expect(all(not objects[n]["reliable"] for n in cut), cut)
+            # An object is cut exactly when a round was skipped.
+            expect(bool(cut) == any(s.startswith("round") for s in ladder["skipped"]), (cut, ladder))
+        tight = runs["0.5"]["lumiere"]["budget"]["ladder"]
+        generous = runs["1000"]["lumiere"]["budget"]["ladder"]
+        expect(not tight["fits"] and tight["glossy_samples"] == 1 and tight["skipped"], tight)
+        expect(generous["fits"] and generous["glossy_samples"] == 8 and not generous["skipped"], generous)
+        expect(generous["predicted_s"] <= generous["available_s"], generous)
+        objects = runs["1000"]["objects"]
+        for name, model in (("mirror", "specular"), ("mirror_tinted", "specular"), ("varnish", "diffuse_specular"),
+                            ("panel", "isotropic"), ("brushed", "anisotropic"), ("poster", "textured")):
+            expect(objects[name]["model"] == model and objects[name]["reliable"], (name, objects[name]))
+
+
 def case_peak_memory_of_a_1280x960_photo(lumiere, source):
     """Issue 9: the peak resident set of `recover` on fixtures/room_large
     (room_diffuse at 1280 x 960) under 300 MiB, and the recovery as good as
