@@ -17,15 +17,24 @@ UnobservedSensitivity MeasureUnobservedSensitivity(const ForwardModel& forward,
   const Scene& scene = forward.scene();
   auto observed = [&](size_t o) { return recovery.objects[o].model == "diffuse"; };
   Eigen::Vector3d mean = Eigen::Vector3d::Zero(), square = Eigen::Vector3d::Zero();
-  double area = 0;
+  double area = 0, area_squared = 0;
   for (size_t o = 0; o < objects; ++o)
     if (observed(o)) {
       const double a = scene.objects[o].Area();
       mean += a * recovery.rho[o], square += a * recovery.rho[o].cwiseProduct(recovery.rho[o]), area += a;
+      area_squared += a * a;
     }
   if (!(area > 0)) return out;
   mean /= area, square /= area;
-  out.spread = (square - mean.cwiseProduct(mean)).cwiseMax(0.0).cwiseSqrt();
+  // The spread of the surfaces the observed ones are a sample of: their
+  // weighted variance with Bessel's correction for the effective number of
+  // objects, n_eff = (sum a)^2 / sum a^2 (the variance of a few is an
+  // underestimate: n / (n - 1) for n objects of equal area). Without it the
+  // 40 x 30 photo's floor was predicted 0.019 for a measured 0.0206.
+  // One object tells nothing of the spread: then that of rd uniform on [0, 1].
+  const bool one = area * area <= area_squared * (1 + 1e-9);
+  out.spread = one ? Eigen::Vector3d::Constant(std::sqrt(1.0 / 12)).eval()
+                   : ((square - mean.cwiseProduct(mean)) / (1.0 - area_squared / (area * area))).cwiseMax(0.0).cwiseSqrt().eval();
   out.measured = true;
   const Mesh& mesh = system.mesh();
   std::vector<uint8_t> is_guessed(objects, 0);

@@ -33,8 +33,9 @@ struct UnobservedSensitivity {
 };
 
 // d = the spread of the guess: the area-weighted standard deviation of the
-// observed objects' rd per channel, how far another surface of this room may
-// be from their mean. `guessed`: the unobserved objects whose rd is the mean.
+// observed objects' rd per channel (with Bessel's correction for their
+// effective number; sqrt(1/12), rd uniform on [0, 1], for a single one), how
+// far another surface of this room may be from their mean. `guessed`: the unobserved objects whose rd is the mean.
 UnobservedSensitivity MeasureUnobservedSensitivity(const ForwardModel& forward,
                                                    const DiffuseRecovery& recovery,
                                                    const std::vector<size_t>& guessed);

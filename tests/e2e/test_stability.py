@@ -143,7 +143,7 @@ def case_blurred_paper_is_left_out(lumiere, source):
     Measured: rd RMS 0.0165 over 6 objects (0.027 when the paper was used as is). With no paper
     seen, the unobserved objects' light is checked instead: the ceiling (0.0277, silently wrong
     before) is flagged, and with it three objects under the goal (0.015-0.019, predicted
-    0.032-0.043: the check's prior is pessimistic here; docs/stability.md)."""
+    0.036-0.049: the check's prior is pessimistic here; docs/stability.md)."""
     fixture = degraded(source, "blur_0.7")
     truth = json.load(open(os.path.join(fixture, "truth.json")))["materials"]
     with tempfile.TemporaryDirectory() as tmp:
@@ -161,6 +161,7 @@ def case_blurred_paper_is_left_out(lumiere, source):
             if o["model"] == "diffuse":
                 e = [(o["rd"][c] - truth[name]["rd"][c]) ** 2 for c in range(3)]
                 squares += e
+                print(f"  {name}: rd error {math.sqrt(sum(e) / 3):.4f}, predicted {o.get('unobserved_rd_error')}, reliable {o['reliable']}")
                 if math.sqrt(sum(e) / 3) > GOAL_RD:  # never silently wrong
                     expect(not o["reliable"] and "light of the unobserved objects" in o["why"], (name, o))
         rms = math.sqrt(sum(squares) / len(squares))
@@ -342,10 +343,10 @@ def case_recovery_without_paper(lumiere, source):
     """room_diffuse's PNG and camera scaled to 1/16 (40 x 30 pixels, box filter), the true pose
     given without tags, so that no paper is seen: the ceiling becomes unobserved and its guessed
     rd (the observed mean, 0.5 against its true 0.8) takes the others over the goal (rd RMS
-    0.042, silently wrong before the check). The unobserved-light check flags three of the
-    four observed objects (measured 0.035-0.052; the floor, 0.0206, predicted 0.019, is not:
-    docs/stability.md). With the paper in view (the full-size photo and its tags) it is not
-    run."""
+    0.042, silently wrong before the check). The unobserved-light check flags every observed
+    object over the goal (measured 0.021-0.052, predicted 0.023-0.062; the floor, 0.0206, was
+    predicted 0.019 before the spread took Bessel's correction: docs/stability.md). With the
+    paper in view (the full-size photo and its tags) it is not run."""
     truth = json.load(open(os.path.join(source, "fixtures/room_diffuse/truth.json")))
     with tempfile.TemporaryDirectory() as tmp:
         bundle = png_bundle(source, tmp, "small")
@@ -378,7 +379,7 @@ def case_recovery_without_paper(lumiere, source):
         expect(len(over) >= 3, errors)  # beyond the break, or it tests nothing
         flagged = [n for n in over if not m["objects"][n]["reliable"] and
                    "no tags' paper is seen to check the light of the unobserved objects" in m["objects"][n]["why"]]
-        expect(len(flagged) >= 3, (flagged, errors))
+        expect(flagged == over, (flagged, errors))  # never silently wrong
         # With the paper seen, the check is not run.
         _, objects = recover_objects(lumiere, png_bundle(source, tmp, "full"), os.path.join(tmp, "full_out"))
         expect(all("unobserved_rd_error" not in o for _, o, _ in objects), objects)
