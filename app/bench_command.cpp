@@ -1650,7 +1650,7 @@ Section RecoveryBudget(const BenchSettings& s, const Machine& machine, Steps& st
   // defaults; the full run: room_ladder (every rung) at 2 to 16 s as well.
   std::vector<std::pair<std::string, std::vector<std::string>>> runs = {
       {"room_diffuse", {"0.5", "3", "none"}}};
-  if (!s.quick) runs.push_back({"room_ladder", {"2", "4", "8", "16", "none"}});
+  if (!s.quick) runs.push_back({"room_ladder", {"2", "4", "6", "8", "16", "none"}});
   size_t total = 0, done = 0;
   for (const auto& r : runs) total += r.second.size();
   std::vector<BudgetPoint> points;
@@ -1689,17 +1689,23 @@ Section RecoveryBudget(const BenchSettings& s, const Machine& machine, Steps& st
       "of the "
       "isotropic ones; right_rungs: objects on their true rung of the observed ones (empty: none of that "
       "rung)"};
-  table.columns = {"fixture",         "budget_s",         "seconds",     "cpu_seconds",
-                   "element_size_m",  "emitter_samples",  "fits",        "diffuse_rd_rms",
-                   "mirror_rs_error", "ward_alpha_error", "right_rungs", "observed_objects"};
+  table.notes.push_back(
+      "glossy_samples: k of the ladder's plan (k^2 a triangle; core/ladder.h), empty where nothing climbed; "
+      "ladder_skipped: the climbs and rounds it left out for time");
+  table.columns = {"fixture",          "budget_s",        "seconds",        "cpu_seconds",
+                   "element_size_m",   "emitter_samples", "glossy_samples", "ladder_skipped",
+                   "fits",             "diffuse_rd_rms",  "mirror_rs_error", "ward_alpha_error",
+                   "right_rungs",      "observed_objects"};
   auto cell = [](double v) { return std::isnan(v) ? std::string() : Fmt(v); };
   nlohmann::json rows = nlohmann::json::array();
   std::vector<std::string> lines;
   for (const BudgetPoint& p : points) {
-    const bool planned = !p.plan.is_null();
+    const bool planned = !p.plan.is_null(), climbed = planned && p.plan.contains("ladder");
     table.rows.push_back({p.fixture, p.budget, Fmt(p.seconds.wall), Fmt(p.seconds.cpu),
                           planned ? Fmt(p.plan.at("element_size_m").get<double>()) : "",
                           planned ? std::to_string(p.plan.at("emitter_samples").get<int>()) : "",
+                          climbed ? std::to_string(p.plan.at("ladder").at("glossy_samples").get<int>()) : "",
+                          climbed ? std::to_string(p.plan.at("ladder").at("skipped").size()) : "",
                           planned ? (p.plan.at("fits").get<bool>() ? "true" : "false") : "",
                           cell(p.diffuse_rd_rms), cell(p.mirror_rs_error), cell(p.ward_alpha_error),
                           std::to_string(p.right_rungs), std::to_string(p.ladder_objects)});
