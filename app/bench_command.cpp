@@ -53,16 +53,16 @@
 #include "core/form_factor_rows.h"
 #include "core/forward.h"
 #include "core/hemicube.h"
-#include "core/json_field.h"
-#include "core/mesh.h"
 #include "core/hierarchical.h"
 #include "core/image_io.h"
+#include "core/json_field.h"
+#include "core/mesh.h"
 #include "core/radiosity.h"
 #include "core/raycaster.h"
+#include "core/seconds.h"
 #include "core/synthetic.h"
 #include "core/test_loops.h"
 #include "core/text_file.h"
-#include "core/seconds.h"
 
 #ifndef LUMIERE_SOURCE_DIR
 #define LUMIERE_SOURCE_DIR "."
@@ -1692,10 +1692,10 @@ Section RecoveryBudget(const BenchSettings& s, const Machine& machine, Steps& st
   table.notes.push_back(
       "glossy_samples: k of the ladder's plan (k^2 a triangle; core/ladder.h), empty where nothing climbed; "
       "ladder_skipped: the climbs and rounds it left out for time");
-  table.columns = {"fixture",          "budget_s",        "seconds",        "cpu_seconds",
-                   "element_size_m",   "emitter_samples", "glossy_samples", "ladder_skipped",
-                   "fits",             "diffuse_rd_rms",  "mirror_rs_error", "ward_alpha_error",
-                   "right_rungs",      "observed_objects"};
+  table.columns = {"fixture",        "budget_s",        "seconds",         "cpu_seconds",
+                   "element_size_m", "emitter_samples", "glossy_samples",  "ladder_skipped",
+                   "fits",           "diffuse_rd_rms",  "mirror_rs_error", "ward_alpha_error",
+                   "right_rungs",    "observed_objects"};
   auto cell = [](double v) { return std::isnan(v) ? std::string() : Fmt(v); };
   nlohmann::json rows = nlohmann::json::array();
   std::vector<std::string> lines;

@@ -378,8 +378,8 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
                              {"skipped", result.plan.skipped}};
   if (plan && !settings.quiet && result.plan.glossy_samples > 0) {
     std::cerr << "budget: the ladder at " << result.plan.glossy_samples * result.plan.glossy_samples
-              << " glossy samples, predicted " << result.plan.predicted_s << " s of " << result.plan.available_s
-              << " s left\n";
+              << " glossy samples, predicted " << result.plan.predicted_s << " s of "
+              << result.plan.available_s << " s left\n";
     for (const std::string& s : result.plan.skipped) std::cerr << "budget: skipped " << s << "\n";
   }
   // The tags' paper as a test of the radiometric chain (core/inverse.h, docs/stability.md).
@@ -490,8 +490,8 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
         why = (why.empty() ? "" : why + "; ") +
               (!lo.cut.empty() ? lo.cut + " (kept: " + r.model + ")"
                                : std::string("no rung tried explains its pixels within its threshold ") +
-                                     std::to_string(lo.threshold).substr(0, 5) + " (kept: " + r.model + ", error " +
-                                     std::to_string(r.error).substr(0, 5) + ")");
+                                     std::to_string(lo.threshold).substr(0, 5) + " (kept: " + r.model +
+                                     ", error " + std::to_string(r.error).substr(0, 5) + ")");
       }
     } else {
       j["rd"] = Vec(f.rd);

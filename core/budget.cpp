@@ -8,8 +8,8 @@
 
 #include "core/mesh.h"
 #include "core/raycaster.h"
-#include "core/synthetic.h"
 #include "core/seconds.h"
+#include "core/synthetic.h"
 
 namespace lumiere {
 namespace {

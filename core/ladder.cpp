@@ -1,5 +1,8 @@
 #include "core/ladder.h"
 
+#include <ceres/ceres.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -8,12 +11,9 @@
 #include <stdexcept>
 #include <utility>
 
-#include <ceres/ceres.h>
-#include <tbb/parallel_for.h>
-
+#include "core/seconds.h"
 #include "core/texture.h"
 #include "core/ward.h"
-#include "core/seconds.h"
 
 namespace lumiere {
 
@@ -514,7 +514,9 @@ AnisotropicFit FitAnisotropic(const SpecularView& view, const ObjectData& d,
       const size_t j = subset[t];
       D[j] = GlossyDirect(view, d.entries[j], Ke, ax, ay, x);
     });
-    const auto [rd, rs] = FitTwo(d, [&](size_t j) { return d.S[j]; }, [&](size_t j) { return Eigen::Vector3d(D[j] + d.G[j]); }, &subset);
+    const auto [rd, rs] = FitTwo(
+        d, [&](size_t j) { return d.S[j]; }, [&](size_t j) { return Eigen::Vector3d(D[j] + d.G[j]); },
+        &subset);
     double sad = 0, photo = 0;
     for (size_t j : subset) {
       sad += (d.L[j] - rd.cwiseProduct(d.S[j]) - rs.cwiseProduct(D[j] + d.G[j])).cwiseAbs().sum();
@@ -527,17 +529,21 @@ AnisotropicFit FitAnisotropic(const SpecularView& view, const ObjectData& d,
     const double theta = (-90 + 7.5 * a) * M_PI / 180;
     double curve_best = 1e300;
     for (double q : {1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0})
-      curve_best = std::min(curve_best, try_lobe(theta, isotropic.alpha / std::sqrt(q), isotropic.alpha * std::sqrt(q)));
+      curve_best = std::min(curve_best,
+                            try_lobe(theta, isotropic.alpha / std::sqrt(q), isotropic.alpha * std::sqrt(q)));
     out.curve.emplace_back(-90 + 7.5 * a, curve_best);
   }
   if (seed && seed->model == "anisotropic" && seed->alpha > 0 && seed->alpha_y > 0)
-    try_lobe(std::atan2(seed->direction.dot(n.cross(t0)), seed->direction.dot(t0)), seed->alpha, seed->alpha_y);
+    try_lobe(std::atan2(seed->direction.dot(n.cross(t0)), seed->direction.dot(t0)), seed->alpha,
+             seed->alpha_y);
   // Both roughnesses at the best angle, factors of 2^(1/2) then 2^(1/4) about the best.
   for (double f : {std::sqrt(2.0), std::pow(2.0, 0.25)}) {
     const double theta = best_theta, ax0 = best_ax, ay0 = best_ay;
     for (int i = -2; i <= 2; ++i)
       for (int j = -2; j <= 2; ++j)
-        if (i || j) try_lobe(theta, std::clamp(ax0 * std::pow(f, i), 0.005, 1.0), std::clamp(ay0 * std::pow(f, j), 0.005, 1.0));
+        if (i || j)
+          try_lobe(theta, std::clamp(ax0 * std::pow(f, i), 0.005, 1.0),
+                   std::clamp(ay0 * std::pow(f, j), 0.005, 1.0));
   }
   double rd[3] = {rd0[0], rd0[1], rd0[2]}, rs[3] = {rs0[0], rs0[1], rs0[2]};
   double log_alpha[2] = {std::log(best_ax), std::log(best_ay)}, theta = best_theta;
@@ -642,7 +648,8 @@ void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vec
   if (add(both, Score(d, [&](size_t j) { return Eigen::Vector3d(both.rd.cwiseProduct(d.S[j]) + both.rs.cwiseProduct(d.R[j])); })))
     return;
 
-  const WardFit ward = FitIsotropic(view, d, Ke, sigma, terms, seed_isotropic ? &*seed_isotropic : nullptr);  // scored by the fit itself
+  const WardFit ward = FitIsotropic(view, d, Ke, sigma, terms,
+                                    seed_isotropic ? &*seed_isotropic : nullptr);  // scored by the fit itself
   if (add(ward.rung, std::nullopt)) {
     out->rs_stderr = ward.rs_stderr, out->alpha_stderr = ward.alpha_stderr;
     return;
@@ -657,7 +664,8 @@ void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vec
     out->alpha_y_stderr = aniso.ay_stderr, out->direction_stderr_deg = aniso.theta_stderr_deg;
   };
   if (ward.rung.error < 0.9 * out->rungs[0].error) {
-    aniso = FitAnisotropic(view, d, Ke, sigma, ward.rung, terms, seed_anisotropic ? &*seed_anisotropic : nullptr);
+    aniso =
+        FitAnisotropic(view, d, Ke, sigma, ward.rung, terms, seed_anisotropic ? &*seed_anisotropic : nullptr);
     out->angle_curve = aniso.curve;
     if (add(aniso.rung, std::nullopt)) {
       keep_aniso();
@@ -909,7 +917,8 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
   // not depend on which other pixels it is computed with).
   std::vector<bool> climbed(objects, false);
   // Climbs the candidates not yet climbed, seen in `on`, into `into`.
-  auto climb_into = [&](const SpecularView& on, const DiffuseRecovery& diffuse, std::vector<LadderObject>* into) {
+  auto climb_into = [&](const SpecularView& on, const DiffuseRecovery& diffuse,
+                        std::vector<LadderObject>* into) {
     const std::vector<ObjectData> data = Gather(forward, on, diffuse, objects, frames);
     std::vector<size_t> climbing;
     for (size_t o = 0; o < objects; ++o)
@@ -924,10 +933,9 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
           const size_t cap = options.max_climb_pixels, count = data[o].L.size();
           const ObjectData sampled =
               cap > 0 && count > cap ? data[o].Every((count + cap - 1) / cap) : ObjectData();
-          ClimbLadder(on, sampled.L.empty() ? data[o] : sampled, diffuse.Ke, diffuse.objects[o].rd,
-                      sigma[o], {options.threshold_factor, out.bias, curved_noise[o]},
-                      diffuse_options.min_pixels, frames[o] ? &*frames[o] : nullptr, no_frame[o],
-                      &(*into)[o]);
+          ClimbLadder(on, sampled.L.empty() ? data[o] : sampled, diffuse.Ke, diffuse.objects[o].rd, sigma[o],
+                      {options.threshold_factor, out.bias, curved_noise[o]}, diffuse_options.min_pixels,
+                      frames[o] ? &*frames[o] : nullptr, no_frame[o], &(*into)[o]);
         },
         tbb::simple_partitioner());
     return climbing;
@@ -959,7 +967,8 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
     SpecularOptions pilot_options = options.specular;
     pilot_options.emitter_samples = kPilotGlossy;
     const SpecularView pilot = ComputeSpecularView(forward, sample, pilot_options);
-    const double view_s = SecondsSince(start) * double(candidates_pixels.size()) / double(std::max<size_t>(sample.size(), 1));
+    const double view_s =
+        SecondsSince(start) * double(candidates_pixels.size()) / double(std::max<size_t>(sample.size(), 1));
     const auto climb_start = Clock::now();
     std::vector<LadderObject> scratch = out.ladder;
     climb_into(pilot, out.diffuse, &scratch);
@@ -1059,9 +1068,10 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
     // predicted short of it (its last climb's seconds): then the fits of the
     // climb before stand, on the earlier solution.
     if (options.seconds > 0 && climb_s > left())
-      out.plan.skipped.push_back("the climb of round " + std::to_string(round) + " on the refined diffuse solution ("
-                                 + std::to_string(climb_s).substr(0, 4) + " s the last time, " +
-                                 std::to_string(std::max(left(), 0.0)).substr(0, 4) + " s were left)");
+      out.plan.skipped.push_back("the climb of round " + std::to_string(round) +
+                                 " on the refined diffuse solution (" + std::to_string(climb_s).substr(0, 4) +
+                                 " s the last time, " + std::to_string(std::max(left(), 0.0)).substr(0, 4) +
+                                 " s were left)");
     else
       climb(out.diffuse);
   }

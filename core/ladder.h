@@ -98,11 +98,11 @@ struct LadderObject {
 
 // What a time limit (LadderOptions::seconds) made of the ladder.
 struct LadderPlan {
-  int glossy_samples = 0;         // k chosen (k^2 per emitter triangle); 0: no limit was set
-  double pilot_s = 0;             // the pilot's seconds
-  double predicted_s = 0;         // the ladder's predicted seconds at that k
-  double available_s = 0;         // what the first diffuse recovery left
-  bool fits = true;               // false: even the fewest samples were predicted over
+  int glossy_samples = 0;            // k chosen (k^2 per emitter triangle); 0: no limit was set
+  double pilot_s = 0;                // the pilot's seconds
+  double predicted_s = 0;            // the ladder's predicted seconds at that k
+  double available_s = 0;            // what the first diffuse recovery left
+  bool fits = true;                  // false: even the fewest samples were predicted over
   std::vector<std::string> skipped;  // the climbs and rounds left out for time, and why
 };
 

@@ -34,7 +34,10 @@ UnobservedSensitivity MeasureUnobservedSensitivity(const ForwardModel& forward,
   // One object tells nothing of the spread: then that of rd uniform on [0, 1].
   const bool one = area * area <= area_squared * (1 + 1e-9);
   out.spread = one ? Eigen::Vector3d::Constant(std::sqrt(1.0 / 12)).eval()
-                   : ((square - mean.cwiseProduct(mean)) / (1.0 - area_squared / (area * area))).cwiseMax(0.0).cwiseSqrt().eval();
+                   : ((square - mean.cwiseProduct(mean)) / (1.0 - area_squared / (area * area)))
+                         .cwiseMax(0.0)
+                         .cwiseSqrt()
+                         .eval();
   out.measured = true;
   const Mesh& mesh = system.mesh();
   std::vector<uint8_t> is_guessed(objects, 0);
