@@ -353,6 +353,17 @@ def case_unknown_exposure_from_a_visible_emitter(lumiere, source):
         expect(not os.path.exists(os.path.join(tmp, "png")), "output written")
 
 
+def recover_at_budgets(lumiere, bundle, tmp, budgets):
+    """materials.json of `recover --budget B` on BUNDLE for each B (each must succeed)."""
+    runs = {}
+    for budget in budgets:
+        out = os.path.join(tmp, budget)
+        code, err = recover(lumiere, bundle, out, "--budget", budget)
+        expect(code == 0, err)
+        runs[budget] = json.load(open(os.path.join(out, "materials.json")))
+    return runs
+
+
 def case_budget_trades_accuracy_for_time(lumiere, source):
     """`--budget`: a budget no setting can meet gets the coarsest plan (and
     says so), a generous one recover's defaults; the coarse plan still
@@ -364,11 +375,7 @@ def case_budget_trades_accuracy_for_time(lumiere, source):
     bundle = os.path.join(fixture, "bundle")
     with tempfile.TemporaryDirectory() as tmp:
         plans = {}
-        for budget in ("0.2", "1000"):
-            out = os.path.join(tmp, budget)
-            code, err = recover(lumiere, bundle, out, "--budget", budget)
-            expect(code == 0, err)
-            m = json.load(open(os.path.join(out, "materials.json")))
+        for budget, m in recover_at_budgets(lumiere, bundle, tmp, ("0.2", "1000")).items():
             plans[budget] = m["lumiere"]["budget"]
             rms, count = rd_rms(m["objects"], truth, "budget " + budget)
             print(f"budget {budget} s: {plans[budget]}; rd RMS {rms:.4f} over {count} objects")
@@ -401,13 +408,8 @@ def case_budget_on_the_ladder_room(lumiere, source):
     truth = json.load(open(os.path.join(fixture, "truth.json")))["materials"]
     bundle = os.path.join(fixture, "bundle")
     with tempfile.TemporaryDirectory() as tmp:
-        runs = {}
-        for budget in ("0.5", "1000"):
-            out = os.path.join(tmp, budget)
-            code, err = recover(lumiere, bundle, out, "--budget", budget)
-            expect(code == 0, err)
-            m = json.load(open(os.path.join(out, "materials.json")))
-            runs[budget] = m
+        runs = recover_at_budgets(lumiere, bundle, tmp, ("0.5", "1000"))
+        for budget, m in runs.items():
             ladder = m["lumiere"]["budget"]["ladder"]
             print(f"budget {budget} s: ladder {ladder}")
             objects = m["objects"]
