@@ -7,6 +7,7 @@ import json
 import math
 import os
 import resource
+import shutil
 import signal
 import subprocess
 import sys
@@ -351,6 +352,64 @@ def case_unknown_exposure_from_a_visible_emitter(lumiere, source):
         code, err = recover(lumiere, bundle, os.path.join(tmp, "png"))
         expect(code == 1 and "light" in err and "saturated" in err, (code, err))
         expect(not os.path.exists(os.path.join(tmp, "png")), "output written")
+
+
+def angle_between(a, b):
+    """Degrees between two axes (a direction and its opposite are the same axis)."""
+    dot = abs(sum(x * y for x, y in zip(a, b)))
+    cross = math.sqrt(sum((a[(i + 1) % 3] * b[(i + 2) % 3] - a[(i + 2) % 3] * b[(i + 1) % 3]) ** 2 for i in range(3)))
+    return math.degrees(math.atan2(cross, dot))
+
+
+def case_clipped_highlights(lumiere, source):
+    """Issue 6: where a highlight is clipped in every frame, Ward alpha within 50% and the
+    anisotropy direction within 10 degrees, from the unclipped tails; clipped pixels never
+    fitted. room_ladder's Cycles EXR times 0.25 as the only frame, an 8-bit sRGB PNG (exposure
+    0.5 declared): the lamp's highlight clips the core of both plates (the panel keeps 6,702 of
+    its 9,827 pixels, the brushed plate 1,724 of 5,992). Measured: panel alpha 0.103 (0.1),
+    brushed alpha_x 0.048, alpha_y 0.212 (0.05, 0.2), direction under 0.1 degree. At twice the
+    exposure (0.5 of the EXR) the brushed plate keeps 203 pixels: it may not reach its rung, but
+    then it is flagged."""
+    fixture = os.path.join(source, "fixtures/room_ladder")
+    truth = json.load(open(os.path.join(fixture, "truth.json")))["materials"]
+    unclipped = {"panel": 9827, "brushed": 5992}  # usable pixels of the EXR frame (docs/forward.md)
+    with tempfile.TemporaryDirectory() as tmp:
+        results = {}
+        for factor in (0.25, 0.5):
+            bundle = os.path.join(tmp, f"x{factor}")
+            shutil.copytree(os.path.join(fixture, "bundle"), bundle)
+            frames = os.path.join(bundle, "frames")
+            p = subprocess.run(["oiiotool", os.path.join(frames, "frame0.exr"), "--mulc", f"{factor},{factor},{factor},1",
+                                "--colorconvert", "linear", "sRGB", "-d", "uint8", "-o", os.path.join(frames, "frame0.png")],
+                               capture_output=True, text=True)
+            expect(p.returncode == 0, "oiiotool (openimageio-tools) is needed: " + p.stderr)
+            os.remove(os.path.join(frames, "frame0.exr"))
+            edit_json(os.path.join(bundle, "frames.json"), lambda d: d.update(
+                frames=[dict(f, exposure_scale=f["exposure_scale"] * factor) for f in d["frames"]
+                        if f["file"].endswith(".png")]))
+            out = os.path.join(tmp, f"out{factor}")
+            code, err = recover(lumiere, bundle, out)
+            expect(code == 0, err)
+            results[factor] = json.load(open(os.path.join(out, "materials.json")))["objects"]
+            for name in ("panel", "brushed"):
+                o = results[factor][name]
+                print(f"x{factor} {name}: {o['model']} on {o['pixels']} pixels, alpha {o.get('alpha')}, "
+                      f"alpha_x {o.get('alpha_x')}, alpha_y {o.get('alpha_y')}, reliable {o['reliable']} {o.get('why', '')}")
+        objects = results[0.25]
+        panel, brushed = objects["panel"], objects["brushed"]
+        for name, o in (("panel", panel), ("brushed", brushed)):
+            expect(o["pixels"] < 0.9 * unclipped[name], (name, o["pixels"]))  # the highlight clips: not fitted
+        expect(panel["model"] == "isotropic" and panel["reliable"], panel)
+        expect(abs(panel["alpha"] / truth["panel"]["alpha"] - 1) <= 0.5, panel)
+        expect(brushed["model"] == "anisotropic" and brushed["reliable"], brushed)
+        for axis in ("alpha_x", "alpha_y"):
+            expect(abs(brushed[axis] / truth["brushed"][axis] - 1) <= 0.5, (axis, brushed))
+        angle = angle_between(brushed["direction"], truth["brushed"]["direction"])
+        print(f"x0.25 brushed direction {angle:.3f} degrees from the truth")
+        expect(angle <= 10, angle)
+        brushed = results[0.5]["brushed"]
+        on_rung = brushed["model"] == "anisotropic" and abs(brushed["alpha_y"] / truth["brushed"]["alpha_y"] - 1) <= 0.5
+        expect(on_rung or not brushed["reliable"], brushed)  # never silently wrong
 
 
 def recover_at_budgets(lumiere, bundle, tmp, budgets):
