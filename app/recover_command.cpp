@@ -405,6 +405,24 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
     for (size_t o = 0; o < recovery.objects.size(); ++o)
       if (recovery.objects[o].model == "unobserved") guessed.push_back(o);
   const UnobservedSensitivity unobserved = MeasureUnobservedSensitivity(*forward, recovery, guessed);
+  // A saturated pixel bounds the radiance from below. Where an object left on
+  // the diffuse rung is predicted under the clipped value by more than its
+  // threshold, the photo shows light that rung cannot explain, on pixels
+  // that cannot be fitted: a clipped highlight (docs/forward.md, "Highlights
+  // clipped in every frame"). Compared in the pixel's brightest channel (the
+  // clipped one; the others are measurements, not bounds), on the mask's
+  // pixels off the contours.
+  std::vector<size_t> clipped_above(bundle.scene.objects.size(), 0);
+  for (size_t i = 0; i < usable.size(); ++i) {
+    if (!photo.saturated[i] || !reg.mask.usable[i] || reg.index_map.ids[i] < 1) continue;
+    const size_t o = reg.index_map.ids[i] - 1;
+    if (int(o) != forward->pixels().object[i] || recovery.objects[o].model != "diffuse" ||
+        result.ladder[o].chosen != 0)
+      continue;
+    const float* L = &recovery.radiance.pixels[3 * i];
+    const int c = int(std::max_element(L, L + 3) - L);
+    if (result.image.pixels[3 * i + c] < (1 - result.ladder[o].threshold) * L[c]) ++clipped_above[o];
+  }
   done();
   // Writing needs none of the forward model, the photo as read (recovery has
   // it in radiance) or the last pass's per-pixel irradiance: released here,
@@ -524,6 +542,13 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
            << "mix with its neighbours'";
       j["reliable"] = false;
       why = (why.empty() ? "" : why + "; ") + text.str();
+    }
+    if (clipped_above[o] > 0) j["clipped_above_diffuse_pixels"] = clipped_above[o];
+    if (clipped_above[o] >= settings.recovery.min_pixels) {
+      j["reliable"] = false;
+      why = (why.empty() ? "" : why + "; ") + "the photo is saturated on " + std::to_string(clipped_above[o]) +
+            " of its pixels where the diffuse rung predicts less than the clipped value by more than its "
+            "threshold: light it cannot explain (a clipped highlight), on pixels that cannot be fitted";
     }
     if (unobserved.measured && f.model == "diffuse") {
       j["unobserved_rd_error"] = round(unobserved.rd_error[o]);

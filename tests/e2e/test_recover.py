@@ -369,7 +369,9 @@ def case_clipped_highlights(lumiere, source):
     its 9,827 pixels, the brushed plate 1,724 of 5,992). Measured: panel alpha 0.103 (0.1),
     brushed alpha_x 0.048, alpha_y 0.212 (0.05, 0.2), direction under 0.1 degree. At twice the
     exposure (0.5 of the EXR) the brushed plate keeps 203 pixels: it may not reach its rung, but
-    then it is flagged."""
+    then it is flagged; and the varnish, whose reflection of the lamp is clipped, is explained by
+    diffuse on the pixels left, but is saturated on some 1,450 where diffuse predicts less than the
+    clipped value: if it stays diffuse it is flagged for that."""
     fixture = os.path.join(source, "fixtures/room_ladder")
     truth = json.load(open(os.path.join(fixture, "truth.json")))["materials"]
     unclipped = {"panel": 9827, "brushed": 5992}  # usable pixels of the EXR frame (docs/forward.md)
@@ -410,6 +412,14 @@ def case_clipped_highlights(lumiere, source):
         brushed = results[0.5]["brushed"]
         on_rung = brushed["model"] == "anisotropic" and abs(brushed["alpha_y"] / truth["brushed"]["alpha_y"] - 1) <= 0.5
         expect(on_rung or not brushed["reliable"], brushed)  # never silently wrong
+        varnish = results[0.5]["varnish"]
+        print(f"x0.5 varnish: {varnish['model']}, clipped above diffuse on {varnish.get('clipped_above_diffuse_pixels')} "
+              f"pixels, reliable {varnish['reliable']}")
+        if varnish["model"] == "diffuse":
+            expect(not varnish["reliable"] and "clipped highlight" in varnish["why"], varnish)
+        # At x0.25 no object left on the diffuse rung is saturated above its prediction.
+        expect(all("clipped_above_diffuse_pixels" not in o for o in results[0.25].values() if o["model"] == "diffuse"),
+               results[0.25])
 
 
 def recover_at_budgets(lumiere, bundle, tmp, budgets):
