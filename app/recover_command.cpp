@@ -546,7 +546,8 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
     if (clipped_above[o] > 0) j["clipped_above_diffuse_pixels"] = clipped_above[o];
     if (clipped_above[o] >= settings.recovery.min_pixels) {
       j["reliable"] = false;
-      why = (why.empty() ? "" : why + "; ") + "the photo is saturated on " + std::to_string(clipped_above[o]) +
+      why = (why.empty() ? "" : why + "; ") + "the photo is saturated on " +
+            std::to_string(clipped_above[o]) +
             " of its pixels where the diffuse rung predicts less than the clipped value by more than its "
             "threshold: light it cannot explain (a clipped highlight), on pixels that cannot be fitted";
     }
