@@ -35,7 +35,7 @@ struct BudgetSetting {
   int max_iterations;
   size_t climb_pixels;
 };
-inline constexpr BudgetSetting kSettings[] = {{1.0, 4, 8, 20, 0},      {1.0, 3, 6, 16, 20000},
+inline constexpr BudgetSetting kSettings[] = {{1.0, 4, 6, 20, 0},      {1.0, 3, 6, 16, 20000},
                                               {1.41, 3, 6, 12, 10000}, {1.41, 2, 4, 10, 6000},
                                               {2.0, 2, 4, 8, 4000},    {2.0, 1, 2, 6, 2000}};
 // (Coarser than twice the default, 0.5 m in a 4 m room, the forward model's

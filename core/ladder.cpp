@@ -37,7 +37,7 @@ using Clock = SteadyClock;
 
 // The glossy sample counts a time limit chooses from (k, k^2 per emitter
 // triangle), most first; the pilot climbs at the last but one (k = 2).
-constexpr int kGlossyChoices[] = {8, 6, 4, 3, 2, 1};
+constexpr int kGlossyChoices[] = {6, 5, 4, 3, 2, 1};
 constexpr int kPilotGlossy = 2;
 
 Eigen::Vector3d PixelOf(const Image& image, size_t i) {
@@ -136,8 +136,8 @@ struct Scores {
 };
 
 // The relative error of the lamp's light through a Ward lobe as the glossy
-// rungs compute it (8 x 8 points per emitter triangle): within 1% of a 200 x
-// 200 midpoint integral over the lamp for alpha 0.05 to 0.3
+// rungs compute it (6 x 6 points per emitter triangle by default): within 1%
+// of a 200 x 200 midpoint integral over the lamp for alpha 0.05 to 0.3
 // (specular_test.cpp, GlossyDirectIntegratesTheLobeOverTheLamp).
 constexpr double kLobeBias = 0.01;
 

@@ -26,7 +26,11 @@
 namespace lumiere {
 
 struct SpecularOptions {
-  int emitter_samples = 8;  // k: k^2 points on each emitter triangle per pixel for the glossy lobe
+  // k: k^2 points on each emitter triangle per pixel for the glossy lobe.
+  // 6: within 0.25% of a 200 x 200 integral over the lamp at alpha 0.05
+  // (8: 0.14%, 4: 0.57%; specular_test.cpp), the same rungs and alpha within
+  // 0.2% of k = 8 on room_ladder, in 0.7 times the time (docs/forward.md).
+  int emitter_samples = 6;
   bool glossy = true;       // false: the mirror direction only (no emitter samples)
   void Check() const;
 };

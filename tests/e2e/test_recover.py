@@ -499,7 +499,7 @@ def case_budget_on_the_ladder_room(lumiere, source):
         tight = runs["0.5"]["lumiere"]["budget"]["ladder"]
         generous = runs["1000"]["lumiere"]["budget"]["ladder"]
         expect(not tight["fits"] and tight["glossy_samples"] == 1 and tight["skipped"], tight)
-        expect(generous["fits"] and generous["glossy_samples"] == 8 and not generous["skipped"], generous)
+        expect(generous["fits"] and generous["glossy_samples"] == 6 and not generous["skipped"], generous)
         expect(generous["predicted_s"] <= generous["available_s"], generous)
         objects = runs["1000"]["objects"]
         for name, model in (("mirror", "specular"), ("mirror_tinted", "specular"), ("varnish", "diffuse_specular"),
