@@ -135,8 +135,8 @@ def case_anisotropic_rung(lumiere, source):
     leaves 0.100 there; its own threshold (docs/forward.md, "Thresholds": the
     lamp's lobe is most of the plate's light, and the highlight's slope is not
     noise) is 0.048, so the ladder climbs on. Checked: the rung, the direction
-    within issue 6's 5 degrees, alpha_x and alpha_y within 25% (measured 0.0498
-    and 0.211 for 0.05 and 0.2, since the fixture's lamp is sampled by next-event
+    within issue 6's 5 degrees, alpha_x and alpha_y within 25% (measured 0.0500
+    and 0.2115 for 0.05 and 0.2, since the fixture's lamp is sampled by next-event
     estimation only: Blender 3.4 draws anisotropic Beckmann samples from an
     isotropic lobe, fixtures/README.md), the direction search's error-vs-angle
     curve with one clear minimum, and no object other than the poster textured."""
