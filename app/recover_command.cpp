@@ -32,6 +32,7 @@
 #include "core/inverse.h"
 #include "core/radiometric_check.h"
 #include "core/raycaster.h"
+#include "core/seconds.h"
 #include "core/text_file.h"
 #include "core/unobserved_light.h"
 #include "core/usable_mask.h"
@@ -296,15 +297,15 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
   const TagSet* tags = bundle.tags ? &*bundle.tags : nullptr;
   nlohmann::json budget_json = nullptr;
   std::optional<BudgetPlan> plan;
+  // The budget's seconds left now, less the reserve for writing (kWriteSecondsPerPixel).
+  const double write_reserve =
+      kWriteSecondsPerPixel * double(reg.registration.camera.width) * reg.registration.camera.height;
+  auto budget_left = [&] { return settings.budget - SecondsSince(started) - write_reserve; };
   if (settings.budget > 0) {
-    // What is left after registration and the writing (kWriteSecondsPerPixel)
-    // goes a sixth to the forward model, the rest to recovery (core/budget.h,
-    // docs/forward.md). A plan, not a deadline: nothing is cut short.
-    const double pixels = double(reg.registration.camera.width) * reg.registration.camera.height;
-    const double write = kWriteSecondsPerPixel * pixels;
-    const double left = settings.budget -
-                        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count() -
-                        write;
+    // What is left after registration goes a sixth to the forward model, the
+    // rest to recovery (core/budget.h, docs/forward.md). A plan, not a
+    // deadline: nothing is cut short.
+    const double left = budget_left();
     plan = PlanBudget(bundle.scene, tags, reg.registration.camera, reg.registration.cam_from_world,
                       settings.forward.radiosity, settings.forward.radiosity.mesh.element_size,
                       kForwardShare * std::max(left, 0.0));
@@ -360,10 +361,7 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
   const PhotometricReference& bias_reference =
       photo.scale_known || reference.emission.size() ? paper : reference;
   // The ladder plans its glossy samples and climbs for what the budget leaves (core/ladder.h).
-  if (plan)
-    settings.ladder.seconds =
-        std::max(1e-3, settings.budget - kWriteSecondsPerPixel * double(usable.size()) -
-                           std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
+  if (plan) settings.ladder.seconds = std::max(1e-3, budget_left());
   Recovery result = RecoverMaterials(*forward, photo.radiance, usable, settings.recovery, settings.ladder,
                                      photo.scale_known ? nullptr : &reference, progress("recovery"),
                                      bias_reference.pixels.empty() ? nullptr : &bias_reference);

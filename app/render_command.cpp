@@ -15,6 +15,7 @@
 #include "core/json_field.h"
 #include "core/materials_file.h"
 #include "core/raycaster.h"
+#include "core/seconds.h"
 #include "core/text_file.h"
 
 namespace lumiere {
@@ -273,7 +274,7 @@ CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrup
     clock.Mark("image");
     // Since the command began (the process's own start and the libraries'
     // loading come before it: docs/forward.md).
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double seconds = SecondsSince(start);
     nlohmann::json info = {{"image", options->out},
                            {"elements", mesh.elements.size()},
                            {"element_size_m", options->forward.radiosity.mesh.element_size},

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/image_io.h"
+#include "core/seconds.h"
 #include "core/text_file.h"
 
 namespace lumiere {
@@ -90,7 +91,7 @@ CaptureSummary RunCapture(FrameSource& source, const CaptureOptions& options, co
   WriteFileAtomic(staged.path() / "frames.json",
                   ToJsonText(nlohmann::json{{"bundle_version", 1}, {"frames", frames}}, 1) + "\n");
   staged.Commit();
-  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  summary.seconds = SecondsSince(start);
   return summary;
 }
 

@@ -155,8 +155,7 @@ def case_anisotropic_rung(lumiere, source):
         b = objects["brushed"]
         print({k: v for k, v in b.items() if k not in ("angle_curve", "rungs")})
         expect(b["model"] == "anisotropic" and b["reliable"], b)
-        cosine = abs(sum(a * t for a, t in zip(b["direction"], truth["direction"])))
-        angle = math.degrees(math.acos(min(1.0, cosine)))
+        angle = angle_between(b["direction"], truth["direction"])
         print(f"direction {angle:.2f} degrees from the truth; alpha_x {b['alpha_x']} (true {truth['alpha_x']}), "
               f"alpha_y {b['alpha_y']} (true {truth['alpha_y']})")
         expect(angle <= 5, angle)
