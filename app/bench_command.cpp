@@ -564,8 +564,8 @@ Section FormFactorRowsOnCornell(const BenchSettings& s, const Machine& machine, 
 // gather's indirect irradiance (what `render --method hierarchical` uses)
 // against the reference's, sum_j F_ij (B_j - E_j).
 Section Hierarchical(const BenchSettings& s, const Machine& machine, const Cornell& cornell,
-                     const RadiositySystem& system, const RadiositySolution& reference, const RayCaster& occluders,
-                     double solve_seconds, Steps& steps) {
+                     const RadiositySystem& system, const RadiositySolution& reference,
+                     const RayCaster& occluders, double solve_seconds, Steps& steps) {
   const Scene& scene = cornell.bundle.scene;
   const std::vector<double> epsilons =
       s.quick ? std::vector<double>{2, 1, 0.5, 0.25} : std::vector<double>{2, 1, 0.5, 0.25, 0.125};
@@ -575,18 +575,32 @@ Section Hierarchical(const BenchSettings& s, const Machine& machine, const Corne
   const Mesh& mesh = system.mesh();
   Table table;
   table.notes = {
-      "Cornell box (true reflectances); hierarchical radiosity (HierarchicalRadiosity, one thread) over its 16 "
-      "polygons, min_area (extent / 64)^2, min_contribution " + Fmt(defaults.min_contribution, "%g") +
-          ", v = " + std::to_string(defaults.visibility_samples) + " (v^2 rays per link); reference: radiosity.csv's "
-          "Gauss-Seidel solve on " + std::to_string(system.size()) + " elements",
+      "Cornell box (true reflectances); hierarchical radiosity (HierarchicalRadiosity, one thread) over its "
+      "16 "
+      "polygons, min_area (extent / 64)^2, min_contribution " +
+          Fmt(defaults.min_contribution, "%g") + ", v = " + std::to_string(defaults.visibility_samples) +
+          " (v^2 rays per link); reference: radiosity.csv's "
+          "Gauss-Seidel solve on " +
+          std::to_string(system.size()) + " elements",
       "seconds: the whole solve (refinement with its form factors and rays, gathers, push-pull); "
       "time_ratio_vs_solve: over the reference's Gauss-Seidel solve alone (its form factors not counted)",
-      "relative_rms_error: as radiosity.csv (area-weighted over the reference's elements, B the leaves' mean at "
+      "relative_rms_error: as radiosity.csv (area-weighted over the reference's elements, B the leaves' mean "
+      "at "
       "each element's 2 x 2 points); surfaces_relative_rms_error: the same without the light's elements",
       "indirect_relative_l1: the final gather's indirect irradiance (GatherIndirect, what render --method "
-      "hierarchical uses) against the reference's sum_j F_ij (B_j - E_j), area-weighted L1; gather_seconds: its time"};
-  table.columns = {"epsilon", "links", "leaves", "iterations", "seconds", "cpu_seconds", "relative_rms_error",
-                   "surfaces_relative_rms_error", "indirect_relative_l1", "gather_seconds", "time_ratio_vs_solve"};
+      "hierarchical uses) against the reference's sum_j F_ij (B_j - E_j), area-weighted L1; gather_seconds: "
+      "its time"};
+  table.columns = {"epsilon",
+                   "links",
+                   "leaves",
+                   "iterations",
+                   "seconds",
+                   "cpu_seconds",
+                   "relative_rms_error",
+                   "surfaces_relative_rms_error",
+                   "indirect_relative_l1",
+                   "gather_seconds",
+                   "time_ratio_vs_solve"};
   nlohmann::json rows = nlohmann::json::array();
   std::vector<std::string> cells;
   for (size_t k = 0; k < epsilons.size(); ++k) {
@@ -615,7 +629,8 @@ Section Hierarchical(const BenchSettings& s, const Machine& machine, const Corne
       r += mesh.elements[i].area * reference_indirect[i].cwiseAbs().sum();
     }
     const HierarchicalStats& stats = h->stats();
-    const double error = RelativeRms(mesh, B, reference.B), surfaces = RelativeRms(mesh, B_surfaces, reference_surfaces);
+    const double error = RelativeRms(mesh, B, reference.B),
+                 surfaces = RelativeRms(mesh, B_surfaces, reference_surfaces);
     table.rows.push_back({Fmt(epsilons[k], "%g"), std::to_string(stats.links), std::to_string(stats.leaves),
                           std::to_string(stats.iterations), Fmt(seconds, "%.4e"), Fmt(seconds.cpu, "%.4e"),
                           Fmt(error, "%.3e"), Fmt(surfaces, "%.3e"), Fmt(d / r, "%.3e"), Fmt(gather, "%.4e"),
@@ -679,7 +694,8 @@ Section Radiosity(const BenchSettings& s, const Machine& machine, const Cornell&
       "progressive refinement (RadiositySystem::Shoot): the element of largest unshot power shot N "
       "times, then the irradiance gathered once (counted)",
       "error: area-weighted relative RMS of B over the elements against the reference",
-      "hierarchical radiosity: hierarchical.csv (on the chart: its whole solve, its own form factors included)"};
+      "hierarchical radiosity: hierarchical.csv (on the chart: its whole solve, its own form factors "
+      "included)"};
   table.columns = {
       "method",     "shots", "seconds", "relative_rms_error", "unshot_fraction", "time_ratio_vs_solve",
       "cpu_seconds"};
@@ -711,14 +727,16 @@ Section Radiosity(const BenchSettings& s, const Machine& machine, const Cornell&
     if (first_under_1pct < 0 && error < 0.01) first_under_1pct = int(k);
     if (shots[k] <= system.size()) error_at_n = error, seconds_at_n = seconds, shots_at_n = shots[k];
   }
-  const Section hierarchical = Hierarchical(s, machine, cornell, system, reference, occluders, solve_seconds, steps);
+  const Section hierarchical =
+      Hierarchical(s, machine, cornell, system, reference, occluders, solve_seconds, steps);
   Chart chart;
   chart.title = "Radiosity: error vs time against Gauss-Seidel (Cornell box)";
   chart.x_label = "seconds (progressive: N shots, 1 to " + std::to_string(shots.back()) +
                   ", and the final gather; hierarchical: the whole solve)";
   chart.y_label = "relative RMS error of B";
   chart.notes = {std::to_string(system.size()) + " elements; reference: Gauss-Seidel, " +
-                     Fmt(1e3 * solve_seconds, "%.3g") + " ms, after form factors of " + Fmt(build_seconds, "%.2f") +
+                     Fmt(1e3 * solve_seconds, "%.3g") + " ms, after form factors of " +
+                     Fmt(build_seconds, "%.2f") +
                      " s (progressive refinement reuses them; the hierarchy computes its own)",
                  machine.Line()};
   chart.series.push_back(series);
@@ -1339,7 +1357,9 @@ std::optional<ForwardPoint> RenderProcess(const Cornell& cornell, const Camera& 
   ForwardPoint p;
   p.renderer = "lumiere", p.series = "render_process", p.timing = "whole_process";
   p.setting = "lumiere render " + setting.setting + " (whole process)";
-  p.value = setting.value != 0 ? setting.value : setting.method == "hierarchical" ? setting.epsilon : setting.divisions;
+  p.value = setting.value != 0                 ? setting.value
+            : setting.method == "hierarchical" ? setting.epsilon
+                                               : setting.divisions;
   p.elements = table.at("elements").get<int>();
   p.error = RelativeRadianceError(counted, ReadImageRgb(image_file, image_file.string()), reference,
                                   cornell.exposure_scale);
@@ -1413,7 +1433,8 @@ Section ForwardVsCycles(const BenchSettings& s, const Machine& machine, const Co
   // differential form factor beyond 8 element sizes).
   std::vector<std::string> process_failures;
   for (const char* method : {"raycast", "hierarchical", "speed"}) {
-    steps.Step("forward vs Cycles", settings.size() + (method[0] == 'h') + 2 * (method[0] == 's'), settings.size() + 3);
+    steps.Step("forward vs Cycles", settings.size() + (method[0] == 'h') + 2 * (method[0] == 's'),
+               settings.size() + 3);
     LumiereSetting setting;
     setting.method = method[0] == 'h' ? "hierarchical" : "raycast";
     setting.setting = method[0] == 'r'   ? "ray cast extent/16"
@@ -1421,8 +1442,8 @@ Section ForwardVsCycles(const BenchSettings& s, const Machine& machine, const Co
                                          : "ray cast 0.06 m (issue 5's speed setting)";
     if (method[0] == 's') setting.value = 0.06;
     if (method[0] == 's')
-      setting.render_args = {"--element-size", "0.06", "--single-ray-below", "0.003", "--emitter-pair-samples", "2",
-                             "--far-factor", "8"};
+      setting.render_args = {"--element-size",         "0.06", "--single-ray-below", "0.003",
+                             "--emitter-pair-samples", "2",    "--far-factor",       "8"};
     std::string failure;
     if (auto p = RenderProcess(cornell, camera, setting, s.fixtures / "cornell/bundle", counted, reference,
                                steps, &failure))

@@ -8,7 +8,6 @@
 #include <iostream>
 #include <map>
 #include <memory>
-
 #include <nlohmann/json.hpp>
 
 #include "app/commands.h"
@@ -33,7 +32,8 @@ constexpr size_t kMinBundleCorners = 8;
 // field of view, as `lumiere register` assumes.
 constexpr double kGuessHfovDeg = 60.0;
 
-std::array<int, 2> GridSizeOption(const std::string& option, const std::string& value, const std::string& what) {
+std::array<int, 2> GridSizeOption(const std::string& option, const std::string& value,
+                                  const std::string& what) {
   const auto size = ParseGridSize(value);
   if (!size) throw InputError(option, "", "expected COLSxROWS " + what + " (e.g. 9x6), got '" + value + "'");
   return *size;
@@ -48,8 +48,8 @@ void CheckTarget(const std::string& option, const std::function<void()>& check) 
 }
 
 nlohmann::json CameraJson(const Camera& c) {
-  return {{"width", c.width}, {"height", c.height}, {"fx", c.fx},     {"fy", c.fy},
-          {"cx", c.cx},       {"cy", c.cy},         {"distortion", c.distortion}};
+  return {{"width", c.width}, {"height", c.height},        {"fx", c.fx}, {"fy", c.fy}, {"cx", c.cx},
+          {"cy", c.cy},       {"distortion", c.distortion}};
 }
 
 nlohmann::json SummaryJson(const Calibration& cal, const std::string& target,
@@ -91,17 +91,23 @@ CommandRun AddCalibrateCommand(CLI::App& app, const std::function<bool()>& inter
     size_t min_views = 3;
   };
   auto options = std::make_shared<Options>();
-  CLI::App* command = app.add_subcommand("calibrate", "Intrinsics (OpenCV's model) from several views of a known target");
-  command->add_option("INPUT", options->inputs, "Images of the target, or bundle folders with --bundles")->required();
+  CLI::App* command =
+      app.add_subcommand("calibrate", "Intrinsics (OpenCV's model) from several views of a known target");
+  command->add_option("INPUT", options->inputs, "Images of the target, or bundle folders with --bundles")
+      ->required();
   command->add_option("--out", options->out, "camera.json to write")->required();
-  command->add_option("--chessboard", options->chessboard, "A chessboard of COLSxROWS inner corners, e.g. 9x6");
+  command->add_option("--chessboard", options->chessboard,
+                      "A chessboard of COLSxROWS inner corners, e.g. 9x6");
   command->add_option("--square", options->square, "The chessboard's square side, metres");
   command->add_option("--aprilgrid", options->aprilgrid,
                       "A Kalibr-layout grid of COLSxROWS tag36h11 tags (ids 0.. from the bottom-left)");
-  command->add_option("--tag-size", options->tag_size, "The aprilgrid's tag size (black square's edge), metres");
-  command->add_option("--spacing", options->spacing, "The aprilgrid's gap between tags / tag size (Kalibr's tagSpacing)");
-  command->add_flag("--bundles", options->bundles,
-                    "INPUTs are bundles: their tags (tags.json) are the target, camera.json the initial guess");
+  command->add_option("--tag-size", options->tag_size,
+                      "The aprilgrid's tag size (black square's edge), metres");
+  command->add_option("--spacing", options->spacing,
+                      "The aprilgrid's gap between tags / tag size (Kalibr's tagSpacing)");
+  command->add_flag(
+      "--bundles", options->bundles,
+      "INPUTs are bundles: their tags (tags.json) are the target, camera.json the initial guess");
   command->add_flag("--fix-aspect-ratio", options->fix_aspect_ratio, "Estimate one focal length (fx = fy)");
   command->add_flag("--fix-k3", options->fix_k3, "Keep k3 = 0");
   command->add_option("--min-views", options->min_views, "Usable views needed")
@@ -115,9 +121,11 @@ CommandRun AddCalibrateCommand(CLI::App& app, const std::function<bool()>& inter
     auto step = [&](size_t done) {
       if (!line.Count("detect", done, options->inputs.size())) throw std::runtime_error("interrupted");
     };
-    const int targets = int(!options->chessboard.empty()) + int(!options->aprilgrid.empty()) + int(options->bundles);
+    const int targets =
+        int(!options->chessboard.empty()) + int(!options->aprilgrid.empty()) + int(options->bundles);
     if (targets != 1)
-      throw InputError("calibrate", "", "give exactly one target: --chessboard CxR, --aprilgrid CxR, or --bundles");
+      throw InputError("calibrate", "",
+                       "give exactly one target: --chessboard CxR, --aprilgrid CxR, or --bundles");
 
     CalibrationOptions calibration;
     calibration.min_views = options->min_views;
@@ -130,7 +138,8 @@ CommandRun AddCalibrateCommand(CLI::App& app, const std::function<bool()>& inter
       const auto size = GridSizeOption("--chessboard", options->chessboard, "inner corners");
       board.cols = size[0];
       board.rows = size[1];
-      if (options->square <= 0) throw InputError("--square", "", "the chessboard needs its square side, a positive length in metres");
+      if (options->square <= 0)
+        throw InputError("--square", "", "the chessboard needs its square side, a positive length in metres");
       board.square_m = options->square;
       CheckTarget("--chessboard", [&] { board.Check(); });
       target = "chessboard " + options->chessboard;
@@ -144,8 +153,10 @@ CommandRun AddCalibrateCommand(CLI::App& app, const std::function<bool()>& inter
       const auto size = GridSizeOption("--aprilgrid", options->aprilgrid, "tags");
       grid.cols = size[0];
       grid.rows = size[1];
-      if (options->tag_size <= 0) throw InputError("--tag-size", "", "the aprilgrid needs its tag size, a positive length in metres");
-      if (options->spacing <= 0) throw InputError("--spacing", "", "the aprilgrid needs its tag spacing, a positive ratio (e.g. 0.3)");
+      if (options->tag_size <= 0)
+        throw InputError("--tag-size", "", "the aprilgrid needs its tag size, a positive length in metres");
+      if (options->spacing <= 0)
+        throw InputError("--spacing", "", "the aprilgrid needs its tag spacing, a positive ratio (e.g. 0.3)");
       grid.tag_size_m = options->tag_size;
       grid.spacing = options->spacing;
       CheckTarget("--aprilgrid", [&] { grid.Check(); });
@@ -228,11 +239,11 @@ CommandRun AddCalibrateCommand(CLI::App& app, const std::function<bool()>& inter
         std::cout << "view " << v.name << ": dropped (" << v.why << ")\n";
     }
     const Camera& c = cal.camera;
-    std::cout << "calibrated from " << cal.used_views << " of " << cal.views.size() << " views (" << cal.used_corners
-              << " corners): RMS " << cal.rms_px << " px\n"
-              << std::setprecision(2) << "  fx " << c.fx << " (+- " << cal.stddev[0] << ")  fy " << c.fy << " (+- "
-              << cal.stddev[1] << ")  cx " << c.cx << " (+- " << cal.stddev[2] << ")  cy " << c.cy << " (+- "
-              << cal.stddev[3] << ") px\n"
+    std::cout << "calibrated from " << cal.used_views << " of " << cal.views.size() << " views ("
+              << cal.used_corners << " corners): RMS " << cal.rms_px << " px\n"
+              << std::setprecision(2) << "  fx " << c.fx << " (+- " << cal.stddev[0] << ")  fy " << c.fy
+              << " (+- " << cal.stddev[1] << ")  cx " << c.cx << " (+- " << cal.stddev[2] << ")  cy " << c.cy
+              << " (+- " << cal.stddev[3] << ") px\n"
               << std::setprecision(5) << "  k1 " << c.distortion[0] << "  k2 " << c.distortion[1] << "  p1 "
               << c.distortion[2] << "  p2 " << c.distortion[3] << "  k3 " << c.distortion[4] << "\n"
               << "wrote " << options->out << "\n";

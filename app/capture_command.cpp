@@ -1,11 +1,11 @@
 // `lumiere capture --source v4l2:/dev/videoN | libcamera:N | replay:DIR
 // --out BUNDLE [--then recover]` and `lumiere devices`.
+#include <linux/videodev2.h>
+
 #include <algorithm>
 #include <filesystem>
 #include <iostream>
 #include <sstream>
-
-#include <linux/videodev2.h>
 
 #include "app/commands.h"
 #include "app/output.h"
@@ -31,7 +31,8 @@ std::vector<double> ParseStops(const std::string& text) {
       stops.push_back(std::stod(item, &used));
       if (used != item.size()) throw std::invalid_argument(item);
     } catch (const std::exception&) {
-      throw CaptureError("--bracket: '" + item + "' is not a number of stops (e.g. --bracket -2,-1,0,1,2)", 2);
+      throw CaptureError("--bracket: '" + item + "' is not a number of stops (e.g. --bracket -2,-1,0,1,2)",
+                         2);
     }
   }
   return stops;
@@ -52,33 +53,46 @@ CommandRun AddCaptureCommand(CLI::App& app, const std::function<bool()>& interru
   auto options = std::make_shared<Options>();
   CLI::App* command = app.add_subcommand("capture", "Capture (or replay) frames into a bundle");
 #ifdef LUMIERE_HAVE_LIBCAMERA
-  command->add_option("--source", options->source, "v4l2:/dev/videoN, libcamera:N (index or id), or replay:BUNDLE")
+  command
+      ->add_option("--source", options->source,
+                   "v4l2:/dev/videoN, libcamera:N (index or id), or replay:BUNDLE")
       ->required();
 #else
   command->add_option("--source", options->source, "v4l2:/dev/videoN, or replay:BUNDLE")->required();
 #endif
-  command->add_option("--out", options->out, "The bundle to write (written whole, or not at all)")->required();
-  command->add_option("--frames", options->frames, "Frames per exposure (default: 1 from a camera, all from a replay)");
-  command->add_option("--exposure-us", options->exposure_us, "Manual exposure, microseconds (auto-exposure off)");
+  command->add_option("--out", options->out, "The bundle to write (written whole, or not at all)")
+      ->required();
+  command->add_option("--frames", options->frames,
+                      "Frames per exposure (default: 1 from a camera, all from a replay)");
+  command->add_option("--exposure-us", options->exposure_us,
+                      "Manual exposure, microseconds (auto-exposure off)");
   command->add_option("--gain", options->gain, "Analogue gain, in the device's units");
-  command->add_option("--bracket", options->bracket, "Exposure bracket in stops around --exposure-us, e.g. -2,-1,0,1,2");
-  command->add_option("--scene", options->scene, "Take scene.obj, scene.mtl, tags.json, camera.json, groups.json from this folder");
-  command->add_option("--size", options->width, "Width asked of a camera (height 3/4 of it)")->capture_default_str();
-  command->add_option("--then", options->then,
-                      "recover: then register and recover the new bundle into BUNDLE/out (the on-device flow)")
+  command->add_option("--bracket", options->bracket,
+                      "Exposure bracket in stops around --exposure-us, e.g. -2,-1,0,1,2");
+  command->add_option("--scene", options->scene,
+                      "Take scene.obj, scene.mtl, tags.json, camera.json, groups.json from this folder");
+  command->add_option("--size", options->width, "Width asked of a camera (height 3/4 of it)")
+      ->capture_default_str();
+  command
+      ->add_option("--then", options->then,
+                   "recover: then register and recover the new bundle into BUNDLE/out (the on-device flow)")
       ->check(CLI::IsMember({"recover"}));
-  command->add_flag("--realtime", options->realtime, "Replay at the recorded timing, not as fast as possible");
+  command->add_flag("--realtime", options->realtime,
+                    "Replay at the recorded timing, not as fast as possible");
   command->add_option("--timeout-ms", options->capture.timeout_ms, "Frame timeout")->capture_default_str();
-  AddOutputFlags(command, &options->output,
-                 "Print what was captured as JSON on stdout (with --then recover, the recovered materials.json in it)");
+  AddOutputFlags(
+      command, &options->output,
+      "Print what was captured as JSON on stdout (with --then recover, the recovered materials.json in it)");
   return [options, interrupted] {
     if (options->exposure_us > 0) options->capture.exposure_us = options->exposure_us;
     if (options->gain >= 0) options->capture.gain = options->gain;
     if (!options->bracket.empty()) options->capture.bracket_stops = ParseStops(options->bracket);
     if (!options->scene.empty()) options->capture.scene = options->scene;
     if (!options->then.empty() && options->scene.empty())
-      throw CaptureError("--then recover needs the room's model: give --scene DIR (scene.obj, scene.mtl, tags.json, "
-                         "camera.json)", 2);
+      throw CaptureError(
+          "--then recover needs the room's model: give --scene DIR (scene.obj, scene.mtl, tags.json, "
+          "camera.json)",
+          2);
     const std::string& s = options->source;
     std::unique_ptr<FrameSource> source;
     options->capture.frames = options->frames >= 0 ? options->frames : s.rfind("replay:", 0) == 0 ? 0 : 1;
@@ -100,16 +114,18 @@ CommandRun AddCaptureCommand(CLI::App& app, const std::function<bool()>& interru
 #ifdef LUMIERE_HAVE_LIBCAMERA
       throw CaptureError("--source '" + s + "': expected v4l2:/dev/videoN, libcamera:N or replay:BUNDLE", 2);
 #else
-      throw CaptureError("--source '" + s + "': expected v4l2:/dev/videoN or replay:BUNDLE" +
-                             (s.rfind("libcamera:", 0) == 0 ? " (this lumiere was built without libcamera)" : ""),
-                         2);
+      throw CaptureError(
+          "--source '" + s + "': expected v4l2:/dev/videoN or replay:BUNDLE" +
+              (s.rfind("libcamera:", 0) == 0 ? " (this lumiere was built without libcamera)" : ""),
+          2);
 #endif
     }
     // RunCapture asks `interrupted` once before each frame: the progress line counts them.
     ProgressLine line(options->output.quiet, interrupted);
-    const size_t expected = options->capture.frames > 0
-                                ? size_t(options->capture.frames) * std::max<size_t>(1, options->capture.bracket_stops.size())
-                                : 0;
+    const size_t expected =
+        options->capture.frames > 0
+            ? size_t(options->capture.frames) * std::max<size_t>(1, options->capture.bracket_stops.size())
+            : 0;
     size_t taken = 0;
     const CaptureSummary summary = RunCapture(*source, options->capture, options->out, [&] {
       const size_t n = taken++;
@@ -118,23 +134,25 @@ CommandRun AddCaptureCommand(CLI::App& app, const std::function<bool()>& interru
     line.Done();
     const std::string device = source->Device();
     source.reset();  // the camera is free before the long work
-    nlohmann::json doc = {{"bundle", options->out},
-                          {"device", device},
-                          {"frames", summary.frames},
-                          {"dropped", summary.dropped},
-                          {"seconds", summary.seconds},
-                          {"frames_per_second", summary.frames / std::max(summary.seconds, 1e-9)},
-                          {"ended", summary.ended.empty() ? nlohmann::json(nullptr) : nlohmann::json(summary.ended)},
-                          {"written", FilesUnder(options->out)}};
+    nlohmann::json doc = {
+        {"bundle", options->out},
+        {"device", device},
+        {"frames", summary.frames},
+        {"dropped", summary.dropped},
+        {"seconds", summary.seconds},
+        {"frames_per_second", summary.frames / std::max(summary.seconds, 1e-9)},
+        {"ended", summary.ended.empty() ? nlohmann::json(nullptr) : nlohmann::json(summary.ended)},
+        {"written", FilesUnder(options->out)}};
     if (options->output.json && options->then.empty()) {
       PrintJson(doc);
       return 0;
     }
     if (options->output.Text())
       std::cout << "captured " << summary.frames << " frame(s) from " << device << " in " << summary.seconds
-              << " s (" << summary.frames / std::max(summary.seconds, 1e-9) << " frames/s), " << summary.dropped
-              << " dropped" << (summary.ended.empty() ? "" : "; the source ended: " + summary.ended) << "; wrote "
-              << options->out << "\n";
+                << " s (" << summary.frames / std::max(summary.seconds, 1e-9) << " frames/s), "
+                << summary.dropped << " dropped"
+                << (summary.ended.empty() ? "" : "; the source ended: " + summary.ended) << "; wrote "
+                << options->out << "\n";
     if (options->then.empty()) return 0;
     // The on-device flow: the bundle just written, registered and recovered.
     RecoverSettings recover;
@@ -187,7 +205,8 @@ CommandRun AddDevicesCommand(CLI::App& app) {
       q.id = V4L2_CTRL_FLAG_NEXT_CTRL;
       while (device->Ioctl(VIDIOC_QUERYCTRL, &q) == 0) {
         if (!(q.flags & V4L2_CTRL_FLAG_DISABLED) && q.type != V4L2_CTRL_TYPE_CTRL_CLASS)
-          controls.push_back({{"name", reinterpret_cast<const char*>(q.name)}, {"min", q.minimum}, {"max", q.maximum}});
+          controls.push_back(
+              {{"name", reinterpret_cast<const char*>(q.name)}, {"min", q.minimum}, {"max", q.maximum}});
         q.id |= V4L2_CTRL_FLAG_NEXT_CTRL;
       }
       v4l2.push_back({{"node", node.string()},

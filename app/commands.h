@@ -2,9 +2,8 @@
 // CLI11 app and returns the function that runs it (which returns the exit code).
 #pragma once
 
-#include <functional>
-
 #include <CLI/CLI.hpp>
+#include <functional>
 
 namespace lumiere {
 

@@ -4,14 +4,13 @@
 #include <cmath>
 #include <iomanip>
 #include <iostream>
-
 #include <nlohmann/json.hpp>
 
 #include "app/commands.h"
 #include "app/output.h"
-#include "core/json_field.h"
 #include "calib/tag_detector.h"
 #include "core/bundle.h"
+#include "core/json_field.h"
 
 namespace lumiere {
 
@@ -29,14 +28,16 @@ CommandRun AddDetectCommand(CLI::App& app, const std::function<bool()>& interrup
   command->add_option("--family", options->detector.family, "Tag family")
       ->check(CLI::IsMember(KnownTagFamilies()))
       ->capture_default_str();
-  command->add_option("--decimate", options->detector.decimate,
-                      "Detect quads on an image decimated by this factor (1 = full resolution)")
+  command
+      ->add_option("--decimate", options->detector.decimate,
+                   "Detect quads on an image decimated by this factor (1 = full resolution)")
       ->check(CLI::Range(1.0, 8.0))
       ->capture_default_str();
   command->add_option("--sigma", options->detector.blur_sigma, "Gaussian blur before quad detection, pixels")
       ->check(CLI::Range(0.0, 10.0))
       ->capture_default_str();
-  command->add_flag("--no-refine-edges", options->no_refine_edges, "Do not refine quad edges on the full image");
+  command->add_flag("--no-refine-edges", options->no_refine_edges,
+                    "Do not refine quad edges on the full image");
   command->add_option("--threads", options->detector.threads, "Detector threads")
       ->check(CLI::Range(1, 64))
       ->capture_default_str();
@@ -54,9 +55,13 @@ CommandRun AddDetectCommand(CLI::App& app, const std::function<bool()>& interrup
       const GreyImage image = ReadGreyImage(file, file);
       const auto start = std::chrono::steady_clock::now();
       const auto found = detector.Detect(image);
-      const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-      images.push_back({{"file", file}, {"width", image.width}, {"height", image.height},
-                        {"tags", found.size()}, {"time_ms", ms}});
+      const double ms =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+      images.push_back({{"file", file},
+                        {"width", image.width},
+                        {"height", image.height},
+                        {"tags", found.size()},
+                        {"time_ms", ms}});
       if (text) {
         line.Done();
         std::cout << file << ": " << found.size() << " tag(s) of " << options->detector.family << " in "
@@ -67,8 +72,11 @@ CommandRun AddDetectCommand(CLI::App& app, const std::function<bool()>& interrup
         // 1e-4 px is far below the detector's precision.
         auto round4 = [](double v) { return std::round(v * 1e4) / 1e4; };
         for (const auto& c : d.corners) corners.push_back({round4(c.x()), round4(c.y())});
-        detections.push_back({{"image", file}, {"id", d.id}, {"corners", corners},
-                              {"hamming", d.hamming}, {"margin", std::round(d.margin * 10) / 10}});
+        detections.push_back({{"image", file},
+                              {"id", d.id},
+                              {"corners", corners},
+                              {"hamming", d.hamming},
+                              {"margin", std::round(d.margin * 10) / 10}});
         if (text) {
           std::cout << "  id " << std::setw(4) << d.id << std::setprecision(2);
           for (const auto& c : d.corners) std::cout << "  (" << c.x() << ", " << c.y() << ")";

@@ -399,10 +399,12 @@ CommandRun AddExportCommand(CLI::App& app) {
       WriteMaps(bundle.scene, materials, dir, options->out, options->map_size);
     if (options->output.json) {
       nlohmann::json written = {options->out};
-      if (options->format == "obj") written.push_back(fs::path(options->out).replace_extension(".mtl").string());
+      if (options->format == "obj")
+        written.push_back(fs::path(options->out).replace_extension(".mtl").string());
       if (options->format == "maps") written = FilesUnder(options->out);
       nlohmann::json models = nlohmann::json::object();
-      for (size_t o = 0; o < bundle.scene.objects.size(); ++o) models[bundle.scene.objects[o].name] = materials[o].model;
+      for (size_t o = 0; o < bundle.scene.objects.size(); ++o)
+        models[bundle.scene.objects[o].name] = materials[o].model;
       PrintJson({{"format", options->format},
                  {"out", options->out},
                  {"bundle", bundle_path},

@@ -2,14 +2,13 @@
 #include <cstdio>
 #include <iomanip>
 #include <iostream>
-#include <sstream>
-
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "app/commands.h"
 #include "app/output.h"
-#include "core/json_field.h"
 #include "core/bundle.h"
+#include "core/json_field.h"
 
 namespace lumiere {
 namespace {
@@ -26,8 +25,11 @@ nlohmann::json Summarise(const Bundle& b) {
   json emitters = json::array();
   double total_area = 0;
   for (const Object& o : b.scene.objects) {
-    json obj = {{"name", o.name}, {"polygons", o.polygons.size()}, {"triangles", o.triangles.size()},
-                {"area_m2", o.Area()}, {"emits", b.scene.ObjectEmits(o)}};
+    json obj = {{"name", o.name},
+                {"polygons", o.polygons.size()},
+                {"triangles", o.triangles.size()},
+                {"area_m2", o.Area()},
+                {"emits", b.scene.ObjectEmits(o)}};
     total_area += o.Area();
     objects.push_back(obj);
     if (!b.scene.ObjectEmits(o)) continue;
@@ -51,18 +53,26 @@ nlohmann::json Summarise(const Bundle& b) {
   if (b.tags) {
     json tags = json::array();
     for (const Tag& t : b.tags->tags)
-      tags.push_back({{"id", t.id}, {"size_m", t.size}, {"centre", Vec(t.Centre())}, {"normal", Vec(t.Normal())}});
+      tags.push_back(
+          {{"id", t.id}, {"size_m", t.size}, {"centre", Vec(t.Centre())}, {"normal", Vec(t.Normal())}});
     out["tags"] = {{"family", b.tags->family}, {"tags", tags}};
     if (b.tags->paper_albedo)
-      out["tags"]["paper_albedo"] = {{"white", b.tags->paper_albedo->white}, {"black", b.tags->paper_albedo->black}};
+      out["tags"]["paper_albedo"] = {{"white", b.tags->paper_albedo->white},
+                                     {"black", b.tags->paper_albedo->black}};
   } else {
     out["tags"] = nullptr;
   }
   if (b.camera) {
     const Camera& c = b.camera->camera;
-    out["camera"] = {{"width", c.width}, {"height", c.height}, {"fx", c.fx}, {"fy", c.fy},
-                     {"cx", c.cx}, {"cy", c.cy}, {"distortion", c.distortion},
-                     {"fov_x_deg", c.FieldOfViewXDegrees()}, {"fov_y_deg", c.FieldOfViewYDegrees()}};
+    out["camera"] = {{"width", c.width},
+                     {"height", c.height},
+                     {"fx", c.fx},
+                     {"fy", c.fy},
+                     {"cx", c.cx},
+                     {"cy", c.cy},
+                     {"distortion", c.distortion},
+                     {"fov_x_deg", c.FieldOfViewXDegrees()},
+                     {"fov_y_deg", c.FieldOfViewYDegrees()}};
   } else {
     out["camera"] = nullptr;  // intrinsics to be calibrated or estimated
   }
@@ -77,9 +87,15 @@ nlohmann::json Summarise(const Bundle& b) {
   json frames = json::array();
   std::set<int> shots;
   for (const Frame& f : b.frames) {
-    json j = {{"file", f.file}, {"width", f.header.width}, {"height", f.header.height},
-              {"channels", f.header.channels}, {"bits", f.header.bits}, {"float", f.header.is_float},
-              {"format", f.header.format}, {"response", f.response->Name()}, {"shot", f.shot}};
+    json j = {{"file", f.file},
+              {"width", f.header.width},
+              {"height", f.header.height},
+              {"channels", f.header.channels},
+              {"bits", f.header.bits},
+              {"float", f.header.is_float},
+              {"format", f.header.format},
+              {"response", f.response->Name()},
+              {"shot", f.shot}};
     j["exposure_scale"] = f.exposure_scale ? json(*f.exposure_scale) : json(nullptr);
     if (f.exposure_time_s) j["exposure_time_s"] = *f.exposure_time_s;
     if (f.analog_gain) j["analog_gain"] = *f.analog_gain;
@@ -114,16 +130,18 @@ void PrintText(const nlohmann::json& s, std::ostream& out) {
       << Fixed(scene["area_m2"]) << " m^2; bounds " << Triple(scene["bounds_min"]) << " to "
       << Triple(scene["bounds_max"]) << " m\n";
   out << "  " << std::left << std::setw(24) << "object" << std::right << std::setw(10) << "polygons"
-      << std::setw(11) << "triangles" << std::setw(12) << "area m^2" << "\n";
+      << std::setw(11) << "triangles" << std::setw(12) << "area m^2"
+      << "\n";
   for (const auto& o : scene["objects"])
     out << "  " << std::left << std::setw(24) << o["name"].get<std::string>() << std::right << std::setw(10)
-        << o["polygons"].get<size_t>() << std::setw(11) << o["triangles"].get<size_t>() << std::setw(12) << Fixed(o["area_m2"], 4)
-        << (o["emits"].get<bool>() ? "  emits" : "") << "\n";
+        << o["polygons"].get<size_t>() << std::setw(11) << o["triangles"].get<size_t>() << std::setw(12)
+        << Fixed(o["area_m2"], 4) << (o["emits"].get<bool>() ? "  emits" : "") << "\n";
   out << "\nemitters " << scene["emitters"].size() << "\n";
   for (const auto& e : scene["emitters"])
-    out << "  " << e["object"].get<std::string>() << ": material " << e["material"].get<std::string>() << ", Ke "
-        << (e["Ke_unknown"].get<bool>() ? std::string("unknown (to be estimated)") : Triple(e["Ke"], 2)) << ", "
-        << Fixed(e["area_m2"], 4) << " m^2\n";
+    out << "  " << e["object"].get<std::string>() << ": material " << e["material"].get<std::string>()
+        << ", Ke "
+        << (e["Ke_unknown"].get<bool>() ? std::string("unknown (to be estimated)") : Triple(e["Ke"], 2))
+        << ", " << Fixed(e["area_m2"], 4) << " m^2\n";
   if (s.contains("groups")) {
     out << "\ngroups  " << s["groups"].size() << "\n";
     for (const auto& [name, members] : s["groups"].items()) {
@@ -157,15 +175,20 @@ void PrintText(const nlohmann::json& s, std::ostream& out) {
     out << "]\n";
   }
   out << "pose    ";
-  if (s["known_pose"].is_null()) out << "unknown: to be registered from the tags\n";
-  else out << "known (camera.json cam_from_world), camera at " << Triple(s["known_pose"]["camera_centre_world"]) << " m\n";
+  if (s["known_pose"].is_null())
+    out << "unknown: to be registered from the tags\n";
+  else
+    out << "known (camera.json cam_from_world), camera at " << Triple(s["known_pose"]["camera_centre_world"])
+        << " m\n";
   out << "\nframes  " << s["frames"].size() << " in " << s["shots"] << " shot(s)"
       << (s["render_only"].get<bool>() ? " (render-only bundle)" : "") << "\n";
   for (const auto& f : s["frames"]) {
     out << "  " << f["file"].get<std::string>() << ": " << f["width"] << "x" << f["height"] << ", "
-        << f["channels"] << " ch, " << (f["float"].get<bool>() ? "float" : std::to_string(f["bits"].get<int>()) + "-bit")
-        << " " << f["format"].get<std::string>() << ", response " << f["response"].get<std::string>()
-        << ", exposure_scale " << (f["exposure_scale"].is_null() ? std::string("unknown") : Fixed(f["exposure_scale"], 4))
+        << f["channels"] << " ch, "
+        << (f["float"].get<bool>() ? "float" : std::to_string(f["bits"].get<int>()) + "-bit") << " "
+        << f["format"].get<std::string>() << ", response " << f["response"].get<std::string>()
+        << ", exposure_scale "
+        << (f["exposure_scale"].is_null() ? std::string("unknown") : Fixed(f["exposure_scale"], 4))
         << ", shot " << f["shot"];
     if (f.contains("exposure_time_s")) out << ", " << f["exposure_time_s"].get<double>() << " s";
     if (f.contains("analog_gain")) out << ", gain " << f["analog_gain"].get<double>();
@@ -189,8 +212,10 @@ CommandRun AddInfoCommand(CLI::App& app) {
     const Bundle bundle = LoadBundle(options->bundle);
     PrintWarnings(options->output, bundle.warnings);
     const nlohmann::json summary = Summarise(bundle);
-    if (options->output.json) PrintJson(summary);
-    else if (!options->output.quiet) PrintText(summary, std::cout);
+    if (options->output.json)
+      PrintJson(summary);
+    else if (!options->output.quiet)
+      PrintText(summary, std::cout);
     return 0;
   };
 }

@@ -1,10 +1,9 @@
 // lumiere: a thin main (shared/STYLE.md): parse, run, one catch.
 // Exit codes: 0 success, 1 runtime failure, 2 bad input or bad usage.
+#include <CLI/CLI.hpp>
 #include <csignal>
 #include <cstdio>
 #include <iostream>
-
-#include <CLI/CLI.hpp>
 
 #include "app/build_info.h"
 #include "app/commands.h"

@@ -17,8 +17,8 @@ struct RecoverSettings {
   ForwardOptions forward;
   DiffuseRecoveryOptions recovery;
   LadderOptions ladder;
-  double element_size = 0;  // metres; 0: the model's largest extent / 16
-  std::string registration;  // reuse this registration.json (no detection)
+  double element_size = 0;    // metres; 0: the model's largest extent / 16
+  std::string registration;   // reuse this registration.json (no detection)
   bool single_frame = false;  // read one frame even when the shots form a bracket
   double budget = 0;          // seconds for the whole command (core/budget.h); 0: the defaults, no deadline
 };

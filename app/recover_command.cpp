@@ -1,6 +1,8 @@
 // `lumiere recover BUNDLE --out DIR`: registers the camera, simulates the
 // room's global illumination and recovers each object's reflectance (the
 // diffuse rung of the ladder), writing the spec's material output.
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -14,12 +16,9 @@
 #include <set>
 #include <sstream>
 
-#include <unistd.h>
-
 #include "app/commands.h"
 #include "app/output.h"
 #include "app/recover.h"
-#include "core/json_field.h"
 #include "app/report.h"
 #include "calib/photometric.h"
 #include "calib/register_bundle.h"
@@ -30,6 +29,7 @@
 #include "core/forward.h"
 #include "core/image_io.h"
 #include "core/inverse.h"
+#include "core/json_field.h"
 #include "core/radiometric_check.h"
 #include "core/raycaster.h"
 #include "core/seconds.h"
@@ -79,7 +79,8 @@ class Stopwatch {
   void Lap(std::string key, std::string name) {
     const auto now = std::chrono::steady_clock::now();
     const uint64_t rays = RayCaster::RaysTraced();
-    stages_.push_back({std::move(key), std::move(name), std::chrono::duration<double>(now - last_).count(), rays - rays_});
+    stages_.push_back(
+        {std::move(key), std::move(name), std::chrono::duration<double>(now - last_).count(), rays - rays_});
     last_ = now;
     rays_ = rays;
   }
@@ -161,7 +162,9 @@ std::optional<RadianceImage> MergedRadiance(const Bundle& bundle, nlohmann::json
     for (float& v : out.radiance.pixels) v = float(v / *b.scale_per_exposure);
   nlohmann::json files = nlohmann::json::array();
   for (size_t i : b.frames) files.push_back(bundle.frames[i].file);
-  *description = {{"shots", b.frames.size()}, {"frames", files}, {"response", response.Name()},
+  *description = {{"shots", b.frames.size()},
+                  {"frames", files},
+                  {"response", response.Name()},
                   {"saturated_in_every_shot", merged.saturated_pixels}};
   return out;
 }
@@ -177,7 +180,8 @@ nlohmann::json PhotometricJson(bool known, const Frame& frame, const DiffuseReco
     tags.push_back({{"id", id}, {"exposure_scale", s}});
     spread = std::max(spread, std::abs(s / mean - 1));
   }
-  nlohmann::json out = {{"source", reference.source}, {"exposure_scale", recovery.scale},
+  nlohmann::json out = {{"source", reference.source},
+                        {"exposure_scale", recovery.scale},
                         {"reference_pixels", reference.pixels.size()}};
   if (!tags.empty()) out["per_tag"] = tags, out["largest_tag_deviation"] = spread;
   return out;
@@ -193,18 +197,23 @@ nlohmann::json Vec(const Eigen::Vector3d& v) {
 CommandRun AddRecoverCommand(CLI::App& app, const std::function<bool()>& interrupted) {
   auto options = std::make_shared<RecoverSettings>();
   CLI::App* command = app.add_subcommand(
-      "recover", "Register, simulate the global illumination and recover each surface's reflectance by the simplest model that "
+      "recover",
+      "Register, simulate the global illumination and recover each surface's reflectance by the simplest "
+      "model that "
       "explains the photo (diffuse, mirror, diffuse + mirror, isotropic or anisotropic Ward)");
   command->add_option("BUNDLE", options->bundle, "The bundle folder")->required();
   command->add_option("--out", options->out, "Output folder (replaced as a whole when done)")->required();
   CLI::Option* element_size =
-      command->add_option("--element-size", options->element_size,
-                          "Radiosity element size, metres (default: the model's largest extent / 16)")
+      command
+          ->add_option("--element-size", options->element_size,
+                       "Radiosity element size, metres (default: the model's largest extent / 16)")
           ->check(CLI::Range(0.005, 10.0));
-  command->add_option("--budget", options->budget,
-                      "Seconds for the whole command, from its start: the finest setting (elements, rays, passes) "
-                      "predicted to fit, from a pilot on this scene and machine; a plan, not a deadline "
-                      "(docs/forward.md, \"Time budget\")")
+  command
+      ->add_option(
+          "--budget", options->budget,
+          "Seconds for the whole command, from its start: the finest setting (elements, rays, passes) "
+          "predicted to fit, from a pilot on this scene and machine; a plan, not a deadline "
+          "(docs/forward.md, \"Time budget\")")
       ->check(CLI::Range(0.1, 3600.0))
       ->excludes(element_size);
   command->add_option("--iterations", options->recovery.max_iterations, "Most inverse iterations")
@@ -219,15 +228,18 @@ CommandRun AddRecoverCommand(CLI::App& app, const std::function<bool()>& interru
           "How the diffuse passes correct the reflectances: joint (Newton on all at once, the default) or "
           "iterate (each object to its own least squares in turn; docs/forward.md)")
       ->check(CLI::IsMember({"iterate", "joint"}));
-  command->add_option("--threshold-factor", options->ladder.threshold_factor,
-                      "The ladder's thresholds: this factor times the larger of the image noise and the forward "
-                      "model's error on the tags' paper (docs/forward.md)")
+  command
+      ->add_option("--threshold-factor", options->ladder.threshold_factor,
+                   "The ladder's thresholds: this factor times the larger of the image noise and the forward "
+                   "model's error on the tags' paper (docs/forward.md)")
       ->check(CLI::Range(1.0, 100.0))
       ->capture_default_str();
-  command->add_flag("--single-frame", options->single_frame,
-                    "Read one frame even when the shots form an exposure bracket (default: merge the bracket)");
-  command->add_option("--registration", options->registration,
-                      "Reuse an earlier registration.json (from `lumiere register`) instead of detecting the tags");
+  command->add_flag(
+      "--single-frame", options->single_frame,
+      "Read one frame even when the shots form an exposure bracket (default: merge the bracket)");
+  command->add_option(
+      "--registration", options->registration,
+      "Reuse an earlier registration.json (from `lumiere register`) instead of detecting the tags");
   command->add_flag("--quiet", options->quiet, "No progress or summary on the terminal");
   command->add_flag("--json", options->json, "Print materials.json on stdout");
   return [options, interrupted] { return RunRecover(*options, interrupted); };
@@ -251,7 +263,8 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
 
   RegisterOptions register_options;
   if (!settings.registration.empty()) register_options.reuse = settings.registration;
-  register_options.every_shot = false;  // recovery uses one view; `lumiere register` reports every shot's pose
+  register_options.every_shot =
+      false;  // recovery uses one view; `lumiere register` reports every shot's pose
   const BundleRegistration reg = RegisterBundle(bundle, register_options);
   clock.Lap("register", "register (detect, pose, index map, mask)");
 
@@ -286,11 +299,11 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
     std::string no_emitter;
     if (reference.pixels.empty()) reference = EmitterReference(bundle, reg, photo.saturated, &no_emitter);
     if (reference.pixels.empty())
-      throw std::runtime_error(
-          "frames.json gives no exposure_scale for " + bundle.frames[frame].file +
-          ", and neither the tags' paper nor an emitter can give it (" + no_emitter +
-          "): lumiere needs exposure_scale, tags with paper_albedo in tags.json seen unsaturated, or an unsaturated "
-          "visible emitter of known Ke");
+      throw std::runtime_error("frames.json gives no exposure_scale for " + bundle.frames[frame].file +
+                               ", and neither the tags' paper nor an emitter can give it (" + no_emitter +
+                               "): lumiere needs exposure_scale, tags with paper_albedo in tags.json seen "
+                               "unsaturated, or an unsaturated "
+                               "visible emitter of known Ke");
   }
   clock.Lap("radiance_image", "radiance image");
 
@@ -431,8 +444,9 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
   photo.radiance = Image();
   result.diffuse.final.pixel_irradiance = {};
   result.diffuse.final.image = Image();
-  clock.Lap("recovery", "recovery (" + std::to_string(result.error_per_iteration.size()) + " diffuse passes, " +
-                          std::to_string(result.rounds) + (result.rounds == 1 ? " round)" : " rounds)"));
+  clock.Lap("recovery", "recovery (" + std::to_string(result.error_per_iteration.size()) +
+                            " diffuse passes, " + std::to_string(result.rounds) +
+                            (result.rounds == 1 ? " round)" : " rounds)"));
 
   // materials.json (shared/spec/bundle.md).
   auto round = [](double x) { return std::round(x * 1e6) / 1e6; };
@@ -443,7 +457,7 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
   };
   nlohmann::json objects = nlohmann::json::object();
   std::vector<std::pair<std::string, std::shared_ptr<const TextureMap>>> textured;  // maps/ to write
-  std::vector<std::pair<std::string, std::vector<double>>> histories;              // per fitted object
+  std::vector<std::pair<std::string, std::vector<double>>> histories;               // per fitted object
   for (size_t o = 0; o < bundle.scene.objects.size(); ++o) {
     const ObjectFit& f = recovery.objects[o];
     const LadderObject& lo = result.ladder[o];
@@ -491,7 +505,9 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
       j["noise"] = round(lo.noise);
       nlohmann::json rungs = nlohmann::json::array();
       for (const Rung& t : lo.rungs) {
-        nlohmann::json rj = {{"model", t.model}, {"error", round(t.model == "diffuse" && lo.rungs.size() == 1 ? f.error : t.error)}};
+        nlohmann::json rj = {
+            {"model", t.model},
+            {"error", round(t.model == "diffuse" && lo.rungs.size() == 1 ? f.error : t.error)}};
         if (!t.variant.empty()) rj["variant"] = t.variant;
         if (lo.rungs.size() > 1) rj["bic"] = round(t.bic);
         if (t.threshold > 0) rj["threshold"] = round(t.threshold);  // a glossy rung's own (docs/forward.md)
@@ -553,9 +569,11 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
       j["unobserved_rd_error"] = round(unobserved.rd_error[o]);
       if (unobserved.rd_error[o] > settings.recovery.max_paper_error) {
         std::ostringstream text;
-        text << std::setprecision(2) << "no tags' paper is seen to check the light of the unobserved objects, whose "
-             << "rd is a guess (the observed objects' mean): moved by their spread (" << unobserved.spread.mean()
-             << "), this rd moves by " << unobserved.rd_error[o] << ", over " << settings.recovery.max_paper_error;
+        text << std::setprecision(2)
+             << "no tags' paper is seen to check the light of the unobserved objects, whose "
+             << "rd is a guess (the observed objects' mean): moved by their spread ("
+             << unobserved.spread.mean() << "), this rd moves by " << unobserved.rd_error[o] << ", over "
+             << settings.recovery.max_paper_error;
         j["reliable"] = false;
         why = (why.empty() ? "" : why + "; ") + text.str();
       }
@@ -692,7 +710,8 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
   for (size_t i = 0; i < difference.pixels.size(); ++i) difference.pixels[i] -= result.image.pixels[i];
   WriteImage(dir / "difference.exr", difference);
   for (size_t i = 0; i < usable.size(); ++i)  // the report's picture shows the usable pixels only
-    if (!usable[i]) difference.pixels[3 * i] = difference.pixels[3 * i + 1] = difference.pixels[3 * i + 2] = 0;
+    if (!usable[i])
+      difference.pixels[3 * i] = difference.pixels[3 * i + 1] = difference.pixels[3 * i + 2] = 0;
   WriteRegistration(bundle, reg, dir);
   // The report's pictures, the photo and the synthetic image at one display scale.
   const float scale = DisplayScale(recovery.radiance);
@@ -700,7 +719,8 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
   WriteImage(dir / "synthetic.png", ToDisplay(result.image, scale));
   const float range = 0.1f / scale;  // +/- 10% of the display's white
   WriteImage(dir / "difference.png", Diverging(difference, range));
-  WriteImage(dir / "index_colour.png", IndexPicture(reg.index_map.ids, reg.index_map.width, reg.index_map.height));
+  WriteImage(dir / "index_colour.png",
+             IndexPicture(reg.index_map.ids, reg.index_map.width, reg.index_map.height));
   ReportInput report;
   report.bundle = settings.bundle;
   report.materials = materials;
@@ -709,12 +729,16 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
       {"Photo", bundle.frames[frame].file + ", in radiance, display-scaled", dir / "photo.png"},
       {"Synthetic", "lumiere's re-rendering with the recovered materials, same scale", dir / "synthetic.png"},
       {"Difference", "photo minus synthetic on the usable pixels (colour bar below)", dir / "difference.png"},
-      {"Registration", "model edges (cyan), projected (green) and detected (red) tag corners", dir / "overlay.png"},
-      {"Index map", "the surface each pixel sees, from the registered camera (tags brighter)", dir / "index_colour.png"},
-      {"Usable pixels", "white: used for fitting (contours thickened, saturated pixels dropped)", dir / "mask.png"}};
+      {"Registration", "model edges (cyan), projected (green) and detected (red) tag corners",
+       dir / "overlay.png"},
+      {"Index map", "the surface each pixel sees, from the registered camera (tags brighter)",
+       dir / "index_colour.png"},
+      {"Usable pixels", "white: used for fitting (contours thickened, saturated pixels dropped)",
+       dir / "mask.png"}};
   for (const auto& [name, map] : textured)
-    report.pictures.push_back({name + " rd map", std::to_string(map->width) + " x " + std::to_string(map->height) +
-                                                      " texels (maps/" + name + "_rd.png; transparent: not seen)",
+    report.pictures.push_back({name + " rd map",
+                               std::to_string(map->width) + " x " + std::to_string(map->height) +
+                                   " texels (maps/" + name + "_rd.png; transparent: not seen)",
                                dir / "maps" / (name + "_rd.png"), true});
   for (size_t o = 0; o < bundle.scene.objects.size(); ++o) {
     std::vector<size_t> members;
@@ -742,19 +766,24 @@ int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupte
     for (const auto& [name, m] : objects.items()) {
       std::cout << "  " << std::left << std::setw(16) << name << std::right << std::setw(11)
                 << m["model"].get<std::string>();
-      if (m.contains("rd")) std::cout << "  rd " << m["rd"][0].get<double>() << " " << m["rd"][1].get<double>() << " " << m["rd"][2].get<double>();
+      if (m.contains("rd"))
+        std::cout << "  rd " << m["rd"][0].get<double>() << " " << m["rd"][1].get<double>() << " "
+                  << m["rd"][2].get<double>();
       if (m.contains("error")) std::cout << "  error " << m["error"].get<double>();
-      if (m.contains("Ke")) std::cout << "  Ke " << m["Ke"][0].get<double>() << " " << m["Ke"][1].get<double>() << " " << m["Ke"][2].get<double>();
+      if (m.contains("Ke"))
+        std::cout << "  Ke " << m["Ke"][0].get<double>() << " " << m["Ke"][1].get<double>() << " "
+                  << m["Ke"][2].get<double>();
       if (m.contains("why")) std::cout << "  (" << m["why"].get<std::string>() << ")";
       std::cout << "\n";
     }
     double total = 0;
     for (const ReportStage& s : clock.stages()) {
-      std::cout << "  " << std::setprecision(2) << std::setw(6) << s.seconds << " s " << std::setw(12) << s.rays
-                << " rays  " << s.name << "\n";
+      std::cout << "  " << std::setprecision(2) << std::setw(6) << s.seconds << " s " << std::setw(12)
+                << s.rays << " rays  " << s.name << "\n";
       total += s.seconds;
     }
-    std::cout << "recovered in " << total << " s; wrote " << settings.out << "/ (materials.json, synthetic.exr, "
+    std::cout << "recovered in " << total << " s; wrote " << settings.out
+              << "/ (materials.json, synthetic.exr, "
               << "difference.exr, index.png, registration.json, report.html)\n";
   }
   return 0;

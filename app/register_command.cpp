@@ -6,8 +6,8 @@
 
 #include "app/commands.h"
 #include "app/output.h"
-#include "core/json_field.h"
 #include "calib/register_bundle.h"
+#include "core/json_field.h"
 #include "core/text_file.h"
 
 namespace lumiere {
@@ -25,16 +25,19 @@ CommandRun AddRegisterCommand(CLI::App& app) {
   CLI::App* command = app.add_subcommand("register", "Register the model onto the photo with the AprilTags");
   command->add_option("BUNDLE", options->bundle, "The bundle folder")->required();
   command->add_option("--out", options->out, "Output folder")->required();
-  command->add_option("--refine-intrinsics", options->refine,
-                      "Refine camera.json's intrinsics: 'focal', or 'full' (focal, principal point, k1, k2). "
-                      "Without camera.json the focal length is refined")
+  command
+      ->add_option("--refine-intrinsics", options->refine,
+                   "Refine camera.json's intrinsics: 'focal', or 'full' (focal, principal point, k1, k2). "
+                   "Without camera.json the focal length is refined")
       ->check(CLI::IsMember({"none", "focal", "full"}))
       ->capture_default_str();
-  command->add_option("--huber-px", options->register_options.registration.huber_px, "Robust loss scale, pixels")
+  command
+      ->add_option("--huber-px", options->register_options.registration.huber_px, "Robust loss scale, pixels")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  command->add_option("--registration", options->reuse,
-                      "Reuse an earlier registration.json (no detection): only the index map, mask and overlay are made");
+  command->add_option(
+      "--registration", options->reuse,
+      "Reuse an earlier registration.json (no detection): only the index map, mask and overlay are made");
   AddOutputFlags(command, &options->output,
                  "Print registration.json on stdout, with \"written\": the files written");
   return [options] {
@@ -61,11 +64,12 @@ CommandRun AddRegisterCommand(CLI::App& app) {
     if (r.from_known_pose) {
       std::cout << "registered from camera.json's known pose\n";
     } else if (!r.reused.empty()) {
-      std::cout << "reused the registration in " << r.reused << " (RMS " << reg.rms_px << " px when it was made)\n";
+      std::cout << "reused the registration in " << r.reused << " (RMS " << reg.rms_px
+                << " px when it was made)\n";
     } else {
       std::cout << "registered " << bundle.frames[r.frame].file << ": RMS " << reg.rms_px << " px"
-                << (reg.reliable ? "" : " (unreliable)") << ", camera at (" << centre.x() << ", " << centre.y()
-                << ", " << centre.z() << ") m, from " << reg.initialisation << "\n";
+                << (reg.reliable ? "" : " (unreliable)") << ", camera at (" << centre.x() << ", "
+                << centre.y() << ", " << centre.z() << ") m, from " << reg.initialisation << "\n";
       for (const DetectionPass& p : r.passes) {
         if (p.linear)
           std::cout << "  detection in linear light: " << p.found << " tag(s), corners of " << p.corners_from
@@ -76,18 +80,19 @@ CommandRun AddRegisterCommand(CLI::App& app) {
       }
       std::cout << std::setprecision(3);
       for (const TagFit& t : reg.tags)
-        std::cout << "  tag " << t.id << ": " << (t.used ? "used" : "not used") << ", RMS " << t.rms_px << " px"
-                  << (t.used ? "" : " (" + t.why + ")") << "\n";
+        std::cout << "  tag " << t.id << ": " << (t.used ? "used" : "not used") << ", RMS " << t.rms_px
+                  << " px" << (t.used ? "" : " (" + t.why + ")") << "\n";
       if (reg.intrinsics_refined != IntrinsicsRefinement::kNone)
-        std::cout << "  intrinsics refined: fx " << reg.camera.fx << " fy " << reg.camera.fy << " cx " << reg.camera.cx
-                  << " cy " << reg.camera.cy << " k1 " << reg.camera.distortion[0] << " k2 " << reg.camera.distortion[1]
-                  << "\n";
+        std::cout << "  intrinsics refined: fx " << reg.camera.fx << " fy " << reg.camera.fy << " cx "
+                  << reg.camera.cx << " cy " << reg.camera.cy << " k1 " << reg.camera.distortion[0] << " k2 "
+                  << reg.camera.distortion[1] << "\n";
     }
     for (const ShotPose& p : r.shots) {
       std::cout << "  shot " << p.shot << " (" << bundle.frames[p.frame].file << "): ";
       if (p.registered)
         std::cout << "RMS " << p.registration.rms_px << " px, " << std::setprecision(1) << p.moved_m * 1000
-                  << " mm and " << std::setprecision(3) << p.turned_deg << " degrees from the reference shot\n";
+                  << " mm and " << std::setprecision(3) << p.turned_deg
+                  << " degrees from the reference shot\n";
       else
         std::cout << "not registered (" << p.why << ")\n";
     }

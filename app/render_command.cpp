@@ -28,10 +28,14 @@ void ReadRegistration(const std::string& path, Camera* camera, Rigid3d* cam_from
   const CameraFile parsed = ParseCamera(ToJsonText(top["camera"].value()), path + " (camera)");
   *camera = parsed.camera;
   const JsonField pose = top["cam_from_world"];
-  const CameraFile with_pose = ParseCamera(
-      ToJsonText(nlohmann::json{{"width", 1}, {"height", 1}, {"fx", 1}, {"fy", 1}, {"cx", 0}, {"cy", 0},
-                                {"cam_from_world", pose.value()}}),
-      path + " (cam_from_world)");
+  const CameraFile with_pose = ParseCamera(ToJsonText(nlohmann::json{{"width", 1},
+                                                                     {"height", 1},
+                                                                     {"fx", 1},
+                                                                     {"fy", 1},
+                                                                     {"cx", 0},
+                                                                     {"cy", 0},
+                                                                     {"cam_from_world", pose.value()}}),
+                                           path + " (cam_from_world)");
   *cam_from_world = *with_pose.cam_from_world;
 }
 
@@ -139,54 +143,69 @@ CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrup
     OutputFlags output;
   };
   auto options = std::make_shared<Options>();
-  CLI::App* command = app.add_subcommand("render", "Render the bundle's view with given materials (radiosity)");
+  CLI::App* command =
+      app.add_subcommand("render", "Render the bundle's view with given materials (radiosity)");
   command->add_option("BUNDLE", options->bundle, "The bundle folder")->required();
-  command->add_option("--materials", options->materials, "materials.json (the spec's material output)")->required();
-  command->add_option("--out", options->out, "The image to write (linear EXR); a JSON radiance table beside it")
+  command->add_option("--materials", options->materials, "materials.json (the spec's material output)")
+      ->required();
+  command
+      ->add_option("--out", options->out, "The image to write (linear EXR); a JSON radiance table beside it")
       ->required();
   command->add_option("--registration", options->registration,
                       "Camera and pose from an earlier registration.json (default: camera.json's pose, else "
                       "registration from the tags)");
-  command->add_option("--element-size", options->element_size,
-                      "Radiosity element size, metres (default: the model's largest extent / 16)")
+  command
+      ->add_option("--element-size", options->element_size,
+                   "Radiosity element size, metres (default: the model's largest extent / 16)")
       ->check(CLI::Range(0.005, 10.0));
-  command->add_option("--method", options->method,
-                      "Form factors: raycast (closed form + Embree visibility), hemicube (Z-buffer) or abuffer "
-                      "(A-buffer hemicube); docs/form_factors.md. Or hierarchical: hierarchical radiosity "
-                      "(quadtrees and links refined by BF, docs/forward.md) for the indirect light")
+  command
+      ->add_option("--method", options->method,
+                   "Form factors: raycast (closed form + Embree visibility), hemicube (Z-buffer) or abuffer "
+                   "(A-buffer hemicube); docs/form_factors.md. Or hierarchical: hierarchical radiosity "
+                   "(quadtrees and links refined by BF, docs/forward.md) for the indirect light")
       ->check(CLI::IsMember({"raycast", "hemicube", "abuffer", "hierarchical"}))
       ->capture_default_str();
-  command->add_option("--epsilon", options->hierarchical.epsilon,
-                      "Hierarchical radiosity's BF threshold: a link is refined while its error estimate exceeds "
-                      "epsilon x the radiosity it carries")
+  command
+      ->add_option(
+          "--epsilon", options->hierarchical.epsilon,
+          "Hierarchical radiosity's BF threshold: a link is refined while its error estimate exceeds "
+          "epsilon x the radiosity it carries")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  command->add_option("--scale", options->scale,
-                      "Output resolution as a fraction of the camera's (0.5: 256 x 256 for a 512 x 512 camera); "
-                      "the intrinsics scale with it, the field of view stays")
+  command
+      ->add_option("--scale", options->scale,
+                   "Output resolution as a fraction of the camera's (0.5: 256 x 256 for a 512 x 512 camera); "
+                   "the intrinsics scale with it, the field of view stays")
       ->check(CLI::Range(0.01, 4.0))
       ->capture_default_str();
-  command->add_option("--single-ray-below", options->forward.radiosity.single_ray_below,
-                      "Ray casting: far pairs whose form factor is under this take one visibility ray instead of "
-                      "4 (0: off; docs/forward.md)")
+  command
+      ->add_option(
+          "--single-ray-below", options->forward.radiosity.single_ray_below,
+          "Ray casting: far pairs whose form factor is under this take one visibility ray instead of "
+          "4 (0: off; docs/forward.md)")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
-  command->add_option("--far-factor", options->forward.radiosity.far_factor,
-                      "Ray casting: pairs farther apart than this x the larger element's size take the differential "
-                      "form factor instead of the closed form (0: off, else >= 1; docs/forward.md)")
+  command
+      ->add_option(
+          "--far-factor", options->forward.radiosity.far_factor,
+          "Ray casting: pairs farther apart than this x the larger element's size take the differential "
+          "form factor instead of the closed form (0: off, else >= 1; docs/forward.md)")
       ->capture_default_str();
-  command->add_option("--emitter-pair-samples", options->forward.radiosity.emitter_pair_samples,
-                      "Ray casting: k, k^2 receiver points for the element pairs whose source emits (0: as near "
-                      "pairs, 4 x 4; docs/forward.md)")
+  command
+      ->add_option("--emitter-pair-samples", options->forward.radiosity.emitter_pair_samples,
+                   "Ray casting: k, k^2 receiver points for the element pairs whose source emits (0: as near "
+                   "pairs, 4 x 4; docs/forward.md)")
       ->check(CLI::Range(0, 32))
       ->capture_default_str();
-  command->add_option("--emitter-samples", options->forward.synthetic.emitter_samples,
-                      "k: k^2 shadow rays from each pixel to each emitter polygon")
+  command
+      ->add_option("--emitter-samples", options->forward.synthetic.emitter_samples,
+                   "k: k^2 shadow rays from each pixel to each emitter polygon")
       ->check(CLI::Range(1, 16))
       ->capture_default_str();
-  command->add_option("--hemicube-cells", options->hemicube_cells,
-                      "Hemicube resolution R (R x R top cells, even; default " +
-                          std::to_string(RadiosityOptions{}.hemicube_cells) + ")")
+  command
+      ->add_option("--hemicube-cells", options->hemicube_cells,
+                   "Hemicube resolution R (R x R top cells, even; default " +
+                       std::to_string(RadiosityOptions{}.hemicube_cells) + ")")
       ->check(CLI::Range(2, 4096))
       ->check([](const std::string& value) {
         return std::stoi(value) % 2 ? "hemicube cells must be even, got " + value : std::string();
@@ -198,8 +217,8 @@ CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrup
     StageClock clock;
     const Bundle bundle = LoadBundle(options->bundle);
     PrintWarnings(options->output, bundle.warnings);
-    const MaterialsForRendering materials =
-        ParseMaterials(ReadTextFile(options->materials, options->materials), options->materials, bundle.scene);
+    const MaterialsForRendering materials = ParseMaterials(
+        ReadTextFile(options->materials, options->materials), options->materials, bundle.scene);
     Camera camera;
     Rigid3d cam_from_world;
     if (!options->registration.empty()) {
@@ -248,7 +267,8 @@ CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrup
     // and its area-weighted radiosity / pi over all its elements.
     const auto& g = rendered.Pixels();
     const size_t objects = bundle.scene.objects.size();
-    std::vector<Eigen::Vector3d> pixel_sum(objects, Eigen::Vector3d::Zero()), element_sum(objects, Eigen::Vector3d::Zero());
+    std::vector<Eigen::Vector3d> pixel_sum(objects, Eigen::Vector3d::Zero()),
+        element_sum(objects, Eigen::Vector3d::Zero());
     std::vector<size_t> pixel_count(objects, 0);
     std::vector<double> area(objects, 0);
     for (size_t i = 0; i < g.object.size(); ++i)
@@ -263,8 +283,10 @@ CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrup
     }
     nlohmann::json table = nlohmann::json::object();
     for (size_t o = 0; o < objects; ++o) {
-      const Eigen::Vector3d seen = pixel_count[o] ? Eigen::Vector3d(pixel_sum[o] / double(pixel_count[o])) : Eigen::Vector3d::Zero();
-      const Eigen::Vector3d mean = area[o] > 0 ? Eigen::Vector3d(element_sum[o] / area[o]) : Eigen::Vector3d::Zero();
+      const Eigen::Vector3d seen =
+          pixel_count[o] ? Eigen::Vector3d(pixel_sum[o] / double(pixel_count[o])) : Eigen::Vector3d::Zero();
+      const Eigen::Vector3d mean =
+          area[o] > 0 ? Eigen::Vector3d(element_sum[o] / area[o]) : Eigen::Vector3d::Zero();
       table[bundle.scene.objects[o].name] = {{"pixels", pixel_count[o]},
                                              {"mean_radiance_seen", {seen.x(), seen.y(), seen.z()}},
                                              {"mean_radiance", {mean.x(), mean.y(), mean.z()}}};

@@ -4,7 +4,6 @@
 #include <cstdio>
 #include <iomanip>
 #include <iostream>
-
 #include <nlohmann/json.hpp>
 
 #include "app/commands.h"
@@ -26,11 +25,16 @@ CommandRun AddResponseCommand(CLI::App& app) {
   };
   auto options = std::make_shared<Options>();
   CLI::App* command = app.add_subcommand(
-      "response", "Recover the camera response from an exposure bracket and merge the bracket into one radiance image");
-  command->add_option("BUNDLE", options->bundle, "The bundle folder (one frame per shot, each with exposure_time_s)")
+      "response",
+      "Recover the camera response from an exposure bracket and merge the bracket into one radiance image");
+  command
+      ->add_option("BUNDLE", options->bundle,
+                   "The bundle folder (one frame per shot, each with exposure_time_s)")
       ->required();
-  command->add_option("--out", options->out,
-                      "Output folder: response.json, radiance.exr, saturated.png (replaced as a whole when done)")
+  command
+      ->add_option(
+          "--out", options->out,
+          "Output folder: response.json, radiance.exr, saturated.png (replaced as a whole when done)")
       ->required();
   command->add_option("--shots", options->shots, "The shots that form the bracket, e.g. 0,1,2 (default: all)")
       ->delimiter(',');
@@ -40,11 +44,14 @@ CommandRun AddResponseCommand(CLI::App& app) {
   command->add_option("--samples", options->recovery.samples, "Pixels sampled per channel")
       ->check(CLI::Range(16, 100000))
       ->capture_default_str();
-  command->add_option("--black-margin", options->recovery.black_margin, "Codes at or below this are black (not used)")
+  command
+      ->add_option("--black-margin", options->recovery.black_margin,
+                   "Codes at or below this are black (not used)")
       ->check(CLI::Range(0, 60))
       ->capture_default_str();
-  command->add_option("--saturation-margin", options->recovery.saturation_margin,
-                      "Codes at or above 255 minus this are saturated (not used)")
+  command
+      ->add_option("--saturation-margin", options->recovery.saturation_margin,
+                   "Codes at or above 255 minus this are saturated (not used)")
       ->check(CLI::Range(0, 60))
       ->capture_default_str();
   AddOutputFlags(command, &options->output, "Print the summary (summary.json) as JSON on stdout");
@@ -64,12 +71,16 @@ CommandRun AddResponseCommand(CLI::App& app) {
     nlohmann::json frames = nlohmann::json::array();
     for (size_t j = 0; j < bracket.frames.size(); ++j) {
       const Frame& f = bundle.frames[bracket.frames[j]];
-      frames.push_back({{"file", f.file}, {"shot", f.shot}, {"relative_exposure", bracket.bracket.exposures[j].relative_exposure}});
+      frames.push_back({{"file", f.file},
+                        {"shot", f.shot},
+                        {"relative_exposure", bracket.bracket.exposures[j].relative_exposure}});
     }
     nlohmann::json fit = nlohmann::json::array();
     for (int c = 0; c < 3; ++c)
-      fit.push_back({{"channel", std::string(1, "RGB"[c])}, {"rms_stops", response.rms_stops[c]},
-                     {"samples", response.samples[c]}, {"measurements", response.measurements[c]},
+      fit.push_back({{"channel", std::string(1, "RGB"[c])},
+                     {"rms_stops", response.rms_stops[c]},
+                     {"samples", response.samples[c]},
+                     {"measurements", response.measurements[c]},
                      {"monotonic_fixes", response.monotonic_fixes[c]},
                      {"measured_codes", response.measured_codes[c]}});
     const size_t pixels = merged.saturated.size();
@@ -85,8 +96,9 @@ CommandRun AddResponseCommand(CLI::App& app) {
         {"saturated_in_all_frames", merged.saturated_pixels},
         {"black_in_all_frames", merged.black_pixels},
         {"radiance", "radiance.exr"},
-        {"radiance_unit", bracket.scale_per_exposure ? "Ke (frames.json exposure_scale)"
-                                                    : "relative: linear value per second of exposure_time_s x analog_gain"}};
+        {"radiance_unit", bracket.scale_per_exposure
+                              ? "Ke (frames.json exposure_scale)"
+                              : "relative: linear value per second of exposure_time_s x analog_gain"}};
     if (bracket.scale_per_exposure) summary["scale_per_exposure"] = *bracket.scale_per_exposure;
 
     StagedDir out(options->out);
@@ -108,17 +120,18 @@ CommandRun AddResponseCommand(CLI::App& app) {
     } else if (!options->output.quiet) {
       std::cout << std::fixed << std::setprecision(4);
       std::cout << "bracket of " << frames.size() << " exposures; response (Debevec-Malik, lambda "
-                << response.lambda << ", codes " << response.black_code + 1 << ".." << response.saturation_code - 1
-                << " used):\n";
+                << response.lambda << ", codes " << response.black_code + 1 << ".."
+                << response.saturation_code - 1 << " used):\n";
       for (const auto& f : fit)
         std::cout << "  " << f["channel"].get<std::string>() << ": fit RMS " << f["rms_stops"].get<double>()
-                  << " stops over " << f["measurements"].get<int>() << " measurements of " << f["samples"].get<int>()
-                  << " pixels, codes " << f["measured_codes"][0].get<int>() << ".." << f["measured_codes"][1].get<int>()
-                  << " measured\n";
-      std::cout << "saturated in all frames: " << merged.saturated_pixels << " of " << pixels << " pixels; black in all: "
-                << merged.black_pixels << "\n";
+                  << " stops over " << f["measurements"].get<int>() << " measurements of "
+                  << f["samples"].get<int>() << " pixels, codes " << f["measured_codes"][0].get<int>() << ".."
+                  << f["measured_codes"][1].get<int>() << " measured\n";
+      std::cout << "saturated in all frames: " << merged.saturated_pixels << " of " << pixels
+                << " pixels; black in all: " << merged.black_pixels << "\n";
       std::cout << "wrote " << options->out << "/ (response.json, radiance.exr in "
-                << (bracket.scale_per_exposure ? "radiance, unit of Ke" : "relative units") << ", saturated.png, summary.json)\n";
+                << (bracket.scale_per_exposure ? "radiance, unit of Ke" : "relative units")
+                << ", saturated.png, summary.json)\n";
     }
     return 0;
   };

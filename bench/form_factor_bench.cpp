@@ -16,11 +16,10 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 #ifndef LUMIERE_FORM_FACTOR_CHART
 #include <benchmark/benchmark.h>
 #endif
@@ -144,10 +143,12 @@ CornellRun CornellError(FormFactorMethod method, int cells) {
   std::vector<Eigen::Vector3d> rho(bundle.scene.objects.size(), Eigen::Vector3d::Zero());
   for (size_t o = 0; o < rho.size(); ++o) {
     const auto& m = cornell.truth["materials"][bundle.scene.objects[o].name];
-    if (m.contains("rd")) rho[o] = {m["rd"][0].get<double>(), m["rd"][1].get<double>(), m["rd"][2].get<double>()};
+    if (m.contains("rd"))
+      rho[o] = {m["rd"][0].get<double>(), m["rd"][1].get<double>(), m["rd"][2].get<double>()};
   }
   const lumiere::ForwardResult result = forward.Render(rho, forward.SceneKe());
-  const lumiere::Image reference = lumiere::ReadImageRgb(Source("fixtures/cornell/bundle/frames/frame0.exr"), "frame0.exr");
+  const lumiere::Image reference =
+      lumiere::ReadImageRgb(Source("fixtures/cornell/bundle/frames/frame0.exr"), "frame0.exr");
   const double scale = cornell.truth["render"]["exposure_scale"];
   run.error = lumiere::RelativeRadianceError(lumiere::PixelsCounted(bundle.scene, tags, camera, cornell.pose),
                                              result.image, reference, scale);
@@ -194,17 +195,20 @@ int main(int argc, char** argv) {
   for (int c : cells) {
     z.push_back(Aliasing(c, lumiere::HemicubeBuffer::kZBuffer));
     a.push_back(Aliasing(c, lumiere::HemicubeBuffer::kABuffer));
-    csv << c << "," << z.back().mean << "," << z.back().max << "," << a.back().mean << "," << a.back().max << "\n";
-    std::printf("%d cells: Z-buffer %.2f%% mean / %.2f%% max, A-buffer %.2f%% / %.2f%%\n", c, 100 * z.back().mean,
-                100 * z.back().max, 100 * a.back().mean, 100 * a.back().max);
+    csv << c << "," << z.back().mean << "," << z.back().max << "," << a.back().mean << "," << a.back().max
+        << "\n";
+    std::printf("%d cells: Z-buffer %.2f%% mean / %.2f%% max, A-buffer %.2f%% / %.2f%%\n", c,
+                100 * z.back().mean, 100 * z.back().max, 100 * a.back().mean, 100 * a.back().max);
   }
   WriteSvg(dir + "/aliasing.svg", cells, z, a);
   if (argc > 2 && std::string(argv[2]) == "--no-cornell") return 0;
   std::ofstream cornell(dir + "/cornell.csv");
   cornell << "method,cells,elements,relative_error,forward_build_s\n";
-  const std::vector<std::pair<FormFactorMethod, int>> runs = {
-      {FormFactorMethod::kRayCast, 64}, {FormFactorMethod::kHemicube, 64}, {FormFactorMethod::kHemicube, 128},
-      {FormFactorMethod::kABuffer, 32}, {FormFactorMethod::kABuffer, 64}};
+  const std::vector<std::pair<FormFactorMethod, int>> runs = {{FormFactorMethod::kRayCast, 64},
+                                                              {FormFactorMethod::kHemicube, 64},
+                                                              {FormFactorMethod::kHemicube, 128},
+                                                              {FormFactorMethod::kABuffer, 32},
+                                                              {FormFactorMethod::kABuffer, 64}};
   for (const auto& [method, c] : runs) {
     const CornellRun run = CornellError(method, c);
     cornell << lumiere::MethodName(method) << "," << c << "," << run.elements << "," << run.error << ","

@@ -38,8 +38,8 @@ void BM_ForwardBuild(benchmark::State& state) {
   const double size = state.range(0) / 100.0;
   int elements = 0;
   for (auto _ : state) {
-    const lumiere::ForwardModel model(room.bundle.scene, &*room.bundle.tags, room.bundle.camera->camera, room.pose,
-                                      Options(size));
+    const lumiere::ForwardModel model(room.bundle.scene, &*room.bundle.tags, room.bundle.camera->camera,
+                                      room.pose, Options(size));
     elements = model.system().size();
   }
   state.counters["elements"] = elements;
@@ -47,8 +47,8 @@ void BM_ForwardBuild(benchmark::State& state) {
 
 void BM_ForwardRender(benchmark::State& state) {
   const Room& room = TheRoom();
-  const lumiere::ForwardModel model(room.bundle.scene, &*room.bundle.tags, room.bundle.camera->camera, room.pose,
-                                    Options(state.range(0) / 100.0));
+  const lumiere::ForwardModel model(room.bundle.scene, &*room.bundle.tags, room.bundle.camera->camera,
+                                    room.pose, Options(state.range(0) / 100.0));
   std::vector<Eigen::Vector3d> rho(room.bundle.scene.objects.size(), Eigen::Vector3d::Constant(0.5));
   const auto ke = model.SceneKe();
   for (auto _ : state) {

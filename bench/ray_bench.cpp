@@ -4,12 +4,11 @@
 // on the same scene and the same incoherent rays, one thread each. The
 // issue's goal: at least half of Embree's rate; the ratio is the two
 // benchmarks' items_per_second (docs/forward.md, "Synthetic image").
+#include <benchmark/benchmark.h>
 #include <embree3/rtcore.h>
 
 #include <random>
 #include <vector>
-
-#include <benchmark/benchmark.h>
 
 #include "core/bundle.h"
 #include "core/raycaster.h"
@@ -67,10 +66,10 @@ void BM_EmbreeOccluded(benchmark::State& state) {
   rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_HIGH);
   const auto& triangles = r.caster.triangles();
   RTCGeometry geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
-  auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                               3 * sizeof(float), 3 * triangles.size()));
-  auto* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                                 3 * sizeof(unsigned), triangles.size()));
+  auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(
+      geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), 3 * triangles.size()));
+  auto* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+      geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), triangles.size()));
   for (size_t i = 0; i < triangles.size(); ++i)
     for (int v = 0; v < 3; ++v) {
       for (int c = 0; c < 3; ++c) vertices[(3 * i + v) * 3 + c] = float(triangles[i].v[v][c]);
@@ -83,8 +82,10 @@ void BM_EmbreeOccluded(benchmark::State& state) {
   std::vector<RTCRay> rays(r.origin.size());
   for (size_t k = 0; k < rays.size(); ++k) {
     RTCRay& ray = rays[k];
-    ray.org_x = float(r.origin[k].x()), ray.org_y = float(r.origin[k].y()), ray.org_z = float(r.origin[k].z());
-    ray.dir_x = float(r.direction[k].x()), ray.dir_y = float(r.direction[k].y()), ray.dir_z = float(r.direction[k].z());
+    ray.org_x = float(r.origin[k].x()), ray.org_y = float(r.origin[k].y()),
+    ray.org_z = float(r.origin[k].z());
+    ray.dir_x = float(r.direction[k].x()), ray.dir_y = float(r.direction[k].y()),
+    ray.dir_z = float(r.direction[k].z());
     ray.tnear = 1e-4f, ray.mask = 0xFFFFFFFFu, ray.flags = 0, ray.time = 0;
   }
   RTCIntersectContext context;

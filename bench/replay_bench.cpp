@@ -4,9 +4,8 @@
 // read_image to float). Replay: lumiere's ReplaySource over the bundle,
 // decoding every frame (bundle parsed once, outside the loop, as a capture
 // would). Same files, same run.
-#include <benchmark/benchmark.h>
-
 #include <OpenImageIO/imageio.h>
+#include <benchmark/benchmark.h>
 
 #include "capture/replay_source.h"
 #include "core/bundle.h"
@@ -32,8 +31,8 @@ void BM_OiioDecode(benchmark::State& state) {
     }
   }
   state.SetLabel(kBundles[state.range(0)]);
-  state.counters["frames/s"] =
-      benchmark::Counter(double(bundle.frames.size()) * double(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["frames/s"] = benchmark::Counter(double(bundle.frames.size()) * double(state.iterations()),
+                                                  benchmark::Counter::kIsRate);
 }
 
 void BM_ReplayDecode(benchmark::State& state) {

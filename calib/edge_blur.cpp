@@ -19,7 +19,9 @@ struct EdgeSamples {
 };
 
 // The integral of the normal CDF: d/dz (z Phi(z) + phi(z)) = Phi(z).
-double H(double z) { return z * 0.5 * std::erfc(-z / std::sqrt(2.0)) + std::exp(-0.5 * z * z) / std::sqrt(2 * M_PI); }
+double H(double z) {
+  return z * 0.5 * std::erfc(-z / std::sqrt(2.0)) + std::exp(-0.5 * z * z) / std::sqrt(2 * M_PI);
+}
 
 // The edge-spread function: the white fraction of a unit pixel whose centre
 // is d px outside a step blurred by a Gaussian of `sigma`.
@@ -43,7 +45,8 @@ double FitLevels(const EdgeSamples& e, double sigma) {
 
 }  // namespace
 
-std::optional<EdgeBlur> MeasureEdgeBlur(const GreyImage& linear, const TagSet& tags, const Registration& registration) {
+std::optional<EdgeBlur> MeasureEdgeBlur(const GreyImage& linear, const TagSet& tags,
+                                        const Registration& registration) {
   std::vector<EdgeSamples> edges;
   for (const TagFit& fit : registration.tags) {
     const Tag* tag = tags.Find(fit.id);
@@ -52,8 +55,10 @@ std::optional<EdgeBlur> MeasureEdgeBlur(const GreyImage& linear, const TagSet& t
     bool seen = true;
     for (int c = 0; c < 4; ++c) {
       const auto p = registration.camera.Project(registration.cam_from_world * tag->corners[c]);
-      if (!p) seen = false;
-      else px[c] = *p;
+      if (!p)
+        seen = false;
+      else
+        px[c] = *p;
     }
     if (!seen) continue;
     const Eigen::Vector2d centre = (px[0] + px[1] + px[2] + px[3]) / 4;
@@ -70,8 +75,10 @@ std::optional<EdgeBlur> MeasureEdgeBlur(const GreyImage& linear, const TagSet& t
       // The band's box, clamped to the picture before any conversion to int
       // (a corner near the camera's plane projects arbitrarily far).
       const Eigen::Vector2d size(linear.width - 1, linear.height - 1);
-      const Eigen::Vector2d lo = (a.cwiseMin(b).array() - half - 1).matrix().cwiseMax(Eigen::Vector2d::Zero()).cwiseMin(size);
-      const Eigen::Vector2d hi = (a.cwiseMax(b).array() + half + 1).matrix().cwiseMax(Eigen::Vector2d::Zero()).cwiseMin(size);
+      const Eigen::Vector2d lo =
+          (a.cwiseMin(b).array() - half - 1).matrix().cwiseMax(Eigen::Vector2d::Zero()).cwiseMin(size);
+      const Eigen::Vector2d hi =
+          (a.cwiseMax(b).array() + half + 1).matrix().cwiseMax(Eigen::Vector2d::Zero()).cwiseMin(size);
       for (int y = int(lo.y()); y <= int(hi.y()); ++y)
         for (int x = int(lo.x()); x <= int(hi.x()); ++x) {
           const Eigen::Vector2d q(x, y);
@@ -98,8 +105,10 @@ std::optional<EdgeBlur> MeasureEdgeBlur(const GreyImage& linear, const TagSet& t
   const double g = (std::sqrt(5.0) - 1) / 2;
   double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo), f1 = residual(x1), f2 = residual(x2);
   while (hi - lo > 1e-3) {
-    if (f1 < f2) hi = x2, x2 = x1, f2 = f1, x1 = hi - g * (hi - lo), f1 = residual(x1);
-    else lo = x1, x1 = x2, f1 = f2, x2 = lo + g * (hi - lo), f2 = residual(x2);
+    if (f1 < f2)
+      hi = x2, x2 = x1, f2 = f1, x1 = hi - g * (hi - lo), f1 = residual(x1);
+    else
+      lo = x1, x1 = x2, f1 = f2, x2 = lo + g * (hi - lo), f2 = residual(x2);
   }
   EdgeBlur out;
   out.sigma_px = (lo + hi) / 2;

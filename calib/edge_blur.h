@@ -19,15 +19,16 @@
 namespace lumiere {
 
 struct EdgeBlur {
-  double sigma_px = 0;  // Gaussian blur beyond the pixels' area, pixels
-  double spread_px = 0; // the edge's whole spread, sqrt(sigma^2 + 1/12), pixels
-  size_t edges = 0;     // edges fitted
-  size_t samples = 0;   // pixels fitted
+  double sigma_px = 0;   // Gaussian blur beyond the pixels' area, pixels
+  double spread_px = 0;  // the edge's whole spread, sqrt(sigma^2 + 1/12), pixels
+  size_t edges = 0;      // edges fitted
+  size_t samples = 0;    // pixels fitted
 };
 
 // `linear`: the detection frame in linear light (ReadDetectionPictures' `linear`).
 // Only the used tags count; nullopt when no edge has enough pixels (8 on each
 // side).
-std::optional<EdgeBlur> MeasureEdgeBlur(const GreyImage& linear, const TagSet& tags, const Registration& registration);
+std::optional<EdgeBlur> MeasureEdgeBlur(const GreyImage& linear, const TagSet& tags,
+                                        const Registration& registration);
 
 }  // namespace lumiere

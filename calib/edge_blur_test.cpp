@@ -3,15 +3,17 @@
 // integrated over each pixel's area.
 #include "calib/edge_blur.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 namespace lumiere {
 namespace {
 
 // The integral of the normal CDF: d/dz (z Phi(z) + phi(z)) = Phi(z).
-double H(double z) { return z * 0.5 * std::erfc(-z / std::sqrt(2.0)) + std::exp(-0.5 * z * z) / std::sqrt(2 * M_PI); }
+double H(double z) {
+  return z * 0.5 * std::erfc(-z / std::sqrt(2.0)) + std::exp(-0.5 * z * z) / std::sqrt(2 * M_PI);
+}
 
 // The fraction of the pixel centred at 0 (unit width) to the left of an edge
 // at u, blurred by sigma: the box-integrated step.
@@ -53,7 +55,8 @@ Scene DrawTag(double sigma) {
   s.linear.pixels.resize(size_t(c.width) * c.height);
   for (int y = 0; y < c.height; ++y)
     for (int x = 0; x < c.width; ++x) {
-      const double inside = (Covered(x1 - x, sigma) - Covered(x0 - x, sigma)) * (Covered(y1 - y, sigma) - Covered(y0 - y, sigma));
+      const double inside = (Covered(x1 - x, sigma) - Covered(x0 - x, sigma)) *
+                            (Covered(y1 - y, sigma) - Covered(y0 - y, sigma));
       s.linear.pixels[size_t(y) * c.width + x] = uint8_t(std::lround(200 - 180 * inside));
     }
   return s;

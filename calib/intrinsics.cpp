@@ -1,16 +1,15 @@
 #include "calib/intrinsics.h"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <limits>
 #include <map>
-#include <set>
-
-#include <Eigen/Eigenvalues>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
+#include <set>
 
 #include "calib/opencv_pose.h"
 #include "core/error.h"
@@ -73,9 +72,11 @@ std::optional<std::array<int, 2>> ParseGridSize(const std::string& text) {
 void ChessboardTarget::Check() const {
   if (cols < 2 || rows < 2) throw std::invalid_argument("a chessboard needs at least 2x2 inner corners");
   if (cols == rows)
-    throw std::invalid_argument("a square chessboard pattern (" + SizeText(cols, rows) +
-                                ") has no defined orientation: use one with different numbers of inner corners");
-  if (!(square_m > 0) || !std::isfinite(square_m)) throw std::invalid_argument("the square size must be a positive length in metres");
+    throw std::invalid_argument(
+        "a square chessboard pattern (" + SizeText(cols, rows) +
+        ") has no defined orientation: use one with different numbers of inner corners");
+  if (!(square_m > 0) || !std::isfinite(square_m))
+    throw std::invalid_argument("the square size must be a positive length in metres");
 }
 
 std::vector<Eigen::Vector3d> ChessboardPoints(const ChessboardTarget& board) {
@@ -88,15 +89,20 @@ std::vector<Eigen::Vector3d> ChessboardPoints(const ChessboardTarget& board) {
 
 void AprilgridTarget::Check() const {
   if (cols < 1 || rows < 1) throw std::invalid_argument("an aprilgrid needs at least 1x1 tags");
-  if (size_t(cols) * rows > 587) throw std::invalid_argument("tag36h11 has 587 ids: the grid has " + std::to_string(cols * rows) + " tags");
-  if (!(tag_size_m > 0) || !std::isfinite(tag_size_m)) throw std::invalid_argument("the tag size must be a positive length in metres");
+  if (size_t(cols) * rows > 587)
+    throw std::invalid_argument("tag36h11 has 587 ids: the grid has " + std::to_string(cols * rows) +
+                                " tags");
+  if (!(tag_size_m > 0) || !std::isfinite(tag_size_m))
+    throw std::invalid_argument("the tag size must be a positive length in metres");
   if (!(spacing > 0) || !std::isfinite(spacing) || spacing > 10)
-    throw std::invalid_argument("the tag spacing must be a positive ratio of the tag size (Kalibr's tagSpacing, e.g. 0.3)");
+    throw std::invalid_argument(
+        "the tag spacing must be a positive ratio of the tag size (Kalibr's tagSpacing, e.g. 0.3)");
 }
 
 std::array<Eigen::Vector3d, 4> AprilgridTagCorners(const AprilgridTarget& grid, int id) {
   if (id < 0 || id >= grid.cols * grid.rows)
-    throw std::out_of_range("tag " + std::to_string(id) + " is not on a " + SizeText(grid.cols, grid.rows) + " aprilgrid");
+    throw std::out_of_range("tag " + std::to_string(id) + " is not on a " + SizeText(grid.cols, grid.rows) +
+                            " aprilgrid");
   const double pitch = (1 + grid.spacing) * grid.tag_size_m;
   const double s = grid.tag_size_m;
   const double x0 = (id % grid.cols) * pitch;
@@ -106,7 +112,8 @@ std::array<Eigen::Vector3d, 4> AprilgridTagCorners(const AprilgridTarget& grid, 
           Eigen::Vector3d(x0, y0 + s, 0)};
 }
 
-ViewCorners FindChessboardCorners(const GreyImage& image, const ChessboardTarget& board, const std::string& name) {
+ViewCorners FindChessboardCorners(const GreyImage& image, const ChessboardTarget& board,
+                                  const std::string& name) {
   board.Check();
   ViewCorners view;
   view.name = name;
@@ -129,8 +136,8 @@ ViewCorners FindChessboardCorners(const GreyImage& image, const ChessboardTarget
   return view;
 }
 
-ViewCorners FindAprilgridCorners(const GreyImage& image, const AprilgridTarget& grid, const TagDetector& detector,
-                                 const std::string& name) {
+ViewCorners FindAprilgridCorners(const GreyImage& image, const AprilgridTarget& grid,
+                                 const TagDetector& detector, const std::string& name) {
   grid.Check();
   ViewCorners view;
   view.name = name;
@@ -142,13 +149,14 @@ ViewCorners FindAprilgridCorners(const GreyImage& image, const AprilgridTarget& 
   for (const TagDetection& d : detections) ++seen[d.id];
   for (const TagDetection& d : detections) {
     if (d.id >= grid.cols * grid.rows) {
-      view.notes.push_back("tag " + std::to_string(d.id) + " is not on the " + SizeText(grid.cols, grid.rows) +
-                           " grid: left out");
+      view.notes.push_back("tag " + std::to_string(d.id) + " is not on the " +
+                           SizeText(grid.cols, grid.rows) + " grid: left out");
       continue;
     }
     if (seen[d.id] > 1) {
       // Detections are sorted by id: say it once.
-      if (&d == &*std::find_if(detections.begin(), detections.end(), [&](const TagDetection& e) { return e.id == d.id; }))
+      if (&d == &*std::find_if(detections.begin(), detections.end(),
+                               [&](const TagDetection& e) { return e.id == d.id; }))
         view.notes.push_back("tag " + std::to_string(d.id) + " seen " + std::to_string(seen[d.id]) +
                              " times (a stray tag?): left out");
       continue;
@@ -175,12 +183,14 @@ ViewCorners TagCorners(const std::vector<TagDetection>& detections, const TagSet
   for (const TagDetection& d : detections) {
     const Tag* tag = tags.Find(d.id);
     if (!tag) {
-      if (noted.insert(d.id).second) view.notes.push_back("tag " + std::to_string(d.id) + " is not in tags.json: left out");
+      if (noted.insert(d.id).second)
+        view.notes.push_back("tag " + std::to_string(d.id) + " is not in tags.json: left out");
       continue;
     }
     if (seen[d.id] > 1) {
       if (noted.insert(d.id).second)
-        view.notes.push_back("tag " + std::to_string(d.id) + " seen " + std::to_string(seen[d.id]) + " times: left out");
+        view.notes.push_back("tag " + std::to_string(d.id) + " seen " + std::to_string(seen[d.id]) +
+                             " times: left out");
       continue;
     }
     for (int c = 0; c < 4; ++c) {
@@ -195,7 +205,8 @@ void CalibrationOptions::Check() const {
   if (min_views < 1) throw std::invalid_argument("min_views must be at least 1");
   if (min_corners < 4) throw std::invalid_argument("min_corners must be at least 4 (a homography)");
   if (use_guess && !guess) throw std::invalid_argument("use_guess without a guess");
-  if (guess && !(guess->fx > 0 && guess->fy > 0)) throw std::invalid_argument("the initial guess needs positive focal lengths");
+  if (guess && !(guess->fx > 0 && guess->fy > 0))
+    throw std::invalid_argument("the initial guess needs positive focal lengths");
 }
 
 double ReprojectionRms(const ViewCorners& view, const Camera& camera, const Rigid3d& cam_from_target) {
@@ -221,8 +232,8 @@ std::vector<ViewFit> ScreenViews(const std::vector<ViewCorners>& views, const Ca
     fit.expected = v.expected;
     if (fit.corners < options.min_corners) {
       fit.used = false;
-      fit.why = "found " + std::to_string(fit.corners) + " of " + std::to_string(fit.expected) + " corners, need >= " +
-                std::to_string(options.min_corners);
+      fit.why = "found " + std::to_string(fit.corners) + " of " + std::to_string(fit.expected) +
+                " corners, need >= " + std::to_string(options.min_corners);
     }
     out.push_back(fit);
   }
@@ -237,8 +248,9 @@ Calibration Calibrate(const std::vector<ViewCorners>& views, const CalibrationOp
   for (const ViewCorners& v : views)
     if (v.width != first.width || v.height != first.height)
       throw InputError(v.name, "",
-                       "the image is " + SizeText(v.width, v.height) + " but the first view (" + first.name + ") is " +
-                           SizeText(first.width, first.height) + ": every view must come from one camera at one size");
+                       "the image is " + SizeText(v.width, v.height) + " but the first view (" + first.name +
+                           ") is " + SizeText(first.width, first.height) +
+                           ": every view must come from one camera at one size");
 
   out.views = ScreenViews(views, options);
   std::vector<std::vector<cv::Point3f>> object_points;
@@ -262,8 +274,8 @@ Calibration Calibrate(const std::vector<ViewCorners>& views, const CalibrationOp
   }
   out.used_views = used.size();
   if (used.size() < options.min_views)
-    throw CalibrationError("too few usable views (" + std::to_string(used.size()) + "), need >= " +
-                           std::to_string(options.min_views));
+    throw CalibrationError("too few usable views (" + std::to_string(used.size()) +
+                           "), need >= " + std::to_string(options.min_views));
   if (!planar && !options.use_guess)
     throw CalibrationError("the target is not planar: an initial guess of the intrinsics is needed");
 
@@ -286,9 +298,10 @@ Calibration Calibrate(const std::vector<ViewCorners>& views, const CalibrationOp
   std::vector<cv::Mat> rvecs, tvecs;
   cv::Mat std_intrinsics, std_extrinsics, per_view;
   try {
-    out.rms_px = cv::calibrateCamera(object_points, image_points, cv::Size(first.width, first.height), camera_matrix,
-                                     distortion, rvecs, tvecs, std_intrinsics, std_extrinsics, per_view, flags,
-                                     cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-12));
+    out.rms_px =
+        cv::calibrateCamera(object_points, image_points, cv::Size(first.width, first.height), camera_matrix,
+                            distortion, rvecs, tvecs, std_intrinsics, std_extrinsics, per_view, flags,
+                            cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-12));
   } catch (const cv::Exception& e) {
     throw CalibrationError(std::string("OpenCV's calibrateCamera failed: ") + e.what());
   }
@@ -304,7 +317,8 @@ Calibration Calibrate(const std::vector<ViewCorners>& views, const CalibrationOp
   for (int k = 0; k < 9 && k < std_intrinsics.rows; ++k) out.stddev[k] = std_intrinsics.at<double>(k);
   if (options.fix_aspect_ratio) out.stddev[0] = out.stddev[1] * c.fx / c.fy;  // fx follows fy
   if (!(c.fx > 0 && c.fy > 0) || !std::isfinite(out.rms_px))
-    throw CalibrationError("the calibration diverged (fx " + std::to_string(c.fx) + ", fy " + std::to_string(c.fy) + ")");
+    throw CalibrationError("the calibration diverged (fx " + std::to_string(c.fx) + ", fy " +
+                           std::to_string(c.fy) + ")");
 
   for (size_t u = 0; u < used.size(); ++u) {
     ViewFit& fit = out.views[used[u]];

@@ -17,13 +17,12 @@
 // are offset by (0, 0), (size, 0), (size, size), (0, size).
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "calib/grey_image.h"
 #include "calib/tag_detector.h"
@@ -73,8 +72,8 @@ std::array<Eigen::Vector3d, 4> AprilgridTagCorners(const AprilgridTarget& grid, 
 
 // One photo's correspondences.
 struct ViewCorners {
-  std::string name;    // the file (or bundle frame) as the user knows it
-  int width = 0;       // image size, pixels
+  std::string name;  // the file (or bundle frame) as the user knows it
+  int width = 0;     // image size, pixels
   int height = 0;
   std::vector<Eigen::Vector3d> object_points;  // target (or world) frame, metres
   std::vector<Eigen::Vector2d> image_points;   // pixels, OpenCV convention
@@ -85,12 +84,13 @@ struct ViewCorners {
 // cv::findChessboardCorners (adaptive threshold, normalised image), then
 // cv::cornerSubPix with a window scaled to the corner spacing. A board not
 // found gives no corners.
-ViewCorners FindChessboardCorners(const GreyImage& image, const ChessboardTarget& board, const std::string& name);
+ViewCorners FindChessboardCorners(const GreyImage& image, const ChessboardTarget& board,
+                                  const std::string& name);
 
 // tag36h11 detections matched to the grid by id; ids off the grid and ids
 // seen twice (a stray tag) are left out with a note.
-ViewCorners FindAprilgridCorners(const GreyImage& image, const AprilgridTarget& grid, const TagDetector& detector,
-                                 const std::string& name);
+ViewCorners FindAprilgridCorners(const GreyImage& image, const AprilgridTarget& grid,
+                                 const TagDetector& detector, const std::string& name);
 
 // A bundle's frame: detections matched to tags.json by id, object points the
 // tags' declared world corners (not planar in general).
@@ -98,10 +98,11 @@ ViewCorners TagCorners(const std::vector<TagDetection>& detections, const TagSet
                        const std::string& name);
 
 struct CalibrationOptions {
-  size_t min_views = 3;          // usable views needed (Zhang: 3 for all of K with a planar target)
-  size_t min_corners = 4;        // per view; fewer and the view is dropped
-  bool fix_aspect_ratio = false; // fx / fy fixed at the initial guess's ratio (OpenCV's CALIB_FIX_ASPECT_RATIO)
-  bool fix_k3 = false;           // k3 = 0 (for weakly constraining views)
+  size_t min_views = 3;    // usable views needed (Zhang: 3 for all of K with a planar target)
+  size_t min_corners = 4;  // per view; fewer and the view is dropped
+  bool fix_aspect_ratio =
+      false;            // fx / fy fixed at the initial guess's ratio (OpenCV's CALIB_FIX_ASPECT_RATIO)
+  bool fix_k3 = false;  // k3 = 0 (for weakly constraining views)
   // The starting intrinsics. Required for non-planar targets (bundles),
   // where OpenCV cannot initialise K itself; ignored otherwise unless
   // use_guess.
@@ -113,17 +114,17 @@ struct CalibrationOptions {
 struct ViewFit {
   std::string name;
   bool used = true;
-  std::string why;       // when not used
-  size_t corners = 0;    // found
+  std::string why;     // when not used
+  size_t corners = 0;  // found
   size_t expected = 0;
-  double rms_px = 0;     // of its corners under the final model, when used
+  double rms_px = 0;  // of its corners under the final model, when used
   Rigid3d cam_from_target;
 };
 
 struct Calibration {
   Camera camera;
-  double rms_px = 0;            // over every corner of the used views
-  std::vector<ViewFit> views;   // every view, used or not, in input order
+  double rms_px = 0;           // over every corner of the used views
+  std::vector<ViewFit> views;  // every view, used or not, in input order
   size_t used_views = 0;
   size_t used_corners = 0;
   // Standard deviations of fx, fy, cx, cy, k1, k2, p1, p2, k3 (OpenCV's

@@ -5,12 +5,12 @@
 // the maths together).
 #include "calib/intrinsics.h"
 
-#include <cmath>
-#include <random>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
+#include <random>
 
 #include "core/error.h"
 
@@ -35,7 +35,8 @@ std::vector<Rigid3d> Poses(const Eigen::Vector3d& centre, double distance, int c
   std::vector<Rigid3d> out;
   for (int i = 0; i < count; ++i) {
     const double a = 2 * M_PI * i / count;
-    const double tilt_x = 0.55 * std::sin(a), tilt_y = 0.55 * std::cos(a + 0.4), roll = 0.25 * std::sin(2 * a);
+    const double tilt_x = 0.55 * std::sin(a), tilt_y = 0.55 * std::cos(a + 0.4),
+                 roll = 0.25 * std::sin(2 * a);
     const Eigen::Matrix3d R = (Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ()) *
                                Eigen::AngleAxisd(tilt_x, Eigen::Vector3d::UnitX()) *
                                Eigen::AngleAxisd(tilt_y, Eigen::Vector3d::UnitY()))
@@ -44,7 +45,8 @@ std::vector<Rigid3d> Poses(const Eigen::Vector3d& centre, double distance, int c
                                         : Eigen::Matrix3d::Identity());
     Rigid3d cam_from_target;
     cam_from_target.R = R;
-    const Eigen::Vector3d offset(0.035 * distance * std::cos(3 * a), 0.03 * distance * std::sin(3 * a), distance);
+    const Eigen::Vector3d offset(0.035 * distance * std::cos(3 * a), 0.03 * distance * std::sin(3 * a),
+                                 distance);
     cam_from_target.t = offset - R * centre;
     out.push_back(cam_from_target);
   }
@@ -158,7 +160,8 @@ TEST(Calibrate, RecoversKnownCameraFromExactProjections) {
   EXPECT_NEAR(cal.camera.fy, truth.fy, 1e-3 * truth.fy);
   EXPECT_NEAR(cal.camera.cx, truth.cx, 0.05);
   EXPECT_NEAR(cal.camera.cy, truth.cy, 0.05);
-  for (int k = 0; k < 4; ++k) EXPECT_NEAR(cal.camera.distortion[k], truth.distortion[k], 2e-3) << "coefficient " << k;
+  for (int k = 0; k < 4; ++k)
+    EXPECT_NEAR(cal.camera.distortion[k], truth.distortion[k], 2e-3) << "coefficient " << k;
   EXPECT_EQ(cal.used_views, 12u);
   EXPECT_EQ(cal.used_corners, 12u * 54);
   for (size_t i = 0; i < poses.size(); ++i) {
@@ -196,7 +199,8 @@ TEST(Calibrate, DropsViewsWithTooFewCornersAndSaysWhy) {
   const auto points = ChessboardPoints({9, 6, 0.025});
   const auto poses = Poses({0.1, 0.0625, 0}, 0.4, 6);
   std::vector<ViewCorners> views;
-  for (size_t i = 0; i < poses.size(); ++i) views.push_back(SyntheticView(points, truth, poses[i], Name("v", size_t(i))));
+  for (size_t i = 0; i < poses.size(); ++i)
+    views.push_back(SyntheticView(points, truth, poses[i], Name("v", size_t(i))));
   views[2].object_points.resize(10);
   views[2].image_points.resize(10);
   CalibrationOptions options;
@@ -221,7 +225,8 @@ TEST(Calibrate, ViewsOfAnotherSizeAreAnInputErrorNamingTheFile) {
   const auto points = ChessboardPoints({9, 6, 0.025});
   const auto poses = Poses({0.1, 0.0625, 0}, 0.4, 4);
   std::vector<ViewCorners> views;
-  for (size_t i = 0; i < poses.size(); ++i) views.push_back(SyntheticView(points, truth, poses[i], Name("v", i, ".png")));
+  for (size_t i = 0; i < poses.size(); ++i)
+    views.push_back(SyntheticView(points, truth, poses[i], Name("v", i, ".png")));
   views[3].width = 800;
   try {
     Calibrate(views, CalibrationOptions{});
@@ -239,8 +244,8 @@ TEST(Calibrate, NonPlanarTagsNeedAndUseAGuess) {
   for (int i = 0; i < 4; ++i)
     for (int j = 0; j < 3; ++j) {
       const double u = 0.3 + 0.35 * i, v = 0.4 + 0.4 * j;
-      points.emplace_back(u, 2.5, v);                // back wall
-      points.emplace_back(0.0, 2.5 - u, v);          // left wall
+      points.emplace_back(u, 2.5, v);                          // back wall
+      points.emplace_back(0.0, 2.5 - u, v);                    // left wall
       points.emplace_back(0.2 + 0.3 * i, 2.3 - 0.3 * j, 0.0);  // floor
     }
   const Camera truth = TrueCamera();
@@ -273,7 +278,7 @@ TEST(Calibrate, NonPlanarTagsNeedAndUseAGuess) {
 // A board drawn on a bitmap, with the map from board metres (X, Y) to bitmap
 // pixel coordinates (pixel centres at integers).
 struct BoardBitmap {
-  cv::Mat pixels;             // CV_8UC1
+  cv::Mat pixels;  // CV_8UC1
   cv::Matx33d bitmap_from_board;
 };
 
@@ -372,9 +377,9 @@ TEST(RenderedChessboard, RecoversTheCamera) {
   EXPECT_NEAR(cal.camera.cx, truth.cx, 1.0);
   EXPECT_NEAR(cal.camera.cy, truth.cy, 1.0);
   EXPECT_NEAR(cal.camera.distortion[0], truth.distortion[0], 0.02);
-  std::printf("rendered chessboard: fx %.2f fy %.2f cx %.2f cy %.2f k1 %.4f k2 %.4f, RMS %.3f px\n", cal.camera.fx,
-              cal.camera.fy, cal.camera.cx, cal.camera.cy, cal.camera.distortion[0], cal.camera.distortion[1],
-              cal.rms_px);
+  std::printf("rendered chessboard: fx %.2f fy %.2f cx %.2f cy %.2f k1 %.4f k2 %.4f, RMS %.3f px\n",
+              cal.camera.fx, cal.camera.fy, cal.camera.cx, cal.camera.cy, cal.camera.distortion[0],
+              cal.camera.distortion[1], cal.rms_px);
 }
 
 TEST(RenderedAprilgrid, RecoversTheCameraWithKalibrsLayout) {
@@ -384,16 +389,17 @@ TEST(RenderedAprilgrid, RecoversTheCameraWithKalibrsLayout) {
   std::vector<TagBitmap> tags;
   for (int id = 0; id < grid.cols * grid.rows; ++id) tags.push_back(DrawTag("tag36h11", id));
   const double x1 = (grid.cols - 1) * pitch + size, y1 = (grid.rows - 1) * pitch + size;
-  const BoardBitmap bitmap = DrawBoard(-size, x1 + size, -size, y1 + size, 4000, true, [&](double X, double Y) {
-    const int col = int(std::floor(X / pitch)), row = int(std::floor(Y / pitch));
-    if (col < 0 || row < 0 || col >= grid.cols || row >= grid.rows) return 235;
-    const double u = X - col * pitch, v = Y - row * pitch;
-    if (u >= size || v >= size) return 235;
-    // The tag's bitmap: 10 x 10 cells with its white border, row 0 at the top.
-    const TagBitmap& tag = tags[size_t(row * grid.cols + col)];
-    const int cx = int(u / cell) + 1, cy = 8 - int(v / cell);
-    return tag.cells.at(cx, cy) ? 235 : 20;
-  });
+  const BoardBitmap bitmap =
+      DrawBoard(-size, x1 + size, -size, y1 + size, 4000, true, [&](double X, double Y) {
+        const int col = int(std::floor(X / pitch)), row = int(std::floor(Y / pitch));
+        if (col < 0 || row < 0 || col >= grid.cols || row >= grid.rows) return 235;
+        const double u = X - col * pitch, v = Y - row * pitch;
+        if (u >= size || v >= size) return 235;
+        // The tag's bitmap: 10 x 10 cells with its white border, row 0 at the top.
+        const TagBitmap& tag = tags[size_t(row * grid.cols + col)];
+        const int cx = int(u / cell) + 1, cy = 8 - int(v / cell);
+        return tag.cells.at(cx, cy) ? 235 : 20;
+      });
   const Renderer renderer(truth);
   TagDetectorOptions detector_options;
   detector_options.decimate = 1;
@@ -401,7 +407,8 @@ TEST(RenderedAprilgrid, RecoversTheCameraWithKalibrsLayout) {
   std::vector<ViewCorners> views;
   const auto poses = Poses({x1 / 2, y1 / 2, 0}, 0.45, 12, true);
   for (size_t i = 0; i < poses.size(); ++i)
-    views.push_back(FindAprilgridCorners(renderer.Render(bitmap, poses[i]), grid, detector, Name("view", size_t(i))));
+    views.push_back(
+        FindAprilgridCorners(renderer.Render(bitmap, poses[i]), grid, detector, Name("view", size_t(i))));
   CalibrationOptions options;
   options.min_corners = 16;
   const Calibration cal = Calibrate(views, options);
@@ -424,9 +431,10 @@ TEST(RenderedAprilgrid, RecoversTheCameraWithKalibrsLayout) {
     }
   const Calibration bad = Calibrate(wrong, options);
   EXPECT_GT(bad.rms_px, 1.0);
-  std::printf("rendered aprilgrid: fx %.2f fy %.2f cx %.2f cy %.2f k1 %.4f k2 %.4f, RMS %.3f px, %zu corners\n",
-              cal.camera.fx, cal.camera.fy, cal.camera.cx, cal.camera.cy, cal.camera.distortion[0],
-              cal.camera.distortion[1], cal.rms_px, cal.used_corners);
+  std::printf(
+      "rendered aprilgrid: fx %.2f fy %.2f cx %.2f cy %.2f k1 %.4f k2 %.4f, RMS %.3f px, %zu corners\n",
+      cal.camera.fx, cal.camera.fy, cal.camera.cx, cal.camera.cy, cal.camera.distortion[0],
+      cal.camera.distortion[1], cal.rms_px, cal.used_corners);
   std::printf("  rows numbered from the top instead: RMS %.2f px\n", bad.rms_px);
 }
 

@@ -74,8 +74,10 @@ PhotometricReference EmitterReference(const Bundle& bundle, const BundleRegistra
     size_t clipped = 0;
     for (size_t i = 0; i < r.index_map.ids.size(); ++i) {
       if (r.index_map.ids[i] != uint16_t(o + 1) || !r.mask.usable[i]) continue;
-      if (saturated[i]) ++clipped;
-      else pixels.push_back(i);
+      if (saturated[i])
+        ++clipped;
+      else
+        pixels.push_back(i);
     }
     if (pixels.size() < kMinEmitterPixels) {
       refused += "; " + object.name + ": " + std::to_string(pixels.size()) + " usable unsaturated pixels (" +

@@ -1,5 +1,4 @@
 #include "calib/register_bundle.h"
-#include "core/json_field.h"
 
 #include <algorithm>
 #include <chrono>
@@ -12,6 +11,7 @@
 #include "calib/overlay.h"
 #include "core/display.h"
 #include "core/image_io.h"
+#include "core/json_field.h"
 #include "core/text_file.h"
 
 namespace lumiere {
@@ -40,7 +40,9 @@ DetectionPictures ReadDetectionPictures(const Bundle& bundle, size_t frame) {
   return out;
 }
 
-GreyImage FrameForDetection(const Bundle& bundle, size_t frame) { return ReadDetectionPictures(bundle, frame).grey; }
+GreyImage FrameForDetection(const Bundle& bundle, size_t frame) {
+  return ReadDetectionPictures(bundle, frame).grey;
+}
 
 namespace {
 
@@ -55,7 +57,8 @@ Window AroundTag(const TagDetection& d, int width, int height) {
   for (const Eigen::Vector2d& c : d.corners) lo = lo.cwiseMin(c), hi = hi.cwiseMax(c);
   const double grow = std::max(8.0, 0.5 * (hi - lo).maxCoeff());
   return {std::max(0, int(std::floor(lo.x() - grow))), std::max(0, int(std::floor(lo.y() - grow))),
-          std::min(width, int(std::ceil(hi.x() + grow)) + 1), std::min(height, int(std::ceil(hi.y() + grow)) + 1)};
+          std::min(width, int(std::ceil(hi.x() + grow)) + 1),
+          std::min(height, int(std::ceil(hi.y() + grow)) + 1)};
 }
 
 GreyImage Crop(const GreyImage& image, const Window& w) {
@@ -64,7 +67,8 @@ GreyImage Crop(const GreyImage& image, const Window& w) {
   out.height = w.y1 - w.y0;
   out.pixels.resize(size_t(out.width) * out.height);
   for (int y = 0; y < out.height; ++y)
-    std::copy_n(&image.pixels[size_t(y + w.y0) * image.width + w.x0], out.width, &out.pixels[size_t(y) * out.width]);
+    std::copy_n(&image.pixels[size_t(y + w.y0) * image.width + w.x0], out.width,
+                &out.pixels[size_t(y) * out.width]);
   return out;
 }
 
@@ -100,14 +104,15 @@ DetectionPass CornersInLinearLight(const GreyImage& linear, const std::string& f
     d.centre = again.centre + offset;
     ++pass.corners_from;
   }
-  pass.milliseconds = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  pass.milliseconds =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return pass;
 }
 
 namespace {
 
-std::vector<TagDetection> Detect(const GreyImage& image, const std::string& family, double decimate, int threads,
-                                 std::vector<DetectionPass>* passes) {
+std::vector<TagDetection> Detect(const GreyImage& image, const std::string& family, double decimate,
+                                 int threads, std::vector<DetectionPass>* passes) {
   TagDetectorOptions options;
   options.family = family;
   options.decimate = decimate;
@@ -115,8 +120,9 @@ std::vector<TagDetection> Detect(const GreyImage& image, const std::string& fami
   const TagDetector detector(options);
   const auto start = std::chrono::steady_clock::now();
   auto found = detector.Detect(image);
-  passes->push_back({decimate, found.size(),
-                     std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count()});
+  passes->push_back(
+      {decimate, found.size(),
+       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count()});
   return found;
 }
 
@@ -191,12 +197,14 @@ BundleRegistration RegisterBundle(const Bundle& bundle, const RegisterOptions& o
     const Camera& c = out.registration.camera;
     if (c.width != out.photo_grey.width || c.height != out.photo_grey.height)
       throw InputError(shown, "field 'camera'",
-                       "the registration is for a " + std::to_string(c.width) + "x" + std::to_string(c.height) +
-                           " photo; " + bundle.frames[out.frame].file + " is " + std::to_string(out.photo_grey.width) +
-                           "x" + std::to_string(out.photo_grey.height));
+                       "the registration is for a " + std::to_string(c.width) + "x" +
+                           std::to_string(c.height) + " photo; " + bundle.frames[out.frame].file + " is " +
+                           std::to_string(out.photo_grey.width) + "x" +
+                           std::to_string(out.photo_grey.height));
   } else if (!has_tags) {
     if (!bundle.KnownPose())
-      throw RegistrationError("no tags in tags.json and no known pose in camera.json: nothing to register with");
+      throw RegistrationError(
+          "no tags in tags.json and no known pose in camera.json: nothing to register with");
     out.from_known_pose = true;
     out.registration.cam_from_world = *bundle.KnownPose();
     out.registration.camera = camera;
@@ -212,7 +220,8 @@ BundleRegistration RegisterBundle(const Bundle& bundle, const RegisterOptions& o
       if (declared.count(d.id)) found.insert(d.id);
     if (found.size() < declared.size())
       out.detections = Detect(out.photo_grey, family, 1.0, options.detector_threads, &out.passes);
-    out.passes.push_back(CornersInLinearLight(out.photo_linear, family, options.detector_threads, &out.detections));
+    out.passes.push_back(
+        CornersInLinearLight(out.photo_linear, family, options.detector_threads, &out.detections));
     RegistrationOptions registration = options.registration;
     registration.intrinsics = options.refine_intrinsics;
     if (!intrinsics_known && registration.intrinsics == IntrinsicsRefinement::kNone)
@@ -223,7 +232,8 @@ BundleRegistration RegisterBundle(const Bundle& bundle, const RegisterOptions& o
     if (!missing.empty()) {
       std::string list;
       for (int id : missing) list += (list.empty() ? "" : ", ") + std::to_string(id);
-      out.registration.notes.push_back("tag(s) " + list + " of tags.json not detected (covered, out of view, too "
+      out.registration.notes.push_back("tag(s) " + list +
+                                       " of tags.json not detected (covered, out of view, too "
                                        "small, blurred or at a grazing angle)");
     }
   }
@@ -244,8 +254,10 @@ BundleRegistration RegisterBundle(const Bundle& bundle, const RegisterOptions& o
         try {
           const DetectionPictures pictures_of_shot = ReadDetectionPictures(bundle, pose.frame);
           std::vector<DetectionPass> passes;
-          auto detections = Detect(pictures_of_shot.grey, bundle.tags->family, 1.0, options.detector_threads, &passes);
-          CornersInLinearLight(pictures_of_shot.linear, bundle.tags->family, options.detector_threads, &detections);
+          auto detections =
+              Detect(pictures_of_shot.grey, bundle.tags->family, 1.0, options.detector_threads, &passes);
+          CornersInLinearLight(pictures_of_shot.linear, bundle.tags->family, options.detector_threads,
+                               &detections);
           RegistrationOptions registration = options.registration;
           registration.intrinsics = IntrinsicsRefinement::kNone;
           pose.registration = Register(detections, *bundle.tags, out.registration.camera, registration);
@@ -261,9 +273,10 @@ BundleRegistration RegisterBundle(const Bundle& bundle, const RegisterOptions& o
         pose.turned_deg = RotationDeg(pose.registration.cam_from_world.R, out.registration.cam_from_world.R);
         if (pose.moved_m > kShotMovedM || pose.turned_deg > kShotTurnedDeg) {
           std::ostringstream note;
-          note << std::fixed << std::setprecision(0) << "shot " << shot << " (" << bundle.frames[pose.frame].file
-               << ") was taken from another pose: " << pose.moved_m * 1000 << " mm and " << std::setprecision(2)
-               << pose.turned_deg << " degrees from the reference shot's; each shot's pose is in registration.json's "
+          note << std::fixed << std::setprecision(0) << "shot " << shot << " ("
+               << bundle.frames[pose.frame].file << ") was taken from another pose: " << pose.moved_m * 1000
+               << " mm and " << std::setprecision(2) << pose.turned_deg
+               << " degrees from the reference shot's; each shot's pose is in registration.json's "
                << "frames";
           out.registration.notes.push_back(note.str());
         }
@@ -276,7 +289,8 @@ BundleRegistration RegisterBundle(const Bundle& bundle, const RegisterOptions& o
     out.blur = MeasureEdgeBlur(out.photo_linear, *bundle.tags, out.registration);
   }
   const TagSet* tags = has_tags ? &*bundle.tags : nullptr;
-  out.index_map = RenderIndexMap(bundle.scene, tags, out.registration.camera, out.registration.cam_from_world);
+  out.index_map =
+      RenderIndexMap(bundle.scene, tags, out.registration.camera, out.registration.cam_from_world);
   out.mask_radius = ContourRadius(out.registration.rms_px);
   UsableMaskOptions mask_options;
   mask_options.radius = out.mask_radius;
@@ -288,12 +302,20 @@ nlohmann::json RegistrationJson(const Bundle& bundle, const BundleRegistration& 
   using nlohmann::json;
   const Registration& reg = r.registration;
   json R = json::array();
-  for (int i = 0; i < 3; ++i) R.push_back({reg.cam_from_world.R(i, 0), reg.cam_from_world.R(i, 1), reg.cam_from_world.R(i, 2)});
+  for (int i = 0; i < 3; ++i)
+    R.push_back({reg.cam_from_world.R(i, 0), reg.cam_from_world.R(i, 1), reg.cam_from_world.R(i, 2)});
   const Camera& c = reg.camera;
   json out = {
-      {"cam_from_world", {{"R", R}, {"t", {reg.cam_from_world.t.x(), reg.cam_from_world.t.y(), reg.cam_from_world.t.z()}}}},
-      {"camera", {{"width", c.width}, {"height", c.height}, {"fx", c.fx}, {"fy", c.fy}, {"cx", c.cx}, {"cy", c.cy},
-                  {"distortion", c.distortion}}},
+      {"cam_from_world",
+       {{"R", R}, {"t", {reg.cam_from_world.t.x(), reg.cam_from_world.t.y(), reg.cam_from_world.t.z()}}}},
+      {"camera",
+       {{"width", c.width},
+        {"height", c.height},
+        {"fx", c.fx},
+        {"fy", c.fy},
+        {"cx", c.cx},
+        {"cy", c.cy},
+        {"distortion", c.distortion}}},
   };
   out["rms_px"] = r.from_known_pose ? json(nullptr) : json(reg.rms_px);
   json tags = json::array();
@@ -310,9 +332,11 @@ nlohmann::json RegistrationJson(const Bundle& bundle, const BundleRegistration& 
       bool seen = false;
       for (const TagFit& t : reg.tags) seen = seen || t.id == declared.id;
       if (!seen)
-        tags.push_back({{"id", declared.id}, {"used", false},
-                        {"why", "declared in tags.json but not detected in the photo (covered, out of view, too "
-                                "small, blurred or at a grazing angle)"}});
+        tags.push_back({{"id", declared.id},
+                        {"used", false},
+                        {"why",
+                         "declared in tags.json but not detected in the photo (covered, out of view, too "
+                         "small, blurred or at a grazing angle)"}});
     }
   }
   out["tags"] = tags;
@@ -328,9 +352,10 @@ nlohmann::json RegistrationJson(const Bundle& bundle, const BundleRegistration& 
     out["position_sigma_m"] = reg.position_sigma_m;
     out["rotation_sigma_deg"] = reg.rotation_sigma_deg;
   }
-  out["intrinsics_refined"] = reg.intrinsics_refined == IntrinsicsRefinement::kNone    ? "none"
-                              : reg.intrinsics_refined == IntrinsicsRefinement::kFocal ? "focal"
-                                                                                       : "focal, principal point, k1, k2";
+  out["intrinsics_refined"] = reg.intrinsics_refined == IntrinsicsRefinement::kNone ? "none"
+                              : reg.intrinsics_refined == IntrinsicsRefinement::kFocal
+                                  ? "focal"
+                                  : "focal, principal point, k1, k2";
   out["initialisation"] = reg.initialisation;
   out["notes"] = reg.notes;
   out["frame"] = bundle.frames.empty() ? json(nullptr) : json(bundle.frames[r.frame].file);
@@ -342,7 +367,8 @@ nlohmann::json RegistrationJson(const Bundle& bundle, const BundleRegistration& 
   }
   out["detection_passes"] = passes;
   if (r.blur)
-    out["edge_blur"] = {{"sigma_px", r.blur->sigma_px}, {"spread_px", r.blur->spread_px}, {"edges", r.blur->edges}};
+    out["edge_blur"] = {
+        {"sigma_px", r.blur->sigma_px}, {"spread_px", r.blur->spread_px}, {"edges", r.blur->edges}};
   if (!r.reused.empty()) out["reused"] = r.reused;
   if (!r.shots.empty()) {
     json shots = json::array();

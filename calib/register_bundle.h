@@ -4,11 +4,10 @@
 #pragma once
 
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "calib/edge_blur.h"
 #include "calib/registration.h"
@@ -41,10 +40,10 @@ struct ShotPose {
   int shot = 0;
   size_t frame = 0;
   bool registered = false;
-  std::string why;       // when not registered
+  std::string why;  // when not registered
   Registration registration;
-  double moved_m = 0;    // camera centre's distance from the reference shot's
-  double turned_deg = 0; // rotation from the reference shot's
+  double moved_m = 0;     // camera centre's distance from the reference shot's
+  double turned_deg = 0;  // rotation from the reference shot's
 };
 
 struct DetectionPass {
@@ -57,18 +56,18 @@ struct DetectionPass {
 
 struct BundleRegistration {
   Registration registration;
-  size_t frame = 0;                    // the frame detected on
+  size_t frame = 0;  // the frame detected on
   std::vector<TagDetection> detections;
   std::vector<DetectionPass> passes;
-  bool from_known_pose = false;        // camera.json's pose, no tags used
-  std::string reused;                  // the registration.json reused, if any
-  std::vector<ShotPose> shots;         // every shot's own pose (bundles of several shots)
+  bool from_known_pose = false;  // camera.json's pose, no tags used
+  std::string reused;            // the registration.json reused, if any
+  std::vector<ShotPose> shots;   // every shot's own pose (bundles of several shots)
   IndexMap index_map;
   UsableMask mask;
   int mask_radius = 0;
-  GreyImage photo_grey;                // what was detected on (for the overlay)
-  GreyImage photo_linear;              // the same in linear light (ReadDetectionPictures)
-  std::optional<EdgeBlur> blur;        // measured at the used tags' edges (calib/edge_blur.h)
+  GreyImage photo_grey;          // what was detected on (for the overlay)
+  GreyImage photo_linear;        // the same in linear light (ReadDetectionPictures)
+  std::optional<EdgeBlur> blur;  // measured at the used tags' edges (calib/edge_blur.h)
 };
 
 // The frame detections run on: the first frame with integer codes (an 8- or

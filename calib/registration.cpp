@@ -1,13 +1,13 @@
 #include "calib/registration.h"
 
+#include <ceres/ceres.h>
+
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <opencv2/calib3d.hpp>
 #include <optional>
 #include <sstream>
-
-#include <ceres/ceres.h>
-#include <opencv2/calib3d.hpp>
 
 #include "calib/opencv_pose.h"
 #include "calib/reprojection.h"
@@ -54,7 +54,8 @@ std::string Format(double v, int digits = 2) {
 }
 
 // Per-corner reprojection errors (pixels) of `obs` under a pose and camera.
-std::array<double, 4> CornerErrors(const Observation& obs, const Rigid3d& cam_from_world, const Camera& camera) {
+std::array<double, 4> CornerErrors(const Observation& obs, const Rigid3d& cam_from_world,
+                                   const Camera& camera) {
   std::array<double, 4> e{};
   for (int c = 0; c < 4; ++c) {
     const auto pixel = camera.Project(cam_from_world * obs.world[c]);
@@ -173,13 +174,14 @@ struct PoseProblem {
     PoseParameters(at, pose);
     for (const Observation& o : obs)
       for (int c = 0; c < 4; ++c)
-        problem.AddResidualBlock(ReprojectionResidual::Create(o.world[c], o.detected[c], camera.fy / camera.fx,
-                                                              camera.distortion[2], camera.distortion[3],
-                                                              camera.distortion[4]),
-                                 new ceres::HuberLoss(huber_px), pose, K);
+        problem.AddResidualBlock(
+            ReprojectionResidual::Create(o.world[c], o.detected[c], camera.fy / camera.fx,
+                                         camera.distortion[2], camera.distortion[3], camera.distortion[4]),
+            new ceres::HuberLoss(huber_px), pose, K);
     if (intrinsics == IntrinsicsRefinement::kNone) problem.SetParameterBlockConstant(K);
     // Focal only: the principal point and k1, k2 stay as given.
-    if (intrinsics == IntrinsicsRefinement::kFocal) problem.SetManifold(K, new ceres::SubsetManifold(5, {1, 2, 3, 4}));
+    if (intrinsics == IntrinsicsRefinement::kFocal)
+      problem.SetManifold(K, new ceres::SubsetManifold(5, {1, 2, 3, 4}));
   }
   double pose[6];
   double K[5];
@@ -237,8 +239,9 @@ std::string IdList(const std::vector<Observation>& obs) {
 // with the intrinsics free where they were refined. Nullopt when the tags do
 // not fix the pose (rank-deficient).
 using PoseCov = Eigen::Matrix<double, 6, 6, Eigen::RowMajor>;
-std::optional<PoseCov> PoseCovariance(const std::vector<Observation>& obs, const Rigid3d& at, const Camera& camera,
-                                      IntrinsicsRefinement intrinsics, double huber_px, double sigma_px) {
+std::optional<PoseCov> PoseCovariance(const std::vector<Observation>& obs, const Rigid3d& at,
+                                      const Camera& camera, IntrinsicsRefinement intrinsics, double huber_px,
+                                      double sigma_px) {
   PoseProblem fit(obs, at, camera, intrinsics, huber_px);
   const double* pose = fit.pose;
   ceres::Covariance::Options options;
@@ -273,14 +276,16 @@ Eigen::Matrix<double, N, 6> NumericJacobian(const Rigid3d& at, const F& f) {
 // The pose's expected errors: the root of the trace of the covariance of the
 // camera centre (metres) and of the rotation error vector (degrees).
 std::pair<double, double> PoseUncertainty(const Rigid3d& at, const PoseCov& cov) {
-  const auto Jc = NumericJacobian<3>(at, [](const double* p) { return Eigen::Vector3d(PoseOf(p).SourceOriginInTarget()); });
+  const auto Jc = NumericJacobian<3>(
+      at, [](const double* p) { return Eigen::Vector3d(PoseOf(p).SourceOriginInTarget()); });
   const auto Jr = NumericJacobian<3>(at, [&](const double* p) {
     const Eigen::Matrix3d delta = at.R.transpose() * PoseOf(p).R;
     Eigen::Vector3d v;
     ceres::RotationMatrixToAngleAxis(delta.data(), v.data());
     return v;
   });
-  return {std::sqrt((Jc * cov * Jc.transpose()).trace()), std::sqrt((Jr * cov * Jr.transpose()).trace()) * 180 / M_PI};
+  return {std::sqrt((Jc * cov * Jc.transpose()).trace()),
+          std::sqrt((Jr * cov * Jr.transpose()).trace()) * 180 / M_PI};
 }
 
 // How far (RMS over its corners, pixels) the pose's uncertainty alone may
@@ -365,7 +370,8 @@ Registration Register(const std::vector<TagDetection>& detections, const TagSet&
   if (best_score > 1e5) throw RegistrationError("no initial pose puts the tags in front of the camera");
   out.initialisation = chosen.name;
   if (obs.size() == 1)
-    out.notes.push_back("one tag only: its pose ambiguity (IPPE's two solutions) is resolved by reprojection alone");
+    out.notes.push_back(
+        "one tag only: its pose ambiguity (IPPE's two solutions) is resolved by reprojection alone");
 
   // Refine; then, while three tags or more remain, leave each out in turn:
   // a tag that the others' pose predicts badly, against how well that pose
@@ -384,7 +390,8 @@ Registration Register(const std::vector<TagDetection>& detections, const TagSet&
     for (size_t i = 0; i < used.size(); ++i) {
       std::vector<Observation> rest = used;
       rest.erase(rest.begin() + i);
-      const Refined fit = Refine(rest, refined.cam_from_world, refined.camera, options.intrinsics, options.huber_px);
+      const Refined fit =
+          Refine(rest, refined.cam_from_world, refined.camera, options.intrinsics, options.huber_px);
       const double prediction = TagRms(used[i], fit.cam_from_world, fit.camera);
       double sum = 0;
       for (const Observation& o : rest) sum += std::pow(TagRms(o, fit.cam_from_world, fit.camera), 2);
@@ -392,9 +399,10 @@ Registration Register(const std::vector<TagDetection>& detections, const TagSet&
       // The disagreement counts against what the others' fit leaves and what
       // their pose's uncertainty allows at this tag (two tags on one wall
       // predict a third on another poorly: that is no sign it moved).
-      const auto cov = PoseCovariance(rest, fit.cam_from_world, fit.camera, options.intrinsics, options.huber_px,
-                                      std::max(others, kCornerNoisePx));
-      const double allowed = cov ? PredictionSigmaPx(used[i], fit.cam_from_world, fit.camera, *cov) : INFINITY;
+      const auto cov = PoseCovariance(rest, fit.cam_from_world, fit.camera, options.intrinsics,
+                                      options.huber_px, std::max(others, kCornerNoisePx));
+      const double allowed =
+          cov ? PredictionSigmaPx(used[i], fit.cam_from_world, fit.camera, *cov) : INFINITY;
       const double ratio = prediction / std::max(std::hypot(others, allowed), 1e-9);
       if (prediction > options.outlier_floor_px && others <= kReliableRmsPx / 2 && ratio > worst_ratio)
         worst = i, worst_ratio = ratio, worst_prediction = prediction, worst_others = others, worst_fit = fit;
@@ -403,9 +411,9 @@ Registration Register(const std::vector<TagDetection>& detections, const TagSet&
     for (TagFit& fit : out.tags)
       if (fit.id == used[worst].id && fit.used) {
         fit.used = false;
-        fit.why = "its corners disagree with the other tags: the pose they give puts it " + Format(worst_prediction) +
-                  " px (RMS) from where it was detected, while they fit to " + Format(worst_others) +
-                  " px; it was probably moved from its declared place";
+        fit.why = "its corners disagree with the other tags: the pose they give puts it " +
+                  Format(worst_prediction) + " px (RMS) from where it was detected, while they fit to " +
+                  Format(worst_others) + " px; it was probably moved from its declared place";
         out.notes.push_back("tag " + std::to_string(fit.id) + " rejected: " + fit.why);
       }
     used.erase(used.begin() + worst);
@@ -438,36 +446,41 @@ Registration Register(const std::vector<TagDetection>& detections, const TagSet&
   }
   out.rms_px = std::sqrt(sum / count);
   if (out.rms_px > kMaxRmsPx)
-    throw RegistrationError("the tags do not fit the model: reprojection RMS " + Format(out.rms_px) +
-                            " px over " + std::to_string(count / 4) +
-                            " tag(s) (at most 3 px is plausible): check tags.json, camera.json and the model's units");
+    throw RegistrationError(
+        "the tags do not fit the model: reprojection RMS " + Format(out.rms_px) + " px over " +
+        std::to_string(count / 4) +
+        " tag(s) (at most 3 px is plausible): check tags.json, camera.json and the model's units");
   // The corners' noise: what the fit left, but never less than the
   // detector's own on clean renders (with few corners the residual says
   // little: one tag leaves 2 degrees of freedom).
   const double sigma_px = std::max(out.rms_px, kCornerNoisePx);
-  const auto cov = PoseCovariance(used, out.cam_from_world, out.camera, options.intrinsics, options.huber_px, sigma_px);
-  const auto uncertainty = cov ? PoseUncertainty(out.cam_from_world, *cov) : std::make_pair(double(INFINITY), double(INFINITY));
+  const auto cov =
+      PoseCovariance(used, out.cam_from_world, out.camera, options.intrinsics, options.huber_px, sigma_px);
+  const auto uncertainty =
+      cov ? PoseUncertainty(out.cam_from_world, *cov) : std::make_pair(double(INFINITY), double(INFINITY));
   out.position_sigma_m = uncertainty.first;
   out.rotation_sigma_deg = uncertainty.second;
   out.reliable = out.rms_px <= kReliableRmsPx;
   if (!out.reliable)
-    out.notes.push_back("reprojection RMS " + Format(out.rms_px) + " px is over " + Format(kReliableRmsPx, 1) +
+    out.notes.push_back("reprojection RMS " + Format(out.rms_px) + " px is over " +
+                        Format(kReliableRmsPx, 1) +
                         " px: the registration, and what is measured with it, is unreliable");
   // (Not when the full intrinsics were asked for from one view: then the
   // pose is as poorly fixed as the principal point, which the user chose.)
   if (options.intrinsics != IntrinsicsRefinement::kFull &&
       (out.position_sigma_m > kMaxPositionSigmaM || out.rotation_sigma_deg > kMaxRotationSigmaDeg))
-    throw RegistrationError("the tags cannot fix the pose: from " + std::to_string(used.size()) + " tag(s) (ids" +
-                            IdList(used) + ") its expected error is " + Format(out.position_sigma_m * 1000, 0) + " mm and " +
-                            Format(out.rotation_sigma_deg) + " degrees (at most " +
-                            Format(kMaxPositionSigmaM * 1000, 0) + " mm and " + Format(kMaxRotationSigmaDeg, 1) +
-                            " can be used): show more tags, larger or sharper");
+    throw RegistrationError(
+        "the tags cannot fix the pose: from " + std::to_string(used.size()) + " tag(s) (ids" + IdList(used) +
+        ") its expected error is " + Format(out.position_sigma_m * 1000, 0) + " mm and " +
+        Format(out.rotation_sigma_deg) + " degrees (at most " + Format(kMaxPositionSigmaM * 1000, 0) +
+        " mm and " + Format(kMaxRotationSigmaDeg, 1) + " can be used): show more tags, larger or sharper");
   if (out.position_sigma_m > kReliablePositionSigmaM || out.rotation_sigma_deg > kReliableRotationSigmaDeg) {
     out.reliable = false;
-    out.notes.push_back("the tags fix the pose poorly: its expected error is " + Format(out.position_sigma_m * 1000, 0) +
-                        " mm and " + Format(out.rotation_sigma_deg) + " degrees (over " +
-                        Format(kReliablePositionSigmaM * 1000, 0) + " mm or " + Format(kReliableRotationSigmaDeg, 1) +
-                        "), from " + std::to_string(used.size()) + " tag(s) at " + Format(sigma_px) +
+    out.notes.push_back("the tags fix the pose poorly: its expected error is " +
+                        Format(out.position_sigma_m * 1000, 0) + " mm and " + Format(out.rotation_sigma_deg) +
+                        " degrees (over " + Format(kReliablePositionSigmaM * 1000, 0) + " mm or " +
+                        Format(kReliableRotationSigmaDeg, 1) + "), from " + std::to_string(used.size()) +
+                        " tag(s) at " + Format(sigma_px) +
                         " px corner noise: the registration, and what is measured with it, is unreliable");
   }
   return out;

@@ -48,7 +48,7 @@ enum class IntrinsicsRefinement {
 
 struct RegistrationOptions {
   IntrinsicsRefinement intrinsics = IntrinsicsRefinement::kNone;
-  double huber_px = 1.0;            // robust loss scale, pixels
+  double huber_px = 1.0;  // robust loss scale, pixels
   // A tag is rejected when the others' pose predicts its corners worse than
   // outlier_factor x the RMS of their own fit, and worse than this floor.
   double outlier_floor_px = 1.5;
@@ -59,8 +59,8 @@ struct RegistrationOptions {
 struct TagFit {
   int id = 0;
   bool used = true;
-  std::string why;            // when not used
-  double rms_px = 0;          // of its four corners under the final pose
+  std::string why;    // when not used
+  double rms_px = 0;  // of its four corners under the final pose
   double margin = 0;
   std::array<Eigen::Vector2d, 4> detected;
   std::array<Eigen::Vector2d, 4> projected;
@@ -70,14 +70,14 @@ struct Registration {
   Rigid3d cam_from_world;
   Camera camera;
   IntrinsicsRefinement intrinsics_refined = IntrinsicsRefinement::kNone;
-  double rms_px = 0;             // over the used corners
+  double rms_px = 0;  // over the used corners
   // Expected errors of the pose (1 sigma, from the covariance and the
   // corners' noise): camera centre in metres, rotation in degrees.
   double position_sigma_m = 0;
   double rotation_sigma_deg = 0;
-  bool reliable = true;          // rms_px <= 1 px (see registration.cpp)
-  std::vector<TagFit> tags;      // every detection, used or not
-  std::string initialisation;    // which candidate won ("tag 3 (IPPE)", "all corners (SQPnP)")
+  bool reliable = true;            // rms_px <= 1 px (see registration.cpp)
+  std::vector<TagFit> tags;        // every detection, used or not
+  std::string initialisation;      // which candidate won ("tag 3 (IPPE)", "all corners (SQPnP)")
   std::vector<std::string> notes;  // anything the user should know (ambiguity, rejections)
 };
 

@@ -2,9 +2,9 @@
 // declared tag corners (plus noise), and the recovered pose must match it.
 #include "calib/registration.h"
 
-#include <random>
-
 #include <gtest/gtest.h>
+
+#include <random>
 
 namespace lumiere {
 namespace {
@@ -35,13 +35,14 @@ Tag MakeTag(int id, const Eigen::Vector3d& centre, const Eigen::Vector3d& right,
 TagSet RoomTags() {
   TagSet set;
   // Back wall (y = 3, facing -y: right = +x) and left wall (x = 0, facing +x: right = -y).
-  set.tags = {MakeTag(0, {1.3, 3, 1.45}, {1, 0, 0}, {0, 0, 1}), MakeTag(1, {2.45, 3, 1.35}, {1, 0, 0}, {0, 0, 1}),
-              MakeTag(2, {0, 1.6, 1.4}, {0, -1, 0}, {0, 0, 1}), MakeTag(3, {0, 2.4, 0.9}, {0, -1, 0}, {0, 0, 1})};
+  set.tags = {
+      MakeTag(0, {1.3, 3, 1.45}, {1, 0, 0}, {0, 0, 1}), MakeTag(1, {2.45, 3, 1.35}, {1, 0, 0}, {0, 0, 1}),
+      MakeTag(2, {0, 1.6, 1.4}, {0, -1, 0}, {0, 0, 1}), MakeTag(3, {0, 2.4, 0.9}, {0, -1, 0}, {0, 0, 1})};
   return set;
 }
 
-std::vector<TagDetection> Detect(const TagSet& tags, const Camera& camera, const Rigid3d& pose, double noise_px,
-                                 int seed = 3) {
+std::vector<TagDetection> Detect(const TagSet& tags, const Camera& camera, const Rigid3d& pose,
+                                 double noise_px, int seed = 3) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> noise(0, noise_px);
   std::vector<TagDetection> out;

@@ -10,11 +10,11 @@
 // OpenCV model of core/camera.h.
 #pragma once
 
-#include <array>
-
 #include <ceres/autodiff_cost_function.h>
 #include <ceres/rotation.h>
+
 #include <Eigen/Core>
+#include <array>
 
 namespace lumiere {
 
@@ -36,8 +36,8 @@ void ProjectWithDistortion(const T* pose, const T* intrinsics, double aspect, do
 }
 
 struct ReprojectionResidual {
-  ReprojectionResidual(const Eigen::Vector3d& world, const Eigen::Vector2d& detected, double aspect, double p1,
-                       double p2, double k3)
+  ReprojectionResidual(const Eigen::Vector3d& world, const Eigen::Vector2d& detected, double aspect,
+                       double p1, double p2, double k3)
       : world_(world), detected_(detected), aspect_(aspect), p1_(p1), p2_(p2), k3_(k3) {}
 
   template <typename T>
@@ -50,8 +50,8 @@ struct ReprojectionResidual {
     return true;
   }
 
-  static ceres::CostFunction* Create(const Eigen::Vector3d& world, const Eigen::Vector2d& detected, double aspect,
-                                     double p1, double p2, double k3) {
+  static ceres::CostFunction* Create(const Eigen::Vector3d& world, const Eigen::Vector2d& detected,
+                                     double aspect, double p1, double p2, double k3) {
     return new ceres::AutoDiffCostFunction<ReprojectionResidual, 2, 6, 5>(
         new ReprojectionResidual(world, detected, aspect, p1, p2, k3));
   }

@@ -69,8 +69,10 @@ TagBitmap DrawTag(const std::string& family, int id) {
 void TagDetectorOptions::Check() const {
   if (!Families().count(family)) throw std::invalid_argument("unknown tag family '" + family + "'");
   if (!(decimate >= 1.0 && decimate <= 8.0)) throw std::invalid_argument("decimate must be in [1, 8]");
-  if (!(blur_sigma >= 0.0 && blur_sigma <= 10.0)) throw std::invalid_argument("blur sigma must be in [0, 10] px");
-  if (!(decode_sharpening >= 0.0 && decode_sharpening <= 10.0)) throw std::invalid_argument("decode sharpening must be in [0, 10]");
+  if (!(blur_sigma >= 0.0 && blur_sigma <= 10.0))
+    throw std::invalid_argument("blur sigma must be in [0, 10] px");
+  if (!(decode_sharpening >= 0.0 && decode_sharpening <= 10.0))
+    throw std::invalid_argument("decode sharpening must be in [0, 10]");
   if (max_hamming < 0 || max_hamming > 3) throw std::invalid_argument("max hamming must be 0 to 3");
   if (threads < 1 || threads > 64) throw std::invalid_argument("threads must be 1 to 64");
 }

@@ -3,12 +3,11 @@
 // pixel; lumiere at its centre, so every coordinate is the library's - 0.5.
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "calib/grey_image.h"
 
@@ -19,10 +18,10 @@ struct TagDetectorOptions {
   // The library's quad_decimate: detect quads on an image decimated by this
   // factor (1 = full resolution), then refine. The library defaults to 2.
   double decimate = 2.0;
-  double blur_sigma = 0.0;      // the library's quad_sigma, pixels
-  bool refine_edges = true;     // the library's refine_edges
+  double blur_sigma = 0.0;   // the library's quad_sigma, pixels
+  bool refine_edges = true;  // the library's refine_edges
   double decode_sharpening = 0.25;
-  int max_hamming = 2;          // bit errors corrected (the library's default for tag36h11)
+  int max_hamming = 2;  // bit errors corrected (the library's default for tag36h11)
   int threads = 1;
 
   void Check() const;  // throws std::invalid_argument naming the option
@@ -34,8 +33,8 @@ struct TagDetection {
   // top-right, top-left of the upright tag), OpenCV pixel convention.
   std::array<Eigen::Vector2d, 4> corners;
   Eigen::Vector2d centre;
-  int hamming = 0;      // bits corrected
-  double margin = 0;    // decision margin (higher = more confident)
+  int hamming = 0;    // bits corrected
+  double margin = 0;  // decision margin (higher = more confident)
 };
 
 // A tag's bitmap as libapriltag draws it (apriltag_to_image): one pixel per

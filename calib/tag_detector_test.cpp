@@ -3,12 +3,12 @@
 // within 0.15 px, the tolerance that README gives for Debian's libapriltag.
 #include "calib/tag_detector.h"
 
+#include <gtest/gtest.h>
+
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
-
-#include <gtest/gtest.h>
 
 namespace lumiere {
 namespace {
@@ -32,8 +32,8 @@ std::vector<Expected> ReadExpected(const std::string& path) {
     if (line.empty()) continue;
     Expected e;
     double p[8];
-    const int n = std::sscanf(line.c_str(), "%d, (%lf %lf), (%lf %lf), (%lf %lf), (%lf %lf)", &e.id, &p[0], &p[1],
-                              &p[2], &p[3], &p[4], &p[5], &p[6], &p[7]);
+    const int n = std::sscanf(line.c_str(), "%d, (%lf %lf), (%lf %lf), (%lf %lf), (%lf %lf)", &e.id, &p[0],
+                              &p[1], &p[2], &p[3], &p[4], &p[5], &p[6], &p[7]);
     EXPECT_EQ(n, 9) << line;
     for (int c = 0; c < 4; ++c) e.corners[c] = {p[2 * c] - 0.5, p[2 * c + 1] - 0.5};
     out.push_back(e);
@@ -81,7 +81,8 @@ TEST_P(PeerPhotos, ReproduceTheLibrarysExpectedDetections) {
 }
 
 INSTANTIATE_TEST_SUITE_P(AprilTag, PeerPhotos,
-                         ::testing::Combine(::testing::Values("33369213973_9d9bb4cc96_c", "34085369442_304b6bafd9_c",
+                         ::testing::Combine(::testing::Values("33369213973_9d9bb4cc96_c",
+                                                              "34085369442_304b6bafd9_c",
                                                               "34139872896_defdb2f8d9_c"),
                                             ::testing::Bool()),
                          [](const auto& test) {

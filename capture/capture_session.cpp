@@ -1,13 +1,12 @@
 #include "capture/capture_session.h"
-#include "core/json_field.h"
 
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-
 #include <nlohmann/json.hpp>
 
 #include "core/image_io.h"
+#include "core/json_field.h"
 #include "core/seconds.h"
 #include "core/text_file.h"
 
@@ -17,14 +16,15 @@ void CaptureOptions::Check() const {
   if (frames < 0 || frames > 100000) throw CaptureError("--frames must be 0 (all) to 100000", 2);
   if (exposure_us && !(*exposure_us > 0)) throw CaptureError("--exposure-us must be positive", 2);
   if (gain && !(*gain >= 0)) throw CaptureError("--gain must be >= 0", 2);
-  if (!bracket_stops.empty() && !exposure_us) throw CaptureError("--bracket needs --exposure-us (its base)", 2);
+  if (!bracket_stops.empty() && !exposure_us)
+    throw CaptureError("--bracket needs --exposure-us (its base)", 2);
   for (double s : bracket_stops)
     if (!std::isfinite(s) || std::abs(s) > 16) throw CaptureError("bracket stops must be within -16..16", 2);
   if (timeout_ms < 1) throw CaptureError("--timeout-ms must be positive", 2);
 }
 
-CaptureSummary RunCapture(FrameSource& source, const CaptureOptions& options, const std::filesystem::path& out,
-                          const std::function<bool()>& interrupted) {
+CaptureSummary RunCapture(FrameSource& source, const CaptureOptions& options,
+                          const std::filesystem::path& out, const std::function<bool()>& interrupted) {
   options.Check();
   const auto start = std::chrono::steady_clock::now();
   StagedDir staged(out);
@@ -71,13 +71,21 @@ CaptureSummary RunCapture(FrameSource& source, const CaptureOptions& options, co
         file += ".png";
         WriteImage(staged.path() / file, frame->rgb);
       }
-      nlohmann::json j = {{"file", file}, {"response", frame->response}, {"shot", frame->shot >= 0 ? frame->shot : shot},
-                          {"timestamp", frame->timestamp_s}, {"device", source.Device()}};
-      j["exposure_scale"] = frame->exposure_scale ? nlohmann::json(*frame->exposure_scale) : nlohmann::json(nullptr);
-      if (frame->exposure_time_s) j["exposure_time_s"] = *frame->exposure_time_s;
-      else if (applied.exposure_us) j["exposure_time_s"] = *applied.exposure_us * 1e-6;
-      if (frame->analog_gain) j["analog_gain"] = *frame->analog_gain;
-      else if (applied.gain) j["analog_gain"] = *applied.gain;
+      nlohmann::json j = {{"file", file},
+                          {"response", frame->response},
+                          {"shot", frame->shot >= 0 ? frame->shot : shot},
+                          {"timestamp", frame->timestamp_s},
+                          {"device", source.Device()}};
+      j["exposure_scale"] =
+          frame->exposure_scale ? nlohmann::json(*frame->exposure_scale) : nlohmann::json(nullptr);
+      if (frame->exposure_time_s)
+        j["exposure_time_s"] = *frame->exposure_time_s;
+      else if (applied.exposure_us)
+        j["exposure_time_s"] = *applied.exposure_us * 1e-6;
+      if (frame->analog_gain)
+        j["analog_gain"] = *frame->analog_gain;
+      else if (applied.gain)
+        j["analog_gain"] = *applied.gain;
       frames.push_back(j);
       ++summary.frames;
       ++shot;
@@ -87,7 +95,8 @@ CaptureSummary RunCapture(FrameSource& source, const CaptureOptions& options, co
   source.Stop();
   summary.dropped = source.Dropped();
   if (summary.frames == 0)
-    throw CaptureError(source.Device() + ": no frame captured" + (summary.ended.empty() ? "" : " (" + summary.ended + ")"));
+    throw CaptureError(source.Device() + ": no frame captured" +
+                       (summary.ended.empty() ? "" : " (" + summary.ended + ")"));
   WriteFileAtomic(staged.path() / "frames.json",
                   ToJsonText(nlohmann::json{{"bundle_version", 1}, {"frames", frames}}, 1) + "\n");
   staged.Commit();

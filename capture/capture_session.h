@@ -15,13 +15,13 @@
 namespace lumiere {
 
 struct CaptureOptions {
-  int frames = 1;                      // per exposure; 0: until the source ends (replay)
-  std::optional<double> exposure_us;   // manual exposure; the base of a bracket
+  int frames = 1;                     // per exposure; 0: until the source ends (replay)
+  std::optional<double> exposure_us;  // manual exposure; the base of a bracket
   std::optional<double> gain;
-  std::vector<double> bracket_stops;   // e.g. -2 -1 0 1 2 (needs exposure_us)
+  std::vector<double> bracket_stops;           // e.g. -2 -1 0 1 2 (needs exposure_us)
   std::optional<std::filesystem::path> scene;  // scene.obj, scene.mtl, tags.json, camera.json, groups.json
   int timeout_ms = 2000;
-  void Check() const;                  // throws CaptureError (code 2)
+  void Check() const;  // throws CaptureError (code 2)
 };
 
 struct CaptureSummary {
@@ -31,7 +31,7 @@ struct CaptureSummary {
   std::string ended;  // why the source ended early, if it did
 };
 
-CaptureSummary RunCapture(FrameSource& source, const CaptureOptions& options, const std::filesystem::path& out,
-                          const std::function<bool()>& interrupted);
+CaptureSummary RunCapture(FrameSource& source, const CaptureOptions& options,
+                          const std::filesystem::path& out, const std::function<bool()>& interrupted);
 
 }  // namespace lumiere

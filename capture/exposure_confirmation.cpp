@@ -38,8 +38,10 @@ std::string ExposureConfirmation::Describe(std::optional<double> reported_us,
                                            std::optional<double> reported_gain) const {
   std::ostringstream s;
   auto value = [&](const std::optional<double>& v, const char* unit) {
-    if (v) s << *v << unit;
-    else s << "(not reported)";
+    if (v)
+      s << *v << unit;
+    else
+      s << "(not reported)";
   };
   s << "asked";
   if (exposure_us_) s << " " << *exposure_us_ << " us";

@@ -18,7 +18,8 @@ class ExposureConfirmation {
     double gain_relative = 0.05;      // gain register steps are coarse at low gain
   };
   explicit ExposureConfirmation(int max_frames = 30) : ExposureConfirmation(max_frames, Tolerance{}) {}
-  ExposureConfirmation(int max_frames, Tolerance tolerance) : max_frames_(max_frames), tolerance_(tolerance) {}
+  ExposureConfirmation(int max_frames, Tolerance tolerance)
+      : max_frames_(max_frames), tolerance_(tolerance) {}
 
   // A change was requested: frames are unconfirmed until they show it.
   void Expect(std::optional<double> exposure_us, std::optional<double> gain);

@@ -17,9 +17,9 @@ TEST(ExposureConfirmation, FramesCountOnceTheMetadataShowsTheChange) {
 
 TEST(ExposureConfirmation, ToleranceIsTheLargerOfRelativeAndAbsolute) {
   ExposureConfirmation c(30);
-  c.Expect(1000, std::nullopt);             // 2 % is 20 us; 100 us wins
+  c.Expect(1000, std::nullopt);  // 2 % is 20 us; 100 us wins
   EXPECT_TRUE(c.Confirms(1090, std::nullopt, 4));
-  c.Expect(100000, std::nullopt);           // 2 % is 2000 us
+  c.Expect(100000, std::nullopt);  // 2 % is 2000 us
   EXPECT_FALSE(c.Confirms(97000, std::nullopt, 4));
   EXPECT_TRUE(c.Confirms(98500, std::nullopt, 4));
 }

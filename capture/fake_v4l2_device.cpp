@@ -1,11 +1,11 @@
 #include "capture/fake_v4l2_device.h"
 
+#include <linux/videodev2.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
-
-#include <linux/videodev2.h>
 #include <opencv2/imgcodecs.hpp>
 
 namespace lumiere {
@@ -16,7 +16,8 @@ constexpr off_t kBufferStride = off_t(1) << 26;  // mmap offsets: index x 64 MiB
 
 FakeV4l2Device::FakeV4l2Device(FakeV4l2Config config) : config_(std::move(config)) {
   if (config_.formats.empty())
-    config_.formats = {{V4L2_PIX_FMT_YUYV, 640, 480}, {V4L2_PIX_FMT_YUYV, 1280, 960}, {V4L2_PIX_FMT_MJPEG, 1280, 960}};
+    config_.formats = {
+        {V4L2_PIX_FMT_YUYV, 640, 480}, {V4L2_PIX_FMT_YUYV, 1280, 960}, {V4L2_PIX_FMT_MJPEG, 1280, 960}};
   if (config_.controls.empty())
     config_.controls = {{V4L2_CID_EXPOSURE_AUTO, {0, 3, V4L2_EXPOSURE_APERTURE_PRIORITY}},
                         {V4L2_CID_EXPOSURE_ABSOLUTE, {1, 10000, 100}},
@@ -59,12 +60,14 @@ int FakeV4l2Device::Ioctl(unsigned long request, void* argument) {
       if (same.empty())
         for (const FakeFormat& f : config_.formats)
           if (f.fourcc == config_.formats.front().fourcc) same.push_back(f);
-      const auto best = std::min_element(same.begin(), same.end(), [&](const FakeFormat& a, const FakeFormat& b) {
-        auto d = [&](const FakeFormat& f) {
-          return std::abs(f.width - int(fmt->fmt.pix.width)) + std::abs(f.height - int(fmt->fmt.pix.height));
-        };
-        return d(a) < d(b);
-      });
+      const auto best =
+          std::min_element(same.begin(), same.end(), [&](const FakeFormat& a, const FakeFormat& b) {
+            auto d = [&](const FakeFormat& f) {
+              return std::abs(f.width - int(fmt->fmt.pix.width)) +
+                     std::abs(f.height - int(fmt->fmt.pix.height));
+            };
+            return d(a) < d(b);
+          });
       format_ = *best;
       fmt->fmt.pix.pixelformat = format_.fourcc;
       fmt->fmt.pix.width = uint32_t(format_.width);

@@ -29,13 +29,13 @@ struct FakeV4l2Config {
   std::set<std::string> devices = {"/dev/video0"};
   std::set<std::string> busy;
   std::set<std::string> denied;
-  std::vector<FakeFormat> formats;  // default: YUYV 640x480 and 1280x960, MJPEG 1280x960
+  std::vector<FakeFormat> formats;           // default: YUYV 640x480 and 1280x960, MJPEG 1280x960
   std::map<uint32_t, FakeControl> controls;  // default: exposure auto/absolute, gain, AWB, focus
   // Scripted events, by the index of the frame about to be delivered.
-  std::set<int> timeouts;   // Poll() times out (once) before this frame
-  std::set<int> gaps;       // the driver drops this frame (a sequence gap)
-  std::set<int> eagain;     // DQBUF says EAGAIN (once) before this frame
-  int vanish_at = -1;       // ENODEV from this frame on
+  std::set<int> timeouts;  // Poll() times out (once) before this frame
+  std::set<int> gaps;      // the driver drops this frame (a sequence gap)
+  std::set<int> eagain;    // DQBUF says EAGAIN (once) before this frame
+  int vanish_at = -1;      // ENODEV from this frame on
   double fps = 60;
 };
 

@@ -1,5 +1,6 @@
 #include "capture/libcamera_source.h"
 
+#include <libcamera/libcamera.h>
 #include <sys/mman.h>
 
 #include <algorithm>
@@ -10,8 +11,6 @@
 #include <deque>
 #include <map>
 #include <mutex>
-
-#include <libcamera/libcamera.h>
 
 #include "capture/exposure_confirmation.h"
 #include "capture/libcamera_module.h"
@@ -43,8 +42,7 @@ const Candidate kCandidates[] = {
     {lc::formats::RGB888, PackedLayout::kBgr, false},     // DRM RGB888: B G R in memory
     {lc::formats::XRGB8888, PackedLayout::kBgrx, false},  // B G R X
     {lc::formats::BGR888, PackedLayout::kRgb, false},     // R G B
-    {lc::formats::YUYV, PackedLayout::kYuyv, false},
-    {lc::formats::MJPEG, PackedLayout::kGrey, true},
+    {lc::formats::YUYV, PackedLayout::kYuyv, false},     {lc::formats::MJPEG, PackedLayout::kGrey, true},
 };
 
 std::unique_ptr<lc::CameraConfiguration> Generate(lc::Camera& camera) {
@@ -89,7 +87,8 @@ std::vector<LibcameraCameraInfo> ListCameras() {
           info.formats.push_back(f.toString() + " " + range.min.toString() + "-" + range.max.toString());
         }
       }
-      for (const auto& [id, range] : camera->controls()) info.controls.push_back(id->name() + " " + range.toString());
+      for (const auto& [id, range] : camera->controls())
+        info.controls.push_back(id->name() + " " + range.toString());
       out.push_back(std::move(info));
     }
   }  // every Camera reference is gone before the manager stops
@@ -167,14 +166,16 @@ struct LibcameraSource::Impl {
     const auto& info = camera->controls();
     const auto it = info.find(&control);
     if (it == info.end())
-      throw CaptureError(Name() + ": control not supported: " + control.name() + " (needed by " + option + ")", 2);
+      throw CaptureError(
+          Name() + ": control not supported: " + control.name() + " (needed by " + option + ")", 2);
     const lc::ControlInfo& range = it->second;
     const bool is_int = control.type() == lc::ControlTypeInteger32;
     const double lo = is_int ? range.min().get<int32_t>() : range.min().get<float>();
     const double hi = is_int ? range.max().get<int32_t>() : range.max().get<float>();
     if (value < lo || value > hi)
       throw CaptureError(Name() + ": " + option + " " + std::to_string(value) + " is outside the camera's " +
-                             control.name() + " range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]",
+                             control.name() + " range [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                             "]",
                          2);
   }
 
@@ -182,7 +183,8 @@ struct LibcameraSource::Impl {
     std::map<int, size_t> extent;
     for (const auto& buffer : allocator->buffers(stream))
       for (const auto& plane : buffer->planes())
-        extent[plane.fd.get()] = std::max<size_t>(extent[plane.fd.get()], size_t(plane.offset) + plane.length);
+        extent[plane.fd.get()] =
+            std::max<size_t>(extent[plane.fd.get()], size_t(plane.offset) + plane.length);
     for (const auto& [fd, length] : extent) {
       void* base = mmap(nullptr, length, PROT_READ, MAP_SHARED, fd, 0);
       if (base == MAP_FAILED) Fail("cannot map a frame buffer", errno);
@@ -225,15 +227,18 @@ LibcameraSource::LibcameraSource(const std::string& camera, const LibcameraOptio
     m.camera = m.manager->get(camera);
   }
   if (!m.camera) {
-    throw CaptureError("libcamera:" + camera + ": no such camera: libcamera " + lc::CameraManager::version() +
-                       " sees " + std::to_string(cameras.size()) + " camera(s)" + (seen.empty() ? "" : " (" + seen + ")") +
-                       "; check the camera's cable and driver, and `lumiere devices`; a USB camera may also be "
-                       "reached as v4l2:/dev/videoN");
+    throw CaptureError(
+        "libcamera:" + camera + ": no such camera: libcamera " + lc::CameraManager::version() + " sees " +
+        std::to_string(cameras.size()) + " camera(s)" + (seen.empty() ? "" : " (" + seen + ")") +
+        "; check the camera's cable and driver, and `lumiere devices`; a USB camera may also be "
+        "reached as v4l2:/dev/videoN");
   }
   m.id = m.camera->id();
   m.model = m.camera->properties().get(lc::properties::Model).value_or("");
   if (const int r = m.camera->acquire(); r < 0)
-    m.Fail(r == -EBUSY ? "the camera is busy: another program is using it (close it)" : "cannot acquire the camera", r == -EBUSY ? 0 : -r);
+    m.Fail(r == -EBUSY ? "the camera is busy: another program is using it (close it)"
+                       : "cannot acquire the camera",
+           r == -EBUSY ? 0 : -r);
   m.acquired = true;
   m.camera->requestCompleted.connect(&m, &Impl::OnRequestCompleted);
   m.camera->disconnected.connect(&m, &Impl::OnDisconnected);
@@ -245,14 +250,17 @@ LibcameraSource::LibcameraSource(const std::string& camera, const LibcameraOptio
     lc::StreamConfiguration& stream = config->at(0);
     stream.pixelFormat = c.format;
     stream.size = lc::Size(unsigned(options.width), unsigned(options.height));
-    if (config->validate() == lc::CameraConfiguration::Invalid || config->at(0).pixelFormat != c.format) continue;
+    if (config->validate() == lc::CameraConfiguration::Invalid || config->at(0).pixelFormat != c.format)
+      continue;
     m.config = std::move(config);
     m.format = c;
     break;
   }
   if (!m.config)
-    throw CaptureError(m.Name() + ": unsupported format: it offers none of RGB888, XRGB8888, BGR888, YUYV, MJPEG", 2);
-  if (const int r = m.camera->configure(m.config.get()); r < 0) m.Fail("the camera refused its configuration", -r);
+    throw CaptureError(
+        m.Name() + ": unsupported format: it offers none of RGB888, XRGB8888, BGR888, YUYV, MJPEG", 2);
+  if (const int r = m.camera->configure(m.config.get()); r < 0)
+    m.Fail("the camera refused its configuration", -r);
   const lc::StreamConfiguration& configured = m.config->at(0);
   m.stream = configured.stream();
   m.width = int(configured.size.width);
@@ -263,7 +271,8 @@ LibcameraSource::LibcameraSource(const std::string& camera, const LibcameraOptio
   if (const int r = m.allocator->allocate(m.stream); r < 0) m.Fail("cannot allocate frame buffers", -r);
   for (const auto& buffer : m.allocator->buffers(m.stream)) {
     auto request = m.camera->createRequest();
-    if (!request || request->addBuffer(m.stream, buffer.get()) < 0) m.Fail("cannot create a capture request", 0);
+    if (!request || request->addBuffer(m.stream, buffer.get()) < 0)
+      m.Fail("cannot create a capture request", 0);
     m.requests.push_back(std::move(request));
   }
   m.MapBuffers();
@@ -286,7 +295,8 @@ ExposureSettings LibcameraSource::Configure(const ExposureSettings& settings) {
   const lc::ControlInfoMap& info = m.camera->controls();
   // Lock what would change between frames: white balance and focus always;
   // exposure either as asked or, without --exposure-us, once metered.
-  if (info.count(&lc::controls::AfMode)) m.pending.set(lc::controls::AfMode, int32_t(lc::controls::AfModeManual));
+  if (info.count(&lc::controls::AfMode))
+    m.pending.set(lc::controls::AfMode, int32_t(lc::controls::AfModeManual));
   if (settings.exposure_us) {
     m.CheckRange(lc::controls::ExposureTime, *settings.exposure_us, "--exposure-us");
     ManualExposure(info, m.pending);
@@ -365,17 +375,21 @@ std::optional<CapturedFrame> LibcameraSource::Next(int timeout_ms) {
         m.metered = -1;
       }
     } else {
-      const bool confirmed = m.confirmation.Confirms(exposure ? std::optional<double>(*exposure) : std::nullopt,
-                                                     gain ? std::optional<double>(*gain) : std::nullopt,
-                                                     m.options.fallback_frames);
+      const bool confirmed = m.confirmation.Confirms(
+          exposure ? std::optional<double>(*exposure) : std::nullopt,
+          gain ? std::optional<double>(*gain) : std::nullopt, m.options.fallback_frames);
       if (good && confirmed) {
         frame = m.Convert(*buffer);
         frame->sequence = md.sequence;
         frame->timestamp_s = double(sensor_time ? *sensor_time : int64_t(md.timestamp)) * 1e-9;
-        if (exposure) frame->exposure_time_s = *exposure * 1e-6;
-        else if (m.asked.exposure_us) frame->exposure_time_s = *m.asked.exposure_us * 1e-6;
-        if (gain) frame->analog_gain = *gain;
-        else if (m.asked.gain) frame->analog_gain = *m.asked.gain;
+        if (exposure)
+          frame->exposure_time_s = *exposure * 1e-6;
+        else if (m.asked.exposure_us)
+          frame->exposure_time_s = *m.asked.exposure_us * 1e-6;
+        if (gain)
+          frame->analog_gain = *gain;
+        else if (m.asked.gain)
+          frame->analog_gain = *m.asked.gain;
       }
     }
     if (!good) ++m.dropped;  // flagged by the pipeline: not a measurement
@@ -433,4 +447,6 @@ const camera_module::Table kTable = {camera_module::kAbiVersion, &Version, &List
 }  // namespace
 }  // namespace lumiere
 
-extern "C" __attribute__((visibility("default"))) const void* lumiere_libcamera_table() { return &lumiere::kTable; }
+extern "C" __attribute__((visibility("default"))) const void* lumiere_libcamera_table() {
+  return &lumiere::kTable;
+}

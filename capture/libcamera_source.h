@@ -49,7 +49,8 @@ struct LibcameraCameraInfo {
 std::vector<LibcameraCameraInfo> ListLibcameraCameras();
 // A source on `camera`: an index into ListLibcameraCameras() ("0") or a
 // camera id. A CaptureError when there is no such camera (or no module).
-std::unique_ptr<FrameSource> OpenLibcameraSource(const std::string& camera, const LibcameraOptions& options = {});
+std::unique_ptr<FrameSource> OpenLibcameraSource(const std::string& camera,
+                                                 const LibcameraOptions& options = {});
 // The version of the libcamera the module loads.
 std::string LibcameraVersion();
 

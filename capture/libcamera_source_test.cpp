@@ -2,10 +2,10 @@
 // and lists what it sees, and asking for a camera that is not there is a
 // clear error. With LUMIERE_TEST_DEVICE=libcamera:N the same code captures
 // from a real camera (frames, and a bracket confirmed by metadata).
+#include <gtest/gtest.h>
+
 #include <cstdlib>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #ifdef LUMIERE_HAVE_LIBCAMERA
 #include "capture/libcamera_source.h"
@@ -24,7 +24,8 @@ TEST(LibcameraSource, AMissingCameraIsAClearError) {
   } catch (const CaptureError& e) {
     const std::string message = e.what();
     EXPECT_NE(message.find("libcamera:" + index + ": no such camera"), std::string::npos) << message;
-    EXPECT_NE(message.find("sees " + std::to_string(cameras.size()) + " camera(s)"), std::string::npos) << message;
+    EXPECT_NE(message.find("sees " + std::to_string(cameras.size()) + " camera(s)"), std::string::npos)
+        << message;
     EXPECT_EQ(e.code(), 1);
   }
   EXPECT_THROW(OpenLibcameraSource("no-such-camera-id"), CaptureError);

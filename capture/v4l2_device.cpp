@@ -1,12 +1,12 @@
 #include "capture/v4l2_device.h"
 
-#include <cerrno>
-
 #include <fcntl.h>
 #include <poll.h>
 #include <sys/ioctl.h>
 #include <sys/mman.h>
 #include <unistd.h>
+
+#include <cerrno>
 
 namespace lumiere {
 namespace {

@@ -4,11 +4,11 @@
 // (FakeV4l2Device, capture/fake_v4l2_device.h).
 #pragma once
 
+#include <sys/types.h>
+
 #include <cstddef>
 #include <memory>
 #include <string>
-
-#include <sys/types.h>
 
 namespace lumiere {
 

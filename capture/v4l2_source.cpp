@@ -1,11 +1,11 @@
 #include "capture/v4l2_source.h"
 
+#include <linux/videodev2.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
-
-#include <linux/videodev2.h>
 
 #include "capture/pixel_format.h"
 
@@ -19,13 +19,19 @@ namespace {
 
 std::string Hint(int error) {
   switch (error) {
-    case ENOENT: return "no such device: check the path, and `lumiere devices` for the cameras present";
-    case ENODEV: return "the device is gone (unplugged?)";
-    case EBUSY: return "the device is busy: another program is using it (close it, or check `fuser` on the node)";
+    case ENOENT:
+      return "no such device: check the path, and `lumiere devices` for the cameras present";
+    case ENODEV:
+      return "the device is gone (unplugged?)";
+    case EBUSY:
+      return "the device is busy: another program is using it (close it, or check `fuser` on the node)";
     case EACCES:
-    case EPERM: return "permission denied: add the user to the 'video' group, or run with access to the node";
-    case EINVAL: return "the device refused the request (not a V4L2 capture device, or an unsupported setting)";
-    default: return std::strerror(error);
+    case EPERM:
+      return "permission denied: add the user to the 'video' group, or run with access to the node";
+    case EINVAL:
+      return "the device refused the request (not a V4L2 capture device, or an unsupported setting)";
+    default:
+      return std::strerror(error);
   }
 }
 
@@ -39,7 +45,8 @@ V4l2Source::V4l2Source(std::unique_ptr<V4l2Device> device, std::string path, con
     : device_(std::move(device)), path_(std::move(path)), options_(options) {
   if (const int r = device_->Open(path_); r < 0) Fail("cannot open", -r);
   v4l2_capability cap{};
-  if (const int r = device_->Ioctl(VIDIOC_QUERYCAP, &cap); r < 0) Fail("not a V4L2 device (VIDIOC_QUERYCAP)", -r);
+  if (const int r = device_->Ioctl(VIDIOC_QUERYCAP, &cap); r < 0)
+    Fail("not a V4L2 device (VIDIOC_QUERYCAP)", -r);
   card_ = reinterpret_cast<const char*>(cap.card);
   const uint32_t caps = (cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities;
   if (!(caps & V4L2_CAP_VIDEO_CAPTURE))
@@ -63,7 +70,8 @@ V4l2Source::V4l2Source(std::unique_ptr<V4l2Device> device, std::string path, con
     break;
   }
   if (!pixel_format_)
-    throw CaptureError(path_ + " (" + card_ + "): unsupported format: it offers none of YUYV, MJPEG, RGB24, GREY", 2);
+    throw CaptureError(
+        path_ + " (" + card_ + "): unsupported format: it offers none of YUYV, MJPEG, RGB24, GREY", 2);
 }
 
 V4l2Source::~V4l2Source() {
@@ -103,14 +111,17 @@ ExposureSettings V4l2Source::Configure(const ExposureSettings& settings) {
   SetControl(V4L2_CID_FOCUS_AUTO, 0, false, "autofocus");
   ExposureSettings applied;
   if (settings.exposure_us) {
-    SetControl(V4L2_CID_EXPOSURE_AUTO, V4L2_EXPOSURE_MANUAL, true, "manual exposure (V4L2_CID_EXPOSURE_AUTO)");
+    SetControl(V4L2_CID_EXPOSURE_AUTO, V4L2_EXPOSURE_MANUAL, true,
+               "manual exposure (V4L2_CID_EXPOSURE_AUTO)");
     // V4L2_CID_EXPOSURE_ABSOLUTE is in units of 100 us.
     const int32_t units = int32_t(std::lround(*settings.exposure_us / 100.0));
-    const int32_t set = SetControl(V4L2_CID_EXPOSURE_ABSOLUTE, units, true, "exposure (V4L2_CID_EXPOSURE_ABSOLUTE)");
+    const int32_t set =
+        SetControl(V4L2_CID_EXPOSURE_ABSOLUTE, units, true, "exposure (V4L2_CID_EXPOSURE_ABSOLUTE)");
     applied.exposure_us = set * 100.0;
   }
   if (settings.gain) {
-    const int32_t set = SetControl(V4L2_CID_GAIN, int32_t(std::lround(*settings.gain)), true, "gain (V4L2_CID_GAIN)");
+    const int32_t set =
+        SetControl(V4L2_CID_GAIN, int32_t(std::lround(*settings.gain)), true, "gain (V4L2_CID_GAIN)");
     applied.gain = set;
   }
   applied_ = applied;
@@ -122,8 +133,11 @@ void V4l2Source::MapBuffers() {
   request.count = uint32_t(options_.buffers);
   request.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
   request.memory = V4L2_MEMORY_MMAP;
-  if (const int r = device_->Ioctl(VIDIOC_REQBUFS, &request); r < 0) Fail("cannot allocate buffers (VIDIOC_REQBUFS)", -r);
-  if (request.count < 2) throw CaptureError(path_ + ": the driver gave " + std::to_string(request.count) + " buffer(s); 2 are needed");
+  if (const int r = device_->Ioctl(VIDIOC_REQBUFS, &request); r < 0)
+    Fail("cannot allocate buffers (VIDIOC_REQBUFS)", -r);
+  if (request.count < 2)
+    throw CaptureError(path_ + ": the driver gave " + std::to_string(request.count) +
+                       " buffer(s); 2 are needed");
   buffers_.resize(request.count);
   for (uint32_t i = 0; i < request.count; ++i) {
     v4l2_buffer b{};
@@ -151,7 +165,8 @@ void V4l2Source::UnmapBuffers() {
 void V4l2Source::Start() {
   MapBuffers();
   int type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-  if (const int r = device_->Ioctl(VIDIOC_STREAMON, &type); r < 0) Fail("cannot start streaming (VIDIOC_STREAMON)", -r);
+  if (const int r = device_->Ioctl(VIDIOC_STREAMON, &type); r < 0)
+    Fail("cannot start streaming (VIDIOC_STREAMON)", -r);
   streaming_ = true;
 }
 
@@ -183,8 +198,8 @@ std::optional<CapturedFrame> V4l2Source::Next(int timeout_ms) {
     if (ready < 0) Fail("poll", -ready);
     if (ready == 0) {  // a timeout: restart the stream, then give up
       if (restarts++ >= options_.restarts)
-        throw CaptureError(path_ + " (" + card_ + "): no frame in " + std::to_string(timeout_ms) + " ms, even after " +
-                           std::to_string(options_.restarts) + " stream restart(s)");
+        throw CaptureError(path_ + " (" + card_ + "): no frame in " + std::to_string(timeout_ms) +
+                           " ms, even after " + std::to_string(options_.restarts) + " stream restart(s)");
       Restart();
       continue;
     }
@@ -199,7 +214,8 @@ std::optional<CapturedFrame> V4l2Source::Next(int timeout_ms) {
       return std::nullopt;
     }
     if (r < 0) Fail("VIDIOC_DQBUF", -r);
-    if (b.index >= buffers_.size()) throw CaptureError(path_ + ": the driver returned buffer " + std::to_string(b.index));
+    if (b.index >= buffers_.size())
+      throw CaptureError(path_ + ": the driver returned buffer " + std::to_string(b.index));
     if (have_sequence_ && b.sequence > last_sequence_ + 1) dropped_ += b.sequence - last_sequence_ - 1;
     have_sequence_ = true;
     last_sequence_ = b.sequence;
@@ -233,7 +249,7 @@ CapturedFrame V4l2Source::Convert(const Buffer& buffer, size_t bytes_used) const
     f.extension = ".jpg";
     return f;
   }
-  const PackedLayout layout = pixel_format_ == V4L2_PIX_FMT_GREY   ? PackedLayout::kGrey
+  const PackedLayout layout = pixel_format_ == V4L2_PIX_FMT_GREY    ? PackedLayout::kGrey
                               : pixel_format_ == V4L2_PIX_FMT_RGB24 ? PackedLayout::kRgb
                                                                     : PackedLayout::kYuyv;
   f.rgb = PackedToRgb(layout, src, bytes_used, width_, height_, bytes_per_line_);

@@ -16,10 +16,10 @@
 namespace lumiere {
 
 struct V4l2Options {
-  int width = 1280;   // asked for; the driver may adjust (read back)
+  int width = 1280;  // asked for; the driver may adjust (read back)
   int height = 960;
   int buffers = 4;
-  int restarts = 1;   // stream restarts after a timeout before giving up
+  int restarts = 1;  // stream restarts after a timeout before giving up
   // Frames dropped after an exposure change (V4L2 gives no per-frame
   // confirmation): 3 covers the pipeline depth of UVC cameras, which apply
   // a control one or two frames late.

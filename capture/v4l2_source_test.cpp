@@ -2,11 +2,11 @@
 // capture code, a simulated kernel.
 #include "capture/v4l2_source.h"
 
-#include <filesystem>
-#include <fstream>
-
 #include <gtest/gtest.h>
 #include <linux/videodev2.h>
+
+#include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "capture/capture_session.h"
@@ -38,7 +38,8 @@ TEST(V4l2Source, OpenErrorsNameTheDeviceAndWhatToTry) {
   config.busy = {"/dev/video1"};
   config.denied = {"/dev/video2"};
   ExpectCaptureError([&] { Open(config, {}, "/dev/video9"); }, "/dev/video9: cannot open: no such device", 1);
-  ExpectCaptureError([&] { Open(config, {}, "/dev/video1"); }, "/dev/video1: cannot open: the device is busy", 1);
+  ExpectCaptureError([&] { Open(config, {}, "/dev/video1"); }, "/dev/video1: cannot open: the device is busy",
+                     1);
   ExpectCaptureError([&] { Open(config, {}, "/dev/video2"); }, "permission denied", 1);
 }
 
@@ -72,7 +73,11 @@ TEST(V4l2Source, ExposureInHundredMicrosecondUnitsAndGain) {
   ExpectCaptureError([&] { source->Configure({5e6, std::nullopt}); }, "outside [1, 10000]", 2);
   FakeV4l2Config no_gain;
   no_gain.controls = {{V4L2_CID_EXPOSURE_AUTO, {0, 3, 3}}, {V4L2_CID_EXPOSURE_ABSOLUTE, {1, 10000, 100}}};
-  ExpectCaptureError([&] { Open(no_gain)->Configure({std::nullopt, 2.0}); }, "control not supported: gain", 2);
+  ExpectCaptureError(
+      [&] {
+        Open(no_gain)->Configure({std::nullopt, 2.0});
+      },
+      "control not supported: gain", 2);
 }
 
 TEST(V4l2Source, SixtyFramesWithoutADrop) {

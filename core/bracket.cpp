@@ -55,12 +55,17 @@ BundleBracket LoadBracket(const Bundle& bundle, const std::vector<int>& shots) {
                            (float_only.count(s) ? " (only a float frame, which carries no codes)" : ""));
   for (const auto& [shot, i] : float_only)
     if (!chosen.count(shot))
-      out.warnings.push_back({frames_json, FrameField(i, "file"),
-                              "'" + bundle.frames[i].file + "' is a float frame: no codes, left out of the bracket"});
+      out.warnings.push_back(
+          {frames_json, FrameField(i, "file"),
+           "'" + bundle.frames[i].file + "' is a float frame: no codes, left out of the bracket"});
   if (order.size() < 2) {
-    std::string found = order.empty() ? "none" : "only shot " + std::to_string(order[0]) + " (" + bundle.frames[chosen[order[0]]].file + ")";
-    throw InputError(frames_json, AtField("frames"),
-                     "a bracket needs at least 2 shots (frames with different 'shot' ids) with integer codes; found " + found);
+    std::string found = order.empty() ? "none"
+                                      : "only shot " + std::to_string(order[0]) + " (" +
+                                            bundle.frames[chosen[order[0]]].file + ")";
+    throw InputError(
+        frames_json, AtField("frames"),
+        "a bracket needs at least 2 shots (frames with different 'shot' ids) with integer codes; found " +
+            found);
   }
   std::vector<double> scales;
   for (int shot : order) {
@@ -68,27 +73,32 @@ BundleBracket LoadBracket(const Bundle& bundle, const std::vector<int>& shots) {
     const Frame& f = bundle.frames[i];
     if (!f.exposure_time_s)
       throw InputError(frames_json, FrameField(i, "exposure_time_s"),
-                       "missing: every frame of a bracket needs its exposure time (seconds) to be merged or to recover the response");
+                       "missing: every frame of a bracket needs its exposure time (seconds) to be merged or "
+                       "to recover the response");
     if (f.header.bits != 8)
       throw InputError(frames_json, FrameField(i, "file"),
-                       "'" + f.file + "' has " + std::to_string(f.header.bits) + "-bit codes; response recovery reads 8-bit frames");
+                       "'" + f.file + "' has " + std::to_string(f.header.bits) +
+                           "-bit codes; response recovery reads 8-bit frames");
     ImageHeader header;
     const Image image = ReadImageRgb(f.path, Shown(bundle, f.file), &header);
     Exposure e;
     e.relative_exposure = *f.exposure_time_s * f.analog_gain.value_or(1.0);
     e.codes.resize(image.pixels.size());
-    for (size_t k = 0; k < image.pixels.size(); ++k) e.codes[k] = uint16_t(std::lround(image.pixels[k] * 255.0));
+    for (size_t k = 0; k < image.pixels.size(); ++k)
+      e.codes[k] = uint16_t(std::lround(image.pixels[k] * 255.0));
     out.bracket.width = image.width, out.bracket.height = image.height;
     out.bracket.exposures.push_back(std::move(e));
     out.frames.push_back(i);
-    if (f.exposure_scale) scales.push_back(*f.exposure_scale / out.bracket.exposures.back().relative_exposure);
+    if (f.exposure_scale)
+      scales.push_back(*f.exposure_scale / out.bracket.exposures.back().relative_exposure);
   }
   bool differ = false;
   for (const Exposure& e : out.bracket.exposures)
     differ |= std::abs(e.relative_exposure / out.bracket.exposures[0].relative_exposure - 1) > 1e-6;
   if (!differ)
     throw InputError(frames_json, FrameField(out.frames[0], "exposure_time_s"),
-                     "every frame of the bracket has the same exposure_time_s x analog_gain: a bracket needs different exposures");
+                     "every frame of the bracket has the same exposure_time_s x analog_gain: a bracket needs "
+                     "different exposures");
   if (!scales.empty()) {
     std::vector<double> sorted = scales;
     std::sort(sorted.begin(), sorted.end());
@@ -97,9 +107,10 @@ BundleBracket LoadBracket(const Bundle& bundle, const std::vector<int>& shots) {
     double worst = 0;
     for (double s : scales) worst = std::max(worst, std::abs(s / k - 1));
     if (worst > 0.01)
-      out.warnings.push_back({frames_json, AtField("frames"),
-                              "the frames' exposure_scale do not follow exposure_time_s x analog_gain (off by up to " +
-                                  std::to_string(int(std::round(100 * worst))) + "%); the median ratio is used"});
+      out.warnings.push_back(
+          {frames_json, AtField("frames"),
+           "the frames' exposure_scale do not follow exposure_time_s x analog_gain (off by up to " +
+               std::to_string(int(std::round(100 * worst))) + "%); the median ratio is used"});
   }
   return out;
 }

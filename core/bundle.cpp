@@ -14,9 +14,9 @@ namespace lumiere {
 namespace fs = std::filesystem;
 
 const std::vector<std::string>& KnownTagFamilies() {
-  static const std::vector<std::string> families = {
-      "tag36h11",         "tag36h10",         "tag25h9",           "tag16h5",          "tagCircle21h7",
-      "tagCircle49h12",   "tagCustom48h12",   "tagStandard41h12",  "tagStandard52h13"};
+  static const std::vector<std::string> families = {"tag36h11",       "tag36h10",         "tag25h9",
+                                                    "tag16h5",        "tagCircle21h7",    "tagCircle49h12",
+                                                    "tagCustom48h12", "tagStandard41h12", "tagStandard52h13"};
   return families;
 }
 
@@ -24,9 +24,7 @@ Eigen::Vector3d Tag::Normal() const {
   return (corners[1] - corners[0]).cross(corners[3] - corners[0]).normalized();
 }
 
-Eigen::Vector3d Tag::Centre() const {
-  return (corners[0] + corners[1] + corners[2] + corners[3]) / 4.0;
-}
+Eigen::Vector3d Tag::Centre() const { return (corners[0] + corners[1] + corners[2] + corners[3]) / 4.0; }
 
 const Tag* TagSet::Find(int id) const {
   for (const Tag& t : tags)
@@ -92,7 +90,8 @@ TagSet ParseTags(const std::string& text, const std::string& file, Warnings* war
       worst = std::max(worst, std::abs((tag.corners[(c + 1) % 4] - tag.corners[c]).norm() / tag.size - 1));
     }
     for (int c = 0; c < 2; ++c)
-      worst = std::max(worst, std::abs((tag.corners[c + 2] - tag.corners[c]).norm() / (tag.size * std::sqrt(2.0)) - 1));
+      worst = std::max(
+          worst, std::abs((tag.corners[c + 2] - tag.corners[c]).norm() / (tag.size * std::sqrt(2.0)) - 1));
     if (worst > kTagShapeTolerance)
       warnings->push_back({file, AtField(corners.path()),
                            "the corners are not a square of edge 'size' (" + std::to_string(tag.size) +
@@ -145,8 +144,7 @@ CameraFile ParseCamera(const std::string& text, const std::string& file) {
   return out;
 }
 
-std::map<std::string, std::vector<std::string>> ParseGroups(const std::string& text,
-                                                            const std::string& file,
+std::map<std::string, std::vector<std::string>> ParseGroups(const std::string& text, const std::string& file,
                                                             const Scene& scene) {
   const nlohmann::json doc = ParseJson(text, file);
   const JsonField top(doc, file);
@@ -165,8 +163,8 @@ std::map<std::string, std::vector<std::string>> ParseGroups(const std::string& t
   return out;
 }
 
-std::vector<Frame> ParseFrames(const std::string& text, const std::string& file,
-                               const fs::path& bundle_root, int* bundle_version) {
+std::vector<Frame> ParseFrames(const std::string& text, const std::string& file, const fs::path& bundle_root,
+                               int* bundle_version) {
   const nlohmann::json doc = ParseJson(text, file);
   const JsonField top(doc, file);
   top.ExpectObject();
@@ -187,7 +185,9 @@ std::vector<Frame> ParseFrames(const std::string& text, const std::string& file,
     Frame frame;
     frame.file = f["file"].String();
     const auto path = ResolveInside(bundle_root, frame.file);
-    if (!path) f["file"].Error("the path '" + frame.file + "' leaves the bundle folder; frame paths must be relative and stay inside it");
+    if (!path)
+      f["file"].Error("the path '" + frame.file +
+                      "' leaves the bundle folder; frame paths must be relative and stay inside it");
     frame.path = *path;
     const std::string response = f["response"].String();
     if (auto it = responses.find(response); it != responses.end()) {
@@ -204,9 +204,13 @@ std::vector<Frame> ParseFrames(const std::string& text, const std::string& file,
       } else {
         const auto response_path = ResolveInside(bundle_root, response);
         if (!response_path)
-          f["response"].Error("'" + response + "' is not linear, srgb or gamma:G, and as a response file it leaves the bundle folder");
+          f["response"].Error(
+              "'" + response +
+              "' is not linear, srgb or gamma:G, and as a response file it leaves the bundle folder");
         if (!fs::exists(*response_path))
-          f["response"].Error("'" + response + "' is not linear, srgb or gamma:G, nor a response file in the bundle (not found)");
+          f["response"].Error(
+              "'" + response +
+              "' is not linear, srgb or gamma:G, nor a response file in the bundle (not found)");
         const std::string shown = Shown(bundle_root, response);
         const nlohmann::json table = ReadJsonFile(response_path->string(), shown);
         frame.response = std::make_shared<TableResponse>(JsonField(table, shown), response);
@@ -219,8 +223,10 @@ std::vector<Frame> ParseFrames(const std::string& text, const std::string& file,
     if (auto t = f.Optional("exposure_time_s")) frame.exposure_time_s = t->PositiveNumber();
     if (auto g = f.Optional("analog_gain")) frame.analog_gain = g->PositiveNumber();
     if (auto ts = f.Optional("timestamp")) {
-      if (ts->value().is_string()) frame.timestamp = ts->String();
-      else frame.timestamp = std::to_string(ts->Number());
+      if (ts->value().is_string())
+        frame.timestamp = ts->String();
+      else
+        frame.timestamp = std::to_string(ts->Number());
     }
     if (auto d = f.Optional("device")) frame.device = d->String();
     if (auto b = f.Optional("black_level")) {
@@ -231,7 +237,8 @@ std::vector<Frame> ParseFrames(const std::string& text, const std::string& file,
       frame.flat_field = ff->String();
       const auto flat = ResolveInside(bundle_root, *frame.flat_field);
       if (!flat) ff->Error("the path '" + *frame.flat_field + "' leaves the bundle folder");
-      if (!fs::exists(*flat)) ff->Error("flat-field image '" + *frame.flat_field + "' not found in the bundle");
+      if (!fs::exists(*flat))
+        ff->Error("flat-field image '" + *frame.flat_field + "' not found in the bundle");
       frame.flat_field_path = *flat;
     }
     out.push_back(std::move(frame));
@@ -243,8 +250,8 @@ std::optional<std::string> ScaleWarning(double extent) {
   auto plausible = [](double e) { return e >= kMinPlausibleExtent && e <= kMaxPlausibleExtent; };
   auto metres = [](double e) { return std::to_string(e) + " m"; };
   if (plausible(extent)) return std::nullopt;
-  std::string message = "the model spans " + metres(extent) +
-                        ", outside the 0.1-100 m a room or an object in it spans";
+  std::string message =
+      "the model spans " + metres(extent) + ", outside the 0.1-100 m a room or an object in it spans";
   // Every unit mistake that would put the model in range, most likely first.
   std::vector<std::string> candidates;
   if (extent > kMaxPlausibleExtent) {
@@ -263,7 +270,8 @@ std::optional<std::string> ScaleWarning(double extent) {
 Bundle LoadBundle(const fs::path& root, const BundleOptions& options) {
   std::error_code ec;
   if (!fs::exists(root, ec)) throw InputError(root.string(), "", "bundle folder not found");
-  if (!fs::is_directory(root, ec)) throw InputError(root.string(), "", "expected a bundle folder, found a file");
+  if (!fs::is_directory(root, ec))
+    throw InputError(root.string(), "", "expected a bundle folder, found a file");
   Bundle b;
   b.root = root;
 
@@ -271,7 +279,8 @@ Bundle LoadBundle(const fs::path& root, const BundleOptions& options) {
   if (b.scene.objects.empty())
     throw InputError(Shown(root, "scene.obj"), "", "no object with a face: the scene is empty");
   const Eigen::AlignedBox3d bounds = b.scene.Bounds();
-  if (auto w = ScaleWarning(bounds.sizes().maxCoeff())) b.warnings.push_back({Shown(root, "scene.obj"), "", *w});
+  if (auto w = ScaleWarning(bounds.sizes().maxCoeff()))
+    b.warnings.push_back({Shown(root, "scene.obj"), "", *w});
 
   if (fs::exists(root / "groups.json")) {
     const std::string shown = Shown(root, "groups.json");
@@ -286,16 +295,17 @@ Bundle LoadBundle(const fs::path& root, const BundleOptions& options) {
     b.camera = ParseCamera(ReadTextFile(root / "camera.json", shown), shown);
   }
   const std::string frames_shown = Shown(root, "frames.json");
-  b.frames = ParseFrames(ReadTextFile(root / "frames.json", frames_shown), frames_shown, root,
-                         &b.bundle_version);
+  b.frames =
+      ParseFrames(ReadTextFile(root / "frames.json", frames_shown), frames_shown, root, &b.bundle_version);
 
   if (b.frames.empty() && !b.KnownPose())
     throw InputError(frames_shown, AtField("frames"),
                      "no frames: an empty list is allowed only in a render-only bundle, whose "
                      "camera.json holds cam_from_world");
   if ((!b.tags || b.tags->tags.empty()) && !b.KnownPose())
-    b.warnings.push_back({Shown(root, "tags.json"), "",
-                          "no tags and no known pose (camera.json cam_from_world): the camera cannot be registered"});
+    b.warnings.push_back(
+        {Shown(root, "tags.json"), "",
+         "no tags and no known pose (camera.json cam_from_world): the camera cannot be registered"});
 
   if (options.check_images) {
     std::map<int, std::pair<int, int>> shot_size;
@@ -304,20 +314,26 @@ Bundle LoadBundle(const fs::path& root, const BundleOptions& options) {
       const std::string shown = Shown(root, f.file);
       f.header = ReadImageHeader(f.path, shown);
       const std::string where = AtField("frames[" + std::to_string(i) + "].file");
-      if (b.camera && (f.header.width != b.camera->camera.width || f.header.height != b.camera->camera.height))
+      if (b.camera &&
+          (f.header.width != b.camera->camera.width || f.header.height != b.camera->camera.height))
         throw InputError(shown, "",
-                         "the image is " + std::to_string(f.header.width) + "x" + std::to_string(f.header.height) +
-                             " but camera.json says " + std::to_string(b.camera->camera.width) + "x" +
+                         "the image is " + std::to_string(f.header.width) + "x" +
+                             std::to_string(f.header.height) + " but camera.json says " +
+                             std::to_string(b.camera->camera.width) + "x" +
                              std::to_string(b.camera->camera.height) + " (fields 'width', 'height')");
-      if (i > 0 && (f.header.width != b.frames[0].header.width || f.header.height != b.frames[0].header.height))
-        throw InputError(frames_shown, where,
-                         "'" + f.file + "' is " + std::to_string(f.header.width) + "x" + std::to_string(f.header.height) +
-                             " but the first frame is " + std::to_string(b.frames[0].header.width) + "x" +
-                             std::to_string(b.frames[0].header.height) + "; all frames must be the same view");
+      if (i > 0 &&
+          (f.header.width != b.frames[0].header.width || f.header.height != b.frames[0].header.height))
+        throw InputError(
+            frames_shown, where,
+            "'" + f.file + "' is " + std::to_string(f.header.width) + "x" + std::to_string(f.header.height) +
+                " but the first frame is " + std::to_string(b.frames[0].header.width) + "x" +
+                std::to_string(b.frames[0].header.height) + "; all frames must be the same view");
       if (const int bits = f.response->Bits(); bits > 0 && (f.header.is_float || f.header.bits != bits))
         throw InputError(frames_shown, AtField("frames[" + std::to_string(i) + "].response"),
-                         "the response table is for " + std::to_string(bits) + "-bit codes but '" + f.file + "' has " +
-                             (f.header.is_float ? std::string("float pixels") : std::to_string(f.header.bits) + "-bit codes"));
+                         "the response table is for " + std::to_string(bits) + "-bit codes but '" + f.file +
+                             "' has " +
+                             (f.header.is_float ? std::string("float pixels")
+                                                : std::to_string(f.header.bits) + "-bit codes"));
     }
   }
   return b;
@@ -337,12 +353,14 @@ RadianceImage LoadRadiance(const Bundle& bundle, const Frame& frame, Image* valu
     const std::string shown = Shown(bundle.root, *frame.flat_field);
     flat = ReadImageRgb(frame.flat_field_path, shown);
     if (flat.width != image.width || flat.height != image.height)
-      throw InputError(shown, "", "the flat field is " + std::to_string(flat.width) + "x" + std::to_string(flat.height) +
-                                      "; " + frame.file + " is " + std::to_string(image.width) + "x" +
-                                      std::to_string(image.height));
+      throw InputError(shown, "",
+                       "the flat field is " + std::to_string(flat.width) + "x" + std::to_string(flat.height) +
+                           "; " + frame.file + " is " + std::to_string(image.width) + "x" +
+                           std::to_string(image.height));
     for (float g : flat.pixels)
       if (!(g > 0.01f) || !std::isfinite(g))
-        throw InputError(shown, "", "a flat field holds relative sensitivities: every value must be over 0.01");
+        throw InputError(shown, "",
+                         "a flat field holds relative sensitivities: every value must be over 0.01");
   }
   const double black = frame.black_level.value_or(0.0);
   out.saturated.assign(size_t(image.width) * image.height, 0);

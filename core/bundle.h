@@ -4,6 +4,7 @@
 // or into a Warning when the bundle is still usable.
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <filesystem>
 #include <map>
@@ -11,8 +12,6 @@
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "core/camera.h"
 #include "core/error.h"
@@ -82,15 +81,13 @@ struct Bundle {
   int bundle_version = 1;
   Scene scene;
   std::map<std::string, std::vector<std::string>> groups;
-  std::optional<TagSet> tags;      // absent tags.json
+  std::optional<TagSet> tags;        // absent tags.json
   std::optional<CameraFile> camera;  // absent camera.json
   std::vector<Frame> frames;
   Warnings warnings;
 
   bool RenderOnly() const { return frames.empty(); }
-  std::optional<Rigid3d> KnownPose() const {
-    return camera ? camera->cam_from_world : std::nullopt;
-  }
+  std::optional<Rigid3d> KnownPose() const { return camera ? camera->cam_from_world : std::nullopt; }
 };
 
 struct BundleOptions {
@@ -123,8 +120,7 @@ CameraFile ParseCamera(const std::string& text, const std::string& file);
 // (width, height, fx, fy, cx, cy, distortion) and a {"R", "t"} pose.
 Camera ParseIntrinsics(const JsonField& object);
 Rigid3d ParsePose(const JsonField& pose);
-std::map<std::string, std::vector<std::string>> ParseGroups(const std::string& text,
-                                                            const std::string& file,
+std::map<std::string, std::vector<std::string>> ParseGroups(const std::string& text, const std::string& file,
                                                             const Scene& scene);
 // Parses frames.json; response files are read from `bundle_root`.
 std::vector<Frame> ParseFrames(const std::string& text, const std::string& file,

@@ -1,10 +1,10 @@
 #include "core/bundle.h"
 
+#include <OpenImageIO/imageio.h>
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <fstream>
-
-#include <gtest/gtest.h>
-#include <OpenImageIO/imageio.h>
 
 #include "core/bundle_paths.h"
 
@@ -29,9 +29,11 @@ const char* kTag = R"({"id": 3, "size": 0.1, "corners": [[0,0,0],[0.1,0,0],[0.1,
 
 TEST(Tags, ReadsTheSpecExample) {
   Warnings warnings;
-  const TagSet set = ParseTags(std::string(R"({"family": "tag36h11", "paper_albedo": {"white": 0.8, "black": 0.04},
-                                              "tags": [)") + kTag + "]}",
-                               "tags.json", &warnings);
+  const TagSet set =
+      ParseTags(std::string(R"({"family": "tag36h11", "paper_albedo": {"white": 0.8, "black": 0.04},
+                                              "tags": [)") +
+                    kTag + "]}",
+                "tags.json", &warnings);
   EXPECT_TRUE(warnings.empty());
   ASSERT_EQ(set.tags.size(), 1u);
   EXPECT_EQ(set.tags[0].id, 3);
@@ -46,10 +48,12 @@ TEST(Tags, RejectsUnknownFamiliesAndDuplicateIds) {
   Warnings w;
   ExpectInputError([&] { ParseTags(R"({"family": "tag99h1", "tags": []})", "tags.json", &w); },
                    AtField("family"), "unknown tag family 'tag99h1'");
-  ExpectInputError([&] { ParseTags(std::string(R"({"tags": [)") + kTag + "," + kTag + "]}", "tags.json", &w); },
-                   AtField("tags[1].id"), "listed twice");
-  ExpectInputError([&] { ParseTags(R"({"tags": [{"id": 1, "size": 0.1, "corners": [[0,0,0]]}]})", "tags.json", &w); },
-                   AtField("tags[0].corners"), "4 corners");
+  ExpectInputError(
+      [&] { ParseTags(std::string(R"({"tags": [)") + kTag + "," + kTag + "]}", "tags.json", &w); },
+      AtField("tags[1].id"), "listed twice");
+  ExpectInputError(
+      [&] { ParseTags(R"({"tags": [{"id": 1, "size": 0.1, "corners": [[0,0,0]]}]})", "tags.json", &w); },
+      AtField("tags[0].corners"), "4 corners");
 }
 
 TEST(Tags, WarnsWhenCornersAreNotASquareOfTheirSize) {
@@ -75,16 +79,25 @@ TEST(CameraJson, ReadsIntrinsicsAndPose) {
 TEST(CameraJson, ErrorsNameTheField) {
   ExpectInputError([] { ParseCamera(R"({"width": "640"})", "camera.json"); }, AtField("width"),
                    "expected an integer, got a string");
-  ExpectInputError([] { ParseCamera(R"({"width": 640, "height": 480, "fx": 0, "fy": 1, "cx": 0, "cy": 0})",
-                                    "camera.json"); },
-                   AtField("fx"), "a positive number");
-  ExpectInputError([] { ParseCamera(R"({"width": 640, "height": 480, "fx": 1, "fy": 1, "cx": 0, "cy": 0,
+  ExpectInputError(
+      [] {
+        ParseCamera(R"({"width": 640, "height": 480, "fx": 0, "fy": 1, "cx": 0, "cy": 0})", "camera.json");
+      },
+      AtField("fx"), "a positive number");
+  ExpectInputError(
+      [] {
+        ParseCamera(R"({"width": 640, "height": 480, "fx": 1, "fy": 1, "cx": 0, "cy": 0,
                                        "cam_from_world": {"R": [[2,0,0],[0,1,0],[0,0,1]], "t": [0,0,0]}})",
-                                    "camera.json"); },
-                   AtField("cam_from_world.R"), "not a rotation matrix");
-  ExpectInputError([] { ParseCamera(R"({"width": 640, "height": 480, "fx": 1, "fy": 1, "cx": 0, "cy": 0,
-                                       "distortion": [1, 2, 3]})", "camera.json"); },
-                   AtField("distortion"), "k1, k2, p1, p2, k3");
+                    "camera.json");
+      },
+      AtField("cam_from_world.R"), "not a rotation matrix");
+  ExpectInputError(
+      [] {
+        ParseCamera(R"({"width": 640, "height": 480, "fx": 1, "fy": 1, "cx": 0, "cy": 0,
+                                       "distortion": [1, 2, 3]})",
+                    "camera.json");
+      },
+      AtField("distortion"), "k1, k2, p1, p2, k3");
 }
 
 class FramesTest : public ::testing::Test {
@@ -115,9 +128,12 @@ TEST_F(FramesTest, ReadsFramesAndDefaults) {
 
 TEST_F(FramesTest, RejectsPathsThatLeaveTheBundle) {
   for (const char* bad : {"../outside.png", "/etc/passwd", "frames/../../x.png"}) {
-    ExpectInputError([&] {
-      ParseFrames(std::string(R"({"frames": [{"file": ")") + bad + R"(", "response": "srgb"}]})", "frames.json", root_, nullptr);
-    }, AtField("frames[0].file"), "leaves the bundle folder");
+    ExpectInputError(
+        [&] {
+          ParseFrames(std::string(R"({"frames": [{"file": ")") + bad + R"(", "response": "srgb"}]})",
+                      "frames.json", root_, nullptr);
+        },
+        AtField("frames[0].file"), "leaves the bundle folder");
   }
   // A symbolic link inside the bundle that points out of it.
   fs::create_directory_symlink(fs::temp_directory_path(), root_ / "frames" / "escape");
@@ -126,14 +142,27 @@ TEST_F(FramesTest, RejectsPathsThatLeaveTheBundle) {
 }
 
 TEST_F(FramesTest, RejectsBadResponsesAndVersions) {
-  ExpectInputError([&] { ParseFrames(R"({"frames": [{"file": "frames/a.png", "response": "curve.json"}]})", "frames.json", root_, nullptr); },
-                   AtField("frames[0].response"), "nor a response file in the bundle");
-  ExpectInputError([&] { ParseFrames(R"({"frames": [{"file": "frames/a.png", "response": "gamma:0"}]})", "frames.json", root_, nullptr); },
-                   AtField("frames[0].response"), "positive number");
-  ExpectInputError([&] { ParseFrames(R"({"bundle_version": 7, "frames": []})", "frames.json", root_, nullptr); },
-                   AtField("bundle_version"), "newer than this lumiere reads");
-  ExpectInputError([&] { ParseFrames(R"({"frames": [{"file": "frames/a.png", "response": "srgb", "exposure_scale": -1}]})", "frames.json", root_, nullptr); },
-                   AtField("frames[0].exposure_scale"), "a positive number");
+  ExpectInputError(
+      [&] {
+        ParseFrames(R"({"frames": [{"file": "frames/a.png", "response": "curve.json"}]})", "frames.json",
+                    root_, nullptr);
+      },
+      AtField("frames[0].response"), "nor a response file in the bundle");
+  ExpectInputError(
+      [&] {
+        ParseFrames(R"({"frames": [{"file": "frames/a.png", "response": "gamma:0"}]})", "frames.json", root_,
+                    nullptr);
+      },
+      AtField("frames[0].response"), "positive number");
+  ExpectInputError(
+      [&] { ParseFrames(R"({"bundle_version": 7, "frames": []})", "frames.json", root_, nullptr); },
+      AtField("bundle_version"), "newer than this lumiere reads");
+  ExpectInputError(
+      [&] {
+        ParseFrames(R"({"frames": [{"file": "frames/a.png", "response": "srgb", "exposure_scale": -1}]})",
+                    "frames.json", root_, nullptr);
+      },
+      AtField("frames[0].exposure_scale"), "a positive number");
 }
 
 TEST_F(FramesTest, RadianceIsLinearOverExposureScale) {
@@ -146,8 +175,9 @@ TEST_F(FramesTest, RadianceIsLinearOverExposureScale) {
   out->close();
   Bundle b;
   b.root = root_;
-  b.frames = ParseFrames(R"({"frames": [{"file": "frames/a.png", "response": "srgb", "exposure_scale": 0.5}]})",
-                         "frames.json", root_, nullptr);
+  b.frames =
+      ParseFrames(R"({"frames": [{"file": "frames/a.png", "response": "srgb", "exposure_scale": 0.5}]})",
+                  "frames.json", root_, nullptr);
   const RadianceImage r = LoadRadiance(b, b.frames[0]);
   const double v = 188.0 / 255.0;
   const double linear = std::pow((v + 0.055) / 1.055, 2.4);

@@ -1,8 +1,7 @@
 #include "core/camera.h"
 
-#include <cmath>
-
 #include <Eigen/LU>
+#include <cmath>
 
 namespace lumiere {
 
@@ -66,12 +65,8 @@ std::optional<Eigen::Vector2d> Camera::UndistortPixel(const Eigen::Vector2d& pix
   return Eigen::Vector2d(fx * ray->x() + cx, fy * ray->y() + cy);
 }
 
-double Camera::FieldOfViewXDegrees() const {
-  return 2 * std::atan2(width / 2.0, fx) * 180.0 / M_PI;
-}
+double Camera::FieldOfViewXDegrees() const { return 2 * std::atan2(width / 2.0, fx) * 180.0 / M_PI; }
 
-double Camera::FieldOfViewYDegrees() const {
-  return 2 * std::atan2(height / 2.0, fy) * 180.0 / M_PI;
-}
+double Camera::FieldOfViewYDegrees() const { return 2 * std::atan2(height / 2.0, fy) * 180.0 / M_PI; }
 
 }  // namespace lumiere

@@ -9,18 +9,17 @@
 // (OpenCV, "Camera Calibration and 3D Reconstruction", calib3d module.)
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <optional>
-
-#include <Eigen/Core>
 
 namespace lumiere {
 
 struct Camera {
-  int width = 0;   // pixels
-  int height = 0;  // pixels
-  double fx = 0, fy = 0;  // focal lengths, pixels
-  double cx = 0, cy = 0;  // principal point, pixels (centre of pixel (0,0) is 0,0)
+  int width = 0;                                    // pixels
+  int height = 0;                                   // pixels
+  double fx = 0, fy = 0;                            // focal lengths, pixels
+  double cx = 0, cy = 0;                            // principal point, pixels (centre of pixel (0,0) is 0,0)
   std::array<double, 5> distortion{0, 0, 0, 0, 0};  // k1, k2, p1, p2, k3
 
   bool HasDistortion() const;

@@ -1,10 +1,10 @@
 #include "core/camera.h"
 
+#include <gtest/gtest.h>
+
+#include <opencv2/calib3d.hpp>
 #include <random>
 #include <vector>
-
-#include <gtest/gtest.h>
-#include <opencv2/calib3d.hpp>
 
 namespace lumiere {
 namespace {

@@ -3,8 +3,7 @@
 namespace lumiere {
 namespace {
 
-std::string Compose(const std::string& file, const std::string& where,
-                    const std::string& what) {
+std::string Compose(const std::string& file, const std::string& where, const std::string& what) {
   std::string s = file;
   if (!where.empty()) {
     if (!s.empty()) s.append(": ");

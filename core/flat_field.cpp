@@ -1,14 +1,14 @@
 #include "core/flat_field.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
-#include <Eigen/Dense>
-
 namespace lumiere {
 
-FlatFieldFit FitFlatField(const std::vector<Image>& uniform, const std::vector<std::vector<uint8_t>>& saturated,
+FlatFieldFit FitFlatField(const std::vector<Image>& uniform,
+                          const std::vector<std::vector<uint8_t>>& saturated,
                           const std::vector<Image>& dark) {
   if (uniform.empty()) throw std::invalid_argument("no photo of a uniform surface");
   const int w = uniform[0].width, h = uniform[0].height;
@@ -27,10 +27,13 @@ FlatFieldFit FitFlatField(const std::vector<Image>& uniform, const std::vector<s
   for (size_t k = 0; k < uniform.size(); ++k)
     for (size_t i = 0; i < n; ++i) {
       clipped[i] |= saturated.empty() ? 0 : saturated[k][i];
-      for (int c = 0; c < 3; ++c) mean[3 * i + c] += (uniform[k].pixels[3 * i + c] - out.black_level) / uniform.size();
+      for (int c = 0; c < 3; ++c)
+        mean[3 * i + c] += (uniform[k].pixels[3 * i + c] - out.black_level) / uniform.size();
     }
   const double cx = (w - 1) / 2.0, cy = (h - 1) / 2.0, half_diagonal = std::hypot(cx, cy);
-  auto r2_of = [&](int x, int y) { return (std::pow(x - cx, 2) + std::pow(y - cy, 2)) / (half_diagonal * half_diagonal); };
+  auto r2_of = [&](int x, int y) {
+    return (std::pow(x - cx, 2) + std::pow(y - cy, 2)) / (half_diagonal * half_diagonal);
+  };
   out.flat = Image(w, h, 3);
   double sum2 = 0;
   size_t count = 0;

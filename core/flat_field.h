@@ -14,17 +14,17 @@
 namespace lumiere {
 
 struct FlatFieldFit {
-  Image flat;                   // relative sensitivity per pixel, 1 at the centre
-  double black_level = 0;       // linear, from the dark frames (0 without them)
+  Image flat;                              // relative sensitivity per pixel, 1 at the centre
+  double black_level = 0;                  // linear, from the dark frames (0 without them)
   std::array<double, 3> corner_falloff{};  // flat at the corners (r = 1), per channel
-  double fit_rms = 0;           // relative RMS of the fit on the uniform photos
-  size_t saturated = 0;         // pixels left out of the fit
+  double fit_rms = 0;                      // relative RMS of the fit on the uniform photos
+  size_t saturated = 0;                    // pixels left out of the fit
 };
 
 // `uniform`: linear images of a uniform surface (averaged); `dark`: linear
 // dark frames (may be empty); `saturated`: per uniform image, its saturated
 // pixels (left out). All images must have one size (checked by the caller).
-FlatFieldFit FitFlatField(const std::vector<Image>& uniform, const std::vector<std::vector<uint8_t>>& saturated,
-                          const std::vector<Image>& dark);
+FlatFieldFit FitFlatField(const std::vector<Image>& uniform,
+                          const std::vector<std::vector<uint8_t>>& saturated, const std::vector<Image>& dark);
 
 }  // namespace lumiere

@@ -26,7 +26,8 @@ int ClipToHalfSpace(const Eigen::Vector3d* in, int count, const Eigen::Vector3d&
   return m;
 }
 
-double ContourIntegral(const Eigen::Vector3d* p, int count, const Eigen::Vector3d& x, const Eigen::Vector3d& n) {
+double ContourIntegral(const Eigen::Vector3d* p, int count, const Eigen::Vector3d& x,
+                       const Eigen::Vector3d& n) {
   double sum = 0;
   for (int k = 0; k < count; ++k) {
     const Eigen::Vector3d a = p[k] - x;
@@ -40,7 +41,8 @@ double ContourIntegral(const Eigen::Vector3d* p, int count, const Eigen::Vector3
   return std::abs(sum) / (2 * M_PI);
 }
 
-double FormFactor(const Eigen::Vector3d* polygon, int count, const Eigen::Vector3d& x, const Eigen::Vector3d& n) {
+double FormFactor(const Eigen::Vector3d* polygon, int count, const Eigen::Vector3d& x,
+                  const Eigen::Vector3d& n) {
   // The emitter's front must face x.
   Eigen::Vector3d front = Eigen::Vector3d::Zero();
   for (int i = 0; i < count; ++i) front += polygon[i].cross(polygon[(i + 1) % count]);
@@ -62,8 +64,8 @@ double PointToPolygonFormFactor(const Eigen::Vector3d& x, const Eigen::Vector3d&
   return FormFactor(polygon.data(), int(polygon.size()), x, n);
 }
 
-double PointToPolygonFormFactor(const Eigen::Vector3d& x, const Eigen::Vector3d& n, const Eigen::Vector3d* polygon,
-                                int count) {
+double PointToPolygonFormFactor(const Eigen::Vector3d& x, const Eigen::Vector3d& n,
+                                const Eigen::Vector3d* polygon, int count) {
   return FormFactor(polygon, count, x, n);
 }
 
@@ -73,7 +75,7 @@ std::vector<Eigen::Vector3d> TrianglePoints(const std::array<Eigen::Vector3d, 3>
   for (int i = 0; i < k; ++i)
     for (int j = 0; i + j < k; ++j) {
       const Eigen::Vector3d base = t[0] + i * e1 + j * e2;
-      points.push_back(base + (e1 + e2) / 3.0);  // upright sub-triangle
+      points.push_back(base + (e1 + e2) / 3.0);                           // upright sub-triangle
       if (i + j + 1 < k) points.push_back(base + 2.0 * (e1 + e2) / 3.0);  // inverted one
     }
   return points;
@@ -82,7 +84,8 @@ std::vector<Eigen::Vector3d> TrianglePoints(const std::array<Eigen::Vector3d, 3>
 double PolygonToPolygonFormFactor(const std::vector<Eigen::Vector3d>& receiver,
                                   const std::vector<Eigen::Vector3d>& emitter, int n) {
   Eigen::Vector3d normal = Eigen::Vector3d::Zero();
-  for (size_t i = 0; i < receiver.size(); ++i) normal += receiver[i].cross(receiver[(i + 1) % receiver.size()]);
+  for (size_t i = 0; i < receiver.size(); ++i)
+    normal += receiver[i].cross(receiver[(i + 1) % receiver.size()]);
   normal.normalize();
   double sum = 0;
   int count = 0;
@@ -108,7 +111,6 @@ double PolygonToPolygonFormFactor(const std::vector<Eigen::Vector3d>& receiver,
   return area > 0 ? sum / area : 0.0;
 }
 
-
 double Visibility(const RayCaster& caster, const Eigen::Vector3d& x, const Eigen::Vector3d& n,
                   const std::vector<Eigen::Vector3d>& targets, double epsilon) {
   int visible = 0, counted = 0;
@@ -122,8 +124,9 @@ double Visibility(const RayCaster& caster, const Eigen::Vector3d& x, const Eigen
   return counted ? double(visible) / counted : 0.0;
 }
 
-double PairVisibility(const RayCaster& caster, const std::vector<Eigen::Vector3d>& origins, const Eigen::Vector3d& n,
-                      const std::vector<Eigen::Vector3d>& targets, int shift, double epsilon) {
+double PairVisibility(const RayCaster& caster, const std::vector<Eigen::Vector3d>& origins,
+                      const Eigen::Vector3d& n, const std::vector<Eigen::Vector3d>& targets, int shift,
+                      double epsilon) {
   if (origins.empty() || targets.empty()) return 0.0;
   int visible = 0, counted = 0;
   for (size_t a = 0; a < origins.size(); ++a) {

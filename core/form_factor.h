@@ -10,10 +10,9 @@
 // polygon that x sees from behind gives 0.
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace lumiere {
 
@@ -24,8 +23,8 @@ double PointToPolygonFormFactor(const Eigen::Vector3d& x, const Eigen::Vector3d&
                                 const std::vector<Eigen::Vector3d>& polygon);
 
 // Same, for the first `count` (3 to 8) corners of `polygon` (no allocation).
-double PointToPolygonFormFactor(const Eigen::Vector3d& x, const Eigen::Vector3d& n, const Eigen::Vector3d* polygon,
-                                int count);
+double PointToPolygonFormFactor(const Eigen::Vector3d& x, const Eigen::Vector3d& n,
+                                const Eigen::Vector3d* polygon, int count);
 
 // Patch-to-patch form factor F(receiver -> emitter) by averaging the
 // point-to-polygon one over an n x n grid of receiver points (for a
@@ -51,8 +50,9 @@ double Visibility(const RayCaster& caster, const Eigen::Vector3d& x, const Eigen
 // spread over the receiver, targets over the emitter; a receiver partly
 // covered by another surface sees in part). Targets behind the receiver's
 // plane (normal n) are left out as above.
-double PairVisibility(const RayCaster& caster, const std::vector<Eigen::Vector3d>& origins, const Eigen::Vector3d& n,
-                      const std::vector<Eigen::Vector3d>& targets, int shift, double epsilon = 1e-4);
+double PairVisibility(const RayCaster& caster, const std::vector<Eigen::Vector3d>& origins,
+                      const Eigen::Vector3d& n, const std::vector<Eigen::Vector3d>& targets, int shift,
+                      double epsilon = 1e-4);
 
 // What Visibility and PairVisibility give where nothing can be in the way
 // (OccluderPlanes::MayOcclude false, core/raycaster.h), without a ray: 1 when

@@ -1,11 +1,11 @@
 #include "core/form_factor_rows.h"
 
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
 #include <cmath>
 #include <stdexcept>
 #include <vector>
-
-#include <tbb/enumerable_thread_specific.h>
-#include <tbb/parallel_for.h>
 
 #include "core/form_factor.h"
 #include "core/hemicube.h"
@@ -18,7 +18,8 @@ namespace {
 // Ray casting (radiosity.h's header comment gives the method).
 class RayCastRows : public FormFactorRows {
  public:
-  RayCastRows(const Scene& scene, const Mesh& mesh, const RadiosityOptions& options, const RayCaster* occluders)
+  RayCastRows(const Scene& scene, const Mesh& mesh, const RadiosityOptions& options,
+              const RayCaster* occluders)
       : mesh_(mesh), options_(options), occluders_(occluders) {
     const int n = int(mesh.elements.size());
     visibility_points_.resize(n);
@@ -32,7 +33,8 @@ class RayCastRows : public FormFactorRows {
       // Origins a little above the receiver, against self-hits.
       for (const auto& p : visibility_points_[j]) visibility_origins_[j].push_back(p + 1e-5 * e.normal);
       receiver_points_[j] = e.Points(options.near_samples);
-      lit_points_[j] = e.Points(options.emitter_pair_samples > 0 ? options.emitter_pair_samples : options.near_samples);
+      lit_points_[j] =
+          e.Points(options.emitter_pair_samples > 0 ? options.emitter_pair_samples : options.near_samples);
       emits_[j] = scene.PolygonEmits(scene.objects[e.object].polygons[e.polygon]);
       centroids_.push_back({e.centroid});
     }
@@ -83,7 +85,8 @@ class RayCastRows : public FormFactorRows {
       const bool near = distance < options_.near_factor * (size_i + std::sqrt(e.area));
       if (near) {
         f = 0;
-        for (const auto& p : receiver_points_[i]) f += PointToPolygonFormFactor(p, r.normal, e.v.data(), e.corners);
+        for (const auto& p : receiver_points_[i])
+          f += PointToPolygonFormFactor(p, r.normal, e.v.data(), e.corners);
         f /= receiver_points_[i].size();
       } else {
         const bool far =
@@ -124,8 +127,8 @@ class RayCastRows : public FormFactorRows {
   RadiosityOptions options_;
   const RayCaster* occluders_;
   // Receiver points for near pairs and for emitters' pairs.
-  std::vector<std::vector<Eigen::Vector3d>> visibility_points_, visibility_origins_, receiver_points_, lit_points_,
-      centroids_;
+  std::vector<std::vector<Eigen::Vector3d>> visibility_points_, visibility_origins_, receiver_points_,
+      lit_points_, centroids_;
   std::vector<uint8_t> emits_;
   std::unique_ptr<OccluderPlanes> planes_;
   std::vector<OccluderPlanes::Sides> origin_sides_, target_sides_, lit_origin_sides_;
@@ -135,8 +138,8 @@ class RayCastRows : public FormFactorRows {
 // k = 1), averaged; one hemicube per thread.
 class HemicubeRows : public FormFactorRows {
  public:
-  HemicubeRows(const Scene& scene, const Mesh& mesh, const RadiosityOptions& options, const RayCaster* occluders,
-               HemicubeBuffer buffer)
+  HemicubeRows(const Scene& scene, const Mesh& mesh, const RadiosityOptions& options,
+               const RayCaster* occluders, HemicubeBuffer buffer)
       : mesh_(mesh),
         options_(options),
         samples_(options.hemicube_samples),
@@ -165,7 +168,8 @@ class HemicubeRows : public FormFactorRows {
     Hemicube& hemicube = hemicubes_.local();
     // Points a little above the receiver, so that its neighbours in the same
     // plane are seen edge-on (zero area), not from behind by rounding.
-    for (const auto& p : points) hemicube.Accumulate(p + 1e-7 * r.normal, r.normal, polygons_, 1.0 / points.size(), sum.data(), i);
+    for (const auto& p : points)
+      hemicube.Accumulate(p + 1e-7 * r.normal, r.normal, polygons_, 1.0 / points.size(), sum.data(), i);
     for (int j = 0; j < n; ++j) row[j] = float(sum[j]);
     row[i] = 0.0f;
     if (!options_.hemicube_near_averaging) return;
@@ -175,14 +179,16 @@ class HemicubeRows : public FormFactorRows {
     const double size_i = std::sqrt(r.area);
     for (int j = 0; j < n; ++j) {
       const Element& e = mesh_.elements[j];
-      if (j == i || !(emits_[j] || (e.centroid - r.centroid).norm() <
-                                       options_.near_factor * (size_i + std::sqrt(e.area))))
+      if (j == i || !(emits_[j] ||
+                      (e.centroid - r.centroid).norm() < options_.near_factor * (size_i + std::sqrt(e.area))))
         continue;
       double at_hemicubes = 0, averaged = 0;
-      for (const auto& p : points) at_hemicubes += PointToPolygonFormFactor(p, r.normal, e.v.data(), e.corners);
+      for (const auto& p : points)
+        at_hemicubes += PointToPolygonFormFactor(p, r.normal, e.v.data(), e.corners);
       at_hemicubes /= points.size();
       if (!(at_hemicubes > 1e-6)) continue;  // no visibility estimate: keep the hemicube's value
-      for (const auto& p : receiver_points_[i]) averaged += PointToPolygonFormFactor(p, r.normal, e.v.data(), e.corners);
+      for (const auto& p : receiver_points_[i])
+        averaged += PointToPolygonFormFactor(p, r.normal, e.v.data(), e.corners);
       averaged /= receiver_points_[i].size();
       row[j] = float(averaged * (sum[j] / at_hemicubes));
     }
@@ -203,23 +209,29 @@ class HemicubeRows : public FormFactorRows {
 
 std::string MethodName(FormFactorMethod method) {
   switch (method) {
-    case FormFactorMethod::kRayCast: return "raycast";
-    case FormFactorMethod::kHemicube: return "hemicube";
-    case FormFactorMethod::kABuffer: return "abuffer";
+    case FormFactorMethod::kRayCast:
+      return "raycast";
+    case FormFactorMethod::kHemicube:
+      return "hemicube";
+    case FormFactorMethod::kABuffer:
+      return "abuffer";
   }
   return "?";
 }
 
 FormFactorMethod ParseFormFactorMethod(const std::string& name) {
-  for (FormFactorMethod m : {FormFactorMethod::kRayCast, FormFactorMethod::kHemicube, FormFactorMethod::kABuffer})
+  for (FormFactorMethod m :
+       {FormFactorMethod::kRayCast, FormFactorMethod::kHemicube, FormFactorMethod::kABuffer})
     if (MethodName(m) == name) return m;
   throw std::invalid_argument("form-factor method must be raycast, hemicube or abuffer, got '" + name + "'");
 }
 
 std::unique_ptr<FormFactorRows> MakeFormFactorRows(const Scene& scene, const Mesh& mesh,
-                                                   const RadiosityOptions& options, const RayCaster* occluders) {
+                                                   const RadiosityOptions& options,
+                                                   const RayCaster* occluders) {
   switch (options.method) {
-    case FormFactorMethod::kRayCast: return std::make_unique<RayCastRows>(scene, mesh, options, occluders);
+    case FormFactorMethod::kRayCast:
+      return std::make_unique<RayCastRows>(scene, mesh, options, occluders);
     case FormFactorMethod::kHemicube:
       return std::make_unique<HemicubeRows>(scene, mesh, options, occluders, HemicubeBuffer::kZBuffer);
     case FormFactorMethod::kABuffer:

@@ -43,6 +43,7 @@ class FormFactorRows {
 // The method options.method names, over `mesh` (kept by reference: it must
 // outlive the result); `occluders` may be null.
 std::unique_ptr<FormFactorRows> MakeFormFactorRows(const Scene& scene, const Mesh& mesh,
-                                                   const RadiosityOptions& options, const RayCaster* occluders);
+                                                   const RadiosityOptions& options,
+                                                   const RayCaster* occluders);
 
 }  // namespace lumiere

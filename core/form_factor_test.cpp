@@ -2,9 +2,9 @@
 // lists them).
 #include "core/form_factor.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "core/obj_reader.h"
 #include "core/raycaster.h"
@@ -24,7 +24,8 @@ TEST(FormFactor, PointUnderTheCentreOfAUnitSquare) {
 }
 
 TEST(FormFactor, EqualParallelUnitSquaresAtUnitDistance) {
-  const double f = PolygonToPolygonFormFactor(Rectangle(1, 1, 0, false), Rectangle(1, 1, 1, true), kPatchSamples);
+  const double f =
+      PolygonToPolygonFormFactor(Rectangle(1, 1, 0, false), Rectangle(1, 1, 1, true), kPatchSamples);
   EXPECT_NEAR(f, 0.199825, 0.199825 * kRelative);
 }
 
@@ -35,22 +36,21 @@ TEST(FormFactor, ParallelPlatesOneByOneAndAHalfHalfApart) {
 }
 
 TEST(FormFactor, PerpendicularUnitSquaresSharingAnEdge) {
-  const Loop floor = Rectangle(1, 1, 0, false);                         // faces +z
-  const Loop wall = {{0, 0, 0}, {0, 1, 0}, {0, 1, 1}, {0, 0, 1}};       // x = 0, faces +x
+  const Loop floor = Rectangle(1, 1, 0, false);                    // faces +z
+  const Loop wall = {{0, 0, 0}, {0, 1, 0}, {0, 1, 1}, {0, 0, 1}};  // x = 0, faces +x
   const double f = PolygonToPolygonFormFactor(floor, wall, kPatchSamples);
   EXPECT_NEAR(f, 0.200044, 0.200044 * kRelative);
 }
 
 TEST(FormFactor, CoaxialDiscsOfRadiusEqualToTheirDistance) {
-  const double f =
-      PolygonToPolygonFormFactor(Disc(1, 0, 128, false), Disc(1, 1, 128, true), kPatchSamples);
+  const double f = PolygonToPolygonFormFactor(Disc(1, 0, 128, false), Disc(1, 1, 128, true), kPatchSamples);
   EXPECT_NEAR(f, 0.381966, 0.381966 * kRelative);
 }
 
 TEST(FormFactor, BacksAndPolygonsBehindTheReceiverGiveNothing) {
   const Loop facing_up = Rectangle(1, 1, 1, false);  // x at the origin sees its back
   EXPECT_EQ(PointToPolygonFormFactor({0.5, 0.5, 0}, {0, 0, 1}, facing_up), 0.0);
-  const Loop below = Rectangle(1, 1, -1, false);     // behind the receiver's plane
+  const Loop below = Rectangle(1, 1, -1, false);  // behind the receiver's plane
   EXPECT_EQ(PointToPolygonFormFactor({0.5, 0.5, 0}, {0, 0, 1}, below), 0.0);
 }
 
@@ -86,7 +86,9 @@ o c
 f 3 7 8 4
 o d
 f 4 8 5 1
-)", "box.obj", &w).scene;
+)",
+                             "box.obj", &w)
+                        .scene;
   for (const Eigen::Vector3d& x : {Eigen::Vector3d(1, 1.5, 0.0), Eigen::Vector3d(0.3, 2.7, 0.0)}) {
     double sum = 0;
     for (const Object& o : box.objects) {
@@ -100,7 +102,8 @@ f 4 8 5 1
 
 TEST(FormFactor, VisibilityCountsUnoccludedTargets) {
   Warnings w;
-  const Scene scene = ParseObj("v -1 -1 1\nv -1 1 1\nv 1 1 1\nv 1 -1 1\no blocker\nf 1 2 3 4\n", "b.obj", &w).scene;
+  const Scene scene =
+      ParseObj("v -1 -1 1\nv -1 1 1\nv 1 1 1\nv 1 -1 1\no blocker\nf 1 2 3 4\n", "b.obj", &w).scene;
   const RayCaster caster(scene);
   const Eigen::Vector3d up(0, 0, 1);
   EXPECT_EQ(Visibility(caster, {0, 0, 0}, up, {{0, 0, 2}, {3, 0, 2}}), 0.5);

@@ -10,7 +10,8 @@
 namespace lumiere {
 
 ForwardModel::ForwardModel(const Scene& scene, const TagSet* tags, const Camera& camera,
-                           const Rigid3d& cam_from_world, const ForwardOptions& options, const Progress& progress)
+                           const Rigid3d& cam_from_world, const ForwardOptions& options,
+                           const Progress& progress)
     : scene_(scene), tags_(tags), camera_(camera), cam_from_world_(cam_from_world) {
   options.Check();
   // Radiosity visibility against the scene alone: the tag papers are too
@@ -27,7 +28,8 @@ ForwardModel::ForwardModel(const Scene& scene, const TagSet* tags, const Camera&
 
 std::vector<Eigen::Vector3d> ForwardModel::SceneKe() const { return scene_.KnownKe(); }
 
-ForwardResult ForwardModel::Render(const std::vector<Eigen::Vector3d>& rho, const std::vector<Eigen::Vector3d>& Ke,
+ForwardResult ForwardModel::Render(const std::vector<Eigen::Vector3d>& rho,
+                                   const std::vector<Eigen::Vector3d>& Ke,
                                    const std::vector<Eigen::Vector3d>* mirror_light,
                                    const ReflectedLinks* links) const {
   ForwardResult out;
@@ -37,7 +39,8 @@ ForwardResult ForwardModel::Render(const std::vector<Eigen::Vector3d>& rho, cons
   if (mirror_light)
     for (size_t i = 0; i < indirect.size(); ++i) indirect[i] += (*mirror_light)[i];
   if (links)
-    for (size_t i = 0; i < indirect.size(); ++i) indirect[i] += links->Gather(int(i), out.radiosity.B, emission);
+    for (size_t i = 0; i < indirect.size(); ++i)
+      indirect[i] += links->Gather(int(i), out.radiosity.B, emission);
   out.indirect_vertex = VertexValues(system_->mesh(), indirect);
   out.pixel_irradiance = PixelIrradiance(pixels_, out.indirect_vertex, Ke);
   out.image = RenderSynthetic(scene_, tags_, *system_, pixels_, out.pixel_irradiance, rho, Ke);

@@ -1,13 +1,12 @@
 #include "core/hemicube.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <bit>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <string>
-
-#include <Eigen/Geometry>
 
 namespace lumiere {
 namespace {
@@ -21,10 +20,14 @@ constexpr std::array<double, 2> BoundaryPoint(int k) {
   const int side = k / 8;
   const double f = (k % 8) / 8.0;
   switch (side) {
-    case 0: return {f, 0.0};
-    case 1: return {1.0, f};
-    case 2: return {1.0 - f, 1.0};
-    default: return {0.0, 1.0 - f};
+    case 0:
+      return {f, 0.0};
+    case 1:
+      return {1.0, f};
+    case 2:
+      return {1.0 - f, 1.0};
+    default:
+      return {0.0, 1.0 - f};
   }
 }
 
@@ -135,14 +138,15 @@ struct Face {
 };
 const std::array<Face, 5>& Faces() {
   static const std::array<Face, 5> faces = {
-      Face{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}, true},   Face{{0, 1, 0}, {0, 0, 1}, {1, 0, 0}, false},
+      Face{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}, true}, Face{{0, 1, 0}, {0, 0, 1}, {1, 0, 0}, false},
       Face{{0, -1, 0}, {0, 0, 1}, {-1, 0, 0}, false}, Face{{-1, 0, 0}, {0, 0, 1}, {0, 1, 0}, false},
       Face{{1, 0, 0}, {0, 0, 1}, {0, -1, 0}, false}};
   return faces;
 }
 
 // Sutherland-Hodgman against the plane a . (P, Q, D) >= offset.
-int ClipPlane(const Eigen::Vector3d* in, int count, const Eigen::Vector3d& a, double offset, Eigen::Vector3d* out) {
+int ClipPlane(const Eigen::Vector3d* in, int count, const Eigen::Vector3d& a, double offset,
+              Eigen::Vector3d* out) {
   int m = 0;
   for (int i = 0; i < count; ++i) {
     const Eigen::Vector3d& p = in[i];
@@ -168,15 +172,20 @@ int BoundaryPosition(const Eigen::Vector2d& p) {
                left = std::abs(p.x());
   const double nearest = std::min(std::min(bottom, right), std::min(top, left));
   double param;
-  if (nearest == bottom) param = p.x();
-  else if (nearest == right) param = 1 + p.y();
-  else if (nearest == top) param = 2 + (1 - p.x());
-  else param = 3 + (1 - p.y());
+  if (nearest == bottom)
+    param = p.x();
+  else if (nearest == right)
+    param = 1 + p.y();
+  else if (nearest == top)
+    param = 2 + (1 - p.x());
+  else
+    param = 3 + (1 - p.y());
   return int(std::lround(std::clamp(param, 0.0, 4.0) * 8)) & 31;
 }
 
 uint64_t CoverageMask(const Eigen::Vector2d* polygon, int count) {
-  if (count < 3 || count > 16) throw std::invalid_argument("coverage mask: polygon must have 3 to 16 corners");
+  if (count < 3 || count > 16)
+    throw std::invalid_argument("coverage mask: polygon must have 3 to 16 corners");
   Edge edges[16];
   if (!MakeEdges(polygon, count, edges)) return 0;
   return CellMask(edges, count, 0, 0);
@@ -216,7 +225,8 @@ double Hemicube::DeltaSum() const {
 }
 
 void Hemicube::Accumulate(const Eigen::Vector3d& x, const Eigen::Vector3d& n,
-                          const std::vector<HemicubePolygon>& polygons, double weight, double* row, int skip) {
+                          const std::vector<HemicubePolygon>& polygons, double weight, double* row,
+                          int skip) {
   // The frame (u, v, n).
   const Eigen::Vector3d a = std::abs(n.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
   const Eigen::Vector3d v = n.cross(a).normalized();
@@ -225,7 +235,8 @@ void Hemicube::Accumulate(const Eigen::Vector3d& x, const Eigen::Vector3d& n,
   for (const HemicubePolygon& polygon : polygons) {
     if (polygon.id == skip && skip >= 0) continue;
     if (polygon.corners < 3 || polygon.corners > 8)
-      throw std::invalid_argument("hemicube polygons must have 3 to 8 corners, got " + std::to_string(polygon.corners));
+      throw std::invalid_argument("hemicube polygons must have 3 to 8 corners, got " +
+                                  std::to_string(polygon.corners));
     Eigen::Vector3d normal = Eigen::Vector3d::Zero();
     for (int k = 0; k < polygon.corners; ++k) {
       const Eigen::Vector3d d = polygon.v[k] - x;
@@ -259,7 +270,8 @@ void Hemicube::Accumulate(const Eigen::Vector3d& x, const Eigen::Vector3d& n,
   touched_.clear();
 }
 
-void Hemicube::Project(const Eigen::Vector3d* local, int corners, int id, const Eigen::Vector3d& normal, double c) {
+void Hemicube::Project(const Eigen::Vector3d* local, int corners, int id, const Eigen::Vector3d& normal,
+                       double c) {
   const int r = cells_;
   const double half = 0.5 * r;
   Eigen::Vector3d buffer_a[16], buffer_b[16];
@@ -293,7 +305,8 @@ void Hemicube::Project(const Eigen::Vector3d* local, int corners, int id, const 
     int kept = 0;
     for (int k = 0; k < m; ++k) {
       const double inv = 1.0 / buffer_b[k].z();
-      const Eigen::Vector2d q((buffer_b[k].x() * inv + 1) * half, (buffer_b[k].y() * inv + (face.top ? 1 : 0)) * half);
+      const Eigen::Vector2d q((buffer_b[k].x() * inv + 1) * half,
+                              (buffer_b[k].y() * inv + (face.top ? 1 : 0)) * half);
       if (kept == 0 || (q - projected[kept - 1]).squaredNorm() > 1e-12) projected[kept++] = q;
     }
     while (kept > 1 && (projected[kept - 1] - projected[0]).squaredNorm() <= 1e-12) --kept;
@@ -308,7 +321,8 @@ void Hemicube::Project(const Eigen::Vector3d* local, int corners, int id, const 
   }
 }
 
-void Hemicube::Rasterise(int face, const Eigen::Vector2d* p, int count, int id, const Eigen::Vector3d& w_gradient) {
+void Hemicube::Rasterise(int face, const Eigen::Vector2d* p, int count, int id,
+                         const Eigen::Vector3d& w_gradient) {
   Edge edges[16];
   if (!MakeEdges(p, count, edges)) return;
   const int r = cells_, height = face == 0 ? r : r / 2;
@@ -326,7 +340,8 @@ void Hemicube::Rasterise(int face, const Eigen::Vector2d* p, int count, int id, 
       if (buffer_ == HemicubeBuffer::kZBuffer) {
         const double cx = x + 0.5, cy = y + 0.5;
         bool inside = true;
-        for (int k = 0; k < count && inside; ++k) inside = edges[k].ex * cx + edges[k].ey * cy + edges[k].e0 >= 0;
+        for (int k = 0; k < count && inside; ++k)
+          inside = edges[k].ex * cx + edges[k].ey * cy + edges[k].e0 >= 0;
         if (!inside) continue;
         const float w = float(w_gradient.x() * cx + w_gradient.y() * cy + w_gradient.z());
         if (w > depth_[cell]) depth_[cell] = w, id_[cell] = id;

@@ -40,11 +40,10 @@
 // clamped to the polygon's projected bounding box.
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace lumiere {
 
@@ -67,8 +66,8 @@ class Hemicube {
 
   // Adds weight x F(x -> polygon) to row[polygon.id] for every polygon seen,
   // skipping the polygon whose id is `skip` (the receiver itself).
-  void Accumulate(const Eigen::Vector3d& x, const Eigen::Vector3d& n, const std::vector<HemicubePolygon>& polygons,
-                  double weight, double* row, int skip = -1);
+  void Accumulate(const Eigen::Vector3d& x, const Eigen::Vector3d& n,
+                  const std::vector<HemicubePolygon>& polygons, double weight, double* row, int skip = -1);
 
   int cells() const { return cells_; }
   HemicubeBuffer buffer() const { return buffer_; }

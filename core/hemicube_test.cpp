@@ -2,13 +2,13 @@
 // as issue 5 gives them), its edge tables, and issue 5's aliasing test.
 #include "core/hemicube.h"
 
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
 #include <bit>
 #include <cmath>
 #include <cstdio>
 #include <random>
-
-#include <Eigen/Geometry>
-#include <gtest/gtest.h>
 
 #include "core/form_factor.h"
 #include "core/radiosity.h"
@@ -44,7 +44,8 @@ Polygons AsPolygons(const Loop& loop, int id) {
 // stratified points per triangle otherwise).
 double HemicubePatch(const Loop& receiver, const Loop& emitter, int n, int cells, HemicubeBuffer buffer) {
   Eigen::Vector3d normal = Eigen::Vector3d::Zero();
-  for (size_t i = 0; i < receiver.size(); ++i) normal += receiver[i].cross(receiver[(i + 1) % receiver.size()]);
+  for (size_t i = 0; i < receiver.size(); ++i)
+    normal += receiver[i].cross(receiver[(i + 1) % receiver.size()]);
   normal.normalize();
   Hemicube hemicube(cells, buffer);
   const Polygons target = AsPolygons(emitter, 0);
@@ -84,8 +85,8 @@ TEST_P(HemicubeClosedForms, PointUnderTheCentreOfAUnitSquare) {
 }
 
 TEST_P(HemicubeClosedForms, EqualParallelUnitSquaresAtUnitDistance) {
-  const double f =
-      HemicubePatch(Rectangle(1, 1, 0, false), Rectangle(1, 1, 1, true), kPatchSamples, kDefaultCells, GetParam());
+  const double f = HemicubePatch(Rectangle(1, 1, 0, false), Rectangle(1, 1, 1, true), kPatchSamples,
+                                 kDefaultCells, GetParam());
   std::printf("parallel unit squares: %.6f (0.199825)\n", f);
   EXPECT_NEAR(f, 0.199825, 0.199825 * kRelative);
 }
@@ -122,7 +123,7 @@ TEST_P(HemicubeClosedForms, DeltaFormFactorsSumToOne) {
 TEST_P(HemicubeClosedForms, NearerPolygonHidesTheFartherOne) {
   // A unit square at height 1 under a smaller one at height 0.5 that covers
   // its centre (edges on cell boundaries for R a multiple of 8): the far one
-// keeps its form factor minus the near one's view.
+  // keeps its form factor minus the near one's view.
   const Loop far = {{-0.5, -0.5, 1}, {-0.5, 0.5, 1}, {0.5, 0.5, 1}, {0.5, -0.5, 1}};
   const Loop near = {{-0.125, -0.125, 0.5}, {-0.125, 0.125, 0.5}, {0.125, 0.125, 0.5}, {0.125, -0.125, 0.5}};
   std::vector<HemicubePolygon> both = {{far.data(), 4, 0}, {near.data(), 4, 1}};
@@ -144,7 +145,9 @@ TEST_P(HemicubeClosedForms, NearerPolygonHidesTheFartherOne) {
 
 INSTANTIATE_TEST_SUITE_P(Buffers, HemicubeClosedForms,
                          ::testing::Values(HemicubeBuffer::kZBuffer, HemicubeBuffer::kABuffer),
-                         [](const auto& param_info) { return param_info.param == HemicubeBuffer::kZBuffer ? "ZBuffer" : "ABuffer"; });
+                         [](const auto& param_info) {
+                           return param_info.param == HemicubeBuffer::kZBuffer ? "ZBuffer" : "ABuffer";
+                         });
 
 TEST(EdgeTable, HalfPlanesAndPartitions) {
   // Entry at the middle of the bottom side (4), exit at the middle of the
@@ -172,13 +175,13 @@ TEST(EdgeTable, HalfPlanesAndPartitions) {
 TEST(EdgeTable, CoverageOfPolygonsWithVerticesInsideTheCell) {
   // Exact area against the mask's count: within a sub-cell row per edge.
   const std::vector<std::vector<Eigen::Vector2d>> cases = {
-      {{0.2, 0.1}, {0.9, 0.3}, {0.4, 0.8}},                       // a triangle inside
-      {{-1, -1}, {2, -1}, {2, 2}, {-1, 2}},                        // covering: full
-      {{0.25, 0.25}, {0.75, 0.25}, {0.75, 0.75}, {0.25, 0.75}},    // a centred square: 16 sub-cells
-      {{0.5, -1}, {3, 0.5}, {0.5, 3}},                             // a vertex outside, two edges crossing
+      {{0.2, 0.1}, {0.9, 0.3}, {0.4, 0.8}},                      // a triangle inside
+      {{-1, -1}, {2, -1}, {2, 2}, {-1, 2}},                      // covering: full
+      {{0.25, 0.25}, {0.75, 0.25}, {0.75, 0.75}, {0.25, 0.75}},  // a centred square: 16 sub-cells
+      {{0.5, -1}, {3, 0.5}, {0.5, 3}},                           // a vertex outside, two edges crossing
   };
-  const std::vector<double> area = {0.5 * std::abs((0.9 - 0.2) * (0.8 - 0.1) - (0.3 - 0.1) * (0.4 - 0.2)), 1.0, 0.25,
-                                    -1};
+  const std::vector<double> area = {0.5 * std::abs((0.9 - 0.2) * (0.8 - 0.1) - (0.3 - 0.1) * (0.4 - 0.2)),
+                                    1.0, 0.25, -1};
   EXPECT_EQ(CoverageMask(cases[1].data(), 4), ~uint64_t(0));
   EXPECT_EQ(std::popcount(CoverageMask(cases[2].data(), 4)), 16);
   EXPECT_NEAR(std::popcount(CoverageMask(cases[0].data(), 3)) / 64.0, area[0], 3 * 0.125 * 0.5);
@@ -216,12 +219,15 @@ AliasingError Aliasing(int cells, HemicubeBuffer buffer) {
 TEST(HemicubeAliasing, ABufferRemovesTheZBuffersAliasing) {
   const Loop centred = {{-0.05, -0.05, 1}, {-0.05, 0.05, 1}, {0.05, 0.05, 1}, {0.05, -0.05, 1}};
   EXPECT_NEAR(PointToPolygonFormFactor({0, 0, 0}, {0, 0, 1}, centred), 0.003173, 5e-7);
-  const AliasingError z32 = Aliasing(32, HemicubeBuffer::kZBuffer), a32 = Aliasing(32, HemicubeBuffer::kABuffer),
-                      a64 = Aliasing(64, HemicubeBuffer::kABuffer), z64 = Aliasing(64, HemicubeBuffer::kZBuffer);
-  std::printf("aliasing, mean / max relative error: Z-buffer 32 cells %.1f%% / %.1f%%, A-buffer 32 cells "
-              "%.1f%% / %.1f%%; Z-buffer 64 cells %.1f%% / %.1f%%, A-buffer 64 cells %.1f%% / %.1f%%\n",
-              100 * z32.mean, 100 * z32.max, 100 * a32.mean, 100 * a32.max, 100 * z64.mean, 100 * z64.max,
-              100 * a64.mean, 100 * a64.max);
+  const AliasingError z32 = Aliasing(32, HemicubeBuffer::kZBuffer),
+                      a32 = Aliasing(32, HemicubeBuffer::kABuffer),
+                      a64 = Aliasing(64, HemicubeBuffer::kABuffer),
+                      z64 = Aliasing(64, HemicubeBuffer::kZBuffer);
+  std::printf(
+      "aliasing, mean / max relative error: Z-buffer 32 cells %.1f%% / %.1f%%, A-buffer 32 cells "
+      "%.1f%% / %.1f%%; Z-buffer 64 cells %.1f%% / %.1f%%, A-buffer 64 cells %.1f%% / %.1f%%\n",
+      100 * z32.mean, 100 * z32.max, 100 * a32.mean, 100 * a32.max, 100 * z64.mean, 100 * z64.max,
+      100 * a64.mean, 100 * a64.max);
   RecordProperty("zbuffer32_mean", std::to_string(z32.mean));
   RecordProperty("abuffer32_mean", std::to_string(a32.mean));
   RecordProperty("abuffer64_mean", std::to_string(a64.mean));

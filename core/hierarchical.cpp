@@ -1,12 +1,12 @@
 #include "core/hierarchical.h"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <string>
-
-#include <tbb/parallel_for.h>
 
 #include "core/form_factor.h"
 #include "core/raycaster.h"
@@ -15,16 +15,19 @@ namespace lumiere {
 
 void HierarchicalOptions::Check() const {
   if (!(epsilon > 0) || !std::isfinite(epsilon))
-    throw std::invalid_argument("hierarchical epsilon must be positive (a fraction of the mean emitted radiosity), got " +
-                                std::to_string(epsilon));
+    throw std::invalid_argument(
+        "hierarchical epsilon must be positive (a fraction of the mean emitted radiosity), got " +
+        std::to_string(epsilon));
   if (!(min_area >= 0) || !std::isfinite(min_area))
-    throw std::invalid_argument("hierarchical min area must be >= 0 m^2 (0: automatic), got " + std::to_string(min_area));
+    throw std::invalid_argument("hierarchical min area must be >= 0 m^2 (0: automatic), got " +
+                                std::to_string(min_area));
   if (visibility_samples < 1 || visibility_samples > 16)
     throw std::invalid_argument("hierarchical visibility samples must be 1 to 16, got " +
                                 std::to_string(visibility_samples));
   if (max_iterations < 1) throw std::invalid_argument("hierarchical max iterations must be >= 1");
   if (!(min_contribution >= 0) || !std::isfinite(min_contribution))
-    throw std::invalid_argument("hierarchical min contribution must be >= 0, got " + std::to_string(min_contribution));
+    throw std::invalid_argument("hierarchical min contribution must be >= 0, got " +
+                                std::to_string(min_contribution));
   if (!(tolerance > 0)) throw std::invalid_argument("hierarchical tolerance must be positive");
 }
 
@@ -56,7 +59,8 @@ std::vector<Eigen::Vector3d> QuadraturePoints(const Element& e) {
   std::vector<Eigen::Vector3d> points;
   for (const double s : {0.5 - g, 0.5 + g})
     for (const double t : {0.5 - g, 0.5 + g})
-      points.push_back((1 - s) * (1 - t) * e.v[0] + s * (1 - t) * e.v[1] + s * t * e.v[2] + (1 - s) * t * e.v[3]);
+      points.push_back((1 - s) * (1 - t) * e.v[0] + s * (1 - t) * e.v[1] + s * t * e.v[2] +
+                       (1 - s) * t * e.v[3]);
   return points;
 }
 
@@ -83,8 +87,8 @@ HierarchicalRadiosity::HierarchicalRadiosity(const Scene& scene, const std::vect
     : options_(options), occluders_(occluders) {
   options.Check();
   if (rho.size() != scene.objects.size())
-    throw std::invalid_argument("hierarchical radiosity: " + std::to_string(rho.size()) + " reflectances for " +
-                                std::to_string(scene.objects.size()) + " objects");
+    throw std::invalid_argument("hierarchical radiosity: " + std::to_string(rho.size()) +
+                                " reflectances for " + std::to_string(scene.objects.size()) + " objects");
   // Roots: each convex planar quadrilateral whole, each triangle of any other
   // polygon (core/mesh.h's meshing with no size limit).
   MeshOptions whole;
@@ -217,7 +221,8 @@ double HierarchicalRadiosity::Error(int p, const HierarchicalLink& link) const {
   const double b = source.B.maxCoeff();
   double variation = 0;  // B across the source's children
   if (!source.Leaf())
-    for (int c : source.children) variation = std::max(variation, (nodes_[c].B - source.B).cwiseAbs().maxCoeff());
+    for (int c : source.children)
+      variation = std::max(variation, (nodes_[c].B - source.B).cwiseAbs().maxCoeff());
   // Every ray blocked counts as a shadow too: v^2 rays between large
   // elements all blocked do not make them hidden from each other (taking
   // them so lost 11% of the Cornell floor's light).
@@ -243,13 +248,14 @@ void HierarchicalRadiosity::Subdivide(int node) {
   const Element g = nodes_[node].geometry;
   std::array<Element, 4> children;
   if (g.corners == 4) {
-    const Eigen::Vector3d m01 = (g.v[0] + g.v[1]) / 2, m12 = (g.v[1] + g.v[2]) / 2, m23 = (g.v[2] + g.v[3]) / 2,
-                          m30 = (g.v[3] + g.v[0]) / 2, c = (g.v[0] + g.v[1] + g.v[2] + g.v[3]) / 4;
+    const Eigen::Vector3d m01 = (g.v[0] + g.v[1]) / 2, m12 = (g.v[1] + g.v[2]) / 2,
+                          m23 = (g.v[2] + g.v[3]) / 2, m30 = (g.v[3] + g.v[0]) / 2,
+                          c = (g.v[0] + g.v[1] + g.v[2] + g.v[3]) / 4;
     children = {Child(g, {g.v[0], m01, c, m30}, 4), Child(g, {m01, g.v[1], m12, c}, 4),
                 Child(g, {c, m12, g.v[2], m23}, 4), Child(g, {m30, c, m23, g.v[3]}, 4)};
   } else {
-    const Eigen::Vector3d m01 = (g.v[0] + g.v[1]) / 2, m12 = (g.v[1] + g.v[2]) / 2, m20 = (g.v[2] + g.v[0]) / 2,
-                          zero = Eigen::Vector3d::Zero();
+    const Eigen::Vector3d m01 = (g.v[0] + g.v[1]) / 2, m12 = (g.v[1] + g.v[2]) / 2,
+                          m20 = (g.v[2] + g.v[0]) / 2, zero = Eigen::Vector3d::Zero();
     children = {Child(g, {g.v[0], m01, m20, zero}, 3), Child(g, {m01, g.v[1], m12, zero}, 3),
                 Child(g, {m20, m12, g.v[2], zero}, 3), Child(g, {m01, m12, m20, zero}, 3)};
   }
@@ -308,7 +314,8 @@ void HierarchicalRadiosity::Gather(int node) {
 // Push: a leaf's irradiance is its own links' and its ancestors'; its B is
 // E + rho H. Pull: an inner node's B (and H) is its children's area mean.
 // Returns the largest change of a leaf's B.
-double HierarchicalRadiosity::PushPull(int node, const Eigen::Vector3d& down, const Eigen::Vector3d& down_indirect) {
+double HierarchicalRadiosity::PushPull(int node, const Eigen::Vector3d& down,
+                                       const Eigen::Vector3d& down_indirect) {
   HierarchicalNode& n = nodes_[node];
   const Eigen::Vector3d H = down + n.H_own, H_indirect = down_indirect + n.H_own_indirect;
   Eigen::Vector3d B;
@@ -353,7 +360,8 @@ int HierarchicalRadiosity::LeafAt(int object, int polygon, const Eigen::Vector3d
   return node;
 }
 
-std::vector<Eigen::Vector3d> HierarchicalRadiosity::SampleMesh(const Mesh& mesh, Quantity quantity, int k) const {
+std::vector<Eigen::Vector3d> HierarchicalRadiosity::SampleMesh(const Mesh& mesh, Quantity quantity,
+                                                               int k) const {
   std::vector<Eigen::Vector3d> out(mesh.elements.size(), Eigen::Vector3d::Zero());
   for (size_t i = 0; i < mesh.elements.size(); ++i) {
     const Element& e = mesh.elements[i];
@@ -362,14 +370,17 @@ std::vector<Eigen::Vector3d> HierarchicalRadiosity::SampleMesh(const Mesh& mesh,
       const int leaf = LeafAt(e.object, e.polygon, x);
       if (leaf < 0) continue;
       const HierarchicalNode& n = nodes_[leaf];
-      out[i] += quantity == Quantity::kRadiosity ? n.B : quantity == Quantity::kIrradiance ? n.H : n.H_indirect;
+      out[i] += quantity == Quantity::kRadiosity    ? n.B
+                : quantity == Quantity::kIrradiance ? n.H
+                                                    : n.H_indirect;
     }
     out[i] /= double(points.size());
   }
   return out;
 }
 
-std::vector<Eigen::Vector3d> HierarchicalRadiosity::GatherIndirect(const Mesh& mesh, const RayCaster* occluders,
+std::vector<Eigen::Vector3d> HierarchicalRadiosity::GatherIndirect(const Mesh& mesh,
+                                                                   const RayCaster* occluders,
                                                                    int visibility_samples) const {
   std::vector<Eigen::Vector3d> out(mesh.elements.size(), Eigen::Vector3d::Zero());
   const int v = visibility_samples;
@@ -382,11 +393,12 @@ std::vector<Eigen::Vector3d> HierarchicalRadiosity::GatherIndirect(const Mesh& m
         const HierarchicalNode& q = nodes_[link.source];
         const Eigen::Vector3d reflected = q.B - q.E;
         if (!(reflected.maxCoeff() > 0)) continue;
-        const double f = PointToPolygonFormFactor(e.centroid, e.normal, q.geometry.v.data(), q.geometry.corners);
+        const double f =
+            PointToPolygonFormFactor(e.centroid, e.normal, q.geometry.v.data(), q.geometry.corners);
         if (f <= 0) continue;
-        const double visible =
-            occluders ? PairVisibility(*occluders, origins, e.normal, q.geometry.Points(v), (i + link.source) % (v * v))
-                      : 1.0;
+        const double visible = occluders ? PairVisibility(*occluders, origins, e.normal, q.geometry.Points(v),
+                                                          (i + link.source) % (v * v))
+                                         : 1.0;
         h += f * visible * reflected;
       }
     out[i] = h;

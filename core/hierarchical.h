@@ -28,13 +28,12 @@
 // refined, or after max_iterations.
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <deque>
 #include <map>
 #include <utility>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "core/mesh.h"
 #include "core/radiosity.h"
@@ -63,21 +62,21 @@ struct HierarchicalOptions {
 };
 
 struct HierarchicalLink {
-  int source = -1;   // the emitting node q (index into nodes())
-  float F = 0;       // F_pq, visibility included
+  int source = -1;       // the emitting node q (index into nodes())
+  float F = 0;           // F_pq, visibility included
   float unoccluded = 0;  // F_pq without visibility
-  float spread = 0;  // F_max - F_min over the receiver's quadrature points and corners (unoccluded)
-  float visible = 1; // visible fraction of the link's rays
+  float spread = 0;      // F_max - F_min over the receiver's quadrature points and corners (unoccluded)
+  float visible = 1;     // visible fraction of the link's rays
 };
 
 // A quadtree element (HSA's "Patch").
 struct HierarchicalNode {
-  Element geometry;                 // corners, centroid, normal, area (m^2), object and polygon
+  Element geometry;  // corners, centroid, normal, area (m^2), object and polygon
   int parent = -1;
   std::array<int, 4> children{-1, -1, -1, -1};
-  Eigen::Vector3d rho = Eigen::Vector3d::Zero();   // diffuse reflectance
-  Eigen::Vector3d E = Eigen::Vector3d::Zero();     // emitted radiosity (pi Ke)
-  Eigen::Vector3d B = Eigen::Vector3d::Zero();     // radiosity: E + gathered (leaves), area mean (others)
+  Eigen::Vector3d rho = Eigen::Vector3d::Zero();       // diffuse reflectance
+  Eigen::Vector3d E = Eigen::Vector3d::Zero();         // emitted radiosity (pi Ke)
+  Eigen::Vector3d B = Eigen::Vector3d::Zero();         // radiosity: E + gathered (leaves), area mean (others)
   Eigen::Vector3d gathered = Eigen::Vector3d::Zero();  // rho x this node's own links' irradiance
   // Radiosity gained in the last sweep, which the receivers' links have not
   // yet gathered (the convergence measure).
@@ -97,10 +96,10 @@ struct HierarchicalNode {
 struct HierarchicalStats {
   int roots = 0, nodes = 0, leaves = 0, links = 0;
   int iterations = 0;
-  int refined = 0;         // links replaced by finer ones after the first pass
-  double residual = 0;     // max |dB| / max B at the last sweep
-  double floor = 0;        // min_contribution x the mean emitted radiosity (radiosity units)
-  double min_area = 0;     // m^2, as used
+  int refined = 0;      // links replaced by finer ones after the first pass
+  double residual = 0;  // max |dB| / max B at the last sweep
+  double floor = 0;     // min_contribution x the mean emitted radiosity (radiosity units)
+  double min_area = 0;  // m^2, as used
 };
 
 class HierarchicalRadiosity {

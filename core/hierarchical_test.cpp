@@ -1,10 +1,10 @@
 #include "core/hierarchical.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstdio>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "core/obj_reader.h"
 #include "core/raycaster.h"
@@ -17,8 +17,8 @@ namespace {
 // object `prefix` + x0/x1/y0/y1/z0/z1 (the face at the low or high end of
 // that axis), facing into the box (a room) or out of it (a block). The z1
 // face takes material `top`, the others `rest`. `base`: vertices so far.
-std::string BoxObj(const std::string& prefix, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, bool inward,
-                   const std::string& top, const std::string& rest, int* base) {
+std::string BoxObj(const std::string& prefix, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
+                   bool inward, const std::string& top, const std::string& rest, int* base) {
   std::string obj;
   for (int a = 0; a < 3; ++a)
     for (int side = 0; side < 2; ++side) {
@@ -33,9 +33,12 @@ std::string BoxObj(const std::string& prefix, const Eigen::Vector3d& lo, const E
       name += "xyz"[a];
       name += char('0' + side);
       obj += "o " + name + "\nusemtl " + (a == 2 && side ? top : rest) + "\n";
-      for (const auto& v : loop) obj += "v " + std::to_string(v.x()) + " " + std::to_string(v.y()) + " " + std::to_string(v.z()) + "\n";
+      for (const auto& v : loop)
+        obj +=
+            "v " + std::to_string(v.x()) + " " + std::to_string(v.y()) + " " + std::to_string(v.z()) + "\n";
       obj += "f";
-      for (int k = 1; k <= 4; ++k) obj.append(" ").append(std::to_string(*base + k));  // not " " + s: GCC 12's -Wrestrict false positive
+      for (int k = 1; k <= 4; ++k)
+        obj.append(" ").append(std::to_string(*base + k));  // not " " + s: GCC 12's -Wrestrict false positive
       obj += "\n";
       *base += 4;
     }
@@ -64,8 +67,8 @@ Scene LitRoomWithABlock() {
   std::string obj = BoxObj("room_", {0, 0, 0}, {1, 1, 1}, true, "white", "white", &base);
   obj += BoxObj("block_", {0.15, 0.2, 0}, {0.55, 0.6, 0.4}, false, "grey", "grey", &base);
   obj += "o lamp\nusemtl lamp\nv 0.4 0.3 0.999\nv 0.4 0.7 0.999\nv 0.8 0.7 0.999\nv 0.8 0.3 0.999\n";
-  obj += "f " + std::to_string(base + 1) + " " + std::to_string(base + 2) + " " + std::to_string(base + 3) + " " +
-         std::to_string(base + 4) + "\n";
+  obj += "f " + std::to_string(base + 1) + " " + std::to_string(base + 2) + " " + std::to_string(base + 3) +
+         " " + std::to_string(base + 4) + "\n";
   return Parse(obj, "lamp", 1.0);
 }
 
@@ -110,8 +113,9 @@ TEST(Hierarchical, UnitCubeWithAnEmittingCeilingAsSixPatches) {
   options.min_area = 2;
   const HierarchicalRadiosity h(scene, Grey(scene, 0.5), options, nullptr);
   const auto b = ObjectMeans(scene, h);  // x0 x1 y0 y1 z0 (floor) z1 (ceiling)
-  std::printf("hierarchical unit cube, 6 patches: ceiling %.6f floor %.6f walls %.6f %.6f %.6f %.6f; %d links\n",
-              b[5], b[4], b[0], b[1], b[2], b[3], h.stats().links);
+  std::printf(
+      "hierarchical unit cube, 6 patches: ceiling %.6f floor %.6f walls %.6f %.6f %.6f %.6f; %d links\n",
+      b[5], b[4], b[0], b[1], b[2], b[3], h.stats().links);
   EXPECT_EQ(h.stats().leaves, 6);
   EXPECT_EQ(h.stats().links, 30);
   EXPECT_NEAR(b[5], 1.090909, 1.090909 * 0.01);
@@ -140,10 +144,11 @@ TEST(Hierarchical, UnitCubeRefinedMatchesAFineGaussSeidelSolve) {
     area[e.object] += e.area;
   }
   const auto b = ObjectMeans(scene, h);
-  std::printf("hierarchical unit cube, refined: ceiling %.6f floor %.6f walls %.6f %.6f %.6f %.6f; %d links, %d "
-              "leaves, %d iterations; Gauss-Seidel (%d elements) %.6f %.6f %.6f\n",
-              b[5], b[4], b[0], b[1], b[2], b[3], h.stats().links, h.stats().leaves, h.stats().iterations,
-              system.size(), expected[5] / area[5], expected[4] / area[4], expected[0] / area[0]);
+  std::printf(
+      "hierarchical unit cube, refined: ceiling %.6f floor %.6f walls %.6f %.6f %.6f %.6f; %d links, %d "
+      "leaves, %d iterations; Gauss-Seidel (%d elements) %.6f %.6f %.6f\n",
+      b[5], b[4], b[0], b[1], b[2], b[3], h.stats().links, h.stats().leaves, h.stats().iterations,
+      system.size(), expected[5] / area[5], expected[4] / area[4], expected[0] / area[0]);
   for (int o = 0; o < 6; ++o) EXPECT_NEAR(b[o], expected[o] / area[o], 0.01 * expected[o] / area[o]) << o;
   EXPECT_GT(h.stats().links, 30);
 }
@@ -167,8 +172,10 @@ TEST(Hierarchical, FurnaceGivesEOverOneMinusRho) {
   for (const HierarchicalNode& n : h.nodes())
     if (n.Leaf()) worst = std::max(worst, std::abs(n.B.x() - 2.0) / 2.0);
   const auto b = ObjectMeans(scene, h);
-  std::printf("hierarchical furnace: face means %.5f %.5f %.5f %.5f %.5f %.5f, worst leaf error %.4f over %d leaves, "
-              "%d links\n", b[0], b[1], b[2], b[3], b[4], b[5], worst, h.stats().leaves, h.stats().links);
+  std::printf(
+      "hierarchical furnace: face means %.5f %.5f %.5f %.5f %.5f %.5f, worst leaf error %.4f over %d leaves, "
+      "%d links\n",
+      b[0], b[1], b[2], b[3], b[4], b[5], worst, h.stats().leaves, h.stats().links);
   for (int o = 0; o < 6; ++o) EXPECT_NEAR(b[o], 2.0, 0.02) << o;
   EXPECT_LT(worst, 0.01);
 }
@@ -231,8 +238,10 @@ TEST(Hierarchical, LinksConserveEnergyAndAreReciprocal) {
           worst_pair = name + " <- " + scene.objects[nodes[h.roots()[Q]].geometry.object].name;
         }
   }
-  std::printf("hierarchical closed room: worst row-sum error %.4f, worst polygon reciprocity error %.4f (%s), %d "
-              "links\n", worst_row, worst_reciprocity, worst_pair.c_str(), h.stats().links);
+  std::printf(
+      "hierarchical closed room: worst row-sum error %.4f, worst polygon reciprocity error %.4f (%s), %d "
+      "links\n",
+      worst_row, worst_reciprocity, worst_pair.c_str(), h.stats().links);
   EXPECT_LT(worst_row, 0.03);
   EXPECT_LT(worst_reciprocity, 0.15);
 }
@@ -263,9 +272,10 @@ TEST(Hierarchical, SmallerEpsilonGivesMoreLinksAndASmallerError) {
       r += a * reference.B[i].squaredNorm();
     }
     const double error = std::sqrt(d / r);
-    std::printf("hierarchical epsilon %.3f: %d links, %d leaves, %d iterations, relative RMS error %.4f vs "
-                "Gauss-Seidel on %d elements\n",
-                epsilon, h.stats().links, h.stats().leaves, h.stats().iterations, error, system.size());
+    std::printf(
+        "hierarchical epsilon %.3f: %d links, %d leaves, %d iterations, relative RMS error %.4f vs "
+        "Gauss-Seidel on %d elements\n",
+        epsilon, h.stats().links, h.stats().leaves, h.stats().iterations, error, system.size());
     EXPECT_GT(h.stats().links, previous_links) << epsilon;
     EXPECT_LT(error, previous_error) << epsilon;
     previous_error = error;
@@ -284,7 +294,8 @@ TEST(Hierarchical, FinalGatherBeatsTheLeavesOnIndirectLight) {
   RadiosityOptions fine;
   fine.mesh.element_size = 1.0 / 8;
   const RadiositySystem system(scene, fine, &caster);
-  const auto reference = IndirectIrradiance(system, system.Solve(scene, rho), system.Emission(scene, nullptr));
+  const auto reference =
+      IndirectIrradiance(system, system.Solve(scene, rho), system.Emission(scene, nullptr));
   HierarchicalOptions options;
   options.epsilon = 0.5;
   options.min_area = 1.0 / 64;
@@ -298,10 +309,12 @@ TEST(Hierarchical, FinalGatherBeatsTheLeavesOnIndirectLight) {
     }
     return d / r;
   };
-  const double leaves = error(h.SampleMesh(system.mesh(), HierarchicalRadiosity::Quantity::kIndirectIrradiance));
+  const double leaves =
+      error(h.SampleMesh(system.mesh(), HierarchicalRadiosity::Quantity::kIndirectIrradiance));
   const double gathered = error(h.GatherIndirect(system.mesh(), &caster));
-  std::printf("hierarchical indirect irradiance vs Gauss-Seidel (relative L1): leaves %.4f, final gather %.4f\n",
-              leaves, gathered);
+  std::printf(
+      "hierarchical indirect irradiance vs Gauss-Seidel (relative L1): leaves %.4f, final gather %.4f\n",
+      leaves, gathered);
   EXPECT_LT(gathered, leaves);
   EXPECT_LT(gathered, 0.05);
 }

@@ -26,7 +26,7 @@ struct ImageHeader {
   int width = 0;
   int height = 0;
   int channels = 0;
-  int bits = 0;          // bits per channel: 8, 16 (integer or half), 32
+  int bits = 0;           // bits per channel: 8, 16 (integer or half), 32
   bool is_float = false;  // EXR / half / float pixels
   std::string format;     // "png", "jpeg", "openexr", ...
 };

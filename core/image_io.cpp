@@ -28,28 +28,38 @@
 namespace lumiere {
 namespace {
 // The limits of image_io.h on a header's width, height and channel count.
-void CheckSize(int64_t width, int64_t height, int64_t channels, int64_t max_pixels, const std::string& shown) {
+void CheckSize(int64_t width, int64_t height, int64_t channels, int64_t max_pixels,
+               const std::string& shown) {
   // (The product in double: an EXR's sides may each reach 2^32.)
   const double pixels = double(width) * double(height);
   if (pixels > double(max_pixels)) {
     char product[32];
     std::snprintf(product, sizeof product, "%.0f", pixels);
-    throw InputError(shown, "", "image too large: " + std::to_string(width) + " x " + std::to_string(height) + " = " +
-                                    product + " pixels, the most lumiere reads is " + std::to_string(max_pixels));
+    throw InputError(shown, "",
+                     "image too large: " + std::to_string(width) + " x " + std::to_string(height) + " = " +
+                         product + " pixels, the most lumiere reads is " + std::to_string(max_pixels));
   }
   if (channels > kMaxImageChannels)
-    throw InputError(shown, "", "image has " + std::to_string(channels) + " channels, the most lumiere reads is " +
-                                    std::to_string(kMaxImageChannels));
+    throw InputError(shown, "",
+                     "image has " + std::to_string(channels) + " channels, the most lumiere reads is " +
+                         std::to_string(kMaxImageChannels));
 }
 
 // The size of an OpenEXR attribute value of a fixed-size type, 0 otherwise
 // (OpenEXR's ImfStandardAttributes and ImfAttribute types).
 int64_t FixedExrSize(const std::string& type) {
-  static const std::pair<const char*, int64_t> kSizes[] = {
-      {"box2i", 16}, {"box2f", 16}, {"compression", 1}, {"lineOrder", 1}, {"envmap", 1}, {"deepImageState", 1},
-      {"int", 4},    {"float", 4},  {"double", 8},      {"rational", 8},  {"timecode", 8}, {"v2i", 8},
-      {"v2f", 8},    {"v2d", 16},   {"v3i", 12},        {"v3f", 12},      {"v3d", 24},     {"m33f", 36},
-      {"m33d", 72},  {"m44f", 64},  {"m44d", 128},      {"chromaticities", 32}, {"keycode", 28}, {"tiledesc", 9}};
+  static const std::pair<const char*, int64_t> kSizes[] = {{"box2i", 16},      {"box2f", 16},
+                                                           {"compression", 1}, {"lineOrder", 1},
+                                                           {"envmap", 1},      {"deepImageState", 1},
+                                                           {"int", 4},         {"float", 4},
+                                                           {"double", 8},      {"rational", 8},
+                                                           {"timecode", 8},    {"v2i", 8},
+                                                           {"v2f", 8},         {"v2d", 16},
+                                                           {"v3i", 12},        {"v3f", 12},
+                                                           {"v3d", 24},        {"m33f", 36},
+                                                           {"m33d", 72},       {"m44f", 64},
+                                                           {"m44d", 128},      {"chromaticities", 32},
+                                                           {"keycode", 28},    {"tiledesc", 9}};
   for (const auto& [name, size] : kSizes)
     if (type == name) return size;
   return 0;
@@ -71,7 +81,8 @@ int64_t FixedExrSize(const std::string& type) {
 template <typename Read>
 void CheckExrHeader(uint64_t size, const Read& read, int64_t max_pixels, const std::string& shown) {
   unsigned char magic[8];
-  if (!read(0, 8, magic) || magic[0] != 0x76 || magic[1] != 0x2f || magic[2] != 0x31 || magic[3] != 0x01) return;
+  if (!read(0, 8, magic) || magic[0] != 0x76 || magic[1] != 0x2f || magic[2] != 0x31 || magic[3] != 0x01)
+    return;
   const bool multipart = magic[5] & 0x10;  // flag bit 12
   uint64_t at = 8;
   auto fail = [&](const std::string& what) { throw InputError(shown, "", "EXR header: " + what); };
@@ -86,7 +97,8 @@ void CheckExrHeader(uint64_t size, const Read& read, int64_t max_pixels, const s
     return out;
   };
   auto int32 = [](const unsigned char* b) {
-    return int64_t(int32_t(uint32_t(b[0]) | uint32_t(b[1]) << 8 | uint32_t(b[2]) << 16 | uint32_t(b[3]) << 24));
+    return int64_t(
+        int32_t(uint32_t(b[0]) | uint32_t(b[1]) << 8 | uint32_t(b[2]) << 16 | uint32_t(b[3]) << 24));
   };
   const int64_t most_samples = 4 * max_pixels;
   for (int part = 0;; ++part) {
@@ -110,10 +122,11 @@ void CheckExrHeader(uint64_t size, const Read& read, int64_t max_pixels, const s
       // here (and allocates what those bytes say).
       const int64_t fixed = FixedExrSize(type);
       if (fixed > 0 && declared != fixed)
-        fail("attribute '" + name + "' of type " + type + " declares " + std::to_string(declared) + " bytes, its type takes " +
-             std::to_string(fixed));
-      if (type == "preview" && !(declared >= 8 && read(at, 8, b) &&
-                                 8 + 4.0 * double(uint32_t(int32(b))) * double(uint32_t(int32(b + 4))) == double(declared)))
+        fail("attribute '" + name + "' of type " + type + " declares " + std::to_string(declared) +
+             " bytes, its type takes " + std::to_string(fixed));
+      if (type == "preview" &&
+          !(declared >= 8 && read(at, 8, b) &&
+            8 + 4.0 * double(uint32_t(int32(b))) * double(uint32_t(int32(b + 4))) == double(declared)))
         fail("attribute '" + name + "': a preview whose size is not 8 + 4 x its width x its height bytes");
       if (type == "stringvector")  // strings of an int32 length each, filling the value
         for (uint64_t c = at, end = at + uint64_t(declared); c < end;) {
@@ -137,15 +150,17 @@ void CheckExrHeader(uint64_t size, const Read& read, int64_t max_pixels, const s
           c += 1 + 16;
         }
         if (c + 1 != end)
-          fail("attribute '" + name + "': its channel list does not fill its " + std::to_string(declared) + " bytes");
+          fail("attribute '" + name + "': its channel list does not fill its " + std::to_string(declared) +
+               " bytes");
         if (name == "channels") channels = listed;
       }
       at += uint64_t(declared);
     }
     if (width > 0 && height > 0) CheckSize(width, height, channels, max_pixels, shown);
     if (256.0 * double(width) * double(std::max<int64_t>(channels, 1)) > double(most_samples))
-      fail(std::to_string(width) + " pixels x " + std::to_string(channels) + " channels a row: OpenEXR's buffer of " +
-           "256 rows would exceed " + std::to_string(most_samples) + " samples");
+      fail(std::to_string(width) + " pixels x " + std::to_string(channels) +
+           " channels a row: OpenEXR's buffer of " + "256 rows would exceed " + std::to_string(most_samples) +
+           " samples");
     if (double(tile_x) * double(tile_y) * double(std::max<int64_t>(channels, 1)) > double(most_samples))
       fail("tiles of " + std::to_string(tile_x) + " x " + std::to_string(tile_y) + " pixels x " +
            std::to_string(channels) + " channels exceed " + std::to_string(most_samples) + " samples");

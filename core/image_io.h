@@ -9,8 +9,8 @@
 // default, and never more) or more than kMaxImageChannels channels.
 #pragma once
 
-#include <filesystem>
 #include <cstdint>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -34,8 +34,8 @@ ImageHeader ReadImageHeader(const std::filesystem::path& path, const std::string
 // Reads the pixels as RGB floats, normalised as shared/spec/bundle.md says:
 // a code c of a B-bit integer image becomes c / (2^B - 1); float pixels are
 // kept as they are. Grey images are replicated to RGB; alpha is dropped.
-Image ReadImageRgb(const std::filesystem::path& path, const std::string& shown,
-                   ImageHeader* header = nullptr, int64_t max_pixels = kMaxImagePixels);
+Image ReadImageRgb(const std::filesystem::path& path, const std::string& shown, ImageHeader* header = nullptr,
+                   int64_t max_pixels = kMaxImagePixels);
 
 // The same from an encoded file held in memory (a replayed frame);
 // `extension` (".png", ".exr", ".jpg") names the format.

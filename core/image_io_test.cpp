@@ -26,7 +26,8 @@ class ImageIoTest : public ::testing::Test {
 
   // Writes integer pixels with OIIO itself (not with lumiere's writer).
   template <typename T>
-  fs::path WriteCodes(const std::string& name, int channels, const std::vector<T>& codes, OIIO::TypeDesc type) {
+  fs::path WriteCodes(const std::string& name, int channels, const std::vector<T>& codes,
+                      OIIO::TypeDesc type) {
     const fs::path path = dir_ / name;
     auto out = OIIO::ImageOutput::create(path.string());
     OIIO::ImageSpec spec(int(codes.size() / channels), 1, channels, type);
@@ -132,15 +133,14 @@ std::string PngHeaderOnly(uint32_t width, uint32_t height) {
     }
     return crc ^ 0xffffffffu;
   };
-  auto be32 = [](uint32_t v) {
-    return std::string{char(v >> 24), char(v >> 16), char(v >> 8), char(v)};
-  };
+  auto be32 = [](uint32_t v) { return std::string{char(v >> 24), char(v >> 16), char(v >> 8), char(v)}; };
   auto chunk = [&](const std::string& type_and_data) {
     return be32(uint32_t(type_and_data.size() - 4)) + type_and_data + be32(crc32(type_and_data));
   };
   // libpng reads the header up to the first IDAT chunk: one of 2 bytes (a zlib header, no data).
-  return std::string("\x89PNG\r\n\x1a\n", 8) + chunk("IHDR" + be32(width) + be32(height) + std::string{8, 2, 0, 0, 0}) +
-         chunk("IDAT\x78\x9c") + chunk("IEND");
+  return std::string("\x89PNG\r\n\x1a\n", 8) +
+         chunk("IHDR" + be32(width) + be32(height) + std::string{8, 2, 0, 0, 0}) + chunk("IDAT\x78\x9c") +
+         chunk("IEND");
 }
 
 TEST_F(ImageIoTest, ADeclaredSizeOverTheLimitIsRefusedBeforeAnyPixelIsAllocated) {
@@ -168,7 +168,8 @@ TEST_F(ImageIoTest, ADeclaredSizeOverTheLimitIsRefusedBeforeAnyPixelIsAllocated)
 // damaged header declared, gigabytes, while OIIO opened the file, before
 // the pixel limit was checked): a real EXR's header with one field changed.
 TEST_F(ImageIoTest, ExrHeadersAskingForGigabytesAreRefusedBeforeOpenExrSeesThem) {
-  const auto good = WriteCodes<float>("small.exr", 3, std::vector<float>(3 * 16, 0.5f), OIIO::TypeDesc::FLOAT);
+  const auto good =
+      WriteCodes<float>("small.exr", 3, std::vector<float>(3 * 16, 0.5f), OIIO::TypeDesc::FLOAT);
   std::string bytes;
   {
     std::ifstream in(good, std::ios::binary);
@@ -197,7 +198,8 @@ TEST_F(ImageIoTest, ExrHeadersAskingForGigabytesAreRefusedBeforeOpenExrSeesThem)
   }
   {  // one row of 2^24 pixels: within the pixel limit, but 256 such rows are not
     std::string b = bytes;
-    put32(&b, value, 0), put32(&b, value + 4, 0), put32(&b, value + 8, (1u << 24) - 1), put32(&b, value + 12, 0);
+    put32(&b, value, 0), put32(&b, value + 4, 0), put32(&b, value + 8, (1u << 24) - 1),
+        put32(&b, value + 12, 0);
     cases.push_back({"row", b, "16777216 pixels x 3 channels a row"});
   }
   {  // the channel list declares a byte more than it holds (OpenEXR would read the next attribute from there)
@@ -234,19 +236,22 @@ TEST_F(ImageIoTest, ThePixelLimitCanBeLowered) {
     ReadImageRgb(path, "row.png", nullptr, 63);
     FAIL() << "64 pixels read under a limit of 63";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("64 x 1 = 64 pixels, the most lumiere reads is 63"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("64 x 1 = 64 pixels, the most lumiere reads is 63"),
+              std::string::npos)
         << e.what();
   }
 }
 
 TEST_F(ImageIoTest, TooManyChannelsAreRefused) {
   const int channels = kMaxImageChannels + 1;
-  const auto path = WriteCodes<float>("deep.exr", channels, std::vector<float>(2 * channels, 0.5f), OIIO::TypeDesc::FLOAT);
+  const auto path =
+      WriteCodes<float>("deep.exr", channels, std::vector<float>(2 * channels, 0.5f), OIIO::TypeDesc::FLOAT);
   try {
     ReadImageRgb(path, "deep.exr");
     FAIL() << channels << " channels read";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find(std::to_string(channels) + " channels"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(std::to_string(channels) + " channels"), std::string::npos)
+        << e.what();
   }
 }
 

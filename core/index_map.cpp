@@ -1,9 +1,9 @@
 #include "core/index_map.h"
 
+#include <tbb/parallel_for.h>
+
 #include <limits>
 #include <map>
-
-#include <tbb/parallel_for.h>
 
 namespace lumiere {
 
@@ -25,7 +25,8 @@ std::vector<std::pair<uint16_t, size_t>> IndexMap::Counts() const {
   return {counts.begin(), counts.end()};
 }
 
-IndexMap RenderIndexMap(const Scene& scene, const TagSet* tags, const Camera& camera, const Rigid3d& cam_from_world) {
+IndexMap RenderIndexMap(const Scene& scene, const TagSet* tags, const Camera& camera,
+                        const Rigid3d& cam_from_world) {
   const std::vector<ExtraSurface> papers = tags ? TagPapers(*tags) : std::vector<ExtraSurface>{};
   const RayCaster caster(scene, papers);
   IndexMap map;

@@ -39,7 +39,8 @@ struct IndexMap {
   std::vector<std::pair<uint16_t, size_t>> Counts() const;
 };
 
-IndexMap RenderIndexMap(const Scene& scene, const TagSet* tags, const Camera& camera, const Rigid3d& cam_from_world);
+IndexMap RenderIndexMap(const Scene& scene, const TagSet* tags, const Camera& camera,
+                        const Rigid3d& cam_from_world);
 
 // The legend: "0" -> null, "1" -> first object's name, ..., "1000+id" -> "tag:id".
 std::vector<std::pair<int, std::string>> IndexLegend(const Scene& scene, const TagSet* tags);

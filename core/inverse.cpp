@@ -29,14 +29,15 @@ namespace {
 
 // Least-squares scale s with v = s a S over the reference pixels (of one tag
 // when `tag` >= 0).
-double ReferenceScale(const PhotometricReference& ref, const Image& photo, const std::vector<Eigen::Vector3f>& H,
-                      int tag) {
+double ReferenceScale(const PhotometricReference& ref, const Image& photo,
+                      const std::vector<Eigen::Vector3f>& H, int tag) {
   double vs = 0, ss = 0;
   for (size_t k = 0; k < ref.pixels.size(); ++k) {
     if (tag >= 0 && ref.tag[k] != tag) continue;
     const size_t i = ref.pixels[k];
     for (int c = 0; c < 3; ++c) {
-      const double predicted = ref.albedo[k] * H[i][c] / M_PI + (ref.emission.empty() ? 0.0 : ref.emission[k][c]);
+      const double predicted =
+          ref.albedo[k] * H[i][c] / M_PI + (ref.emission.empty() ? 0.0 : ref.emission[k][c]);
       vs += photo.pixels[3 * i + c] * predicted;
       ss += predicted * predicted;
     }
@@ -85,10 +86,10 @@ IndirectDerivatives Derivatives(const ForwardModel& forward, const std::vector<E
 
 }  // namespace
 
-DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, const std::vector<uint8_t>& usable,
-                               const DiffuseRecoveryOptions& options, const PhotometricReference* reference,
-                               const Progress& progress, const DiffuseConstraints* constraints,
-                               const PhotometricReference* paper) {
+DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo,
+                               const std::vector<uint8_t>& usable, const DiffuseRecoveryOptions& options,
+                               const PhotometricReference* reference, const Progress& progress,
+                               const DiffuseConstraints* constraints, const PhotometricReference* paper) {
   options.Check();
   const Scene& scene = forward.scene();
   const PixelGeometry& g = forward.pixels();
@@ -116,14 +117,17 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
       const int o = mview->reflected.object[k];
       if (o >= 0 && mview->reflected.element[k] >= 0 && mview->reflected.front[k]) mirrored[o].push_back(u);
     }
-  auto held = [&](size_t o) { return constraints && !constraints->held.empty() && constraints->held[o].has_value(); };
+  auto held = [&](size_t o) {
+    return constraints && !constraints->held.empty() && constraints->held[o].has_value();
+  };
   // Observation u through its mirror: the radiance of the surface hit,
   // (L - rd_m S_m) / rs_m, and S = H / pi there (irradiance of the hits given).
   auto through = [&](size_t u, const std::vector<Eigen::Vector3f>& hit_irradiance) {
     const size_t k = constraints->mirror_entries[u], i = mview->pixels[k];
     const Eigen::Vector3d Sm = out.final.pixel_irradiance[i].cast<double>() / M_PI;
     const Eigen::Vector3d L(radiance.pixels[3 * i], radiance.pixels[3 * i + 1], radiance.pixels[3 * i + 2]);
-    const Eigen::Vector3d seen = (L - constraints->mirror_rd[u].cwiseProduct(Sm)).cwiseQuotient(constraints->mirror_rs[u]);
+    const Eigen::Vector3d seen =
+        (L - constraints->mirror_rd[u].cwiseProduct(Sm)).cwiseQuotient(constraints->mirror_rs[u]);
     return std::pair<Eigen::Vector3d, Eigen::Vector3d>(seen, hit_irradiance[k].cast<double>() / M_PI);
   };
 
@@ -146,17 +150,23 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
           // of known albedo matches the photo (the solution is linear in the
           // emission), which needs the exposure known and the paper seen.
           if (!paper || reference || paper->pixels.empty() || !paper->emission.empty())
-            throw std::runtime_error(scene.objects[o].name + ": an emitter of unknown radiance (Ke -1 -1 -1) with no "
-                                     "usable (unsaturated) pixel, and no tags' paper of known albedo in a photo of "
-                                     "known exposure_scale to fit it to: give its Ke, or show it, or the tags");
+            throw std::runtime_error(
+                scene.objects[o].name +
+                ": an emitter of unknown radiance (Ke -1 -1 -1) with no "
+                "usable (unsaturated) pixel, and no tags' paper of known albedo in a photo of "
+                "known exposure_scale to fit it to: give its Ke, or show it, or the tags");
           ke_fit.push_back(o);
           out.Ke[o] = Eigen::Vector3d::Ones();
-          f.why = "Ke fitted so that the tags' paper of known albedo matches the photo (the emitter is not seen)";
+          f.why =
+              "Ke fitted so that the tags' paper of known albedo matches the photo (the emitter is not seen)";
         } else {
           Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-          for (size_t i : members[o]) sum += Eigen::Vector3d(radiance.pixels[3 * i], radiance.pixels[3 * i + 1], radiance.pixels[3 * i + 2]);
+          for (size_t i : members[o])
+            sum += Eigen::Vector3d(radiance.pixels[3 * i], radiance.pixels[3 * i + 1],
+                                   radiance.pixels[3 * i + 2]);
           out.Ke[o] = sum / double(members[o].size());
-          f.why = "Ke estimated as the mean radiance of " + std::to_string(members[o].size()) + " unsaturated pixels";
+          f.why = "Ke estimated as the mean radiance of " + std::to_string(members[o].size()) +
+                  " unsaturated pixels";
         }
       }
       f.Ke = out.Ke[o];
@@ -207,7 +217,8 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
     std::vector<Eigen::Vector3d> probe = out.rho;
     for (size_t o : unobserved) probe[o] = shared + delta;
     out.final = ForwardResult();  // the next pass renders anew: not held beside the probe's render
-    const Eigen::Vector3d s2 = PaperScale(*paper, radiance, Render(forward, probe, out.Ke, constraints).pixel_irradiance);
+    const Eigen::Vector3d s2 =
+        PaperScale(*paper, radiance, Render(forward, probe, out.Ke, constraints).pixel_irradiance);
     ++out.solves;
     Eigen::Vector3d next = shared;
     for (int c = 0; c < 3; ++c) {
@@ -418,14 +429,17 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
     if (!ke_fit.empty()) {
       // One scale for all unseen emitters (their ratio stays 1 : 1).
       const Eigen::Vector3d s = PaperScale(*paper, radiance, out.final.pixel_irradiance);
-      if (!(s.minCoeff() > 0)) throw std::runtime_error("the tags' paper gives no scale for the unseen emitters' Ke (no light reaches it)");
+      if (!(s.minCoeff() > 0))
+        throw std::runtime_error(
+            "the tags' paper gives no scale for the unseen emitters' Ke (no light reaches it)");
       for (size_t o : ke_fit) out.Ke[o] = out.Ke[o].cwiseProduct(s);
       moved = (s - Eigen::Vector3d::Ones()).cwiseAbs().maxCoeff();
       rerender();
     }
     if (reference) {
       const double s = ReferenceScale(*reference, photo, out.final.pixel_irradiance, -1);
-      if (!(s > 0)) throw std::runtime_error(reference->source + " gives no photometric scale (no light reaches it)");
+      if (!(s > 0))
+        throw std::runtime_error(reference->source + " gives no photometric scale (no light reaches it)");
       out.scale = s;
       for (size_t i = 0; i < radiance.pixels.size(); ++i) radiance.pixels[i] = float(photo.pixels[i] / s);
     }
@@ -495,10 +509,12 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
     // pass, then frozen (updated every pass it feeds back into the objects
     // lit mostly by them, a ceiling, and the loop oscillates), or from then
     // on fitted to the paper (kJoint: in the Newton step).
-    if (out.iterations == 1) fill_unobserved();
+    if (out.iterations == 1)
+      fill_unobserved();
     else if (paper_fit && joint_moved < 0)
       moved = std::max(moved, fit_to_paper());
-    if (progress && !progress(double(out.iterations) / options.max_iterations)) throw std::runtime_error("cancelled");
+    if (progress && !progress(double(out.iterations) / options.max_iterations))
+      throw std::runtime_error("cancelled");
     if (moved <= options.tolerance) break;
   }
   out.iterations = std::min(out.iterations, options.max_iterations);
@@ -506,14 +522,18 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
     for (size_t o : unobserved) {
       ObjectFit& f = out.objects[o];
       if (paper_fitted.minCoeff() == 0)
-        f.why += "; rd the observed objects' mean (their light hardly reaches the tags' paper, so the paper cannot "
-                 "fix it)";
+        f.why +=
+            "; rd the observed objects' mean (their light hardly reaches the tags' paper, so the paper "
+            "cannot "
+            "fix it)";
       else if (out.rho[o].maxCoeff() >= 0.95 || out.rho[o].minCoeff() <= 0.0)
-        f.why += "; rd fitted to the tags' paper of known albedo, and at its bound: the paper asks for light the "
-                 "unobserved objects cannot give, so the forward model misses light elsewhere";
+        f.why +=
+            "; rd fitted to the tags' paper of known albedo, and at its bound: the paper asks for light the "
+            "unobserved objects cannot give, so the forward model misses light elsewhere";
       else
-        f.why += "; rd fitted with the other unobserved objects so that the tags' paper of known albedo matches "
-                 "the photo";
+        f.why +=
+            "; rd fitted with the other unobserved objects so that the tags' paper of known albedo matches "
+            "the photo";
     }
   for (size_t o : ke_fit) out.objects[o].Ke = out.Ke[o];
   // The final render with the final reflectances, and each object's figures.
@@ -523,7 +543,8 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
     std::sort(tags.begin(), tags.end());
     tags.erase(std::unique(tags.begin(), tags.end()), tags.end());
     for (int t : tags)
-      if (t >= 0) out.scale_per_tag.emplace_back(t, ReferenceScale(*reference, photo, out.final.pixel_irradiance, t));
+      if (t >= 0)
+        out.scale_per_tag.emplace_back(t, ReferenceScale(*reference, photo, out.final.pixel_irradiance, t));
   }
   for (size_t o = 0; o < objects; ++o) {
     ObjectFit& f = out.objects[o];
@@ -557,7 +578,8 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
     // residuals (pixels treated as independent, so a lower bound).
     const size_t n = members[o].empty() ? mirrored[o].size() : members[o].size();
     if (fit[o] && n > 1)
-      for (int c = 0; c < 3; ++c) f.rd_stderr[c] = ss[c] > 0 ? std::sqrt(residual2[c] / (n - 1) / ss[c]) : 0.0;
+      for (int c = 0; c < 3; ++c)
+        f.rd_stderr[c] = ss[c] > 0 ? std::sqrt(residual2[c] / (n - 1) / ss[c]) : 0.0;
   }
   return out;
 }

@@ -10,12 +10,11 @@
 // because only the indirect part of H depends on the reflectances.
 #pragma once
 
+#include <Eigen/Core>
 #include <cmath>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "core/forward.h"
 #include "core/image.h"
@@ -59,15 +58,15 @@ struct DiffuseRecoveryOptions {
 };
 
 struct ObjectFit {
-  std::string model = "diffuse";  // "diffuse", "emitter", "unobserved", "held"
-  size_t pixels = 0;              // usable pixels used
+  std::string model = "diffuse";     // "diffuse", "emitter", "unobserved", "held"
+  size_t pixels = 0;                 // usable pixels used
   size_t pixels_through_mirror = 0;  // observations through confirmed mirrors
   Eigen::Vector3d rd = Eigen::Vector3d::Constant(0.5);
   Eigen::Vector3d rd_stderr = Eigen::Vector3d::Zero();
   Eigen::Vector3d Ke = Eigen::Vector3d::Zero();  // emitters
-  double error = 0;               // the spec's relative L1 error on its usable pixels
+  double error = 0;                              // the spec's relative L1 error on its usable pixels
   bool reliable = true;
-  std::string why;                // when not reliable, or how Ke was found
+  std::string why;  // when not reliable, or how Ke was found
 };
 
 // Pixels of known radiance that fix the photometric scale when frames.json
@@ -146,9 +145,10 @@ struct DiffuseRecovery {
 // some rd by more than this (measured: docs/forward.md, "Diffuse recovery").
 inline constexpr double kJointRefresh = 0.01;
 inline constexpr double kPaperSensitivity = 0.05;  // d(paper scale) / d(rd): rd 0.1 moves the paper by 0.5 %
-DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, const std::vector<uint8_t>& usable,
-                               const DiffuseRecoveryOptions& options, const PhotometricReference* reference = nullptr,
-                               const Progress& progress = {}, const DiffuseConstraints* constraints = nullptr,
+DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo,
+                               const std::vector<uint8_t>& usable, const DiffuseRecoveryOptions& options,
+                               const PhotometricReference* reference = nullptr, const Progress& progress = {},
+                               const DiffuseConstraints* constraints = nullptr,
                                const PhotometricReference* paper = nullptr);
 
 // The tags' paper as a test of the whole radiometric chain (response curve,
@@ -164,7 +164,7 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo, 
 // A photo on which the method misses a known reflectance by more than the
 // goal cannot be trusted to meet it elsewhere (docs/stability.md).
 struct PaperCheck {
-  bool measured = false;   // both kinds of cell seen, enough pixels of each
+  bool measured = false;  // both kinds of cell seen, enough pixels of each
   size_t white_pixels = 0, black_pixels = 0;
   double white_albedo = 0, black_albedo = 0;
   double white_radiance = 0, black_radiance = 0;  // means over the cells' pixels, channels averaged

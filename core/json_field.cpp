@@ -35,7 +35,8 @@ nlohmann::json ParseJson(std::string_view text, const std::string& file) {
     // Not a syntax error but a value the parser cannot hold (error 406: a
     // number too large for a double, found by fuzzing).
     std::string message = e.what();
-    if (auto bracket = message.find("] "); bracket != std::string::npos) message = message.substr(bracket + 2);
+    if (auto bracket = message.find("] "); bracket != std::string::npos)
+      message = message.substr(bracket + 2);
     throw InputError(file, "", "JSON value out of range: " + message);
   }
 }
@@ -50,21 +51,27 @@ std::string ToJsonText(const nlohmann::json& value, int indent) {
 
 std::string JsonKind(const nlohmann::json& value) {
   switch (value.type()) {
-    case nlohmann::json::value_t::null: return "null";
-    case nlohmann::json::value_t::object: return "an object";
-    case nlohmann::json::value_t::array: return "an array of " + std::to_string(value.size());
-    case nlohmann::json::value_t::string: return "a string";
-    case nlohmann::json::value_t::boolean: return "a boolean";
+    case nlohmann::json::value_t::null:
+      return "null";
+    case nlohmann::json::value_t::object:
+      return "an object";
+    case nlohmann::json::value_t::array:
+      return "an array of " + std::to_string(value.size());
+    case nlohmann::json::value_t::string:
+      return "a string";
+    case nlohmann::json::value_t::boolean:
+      return "a boolean";
     case nlohmann::json::value_t::number_integer:
-    case nlohmann::json::value_t::number_unsigned: return "an integer (" + value.dump() + ")";
-    case nlohmann::json::value_t::number_float: return "a number (" + value.dump() + ")";
-    default: return "an unknown value";
+    case nlohmann::json::value_t::number_unsigned:
+      return "an integer (" + value.dump() + ")";
+    case nlohmann::json::value_t::number_float:
+      return "a number (" + value.dump() + ")";
+    default:
+      return "an unknown value";
   }
 }
 
-std::string JsonField::Child(const std::string& key) const {
-  return path_.empty() ? key : path_ + "." + key;
-}
+std::string JsonField::Child(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
 
 void JsonField::Fail(const std::string& expected) const {
   throw InputError(file_, AtField(path_.empty() ? "(top level)" : path_),
@@ -82,8 +89,7 @@ void JsonField::ExpectObject() const {
 JsonField JsonField::operator[](const std::string& key) const {
   ExpectObject();
   auto it = value_->find(key);
-  if (it == value_->end())
-    throw InputError(file_, AtField(Child(key)), "missing (a required field)");
+  if (it == value_->end()) throw InputError(file_, AtField(Child(key)), "missing (a required field)");
   return JsonField(*it, file_, Child(key));
 }
 
@@ -124,7 +130,8 @@ int JsonField::Integer() const {
     if (v == std::floor(v) && std::abs(v) < std::numeric_limits<int>::max()) return int(v);
   }
   if (value_->is_number_unsigned()) {
-    if (value_->get<uint64_t>() > uint64_t(std::numeric_limits<int>::max())) Fail("an integer that fits 32 bits");
+    if (value_->get<uint64_t>() > uint64_t(std::numeric_limits<int>::max()))
+      Fail("an integer that fits 32 bits");
     return int(value_->get<uint64_t>());
   }
   if (!value_->is_number_integer()) Fail("an integer");

@@ -19,8 +19,10 @@ namespace lumiere {
 
 void LadderOptions::Check() const {
   if (!(threshold_factor >= 1)) throw std::invalid_argument("the ladder's threshold factor must be >= 1");
-  if (!(default_bias > 0 && default_bias < 1)) throw std::invalid_argument("the ladder's default bias must be in (0, 1)");
-  if (!(min_mirror_rs > 0 && min_mirror_rs <= 1)) throw std::invalid_argument("min mirror rs must be in (0, 1]");
+  if (!(default_bias > 0 && default_bias < 1))
+    throw std::invalid_argument("the ladder's default bias must be in (0, 1)");
+  if (!(min_mirror_rs > 0 && min_mirror_rs <= 1))
+    throw std::invalid_argument("min mirror rs must be in (0, 1]");
   if (!(seconds >= 0)) throw std::invalid_argument("the ladder's seconds must be >= 0");
   specular.Check();
 }
@@ -63,7 +65,8 @@ double NoiseError(const Image& radiance, const std::vector<size_t>& members,
   for (size_t i : members) {
     mean += PixelOf(radiance, i);
     if ((i + 1) % width == 0 || member_of[i + 1] != object) continue;
-    for (int c = 0; c < 3; ++c) d[c].push_back(std::abs(radiance.pixels[3 * (i + 1) + c] - radiance.pixels[3 * i + c]));
+    for (int c = 0; c < 3; ++c)
+      d[c].push_back(std::abs(radiance.pixels[3 * (i + 1) + c] - radiance.pixels[3 * i + c]));
     if (i % width == 0 || member_of[i - 1] != object) continue;
     for (int c = 0; c < 3; ++c)
       d2[c].push_back(std::abs(radiance.pixels[3 * (i + 1) + c] - 2 * radiance.pixels[3 * i + c] +
@@ -193,7 +196,9 @@ double Bic(double sad, size_t n, int k) {
 // interior least-squares solution when feasible, else the best on the
 // boundary (a = 0, b = 0, a + b = 1).
 std::pair<double, double> TwoTermFit(double xx, double xy, double yy, double lx, double ly, double ll) {
-  auto rss = [&](double a, double b) { return ll - 2 * a * lx - 2 * b * ly + a * a * xx + 2 * a * b * xy + b * b * yy; };
+  auto rss = [&](double a, double b) {
+    return ll - 2 * a * lx - 2 * b * ly + a * a * xx + 2 * a * b * xy + b * b * yy;
+  };
   const double det = xx * yy - xy * xy;
   if (det > 1e-12 * std::max(1e-300, xx * yy)) {
     const double a = (lx * yy - ly * xy) / det, b = (ly * xx - lx * xy) / det;
@@ -207,15 +212,17 @@ std::pair<double, double> TwoTermFit(double xx, double xy, double yy, double lx,
     const double a = std::clamp((lx - ly - xy + yy) / dxx, 0.0, 1.0);
     candidates.push_back({a, 1 - a});
   }
-  return *std::min_element(candidates.begin(), candidates.end(),
-                           [&](const auto& p, const auto& q) { return rss(p.first, p.second) < rss(q.first, q.second); });
+  return *std::min_element(candidates.begin(), candidates.end(), [&](const auto& p, const auto& q) {
+    return rss(p.first, p.second) < rss(q.first, q.second);
+  });
 }
 
 // Per channel fit of L = a X + b Y minimising the sum of absolute residuals
 // (the spec's error), by iteratively reweighted least squares (weights
 // 1 / max(|r|, 1e-3 mean L), six passes from the least-squares start).
 template <typename X, typename Y>
-std::pair<Eigen::Vector3d, Eigen::Vector3d> FitTwo(const ObjectData& d, X x, Y y, const std::vector<size_t>* subset = nullptr) {
+std::pair<Eigen::Vector3d, Eigen::Vector3d> FitTwo(const ObjectData& d, X x, Y y,
+                                                   const std::vector<size_t>* subset = nullptr) {
   Eigen::Vector3d a = Eigen::Vector3d::Zero(), b = Eigen::Vector3d::Zero();
   const size_t n = subset ? subset->size() : d.L.size();
   for (int c = 0; c < 3; ++c) {
@@ -228,7 +235,8 @@ std::pair<Eigen::Vector3d, Eigen::Vector3d> FitTwo(const ObjectData& d, X x, Y y
         const size_t j = subset ? (*subset)[t] : t;
         const double X_ = x(j)[c], Y_ = y(j)[c], L = d.L[j][c];
         const double w = pass == 0 ? 1.0 : 1.0 / std::max(std::abs(L - a[c] * X_ - b[c] * Y_), floor);
-        xx += w * X_ * X_, xy += w * X_ * Y_, yy += w * Y_ * Y_, lx += w * L * X_, ly += w * L * Y_, ll += w * L * L;
+        xx += w * X_ * X_, xy += w * X_ * Y_, yy += w * Y_ * Y_, lx += w * L * X_, ly += w * L * Y_,
+            ll += w * L * L;
       }
       std::tie(a[c], b[c]) = TwoTermFit(xx, xy, yy, lx, ly, ll);
     }
@@ -304,7 +312,9 @@ struct EnergyBound {
     }
     return true;
   }
-  static ceres::CostFunction* Create() { return new ceres::AutoDiffCostFunction<EnergyBound, 3, 3, 3>(new EnergyBound); }
+  static ceres::CostFunction* Create() {
+    return new ceres::AutoDiffCostFunction<EnergyBound, 3, 3, 3>(new EnergyBound);
+  }
 };
 
 // The Ward fits' bounds and solve: rd, rs in [0, 1] with rd + rs <= 1 (a
@@ -316,7 +326,8 @@ void SolveWard(ceres::Problem* problem, double* rd, double* rs, double* log_alph
     problem->SetParameterLowerBound(rs, c, 0.0), problem->SetParameterUpperBound(rs, c, 1.0);
   }
   for (int c = 0; c < alphas; ++c)
-    problem->SetParameterLowerBound(log_alpha, c, std::log(0.005)), problem->SetParameterUpperBound(log_alpha, c, 0.0);
+    problem->SetParameterLowerBound(log_alpha, c, std::log(0.005)),
+        problem->SetParameterUpperBound(log_alpha, c, 0.0);
   ceres::Solver::Options solver;
   solver.max_num_iterations = 50;
   // Stop once a step lowers the cost by less than 1e-4 of it: a change of
@@ -342,8 +353,9 @@ ceres::Covariance::Options WardCovarianceOptions() {
   return options;
 }
 
-std::vector<Eigen::Vector3d> GlossyAll(const SpecularView& view, const ObjectData& d, const std::vector<Eigen::Vector3d>& Ke,
-                                       double alpha, const std::vector<size_t>& subset) {
+std::vector<Eigen::Vector3d> GlossyAll(const SpecularView& view, const ObjectData& d,
+                                       const std::vector<Eigen::Vector3d>& Ke, double alpha,
+                                       const std::vector<size_t>& subset) {
   std::vector<Eigen::Vector3d> D(d.L.size(), Eigen::Vector3d::Zero());
   tbb::parallel_for(size_t(0), subset.size(), [&](size_t t) {
     const size_t j = subset[t];
@@ -375,9 +387,12 @@ WardFit FitIsotropic(const SpecularView& view, const ObjectData& d, const std::v
   if (seed && seed->model == "isotropic" && seed->alpha > 0) grid.push_back(seed->alpha);
   for (double alpha : grid) {
     const auto D = GlossyAll(view, d, Ke, alpha, subset);
-    const auto [rd, rs] = FitTwo(d, [&](size_t j) { return d.S[j]; }, [&](size_t j) { return Eigen::Vector3d(D[j] + d.G[j]); }, &subset);
+    const auto [rd, rs] = FitTwo(
+        d, [&](size_t j) { return d.S[j]; }, [&](size_t j) { return Eigen::Vector3d(D[j] + d.G[j]); },
+        &subset);
     double rss = 0;
-    for (size_t j : subset) rss += (d.L[j] - rd.cwiseProduct(d.S[j]) - rs.cwiseProduct(D[j] + d.G[j])).cwiseAbs().sum();
+    for (size_t j : subset)
+      rss += (d.L[j] - rd.cwiseProduct(d.S[j]) - rs.cwiseProduct(D[j] + d.G[j])).cwiseAbs().sum();
     if (rss < best) best = rss, best_alpha = alpha, rd0 = rd, rs0 = rs;
   }
   double rd[3] = {rd0[0], rd0[1], rd0[2]}, rs[3] = {rs0[0], rs0[1], rs0[2]}, log_alpha = std::log(best_alpha);
@@ -401,7 +416,8 @@ WardFit FitIsotropic(const SpecularView& view, const ObjectData& d, const std::v
   for (size_t j = 0; j < all.size(); ++j) all[j] = j;
   const auto D = GlossyAll(view, d, Ke, out.rung.alpha, all);
   for (size_t j : subset)
-    rss += (d.L[j] - out.rung.rd.cwiseProduct(d.S[j]) - out.rung.rs.cwiseProduct(D[j] + d.G[j])).squaredNorm();
+    rss +=
+        (d.L[j] - out.rung.rd.cwiseProduct(d.S[j]) - out.rung.rs.cwiseProduct(D[j] + d.G[j])).squaredNorm();
   const double variance = rss / std::max<double>(1, 3.0 * subset.size() - 7);
   ceres::Covariance covariance(WardCovarianceOptions());
   const std::vector<std::pair<const double*, const double*>> blocks = {{rs, rs}, {&log_alpha, &log_alpha}};
@@ -412,7 +428,9 @@ WardFit FitIsotropic(const SpecularView& view, const ObjectData& d, const std::v
     for (int c = 0; c < 3; ++c) out.rs_stderr[c] = std::sqrt(std::max(0.0, crs[4 * c] * variance));
     out.alpha_stderr = out.rung.alpha * std::sqrt(std::max(0.0, ca * variance));
   }
-  const Scores s = Score(d, [&](size_t j) { return Eigen::Vector3d(out.rung.rd.cwiseProduct(d.S[j]) + out.rung.rs.cwiseProduct(D[j] + d.G[j])); });
+  const Scores s = Score(d, [&](size_t j) {
+    return Eigen::Vector3d(out.rung.rd.cwiseProduct(d.S[j]) + out.rung.rs.cwiseProduct(D[j] + d.G[j]));
+  });
   out.rung.error = s.error;
   out.rung.bic = Bic(s.sad, 3 * d.L.size(), 7);
   out.rung.threshold = GlossyThreshold(d, terms, out.rung, D);
@@ -568,7 +586,9 @@ AnisotropicFit FitAnisotropic(const SpecularView& view, const ObjectData& d,
     D[j] = GlossyDirect(view, d.entries[j], Ke, ax, ay, out.rung.direction);
   });
   double rss = 0;
-  for (size_t j : subset) rss += (d.L[j] - out.rung.rd.cwiseProduct(d.S[j]) - out.rung.rs.cwiseProduct(D[j] + d.G[j])).squaredNorm();
+  for (size_t j : subset)
+    rss +=
+        (d.L[j] - out.rung.rd.cwiseProduct(d.S[j]) - out.rung.rs.cwiseProduct(D[j] + d.G[j])).squaredNorm();
   const double variance = rss / std::max<double>(1, 3.0 * subset.size() - 9);
   ceres::Covariance covariance(WardCovarianceOptions());
   if (covariance.Compute({{rs, rs}, {log_alpha, log_alpha}, {&theta, &theta}}, &problem)) {
@@ -582,7 +602,9 @@ AnisotropicFit FitAnisotropic(const SpecularView& view, const ObjectData& d,
     out.ay_stderr = ay * std::sqrt(std::max(0.0, ca[swapped ? 0 : 3] * variance));
     out.theta_stderr_deg = std::sqrt(std::max(0.0, ct * variance)) * 180 / M_PI;
   }
-  const Scores s = Score(d, [&](size_t j) { return Eigen::Vector3d(out.rung.rd.cwiseProduct(d.S[j]) + out.rung.rs.cwiseProduct(D[j] + d.G[j])); });
+  const Scores s = Score(d, [&](size_t j) {
+    return Eigen::Vector3d(out.rung.rd.cwiseProduct(d.S[j]) + out.rung.rs.cwiseProduct(D[j] + d.G[j]));
+  });
   out.rung.error = s.error;
   out.rung.bic = Bic(s.sad, 3 * d.L.size(), 9);
   out.rung.threshold = GlossyThreshold(d, terms, out.rung, D);
@@ -639,13 +661,20 @@ void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vec
 
   Rung imperfect;
   imperfect.model = "specular", imperfect.variant = "imperfect", imperfect.parameters = 3;
-  imperfect.rs = FitTwo(d, [](size_t) { return Eigen::Vector3d::Zero().eval(); }, [&](size_t j) { return d.R[j]; }).second;
-  if (add(imperfect, Score(d, [&](size_t j) { return Eigen::Vector3d(imperfect.rs.cwiseProduct(d.R[j])); }))) return;
+  imperfect.rs =
+      FitTwo(
+          d, [](size_t) { return Eigen::Vector3d::Zero().eval(); }, [&](size_t j) { return d.R[j]; })
+          .second;
+  if (add(imperfect, Score(d, [&](size_t j) { return Eigen::Vector3d(imperfect.rs.cwiseProduct(d.R[j])); })))
+    return;
 
   Rung both;
   both.model = "diffuse_specular", both.parameters = 6;
-  std::tie(both.rd, both.rs) = FitTwo(d, [&](size_t j) { return d.S[j]; }, [&](size_t j) { return d.R[j]; });
-  if (add(both, Score(d, [&](size_t j) { return Eigen::Vector3d(both.rd.cwiseProduct(d.S[j]) + both.rs.cwiseProduct(d.R[j])); })))
+  std::tie(both.rd, both.rs) = FitTwo(
+      d, [&](size_t j) { return d.S[j]; }, [&](size_t j) { return d.R[j]; });
+  if (add(both, Score(d, [&](size_t j) {
+            return Eigen::Vector3d(both.rd.cwiseProduct(d.S[j]) + both.rs.cwiseProduct(d.R[j]));
+          })))
     return;
 
   const WardFit ward = FitIsotropic(view, d, Ke, sigma, terms,
@@ -672,8 +701,9 @@ void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vec
       return;
     }
   } else {
-    out->untested = "the isotropic lobe explains almost nothing of the diffuse rung's error, so the anisotropic rung "
-                    "was not tried";
+    out->untested =
+        "the isotropic lobe explains almost nothing of the diffuse rung's error, so the anisotropic rung "
+        "was not tried";
   }
   // Textured: rd per texel, fitted on all the object's pixels, scored as the
   // rungs below it. Not where a specular rung explains at least a tenth of
@@ -682,9 +712,10 @@ void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vec
   double specular_best = out->rungs[0].error;
   for (size_t r = 1; r < out->rungs.size(); ++r) specular_best = std::min(specular_best, out->rungs[r].error);
   if (specular_best < 0.9 * out->rungs[0].error) {
-    out->untested += std::string(out->untested.empty() ? "" : "; ") +
-                     "a specular rung explains more than a tenth of the diffuse rung's error, so the textured rung, "
-                     "which would take the reflection for a texture, was not tried";
+    out->untested +=
+        std::string(out->untested.empty() ? "" : "; ") +
+        "a specular rung explains more than a tenth of the diffuse rung's error, so the textured rung, "
+        "which would take the reflection for a texture, was not tried";
   } else if (frame) {
     Rung textured;
     textured.model = "textured";
@@ -692,10 +723,13 @@ void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vec
     textured.parameters = 3 * textured.texture->seen;
     textured.rd = textured.texture->mean;
     const TextureMap& map = *textured.texture;
-    if (add(textured, Score(d, [&](size_t j) { return Eigen::Vector3d(TexelRd(map, d.texel[j]).cwiseProduct(d.S[j])); })))
+    if (add(textured, Score(d, [&](size_t j) {
+              return Eigen::Vector3d(TexelRd(map, d.texel[j]).cwiseProduct(d.S[j]));
+            })))
       return;
   } else {
-    out->untested += std::string(out->untested.empty() ? "" : "; ") + "the textured rung was not tried: " + no_frame;
+    out->untested +=
+        std::string(out->untested.empty() ? "" : "; ") + "the textured rung was not tried: " + no_frame;
   }
   // None explains the pixels within the threshold: the rung of lowest BIC,
   // but above diffuse only when it removes more error than the threshold
@@ -705,13 +739,15 @@ void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vec
   for (size_t r = 1; r < out->rungs.size(); ++r)
     if (out->rungs[r].bic < out->rungs[best].bic) best = int(r);
   if (best > 0 && out->rungs[0].error - out->rungs[best].error > out->threshold) out->chosen = best;
-  if (out->rungs[out->chosen].model == "isotropic") out->rs_stderr = ward.rs_stderr, out->alpha_stderr = ward.alpha_stderr;
+  if (out->rungs[out->chosen].model == "isotropic")
+    out->rs_stderr = ward.rs_stderr, out->alpha_stderr = ward.alpha_stderr;
   if (out->rungs[out->chosen].model == "anisotropic") keep_aniso();
 }
 
 // The photo and predictors for the view's entries of each object.
-std::vector<ObjectData> Gather(const ForwardModel& forward, const SpecularView& view, const DiffuseRecovery& diffuse,
-                               size_t objects, const std::vector<std::optional<TextureFrame>>& frames) {
+std::vector<ObjectData> Gather(const ForwardModel& forward, const SpecularView& view,
+                               const DiffuseRecovery& diffuse, size_t objects,
+                               const std::vector<std::optional<TextureFrame>>& frames) {
   const Rigid3d world_from_cam = forward.cam_from_world().Inverse();
   const Mesh& mesh = forward.system().mesh();
   const auto R = ReflectedRadiance(forward, view, diffuse.final, diffuse.rho, diffuse.Ke);
@@ -724,7 +760,8 @@ std::vector<ObjectData> Gather(const ForwardModel& forward, const SpecularView& 
     const size_t i = view.pixels[k];
     const Eigen::Vector3d H = diffuse.final.pixel_irradiance[i].cast<double>();
     Eigen::Vector3d direct = Eigen::Vector3d::Zero();
-    for (size_t e = 0; e < slots; ++e) direct += M_PI * double(g.g[i * slots + e]) * diffuse.Ke[g.emitters[e]];
+    for (size_t e = 0; e < slots; ++e)
+      direct += M_PI * double(g.g[i * slots + e]) * diffuse.Ke[g.emitters[e]];
     ObjectData& d = data[o];
     d.entries.push_back(k);
     d.L.push_back(PixelOf(diffuse.radiance, i));
@@ -740,16 +777,18 @@ std::vector<ObjectData> Gather(const ForwardModel& forward, const SpecularView& 
         const Eigen::Vector3d dir = world_from_cam.R * *ray;
         const double den = dir.dot(e.normal);
         if (std::abs(den) > 1e-12) {
-          const Eigen::Vector3d p = world_from_cam.t + (e.centroid - world_from_cam.t).dot(e.normal) / den * dir;
+          const Eigen::Vector3d p =
+              world_from_cam.t + (e.centroid - world_from_cam.t).dot(e.normal) / den * dir;
           if (const auto uv = frames[o]->Uv(p)) texel = frames[o]->Texel(*uv);
         }
       }
     }
     d.texel.push_back(texel);
     const int seen = view.reflected.object[k];
-    d.known.push_back(seen < 0 || forward.scene().ObjectEmits(forward.scene().objects[seen]) ||
-                      (diffuse.objects[seen].model == "diffuse" &&
-                       (diffuse.objects[seen].pixels > 0 || diffuse.objects[seen].pixels_through_mirror > 0)));
+    d.known.push_back(
+        seen < 0 || forward.scene().ObjectEmits(forward.scene().objects[seen]) ||
+        (diffuse.objects[seen].model == "diffuse" &&
+         (diffuse.objects[seen].pixels > 0 || diffuse.objects[seen].pixels_through_mirror > 0)));
   }
   return data;
 }
@@ -764,16 +803,20 @@ std::vector<size_t> NotInView(const SpecularView& view, const std::vector<size_t
   return out;
 }
 
-bool IsMirror(const Rung& r, double min_rs) { return (r.model == "specular" || r.model == "diffuse_specular") && r.rs.minCoeff() >= min_rs; }
+bool IsMirror(const Rung& r, double min_rs) {
+  return (r.model == "specular" || r.model == "diffuse_specular") && r.rs.minCoeff() >= min_rs;
+}
 
 Eigen::Vector3d Predict(const Rung& r, const SpecularView& view, size_t k, const Eigen::Vector3d& S,
-                        const Eigen::Vector3d& R, const Eigen::Vector3d& G, const std::vector<Eigen::Vector3d>& Ke,
-                        int texel) {
+                        const Eigen::Vector3d& R, const Eigen::Vector3d& G,
+                        const std::vector<Eigen::Vector3d>& Ke, int texel) {
   if (r.model == "isotropic")
     return r.rd.cwiseProduct(S) +
-           r.rs.cwiseProduct(GlossyDirect(view, k, Ke, r.alpha, r.alpha, view.normal[k].unitOrthogonal()) + G);
+           r.rs.cwiseProduct(GlossyDirect(view, k, Ke, r.alpha, r.alpha, view.normal[k].unitOrthogonal()) +
+                             G);
   if (r.model == "anisotropic")
-    return r.rd.cwiseProduct(S) + r.rs.cwiseProduct(GlossyDirect(view, k, Ke, r.alpha, r.alpha_y, r.direction) + G);
+    return r.rd.cwiseProduct(S) +
+           r.rs.cwiseProduct(GlossyDirect(view, k, Ke, r.alpha, r.alpha_y, r.direction) + G);
   if (r.model == "textured") return TexelRd(*r.texture, texel).cwiseProduct(S);
   return r.rd.cwiseProduct(S) + r.rs.cwiseProduct(R);
 }
@@ -798,12 +841,14 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
     const DiffuseRecovery& d = out.diffuse;
     out.error_per_iteration.insert(out.error_per_iteration.end(), d.error_per_iteration.begin(),
                                    d.error_per_iteration.end());
-    out.object_error_per_iteration.insert(out.object_error_per_iteration.end(), d.object_error_per_iteration.begin(),
+    out.object_error_per_iteration.insert(out.object_error_per_iteration.end(),
+                                          d.object_error_per_iteration.begin(),
                                           d.object_error_per_iteration.end());
   };
   const auto started = Clock::now();
   auto left = [&] { return options.seconds - SecondsSince(started); };
-  out.diffuse = RecoverDiffuse(forward, photo, usable, diffuse_options, reference, stage(0.0, 0.4), nullptr, paper);
+  out.diffuse =
+      RecoverDiffuse(forward, photo, usable, diffuse_options, reference, stage(0.0, 0.4), nullptr, paper);
   const double diffuse_s = SecondsSince(started);
   keep_history();
   out.ladder.resize(objects);
@@ -894,14 +939,18 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
       const Eigen::Vector3d rd = out.diffuse.objects[o].rd;
       const Scores diffuse = Score(k, [&](size_t j) { return Eigen::Vector3d(rd.cwiseProduct(k.S[j])); });
       const Eigen::Vector3d rs =
-          FitTwo(k, [](size_t) { return Eigen::Vector3d::Zero().eval(); }, [&](size_t j) { return k.R[j]; }).second;
+          FitTwo(
+              k, [](size_t) { return Eigen::Vector3d::Zero().eval(); }, [&](size_t j) { return k.R[j]; })
+              .second;
       const Scores mirror = Score(k, [&](size_t j) { return Eigen::Vector3d(rs.cwiseProduct(k.R[j])); });
       if (mirror.error < diffuse.error) {
         LadderObject& lo = out.ladder[o];
         lo.confirmed = false;
-        lo.overturned = "diffuse was within the threshold, but a mirror explains its pixels better with as many "
-                        "parameters (error " + std::to_string(mirror.error).substr(0, 5) + " vs " +
-                        std::to_string(diffuse.error).substr(0, 5) + " where what it reflects is known)";
+        lo.overturned =
+            "diffuse was within the threshold, but a mirror explains its pixels better with as many "
+            "parameters (error " +
+            std::to_string(mirror.error).substr(0, 5) + " vs " + std::to_string(diffuse.error).substr(0, 5) +
+            " where what it reflects is known)";
         candidate[o] = true;
         candidates_pixels.insert(candidates_pixels.end(), members[o].begin(), members[o].end());
         added = true;
@@ -1022,7 +1071,8 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
     constraints.held.assign(objects, std::nullopt);
     bool any = false;
     for (size_t o = 0; o < objects; ++o)
-      if (candidate[o] && out.ladder[o].chosen > 0) constraints.held[o] = out.ladder[o].rungs[out.ladder[o].chosen].rd, any = true;
+      if (candidate[o] && out.ladder[o].chosen > 0)
+        constraints.held[o] = out.ladder[o].rungs[out.ladder[o].chosen].rd, any = true;
     if (!any) continue;
     constraints.mirror_view = &view;
     std::vector<int> mirror_objects;
@@ -1095,13 +1145,16 @@ Recovery RecoverMaterials(const ForwardModel& forward, const Image& photo, const
       LadderObject& lo = out.ladder[o];
       if (candidate[o] || out.diffuse.objects[o].model != "diffuse" || !lo.confirmed) continue;
       if (seen_usable[o])
-        lo.untested = "diffuse explains its pixels within the threshold, including where it would show a highlight";
+        lo.untested =
+            "diffuse explains its pixels within the threshold, including where it would show a highlight";
       else if (lo.highlight_visible)
-        lo.untested = "the pixels where a highlight would show are not usable (saturated, or at a contour), so the "
-                      "glossy rungs could not be tested from this photo";
+        lo.untested =
+            "the pixels where a highlight would show are not usable (saturated, or at a contour), so the "
+            "glossy rungs could not be tested from this photo";
       else
-        lo.untested = "no pixel's mirror direction sees an emitter: a highlight could not show from this view, so "
-                      "the glossy rungs could not be tested";
+        lo.untested =
+            "no pixel's mirror direction sees an emitter: a highlight could not show from this view, so "
+            "the glossy rungs could not be tested";
     }
   }
 

@@ -63,9 +63,9 @@ struct LadderOptions {
 };
 
 struct Rung {
-  std::string model;  // the spec's names: diffuse, specular, diffuse_specular, isotropic
+  std::string model;    // the spec's names: diffuse, specular, diffuse_specular, isotropic
   std::string variant;  // "perfect" / "imperfect" for the mirrors
-  double error = 0;   // the spec's relative L1 error
+  double error = 0;     // the spec's relative L1 error
   // The glossy rungs' own threshold (docs/forward.md, "Thresholds"); 0: the object's.
   double threshold = 0;
   double bic = 0;
@@ -74,17 +74,17 @@ struct Rung {
   double alpha = 0;    // isotropic; for anisotropic, alpha_x (along direction)
   double alpha_y = 0;  // anisotropic
   Eigen::Vector3d direction = Eigen::Vector3d::Zero();  // anisotropic: world unit x
-  std::shared_ptr<const TextureMap> texture;              // textured (rd: the seen texels' mean)
+  std::shared_ptr<const TextureMap> texture;            // textured (rd: the seen texels' mean)
 };
 
 struct LadderObject {
   std::vector<Rung> rungs;  // every rung tried, in ladder order
   int chosen = -1;          // index into rungs, -1: not on the ladder (emitter, unobserved)
   double threshold = 0, noise = 0;
-  bool confirmed = false;   // the chosen rung is under the threshold
-  std::string untested;     // why the higher rungs were not tested, when they were not
-  std::string overturned;   // why a diffuse confirmation was set aside (a mirror explains it better)
-  std::string cut;          // why a time limit (LadderOptions::seconds) left its climb out
+  bool confirmed = false;  // the chosen rung is under the threshold
+  std::string untested;    // why the higher rungs were not tested, when they were not
+  std::string overturned;  // why a diffuse confirmation was set aside (a mirror explains it better)
+  std::string cut;         // why a time limit (LadderOptions::seconds) left its climb out
   Eigen::Vector3d rs_stderr = Eigen::Vector3d::Zero();
   double alpha_stderr = 0;
   double alpha_y_stderr = 0, direction_stderr_deg = 0;  // anisotropic
@@ -107,10 +107,10 @@ struct LadderPlan {
 };
 
 struct Recovery {
-  DiffuseRecovery diffuse;            // the last diffuse round (rd, Ke, scale, final radiosity)
-  std::vector<LadderObject> ladder;   // per object
-  Image image;                        // the synthetic image with the specular terms
-  double bias = 0;                    // the forward model's measured relative error (or the default)
+  DiffuseRecovery diffuse;           // the last diffuse round (rd, Ke, scale, final radiosity)
+  std::vector<LadderObject> ladder;  // per object
+  Image image;                       // the synthetic image with the specular terms
+  double bias = 0;                   // the forward model's measured relative error (or the default)
   std::string bias_source;
   int rounds = 1;
   // Every diffuse pass of every round, in order: the error over all observed

@@ -35,11 +35,14 @@ MaterialsForRendering ParseMaterials(const std::string& text, const std::string&
       if (auto rd = entry->Optional("rd")) out.rho[o] = rgb(*rd, true);
     } else if (model == "diffuse" || model == "textured" || model == "unobserved") {
       out.rho[o] = rgb((*entry)["rd"], true);
-    } else if (model == "specular" || model == "diffuse_specular" || model == "isotropic" || model == "anisotropic") {
-      (*entry)["model"].Error("the '" + model + "' model is not rendered by this version of lumiere (diffuse, "
+    } else if (model == "specular" || model == "diffuse_specular" || model == "isotropic" ||
+               model == "anisotropic") {
+      (*entry)["model"].Error("the '" + model +
+                              "' model is not rendered by this version of lumiere (diffuse, "
                               "textured, unobserved and emitter are)");
     } else {
-      (*entry)["model"].Error("unknown model '" + model + "'; expected diffuse, specular, diffuse_specular, "
+      (*entry)["model"].Error("unknown model '" + model +
+                              "'; expected diffuse, specular, diffuse_specular, "
                               "isotropic, anisotropic, textured, emitter or unobserved");
     }
   }

@@ -3,10 +3,9 @@
 // not use are ignored; a missing object is an error.
 #pragma once
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "core/scene.h"
 

@@ -2,15 +2,16 @@
 
 #include <cmath>
 #include <map>
-#include <tuple>
 #include <stdexcept>
+#include <tuple>
 
 #include "core/form_factor.h"
 
 namespace lumiere {
 
 void MeshOptions::Check() const {
-  if (!(element_size > 0) || !std::isfinite(element_size)) throw std::invalid_argument("element size must be positive (metres)");
+  if (!(element_size > 0) || !std::isfinite(element_size))
+    throw std::invalid_argument("element size must be positive (metres)");
 }
 
 std::vector<Eigen::Vector3d> Element::Points(int k) const {
@@ -40,7 +41,8 @@ void Finish(Element* e) {
   } else {
     const double a1 = 0.5 * (e->v[1] - e->v[0]).cross(e->v[2] - e->v[0]).norm();
     const double a2 = 0.5 * (e->v[2] - e->v[0]).cross(e->v[3] - e->v[0]).norm();
-    e->centroid = (a1 * (e->v[0] + e->v[1] + e->v[2]) + a2 * (e->v[0] + e->v[2] + e->v[3])) / (3.0 * (a1 + a2));
+    e->centroid =
+        (a1 * (e->v[0] + e->v[1] + e->v[2]) + a2 * (e->v[0] + e->v[2] + e->v[3])) / (3.0 * (a1 + a2));
   }
 }
 
@@ -76,19 +78,23 @@ Mesh BuildMesh(const Scene& scene, const MeshOptions& options) {
       if (ConvexPlanarQuad(scene, p)) {
         const Eigen::Vector3d a = scene.positions[p.position[0]], b = scene.positions[p.position[1]],
                               c = scene.positions[p.position[2]], d = scene.positions[p.position[3]];
-        const int nu = std::max(1, int(std::ceil(std::max((b - a).norm(), (c - d).norm()) / options.element_size - 1e-9)));
-        const int nv = std::max(1, int(std::ceil(std::max((d - a).norm(), (c - b).norm()) / options.element_size - 1e-9)));
+        const int nu = std::max(
+            1, int(std::ceil(std::max((b - a).norm(), (c - d).norm()) / options.element_size - 1e-9)));
+        const int nv = std::max(
+            1, int(std::ceil(std::max((d - a).norm(), (c - b).norm()) / options.element_size - 1e-9)));
         auto at = [&](int i, int j) {
           const double s = double(i) / nu, t = double(j) / nv;
           return Eigen::Vector3d((1 - s) * (1 - t) * a + s * (1 - t) * b + s * t * c + (1 - s) * t * d);
         };
         for (int i = 0; i < nu; ++i)
-          for (int j = 0; j < nv; ++j) add({at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)}, 4, int(pi));
+          for (int j = 0; j < nv; ++j)
+            add({at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)}, 4, int(pi));
         continue;
       }
       for (const Triangle& t : object.triangles) {
         if (t.polygon != int(pi)) continue;
-        const Eigen::Vector3d a = scene.positions[t.v[0]], b = scene.positions[t.v[1]], c = scene.positions[t.v[2]];
+        const Eigen::Vector3d a = scene.positions[t.v[0]], b = scene.positions[t.v[1]],
+                              c = scene.positions[t.v[2]];
         const double longest = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
         const int n = std::max(1, int(std::ceil(longest / options.element_size - 1e-9)));
         const Eigen::Vector3d e1 = (b - a) / n, e2 = (c - a) / n;
@@ -104,11 +110,13 @@ Mesh BuildMesh(const Scene& scene, const MeshOptions& options) {
   mesh.object_begin.push_back(int(mesh.elements.size()));
   // Shared vertices: corners within 1e-7 m of each other, of one object, on
   // elements whose normals agree within 1 degree.
-  std::map<std::tuple<long long, long long, long long, int>, std::vector<std::pair<int, Eigen::Vector3d>>> buckets;
+  std::map<std::tuple<long long, long long, long long, int>, std::vector<std::pair<int, Eigen::Vector3d>>>
+      buckets;
   for (Element& e : mesh.elements) {
     for (int c = 0; c < e.corners; ++c) {
       const Eigen::Vector3d& p = e.v[c];
-      const auto key = std::make_tuple(std::llround(p.x() * 1e7), std::llround(p.y() * 1e7), std::llround(p.z() * 1e7), e.object);
+      const auto key = std::make_tuple(std::llround(p.x() * 1e7), std::llround(p.y() * 1e7),
+                                       std::llround(p.z() * 1e7), e.object);
       auto& bucket = buckets[key];
       int id = -1;
       for (const auto& [vertex, normal] : bucket)

@@ -3,10 +3,9 @@
 // no element edge is longer than `element_size`.
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "core/scene.h"
 
@@ -23,8 +22,8 @@ struct Element {
   Eigen::Vector3d centroid;
   Eigen::Vector3d normal;  // unit, the front
   double area = 0;
-  int object = 0;   // index into Scene::objects
-  int polygon = 0;  // index into Object::polygons
+  int object = 0;                             // index into Scene::objects
+  int polygon = 0;                            // index into Object::polygons
   std::array<int, 4> vertex{-1, -1, -1, -1};  // shared mesh vertices of its corners
 
   // k^2 points stratified over the element (a k x k grid of cell centres on a

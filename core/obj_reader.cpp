@@ -161,8 +161,8 @@ class ObjParser {
   void StartObject(const std::string& name, int line) {
     if (auto it = object_lines_.find(name); it != object_lines_.end())
       throw InputError(file_, AtLine(line),
-                       "object '" + name + "' is defined twice (first at line " +
-                           std::to_string(it->second) + "); object names must be unique");
+                       "object '" + name + "' is defined twice (first at line " + std::to_string(it->second) +
+                           "); object names must be unique");
     object_lines_[name] = line;
     out_.scene.objects.push_back({});
     out_.scene.objects.back().name = name;
@@ -196,8 +196,8 @@ class ObjParser {
 
   void Face(const Statement& s) {
     if (out_.scene.objects.empty()) {
-      warnings_->push_back({file_, AtLine(s.line),
-                            "faces before any 'o' or 'g' line belong to an object named 'default'"});
+      warnings_->push_back(
+          {file_, AtLine(s.line), "faces before any 'o' or 'g' line belong to an object named 'default'"});
       StartObject("default", 0);
     }
     Polygon polygon;
@@ -212,8 +212,8 @@ class ObjParser {
       const std::string_view v = vertex.substr(0, slash1);
       std::string_view t, n;
       if (slash1 != std::string_view::npos) {
-        t = vertex.substr(slash1 + 1, slash2 == std::string_view::npos ? std::string_view::npos
-                                                                       : slash2 - slash1 - 1);
+        t = vertex.substr(slash1 + 1,
+                          slash2 == std::string_view::npos ? std::string_view::npos : slash2 - slash1 - 1);
         if (slash2 != std::string_view::npos) {
           n = vertex.substr(slash2 + 1);
           if (n.empty())
@@ -223,7 +223,8 @@ class ObjParser {
         }
       }
       polygon.position.push_back(int(Resolve(s, v, out_.scene.positions.size(), "vertex")));
-      polygon.texcoord.push_back(t.empty() ? -1 : int(Resolve(s, t, out_.scene.texcoords.size(), "texture coordinate")));
+      polygon.texcoord.push_back(
+          t.empty() ? -1 : int(Resolve(s, t, out_.scene.texcoords.size(), "texture coordinate")));
       polygon.normal.push_back(n.empty() ? -1 : int(Resolve(s, n, out_.scene.normals.size(), "normal")));
       if (polygon.position.size() > 1'000'000) Fail(s, "a face with over a million vertices");
     }
@@ -235,8 +236,8 @@ class ObjParser {
       for (int i : indices)
         if (i >= 0 && size_t(i) >= count)
           throw InputError(file_, AtLine(p.line),
-                           std::string(what) + " index " + std::to_string(i + 1) + " is out of range: the file defines " +
-                               std::to_string(count));
+                           std::string(what) + " index " + std::to_string(i + 1) +
+                               " is out of range: the file defines " + std::to_string(count));
     };
     check(p.position, out_.scene.positions.size(), "vertex");
     check(p.texcoord, out_.scene.texcoords.size(), "texture coordinate");
@@ -266,7 +267,8 @@ class ObjParser {
         }
         const std::string where = "object '" + object.name + "': ";
         if (q.position.size() < 3) {
-          warnings_->push_back({file_, AtLine(p.line), where + "degenerate polygon (fewer than 3 distinct vertices) skipped"});
+          warnings_->push_back(
+              {file_, AtLine(p.line), where + "degenerate polygon (fewer than 3 distinct vertices) skipped"});
           continue;
         }
         std::vector<Eigen::Vector3d> loop;
@@ -299,7 +301,8 @@ class ObjParser {
           object.triangles.push_back(tri);
         }
         if (object.triangles.size() == first_triangle) {
-          warnings_->push_back({file_, AtLine(p.line), where + "degenerate polygon (no triangle of non-zero area) skipped"});
+          warnings_->push_back(
+              {file_, AtLine(p.line), where + "degenerate polygon (no triangle of non-zero area) skipped"});
           continue;
         }
         polygons.push_back(std::move(q));
@@ -339,8 +342,9 @@ std::vector<Material> ParseMtl(std::string_view text, const std::string& file, W
       if (s.rest.empty()) throw InputError(file, AtLine(s.line), "'newmtl' needs a material name");
       const std::string name(s.rest);
       if (auto it = lines.find(name); it != lines.end())
-        throw InputError(file, AtLine(s.line),
-                         "material '" + name + "' is defined twice (first at line " + std::to_string(it->second) + ")");
+        throw InputError(
+            file, AtLine(s.line),
+            "material '" + name + "' is defined twice (first at line " + std::to_string(it->second) + ")");
       lines[name] = s.line;
       Material m;
       m.name = name;
@@ -350,7 +354,8 @@ std::vector<Material> ParseMtl(std::string_view text, const std::string& file, W
       if (materials.empty()) throw InputError(file, AtLine(s.line), "'Ke' before any 'newmtl'");
       const size_t count = s.tokens.size() - 1;
       if (count != 1 && count != 3)
-        throw InputError(file, AtLine(s.line), "expected 'Ke r g b' (or 'Ke grey'), found " + std::to_string(count) + " values");
+        throw InputError(file, AtLine(s.line),
+                         "expected 'Ke r g b' (or 'Ke grey'), found " + std::to_string(count) + " values");
       Eigen::Vector3d ke;
       for (int c = 0; c < 3; ++c) {
         const std::string_view token = s.tokens[count == 1 ? 1 : 1 + c];
@@ -362,8 +367,9 @@ std::vector<Material> ParseMtl(std::string_view text, const std::string& file, W
         m.ke_unknown = true;
         m.Ke.setZero();
       } else if (ke.minCoeff() < 0) {
-        throw InputError(file, AtLine(s.line),
-                         "negative emission: 'Ke' takes radiances >= 0, or '-1 -1 -1' for an emitter of unknown radiance");
+        throw InputError(
+            file, AtLine(s.line),
+            "negative emission: 'Ke' takes radiances >= 0, or '-1 -1 -1' for an emitter of unknown radiance");
       } else {
         m.Ke = ke;
         m.ke_unknown = false;
@@ -386,7 +392,8 @@ Scene LoadScene(const std::filesystem::path& obj_path, const std::string& shown_
     const std::string shown_mtl = shown_dir + "/" + lib;
     const auto path = ResolveInside(dir, lib);
     if (!path)
-      throw InputError(shown_obj, "mtllib '" + lib + "'", "the path leaves the bundle folder; it must stay inside it");
+      throw InputError(shown_obj, "mtllib '" + lib + "'",
+                       "the path leaves the bundle folder; it must stay inside it");
     if (!std::filesystem::exists(*path)) {
       warnings->push_back({shown_obj, "mtllib '" + lib + "'", "file not found: no emission read from it"});
       continue;
@@ -401,8 +408,8 @@ Scene LoadScene(const std::filesystem::path& obj_path, const std::string& shown_
   }
   for (const Material& m : obj.scene.materials)
     if (!m.defined)
-      warnings->push_back({shown_obj, "usemtl '" + m.name + "'",
-                           "material defined in no MTL file: treated as not emitting"});
+      warnings->push_back(
+          {shown_obj, "usemtl '" + m.name + "'", "material defined in no MTL file: treated as not emitting"});
   return std::move(obj.scene);
 }
 

@@ -36,7 +36,7 @@ namespace lumiere {
 inline constexpr double kNonPlanarTolerance = 1e-3;
 
 struct ObjFile {
-  Scene scene;                        // materials hold the names used (not yet defined)
+  Scene scene;                       // materials hold the names used (not yet defined)
   std::vector<std::string> mtllibs;  // as written in the file
 };
 
@@ -51,7 +51,6 @@ std::vector<Material> ParseMtl(std::string_view text, const std::string& file, W
 // the OBJ's folder, which they may not leave); with no `mtllib`, a `scene.mtl`
 // beside it is read. Material names used but defined nowhere get a warning and
 // no emission. `shown_dir` is how the folder is named in messages.
-Scene LoadScene(const std::filesystem::path& obj_path, const std::string& shown_dir,
-                Warnings* warnings);
+Scene LoadScene(const std::filesystem::path& obj_path, const std::string& shown_dir, Warnings* warnings);
 
 }  // namespace lumiere

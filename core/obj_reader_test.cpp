@@ -87,7 +87,8 @@ TEST(ObjReader, PolygonsOfAnySize) {
   // A regular hexagon of circumradius 1: area 3 sqrt(3) / 2, 4 triangles.
   std::string text = "o hexagon\n";
   for (int i = 0; i < 6; ++i)
-    text += "v " + std::to_string(std::cos(i * M_PI / 3)) + " " + std::to_string(std::sin(i * M_PI / 3)) + " 0\n";
+    text +=
+        "v " + std::to_string(std::cos(i * M_PI / 3)) + " " + std::to_string(std::sin(i * M_PI / 3)) + " 0\n";
   text += "f 1 2 3 4 5 6\n";
   const ObjFile obj = Parse(text);
   EXPECT_EQ(obj.scene.objects[0].triangles.size(), 4u);
@@ -109,14 +110,16 @@ TEST(ObjReader, UsemtlAndMtllib) {
 }
 
 TEST(ObjReader, DuplicateObjectNamesAreAnError) {
-  ExpectErrorAt("v 0 0 0\nv 1 0 0\nv 0 1 0\no a\nf 1 2 3\no a\nf 1 2 3\n", 6, "defined twice (first at line 4)");
+  ExpectErrorAt("v 0 0 0\nv 1 0 0\nv 0 1 0\no a\nf 1 2 3\no a\nf 1 2 3\n", 6,
+                "defined twice (first at line 4)");
 }
 
 TEST(ObjReader, IndexErrorsNameTheLine) {
   ExpectErrorAt("v 0 0 0\nv 1 0 0\nv 0 1 0\no a\nf 1 2 4\n", 5, "vertex index 4 is out of range");
   ExpectErrorAt("v 0 0 0\nv 1 0 0\nv 0 1 0\no a\nf 0 1 2\n", 5, "index 0 is invalid");
   ExpectErrorAt("v 0 0 0\nv 1 0 0\no a\nf -1 -2 -3\n", 4, "out of range");
-  ExpectErrorAt("v 0 0 0\nv 1 0 0\nv 0 1 0\no a\nf 1/1 2/1 3/1\n", 5, "texture coordinate index 1 is out of range");
+  ExpectErrorAt("v 0 0 0\nv 1 0 0\nv 0 1 0\no a\nf 1/1 2/1 3/1\n", 5,
+                "texture coordinate index 1 is out of range");
   ExpectErrorAt("v 0 0 0\nv 1 0 0\nv 0 1 0\no a\nf 1 2 x\n", 5, "expected a vertex index, found 'x'");
   ExpectErrorAt("v 0 0 0\nv 1 0 0\nv 0 1 0\no a\nf 1/ 2 3\n", 5, "malformed face vertex");
   ExpectErrorAt("v 0 0 0\nv 1 0 0\nv 0 1 0\no a\nf 1/2/3/4 2 3\n", 5, "malformed face vertex");
@@ -132,8 +135,8 @@ TEST(ObjReader, MalformedLinesNameTheLine) {
 
 TEST(ObjReader, DegeneratePolygonsAreSkippedWithAWarning) {
   Warnings warnings;
-  const ObjFile obj = Parse(
-      "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 2 0 0\no box\nf 1 2 3\nf 1 1 2\nf 1 2 4\nf 1 2\n", &warnings);
+  const ObjFile obj =
+      Parse("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 2 0 0\no box\nf 1 2 3\nf 1 1 2\nf 1 2 4\nf 1 2\n", &warnings);
   ASSERT_EQ(obj.scene.objects[0].polygons.size(), 1u);
   ASSERT_EQ(warnings.size(), 3u);
   EXPECT_EQ(warnings[0].where, AtLine(7));

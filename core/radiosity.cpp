@@ -1,12 +1,12 @@
 #include "core/radiosity.h"
 
+#include <tbb/parallel_for.h>
+
 #include <atomic>
 #include <cmath>
 #include <memory>
 #include <stdexcept>
 #include <string>
-
-#include <tbb/parallel_for.h>
 
 #include "core/form_factor_rows.h"
 
@@ -16,23 +16,27 @@ void RadiosityOptions::Check() const {
   mesh.Check();
   if (near_samples < 1 || near_samples > 32) throw std::invalid_argument("near samples must be 1 to 32");
   if (emitter_pair_samples < 0 || emitter_pair_samples > 32)
-    throw std::invalid_argument("emitter pair samples must be 0 to 32, got " + std::to_string(emitter_pair_samples));
-  if (visibility_samples < 1 || visibility_samples > 16) throw std::invalid_argument("visibility samples must be 1 to 16");
+    throw std::invalid_argument("emitter pair samples must be 0 to 32, got " +
+                                std::to_string(emitter_pair_samples));
+  if (visibility_samples < 1 || visibility_samples > 16)
+    throw std::invalid_argument("visibility samples must be 1 to 16");
   if (!(near_factor >= 0)) throw std::invalid_argument("near factor must be >= 0");
   if (!(far_factor == 0 || far_factor >= 1))
     throw std::invalid_argument("far-pair factor must be 0 (off) or >= 1, got " + std::to_string(far_factor));
   if (!(single_ray_below >= 0 && single_ray_below <= 1))
-    throw std::invalid_argument("single-ray form-factor threshold must be 0 to 1, got " + std::to_string(single_ray_below));
+    throw std::invalid_argument("single-ray form-factor threshold must be 0 to 1, got " +
+                                std::to_string(single_ray_below));
   if (!(tolerance > 0)) throw std::invalid_argument("tolerance must be positive");
   if (max_iterations < 1) throw std::invalid_argument("max iterations must be >= 1");
   if (hemicube_cells < 2 || hemicube_cells > 4096 || hemicube_cells % 2)
-    throw std::invalid_argument("hemicube cells must be even, 2 to 4096, got " + std::to_string(hemicube_cells));
+    throw std::invalid_argument("hemicube cells must be even, 2 to 4096, got " +
+                                std::to_string(hemicube_cells));
   if (hemicube_samples < 1 || hemicube_samples > 16)
     throw std::invalid_argument("hemicube samples must be 1 to 16, got " + std::to_string(hemicube_samples));
 }
 
-RadiositySystem::RadiositySystem(const Scene& scene, const RadiosityOptions& options, const RayCaster* occluders,
-                                 const Progress& progress)
+RadiositySystem::RadiositySystem(const Scene& scene, const RadiosityOptions& options,
+                                 const RayCaster* occluders, const Progress& progress)
     : mesh_(BuildMesh(scene, options.mesh)) {
   options.Check();
   const int n = size();
@@ -44,7 +48,8 @@ RadiositySystem::RadiositySystem(const Scene& scene, const RadiosityOptions& opt
     if (cancelled) return;
     rows->Row(i, &f_[size_t(i) * n]);
     const int finished = ++done;
-    if (progress && (finished % 64 == 0 || finished == n) && !progress(double(finished) / n)) cancelled = true;
+    if (progress && (finished % 64 == 0 || finished == n) && !progress(double(finished) / n))
+      cancelled = true;
   });
   if (cancelled) throw std::runtime_error("cancelled");
 }

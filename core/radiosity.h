@@ -21,10 +21,9 @@
 // default; docs/form_factors.md compares them.
 #pragma once
 
+#include <Eigen/Core>
 #include <functional>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "core/form_factor_rows.h"
 #include "core/mesh.h"
@@ -36,7 +35,7 @@ class RayCaster;
 
 struct RadiosityOptions {
   MeshOptions mesh;
-  int near_samples = 4;        // k: k^2 receiver points for near pairs
+  int near_samples = 4;  // k: k^2 receiver points for near pairs
   // Ray casting: k^2 receiver points (each with v^2 rays) for the pairs whose
   // source emits; 0: near_samples.
   int emitter_pair_samples = 0;
@@ -68,7 +67,7 @@ struct RadiosityOptions {
   // the hemicube's visibility (its value over the closed form at the same
   // points), since a hemicube gives the form factor of a point, not of an area.
   bool hemicube_near_averaging = true;
-  double tolerance = 1e-7;     // Gauss-Seidel: stop when max |dB| <= tolerance x max B
+  double tolerance = 1e-7;  // Gauss-Seidel: stop when max |dB| <= tolerance x max B
   int max_iterations = 500;
   void Check() const;
 };
@@ -131,8 +130,8 @@ class RadiositySystem {
   // Progressive refinement (shooting): shoots the element of largest unshot
   // power (its largest channel x area) until the unshot power is under
   // `energy_threshold` x the emitted power or after `max_shots`.
-  RadiositySolution Shoot(const Scene& scene, const std::vector<Eigen::Vector3d>& rho, double energy_threshold,
-                          int max_shots) const;
+  RadiositySolution Shoot(const Scene& scene, const std::vector<Eigen::Vector3d>& rho,
+                          double energy_threshold, int max_shots) const;
 
   // The per-element emission (radiosity) Solve uses.
   std::vector<Eigen::Vector3d> Emission(const Scene& scene, const std::vector<Eigen::Vector3d>* Ke) const;

@@ -1,8 +1,8 @@
 #include "core/radiosity.h"
 
-#include <cstdio>
-
 #include <gtest/gtest.h>
+
+#include <cstdio>
 
 #include "core/obj_reader.h"
 #include "core/raycaster.h"
@@ -74,8 +74,8 @@ TEST_P(Radiosity, UnitCubeWithAnEmittingCeiling) {
   const RadiositySystem system(scene, options, nullptr);
   const auto s = system.Solve(scene, std::vector<Eigen::Vector3d>(6, Eigen::Vector3d::Constant(0.5)));
   const auto b = FaceAverages(system, s);
-  std::printf("%s unit cube: ceiling %.6f floor %.6f walls %.6f %.6f %.6f %.6f\n", MethodName(GetParam()).c_str(),
-              b[1], b[0], b[2], b[3], b[4], b[5]);
+  std::printf("%s unit cube: ceiling %.6f floor %.6f walls %.6f %.6f %.6f %.6f\n",
+              MethodName(GetParam()).c_str(), b[1], b[0], b[2], b[3], b[4], b[5]);
   EXPECT_NEAR(b[1], 1.090909, 1.090909 * 0.01);
   EXPECT_NEAR(b[0], 0.181746, 0.181746 * 0.01);
   for (int wall = 2; wall < 6; ++wall) EXPECT_NEAR(b[wall], 0.181836, 0.181836 * 0.01) << wall;
@@ -94,7 +94,8 @@ TEST_P(Radiosity, RowSumsAreOneInAClosedRoomAndReciprocityHolds) {
       row += system.F(i, j);
       const double ai = system.mesh().elements[i].area, aj = system.mesh().elements[j].area;
       const double fij = system.F(i, j), fji = system.F(j, i);
-      if (fij > 1e-3) worst_reciprocity = std::max(worst_reciprocity, std::abs(ai * fij - aj * fji) / (ai * fij));
+      if (fij > 1e-3)
+        worst_reciprocity = std::max(worst_reciprocity, std::abs(ai * fij - aj * fji) / (ai * fij));
     }
     worst_row = std::max(worst_row, std::abs(row - 1));
   }
@@ -178,7 +179,9 @@ TEST(Radiosity, ShootingConvergesToTheGatheringSolution) {
   const auto gathered = system.Solve(scene, rho);
   const auto shot = system.Shoot(scene, rho, 1e-7, 100000);
   for (int i = 0; i < system.size(); ++i)
-    EXPECT_TRUE(shot.B[i].isApprox(gathered.B[i], 1e-5)) << i << ": " << shot.B[i].transpose() << " vs " << gathered.B[i].transpose() << " after " << shot.iterations;
+    EXPECT_TRUE(shot.B[i].isApprox(gathered.B[i], 1e-5))
+        << i << ": " << shot.B[i].transpose() << " vs " << gathered.B[i].transpose() << " after "
+        << shot.iterations;
   // Stopped early, it has shot less and says so.
   const auto partial = system.Shoot(scene, rho, 0.0, 3);
   EXPECT_EQ(partial.iterations, 3);

@@ -1,5 +1,7 @@
 #include "core/raycaster.h"
 
+#include <embree3/rtcore.h>
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -7,8 +9,6 @@
 #include <mutex>
 #include <stdexcept>
 #include <string>
-
-#include <embree3/rtcore.h>
 
 namespace lumiere {
 
@@ -21,7 +21,8 @@ namespace {
 
 void ThrowOnError(RTCDevice device, const char* what) {
   const RTCError error = rtcGetDeviceError(device);
-  if (error != RTC_ERROR_NONE) throw std::runtime_error(std::string("Embree: ") + what + " failed (" + std::to_string(int(error)) + ")");
+  if (error != RTC_ERROR_NONE)
+    throw std::runtime_error(std::string("Embree: ") + what + " failed (" + std::to_string(int(error)) + ")");
 }
 
 // The ray counters: one per thread, written by its thread only (a relaxed
@@ -33,7 +34,8 @@ struct RayCounters {
 };
 
 RayCounters& Counters() {
-  static RayCounters* counters = new RayCounters;  // never destroyed: threads may end after static destruction
+  static RayCounters* counters =
+      new RayCounters;  // never destroyed: threads may end after static destruction
   return *counters;
 }
 
@@ -71,7 +73,8 @@ uint64_t RayCaster::RaysTraced() {
 RayCaster::RayCaster(const Scene& scene, const std::vector<ExtraSurface>& extra) : impl_(new Impl) {
   for (size_t o = 0; o < scene.objects.size(); ++o)
     for (const Triangle& t : scene.objects[o].triangles)
-      triangles_.push_back({{scene.positions[t.v[0]], scene.positions[t.v[1]], scene.positions[t.v[2]]}, int(o)});
+      triangles_.push_back(
+          {{scene.positions[t.v[0]], scene.positions[t.v[1]], scene.positions[t.v[2]]}, int(o)});
   surface_count_ = int(scene.objects.size());
   for (const ExtraSurface& s : extra) {
     for (const auto& t : TriangulateLoop(s.loop))
@@ -193,7 +196,8 @@ OccluderPlanes::OccluderPlanes(const RayCaster& caster) {
     bool supports = true;
     for (size_t u = 0; u < triangles.size() && supports; ++u)
       if (surface_[u] == surface_[t])
-        for (const auto& v : triangles[u].v) supports = supports && normal_[t].dot(v) - offset_[t] <= kOnPlane;
+        for (const auto& v : triangles[u].v)
+          supports = supports && normal_[t].dot(v) - offset_[t] <= kOnPlane;
     if (supports) supporting_[surface_[t]][t / 64] |= uint64_t(1) << (t % 64);
   }
 }
@@ -234,7 +238,8 @@ bool OccluderPlanes::MayOcclude(const Sides& a, const Sides& b) const {
       const std::vector<uint64_t>& supporting = supporting_[surface_[w * 64 + bit]];
       bool separated = false;
       for (size_t k = 0; k < words_ && !separated; ++k)
-        separated = (supporting[k] & a.front[k] & ~a.behind[k] & ~a.on[k] & b.front[k] & ~b.behind[k] & ~b.on[k]) != 0;
+        separated = (supporting[k] & a.front[k] & ~a.behind[k] & ~a.on[k] & b.front[k] & ~b.behind[k] &
+                     ~b.on[k]) != 0;
       if (!separated) return true;
     }
   }

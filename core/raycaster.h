@@ -4,14 +4,13 @@
 // paper squares) in the order given.
 #pragma once
 
+#include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
 #include <memory>
 #include <optional>
 #include <vector>
-
-#include <Eigen/Core>
-#include <Eigen/Geometry>
 
 #include "core/scene.h"
 
@@ -24,11 +23,11 @@ struct ExtraSurface {
 };
 
 struct RayHit {
-  double t = 0;         // distance along the (unit) direction, metres
-  int surface = -1;     // object index, or N + extra index
-  int triangle = -1;    // index into RayCaster::triangles()
-  bool front = true;    // the ray arrived on the surface's front side
-  Eigen::Vector3d normal;  // unit geometric normal of the front
+  double t = 0;                 // distance along the (unit) direction, metres
+  int surface = -1;             // object index, or N + extra index
+  int triangle = -1;            // index into RayCaster::triangles()
+  bool front = true;            // the ray arrived on the surface's front side
+  Eigen::Vector3d normal;       // unit geometric normal of the front
   Eigen::Vector2d barycentric;  // (u, v) of the hit in the triangle (Embree's convention)
 };
 

@@ -1,12 +1,12 @@
 #include "core/raycaster.h"
 
+#include <gtest/gtest.h>
+
 #include <condition_variable>
 #include <mutex>
 #include <random>
 #include <thread>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "core/obj_reader.h"
 
@@ -28,7 +28,9 @@ o floor
 f 1 2 3 4
 o panel
 f 5 6 7 8
-)", "scene.obj", &warnings).scene;
+)",
+                  "scene.obj", &warnings)
+      .scene;
 }
 
 TEST(RayCaster, NearestHitWithSurfaceSideAndDistance) {
@@ -50,14 +52,15 @@ TEST(RayCaster, NearestHitWithSurfaceSideAndDistance) {
 TEST(RayCaster, OcclusionAlongASegment) {
   const Scene scene = TwoSquares();
   const RayCaster caster(scene);
-  EXPECT_TRUE(caster.Occluded({1, 1, 0.001}, {0, 0, 1}, 0, 5));      // the panel blocks
-  EXPECT_FALSE(caster.Occluded({1, 1, 0.001}, {0, 0, 1}, 0, 0.9));   // stops short of it
+  EXPECT_TRUE(caster.Occluded({1, 1, 0.001}, {0, 0, 1}, 0, 5));       // the panel blocks
+  EXPECT_FALSE(caster.Occluded({1, 1, 0.001}, {0, 0, 1}, 0, 0.9));    // stops short of it
   EXPECT_FALSE(caster.Occluded({1.9, 1.9, 0.001}, {0, 0, 1}, 0, 5));  // beside it
 }
 
 TEST(RayCaster, ExtraSurfacesGetTheirOwnLabels) {
   const Scene scene = TwoSquares();
-  const RayCaster caster(scene, {ExtraSurface{{{1.7, 1.7, 0.01}, {1.9, 1.7, 0.01}, {1.9, 1.9, 0.01}, {1.7, 1.9, 0.01}}}});
+  const RayCaster caster(
+      scene, {ExtraSurface{{{1.7, 1.7, 0.01}, {1.9, 1.7, 0.01}, {1.9, 1.9, 0.01}, {1.7, 1.9, 0.01}}}});
   EXPECT_EQ(caster.surface_count(), 3);
   const auto hit = caster.Intersect({1.8, 1.8, 3}, {0, 0, -1});
   ASSERT_TRUE(hit);
@@ -143,7 +146,9 @@ f 9 10 14 13
 f 10 11 15 14
 f 11 12 16 15
 f 12 9 13 16
-)", "scene.obj", &warnings).scene;
+)",
+                  "scene.obj", &warnings)
+      .scene;
 }
 
 // OccluderPlanes never calls a pair clear where a ray between them is
@@ -162,7 +167,8 @@ TEST(OccluderPlanes, NeverClearsABlockedSegment) {
     if (wall < 3) centre[wall] = off;
     std::vector<Eigen::Vector3d> points;
     for (int k = 0; k < 4; ++k) {
-      Eigen::Vector3d p = centre + Eigen::Vector3d(0.1 * unit(random), 0.1 * unit(random), 0.1 * unit(random));
+      Eigen::Vector3d p =
+          centre + Eigen::Vector3d(0.1 * unit(random), 0.1 * unit(random), 0.1 * unit(random));
       if (wall < 3) p[wall] = off;
       points.push_back(p.cwiseMin(2.0));
     }

@@ -11,9 +11,7 @@ double SrgbResponse::ToLinear(double v, int) const {
   return v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4);
 }
 
-double GammaResponse::ToLinear(double v, int) const {
-  return v <= 0 ? 0.0 : std::pow(v, gamma_);
-}
+double GammaResponse::ToLinear(double v, int) const { return v <= 0 ? 0.0 : std::pow(v, gamma_); }
 
 std::string GammaResponse::Name() const {
   char buffer[64];
@@ -31,8 +29,7 @@ TableResponse::TableResponse(const JsonField& json, std::string name) : name_(st
   if (channels.ArraySize() != 3) channels.Fail("3 tables (R, G, B)");
   for (int c = 0; c < 3; ++c) {
     const JsonField table = channels[c];
-    if (table.ArraySize() != codes)
-      table.Fail("an array of " + std::to_string(codes) + " values (2^bits)");
+    if (table.ArraySize() != codes) table.Fail("an array of " + std::to_string(codes) + " values (2^bits)");
     table_[c].resize(codes);
     for (size_t i = 0; i < codes; ++i) {
       table_[c][i] = table[i].Number();

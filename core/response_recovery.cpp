@@ -1,21 +1,24 @@
 #include "core/response_recovery.h"
 
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
 #include <algorithm>
 #include <cmath>
 #include <numeric>
 #include <stdexcept>
 
-#include <Eigen/SparseCholesky>
-#include <Eigen/SparseCore>
-
 namespace lumiere {
 
 void ResponseRecoveryOptions::Check() const {
-  if (bits != 8) throw std::invalid_argument("response recovery supports 8-bit codes only (bits = " + std::to_string(bits) + ")");
-  if (!(lambda > 0) || !std::isfinite(lambda)) throw std::invalid_argument("lambda must be a positive number");
+  if (bits != 8)
+    throw std::invalid_argument(
+        "response recovery supports 8-bit codes only (bits = " + std::to_string(bits) + ")");
+  if (!(lambda > 0) || !std::isfinite(lambda))
+    throw std::invalid_argument("lambda must be a positive number");
   if (samples < 16 || samples > 100000) throw std::invalid_argument("samples must be from 16 to 100000");
   if (black_margin < 0 || saturation_margin < 0 || black_margin + saturation_margin > MaxCode() / 2)
-    throw std::invalid_argument("the black and saturation margins must be >= 0 and leave at least half the codes");
+    throw std::invalid_argument(
+        "the black and saturation margins must be >= 0 and leave at least half the codes");
 }
 
 void Bracket::Check(const ResponseRecoveryOptions& options) const {
@@ -23,15 +26,21 @@ void Bracket::Check(const ResponseRecoveryOptions& options) const {
   const size_t n = size_t(width) * height * 3;
   if (width <= 0 || height <= 0) throw std::invalid_argument("the bracket has no pixels");
   for (size_t j = 0; j < exposures.size(); ++j) {
-    if (exposures[j].codes.size() != n) throw std::invalid_argument("exposure " + std::to_string(j) + " is not width x height x 3 codes");
+    if (exposures[j].codes.size() != n)
+      throw std::invalid_argument("exposure " + std::to_string(j) + " is not width x height x 3 codes");
     if (!(exposures[j].relative_exposure > 0) || !std::isfinite(exposures[j].relative_exposure))
       throw std::invalid_argument("exposure " + std::to_string(j) + " has a non-positive relative exposure");
     for (uint16_t c : exposures[j].codes)
-      if (c > options.MaxCode()) throw std::invalid_argument("exposure " + std::to_string(j) + " has a code above " + std::to_string(options.MaxCode()));
+      if (c > options.MaxCode())
+        throw std::invalid_argument("exposure " + std::to_string(j) + " has a code above " +
+                                    std::to_string(options.MaxCode()));
   }
   bool differ = false;
-  for (const Exposure& e : exposures) differ |= std::abs(e.relative_exposure / exposures[0].relative_exposure - 1) > 1e-6;
-  if (!differ) throw std::invalid_argument("all exposures of the bracket are the same: the response cannot be recovered");
+  for (const Exposure& e : exposures)
+    differ |= std::abs(e.relative_exposure / exposures[0].relative_exposure - 1) > 1e-6;
+  if (!differ)
+    throw std::invalid_argument(
+        "all exposures of the bracket are the same: the response cannot be recovered");
 }
 
 double HatWeight(int code, int max_code) {
@@ -50,8 +59,11 @@ nlohmann::json RecoveredResponse::ToResponseFile() const {
   }
   nlohmann::json fit = nlohmann::json::array();
   for (int c = 0; c < 3; ++c)
-    fit.push_back({{"rms_stops", rms_stops[c]}, {"samples", samples[c]}, {"measurements", measurements[c]},
-                   {"monotonic_fixes", monotonic_fixes[c]}, {"measured_codes", measured_codes[c]}});
+    fit.push_back({{"rms_stops", rms_stops[c]},
+                   {"samples", samples[c]},
+                   {"measurements", measurements[c]},
+                   {"monotonic_fixes", monotonic_fixes[c]},
+                   {"measured_codes", measured_codes[c]}});
   return {{"bits", bits},
           {"channels", channels},
           {"saturation_code", saturation_code},
@@ -124,13 +136,15 @@ std::vector<size_t> SamplePixels(const Bracket& b, int c, const ResponseRecovery
     const double a = lo + (hi - lo) * k / bins, z = lo + (hi - lo) * (k + 1) / bins;
     const auto first = std::lower_bound(candidates.begin(), candidates.end(), a,
                                         [](const Candidate& cd, double v) { return cd.score < v; });
-    const auto last = k + 1 == bins ? candidates.end()
-                                    : std::lower_bound(candidates.begin(), candidates.end(), z,
-                                                       [](const Candidate& cd, double v) { return cd.score < v; });
+    const auto last = k + 1 == bins
+                          ? candidates.end()
+                          : std::lower_bound(candidates.begin(), candidates.end(), z,
+                                             [](const Candidate& cd, double v) { return cd.score < v; });
     pick(size_t(first - candidates.begin()), size_t(last - candidates.begin()));
   }
   const int quantiles = o.samples - int(out.size());
-  for (int k = 0; k < quantiles; ++k) pick(m * k / quantiles, std::max(m * (k + 1) / quantiles, m * k / quantiles + 1));
+  for (int k = 0; k < quantiles; ++k)
+    pick(m * k / quantiles, std::max(m * (k + 1) / quantiles, m * k / quantiles + 1));
   return out;
 }
 
@@ -159,7 +173,8 @@ RecoveredResponse RecoverResponse(const Bracket& b, const ResponseRecoveryOption
         const int z = e.codes[pixels[i] * 3 + c];
         if (!o.Usable(z)) continue;  // black or saturated: not a measurement
         const double w = HatWeight(z, o.MaxCode());
-        out.measured_codes[c] = {std::min(out.measured_codes[c][0], z), std::max(out.measured_codes[c][1], z)};
+        out.measured_codes[c] = {std::min(out.measured_codes[c][0], z),
+                                 std::max(out.measured_codes[c][1], z)};
         entries.emplace_back(row, z, w);
         entries.emplace_back(row, codes + i, -w);
         rhs.push_back(w * std::log(e.relative_exposure));
@@ -189,7 +204,8 @@ RecoveredResponse RecoverResponse(const Bracket& b, const ResponseRecoveryOption
     const Eigen::VectorXd bvec = Eigen::Map<const Eigen::VectorXd>(rhs.data(), row);
     const Eigen::SparseMatrix<double> AtA = A.transpose() * A;
     Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(AtA);
-    if (solver.info() != Eigen::Success) throw std::runtime_error("response recovery: the least-squares system is singular");
+    if (solver.info() != Eigen::Success)
+      throw std::runtime_error("response recovery: the least-squares system is singular");
     const Eigen::VectorXd x = solver.solve(A.transpose() * bvec);
 
     std::vector<double>& g = out.log_linear[c];

@@ -12,10 +12,9 @@
 
 #include <array>
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "core/image.h"
 
@@ -38,14 +37,14 @@ struct ResponseRecoveryOptions {
   // Throws std::invalid_argument naming the option.
   void Check() const;
   int MaxCode() const { return (1 << bits) - 1; }
-  int BlackCode() const { return black_margin; }                     // highest black code
+  int BlackCode() const { return black_margin; }                        // highest black code
   int SaturationCode() const { return MaxCode() - saturation_margin; }  // lowest saturated code
   bool Usable(int code) const { return code > BlackCode() && code < SaturationCode(); }
 };
 
 // One exposure of the bracket: integer codes, RGB interleaved, row 0 on top.
 struct Exposure {
-  std::vector<uint16_t> codes;  // width * height * 3
+  std::vector<uint16_t> codes;   // width * height * 3
   double relative_exposure = 1;  // exposure_time_s x analog_gain (any unit)
 };
 
@@ -60,7 +59,7 @@ struct Bracket {
 
 struct RecoveredResponse {
   int bits = 8;
-  int black_code = 3;        // codes <= this were not used
+  int black_code = 3;         // codes <= this were not used
   int saturation_code = 252;  // codes >= this were not used (the response file's field)
   // g(z) = ln(linear value of code z) per channel, normalised so that the top
   // code maps to 1 (g(max) = 0), like the built-in curves (v = 1 -> 1).
@@ -68,8 +67,8 @@ struct RecoveredResponse {
   // Fit: RMS of g(Z_ij) - ln E_i - ln dt_j over the measurements used,
   // weighted by the hat as in the fit, in stops.
   std::array<double, 3> rms_stops{};
-  std::array<int, 3> samples{};       // sample pixels used per channel
-  std::array<int, 3> measurements{};  // data rows per channel
+  std::array<int, 3> samples{};          // sample pixels used per channel
+  std::array<int, 3> measurements{};     // data rows per channel
   std::array<int, 3> monotonic_fixes{};  // codes raised to keep the table non-decreasing
   // The lowest and highest code measured per channel: outside, g is the
   // smoothness term's extrapolation, not a measurement.

@@ -1,12 +1,12 @@
 #include "core/response_recovery.h"
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <functional>
 #include <random>
-
-#include <gtest/gtest.h>
 
 namespace lumiere {
 namespace {
@@ -53,7 +53,8 @@ Synthetic MakeBracket(const Curve& f, double span, double start = -10, double no
   for (int y = 0; y < b.height; ++y)
     for (int x = 0; x < b.width; ++x)
       for (int c = 0; c < 3; ++c)
-        s.truth.at(x, y, c) = float(cast[c] * std::exp2(start + span * (x + 0.5) / b.width) * (1 + 0.2 * std::sin(y * 0.1)));
+        s.truth.at(x, y, c) =
+            float(cast[c] * std::exp2(start + span * (x + 0.5) / b.width) * (1 + 0.2 * std::sin(y * 0.1)));
   std::mt19937 rng(seed);
   std::normal_distribution<double> normal;
   for (int stop = -2; stop <= 2; ++stop) {
@@ -114,8 +115,8 @@ TEST(ResponseRecovery, RecoversKnownCurves) {
 
 // A bright scene: half of all measurements are clipped at 255 and the curve
 // still comes back over the codes the bracket sees well (its darkest pixel
-// reads code 43 in blue; below, g is the smoothness's extrapolation). Without the mask, those 255s would each claim an
-// irradiance of f^-1(1) / dt and bend the top of g down.
+// reads code 43 in blue; below, g is the smoothness's extrapolation). Without the mask, those 255s would each
+// claim an irradiance of f^-1(1) / dt and bend the top of g down.
 TEST(ResponseRecovery, SaturatedSamplesAreNeverUsed) {
   // Six stops brighter: 2^-4..2^6.
   const Synthetic s = MakeBracket(Shoulder, 10, -4);
@@ -133,8 +134,10 @@ TEST(ResponseRecovery, SaturatedSamplesAreNeverUsed) {
   std::mt19937 rng(7);
   for (Exposure& ex : garbage.exposures)
     for (uint16_t& z : ex.codes) {
-      if (z >= 252) z = uint16_t(252 + rng() % 4);
-      else if (z <= 3) z = uint16_t(rng() % 4);
+      if (z >= 252)
+        z = uint16_t(252 + rng() % 4);
+      else if (z <= 3)
+        z = uint16_t(rng() % 4);
     }
   const RecoveredResponse g = RecoverResponse(garbage, {});
   for (int c = 0; c < 3; ++c)
@@ -146,7 +149,8 @@ std::vector<double> MergeErrors(const Synthetic& s, const MergedBracket& m) {
   std::vector<double> errors;
   for (size_t p = 0; p < m.saturated.size(); ++p) {
     if (m.saturated[p] || m.black[p]) continue;
-    for (int c = 0; c < 3; ++c) errors.push_back(std::abs(m.radiance.pixels[p * 3 + c] / s.truth.pixels[p * 3 + c] - 1));
+    for (int c = 0; c < 3; ++c)
+      errors.push_back(std::abs(m.radiance.pixels[p * 3 + c] / s.truth.pixels[p * 3 + c] - 1));
   }
   std::sort(errors.begin(), errors.end());
   return errors;

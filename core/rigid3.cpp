@@ -3,8 +3,7 @@
 namespace lumiere {
 
 bool IsRotation(const Eigen::Matrix3d& R, double tolerance) {
-  const double orthogonality =
-      (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  const double orthogonality = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
   return orthogonality <= tolerance && std::abs(R.determinant() - 1.0) <= tolerance;
 }
 

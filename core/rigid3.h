@@ -14,9 +14,7 @@ struct Rigid3d {
 
   Eigen::Vector3d operator*(const Eigen::Vector3d& p) const { return R * p + t; }
 
-  Rigid3d operator*(const Rigid3d& b_from_a) const {
-    return {R * b_from_a.R, R * b_from_a.t + t};
-  }
+  Rigid3d operator*(const Rigid3d& b_from_a) const { return {R * b_from_a.R, R * b_from_a.t + t}; }
 
   Rigid3d Inverse() const { return {R.transpose(), -(R.transpose() * t)}; }
 

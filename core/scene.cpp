@@ -7,8 +7,7 @@
 namespace lumiere {
 
 bool Polygon::HasTexcoords() const {
-  return !texcoord.empty() &&
-         std::all_of(texcoord.begin(), texcoord.end(), [](int t) { return t >= 0; });
+  return !texcoord.empty() && std::all_of(texcoord.begin(), texcoord.end(), [](int t) { return t >= 0; });
 }
 
 double Object::Area() const {

@@ -6,21 +6,20 @@
 // of its vertex loop. Surfaces reflect and emit on their front only.
 #pragma once
 
+#include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <array>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <Eigen/Geometry>
 
 namespace lumiere {
 
 struct Material {
   std::string name;
   Eigen::Vector3d Ke = Eigen::Vector3d::Zero();  // emitted radiance (unit of Ke)
-  bool ke_unknown = false;  // `Ke -1 -1 -1`: an emitter of unknown radiance
-  bool defined = false;     // found in an MTL file (else only named by usemtl)
+  bool ke_unknown = false;                       // `Ke -1 -1 -1`: an emitter of unknown radiance
+  bool defined = false;                          // found in an MTL file (else only named by usemtl)
 
   bool IsEmitter() const { return ke_unknown || Ke.maxCoeff() > 0; }
 };
@@ -31,13 +30,13 @@ struct Triangle {
 };
 
 struct Polygon {
-  std::vector<int> position;  // indices into Scene::positions (loop order)
-  std::vector<int> texcoord;  // indices into Scene::texcoords, or -1 each
-  std::vector<int> normal;    // indices into Scene::normals, or -1 each
-  int material = -1;          // index into Scene::materials, -1 for none
-  int line = 0;               // line of the `f` statement in scene.obj
+  std::vector<int> position;                         // indices into Scene::positions (loop order)
+  std::vector<int> texcoord;                         // indices into Scene::texcoords, or -1 each
+  std::vector<int> normal;                           // indices into Scene::normals, or -1 each
+  int material = -1;                                 // index into Scene::materials, -1 for none
+  int line = 0;                                      // line of the `f` statement in scene.obj
   Eigen::Vector3d front = Eigen::Vector3d::UnitZ();  // unit front normal
-  double area = 0;            // m^2, sum of its triangles' areas
+  double area = 0;                                   // m^2, sum of its triangles' areas
   bool planar = true;
 
   bool HasTexcoords() const;

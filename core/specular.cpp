@@ -1,11 +1,11 @@
 #include "core/specular.h"
 
+#include <tbb/parallel_for.h>
+
 #include <array>
 #include <optional>
 #include <stdexcept>
 #include <utility>
-
-#include <tbb/parallel_for.h>
 
 #include "core/form_factor.h"
 #include "core/raycaster.h"
@@ -14,7 +14,8 @@
 namespace lumiere {
 
 void SpecularOptions::Check() const {
-  if (emitter_samples < 1 || emitter_samples > 32) throw std::invalid_argument("specular emitter samples must be 1 to 32");
+  if (emitter_samples < 1 || emitter_samples > 32)
+    throw std::invalid_argument("specular emitter samples must be 1 to 32");
 }
 
 namespace {
@@ -35,7 +36,9 @@ std::optional<PrimaryHit> Primary(const ForwardModel& forward, size_t i) {
   return PrimaryHit{world_from_cam.t + hit->t * d + 1e-5 * hit->normal, hit->normal, -d};
 }
 
-Eigen::Vector3d Reflect(const Eigen::Vector3d& view, const Eigen::Vector3d& n) { return 2 * view.dot(n) * n - view; }
+Eigen::Vector3d Reflect(const Eigen::Vector3d& view, const Eigen::Vector3d& n) {
+  return 2 * view.dot(n) * n - view;
+}
 
 // Stratified points on every emitting triangle, with their area and normal.
 struct EmitterSample {
@@ -50,7 +53,8 @@ std::vector<EmitterSample> EmitterSamples(const Scene& scene, const std::vector<
     const Object& object = scene.objects[emitters[slot]];
     for (const Triangle& t : object.triangles) {
       if (!scene.PolygonEmits(object.polygons[t.polygon])) continue;
-      const Eigen::Vector3d a = scene.positions[t.v[0]], b = scene.positions[t.v[1]], c = scene.positions[t.v[2]];
+      const Eigen::Vector3d a = scene.positions[t.v[0]], b = scene.positions[t.v[1]],
+                            c = scene.positions[t.v[2]];
       const Eigen::Vector3d cross = (b - a).cross(c - a);
       const double area = 0.5 * cross.norm();
       if (area <= 0) continue;
@@ -74,7 +78,8 @@ SpecularView ComputeSpecularView(const ForwardModel& forward, const std::vector<
   view.view.assign(count, Eigen::Vector3d::Zero());
   view.normal.assign(count, Eigen::Vector3d::Zero());
   view.reflected = tracer.Allocate(int(count), 1);
-  const std::vector<EmitterSample> emitters = EmitterSamples(forward.scene(), tracer.emitters(), options.emitter_samples);
+  const std::vector<EmitterSample> emitters =
+      EmitterSamples(forward.scene(), tracer.emitters(), options.emitter_samples);
   // Per entry, the visible emitter samples: (slot, direction, weight).
   struct Sample {
     int slot;
@@ -152,23 +157,27 @@ bool MirrorSeesEmitter(const ForwardModel& forward, size_t pixel) {
 }
 
 std::vector<Eigen::Vector3d> ReflectedRadiance(const ForwardModel& forward, const SpecularView& view,
-                                               const ForwardResult& solution, const std::vector<Eigen::Vector3d>& rho,
+                                               const ForwardResult& solution,
+                                               const std::vector<Eigen::Vector3d>& rho,
                                                const std::vector<Eigen::Vector3d>& Ke) {
   const auto irradiance = PixelIrradiance(view.reflected, solution.indirect_vertex, Ke);
-  const Image L = RenderSynthetic(forward.scene(), forward.tags(), forward.system(), view.reflected, irradiance, rho, Ke);
+  const Image L =
+      RenderSynthetic(forward.scene(), forward.tags(), forward.system(), view.reflected, irradiance, rho, Ke);
   std::vector<Eigen::Vector3d> out(view.pixels.size());
-  for (size_t k = 0; k < out.size(); ++k) out[k] = {L.pixels[3 * k], L.pixels[3 * k + 1], L.pixels[3 * k + 2]};
+  for (size_t k = 0; k < out.size(); ++k)
+    out[k] = {L.pixels[3 * k], L.pixels[3 * k + 1], L.pixels[3 * k + 2]};
   return out;
 }
 
-Eigen::Vector3d GlossyDirect(const SpecularView& view, size_t k, const std::vector<Eigen::Vector3d>& Ke, double ax,
-                             double ay, const Eigen::Vector3d& x) {
+Eigen::Vector3d GlossyDirect(const SpecularView& view, size_t k, const std::vector<Eigen::Vector3d>& Ke,
+                             double ax, double ay, const Eigen::Vector3d& x) {
   const WardFrame frame(view.normal[k], x);
   const Eigen::Vector3d v = frame.ToLocal(view.view[k]);
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   for (int s = view.offset[k]; s < view.offset[k + 1]; ++s) {
     const Eigen::Vector3d l = frame.ToLocal(view.sample_direction[s].cast<double>());
-    sum += double(view.sample_weight[s]) * WardSpecular(l, v, ax, ay) * Ke[view.reflected.emitters[view.sample_slot[s]]];
+    sum += double(view.sample_weight[s]) * WardSpecular(l, v, ax, ay) *
+           Ke[view.reflected.emitters[view.sample_slot[s]]];
   }
   return sum;
 }
@@ -191,8 +200,7 @@ std::optional<Eigen::Vector3d> Crossing(const Scene& scene, const Polygon& polyg
   for (size_t a = 0, b = count - 1; a < count; b = a++) {
     const Eigen::Vector3d& pa = scene.positions[polygon.position[a]];
     const Eigen::Vector3d& pb = scene.positions[polygon.position[b]];
-    if ((pa[v] > q[v]) != (pb[v] > q[v]) &&
-        q[u] < (pb[u] - pa[u]) * (q[v] - pa[v]) / (pb[v] - pa[v]) + pa[u])
+    if ((pa[v] > q[v]) != (pb[v] > q[v]) && q[u] < (pb[u] - pa[u]) * (q[v] - pa[v]) / (pb[v] - pa[v]) + pa[u])
       inside = !inside;
   }
   if (!inside) return std::nullopt;
@@ -201,8 +209,9 @@ std::optional<Eigen::Vector3d> Crossing(const Scene& scene, const Polygon& polyg
 
 // The links of MirrorLight for element i (appended to `source`, `mirror`,
 // `factor`).
-void MirrorLinks(const Scene& scene, const Mesh& mesh, const RayCaster& caster, const std::vector<int>& mirrors,
-                 size_t i, std::vector<int>* source, std::vector<int>* mirror, std::vector<float>* factor) {
+void MirrorLinks(const Scene& scene, const Mesh& mesh, const RayCaster& caster,
+                 const std::vector<int>& mirrors, size_t i, std::vector<int>* source,
+                 std::vector<int>* mirror, std::vector<float>* factor) {
   const Element& receiver = mesh.elements[i];
   const Eigen::Vector3d x = receiver.centroid + 1e-5 * receiver.normal;
   for (size_t m = 0; m < mirrors.size(); ++m) {
@@ -241,7 +250,8 @@ void MirrorLinks(const Scene& scene, const Mesh& mesh, const RayCaster& caster, 
 
 }  // namespace
 
-MirrorLight ComputeMirrorLight(const ForwardModel& forward, const std::vector<int>& mirrors, int emitter_samples) {
+MirrorLight ComputeMirrorLight(const ForwardModel& forward, const std::vector<int>& mirrors,
+                               int emitter_samples) {
   const Scene& scene = forward.scene();
   const Mesh& mesh = forward.system().mesh();
   const RayCaster& caster = forward.tracer().shadows();
@@ -296,12 +306,14 @@ MirrorLight ComputeMirrorLight(const ForwardModel& forward, const std::vector<in
 }
 
 ReflectedLinks MirrorLight::Links(const std::vector<Eigen::Vector3d>& rs) const {
-  if (rs.size() != mirrors.size()) throw std::invalid_argument("MirrorLight::Links: one rs per mirror expected");
+  if (rs.size() != mirrors.size())
+    throw std::invalid_argument("MirrorLight::Links: one rs per mirror expected");
   ReflectedLinks out;
   out.offset = link_offset;
   out.source = link_source;
   out.weight.resize(link_factor.size());
-  for (size_t k = 0; k < link_factor.size(); ++k) out.weight[k] = (double(link_factor[k]) * rs[link_mirror[k]]).cast<float>();
+  for (size_t k = 0; k < link_factor.size(); ++k)
+    out.weight[k] = (double(link_factor[k]) * rs[link_mirror[k]]).cast<float>();
   return out;
 }
 
@@ -311,7 +323,8 @@ std::vector<Eigen::Vector3d> MirrorLight::Irradiance(const std::vector<Eigen::Ve
   std::vector<Eigen::Vector3d> h(n, Eigen::Vector3d::Zero());
   for (size_t i = 0; i < n; ++i)
     for (size_t m = 0; m < M; ++m)
-      for (size_t e = 0; e < E; ++e) h[i] += double(factor[(i * M + m) * E + e]) * rs[m].cwiseProduct(Ke[emitters[e]]);
+      for (size_t e = 0; e < E; ++e)
+        h[i] += double(factor[(i * M + m) * E + e]) * rs[m].cwiseProduct(Ke[emitters[e]]);
   return h;
 }
 

@@ -17,9 +17,8 @@
 // an approximation elsewhere; docs/forward.md).
 #pragma once
 
-#include <vector>
-
 #include <Eigen/Core>
+#include <vector>
 
 #include "core/forward.h"
 
@@ -31,13 +30,13 @@ struct SpecularOptions {
   // (8: 0.14%, 4: 0.57%; specular_test.cpp), the same rungs and alpha within
   // 0.2% of k = 8 on room_ladder, in 0.7 times the time (docs/forward.md).
   int emitter_samples = 6;
-  bool glossy = true;       // false: the mirror direction only (no emitter samples)
+  bool glossy = true;  // false: the mirror direction only (no emitter samples)
   void Check() const;
 };
 
 struct SpecularView {
-  std::vector<size_t> pixels;  // image pixel indices (row-major)
-  std::vector<int> object;     // each pixel's object
+  std::vector<size_t> pixels;           // image pixel indices (row-major)
+  std::vector<int> object;              // each pixel's object
   std::vector<Eigen::Vector3d> view;    // unit, from the surface towards the camera (world)
   std::vector<Eigen::Vector3d> normal;  // the surface's unit normal
   // The first surface along the mirror direction of each entry (entry k of
@@ -66,13 +65,14 @@ bool MirrorSeesEmitter(const ForwardModel& forward, size_t pixel);
 
 // R per entry for a solution (reflectances rho, emitter radiances Ke).
 std::vector<Eigen::Vector3d> ReflectedRadiance(const ForwardModel& forward, const SpecularView& view,
-                                               const ForwardResult& solution, const std::vector<Eigen::Vector3d>& rho,
+                                               const ForwardResult& solution,
+                                               const std::vector<Eigen::Vector3d>& rho,
                                                const std::vector<Eigen::Vector3d>& Ke);
 
 // D per entry (RGB) for an isotropic or anisotropic lobe (x: the anisotropy
 // direction, world; any tangent for an isotropic one).
-Eigen::Vector3d GlossyDirect(const SpecularView& view, size_t k, const std::vector<Eigen::Vector3d>& Ke, double ax,
-                             double ay, const Eigen::Vector3d& x);
+Eigen::Vector3d GlossyDirect(const SpecularView& view, size_t k, const std::vector<Eigen::Vector3d>& Ke,
+                             double ax, double ay, const Eigen::Vector3d& x);
 
 // The emitters' light reflected once by planar mirrors onto the radiosity
 // elements (METHOD.md, "Specular transport in radiosity": each emitter's
@@ -93,9 +93,9 @@ Eigen::Vector3d GlossyDirect(const SpecularView& view, size_t k, const std::vect
 // of uniform rho and emission then leaves the radiosity uniform, as the
 // mirror-image room says (specular_test.cpp).
 struct MirrorLight {
-  std::vector<int> mirrors;                      // object indices
-  std::vector<int> emitters;                     // object indices (slots)
-  std::vector<float> factor;                     // elements x mirrors x emitters
+  std::vector<int> mirrors;   // object indices
+  std::vector<int> emitters;  // object indices (slots)
+  std::vector<float> factor;  // elements x mirrors x emitters
   // Links by receiver: [link_offset[i], link_offset[i + 1]).
   std::vector<int> link_offset, link_source, link_mirror;
   std::vector<float> link_factor;
@@ -105,6 +105,7 @@ struct MirrorLight {
   // The links for reflectances rs per mirror, for RadiositySystem::Solve.
   ReflectedLinks Links(const std::vector<Eigen::Vector3d>& rs) const;
 };
-MirrorLight ComputeMirrorLight(const ForwardModel& forward, const std::vector<int>& mirrors, int emitter_samples = 6);
+MirrorLight ComputeMirrorLight(const ForwardModel& forward, const std::vector<int>& mirrors,
+                               int emitter_samples = 6);
 
 }  // namespace lumiere

@@ -98,7 +98,8 @@ TEST(Specular, GlossyDirectIntegratesTheLobeOverTheLamp) {
                     (0.01 / (n * n));
       }
     const Eigen::Vector3d expected = Eigen::Vector3d(10, 5, 2) * integral;
-    const Eigen::Vector3d D = GlossyDirect(view, 0, forward.SceneKe(), alpha, alpha, Eigen::Vector3d::UnitX());
+    const Eigen::Vector3d D =
+        GlossyDirect(view, 0, forward.SceneKe(), alpha, alpha, Eigen::Vector3d::UnitX());
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(D[c], expected[c], 0.01 * expected[c]) << "alpha " << alpha;
   }
 }
@@ -135,7 +136,8 @@ f 9 12 11 10
   scene.materials[0].Ke = Eigen::Vector3d(10, 5, 2);
   scene.materials[0].defined = true;
   const Camera camera = SmallCamera();
-  const ForwardModel forward(scene, nullptr, camera, CamFromWorldLookingAt({0.5, -1, 0.5}, {0.5, 0.5, 0.5}), Options());
+  const ForwardModel forward(scene, nullptr, camera, CamFromWorldLookingAt({0.5, -1, 0.5}, {0.5, 0.5, 0.5}),
+                             Options());
   const MirrorLight light = ComputeMirrorLight(forward, {0}, 8);
   const Eigen::Vector3d rs(0.9, 0.8, 0.7);
   const auto h = light.Irradiance({rs}, forward.SceneKe());
@@ -147,7 +149,8 @@ f 9 12 11 10
   for (size_t i = 0; i < mesh.elements.size(); ++i) {
     if (mesh.elements[i].object == 2) {
       ++receivers;
-      for (int c = 0; c < 3; ++c) EXPECT_NEAR(h[i][c], rs[c] * forward.SceneKe()[1][c] * expected, 0.02 * h[i][c] + 1e-9);
+      for (int c = 0; c < 3; ++c)
+        EXPECT_NEAR(h[i][c], rs[c] * forward.SceneKe()[1][c] * expected, 0.02 * h[i][c] + 1e-9);
     } else if (mesh.elements[i].object == 0) {
       EXPECT_EQ(h[i].norm(), 0.0);  // the mirror does not light itself
     }
@@ -185,8 +188,8 @@ f 4 3 7 8
   scene.materials[0].Ke = Eigen::Vector3d(1, 1, 1);
   scene.materials[0].defined = true;
   const Camera camera = SmallCamera();
-  const ForwardModel forward(scene, nullptr, camera, CamFromWorldLookingAt({0.5, 0.5, 0.9}, {0.5, 0.5, 0}, {0, 1, 0}),
-                             Options());
+  const ForwardModel forward(scene, nullptr, camera,
+                             CamFromWorldLookingAt({0.5, 0.5, 0.9}, {0.5, 0.5, 0}, {0, 1, 0}), Options());
   const MirrorLight light = ComputeMirrorLight(forward, {0}, 8);
   const std::vector<Eigen::Vector3d> rs = {Eigen::Vector3d::Ones()};
   const std::vector<Eigen::Vector3d> rho = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Constant(0.5)};

@@ -1,10 +1,10 @@
 #include "core/synthetic.h"
 
+#include <tbb/parallel_for.h>
+
 #include <atomic>
 #include <cmath>
 #include <stdexcept>
-
-#include <tbb/parallel_for.h>
 
 #include "core/form_factor.h"
 #include "core/index_map.h"
@@ -13,7 +13,8 @@
 namespace lumiere {
 
 void SyntheticOptions::Check() const {
-  if (emitter_samples < 1 || emitter_samples > 16) throw std::invalid_argument("emitter samples must be 1 to 16");
+  if (emitter_samples < 1 || emitter_samples > 16)
+    throw std::invalid_argument("emitter samples must be 1 to 16");
 }
 
 struct SurfaceTracer::EmitterPolygon {
@@ -63,10 +64,13 @@ SurfaceTracer::SurfaceTracer(const Scene& scene, const TagSet* tags, const Mesh&
       for (const Triangle& t : scene.objects[o].triangles)
         if (t.polygon == int(p)) {
           const double area = 0.5 * (scene.positions[t.v[1]] - scene.positions[t.v[0]])
-                                        .cross(scene.positions[t.v[2]] - scene.positions[t.v[0]]).norm();
+                                        .cross(scene.positions[t.v[2]] - scene.positions[t.v[0]])
+                                        .norm();
           // Samples in proportion to the triangle's share of the polygon.
-          const int k = std::max(1, int(std::lround(options.emitter_samples * std::sqrt(area / polygon.area))));
-          for (const auto& s : TrianglePoints({scene.positions[t.v[0]], scene.positions[t.v[1]], scene.positions[t.v[2]]}, k))
+          const int k =
+              std::max(1, int(std::lround(options.emitter_samples * std::sqrt(area / polygon.area))));
+          for (const auto& s :
+               TrianglePoints({scene.positions[t.v[0]], scene.positions[t.v[1]], scene.positions[t.v[2]]}, k))
             ep.samples.push_back(s);
         }
       ep.sides = planes_->Classify(ep.samples);
@@ -92,8 +96,8 @@ PixelGeometry SurfaceTracer::Allocate(int width, int height) const {
   return g;
 }
 
-std::optional<SurfaceHit> SurfaceTracer::Trace(const Eigen::Vector3d& origin, const Eigen::Vector3d& d, double t_near,
-                                               PixelGeometry* g, size_t i) const {
+std::optional<SurfaceHit> SurfaceTracer::Trace(const Eigen::Vector3d& origin, const Eigen::Vector3d& d,
+                                               double t_near, PixelGeometry* g, size_t i) const {
   const int n = int(mesh_.elements.size());
   const Mesh& mesh = mesh_;
   const auto hit = surfaces_->Intersect(origin, d, t_near);
@@ -160,7 +164,8 @@ PixelGeometry SurfaceTracer::TraceCamera(const Camera& camera, const Rigid3d& ca
   return g;
 }
 
-std::vector<Eigen::Vector3d> IndirectIrradiance(const RadiositySystem& system, const RadiositySolution& solution,
+std::vector<Eigen::Vector3d> IndirectIrradiance(const RadiositySystem& system,
+                                                const RadiositySolution& solution,
                                                 const std::vector<Eigen::Vector3d>& emission) {
   const int n = system.size();
   std::vector<Eigen::Vector3d> reflected(n);
@@ -202,7 +207,8 @@ std::vector<Eigen::Vector3f> PixelIrradiance(const PixelGeometry& geometry,
     const double u = geometry.weight[i][0], v = geometry.weight[i][1];
     sum += (1 - u - v) * indirect[geometry.vertex[i][0]] + u * indirect[geometry.vertex[i][1]] +
            v * indirect[geometry.vertex[i][2]];
-    for (size_t s = 0; s < slots; ++s) sum += M_PI * double(geometry.g[i * slots + s]) * Ke[geometry.emitters[s]];
+    for (size_t s = 0; s < slots; ++s)
+      sum += M_PI * double(geometry.g[i * slots + s]) * Ke[geometry.emitters[s]];
     h[i] = sum.cast<float>();
   }
   return h;
@@ -220,7 +226,8 @@ Image RenderSynthetic(const Scene& scene, const TagSet* tags, const Mesh& mesh, 
                       const std::vector<Eigen::Vector3d>& Ke, bool emission) {
   Image image(geometry.width, geometry.height, 3);
   // Half of a tag's cells are black, on average.
-  const double paper = tags && tags->paper_albedo ? (tags->paper_albedo->white + tags->paper_albedo->black) / 2 : 0.5;
+  const double paper =
+      tags && tags->paper_albedo ? (tags->paper_albedo->white + tags->paper_albedo->black) / 2 : 0.5;
   for (size_t i = 0; i < geometry.element.size(); ++i) {
     const int o = geometry.object[i], e = geometry.element[i];
     if (o == -1 || e < 0 || !geometry.front[i]) continue;

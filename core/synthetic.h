@@ -11,12 +11,11 @@
 // inverse re-synthesises for new reflectances without a ray.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <memory>
 #include <optional>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "core/bundle.h"
 #include "core/camera.h"
@@ -81,7 +80,8 @@ class SurfaceTracer {
   std::optional<SurfaceHit> Trace(const Eigen::Vector3d& origin, const Eigen::Vector3d& d, double t_near,
                                   PixelGeometry* g, size_t i) const;
   // Every pixel centre of the camera.
-  PixelGeometry TraceCamera(const Camera& camera, const Rigid3d& cam_from_world, const Progress& progress = {}) const;
+  PixelGeometry TraceCamera(const Camera& camera, const Rigid3d& cam_from_world,
+                            const Progress& progress = {}) const;
   const RayCaster& shadows() const { return *shadows_; }
   const std::vector<int>& emitters() const { return emitters_; }
 
@@ -103,7 +103,8 @@ PixelGeometry ComputePixelGeometry(const Scene& scene, const TagSet* tags, const
 
 // The indirect irradiance per element, sum_j F_ij (B_j - E_j), and per mesh
 // vertex (the area-weighted mean of the elements around it).
-std::vector<Eigen::Vector3d> IndirectIrradiance(const RadiositySystem& system, const RadiositySolution& solution,
+std::vector<Eigen::Vector3d> IndirectIrradiance(const RadiositySystem& system,
+                                                const RadiositySolution& solution,
                                                 const std::vector<Eigen::Vector3d>& emission);
 std::vector<Eigen::Vector3d> VertexValues(const Mesh& mesh, const std::vector<Eigen::Vector3d>& per_element);
 
@@ -118,9 +119,9 @@ std::vector<Eigen::Vector3f> PixelIrradiance(const PixelGeometry& geometry,
 // their white and black albedo (half the cells are black); empty pixels 0.
 // Without `emission`, emitters show only what they reflect.
 Image RenderSynthetic(const Scene& scene, const TagSet* tags, const RadiositySystem& system,
-                      const PixelGeometry& geometry,
-                      const std::vector<Eigen::Vector3f>& irradiance, const std::vector<Eigen::Vector3d>& rho,
-                      const std::vector<Eigen::Vector3d>& Ke, bool emission = true);
+                      const PixelGeometry& geometry, const std::vector<Eigen::Vector3f>& irradiance,
+                      const std::vector<Eigen::Vector3d>& rho, const std::vector<Eigen::Vector3d>& Ke,
+                      bool emission = true);
 Image RenderSynthetic(const Scene& scene, const TagSet* tags, const Mesh& mesh, const PixelGeometry& geometry,
                       const std::vector<Eigen::Vector3f>& irradiance, const std::vector<Eigen::Vector3d>& rho,
                       const std::vector<Eigen::Vector3d>& Ke, bool emission = true);

@@ -2,11 +2,10 @@
 // (core/form_factor_test.cpp, core/hemicube_test.cpp) and `lumiere bench`.
 #pragma once
 
+#include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace lumiere {
 

@@ -1,12 +1,12 @@
 #include "core/text_file.h"
 
+#include <unistd.h>
+
 #include <cerrno>
 #include <cstring>
 #include <fstream>
 #include <sstream>
 #include <system_error>
-
-#include <unistd.h>
 
 #include "core/error.h"
 
@@ -14,8 +14,7 @@ namespace lumiere {
 
 std::string ReadTextFile(const std::filesystem::path& path, const std::string& shown_name) {
   std::error_code ec;
-  if (!std::filesystem::exists(path, ec))
-    throw InputError(shown_name, "", "file not found");
+  if (!std::filesystem::exists(path, ec)) throw InputError(shown_name, "", "file not found");
   if (std::filesystem::is_directory(path, ec))
     throw InputError(shown_name, "", "expected a file, found a folder");
   std::ifstream in(path, std::ios::binary);
@@ -27,8 +26,7 @@ std::string ReadTextFile(const std::filesystem::path& path, const std::string& s
 }
 
 void WriteFileAtomic(const std::filesystem::path& path, const std::string& contents) {
-  const std::filesystem::path temporary =
-      path.string() + ".tmp." + std::to_string(::getpid());
+  const std::filesystem::path temporary = path.string() + ".tmp." + std::to_string(::getpid());
   {
     std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
     if (!out) throw std::runtime_error("cannot write " + temporary.string() + ": " + std::strerror(errno));
@@ -43,7 +41,8 @@ void WriteFileAtomic(const std::filesystem::path& path, const std::string& conte
   std::filesystem::rename(temporary, path, ec);
   if (ec) {
     std::filesystem::remove(temporary);
-    throw std::runtime_error("cannot rename " + temporary.string() + " to " + path.string() + ": " + ec.message());
+    throw std::runtime_error("cannot rename " + temporary.string() + " to " + path.string() + ": " +
+                             ec.message());
   }
 }
 

@@ -1,10 +1,9 @@
 #include "core/texture.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <limits>
-
-#include <Eigen/Dense>
 
 namespace lumiere {
 
@@ -74,10 +73,10 @@ std::optional<TextureFrame> MakeTextureFrame(const Scene& scene, int object, con
     for (const Polygon& p : o.polygons)
       for (size_t k = 1; k + 1 < p.position.size(); ++k) {
         const int a = 0, b = int(k), c = int(k + 1);
-        f.triangles.push_back({scene.positions[p.position[a]], scene.positions[p.position[b]],
-                               scene.positions[p.position[c]]});
-        const std::array<Eigen::Vector2d, 3> uv = {scene.texcoords[p.texcoord[a]], scene.texcoords[p.texcoord[b]],
-                                                   scene.texcoords[p.texcoord[c]]};
+        f.triangles.push_back(
+            {scene.positions[p.position[a]], scene.positions[p.position[b]], scene.positions[p.position[c]]});
+        const std::array<Eigen::Vector2d, 3> uv = {
+            scene.texcoords[p.texcoord[a]], scene.texcoords[p.texcoord[b]], scene.texcoords[p.texcoord[c]]};
         f.triangle_uv.push_back(uv);
         const Eigen::Vector2d e1 = uv[1] - uv[0], e2 = uv[2] - uv[0];
         uv_area += 0.5 * std::abs(e1.x() * e2.y() - e1.y() * e2.x());
@@ -92,7 +91,9 @@ std::optional<TextureFrame> MakeTextureFrame(const Scene& scene, int object, con
     return f;
   }
   if (o.polygons.size() != 1 || o.polygons[0].position.size() != 4 || !o.polygons[0].planar) {
-    if (why) *why = "it has no texture coordinates and is not a single planar quadrilateral, so it cannot be unwarped";
+    if (why)
+      *why =
+          "it has no texture coordinates and is not a single planar quadrilateral, so it cannot be unwarped";
     return std::nullopt;
   }
   f.quad = true;
@@ -111,8 +112,8 @@ std::optional<TextureFrame> MakeTextureFrame(const Scene& scene, int object, con
   return f;
 }
 
-TextureMap FitTexture(const TextureFrame& frame, const std::vector<int>& texel, const std::vector<Eigen::Vector3d>& L,
-                      const std::vector<Eigen::Vector3d>& S) {
+TextureMap FitTexture(const TextureFrame& frame, const std::vector<int>& texel,
+                      const std::vector<Eigen::Vector3d>& L, const std::vector<Eigen::Vector3d>& S) {
   TextureMap m;
   m.width = frame.width, m.height = frame.height;
   const size_t n = size_t(m.width) * m.height;

@@ -18,12 +18,11 @@
 // resolution within a factor of two.
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "core/camera.h"
 #include "core/rigid3.h"
@@ -37,8 +36,8 @@ inline constexpr int kMaxTexels = 1024;  // per side
 // How one object's surface maps to (u, v) in [0, 1]^2, and its texel grid.
 struct TextureFrame {
   int object = -1;
-  int width = 0, height = 0;  // texels
-  bool quad = false;          // the spec's rule for a quadrilateral; else texture coordinates
+  int width = 0, height = 0;               // texels
+  bool quad = false;                       // the spec's rule for a quadrilateral; else texture coordinates
   std::array<Eigen::Vector3d, 4> corners;  // quad: its vertices, in order
   // Texture coordinates: each triangle's corners and their (u, v).
   std::vector<std::array<Eigen::Vector3d, 3>> triangles;
@@ -58,14 +57,14 @@ std::optional<TextureFrame> MakeTextureFrame(const Scene& scene, int object, con
 
 struct TextureMap {
   int width = 0, height = 0;
-  std::vector<Eigen::Vector3d> rd;  // per texel; NaN where no pixel falls
-  std::vector<int> count;           // pixels per texel
-  int seen = 0;                     // texels with a pixel
+  std::vector<Eigen::Vector3d> rd;                 // per texel; NaN where no pixel falls
+  std::vector<int> count;                          // pixels per texel
+  int seen = 0;                                    // texels with a pixel
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();  // over the seen texels
 };
 
 // The texel rd from pixels with their texel, radiance L and S = H / pi.
-TextureMap FitTexture(const TextureFrame& frame, const std::vector<int>& texel, const std::vector<Eigen::Vector3d>& L,
-                      const std::vector<Eigen::Vector3d>& S);
+TextureMap FitTexture(const TextureFrame& frame, const std::vector<int>& texel,
+                      const std::vector<Eigen::Vector3d>& L, const std::vector<Eigen::Vector3d>& S);
 
 }  // namespace lumiere

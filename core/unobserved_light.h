@@ -17,9 +17,8 @@
 // fell to half the measured error at 1/16 scale: docs/stability.md).
 #pragma once
 
-#include <vector>
-
 #include <Eigen/Core>
+#include <vector>
 
 #include "core/forward.h"
 #include "core/inverse.h"
@@ -35,7 +34,8 @@ struct UnobservedSensitivity {
 // d = the spread of the guess: the area-weighted standard deviation of the
 // observed objects' rd per channel (with Bessel's correction for their
 // effective number; sqrt(1/12), rd uniform on [0, 1], for a single one), how
-// far another surface of this room may be from their mean. `guessed`: the unobserved objects whose rd is the mean.
+// far another surface of this room may be from their mean. `guessed`: the unobserved objects whose rd is the
+// mean.
 UnobservedSensitivity MeasureUnobservedSensitivity(const ForwardModel& forward,
                                                    const DiffuseRecovery& recovery,
                                                    const std::vector<size_t>& guessed);

@@ -51,7 +51,8 @@ UsableMask ComputeUsableMask(const IndexMap& map, const UsableMaskOptions& optio
     if (kept[id] < options.min_pixels) out.unthickened.push_back(id);
   for (size_t i = 0; i < n; ++i) {
     if (map.ids[i] == 0 || !map.front[i]) continue;
-    const bool thin = std::find(out.unthickened.begin(), out.unthickened.end(), map.ids[i]) != out.unthickened.end();
+    const bool thin =
+        std::find(out.unthickened.begin(), out.unthickened.end(), map.ids[i]) != out.unthickened.end();
     out.usable[i] = thin || distance[i] < 0 || distance[i] >= options.radius;
   }
   return out;

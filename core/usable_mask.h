@@ -26,7 +26,7 @@ struct UsableMaskOptions {
 int ContourRadius(double rms_px);
 
 struct UsableMask {
-  std::vector<uint8_t> usable;  // 1 = usable, per pixel
+  std::vector<uint8_t> usable;        // 1 = usable, per pixel
   std::vector<uint16_t> unthickened;  // index values whose objects kept every pixel
 };
 

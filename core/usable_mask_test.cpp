@@ -1,8 +1,8 @@
 #include "core/usable_mask.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "core/obj_reader.h"
 
@@ -25,7 +25,9 @@ o square
 f 1 2 3 4
 o wall
 f 5 6 7 8
-)", "scene.obj", &warnings).scene;
+)",
+                  "scene.obj", &warnings)
+      .scene;
 }
 
 Camera TestCamera() {

@@ -13,10 +13,9 @@
 // so that Ceres can differentiate it with respect to the roughnesses.
 #pragma once
 
-#include <cmath>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cmath>
 
 namespace lumiere {
 

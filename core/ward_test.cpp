@@ -1,9 +1,9 @@
 #include "core/ward.h"
 
+#include <gtest/gtest.h>
+
 #include <random>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 namespace lumiere {
 namespace {
@@ -31,7 +31,8 @@ TEST(Ward, PeakValueIsClosedForm) {
   for (double theta : {0.0, 0.4, 1.0}) {
     const Eigen::Vector3d v = Direction(theta, 0.3), l = Direction(theta, 0.3 + M_PI);
     const double ax = 0.07, ay = 0.15;
-    EXPECT_NEAR(WardSpecular(l, v, ax, ay), 1 / (4 * M_PI * ax * ay * std::cos(theta) * std::cos(theta)), 1e-9);
+    EXPECT_NEAR(WardSpecular(l, v, ax, ay), 1 / (4 * M_PI * ax * ay * std::cos(theta) * std::cos(theta)),
+                1e-9);
   }
 }
 
@@ -74,7 +75,8 @@ TEST(Ward, SampleWeightIsEvaluationOverPdf) {
 // Hilferty approximation of the chi-square distribution).
 TEST(Ward, SamplingPassesChiSquare) {
   const int bins = 16, n = 200000, sub = 8;
-  for (auto [ax, ay, theta] : {std::tuple{0.1, 0.1, 0.5}, std::tuple{0.05, 0.25, 1.0}, std::tuple{0.3, 0.3, 1.2}}) {
+  for (auto [ax, ay, theta] :
+       {std::tuple{0.1, 0.1, 0.5}, std::tuple{0.05, 0.25, 1.0}, std::tuple{0.3, 0.3, 1.2}}) {
     const Eigen::Vector3d v = Direction(theta, 0.4);
     std::vector<double> observed(bins * bins + 1, 0), expected(bins * bins + 1, 0);
     std::mt19937 rng(11);
@@ -120,14 +122,16 @@ TEST(Ward, SamplingPassesChiSquare) {
     if (pooled_e >= 5) chi2 += (pooled_o - pooled_e) * (pooled_o - pooled_e) / pooled_e, ++dof;
     const double z = (std::cbrt(chi2 / dof) - (1 - 2.0 / (9 * dof))) / std::sqrt(2.0 / (9 * dof));
     const double p = 0.5 * std::erfc(z / std::sqrt(2.0));
-    EXPECT_GT(p, 0.01) << "ax " << ax << " ay " << ay << " theta " << theta << ": chi2 " << chi2 << " dof " << dof;
+    EXPECT_GT(p, 0.01) << "ax " << ax << " ay " << ay << " theta " << theta << ": chi2 " << chi2 << " dof "
+                       << dof;
   }
 }
 
 TEST(Ward, FrameIsOrthonormalWithXAlongTheDirection) {
   const WardFrame frame(Eigen::Vector3d(0, 0, 2), Eigen::Vector3d(1, 1, 0.5));
-  EXPECT_NEAR((frame.local_from_world * frame.local_from_world.transpose() - Eigen::Matrix3d::Identity()).norm(), 0,
-              1e-12);
+  EXPECT_NEAR(
+      (frame.local_from_world * frame.local_from_world.transpose() - Eigen::Matrix3d::Identity()).norm(), 0,
+      1e-12);
   EXPECT_NEAR(frame.ToLocal(Eigen::Vector3d(1, 1, 0).normalized()).x(), 1.0, 1e-12);
   EXPECT_NEAR(frame.ToLocal(Eigen::Vector3d(0, 0, 1)).z(), 1.0, 1e-12);
 }

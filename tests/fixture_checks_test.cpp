@@ -1,10 +1,10 @@
 // Checks of the fixtures' renderer settings against closed forms.
+#include <gtest/gtest.h>
+
 #include <cstdlib>
 #include <fstream>
-#include <string>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "core/image_io.h"
 

@@ -2,15 +2,15 @@
 // materials and camera from truth.json: issue 5's goal on the Cornell box is
 // a relative mean absolute radiance error <= 3% (the light and object edges
 // left out).
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
-
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include "bench/forward_error.h"
 #include "core/bundle.h"
@@ -43,7 +43,8 @@ struct Fixtured {
     rho.assign(bundle.scene.objects.size(), Eigen::Vector3d::Zero());
     for (size_t o = 0; o < rho.size(); ++o) {
       const auto& m = truth["materials"][bundle.scene.objects[o].name];
-      if (m.contains("rd")) rho[o] = {m["rd"][0].get<double>(), m["rd"][1].get<double>(), m["rd"][2].get<double>()};
+      if (m.contains("rd"))
+        rho[o] = {m["rd"][0].get<double>(), m["rd"][1].get<double>(), m["rd"][2].get<double>()};
     }
     reference = ReadImageRgb(Fixture(name + "/bundle/frames/frame0.exr"), "frame0.exr");
     const double scale = truth["render"]["exposure_scale"];
@@ -80,7 +81,8 @@ double RelativeError(const Fixtured& f, const Image& image) {
   const int factor = f.reference.width / image.width;
   if (factor < 1 || image.width * factor != f.reference.width || image.height * factor != f.reference.height)
     throw std::invalid_argument("the image must be the reference's size over an integer");
-  const CountedPixels counted = PixelsCounted(f.bundle.scene, f.tags(), Downscaled(f.camera(), factor), f.pose);
+  const CountedPixels counted =
+      PixelsCounted(f.bundle.scene, f.tags(), Downscaled(f.camera(), factor), f.pose);
   return RelativeRadianceError(counted, image, BoxDownsample(f.reference, factor), 1.0);
 }
 

@@ -1,14 +1,14 @@
 // The bracket fixture (fixtures/room_bracket): the merged radiance against
 // the Cycles EXR it was made from, and the recovered curve against
 // truth.json, through the same library calls as `lumiere response`.
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
-#include <string>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "core/bracket.h"
 #include "core/image_io.h"
@@ -45,8 +45,10 @@ TEST(ResponseFixture, RoomBracketCurveAndMerge) {
 
   double worst = 0;
   for (int c = 0; c < 3; ++c)
-    for (int z = std::max(16, response.measured_codes[c][0] + 8); z <= std::min(240, response.measured_codes[c][1]); ++z)
-      worst = std::max(worst, std::abs(response.Linear(z, c) / truth["response"]["linear_of_code"][z].get<double>() - 1));
+    for (int z = std::max(16, response.measured_codes[c][0] + 8);
+         z <= std::min(240, response.measured_codes[c][1]); ++z)
+      worst = std::max(
+          worst, std::abs(response.Linear(z, c) / truth["response"]["linear_of_code"][z].get<double>() - 1));
   RecordProperty("curve_max_relative_error", std::to_string(worst));
   EXPECT_LT(worst, 0.03);
 
@@ -71,9 +73,10 @@ TEST(ResponseFixture, RoomBracketCurveAndMerge) {
   RecordProperty("merge_median_relative_error", std::to_string(median));
   RecordProperty("merge_p95_relative_error", std::to_string(p95));
   RecordProperty("saturated_in_all_frames", std::to_string(merged.saturated_pixels));
-  std::printf("curve: max relative error %.4f over codes 16..240; merge: median %.4f, 95th percentile %.4f over %zu "
-              "values; saturated in all frames %zu, black in all %zu, zero-radiance values skipped %zu\n",
-              worst, median, p95, errors.size(), merged.saturated_pixels, merged.black_pixels, skipped_dark);
+  std::printf(
+      "curve: max relative error %.4f over codes 16..240; merge: median %.4f, 95th percentile %.4f over %zu "
+      "values; saturated in all frames %zu, black in all %zu, zero-radiance values skipped %zu\n",
+      worst, median, p95, errors.size(), merged.saturated_pixels, merged.black_pixels, skipped_dark);
   EXPECT_LT(median, 0.02);
   EXPECT_LT(p95, 0.08);
   // The light is out of view: at 2^-2 nothing clips (truth.json counts the clipped values).

@@ -7,11 +7,11 @@
 // image is refused at once: the reader's default (kMaxImagePixels, 2^26) is
 // checked the same way but would let one input take about 1 GB, and many
 // such inputs would run into libFuzzer's 2 GB -rss_limit_mb.
+#include <OpenImageIO/imageio.h>
+
 #include <cstddef>
 #include <cstdint>
 #include <string>
-
-#include <OpenImageIO/imageio.h>
 
 #include "core/error.h"
 #include "core/image_io.h"
@@ -23,7 +23,8 @@ constexpr int64_t kFuzzMaxPixels = int64_t(1) << 20;
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
   OIIO::attribute("threads", 1);  // no worker pool: the same input decodes the same way every time
   OIIO::attribute("exr_threads", 0);
-  lumiere::LoadImageCodecs();  // the module that decodes (core/image_codecs.h), its coverage counted from the start
+  lumiere::LoadImageCodecs();  // the module that decodes (core/image_codecs.h), its coverage counted from the
+                               // start
   return 0;
 }
 

@@ -17,14 +17,27 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   static const std::filesystem::path root = std::filesystem::temp_directory_path() / "lumiere_json_fuzz_root";
   static const bool made = std::filesystem::create_directories(root) || true;
   (void)made;
-  try { lumiere::ParseTags(text, "tags.json", &warnings); } catch (const lumiere::InputError&) {}
-  try { lumiere::ParseCamera(text, "camera.json"); } catch (const lumiere::InputError&) {}
-  try { lumiere::ParseFrames(text, "frames.json", root, nullptr); } catch (const lumiere::InputError&) {}
-  try { lumiere::ParseGroups(text, "groups.json", empty_scene); } catch (const lumiere::InputError&) {}
+  try {
+    lumiere::ParseTags(text, "tags.json", &warnings);
+  } catch (const lumiere::InputError&) {
+  }
+  try {
+    lumiere::ParseCamera(text, "camera.json");
+  } catch (const lumiere::InputError&) {
+  }
+  try {
+    lumiere::ParseFrames(text, "frames.json", root, nullptr);
+  } catch (const lumiere::InputError&) {
+  }
+  try {
+    lumiere::ParseGroups(text, "groups.json", empty_scene);
+  } catch (const lumiere::InputError&) {
+  }
   try {
     const auto json = lumiere::ParseJson(text, "response.json");
     lumiere::TableResponse table(lumiere::JsonField(json, "response.json"), "response.json");
     (void)table.ToLinear(0.5, 1);
-  } catch (const lumiere::InputError&) {}
+  } catch (const lumiere::InputError&) {
+  }
   return 0;
 }
