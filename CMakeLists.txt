@@ -58,14 +58,21 @@ endif()
 
 include(cmake/LumiereHelpers.cmake)
 
+# The layers, each a library of its own folder (docs/architecture.md):
+# core -> calib, capture -> report, export -> pipeline -> cli -> app; bench
+# may use anything but app.
 add_subdirectory(core)
 add_subdirectory(calib)
 add_subdirectory(capture)
+add_subdirectory(report)
+add_subdirectory(export)
+add_subdirectory(pipeline)
+add_subdirectory(cli)
 add_subdirectory(app)
+add_subdirectory(bench)
 add_subdirectory(fixtures/tools)
 if(LUMIERE_TESTS)
   add_subdirectory(tests)
-  add_subdirectory(bench)
 endif()
 if(LUMIERE_FUZZ)
   add_subdirectory(tests/fuzz)

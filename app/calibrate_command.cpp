@@ -1,7 +1,7 @@
 // `lumiere calibrate (--chessboard CxR --square S | --aprilgrid CxR --tag-size S
 // --spacing F | --bundles) INPUT... --out camera.json [--json]`: the camera's
 // intrinsics (OpenCV's model, k1 k2 p1 p2 k3) from several views of a known
-// target, written as camera.json (shared/spec/bundle.md) atomically, with the
+// target, written as camera.json (docs/bundle_format.md) atomically, with the
 // RMS per view. See docs/calibration.md.
 #include <cmath>
 #include <iomanip>
@@ -11,14 +11,14 @@
 #include <nlohmann/json.hpp>
 
 #include "app/commands.h"
-#include "app/output.h"
 #include "calib/intrinsics.h"
 #include "calib/register_bundle.h"
 #include "calib/tag_detector.h"
-#include "core/bundle.h"
-#include "core/error.h"
-#include "core/json_field.h"
-#include "core/text_file.h"
+#include "cli/output.h"
+#include "core/base/error.h"
+#include "core/base/json_field.h"
+#include "core/base/text_file.h"
+#include "core/io/bundle.h"
 
 namespace lumiere {
 namespace {
@@ -119,7 +119,7 @@ CommandRun AddCalibrateCommand(CLI::App& app, const std::function<bool()>& inter
     // Detection over the views is the long part: one progress step per input.
     ProgressLine line(options->output.quiet, interrupted);
     auto step = [&](size_t done) {
-      if (!line.Count("detect", done, options->inputs.size())) throw std::runtime_error("interrupted");
+      if (!line.Count("detect", done, options->inputs.size())) throw Cancelled();
     };
     const int targets =
         int(!options->chessboard.empty()) + int(!options->aprilgrid.empty()) + int(options->bundles);

@@ -8,15 +8,16 @@
 #include <sstream>
 
 #include "app/commands.h"
-#include "app/output.h"
 #include "app/recover.h"
 #include "capture/capture_session.h"
+#include "cli/output.h"
 #ifdef LUMIERE_HAVE_LIBCAMERA
 #include "capture/libcamera_source.h"
 #endif
 #include "capture/replay_source.h"
 #include "capture/v4l2_source.h"
-#include "core/json_field.h"
+#include "core/base/json_field.h"
+#include "core/base/text_file.h"
 
 namespace lumiere {
 namespace {
@@ -156,15 +157,14 @@ CommandRun AddCaptureCommand(CLI::App& app, const std::function<bool()>& interru
     if (options->then.empty()) return 0;
     // The on-device flow: the bundle just written, registered and recovered.
     RecoverSettings recover;
-    recover.bundle = options->out;
-    recover.out = (std::filesystem::path(options->out) / "out").string();
+    recover.request.bundle = options->out;
+    recover.request.out = (std::filesystem::path(options->out) / "out").string();
     // With --json, recovery's text stays off stdout (its progress too): the
     // one document holds the materials.
     recover.quiet = options->output.quiet || options->output.json;
-    const int code = RunRecover(recover, interrupted);
-    if (code != 0 || !options->output.json) return code;
-    const std::string materials = (std::filesystem::path(recover.out) / "materials.json").string();
-    doc["recover"] = {{"out", recover.out}, {"materials", ReadJsonFile(materials, materials)}};
+    const RecoverResult recovered = RunRecover(recover, interrupted);
+    if (!options->output.json) return 0;
+    doc["recover"] = {{"out", recover.request.out}, {"materials", recovered.materials}};
     PrintJson(doc);
     return 0;
   };

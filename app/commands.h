@@ -11,7 +11,7 @@ using CommandRun = std::function<int()>;
 
 CommandRun AddInfoCommand(CLI::App& app);
 // `interrupted` says whether Ctrl-C or SIGTERM arrived. Every command takes
-// --json and --quiet (app/output.h, docs/cli.md).
+// --json and --quiet (cli/output.h, docs/cli.md).
 CommandRun AddDetectCommand(CLI::App& app, const std::function<bool()>& interrupted);
 CommandRun AddRegisterCommand(CLI::App& app);
 CommandRun AddCalibrateCommand(CLI::App& app, const std::function<bool()>& interrupted);
@@ -22,6 +22,6 @@ CommandRun AddResponseCommand(CLI::App& app);
 CommandRun AddFlatFieldCommand(CLI::App& app);
 CommandRun AddCaptureCommand(CLI::App& app, const std::function<bool()>& interrupted);
 CommandRun AddDevicesCommand(CLI::App& app);
-CommandRun AddBenchCommand(CLI::App& app, const std::function<bool()>& interrupted);
+CommandRun AddBenchCommand(CLI::App& app);
 
 }  // namespace lumiere

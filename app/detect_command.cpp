@@ -7,10 +7,11 @@
 #include <nlohmann/json.hpp>
 
 #include "app/commands.h"
-#include "app/output.h"
 #include "calib/tag_detector.h"
-#include "core/bundle.h"
-#include "core/json_field.h"
+#include "cli/output.h"
+#include "core/base/error.h"
+#include "core/base/json_field.h"
+#include "core/io/bundle.h"
 
 namespace lumiere {
 
@@ -51,7 +52,7 @@ CommandRun AddDetectCommand(CLI::App& app, const std::function<bool()>& interrup
     nlohmann::json images = nlohmann::json::array();
     for (size_t n = 0; n < options->images.size(); ++n) {
       const std::string& file = options->images[n];
-      if (!line.Count("detect", n, options->images.size())) throw std::runtime_error("interrupted");
+      if (!line.Count("detect", n, options->images.size())) throw Cancelled();
       const GreyImage image = ReadGreyImage(file, file);
       const auto start = std::chrono::steady_clock::now();
       const auto found = detector.Detect(image);

@@ -6,12 +6,12 @@
 #include <nlohmann/json.hpp>
 
 #include "app/commands.h"
-#include "app/output.h"
-#include "core/error.h"
-#include "core/flat_field.h"
-#include "core/image_io.h"
-#include "core/json_field.h"
-#include "core/response.h"
+#include "calib/flat_field.h"
+#include "cli/output.h"
+#include "core/base/error.h"
+#include "core/base/json_field.h"
+#include "core/io/image_io.h"
+#include "core/io/response.h"
 
 namespace lumiere {
 

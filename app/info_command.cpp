@@ -6,9 +6,9 @@
 #include <sstream>
 
 #include "app/commands.h"
-#include "app/output.h"
-#include "core/bundle.h"
-#include "core/json_field.h"
+#include "cli/output.h"
+#include "core/base/json_field.h"
+#include "core/io/bundle.h"
 
 namespace lumiere {
 namespace {

@@ -1,14 +1,14 @@
-// lumiere: a thin main (shared/STYLE.md): parse, run, one catch.
+// lumiere: a thin main (docs/architecture.md): parse, run, one catch.
 // Exit codes: 0 success, 1 runtime failure, 2 bad input or bad usage.
 #include <CLI/CLI.hpp>
 #include <csignal>
 #include <cstdio>
 #include <iostream>
 
-#include "app/build_info.h"
 #include "app/commands.h"
 #include "capture/frame_source.h"
-#include "core/error.h"
+#include "cli/build_info.h"
+#include "core/base/error.h"
 
 namespace {
 
@@ -41,7 +41,7 @@ int main(int argc, char** argv) {
   commands.emplace_back(nullptr, lumiere::AddFlatFieldCommand(app));
   commands.emplace_back(nullptr, lumiere::AddCaptureCommand(app, [] { return g_interrupted != 0; }));
   commands.emplace_back(nullptr, lumiere::AddDevicesCommand(app));
-  commands.emplace_back(nullptr, lumiere::AddBenchCommand(app, [] { return g_interrupted != 0; }));
+  commands.emplace_back(nullptr, lumiere::AddBenchCommand(app));
   const auto subcommands = app.get_subcommands({});
   for (size_t i = 0; i < commands.size(); ++i) commands[i].first = subcommands[i];
 
@@ -64,6 +64,9 @@ int main(int argc, char** argv) {
       if (command->parsed()) return run();
     std::cout << app.help();
     return 0;
+  } catch (const lumiere::Cancelled&) {
+    std::cerr << "\ninterrupted: no output written\n";
+    return 130;
   } catch (const lumiere::CaptureError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return e.code();

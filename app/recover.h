@@ -1,30 +1,23 @@
-// The recovery pipeline behind `lumiere recover`, callable from other
-// commands too (`lumiere capture --then recover`).
+// `lumiere recover` as other commands call it too (`lumiere capture --then
+// recover`): the pipeline (pipeline/recover.h) with a progress line on the
+// terminal and the summary (or materials.json with --json) on stdout.
 #pragma once
 
 #include <functional>
-#include <string>
 
-#include "core/forward.h"
-#include "core/inverse.h"
-#include "core/ladder.h"
+#include "pipeline/recover.h"
 
 namespace lumiere {
 
 struct RecoverSettings {
-  std::string bundle, out;
-  bool quiet = false, json = false;
-  ForwardOptions forward;
-  DiffuseRecoveryOptions recovery;
-  LadderOptions ladder;
-  double element_size = 0;    // metres; 0: the model's largest extent / 16
-  std::string registration;   // reuse this registration.json (no detection)
-  bool single_frame = false;  // read one frame even when the shots form a bracket
-  double budget = 0;          // seconds for the whole command (core/budget.h); 0: the defaults, no deadline
+  RecoverRequest request;
+  bool quiet = false;  // no progress, notes or summary
+  bool json = false;   // materials.json on stdout instead of the summary
 };
 
-// Registers, simulates, recovers and writes DIR whole (or nothing); returns
-// the exit code. `interrupted` says whether Ctrl-C or SIGTERM arrived.
-int RunRecover(RecoverSettings settings, const std::function<bool()>& interrupted);
+// Registers, simulates, recovers and writes the output folder whole (or
+// nothing). `interrupted` says whether Ctrl-C or SIGTERM arrived (the run
+// then throws Cancelled).
+RecoverResult RunRecover(const RecoverSettings& settings, const std::function<bool()>& interrupted);
 
 }  // namespace lumiere

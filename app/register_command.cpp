@@ -5,10 +5,10 @@
 #include <iostream>
 
 #include "app/commands.h"
-#include "app/output.h"
 #include "calib/register_bundle.h"
-#include "core/json_field.h"
-#include "core/text_file.h"
+#include "cli/output.h"
+#include "core/base/json_field.h"
+#include "core/base/text_file.h"
 
 namespace lumiere {
 

@@ -7,12 +7,12 @@
 #include <nlohmann/json.hpp>
 
 #include "app/commands.h"
-#include "app/output.h"
-#include "core/bracket.h"
-#include "core/error.h"
-#include "core/image_io.h"
-#include "core/json_field.h"
-#include "core/text_file.h"
+#include "calib/bracket.h"
+#include "cli/output.h"
+#include "core/base/error.h"
+#include "core/base/json_field.h"
+#include "core/base/text_file.h"
+#include "core/io/image_io.h"
 
 namespace lumiere {
 

@@ -25,18 +25,18 @@
 #endif
 
 #ifdef LUMIERE_FORM_FACTOR_CHART
-#include "app/chart.h"
+#include "report/chart.h"
 #endif
 #include "bench/forward_error.h"
-#include "core/bundle.h"
-#include "core/form_factor.h"
-#include "core/form_factor_rows.h"
-#include "core/forward.h"
-#include "core/hemicube.h"
-#include "core/image_io.h"
-#include "core/mesh.h"
-#include "core/radiosity.h"
-#include "core/raycaster.h"
+#include "core/geometry/raycaster.h"
+#include "core/io/bundle.h"
+#include "core/io/image_io.h"
+#include "core/render/form_factor.h"
+#include "core/render/form_factor_rows.h"
+#include "core/render/forward.h"
+#include "core/render/hemicube.h"
+#include "core/render/mesh.h"
+#include "core/render/radiosity.h"
 
 namespace {
 

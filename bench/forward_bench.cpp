@@ -3,8 +3,8 @@
 // each pass of the inverse costs), on the diffuse-room fixture's view.
 #include <benchmark/benchmark.h>
 
-#include "core/bundle.h"
-#include "core/forward.h"
+#include "core/io/bundle.h"
+#include "core/render/forward.h"
 
 namespace {
 

@@ -16,13 +16,13 @@
 #include <string>
 #include <vector>
 
-#include "core/bundle.h"
-#include "core/camera.h"
-#include "core/image.h"
-#include "core/index_map.h"
-#include "core/rigid3.h"
-#include "core/scene.h"
-#include "core/usable_mask.h"
+#include "core/checks/usable_mask.h"
+#include "core/geometry/camera.h"
+#include "core/geometry/rigid3.h"
+#include "core/geometry/scene.h"
+#include "core/io/bundle.h"
+#include "core/io/image.h"
+#include "core/render/index_map.h"
 
 namespace lumiere {
 

@@ -3,15 +3,15 @@
 // own single-ray throughput (rtcOccluded1 on float rays prepared in advance)
 // on the same scene and the same incoherent rays, one thread each. The
 // issue's goal: at least half of Embree's rate; the ratio is the two
-// benchmarks' items_per_second (docs/forward.md, "Synthetic image").
+// benchmarks' items_per_second (docs/forward.md, "The speed goal").
 #include <benchmark/benchmark.h>
 #include <embree3/rtcore.h>
 
 #include <random>
 #include <vector>
 
-#include "core/bundle.h"
-#include "core/raycaster.h"
+#include "core/geometry/raycaster.h"
+#include "core/io/bundle.h"
 
 namespace {
 

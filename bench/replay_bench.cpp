@@ -8,7 +8,7 @@
 #include <benchmark/benchmark.h>
 
 #include "capture/replay_source.h"
-#include "core/bundle.h"
+#include "core/io/bundle.h"
 
 namespace {
 

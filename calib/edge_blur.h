@@ -14,7 +14,7 @@
 
 #include "calib/grey_image.h"
 #include "calib/registration.h"
-#include "core/bundle.h"
+#include "core/io/bundle.h"
 
 namespace lumiere {
 

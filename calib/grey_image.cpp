@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "core/error.h"
-#include "core/image_io.h"
+#include "core/base/error.h"
+#include "core/io/image_io.h"
 
 namespace lumiere {
 
@@ -39,7 +39,7 @@ GreyImage LinearGrey(const Image& rgb, const Response& response, double scale) {
 GreyImage ReadGreyImage(const std::filesystem::path& path, const std::string& shown) {
   const ImageHeader header = ReadImageHeader(path, shown);  // existence and format checks
   if (header.format == "jpeg") {
-    LumaCodes luma = ReadJpegLuma(path, shown);  // libjpeg's grayscale output (core/image_io.h)
+    LumaCodes luma = ReadJpegLuma(path, shown);  // libjpeg's grayscale output (core/io/image_io.h)
     GreyImage out;
     out.width = luma.width;
     out.height = luma.height;

@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "core/image.h"
-#include "core/response.h"
+#include "core/io/image.h"
+#include "core/io/response.h"
 
 namespace lumiere {
 

@@ -12,7 +12,7 @@
 #include <set>
 
 #include "calib/opencv_pose.h"
-#include "core/error.h"
+#include "core/base/error.h"
 
 namespace lumiere {
 namespace {

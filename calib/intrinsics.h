@@ -2,7 +2,7 @@
 // corners of a chessboard, of a Kalibr aprilgrid, or of the tags of a bundle
 // (tags.json), then OpenCV's calibrateCamera (Zhang's method and
 // Levenberg-Marquardt over the pinhole + Brown-Conrady model k1, k2, p1, p2,
-// k3 of core/camera.h; OpenCV calib3d, "Camera Calibration").
+// k3 of core/geometry/camera.h; OpenCV calib3d, "Camera Calibration").
 //
 // A view is what one photo shows: its corners with their target-frame
 // positions. Views with too few corners are dropped, saying which and why;
@@ -26,9 +26,9 @@
 
 #include "calib/grey_image.h"
 #include "calib/tag_detector.h"
-#include "core/bundle.h"
-#include "core/camera.h"
-#include "core/rigid3.h"
+#include "core/geometry/camera.h"
+#include "core/geometry/rigid3.h"
+#include "core/io/bundle.h"
 
 namespace lumiere {
 

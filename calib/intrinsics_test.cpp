@@ -12,7 +12,7 @@
 #include <opencv2/imgproc.hpp>
 #include <random>
 
-#include "core/error.h"
+#include "core/base/error.h"
 
 namespace lumiere {
 namespace {

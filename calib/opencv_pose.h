@@ -4,7 +4,7 @@
 
 #include <opencv2/calib3d.hpp>
 
-#include "core/rigid3.h"
+#include "core/geometry/rigid3.h"
 
 namespace lumiere {
 

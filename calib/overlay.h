@@ -4,7 +4,7 @@
 #pragma once
 
 #include "calib/grey_image.h"
-#include "core/image.h"
+#include "core/io/image.h"
 
 namespace lumiere {
 

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "core/index_map.h"
+#include "core/render/index_map.h"
 
 namespace lumiere {
 

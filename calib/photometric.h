@@ -1,4 +1,4 @@
-// The photometric reference of the tags' paper (shared/spec/bundle.md,
+// The photometric reference of the tags' paper (docs/bundle_format.md,
 // paper_albedo): the pixels of each used tag that lie well inside one of its
 // cells, with that cell's albedo (white or black), read from the tag's
 // bitmap. Pixels within (0.5 + rms_px + 3 sigma) pixel footprints of a cell
@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "calib/register_bundle.h"
-#include "core/inverse.h"
+#include "core/inverse/inverse.h"
 
 namespace lumiere {
 
@@ -19,7 +19,7 @@ inline constexpr double kPaperBlurSigmas = 3.0;
 PhotometricReference TagPaperReference(const Bundle& bundle, const BundleRegistration& registration,
                                        const std::vector<uint8_t>& saturated);
 
-// The other reference (shared/spec/bundle.md, exposure_scale): the usable,
+// The other reference (docs/bundle_format.md, exposure_scale): the usable,
 // unsaturated pixels of the visible emitters of known Ke, each predicted as
 // Ke plus what it reflects. An emitter's own reflectance is not known; the
 // forward model's default for it (0.5) is used, which on the Cornell box

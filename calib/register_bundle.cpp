@@ -9,10 +9,10 @@
 
 #include "calib/edge_blur.h"
 #include "calib/overlay.h"
-#include "core/display.h"
-#include "core/image_io.h"
-#include "core/json_field.h"
-#include "core/text_file.h"
+#include "core/base/json_field.h"
+#include "core/base/text_file.h"
+#include "core/io/display.h"
+#include "core/io/image_io.h"
 
 namespace lumiere {
 

@@ -12,9 +12,9 @@
 #include "calib/edge_blur.h"
 #include "calib/registration.h"
 #include "calib/tag_detector.h"
-#include "core/bundle.h"
-#include "core/index_map.h"
-#include "core/usable_mask.h"
+#include "core/checks/usable_mask.h"
+#include "core/io/bundle.h"
+#include "core/render/index_map.h"
 
 namespace lumiere {
 

@@ -22,9 +22,9 @@
 #include <vector>
 
 #include "calib/tag_detector.h"
-#include "core/bundle.h"
-#include "core/camera.h"
-#include "core/rigid3.h"
+#include "core/geometry/camera.h"
+#include "core/geometry/rigid3.h"
+#include "core/io/bundle.h"
 
 namespace lumiere {
 

@@ -7,7 +7,7 @@
 //   intrinsics[5] = f (fx, pixels), cx, cy, k1, k2
 // Held constant: the aspect fy / fx and the distortion terms p1, p2, k3.
 // Residual (pixels) = project(cam_from_world * X) - detected, with the
-// OpenCV model of core/camera.h.
+// OpenCV model of core/geometry/camera.h.
 #pragma once
 
 #include <ceres/autodiff_cost_function.h>

@@ -8,8 +8,8 @@ add_library(lumiere_capture
   v4l2_device.cpp
   v4l2_source.cpp
 )
-target_include_directories(lumiere_capture PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(lumiere_capture PUBLIC lumiere_core PRIVATE PkgConfig::V4L2 nlohmann_json::nlohmann_json)
+lumiere_layer(lumiere_capture capture lumiere_core)
+target_link_libraries(lumiere_capture PRIVATE PkgConfig::V4L2 nlohmann_json::nlohmann_json)
 target_compile_definitions(lumiere_capture PRIVATE LUMIERE_V4L2_VERSION="${V4L2_VERSION}")
 if(LIBCAMERA_FOUND)
   # libcamera (with LTTng, GnuTLS, udev) in a module that libcamera_loader.cpp
@@ -17,8 +17,9 @@ if(LIBCAMERA_FOUND)
   # beside the executable; its path in this build tree is compiled in for the
   # tests. It holds its own copy of the small helpers the source uses.
   add_library(lumiere_libcamera MODULE libcamera_source.cpp exposure_confirmation.cpp pixel_format.cpp)
-  target_include_directories(lumiere_libcamera PRIVATE ${PROJECT_SOURCE_DIR})
-  target_link_libraries(lumiere_libcamera PRIVATE PkgConfig::LIBCAMERA)
+  target_include_directories(lumiere_libcamera PRIVATE
+                             $<TARGET_PROPERTY:lumiere_capture,INTERFACE_INCLUDE_DIRECTORIES>)
+  target_link_libraries(lumiere_libcamera PRIVATE PkgConfig::LIBCAMERA Eigen3::Eigen nlohmann_json::nlohmann_json)
   set_target_properties(lumiere_libcamera PROPERTIES
     LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/app
     CXX_VISIBILITY_PRESET hidden)

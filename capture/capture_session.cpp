@@ -5,10 +5,11 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
-#include "core/image_io.h"
-#include "core/json_field.h"
-#include "core/seconds.h"
-#include "core/text_file.h"
+#include "core/base/error.h"
+#include "core/base/json_field.h"
+#include "core/base/seconds.h"
+#include "core/base/text_file.h"
+#include "core/io/image_io.h"
 
 namespace lumiere {
 
@@ -55,7 +56,7 @@ CaptureSummary RunCapture(FrameSource& source, const CaptureOptions& options,
         if (!source.Next(options.timeout_ms)) break;
     }
     for (int k = 0; options.frames == 0 || k < options.frames; ++k) {
-      if (interrupted()) throw std::runtime_error("interrupted");
+      if (interrupted()) throw Cancelled();
       auto frame = source.Next(options.timeout_ms);
       if (!frame) {
         summary.ended = source.Ended();

@@ -1,4 +1,4 @@
-// Frame sources (shared/STYLE.md, after libcamera's `cam`): one interface,
+// Frame sources (docs/architecture.md, after libcamera's `cam`): one interface,
 // several implementations (V4L2, replay of a recorded bundle). A capture
 // loop asks for frames with a timeout; device errors it can act on are
 // CaptureErrors naming the device and what to try.
@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "core/image.h"
+#include "core/io/image.h"
 
 namespace lumiere {
 

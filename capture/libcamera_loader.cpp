@@ -5,7 +5,7 @@
 
 #include "capture/libcamera_module.h"
 #include "capture/libcamera_source.h"
-#include "core/module_loader.h"
+#include "core/base/module_loader.h"
 
 namespace lumiere {
 namespace {

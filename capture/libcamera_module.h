@@ -1,6 +1,6 @@
 // The interface between lumiere_capture (libcamera_loader.cpp) and the
 // libcamera module, liblumiere_libcamera.so (libcamera_source.cpp): a table
-// of functions, loaded with dlopen (core/module_loader.h) by the first call
+// of functions, loaded with dlopen (core/base/module_loader.h) by the first call
 // that needs a camera. Built together with lumiere (one compiler, one
 // standard library), so the table passes C++ types. Its functions return
 // errors, they do not throw; the source it opens is a FrameSource whose

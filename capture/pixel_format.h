@@ -7,7 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "core/image.h"
+#include "core/io/image.h"
 
 namespace lumiere {
 

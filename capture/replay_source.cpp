@@ -2,8 +2,8 @@
 
 #include <thread>
 
-#include "core/image_io.h"
-#include "core/text_file.h"
+#include "core/base/text_file.h"
+#include "core/io/image_io.h"
 
 namespace lumiere {
 

@@ -9,7 +9,7 @@
 #include <memory>
 
 #include "capture/frame_source.h"
-#include "core/bundle.h"
+#include "core/io/bundle.h"
 
 namespace lumiere {
 

@@ -11,8 +11,8 @@
 
 #include "capture/capture_session.h"
 #include "capture/fake_v4l2_device.h"
-#include "core/bundle.h"
-#include "core/image_io.h"
+#include "core/io/bundle.h"
+#include "core/io/image_io.h"
 
 namespace lumiere {
 namespace {

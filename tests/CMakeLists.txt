@@ -40,10 +40,33 @@ lumiere_e2e(bench test_bench.py)
 
 # Checks against the fixtures' closed forms and Cycles renders, in C++.
 lumiere_test(fixture_checks_test SOURCES fixture_checks_test.cpp DEPS lumiere_core nlohmann_json::nlohmann_json)
-lumiere_test(forward_vs_cycles_test SOURCES forward_vs_cycles_test.cpp DEPS lumiere_core nlohmann_json::nlohmann_json)
-lumiere_test(response_fixture_test SOURCES response_fixture_test.cpp DEPS lumiere_core nlohmann_json::nlohmann_json)
+lumiere_test(forward_vs_cycles_test SOURCES forward_vs_cycles_test.cpp DEPS lumiere_core lumiere_bench_metrics nlohmann_json::nlohmann_json)
+lumiere_test(response_fixture_test SOURCES response_fixture_test.cpp DEPS lumiere_calib nlohmann_json::nlohmann_json)
 
 add_test(NAME report.chromium
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_report.py $<TARGET_FILE:lumiere>
                  ${PROJECT_SOURCE_DIR})
 set_tests_properties(report.chromium PROPERTIES SKIP_RETURN_CODE 77)
+
+# The layers (docs/architecture.md): every include against the allowed
+# matrix, the check's own test, and the build's include roots at work: a
+# forbidden include fails to compile, an allowed one compiles.
+add_test(NAME layering.includes COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layering.py ${PROJECT_SOURCE_DIR})
+add_test(NAME layering.self_test COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layering.py --self-test)
+add_test(NAME layering.forbidden_include_fails_to_compile
+         COMMAND ${CMAKE_CXX_COMPILER} -std=c++20 -fsyntax-only -I${PROJECT_BINARY_DIR}/include/lumiere_calib
+                 ${CMAKE_CURRENT_SOURCE_DIR}/layering/calib_includes_capture.cpp)
+set_tests_properties(layering.forbidden_include_fails_to_compile PROPERTIES
+                     PASS_REGULAR_EXPRESSION "capture/frame_source.h: No such file or directory")
+add_test(NAME layering.allowed_include_compiles
+         COMMAND ${CMAKE_CXX_COMPILER} -std=c++20 -fsyntax-only -I${PROJECT_BINARY_DIR}/include/lumiere_calib
+                 ${CMAKE_CURRENT_SOURCE_DIR}/layering/calib_includes_core.cpp)
+
+# The code's form (docs/architecture.md, "Style"): clang-format on every
+# source, no function over 120 lines (clang-tidy's readability-function-size)
+# but those listed in tests/function_size_allowlist.txt, and the checks' own test.
+add_test(NAME style.format COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/style.py format ${PROJECT_SOURCE_DIR})
+add_test(NAME style.function_size
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/style.py function-size ${PROJECT_SOURCE_DIR}
+                 ${PROJECT_BINARY_DIR})
+add_test(NAME style.self_test COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/style.py --self-test)

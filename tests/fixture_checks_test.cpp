@@ -6,7 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "core/image_io.h"
+#include "core/io/image_io.h"
 
 namespace lumiere {
 namespace {

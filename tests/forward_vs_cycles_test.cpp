@@ -13,9 +13,9 @@
 #include <string>
 
 #include "bench/forward_error.h"
-#include "core/bundle.h"
-#include "core/forward.h"
-#include "core/image_io.h"
+#include "core/io/bundle.h"
+#include "core/io/image_io.h"
+#include "core/render/forward.h"
 
 namespace lumiere {
 namespace {

@@ -10,8 +10,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "core/bracket.h"
-#include "core/image_io.h"
+#include "calib/bracket.h"
+#include "core/io/image_io.h"
 
 namespace lumiere {
 namespace {

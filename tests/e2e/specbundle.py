@@ -1,4 +1,4 @@
-"""A capture bundle written straight from shared/spec/bundle.md, independent of
+"""A capture bundle written straight from docs/bundle_format.md, independent of
 lumiere's own code: the end-to-end tests use it to check that lumiere reads
 bundles that other tools write. Includes a minimal PNG encoder (zlib + CRC)."""
 import json

@@ -60,7 +60,7 @@ def case_opencv_photos_meet_the_goals(lumiere, source):
     expect(abs(c["cx"] - OPENCV_CX) <= 3 and abs(c["cy"] - OPENCV_CY) <= 3, (c["cx"], c["cy"]))
     # OpenCV's own sample reports 0.39 px over these views.
     expect(s["rms_px"] <= 0.5, s["rms_px"])
-    # camera.json in the spec's form (shared/spec/bundle.md), the same camera.
+    # camera.json in the spec's form (docs/bundle_format.md), the same camera.
     expect((camera["width"], camera["height"]) == (640, 480), camera)
     expect(len(camera["distortion"]) == 5, camera["distortion"])
     expect(all(camera[k] == c[k] for k in ("fx", "fy", "cx", "cy")), camera)

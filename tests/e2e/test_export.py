@@ -46,7 +46,7 @@ def write_png(path, width, height, rgb):
 
 MAP_CODES = [[(255, 0, 0), (0, 255, 0)], [(0, 0, 255), (51, 102, 153)]]  # 2 x 2, top row first
 
-# Every model of the ladder on room_diffuse's objects (shared/spec/bundle.md's fields).
+# Every model of the ladder on room_diffuse's objects (docs/bundle_format.md's fields).
 LADDER = {
     "floor": {"model": "diffuse", "rd": [0.42, 0.33, 0.24], "error": 0.01, "reliable": True, "pixels": 4000},
     "ceiling": {"model": "specular", "rd": [0, 0, 0], "rs": [0.9, 0.8, 0.7]},

@@ -132,7 +132,7 @@ def case_ladder_room(lumiere, source):
 def case_anisotropic_rung(lumiere, source):
     """The anisotropic rung on room_ladder's brushed plate, at the default
     settings (issue 6: every observed object on its rung). The isotropic rung
-    leaves 0.100 there; its own threshold (docs/forward.md, "Thresholds": the
+    leaves 0.100 there; its own threshold (docs/ladder.md, "Thresholds": the
     lamp's lobe is most of the plate's light, and the highlight's slope is not
     noise) is 0.048, so the ladder climbs on. Checked: the rung, the direction
     within issue 6's 5 degrees, alpha_x and alpha_y within 25% (measured 0.0500
@@ -264,7 +264,7 @@ def case_unseen_emitter_of_unknown_radiance(lumiere, source):
     scaled each pass so that the tags' paper matches the photo. Measured: Ke 20.50, 19.81,
     17.67 for 20, 19, 17 (2.5-4.3% high: with the paper spent on Ke, the unobserved walls keep
     the observed mean, and Ke makes up the light the forward model then misses, 2.9% at the
-    paper on this room: docs/forward.md), rd RMS 0.0098. Bounds: Ke within 6% (twice that
+    paper on this room: docs/ladder.md), rd RMS 0.0098. Bounds: Ke within 6% (twice that
     shortfall), rd the goal. With the exposure unknown as well, the paper cannot fix both:
     exit 1 naming the lamp, nothing written."""
     fixture = os.path.join(source, "fixtures/room_variants/unknown_ke_unseen")
@@ -373,7 +373,7 @@ def case_clipped_highlights(lumiere, source):
     clipped value: if it stays diffuse it is flagged for that."""
     fixture = os.path.join(source, "fixtures/room_ladder")
     truth = json.load(open(os.path.join(fixture, "truth.json")))["materials"]
-    unclipped = {"panel": 9827, "brushed": 5992}  # usable pixels of the EXR frame (docs/forward.md)
+    unclipped = {"panel": 9827, "brushed": 5992}  # usable pixels of the EXR frame (docs/ladder.md)
     with tempfile.TemporaryDirectory() as tmp:
         results = {}
         for factor in (0.25, 0.5):
@@ -436,7 +436,7 @@ def case_budget_trades_accuracy_for_time(lumiere, source):
     """`--budget`: a budget no setting can meet gets the coarsest plan (and
     says so), a generous one recover's defaults; the coarse plan still
     recovers room_diffuse within issue 6's rd goal, every object still
-    diffuse (docs/forward.md, "Time budget"). --budget and --element-size
+    diffuse (docs/budget.md). --budget and --element-size
     together are refused."""
     fixture = os.path.join(source, "fixtures/room_diffuse")
     truth = json.load(open(os.path.join(fixture, "truth.json")))["materials"]
@@ -465,7 +465,7 @@ def case_budget_trades_accuracy_for_time(lumiere, source):
 
 def case_budget_on_the_ladder_room(lumiere, source):
     """`--budget` on a glossy room (room_ladder): the ladder plans its glossy
-    samples for what the first diffuse recovery leaves (core/ladder.h). A
+    samples for what the first diffuse recovery leaves (core/inverse/ladder.h). A
     budget nothing can meet gets the fewest samples with `fits: false`; the
     climbs and rounds it leaves out are named, and every object whose climb
     was cut says so (`reliable: false`, the time budget as the reason); the
@@ -509,7 +509,7 @@ def case_budget_on_the_ladder_room(lumiere, source):
 def case_peak_memory_of_a_1280x960_photo(lumiere, source):
     """Issue 9: the peak resident set of `recover` on fixtures/room_large
     (room_diffuse at 1280 x 960) under 300 MiB, and the recovery as good as
-    at 640 x 480 (docs/forward.md, "Memory"). This process's only child is
+    at 640 x 480 (docs/ladder.md, "Memory"). This process's only child is
     the command, so RUSAGE_CHILDREN's maximum is its own."""
     fixture = os.path.join(source, "fixtures/room_large")
     truth = json.load(open(os.path.join(fixture, "truth.json")))["materials"]

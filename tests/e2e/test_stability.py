@@ -312,7 +312,7 @@ def case_recovery_misregistration(lumiere, source):
     """A pose that looks reliable but is off: 0.5 px stays within the goal; 2 px (rd RMS
     0.096 measured) is flagged by the tags' paper, whose black and white cells mix; 5 px,
     where the paper is no longer measured (0.095, silently wrong before), by the model's
-    edges against the photo's (core/edge_alignment.h), which it places 5 px off."""
+    edges against the photo's (core/checks/edge_alignment.h), which it places 5 px off."""
     fixture = os.path.join(source, "fixtures/room_diffuse")
     truth = json.load(open(os.path.join(fixture, "truth.json")))
     camera = json.load(open(os.path.join(fixture, "bundle/camera.json")))

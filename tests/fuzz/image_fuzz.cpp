@@ -1,6 +1,6 @@
-// libFuzzer target: lumiere's image reader (core/image_io.h) on arbitrary
+// libFuzzer target: lumiere's image reader (core/io/image_io.h) on arbitrary
 // bytes, decoded from memory as each format a bundle's frames may have (PNG,
-// JPEG, EXR: shared/spec/bundle.md). Any input must give an image or an
+// JPEG, EXR: docs/bundle_format.md). Any input must give an image or an
 // InputError; never a crash, a hang, a leak or undefined behaviour.
 //
 // The pixel limit is lowered to 2^20 here so that a header declaring a large
@@ -13,8 +13,8 @@
 #include <cstdint>
 #include <string>
 
-#include "core/error.h"
-#include "core/image_io.h"
+#include "core/base/error.h"
+#include "core/io/image_io.h"
 
 namespace {
 constexpr int64_t kFuzzMaxPixels = int64_t(1) << 20;
@@ -23,8 +23,8 @@ constexpr int64_t kFuzzMaxPixels = int64_t(1) << 20;
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
   OIIO::attribute("threads", 1);  // no worker pool: the same input decodes the same way every time
   OIIO::attribute("exr_threads", 0);
-  lumiere::LoadImageCodecs();  // the module that decodes (core/image_codecs.h), its coverage counted from the
-                               // start
+  lumiere::LoadImageCodecs();  // the module that decodes (core/io/image_codecs.h), its coverage counted from
+                               // the start
   return 0;
 }
 

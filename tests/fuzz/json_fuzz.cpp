@@ -5,9 +5,9 @@
 #include <filesystem>
 #include <string>
 
-#include "core/bundle.h"
-#include "core/json_field.h"
-#include "core/response.h"
+#include "core/base/json_field.h"
+#include "core/io/bundle.h"
+#include "core/io/response.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);

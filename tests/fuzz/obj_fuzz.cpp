@@ -4,7 +4,7 @@
 #include <cstdint>
 #include <string_view>
 
-#include "core/obj_reader.h"
+#include "core/io/obj_reader.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string_view text(reinterpret_cast<const char*>(data), size);

@@ -1,0 +1,150 @@
+// `lumiere-bench [--quick] --out DIR` (run as `lumiere bench`): speed against accuracy, measured on
+// this machine, as CSV tables and log-log SVG charts (docs/benchmarks.md):
+//   form_factors*.csv/.svg  form-factor error vs time per method on Howell's
+//                           closed forms (issue 9, item 1);
+//   radiosity.csv/.svg      progressive refinement's error vs time against a
+//                           converged Gauss-Seidel solve, Cornell box (item 2);
+//   hierarchical.csv        hierarchical radiosity's error vs time over its
+//                           epsilon, the same reference (item 2; on radiosity.svg);
+//   scaling_*.csv/.svg      time vs pixels and vs elements with the fitted
+//                           log-log slope (item 5);
+//   detection.csv/.svg      tag detection time vs resolution and decimation
+//                           (item 6);
+//   forward_vs_cycles.csv/.svg  the forward render's error vs time per
+//                           form-factor method and solver setting, beside
+//                           Blender Cycles at several sample counts on the
+//                           same view, timed in the same run (item 3);
+//   recovery_budget.csv/.svg  recovery's accuracy per rung vs the time of
+//                           `recover --budget` (item 4).
+// Everything is measured before anything is written; each file is then
+// written to a temporary name and renamed, so Ctrl-C leaves no partial file.
+#include <fcntl.h>
+#include <signal.h>
+
+#include "bench/suite/common.h"
+
+#ifndef LUMIERE_SOURCE_DIR
+#define LUMIERE_SOURCE_DIR "."
+#endif
+
+namespace lumiere {
+
+// Every item of issue 9's list is measured; the JSON keeps the key.
+const std::vector<std::string> kNotImplemented = {};
+
+namespace {
+
+int BenchMain(int argc, char** argv, const std::function<bool()>& interrupted) {
+  CLI::App app{"lumiere bench: speed against accuracy on this machine (docs/benchmarks.md)", "lumiere bench"};
+  struct Options {
+    bool quick = false;
+    std::string out;
+    std::string fixtures = std::string(LUMIERE_SOURCE_DIR) + "/fixtures";
+    OutputFlags output;
+  };
+  auto options = std::make_shared<Options>();
+  CLI::App* command = &app;
+  command->add_flag("--quick", options->quick, "Fewer settings and shorter timings (well under 2 minutes)");
+  command->add_option("--out", options->out, "The folder to write the tables and charts into")->required();
+  command
+      ->add_option("--fixtures", options->fixtures,
+                   "The fixtures folder (cornell, room_diffuse); default: the source tree's")
+      ->capture_default_str();
+  AddOutputFlags(
+      command, &options->output,
+      "Print the measurements (per section), the machine, what is not implemented, and \"written\"");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+  {
+    const auto start = Clock::now();
+    BenchSettings settings;
+    settings.quick = options->quick;
+    settings.fixtures = options->fixtures;
+    settings.min_seconds = options->quick ? 0.05 : 0.3;
+    const Machine machine = Machine::This();
+    Steps steps(options->output.quiet, interrupted);
+    const Cornell cornell(settings.fixtures);
+    std::vector<Section> sections;
+    sections.push_back(FormFactors(settings, machine, steps));
+    sections.push_back(FormFactorRowsOnCornell(settings, machine, cornell, steps));
+    sections.push_back(Radiosity(settings, machine, cornell, steps));
+    sections.push_back(Scaling(settings, machine, cornell, steps));
+    sections.push_back(Detection(settings, machine, steps));
+    sections.push_back(ForwardVsCycles(settings, machine, cornell, steps));
+    sections.push_back(RecoveryBudget(settings, machine, steps));
+    steps.Done();
+    // All measured: write each file atomically.
+    const std::filesystem::path out(options->out);
+    std::filesystem::create_directories(out);
+    nlohmann::json written = nlohmann::json::array();
+    for (const Section& section : sections)
+      for (const auto& [name, contents] : section.files) {
+        WriteFileAtomic(out / name, contents);
+        written.push_back((out / name).string());
+      }
+    const double seconds = SecondsSince(start);
+    if (options->output.json) {
+      nlohmann::json doc = {{"quick", options->quick},
+                            {"machine",
+                             {{"cores", machine.cores},
+                              {"cpu", machine.cpu},
+                              {"date", machine.date},
+                              {"load_average", machine.load}}},
+                            {"form_factors", sections[0].summary},
+                            {"form_factor_rows", sections[1].summary},
+                            {"radiosity", sections[2].summary},
+                            {"scaling", sections[3].summary},
+                            {"detection", sections[4].summary},
+                            {"forward_vs_cycles", sections[5].summary},
+                            {"recovery_budget", sections[6].summary},
+                            {"not_implemented", kNotImplemented},
+                            {"seconds", seconds},
+                            {"written", written}};
+      PrintJson(doc);
+      return 0;
+    }
+    if (options->output.quiet) return 0;
+    std::cout << "bench" << (options->quick ? " --quick" : "") << " on " << machine.Line() << "\n";
+    for (const Section& section : sections)
+      for (const std::string& line : section.lines) std::cout << "  " << line << "\n";
+    for (const std::string& line : kNotImplemented) std::cout << "  " << line << "\n";
+    std::cout << "wrote " << written.size() << " files into " << options->out << " in "
+              << Fmt(seconds, "%.1f") << " s\n";
+    return 0;
+  }
+}
+
+}  // namespace
+}  // namespace lumiere
+
+namespace {
+volatile std::sig_atomic_t g_interrupted = 0;
+void OnSignal(int) { g_interrupted = 1; }
+}  // namespace
+
+// Exit codes as lumiere's: 0 success, 1 runtime failure, 2 bad input or
+// usage, 130 interrupted (nothing written).
+int main(int argc, char** argv) {
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  try {
+    return lumiere::BenchMain(argc, argv, [] { return g_interrupted != 0; });
+  } catch (const lumiere::Cancelled&) {
+    std::cerr << "\ninterrupted: no output written\n";
+    return 130;
+  } catch (const lumiere::InputError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    if (g_interrupted) {
+      std::cerr << "\ninterrupted: no output written\n";
+      return 130;
+    }
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  }
+}

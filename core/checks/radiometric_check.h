@@ -1,0 +1,90 @@
+// What the photo's noise and its response curve do to each object's
+// reflectance, predicted from the photo itself (issue 6: "make it fail
+// clearly there, never silently wrong"; docs/stability.md).
+//
+// Noise. A pixel's linear value is g(v) for its code v, and g (sRGB, a
+// gamma) is curved: E[g(v + n)] differs from g(v), so zero-mean noise on the
+// codes moves an object's mean linear value, and its rd with it, before any
+// model sees it. Codes also clip at 0, and pixels at the saturation code are
+// dropped, which moves the mean of those kept further. The prediction: the
+// object's clean codes estimated by a local mean of its codes (a smooth
+// surface's shading varies slowly; the noise left in a 7 x 7 mean is a
+// seventh), the noise sigma measured on its neighbouring pixels' differences,
+// and each clean code put through the noise in expectation (clipped,
+// rounded, dropped at saturation): the kept mean of g against the clean mean.
+//
+// Response curve. The tags' white and black cells (PaperCheck) see the same
+// light, so photo / (albedo x S) is the same on both when the linear values
+// are linear in radiance. The black cells' ratio r to the white, divided by
+// what the noise alone predicts for it, measures how far the chain is from
+// linear at the black paper's level: a relative error |r - 1|. One pair of
+// grey levels cannot tell the shape of the curve's error, so every object is
+// taken to be as far off, relative to the white paper, as the black paper
+// is: an rd error of |r - 1| x rd. Measured on declared gammas 1.6-3.0 for
+// an sRGB photo, that bounds every object's error but one (docs/stability.md).
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "core/inverse/inverse.h"
+#include "core/io/image.h"
+#include "core/io/response.h"
+#include "core/render/index_map.h"
+
+namespace lumiere {
+
+// One set of pixels: an object's usable pixels, or one kind of paper cell.
+struct CodeStatistics {
+  size_t pixels = 0;
+  double sigma = 0;                                       // noise, normalised code units (1 = full scale)
+  Eigen::Vector3d mean_linear = Eigen::Vector3d::Zero();  // mean g(v) - black level, per channel
+  Eigen::Vector3d noise_bias = Eigen::Vector3d::Zero();   // predicted relative bias of that mean
+};
+
+struct NoiseBias {
+  // An integer-coded frame: float frames have no codes to clip or curve, and
+  // keep noise_bias 0 (pixels and mean_linear are measured on any frame).
+  bool measured = false;
+  double sigma = 0;  // the whole photo's noise, normalised code units
+  int bits = 8;
+  std::vector<CodeStatistics> objects;  // by object index (index value - 1)
+  CodeStatistics white, black;          // the tags' paper cells (pixels 0 without paper)
+};
+
+// Pairs of horizontal neighbours a set needs for its own sigma; with fewer
+// it takes the whole photo's.
+inline constexpr size_t kMinNoisePairs = 64;
+
+// The clean-code window's half side (7 x 7).
+inline constexpr int kCleanWindow = 3;
+
+// `values`: the frame as read (normalised codes, before the response);
+// `usable`: per pixel, the usable-pixel mask (saturated pixels included);
+// `saturated`: per pixel; `paper`: the tags' paper pixels with their
+// albedos (may be empty). Objects are the index map's values 1..objects.
+NoiseBias MeasureNoiseBias(const Image& values, const ImageHeader& header, const Response& response,
+                           double black_level, const IndexMap& map, const std::vector<uint8_t>& usable,
+                           const std::vector<uint8_t>& saturated, size_t objects,
+                           const PhotometricReference& paper);
+
+// The noise's predicted rd error on an object of reflectance `rd`: the RMS
+// over channels of rd_c x bias_c (issue 6's goal is an RMS). The light the
+// object receives from surfaces whose rds the same noise moved is left out:
+// it cancels part of the bias on a surface lit mostly indirectly (measured:
+// docs/stability.md), so this errs on the side of flagging.
+double NoiseRdError(const CodeStatistics& s, const Eigen::Vector3d& rd);
+
+// The chain's error the paper shows, after the noise's part.
+struct CurveCheck {
+  bool measured = false;
+  double noise_ratio = 1;     // the black-to-white ratio the noise alone predicts
+  double relative_error = 0;  // |ratio / noise_ratio - 1|, less two of the ratio's standard errors
+};
+CurveCheck CheckCurve(const PaperCheck& paper, const NoiseBias& noise);
+
+// Its rd error on an object: relative_error x the RMS of rd over channels.
+double CurveRdError(const CurveCheck& curve, const Eigen::Vector3d& rd);
+
+}  // namespace lumiere

@@ -1,0 +1,128 @@
+#include "core/geometry/scene.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace lumiere {
+
+bool Polygon::HasTexcoords() const {
+  return !texcoord.empty() && std::all_of(texcoord.begin(), texcoord.end(), [](int t) { return t >= 0; });
+}
+
+double Object::Area() const {
+  double a = 0;
+  for (const Polygon& p : polygons) a += p.area;
+  return a;
+}
+
+std::optional<int> Scene::FindObject(const std::string& name) const {
+  for (size_t i = 0; i < objects.size(); ++i)
+    if (objects[i].name == name) return int(i);
+  return std::nullopt;
+}
+
+std::optional<int> Scene::FindMaterial(const std::string& name) const {
+  for (size_t i = 0; i < materials.size(); ++i)
+    if (materials[i].name == name) return int(i);
+  return std::nullopt;
+}
+
+const Material* Scene::MaterialOf(const Polygon& polygon) const {
+  if (polygon.material < 0 || polygon.material >= int(materials.size())) return nullptr;
+  return &materials[polygon.material];
+}
+
+bool Scene::PolygonEmits(const Polygon& polygon) const {
+  const Material* m = MaterialOf(polygon);
+  return m && m->IsEmitter();
+}
+
+bool Scene::ObjectEmits(const Object& object) const {
+  return std::any_of(object.polygons.begin(), object.polygons.end(),
+                     [&](const Polygon& p) { return PolygonEmits(p); });
+}
+
+std::vector<Eigen::Vector3d> Scene::KnownKe() const {
+  std::vector<Eigen::Vector3d> ke(objects.size(), Eigen::Vector3d::Zero());
+  for (size_t o = 0; o < objects.size(); ++o)
+    for (const Polygon& p : objects[o].polygons)
+      if (const Material* m = MaterialOf(p); m && !m->ke_unknown && m->Ke.maxCoeff() > 0) ke[o] = m->Ke;
+  return ke;
+}
+
+size_t Scene::TriangleCount() const {
+  size_t n = 0;
+  for (const Object& o : objects) n += o.triangles.size();
+  return n;
+}
+
+Eigen::AlignedBox3d Scene::Bounds() const {
+  Eigen::AlignedBox3d box;
+  for (const Object& o : objects)
+    for (const Polygon& p : o.polygons)
+      for (int i : p.position) box.extend(positions[i]);
+  return box;
+}
+
+Eigen::Vector3d NewellNormal(const std::vector<Eigen::Vector3d>& loop) {
+  Eigen::Vector3d n = Eigen::Vector3d::Zero();
+  for (size_t i = 0; i < loop.size(); ++i) n += loop[i].cross(loop[(i + 1) % loop.size()]);
+  return n;
+}
+
+std::vector<std::array<int, 3>> TriangulateLoop(const std::vector<Eigen::Vector3d>& loop) {
+  std::vector<std::array<int, 3>> triangles;
+  const int n = int(loop.size());
+  if (n < 3) return triangles;
+  const Eigen::Vector3d normal = NewellNormal(loop);
+  if (!(normal.norm() > 0)) return triangles;
+  // Project onto the plane spanned by (u, w) with u x w = normal direction.
+  const Eigen::Vector3d z = normal.normalized();
+  const Eigen::Vector3d u = z.unitOrthogonal();
+  const Eigen::Vector3d w = z.cross(u);
+  std::vector<Eigen::Vector2d> p(n);
+  for (int i = 0; i < n; ++i) p[i] = {loop[i].dot(u), loop[i].dot(w)};
+
+  auto cross2 = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c) {
+    return (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
+  };
+  // Scale for the area tolerance: the loop's squared extent.
+  double extent2 = 0;
+  for (int i = 1; i < n; ++i) extent2 = std::max(extent2, (p[i] - p[0]).squaredNorm());
+  const double area_eps = 1e-12 * extent2;
+
+  std::vector<int> remaining(n);
+  std::iota(remaining.begin(), remaining.end(), 0);
+  auto emit = [&](int a, int b, int c) {
+    if (cross2(p[a], p[b], p[c]) > area_eps) triangles.push_back({a, b, c});
+  };
+  while (remaining.size() > 3) {
+    const int m = int(remaining.size());
+    int ear = -1;
+    for (int k = 0; k < m && ear < 0; ++k) {
+      const int a = remaining[(k + m - 1) % m], b = remaining[k], c = remaining[(k + 1) % m];
+      const double turn = cross2(p[a], p[b], p[c]);
+      if (turn < -area_eps) continue;  // reflex vertex
+      bool empty = true;
+      for (int j : remaining) {
+        if (j == a || j == b || j == c) continue;
+        // Inside or on the boundary of triangle (a, b, c)?
+        if (cross2(p[a], p[b], p[j]) >= -area_eps && cross2(p[b], p[c], p[j]) >= -area_eps &&
+            cross2(p[c], p[a], p[j]) >= -area_eps && turn > area_eps) {
+          empty = false;
+          break;
+        }
+      }
+      if (empty) ear = k;
+    }
+    if (ear < 0) ear = 0;  // self-intersecting loop: clip anyway (documented in obj_reader.h)
+    const int a = remaining[(ear + m - 1) % m], b = remaining[ear], c = remaining[(ear + 1) % m];
+    emit(a, b, c);
+    remaining.erase(remaining.begin() + ear);
+  }
+  emit(remaining[0], remaining[1], remaining[2]);
+  return triangles;
+}
+
+}  // namespace lumiere

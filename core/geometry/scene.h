@@ -1,0 +1,87 @@
+// The scene model: objects -> polygons -> triangles, with materials that may
+// emit. Read from a bundle's scene.obj (+ scene.mtl) by obj_reader.h.
+//
+// A polygon's front is the side from which its vertices run counter-clockwise
+// (docs/bundle_format.md): its front normal is the right-handed Newell normal
+// of its vertex loop. Surfaces reflect and emit on their front only.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace lumiere {
+
+struct Material {
+  std::string name;
+  Eigen::Vector3d Ke = Eigen::Vector3d::Zero();  // emitted radiance (unit of Ke)
+  bool ke_unknown = false;                       // `Ke -1 -1 -1`: an emitter of unknown radiance
+  bool defined = false;                          // found in an MTL file (else only named by usemtl)
+
+  bool IsEmitter() const { return ke_unknown || Ke.maxCoeff() > 0; }
+};
+
+struct Triangle {
+  std::array<int, 3> v;  // indices into Scene::positions, counter-clockwise seen from the front
+  int polygon = 0;       // index into Object::polygons
+};
+
+struct Polygon {
+  std::vector<int> position;                         // indices into Scene::positions (loop order)
+  std::vector<int> texcoord;                         // indices into Scene::texcoords, or -1 each
+  std::vector<int> normal;                           // indices into Scene::normals, or -1 each
+  int material = -1;                                 // index into Scene::materials, -1 for none
+  int line = 0;                                      // line of the `f` statement in scene.obj
+  Eigen::Vector3d front = Eigen::Vector3d::UnitZ();  // unit front normal
+  double area = 0;                                   // m^2, sum of its triangles' areas
+  bool planar = true;
+
+  bool HasTexcoords() const;
+};
+
+struct Object {
+  std::string name;
+  int line = 0;  // line of the `o`/`g` that named it (0 for the implicit one)
+  std::vector<Polygon> polygons;
+  std::vector<Triangle> triangles;
+
+  double Area() const;
+};
+
+struct Scene {
+  std::vector<Eigen::Vector3d> positions;  // metres, world frame
+  std::vector<Eigen::Vector2d> texcoords;  // OBJ (u, v); (0, 0) is the image's bottom-left
+  std::vector<Eigen::Vector3d> normals;
+  std::vector<Material> materials;
+  std::vector<Object> objects;  // in the order of scene.obj (index map ids 1..N)
+
+  // Index of the object with this name, or nullopt.
+  std::optional<int> FindObject(const std::string& name) const;
+  // Index of the material with this name, or nullopt.
+  std::optional<int> FindMaterial(const std::string& name) const;
+
+  const Material* MaterialOf(const Polygon& polygon) const;
+  bool PolygonEmits(const Polygon& polygon) const;
+  // An object emits when any of its polygons does.
+  bool ObjectEmits(const Object& object) const;
+  // Ke per object from its materials (0 where unknown or not emitting).
+  std::vector<Eigen::Vector3d> KnownKe() const;
+
+  size_t TriangleCount() const;
+  // Bounds of the vertices that faces use.
+  Eigen::AlignedBox3d Bounds() const;
+};
+
+// Newell's normal of a vertex loop: its direction is the right-handed normal
+// of the loop and its length twice the area of a planar loop.
+Eigen::Vector3d NewellNormal(const std::vector<Eigen::Vector3d>& loop);
+
+// Triangulates a simple polygon loop by ear clipping in the plane of its
+// Newell normal. Returns triangles as index triples into `loop`, each with the
+// loop's orientation; zero-area ears (collinear runs) are dropped.
+std::vector<std::array<int, 3>> TriangulateLoop(const std::vector<Eigen::Vector3d>& loop);
+
+}  // namespace lumiere

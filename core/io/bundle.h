@@ -1,0 +1,145 @@
+// A capture bundle (docs/bundle_format.md): the folder that `lumiere capture`
+// writes and every analysing command reads. LoadBundle validates all of it and
+// turns every defect into an InputError naming the file and the line or field,
+// or into a Warning when the bundle is still usable.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/base/error.h"
+#include "core/geometry/camera.h"
+#include "core/geometry/rigid3.h"
+#include "core/geometry/scene.h"
+#include "core/io/image.h"
+#include "core/io/response.h"
+
+namespace lumiere {
+
+class JsonField;
+
+// The AprilTag families libapriltag 3.3 provides.
+const std::vector<std::string>& KnownTagFamilies();
+
+struct Tag {
+  int id = 0;
+  double size = 0;  // edge of the black square, metres
+  // World positions of the black square's outer corners in the library's
+  // detection order p[0..3]: bottom-left, bottom-right, top-right, top-left.
+  std::array<Eigen::Vector3d, 4> corners;
+
+  // The printed side faces along (c1 - c0) x (c3 - c0).
+  Eigen::Vector3d Normal() const;
+  Eigen::Vector3d Centre() const;
+};
+
+struct PaperAlbedo {
+  double white = 0.8;
+  double black = 0.04;
+};
+
+struct TagSet {
+  std::string family = "tag36h11";
+  std::optional<PaperAlbedo> paper_albedo;
+  std::vector<Tag> tags;
+
+  const Tag* Find(int id) const;
+};
+
+struct CameraFile {
+  Camera camera;
+  std::optional<Rigid3d> cam_from_world;  // a known pose
+};
+
+struct Frame {
+  std::string file;  // as written, relative to the bundle
+  std::filesystem::path path;
+  std::shared_ptr<const Response> response;
+  std::optional<double> exposure_scale;  // linear value per unit radiance; nullopt = unknown
+  int shot = 0;
+  std::optional<double> exposure_time_s;
+  std::optional<double> analog_gain;
+  std::optional<std::string> timestamp;  // as written (a number or a string)
+  std::optional<std::string> device;
+  // lumiere's extensions (docs/radiometry.md), applied before any
+  // measurement: a black level subtracted from the linear value, and a
+  // flat field (relative sensitivity per pixel) it is divided by.
+  std::optional<double> black_level;
+  std::optional<std::string> flat_field;  // as written, relative to the bundle
+  std::filesystem::path flat_field_path;
+  ImageHeader header;
+};
+
+struct Bundle {
+  std::filesystem::path root;
+  int bundle_version = 1;
+  Scene scene;
+  std::map<std::string, std::vector<std::string>> groups;
+  std::optional<TagSet> tags;        // absent tags.json
+  std::optional<CameraFile> camera;  // absent camera.json
+  std::vector<Frame> frames;
+  Warnings warnings;
+
+  bool RenderOnly() const { return frames.empty(); }
+  std::optional<Rigid3d> KnownPose() const { return camera ? camera->cam_from_world : std::nullopt; }
+};
+
+struct BundleOptions {
+  // Read each frame's header to check its size against camera.json and the
+  // other frames (costs a file open per frame, no decoding).
+  bool check_images = true;
+};
+
+// The version of frames.json this lumiere reads.
+inline constexpr int kBundleVersion = 1;
+
+// A model extent (largest side of the bounding box, metres) outside
+// [kMinPlausibleExtent, kMaxPlausibleExtent] gets a warning that suggests the
+// likely unit mistake: rooms and objects that lumiere analyses span 0.1-100 m.
+inline constexpr double kMinPlausibleExtent = 0.1;
+inline constexpr double kMaxPlausibleExtent = 100.0;
+
+// A tag whose corner distances differ from its `size` by more than this
+// fraction gets a warning: 2% is twice what a ruler measurement of a printed
+// 10 cm tag (1 mm) can be off.
+inline constexpr double kTagShapeTolerance = 0.02;
+
+Bundle LoadBundle(const std::filesystem::path& root, const BundleOptions& options = {});
+
+// Readers of the single files, for tests and fuzzing. `file` names the file in
+// errors; `bundle_root` resolves the paths that frames.json names.
+TagSet ParseTags(const std::string& text, const std::string& file, Warnings* warnings);
+CameraFile ParseCamera(const std::string& text, const std::string& file);
+// The pieces camera.json and registration.json share: the intrinsics object
+// (width, height, fx, fy, cx, cy, distortion) and a {"R", "t"} pose.
+Camera ParseIntrinsics(const JsonField& object);
+Rigid3d ParsePose(const JsonField& pose);
+std::map<std::string, std::vector<std::string>> ParseGroups(const std::string& text, const std::string& file,
+                                                            const Scene& scene);
+// Parses frames.json; response files are read from `bundle_root`.
+std::vector<Frame> ParseFrames(const std::string& text, const std::string& file,
+                               const std::filesystem::path& bundle_root, int* bundle_version);
+
+// The frame's pixels as radiance (linear / exposure_scale; linear alone when
+// the scale is unknown), and a mask of saturated pixels (1 where any channel
+// is at or past the response's saturation code).
+struct RadianceImage {
+  Image radiance;  // RGB, unit of Ke (or relative linear when !scale_known)
+  std::vector<uint8_t> saturated;
+  bool scale_known = false;
+};
+// `values` / `header`, when given: the frame as read, before the response
+// (core/checks/radiometric_check.h measures its noise on the codes).
+RadianceImage LoadRadiance(const Bundle& bundle, const Frame& frame, Image* values = nullptr,
+                           ImageHeader* header = nullptr);
+
+// Warnings about a model's scale (see kMaxPlausibleExtent), empty when fine.
+std::optional<std::string> ScaleWarning(double extent_m);
+
+}  // namespace lumiere

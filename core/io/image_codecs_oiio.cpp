@@ -1,0 +1,189 @@
+// liblumiere_image_codecs.so: image_codecs.h's table over OpenImageIO (every
+// format it reads and writes) and OpenCV's imgcodecs (a JPEG's luma). Loaded
+// by core/io/image_io.cpp, which checks what it opens (the EXR header before,
+// the size after) as image_io.h says.
+#include <OpenImageIO/filesystem.h>
+#include <OpenImageIO/imageio.h>
+
+#include <algorithm>
+#include <exception>
+#include <memory>
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/io/image_codecs.h"
+
+namespace lumiere::codecs {
+
+struct Reader {
+  std::unique_ptr<OIIO::Filesystem::IOMemReader> memory;  // the encoded bytes, for an image from memory
+  std::unique_ptr<OIIO::ImageInput> input;
+};
+
+namespace {
+
+std::string OrUnknown(std::string why) { return why.empty() ? std::string("unknown format") : why; }
+
+Reader* Open(const std::string& path, const std::string* bytes, const std::string& extension,
+             std::string* error) {
+  try {
+    auto reader = std::make_unique<Reader>();
+    if (!bytes) {
+      reader->input = OIIO::ImageInput::open(path);
+      if (!reader->input) {
+        *error = "cannot read the image: " + OrUnknown(OIIO::geterror());
+        return nullptr;
+      }
+      return reader.release();
+    }
+    reader->memory = std::make_unique<OIIO::Filesystem::IOMemReader>(bytes->data(), bytes->size());
+    // The name only tells OIIO the format; the bytes come from `memory`.
+    const std::string name = "memory" + extension;
+    reader->input = OIIO::ImageInput::create(name, false, nullptr, reader->memory.get());
+    if (reader->input && !reader->input->supports("ioproxy")) {
+      *error = "OpenImageIO cannot decode " + extension + " from memory";
+      return nullptr;
+    }
+    OIIO::ImageSpec spec;
+    if (!reader->input || !reader->input->set_ioproxy(reader->memory.get()) ||
+        !reader->input->open(name, spec)) {
+      *error =
+          "cannot read the image: " + OrUnknown(reader->input ? reader->input->geterror() : OIIO::geterror());
+      return nullptr;
+    }
+    return reader.release();
+  } catch (const std::exception& e) {
+    *error = std::string("cannot read the image: ") + e.what();
+    return nullptr;
+  }
+}
+
+void Header(const Reader& reader, ImageHeader* h, int* depth) {
+  const OIIO::ImageSpec& spec = reader.input->spec();
+  h->width = spec.width;
+  h->height = spec.height;
+  h->channels = spec.nchannels;
+  h->is_float = spec.format.is_floating_point();
+  h->bits = spec.get_int_attribute("oiio:BitsPerSample", int(spec.format.size()) * 8);
+  h->format = reader.input->format_name();
+  *depth = spec.depth;
+}
+
+// The pixels of an open image as RGB floats (see ReadImageRgb).
+bool ReadRgb(Reader& reader, Image* result, std::string* error) try {
+  OIIO::ImageInput& input = *reader.input;
+  const OIIO::ImageSpec& spec = input.spec();
+  // OIIO converts integer pixels to float as c / (2^bits_of_type - 1). For a
+  // PNG of fewer than 8 bits OIIO has already rescaled codes to the full
+  // 8-bit range, so c / 255 there equals c / (2^B - 1) as well.
+  Image out(spec.width, spec.height, 3);
+  auto fail = [&] {
+    *error = "cannot decode the image: " + input.geterror();
+    return false;
+  };
+  const int colour = spec.nchannels >= 3 ? 3 : 1;  // RGB (+ alpha ...), or grey (+ alpha): replicated
+  if (!spec.channelformats.empty() || spec.tile_width > 0) {
+    // Channels of different types, or tiles (EXR): OIIO converts the whole image.
+    std::vector<float> raw(size_t(spec.width) * spec.height * colour);
+    if (!input.read_image(0, 0, 0, colour, OIIO::TypeDesc::FLOAT, raw.data())) return fail();
+    for (size_t i = 0, n = size_t(spec.width) * spec.height; i < n; ++i)
+      for (int c = 0; c < 3; ++c) out.pixels[i * 3 + c] = raw[i * colour + (colour == 3 ? c : 0)];
+    *result = std::move(out);
+    return true;
+  }
+  // Otherwise strips of rows in the file's own type and all its channels,
+  // converted here (OIIO's convert_pixel_values: the same c / (2^bits - 1)).
+  // OIIO 2.4's read_scanlines allocates a 64 MB buffer on every call whatever
+  // the image's size (a quarter of a second each under AddressSanitizer);
+  // read_native_scanlines into a strip (at most as large as the result,
+  // reused) avoids that and a second whole-image copy.
+  const int strip = std::min(32, spec.height);
+  const size_t strip_values = size_t(spec.width) * strip * spec.nchannels;
+  std::vector<unsigned char> native(strip_values * spec.format.size());
+  std::vector<float> raw(strip_values);
+  for (int y0 = 0; y0 < spec.height; y0 += strip) {
+    const int y1 = std::min(spec.height, y0 + strip);
+    const size_t n = size_t(spec.width) * (y1 - y0);
+    if (!input.read_native_scanlines(0, 0, spec.y + y0, spec.y + y1, 0, native.data()) ||
+        !OIIO::convert_pixel_values(spec.format, native.data(), OIIO::TypeDesc::FLOAT, raw.data(),
+                                    int(n * spec.nchannels)))
+      return fail();
+    float* dst = &out.pixels[size_t(y0) * spec.width * 3];
+    for (size_t i = 0; i < n; ++i)
+      for (int c = 0; c < 3; ++c) dst[i * 3 + c] = raw[i * spec.nchannels + (colour == 3 ? c : 0)];
+  }
+  *result = std::move(out);
+  return true;
+} catch (const std::exception& e) {
+  *error = std::string("cannot decode the image: ") + e.what();
+  return false;
+}
+
+void Close(Reader* reader) { delete reader; }
+
+bool Write(const std::string& temporary, const std::string& path, const OIIO::ImageSpec& spec,
+           OIIO::TypeDesc data_type, const void* data, std::string* error) try {
+  auto out = OIIO::ImageOutput::create(temporary);
+  if (!out) {
+    *error = "no image writer for " + path + ": " + OIIO::geterror();
+    return false;
+  }
+  if (!out->open(temporary, spec) || !out->write_image(data_type, data) || !out->close()) {
+    *error = "cannot write " + path + ": " + out->geterror();
+    return false;
+  }
+  return true;
+} catch (const std::exception& e) {
+  *error = "cannot write " + path + ": " + e.what();
+  return false;
+}
+
+bool WriteImage(const std::string& temporary, const std::string& path, const Image& image, bool full_float,
+                std::string* error) try {
+  auto probe = OIIO::ImageOutput::create(path);
+  if (!probe) {
+    *error = "no image writer for " + path + ": " + OIIO::geterror();
+    return false;
+  }
+  const bool exr = probe->format_name() == std::string("openexr");
+  const OIIO::TypeDesc type =
+      exr ? (full_float ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::HALF) : OIIO::TypeDesc::UINT8;
+  OIIO::ImageSpec spec(image.width, image.height, image.channels, type);
+  if (exr) spec.attribute("compression", "zip");
+  return Write(temporary, path, spec, OIIO::TypeDesc::FLOAT, image.pixels.data(), error);
+} catch (const std::exception& e) {
+  *error = "cannot write " + path + ": " + e.what();
+  return false;
+}
+
+bool WriteU16(const std::string& temporary, const std::string& path, int width, int height, int channels,
+              const std::vector<uint16_t>& codes, std::string* error) {
+  const OIIO::ImageSpec spec(width, height, channels, OIIO::TypeDesc::UINT16);
+  return Write(temporary, path, spec, OIIO::TypeDesc::UINT16, codes.data(), error);
+}
+
+bool ReadJpegLuma(const std::string& path, LumaCodes* out, std::string* error) try {
+  // libjpeg's grayscale output is the Y channel itself.
+  const cv::Mat grey = cv::imread(path, cv::IMREAD_GRAYSCALE);
+  if (grey.empty() || grey.type() != CV_8UC1) {
+    *error = "cannot decode the JPEG";
+    return false;
+  }
+  out->width = grey.cols;
+  out->height = grey.rows;
+  out->codes.resize(size_t(out->width) * out->height);
+  for (int y = 0; y < out->height; ++y)
+    std::copy_n(grey.ptr<uint8_t>(y), out->width, &out->codes[size_t(y) * out->width]);
+  return true;
+} catch (const std::exception& e) {
+  *error = std::string("cannot decode the JPEG: ") + e.what();
+  return false;
+}
+
+constexpr Table kTable = {kAbiVersion, Open, Header, ReadRgb, Close, WriteImage, WriteU16, ReadJpegLuma};
+
+}  // namespace
+}  // namespace lumiere::codecs
+
+extern "C" __attribute__((visibility("default"))) const lumiere::codecs::Table* lumiere_image_codecs_table() {
+  return &lumiere::codecs::kTable;
+}

@@ -1,0 +1,56 @@
+// Wavefront OBJ and MTL readers for scene.obj / scene.mtl
+// (docs/bundle_format.md, "scene.obj").
+//
+// - An object is named by `o NAME`; in a file with no `o`, each `g NAME`
+//   names an object (and with `o` present, `g` lines are groupings inside an
+//   object and are ignored). Two objects with the same name are an error.
+//   Faces before any naming line belong to an object named "default".
+// - `v` (x y z, optional w and vertex colours ignored), `vt` (u [v [w]]),
+//   `vn`, and `f` in the forms v, v/t, v//n, v/t/n, with 1-based positive or
+//   negative (relative) indices. Positive indices may refer to elements defined
+//   later in the file; they are range-checked once the file is read.
+// - Polygons of any size, triangulated by ear clipping. A polygon with fewer
+//   than three distinct vertices or zero area is skipped with a warning; a
+//   non-planar one (a vertex farther than kNonPlanarTolerance x its diameter
+//   from the mean plane) is triangulated with a warning.
+// - `mtllib` names the MTL files (read by LoadScene), `usemtl` the material.
+//   `s`, `l`, `p` and other statements are ignored; an unknown keyword gets
+//   one warning naming its first line.
+// - Line continuations (a trailing backslash) and comments (#) are honoured.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/base/error.h"
+#include "core/geometry/scene.h"
+
+namespace lumiere {
+
+// A vertex off the polygon's mean plane by more than this fraction of the
+// polygon's diameter makes it non-planar. 1e-3 is 1 mm on a 1 m wall: well
+// above the float round-off of exported models (~1e-7), well below a
+// deliberately bent quad.
+inline constexpr double kNonPlanarTolerance = 1e-3;
+
+struct ObjFile {
+  Scene scene;                       // materials hold the names used (not yet defined)
+  std::vector<std::string> mtllibs;  // as written in the file
+};
+
+// Parses OBJ text. `file` names it in errors and warnings.
+ObjFile ParseObj(std::string_view text, const std::string& file, Warnings* warnings);
+
+// Parses MTL text into materials (only emission is read: `Ke r g b`, or one
+// value for grey; `Ke -1 -1 -1` marks an emitter of unknown radiance).
+std::vector<Material> ParseMtl(std::string_view text, const std::string& file, Warnings* warnings);
+
+// Reads `obj_path` and the MTL files it names with `mtllib` (paths relative to
+// the OBJ's folder, which they may not leave); with no `mtllib`, a `scene.mtl`
+// beside it is read. Material names used but defined nowhere get a warning and
+// no emission. `shown_dir` is how the folder is named in messages.
+Scene LoadScene(const std::filesystem::path& obj_path, const std::string& shown_dir, Warnings* warnings);
+
+}  // namespace lumiere

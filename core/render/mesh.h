@@ -1,0 +1,45 @@
+// Meshing for radiosity: a planar convex quadrilateral becomes a grid of
+// quadrilateral elements, any other polygon its triangles split regularly;
+// no element edge is longer than `element_size`.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <vector>
+
+#include "core/geometry/scene.h"
+
+namespace lumiere {
+
+struct MeshOptions {
+  double element_size = 0.3;  // metres, the longest element edge
+  void Check() const;
+};
+
+struct Element {
+  std::array<Eigen::Vector3d, 4> v;  // counter-clockwise seen from the front
+  int corners = 3;                   // 3 (triangle) or 4 (quadrilateral)
+  Eigen::Vector3d centroid;
+  Eigen::Vector3d normal;  // unit, the front
+  double area = 0;
+  int object = 0;                             // index into Scene::objects
+  int polygon = 0;                            // index into Object::polygons
+  std::array<int, 4> vertex{-1, -1, -1, -1};  // shared mesh vertices of its corners
+
+  // k^2 points stratified over the element (a k x k grid of cell centres on a
+  // quadrilateral, the centroids of the k^2 sub-triangles on a triangle).
+  std::vector<Eigen::Vector3d> Points(int k) const;
+};
+
+struct Mesh {
+  std::vector<Element> elements;
+  // Corners of elements of the same object that coincide and face the same
+  // way are one vertex (for interpolating element values across a surface).
+  int vertex_count = 0;
+  // Elements of object o are [object_begin[o], object_begin[o + 1]).
+  std::vector<int> object_begin;
+};
+
+Mesh BuildMesh(const Scene& scene, const MeshOptions& options);
+
+}  // namespace lumiere

@@ -1,0 +1,196 @@
+#include "export/export_material.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/base/json_field.h"
+
+namespace lumiere {
+namespace {
+
+// glTF's dielectric F0 at its default index of refraction 1.5:
+// ((ior - 1) / (ior + 1))^2 (KHR_materials_specular, KHR_materials_ior).
+constexpr double kGltfDielectricF0 = 0.04;
+
+Eigen::Vector3d Reflectance(const JsonField& field) {
+  const auto a = field.Numbers<3>();
+  for (size_t i = 0; i < 3; ++i)
+    if (a[i] < 0 || a[i] > 1) field[i].Fail("a reflectance in [0, 1]");
+  return {a[0], a[1], a[2]};
+}
+
+double Roughness(const JsonField& field) {
+  const double alpha = field.Number();
+  if (!(alpha > 0 && alpha <= 1)) field.Fail("a Ward roughness (RMS slope) in (0, 1]");
+  return alpha;
+}
+
+}  // namespace
+
+std::vector<ExportMaterial> ReadExportMaterials(const std::string& file, const nlohmann::json& doc,
+                                                const Scene& scene) {
+  const JsonField objects = JsonField(doc, file)["objects"];
+  objects.ExpectObject();
+  std::vector<ExportMaterial> out;
+  for (const Object& o : scene.objects) {
+    const auto entry = objects.Optional(o.name, false);
+    if (!entry) objects.Error("no entry for object '" + o.name + "' of scene.obj");
+    entry->ExpectObject();
+    ExportMaterial m;
+    m.model = (*entry)["model"].String();
+    const std::string& model = m.model;
+    const bool known = model == "diffuse" || model == "specular" || model == "diffuse_specular" ||
+                       model == "isotropic" || model == "anisotropic" || model == "textured" ||
+                       model == "emitter" || model == "unobserved";
+    if (!known)
+      (*entry)["model"].Fail(
+          "one of diffuse, specular, diffuse_specular, isotropic, anisotropic, textured, emitter, "
+          "unobserved");
+    // rd: required where the model has a diffuse term (a mirror's is 0).
+    if (model == "diffuse" || model == "diffuse_specular" || model == "isotropic" || model == "anisotropic" ||
+        model == "textured")
+      m.rd = Reflectance((*entry)["rd"]);
+    else if (auto rd = entry->Optional("rd"); rd && model != "specular")
+      m.rd = Reflectance(*rd);  // an emitter's or unobserved object's, when given
+    else if (model != "specular")
+      m.rd = Eigen::Vector3d::Constant(-1);  // unknown: mid grey, below
+    if (model == "specular" || model == "diffuse_specular" || model == "isotropic" || model == "anisotropic")
+      m.rs = Reflectance((*entry)["rs"]);
+    if (model == "isotropic") m.alpha_x = m.alpha_y = Roughness((*entry)["alpha"]);
+    if (model == "anisotropic") {
+      m.alpha_x = Roughness((*entry)["alpha_x"]);
+      m.alpha_y = Roughness((*entry)["alpha_y"]);
+      const JsonField d = (*entry)["direction"];
+      const auto a = d.Numbers<3>();
+      const Eigen::Vector3d x(a[0], a[1], a[2]);
+      if (std::abs(x.norm() - 1) > 1e-3) d.Fail("a unit vector");
+      m.direction = x.normalized();
+    }
+    if (auto map = entry->Optional("map")) m.map = map->String();
+    if (model == "textured" && m.map.empty()) (*entry)["map"].Fail("the path of the rd map");
+    if (model == "emitter") {
+      const JsonField ke = (*entry)["Ke"];
+      const auto a = ke.Numbers<3>();
+      for (size_t i = 0; i < 3; ++i)
+        if (a[i] < 0) ke[i].Fail("a radiance >= 0");
+      m.Ke = {a[0], a[1], a[2]};
+    }
+    m.extras = {{"lumiere_model", model}};
+    for (const char* key : {"error", "reliable", "why", "pixels"})
+      if (entry->value().contains(key)) m.extras[key] = entry->value()[key];
+    if (m.rd.x() < 0) {
+      m.rd = Eigen::Vector3d::Constant(0.5);
+      m.extras["note"] = "no rd: exported as mid grey";
+    }
+    out.push_back(m);
+  }
+  return out;
+}
+
+// The mappings (docs/export.md says the same, with what each loses):
+// - diffuse, textured, unobserved: baseColor = rd (both linear), metallic 0,
+//   roughness 1.
+// - specular (a mirror, rd 0): a metal, baseColor = rs (the metal's F0),
+//   roughness 0.
+// - diffuse_specular, isotropic, anisotropic: a dielectric, baseColor = rd,
+//   with KHR_materials_specular setting its F0 to rs:
+//     F0 = min(0.04 * specularColorFactor, 1) * specularFactor, F90 = specularFactor,
+//   so specularFactor = max(rs) and specularColorFactor = rs / (0.04 max(rs))
+//   give F0 = rs exactly and F90 = max(rs): Schlick's curve runs from rs to
+//   max(rs), nearly lumiere's constant rs (exactly, for a grey rs).
+//   Roughness: glTF's GGX alpha = roughness^2 (glTF 2.0 spec, appendix B;
+//   Walter et al. 2007), and the Ward/Beckmann RMS slope alpha matches GGX's
+//   alpha to first order (Walter et al. 2007, section 5.2), so
+//   roughness = sqrt(alpha); 0 for diffuse_specular's mirror lobe.
+// - anisotropic: KHR_materials_anisotropy has alpha_t = mix(alpha, 1, s^2)
+//   along the tangent and alpha_b = alpha across it, alpha = roughness^2. With
+//   a = min(alpha_x, alpha_y), A = max(alpha_x, alpha_y):
+//     roughness = sqrt(a), s = sqrt((A - a) / (1 - a)),
+//   and the tangent (TANGENT, anisotropyRotation 0) along the rougher axis.
+GltfMapping MapToGltf(const ExportMaterial& m) {
+  GltfMapping g;
+  g.base_color = m.rd;
+  if (m.model == "specular") {
+    g.base_color = m.rs;
+    g.metallic = 1;
+    g.roughness = 0;
+    return g;
+  }
+  if (!m.HasSpecular()) return g;
+  g.specular = true;
+  g.specular_factor = m.rs.maxCoeff();
+  g.specular_color = m.rs / (kGltfDielectricF0 * g.specular_factor);
+  const double a = std::min(m.alpha_x, m.alpha_y), big = std::max(m.alpha_x, m.alpha_y);
+  g.roughness = std::sqrt(a);
+  if (m.IsAnisotropic()) {
+    g.anisotropy = true;
+    g.anisotropy_strength = a < 1 ? std::sqrt((big - a) / (1 - a)) : 0;
+    g.direction = *m.direction;
+    g.rougher_along_direction = m.alpha_x >= m.alpha_y;
+  }
+  return g;
+}
+
+// Kd = rd, Ks = rs (a mirror: Kd 0). Ns from the lobe's alpha through
+// PhongExponent; anisotropy has no MTL form, so alpha = sqrt(alpha_x alpha_y)
+// (the lobe's solid-angle width, Ward 1992). Mirror lobes (specular,
+// diffuse_specular) get Ns = kMaxPhongExponent and illum 3 (reflection on).
+MtlMapping MapToMtl(const ExportMaterial& m) {
+  MtlMapping t;
+  t.kd = m.rd;
+  t.ks = m.rs;
+  if (!m.HasSpecular()) return t;
+  const double alpha = std::sqrt(m.alpha_x * m.alpha_y);
+  if (alpha == 0) {
+    t.ns = kMaxPhongExponent;
+    t.illum = 3;
+  } else {
+    t.ns = PhongExponent(alpha);
+    t.illum = 2;
+  }
+  return t;
+}
+
+double PhongExponent(double alpha) {
+  if (alpha <= 0) return kMaxPhongExponent;
+  return std::clamp(2 / (alpha * alpha) - 2, 0.0, kMaxPhongExponent);
+}
+
+nlohmann::json MaterialJson(const ExportMaterial& m) {
+  using nlohmann::json;
+  auto vec = [](const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); };
+  json j = {{"model", m.model}};
+  const std::string& model = m.model;
+  if (model != "emitter") j["rd"] = vec(m.rd);
+  if (model == "specular" || m.HasSpecular()) j["rs"] = vec(m.rs);
+  if (model == "isotropic") j["alpha"] = m.alpha_x;
+  if (model == "anisotropic") {
+    j["alpha_x"] = m.alpha_x;
+    j["alpha_y"] = m.alpha_y;
+    j["direction"] = vec(*m.direction);
+  }
+  if (!m.map.empty()) j["map"] = m.map;
+  if (model == "emitter") j["Ke"] = vec(m.Ke);
+  const GltfMapping g = MapToGltf(m);
+  json gltf = {{"baseColorFactor", vec(g.base_color)},
+               {"metallicFactor", g.metallic},
+               {"roughnessFactor", g.roughness}};
+  if (g.specular)
+    gltf["KHR_materials_specular"] = {{"specularFactor", g.specular_factor},
+                                      {"specularColorFactor", vec(g.specular_color)}};
+  if (g.anisotropy)
+    gltf["KHR_materials_anisotropy"] = {
+        {"anisotropyStrength", g.anisotropy_strength},
+        {"anisotropyRotation", 0.0},
+        {"tangent", g.rougher_along_direction ? "direction" : "normal x direction"}};
+  if (model == "emitter") gltf["emissive"] = vec(m.Ke);
+  j["gltf"] = gltf;
+  const MtlMapping t = MapToMtl(m);
+  j["mtl"] = {{"Kd", vec(t.kd)}, {"Ks", vec(t.ks)}, {"Ns", t.ns}, {"illum", t.illum}};
+  if (model == "emitter") j["mtl"]["Ke"] = vec(m.Ke);
+  for (const auto& [key, value] : m.extras.items())
+    if (key != "lumiere_model") j[key] = value;
+  return j;
+}
+
+}  // namespace lumiere

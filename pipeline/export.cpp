@@ -1,0 +1,54 @@
+#include "pipeline/export.h"
+
+#include "core/base/json_field.h"
+#include "core/base/text_file.h"
+#include "core/io/bundle.h"
+#include "export/export_material.h"
+#include "export/exporters.h"
+
+namespace lumiere {
+
+namespace fs = std::filesystem;
+
+ExportFormat ExportFormatNamed(const std::string& name) {
+  if (name == "gltf") return ExportFormat::kGltf;
+  if (name == "obj") return ExportFormat::kObj;
+  if (name == "json") return ExportFormat::kJson;
+  if (name == "maps") return ExportFormat::kMaps;
+  throw InputError("--format", "", "'" + name + "' is not one of gltf, obj, json, maps");
+}
+
+ExportResult Export(const ExportRequest& request) {
+  const std::string file = (request.dir / "materials.json").string();
+  const nlohmann::json doc = ReadJsonFile(file, file);
+  ExportResult result;
+  result.bundle = request.bundle;
+  if (result.bundle.empty()) result.bundle = JsonField(doc, file)["lumiere"]["bundle"].String();
+  const Bundle bundle = LoadBundle(result.bundle);
+  result.warnings = bundle.warnings;
+  const auto materials = ReadExportMaterials(file, doc, bundle.scene);
+  result.written = {request.out.string()};
+  switch (request.format) {
+    case ExportFormat::kGltf:
+      WriteFileAtomic(request.out, Gltf(bundle.scene, materials, request.dir));
+      break;
+    case ExportFormat::kObj:
+      WriteObj(bundle.scene, materials, request.dir, request.out);
+      result.written.push_back(fs::path(request.out).replace_extension(".mtl").string());
+      break;
+    case ExportFormat::kJson:
+      WriteFileAtomic(request.out, JsonExport(materials, bundle.scene, file));
+      break;
+    case ExportFormat::kMaps:
+      WriteMaps(bundle.scene, materials, request.dir, request.out, request.map_size);
+      result.written = FilesUnder(request.out);
+      break;
+  }
+  result.objects = bundle.scene.objects.size();
+  result.triangles = bundle.scene.TriangleCount();
+  for (size_t o = 0; o < bundle.scene.objects.size(); ++o)
+    result.models.emplace_back(bundle.scene.objects[o].name, materials[o].model);
+  return result;
+}
+
+}  // namespace lumiere

@@ -1,0 +1,344 @@
+// materials.json (the spec's material output) from the recovery pipeline's
+// typed results: per object its rung and parameters, the rungs tried, and
+// every check that makes it unreliable, with the reason.
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <sstream>
+
+#include "pipeline/recover_stages.h"
+
+namespace lumiere {
+namespace {
+
+// Values rounded to 1e-6: materials.json is read by people too.
+double Round(double x) { return std::round(x * 1e6) / 1e6; }
+
+nlohmann::json Vec(const Eigen::Vector3d& v) { return {Round(v.x()), Round(v.y()), Round(v.z())}; }
+
+nlohmann::json Rounded(const std::vector<double>& v) {
+  nlohmann::json out = nlohmann::json::array();
+  for (double x : v) out.push_back(Round(x));
+  return out;
+}
+
+std::string Text(double x, int precision) {
+  std::ostringstream out;
+  out << std::setprecision(precision) << x;
+  return out.str();
+}
+
+// An object's verdict: each reason that makes it unreliable, in the order
+// the checks run, joined as materials.json's `why`.
+class Verdict {
+ public:
+  Verdict(nlohmann::json* entry, std::string why) : entry_(entry), why_(std::move(why)) {}
+  void Unreliable(const std::string& reason) {
+    (*entry_)["reliable"] = false;
+    why_ = (why_.empty() ? "" : why_ + "; ") + reason;
+  }
+  const std::string& why() const { return why_; }
+
+ private:
+  nlohmann::json* entry_;
+  std::string why_;
+};
+
+// The chosen rung's parameters, with their standard errors.
+void RungParameters(const ObjectFit& f, const LadderObject& lo, const Rung& r, nlohmann::json& j) {
+  j["model"] = r.model;
+  j["rd"] = Vec(r.model == "diffuse" ? f.rd : r.rd);
+  if (r.model == "diffuse") j["rd_stderr"] = Vec(f.rd_stderr);
+  if (r.model != "diffuse") j["rs"] = Vec(r.rs);
+  if (r.model == "isotropic") {
+    j["alpha"] = Round(r.alpha);
+    j["rs_stderr"] = Vec(lo.rs_stderr);
+    j["alpha_stderr"] = Round(lo.alpha_stderr);
+  }
+  if (r.model == "anisotropic") {
+    j["alpha_x"] = Round(r.alpha);
+    j["alpha_y"] = Round(r.alpha_y);
+    j["direction"] = Vec(r.direction);
+    j["rs_stderr"] = Vec(lo.rs_stderr);
+    j["alpha_x_stderr"] = Round(lo.alpha_stderr);
+    j["alpha_y_stderr"] = Round(lo.alpha_y_stderr);
+    j["direction_stderr_deg"] = Round(lo.direction_stderr_deg);
+  }
+  if (!lo.angle_curve.empty()) {
+    nlohmann::json curve = nlohmann::json::array();
+    for (const auto& [angle, error] : lo.angle_curve) curve.push_back({angle, Round(error)});
+    j["angle_curve"] = curve;  // the anisotropy direction search: [degrees, error]
+  }
+  if (!r.variant.empty()) j["variant"] = r.variant;
+}
+
+// Every rung tried, with its error, BIC and a glossy rung's own threshold.
+nlohmann::json RungsTried(const ObjectFit& f, const LadderObject& lo) {
+  nlohmann::json rungs = nlohmann::json::array();
+  for (const Rung& t : lo.rungs) {
+    nlohmann::json rj = {{"model", t.model},
+                         {"error", Round(t.model == "diffuse" && lo.rungs.size() == 1 ? f.error : t.error)}};
+    if (!t.variant.empty()) rj["variant"] = t.variant;
+    if (lo.rungs.size() > 1) rj["bic"] = Round(t.bic);
+    if (t.threshold > 0) rj["threshold"] = Round(t.threshold);  // a glossy rung's own (docs/ladder.md)
+    rungs.push_back(rj);
+  }
+  return rungs;
+}
+
+// An object on the ladder: its rung, the ladder's figures, and a textured
+// rung's map (to be written under maps/).
+void LadderEntry(const ObjectFit& f, const LadderObject& lo, const std::string& name, nlohmann::json& j,
+                 Verdict& verdict, ObjectsJson* out) {
+  const Rung& r = lo.rungs[lo.chosen];
+  RungParameters(f, lo, r, j);
+  if (r.model == "textured") {
+    j["map"] = "maps/" + name + "_rd.exr";
+    j["map_png"] = "maps/" + name + "_rd.png";
+    j["texels"] = {r.texture->width, r.texture->height};
+    j["texels_unseen"] = r.texture->width * r.texture->height - r.texture->seen;
+    out->textured.emplace_back(name, r.texture);
+  }
+  j["error"] = Round(r.model == "diffuse" && lo.rungs.size() == 1 ? f.error : r.error);
+  j["threshold"] = Round(lo.threshold);
+  j["noise"] = Round(lo.noise);
+  j["rungs"] = RungsTried(f, lo);
+  j["highlight_visible"] = lo.highlight_visible;
+  if (!lo.untested.empty()) j["higher_rungs"] = lo.untested;
+  if (!lo.overturned.empty()) j["ladder_note"] = lo.overturned;
+  if (!lo.confirmed)
+    verdict.Unreliable(!lo.cut.empty()
+                           ? lo.cut + " (kept: " + r.model + ")"
+                           : std::string("no rung tried explains its pixels within its threshold ") +
+                                 std::to_string(lo.threshold).substr(0, 5) + " (kept: " + r.model +
+                                 ", error " + std::to_string(r.error).substr(0, 5) + ")");
+}
+
+// The object's error in every diffuse pass of every round (-1, null in
+// materials.json: not fitted in that pass), for materials.json and the report.
+void ErrorHistory(const Recovery& result, size_t o, const std::string& name, nlohmann::json& j,
+                  ObjectsJson* out) {
+  std::vector<double> history;
+  for (const std::vector<double>& pass : result.object_error_per_iteration)
+    history.push_back(o < pass.size() ? pass[o] : -1.0);
+  if (std::none_of(history.begin(), history.end(), [](double e) { return e >= 0; })) return;
+  nlohmann::json h = nlohmann::json::array();
+  for (double e : history) h.push_back(e >= 0 ? nlohmann::json(Round(e)) : nlohmann::json(nullptr));
+  j["error_per_iteration"] = h;
+  out->histories.emplace_back(name, std::move(history));
+}
+
+// What the photo's noise and response curve do to this rd, predicted from
+// the photo (core/checks/radiometric_check.h); over the goal, it is not a
+// measurement of the surface.
+void RadiometricVerdict(const RecoverState& s, size_t o, nlohmann::json& j, Verdict& verdict) {
+  const ObjectFit& f = s.result.diffuse.objects[o];
+  const LadderObject& lo = s.result.ladder[o];
+  const NoiseBias& noise = s.photo.noise;
+  const CurveCheck& chain = s.checks.chain;
+  const Eigen::Vector3d rd =
+      lo.chosen >= 0 && lo.rungs[lo.chosen].model != "diffuse" ? lo.rungs[lo.chosen].rd : f.rd;
+  const CodeStatistics& stats = noise.objects[o];
+  const double noise_error = NoiseRdError(stats, rd);
+  const double curve_error = CurveRdError(chain, rd);
+  j["radiometric_check"] = {{"noise_codes", Round(s.photo.Codes(stats.sigma))},
+                            {"noise_bias", Vec(stats.noise_bias)},
+                            {"noise_rd_error", Round(noise_error)},
+                            {"curve_rd_error", Round(curve_error)}};
+  const double goal = s.settings.recovery.max_paper_error;
+  if (noise.measured && noise_error > goal)
+    verdict.Unreliable("the photo's noise (" + Text(s.photo.Codes(stats.sigma), 3) +
+                       " codes) through its response curve, clipped and with saturated codes dropped, moves "
+                       "this object's mean by " +
+                       Text(100 * stats.noise_bias.mean(), 2) + "%: an rd error of about " +
+                       Text(noise_error, 2) + ", over " + Text(goal, 2));
+  if (curve_error > goal)
+    verdict.Unreliable(
+        "the tags' paper shows the photo's values off linear in radiance (its black cells at " +
+        Text(s.checks.paper.ratio, 4) + " x the white cells' scale, where the noise explains " +
+        Text(chain.noise_ratio, 4) + ": a wrong response curve, or a spoiled image); " +
+        Text(100 * chain.relative_error, 2) + "% of this object's rd is " + Text(curve_error, 2) + ", over " +
+        Text(goal, 2));
+}
+
+// The checks after recovery that can make an observed object unreliable
+// (docs/stability.md): the tags' paper, the photo's edges, clipped
+// highlights, the unobserved objects' light, noise and the response curve.
+void PhotoVerdicts(const RecoverState& s, size_t o, nlohmann::json& j, Verdict& verdict) {
+  const ObjectFit& f = s.result.diffuse.objects[o];
+  const RecoveryChecks& checks = s.checks;
+  const EdgeAlignment& edges = s.photo.edges;
+  if (checks.paper_wrong && f.model != "unobserved" && f.model != "emitter")
+    verdict.Unreliable(checks.paper_why);
+  if (s.photo.edges_off && f.model != "unobserved") {
+    std::ostringstream text;
+    text << std::setprecision(2) << "the photo's edges lie " << (edges.at_window ? "at least " : "")
+         << edges.Offset() << " px from the model's (" << edges.dx << ", " << edges.dy
+         << "), more than the usable pixels' " << s.reg.mask_radius
+         << " px margin from the contours: the pose or the model is off, and its pixels "
+         << "mix with its neighbours'";
+    verdict.Unreliable(text.str());
+  }
+  if (checks.clipped_above[o] > 0) j["clipped_above_diffuse_pixels"] = checks.clipped_above[o];
+  if (checks.clipped_above[o] >= s.settings.recovery.min_pixels)
+    verdict.Unreliable(
+        "the photo is saturated on " + std::to_string(checks.clipped_above[o]) +
+        " of its pixels where the diffuse rung predicts less than the clipped value by more than "
+        "its threshold: light it cannot explain (a clipped highlight), on pixels that cannot be "
+        "fitted");
+  const UnobservedSensitivity& unobserved = checks.unobserved;
+  if (unobserved.measured && f.model == "diffuse") {
+    j["unobserved_rd_error"] = Round(unobserved.rd_error[o]);
+    if (unobserved.rd_error[o] > s.settings.recovery.max_paper_error) {
+      std::ostringstream text;
+      text << std::setprecision(2)
+           << "no tags' paper is seen to check the light of the unobserved objects, whose "
+           << "rd is a guess (the observed objects' mean): moved by their spread ("
+           << unobserved.spread.mean() << "), this rd moves by " << unobserved.rd_error[o] << ", over "
+           << s.settings.recovery.max_paper_error;
+      verdict.Unreliable(text.str());
+    }
+  }
+  if (f.model != "unobserved" && f.model != "emitter" && o < s.photo.noise.objects.size() &&
+      s.photo.noise.objects[o].pixels > 0)
+    RadiometricVerdict(s, o, j, verdict);
+}
+
+// Where the exposure scale came from, and how well the tags agree.
+nlohmann::json PhotometricJson(bool known, const Frame& frame, const DiffuseRecovery& recovery,
+                               const PhotometricReference& reference) {
+  if (known) return {{"source", "frames.json exposure_scale"}, {"exposure_scale", *frame.exposure_scale}};
+  nlohmann::json tags = nlohmann::json::array();
+  double mean = 0, spread = 0;
+  for (const auto& [id, s] : recovery.scale_per_tag) mean += s / recovery.scale_per_tag.size();
+  for (const auto& [id, s] : recovery.scale_per_tag) {
+    tags.push_back({{"id", id}, {"exposure_scale", s}});
+    spread = std::max(spread, std::abs(s / mean - 1));
+  }
+  nlohmann::json out = {{"source", reference.source},
+                        {"exposure_scale", recovery.scale},
+                        {"reference_pixels", reference.pixels.size()}};
+  if (!tags.empty()) out["per_tag"] = tags, out["largest_tag_deviation"] = spread;
+  return out;
+}
+
+// materials.json's `rays`: the rays traced per stage (writing the outputs
+// traces none), and their total.
+nlohmann::json RaysJson(const std::vector<ReportStage>& stages) {
+  nlohmann::json per_stage = nlohmann::json::object();
+  uint64_t total = 0;
+  for (const ReportStage& s : stages) per_stage[s.key] = s.rays, total += s.rays;
+  return {{"total", total}, {"per_stage", per_stage}};
+}
+
+}  // namespace
+
+ObjectsJson MaterialsObjects(const RecoverState& s) {
+  ObjectsJson out;
+  const BundleRegistration& reg = s.reg;
+  for (size_t o = 0; o < s.bundle.scene.objects.size(); ++o) {
+    const std::string& name = s.bundle.scene.objects[o].name;
+    const ObjectFit& f = s.result.diffuse.objects[o];
+    const LadderObject& lo = s.result.ladder[o];
+    nlohmann::json j = {{"model", f.model}, {"pixels", f.pixels}, {"reliable", f.reliable}};
+    if (f.pixels_through_mirror > 0) j["pixels_through_mirror"] = f.pixels_through_mirror;
+    Verdict verdict(&j, f.why);
+    if (f.model == "emitter") {
+      j["Ke"] = Vec(f.Ke);
+    } else if (lo.chosen >= 0) {
+      LadderEntry(f, lo, name, j, verdict, &out);
+    } else {
+      j["rd"] = Vec(f.rd);
+      if (f.model == "diffuse") {  // observed only through mirrors: not on the ladder
+        j["rd_stderr"] = Vec(f.rd_stderr);
+        j["error"] = Round(f.error);
+      }
+    }
+    ErrorHistory(s.result, o, name, j, &out);
+    PhotoVerdicts(s, o, j, verdict);
+    if (!reg.registration.reliable && f.model != "unobserved") {
+      // Every measurement goes through the pose: a poor one spoils them all.
+      j["reliable"] = false;
+      j["why"] = (verdict.why().empty() ? "" : verdict.why() + "; ") +
+                 std::string("the registration is unreliable (") +
+                 (reg.registration.notes.empty() ? "see registration.json" : reg.registration.notes.back()) +
+                 ")";
+    } else if (!verdict.why().empty()) {
+      j["why"] = verdict.why();
+    }
+    out.verdicts.push_back({name, j["model"].get<std::string>(), j["reliable"].get<bool>(),
+                            j.contains("why") ? j["why"].get<std::string>() : std::string()});
+    out.objects[name] = j;
+  }
+  return out;
+}
+
+nlohmann::json MaterialsDocument(const RecoverState& s, const nlohmann::json& objects) {
+  const RecoverRequest& settings = s.settings;
+  const Frame& frame = s.bundle.frames[s.photo.frame];
+  const DiffuseRecovery& recovery = s.result.diffuse;
+  const PaperCheck& paper_check = s.checks.paper;
+  const EdgeAlignment& edges = s.photo.edges;
+  const NoiseBias& noise = s.photo.noise;
+  const CurveCheck& chain = s.checks.chain;
+  const Recovery& result = s.result;
+  return {
+      {"lumiere",
+       {{"version", "0.1.0"},
+        {"bundle", settings.bundle},
+        {"frame", frame.file},
+        {"options",
+         {{"element_size_m", settings.forward.radiosity.mesh.element_size},
+          {"max_iterations", settings.recovery.max_iterations},
+          {"min_pixels", settings.recovery.min_pixels}}},
+        {"iterations", recovery.iterations},
+        {"photometric_scale", PhotometricJson(s.photo.photo.scale_known, frame, recovery, s.photo.reference)},
+        {"radiometry",
+         {{"response", frame.response->Name()},
+          {"black_level", frame.black_level.value_or(0.0)},
+          {"flat_field", frame.flat_field ? nlohmann::json(*frame.flat_field) : nlohmann::json(nullptr)},
+          {"bracket", s.photo.bracket_used},
+          {"jpeg_block_pixels_dropped", s.jpeg_dropped}}},
+        {"paper_check",
+         {{"measured", paper_check.measured},
+          {"white_pixels", paper_check.white_pixels},
+          {"black_pixels", paper_check.black_pixels},
+          {"white_radiance", Round(paper_check.white_radiance)},
+          {"black_radiance", Round(paper_check.black_radiance)},
+          {"ratio", Round(paper_check.ratio)},
+          {"ratio_stderr", Round(paper_check.ratio_stderr)},
+          {"rd_error", Round(paper_check.Error())},
+          {"max_rd_error", settings.recovery.max_paper_error},
+          {"passed", !s.checks.paper_wrong}}},
+        {"edge_alignment",
+         {{"measured", edges.measured},
+          {"dx_px", Round(edges.dx)},
+          {"dy_px", Round(edges.dy)},
+          {"at_window", edges.at_window},
+          {"contour_pairs", edges.contour_pairs},
+          {"contrast_gain", Round(edges.contrast_gain)},
+          {"max_offset_px", s.reg.mask_radius},
+          {"passed", !s.photo.edges_off}}},
+        {"radiometric_check",
+         {{"noise_measured", noise.measured},
+          {"noise_codes", Round(s.photo.Codes(noise.sigma))},
+          {"curve_measured", chain.measured},
+          {"noise_ratio", Round(chain.noise_ratio)},
+          {"relative_error", Round(chain.relative_error)},
+          {"max_rd_error", settings.recovery.max_paper_error}}},
+        {"ladder",
+         {{"rungs",
+           {"diffuse", "specular (perfect, imperfect)", "diffuse_specular", "isotropic", "anisotropic",
+            "textured"}},
+          {"bias", Round(result.bias)},
+          {"bias_source", result.bias_source},
+          {"threshold_factor", settings.ladder.threshold_factor},
+          {"rounds", result.rounds}}},
+        {"convergence",
+         {{"error_per_iteration", Rounded(result.error_per_iteration)}, {"round_start", result.round_start}}},
+        {"rays", RaysJson(s.stages)},
+        {"budget", s.budget.json}}},
+      {"objects", objects}};
+}
+
+}  // namespace lumiere

@@ -1,0 +1,221 @@
+#include "pipeline/render.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+
+#include "calib/register_bundle.h"
+#include "core/base/json_field.h"
+#include "core/base/seconds.h"
+#include "core/base/text_file.h"
+#include "core/geometry/raycaster.h"
+#include "core/io/image_io.h"
+#include "core/io/materials_file.h"
+
+namespace lumiere {
+namespace {
+
+// The camera and pose of an earlier registration.json.
+void ReadRegistration(const std::string& path, Camera* camera, Rigid3d* cam_from_world) {
+  const nlohmann::json doc = ReadJsonFile(path, path);
+  const JsonField top(doc, path);
+  const CameraFile parsed = ParseCamera(ToJsonText(top["camera"].value()), path + " (camera)");
+  *camera = parsed.camera;
+  const JsonField pose = top["cam_from_world"];
+  const CameraFile with_pose = ParseCamera(ToJsonText(nlohmann::json{{"width", 1},
+                                                                     {"height", 1},
+                                                                     {"fx", 1},
+                                                                     {"fy", 1},
+                                                                     {"cx", 0},
+                                                                     {"cy", 0},
+                                                                     {"cam_from_world", pose.value()}}),
+                                           path + " (cam_from_world)");
+  *cam_from_world = *with_pose.cam_from_world;
+}
+
+// Wall time and rays of the command's stages (since the previous mark).
+class StageClock {
+ public:
+  void Mark(const std::string& stage) {
+    const auto now = std::chrono::steady_clock::now();
+    const uint64_t rays = RayCaster::RaysTraced();
+    seconds_[stage] = std::chrono::duration<double>(now - last_).count();
+    rays_[stage] = rays - last_rays_;
+    last_ = now;
+    last_rays_ = rays;
+  }
+  const nlohmann::json& seconds() const { return seconds_; }
+  const nlohmann::json& rays() const { return rays_; }
+
+ private:
+  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+  uint64_t last_rays_ = RayCaster::RaysTraced();
+  nlohmann::json seconds_ = nlohmann::json::object(), rays_ = nlohmann::json::object();
+};
+
+// What either method renders: the mesh the pixels see, the radiosity per
+// element of it, the view's pixels and the image.
+struct Rendered {
+  std::unique_ptr<ForwardModel> forward;  // ray casting and the hemicubes
+  std::unique_ptr<Mesh> mesh;             // hierarchical radiosity, sampled on this mesh
+  std::unique_ptr<SurfaceTracer> tracer;
+  PixelGeometry pixels;
+  std::vector<Eigen::Vector3d> B;
+  Image image;
+  nlohmann::json about;  // method-specific fields of the table
+
+  const Mesh& Elements() const { return forward ? forward->system().mesh() : *mesh; }
+  const PixelGeometry& Pixels() const { return forward ? forward->pixels() : pixels; }
+};
+
+// Hierarchical radiosity (core/render/hierarchical.h) for the indirect light, then
+// the synthetic image as ForwardModel makes it (core/render/synthetic.h): each
+// pixel's direct light from the emitters, and the indirect irradiance
+// gathered over the hierarchy's links at each element of a regular mesh
+// (HierarchicalRadiosity::GatherIndirect), interpolated over the elements'
+// vertices.
+Rendered RenderHierarchical(const Scene& scene, const TagSet* tags, const Camera& camera,
+                            const Rigid3d& cam_from_world, const ForwardOptions& forward,
+                            const HierarchicalOptions& options, const MaterialsForRendering& materials,
+                            ProgressSink& line, StageClock& clock) {
+  Rendered out;
+  const RayCaster occluders(scene);
+  const HierarchicalRadiosity solution(scene, materials.rho, options, &occluders, &materials.Ke,
+                                       line.Stage("hierarchical radiosity"));
+  clock.Mark("hierarchy");
+  out.mesh = std::make_unique<Mesh>(BuildMesh(scene, forward.radiosity.mesh));
+  out.tracer = std::make_unique<SurfaceTracer>(scene, tags, *out.mesh, forward.synthetic);
+  out.pixels = out.tracer->TraceCamera(camera, cam_from_world, line.Stage("pixels"));
+  line.Done();
+  clock.Mark("pixels");
+  const auto indirect = solution.GatherIndirect(*out.mesh, &occluders, options.visibility_samples);
+  const auto irradiance = PixelIrradiance(out.pixels, VertexValues(*out.mesh, indirect), materials.Ke);
+  out.image = RenderSynthetic(scene, tags, *out.mesh, out.pixels, irradiance, materials.rho, materials.Ke);
+  out.B = solution.SampleMesh(*out.mesh, HierarchicalRadiosity::Quantity::kRadiosity);
+  const HierarchicalStats& stats = solution.stats();
+  out.about = {{"iterations", stats.iterations},
+               {"hierarchical",
+                {{"epsilon", options.epsilon},
+                 {"min_contribution", options.min_contribution},
+                 {"min_area_m2", stats.min_area},
+                 {"links", stats.links},
+                 {"nodes", stats.nodes},
+                 {"leaves", stats.leaves},
+                 {"iterations", stats.iterations},
+                 {"residual", stats.residual}}}};
+  return out;
+}
+
+}  // namespace
+
+RenderResult Render(RenderRequest request, ProgressSink& sink, const CancelToken& cancel) {
+  CancellableProgress line(sink, cancel);
+  const auto start = std::chrono::steady_clock::now();
+  StageClock clock;
+  const Bundle bundle = LoadBundle(request.bundle);
+  for (const Warning& w : bundle.warnings) line.Warn(w);
+  RenderResult result;
+  const MaterialsForRendering materials =
+      ParseMaterials(ReadTextFile(request.materials, request.materials), request.materials, bundle.scene);
+  Camera camera;
+  Rigid3d cam_from_world;
+  if (!request.registration.empty()) {
+    ReadRegistration(request.registration, &camera, &cam_from_world);
+  } else if (bundle.KnownPose() && bundle.camera) {
+    camera = bundle.camera->camera;
+    cam_from_world = *bundle.KnownPose();
+  } else {
+    const BundleRegistration reg = RegisterBundle(bundle, {});
+    camera = reg.registration.camera;
+    cam_from_world = reg.registration.cam_from_world;
+  }
+  if (request.scale != 1) camera = ScaledCamera(camera, request.scale);
+  const bool hierarchical = request.method == "hierarchical";
+  if (!hierarchical) request.forward.radiosity.method = ParseFormFactorMethod(request.method);
+  if (request.hemicube_cells > 0) request.forward.radiosity.hemicube_cells = request.hemicube_cells;
+  request.forward.radiosity.mesh.element_size =
+      request.element_size > 0 ? request.element_size : bundle.scene.Bounds().sizes().maxCoeff() / 16;
+  const TagSet* tags = bundle.tags ? &*bundle.tags : nullptr;
+  Rendered rendered;
+  clock.Mark("bundle");
+  if (hierarchical) {
+    rendered = RenderHierarchical(bundle.scene, tags, camera, cam_from_world, request.forward,
+                                  request.hierarchical, materials, line, clock);
+  } else {
+    // ForwardModel's progress runs to 0.5 over the form factors, then over
+    // the pixels: the first call past 0.5 splits its time.
+    const Progress shown = line.Stage("radiosity");
+    std::atomic<bool> form_factors_done{false};  // called from the worker threads
+    rendered.forward = std::make_unique<ForwardModel>(
+        bundle.scene, tags, camera, cam_from_world, request.forward, [&](double fraction) {
+          if (fraction > 0.5 && !form_factors_done.exchange(true)) clock.Mark("form_factors");
+          return shown(fraction);
+        });
+    line.Done();
+    clock.Mark("pixels");
+    ForwardResult forward = rendered.forward->Render(materials.rho, materials.Ke);
+    rendered.B = std::move(forward.radiosity.B);
+    rendered.image = std::move(forward.image);
+    rendered.about = {{"iterations", forward.radiosity.iterations}};
+  }
+  clock.Mark("render");
+  const Mesh& mesh = rendered.Elements();
+  // The per-object radiance table: mean radiance over the object's pixels
+  // and its area-weighted radiosity / pi over all its elements.
+  const auto& g = rendered.Pixels();
+  const size_t objects = bundle.scene.objects.size();
+  std::vector<Eigen::Vector3d> pixel_sum(objects, Eigen::Vector3d::Zero()),
+      element_sum(objects, Eigen::Vector3d::Zero());
+  std::vector<size_t> pixel_count(objects, 0);
+  std::vector<double> area(objects, 0);
+  for (size_t i = 0; i < g.object.size(); ++i)
+    if (g.object[i] >= 0 && g.front[i]) {
+      for (int c = 0; c < 3; ++c) pixel_sum[g.object[i]][c] += rendered.image.pixels[3 * i + c];
+      ++pixel_count[g.object[i]];
+    }
+  for (size_t e = 0; e < mesh.elements.size(); ++e) {
+    const Element& el = mesh.elements[e];
+    element_sum[el.object] += el.area * rendered.B[e] / M_PI;
+    area[el.object] += el.area;
+  }
+  nlohmann::json table = nlohmann::json::object();
+  for (size_t o = 0; o < objects; ++o) {
+    const Eigen::Vector3d seen =
+        pixel_count[o] ? Eigen::Vector3d(pixel_sum[o] / double(pixel_count[o])) : Eigen::Vector3d::Zero();
+    const Eigen::Vector3d mean =
+        area[o] > 0 ? Eigen::Vector3d(element_sum[o] / area[o]) : Eigen::Vector3d::Zero();
+    table[bundle.scene.objects[o].name] = {{"pixels", pixel_count[o]},
+                                           {"mean_radiance_seen", {seen.x(), seen.y(), seen.z()}},
+                                           {"mean_radiance", {mean.x(), mean.y(), mean.z()}}};
+  }
+  clock.Mark("table");
+  WriteImage(request.out, rendered.image);
+  clock.Mark("image");
+  // Since the command began (the process's own start and the libraries'
+  // loading come before it: docs/forward.md).
+  const double seconds = SecondsSince(start);
+  nlohmann::json info = {{"image", request.out},
+                         {"elements", mesh.elements.size()},
+                         {"element_size_m", request.forward.radiosity.mesh.element_size},
+                         {"method", request.method},
+                         {"hemicube_cells", request.forward.radiosity.hemicube_cells},
+                         {"seconds", seconds},
+                         {"width", camera.width},
+                         {"height", camera.height},
+                         {"stage_seconds", clock.seconds()},
+                         {"stage_rays", clock.rays()},
+                         {"objects", table}};
+  info.update(rendered.about);
+  const std::filesystem::path table_file = std::filesystem::path(request.out).replace_extension(".json");
+  WriteFileAtomic(table_file, ToJsonText(info, 1) + "\n");
+  result.table = std::move(info);
+  result.table_file = table_file;
+  result.width = camera.width;
+  result.height = camera.height;
+  result.elements = mesh.elements.size();
+  result.seconds = seconds;
+  return result;
+}
+
+}  // namespace lumiere
