@@ -5,6 +5,7 @@ add_executable(lumiere
   bench_command.cpp
   calibrate_command.cpp
   capture_command.cpp
+  devices_command.cpp
   detect_command.cpp
   export_command.cpp
   info_command.cpp

@@ -1,7 +1,5 @@
 // `lumiere capture --source v4l2:/dev/videoN | libcamera:N | replay:DIR
-// --out BUNDLE [--then recover]` and `lumiere devices`.
-#include <linux/videodev2.h>
-
+// --out BUNDLE [--then recover]`.
 #include <algorithm>
 #include <filesystem>
 #include <iostream>
@@ -10,12 +8,8 @@
 #include "app/commands.h"
 #include "app/recover.h"
 #include "capture/capture_session.h"
+#include "capture/devices.h"
 #include "cli/output.h"
-#ifdef LUMIERE_HAVE_LIBCAMERA
-#include "capture/libcamera_source.h"
-#endif
-#include "capture/replay_source.h"
-#include "capture/v4l2_source.h"
 #include "core/base/json_field.h"
 #include "core/base/text_file.h"
 
@@ -33,7 +27,7 @@ std::vector<double> ParseStops(const std::string& text) {
       if (used != item.size()) throw std::invalid_argument(item);
     } catch (const std::exception&) {
       throw CaptureError("--bracket: '" + item + "' is not a number of stops (e.g. --bracket -2,-1,0,1,2)",
-                         2);
+                         CaptureFailure::kRequest);
     }
   }
   return stops;
@@ -93,34 +87,11 @@ CommandRun AddCaptureCommand(CLI::App& app, const std::function<bool()>& interru
       throw CaptureError(
           "--then recover needs the room's model: give --scene DIR (scene.obj, scene.mtl, tags.json, "
           "camera.json)",
-          2);
-    const std::string& s = options->source;
-    std::unique_ptr<FrameSource> source;
-    options->capture.frames = options->frames >= 0 ? options->frames : s.rfind("replay:", 0) == 0 ? 0 : 1;
-    if (s.rfind("v4l2:", 0) == 0) {
-      V4l2Options v4l2;
-      v4l2.width = options->width;
-      v4l2.height = options->width * 3 / 4;
-      source = std::make_unique<V4l2Source>(SystemV4l2Device(), s.substr(5), v4l2);
-#ifdef LUMIERE_HAVE_LIBCAMERA
-    } else if (s.rfind("libcamera:", 0) == 0) {
-      LibcameraOptions libcamera;
-      libcamera.width = options->width;
-      libcamera.height = options->width * 3 / 4;
-      source = OpenLibcameraSource(s.substr(10), libcamera);
-#endif
-    } else if (s.rfind("replay:", 0) == 0) {
-      source = std::make_unique<ReplaySource>(s.substr(7), options->realtime);
-    } else {
-#ifdef LUMIERE_HAVE_LIBCAMERA
-      throw CaptureError("--source '" + s + "': expected v4l2:/dev/videoN, libcamera:N or replay:BUNDLE", 2);
-#else
-      throw CaptureError(
-          "--source '" + s + "': expected v4l2:/dev/videoN or replay:BUNDLE" +
-              (s.rfind("libcamera:", 0) == 0 ? " (this lumiere was built without libcamera)" : ""),
-          2);
-#endif
-    }
+          CaptureFailure::kRequest);
+    options->capture.frames = options->frames >= 0                       ? options->frames
+                              : options->source.rfind("replay:", 0) == 0 ? 0
+                                                                         : 1;
+    std::unique_ptr<FrameSource> source = OpenFrameSource(options->source, options->width, options->realtime);
     // RunCapture asks `interrupted` once before each frame: the progress line counts them.
     ProgressLine line(options->output.quiet, interrupted);
     const size_t expected =
@@ -166,95 +137,6 @@ CommandRun AddCaptureCommand(CLI::App& app, const std::function<bool()>& interru
     if (!options->output.json) return 0;
     doc["recover"] = {{"out", recover.request.out}, {"materials", recovered.materials}};
     PrintJson(doc);
-    return 0;
-  };
-}
-
-CommandRun AddDevicesCommand(CLI::App& app) {
-#ifdef LUMIERE_HAVE_LIBCAMERA
-  CLI::App* command =
-      app.add_subcommand("devices", "List the V4L2 and libcamera cameras with their formats and controls");
-#else
-  CLI::App* command = app.add_subcommand("devices", "List the V4L2 cameras with their formats and controls");
-#endif
-  auto output = std::make_shared<OutputFlags>();
-  AddOutputFlags(command, output.get(), "Print the cameras as JSON on stdout");
-  return [output] {
-    nlohmann::json v4l2 = nlohmann::json::array();
-    std::vector<std::filesystem::path> nodes;
-    std::error_code ec;
-    for (const auto& entry : std::filesystem::directory_iterator("/dev", ec))
-      if (entry.path().filename().string().rfind("video", 0) == 0) nodes.push_back(entry.path());
-    std::sort(nodes.begin(), nodes.end());
-    for (const auto& node : nodes) {
-      auto device = SystemV4l2Device();
-      if (device->Open(node.string()) < 0) continue;
-      v4l2_capability cap{};
-      if (device->Ioctl(VIDIOC_QUERYCAP, &cap) < 0) continue;
-      const uint32_t caps = (cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities;
-      if (!(caps & V4L2_CAP_VIDEO_CAPTURE)) continue;
-      nlohmann::json formats = nlohmann::json::array(), controls = nlohmann::json::array();
-      for (uint32_t i = 0;; ++i) {
-        v4l2_fmtdesc fmt{};
-        fmt.index = i;
-        fmt.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-        if (device->Ioctl(VIDIOC_ENUM_FMT, &fmt) < 0) break;
-        formats.push_back(FourCC(fmt.pixelformat));
-      }
-      v4l2_queryctrl q{};
-      q.id = V4L2_CTRL_FLAG_NEXT_CTRL;
-      while (device->Ioctl(VIDIOC_QUERYCTRL, &q) == 0) {
-        if (!(q.flags & V4L2_CTRL_FLAG_DISABLED) && q.type != V4L2_CTRL_TYPE_CTRL_CLASS)
-          controls.push_back(
-              {{"name", reinterpret_cast<const char*>(q.name)}, {"min", q.minimum}, {"max", q.maximum}});
-        q.id |= V4L2_CTRL_FLAG_NEXT_CTRL;
-      }
-      v4l2.push_back({{"node", node.string()},
-                      {"card", reinterpret_cast<const char*>(cap.card)},
-                      {"driver", reinterpret_cast<const char*>(cap.driver)},
-                      {"formats", formats},
-                      {"controls", controls}});
-    }
-    nlohmann::json doc = {{"v4l2", v4l2}};
-#ifdef LUMIERE_HAVE_LIBCAMERA
-    nlohmann::json libcamera = nlohmann::json::array();
-    const auto cameras = ListLibcameraCameras();
-    for (size_t i = 0; i < cameras.size(); ++i)
-      libcamera.push_back({{"source", "libcamera:" + std::to_string(i)},
-                           {"id", cameras[i].id},
-                           {"model", cameras[i].model},
-                           {"formats", cameras[i].formats},
-                           {"controls", cameras[i].controls}});
-    doc["libcamera"] = libcamera;
-#endif
-    if (output->json) {
-      PrintJson(doc);
-      return 0;
-    }
-    if (output->quiet) return 0;
-    for (const auto& d : doc["v4l2"]) {
-      std::cout << d["node"].get<std::string>() << ": " << d["card"].get<std::string>() << " ("
-                << d["driver"].get<std::string>() << ")\n  formats:";
-      for (const auto& f : d["formats"]) std::cout << " " << f.get<std::string>();
-      std::cout << "\n  controls:";
-      for (const auto& c : d["controls"])
-        std::cout << " " << c["name"].get<std::string>() << " [" << c["min"].get<int64_t>() << ", "
-                  << c["max"].get<int64_t>() << "]";
-      std::cout << "\n";
-    }
-    if (doc["v4l2"].empty()) std::cout << "no V4L2 capture device found\n";
-#ifdef LUMIERE_HAVE_LIBCAMERA
-    for (const auto& c : doc["libcamera"]) {
-      const std::string model = c["model"].get<std::string>();
-      std::cout << c["source"].get<std::string>() << ": " << c["id"].get<std::string>()
-                << (model.empty() ? "" : " (" + model + ")") << "\n  formats:";
-      for (const auto& f : c["formats"]) std::cout << " " << f.get<std::string>();
-      std::cout << "\n  controls:";
-      for (const auto& control : c["controls"]) std::cout << " " << control.get<std::string>();
-      std::cout << "\n";
-    }
-    if (doc["libcamera"].empty()) std::cout << "no libcamera camera found\n";
-#endif
     return 0;
   };
 }

@@ -8,6 +8,7 @@
 #include "app/commands.h"
 #include "capture/frame_source.h"
 #include "cli/build_info.h"
+#include "cli/exit_codes.h"
 #include "core/base/error.h"
 
 namespace {
@@ -55,33 +56,16 @@ int main(int argc, char** argv) {
   // outputs are then removed, so nothing is left half-written.
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
-  try {
-    if (version) {
-      PrintVersion();
-      return 0;
-    }
-    for (auto& [command, run] : commands)
-      if (command->parsed()) return run();
-    std::cout << app.help();
-    return 0;
-  } catch (const lumiere::Cancelled&) {
-    std::cerr << "\ninterrupted: no output written\n";
-    return 130;
-  } catch (const lumiere::CaptureError& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return e.code();
-  } catch (const lumiere::InputError& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return 2;
-  } catch (const std::exception& e) {
-    if (g_interrupted) {
-      std::cerr << "\ninterrupted: no output written\n";
-      return 130;
-    }
-    std::cerr << "error: " << e.what() << "\n";
-    return 1;
-  } catch (...) {
-    std::cerr << "error: unknown failure\n";
-    return 1;
-  }
+  return lumiere::RunWithExitCodes(
+      [&] {
+        if (version) {
+          PrintVersion();
+          return 0;
+        }
+        for (auto& [command, run] : commands)
+          if (command->parsed()) return run();
+        std::cout << app.help();
+        return 0;
+      },
+      [] { return g_interrupted != 0; });
 }

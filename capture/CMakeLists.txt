@@ -2,6 +2,7 @@
 add_library(lumiere_capture
   backends.cpp
   capture_session.cpp
+  devices.cpp
   exposure_confirmation.cpp
   pixel_format.cpp
   replay_source.cpp

@@ -14,14 +14,17 @@
 namespace lumiere {
 
 void CaptureOptions::Check() const {
-  if (frames < 0 || frames > 100000) throw CaptureError("--frames must be 0 (all) to 100000", 2);
-  if (exposure_us && !(*exposure_us > 0)) throw CaptureError("--exposure-us must be positive", 2);
-  if (gain && !(*gain >= 0)) throw CaptureError("--gain must be >= 0", 2);
+  if (frames < 0 || frames > 100000)
+    throw CaptureError("--frames must be 0 (all) to 100000", CaptureFailure::kRequest);
+  if (exposure_us && !(*exposure_us > 0))
+    throw CaptureError("--exposure-us must be positive", CaptureFailure::kRequest);
+  if (gain && !(*gain >= 0)) throw CaptureError("--gain must be >= 0", CaptureFailure::kRequest);
   if (!bracket_stops.empty() && !exposure_us)
-    throw CaptureError("--bracket needs --exposure-us (its base)", 2);
+    throw CaptureError("--bracket needs --exposure-us (its base)", CaptureFailure::kRequest);
   for (double s : bracket_stops)
-    if (!std::isfinite(s) || std::abs(s) > 16) throw CaptureError("bracket stops must be within -16..16", 2);
-  if (timeout_ms < 1) throw CaptureError("--timeout-ms must be positive", 2);
+    if (!std::isfinite(s) || std::abs(s) > 16)
+      throw CaptureError("bracket stops must be within -16..16", CaptureFailure::kRequest);
+  if (timeout_ms < 1) throw CaptureError("--timeout-ms must be positive", CaptureFailure::kRequest);
 }
 
 CaptureSummary RunCapture(FrameSource& source, const CaptureOptions& options,

@@ -14,14 +14,19 @@
 
 namespace lumiere {
 
+// What failed: the camera or the system (a device that is absent, busy or
+// gives no frame), or the request, which cannot be met as asked (an option
+// outside the camera's range, an unsupported format, a bad --source).
+enum class CaptureFailure { kDevice, kRequest };
+
 class CaptureError : public std::runtime_error {
  public:
-  // `code`: the exit code the command should return (1 runtime, 2 bad use).
-  CaptureError(const std::string& message, int code = 1) : std::runtime_error(message), code_(code) {}
-  int code() const { return code_; }
+  explicit CaptureError(const std::string& message, CaptureFailure kind = CaptureFailure::kDevice)
+      : std::runtime_error(message), kind_(kind) {}
+  CaptureFailure kind() const { return kind_; }
 
  private:
-  int code_;
+  CaptureFailure kind_;
 };
 
 struct CapturedFrame {

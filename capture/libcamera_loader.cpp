@@ -40,9 +40,9 @@ std::vector<LibcameraCameraInfo> ListLibcameraCameras() {
 
 std::unique_ptr<FrameSource> OpenLibcameraSource(const std::string& camera, const LibcameraOptions& options) {
   std::string error;
-  int code = 1;
+  int code = int(CaptureFailure::kDevice);
   std::unique_ptr<FrameSource> source(Module().open(camera, options, &error, &code));
-  if (!source) throw CaptureError(error, code);
+  if (!source) throw CaptureError(error, CaptureFailure(code));
   return source;
 }
 

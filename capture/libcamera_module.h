@@ -28,7 +28,8 @@ struct Table {
   std::string (*version)();
   // ListLibcameraCameras(); false with *error.
   bool (*list)(std::vector<LibcameraCameraInfo>* out, std::string* error);
-  // A new LibcameraSource (the caller owns it); null with *error and the exit *code.
+  // A new LibcameraSource (the caller owns it); null with *error and *code,
+  // the CaptureFailure as an int.
   FrameSource* (*open)(const std::string& camera, const LibcameraOptions& options, std::string* error,
                        int* code);
 };

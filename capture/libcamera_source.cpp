@@ -142,8 +142,9 @@ struct LibcameraSource::Impl {
   }
 
   std::string Name() const { return "libcamera:" + id + (model.empty() ? "" : " (" + model + ")"); }
-  [[noreturn]] void Fail(const std::string& what, int error, int code = 1) const {
-    throw CaptureError(Name() + ": " + what + (error ? std::string(": ") + std::strerror(error) : ""), code);
+  [[noreturn]] void Fail(const std::string& what, int error,
+                         CaptureFailure kind = CaptureFailure::kDevice) const {
+    throw CaptureError(Name() + ": " + what + (error ? std::string(": ") + std::strerror(error) : ""), kind);
   }
 
   void OnRequestCompleted(lc::Request* request) {
@@ -167,7 +168,8 @@ struct LibcameraSource::Impl {
     const auto it = info.find(&control);
     if (it == info.end())
       throw CaptureError(
-          Name() + ": control not supported: " + control.name() + " (needed by " + option + ")", 2);
+          Name() + ": control not supported: " + control.name() + " (needed by " + option + ")",
+          CaptureFailure::kRequest);
     const lc::ControlInfo& range = it->second;
     const bool is_int = control.type() == lc::ControlTypeInteger32;
     const double lo = is_int ? range.min().get<int32_t>() : range.min().get<float>();
@@ -176,7 +178,7 @@ struct LibcameraSource::Impl {
       throw CaptureError(Name() + ": " + option + " " + std::to_string(value) + " is outside the camera's " +
                              control.name() + " range [" + std::to_string(lo) + ", " + std::to_string(hi) +
                              "]",
-                         2);
+                         CaptureFailure::kRequest);
   }
 
   void MapBuffers() {
@@ -258,7 +260,8 @@ LibcameraSource::LibcameraSource(const std::string& camera, const LibcameraOptio
   }
   if (!m.config)
     throw CaptureError(
-        m.Name() + ": unsupported format: it offers none of RGB888, XRGB8888, BGR888, YUYV, MJPEG", 2);
+        m.Name() + ": unsupported format: it offers none of RGB888, XRGB8888, BGR888, YUYV, MJPEG",
+        CaptureFailure::kRequest);
   if (const int r = m.camera->configure(m.config.get()); r < 0)
     m.Fail("the camera refused its configuration", -r);
   const lc::StreamConfiguration& configured = m.config->at(0);
@@ -435,9 +438,9 @@ FrameSource* Open(const std::string& camera, const LibcameraOptions& options, st
   try {
     return new LibcameraSource(camera, options);
   } catch (const CaptureError& e) {
-    *error = e.what(), *code = e.code();
+    *error = e.what(), *code = int(e.kind());
   } catch (const std::exception& e) {
-    *error = e.what(), *code = 1;
+    *error = e.what(), *code = int(CaptureFailure::kDevice);
   }
   return nullptr;
 }

@@ -26,7 +26,7 @@ TEST(LibcameraSource, AMissingCameraIsAClearError) {
     EXPECT_NE(message.find("libcamera:" + index + ": no such camera"), std::string::npos) << message;
     EXPECT_NE(message.find("sees " + std::to_string(cameras.size()) + " camera(s)"), std::string::npos)
         << message;
-    EXPECT_EQ(e.code(), 1);
+    EXPECT_EQ(e.kind(), CaptureFailure::kDevice);
   }
   EXPECT_THROW(OpenLibcameraSource("no-such-camera-id"), CaptureError);
 }

@@ -71,7 +71,8 @@ V4l2Source::V4l2Source(std::unique_ptr<V4l2Device> device, std::string path, con
   }
   if (!pixel_format_)
     throw CaptureError(
-        path_ + " (" + card_ + "): unsupported format: it offers none of YUYV, MJPEG, RGB24, GREY", 2);
+        path_ + " (" + card_ + "): unsupported format: it offers none of YUYV, MJPEG, RGB24, GREY",
+        CaptureFailure::kRequest);
 }
 
 V4l2Source::~V4l2Source() {
@@ -86,14 +87,16 @@ int V4l2Source::SetControl(uint32_t id, int32_t value, bool required, const char
   v4l2_queryctrl query{};
   query.id = id;
   if (device_->Ioctl(VIDIOC_QUERYCTRL, &query) < 0 || (query.flags & V4L2_CTRL_FLAG_DISABLED)) {
-    if (required) throw CaptureError(path_ + " (" + card_ + "): control not supported: " + name, 2);
+    if (required)
+      throw CaptureError(path_ + " (" + card_ + "): control not supported: " + name,
+                         CaptureFailure::kRequest);
     return 0;
   }
   const int32_t clamped = std::clamp(value, query.minimum, query.maximum);
   if (required && clamped != value)
     throw CaptureError(path_ + " (" + card_ + "): " + name + " " + std::to_string(value) + " is outside [" +
                            std::to_string(query.minimum) + ", " + std::to_string(query.maximum) + "]",
-                       2);
+                       CaptureFailure::kRequest);
   v4l2_control control{id, clamped};
   if (const int r = device_->Ioctl(VIDIOC_S_CTRL, &control); r < 0) {
     if (required) Fail(std::string("cannot set ") + name, -r);

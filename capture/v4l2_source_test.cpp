@@ -22,13 +22,13 @@ std::unique_ptr<V4l2Source> Open(FakeV4l2Config config = {}, V4l2Options options
   return std::make_unique<V4l2Source>(std::make_unique<FakeV4l2Device>(std::move(config)), path, options);
 }
 
-void ExpectCaptureError(const std::function<void()>& f, const std::string& fragment, int code) {
+void ExpectCaptureError(const std::function<void()>& f, const std::string& fragment, CaptureFailure kind) {
   try {
     f();
     FAIL() << "no error";
   } catch (const CaptureError& e) {
     EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
-    EXPECT_EQ(e.code(), code) << e.what();
+    EXPECT_EQ(e.kind(), kind) << e.what();
   }
 }
 
@@ -37,10 +37,11 @@ TEST(V4l2Source, OpenErrorsNameTheDeviceAndWhatToTry) {
   config.devices = {"/dev/video0", "/dev/video1", "/dev/video2"};
   config.busy = {"/dev/video1"};
   config.denied = {"/dev/video2"};
-  ExpectCaptureError([&] { Open(config, {}, "/dev/video9"); }, "/dev/video9: cannot open: no such device", 1);
+  ExpectCaptureError([&] { Open(config, {}, "/dev/video9"); }, "/dev/video9: cannot open: no such device",
+                     CaptureFailure::kDevice);
   ExpectCaptureError([&] { Open(config, {}, "/dev/video1"); }, "/dev/video1: cannot open: the device is busy",
-                     1);
-  ExpectCaptureError([&] { Open(config, {}, "/dev/video2"); }, "permission denied", 1);
+                     CaptureFailure::kDevice);
+  ExpectCaptureError([&] { Open(config, {}, "/dev/video2"); }, "permission denied", CaptureFailure::kDevice);
 }
 
 TEST(V4l2Source, NegotiatesTheFormatAndReadsBackWhatTheDriverSet) {
@@ -56,7 +57,7 @@ TEST(V4l2Source, NegotiatesTheFormatAndReadsBackWhatTheDriverSet) {
   EXPECT_EQ(Open(mjpeg_only)->pixel_format(), V4L2_PIX_FMT_MJPEG);
   FakeV4l2Config exotic;
   exotic.formats = {{V4L2_PIX_FMT_NV12, 640, 480}};
-  ExpectCaptureError([&] { Open(exotic); }, "unsupported format", 2);
+  ExpectCaptureError([&] { Open(exotic); }, "unsupported format", CaptureFailure::kRequest);
 }
 
 TEST(V4l2Source, ExposureInHundredMicrosecondUnitsAndGain) {
@@ -70,14 +71,18 @@ TEST(V4l2Source, ExposureInHundredMicrosecondUnitsAndGain) {
   EXPECT_DOUBLE_EQ(*frame->exposure_time_s, 0.02);
   // The fake's grey: 0.25 x (200 / 100) x (64 / 32) = 1.0, Y = 235: white.
   EXPECT_NEAR(frame->rgb.at(10, 10, 0), 1.0, 0.01);
-  ExpectCaptureError([&] { source->Configure({5e6, std::nullopt}); }, "outside [1, 10000]", 2);
+  ExpectCaptureError(
+      [&] {
+        source->Configure({5e6, std::nullopt});
+      },
+      "outside [1, 10000]", CaptureFailure::kRequest);
   FakeV4l2Config no_gain;
   no_gain.controls = {{V4L2_CID_EXPOSURE_AUTO, {0, 3, 3}}, {V4L2_CID_EXPOSURE_ABSOLUTE, {1, 10000, 100}}};
   ExpectCaptureError(
       [&] {
         Open(no_gain)->Configure({std::nullopt, 2.0});
       },
-      "control not supported: gain", 2);
+      "control not supported: gain", CaptureFailure::kRequest);
 }
 
 TEST(V4l2Source, SixtyFramesWithoutADrop) {
@@ -119,7 +124,7 @@ TEST(V4l2Source, ATimeoutRestartsTheStreamAndTwoInARowFail) {
   failing->Start();
   ASSERT_TRUE(failing->Next(100));
   ASSERT_TRUE(failing->Next(100));
-  ExpectCaptureError([&] { failing->Next(100); }, "no frame in 100 ms", 1);
+  ExpectCaptureError([&] { failing->Next(100); }, "no frame in 100 ms", CaptureFailure::kDevice);
 }
 
 TEST(V4l2Source, AVanishedDeviceEndsTheCaptureCleanly) {

@@ -76,6 +76,9 @@ class TerminalProgress : public ProgressSink {
   TerminalProgress(bool quiet, std::function<bool()> interrupted)
       : quiet_(quiet), line_(quiet, std::move(interrupted)) {}
   Progress Stage(const std::string& stage) override { return line_.Stage(stage); }
+  bool Count(const std::string& stage, size_t done, size_t total) override {
+    return line_.Count(stage, done, total);
+  }
   void Done() override { line_.Done(); }
   void Note(const std::string& line) override;
   void Warn(const Warning& warning) override;

@@ -4,6 +4,7 @@
 // would send events.
 #pragma once
 
+#include <cstddef>
 #include <functional>
 #include <string>
 
@@ -18,6 +19,8 @@ class ProgressSink {
   // A Progress callback (fraction 0..1) for `stage`; the sink must outlive
   // it. The callback returns false to stop (the stage then throws Cancelled).
   virtual Progress Stage(const std::string& stage) = 0;
+  // Progress counted in steps ("detect 3/10"; total 0: unknown); false to stop.
+  virtual bool Count(const std::string& stage, size_t done, size_t total) = 0;
   // The stage's progress is over (a terminal line is cleared).
   virtual void Done() = 0;
   // A line for people: a plan, a finding ("budget: ..."), not an error.
@@ -45,6 +48,9 @@ class CancellableProgress : public ProgressSink {
     Progress shown = sink_.Stage(stage);
     return [shown, this](double fraction) { return shown(fraction) && !cancel_.Cancelled(); };
   }
+  bool Count(const std::string& stage, size_t done, size_t total) override {
+    return sink_.Count(stage, done, total) && !cancel_.Cancelled();
+  }
   void Done() override { sink_.Done(); }
   void Note(const std::string& line) override { sink_.Note(line); }
   void Warn(const Warning& warning) override { sink_.Warn(warning); }
@@ -61,6 +67,7 @@ class SilentProgress : public ProgressSink {
   Progress Stage(const std::string&) override {
     return [this](double) { return !cancel_.Cancelled(); };
   }
+  bool Count(const std::string&, size_t, size_t) override { return !cancel_.Cancelled(); }
   void Done() override {}
   void Note(const std::string&) override {}
   void Warn(const Warning&) override {}

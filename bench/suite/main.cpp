@@ -22,6 +22,7 @@
 #include <signal.h>
 
 #include "bench/suite/common.h"
+#include "cli/exit_codes.h"
 
 #ifndef LUMIERE_SOURCE_DIR
 #define LUMIERE_SOURCE_DIR "."
@@ -131,20 +132,7 @@ void OnSignal(int) { g_interrupted = 1; }
 int main(int argc, char** argv) {
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
-  try {
-    return lumiere::BenchMain(argc, argv, [] { return g_interrupted != 0; });
-  } catch (const lumiere::Cancelled&) {
-    std::cerr << "\ninterrupted: no output written\n";
-    return 130;
-  } catch (const lumiere::InputError& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return 2;
-  } catch (const std::exception& e) {
-    if (g_interrupted) {
-      std::cerr << "\ninterrupted: no output written\n";
-      return 130;
-    }
-    std::cerr << "error: " << e.what() << "\n";
-    return 1;
-  }
+  return lumiere::RunWithExitCodes(
+      [&] { return lumiere::BenchMain(argc, argv, [] { return g_interrupted != 0; }); },
+      [] { return g_interrupted != 0; });
 }
