@@ -51,7 +51,7 @@ CommandRun AddCalibrateCommand(CLI::App& app, const std::function<bool()>& inter
     const Calibration& cal = result.calibration;
     if (options->output.json) {
       nlohmann::json out = result.summary;
-      out["camera"] = CameraJson(cal.camera);
+      out["camera"] = IntrinsicsJson(cal.camera);
       out["out"] = options->request.out;
       out["written"] = {options->request.out};
       PrintJson(out);

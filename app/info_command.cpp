@@ -8,17 +8,12 @@
 
 #include "app/commands.h"
 #include "cli/output.h"
+#include "core/base/format.h"
 #include "core/base/json_field.h"
 #include "pipeline/info.h"
 
 namespace lumiere {
 namespace {
-
-std::string Fixed(double v, int digits = 3) {
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(digits) << v;
-  return s.str();
-}
 
 std::string Triple(const nlohmann::json& v, int digits = 3) {
   return "(" + Fixed(v[0], digits) + ", " + Fixed(v[1], digits) + ", " + Fixed(v[2], digits) + ")";
@@ -28,7 +23,7 @@ void PrintText(const nlohmann::json& s, std::ostream& out) {
   out << "bundle  " << s["bundle"].get<std::string>() << "  (bundle_version " << s["bundle_version"] << ")\n";
   const auto& scene = s["scene"];
   out << "\nscene   " << scene["object_count"] << " objects, " << scene["triangles"] << " triangles, "
-      << Fixed(scene["area_m2"]) << " m^2; bounds " << Triple(scene["bounds_min"]) << " to "
+      << Fixed(scene["area_m2"], 3) << " m^2; bounds " << Triple(scene["bounds_min"]) << " to "
       << Triple(scene["bounds_max"]) << " m\n";
   out << "  " << std::left << std::setw(24) << "object" << std::right << std::setw(10) << "polygons"
       << std::setw(11) << "triangles" << std::setw(12) << "area m^2"

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "core/base/robust.h"
+
 namespace lumiere {
 
 FlatFieldFit FitFlatField(const std::vector<Image>& uniform,
@@ -19,8 +21,7 @@ FlatFieldFit FitFlatField(const std::vector<Image>& uniform,
     std::vector<float> values(n * 3, 0.f);
     for (const Image& d : dark)
       for (size_t i = 0; i < values.size(); ++i) values[i] += d.pixels[i] / float(dark.size());
-    std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
-    out.black_level = values[values.size() / 2];
+    out.black_level = Median(&values);
   }
   std::vector<double> mean(n * 3, 0.0);
   std::vector<uint8_t> clipped(n, 0);

@@ -168,6 +168,86 @@ Registration ReadRegistration(const std::filesystem::path& path, const std::stri
   return r;
 }
 
+namespace {
+
+// Registration on the photo's tags: a fast decimated detection pass; the
+// full-resolution pass only when it missed a tag that tags.json lists
+// (small tags vanish under decimation); corners refined in linear light.
+void RegisterOnTags(const Bundle& bundle, const RegisterOptions& options, const Camera& camera,
+                    bool intrinsics_known, BundleRegistration* out) {
+  const std::string& family = bundle.tags->family;
+  out->detections = Detect(out->photo_grey, family, 2.0, options.detector_threads, &out->passes);
+  std::set<int> declared, found;
+  for (const Tag& t : bundle.tags->tags) declared.insert(t.id);
+  for (const TagDetection& d : out->detections)
+    if (declared.count(d.id)) found.insert(d.id);
+  if (found.size() < declared.size())
+    out->detections = Detect(out->photo_grey, family, 1.0, options.detector_threads, &out->passes);
+  out->passes.push_back(
+      CornersInLinearLight(out->photo_linear, family, options.detector_threads, &out->detections));
+  RegistrationOptions registration = options.registration;
+  registration.intrinsics = options.refine_intrinsics;
+  if (!intrinsics_known && registration.intrinsics == IntrinsicsRefinement::kNone)
+    registration.intrinsics = IntrinsicsRefinement::kFocal;
+  out->registration = Register(out->detections, *bundle.tags, camera, registration);
+  std::set<int> missing = declared;
+  for (const TagDetection& d : out->detections) missing.erase(d.id);
+  if (!missing.empty()) {
+    std::string list;
+    for (int id : missing) list += (list.empty() ? "" : ", ") + std::to_string(id);
+    out->registration.notes.push_back("tag(s) " + list +
+                                      " of tags.json not detected (covered, out of view, too "
+                                      "small, blurred or at a grazing angle)");
+  }
+}
+
+// Shot `shot`'s pose: registered on its own detection frame with the
+// reference's intrinsics (they are one camera), and how far it is from the
+// reference shot's (a note when it moved).
+ShotPose RegisterShot(const Bundle& bundle, const RegisterOptions& options, int shot,
+                      BundleRegistration* out) {
+  ShotPose pose;
+  pose.shot = shot;
+  pose.frame = ShotFrame(bundle, shot);
+  if (pose.frame == out->frame) {
+    pose.registered = true;
+    pose.registration = out->registration;
+  } else {
+    try {
+      const DetectionPictures pictures_of_shot = ReadDetectionPictures(bundle, pose.frame);
+      std::vector<DetectionPass> passes;
+      auto detections =
+          Detect(pictures_of_shot.grey, bundle.tags->family, 1.0, options.detector_threads, &passes);
+      CornersInLinearLight(pictures_of_shot.linear, bundle.tags->family, options.detector_threads,
+                           &detections);
+      RegistrationOptions registration = options.registration;
+      registration.intrinsics = IntrinsicsRefinement::kNone;
+      pose.registration = Register(detections, *bundle.tags, out->registration.camera, registration);
+      pose.registered = true;
+    } catch (const RegistrationError& e) {
+      pose.why = e.what();  // an under-exposed bracket frame may show no tag
+    }
+  }
+  if (pose.registered) {
+    pose.moved_m = (pose.registration.cam_from_world.SourceOriginInTarget() -
+                    out->registration.cam_from_world.SourceOriginInTarget())
+                       .norm();
+    pose.turned_deg = RotationDeg(pose.registration.cam_from_world.R, out->registration.cam_from_world.R);
+    if (pose.moved_m > kShotMovedM || pose.turned_deg > kShotTurnedDeg) {
+      std::ostringstream note;
+      note << std::fixed << std::setprecision(0) << "shot " << shot << " (" << bundle.frames[pose.frame].file
+           << ") was taken from another pose: " << pose.moved_m * 1000 << " mm and " << std::setprecision(2)
+           << pose.turned_deg
+           << " degrees from the reference shot's; each shot's pose is in registration.json's "
+           << "frames";
+      out->registration.notes.push_back(note.str());
+    }
+  }
+  return pose;
+}
+
+}  // namespace
+
 BundleRegistration RegisterBundle(const Bundle& bundle, const RegisterOptions& options) {
   options.registration.Check();
   BundleRegistration out;
@@ -210,80 +290,14 @@ BundleRegistration RegisterBundle(const Bundle& bundle, const RegisterOptions& o
     out.registration.camera = camera;
     out.registration.initialisation = "camera.json cam_from_world (no tags)";
   } else {
-    // A fast decimated pass; the full-resolution pass only when it missed a
-    // tag that tags.json lists (small tags vanish under decimation).
-    const std::string& family = bundle.tags->family;
-    out.detections = Detect(out.photo_grey, family, 2.0, options.detector_threads, &out.passes);
-    std::set<int> declared, found;
-    for (const Tag& t : bundle.tags->tags) declared.insert(t.id);
-    for (const TagDetection& d : out.detections)
-      if (declared.count(d.id)) found.insert(d.id);
-    if (found.size() < declared.size())
-      out.detections = Detect(out.photo_grey, family, 1.0, options.detector_threads, &out.passes);
-    out.passes.push_back(
-        CornersInLinearLight(out.photo_linear, family, options.detector_threads, &out.detections));
-    RegistrationOptions registration = options.registration;
-    registration.intrinsics = options.refine_intrinsics;
-    if (!intrinsics_known && registration.intrinsics == IntrinsicsRefinement::kNone)
-      registration.intrinsics = IntrinsicsRefinement::kFocal;
-    out.registration = Register(out.detections, *bundle.tags, camera, registration);
-    std::set<int> missing = declared;
-    for (const TagDetection& d : out.detections) missing.erase(d.id);
-    if (!missing.empty()) {
-      std::string list;
-      for (int id : missing) list += (list.empty() ? "" : ", ") + std::to_string(id);
-      out.registration.notes.push_back("tag(s) " + list +
-                                       " of tags.json not detected (covered, out of view, too "
-                                       "small, blurred or at a grazing angle)");
-    }
+    RegisterOnTags(bundle, options, camera, intrinsics_known, &out);
   }
 
-  // A pose per shot: each other shot registered on its own detection frame,
-  // with the reference's intrinsics (they are one camera).
+  // A pose per shot.
   std::set<int> shot_ids;
   for (const Frame& f : bundle.frames) shot_ids.insert(f.shot);
-  if (options.every_shot && has_tags && !options.reuse && !out.from_known_pose && shot_ids.size() > 1) {
-    for (int shot : shot_ids) {
-      ShotPose pose;
-      pose.shot = shot;
-      pose.frame = ShotFrame(bundle, shot);
-      if (pose.frame == out.frame) {
-        pose.registered = true;
-        pose.registration = out.registration;
-      } else {
-        try {
-          const DetectionPictures pictures_of_shot = ReadDetectionPictures(bundle, pose.frame);
-          std::vector<DetectionPass> passes;
-          auto detections =
-              Detect(pictures_of_shot.grey, bundle.tags->family, 1.0, options.detector_threads, &passes);
-          CornersInLinearLight(pictures_of_shot.linear, bundle.tags->family, options.detector_threads,
-                               &detections);
-          RegistrationOptions registration = options.registration;
-          registration.intrinsics = IntrinsicsRefinement::kNone;
-          pose.registration = Register(detections, *bundle.tags, out.registration.camera, registration);
-          pose.registered = true;
-        } catch (const RegistrationError& e) {
-          pose.why = e.what();  // an under-exposed bracket frame may show no tag
-        }
-      }
-      if (pose.registered) {
-        pose.moved_m = (pose.registration.cam_from_world.SourceOriginInTarget() -
-                        out.registration.cam_from_world.SourceOriginInTarget())
-                           .norm();
-        pose.turned_deg = RotationDeg(pose.registration.cam_from_world.R, out.registration.cam_from_world.R);
-        if (pose.moved_m > kShotMovedM || pose.turned_deg > kShotTurnedDeg) {
-          std::ostringstream note;
-          note << std::fixed << std::setprecision(0) << "shot " << shot << " ("
-               << bundle.frames[pose.frame].file << ") was taken from another pose: " << pose.moved_m * 1000
-               << " mm and " << std::setprecision(2) << pose.turned_deg
-               << " degrees from the reference shot's; each shot's pose is in registration.json's "
-               << "frames";
-          out.registration.notes.push_back(note.str());
-        }
-      }
-      out.shots.push_back(std::move(pose));
-    }
-  }
+  if (options.every_shot && has_tags && !options.reuse && !out.from_known_pose && shot_ids.size() > 1)
+    for (int shot : shot_ids) out.shots.push_back(RegisterShot(bundle, options, shot, &out));
 
   if (has_tags && !out.from_known_pose) {
     out.blur = MeasureEdgeBlur(out.photo_linear, *bundle.tags, out.registration);
@@ -301,22 +315,7 @@ BundleRegistration RegisterBundle(const Bundle& bundle, const RegisterOptions& o
 nlohmann::json RegistrationJson(const Bundle& bundle, const BundleRegistration& r) {
   using nlohmann::json;
   const Registration& reg = r.registration;
-  json R = json::array();
-  for (int i = 0; i < 3; ++i)
-    R.push_back({reg.cam_from_world.R(i, 0), reg.cam_from_world.R(i, 1), reg.cam_from_world.R(i, 2)});
-  const Camera& c = reg.camera;
-  json out = {
-      {"cam_from_world",
-       {{"R", R}, {"t", {reg.cam_from_world.t.x(), reg.cam_from_world.t.y(), reg.cam_from_world.t.z()}}}},
-      {"camera",
-       {{"width", c.width},
-        {"height", c.height},
-        {"fx", c.fx},
-        {"fy", c.fy},
-        {"cx", c.cx},
-        {"cy", c.cy},
-        {"distortion", c.distortion}}},
-  };
+  json out = {{"cam_from_world", PoseJson(reg.cam_from_world)}, {"camera", IntrinsicsJson(reg.camera)}};
   out["rms_px"] = r.from_known_pose ? json(nullptr) : json(reg.rms_px);
   json tags = json::array();
   for (const TagFit& t : reg.tags) {

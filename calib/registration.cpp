@@ -11,6 +11,8 @@
 
 #include "calib/opencv_pose.h"
 #include "calib/reprojection.h"
+#include "core/base/format.h"
+#include "core/base/robust.h"
 
 namespace lumiere {
 namespace {
@@ -45,14 +47,6 @@ struct Observation {
   std::array<Eigen::Vector3d, 4> world;
 };
 
-std::string Format(double v, int digits = 2) {
-  std::ostringstream s;
-  s.setf(std::ios::fixed);
-  s.precision(digits);
-  s << v;
-  return s.str();
-}
-
 // Per-corner reprojection errors (pixels) of `obs` under a pose and camera.
 std::array<double, 4> CornerErrors(const Observation& obs, const Rigid3d& cam_from_world,
                                    const Camera& camera) {
@@ -74,8 +68,7 @@ double MedianError(const std::vector<Observation>& obs, const Rigid3d& pose, con
   std::vector<double> errors;
   for (const Observation& o : obs)
     for (double e : CornerErrors(o, pose, camera)) errors.push_back(e);
-  std::nth_element(errors.begin(), errors.begin() + errors.size() / 2, errors.end());
-  return errors[errors.size() / 2];
+  return Median(&errors);
 }
 
 cv::Matx33d PinholeMatrix(const Camera& camera) {
@@ -309,10 +302,13 @@ void RegistrationOptions::Check() const {
   if (!(outlier_factor > 1)) throw std::invalid_argument("the outlier factor must be over 1");
 }
 
-Registration Register(const std::vector<TagDetection>& detections, const TagSet& tags, const Camera& camera,
-                      const RegistrationOptions& options) {
-  options.Check();
-  Registration out;
+namespace {
+
+// The detections of declared tags, the most confident of each id, as
+// observations; every detection goes into out->tags, with why it is not
+// used where it is not.
+std::vector<Observation> Observations(const std::vector<TagDetection>& detections, const TagSet& tags,
+                                      Registration* out) {
   std::vector<Observation> obs;
   std::map<int, const TagDetection*> best;  // the most confident detection of each id
   for (const TagDetection& d : detections) {
@@ -341,14 +337,20 @@ Registration Register(const std::vector<TagDetection>& detections, const TagSet&
       o.world = tags.Find(d.id)->corners;
       obs.push_back(o);
     }
-    out.tags.push_back(fit);
+    out->tags.push_back(fit);
   }
   if (obs.empty())
     throw RegistrationError(detections.empty()
                                 ? "no AprilTag of family " + tags.family + " was detected in the photo"
                                 : "none of the detected tags (ids " + seen + ") is in tags.json");
 
-  // Initial pose: every candidate, with the focal lengths to try.
+  return obs;
+}
+
+// The initial pose: every candidate (InitialPoses) with each focal length
+// to try, the one of least median reprojection error.
+std::pair<Candidate, Camera> InitialPose(const std::vector<Observation>& obs, const Camera& camera,
+                                         const RegistrationOptions& options) {
   std::vector<Camera> cameras = {camera};
   if (options.intrinsics != IntrinsicsRefinement::kNone) {
     for (double hfov = 30; hfov <= 120; hfov += 10) {
@@ -368,18 +370,21 @@ Registration Register(const std::vector<TagDetection>& detections, const TagSet&
     }
   }
   if (best_score > 1e5) throw RegistrationError("no initial pose puts the tags in front of the camera");
-  out.initialisation = chosen.name;
-  if (obs.size() == 1)
-    out.notes.push_back(
-        "one tag only: its pose ambiguity (IPPE's two solutions) is resolved by reprojection alone");
+  return {chosen, chosen_camera};
+}
 
-  // Refine; then, while three tags or more remain, leave each out in turn:
-  // a tag that the others' pose predicts badly, against how well that pose
-  // fits the others, was moved (or misdeclared). Reject the worst, repeat.
-  // Two guards keep a wrong model or wrong intrinsics (which make every tag
-  // disagree) from being explained away as moved tags: the others must then
-  // fit to half the reliable RMS (detector noise, not a bias), and at most a
-  // third of the tags (at least one) may be rejected.
+// Refines the pose; then, while three tags or more remain, leaves each out
+// in turn: a tag that the others' pose predicts badly, against how well
+// that pose fits the others, was moved (or misdeclared). Rejects the worst,
+// repeats.
+// Two guards keep a wrong model or wrong intrinsics (which make every tag
+// disagree) from being explained away as moved tags: the others must then
+// fit to half the reliable RMS (detector noise, not a bias), and at most a
+// third of the tags (at least one) may be rejected.
+// Returns the observations kept, with their fit in *refined.
+std::vector<Observation> RefineAndReject(const std::vector<Observation>& obs, const Candidate& chosen,
+                                         const Camera& chosen_camera, const RegistrationOptions& options,
+                                         Refined* refined_out, Registration* out) {
   std::vector<Observation> used = obs;
   Refined refined = Refine(used, chosen.cam_from_world, chosen_camera, options.intrinsics, options.huber_px);
   const size_t max_rejections = std::max<size_t>(1, obs.size() / 3);
@@ -408,24 +413,27 @@ Registration Register(const std::vector<TagDetection>& detections, const TagSet&
         worst = i, worst_ratio = ratio, worst_prediction = prediction, worst_others = others, worst_fit = fit;
     }
     if (worst_ratio <= options.outlier_factor) break;
-    for (TagFit& fit : out.tags)
+    for (TagFit& fit : out->tags)
       if (fit.id == used[worst].id && fit.used) {
         fit.used = false;
         fit.why = "its corners disagree with the other tags: the pose they give puts it " +
-                  Format(worst_prediction) + " px (RMS) from where it was detected, while they fit to " +
-                  Format(worst_others) + " px; it was probably moved from its declared place";
-        out.notes.push_back("tag " + std::to_string(fit.id) + " rejected: " + fit.why);
+                  Fixed(worst_prediction, 2) + " px (RMS) from where it was detected, while they fit to " +
+                  Fixed(worst_others, 2) + " px; it was probably moved from its declared place";
+        out->notes.push_back("tag " + std::to_string(fit.id) + " rejected: " + fit.why);
       }
     used.erase(used.begin() + worst);
     refined = worst_fit;
   }
-  out.cam_from_world = refined.cam_from_world;
-  out.camera = refined.camera;
-  out.intrinsics_refined = options.intrinsics;
+  *refined_out = refined;
+  return used;
+}
 
+// Every tag's projected corners and RMS error at the final pose; the RMS
+// over the used tags' corners (out->rms_px). Returns the used corners' count.
+int TagResiduals(const std::vector<TagDetection>& detections, const TagSet& tags, Registration* out) {
   double sum = 0;
   int count = 0;
-  for (TagFit& fit : out.tags) {
+  for (TagFit& fit : out->tags) {
     const TagDetection* d = nullptr;
     for (const TagDetection& candidate : detections)
       if (candidate.id == fit.id && candidate.corners[0] == fit.detected[0]) d = &candidate;
@@ -434,55 +442,84 @@ Registration Register(const std::vector<TagDetection>& detections, const TagSet&
     Observation o;
     o.world = tag->corners;
     o.detected = fit.detected;
-    const auto errors = CornerErrors(o, out.cam_from_world, out.camera);
+    const auto errors = CornerErrors(o, out->cam_from_world, out->camera);
     double tag_sum = 0;
     for (int c = 0; c < 4; ++c) {
-      const auto p = out.camera.Project(out.cam_from_world * tag->corners[c]);
+      const auto p = out->camera.Project(out->cam_from_world * tag->corners[c]);
       fit.projected[c] = p ? *p : Eigen::Vector2d(NAN, NAN);
       tag_sum += errors[c] * errors[c];
     }
     fit.rms_px = std::sqrt(tag_sum / 4);
     if (fit.used) sum += tag_sum, count += 4;
   }
-  out.rms_px = std::sqrt(sum / count);
-  if (out.rms_px > kMaxRmsPx)
-    throw RegistrationError(
-        "the tags do not fit the model: reprojection RMS " + Format(out.rms_px) + " px over " +
-        std::to_string(count / 4) +
-        " tag(s) (at most 3 px is plausible): check tags.json, camera.json and the model's units");
+  out->rms_px = std::sqrt(sum / count);
+  return count;
+}
+
+// The pose's uncertainty from the used tags, and the verdicts on it: an
+// error when it cannot be used, unreliable when it is poor.
+void PoseVerdict(const std::vector<Observation>& used, const RegistrationOptions& options,
+                 Registration* out) {
   // The corners' noise: what the fit left, but never less than the
   // detector's own on clean renders (with few corners the residual says
   // little: one tag leaves 2 degrees of freedom).
-  const double sigma_px = std::max(out.rms_px, kCornerNoisePx);
+  const double sigma_px = std::max(out->rms_px, kCornerNoisePx);
   const auto cov =
-      PoseCovariance(used, out.cam_from_world, out.camera, options.intrinsics, options.huber_px, sigma_px);
+      PoseCovariance(used, out->cam_from_world, out->camera, options.intrinsics, options.huber_px, sigma_px);
   const auto uncertainty =
-      cov ? PoseUncertainty(out.cam_from_world, *cov) : std::make_pair(double(INFINITY), double(INFINITY));
-  out.position_sigma_m = uncertainty.first;
-  out.rotation_sigma_deg = uncertainty.second;
-  out.reliable = out.rms_px <= kReliableRmsPx;
-  if (!out.reliable)
-    out.notes.push_back("reprojection RMS " + Format(out.rms_px) + " px is over " +
-                        Format(kReliableRmsPx, 1) +
-                        " px: the registration, and what is measured with it, is unreliable");
+      cov ? PoseUncertainty(out->cam_from_world, *cov) : std::make_pair(double(INFINITY), double(INFINITY));
+  out->position_sigma_m = uncertainty.first;
+  out->rotation_sigma_deg = uncertainty.second;
+  out->reliable = out->rms_px <= kReliableRmsPx;
+  if (!out->reliable)
+    out->notes.push_back("reprojection RMS " + Fixed(out->rms_px, 2) + " px is over " +
+                         Fixed(kReliableRmsPx, 1) +
+                         " px: the registration, and what is measured with it, is unreliable");
   // (Not when the full intrinsics were asked for from one view: then the
   // pose is as poorly fixed as the principal point, which the user chose.)
   if (options.intrinsics != IntrinsicsRefinement::kFull &&
-      (out.position_sigma_m > kMaxPositionSigmaM || out.rotation_sigma_deg > kMaxRotationSigmaDeg))
+      (out->position_sigma_m > kMaxPositionSigmaM || out->rotation_sigma_deg > kMaxRotationSigmaDeg))
     throw RegistrationError(
         "the tags cannot fix the pose: from " + std::to_string(used.size()) + " tag(s) (ids" + IdList(used) +
-        ") its expected error is " + Format(out.position_sigma_m * 1000, 0) + " mm and " +
-        Format(out.rotation_sigma_deg) + " degrees (at most " + Format(kMaxPositionSigmaM * 1000, 0) +
-        " mm and " + Format(kMaxRotationSigmaDeg, 1) + " can be used): show more tags, larger or sharper");
-  if (out.position_sigma_m > kReliablePositionSigmaM || out.rotation_sigma_deg > kReliableRotationSigmaDeg) {
-    out.reliable = false;
-    out.notes.push_back("the tags fix the pose poorly: its expected error is " +
-                        Format(out.position_sigma_m * 1000, 0) + " mm and " + Format(out.rotation_sigma_deg) +
-                        " degrees (over " + Format(kReliablePositionSigmaM * 1000, 0) + " mm or " +
-                        Format(kReliableRotationSigmaDeg, 1) + "), from " + std::to_string(used.size()) +
-                        " tag(s) at " + Format(sigma_px) +
-                        " px corner noise: the registration, and what is measured with it, is unreliable");
+        ") its expected error is " + Fixed(out->position_sigma_m * 1000, 0) + " mm and " +
+        Fixed(out->rotation_sigma_deg, 2) + " degrees (at most " + Fixed(kMaxPositionSigmaM * 1000, 0) +
+        " mm and " + Fixed(kMaxRotationSigmaDeg, 1) + " can be used): show more tags, larger or sharper");
+  if (out->position_sigma_m > kReliablePositionSigmaM ||
+      out->rotation_sigma_deg > kReliableRotationSigmaDeg) {
+    out->reliable = false;
+    out->notes.push_back(
+        "the tags fix the pose poorly: its expected error is " + Fixed(out->position_sigma_m * 1000, 0) +
+        " mm and " + Fixed(out->rotation_sigma_deg, 2) + " degrees (over " +
+        Fixed(kReliablePositionSigmaM * 1000, 0) + " mm or " + Fixed(kReliableRotationSigmaDeg, 1) +
+        "), from " + std::to_string(used.size()) + " tag(s) at " + Fixed(sigma_px, 2) +
+        " px corner noise: the registration, and what is measured with it, is unreliable");
   }
+}
+
+}  // namespace
+
+Registration Register(const std::vector<TagDetection>& detections, const TagSet& tags, const Camera& camera,
+                      const RegistrationOptions& options) {
+  options.Check();
+  Registration out;
+  const std::vector<Observation> obs = Observations(detections, tags, &out);
+  const auto [chosen, chosen_camera] = InitialPose(obs, camera, options);
+  out.initialisation = chosen.name;
+  if (obs.size() == 1)
+    out.notes.push_back(
+        "one tag only: its pose ambiguity (IPPE's two solutions) is resolved by reprojection alone");
+  Refined refined;
+  const std::vector<Observation> used = RefineAndReject(obs, chosen, chosen_camera, options, &refined, &out);
+  out.cam_from_world = refined.cam_from_world;
+  out.camera = refined.camera;
+  out.intrinsics_refined = options.intrinsics;
+  const int count = TagResiduals(detections, tags, &out);
+  if (out.rms_px > kMaxRmsPx)
+    throw RegistrationError(
+        "the tags do not fit the model: reprojection RMS " + Fixed(out.rms_px, 2) + " px over " +
+        std::to_string(count / 4) +
+        " tag(s) (at most 3 px is plausible): check tags.json, camera.json and the model's units");
+  PoseVerdict(used, options, &out);
   return out;
 }
 

@@ -35,6 +35,56 @@ int FakeV4l2Device::Open(const std::string& path) {
   return 0;
 }
 
+// VIDIOC_S_FMT.
+int FakeV4l2Device::SetFormat(v4l2_format* fmt) {
+  if (streaming_ || !buffers_.empty()) return -EBUSY;
+  if (fmt->type != V4L2_BUF_TYPE_VIDEO_CAPTURE) return -EINVAL;
+  // As drivers do: an unsupported pixel format is replaced, and the size
+  // is adjusted to the nearest the format offers.
+  std::vector<FakeFormat> same;
+  for (const FakeFormat& f : config_.formats)
+    if (f.fourcc == fmt->fmt.pix.pixelformat) same.push_back(f);
+  if (same.empty())
+    for (const FakeFormat& f : config_.formats)
+      if (f.fourcc == config_.formats.front().fourcc) same.push_back(f);
+  const auto best = std::min_element(same.begin(), same.end(), [&](const FakeFormat& a, const FakeFormat& b) {
+    auto d = [&](const FakeFormat& f) {
+      return std::abs(f.width - int(fmt->fmt.pix.width)) + std::abs(f.height - int(fmt->fmt.pix.height));
+    };
+    return d(a) < d(b);
+  });
+  format_ = *best;
+  fmt->fmt.pix.pixelformat = format_.fourcc;
+  fmt->fmt.pix.width = uint32_t(format_.width);
+  fmt->fmt.pix.height = uint32_t(format_.height);
+  fmt->fmt.pix.field = V4L2_FIELD_NONE;
+  fmt->fmt.pix.bytesperline = format_.fourcc == V4L2_PIX_FMT_MJPEG ? 0 : uint32_t(format_.width * 2);
+  fmt->fmt.pix.sizeimage = uint32_t(format_.width * format_.height * 2);
+  return 0;
+}
+
+// VIDIOC_DQBUF: the oldest queued buffer, filled with the next frame.
+int FakeV4l2Device::Dequeue(v4l2_buffer* b) {
+  if (!streaming_) return -EINVAL;
+  if (config_.eagain.erase(next_frame_)) return -EAGAIN;
+  const auto it = std::find(queued_.begin(), queued_.end(), true);
+  if (it == queued_.end()) return -EAGAIN;
+  while (config_.gaps.count(next_frame_)) ++next_frame_, ++sequence_;  // frames the driver lost
+  b->index = uint32_t(it - queued_.begin());
+  queued_[b->index] = false;
+  size_t used = 0;
+  Fill(&buffers_[b->index], &used);
+  b->bytesused = uint32_t(used);
+  b->sequence = sequence_++;
+  b->flags = 0;
+  const double t = next_frame_ / config_.fps;
+  b->timestamp.tv_sec = long(t);
+  b->timestamp.tv_usec = long((t - long(t)) * 1e6);
+  ++next_frame_;
+  ++delivered_;
+  return 0;
+}
+
 int FakeV4l2Device::Ioctl(unsigned long request, void* argument) {
   if (!open_) return -EBADF;
   if (config_.vanish_at >= 0 && next_frame_ >= config_.vanish_at) return -ENODEV;
@@ -48,35 +98,8 @@ int FakeV4l2Device::Ioctl(unsigned long request, void* argument) {
       cap->capabilities = cap->device_caps | V4L2_CAP_DEVICE_CAPS;
       return 0;
     }
-    case VIDIOC_S_FMT: {
-      if (streaming_ || !buffers_.empty()) return -EBUSY;
-      auto* fmt = static_cast<v4l2_format*>(argument);
-      if (fmt->type != V4L2_BUF_TYPE_VIDEO_CAPTURE) return -EINVAL;
-      // As drivers do: an unsupported pixel format is replaced, and the size
-      // is adjusted to the nearest the format offers.
-      std::vector<FakeFormat> same;
-      for (const FakeFormat& f : config_.formats)
-        if (f.fourcc == fmt->fmt.pix.pixelformat) same.push_back(f);
-      if (same.empty())
-        for (const FakeFormat& f : config_.formats)
-          if (f.fourcc == config_.formats.front().fourcc) same.push_back(f);
-      const auto best =
-          std::min_element(same.begin(), same.end(), [&](const FakeFormat& a, const FakeFormat& b) {
-            auto d = [&](const FakeFormat& f) {
-              return std::abs(f.width - int(fmt->fmt.pix.width)) +
-                     std::abs(f.height - int(fmt->fmt.pix.height));
-            };
-            return d(a) < d(b);
-          });
-      format_ = *best;
-      fmt->fmt.pix.pixelformat = format_.fourcc;
-      fmt->fmt.pix.width = uint32_t(format_.width);
-      fmt->fmt.pix.height = uint32_t(format_.height);
-      fmt->fmt.pix.field = V4L2_FIELD_NONE;
-      fmt->fmt.pix.bytesperline = format_.fourcc == V4L2_PIX_FMT_MJPEG ? 0 : uint32_t(format_.width * 2);
-      fmt->fmt.pix.sizeimage = uint32_t(format_.width * format_.height * 2);
-      return 0;
-    }
+    case VIDIOC_S_FMT:
+      return SetFormat(static_cast<v4l2_format*>(argument));
     case VIDIOC_QUERYCTRL: {
       auto* q = static_cast<v4l2_queryctrl*>(argument);
       const auto it = config_.controls.find(q->id);
@@ -124,27 +147,8 @@ int FakeV4l2Device::Ioctl(unsigned long request, void* argument) {
       queued_[b->index] = true;
       return 0;
     }
-    case VIDIOC_DQBUF: {
-      if (!streaming_) return -EINVAL;
-      if (config_.eagain.erase(next_frame_)) return -EAGAIN;
-      const auto it = std::find(queued_.begin(), queued_.end(), true);
-      if (it == queued_.end()) return -EAGAIN;
-      while (config_.gaps.count(next_frame_)) ++next_frame_, ++sequence_;  // frames the driver lost
-      auto* b = static_cast<v4l2_buffer*>(argument);
-      b->index = uint32_t(it - queued_.begin());
-      queued_[b->index] = false;
-      size_t used = 0;
-      Fill(&buffers_[b->index], &used);
-      b->bytesused = uint32_t(used);
-      b->sequence = sequence_++;
-      b->flags = 0;
-      const double t = next_frame_ / config_.fps;
-      b->timestamp.tv_sec = long(t);
-      b->timestamp.tv_usec = long((t - long(t)) * 1e6);
-      ++next_frame_;
-      ++delivered_;
-      return 0;
-    }
+    case VIDIOC_DQBUF:
+      return Dequeue(static_cast<v4l2_buffer*>(argument));
     case VIDIOC_STREAMON:
       if (buffers_.empty()) return -EINVAL;
       streaming_ = true;

@@ -7,6 +7,8 @@
 // exposure x gain, so tests can see that a control took effect.
 #pragma once
 
+#include <linux/videodev2.h>
+
 #include <map>
 #include <set>
 #include <string>
@@ -53,6 +55,8 @@ class FakeV4l2Device final : public V4l2Device {
   int restarts() const { return streamons_ - 1; }
 
  private:
+  int SetFormat(v4l2_format* fmt);
+  int Dequeue(v4l2_buffer* b);
   void Fill(std::vector<uint8_t>* buffer, size_t* bytes_used) const;
   FakeV4l2Config config_;
   bool open_ = false, streaming_ = false;

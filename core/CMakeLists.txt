@@ -24,11 +24,13 @@ lumiere_test(lumiere_core_test
     io/bundle_test.cpp
     io/display_test.cpp
     io/image_io_test.cpp
+    io/material_model_test.cpp
     io/obj_reader_test.cpp
     io/response_test.cpp
     render/form_factor_test.cpp
     render/hierarchical_test.cpp
     render/radiosity_test.cpp
+    inverse/climb_test.cpp
     inverse/inverse_test.cpp
     inverse/specular_test.cpp
     inverse/texture_test.cpp

@@ -37,27 +37,23 @@ std::vector<ExportMaterial> ReadExportMaterials(const std::string& file, const n
     if (!entry) objects.Error("no entry for object '" + o.name + "' of scene.obj");
     entry->ExpectObject();
     ExportMaterial m;
-    m.model = (*entry)["model"].String();
-    const std::string& model = m.model;
-    const bool known = model == "diffuse" || model == "specular" || model == "diffuse_specular" ||
-                       model == "isotropic" || model == "anisotropic" || model == "textured" ||
-                       model == "emitter" || model == "unobserved";
-    if (!known)
-      (*entry)["model"].Fail(
-          "one of diffuse, specular, diffuse_specular, isotropic, anisotropic, textured, emitter, "
-          "unobserved");
+    const JsonField model_field = (*entry)["model"];
+    const std::string name = model_field.String();
+    const std::optional<MaterialModel> parsed = ParseModel(name);
+    if (!parsed) model_field.Fail("one of " + ModelNames());
+    m.model = *parsed;
+    const MaterialModel model = m.model;
+    const bool mirror = model == MaterialModel::kSpecular;
     // rd: required where the model has a diffuse term (a mirror's is 0).
-    if (model == "diffuse" || model == "diffuse_specular" || model == "isotropic" || model == "anisotropic" ||
-        model == "textured")
+    if (model != MaterialModel::kEmitter && model != MaterialModel::kUnobserved && !mirror)
       m.rd = Reflectance((*entry)["rd"]);
-    else if (auto rd = entry->Optional("rd"); rd && model != "specular")
+    else if (auto rd = entry->Optional("rd"); rd && !mirror)
       m.rd = Reflectance(*rd);  // an emitter's or unobserved object's, when given
-    else if (model != "specular")
+    else if (!mirror)
       m.rd = Eigen::Vector3d::Constant(-1);  // unknown: mid grey, below
-    if (model == "specular" || model == "diffuse_specular" || model == "isotropic" || model == "anisotropic")
-      m.rs = Reflectance((*entry)["rs"]);
-    if (model == "isotropic") m.alpha_x = m.alpha_y = Roughness((*entry)["alpha"]);
-    if (model == "anisotropic") {
+    if (HasSpecularTerm(model)) m.rs = Reflectance((*entry)["rs"]);
+    if (model == MaterialModel::kIsotropic) m.alpha_x = m.alpha_y = Roughness((*entry)["alpha"]);
+    if (model == MaterialModel::kAnisotropic) {
       m.alpha_x = Roughness((*entry)["alpha_x"]);
       m.alpha_y = Roughness((*entry)["alpha_y"]);
       const JsonField d = (*entry)["direction"];
@@ -67,15 +63,15 @@ std::vector<ExportMaterial> ReadExportMaterials(const std::string& file, const n
       m.direction = x.normalized();
     }
     if (auto map = entry->Optional("map")) m.map = map->String();
-    if (model == "textured" && m.map.empty()) (*entry)["map"].Fail("the path of the rd map");
-    if (model == "emitter") {
+    if (model == MaterialModel::kTextured && m.map.empty()) (*entry)["map"].Fail("the path of the rd map");
+    if (model == MaterialModel::kEmitter) {
       const JsonField ke = (*entry)["Ke"];
       const auto a = ke.Numbers<3>();
       for (size_t i = 0; i < 3; ++i)
         if (a[i] < 0) ke[i].Fail("a radiance >= 0");
       m.Ke = {a[0], a[1], a[2]};
     }
-    m.extras = {{"lumiere_model", model}};
+    m.extras = {{"lumiere_model", name}};
     for (const char* key : {"error", "reliable", "why", "pixels"})
       if (entry->value().contains(key)) m.extras[key] = entry->value()[key];
     if (m.rd.x() < 0) {
@@ -110,7 +106,7 @@ std::vector<ExportMaterial> ReadExportMaterials(const std::string& file, const n
 GltfMapping MapToGltf(const ExportMaterial& m) {
   GltfMapping g;
   g.base_color = m.rd;
-  if (m.model == "specular") {
+  if (m.model == MaterialModel::kSpecular) {
     g.base_color = m.rs;
     g.metallic = 1;
     g.roughness = 0;
@@ -159,18 +155,19 @@ double PhongExponent(double alpha) {
 nlohmann::json MaterialJson(const ExportMaterial& m) {
   using nlohmann::json;
   auto vec = [](const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); };
-  json j = {{"model", m.model}};
-  const std::string& model = m.model;
-  if (model != "emitter") j["rd"] = vec(m.rd);
-  if (model == "specular" || m.HasSpecular()) j["rs"] = vec(m.rs);
-  if (model == "isotropic") j["alpha"] = m.alpha_x;
-  if (model == "anisotropic") {
+  const MaterialModel model = m.model;
+  const bool emitter = model == MaterialModel::kEmitter;
+  json j = {{"model", ModelName(model)}};
+  if (!emitter) j["rd"] = vec(m.rd);
+  if (model == MaterialModel::kSpecular || m.HasSpecular()) j["rs"] = vec(m.rs);
+  if (model == MaterialModel::kIsotropic) j["alpha"] = m.alpha_x;
+  if (model == MaterialModel::kAnisotropic) {
     j["alpha_x"] = m.alpha_x;
     j["alpha_y"] = m.alpha_y;
     j["direction"] = vec(*m.direction);
   }
   if (!m.map.empty()) j["map"] = m.map;
-  if (model == "emitter") j["Ke"] = vec(m.Ke);
+  if (emitter) j["Ke"] = vec(m.Ke);
   const GltfMapping g = MapToGltf(m);
   json gltf = {{"baseColorFactor", vec(g.base_color)},
                {"metallicFactor", g.metallic},
@@ -183,11 +180,11 @@ nlohmann::json MaterialJson(const ExportMaterial& m) {
         {"anisotropyStrength", g.anisotropy_strength},
         {"anisotropyRotation", 0.0},
         {"tangent", g.rougher_along_direction ? "direction" : "normal x direction"}};
-  if (model == "emitter") gltf["emissive"] = vec(m.Ke);
+  if (emitter) gltf["emissive"] = vec(m.Ke);
   j["gltf"] = gltf;
   const MtlMapping t = MapToMtl(m);
   j["mtl"] = {{"Kd", vec(t.kd)}, {"Ks", vec(t.ks)}, {"Ns", t.ns}, {"illum", t.illum}};
-  if (model == "emitter") j["mtl"]["Ke"] = vec(m.Ke);
+  if (emitter) j["mtl"]["Ke"] = vec(m.Ke);
   for (const auto& [key, value] : m.extras.items())
     if (key != "lumiere_model") j[key] = value;
   return j;

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/geometry/scene.h"
+#include "core/io/material_model.h"
 
 namespace lumiere {
 
@@ -20,8 +21,7 @@ namespace lumiere {
 // along n x direction (alpha_x = alpha_y = alpha when isotropic); a
 // `specular` object is a mirror of reflectance rs.
 struct ExportMaterial {
-  std::string
-      model;  // diffuse, specular, diffuse_specular, isotropic, anisotropic, textured, emitter, unobserved
+  MaterialModel model = MaterialModel::kDiffuse;
   Eigen::Vector3d rd = Eigen::Vector3d::Zero();
   Eigen::Vector3d rs = Eigen::Vector3d::Zero();
   double alpha_x = 0, alpha_y = 0;           // Ward RMS slopes; 0 = a mirror lobe
@@ -31,7 +31,7 @@ struct ExportMaterial {
   nlohmann::json extras;  // lumiere's model, error, reliability, pixels
 
   bool HasSpecular() const { return rs.maxCoeff() > 0; }
-  bool IsAnisotropic() const { return model == "anisotropic"; }
+  bool IsAnisotropic() const { return model == MaterialModel::kAnisotropic; }
 };
 
 // Reads every object of `scene` from materials.json (`doc`, read from

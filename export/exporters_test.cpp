@@ -28,12 +28,12 @@ class ExportersTest : public ::testing::Test {
     Warnings warnings;
     scene_ = LoadScene(dir_ / "scene.obj", "scene", &warnings);
     ExportMaterial glossy;
-    glossy.model = "isotropic";
+    glossy.model = MaterialModel::kIsotropic;
     glossy.rd = {0.4, 0.3, 0.2};
     glossy.rs = {0.05, 0.05, 0.05};
     glossy.alpha_x = glossy.alpha_y = 0.1;
     ExportMaterial mirror;
-    mirror.model = "specular";
+    mirror.model = MaterialModel::kSpecular;
     mirror.rs = {0.9, 0.9, 0.9};
     materials_ = {glossy, mirror};
   }

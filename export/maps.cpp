@@ -48,7 +48,7 @@ void WriteMaps(const Scene& scene, const std::vector<ExportMaterial>& materials,
   std::set<std::string> names;
   for (size_t o = 0; o < scene.objects.size(); ++o) {
     const ExportMaterial& m = materials[o];
-    if (m.model == "emitter" || m.model == "unobserved") continue;
+    if (m.model == MaterialModel::kEmitter || m.model == MaterialModel::kUnobserved) continue;
     std::string base = SafeName(scene.objects[o].name);
     while (!names.insert(base).second) base += "_";
     nlohmann::json files = nlohmann::json::object();
@@ -68,13 +68,14 @@ void WriteMaps(const Scene& scene, const std::vector<ExportMaterial>& materials,
     };
     const MapSource map = MapOf(dir, m);
     write("rd", map.path.empty() ? constant(m.rd) : ReadImageRgb(map.path, map.shown), true);
-    if (m.HasSpecular() || m.model == "specular") write("rs", constant(m.rs), true);
-    if (m.model == "isotropic") write("alpha", constant(Eigen::Vector3d::Constant(m.alpha_x)), false);
-    if (m.model == "anisotropic") {
+    if (m.HasSpecular() || m.model == MaterialModel::kSpecular) write("rs", constant(m.rs), true);
+    if (m.model == MaterialModel::kIsotropic)
+      write("alpha", constant(Eigen::Vector3d::Constant(m.alpha_x)), false);
+    if (m.model == MaterialModel::kAnisotropic) {
       write("alpha_x", constant(Eigen::Vector3d::Constant(m.alpha_x)), false);
       write("alpha_y", constant(Eigen::Vector3d::Constant(m.alpha_y)), false);
     }
-    index[scene.objects[o].name] = {{"model", m.model}, {"files", files}};
+    index[scene.objects[o].name] = {{"model", ModelName(m.model)}, {"files", files}};
   }
   WriteFileAtomic(staged.path() / "maps.json",
                   ToJsonText({{"encoding",

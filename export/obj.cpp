@@ -65,8 +65,8 @@ void WriteObj(const Scene& scene, const std::vector<ExportMaterial>& materials, 
       if (uv) vt_count += int(uv->size());
     }
     const MtlMapping t = MapToMtl(mat);
-    m << "newmtl " << object.name << "_lumiere\n# model " << mat.model << "\nKd " << Triple(t.kd) << "\nKs "
-      << Triple(t.ks) << "\n";
+    m << "newmtl " << object.name << "_lumiere\n# model " << ModelName(mat.model) << "\nKd " << Triple(t.kd)
+      << "\nKs " << Triple(t.ks) << "\n";
     if (mat.HasSpecular()) m << "Ns " << t.ns << "\n";
     m << "illum " << t.illum << "\n";
     if (mat.Ke.maxCoeff() > 0) m << "Ke " << Triple(mat.Ke) << "\n";

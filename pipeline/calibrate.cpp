@@ -40,11 +40,6 @@ void CheckTarget(const std::string& option, const std::function<void()>& check) 
 
 }  // namespace
 
-nlohmann::json CameraJson(const Camera& c) {
-  return {{"width", c.width}, {"height", c.height},        {"fx", c.fx}, {"fy", c.fy}, {"cx", c.cx},
-          {"cy", c.cy},       {"distortion", c.distortion}};
-}
-
 namespace {
 
 nlohmann::json SummaryJson(const Calibration& cal, const std::string& target,
@@ -174,7 +169,7 @@ CalibrateResult CalibrateCamera(const CalibrateRequest& request, ProgressSink& s
     if (!v.used) line.Note("dropped view " + v.name + ": " + v.why);
   result.calibration = Calibrate(views, calibration);
   const Calibration& cal = result.calibration;
-  result.camera = CameraJson(cal.camera);
+  result.camera = IntrinsicsJson(cal.camera);
   result.summary = SummaryJson(cal, target, views);
   result.camera["calibration"] = result.summary;  // extra field: readers of camera.json ignore it
   WriteFileAtomic(request.out, ToJsonText(result.camera, 2) + "\n");

@@ -36,7 +36,4 @@ struct CalibrateResult {
 CalibrateResult CalibrateCamera(const CalibrateRequest& request, ProgressSink& progress,
                                 const CancelToken& cancel = {});
 
-// camera.json's intrinsics fields of `c`.
-nlohmann::json CameraJson(const Camera& c);
-
 }  // namespace lumiere

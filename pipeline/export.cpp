@@ -47,7 +47,7 @@ ExportResult Export(const ExportRequest& request) {
   result.objects = bundle.scene.objects.size();
   result.triangles = bundle.scene.TriangleCount();
   for (size_t o = 0; o < bundle.scene.objects.size(); ++o)
-    result.models.emplace_back(bundle.scene.objects[o].name, materials[o].model);
+    result.models.emplace_back(bundle.scene.objects[o].name, std::string(ModelName(materials[o].model)));
   return result;
 }
 

@@ -60,15 +60,9 @@ nlohmann::json SummariseBundle(const Bundle& b) {
   }
   if (b.camera) {
     const Camera& c = b.camera->camera;
-    out["camera"] = {{"width", c.width},
-                     {"height", c.height},
-                     {"fx", c.fx},
-                     {"fy", c.fy},
-                     {"cx", c.cx},
-                     {"cy", c.cy},
-                     {"distortion", c.distortion},
-                     {"fov_x_deg", c.FieldOfViewXDegrees()},
-                     {"fov_y_deg", c.FieldOfViewYDegrees()}};
+    out["camera"] = IntrinsicsJson(c);
+    out["camera"]["fov_x_deg"] = c.FieldOfViewXDegrees();
+    out["camera"]["fov_y_deg"] = c.FieldOfViewYDegrees();
   } else {
     out["camera"] = nullptr;  // intrinsics to be calibrated or estimated
   }

@@ -6,6 +6,7 @@
 #include <iomanip>
 #include <sstream>
 
+#include "core/base/format.h"
 #include "pipeline/recover_stages.h"
 
 namespace lumiere {
@@ -20,12 +21,6 @@ nlohmann::json Rounded(const std::vector<double>& v) {
   nlohmann::json out = nlohmann::json::array();
   for (double x : v) out.push_back(Round(x));
   return out;
-}
-
-std::string Text(double x, int precision) {
-  std::ostringstream out;
-  out << std::setprecision(precision) << x;
-  return out.str();
 }
 
 // An object's verdict: each reason that makes it unreliable, in the order
@@ -44,41 +39,57 @@ class Verdict {
   std::string why_;
 };
 
+std::string Name(MaterialModel m) { return std::string(ModelName(m)); }
+
+// The model of an object off the ladder. (A held object is on it: its rung
+// was confirmed.)
+MaterialModel ModelOff(ObjectRole role) {
+  if (role == ObjectRole::kEmitter) return MaterialModel::kEmitter;
+  if (role == ObjectRole::kUnobserved) return MaterialModel::kUnobserved;
+  return MaterialModel::kDiffuse;
+}
+
 // The chosen rung's parameters, with their standard errors.
 void RungParameters(const ObjectFit& f, const LadderObject& lo, const Rung& r, nlohmann::json& j) {
-  j["model"] = r.model;
-  j["rd"] = Vec(r.model == "diffuse" ? f.rd : r.rd);
-  if (r.model == "diffuse") j["rd_stderr"] = Vec(f.rd_stderr);
-  if (r.model != "diffuse") j["rs"] = Vec(r.rs);
-  if (r.model == "isotropic") {
+  const bool diffuse = r.kind == RungKind::kDiffuse;
+  j["model"] = Name(r.model());
+  j["rd"] = Vec(diffuse ? f.rd : r.rd);
+  if (diffuse) j["rd_stderr"] = Vec(f.rd_stderr);
+  if (!diffuse) j["rs"] = Vec(r.rs);
+  if (r.kind == RungKind::kIsotropic) {
     j["alpha"] = Round(r.alpha);
-    j["rs_stderr"] = Vec(lo.rs_stderr);
-    j["alpha_stderr"] = Round(lo.alpha_stderr);
+    j["rs_stderr"] = Vec(r.rs_stderr);
+    j["alpha_stderr"] = Round(r.alpha_stderr);
   }
-  if (r.model == "anisotropic") {
+  if (r.kind == RungKind::kAnisotropic) {
     j["alpha_x"] = Round(r.alpha);
     j["alpha_y"] = Round(r.alpha_y);
     j["direction"] = Vec(r.direction);
-    j["rs_stderr"] = Vec(lo.rs_stderr);
-    j["alpha_x_stderr"] = Round(lo.alpha_stderr);
-    j["alpha_y_stderr"] = Round(lo.alpha_y_stderr);
-    j["direction_stderr_deg"] = Round(lo.direction_stderr_deg);
+    j["rs_stderr"] = Vec(r.rs_stderr);
+    j["alpha_x_stderr"] = Round(r.alpha_stderr);
+    j["alpha_y_stderr"] = Round(r.alpha_y_stderr);
+    j["direction_stderr_deg"] = Round(r.direction_stderr_deg);
   }
-  if (!lo.angle_curve.empty()) {
+  if (const Rung* anisotropic = lo.Tried(RungKind::kAnisotropic)) {
     nlohmann::json curve = nlohmann::json::array();
-    for (const auto& [angle, error] : lo.angle_curve) curve.push_back({angle, Round(error)});
+    for (const auto& [angle, error] : anisotropic->angle_curve) curve.push_back({angle, Round(error)});
     j["angle_curve"] = curve;  // the anisotropy direction search: [degrees, error]
   }
-  if (!r.variant.empty()) j["variant"] = r.variant;
+  if (const std::string_view variant = NameOf(r.kind).variant; !variant.empty()) j["variant"] = variant;
+}
+
+// A rung's error as materials.json states it: a diffuse rung alone (nothing
+// above it tried) has the diffuse recovery's error on all its usable pixels.
+double StatedError(const ObjectFit& f, const LadderObject& lo, const Rung& r) {
+  return r.kind == RungKind::kDiffuse && lo.rungs.size() == 1 ? f.error : r.error;
 }
 
 // Every rung tried, with its error, BIC and a glossy rung's own threshold.
 nlohmann::json RungsTried(const ObjectFit& f, const LadderObject& lo) {
   nlohmann::json rungs = nlohmann::json::array();
   for (const Rung& t : lo.rungs) {
-    nlohmann::json rj = {{"model", t.model},
-                         {"error", Round(t.model == "diffuse" && lo.rungs.size() == 1 ? f.error : t.error)}};
-    if (!t.variant.empty()) rj["variant"] = t.variant;
+    nlohmann::json rj = {{"model", Name(t.model())}, {"error", Round(StatedError(f, lo, t))}};
+    if (const std::string_view variant = NameOf(t.kind).variant; !variant.empty()) rj["variant"] = variant;
     if (lo.rungs.size() > 1) rj["bic"] = Round(t.bic);
     if (t.threshold > 0) rj["threshold"] = Round(t.threshold);  // a glossy rung's own (docs/ladder.md)
     rungs.push_back(rj);
@@ -92,14 +103,14 @@ void LadderEntry(const ObjectFit& f, const LadderObject& lo, const std::string& 
                  Verdict& verdict, ObjectsJson* out) {
   const Rung& r = lo.rungs[lo.chosen];
   RungParameters(f, lo, r, j);
-  if (r.model == "textured") {
+  if (r.kind == RungKind::kTextured) {
     j["map"] = "maps/" + name + "_rd.exr";
     j["map_png"] = "maps/" + name + "_rd.png";
     j["texels"] = {r.texture->width, r.texture->height};
     j["texels_unseen"] = r.texture->width * r.texture->height - r.texture->seen;
     out->textured.emplace_back(name, r.texture);
   }
-  j["error"] = Round(r.model == "diffuse" && lo.rungs.size() == 1 ? f.error : r.error);
+  j["error"] = Round(StatedError(f, lo, r));
   j["threshold"] = Round(lo.threshold);
   j["noise"] = Round(lo.noise);
   j["rungs"] = RungsTried(f, lo);
@@ -108,9 +119,9 @@ void LadderEntry(const ObjectFit& f, const LadderObject& lo, const std::string& 
   if (!lo.overturned.empty()) j["ladder_note"] = lo.overturned;
   if (!lo.confirmed)
     verdict.Unreliable(!lo.cut.empty()
-                           ? lo.cut + " (kept: " + r.model + ")"
+                           ? lo.cut + " (kept: " + Name(r.model()) + ")"
                            : std::string("no rung tried explains its pixels within its threshold ") +
-                                 std::to_string(lo.threshold).substr(0, 5) + " (kept: " + r.model +
+                                 std::to_string(lo.threshold).substr(0, 5) + " (kept: " + Name(r.model()) +
                                  ", error " + std::to_string(r.error).substr(0, 5) + ")");
 }
 
@@ -137,7 +148,7 @@ void RadiometricVerdict(const RecoverState& s, size_t o, nlohmann::json& j, Verd
   const NoiseBias& noise = s.photo.noise;
   const CurveCheck& chain = s.checks.chain;
   const Eigen::Vector3d rd =
-      lo.chosen >= 0 && lo.rungs[lo.chosen].model != "diffuse" ? lo.rungs[lo.chosen].rd : f.rd;
+      lo.chosen >= 0 && lo.rungs[lo.chosen].kind != RungKind::kDiffuse ? lo.rungs[lo.chosen].rd : f.rd;
   const CodeStatistics& stats = noise.objects[o];
   const double noise_error = NoiseRdError(stats, rd);
   const double curve_error = CurveRdError(chain, rd);
@@ -147,18 +158,18 @@ void RadiometricVerdict(const RecoverState& s, size_t o, nlohmann::json& j, Verd
                             {"curve_rd_error", Round(curve_error)}};
   const double goal = s.settings.recovery.max_paper_error;
   if (noise.measured && noise_error > goal)
-    verdict.Unreliable("the photo's noise (" + Text(s.photo.Codes(stats.sigma), 3) +
+    verdict.Unreliable("the photo's noise (" + Significant(s.photo.Codes(stats.sigma), 3) +
                        " codes) through its response curve, clipped and with saturated codes dropped, moves "
                        "this object's mean by " +
-                       Text(100 * stats.noise_bias.mean(), 2) + "%: an rd error of about " +
-                       Text(noise_error, 2) + ", over " + Text(goal, 2));
+                       Significant(100 * stats.noise_bias.mean(), 2) + "%: an rd error of about " +
+                       Significant(noise_error, 2) + ", over " + Significant(goal, 2));
   if (curve_error > goal)
     verdict.Unreliable(
         "the tags' paper shows the photo's values off linear in radiance (its black cells at " +
-        Text(s.checks.paper.ratio, 4) + " x the white cells' scale, where the noise explains " +
-        Text(chain.noise_ratio, 4) + ": a wrong response curve, or a spoiled image); " +
-        Text(100 * chain.relative_error, 2) + "% of this object's rd is " + Text(curve_error, 2) + ", over " +
-        Text(goal, 2));
+        Significant(s.checks.paper.ratio, 4) + " x the white cells' scale, where the noise explains " +
+        Significant(chain.noise_ratio, 4) + ": a wrong response curve, or a spoiled image); " +
+        Significant(100 * chain.relative_error, 2) + "% of this object's rd is " +
+        Significant(curve_error, 2) + ", over " + Significant(goal, 2));
 }
 
 // The checks after recovery that can make an observed object unreliable
@@ -168,9 +179,9 @@ void PhotoVerdicts(const RecoverState& s, size_t o, nlohmann::json& j, Verdict& 
   const ObjectFit& f = s.result.diffuse.objects[o];
   const RecoveryChecks& checks = s.checks;
   const EdgeAlignment& edges = s.photo.edges;
-  if (checks.paper_wrong && f.model != "unobserved" && f.model != "emitter")
+  if (checks.paper_wrong && f.role != ObjectRole::kUnobserved && f.role != ObjectRole::kEmitter)
     verdict.Unreliable(checks.paper_why);
-  if (s.photo.edges_off && f.model != "unobserved") {
+  if (s.photo.edges_off && f.role != ObjectRole::kUnobserved) {
     std::ostringstream text;
     text << std::setprecision(2) << "the photo's edges lie " << (edges.at_window ? "at least " : "")
          << edges.Offset() << " px from the model's (" << edges.dx << ", " << edges.dy
@@ -187,7 +198,7 @@ void PhotoVerdicts(const RecoverState& s, size_t o, nlohmann::json& j, Verdict& 
         "its threshold: light it cannot explain (a clipped highlight), on pixels that cannot be "
         "fitted");
   const UnobservedSensitivity& unobserved = checks.unobserved;
-  if (unobserved.measured && f.model == "diffuse") {
+  if (unobserved.measured && f.role == ObjectRole::kDiffuse) {
     j["unobserved_rd_error"] = Round(unobserved.rd_error[o]);
     if (unobserved.rd_error[o] > s.settings.recovery.max_paper_error) {
       std::ostringstream text;
@@ -199,8 +210,8 @@ void PhotoVerdicts(const RecoverState& s, size_t o, nlohmann::json& j, Verdict& 
       verdict.Unreliable(text.str());
     }
   }
-  if (f.model != "unobserved" && f.model != "emitter" && o < s.photo.noise.objects.size() &&
-      s.photo.noise.objects[o].pixels > 0)
+  if (f.role != ObjectRole::kUnobserved && f.role != ObjectRole::kEmitter &&
+      o < s.photo.noise.objects.size() && s.photo.noise.objects[o].pixels > 0)
     RadiometricVerdict(s, o, j, verdict);
 }
 
@@ -240,23 +251,25 @@ ObjectsJson MaterialsObjects(const RecoverState& s) {
     const std::string& name = s.bundle.scene.objects[o].name;
     const ObjectFit& f = s.result.diffuse.objects[o];
     const LadderObject& lo = s.result.ladder[o];
-    nlohmann::json j = {{"model", f.model}, {"pixels", f.pixels}, {"reliable", f.reliable}};
+    const bool on_ladder = f.role != ObjectRole::kEmitter && lo.chosen >= 0;
+    const MaterialModel model = on_ladder ? lo.rungs[lo.chosen].model() : ModelOff(f.role);
+    nlohmann::json j = {{"model", Name(model)}, {"pixels", f.pixels}, {"reliable", f.reliable}};
     if (f.pixels_through_mirror > 0) j["pixels_through_mirror"] = f.pixels_through_mirror;
     Verdict verdict(&j, f.why);
-    if (f.model == "emitter") {
+    if (f.role == ObjectRole::kEmitter) {
       j["Ke"] = Vec(f.Ke);
-    } else if (lo.chosen >= 0) {
+    } else if (on_ladder) {
       LadderEntry(f, lo, name, j, verdict, &out);
     } else {
       j["rd"] = Vec(f.rd);
-      if (f.model == "diffuse") {  // observed only through mirrors: not on the ladder
+      if (f.role == ObjectRole::kDiffuse) {  // observed only through mirrors: not on the ladder
         j["rd_stderr"] = Vec(f.rd_stderr);
         j["error"] = Round(f.error);
       }
     }
     ErrorHistory(s.result, o, name, j, &out);
     PhotoVerdicts(s, o, j, verdict);
-    if (!reg.registration.reliable && f.model != "unobserved") {
+    if (!reg.registration.reliable && f.role != ObjectRole::kUnobserved) {
       // Every measurement goes through the pose: a poor one spoils them all.
       j["reliable"] = false;
       j["why"] = (verdict.why().empty() ? "" : verdict.why() + "; ") +
@@ -266,7 +279,7 @@ ObjectsJson MaterialsObjects(const RecoverState& s) {
     } else if (!verdict.why().empty()) {
       j["why"] = verdict.why();
     }
-    out.verdicts.push_back({name, j["model"].get<std::string>(), j["reliable"].get<bool>(),
+    out.verdicts.push_back({name, model, j["reliable"].get<bool>(),
                             j.contains("why") ? j["why"].get<std::string>() : std::string()});
     out.objects[name] = j;
   }

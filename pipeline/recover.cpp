@@ -12,6 +12,7 @@
 #include "calib/bracket.h"
 #include "calib/photometric.h"
 #include "core/base/json_field.h"
+#include "core/base/relative_error.h"
 #include "core/base/seconds.h"
 #include "core/base/text_file.h"
 #include "core/checks/usable_mask.h"
@@ -35,14 +36,11 @@ constexpr double kWriteSecondsPerPixel = 2e-6;
 
 // The spec's relative L1 error over the pixels flagged in `usable`.
 double RelativeError(const Image& photo, const Image& synthetic, const std::vector<uint8_t>& usable) {
-  double difference = 0, sum = 0;
+  RelativeL1 error;
   for (size_t i = 0; i < usable.size(); ++i)
     if (usable[i])
-      for (int c = 0; c < 3; ++c) {
-        difference += std::abs(photo.pixels[3 * i + c] - synthetic.pixels[3 * i + c]);
-        sum += photo.pixels[3 * i + c];
-      }
-  return sum > 0 ? difference / sum : 0.0;
+      for (int c = 0; c < 3; ++c) error.Add(photo.pixels[3 * i + c], synthetic.pixels[3 * i + c]);
+  return error.Value();
 }
 
 // The frame whose radiance is measured: the most faithful of the detection
@@ -161,7 +159,7 @@ std::vector<size_t> ClippedAboveDiffuse(const Bundle& bundle, const BundleRegist
   for (size_t i = 0; i < reg.mask.usable.size(); ++i) {
     if (!photo.photo.saturated[i] || !reg.mask.usable[i] || reg.index_map.ids[i] < 1) continue;
     const size_t o = reg.index_map.ids[i] - 1;
-    if (int(o) != forward.pixels().object[i] || recovery.objects[o].model != "diffuse" ||
+    if (int(o) != forward.pixels().object[i] || recovery.objects[o].role != ObjectRole::kDiffuse ||
         result.ladder[o].chosen != 0)
       continue;
     const float* L = &recovery.radiance.pixels[3 * i];
@@ -198,7 +196,7 @@ RecoveryChecks CheckRecovery(const Bundle& bundle, const BundleRegistration& reg
   std::vector<size_t> guessed;
   if (bias_reference.pixels.empty())
     for (size_t o = 0; o < recovery.objects.size(); ++o)
-      if (recovery.objects[o].model == "unobserved") guessed.push_back(o);
+      if (recovery.objects[o].role == ObjectRole::kUnobserved) guessed.push_back(o);
   c.unobserved = MeasureUnobservedSensitivity(forward, recovery, guessed);
   c.clipped_above = ClippedAboveDiffuse(bundle, reg, photo, forward, result);
   return c;

@@ -34,7 +34,7 @@ struct RecoverRequest {
 // One object's verdict, as materials.json states it.
 struct ObjectVerdict {
   std::string name;
-  std::string model;  // the rung chosen ("diffuse", "isotropic", ...), "emitter" or "unobserved"
+  MaterialModel model = MaterialModel::kDiffuse;  // the chosen rung's, or emitter, unobserved
   bool reliable = true;
   std::string why;  // the reasons it is not reliable (or a note), "; "-separated
 };

@@ -12,47 +12,22 @@
 #include "core/geometry/raycaster.h"
 #include "core/io/image_io.h"
 #include "core/io/materials_file.h"
+#include "pipeline/stopwatch.h"
 
 namespace lumiere {
 namespace {
 
-// The camera and pose of an earlier registration.json.
-void ReadRegistration(const std::string& path, Camera* camera, Rigid3d* cam_from_world) {
-  const nlohmann::json doc = ReadJsonFile(path, path);
-  const JsonField top(doc, path);
-  const CameraFile parsed = ParseCamera(ToJsonText(top["camera"].value()), path + " (camera)");
-  *camera = parsed.camera;
-  const JsonField pose = top["cam_from_world"];
-  const CameraFile with_pose = ParseCamera(ToJsonText(nlohmann::json{{"width", 1},
-                                                                     {"height", 1},
-                                                                     {"fx", 1},
-                                                                     {"fy", 1},
-                                                                     {"cx", 0},
-                                                                     {"cy", 0},
-                                                                     {"cam_from_world", pose.value()}}),
-                                           path + " (cam_from_world)");
-  *cam_from_world = *with_pose.cam_from_world;
+// The stages' seconds and rays, as render's table states them: {key: value}.
+nlohmann::json StageSeconds(const Stopwatch& watch) {
+  nlohmann::json out = nlohmann::json::object();
+  for (const ReportStage& stage : watch.stages()) out[stage.key] = stage.seconds;
+  return out;
 }
-
-// Wall time and rays of the command's stages (since the previous mark).
-class StageClock {
- public:
-  void Mark(const std::string& stage) {
-    const auto now = std::chrono::steady_clock::now();
-    const uint64_t rays = RayCaster::RaysTraced();
-    seconds_[stage] = std::chrono::duration<double>(now - last_).count();
-    rays_[stage] = rays - last_rays_;
-    last_ = now;
-    last_rays_ = rays;
-  }
-  const nlohmann::json& seconds() const { return seconds_; }
-  const nlohmann::json& rays() const { return rays_; }
-
- private:
-  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
-  uint64_t last_rays_ = RayCaster::RaysTraced();
-  nlohmann::json seconds_ = nlohmann::json::object(), rays_ = nlohmann::json::object();
-};
+nlohmann::json StageRays(const Stopwatch& watch) {
+  nlohmann::json out = nlohmann::json::object();
+  for (const ReportStage& stage : watch.stages()) out[stage.key] = stage.rays;
+  return out;
+}
 
 // What either method renders: the mesh the pixels see, the radiosity per
 // element of it, the view's pixels and the image.
@@ -78,17 +53,17 @@ struct Rendered {
 Rendered RenderHierarchical(const Scene& scene, const TagSet* tags, const Camera& camera,
                             const Rigid3d& cam_from_world, const ForwardOptions& forward,
                             const HierarchicalOptions& options, const MaterialsForRendering& materials,
-                            ProgressSink& line, StageClock& clock) {
+                            ProgressSink& line, Stopwatch& clock) {
   Rendered out;
   const RayCaster occluders(scene);
   const HierarchicalRadiosity solution(scene, materials.rho, options, &occluders, &materials.Ke,
                                        line.Stage("hierarchical radiosity"));
-  clock.Mark("hierarchy");
+  clock.Lap("hierarchy", "hierarchy");
   out.mesh = std::make_unique<Mesh>(BuildMesh(scene, forward.radiosity.mesh));
   out.tracer = std::make_unique<SurfaceTracer>(scene, tags, *out.mesh, forward.synthetic);
   out.pixels = out.tracer->TraceCamera(camera, cam_from_world, line.Stage("pixels"));
   line.Done();
-  clock.Mark("pixels");
+  clock.Lap("pixels", "pixels");
   const auto indirect = solution.GatherIndirect(*out.mesh, &occluders, options.visibility_samples);
   const auto irradiance = PixelIrradiance(out.pixels, VertexValues(*out.mesh, indirect), materials.Ke);
   out.image = RenderSynthetic(scene, tags, *out.mesh, out.pixels, irradiance, materials.rho, materials.Ke);
@@ -112,7 +87,7 @@ Rendered RenderHierarchical(const Scene& scene, const TagSet* tags, const Camera
 RenderResult Render(RenderRequest request, ProgressSink& sink, const CancelToken& cancel) {
   CancellableProgress line(sink, cancel);
   const auto start = std::chrono::steady_clock::now();
-  StageClock clock;
+  Stopwatch clock;
   const Bundle bundle = LoadBundle(request.bundle);
   for (const Warning& w : bundle.warnings) line.Warn(w);
   RenderResult result;
@@ -121,7 +96,9 @@ RenderResult Render(RenderRequest request, ProgressSink& sink, const CancelToken
   Camera camera;
   Rigid3d cam_from_world;
   if (!request.registration.empty()) {
-    ReadRegistration(request.registration, &camera, &cam_from_world);
+    const Registration registration = ReadRegistration(request.registration, request.registration);
+    camera = registration.camera;
+    cam_from_world = registration.cam_from_world;
   } else if (bundle.KnownPose() && bundle.camera) {
     camera = bundle.camera->camera;
     cam_from_world = *bundle.KnownPose();
@@ -138,7 +115,7 @@ RenderResult Render(RenderRequest request, ProgressSink& sink, const CancelToken
       request.element_size > 0 ? request.element_size : bundle.scene.Bounds().sizes().maxCoeff() / 16;
   const TagSet* tags = bundle.tags ? &*bundle.tags : nullptr;
   Rendered rendered;
-  clock.Mark("bundle");
+  clock.Lap("bundle", "bundle");
   if (hierarchical) {
     rendered = RenderHierarchical(bundle.scene, tags, camera, cam_from_world, request.forward,
                                   request.hierarchical, materials, line, clock);
@@ -149,17 +126,17 @@ RenderResult Render(RenderRequest request, ProgressSink& sink, const CancelToken
     std::atomic<bool> form_factors_done{false};  // called from the worker threads
     rendered.forward = std::make_unique<ForwardModel>(
         bundle.scene, tags, camera, cam_from_world, request.forward, [&](double fraction) {
-          if (fraction > 0.5 && !form_factors_done.exchange(true)) clock.Mark("form_factors");
+          if (fraction > 0.5 && !form_factors_done.exchange(true)) clock.Lap("form_factors", "form_factors");
           return shown(fraction);
         });
     line.Done();
-    clock.Mark("pixels");
+    clock.Lap("pixels", "pixels");
     ForwardResult forward = rendered.forward->Render(materials.rho, materials.Ke);
     rendered.B = std::move(forward.radiosity.B);
     rendered.image = std::move(forward.image);
     rendered.about = {{"iterations", forward.radiosity.iterations}};
   }
-  clock.Mark("render");
+  clock.Lap("render", "render");
   const Mesh& mesh = rendered.Elements();
   // The per-object radiance table: mean radiance over the object's pixels
   // and its area-weighted radiosity / pi over all its elements.
@@ -189,9 +166,9 @@ RenderResult Render(RenderRequest request, ProgressSink& sink, const CancelToken
                                            {"mean_radiance_seen", {seen.x(), seen.y(), seen.z()}},
                                            {"mean_radiance", {mean.x(), mean.y(), mean.z()}}};
   }
-  clock.Mark("table");
+  clock.Lap("table", "table");
   WriteImage(request.out, rendered.image);
-  clock.Mark("image");
+  clock.Lap("image", "image");
   // Since the command began (the process's own start and the libraries'
   // loading come before it: docs/forward.md).
   const double seconds = SecondsSince(start);
@@ -203,8 +180,8 @@ RenderResult Render(RenderRequest request, ProgressSink& sink, const CancelToken
                          {"seconds", seconds},
                          {"width", camera.width},
                          {"height", camera.height},
-                         {"stage_seconds", clock.seconds()},
-                         {"stage_rays", clock.rays()},
+                         {"stage_seconds", StageSeconds(clock)},
+                         {"stage_rays", StageRays(clock)},
                          {"objects", table}};
   info.update(rendered.about);
   const std::filesystem::path table_file = std::filesystem::path(request.out).replace_extension(".json");

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "core/base/base64.h"
+#include "core/base/format.h"
 #include "core/base/text_file.h"
 #include "core/io/display.h"
 
@@ -28,12 +29,6 @@ std::string Escape(const std::string& s) {
       out += c;
   }
   return out;
-}
-
-std::string Fixed(double v, int digits) {
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(digits) << v;
-  return s.str();
 }
 
 std::string Swatch(const nlohmann::json& rd) {
@@ -297,6 +292,98 @@ Image Diverging(const Image& d, float range) {
   return out;
 }
 
+namespace {
+
+// The materials table: per object its model, parameters with their
+// standard errors, error, threshold, pixels, rungs tried and verdict.
+std::string MaterialsTable(const nlohmann::json& objects) {
+  std::ostringstream h;
+  h << "<h2>Materials</h2><table><tr><th>object</th><th>model</th><th>rd (linear RGB)</th><th>rd std. "
+       "error</th>"
+       "<th>rs (std. error)</th><th>alpha (std. error)</th>"
+       "<th>error</th><th>threshold</th><th>usable pixels</th><th>rungs tried</th><th>reliable</th></tr>";
+  for (const auto& [name, m] : objects.items()) {
+    h << "<tr><td class=l>" << Escape(name) << "</td><td class=l>" << m["model"].get<std::string>()
+      << "</td><td class=l>";
+    if (m.contains("rd"))
+      h << Swatch(m["rd"]) << Fixed(m["rd"][0], 3) << ", " << Fixed(m["rd"][1], 3) << ", "
+        << Fixed(m["rd"][2], 3);
+    if (m.contains("Ke"))
+      h << "Ke " << Fixed(m["Ke"][0], 2) << ", " << Fixed(m["Ke"][1], 2) << ", " << Fixed(m["Ke"][2], 2);
+    h << "</td><td>";
+    if (m.contains("rd_stderr"))
+      h << Fixed(m["rd_stderr"][0], 4) << ", " << Fixed(m["rd_stderr"][1], 4) << ", "
+        << Fixed(m["rd_stderr"][2], 4);
+    h << "</td><td>";
+    if (m.contains("rs")) {
+      h << Fixed(m["rs"][0], 3) << ", " << Fixed(m["rs"][1], 3) << ", " << Fixed(m["rs"][2], 3);
+      if (m.contains("rs_stderr")) h << " (" << Fixed(m["rs_stderr"][0], 4) << ")";
+    }
+    h << "</td><td>";
+    if (m.contains("alpha"))
+      h << Fixed(m["alpha"], 4) << " (" << Fixed(m.value("alpha_stderr", 0.0), 4) << ")";
+    if (m.contains("alpha_x"))
+      h << "x " << Fixed(m["alpha_x"], 4) << " (" << Fixed(m.value("alpha_x_stderr", 0.0), 4) << "), y "
+        << Fixed(m["alpha_y"], 4) << " (" << Fixed(m.value("alpha_y_stderr", 0.0), 4) << ")";
+    h << "</td><td>" << (m.contains("error") ? Fixed(m["error"], 4) : "") << "</td><td>"
+      << (m.contains("threshold") ? Fixed(m["threshold"], 4) : "") << "</td><td>" << m.value("pixels", 0);
+    if (m.contains("pixels_through_mirror"))
+      h << " + " << m["pixels_through_mirror"].get<size_t>() << " in mirrors";
+    h << "</td><td class=l>";
+    if (m.contains("rungs"))
+      for (const auto& r : m["rungs"])
+        h << (r.contains("variant") ? r["variant"].get<std::string>() + " mirror"
+                                    : r["model"].get<std::string>())
+          << " " << Fixed(r["error"], 4) << "<br>";
+    h << "</td><td class=l>" << (m.value("reliable", true) ? "yes" : "<span class=bad>no</span>");
+    if (m.contains("why")) h << ": " << Escape(m["why"].get<std::string>());
+    h << "</td></tr>";
+  }
+  h << "</table>";
+  return h.str();
+}
+
+// The ladder's section: each climbed object's rungs chart, the anisotropy
+// direction curves, and why higher rungs were not tried.
+std::string LadderSection(const nlohmann::json& objects) {
+  std::ostringstream h;
+  std::ostringstream charts;
+  for (const auto& [name, m] : objects.items())
+    if (m.contains("rungs") && m["rungs"].size() > 1) charts << LadderChart(name, m) << " ";
+  if (!charts.str().empty())
+    h << "<h2>The ladder</h2><p>Each object that diffuse did not explain within its threshold (dashed): "
+         "the error "
+         "of every rung tried (log scale), the rung kept filled. A rung is kept when it is under the "
+         "threshold and "
+         "its BIC beats every rung below it (docs/ladder.md).</p>"
+      << charts.str();
+  for (const auto& [name, m] : objects.items())
+    if (m.contains("angle_curve")) h << AngleChart(name, m["angle_curve"]) << " ";
+  for (const auto& [name, m] : objects.items()) {
+    if (m.contains("higher_rungs"))
+      h << "<p class=l><b>" << Escape(name) << "</b>: " << Escape(m["higher_rungs"].get<std::string>())
+        << "</p>";
+    if (m.contains("ladder_note"))
+      h << "<p class=l><b>" << Escape(name) << "</b>: " << Escape(m["ladder_note"].get<std::string>())
+        << "</p>";
+  }
+  return h.str();
+}
+
+// The tags table: each detected tag, whether it was used, its RMS error.
+std::string TagsTable(const nlohmann::json& tags) {
+  std::ostringstream h;
+  h << "<h2>Tags</h2><table><tr><th>id</th><th>used</th><th>RMS px</th><th>why</th></tr>";
+  for (const auto& t : tags)
+    h << "<tr><td>" << t["id"] << "</td><td>" << (t["used"].get<bool>() ? "yes" : "no") << "</td><td>"
+      << (t.contains("rms_px") ? Fixed(t["rms_px"], 3) : "") << "</td><td class=l>"
+      << Escape(t.value("why", "")) << "</td></tr>";
+  h << "</table>";
+  return h.str();
+}
+
+}  // namespace
+
 void WriteReport(const std::filesystem::path& path, const ReportInput& in) {
   std::ostringstream h;
   h << "<!doctype html><html lang=en><head><meta charset=utf-8><title>lumiere: " << Escape(in.bundle)
@@ -336,72 +423,10 @@ void WriteReport(const std::filesystem::path& path, const ReportInput& in) {
     << Fixed(in.difference_range, 4) << " &nbsp;&nbsp;&nbsp; 0 (photo = synthetic) &nbsp;&nbsp;&nbsp; +"
     << Fixed(in.difference_range, 4) << " (photo brighter), radiance</span></span></p>";
 
-  h << "<h2>Materials</h2><table><tr><th>object</th><th>model</th><th>rd (linear RGB)</th><th>rd std. "
-       "error</th>"
-       "<th>rs (std. error)</th><th>alpha (std. error)</th>"
-       "<th>error</th><th>threshold</th><th>usable pixels</th><th>rungs tried</th><th>reliable</th></tr>";
-  for (const auto& [name, m] : in.materials["objects"].items()) {
-    h << "<tr><td class=l>" << Escape(name) << "</td><td class=l>" << m["model"].get<std::string>()
-      << "</td><td class=l>";
-    if (m.contains("rd"))
-      h << Swatch(m["rd"]) << Fixed(m["rd"][0], 3) << ", " << Fixed(m["rd"][1], 3) << ", "
-        << Fixed(m["rd"][2], 3);
-    if (m.contains("Ke"))
-      h << "Ke " << Fixed(m["Ke"][0], 2) << ", " << Fixed(m["Ke"][1], 2) << ", " << Fixed(m["Ke"][2], 2);
-    h << "</td><td>";
-    if (m.contains("rd_stderr"))
-      h << Fixed(m["rd_stderr"][0], 4) << ", " << Fixed(m["rd_stderr"][1], 4) << ", "
-        << Fixed(m["rd_stderr"][2], 4);
-    h << "</td><td>";
-    if (m.contains("rs")) {
-      h << Fixed(m["rs"][0], 3) << ", " << Fixed(m["rs"][1], 3) << ", " << Fixed(m["rs"][2], 3);
-      if (m.contains("rs_stderr")) h << " (" << Fixed(m["rs_stderr"][0], 4) << ")";
-    }
-    h << "</td><td>";
-    if (m.contains("alpha"))
-      h << Fixed(m["alpha"], 4) << " (" << Fixed(m.value("alpha_stderr", 0.0), 4) << ")";
-    if (m.contains("alpha_x"))
-      h << "x " << Fixed(m["alpha_x"], 4) << " (" << Fixed(m.value("alpha_x_stderr", 0.0), 4) << "), y "
-        << Fixed(m["alpha_y"], 4) << " (" << Fixed(m.value("alpha_y_stderr", 0.0), 4) << ")";
-    h << "</td><td>" << (m.contains("error") ? Fixed(m["error"], 4) : "") << "</td><td>"
-      << (m.contains("threshold") ? Fixed(m["threshold"], 4) : "") << "</td><td>" << m.value("pixels", 0);
-    if (m.contains("pixels_through_mirror"))
-      h << " + " << m["pixels_through_mirror"].get<size_t>() << " in mirrors";
-    h << "</td><td class=l>";
-    if (m.contains("rungs"))
-      for (const auto& r : m["rungs"])
-        h << (r.contains("variant") ? r["variant"].get<std::string>() + " mirror"
-                                    : r["model"].get<std::string>())
-          << " " << Fixed(r["error"], 4) << "<br>";
-    h << "</td><td class=l>" << (m.value("reliable", true) ? "yes" : "<span class=bad>no</span>");
-    if (m.contains("why")) h << ": " << Escape(m["why"].get<std::string>());
-    h << "</td></tr>";
-  }
-  h << "</table>";
+  h << MaterialsTable(in.materials["objects"]);
   if (in.materials["lumiere"].contains("note"))
     h << "<p>" << Escape(in.materials["lumiere"]["note"].get<std::string>()) << "</p>";
-  {
-    std::ostringstream charts;
-    for (const auto& [name, m] : in.materials["objects"].items())
-      if (m.contains("rungs") && m["rungs"].size() > 1) charts << LadderChart(name, m) << " ";
-    if (!charts.str().empty())
-      h << "<h2>The ladder</h2><p>Each object that diffuse did not explain within its threshold (dashed): "
-           "the error "
-           "of every rung tried (log scale), the rung kept filled. A rung is kept when it is under the "
-           "threshold and "
-           "its BIC beats every rung below it (docs/ladder.md).</p>"
-        << charts.str();
-    for (const auto& [name, m] : in.materials["objects"].items())
-      if (m.contains("angle_curve")) h << AngleChart(name, m["angle_curve"]) << " ";
-    for (const auto& [name, m] : in.materials["objects"].items()) {
-      if (m.contains("higher_rungs"))
-        h << "<p class=l><b>" << Escape(name) << "</b>: " << Escape(m["higher_rungs"].get<std::string>())
-          << "</p>";
-      if (m.contains("ladder_note"))
-        h << "<p class=l><b>" << Escape(name) << "</b>: " << Escape(m["ladder_note"].get<std::string>())
-          << "</p>";
-    }
-  }
+  h << LadderSection(in.materials["objects"]);
 
   if (!in.histograms.empty()) {
     h << "<h2>Photo (black) and synthetic (red) radiance per object</h2><p>Luminance histograms over each "
@@ -438,12 +463,8 @@ void WriteReport(const std::filesystem::path& path, const ReportInput& in) {
       << Thousands(s.rays) << "</td></tr>";
   h << "<tr><th class=l>total</th><th>" << Fixed(total, 3) << "</th><th class=rays>" << Thousands(rays)
     << "</th></tr></table>";
-  h << "<h2>Tags</h2><table><tr><th>id</th><th>used</th><th>RMS px</th><th>why</th></tr>";
-  for (const auto& t : reg["tags"])
-    h << "<tr><td>" << t["id"] << "</td><td>" << (t["used"].get<bool>() ? "yes" : "no") << "</td><td>"
-      << (t.contains("rms_px") ? Fixed(t["rms_px"], 3) : "") << "</td><td class=l>"
-      << Escape(t.value("why", "")) << "</td></tr>";
-  h << "</table></body></html>\n";
+  h << TagsTable(reg["tags"]);
+  h << "</body></html>\n";
   WriteFileAtomic(path, h.str());
 }
 

@@ -6,12 +6,6 @@ std::filesystem::path LumiereExecutable() {
   return std::filesystem::read_symlink("/proc/self/exe").parent_path() / "lumiere";
 }
 
-std::string Fmt(double v, const char* format) {
-  char text[48];
-  std::snprintf(text, sizeof text, format, v);
-  return text;
-}
-
 double CpuSeconds() {
   timespec t{};
   ::clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);

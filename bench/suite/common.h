@@ -32,6 +32,7 @@
 #include "calib/tag_detector.h"
 #include "cli/build_info.h"
 #include "cli/output.h"
+#include "core/base/format.h"
 #include "core/base/json_field.h"
 #include "core/base/seconds.h"
 #include "core/base/test_loops.h"
@@ -56,7 +57,8 @@ std::filesystem::path LumiereExecutable();
 
 using Clock = SteadyClock;
 
-std::string Fmt(double v, const char* format = "%.6g");
+// A number for the tables: printf's format, "%.6g" unless given.
+inline std::string Fmt(double v, const char* format = "%.6g") { return Printf(v, format); }
 
 // The machine and the run, noted at the top of every CSV.
 struct Machine {

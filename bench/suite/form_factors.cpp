@@ -97,49 +97,61 @@ double RayCastForm(const AnalyticCase& c, int samples) {
   return PolygonToPolygonFormFactor(c.receiver, c.emitter, samples);
 }
 
-}  // namespace
+// A method and its setting.
+struct Setting {
+  std::string method;  // raycast, zbuffer, abuffer
+  int value;           // receiver samples n (n x n) or hemicube cells R
+};
 
-Section FormFactors(const BenchSettings& s, const Machine& machine, Steps& steps) {
-  const std::vector<AnalyticCase> cases = AnalyticCases();
-  struct Setting {
-    std::string method;  // raycast, zbuffer, abuffer
-    int value;           // receiver samples n (n x n) or hemicube cells R
-  };
+std::vector<Setting> Settings(bool quick) {
   std::vector<Setting> settings;
-  for (int n : s.quick ? std::vector<int>{1, 2, 4, 8, 16} : std::vector<int>{1, 2, 4, 8, 16, 32})
+  for (int n : quick ? std::vector<int>{1, 2, 4, 8, 16} : std::vector<int>{1, 2, 4, 8, 16, 32})
     settings.push_back({"raycast", n});
   const std::vector<int> cells =
-      s.quick ? std::vector<int>{16, 32, 64, 128} : std::vector<int>{16, 32, 64, 128, 256, 512};
+      quick ? std::vector<int>{16, 32, 64, 128} : std::vector<int>{16, 32, 64, 128, 256, 512};
   for (int r : cells) settings.push_back({"zbuffer", r});
   for (int r : cells) settings.push_back({"abuffer", r});
+  return settings;
+}
 
-  Table per_case, summary;
-  per_case.notes = {
+// The two tables' notes and columns.
+void DescribeTables(Table* per_case, Table* summary) {
+  per_case->notes = {
       "form factor F(receiver -> emitter) per case against Howell's closed form (docs/form_factors.md)",
       "raycast: the closed form averaged over n x n receiver points (n^2 per triangle of a disc); "
       "no occluder, so no visibility ray is cast",
       "zbuffer / abuffer: hemicube of R x R top cells at 16 x 16 receiver points (discs: 4^2 per "
       "triangle, 2016)",
       "seconds: one evaluation of the case"};
-  per_case.columns = {"method", "setting",        "samples_or_cells", "case",       "value",
-                      "exact",  "relative_error", "seconds",          "cpu_seconds"};
-  summary.notes = {
+  per_case->columns = {"method", "setting",        "samples_or_cells", "case",       "value",
+                       "exact",  "relative_error", "seconds",          "cpu_seconds"};
+  summary->notes = {
       "per method and setting over the four polygon cases of form_factors.csv (the hemicubes at 16 x 16 "
       "receiver points): mean and max relative error, total time of one evaluation of each",
       "the coaxial discs apart (the hemicubes at 4^2 points per triangle, whose sampling alone errs by "
       "0.48%: ray casting at 4x4)",
       "time_ratio: seconds over ray casting's at 16 x 16 receiver points (the closed-form tests' "
       "setting) in this run"};
-  summary.columns = {"method",
-                     "setting",
-                     "samples_or_cells",
-                     "mean_relative_error",
-                     "max_relative_error",
-                     "seconds",
-                     "time_ratio_vs_raycast_16",
-                     "cpu_seconds",
-                     "discs_relative_error",
-                     "discs_seconds"};
+  summary->columns = {"method",
+                      "setting",
+                      "samples_or_cells",
+                      "mean_relative_error",
+                      "max_relative_error",
+                      "seconds",
+                      "time_ratio_vs_raycast_16",
+                      "cpu_seconds",
+                      "discs_relative_error",
+                      "discs_seconds"};
+}
+
+}  // namespace
+
+Section FormFactors(const BenchSettings& s, const Machine& machine, Steps& steps) {
+  const std::vector<AnalyticCase> cases = AnalyticCases();
+  const std::vector<Setting> settings = Settings(s.quick);
+
+  Table per_case, summary;
+  DescribeTables(&per_case, &summary);
   struct Row {
     double mean = 0, max = 0, seconds = 0, cpu_seconds = 0, disc_error = 0, disc_seconds = 0;
   };
@@ -206,14 +218,17 @@ Section FormFactors(const BenchSettings& s, const Machine& machine, Steps& steps
          Fmt(results[k].disc_error, "%.3e"), Fmt(results[k].disc_seconds, "%.4e")});
   }
 
+  size_t k_first_cells = 0;  // the first hemicube setting
+  while (settings[k_first_cells].method == "raycast") ++k_first_cells;
   Chart chart;
   chart.title = "Form factors: error vs time on Howell's closed forms";
   chart.x_label = "seconds (one evaluation of each of the 4 polygon cases)";
   chart.y_label = "mean relative error (4 polygon cases)";
-  chart.notes = {"ray cast: 1x1 to " + std::to_string(s.quick ? 16 : 32) + "x" +
-                     std::to_string(s.quick ? 16 : 32) + " receiver points; hemicubes (16 x 16 points): " +
-                     std::to_string(cells.front()) + " to " + std::to_string(cells.back()) + " cells",
-                 machine.Line()};
+  chart.notes = {
+      "ray cast: 1x1 to " + std::to_string(s.quick ? 16 : 32) + "x" + std::to_string(s.quick ? 16 : 32) +
+          " receiver points; hemicubes (16 x 16 points): " + std::to_string(settings[k_first_cells].value) +
+          " to " + std::to_string(settings.back().value) + " cells",
+      machine.Line()};
   for (const char* method : {"raycast", "zbuffer", "abuffer"}) {
     ChartSeries series;
     series.name = std::string(method) == "raycast"   ? "ray cast (receiver points)"

@@ -188,18 +188,8 @@ std::optional<ForwardPoint> RenderProcess(const Cornell& cornell, const Camera& 
         scene.ObjectEmits(scene.objects[o])
             ? nlohmann::json{{"model", "emitter"}, {"Ke", rgb(ke[o])}, {"rd", rgb(cornell.rho[o])}}
             : nlohmann::json{{"model", "diffuse"}, {"rd", rgb(cornell.rho[o])}};
-  const Rigid3d pose = *cornell.bundle.KnownPose();
-  nlohmann::json R = nlohmann::json::array();
-  for (int r = 0; r < 3; ++r) R.push_back({pose.R(r, 0), pose.R(r, 1), pose.R(r, 2)});
-  const nlohmann::json registration = {{"camera",
-                                        {{"width", camera.width},
-                                         {"height", camera.height},
-                                         {"fx", camera.fx},
-                                         {"fy", camera.fy},
-                                         {"cx", camera.cx},
-                                         {"cy", camera.cy},
-                                         {"distortion", camera.distortion}}},
-                                       {"cam_from_world", {{"R", R}, {"t", rgb(pose.t)}}}};
+  const nlohmann::json registration = {{"camera", IntrinsicsJson(camera)},
+                                       {"cam_from_world", PoseJson(*cornell.bundle.KnownPose())}};
   const std::filesystem::path materials = folder.path() / "materials.json";
   const std::filesystem::path registration_file = folder.path() / "registration.json";
   const std::filesystem::path image_file = folder.path() / "render.exr";
@@ -262,6 +252,156 @@ TimeToTarget TimeToReach(const std::vector<ForwardPoint>& points, double target)
   return {};
 }
 
+// The defaults of both solvers as whole processes, and issue 5's speed
+// setting (docs/forward.md, "The speed goal": 6 cm elements, one ray for
+// far pairs under 0.003, 2 x 2 points for the emitters' pairs, the
+// differential form factor beyond 8 element sizes).
+// Failures go to *failures, one line each.
+std::vector<ForwardPoint> ProcessPoints(const Cornell& cornell, const Camera& camera,
+                                        const CountedPixels& counted, const Image& reference,
+                                        const std::filesystem::path& bundle, size_t first_step, Steps& steps,
+                                        std::vector<std::string>* failures) {
+  std::vector<ForwardPoint> points;
+  for (const char* method : {"raycast", "hierarchical", "speed"}) {
+    steps.Step("forward vs Cycles", first_step + (method[0] == 'h') + 2 * (method[0] == 's'), first_step + 3);
+    LumiereSetting setting;
+    setting.method = method[0] == 'h' ? "hierarchical" : "raycast";
+    setting.setting = method[0] == 'r'   ? "ray cast extent/16"
+                      : method[0] == 'h' ? "hierarchical epsilon " + Fmt(setting.epsilon, "%g")
+                                         : "ray cast 0.06 m (issue 5's speed setting)";
+    if (method[0] == 's') setting.value = 0.06;
+    if (method[0] == 's')
+      setting.render_args = {"--element-size",         "0.06", "--single-ray-below", "0.003",
+                             "--emitter-pair-samples", "2",    "--far-factor",       "8"};
+    std::string failure;
+    if (auto p = RenderProcess(cornell, camera, setting, bundle, counted, reference, steps, &failure))
+      points.push_back(*p);
+    else
+      failures->push_back(std::string(method) + ": " + failure);
+  }
+  return points;
+}
+
+// The table's notes: the view, the reference, how each renderer is timed.
+std::vector<std::string> ForwardNotes(const Camera& camera, int reduce, size_t counted_pixels,
+                                      const Machine& machine, bool quick, const CyclesRuns& cycles) {
+  return {
+      "the Cornell box's view (fixtures/cornell, known pose, true reflectances) at " +
+          std::to_string(camera.width) + "x" + std::to_string(camera.height) +
+          (reduce > 1 ? " (--quick: half the native 512x512; the reference averaged over 2 x 2 pixels, which "
+                        "its box "
+                        "pixel filter gives at this size)"
+                      : " (native)"),
+      "reference: the fixture's frame0.exr (Cycles, 2048 samples per pixel, seed 1); relative_error: "
+      "relative mean "
+      "absolute radiance error sum |L - L_ref| / sum L_ref over the RGB of the " +
+          std::to_string(counted_pixels) +
+          " counted pixels (usable pixels, contours +- 1 px, emitters and tags left out; "
+          "bench/forward_error.h, as "
+          "tests/forward_vs_cycles_test.cpp)",
+      "lumiere in_process: the whole render in this process (form factors or the hierarchy, the view's pixel "
+      "geometry, the solve, the image; TBB over " +
+          std::to_string(machine.cores) +
+          " cores, the hierarchy's refinement on one thread); value: element size extent / D, hemicube "
+          "cells, "
+          "epsilon, or k (--emitter-samples: about k^2 shadow rays per pixel and emitter polygon, shared "
+          "among its "
+          "triangles); the defaults are D = 16, k = 4, 64 cells, epsilon 0.5" +
+          (quick ? std::string("; --quick: the hemicubes at D = 8") : std::string()) +
+          "; the default row (default = 1) is ray casting at D = 16, k = 4, also the k = 4 point of "
+          "emitter_samples",
+      "lumiere whole_process: `lumiere render` as a child process, spawn to exit (start-up, bundle read, EXR "
+      "written), the camera passed as a registration.json; cpu_seconds: the child's user + system time",
+      cycles.skipped.empty()
+          ? "cycles: Blender " + cycles.version + " Cycles (CPU, " + std::to_string(cycles.threads) +
+                " threads), fixtures/blender/bench_cycles.py: the fixture's own scene (render.py "
+                "build_scene), seed "
+                "2; seconds: bpy.ops.render.render() alone, without Blender's start-up; cpu_seconds: "
+                "Blender's CPU "
+                "time over it; the whole Blender process (start-up, scene, every render, saving) took " +
+                Fmt(cycles.process.wall, "%.2f") + " s"
+          : "cycles: skipped: " + cycles.skipped};
+}
+
+// Error vs time, one series per renderer and setting.
+Chart ForwardChart(const std::vector<ForwardPoint>& points, const ForwardPoint* default_point,
+                   const Camera& camera, const CyclesRuns& cycles, const std::vector<int>& samples,
+                   double target, const Machine& machine) {
+  Chart chart;
+  chart.title = "Forward rendering vs Blender Cycles: error vs time (Cornell view, " +
+                std::to_string(camera.width) + "x" + std::to_string(camera.height) + ")";
+  chart.x_label = "seconds (lumiere: the whole render; Cycles: its render call, without Blender's start-up)";
+  chart.y_label = "relative mean absolute radiance error";
+  chart.notes = {"against the fixture's 2048-spp Cycles frame; issue 5's target: " + Fmt(100 * target, "%g") +
+                     "%; " +
+                     (cycles.skipped.empty() ? "Cycles: 16 to " + std::to_string(samples.back()) + " spp"
+                                             : "Cycles skipped: " + cycles.skipped),
+                 machine.Line()};
+  const std::vector<std::pair<std::string, std::string>> names = {
+      {"raycast_elements", "ray cast (element size extent / D)"},
+      {"zbuffer", "Z-buffer hemicube (cells)"},
+      {"abuffer", "A-buffer hemicube (cells)"},
+      {"hierarchical", "hierarchical (epsilon)"},
+      {"emitter_samples", "shadow rays per pixel (k^2)"},
+      {"render_process", "lumiere render, whole process (defaults)"},
+      {"cycles", "Blender Cycles (samples per pixel)"}};
+  for (const auto& [series, name] : names) {
+    ChartSeries c;
+    c.name = name;
+    c.line = series != "render_process";
+    c.show_slope = series == "cycles";
+    for (const ForwardPoint& p : points)
+      if (p.series == series) c.x.push_back(p.seconds.wall), c.y.push_back(p.error);
+    if (series == "emitter_samples" && default_point)  // k = 4 is the default row
+      c.x.push_back(default_point->seconds.wall), c.y.push_back(default_point->error);
+    if (!c.x.empty()) chart.series.push_back(c);
+  }
+
+  return chart;
+}
+
+// The summary's lines: lumiere's default and whole-process points, Cycles' points.
+std::vector<std::string> SummaryLines(const std::vector<ForwardPoint>& points,
+                                      const ForwardPoint* default_point, const CyclesRuns& cycles,
+                                      const Camera& camera) {
+  std::vector<std::string> out;
+  std::string line = "forward       Cornell " + std::to_string(camera.width) + "x" +
+                     std::to_string(camera.height) + " vs its 2048-spp frame: ";
+  if (default_point)
+    line += "lumiere default " + Fmt(100 * default_point->error, "%.3g") + "% in " +
+            Fmt(default_point->seconds.wall, "%.3g") + " s";
+  for (const ForwardPoint& p : points)
+    if (p.series == "render_process" && p.value == LumiereSetting{}.divisions)
+      line += " (whole process " + Fmt(p.seconds.wall, "%.3g") + " s)";
+  out.push_back(line);
+  std::string cycles_line = "              Cycles: ";
+  if (!cycles.skipped.empty()) cycles_line += "skipped, " + cycles.skipped;
+  for (size_t k = 0; k < cycles.points.size(); ++k)
+    cycles_line += (k ? ", " : "") + Fmt(cycles.points[k].value, "%g") + " spp " +
+                   Fmt(100 * cycles.points[k].error, "%.3g") + "% in " +
+                   Fmt(cycles.points[k].seconds.wall, "%.3g") + " s";
+  out.push_back(cycles_line);
+  return out;
+}
+
+// Each renderer's time to reach the target, and their ratio.
+std::string Headline(const ForwardPoint* fastest, const CyclesRuns& cycles, const TimeToTarget& cycles_time,
+                     double ratio, double cpu_ratio, double target) {
+  std::string headline = "time to reach " + Fmt(100 * target, "%g") + "%: lumiere ";
+  headline += fastest ? Fmt(fastest->seconds.wall, "%.3g") + " s (" + fastest->setting + ", in-process)"
+                      : "not reached";
+  headline += ", Cycles ";
+  headline += !cycles.skipped.empty()   ? "skipped"
+              : cycles_time.how.empty() ? "not reached"
+                                        : Fmt(cycles_time.seconds.wall, "%.3g") + " s (" + cycles_time.how +
+                                              " on log error vs log time)";
+  if (std::isfinite(ratio))
+    headline += "; ratio Cycles / lumiere " + Fmt(ratio, "%.3g") +
+                " (CPU time: " + Fmt(cycles_time.seconds.cpu, "%.3g") + " s / " +
+                Fmt(fastest->seconds.cpu, "%.3g") + " s, " + Fmt(cpu_ratio, "%.3g") + ")";
+  return headline;
+}
+
 }  // namespace
 
 Section ForwardVsCycles(const BenchSettings& s, const Machine& machine, const Cornell& cornell,
@@ -295,30 +435,11 @@ Section ForwardVsCycles(const BenchSettings& s, const Machine& machine, const Co
     p.error = RelativeRadianceError(counted, image, reference, cornell.exposure_scale);
     points.push_back(p);
   }
-  // The defaults of both solvers as whole processes, and issue 5's speed
-  // setting (docs/forward.md, "The speed goal": 6 cm elements, one ray for
-  // far pairs under 0.003, 2 x 2 points for the emitters' pairs, the
-  // differential form factor beyond 8 element sizes).
   std::vector<std::string> process_failures;
-  for (const char* method : {"raycast", "hierarchical", "speed"}) {
-    steps.Step("forward vs Cycles", settings.size() + (method[0] == 'h') + 2 * (method[0] == 's'),
-               settings.size() + 3);
-    LumiereSetting setting;
-    setting.method = method[0] == 'h' ? "hierarchical" : "raycast";
-    setting.setting = method[0] == 'r'   ? "ray cast extent/16"
-                      : method[0] == 'h' ? "hierarchical epsilon " + Fmt(setting.epsilon, "%g")
-                                         : "ray cast 0.06 m (issue 5's speed setting)";
-    if (method[0] == 's') setting.value = 0.06;
-    if (method[0] == 's')
-      setting.render_args = {"--element-size",         "0.06", "--single-ray-below", "0.003",
-                             "--emitter-pair-samples", "2",    "--far-factor",       "8"};
-    std::string failure;
-    if (auto p = RenderProcess(cornell, camera, setting, s.fixtures / "cornell/bundle", counted, reference,
-                               steps, &failure))
-      points.push_back(*p);
-    else
-      process_failures.push_back(std::string(method) + ": " + failure);
-  }
+  const std::vector<ForwardPoint> processes =
+      ProcessPoints(cornell, camera, counted, reference, s.fixtures / "cornell/bundle", settings.size(),
+                    steps, &process_failures);
+  points.insert(points.end(), processes.begin(), processes.end());
   // Cycles' error falls as samples^-1/2 until the reference's own noise
   // (2048 samples) shows: 3% lies between 256 and 512 at the native size.
   const std::vector<int> samples = s.quick ? std::vector<int>{16, 64} : std::vector<int>{16, 64, 256, 512};
@@ -340,55 +461,9 @@ Section ForwardVsCycles(const BenchSettings& s, const Machine& machine, const Co
       both ? cycles_time.seconds.cpu / fastest->seconds.cpu : std::numeric_limits<double>::quiet_NaN();
 
   Table table;
-  table.notes = {
-      "the Cornell box's view (fixtures/cornell, known pose, true reflectances) at " +
-          std::to_string(camera.width) + "x" + std::to_string(camera.height) +
-          (reduce > 1 ? " (--quick: half the native 512x512; the reference averaged over 2 x 2 pixels, which "
-                        "its box "
-                        "pixel filter gives at this size)"
-                      : " (native)"),
-      "reference: the fixture's frame0.exr (Cycles, 2048 samples per pixel, seed 1); relative_error: "
-      "relative mean "
-      "absolute radiance error sum |L - L_ref| / sum L_ref over the RGB of the " +
-          std::to_string(counted_pixels) +
-          " counted pixels (usable pixels, contours +- 1 px, emitters and tags left out; "
-          "bench/forward_error.h, as "
-          "tests/forward_vs_cycles_test.cpp)",
-      "lumiere in_process: the whole render in this process (form factors or the hierarchy, the view's pixel "
-      "geometry, the solve, the image; TBB over " +
-          std::to_string(machine.cores) +
-          " cores, the hierarchy's refinement on one thread); value: element size extent / D, hemicube "
-          "cells, "
-          "epsilon, or k (--emitter-samples: about k^2 shadow rays per pixel and emitter polygon, shared "
-          "among its "
-          "triangles); the defaults are D = 16, k = 4, 64 cells, epsilon 0.5" +
-          (s.quick ? std::string("; --quick: the hemicubes at D = 8") : std::string()) +
-          "; the default row (default = 1) is ray casting at D = 16, k = 4, also the k = 4 point of "
-          "emitter_samples",
-      "lumiere whole_process: `lumiere render` as a child process, spawn to exit (start-up, bundle read, EXR "
-      "written), the camera passed as a registration.json; cpu_seconds: the child's user + system time",
-      cycles.skipped.empty()
-          ? "cycles: Blender " + cycles.version + " Cycles (CPU, " + std::to_string(cycles.threads) +
-                " threads), fixtures/blender/bench_cycles.py: the fixture's own scene (render.py "
-                "build_scene), seed "
-                "2; seconds: bpy.ops.render.render() alone, without Blender's start-up; cpu_seconds: "
-                "Blender's CPU "
-                "time over it; the whole Blender process (start-up, scene, every render, saving) took " +
-                Fmt(cycles.process.wall, "%.2f") + " s"
-          : "cycles: skipped: " + cycles.skipped};
+  table.notes = ForwardNotes(camera, reduce, counted_pixels, machine, s.quick, cycles);
   for (const std::string& f : process_failures) table.notes.push_back("render_process failed: " + f);
-  std::string headline = "time to reach " + Fmt(100 * kTarget, "%g") + "%: lumiere ";
-  headline += fastest ? Fmt(fastest->seconds.wall, "%.3g") + " s (" + fastest->setting + ", in-process)"
-                      : "not reached";
-  headline += ", Cycles ";
-  headline += !cycles.skipped.empty()   ? "skipped"
-              : cycles_time.how.empty() ? "not reached"
-                                        : Fmt(cycles_time.seconds.wall, "%.3g") + " s (" + cycles_time.how +
-                                              " on log error vs log time)";
-  if (std::isfinite(ratio))
-    headline += "; ratio Cycles / lumiere " + Fmt(ratio, "%.3g") +
-                " (CPU time: " + Fmt(cycles_time.seconds.cpu, "%.3g") + " s / " +
-                Fmt(fastest->seconds.cpu, "%.3g") + " s, " + Fmt(cpu_ratio, "%.3g") + ")";
+  const std::string headline = Headline(fastest, cycles, cycles_time, ratio, cpu_ratio, kTarget);
   table.notes.push_back(headline);
   table.columns = {"renderer", "series",         "setting", "value",       "width",  "height",
                    "elements", "relative_error", "seconds", "cpu_seconds", "timing", "default"};
@@ -410,38 +485,10 @@ Section ForwardVsCycles(const BenchSettings& s, const Machine& machine, const Co
                     {"default", p.is_default}});
   }
 
-  Chart chart;
-  chart.title = "Forward rendering vs Blender Cycles: error vs time (Cornell view, " +
-                std::to_string(camera.width) + "x" + std::to_string(camera.height) + ")";
-  chart.x_label = "seconds (lumiere: the whole render; Cycles: its render call, without Blender's start-up)";
-  chart.y_label = "relative mean absolute radiance error";
-  chart.notes = {
-      "against the fixture's 2048-spp Cycles frame; issue 5's target: " + Fmt(100 * kTarget, "%g") + "%; " +
-          (cycles.skipped.empty() ? "Cycles: 16 to " + std::to_string(samples.back()) + " spp"
-                                  : "Cycles skipped: " + cycles.skipped),
-      machine.Line()};
-  const std::vector<std::pair<std::string, std::string>> names = {
-      {"raycast_elements", "ray cast (element size extent / D)"},
-      {"zbuffer", "Z-buffer hemicube (cells)"},
-      {"abuffer", "A-buffer hemicube (cells)"},
-      {"hierarchical", "hierarchical (epsilon)"},
-      {"emitter_samples", "shadow rays per pixel (k^2)"},
-      {"render_process", "lumiere render, whole process (defaults)"},
-      {"cycles", "Blender Cycles (samples per pixel)"}};
   const ForwardPoint* default_point = nullptr;
   for (const ForwardPoint& p : points)
     if (p.is_default) default_point = &p;
-  for (const auto& [series, name] : names) {
-    ChartSeries c;
-    c.name = name;
-    c.line = series != "render_process";
-    c.show_slope = series == "cycles";
-    for (const ForwardPoint& p : points)
-      if (p.series == series) c.x.push_back(p.seconds.wall), c.y.push_back(p.error);
-    if (series == "emitter_samples" && default_point)  // k = 4 is the default row
-      c.x.push_back(default_point->seconds.wall), c.y.push_back(default_point->error);
-    if (!c.x.empty()) chart.series.push_back(c);
-  }
+  const Chart chart = ForwardChart(points, default_point, camera, cycles, samples, kTarget, machine);
 
   Section out;
   out.files = {{"forward_vs_cycles.csv", table.Text(machine, s.quick)},
@@ -469,22 +516,7 @@ Section ForwardVsCycles(const BenchSettings& s, const Machine& machine, const Co
       {"ratio_cycles_over_lumiere", std::isfinite(ratio) ? nlohmann::json(ratio) : nlohmann::json()},
       {"cpu_ratio_cycles_over_lumiere",
        std::isfinite(cpu_ratio) ? nlohmann::json(cpu_ratio) : nlohmann::json()}};
-  std::string line = "forward       Cornell " + std::to_string(camera.width) + "x" +
-                     std::to_string(camera.height) + " vs its 2048-spp frame: ";
-  if (default_point)
-    line += "lumiere default " + Fmt(100 * default_point->error, "%.3g") + "% in " +
-            Fmt(default_point->seconds.wall, "%.3g") + " s";
-  for (const ForwardPoint& p : points)
-    if (p.series == "render_process" && p.value == LumiereSetting{}.divisions)
-      line += " (whole process " + Fmt(p.seconds.wall, "%.3g") + " s)";
-  out.lines.push_back(line);
-  std::string cycles_line = "              Cycles: ";
-  if (!cycles.skipped.empty()) cycles_line += "skipped, " + cycles.skipped;
-  for (size_t k = 0; k < cycles.points.size(); ++k)
-    cycles_line += (k ? ", " : "") + Fmt(cycles.points[k].value, "%g") + " spp " +
-                   Fmt(100 * cycles.points[k].error, "%.3g") + "% in " +
-                   Fmt(cycles.points[k].seconds.wall, "%.3g") + " s";
-  out.lines.push_back(cycles_line);
+  out.lines = SummaryLines(points, default_point, cycles, camera);
   out.lines.push_back("              " + headline);
   return out;
 }

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/base/robust.h"
+
 namespace lumiere {
 namespace {
 
@@ -52,8 +54,7 @@ EdgeAlignment MeasureEdgeAlignment(const Image& photo, const IndexMap& map, int 
       }
   }
   std::vector<float> sorted = luminance;
-  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-  const float floor = std::max(1e-2f * sorted[sorted.size() / 2], 1e-12f);
+  const float floor = std::max(1e-2f * Median(&sorted), 1e-12f);
   for (float& v : luminance) v = std::log(std::max(v, floor));
 
   // Contour pairs (a pixel and its right or lower neighbour seeing different

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/base/robust.h"
+
 namespace lumiere {
 namespace {
 
@@ -22,16 +24,50 @@ struct NormalNodes {
   }
 };
 
-double Median(std::vector<float>& v) {
-  if (v.empty()) return 0;
-  auto mid = v.begin() + v.size() / 2;
-  std::nth_element(v.begin(), mid, v.end());
-  return *mid;
+// sigma over horizontal neighbour differences (first differences: MadSigma
+// at sqrt 2), robust to edges and to the object's own gradient (as the
+// ladder's noise).
+double SigmaOf(std::vector<float>& differences) { return MadSigma(&differences, std::sqrt(2.0)); }
+
+// The clean codes of each pixel in a set (set >= 0), estimated as the mean
+// of the set's codes (saturated ones included, at their clipped value) over
+// a 7 x 7 window: the noise left in it is a seventh, its bias on the mean
+// of g a 49th.
+std::vector<float> CleanCodes(const Image& values, const std::vector<int>& set) {
+  const int w = values.width, h = values.height, r = kCleanWindow;
+  std::vector<float> clean(3 * size_t(w) * h, 0.f);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const size_t i = size_t(y) * w + x;
+      if (set[i] < 0) continue;
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      int m = 0;
+      for (int yy = std::max(y - r, 0); yy <= std::min(y + r, h - 1); ++yy)
+        for (int xx = std::max(x - r, 0); xx <= std::min(x + r, w - 1); ++xx) {
+          const size_t j = size_t(yy) * w + xx;
+          if (set[j] != set[i]) continue;
+          for (int c = 0; c < 3; ++c) mean[c] += values.pixels[3 * j + c];
+          ++m;
+        }
+      for (int c = 0; c < 3; ++c) clean[3 * i + c] = float(mean[c] / m);
+    }
+  return clean;
 }
 
-// sigma = 1.4826 median |d| / sqrt 2 over horizontal neighbour differences:
-// robust to edges and to the object's own gradient (as the ladder's noise).
-double SigmaOf(std::vector<float>& differences) { return 1.4826 * Median(differences) / std::sqrt(2.0); }
+// Histograms of the clean codes, per set and channel (3 * set + c), of
+// `bins` bins over [0, 1]; a set's stays empty when it has no pixel.
+std::vector<std::vector<uint32_t>> Histograms(const std::vector<float>& clean, const std::vector<int>& set,
+                                              size_t sets, int bins) {
+  std::vector<std::vector<uint32_t>> histogram(sets * 3);
+  for (size_t i = 0; i < set.size(); ++i)
+    if (set[i] >= 0)
+      for (int c = 0; c < 3; ++c) {
+        std::vector<uint32_t>& hist = histogram[3 * set[i] + c];
+        if (hist.empty()) hist.assign(bins, 0);
+        ++hist[std::clamp(int(std::lround(clean[3 * i + c] * (bins - 1))), 0, bins - 1)];
+      }
+  return histogram;
+}
 
 }  // namespace
 
@@ -73,26 +109,7 @@ NoiseBias MeasureNoiseBias(const Image& values, const ImageHeader& header, const
   for (size_t s = 0; s < sets; ++s)
     if (stats[s].pixels > 0) stats[s].mean_linear = sum[s] / double(stats[s].pixels);
   if (out.measured) {
-    // The clean codes, estimated as the mean of the set's codes (saturated
-    // ones included, at their clipped value) over a 7 x 7 window: the noise
-    // left in it is a seventh, its bias on the mean of g a 49th.
-    std::vector<float> clean(3 * n, 0.f);
-    const int r = kCleanWindow;
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x) {
-        const size_t i = size_t(y) * w + x;
-        if (set[i] < 0) continue;
-        Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-        int m = 0;
-        for (int yy = std::max(y - r, 0); yy <= std::min(y + r, h - 1); ++yy)
-          for (int xx = std::max(x - r, 0); xx <= std::min(x + r, w - 1); ++xx) {
-            const size_t j = size_t(yy) * w + xx;
-            if (set[j] != set[i]) continue;
-            for (int c = 0; c < 3; ++c) mean[c] += values.pixels[3 * j + c];
-            ++m;
-          }
-        for (int c = 0; c < 3; ++c) clean[3 * i + c] = float(mean[c] / m);
-      }
+    const std::vector<float> clean = CleanCodes(values, set);
     // Horizontal neighbours of one set, per channel: their codes' difference,
     // and the lower and higher of their clean codes.
     struct Pair {
@@ -128,14 +145,7 @@ NoiseBias MeasureNoiseBias(const Image& values, const ImageHeader& header, const
     }
     // Histogram of the clean codes per set and channel, a quarter code a bin.
     const int bins = header.bits > 0 && header.bits <= 10 ? 4 << header.bits : 4096;
-    std::vector<std::vector<uint32_t>> histogram(sets * 3);
-    for (size_t i = 0; i < n; ++i)
-      if (set[i] >= 0)
-        for (int c = 0; c < 3; ++c) {
-          std::vector<uint32_t>& hist = histogram[3 * set[i] + c];
-          if (hist.empty()) hist.assign(bins, 0);
-          ++hist[std::clamp(int(std::lround(clean[3 * i + c] * (bins - 1))), 0, bins - 1)];
-        }
+    const std::vector<std::vector<uint32_t>> histogram = Histograms(clean, set, sets, bins);
     // Each clean code through the noise: clipped at 0, rounded to a code,
     // dropped at the saturation code. Recovery's rd is the least-squares
     // sum L S / sum S^2 over the kept pixels, S the irradiance, which on one

@@ -15,7 +15,7 @@ UnobservedSensitivity MeasureUnobservedSensitivity(const ForwardModel& forward,
   const int n = system.size();
   if (guessed.empty() || solution.H.size() != size_t(n)) return out;
   const Scene& scene = forward.scene();
-  auto observed = [&](size_t o) { return recovery.objects[o].model == "diffuse"; };
+  auto observed = [&](size_t o) { return recovery.objects[o].role == ObjectRole::kDiffuse; };
   Eigen::Vector3d mean = Eigen::Vector3d::Zero(), square = Eigen::Vector3d::Zero();
   double area = 0, area_squared = 0;
   for (size_t o = 0; o < objects; ++o)

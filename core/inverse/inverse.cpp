@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "core/base/error.h"
+#include "core/base/relative_error.h"
 
 namespace lumiere {
 
@@ -17,15 +18,7 @@ void DiffuseRecoveryOptions::Check() const {
     throw std::invalid_argument("derivative_tolerance must be in (0, 1)");
 }
 
-namespace {
-
-// The spec's error over a set of pixels: sum |photo - synthetic| / sum photo.
-struct ErrorSum {
-  double difference = 0, photo = 0;
-  double Value() const { return photo > 0 ? difference / photo : 0.0; }
-};
-
-}  // namespace
+namespace {}  // namespace
 
 namespace {
 
@@ -86,179 +79,315 @@ IndirectDerivatives Derivatives(const ForwardModel& forward, const std::vector<E
   return forward.Derivatives(rho, at.radiosity, groups, tolerance, &light, &links, start);
 }
 
-}  // namespace
-
-DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo,
-                               const std::vector<uint8_t>& usable, const DiffuseRecoveryOptions& options,
-                               const PhotometricReference* reference, const Progress& progress,
-                               const DiffuseConstraints* constraints, const PhotometricReference* paper) {
-  options.Check();
-  const Scene& scene = forward.scene();
-  const PixelGeometry& g = forward.pixels();
-  const size_t objects = scene.objects.size(), pixels = g.object.size();
-  if (photo.width != g.width || photo.height != g.height)
-    throw std::invalid_argument("the photo and the camera differ in size");
-
-  DiffuseRecovery out;
-  out.objects.resize(objects);
-  out.radiance = photo;
-  Image& radiance = out.radiance;
-  if (reference && reference->pixels.empty())
-    throw std::invalid_argument("the photometric reference has no pixel");
-  out.Ke = forward.SceneKe();
-  std::vector<std::vector<size_t>> members(objects);
-  for (size_t i = 0; i < pixels; ++i)
-    if (usable[i] && g.object[i] >= 0 && g.element[i] >= 0 && g.front[i]) members[g.object[i]].push_back(i);
-
-  // Observations through confirmed mirrors (usable entries hitting an object's front).
-  std::vector<std::vector<size_t>> mirrored(objects);  // indices into constraints->mirror_entries
-  const SpecularView* mview = constraints ? constraints->mirror_view : nullptr;
-  if (mview)
-    for (size_t u = 0; u < constraints->mirror_entries.size(); ++u) {
-      const size_t k = constraints->mirror_entries[u];
-      const int o = mview->reflected.object[k];
-      if (o >= 0 && mview->reflected.element[k] >= 0 && mview->reflected.front[k]) mirrored[o].push_back(u);
-    }
-  auto held = [&](size_t o) {
-    return constraints && !constraints->held.empty() && constraints->held[o].has_value();
-  };
-  // Observation u through its mirror: the radiance of the surface hit,
-  // (L - rd_m S_m) / rs_m, and S = H / pi there (irradiance of the hits given).
-  auto through = [&](size_t u, const std::vector<Eigen::Vector3f>& hit_irradiance) {
-    const size_t k = constraints->mirror_entries[u], i = mview->pixels[k];
-    const Eigen::Vector3d Sm = out.final.pixel_irradiance[i].cast<double>() / M_PI;
-    const Eigen::Vector3d L(radiance.pixels[3 * i], radiance.pixels[3 * i + 1], radiance.pixels[3 * i + 2]);
-    const Eigen::Vector3d seen =
-        (L - constraints->mirror_rd[u].cwiseProduct(Sm)).cwiseQuotient(constraints->mirror_rs[u]);
-    return std::pair<Eigen::Vector3d, Eigen::Vector3d>(seen, hit_irradiance[k].cast<double>() / M_PI);
-  };
-
-  // Emitters: known Ke from the MTL, or the mean of their usable pixels, or
-  // (unseen) fitted to the paper.
-  std::vector<bool> fit(objects, false);
-  std::vector<size_t> ke_fit;
-  for (size_t o = 0; o < objects; ++o) {
-    ObjectFit& f = out.objects[o];
-    f.pixels = members[o].size();
-    f.pixels_through_mirror = mirrored[o].size();
-    if (scene.ObjectEmits(scene.objects[o])) {
-      f.model = "emitter";
-      bool unknown = false;
-      for (const Polygon& p : scene.objects[o].polygons)
-        if (const Material* m = scene.MaterialOf(p); m && m->ke_unknown) unknown = true;
-      if (unknown) {
-        if (members[o].empty()) {
-          // Unseen: a free parameter, scaled each pass so that the tags' paper
-          // of known albedo matches the photo (the solution is linear in the
-          // emission), which needs the exposure known and the paper seen.
-          if (!paper || reference || paper->pixels.empty() || !paper->emission.empty())
-            throw std::runtime_error(
-                scene.objects[o].name +
-                ": an emitter of unknown radiance (Ke -1 -1 -1) with no "
-                "usable (unsaturated) pixel, and no tags' paper of known albedo in a photo of "
-                "known exposure_scale to fit it to: give its Ke, or show it, or the tags");
-          ke_fit.push_back(o);
-          out.Ke[o] = Eigen::Vector3d::Ones();
-          f.why =
-              "Ke fitted so that the tags' paper of known albedo matches the photo (the emitter is not seen)";
-        } else {
-          Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-          for (size_t i : members[o])
-            sum += Eigen::Vector3d(radiance.pixels[3 * i], radiance.pixels[3 * i + 1],
-                                   radiance.pixels[3 * i + 2]);
-          out.Ke[o] = sum / double(members[o].size());
-          f.why = "Ke estimated as the mean radiance of " + std::to_string(members[o].size()) +
-                  " unsaturated pixels";
-        }
+// One run of RecoverDiffuse: the inputs, the unknowns, each pass's sums and
+// the result, with one method per step.
+class DiffuseRun {
+ public:
+  DiffuseRun(const ForwardModel& forward, const Image& photo, const std::vector<uint8_t>& usable,
+             const DiffuseRecoveryOptions& options, const PhotometricReference* reference,
+             const Progress& progress, const DiffuseConstraints* constraints,
+             const PhotometricReference* paper)
+      : forward_(forward),
+        photo_(photo),
+        options_(options),
+        reference_(reference),
+        progress_(progress),
+        constraints_(constraints),
+        paper_(paper),
+        scene_(forward.scene()),
+        g_(forward.pixels()),
+        objects_(scene_.objects.size()),
+        mview_(constraints ? constraints->mirror_view : nullptr) {
+    if (photo.width != g_.width || photo.height != g_.height)
+      throw std::invalid_argument("the photo and the camera differ in size");
+    out_.objects.resize(objects_);
+    out_.radiance = photo;
+    if (reference && reference->pixels.empty())
+      throw std::invalid_argument("the photometric reference has no pixel");
+    out_.Ke = forward.SceneKe();
+    members_.resize(objects_);
+    for (size_t i = 0; i < g_.object.size(); ++i)
+      if (usable[i] && g_.object[i] >= 0 && g_.element[i] >= 0 && g_.front[i])
+        members_[g_.object[i]].push_back(i);
+    // Observations through confirmed mirrors (usable entries hitting an object's front).
+    mirrored_.resize(objects_);
+    if (mview_)
+      for (size_t u = 0; u < constraints->mirror_entries.size(); ++u) {
+        const size_t k = constraints->mirror_entries[u];
+        const int o = mview_->reflected.object[k];
+        if (o >= 0 && mview_->reflected.element[k] >= 0 && mview_->reflected.front[k])
+          mirrored_[o].push_back(u);
       }
-      f.Ke = out.Ke[o];
-      continue;
-    }
-    if (held(o)) {
-      f.model = "held";
-      continue;
-    }
-    if (f.pixels + f.pixels_through_mirror < options.min_pixels) {
-      f.model = "unobserved";
-      f.reliable = false;
-      f.why = std::to_string(f.pixels) + " usable pixels" +
-              (mview ? " (" + std::to_string(f.pixels_through_mirror) + " through mirrors)" : std::string()) +
-              ", fewer than " + std::to_string(options.min_pixels);
-      continue;
-    }
-    fit[o] = true;
   }
 
-  out.rho.assign(objects, Eigen::Vector3d::Constant(0.5));
-  for (size_t o = 0; o < objects; ++o)
-    if (held(o)) out.rho[o] = *constraints->held[o];
-  auto fill_unobserved = [&] {
+  DiffuseRecovery Run() {
+    Classify();
+    Unknowns();
+    for (out_.iterations = 1; out_.iterations <= options_.max_iterations; ++out_.iterations) {
+      const double moved = Pass();
+      if (progress_ && !progress_(double(out_.iterations) / options_.max_iterations)) throw Cancelled();
+      if (moved <= options_.tolerance) break;
+    }
+    out_.iterations = std::min(out_.iterations, options_.max_iterations);
+    NoteUnobserved();
+    for (size_t o : ke_fit_) out_.objects[o].Ke = out_.Ke[o];
+    // The final render with the final reflectances, and each object's figures.
+    Rerender();
+    ScalePerTag();
+    for (size_t o = 0; o < objects_; ++o) Figures(o);
+    return std::move(out_);
+  }
+
+ private:
+  bool Held(size_t o) const {
+    return constraints_ && !constraints_->held.empty() && constraints_->held[o].has_value();
+  }
+
+  // Observation u through its mirror: the radiance of the surface hit,
+  // (L - rd_m S_m) / rs_m, and S = H / pi there (irradiance of the hits given).
+  std::pair<Eigen::Vector3d, Eigen::Vector3d> Through(
+      size_t u, const std::vector<Eigen::Vector3f>& hit_irradiance) const {
+    const size_t k = constraints_->mirror_entries[u], i = mview_->pixels[k];
+    const Eigen::Vector3d Sm = out_.final.pixel_irradiance[i].cast<double>() / M_PI;
+    const Eigen::Vector3d seen = (PixelRgb(out_.radiance, i) - constraints_->mirror_rd[u].cwiseProduct(Sm))
+                                     .cwiseQuotient(constraints_->mirror_rs[u]);
+    return {seen, hit_irradiance[k].cast<double>() / M_PI};
+  }
+
+  // Each object's role: an emitter (EmitterKe), held, unobserved, or fitted.
+  void Classify() {
+    fit_.assign(objects_, false);
+    for (size_t o = 0; o < objects_; ++o) {
+      ObjectFit& f = out_.objects[o];
+      f.pixels = members_[o].size();
+      f.pixels_through_mirror = mirrored_[o].size();
+      if (scene_.ObjectEmits(scene_.objects[o])) {
+        f.role = ObjectRole::kEmitter;
+        EmitterKe(o);
+        f.Ke = out_.Ke[o];
+      } else if (Held(o)) {
+        f.role = ObjectRole::kHeld;
+      } else if (f.pixels + f.pixels_through_mirror < options_.min_pixels) {
+        f.role = ObjectRole::kUnobserved;
+        f.reliable = false;
+        f.why =
+            std::to_string(f.pixels) + " usable pixels" +
+            (mview_ ? " (" + std::to_string(f.pixels_through_mirror) + " through mirrors)" : std::string()) +
+            ", fewer than " + std::to_string(options_.min_pixels);
+      } else {
+        fit_[o] = true;
+      }
+    }
+  }
+
+  // An emitter's Ke: known from the MTL, or the mean of its usable pixels,
+  // or (unseen) fitted to the paper.
+  void EmitterKe(size_t o) {
+    ObjectFit& f = out_.objects[o];
+    bool unknown = false;
+    for (const Polygon& p : scene_.objects[o].polygons)
+      if (const Material* m = scene_.MaterialOf(p); m && m->ke_unknown) unknown = true;
+    if (!unknown) return;
+    if (members_[o].empty()) {
+      // Unseen: a free parameter, scaled each pass so that the tags' paper
+      // of known albedo matches the photo (the solution is linear in the
+      // emission), which needs the exposure known and the paper seen.
+      if (!paper_ || reference_ || paper_->pixels.empty() || !paper_->emission.empty())
+        throw std::runtime_error(
+            scene_.objects[o].name +
+            ": an emitter of unknown radiance (Ke -1 -1 -1) with no "
+            "usable (unsaturated) pixel, and no tags' paper of known albedo in a photo of "
+            "known exposure_scale to fit it to: give its Ke, or show it, or the tags");
+      ke_fit_.push_back(o);
+      out_.Ke[o] = Eigen::Vector3d::Ones();
+      f.why = "Ke fitted so that the tags' paper of known albedo matches the photo (the emitter is not seen)";
+    } else {
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+      for (size_t i : members_[o]) sum += PixelRgb(out_.radiance, i);
+      out_.Ke[o] = sum / double(members_[o].size());
+      f.why = "Ke estimated as the mean radiance of " + std::to_string(members_[o].size()) +
+              " unsaturated pixels";
+    }
+  }
+
+  // The reflectances to start from, the unobserved objects (fitted to the
+  // paper when it can fix them) and kJoint's unknowns: each fitted object's
+  // rd, then, when fitted to the paper, the unobserved objects' shared rd;
+  // one derivative group per unknown.
+  void Unknowns() {
+    out_.rho.assign(objects_, Eigen::Vector3d::Constant(0.5));
+    for (size_t o = 0; o < objects_; ++o)
+      if (Held(o)) out_.rho[o] = *constraints_->held[o];
+    FillUnobserved();
+    for (size_t o = 0; o < objects_; ++o)
+      if (out_.objects[o].role == ObjectRole::kUnobserved) unobserved_.push_back(o);
+    // (The paper fixes one unknown: the unseen emitters' Ke when there are any.)
+    paper_fit_ = paper_ && !reference_ && !paper_->pixels.empty() && paper_->emission.empty() &&
+                 !unobserved_.empty() && ke_fit_.empty();
+    last_step_.assign(objects_, Eigen::Vector3d::Zero());
+    for (size_t o = 0; o < objects_; ++o)
+      if (fit_[o]) groups_.push_back({int(o)});
+    fitted_groups_ = int(groups_.size());
+    if (paper_fit_) groups_.emplace_back(unobserved_.begin(), unobserved_.end());
+    sum_ls_.resize(objects_), sum_ss_.resize(objects_), sum_ls_scaled_.resize(objects_);
+  }
+
+  // The unobserved objects (and any not fitted nor held): the observed
+  // objects' area-weighted mean rd.
+  void FillUnobserved() {
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     double area = 0;
-    for (size_t o = 0; o < objects; ++o)
-      if (fit[o]) sum += scene.objects[o].Area() * out.rho[o], area += scene.objects[o].Area();
+    for (size_t o = 0; o < objects_; ++o)
+      if (fit_[o]) sum += scene_.objects[o].Area() * out_.rho[o], area += scene_.objects[o].Area();
     const Eigen::Vector3d mean = area > 0 ? Eigen::Vector3d(sum / area) : Eigen::Vector3d::Constant(0.5);
-    for (size_t o = 0; o < objects; ++o)
-      if (!fit[o] && !held(o)) out.rho[o] = mean;
-  };
-  fill_unobserved();
-  // The unobserved objects fitted to the paper (exposure known).
-  std::vector<size_t> unobserved;
-  for (size_t o = 0; o < objects; ++o)
-    if (out.objects[o].model == "unobserved") unobserved.push_back(o);
-  // (The paper fixes one unknown: the unseen emitters' Ke when there are any.)
-  const bool paper_fit = paper && !reference && !paper->pixels.empty() && paper->emission.empty() &&
-                         !unobserved.empty() && ke_fit.empty();
-  Eigen::Vector3d paper_step = Eigen::Vector3d::Zero();
-  Eigen::Vector3i paper_fitted = Eigen::Vector3i::Zero();  // per channel: 1 once a step was taken
-  auto fit_to_paper = [&]() {
-    const Eigen::Vector3d shared = out.rho[unobserved[0]];
-    const Eigen::Vector3d s = PaperScale(*paper, radiance, out.final.pixel_irradiance);
+    for (size_t o = 0; o < objects_; ++o)
+      if (!fit_[o] && !Held(o)) out_.rho[o] = mean;
+  }
+
+  // The unobserved objects' shared rd, one secant step towards the paper's
+  // scale 1 (the iteration's, where kJoint's Newton step fails). Returns
+  // the largest move.
+  double FitToPaper() {
+    const Eigen::Vector3d shared = out_.rho[unobserved_[0]];
+    const Eigen::Vector3d s = PaperScale(*paper_, out_.radiance, out_.final.pixel_irradiance);
     Eigen::Vector3d delta;
     for (int c = 0; c < 3; ++c) delta[c] = shared[c] < 0.9 ? 0.05 : -0.05;
-    std::vector<Eigen::Vector3d> probe = out.rho;
-    for (size_t o : unobserved) probe[o] = shared + delta;
-    out.final = ForwardResult();  // the next pass renders anew: not held beside the probe's render
+    std::vector<Eigen::Vector3d> probe = out_.rho;
+    for (size_t o : unobserved_) probe[o] = shared + delta;
+    out_.final = ForwardResult();  // the next pass renders anew: not held beside the probe's render
     const Eigen::Vector3d s2 =
-        PaperScale(*paper, radiance, Render(forward, probe, out.Ke, constraints).pixel_irradiance);
-    ++out.solves;
+        PaperScale(*paper_, out_.radiance, Render(forward_, probe, out_.Ke, constraints_).pixel_irradiance);
+    ++out_.solves;
     Eigen::Vector3d next = shared;
     for (int c = 0; c < 3; ++c) {
       const double slope = (s2[c] - s[c]) / delta[c];  // negative: more light, a smaller scale
       if (!(-slope > kPaperSensitivity) || !(s[c] > 0)) continue;
       double step = (1.0 - s[c]) / slope;
-      if (step * paper_step[c] < 0) step *= 0.5;
-      paper_step[c] = step;
+      if (step * paper_step_[c] < 0) step *= 0.5;
+      paper_step_[c] = step;
       next[c] = std::clamp(shared[c] + step, 0.0, 0.95);
-      paper_fitted[c] = 1;
+      paper_fitted_[c] = 1;
     }
-    for (size_t o : unobserved) out.rho[o] = next;
+    for (size_t o : unobserved_) out_.rho[o] = next;
     return (next - shared).cwiseAbs().maxCoeff();
-  };
+  }
 
   // The last render is released before the next is made: two at once were
-  // the peak of recover's memory (issue 9).
-  auto rerender = [&] {
-    out.final = ForwardResult();
-    out.final = Render(forward, out.rho, out.Ke, constraints);
-    ++out.solves;
-  };
-  std::vector<Eigen::Vector3d> last_step(objects, Eigen::Vector3d::Zero());
-  // kJoint: the unknowns (per channel), each fitted object's rd, then, when
-  // fitted to the paper, the unobserved objects' shared rd; one derivative
-  // group per unknown.
-  std::vector<std::vector<int>> groups;
-  for (size_t o = 0; o < objects; ++o)
-    if (fit[o]) groups.push_back({int(o)});
-  const int fitted_groups = int(groups.size());
-  if (paper_fit) groups.emplace_back(unobserved.begin(), unobserved.end());
-  IndirectDerivatives derivatives;
-  double last_joint_move = 1;
-  const PixelGeometry& g_camera = g;
-  // Per object and channel: the least-squares sums of this pass (photo
-  // radiance x S, S^2), and of the photo's part that scales with 1 / s.
-  std::vector<Eigen::Vector3d> sum_ls(objects), sum_ss(objects), sum_ls_scaled(objects);
-  std::vector<Eigen::Vector3f> hit_irradiance;
+  // the peak of recover's memory.
+  void Rerender() {
+    out_.final = ForwardResult();
+    out_.final = Render(forward_, out_.rho, out_.Ke, constraints_);
+    ++out_.solves;
+  }
+
+  // One pass: render, scale the unseen emitters and the photo, sum each
+  // object's least-squares terms, and step the reflectances (kJoint's
+  // Newton step after the first pass, else the iteration). Returns the
+  // largest move.
+  double Pass() {
+    Rerender();
+    double moved = 0;
+    if (!ke_fit_.empty()) {
+      // One scale for all unseen emitters (their ratio stays 1 : 1).
+      const Eigen::Vector3d s = PaperScale(*paper_, out_.radiance, out_.final.pixel_irradiance);
+      if (!(s.minCoeff() > 0))
+        throw std::runtime_error(
+            "the tags' paper gives no scale for the unseen emitters' Ke (no light reaches it)");
+      for (size_t o : ke_fit_) out_.Ke[o] = out_.Ke[o].cwiseProduct(s);
+      moved = (s - Eigen::Vector3d::Ones()).cwiseAbs().maxCoeff();
+      Rerender();
+    }
+    if (reference_) {
+      const double s = ReferenceScale(*reference_, photo_, out_.final.pixel_irradiance, -1);
+      if (!(s > 0))
+        throw std::runtime_error(reference_->source + " gives no photometric scale (no light reaches it)");
+      out_.scale = s;
+      for (size_t i = 0; i < out_.radiance.pixels.size(); ++i)
+        out_.radiance.pixels[i] = float(photo_.pixels[i] / s);
+    }
+    out_.error_per_iteration.push_back(Sums());
+    // The first pass is the iteration's in both (a start near the answer,
+    // and the unobserved objects' mean after it).
+    const bool joint = options_.solver == DiffuseSolver::kJoint && out_.iterations > 1;
+    const double joint_moved = joint ? JointStep() : -1.0;
+    last_joint_move_ = joint_moved;
+    if (joint && joint_moved < 0) ++out_.joint_fallbacks;
+    moved = std::max(moved, joint_moved >= 0 ? joint_moved : IterationStep());
+    // The unobserved objects' default is the observed mean after the first
+    // pass, then frozen (updated every pass it feeds back into the objects
+    // lit mostly by them, a ceiling, and the loop oscillates), or from then
+    // on fitted to the paper (kJoint: in the Newton step).
+    if (out_.iterations == 1)
+      FillUnobserved();
+    else if (paper_fit_ && joint_moved < 0)
+      moved = std::max(moved, FitToPaper());
+    return moved;
+  }
+
+  // This pass's least-squares sums per fitted object and channel (photo
+  // radiance x S, S^2, and the photo's part that scales with 1 / s), and
+  // each object's error (object_error_per_iteration). Returns the error over
+  // all the fitted objects' pixels.
+  double Sums() {
+    RelativeL1 total;
+    if (mview_) hit_irradiance_ = PixelIrradiance(mview_->reflected, out_.final.indirect_vertex, out_.Ke);
+    std::vector<double>& object_error = out_.object_error_per_iteration.emplace_back(objects_, -1.0);
+    const Image& radiance = out_.radiance;
+    for (size_t o = 0; o < objects_; ++o) {
+      if (!fit_[o]) continue;
+      RelativeL1 own;
+      Eigen::Vector3d& ls = sum_ls_[o];
+      Eigen::Vector3d& ss = sum_ss_[o];
+      // The part of ls that scales as 1 / s: the photo's radiance, through the mirrors too.
+      Eigen::Vector3d& scaled = sum_ls_scaled_[o];
+      ls.setZero(), ss.setZero(), scaled.setZero();
+      for (size_t u : mirrored_[o]) {
+        const auto [seen, S] = Through(u, hit_irradiance_);
+        ls += seen.cwiseProduct(S);
+        ss += S.cwiseProduct(S);
+      }
+      for (size_t u : mirrored_[o]) {
+        const auto [seen, S] = Through(u, hit_irradiance_);
+        const size_t i = mview_->pixels[constraints_->mirror_entries[u]];
+        scaled += (PixelRgb(radiance, i).cwiseQuotient(constraints_->mirror_rs[u])).cwiseProduct(S);
+      }
+      for (size_t i : members_[o]) {
+        const Eigen::Vector3d S = out_.final.pixel_irradiance[i].cast<double>() / M_PI;
+        for (int c = 0; c < 3; ++c) {
+          ls[c] += radiance.pixels[3 * i + c] * S[c];
+          scaled[c] += radiance.pixels[3 * i + c] * S[c];
+          ss[c] += S[c] * S[c];
+          own.Add(radiance.pixels[3 * i + c], out_.rho[o][c] * S[c]);
+        }
+      }
+      total.difference += own.difference, total.measured += own.measured;
+      if (!members_[o].empty()) object_error[o] = own.Value();
+    }
+    return total.Value();
+  }
+
+  // The iteration's step: each fitted object's rd to its least-squares
+  // value under the current light. Returns the largest move.
+  double IterationStep() {
+    double moved = 0;
+    for (size_t o = 0; o < objects_; ++o) {
+      if (!fit_[o]) continue;
+      Eigen::Vector3d rd;
+      for (int c = 0; c < 3; ++c) {
+        const double target = sum_ss_[o][c] > 0 ? std::clamp(sum_ls_[o][c] / sum_ss_[o][c], 0.0, 1.0) : 0.0;
+        double step = target - out_.rho[o][c];
+        // An update that reverses the last one is oscillating (objects lit
+        // mostly by each other feed back): take half the step.
+        if (step * last_step_[o][c] < 0) step *= 0.5;
+        last_step_[o][c] = step;
+        rd[c] = out_.rho[o][c] + step;
+      }
+      moved = std::max(moved, (rd - out_.rho[o]).cwiseAbs().maxCoeff());
+      out_.rho[o] = rd;
+    }
+    return moved;
+  }
+
   // One Newton step on every least-squares condition at once (kJoint; see
   // DiffuseSolver). Per channel c and unknown k, with S = H / pi and L the
   // photo's radiance (photo / s with a reference):
@@ -269,265 +398,195 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo,
   // channels); the paper's condition on the unobserved rd u:
   //   h = sum_q v_q P_q - sum_q P_q^2 (its scale photo / predicted is 1).
   // Returns the largest move, or -1 where the system has no solution.
-  auto joint_step = [&]() -> double {
-    const int m = int(groups.size()), N = 3 * m;
+  double JointStep() {
+    const int m = int(groups_.size()), N = 3 * m;
     // The derivatives anew after a large step only: a small step hardly
     // changes them, and Newton with the last ones (the chord method) still
     // converges, linearly at a rate about their change.
-    if (derivatives.groups == 0 || last_joint_move > kJointRefresh) {
-      derivatives = Derivatives(forward, out.rho, out.Ke, constraints, out.final, groups,
-                                options.derivative_tolerance, &derivatives);
-      out.derivative_solves += m;
-      out.derivative_sweeps += derivatives.sweeps;
+    if (derivatives_.groups == 0 || last_joint_move_ > kJointRefresh) {
+      derivatives_ = Derivatives(forward_, out_.rho, out_.Ke, constraints_, out_.final, groups_,
+                                 options_.derivative_tolerance, &derivatives_);
+      out_.derivative_solves += m;
+      out_.derivative_sweeps += derivatives_.sweeps;
     }
     Eigen::MatrixXd J = Eigen::MatrixXd::Zero(N, N);
     Eigen::VectorXd cond = Eigen::VectorXd::Zero(N);
-    const std::vector<Eigen::Vector3f>& H = out.final.pixel_irradiance;
-    // The scale's derivatives.
-    Eigen::VectorXd ds = Eigen::VectorXd::Zero(N);
-    if (reference) {
-      double pp = 0;
-      for (size_t q = 0; q < reference->pixels.size(); ++q) {
-        const size_t i = reference->pixels[q];
-        for (int c = 0; c < 3; ++c) {
-          const double P = reference->albedo[q] * H[i][c] / M_PI +
-                           (reference->emission.empty() ? 0.0 : reference->emission[q][c]);
-          pp += P * P;
-        }
-      }
-      for (size_t q = 0; q < reference->pixels.size(); ++q) {
-        const size_t i = reference->pixels[q];
-        for (int k = 0; k < m; ++k) {
-          const Eigen::Vector3d dS = derivatives.At(g_camera, i, k) / M_PI;
-          for (int c = 0; c < 3; ++c) {
-            const double P = reference->albedo[q] * H[i][c] / M_PI +
-                             (reference->emission.empty() ? 0.0 : reference->emission[q][c]);
-            ds[3 * k + c] += (photo.pixels[3 * i + c] - 2 * out.scale * P) * reference->albedo[q] * dS[c];
-          }
-        }
-      }
-      ds /= pp;
-    }
-    for (int r = 0; r < fitted_groups; ++r) {
-      const size_t o = size_t(groups[r][0]);
-      const Eigen::Vector3d rd = out.rho[o];
-      for (int c = 0; c < 3; ++c) {
-        cond[3 * r + c] = sum_ls[o][c] - rd[c] * sum_ss[o][c];
-        J(3 * r + c, 3 * r + c) -= sum_ss[o][c];
-        if (reference) J.row(3 * r + c) -= sum_ls_scaled[o][c] / out.scale * ds.transpose();
-      }
-      for (size_t i : members[o]) {
-        const Eigen::Vector3d S = H[i].cast<double>() / M_PI;
-        const Eigen::Vector3d L(radiance.pixels[3 * i], radiance.pixels[3 * i + 1],
-                                radiance.pixels[3 * i + 2]);
-        const Eigen::Vector3d w = L - 2 * rd.cwiseProduct(S);
-        for (int k = 0; k < m; ++k) {
-          const Eigen::Vector3d dS = derivatives.At(g_camera, i, k) / M_PI;
-          for (int c = 0; c < 3; ++c) J(3 * r + c, 3 * k + c) += w[c] * dS[c];
-        }
-      }
-      for (size_t u : mirrored[o]) {
-        // seen = (L_m - rd_m S_m) / rs_m at the mirror's pixel, S at the hit.
-        const auto [seen, S] = through(u, hit_irradiance);
-        const size_t e = constraints->mirror_entries[u], i = mview->pixels[e];
-        const Eigen::Vector3d w = seen - 2 * rd.cwiseProduct(S);
-        const Eigen::Vector3d ratio = constraints->mirror_rd[u].cwiseQuotient(constraints->mirror_rs[u]);
-        for (int k = 0; k < m; ++k) {
-          const Eigen::Vector3d dSm = derivatives.At(g_camera, i, k) / M_PI;
-          const Eigen::Vector3d dS = derivatives.At(mview->reflected, e, k) / M_PI;
-          for (int c = 0; c < 3; ++c) J(3 * r + c, 3 * k + c) += w[c] * dS[c] - ratio[c] * dSm[c] * S[c];
-        }
-      }
-      for (int c = 0; c < 3; ++c)
-        if (!(sum_ss[o][c] > 0)) {  // no light on it: rd 0, as the iteration's
-          J.row(3 * r + c).setZero();
-          J(3 * r + c, 3 * r + c) = 1;
-          cond[3 * r + c] = -rd[c];
-        }
-    }
-    Eigen::Vector3i paper_free = Eigen::Vector3i::Zero();
-    if (paper_fit) {
-      const int r = fitted_groups;
-      Eigen::VectorXd pp_row = Eigen::VectorXd::Zero(N);
-      Eigen::Vector3d vp = Eigen::Vector3d::Zero(), pp = Eigen::Vector3d::Zero();
-      for (size_t q = 0; q < paper->pixels.size(); ++q) {
-        const size_t i = paper->pixels[q];
-        const double a = paper->albedo[q];
-        for (int c = 0; c < 3; ++c) {
-          const double P = a * H[i][c] / M_PI, v = radiance.pixels[3 * i + c];
-          vp[c] += v * P, pp[c] += P * P;
-        }
-      }
-      const Eigen::Vector3d s = vp.cwiseQuotient(pp);
-      for (size_t q = 0; q < paper->pixels.size(); ++q) {
-        const size_t i = paper->pixels[q];
-        const double a = paper->albedo[q];
-        for (int k = 0; k < m; ++k) {
-          const Eigen::Vector3d dS = derivatives.At(g_camera, i, k) / M_PI;
-          for (int c = 0; c < 3; ++c) {
-            const double P = a * H[i][c] / M_PI, v = radiance.pixels[3 * i + c];
-            J(3 * r + c, 3 * k + c) += (v - 2 * P) * a * dS[c];
-            // d(scale)/du: the iteration's sensitivity test.
-            if (k == r) pp_row[3 * r + c] += (v - 2 * s[c] * P) * a * dS[c];
-          }
-        }
-      }
-      for (int c = 0; c < 3; ++c) {
-        cond[3 * r + c] = vp[c] - pp[c];
-        const double slope = pp[c] > 0 ? pp_row[3 * r + c] / pp[c] : 0.0;
-        if (-slope > kPaperSensitivity && s[c] > 0) {
-          paper_free[c] = 1;
-          continue;
-        }
-        J.row(3 * r + c).setZero();  // the mean default kept
-        J(3 * r + c, 3 * r + c) = 1;
-        cond[3 * r + c] = 0;
-      }
-    }
+    ObjectRows(ScaleDerivatives(), &J, &cond);
+    const Eigen::Vector3i paper_free = paper_fit_ ? PaperRows(&J, &cond) : Eigen::Vector3i::Zero();
     Eigen::VectorXd delta = J.colPivHouseholderQr().solve(-cond);
     if (!delta.allFinite() || (J * delta + cond).norm() > 1e-6 * std::max(cond.norm(), 1e-300)) return -1.0;
-    // Unknowns the step takes past a bound (rd in [0, 1], the unobserved
-    // one in [0, 0.95]) are held there and the others solved again (an
-    // active set, once): a step computed for a move that cannot happen
-    // moves the others wrongly.
-    bool bounded = false;
-    for (int r = 0; r < m; ++r)
-      for (int c = 0; c < 3; ++c) {
-        const bool shared = r == fitted_groups;
-        if (shared && !paper_free[c]) continue;
-        const double now = out.rho[size_t(shared ? unobserved[0] : groups[r][0])][c];
-        const double to = std::clamp(now + delta[3 * r + c], 0.0, shared ? 0.95 : 1.0);
-        if (to == now + delta[3 * r + c]) continue;
-        J.row(3 * r + c).setZero();
-        J(3 * r + c, 3 * r + c) = 1;
-        cond[3 * r + c] = now - to;
-        bounded = true;
-      }
-    if (bounded) {
+    if (HoldAtBounds(delta, paper_free, &J, &cond)) {
       delta = J.colPivHouseholderQr().solve(-cond);
       if (!delta.allFinite()) return -1.0;
     }
-    double moved = 0;
-    for (int r = 0; r < fitted_groups; ++r) {
-      const size_t o = size_t(groups[r][0]);
-      const Eigen::Vector3d rd = (out.rho[o] + delta.segment<3>(3 * r)).cwiseMax(0.0).cwiseMin(1.0);
-      moved = std::max(moved, (rd - out.rho[o]).cwiseAbs().maxCoeff());
-      out.rho[o] = rd;
+    return Apply(delta, paper_free);
+  }
+
+  // d(scale) / d(unknown), per unknown and channel (zero without a reference).
+  Eigen::VectorXd ScaleDerivatives() const {
+    const int m = int(groups_.size());
+    Eigen::VectorXd ds = Eigen::VectorXd::Zero(3 * m);
+    if (!reference_) return ds;
+    const std::vector<Eigen::Vector3f>& H = out_.final.pixel_irradiance;
+    auto predicted = [&](size_t q, size_t i, int c) {
+      return reference_->albedo[q] * H[i][c] / M_PI +
+             (reference_->emission.empty() ? 0.0 : reference_->emission[q][c]);
+    };
+    double pp = 0;
+    for (size_t q = 0; q < reference_->pixels.size(); ++q)
+      for (int c = 0; c < 3; ++c)
+        pp += predicted(q, reference_->pixels[q], c) * predicted(q, reference_->pixels[q], c);
+    for (size_t q = 0; q < reference_->pixels.size(); ++q) {
+      const size_t i = reference_->pixels[q];
+      for (int k = 0; k < m; ++k) {
+        const Eigen::Vector3d dS = derivatives_.At(g_, i, k) / M_PI;
+        for (int c = 0; c < 3; ++c)
+          ds[3 * k + c] += (photo_.pixels[3 * i + c] - 2 * out_.scale * predicted(q, i, c)) *
+                           reference_->albedo[q] * dS[c];
+      }
     }
-    if (paper_fit) {
-      const Eigen::Vector3d shared = out.rho[unobserved[0]];
+    return ds / pp;
+  }
+
+  // The fitted objects' rows of the Newton system: g_o and its derivatives.
+  void ObjectRows(const Eigen::VectorXd& ds, Eigen::MatrixXd* J, Eigen::VectorXd* cond) const {
+    const int m = int(groups_.size());
+    const std::vector<Eigen::Vector3f>& H = out_.final.pixel_irradiance;
+    for (int r = 0; r < fitted_groups_; ++r) {
+      const size_t o = size_t(groups_[r][0]);
+      const Eigen::Vector3d rd = out_.rho[o];
+      for (int c = 0; c < 3; ++c) {
+        (*cond)[3 * r + c] = sum_ls_[o][c] - rd[c] * sum_ss_[o][c];
+        (*J)(3 * r + c, 3 * r + c) -= sum_ss_[o][c];
+        if (reference_) J->row(3 * r + c) -= sum_ls_scaled_[o][c] / out_.scale * ds.transpose();
+      }
+      for (size_t i : members_[o]) {
+        const Eigen::Vector3d S = H[i].cast<double>() / M_PI;
+        const Eigen::Vector3d w = PixelRgb(out_.radiance, i) - 2 * rd.cwiseProduct(S);
+        for (int k = 0; k < m; ++k) {
+          const Eigen::Vector3d dS = derivatives_.At(g_, i, k) / M_PI;
+          for (int c = 0; c < 3; ++c) (*J)(3 * r + c, 3 * k + c) += w[c] * dS[c];
+        }
+      }
+      for (size_t u : mirrored_[o]) {
+        // seen = (L_m - rd_m S_m) / rs_m at the mirror's pixel, S at the hit.
+        const auto [seen, S] = Through(u, hit_irradiance_);
+        const size_t e = constraints_->mirror_entries[u], i = mview_->pixels[e];
+        const Eigen::Vector3d w = seen - 2 * rd.cwiseProduct(S);
+        const Eigen::Vector3d ratio = constraints_->mirror_rd[u].cwiseQuotient(constraints_->mirror_rs[u]);
+        for (int k = 0; k < m; ++k) {
+          const Eigen::Vector3d dSm = derivatives_.At(g_, i, k) / M_PI;
+          const Eigen::Vector3d dS = derivatives_.At(mview_->reflected, e, k) / M_PI;
+          for (int c = 0; c < 3; ++c) (*J)(3 * r + c, 3 * k + c) += w[c] * dS[c] - ratio[c] * dSm[c] * S[c];
+        }
+      }
+      for (int c = 0; c < 3; ++c)
+        if (!(sum_ss_[o][c] > 0)) {  // no light on it: rd 0, as the iteration's
+          J->row(3 * r + c).setZero();
+          (*J)(3 * r + c, 3 * r + c) = 1;
+          (*cond)[3 * r + c] = -rd[c];
+        }
+    }
+  }
+
+  // The paper's rows (the unobserved objects' shared rd); per channel, 1
+  // where the paper is sensitive enough to fix it, else the mean kept.
+  Eigen::Vector3i PaperRows(Eigen::MatrixXd* J, Eigen::VectorXd* cond) const {
+    const int m = int(groups_.size()), r = fitted_groups_;
+    const std::vector<Eigen::Vector3f>& H = out_.final.pixel_irradiance;
+    Eigen::VectorXd pp_row = Eigen::VectorXd::Zero(3 * m);
+    Eigen::Vector3d vp = Eigen::Vector3d::Zero(), pp = Eigen::Vector3d::Zero();
+    for (size_t q = 0; q < paper_->pixels.size(); ++q) {
+      const size_t i = paper_->pixels[q];
+      const double a = paper_->albedo[q];
+      for (int c = 0; c < 3; ++c) {
+        const double P = a * H[i][c] / M_PI, v = out_.radiance.pixels[3 * i + c];
+        vp[c] += v * P, pp[c] += P * P;
+      }
+    }
+    const Eigen::Vector3d s = vp.cwiseQuotient(pp);
+    for (size_t q = 0; q < paper_->pixels.size(); ++q) {
+      const size_t i = paper_->pixels[q];
+      const double a = paper_->albedo[q];
+      for (int k = 0; k < m; ++k) {
+        const Eigen::Vector3d dS = derivatives_.At(g_, i, k) / M_PI;
+        for (int c = 0; c < 3; ++c) {
+          const double P = a * H[i][c] / M_PI, v = out_.radiance.pixels[3 * i + c];
+          (*J)(3 * r + c, 3 * k + c) += (v - 2 * P) * a * dS[c];
+          // d(scale)/du: the iteration's sensitivity test.
+          if (k == r) pp_row[3 * r + c] += (v - 2 * s[c] * P) * a * dS[c];
+        }
+      }
+    }
+    Eigen::Vector3i paper_free = Eigen::Vector3i::Zero();
+    for (int c = 0; c < 3; ++c) {
+      (*cond)[3 * r + c] = vp[c] - pp[c];
+      const double slope = pp[c] > 0 ? pp_row[3 * r + c] / pp[c] : 0.0;
+      if (-slope > kPaperSensitivity && s[c] > 0) {
+        paper_free[c] = 1;
+        continue;
+      }
+      J->row(3 * r + c).setZero();  // the mean default kept
+      (*J)(3 * r + c, 3 * r + c) = 1;
+      (*cond)[3 * r + c] = 0;
+    }
+    return paper_free;
+  }
+
+  // Unknowns the step takes past a bound (rd in [0, 1], the unobserved one
+  // in [0, 0.95]) are held there and the others solved again (an active
+  // set, once): a step computed for a move that cannot happen moves the
+  // others wrongly. True when one was.
+  bool HoldAtBounds(const Eigen::VectorXd& delta, const Eigen::Vector3i& paper_free, Eigen::MatrixXd* J,
+                    Eigen::VectorXd* cond) const {
+    bool bounded = false;
+    for (int r = 0; r < int(groups_.size()); ++r)
+      for (int c = 0; c < 3; ++c) {
+        const bool shared = r == fitted_groups_;
+        if (shared && !paper_free[c]) continue;
+        const double now = out_.rho[size_t(shared ? unobserved_[0] : groups_[r][0])][c];
+        const double to = std::clamp(now + delta[3 * r + c], 0.0, shared ? 0.95 : 1.0);
+        if (to == now + delta[3 * r + c]) continue;
+        J->row(3 * r + c).setZero();
+        (*J)(3 * r + c, 3 * r + c) = 1;
+        (*cond)[3 * r + c] = now - to;
+        bounded = true;
+      }
+    return bounded;
+  }
+
+  // The step applied to the reflectances; returns the largest move.
+  double Apply(const Eigen::VectorXd& delta, const Eigen::Vector3i& paper_free) {
+    double moved = 0;
+    for (int r = 0; r < fitted_groups_; ++r) {
+      const size_t o = size_t(groups_[r][0]);
+      const Eigen::Vector3d rd = (out_.rho[o] + delta.segment<3>(3 * r)).cwiseMax(0.0).cwiseMin(1.0);
+      moved = std::max(moved, (rd - out_.rho[o]).cwiseAbs().maxCoeff());
+      out_.rho[o] = rd;
+    }
+    if (paper_fit_) {
+      const Eigen::Vector3d shared = out_.rho[unobserved_[0]];
       Eigen::Vector3d next = shared;
       for (int c = 0; c < 3; ++c)
         if (paper_free[c])
-          next[c] = std::clamp(shared[c] + delta[3 * fitted_groups + c], 0.0, 0.95), paper_fitted[c] = 1;
-      for (size_t o : unobserved) out.rho[o] = next;
+          next[c] = std::clamp(shared[c] + delta[3 * fitted_groups_ + c], 0.0, 0.95), paper_fitted_[c] = 1;
+      for (size_t o : unobserved_) out_.rho[o] = next;
       moved = std::max(moved, (next - shared).cwiseAbs().maxCoeff());
     }
     return moved;
-  };
-  for (out.iterations = 1; out.iterations <= options.max_iterations; ++out.iterations) {
-    rerender();
-    double moved = 0;
-    if (!ke_fit.empty()) {
-      // One scale for all unseen emitters (their ratio stays 1 : 1).
-      const Eigen::Vector3d s = PaperScale(*paper, radiance, out.final.pixel_irradiance);
-      if (!(s.minCoeff() > 0))
-        throw std::runtime_error(
-            "the tags' paper gives no scale for the unseen emitters' Ke (no light reaches it)");
-      for (size_t o : ke_fit) out.Ke[o] = out.Ke[o].cwiseProduct(s);
-      moved = (s - Eigen::Vector3d::Ones()).cwiseAbs().maxCoeff();
-      rerender();
-    }
-    if (reference) {
-      const double s = ReferenceScale(*reference, photo, out.final.pixel_irradiance, -1);
-      if (!(s > 0))
-        throw std::runtime_error(reference->source + " gives no photometric scale (no light reaches it)");
-      out.scale = s;
-      for (size_t i = 0; i < radiance.pixels.size(); ++i) radiance.pixels[i] = float(photo.pixels[i] / s);
-    }
-    ErrorSum total;
-    if (mview) hit_irradiance = PixelIrradiance(mview->reflected, out.final.indirect_vertex, out.Ke);
-    std::vector<double>& object_error = out.object_error_per_iteration.emplace_back(objects, -1.0);
-    for (size_t o = 0; o < objects; ++o) {
-      if (!fit[o]) continue;
-      ErrorSum own;
-      Eigen::Vector3d& ls = sum_ls[o];
-      Eigen::Vector3d& ss = sum_ss[o];
-      ls.setZero(), ss.setZero();
-      for (size_t u : mirrored[o]) {
-        const auto [seen, S] = through(u, hit_irradiance);
-        ls += seen.cwiseProduct(S);
-        ss += S.cwiseProduct(S);
-      }
-      // The part of ls that scales as 1 / s: the photo's radiance, through the mirrors too.
-      Eigen::Vector3d& scaled = sum_ls_scaled[o];
-      scaled.setZero();
-      for (size_t u : mirrored[o]) {
-        const auto [seen, S] = through(u, hit_irradiance);
-        const size_t i = mview->pixels[constraints->mirror_entries[u]];
-        const Eigen::Vector3d L(radiance.pixels[3 * i], radiance.pixels[3 * i + 1],
-                                radiance.pixels[3 * i + 2]);
-        scaled += (L.cwiseQuotient(constraints->mirror_rs[u])).cwiseProduct(S);
-      }
-      for (size_t i : members[o]) {
-        const Eigen::Vector3d S = out.final.pixel_irradiance[i].cast<double>() / M_PI;
-        for (int c = 0; c < 3; ++c) {
-          ls[c] += radiance.pixels[3 * i + c] * S[c];
-          scaled[c] += radiance.pixels[3 * i + c] * S[c];
-          ss[c] += S[c] * S[c];
-          own.difference += std::abs(radiance.pixels[3 * i + c] - out.rho[o][c] * S[c]);
-          own.photo += radiance.pixels[3 * i + c];
-        }
-      }
-      total.difference += own.difference, total.photo += own.photo;
-      if (!members[o].empty()) object_error[o] = own.Value();
-    }
-    // The first pass is the iteration's in both (a start near the answer,
-    // and the unobserved objects' mean after it).
-    const bool joint = options.solver == DiffuseSolver::kJoint && out.iterations > 1;
-    const double joint_moved = joint ? joint_step() : -1.0;
-    last_joint_move = joint_moved;
-    if (joint && joint_moved < 0) ++out.joint_fallbacks;
-    if (joint_moved >= 0)
-      moved = std::max(moved, joint_moved);
-    else
-      for (size_t o = 0; o < objects; ++o) {
-        if (!fit[o]) continue;
-        Eigen::Vector3d rd;
-        for (int c = 0; c < 3; ++c) {
-          const double target = sum_ss[o][c] > 0 ? std::clamp(sum_ls[o][c] / sum_ss[o][c], 0.0, 1.0) : 0.0;
-          double step = target - out.rho[o][c];
-          // An update that reverses the last one is oscillating (objects lit
-          // mostly by each other feed back): take half the step.
-          if (step * last_step[o][c] < 0) step *= 0.5;
-          last_step[o][c] = step;
-          rd[c] = out.rho[o][c] + step;
-        }
-        moved = std::max(moved, (rd - out.rho[o]).cwiseAbs().maxCoeff());
-        out.rho[o] = rd;
-      }
-    out.error_per_iteration.push_back(total.Value());
-    // The unobserved objects' default is the observed mean after the first
-    // pass, then frozen (updated every pass it feeds back into the objects
-    // lit mostly by them, a ceiling, and the loop oscillates), or from then
-    // on fitted to the paper (kJoint: in the Newton step).
-    if (out.iterations == 1)
-      fill_unobserved();
-    else if (paper_fit && joint_moved < 0)
-      moved = std::max(moved, fit_to_paper());
-    if (progress && !progress(double(out.iterations) / options.max_iterations)) throw Cancelled();
-    if (moved <= options.tolerance) break;
   }
-  out.iterations = std::min(out.iterations, options.max_iterations);
-  if (paper_fit)
-    for (size_t o : unobserved) {
-      ObjectFit& f = out.objects[o];
-      if (paper_fitted.minCoeff() == 0)
+
+  // How the unobserved objects' rd was found, when the paper could fit it.
+  void NoteUnobserved() {
+    if (!paper_fit_) return;
+    for (size_t o : unobserved_) {
+      ObjectFit& f = out_.objects[o];
+      if (paper_fitted_.minCoeff() == 0)
         f.why +=
             "; rd the observed objects' mean (their light hardly reaches the tags' paper, so the paper "
             "cannot "
             "fix it)";
-      else if (out.rho[o].maxCoeff() >= 0.95 || out.rho[o].minCoeff() <= 0.0)
+      else if (out_.rho[o].maxCoeff() >= 0.95 || out_.rho[o].minCoeff() <= 0.0)
         f.why +=
             "; rd fitted to the tags' paper of known albedo, and at its bound: the paper asks for light the "
             "unobserved objects cannot give, so the forward model misses light elsewhere";
@@ -536,40 +595,43 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo,
             "; rd fitted with the other unobserved objects so that the tags' paper of known albedo matches "
             "the photo";
     }
-  for (size_t o : ke_fit) out.objects[o].Ke = out.Ke[o];
-  // The final render with the final reflectances, and each object's figures.
-  rerender();
-  if (reference) {
-    std::vector<int> tags = reference->tag;
+  }
+
+  // Each tag's own photometric scale (how well the tags agree).
+  void ScalePerTag() {
+    if (!reference_) return;
+    std::vector<int> tags = reference_->tag;
     std::sort(tags.begin(), tags.end());
     tags.erase(std::unique(tags.begin(), tags.end()), tags.end());
     for (int t : tags)
       if (t >= 0)
-        out.scale_per_tag.emplace_back(t, ReferenceScale(*reference, photo, out.final.pixel_irradiance, t));
+        out_.scale_per_tag.emplace_back(t,
+                                        ReferenceScale(*reference_, photo_, out_.final.pixel_irradiance, t));
   }
-  for (size_t o = 0; o < objects; ++o) {
-    ObjectFit& f = out.objects[o];
-    f.rd = out.rho[o];
-    ErrorSum e;
+
+  // Object o's final figures: rd, its error and rd's standard error.
+  void Figures(size_t o) {
+    ObjectFit& f = out_.objects[o];
+    f.rd = out_.rho[o];
+    RelativeL1 e;
     Eigen::Vector3d residual2 = Eigen::Vector3d::Zero(), ss = Eigen::Vector3d::Zero();
-    for (size_t i : members[o]) {
-      const Eigen::Vector3d S = out.final.pixel_irradiance[i].cast<double>() / M_PI;
+    for (size_t i : members_[o]) {
+      const Eigen::Vector3d S = out_.final.pixel_irradiance[i].cast<double>() / M_PI;
       for (int c = 0; c < 3; ++c) {
-        const double measured = radiance.pixels[3 * i + c], synthetic = out.final.image.pixels[3 * i + c];
-        e.difference += std::abs(measured - synthetic);
-        e.photo += measured;
+        const double measured = out_.radiance.pixels[3 * i + c],
+                     synthetic = out_.final.image.pixels[3 * i + c];
+        e.Add(measured, synthetic);
         residual2[c] += (measured - synthetic) * (measured - synthetic);
         ss[c] += S[c] * S[c];
       }
     }
-    if (members[o].empty() && !mirrored[o].empty()) {
+    if (members_[o].empty() && !mirrored_[o].empty()) {
       // Seen only through mirrors: the error of the observations there.
-      const auto irradiance = PixelIrradiance(mview->reflected, out.final.indirect_vertex, out.Ke);
-      for (size_t u : mirrored[o]) {
-        const auto [seen, S] = through(u, irradiance);
-        const Eigen::Vector3d r = seen - out.rho[o].cwiseProduct(S);
-        e.difference += r.cwiseAbs().sum();
-        e.photo += seen.sum();
+      const auto irradiance = PixelIrradiance(mview_->reflected, out_.final.indirect_vertex, out_.Ke);
+      for (size_t u : mirrored_[o]) {
+        const auto [seen, S] = Through(u, irradiance);
+        const Eigen::Vector3d r = seen - out_.rho[o].cwiseProduct(S);
+        e.Add(seen, Eigen::Vector3d(out_.rho[o].cwiseProduct(S)));
         residual2 += r.cwiseProduct(r);
         ss += S.cwiseProduct(S);
       }
@@ -577,12 +639,55 @@ DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo,
     f.error = e.Value();
     // Least-squares standard error: sigma / sqrt(sum S^2), sigma from the
     // residuals (pixels treated as independent, so a lower bound).
-    const size_t n = members[o].empty() ? mirrored[o].size() : members[o].size();
-    if (fit[o] && n > 1)
+    const size_t n = members_[o].empty() ? mirrored_[o].size() : members_[o].size();
+    if (fit_[o] && n > 1)
       for (int c = 0; c < 3; ++c)
         f.rd_stderr[c] = ss[c] > 0 ? std::sqrt(residual2[c] / (n - 1) / ss[c]) : 0.0;
   }
-  return out;
+
+  // The inputs.
+  const ForwardModel& forward_;
+  const Image& photo_;
+  const DiffuseRecoveryOptions& options_;
+  const PhotometricReference* reference_;
+  const Progress& progress_;
+  const DiffuseConstraints* constraints_;
+  const PhotometricReference* paper_;
+  const Scene& scene_;
+  const PixelGeometry& g_;
+  const size_t objects_;
+  const SpecularView* mview_;  // the confirmed mirrors' view, or null
+
+  // Per object: its usable pixels, its observations through the mirrors
+  // (indices into constraints_->mirror_entries), whether its rd is fitted.
+  std::vector<std::vector<size_t>> members_, mirrored_;
+  std::vector<bool> fit_;
+  std::vector<size_t> ke_fit_;      // the unseen emitters of unknown Ke
+  std::vector<size_t> unobserved_;  // the unobserved objects
+  bool paper_fit_ = false;          // their shared rd fitted to the paper
+  Eigen::Vector3d paper_step_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3i paper_fitted_ = Eigen::Vector3i::Zero();  // per channel: 1 once a step was taken
+  std::vector<Eigen::Vector3d> last_step_;                  // the iteration's last step per object
+  // kJoint: the unknowns' groups (the fitted objects' first, then the paper's).
+  std::vector<std::vector<int>> groups_;
+  int fitted_groups_ = 0;
+  IndirectDerivatives derivatives_;
+  double last_joint_move_ = 1;
+  // Per object and channel: this pass's least-squares sums (photo radiance
+  // x S, S^2), and of the photo's part that scales with 1 / s.
+  std::vector<Eigen::Vector3d> sum_ls_, sum_ss_, sum_ls_scaled_;
+  std::vector<Eigen::Vector3f> hit_irradiance_;  // at the mirrors' hits, this pass
+  DiffuseRecovery out_;
+};
+
+}  // namespace
+
+DiffuseRecovery RecoverDiffuse(const ForwardModel& forward, const Image& photo,
+                               const std::vector<uint8_t>& usable, const DiffuseRecoveryOptions& options,
+                               const PhotometricReference* reference, const Progress& progress,
+                               const DiffuseConstraints* constraints, const PhotometricReference* paper) {
+  options.Check();
+  return DiffuseRun(forward, photo, usable, options, reference, progress, constraints, paper).Run();
 }
 
 PaperCheck CheckPaper(const DiffuseRecovery& diffuse, const PhotometricReference& paper, size_t min_pixels) {

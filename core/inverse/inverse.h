@@ -36,6 +36,11 @@ namespace lumiere {
 //    side per unknown. The same fixed point, reached in fewer passes.
 enum class DiffuseSolver { kIterate, kJoint };
 
+// Pixel i (row-major) of a 3-channel image.
+inline Eigen::Vector3d PixelRgb(const Image& image, size_t i) {
+  return {image.pixels[3 * i], image.pixels[3 * i + 1], image.pixels[3 * i + 2]};
+}
+
 struct DiffuseRecoveryOptions {
   int max_iterations = 20;
   double tolerance = 1e-4;  // stop when no rd moves by more than this
@@ -57,8 +62,16 @@ struct DiffuseRecoveryOptions {
   void Check() const;
 };
 
+// An object's part in a diffuse recovery.
+enum class ObjectRole {
+  kDiffuse,     // its rd is fitted to its pixels
+  kEmitter,     // a light source: its Ke is known or fitted, its rd not
+  kUnobserved,  // too few usable pixels: its rd is estimated (DiffuseRecoveryOptions::min_pixels)
+  kHeld,        // held at a reflectance (DiffuseConstraints::held): a confirmed specular object
+};
+
 struct ObjectFit {
-  std::string model = "diffuse";     // "diffuse", "emitter", "unobserved", "held"
+  ObjectRole role = ObjectRole::kDiffuse;
   size_t pixels = 0;                 // usable pixels used
   size_t pixels_through_mirror = 0;  // observations through confirmed mirrors
   Eigen::Vector3d rd = Eigen::Vector3d::Constant(0.5);

@@ -289,7 +289,7 @@ TEST(JointDiffuse, RecoversKnownReflectancesInTheCubeInFewerPasses) {
       iterate.iterations, iterate.solves, joint.iterations, joint.solves, joint.derivative_solves);
   EXPECT_EQ(joint.joint_fallbacks, 0);
   for (int o : {0, 2, 3, 4, 5}) {
-    ASSERT_EQ(joint.objects[o].model, "diffuse") << o;
+    ASSERT_EQ(joint.objects[o].role, ObjectRole::kDiffuse) << o;
     EXPECT_LT((joint.objects[o].rd - kCubeTruth[o]).cwiseAbs().maxCoeff(), kCubeTolerance) << o;
     EXPECT_LT((iterate.objects[o].rd - kCubeTruth[o]).cwiseAbs().maxCoeff(), kCubeTolerance) << o;
   }
@@ -332,7 +332,7 @@ TEST(JointDiffuse, FitsTheUnobservedWallToThePaper) {
   std::printf(
       "cube, wall unseen: iterate %d passes (%d solves), joint %d passes (%d solves + %d derivative)\n",
       iterate.iterations, iterate.solves, joint.iterations, joint.solves, joint.derivative_solves);
-  ASSERT_EQ(joint.objects[5].model, "unobserved");
+  ASSERT_EQ(joint.objects[5].role, ObjectRole::kUnobserved);
   EXPECT_EQ(joint.joint_fallbacks, 0);
   EXPECT_LT((joint.rho[5] - truth[5]).cwiseAbs().maxCoeff(), 2 * kCubeTolerance) << joint.rho[5].transpose();
   for (int o : {0, 2, 3, 4})

@@ -37,11 +37,13 @@
 
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "core/inverse/inverse.h"
 #include "core/inverse/specular.h"
 #include "core/inverse/texture.h"
+#include "core/io/material_model.h"
 
 namespace lumiere {
 
@@ -62,38 +64,65 @@ struct LadderOptions {
   void Check() const;
 };
 
+// The ladder's rungs, in ladder order.
+enum class RungKind {
+  kDiffuse,          // rd (3 parameters)
+  kPerfectMirror,    // rs = 1 (none)
+  kImperfectMirror,  // rs (3)
+  kDiffuseSpecular,  // rd and a mirror term rs (6)
+  kIsotropic,        // rd, rs and a Ward lobe alpha (7)
+  kAnisotropic,      // rd, rs, alpha_x, alpha_y and the direction (9)
+  kTextured,         // rd per texel (3 a seen texel)
+};
+
+// A rung's names in materials.json: its model, and the mirrors' variant
+// ("perfect", "imperfect"; empty for the other rungs).
+struct RungName {
+  MaterialModel model;
+  std::string_view variant;
+};
+RungName NameOf(RungKind kind);
+
 struct Rung {
-  std::string model;    // the spec's names: diffuse, specular, diffuse_specular, isotropic
-  std::string variant;  // "perfect" / "imperfect" for the mirrors
-  double error = 0;     // the spec's relative L1 error
+  RungKind kind = RungKind::kDiffuse;
+  double error = 0;  // the spec's relative L1 error
   // The glossy rungs' own threshold (docs/ladder.md, "Thresholds"); 0: the object's.
   double threshold = 0;
   double bic = 0;
   int parameters = 0;
+  // The rung's parameters: those its kind uses (RungKind's comments), the
+  // others zero.
   Eigen::Vector3d rd = Eigen::Vector3d::Zero(), rs = Eigen::Vector3d::Zero();
   double alpha = 0;    // isotropic; for anisotropic, alpha_x (along direction)
   double alpha_y = 0;  // anisotropic
   Eigen::Vector3d direction = Eigen::Vector3d::Zero();  // anisotropic: world unit x
   std::shared_ptr<const TextureMap> texture;            // textured (rd: the seen texels' mean)
+  // The Ward rungs' standard errors (from the fit's covariance).
+  Eigen::Vector3d rs_stderr = Eigen::Vector3d::Zero();
+  double alpha_stderr = 0;                              // isotropic alpha; anisotropic alpha_x
+  double alpha_y_stderr = 0, direction_stderr_deg = 0;  // anisotropic
+  // Anisotropic: the best error at each angle of the direction about the
+  // normal (degrees, -90..90 from the object's first tangent), the method's
+  // error-vs-angle curve.
+  std::vector<std::pair<double, double>> angle_curve;
+
+  MaterialModel model() const { return NameOf(kind).model; }
 };
 
 struct LadderObject {
   std::vector<Rung> rungs;  // every rung tried, in ladder order
   int chosen = -1;          // index into rungs, -1: not on the ladder (emitter, unobserved)
   double threshold = 0, noise = 0;
-  bool confirmed = false;  // the chosen rung is under the threshold
-  std::string untested;    // why the higher rungs were not tested, when they were not
-  std::string overturned;  // why a diffuse confirmation was set aside (a mirror explains it better)
-  std::string cut;         // why a time limit (LadderOptions::seconds) left its climb out
-  Eigen::Vector3d rs_stderr = Eigen::Vector3d::Zero();
-  double alpha_stderr = 0;
-  double alpha_y_stderr = 0, direction_stderr_deg = 0;  // anisotropic
-  // Anisotropic rung: the best error at each angle of the direction about the
-  // normal (degrees, -90..90 from the object's first tangent), METHOD.md's
-  // error-vs-angle curve.
-  std::vector<std::pair<double, double>> angle_curve;
+  bool confirmed = false;          // the chosen rung is under the threshold
+  std::string untested;            // why the higher rungs were not tested, when they were not
+  std::string overturned;          // why a diffuse confirmation was set aside (a mirror explains it better)
+  std::string cut;                 // why a time limit (LadderOptions::seconds) left its climb out
   bool highlight_visible = false;  // some pixel's mirror direction sees an emitter
   double known_fraction = 0;       // of its pixels, those whose mirror direction sees something known
+
+  const Rung* Chosen() const { return chosen >= 0 ? &rungs[chosen] : nullptr; }
+  // The rung of that kind tried; nullptr if none was.
+  const Rung* Tried(RungKind kind) const;
 };
 
 // What a time limit (LadderOptions::seconds) made of the ladder.

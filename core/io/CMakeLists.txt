@@ -1,6 +1,7 @@
 # Formats: images (EXR here; PNG, JPEG, TIFF through the codecs module), the
 # OBJ/MTL reader, the bundle and its response curves, materials files.
-add_library(lumiere_core_io bundle.cpp bundle_paths.cpp display.cpp image_io.cpp materials_file.cpp obj_reader.cpp
+add_library(lumiere_core_io bundle.cpp bundle_paths.cpp display.cpp image_io.cpp material_model.cpp materials_file.cpp
+                            obj_reader.cpp
                             response.cpp)
 lumiere_layer(lumiere_core_io core/io lumiere_core_geometry)
 target_link_libraries(lumiere_core_io PRIVATE OpenEXR::OpenEXR ZLIB::ZLIB)

@@ -135,6 +135,17 @@ Camera ParseIntrinsics(const JsonField& top) {
   return c;
 }
 
+nlohmann::json IntrinsicsJson(const Camera& c) {
+  return {{"width", c.width}, {"height", c.height},        {"fx", c.fx}, {"fy", c.fy}, {"cx", c.cx},
+          {"cy", c.cy},       {"distortion", c.distortion}};
+}
+
+nlohmann::json PoseJson(const Rigid3d& pose) {
+  nlohmann::json R = nlohmann::json::array();
+  for (int r = 0; r < 3; ++r) R.push_back({pose.R(r, 0), pose.R(r, 1), pose.R(r, 2)});
+  return {{"R", R}, {"t", {pose.t.x(), pose.t.y(), pose.t.z()}}};
+}
+
 CameraFile ParseCamera(const std::string& text, const std::string& file) {
   const nlohmann::json doc = ParseJson(text, file);
   const JsonField top(doc, file);

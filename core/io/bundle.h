@@ -120,6 +120,9 @@ CameraFile ParseCamera(const std::string& text, const std::string& file);
 // (width, height, fx, fy, cx, cy, distortion) and a {"R", "t"} pose.
 Camera ParseIntrinsics(const JsonField& object);
 Rigid3d ParsePose(const JsonField& pose);
+// And their writers: what the readers above read back exactly.
+nlohmann::json IntrinsicsJson(const Camera& camera);
+nlohmann::json PoseJson(const Rigid3d& pose);
 std::map<std::string, std::vector<std::string>> ParseGroups(const std::string& text, const std::string& file,
                                                             const Scene& scene);
 // Parses frames.json; response files are read from `bundle_root`.

@@ -2,6 +2,7 @@
 
 #include "core/base/error.h"
 #include "core/base/json_field.h"
+#include "core/io/material_model.h"
 
 namespace lumiere {
 
@@ -24,26 +25,32 @@ MaterialsForRendering ParseMaterials(const std::string& text, const std::string&
     const std::string& name = scene.objects[o].name;
     const auto entry = objects.Optional(name, false);
     if (!entry) objects.Error("no entry for object '" + name + "' of scene.obj (every object needs one)");
-    const std::string model = (*entry)["model"].String();
-    if (model == "emitter") {
-      if (auto ke = entry->Optional("Ke")) {
-        out.Ke[o] = rgb(*ke, false);
-      } else {
-        out.Ke[o] = known_ke[o];
-        if (out.Ke[o].isZero()) (*entry)["Ke"];  // throws: missing, and the MTL does not know it either
-      }
-      if (auto rd = entry->Optional("rd")) out.rho[o] = rgb(*rd, true);
-    } else if (model == "diffuse" || model == "textured" || model == "unobserved") {
-      out.rho[o] = rgb((*entry)["rd"], true);
-    } else if (model == "specular" || model == "diffuse_specular" || model == "isotropic" ||
-               model == "anisotropic") {
-      (*entry)["model"].Error("the '" + model +
-                              "' model is not rendered by this version of lumiere (diffuse, "
-                              "textured, unobserved and emitter are)");
-    } else {
-      (*entry)["model"].Error("unknown model '" + model +
-                              "'; expected diffuse, specular, diffuse_specular, "
-                              "isotropic, anisotropic, textured, emitter or unobserved");
+    const JsonField model_field = (*entry)["model"];
+    const std::string model_name = model_field.String();
+    const std::optional<MaterialModel> model = ParseModel(model_name);
+    if (!model) model_field.Error("unknown model '" + model_name + "'; expected " + ModelNames());
+    switch (*model) {
+      case MaterialModel::kEmitter:
+        if (auto ke = entry->Optional("Ke")) {
+          out.Ke[o] = rgb(*ke, false);
+        } else {
+          out.Ke[o] = known_ke[o];
+          if (out.Ke[o].isZero()) (*entry)["Ke"];  // throws: missing, and the MTL does not know it either
+        }
+        if (auto rd = entry->Optional("rd")) out.rho[o] = rgb(*rd, true);
+        break;
+      case MaterialModel::kDiffuse:
+      case MaterialModel::kTextured:
+      case MaterialModel::kUnobserved:
+        out.rho[o] = rgb((*entry)["rd"], true);
+        break;
+      case MaterialModel::kSpecular:
+      case MaterialModel::kDiffuseSpecular:
+      case MaterialModel::kIsotropic:
+      case MaterialModel::kAnisotropic:
+        model_field.Error("the '" + model_name +
+                          "' model is not rendered by this version of lumiere (diffuse, "
+                          "textured, unobserved and emitter are)");
     }
   }
   return out;

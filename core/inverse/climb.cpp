@@ -1,0 +1,164 @@
+#include "core/inverse/climb.h"
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <utility>
+
+#include "core/inverse/ward_fit.h"
+
+namespace lumiere {
+namespace {
+
+// The rungs tried on one object so far, and the one confirmed.
+class Climb {
+ public:
+  Climb(LadderObject* out, size_t n) : out_(out), n_(n) {
+    out_->rungs.clear();
+    out_->untested.clear();
+    out_->confirmed = false;
+    out_->chosen = -1;
+  }
+  // Adds a rung, scored by `s` (or by its fit, already); true when it is
+  // confirmed: under its threshold (the object's, or a glossy rung's own)
+  // with a lower BIC than every rung below it.
+  bool Add(Rung r, const std::optional<Scores>& s) {
+    if (s) r.error = s->error, r.bic = Bic(s->sad, n_, r.parameters);
+    out_->rungs.push_back(std::move(r));
+    const Rung& added = out_->rungs.back();
+    if (out_->rungs.size() == 1) {
+      lowest_bic_ = added.bic;
+      return false;
+    }
+    if (added.error <= (added.threshold > 0 ? added.threshold : out_->threshold) && added.bic < lowest_bic_) {
+      out_->chosen = int(out_->rungs.size()) - 1;
+      out_->confirmed = true;
+      return true;
+    }
+    lowest_bic_ = std::min(lowest_bic_, added.bic);
+    return false;
+  }
+  // Why a higher rung was not tried, after any earlier reason.
+  void Untested(const std::string& why) { out_->untested += (out_->untested.empty() ? "" : "; ") + why; }
+  // None explains the pixels within the threshold: the rung of lowest BIC,
+  // but above diffuse only when it removes more error than the threshold
+  // itself (more than bias and noise could account for).
+  void KeepLowestBic() {
+    const std::vector<Rung>& rungs = out_->rungs;
+    int best = 0;
+    for (size_t r = 1; r < rungs.size(); ++r)
+      if (rungs[r].bic < rungs[best].bic) best = int(r);
+    out_->chosen = best > 0 && rungs[0].error - rungs[best].error > out_->threshold ? best : 0;
+  }
+  const std::vector<Rung>& rungs() const { return out_->rungs; }
+
+ private:
+  LadderObject* out_;
+  size_t n_;  // pixel channels scored
+  double lowest_bic_ = 0;
+};
+
+// The rungs whose parameters are linear in the predictors (diffuse S, mirror
+// R), added to the climb in ladder order up to the first confirmed one; true
+// when one is.
+bool LinearRungs(const ObjectData& d, const Eigen::Vector3d& rd_diffuse, Climb* climb) {
+  Rung diffuse;
+  diffuse.kind = RungKind::kDiffuse, diffuse.parameters = 3, diffuse.rd = rd_diffuse;
+  climb->Add(diffuse, Score(d, [&](size_t j) { return Eigen::Vector3d(rd_diffuse.cwiseProduct(d.S[j])); }));
+
+  Rung perfect;
+  perfect.kind = RungKind::kPerfectMirror, perfect.rs = Eigen::Vector3d::Ones();
+  if (climb->Add(perfect, Score(d, [&](size_t j) { return d.R[j]; }))) return true;
+
+  Rung imperfect;
+  imperfect.kind = RungKind::kImperfectMirror, imperfect.parameters = 3;
+  imperfect.rs =
+      FitTwo(
+          d, [](size_t) { return Eigen::Vector3d::Zero().eval(); }, [&](size_t j) { return d.R[j]; })
+          .second;
+  if (climb->Add(imperfect,
+                 Score(d, [&](size_t j) { return Eigen::Vector3d(imperfect.rs.cwiseProduct(d.R[j])); })))
+    return true;
+
+  Rung both;
+  both.kind = RungKind::kDiffuseSpecular, both.parameters = 6;
+  std::tie(both.rd, both.rs) = FitTwo(
+      d, [&](size_t j) { return d.S[j]; }, [&](size_t j) { return d.R[j]; });
+  return climb->Add(both, Score(d, [&](size_t j) {
+                      return Eigen::Vector3d(both.rd.cwiseProduct(d.S[j]) + both.rs.cwiseProduct(d.R[j]));
+                    }));
+}
+
+// Textured: rd per texel, fitted on all the object's pixels (`all`), scored
+// on `d` as the rungs below it.
+Rung TexturedRung(const TextureFrame& frame, const ObjectData& all, const ObjectData& d, Scores* scores) {
+  Rung textured;
+  textured.kind = RungKind::kTextured;
+  textured.texture = std::make_shared<const TextureMap>(FitTexture(frame, all.texel, all.L, all.S));
+  textured.parameters = 3 * textured.texture->seen;
+  textured.rd = textured.texture->mean;
+  const TextureMap& map = *textured.texture;
+  *scores =
+      Score(d, [&](size_t j) { return Eigen::Vector3d(TexelRd(map, d.texel[j]).cwiseProduct(d.S[j])); });
+  return textured;
+}
+
+}  // namespace
+
+// Climbs the ladder for one object from its diffuse rung (rd given), rung by
+// rung, stopping at the first confirmed one. Every rung is fitted and scored
+// on the pixels whose mirror direction sees something known (ObjectData::
+// known) when there are at least `min_known` of them, else on all.
+void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vector<Eigen::Vector3d>& Ke,
+                 const Eigen::Vector3d& rd_diffuse, double sigma, const ThresholdTerms& terms,
+                 size_t min_known, const TextureFrame* frame, const std::string& no_frame,
+                 LadderObject* out) {
+  const ObjectData known = all.Known();
+  const ObjectData& d = known.L.size() >= min_known ? known : all;
+  out->known_fraction = all.L.empty() ? 0.0 : double(known.L.size()) / double(all.L.size());
+  // An earlier climb's Ward rungs (a re-climb with a refined diffuse
+  // solution): starts for the fits.
+  std::optional<Rung> seed_isotropic, seed_anisotropic;
+  if (const Rung* r = out->Tried(RungKind::kIsotropic)) seed_isotropic = *r;
+  if (const Rung* r = out->Tried(RungKind::kAnisotropic)) seed_anisotropic = *r;
+  Climb climb(out, 3 * d.L.size());
+  if (LinearRungs(d, rd_diffuse, &climb)) return;
+
+  const Rung ward = FitIsotropic(view, d, Ke, sigma, terms,
+                                 seed_isotropic ? &*seed_isotropic : nullptr);  // scored by the fit itself
+  if (climb.Add(ward, std::nullopt)) return;
+  // A lobe to shape: the anisotropic search only where the isotropic lobe
+  // explains at least a tenth of the diffuse rung's error (a poster or a
+  // misregistered object gains nothing from it, and the search is the
+  // ladder's costliest step).
+  const double diffuse_error = climb.rungs()[0].error;
+  if (ward.error < 0.9 * diffuse_error) {
+    if (climb.Add(
+            FitAnisotropic(view, d, Ke, sigma, ward, terms, seed_anisotropic ? &*seed_anisotropic : nullptr),
+            std::nullopt))
+      return;
+  } else {
+    climb.Untested(
+        "the isotropic lobe explains almost nothing of the diffuse rung's error, so the anisotropic rung "
+        "was not tried");
+  }
+  // Not textured where a specular rung explains at least a tenth of the
+  // diffuse rung's error (the anisotropic rule's tenth, the other way): a
+  // texture would bake the reflection in.
+  double specular_best = diffuse_error;
+  for (const Rung& r : climb.rungs()) specular_best = std::min(specular_best, r.error);
+  if (specular_best < 0.9 * diffuse_error) {
+    climb.Untested(
+        "a specular rung explains more than a tenth of the diffuse rung's error, so the textured rung, "
+        "which would take the reflection for a texture, was not tried");
+  } else if (frame) {
+    Scores scores;
+    Rung textured = TexturedRung(*frame, all, d, &scores);
+    if (climb.Add(std::move(textured), scores)) return;
+  } else {
+    climb.Untested("the textured rung was not tried: " + no_frame);
+  }
+  climb.KeepLowestBic();
+}
+
+}  // namespace lumiere

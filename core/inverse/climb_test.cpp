@@ -1,0 +1,182 @@
+// The ladder's climb of one object fed synthetic data with a known answer:
+// a planar patch seen by a camera, one square lamp reflected in it, and the
+// photo made from each rung's own model (plus 0.5% noise). The climb must
+// stop at the rung that made it, with its parameters, and must not climb
+// above diffuse where nothing above explains more.
+#include "core/inverse/climb.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "core/inverse/ward_fit.h"
+
+namespace lumiere {
+namespace {
+
+constexpr int kSide = 40;  // kSide^2 pixels on a 2 x 2 m patch in the plane z = 0
+
+// The patch, the camera at (0, -2, 1.5) and a 0.5 m square lamp at (0, 2,
+// 1.5) facing down (object 1, Ke 10): its highlight lies near the patch's
+// centre. S (the diffuse predictor) and R (the mirror direction's radiance)
+// are drawn at random, G (the lobe's indirect light) is constant.
+struct Patch {
+  SpecularView view;
+  ObjectData data;
+  std::vector<Eigen::Vector3d> Ke = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Constant(10)};
+
+  Patch() {
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> s(0.2, 0.6), r(0.1, 1.0);
+    const Eigen::Vector3d camera(0, -2, 1.5), lamp(0, 2, 1.5);
+    view.reflected.emitters = {1};
+    view.offset = {0};
+    for (int y = 0; y < kSide; ++y)
+      for (int x = 0; x < kSide; ++x) {
+        const Eigen::Vector3d p(-1 + 2.0 * (x + 0.5) / kSide, -1 + 2.0 * (y + 0.5) / kSide, 0);
+        const size_t k = view.pixels.size();
+        view.pixels.push_back(k);
+        view.object.push_back(0);
+        view.view.push_back((camera - p).normalized());
+        view.normal.push_back(Eigen::Vector3d::UnitZ());
+        // 4 x 4 samples of the lamp: cos(theta) d omega = cos A cos' / r^2.
+        for (int i = 0; i < 4; ++i)
+          for (int j = 0; j < 4; ++j) {
+            const Eigen::Vector3d q =
+                lamp + Eigen::Vector3d(-0.25 + 0.125 * (i + 0.5), -0.25 + 0.125 * (j + 0.5), 0);
+            const Eigen::Vector3d l = q - p;
+            const double r2 = l.squaredNorm(), cos_surface = l.z() / std::sqrt(r2), cos_lamp = cos_surface;
+            view.sample_direction.push_back(l.normalized().cast<float>());
+            view.sample_slot.push_back(0);
+            view.sample_weight.push_back(float(cos_surface * cos_lamp * (0.25 / 16) / r2));
+          }
+        view.offset.push_back(int(view.sample_direction.size()));
+        data.entries.push_back(k);
+        data.S.push_back(Eigen::Vector3d(s(rng), s(rng), s(rng)));
+        data.R.push_back(Eigen::Vector3d(r(rng), r(rng), r(rng)));
+        data.G.push_back(Eigen::Vector3d::Constant(0.05));
+        data.known.push_back(1);
+        data.texel.push_back(-1);
+      }
+  }
+
+  // The photo from radiances `L` (one per pixel), with 0.5% Gaussian noise.
+  template <typename Radiance>
+  void Photograph(Radiance L) {
+    std::mt19937 rng(11);
+    std::normal_distribution<double> noise(0, 0.005);
+    data.L.clear();
+    for (size_t j = 0; j < data.entries.size(); ++j) {
+      const Eigen::Vector3d clean = L(j);
+      data.L.push_back(clean + clean.cwiseProduct(Eigen::Vector3d(noise(rng), noise(rng), noise(rng))));
+    }
+  }
+
+  // The climb from a diffuse rung of rd `rd_diffuse`, under a threshold of
+  // 0.03 (bias 0.005, factor 4.7).
+  LadderObject Climb(const Eigen::Vector3d& rd_diffuse) const {
+    LadderObject out;
+    out.threshold = 0.03;
+    ThresholdTerms terms;
+    terms.factor = 4.7, terms.bias = 0.005, terms.curved_noise = 0.001;
+    ClimbLadder(view, data, Ke, rd_diffuse, 0.005 * 0.3, terms, 64, nullptr, "no texture frame", &out);
+    return out;
+  }
+};
+
+const Eigen::Vector3d kRd(0.3, 0.4, 0.5);
+
+TEST(Climb, APerfectMirrorStopsAtThePerfectMirror) {
+  Patch patch;
+  patch.Photograph([&](size_t j) { return patch.data.R[j]; });
+  const LadderObject lo = patch.Climb(kRd);
+  ASSERT_TRUE(lo.confirmed);
+  EXPECT_EQ(lo.Chosen()->kind, RungKind::kPerfectMirror);
+  EXPECT_EQ(lo.rungs.size(), 2u);  // diffuse, then the mirror
+}
+
+TEST(Climb, AnImperfectMirrorFindsItsReflectance) {
+  Patch patch;
+  const Eigen::Vector3d rs(0.7, 0.6, 0.5);
+  patch.Photograph([&](size_t j) { return Eigen::Vector3d(rs.cwiseProduct(patch.data.R[j])); });
+  const LadderObject lo = patch.Climb(kRd);
+  ASSERT_TRUE(lo.confirmed);
+  ASSERT_EQ(lo.Chosen()->kind, RungKind::kImperfectMirror);
+  EXPECT_LT((lo.Chosen()->rs - rs).cwiseAbs().maxCoeff(), 0.005);
+  EXPECT_EQ(NameOf(lo.Chosen()->kind).model, MaterialModel::kSpecular);
+  EXPECT_EQ(NameOf(lo.Chosen()->kind).variant, "imperfect");
+}
+
+TEST(Climb, DiffusePlusMirrorFindsBothTerms) {
+  Patch patch;
+  const Eigen::Vector3d rs(0.2, 0.25, 0.3);
+  patch.Photograph([&](size_t j) {
+    return Eigen::Vector3d(kRd.cwiseProduct(patch.data.S[j]) + rs.cwiseProduct(patch.data.R[j]));
+  });
+  const LadderObject lo = patch.Climb(kRd);
+  ASSERT_TRUE(lo.confirmed);
+  ASSERT_EQ(lo.Chosen()->kind, RungKind::kDiffuseSpecular);
+  EXPECT_LT((lo.Chosen()->rd - kRd).cwiseAbs().maxCoeff(), 0.01);
+  EXPECT_LT((lo.Chosen()->rs - rs).cwiseAbs().maxCoeff(), 0.01);
+}
+
+TEST(Climb, AGlossyPatchFindsItsLobe) {
+  Patch patch;
+  const Eigen::Vector3d rs = Eigen::Vector3d::Constant(0.08);
+  const double alpha = 0.1;
+  patch.Photograph([&](size_t j) {
+    const Eigen::Vector3d D = GlossyDirect(patch.view, j, patch.Ke, alpha, alpha, Eigen::Vector3d::UnitX());
+    return Eigen::Vector3d(kRd.cwiseProduct(patch.data.S[j]) + rs.cwiseProduct(D + patch.data.G[j]));
+  });
+  const LadderObject lo = patch.Climb(kRd);
+  ASSERT_TRUE(lo.confirmed) << lo.rungs.back().error;
+  const Rung& r = *lo.Chosen();
+  ASSERT_EQ(r.kind, RungKind::kIsotropic);
+  EXPECT_NEAR(r.alpha, alpha, 0.005);
+  EXPECT_LT((r.rs - rs).cwiseAbs().maxCoeff(), 0.005);
+  EXPECT_LT((r.rd - kRd).cwiseAbs().maxCoeff(), 0.01);
+  EXPECT_GT(r.alpha_stderr, 0);
+  EXPECT_GT(r.threshold, 0);  // the glossy rung's own
+  // The rungs below it were tried and failed, in ladder order.
+  ASSERT_EQ(lo.rungs.size(), 5u);
+  for (size_t i = 0; i + 1 < lo.rungs.size(); ++i) EXPECT_EQ(int(lo.rungs[i].kind), int(i)) << i;
+}
+
+TEST(Climb, ADiffusePatchStaysDiffuse) {
+  Patch patch;
+  patch.Photograph([&](size_t j) { return Eigen::Vector3d(kRd.cwiseProduct(patch.data.S[j])); });
+  const LadderObject lo = patch.Climb(kRd);
+  // Nothing above diffuse explains more than its extra parameters buy on
+  // noise: the diffuse rung kept, unconfirmed (the ladder is climbed only
+  // by objects over their threshold), the higher rungs' reasons said.
+  EXPECT_FALSE(lo.confirmed);
+  EXPECT_EQ(lo.Chosen()->kind, RungKind::kDiffuse);
+  EXPECT_NE(lo.untested.find("anisotropic rung was not tried"), std::string::npos) << lo.untested;
+  EXPECT_NE(lo.untested.find("no texture frame"), std::string::npos) << lo.untested;
+  EXPECT_EQ(lo.Tried(RungKind::kAnisotropic), nullptr);
+}
+
+TEST(Climb, AReClimbStartsFresh) {
+  Patch patch;
+  patch.Photograph([&](size_t j) { return Eigen::Vector3d(kRd.cwiseProduct(patch.data.S[j])); });
+  LadderObject lo = patch.Climb(kRd);
+  ThresholdTerms terms;
+  terms.factor = 4.7, terms.bias = 0.005, terms.curved_noise = 0.001;
+  ClimbLadder(patch.view, patch.data, patch.Ke, kRd, 0.0015, terms, 64, nullptr, "no texture frame", &lo);
+  // The reasons are this climb's, each said once.
+  for (const std::string reason : {"the anisotropic rung was not tried", "no texture frame"}) {
+    const size_t first = lo.untested.find(reason);
+    ASSERT_NE(first, std::string::npos) << reason;
+    EXPECT_EQ(lo.untested.find(reason, first + 1), std::string::npos) << lo.untested;
+  }
+}
+
+TEST(Bic, PenalisesParametersThatBuyNothing) {
+  // The same residuals with more parameters score worse; a fit that halves
+  // the residuals beats three more parameters on 1,000 channels.
+  EXPECT_LT(Bic(10.0, 1000, 3), Bic(10.0, 1000, 6));
+  EXPECT_LT(Bic(5.0, 1000, 6), Bic(10.0, 1000, 3));
+}
+
+}  // namespace
+}  // namespace lumiere

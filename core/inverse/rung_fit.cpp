@@ -1,0 +1,63 @@
+#include "core/inverse/rung_fit.h"
+
+namespace lumiere {
+
+// A texel's rd; the map's mean where the texel is unknown or unseen.
+Eigen::Vector3d TexelRd(const TextureMap& map, int texel) {
+  if (texel < 0 || !map.rd[texel].allFinite()) return map.mean;
+  return map.rd[texel];
+}
+
+// A glossy rung's own threshold: factor x max(noise, bias of its prediction).
+// Its prediction rd S + rs (D + G) has two parts: rd S + rs G comes from the
+// radiosity solution, whose error the paper measures (bias); rs D, the lamp
+// through the lobe, is computed directly from the lamp (kLobeBias). So its
+// bias is theirs weighted by each part's share of the photo's radiance. The
+// noise: second differences, as a highlight's slope is not noise.
+// D: the lobe's light from the lamp at each of d's pixels, for the rung's lobe.
+double GlossyThreshold(const ObjectData& d, const ThresholdTerms& terms, const Rung& r,
+                       const std::vector<Eigen::Vector3d>& D) {
+  double radiosity = 0, lobe = 0, photo = 0;
+  for (size_t j = 0; j < d.L.size(); ++j) {
+    radiosity += (r.rd.cwiseProduct(d.S[j]) + r.rs.cwiseProduct(d.G[j])).cwiseAbs().sum();
+    lobe += r.rs.cwiseProduct(D[j]).cwiseAbs().sum();
+    photo += d.L[j].sum();
+  }
+  const double bias = photo > 0 ? (terms.bias * radiosity + kLobeBias * lobe) / photo : terms.bias;
+  return terms.factor * std::max(terms.curved_noise, bias);
+}
+
+// BIC with Laplace-distributed residuals (the spec's error is L1, and the
+// residuals of a good rung have a few large ones at edges and highlights,
+// which a Gaussian criterion would let decide): -2 ln L = 2 n ln(2 b) + 2 n
+// with b = SAD / n, so up to a constant 2 n ln(SAD / n) + k ln n.
+double Bic(double sad, size_t n, int k) {
+  return 2.0 * double(n) * std::log(std::max(sad, 1e-300) / double(n)) + k * std::log(double(n));
+}
+
+// min sum (L - a X - b Y)^2 over a, b >= 0, a + b <= 1 (one channel): the
+// interior least-squares solution when feasible, else the best on the
+// boundary (a = 0, b = 0, a + b = 1).
+std::pair<double, double> TwoTermFit(double xx, double xy, double yy, double lx, double ly, double ll) {
+  auto rss = [&](double a, double b) {
+    return ll - 2 * a * lx - 2 * b * ly + a * a * xx + 2 * a * b * xy + b * b * yy;
+  };
+  const double det = xx * yy - xy * xy;
+  if (det > 1e-12 * std::max(1e-300, xx * yy)) {
+    const double a = (lx * yy - ly * xy) / det, b = (ly * xx - lx * xy) / det;
+    if (a >= 0 && b >= 0 && a + b <= 1) return {a, b};
+  }
+  std::vector<std::pair<double, double>> candidates = {{0.0, yy > 0 ? std::clamp(ly / yy, 0.0, 1.0) : 0.0},
+                                                       {xx > 0 ? std::clamp(lx / xx, 0.0, 1.0) : 0.0, 0.0}};
+  // a + b = 1: b = 1 - a, minimise over a in [0, 1].
+  const double dxx = xx - 2 * xy + yy;
+  if (dxx > 0) {
+    const double a = std::clamp((lx - ly - xy + yy) / dxx, 0.0, 1.0);
+    candidates.push_back({a, 1 - a});
+  }
+  return *std::min_element(candidates.begin(), candidates.end(), [&](const auto& p, const auto& q) {
+    return rss(p.first, p.second) < rss(q.first, q.second);
+  });
+}
+
+}  // namespace lumiere
