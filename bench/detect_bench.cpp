@@ -1,5 +1,5 @@
 // Tag detection: lumiere's TagDetector against libapriltag called directly,
-// on the same image with the same settings, in the same run (issue 4: within
+// on the same image with the same settings, in the same run (the detection speed goal: within
 // 1.2x). The image is the diffuse-room fixture's 640x480 photo, four tags of
 // 30-45 px.
 #include <benchmark/benchmark.h>

@@ -2,7 +2,7 @@
 // form-factor matrix by each method on the same scene and row (Google
 // Benchmark, in lumiere_bench), and, built as lumiere_form_factor_chart
 // (LUMIERE_FORM_FACTOR_CHART), a program that writes into a folder
-//   aliasing.csv / aliasing.svg  issue 5's aliasing error (0.1 x 0.1 square at
+//   aliasing.csv / aliasing.svg  the aliasing goal's error (0.1 x 0.1 square at
 //                                distance 1, 100 placements in one top cell)
 //                                of the Z-buffer and the A-buffer at 16 to
 //                                256 cells;

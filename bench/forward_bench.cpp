@@ -1,4 +1,4 @@
-// The forward model's reuse (issue 5): building it (form factors and pixel
+// The forward model's reuse: building it (form factors and pixel
 // geometry, once per view) against re-rendering it for new reflectances (what
 // each pass of the inverse costs), on the diffuse-room fixture's view.
 #include <benchmark/benchmark.h>

@@ -1,4 +1,4 @@
-// The forward renderer's image error against a reference render, as issue 5
+// The forward renderer's image error against a reference render, as the forward accuracy goal
 // states its goal and tests/forward_vs_cycles_test.cpp measures it: the
 // relative mean absolute radiance error
 //     sum |L - L_ref| / sum L_ref

@@ -1,4 +1,4 @@
-// Issue 5: lumiere's visibility queries (RayCaster::Occluded: Eigen doubles
+// The visibility rate goal: lumiere's visibility queries (RayCaster::Occluded: Eigen doubles
 // in, a fresh intersect context per call, the ray counter) against Embree's
 // own single-ray throughput (rtcOccluded1 on float rays prepared in advance)
 // on the same scene and the same incoherent rays, one thread each. The

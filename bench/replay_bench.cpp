@@ -1,4 +1,4 @@
-// Replay speed (issue 7: replay is limited by image decoding, within 1.2x
+// Replay speed (the replay speed goal: replay is limited by image decoding, within 1.2x
 // of OpenImageIO's own decode time for the same files). Baseline: each
 // frame file opened and decoded by OpenImageIO directly (ImageInput::open,
 // read_image to float). Replay: lumiere's ReplaySource over the bundle,

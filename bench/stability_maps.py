@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Stability maps (issue 9): accuracy of `lumiere recover` against degradation.
+"""Stability maps: accuracy of `lumiere recover` against degradation.
 
 For each sweep, every level is one `lumiere recover --json` run on a bundle:
 the degraded variants of fixtures/room_degraded as they are, or copies of
@@ -28,7 +28,7 @@ import time
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests", "e2e"))
 from harness import copy_bundle, edit_json  # noqa: E402
 
-GOAL_RD_RMS = 0.02  # issue 6's goal for diffuse rd
+GOAL_RD_RMS = 0.02  # the rd goal for diffuse rd
 
 
 def recover(lumiere, bundle, tmp, *extra):

@@ -1,4 +1,4 @@
-// Intrinsics calibration from several views of a known target (issue 4):
+// Intrinsics calibration from several views of a known target (the calibration goal, docs/method.md):
 // corners of a chessboard, of a Kalibr aprilgrid, or of the tags of a bundle
 // (tags.json), then OpenCV's calibrateCamera (Zhang's method and
 // Levenberg-Marquardt over the pinhole + Brown-Conrady model k1, k2, p1, p2,

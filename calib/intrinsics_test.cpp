@@ -185,7 +185,7 @@ TEST(Calibrate, NoiseOfATenthOfAPixel) {
   // distance (less the parameters' share, 1%).
   EXPECT_NEAR(cal.rms_px, 0.1 * std::sqrt(2.0), 0.015);
   // Tolerances: 0.3% and 1 px, well above the standard deviations OpenCV
-  // reports for this set-up (~0.1% and ~0.3 px) and well below issue 4's 1% / 3 px.
+  // reports for this set-up (~0.1% and ~0.3 px) and well below the calibration goal's 1% / 3 px.
   EXPECT_NEAR(cal.camera.fx, truth.fx, 3e-3 * truth.fx);
   EXPECT_NEAR(cal.camera.fy, truth.fy, 3e-3 * truth.fy);
   EXPECT_NEAR(cal.camera.cx, truth.cx, 1.0);

@@ -44,7 +44,7 @@ CaptureSummary RunCapture(FrameSource& source, const CaptureOptions& options,
   if (options.bracket_stops.empty()) exposures.push_back(options.exposure_us);
   for (double stop : options.bracket_stops) exposures.push_back(*options.exposure_us * std::pow(2.0, stop));
 
-  nlohmann::json frames = nlohmann::json::array();
+  std::vector<FrameRecord> frames;
   CaptureSummary summary;
   int shot = 0;
   bool started = false;
@@ -75,22 +75,19 @@ CaptureSummary RunCapture(FrameSource& source, const CaptureOptions& options,
         file += ".png";
         WriteImage(staged.path() / file, frame->rgb);
       }
-      nlohmann::json j = {{"file", file},
-                          {"response", frame->response},
-                          {"shot", frame->shot >= 0 ? frame->shot : shot},
-                          {"timestamp", frame->timestamp_s},
-                          {"device", source.Device()}};
-      j["exposure_scale"] =
-          frame->exposure_scale ? nlohmann::json(*frame->exposure_scale) : nlohmann::json(nullptr);
-      if (frame->exposure_time_s)
-        j["exposure_time_s"] = *frame->exposure_time_s;
-      else if (applied.exposure_us)
-        j["exposure_time_s"] = *applied.exposure_us * 1e-6;
-      if (frame->analog_gain)
-        j["analog_gain"] = *frame->analog_gain;
-      else if (applied.gain)
-        j["analog_gain"] = *applied.gain;
-      frames.push_back(j);
+      FrameRecord record;
+      record.file = file;
+      record.response = frame->response;
+      record.shot = frame->shot >= 0 ? frame->shot : shot;
+      record.timestamp_s = frame->timestamp_s;
+      record.device = source.Device();
+      record.exposure_scale = frame->exposure_scale;
+      record.exposure_time_s = frame->exposure_time_s;
+      if (!record.exposure_time_s && applied.exposure_us)
+        record.exposure_time_s = *applied.exposure_us * 1e-6;
+      record.analog_gain = frame->analog_gain;
+      if (!record.analog_gain && applied.gain) record.analog_gain = *applied.gain;
+      frames.push_back(record);
       ++summary.frames;
       ++shot;
     }
@@ -101,8 +98,7 @@ CaptureSummary RunCapture(FrameSource& source, const CaptureOptions& options,
   if (summary.frames == 0)
     throw CaptureError(source.Device() + ": no frame captured" +
                        (summary.ended.empty() ? "" : " (" + summary.ended + ")"));
-  WriteFileAtomic(staged.path() / "frames.json",
-                  ToJsonText(nlohmann::json{{"bundle_version", 1}, {"frames", frames}}, 1) + "\n");
+  WriteFileAtomic(staged.path() / "frames.json", FramesJsonText(frames));
   staged.Commit();
   summary.seconds = SecondsSince(start);
   return summary;

@@ -1,5 +1,5 @@
 // The forward renderer against Blender Cycles on the fixtures, with the true
-// materials and camera from truth.json: issue 5's goal on the Cornell box is
+// materials and camera from truth.json: the forward accuracy goal on the Cornell box is
 // a relative mean absolute radiance error <= 3% (the light and object edges
 // left out).
 #include <gtest/gtest.h>
@@ -117,7 +117,7 @@ TEST(ForwardVsCycles, UnitCubeWithEmittingCeilingWithinThreePercent) {
   EXPECT_LE(error, 0.03);
 }
 
-// Issue 5's speed setting (docs/forward.md): the view at 256 x 256 (render
+// The speed goal's setting (docs/forward.md): the view at 256 x 256 (render
 // --scale 0.5) against the frame box-downsampled 2 x 2, with 6 cm elements,
 // one visibility ray for far pairs of form factor under 0.003 (render
 // --single-ray-below), 2 x 2 receiver points for the emitters' pairs

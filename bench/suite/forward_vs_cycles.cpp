@@ -4,7 +4,7 @@ namespace lumiere {
 namespace {
 
 // ---------------------------------------------------------------- item 3
-// Forward rendering against Blender Cycles on the Cornell view (issue 5's
+// Forward rendering against Blender Cycles on the Cornell view (the speed goal's
 // speed goal): each lumiere setting's whole render (form factors or the
 // hierarchy, the view's pixel geometry, the solve, the image) timed in this
 // process, the defaults also as whole `lumiere render` processes, and Cycles
@@ -252,7 +252,7 @@ TimeToTarget TimeToReach(const std::vector<ForwardPoint>& points, double target)
   return {};
 }
 
-// The defaults of both solvers as whole processes, and issue 5's speed
+// The defaults of both solvers as whole processes, and the speed goal's
 // setting (docs/forward.md, "The speed goal": 6 cm elements, one ray for
 // far pairs under 0.003, 2 x 2 points for the emitters' pairs, the
 // differential form factor beyond 8 element sizes).
@@ -268,7 +268,7 @@ std::vector<ForwardPoint> ProcessPoints(const Cornell& cornell, const Camera& ca
     setting.method = method[0] == 'h' ? "hierarchical" : "raycast";
     setting.setting = method[0] == 'r'   ? "ray cast extent/16"
                       : method[0] == 'h' ? "hierarchical epsilon " + Fmt(setting.epsilon, "%g")
-                                         : "ray cast 0.06 m (issue 5's speed setting)";
+                                         : "ray cast 0.06 m (the speed setting, docs/forward.md)";
     if (method[0] == 's') setting.value = 0.06;
     if (method[0] == 's')
       setting.render_args = {"--element-size",         "0.06", "--single-ray-below", "0.003",
@@ -332,8 +332,8 @@ Chart ForwardChart(const std::vector<ForwardPoint>& points, const ForwardPoint* 
                 std::to_string(camera.width) + "x" + std::to_string(camera.height) + ")";
   chart.x_label = "seconds (lumiere: the whole render; Cycles: its render call, without Blender's start-up)";
   chart.y_label = "relative mean absolute radiance error";
-  chart.notes = {"against the fixture's 2048-spp Cycles frame; issue 5's target: " + Fmt(100 * target, "%g") +
-                     "%; " +
+  chart.notes = {"against the fixture's 2048-spp Cycles frame; the forward accuracy goal: " +
+                     Fmt(100 * target, "%g") + "%; " +
                      (cycles.skipped.empty() ? "Cycles: 16 to " + std::to_string(samples.back()) + " spp"
                                              : "Cycles skipped: " + cycles.skipped),
                  machine.Line()};
@@ -406,7 +406,7 @@ std::string Headline(const ForwardPoint* fastest, const CyclesRuns& cycles, cons
 
 Section ForwardVsCycles(const BenchSettings& s, const Machine& machine, const Cornell& cornell,
                         Steps& steps) {
-  constexpr double kTarget = 0.03;  // issue 5's goal on the Cornell view
+  constexpr double kTarget = 0.03;  // the forward accuracy goal on the Cornell view
   // --quick: half the resolution (4x fewer pixels and rays, for Cycles too)
   // against the reference averaged over 2 x 2 pixels, which is what the
   // reference's box filter gives at that size.

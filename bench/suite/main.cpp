@@ -1,7 +1,7 @@
 // `lumiere-bench [--quick] --out DIR` (run as `lumiere bench`): speed against accuracy, measured on
 // this machine, as CSV tables and log-log SVG charts (docs/benchmarks.md):
 //   form_factors*.csv/.svg  form-factor error vs time per method on Howell's
-//                           closed forms (issue 9, item 1);
+//                           closed forms (item 1);
 //   radiosity.csv/.svg      progressive refinement's error vs time against a
 //                           converged Gauss-Seidel solve, Cornell box (item 2);
 //   hierarchical.csv        hierarchical radiosity's error vs time over its
@@ -30,7 +30,7 @@
 
 namespace lumiere {
 
-// Every item of issue 9's list is measured; the JSON keeps the key.
+// Every item of the benchmark list (docs/method.md, section 10) is measured; the JSON keeps the key.
 const std::vector<std::string> kNotImplemented = {};
 
 namespace {

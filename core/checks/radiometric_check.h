@@ -1,5 +1,5 @@
 // What the photo's noise and its response curve do to each object's
-// reflectance, predicted from the photo itself (issue 6: "make it fail
+// reflectance, predicted from the photo itself (failing clearly: "make it fail
 // clearly there, never silently wrong"; docs/stability.md).
 //
 // Noise. A pixel's linear value is g(v) for its code v, and g (sRGB, a
@@ -70,7 +70,7 @@ NoiseBias MeasureNoiseBias(const Image& values, const ImageHeader& header, const
                            const PhotometricReference& paper);
 
 // The noise's predicted rd error on an object of reflectance `rd`: the RMS
-// over channels of rd_c x bias_c (issue 6's goal is an RMS). The light the
+// over channels of rd_c x bias_c (the rd goal is an RMS). The light the
 // object receives from surfaces whose rds the same noise moved is left out:
 // it cancels part of the bias on a surface lit mostly indirectly (measured:
 // docs/stability.md), so this errs on the side of flagging.

@@ -1,5 +1,5 @@
 // How much each observed object's rd depends on the reflectance assumed for
-// the objects recovery could not see (issue 6: "objects not seen still take
+// the objects recovery could not see (the method: "objects not seen still take
 // part in the illumination with a documented default"). That default, the
 // observed objects' area-weighted mean rd, is a guess: a surface lit much by
 // unseen ones inherits the guess's error. Used where no tags' paper is seen

@@ -64,7 +64,7 @@ TEST(CheckPaper, AgreeingCellsPassWhateverTheExposure) {
 }
 
 TEST(CheckPaper, BlackCellsOffByFortyPercentAreAnRdErrorOfTwoHundredths) {
-  // Error = black albedo x |ratio - 1| = 0.05 x 0.4: issue 6's rd goal.
+  // Error = black albedo x |ratio - 1| = 0.05 x 0.4: the rd goal.
   const PaperScene s = MakePaper(300, 500, 2.0, 1.4);
   const PaperCheck check = CheckPaper(s.diffuse, s.paper, 64);
   ASSERT_TRUE(check.measured);

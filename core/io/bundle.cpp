@@ -257,6 +257,22 @@ std::vector<Frame> ParseFrames(const std::string& text, const std::string& file,
   return out;
 }
 
+std::string FramesJsonText(const std::vector<FrameRecord>& frames) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const FrameRecord& f : frames) {
+    nlohmann::json j = {{"file", f.file},
+                        {"response", f.response},
+                        {"shot", f.shot},
+                        {"timestamp", f.timestamp_s},
+                        {"device", f.device}};
+    j["exposure_scale"] = f.exposure_scale ? nlohmann::json(*f.exposure_scale) : nlohmann::json(nullptr);
+    if (f.exposure_time_s) j["exposure_time_s"] = *f.exposure_time_s;
+    if (f.analog_gain) j["analog_gain"] = *f.analog_gain;
+    list.push_back(j);
+  }
+  return ToJsonText(nlohmann::json{{"bundle_version", 1}, {"frames", list}}, 1) + "\n";
+}
+
 std::optional<std::string> ScaleWarning(double extent) {
   auto plausible = [](double e) { return e >= kMinPlausibleExtent && e <= kMaxPlausibleExtent; };
   auto metres = [](double e) { return std::to_string(e) + " m"; };

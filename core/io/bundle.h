@@ -129,6 +129,20 @@ std::map<std::string, std::vector<std::string>> ParseGroups(const std::string& t
 std::vector<Frame> ParseFrames(const std::string& text, const std::string& file,
                                const std::filesystem::path& bundle_root, int* bundle_version);
 
+// One frame as a capture records it in frames.json: the writer's side of
+// ParseFrames, with the response by its name and the timestamp in seconds.
+struct FrameRecord {
+  std::string file;      // relative to the bundle
+  std::string response;  // "srgb", "linear", or a response file
+  int shot = 0;
+  double timestamp_s = 0;
+  std::string device;
+  std::optional<double> exposure_scale;  // written as null when unknown
+  std::optional<double> exposure_time_s, analog_gain;
+};
+// frames.json's text (bundle_version 1) for these frames.
+std::string FramesJsonText(const std::vector<FrameRecord>& frames);
+
 // The frame's pixels as radiance (linear / exposure_scale; linear alone when
 // the scale is unknown), and a mask of saturated pixels (1 where any channel
 // is at or past the response's saturation code).

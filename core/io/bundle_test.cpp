@@ -126,6 +126,31 @@ TEST_F(FramesTest, ReadsFramesAndDefaults) {
   EXPECT_EQ(frames[2].response->Name(), "gamma:2.2");
 }
 
+// What a capture writes (FramesJsonText), ParseFrames reads back.
+TEST_F(FramesTest, WrittenFramesReadBack) {
+  FrameRecord first;
+  first.file = "frames/frame0000.png", first.response = "srgb", first.shot = 0, first.timestamp_s = 1.5;
+  first.device = "/dev/video0", first.exposure_time_s = 0.01, first.analog_gain = 2;
+  FrameRecord second;
+  second.file = "frames/frame0001.exr", second.response = "linear", second.shot = 3;
+  second.device = "replay", second.exposure_scale = 4.0;
+  int version = 0;
+  const auto frames = ParseFrames(FramesJsonText({first, second}), "frames.json", root_, &version);
+  EXPECT_EQ(version, 1);
+  ASSERT_EQ(frames.size(), 2u);
+  EXPECT_EQ(frames[0].file, first.file);
+  EXPECT_EQ(frames[0].response->Name(), "srgb");
+  EXPECT_FALSE(frames[0].exposure_scale);  // written as null: unknown
+  EXPECT_EQ(*frames[0].exposure_time_s, 0.01);
+  EXPECT_EQ(*frames[0].analog_gain, 2.0);
+  EXPECT_EQ(*frames[0].device, "/dev/video0");
+  EXPECT_EQ(std::stod(*frames[0].timestamp), 1.5);
+  EXPECT_EQ(frames[1].shot, 3);
+  EXPECT_EQ(*frames[1].exposure_scale, 4.0);
+  EXPECT_FALSE(frames[1].exposure_time_s);
+  EXPECT_EQ(frames[1].response->Name(), "linear");
+}
+
 TEST_F(FramesTest, RejectsPathsThatLeaveTheBundle) {
   for (const char* bad : {"../outside.png", "/etc/passwd", "frames/../../x.png"}) {
     ExpectInputError(

@@ -1,4 +1,4 @@
-// `lumiere recover --budget SECONDS` (issue 6): a point on the speed /
+// `lumiere recover --budget SECONDS`: a point on the speed /
 // accuracy curve chosen for a time budget.
 //
 // The forward model's one-off cost (form factors and the view's pixel

@@ -1,4 +1,4 @@
-// Form factors against Howell's catalogue of closed forms (values as issue 5
+// Form factors against Howell's catalogue of closed forms (values as the method
 // lists them).
 #include "core/render/form_factor.h"
 
@@ -13,7 +13,7 @@
 namespace lumiere {
 namespace {
 
-// The tolerance issue 5 sets for every method at its default setting.
+// The tolerance the form-factor accuracy goal sets for every method at its default setting.
 constexpr double kRelative = 0.01;
 constexpr int kPatchSamples = 16;
 

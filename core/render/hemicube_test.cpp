@@ -1,5 +1,5 @@
 // The hemicube (Z-buffer and A-buffer) against Howell's closed forms (values
-// as issue 5 gives them), its edge tables, and issue 5's aliasing test.
+// as the method gives them), its edge tables, and the aliasing goal's test.
 #include "core/render/hemicube.h"
 
 #include <gtest/gtest.h>
@@ -191,7 +191,7 @@ TEST(EdgeTable, CoverageOfPolygonsWithVerticesInsideTheCell) {
   EXPECT_GT(std::popcount(CoverageMask(cases[3].data(), 3)), 0);
 }
 
-// Issue 5's aliasing test: a 0.1 x 0.1 square, parallel, at distance 1 above
+// The aliasing goal's test: a 0.1 x 0.1 square, parallel, at distance 1 above
 // the receiving point, its centre placed at 100 random points (fixed seed) of
 // one top cell (the cell [0, 2/R]^2 next to the centre); relative error
 // against the exact point-to-polygon form factor.

@@ -103,7 +103,7 @@ std::vector<Eigen::Vector3d> Grey(const Scene& scene, double rho) {
   return std::vector<Eigen::Vector3d>(scene.objects.size(), Eigen::Vector3d::Constant(rho));
 }
 
-// Issue 5: the unit cube with only the ceiling emitting, E = 1, rho = 0.5:
+// The unit cube with only the ceiling emitting, E = 1, rho = 0.5:
 // ceiling 1.090909, floor 0.181746, each wall 0.181836: the solution of the
 // six patches, which the hierarchy's top level is when nothing may be
 // subdivided (min_area above the faces' area).

@@ -65,7 +65,7 @@ class Radiosity : public ::testing::TestWithParam<FormFactorMethod> {
   }
 };
 
-// Issue 5: the 6-patch unit cube with the ceiling emitting E = 1, rho = 0.5:
+// The 6-patch unit cube with the ceiling emitting E = 1, rho = 0.5:
 // ceiling 1.090909, floor 0.181746, each wall 0.181836.
 TEST_P(Radiosity, UnitCubeWithAnEmittingCeiling) {
   const Scene scene = UnitCube(1.0 / M_PI);  // radiance 1/pi: radiosity E = 1

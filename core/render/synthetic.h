@@ -110,7 +110,7 @@ std::vector<Eigen::Vector3d> VertexValues(const Mesh& mesh, const std::vector<Ei
 
 // Irradiance reaching each pixel's surface point (RGB), for reflectances
 // `rho` and emitter radiances `Ke` (per object). In floats, as the image
-// is: the inverse holds one or two of these per pixel (issue 9's memory goal).
+// is: the inverse holds one or two of these per pixel (the memory goal).
 std::vector<Eigen::Vector3f> PixelIrradiance(const PixelGeometry& geometry,
                                              const std::vector<Eigen::Vector3d>& indirect_per_vertex,
                                              const std::vector<Eigen::Vector3d>& Ke);

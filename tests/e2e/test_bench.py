@@ -175,7 +175,7 @@ def case_quick(lumiere, source):
 
         # Recovery vs --budget (room_diffuse in --quick): the defaults' row has
         # no plan; a budget no setting meets gets a coarser one that says so;
-        # every run keeps every object diffuse and within issue 6's rd goal.
+        # every run keeps every object diffuse and within the rd goal.
         rows = {r["budget_s"]: r for r in tables["recovery_budget.csv"]}
         expect(set(rows) == {"0.5", "3", "none"} and all(r["fixture"] == "room_diffuse" for r in rows.values()), rows)
         expect(rows["none"]["element_size_m"] == "" and rows["0.5"]["fits"] == "false", rows)
@@ -207,7 +207,7 @@ def check_forward_vs_cycles(out, rows, summary, chart):
     expect(float(default[0]["relative_error"]) < 0.05, default)
     process = [r for r in rows if r["series"] == "render_process" and r["value"] == "16"]
     expect(len(process) == 1 and process[0]["timing"] == "whole_process", process)
-    # Issue 5's speed setting as a whole process, under the 3% goal (2.12% measured at 256 x 256).
+    # The speed goal's setting as a whole process, under the 3% goal (2.12% measured at 256 x 256).
     speed = [r for r in rows if r["series"] == "render_process" and "speed setting" in r["setting"]]
     expect(len(speed) == 1 and float(speed[0]["relative_error"]) <= 0.03, speed)
     # The command's half-float EXR against the in-process floats.

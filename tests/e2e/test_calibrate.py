@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""End-to-end tests of `lumiere calibrate`. The real-data check of issue 4:
+"""End-to-end tests of `lumiere calibrate`. The real-data check of the calibration goal:
 OpenCV's own photos of a real camera (left01.jpg ... left14.jpg, no left10,
 from Debian's opencv-doc) must calibrate to within 1% of OpenCV's focal
 length (fx = fy = 535.9) and 3 px of its principal point (342.3, 235.6), as
@@ -55,7 +55,7 @@ def case_opencv_photos_meet_the_goals(lumiere, source):
           f"cx {c['cx'] - OPENCV_CX:+.2f} px, cy {c['cy'] - OPENCV_CY:+.2f} px; k {c['distortion']}")
     expect(all(v["used"] and v["corners"] == 54 and v["rms_px"] < 2 for v in s["views"]), s["views"])
     expect(s["used_views"] == len(photos), s["used_views"])
-    # Issue 4's goals: 1% in focal length, 3 px in principal point.
+    # The calibration goal: 1% in focal length, 3 px in principal point.
     expect(abs(c["fx"] / OPENCV_F - 1) <= 0.01 and abs(c["fy"] / OPENCV_F - 1) <= 0.01, (c["fx"], c["fy"]))
     expect(abs(c["cx"] - OPENCV_CX) <= 3 and abs(c["cy"] - OPENCV_CY) <= 3, (c["cx"], c["cy"]))
     # OpenCV's own sample reports 0.39 px over these views.

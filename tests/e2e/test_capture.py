@@ -64,7 +64,7 @@ def case_then_recover_writes_materials_into_the_bundle(lumiere, source):
                    for name, o in m["objects"].items() if o["model"] == "diffuse" for c in range(3)]
         rms = math.sqrt(sum(squares) / len(squares))
         print(f"--then recover: rd RMS {rms:.4f} over {len(squares) // 3} objects")
-        # The same goal as `recover` on the fixture itself (issue 6): the
+        # The same goal as `recover` on the fixture itself (the rd goal): the
         # capture must hand recovery an equivalent bundle.
         expect(len(squares) >= 15 and rms <= 0.02, rms)
         p = run(lumiere, "info", bundle)
@@ -72,7 +72,7 @@ def case_then_recover_writes_materials_into_the_bundle(lumiere, source):
 
 
 def case_killed_capture_leaves_no_partial_output(lumiere, source):
-    """Issue 9: `capture --then recover` killed (SIGKILL) early (while it
+    """Failing clearly: `capture --then recover` killed (SIGKILL) early (while it
     captures) and late (while it recovers): no half-written bundle or
     materials folder under its own name (a killed process cannot clean up:
     only hidden `.NAME.partial-PID` staging folders may remain); whatever

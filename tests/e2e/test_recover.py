@@ -25,7 +25,7 @@ def recover(lumiere, bundle, out, *extra):
 
 
 def case_room_diffuse_reflectances(lumiere, source):
-    """Issue 6's goal: diffuse rd RMS error <= 0.02 on the observed objects."""
+    """The rd goal: diffuse rd RMS error <= 0.02 on the observed objects."""
     fixture = os.path.join(source, "fixtures/room_diffuse")
     truth = json.load(open(os.path.join(fixture, "truth.json")))["materials"]
     with tempfile.TemporaryDirectory() as tmp:
@@ -58,7 +58,7 @@ def case_room_diffuse_reflectances(lumiere, source):
 
 
 def case_ladder_room(lumiere, source):
-    """Issue 6's ladder on room_ladder (Cycles: mirrors, diffuse + mirror, Ward
+    """The ladder goal on room_ladder (Cycles: mirrors, diffuse + mirror, Ward
     panels with and without a visible highlight, an anisotropic plate, a
     textured poster): each object on its rung with the goals' tolerances
     (mirror rs within 0.05, Ward alpha within 25%; the tinted mirror shows only
@@ -103,7 +103,7 @@ def case_ladder_room(lumiere, source):
             seen = objects[name]
             expect(seen["model"] == "diffuse" and seen.get("pixels_through_mirror", 0) >= 64, (name, seen))
             expect(max(abs(seen["rd"][c] - materials[name]["rd"][c]) for c in range(3)) <= 0.05, (name, seen))
-        # The textured rung: per-texel rd RMS <= 0.04 (issue 6), the map read
+        # The textured rung: per-texel rd RMS <= 0.04 (the ladder goal), the map read
         # at the centre of each of the truth's texels (both maps' first row is
         # the top; the truth's texels are several pixels wide, so the map's
         # texel there lies inside one of them).
@@ -131,11 +131,11 @@ def case_ladder_room(lumiere, source):
 
 def case_anisotropic_rung(lumiere, source):
     """The anisotropic rung on room_ladder's brushed plate, at the default
-    settings (issue 6: every observed object on its rung). The isotropic rung
+    settings (the ladder goal: every observed object on its rung). The isotropic rung
     leaves 0.100 there; its own threshold (docs/ladder.md, "Thresholds": the
     lamp's lobe is most of the plate's light, and the highlight's slope is not
     noise) is 0.048, so the ladder climbs on. Checked: the rung, the direction
-    within issue 6's 5 degrees, alpha_x and alpha_y within 25% (measured 0.0500
+    within the ladder goal's 5 degrees, alpha_x and alpha_y within 25% (measured 0.0500
     and 0.2115 for 0.05 and 0.2, since the fixture's lamp is sampled by next-event
     estimation only: Blender 3.4 draws anisotropic Beckmann samples from an
     isotropic lobe, fixtures/README.md), the direction search's error-vs-angle
@@ -201,7 +201,7 @@ def rd_rms(objects, truth, label):
 
 
 def case_eight_bit_photo_with_unknown_exposure(lumiere, source):
-    """Issue 6's goal: rd RMS <= 0.02 from one 8-bit photo of unknown exposure,
+    """The rd goal: rd RMS <= 0.02 from one 8-bit photo of unknown exposure,
     the tags' paper as the photometric reference (fixtures/room_variants/unknown_exposure:
     room_diffuse's PNG with exposure_scale null)."""
     fixture = os.path.join(source, "fixtures/room_variants/unknown_exposure")
@@ -361,7 +361,7 @@ def angle_between(a, b):
 
 
 def case_clipped_highlights(lumiere, source):
-    """Issue 6: where a highlight is clipped in every frame, Ward alpha within 50% and the
+    """The clipped-highlight goal: where a highlight is clipped in every frame, Ward alpha within 50% and the
     anisotropy direction within 10 degrees, from the unclipped tails; clipped pixels never
     fitted. room_ladder's Cycles EXR times 0.25 as the only frame, an 8-bit sRGB PNG (exposure
     0.5 declared): the lamp's highlight clips the core of both plates (the panel keeps 6,702 of
@@ -435,7 +435,7 @@ def recover_at_budgets(lumiere, bundle, tmp, budgets):
 def case_budget_trades_accuracy_for_time(lumiere, source):
     """`--budget`: a budget no setting can meet gets the coarsest plan (and
     says so), a generous one recover's defaults; the coarse plan still
-    recovers room_diffuse within issue 6's rd goal, every object still
+    recovers room_diffuse within the rd goal, every object still
     diffuse (docs/budget.md). --budget and --element-size
     together are refused."""
     fixture = os.path.join(source, "fixtures/room_diffuse")
@@ -469,7 +469,7 @@ def case_budget_on_the_ladder_room(lumiere, source):
     budget nothing can meet gets the fewest samples with `fits: false`; the
     climbs and rounds it leaves out are named, and every object whose climb
     was cut says so (`reliable: false`, the time budget as the reason); the
-    observed diffuse objects still come out diffuse within issue 6's rd goal.
+    observed diffuse objects still come out diffuse within the rd goal.
     A generous budget gets the default samples, leaves nothing out and puts
     every object on its rung. No timing is asserted (the bench measures it)."""
     fixture = os.path.join(source, "fixtures/room_ladder")
@@ -507,7 +507,7 @@ def case_budget_on_the_ladder_room(lumiere, source):
 
 
 def case_peak_memory_of_a_1280x960_photo(lumiere, source):
-    """Issue 9: the peak resident set of `recover` on fixtures/room_large
+    """The memory goal: the peak resident set of `recover` on fixtures/room_large
     (room_diffuse at 1280 x 960) under 300 MiB, and the recovery as good as
     at 640 x 480 (docs/ladder.md, "Memory"). This process's only child is
     the command, so RUSAGE_CHILDREN's maximum is its own."""

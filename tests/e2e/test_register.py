@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """End-to-end tests of `lumiere register` on the Blender-rendered fixtures,
 against their ground truth (fixtures/NAME/truth.json, which lumiere never
-reads). Goals from issue 4: RMS <= 0.3 px, camera centre within 1 cm,
+reads). The registration goal (docs/method.md, section 10): RMS <= 0.3 px, camera centre within 1 cm,
 rotation within 0.1 degree, every tag used; a moved tag rejected.
 
 usage: test_register.py LUMIERE SOURCE_DIR CASE   (CASE 'list' prints the cases)"""
@@ -179,7 +179,7 @@ def case_intrinsics_refined_without_camera_json(lumiere, source):
         f_error = abs(r["camera"]["fx"] / truth["camera"]["fx"] - 1)
         print(f"refined: fx {r['camera']['fx']:.1f} (true {truth['camera']['fx']:.1f}, {100 * f_error:.2f}%), "
               f"rms {r['rms_px']:.3f} px, centre error {d * 1000:.1f} mm, rotation {angle:.3f} deg")
-        # Issue 4 expects about 1-2 cm and 0.2-0.35 degree from four tags.
+        # The registration goal expects about 1-2 cm and 0.2-0.35 degree from four tags.
         expect(d <= 0.02 and angle <= 0.35 and f_error <= 0.01, (d, angle, f_error))
 
 

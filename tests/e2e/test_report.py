@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The report (issue 8): recover room_diffuse and room_ladder; check the run
+"""The report: recover room_diffuse and room_ladder; check the run
 figures (rays per stage) and the convergence history (all rounds, per
 object) in report.html and materials.json; then open room_diffuse's report
 in headless Chromium and check the page loads with no console error and that

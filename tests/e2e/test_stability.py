@@ -10,7 +10,7 @@ below pin both sides of those points.
 
 Recovery on spoiled photos (the recovery_* cases): below the break points
 measured by bench/stability_maps.py (docs/stability.md) every observed
-diffuse object is reliable and the rd RMS meets issue 6's goal (0.02);
+diffuse object is reliable and the rd RMS meets the rd goal (0.02);
 beyond them they are flagged unreliable with the reason.
 
 usage: test_stability.py LUMIERE SOURCE_DIR CASE   (CASE 'list' prints the cases)"""
@@ -26,7 +26,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from harness import edit_json, expect, main, run  # noqa: E402
 from test_register import pose_errors  # noqa: E402
 
-# Registration's goals (issue 4) and the reliability flag's promise: twice them.
+# The registration goal and the reliability flag's promise: twice them.
 GOAL_M, GOAL_DEG = 0.01, 0.1
 
 
@@ -169,7 +169,7 @@ def case_blurred_paper_is_left_out(lumiere, source):
         expect(len(squares) >= 15 and rms <= 0.02, rms)
 
 
-# Issue 6's goal for a diffuse rd (RMS over the observed diffuse objects).
+# The rd goal for a diffuse rd (RMS over the observed diffuse objects).
 GOAL_RD = 0.02
 
 
