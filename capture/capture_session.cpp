@@ -3,12 +3,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <nlohmann/json.hpp>
 
 #include "core/base/error.h"
-#include "core/base/json_field.h"
 #include "core/base/seconds.h"
 #include "core/base/text_file.h"
+#include "core/io/bundle.h"
 #include "core/io/image_io.h"
 
 namespace lumiere {

@@ -268,7 +268,7 @@ std::vector<ForwardPoint> ProcessPoints(const Cornell& cornell, const Camera& ca
     setting.method = method[0] == 'h' ? "hierarchical" : "raycast";
     setting.setting = method[0] == 'r'   ? "ray cast extent/16"
                       : method[0] == 'h' ? "hierarchical epsilon " + Fmt(setting.epsilon, "%g")
-                                         : "ray cast 0.06 m (the speed setting, docs/forward.md)";
+                                         : "ray cast 0.06 m (the speed setting of docs/forward.md)";
     if (method[0] == 's') setting.value = 0.06;
     if (method[0] == 's')
       setting.render_args = {"--element-size",         "0.06", "--single-ray-below", "0.003",
