@@ -13,23 +13,6 @@ namespace {
 const char* const kColours[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd",
                                 "#ff7f0e", "#8c564b", "#e377c2", "#17becf"};
 
-std::string Escape(const std::string& text) {
-  std::string out;
-  for (char c : text) {
-    if (c == '&')
-      out += "&amp;";
-    else if (c == '<')
-      out += "&lt;";
-    else if (c == '>')
-      out += "&gt;";
-    else if (c == '\'')
-      out += "&apos;";
-    else
-      out += c;
-  }
-  return out;
-}
-
 std::string Number(double v) {
   char text[32];
   if (v >= 1e-3 && v < 1e5)
@@ -93,6 +76,25 @@ bool Usable(double x, double y) { return std::isfinite(x) && std::isfinite(y) &&
 
 }  // namespace
 
+std::string EscapeXml(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    if (c == '&')
+      out += "&amp;";
+    else if (c == '<')
+      out += "&lt;";
+    else if (c == '>')
+      out += "&gt;";
+    else if (c == '"')
+      out += "&quot;";
+    else if (c == '\'')
+      out += "&apos;";
+    else
+      out += c;
+  }
+  return out;
+}
+
 PowerFit FitPowerLaw(const std::vector<double>& x, const std::vector<double>& y) {
   std::vector<double> lx, ly;
   for (size_t i = 0; i < std::min(x.size(), y.size()); ++i)
@@ -142,10 +144,10 @@ std::string LogLogSvg(const Chart& chart) {
   out << "<svg xmlns='http://www.w3.org/2000/svg' width='" << w << "' height='" << h << "' viewBox='0 0 " << w
       << " " << h << "' font-family='sans-serif' font-size='12'>\n";
   out << "<rect width='100%' height='100%' fill='white'/>\n";
-  out << "<text x='" << left << "' y='20' font-size='14' font-weight='bold'>" << Escape(chart.title)
+  out << "<text x='" << left << "' y='20' font-size='14' font-weight='bold'>" << EscapeXml(chart.title)
       << "</text>\n";
   for (size_t i = 0; i < chart.notes.size(); ++i)
-    out << "<text x='" << left << "' y='" << 36 + 15 * i << "' fill='#555'>" << Escape(chart.notes[i])
+    out << "<text x='" << left << "' y='" << 36 + 15 * i << "' fill='#555'>" << EscapeXml(chart.notes[i])
         << "</text>\n";
   // Grid, ticks and their labels.
   for (double t : ax.Ticks()) {
@@ -167,16 +169,16 @@ std::string LogLogSvg(const Chart& chart) {
   out << "<rect x='" << left << "' y='" << top << "' width='" << plot_w << "' height='" << plot_h
       << "' fill='none' stroke='#333'/>\n";
   out << "<text x='" << left + plot_w / 2 << "' y='" << h - 10 << "' text-anchor='middle'>"
-      << Escape(chart.x_label) << "</text>\n";
+      << EscapeXml(chart.x_label) << "</text>\n";
   out << "<text transform='translate(16 " << top + plot_h / 2 << ") rotate(-90)' text-anchor='middle'>"
-      << Escape(chart.y_label) << "</text>\n";
+      << EscapeXml(chart.y_label) << "</text>\n";
 
   for (size_t k = 0; k < chart.x_marks.size(); ++k) {
     const auto& [x, label] = chart.x_marks[k];
     if (!(x > 0 && std::isfinite(x))) continue;
     out << "<line x1='" << X(x) << "' x2='" << X(x) << "' y1='" << top << "' y2='" << top + plot_h
         << "' stroke='#555' stroke-dasharray='3 3'/>\n";
-    out << "<text x='" << X(x) + 4 << "' y='" << top + 14 + 14 * k << "' fill='#555'>" << Escape(label)
+    out << "<text x='" << X(x) + 4 << "' y='" << top + 14 + 14 * k << "' fill='#555'>" << EscapeXml(label)
         << "</text>\n";
   }
   // Series, then the legend beside the plot.
@@ -212,7 +214,7 @@ std::string LogLogSvg(const Chart& chart) {
     out << "<line x1='" << lx << "' x2='" << lx + 18 << "' y1='" << ly << "' y2='" << ly << "' stroke='"
         << colour << "' stroke-width='" << (s.line ? 1.8 : 0) << "'/><circle cx='" << lx + 9 << "' cy='" << ly
         << "' r='3' fill='" << colour << "'/>\n";
-    out << "<text x='" << lx + 24 << "' y='" << ly + 4 << "'>" << Escape(label) << "</text>\n";
+    out << "<text x='" << lx + 24 << "' y='" << ly + 4 << "'>" << EscapeXml(label) << "</text>\n";
   }
   out << "</svg>\n";
   return out.str();

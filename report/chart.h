@@ -36,6 +36,9 @@ struct PowerFit {
 };
 PowerFit FitPowerLaw(const std::vector<double>& x, const std::vector<double>& y);
 
+// Text for SVG and HTML: & < > " ' as entities.
+std::string EscapeXml(const std::string& text);
+
 // The chart as a standalone SVG document.
 std::string LogLogSvg(const Chart& chart);
 

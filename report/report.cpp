@@ -10,26 +10,10 @@
 #include "core/base/format.h"
 #include "core/base/text_file.h"
 #include "core/io/display.h"
+#include "report/chart.h"
 
 namespace lumiere {
 namespace {
-
-std::string Escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '<')
-      out += "&lt;";
-    else if (c == '>')
-      out += "&gt;";
-    else if (c == '&')
-      out += "&amp;";
-    else if (c == '"')
-      out += "&quot;";
-    else
-      out += c;
-  }
-  return out;
-}
 
 std::string Swatch(const nlohmann::json& rd) {
   auto encode = [](double v) { return int(std::lround(255 * SrgbEncode(v))); };
@@ -73,7 +57,7 @@ std::string HistoryChart(const std::vector<double>& y, const std::vector<int>& r
   };
   const double dot = y.size() > 40 ? 1.5 : 2.5;
   std::ostringstream s;
-  s << "<svg width=" << w << " height=" << h << " role=img aria-label=\"" << Escape(label) << "\">";
+  s << "<svg width=" << w << " height=" << h << " role=img aria-label=\"" << EscapeXml(label) << "\">";
   for (int d = decade_low; d <= decade_high; ++d)
     s << "<line x1=" << left << " y1=" << Y(std::pow(10.0, d)) << " x2=" << w - right + 6
       << " y2=" << Y(std::pow(10.0, d)) << " stroke=" << (d == decade_low ? "#888" : "#eee") << " />"
@@ -117,7 +101,7 @@ std::string HistoryChart(const std::vector<double>& y, const std::vector<int>& r
     s << "<text x=" << X(i) << " y=" << bottom + 12 << " font-size=9 text-anchor=middle>" << i + 1
       << "</text>";
   s << "<text x=" << (left + w - right) / 2 << " y=" << h - 4 << " font-size=11 text-anchor=middle>"
-    << Escape(label) << "</text></svg>";
+    << EscapeXml(label) << "</text></svg>";
   return s.str();
 }
 
@@ -132,9 +116,10 @@ std::string LadderChart(const std::string& name, const nlohmann::json& m) {
     return bottom - (bottom - 12) * t;
   };
   std::ostringstream s;
-  s << "<svg width=" << w << " height=" << h << " role=img aria-label=\"ladder of " << Escape(name) << "\">";
-  s << "<text x=" << pad << " y=10 font-size=11>" << Escape(name) << ": "
-    << Escape(m["model"].get<std::string>()) << "</text>";
+  s << "<svg width=" << w << " height=" << h << " role=img aria-label=\"ladder of " << EscapeXml(name)
+    << "\">";
+  s << "<text x=" << pad << " y=10 font-size=11>" << EscapeXml(name) << ": "
+    << EscapeXml(m["model"].get<std::string>()) << "</text>";
   for (double e : {0.001, 0.01, 0.1, 1.0, 10.0})
     s << "<text x=" << pad - 3 << " y=" << y(e) + 3 << " font-size=9 text-anchor=end>" << e << "</text>"
       << "<line x1=" << pad << " y1=" << y(e) << " x2=" << w - 4 << " y2=" << y(e) << " stroke=#eee />";
@@ -147,8 +132,8 @@ std::string LadderChart(const std::string& name, const nlohmann::json& m) {
     std::string label = rungs[r]["model"].get<std::string>();
     if (rungs[r].contains("variant")) label = rungs[r]["variant"].get<std::string>() + " mirror";
     if (label == "diffuse_specular") label = "diff.+mirror";
-    s << "<text x=" << x + 22 << " y=" << bottom + 12 << " font-size=9 text-anchor=middle>" << Escape(label)
-      << "</text>"
+    s << "<text x=" << x + 22 << " y=" << bottom + 12 << " font-size=9 text-anchor=middle>"
+      << EscapeXml(label) << "</text>"
       << "<text x=" << x + 22 << " y=" << bottom + 23 << " font-size=9 text-anchor=middle>" << Fixed(e, 4)
       << "</text>";
   }
@@ -173,7 +158,7 @@ std::string AngleChart(const std::string& name, const nlohmann::json& curve) {
   auto Y = [&](double e) { return (h - pad) - (h - pad - 12) * e / std::max(top, 1e-12); };
   std::ostringstream s;
   s << "<svg width=" << w << " height=" << h << " role=img aria-label=\"anisotropy direction search of "
-    << Escape(name) << "\">";
+    << EscapeXml(name) << "\">";
   s << "<line x1=" << pad << " y1=" << h - pad << " x2=" << w - 8 << " y2=" << h - pad << " stroke=#888 />";
   s << "<line x1=" << pad << " y1=8 x2=" << pad << " y2=" << h - pad << " stroke=#888 />";
   s << "<polyline fill=none stroke=#36c stroke-width=2 points=\"";
@@ -187,7 +172,7 @@ std::string AngleChart(const std::string& name, const nlohmann::json& curve) {
       << "</text>";
   s << "<text x=" << pad - 4 << " y=16 font-size=10 text-anchor=end>" << Fixed(top, 3) << "</text>";
   s << "<text x=" << pad - 4 << " y=" << h - pad << " font-size=10 text-anchor=end>0</text>";
-  s << "<text x=" << w / 2 << " y=" << h - 4 << " font-size=11 text-anchor=middle>" << Escape(name)
+  s << "<text x=" << w / 2 << " y=" << h - 4 << " font-size=11 text-anchor=middle>" << EscapeXml(name)
     << ": error vs direction angle (degrees)</text></svg>";
   return s.str();
 }
@@ -199,8 +184,8 @@ std::string HistogramChart(const ReportInput::Histogram& h) {
   for (double v : h.photo) peak = std::max(peak, v);
   for (double v : h.synthetic) peak = std::max(peak, v);
   std::ostringstream s;
-  s << "<svg width=" << w << " height=" << height << " role=img aria-label=\"histogram " << Escape(h.object)
-    << "\">";
+  s << "<svg width=" << w << " height=" << height << " role=img aria-label=\"histogram "
+    << EscapeXml(h.object) << "\">";
   auto line = [&](const std::vector<double>& bins, const char* colour) {
     s << "<polyline fill=none stroke=" << colour << " stroke-width=1.5 points=\"";
     for (size_t i = 0; i < bins.size(); ++i) {
@@ -217,7 +202,8 @@ std::string HistogramChart(const ReportInput::Histogram& h) {
   line(h.synthetic, "#c33");
   s << "<text x=" << pad << " y=" << height - 8 << " font-size=10>0</text><text x=" << w - 6
     << " y=" << height - 8 << " font-size=10 text-anchor=end>" << Fixed(h.top, 3) << "</text>";
-  s << "<text x=" << w / 2 << " y=12 font-size=11 text-anchor=middle>" << Escape(h.object) << "</text></svg>";
+  s << "<text x=" << w / 2 << " y=12 font-size=11 text-anchor=middle>" << EscapeXml(h.object)
+    << "</text></svg>";
   return s.str();
 }
 
@@ -303,7 +289,7 @@ std::string MaterialsTable(const nlohmann::json& objects) {
        "<th>rs (std. error)</th><th>alpha (std. error)</th>"
        "<th>error</th><th>threshold</th><th>usable pixels</th><th>rungs tried</th><th>reliable</th></tr>";
   for (const auto& [name, m] : objects.items()) {
-    h << "<tr><td class=l>" << Escape(name) << "</td><td class=l>" << m["model"].get<std::string>()
+    h << "<tr><td class=l>" << EscapeXml(name) << "</td><td class=l>" << m["model"].get<std::string>()
       << "</td><td class=l>";
     if (m.contains("rd"))
       h << Swatch(m["rd"]) << Fixed(m["rd"][0], 3) << ", " << Fixed(m["rd"][1], 3) << ", "
@@ -336,7 +322,7 @@ std::string MaterialsTable(const nlohmann::json& objects) {
                                     : r["model"].get<std::string>())
           << " " << Fixed(r["error"], 4) << "<br>";
     h << "</td><td class=l>" << (m.value("reliable", true) ? "yes" : "<span class=bad>no</span>");
-    if (m.contains("why")) h << ": " << Escape(m["why"].get<std::string>());
+    if (m.contains("why")) h << ": " << EscapeXml(m["why"].get<std::string>());
     h << "</td></tr>";
   }
   h << "</table>";
@@ -361,10 +347,10 @@ std::string LadderSection(const nlohmann::json& objects) {
     if (m.contains("angle_curve")) h << AngleChart(name, m["angle_curve"]) << " ";
   for (const auto& [name, m] : objects.items()) {
     if (m.contains("higher_rungs"))
-      h << "<p class=l><b>" << Escape(name) << "</b>: " << Escape(m["higher_rungs"].get<std::string>())
+      h << "<p class=l><b>" << EscapeXml(name) << "</b>: " << EscapeXml(m["higher_rungs"].get<std::string>())
         << "</p>";
     if (m.contains("ladder_note"))
-      h << "<p class=l><b>" << Escape(name) << "</b>: " << Escape(m["ladder_note"].get<std::string>())
+      h << "<p class=l><b>" << EscapeXml(name) << "</b>: " << EscapeXml(m["ladder_note"].get<std::string>())
         << "</p>";
   }
   return h.str();
@@ -377,7 +363,7 @@ std::string TagsTable(const nlohmann::json& tags) {
   for (const auto& t : tags)
     h << "<tr><td>" << t["id"] << "</td><td>" << (t["used"].get<bool>() ? "yes" : "no") << "</td><td>"
       << (t.contains("rms_px") ? Fixed(t["rms_px"], 3) : "") << "</td><td class=l>"
-      << Escape(t.value("why", "")) << "</td></tr>";
+      << EscapeXml(t.value("why", "")) << "</td></tr>";
   h << "</table>";
   return h.str();
 }
@@ -386,7 +372,7 @@ std::string TagsTable(const nlohmann::json& tags) {
 
 void WriteReport(const std::filesystem::path& path, const ReportInput& in) {
   std::ostringstream h;
-  h << "<!doctype html><html lang=en><head><meta charset=utf-8><title>lumiere: " << Escape(in.bundle)
+  h << "<!doctype html><html lang=en><head><meta charset=utf-8><title>lumiere: " << EscapeXml(in.bundle)
     << "</title>"
     << "<style>body{font-family:sans-serif;margin:24px;max-width:1400px;color:#222}h1{font-size:22px}"
        "h2{font-size:17px;margin-top:28px}figure{display:inline-block;margin:0 12px 12px "
@@ -399,7 +385,7 @@ void WriteReport(const std::filesystem::path& path, const ReportInput& in) {
        "border:1px solid #999;vertical-align:middle;margin-right:4px}.bad{color:#b00}"
        ".bar{height:12px;width:300px;background:linear-gradient(to right,rgb(25,51,204),#fff,rgb(204,25,25));"
        "border:1px solid #999}.objects{display:flex;flex-wrap:wrap;gap:4px 12px}</style></head><body>";
-  h << "<h1>lumiere: " << Escape(in.bundle) << "</h1>";
+  h << "<h1>lumiere: " << EscapeXml(in.bundle) << "</h1>";
   const auto& reg = in.registration;
   h << "<p>Registration: RMS "
     << (reg["rms_px"].is_null() ? std::string("- (known pose)") : Fixed(reg["rms_px"], 3) + " px") << ", "
@@ -414,9 +400,9 @@ void WriteReport(const std::filesystem::path& path, const ReportInput& in) {
   for (const ReportPicture& p : in.pictures) {
     std::ifstream f(p.png, std::ios::binary);
     const std::string bytes((std::istreambuf_iterator<char>(f)), {});
-    h << "<figure><img " << (p.texels ? "class=map " : "") << "alt=\"" << Escape(p.title)
-      << "\" src=\"data:image/png;base64," << Base64(bytes) << "\"><figcaption><b>" << Escape(p.title)
-      << "</b>. " << Escape(p.caption) << "</figcaption></figure>";
+    h << "<figure><img " << (p.texels ? "class=map " : "") << "alt=\"" << EscapeXml(p.title)
+      << "\" src=\"data:image/png;base64," << Base64(bytes) << "\"><figcaption><b>" << EscapeXml(p.title)
+      << "</b>. " << EscapeXml(p.caption) << "</figcaption></figure>";
   }
   h << "<p>Difference colour bar: <span style=\"display:inline-block;vertical-align:middle\"><span class=bar "
        "style=\"display:block\"></span><span style=\"font-size:11px\">-"
@@ -425,7 +411,7 @@ void WriteReport(const std::filesystem::path& path, const ReportInput& in) {
 
   h << MaterialsTable(in.materials["objects"]);
   if (in.materials["lumiere"].contains("note"))
-    h << "<p>" << Escape(in.materials["lumiere"]["note"].get<std::string>()) << "</p>";
+    h << "<p>" << EscapeXml(in.materials["lumiere"]["note"].get<std::string>()) << "</p>";
   h << LadderSection(in.materials["objects"]);
 
   if (!in.histograms.empty()) {
@@ -447,7 +433,7 @@ void WriteReport(const std::filesystem::path& path, const ReportInput& in) {
          "was not "
          "fitted (a confirmed specular object, held in the later rounds). Log scale.</p><div class=objects>";
     for (const auto& [name, history] : in.object_error_per_iteration)
-      h << "<div class=object id=\"convergence-" << Escape(name) << "\">"
+      h << "<div class=object id=\"convergence-" << EscapeXml(name) << "\">"
         << HistoryChart(history, in.round_start, name, 300, 150) << "</div>";
     h << "</div>";
   }
@@ -459,8 +445,8 @@ void WriteReport(const std::filesystem::path& path, const ReportInput& in) {
   h << "<table><caption style=\"text-align:left;font-size:13px\">Time per stage and rays traced</caption>"
        "<tr><th>stage</th><th>seconds</th><th>rays</th></tr>";
   for (const ReportStage& s : in.stages)
-    h << "<tr><td class=l>" << Escape(s.name) << "</td><td>" << Fixed(s.seconds, 3) << "</td><td class=rays>"
-      << Thousands(s.rays) << "</td></tr>";
+    h << "<tr><td class=l>" << EscapeXml(s.name) << "</td><td>" << Fixed(s.seconds, 3)
+      << "</td><td class=rays>" << Thousands(s.rays) << "</td></tr>";
   h << "<tr><th class=l>total</th><th>" << Fixed(total, 3) << "</th><th class=rays>" << Thousands(rays)
     << "</th></tr></table>";
   h << TagsTable(reg["tags"]);
