@@ -9,6 +9,7 @@
 
 #include "app/commands.h"
 #include "cli/output.h"
+#include "core/io/bundle.h"
 #include "pipeline/calibrate.h"
 
 namespace lumiere {

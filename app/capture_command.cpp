@@ -11,6 +11,7 @@
 #include "capture/devices.h"
 #include "cli/output.h"
 #include "core/base/json_field.h"
+#include "core/base/output_folder.h"
 #include "core/base/text_file.h"
 
 namespace lumiere {
@@ -38,6 +39,7 @@ std::vector<double> ParseStops(const std::string& text) {
 CommandRun AddCaptureCommand(CLI::App& app, const std::function<bool()>& interrupted) {
   struct Options {
     std::string source, out, bracket, scene, then;
+    bool force = false;
     CaptureOptions capture;
     double exposure_us = 0, gain = -1;
     bool realtime = false;
@@ -64,6 +66,7 @@ CommandRun AddCaptureCommand(CLI::App& app, const std::function<bool()>& interru
   command->add_option("--gain", options->gain, "Analogue gain, in the device's units");
   command->add_option("--bracket", options->bracket,
                       "Exposure bracket in stops around --exposure-us, e.g. -2,-1,0,1,2");
+  command->add_flag("--force", options->force, "Replace --out even when it is not an earlier lumiere output");
   command->add_option("--scene", options->scene,
                       "Take scene.obj, scene.mtl, tags.json, camera.json, groups.json from this folder");
   command->add_option("--size", options->width, "Width asked of a camera (height 3/4 of it)")
@@ -91,6 +94,9 @@ CommandRun AddCaptureCommand(CLI::App& app, const std::function<bool()>& interru
     options->capture.frames = options->frames >= 0                       ? options->frames
                               : options->source.rfind("replay:", 0) == 0 ? 0
                                                                          : 1;
+    const std::string replayed = options->source.rfind("replay:", 0) == 0 ? options->source.substr(7) : "";
+    options->out =
+        CheckOutputFolder("--out", options->out, {replayed, options->scene}, options->force).string();
     std::unique_ptr<FrameSource> source = OpenFrameSource(options->source, options->width, options->realtime);
     // RunCapture asks `interrupted` once before each frame: the progress line counts them.
     ProgressLine line(options->output.quiet, interrupted);

@@ -51,6 +51,8 @@ CommandRun AddRecoverCommand(CLI::App& app, const std::function<bool()>& interru
       "explains the photo (diffuse, mirror, diffuse + mirror, isotropic or anisotropic Ward)");
   command->add_option("BUNDLE", request.bundle, "The bundle folder")->required();
   command->add_option("--out", request.out, "Output folder (replaced as a whole when done)")->required();
+  command->add_flag("--force", request.force,
+                    "Replace --out even when it is a folder that is not an earlier lumiere output");
   CLI::Option* element_size =
       command
           ->add_option("--element-size", request.element_size,

@@ -8,6 +8,7 @@
 #include "calib/register_bundle.h"
 #include "cli/output.h"
 #include "core/base/json_field.h"
+#include "core/base/output_folder.h"
 #include "core/base/text_file.h"
 
 namespace lumiere {
@@ -20,11 +21,14 @@ CommandRun AddRegisterCommand(CLI::App& app) {
     RegisterOptions register_options;
     std::string refine = "none";
     std::string reuse;
+    bool force = false;
   };
   auto options = std::make_shared<Options>();
   CLI::App* command = app.add_subcommand("register", "Register the model onto the photo with the AprilTags");
   command->add_option("BUNDLE", options->bundle, "The bundle folder")->required();
   command->add_option("--out", options->out, "Output folder")->required();
+  command->add_flag("--force", options->force,
+                    "Replace --out even when it is a folder that is not an earlier lumiere output");
   command
       ->add_option("--refine-intrinsics", options->refine,
                    "Refine camera.json's intrinsics: 'focal', or 'full' (focal, principal point, k1, k2). "
@@ -45,6 +49,8 @@ CommandRun AddRegisterCommand(CLI::App& app) {
     options->register_options.refine_intrinsics = options->refine == "full"    ? IntrinsicsRefinement::kFull
                                                   : options->refine == "focal" ? IntrinsicsRefinement::kFocal
                                                                                : IntrinsicsRefinement::kNone;
+    options->out =
+        CheckOutputFolder("--out", options->out, {options->bundle, options->reuse}, options->force).string();
     const Bundle bundle = LoadBundle(options->bundle);
     PrintWarnings(options->output, bundle.warnings);
     const BundleRegistration r = RegisterBundle(bundle, options->register_options);

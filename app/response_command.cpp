@@ -11,6 +11,7 @@
 #include "cli/output.h"
 #include "core/base/error.h"
 #include "core/base/json_field.h"
+#include "core/base/output_folder.h"
 #include "core/base/text_file.h"
 #include "core/io/image_io.h"
 
@@ -57,6 +58,7 @@ CommandRun AddResponseCommand(CLI::App& app) {
   AddOutputFlags(command, &options->output, "Print the summary (summary.json) as JSON on stdout");
 
   return [options] {
+    options->out = CheckOutputFolder("--out", options->out, {options->bundle}, false).string();
     const Bundle bundle = LoadBundle(options->bundle);
     const BundleBracket bracket = LoadBracket(bundle, options->shots);
     PrintWarnings(options->output, bundle.warnings);

@@ -28,7 +28,7 @@ import time
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests", "e2e"))
 from harness import copy_bundle, edit_json  # noqa: E402
 
-GOAL_RD_RMS = 0.02  # the rd goal for diffuse rd
+GOAL_RD_RMS = 0.02  # the rd goal (docs/method.md, section 10)
 
 
 def recover(lumiere, bundle, tmp, *extra):

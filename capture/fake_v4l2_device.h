@@ -7,14 +7,15 @@
 // exposure x gain, so tests can see that a control took effect.
 #pragma once
 
-#include <linux/videodev2.h>
-
 #include <map>
 #include <set>
 #include <string>
 #include <vector>
 
 #include "capture/v4l2_device.h"
+
+struct v4l2_format;
+struct v4l2_buffer;
 
 namespace lumiere {
 

@@ -17,6 +17,7 @@ lumiere_test(lumiere_core_test
   SOURCES
     base/base64_test.cpp
     base/json_field_test.cpp
+    base/output_folder_test.cpp
     geometry/camera_test.cpp
     geometry/raycaster_test.cpp
     geometry/rigid3_test.cpp

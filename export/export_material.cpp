@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/base/json_field.h"
+#include "core/io/bundle_paths.h"
 
 namespace lumiere {
 namespace {
@@ -62,7 +63,12 @@ std::vector<ExportMaterial> ReadExportMaterials(const std::string& file, const n
       if (std::abs(x.norm() - 1) > 1e-3) d.Fail("a unit vector");
       m.direction = x.normalized();
     }
-    if (auto map = entry->Optional("map")) m.map = map->String();
+    if (auto map = entry->Optional("map")) {
+      m.map = map->String();
+      // A map is read (and embedded, or copied) from the recover folder only.
+      if (!ResolveInside(std::filesystem::path(file).parent_path(), m.map))
+        map->Fail("a path inside the folder of materials.json (relative, not leaving it)");
+    }
     if (model == MaterialModel::kTextured && m.map.empty()) (*entry)["map"].Fail("the path of the rd map");
     if (model == MaterialModel::kEmitter) {
       const JsonField ke = (*entry)["Ke"];

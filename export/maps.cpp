@@ -11,6 +11,7 @@
 #include "core/base/base64.h"
 #include "core/base/error.h"
 #include "core/base/json_field.h"
+#include "core/base/output_folder.h"
 #include "core/base/text_file.h"
 #include "core/io/display.h"
 #include "core/io/image_io.h"
@@ -20,19 +21,6 @@
 namespace lumiere {
 
 namespace fs = std::filesystem;
-
-namespace {
-
-// A file-name-safe form of an object name: bytes other than [A-Za-z0-9._-]
-// become '_'.
-std::string SafeName(const std::string& name) {
-  std::string s = name;
-  for (char& c : s)
-    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '-')) c = '_';
-  return s;
-}
-
-}  // namespace
 
 // maps/: per object, NAME_P.exr (linear float) and NAME_P.png for each of
 // its parameters P: rd (sRGB-encoded PNG), rs (sRGB-encoded), alpha or
@@ -49,8 +37,7 @@ void WriteMaps(const Scene& scene, const std::vector<ExportMaterial>& materials,
   for (size_t o = 0; o < scene.objects.size(); ++o) {
     const ExportMaterial& m = materials[o];
     if (m.model == MaterialModel::kEmitter || m.model == MaterialModel::kUnobserved) continue;
-    std::string base = SafeName(scene.objects[o].name);
-    while (!names.insert(base).second) base += "_";
+    const std::string base = SafeFileName(scene.objects[o].name, &names);
     nlohmann::json files = nlohmann::json::object();
     auto write = [&](const std::string& what, const Image& linear, bool colour) {
       const std::string stem = base + "_" + what;

@@ -1,6 +1,7 @@
 #include "pipeline/export.h"
 
 #include "core/base/json_field.h"
+#include "core/base/output_folder.h"
 #include "core/base/text_file.h"
 #include "core/io/bundle.h"
 #include "export/export_material.h"
@@ -18,8 +19,15 @@ ExportFormat ExportFormatNamed(const std::string& name) {
   throw InputError("--format", "", "'" + name + "' is not one of gltf, obj, json, maps");
 }
 
-ExportResult Export(const ExportRequest& request) {
+ExportResult Export(ExportRequest request) {
   const std::string file = (request.dir / "materials.json").string();
+  // Nothing read is ever written over: not the recover folder, its
+  // materials.json or the bundle (core/base/output_folder.h).
+  const std::vector<fs::path> inputs = {request.dir, file, request.bundle};
+  request.out = request.format == ExportFormat::kMaps ? CheckOutputFolder("--out", request.out, inputs, false)
+                                                      : CheckOutputFile("--out", request.out, inputs);
+  if (request.format == ExportFormat::kObj)
+    CheckOutputFile("--out", fs::path(request.out).replace_extension(".mtl"), inputs);  // the MTL beside it
   const nlohmann::json doc = ReadJsonFile(file, file);
   ExportResult result;
   result.bundle = request.bundle;

@@ -34,6 +34,6 @@ struct ExportResult {
 
 // Reads DIR/materials.json and the bundle, writes `out` (atomically; a maps
 // folder as a whole). Input errors are InputErrors naming file and field.
-ExportResult Export(const ExportRequest& request);
+ExportResult Export(ExportRequest request);
 
 }  // namespace lumiere

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "core/base/format.h"
+#include "core/base/output_folder.h"
 #include "pipeline/recover_stages.h"
 
 namespace lumiere {
@@ -104,11 +105,12 @@ void LadderEntry(const ObjectFit& f, const LadderObject& lo, const std::string& 
   const Rung& r = lo.rungs[lo.chosen];
   RungParameters(f, lo, r, j);
   if (r.kind == RungKind::kTextured) {
-    j["map"] = "maps/" + name + "_rd.exr";
-    j["map_png"] = "maps/" + name + "_rd.png";
+    const std::string stem = SafeFileName(name, &out->stems);
+    j["map"] = "maps/" + stem + "_rd.exr";
+    j["map_png"] = "maps/" + stem + "_rd.png";
     j["texels"] = {r.texture->width, r.texture->height};
     j["texels_unseen"] = r.texture->width * r.texture->height - r.texture->seen;
-    out->textured.emplace_back(name, r.texture);
+    out->textured.push_back({name, stem, r.texture});
   }
   j["error"] = Round(StatedError(f, lo, r));
   j["threshold"] = Round(lo.threshold);

@@ -12,6 +12,7 @@
 #include "calib/bracket.h"
 #include "calib/photometric.h"
 #include "core/base/json_field.h"
+#include "core/base/output_folder.h"
 #include "core/base/relative_error.h"
 #include "core/base/seconds.h"
 #include "core/base/text_file.h"
@@ -206,7 +207,8 @@ RecoveryChecks CheckRecovery(const Bundle& bundle, const BundleRegistration& reg
 // no pixel fell; sRGB PNG, transparent there.
 void WriteTextureMaps(const ObjectsJson& objects, const std::filesystem::path& dir) {
   if (!objects.textured.empty()) std::filesystem::create_directories(dir / "maps");
-  for (const auto& [name, map] : objects.textured) {
+  for (const ObjectsJson::Textured& textured : objects.textured) {
+    const TextureMap* map = textured.map.get();
     Image linear(map->width, map->height, 3), png(map->width, map->height, 4);
     for (size_t t = 0; t < map->rd.size(); ++t) {
       const bool seen = map->rd[t].allFinite();
@@ -216,8 +218,8 @@ void WriteTextureMaps(const ObjectsJson& objects, const std::filesystem::path& d
       }
       png.pixels[4 * t + 3] = seen ? 1.0f : 0.0f;
     }
-    WriteImage(dir / "maps" / (name + "_rd.exr"), linear, true);
-    WriteImage(dir / "maps" / (name + "_rd.png"), png);
+    WriteImage(dir / "maps" / (textured.stem + "_rd.exr"), linear, true);
+    WriteImage(dir / "maps" / (textured.stem + "_rd.png"), png);
   }
 }
 
@@ -252,11 +254,11 @@ ReportInput ReportOf(const OutputsInput& in, const std::filesystem::path& dir, f
        dir / "index_colour.png"},
       {"Usable pixels", "white: used for fitting (contours thickened, saturated pixels dropped)",
        dir / "mask.png"}};
-  for (const auto& [name, map] : in.objects.textured)
-    report.pictures.push_back({name + " rd map",
-                               std::to_string(map->width) + " x " + std::to_string(map->height) +
-                                   " texels (maps/" + name + "_rd.png; transparent: not seen)",
-                               dir / "maps" / (name + "_rd.png"), true});
+  for (const ObjectsJson::Textured& t : in.objects.textured)
+    report.pictures.push_back({t.name + " rd map",
+                               std::to_string(t.map->width) + " x " + std::to_string(t.map->height) +
+                                   " texels (maps/" + t.stem + "_rd.png; transparent: not seen)",
+                               dir / "maps" / (t.stem + "_rd.png"), true});
   for (size_t o = 0; o < in.bundle.scene.objects.size(); ++o) {
     std::vector<size_t> members;
     for (size_t i = 0; i < in.usable.size(); ++i)
@@ -329,6 +331,9 @@ RecoverResult Recover(RecoverRequest settings, ProgressSink& shown, const Cancel
   CancellableProgress sink(shown, cancel);
   auto progress = [&](const char* stage) { return sink.Stage(stage); };
   Stopwatch clock;
+  settings.out =
+      CheckOutputFolder("--out", settings.out, {settings.bundle, settings.registration}, settings.force)
+          .string();
   const Bundle bundle = LoadBundle(settings.bundle);
   // A sixteenth of the model's largest extent: 0.25 m in a 4 m room, 35 mm
   // in the Cornell box; both within 1% and 2% of Cycles with the true

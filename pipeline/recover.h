@@ -13,6 +13,7 @@
 
 #include "core/inverse/inverse.h"
 #include "core/inverse/ladder.h"
+#include "core/io/material_model.h"
 #include "core/render/forward.h"
 #include "pipeline/progress.h"
 #include "report/report.h"
@@ -29,6 +30,9 @@ struct RecoverRequest {
   std::string registration;   // reuse this registration.json (no detection)
   bool single_frame = false;  // read one frame even when the shots form a bracket
   double budget = 0;  // seconds for the whole run (core/render/budget.h); 0: the defaults, no deadline
+  // Replace `out` even when it is a folder that is not an earlier lumiere
+  // output (never when it is the bundle or holds it: core/base/output_folder.h).
+  bool force = false;
 };
 
 // One object's verdict, as materials.json states it.

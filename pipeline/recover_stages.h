@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -76,7 +77,14 @@ struct RecoverState {
 struct ObjectsJson {
   nlohmann::json objects = nlohmann::json::object();
   std::vector<ObjectVerdict> verdicts;
-  std::vector<std::pair<std::string, std::shared_ptr<const TextureMap>>> textured;
+  // A textured object's map: its files are maps/STEM_rd.exr and .png, STEM
+  // the object's name made a safe, unique file name (SafeFileName).
+  struct Textured {
+    std::string name, stem;
+    std::shared_ptr<const TextureMap> map;
+  };
+  std::vector<Textured> textured;
+  std::set<std::string> stems;  // the stems taken
   std::vector<std::pair<std::string, std::vector<double>>> histories;
 };
 ObjectsJson MaterialsObjects(const RecoverState& state);

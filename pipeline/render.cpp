@@ -7,6 +7,7 @@
 
 #include "calib/register_bundle.h"
 #include "core/base/json_field.h"
+#include "core/base/output_folder.h"
 #include "core/base/seconds.h"
 #include "core/base/text_file.h"
 #include "core/geometry/raycaster.h"
@@ -88,6 +89,10 @@ RenderResult Render(RenderRequest request, ProgressSink& sink, const CancelToken
   CancellableProgress line(sink, cancel);
   const auto start = std::chrono::steady_clock::now();
   Stopwatch clock;
+  const std::vector<std::filesystem::path> inputs = {request.bundle, request.materials, request.registration};
+  request.out = CheckOutputFile("--out", request.out, inputs).string();
+  CheckOutputFile("--out", std::filesystem::path(request.out).replace_extension(".json"),
+                  inputs);  // its table
   const Bundle bundle = LoadBundle(request.bundle);
   for (const Warning& w : bundle.warnings) line.Warn(w);
   RenderResult result;

@@ -4,8 +4,8 @@ namespace lumiere {
 namespace {
 
 // ---------------------------------------------------------------- item 3
-// Forward rendering against Blender Cycles on the Cornell view (the speed goal's
-// speed goal): each lumiere setting's whole render (form factors or the
+// Forward rendering against Blender Cycles on the Cornell view (the forward
+// accuracy and speed goals): each lumiere setting's whole render (form factors or the
 // hierarchy, the view's pixel geometry, the solve, the image) timed in this
 // process, the defaults also as whole `lumiere render` processes, and Cycles
 // at several sample counts (fixtures/blender/bench_cycles.py: the fixture's

@@ -1,5 +1,7 @@
 #include "core/base/text_file.h"
 
+#include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -10,15 +12,29 @@
 #include <system_error>
 
 #include "core/base/error.h"
+#include "core/base/output_folder.h"
 
 namespace lumiere {
 
 std::vector<std::string> FilesUnder(const std::filesystem::path& folder) {
   std::vector<std::string> files;
   for (const auto& entry : std::filesystem::recursive_directory_iterator(folder))
-    if (entry.is_regular_file()) files.push_back((folder / entry.path().lexically_relative(folder)).string());
+    if (entry.is_regular_file() && entry.path().filename() != kOutputMarker)
+      files.push_back((folder / entry.path().lexically_relative(folder)).string());
   std::sort(files.begin(), files.end());
   return files;
+}
+
+void CheckRegularFile(const std::filesystem::path& path, const std::string& shown_name) {
+  std::error_code ec;
+  const std::filesystem::file_status status = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::exists(status)) throw InputError(shown_name, "", "file not found");
+  if (std::filesystem::is_regular_file(status)) return;
+  const char* kind = std::filesystem::is_directory(status) ? "a folder"
+                     : std::filesystem::is_fifo(status)    ? "a FIFO (named pipe)"
+                     : std::filesystem::is_socket(status)  ? "a socket"
+                                                           : "a device or other special file";
+  throw InputError(shown_name, "", std::string("expected a regular file, found ") + kind);
 }
 
 std::string ReadTextFile(const std::filesystem::path& path, const std::string& shown_name) {
@@ -26,6 +42,7 @@ std::string ReadTextFile(const std::filesystem::path& path, const std::string& s
   if (!std::filesystem::exists(path, ec)) throw InputError(shown_name, "", "file not found");
   if (std::filesystem::is_directory(path, ec))
     throw InputError(shown_name, "", "expected a file, found a folder");
+  CheckRegularFile(path, shown_name);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(shown_name, "", std::string("cannot open: ") + std::strerror(errno));
   std::ostringstream buffer;
@@ -55,22 +72,66 @@ void WriteFileAtomic(const std::filesystem::path& path, const std::string& conte
   }
 }
 
-StagedDir::StagedDir(const std::filesystem::path& final_path) : final_(final_path) {
+namespace {
+
+// Removes the staging folders of dead runs beside `final_path`: those whose
+// lock file no live process holds.
+std::vector<std::filesystem::path> RemoveStale(const std::filesystem::path& parent,
+                                               const std::string& prefix) {
+  std::vector<std::filesystem::path> removed;
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(parent, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind(prefix, 0) != 0 || name.size() < 5 || name.compare(name.size() - 5, 5, ".lock") != 0)
+      continue;
+    const int fd = ::open(entry.path().c_str(), O_RDWR | O_CLOEXEC | O_NOFOLLOW);
+    if (fd < 0) continue;
+    if (::flock(fd, LOCK_EX | LOCK_NB) == 0) {
+      const std::filesystem::path staging = parent / name.substr(0, name.size() - 5);
+      std::filesystem::remove_all(staging, ec);
+      std::filesystem::remove_all(staging.string() + ".old", ec);
+      std::filesystem::remove(entry.path(), ec);
+      removed.push_back(staging);
+    }
+    ::close(fd);
+  }
+  return removed;
+}
+
+}  // namespace
+
+StagedDir::StagedDir(const std::filesystem::path& final_path) : final_(final_path.lexically_normal()) {
+  if (!final_.has_filename() && final_.has_parent_path()) final_ = final_.parent_path();  // "out/"
   std::filesystem::path parent = final_.parent_path();
   if (parent.empty()) parent = ".";
   std::filesystem::create_directories(parent);
-  std::string name = ".";
-  name.append(final_.filename().string()).append(".partial-").append(std::to_string(::getpid()));
-  staging_ = parent / name;
+  const std::string prefix = "." + final_.filename().string() + ".partial-";
+  stale_removed_ = RemoveStale(parent, prefix);
+  staging_ = parent / (prefix + std::to_string(::getpid()));
+  lock_path_ = staging_.string() + ".lock";
+  lock_fd_ = ::open(lock_path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
+  if (lock_fd_ < 0 || ::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0)
+    throw std::runtime_error("cannot lock " + lock_path_.string() + ": " + std::strerror(errno));
   std::error_code ec;
   std::filesystem::remove_all(staging_, ec);
   std::filesystem::create_directories(staging_);
+  WriteFileAtomic(staging_ / kOutputMarker, "written by lumiere; a later run may replace this folder\n");
+}
+
+void StagedDir::Unlock() {
+  if (lock_fd_ < 0) return;
+  std::error_code ec;
+  std::filesystem::remove(lock_path_, ec);
+  ::close(lock_fd_);
+  lock_fd_ = -1;
 }
 
 StagedDir::~StagedDir() {
-  if (committed_) return;
-  std::error_code ec;
-  std::filesystem::remove_all(staging_, ec);
+  if (!committed_) {
+    std::error_code ec;
+    std::filesystem::remove_all(staging_, ec);
+  }
+  Unlock();
 }
 
 void StagedDir::Commit() {
@@ -88,6 +149,7 @@ void StagedDir::Commit() {
   }
   committed_ = true;
   if (!old.empty()) std::filesystem::remove_all(old, ec);
+  Unlock();
 }
 
 }  // namespace lumiere

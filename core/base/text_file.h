@@ -12,6 +12,11 @@ namespace lumiere {
 // `shown_name` (the path as the user knows it, e.g. "BUNDLE/tags.json").
 std::string ReadTextFile(const std::filesystem::path& path, const std::string& shown_name);
 
+// An InputError naming `shown_name` unless `path` is a regular file (after
+// symbolic links): a FIFO, a device or a socket would block a read, or never
+// end, and is never an input.
+void CheckRegularFile(const std::filesystem::path& path, const std::string& shown_name);
+
 // Writes `contents` to `path` atomically. Throws std::runtime_error on failure.
 void WriteFileAtomic(const std::filesystem::path& path, const std::string& contents);
 
@@ -23,7 +28,11 @@ std::vector<std::string> FilesUnder(const std::filesystem::path& folder);
 // beside it (".NAME.partial-PID"), and Commit() puts it in place in one
 // rename (an earlier folder of that name is replaced). Destroyed without a
 // Commit(), it removes the staging folder: an interrupted or failed command
-// leaves no half-written output.
+// leaves no half-written output. The folder holds kOutputMarker
+// (core/base/output_folder.h). While it is staged, the run holds a lock on
+// ".NAME.partial-PID.lock" beside it; a staging folder whose lock nobody
+// holds is a dead run's (killed, or its machine stopped), and is removed
+// when the next run stages the same folder (stale_removed() names them).
 class StagedDir {
  public:
   explicit StagedDir(const std::filesystem::path& final_path);
@@ -33,10 +42,15 @@ class StagedDir {
 
   const std::filesystem::path& path() const { return staging_; }
   void Commit();
+  const std::vector<std::filesystem::path>& stale_removed() const { return stale_removed_; }
 
  private:
-  std::filesystem::path final_, staging_;
+  void Unlock();
+
+  std::filesystem::path final_, staging_, lock_path_;
+  int lock_fd_ = -1;
   bool committed_ = false;
+  std::vector<std::filesystem::path> stale_removed_;
 };
 
 }  // namespace lumiere

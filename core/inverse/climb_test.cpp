@@ -60,11 +60,12 @@ struct Patch {
       }
   }
 
-  // The photo from radiances `L` (one per pixel), with 0.5% Gaussian noise.
+  // The photo from radiances `L` (one per pixel), with Gaussian noise of
+  // `noise_sigma` relative to the radiance (0.5% by default).
   template <typename Radiance>
-  void Photograph(Radiance L) {
+  void Photograph(Radiance L, double noise_sigma = 0.005) {
     std::mt19937 rng(11);
-    std::normal_distribution<double> noise(0, 0.005);
+    std::normal_distribution<double> noise(0, noise_sigma);
     data.L.clear();
     for (size_t j = 0; j < data.entries.size(); ++j) {
       const Eigen::Vector3d clean = L(j);
@@ -72,8 +73,8 @@ struct Patch {
     }
   }
 
-  // The climb from a diffuse rung of rd `rd_diffuse`, under a threshold of
-  // 0.03 (bias 0.005, factor 4.7).
+  // The climb from a diffuse rung of rd `rd_diffuse`, under the object's
+  // threshold 0.03; the glossy rungs' own come from bias 0.005 and factor 4.7.
   LadderObject Climb(const Eigen::Vector3d& rd_diffuse) const {
     LadderObject out;
     out.threshold = 0.03;
@@ -156,19 +157,33 @@ TEST(Climb, ADiffusePatchStaysDiffuse) {
   EXPECT_EQ(lo.Tried(RungKind::kAnisotropic), nullptr);
 }
 
+// A glossy patch under 5% noise: no rung gets under its threshold, the Ward
+// rungs explain most of the diffuse rung's error, so the anisotropic rung is
+// tried (its direction search leaves its curve) and the textured one is not.
+// Climbed again, as a later round does, the reasons are that climb's alone.
 TEST(Climb, AReClimbStartsFresh) {
   Patch patch;
-  patch.Photograph([&](size_t j) { return Eigen::Vector3d(kRd.cwiseProduct(patch.data.S[j])); });
+  const Eigen::Vector3d rs = Eigen::Vector3d::Constant(0.08);
+  patch.Photograph(
+      [&](size_t j) {
+        const Eigen::Vector3d D = GlossyDirect(patch.view, j, patch.Ke, 0.1, 0.1, Eigen::Vector3d::UnitX());
+        return Eigen::Vector3d(kRd.cwiseProduct(patch.data.S[j]) + rs.cwiseProduct(D + patch.data.G[j]));
+      },
+      0.05);
   LadderObject lo = patch.Climb(kRd);
   ThresholdTerms terms;
   terms.factor = 4.7, terms.bias = 0.005, terms.curved_noise = 0.001;
-  ClimbLadder(patch.view, patch.data, patch.Ke, kRd, 0.0015, terms, 64, nullptr, "no texture frame", &lo);
-  // The reasons are this climb's, each said once.
-  for (const std::string reason : {"the anisotropic rung was not tried", "no texture frame"}) {
-    const size_t first = lo.untested.find(reason);
-    ASSERT_NE(first, std::string::npos) << reason;
-    EXPECT_EQ(lo.untested.find(reason, first + 1), std::string::npos) << lo.untested;
-  }
+  ClimbLadder(patch.view, patch.data, patch.Ke, kRd, 0.05 * 0.3, terms, 64, nullptr, "no texture frame", &lo);
+  EXPECT_FALSE(lo.confirmed);
+  const Rung* anisotropic = lo.Tried(RungKind::kAnisotropic);
+  ASSERT_NE(anisotropic, nullptr);
+  EXPECT_EQ(anisotropic->angle_curve.size(), 24u);  // every 7.5 degrees over -90..90
+  EXPECT_GT(anisotropic->alpha_y_stderr, 0);
+  EXPECT_EQ(lo.Tried(RungKind::kTextured), nullptr);
+  const std::string reason = "which would take the reflection for a texture";
+  const size_t first = lo.untested.find(reason);
+  ASSERT_NE(first, std::string::npos) << lo.untested;
+  EXPECT_EQ(lo.untested.find(reason, first + 1), std::string::npos) << lo.untested;
 }
 
 TEST(Bic, PenalisesParametersThatBuyNothing) {

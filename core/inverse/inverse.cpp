@@ -18,8 +18,6 @@ void DiffuseRecoveryOptions::Check() const {
     throw std::invalid_argument("derivative_tolerance must be in (0, 1)");
 }
 
-namespace {}  // namespace
-
 namespace {
 
 // Least-squares scale s with v = s a S over the reference pixels (of one tag

@@ -1,11 +1,8 @@
 #include "core/inverse/ladder.h"
 
-#include <ceres/ceres.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
-#include <atomic>
-#include <chrono>
 #include <cmath>
 #include <optional>
 #include <stdexcept>

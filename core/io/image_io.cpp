@@ -23,6 +23,7 @@
 
 #include "core/base/error.h"
 #include "core/base/module_loader.h"
+#include "core/base/text_file.h"
 #include "core/io/image_codecs.h"
 
 namespace lumiere {
@@ -334,6 +335,7 @@ std::unique_ptr<Opened> OpenFile(const std::filesystem::path& path, const std::s
   CheckLimit(max_pixels);
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw InputError(shown, "", "image file not found");
+  CheckRegularFile(path, shown);
   const uint64_t size = std::filesystem::file_size(path, ec);
   if (!ec) {
     FileBytes read(path, size);
@@ -378,6 +380,7 @@ Image DecodeImageRgb(const std::string& bytes, const std::string& extension, con
 }
 
 LumaCodes ReadJpegLuma(const std::filesystem::path& path, const std::string& shown) {
+  CheckRegularFile(path, shown);
   LumaCodes out;
   std::string error;
   if (!Codecs().read_jpeg_luma(path.string(), &out, &error)) throw InputError(shown, "", error);

@@ -96,8 +96,8 @@ def case_killed_capture_leaves_no_partial_output(lumiere, source):
                 info = run(lumiere, "info", bundle)
                 expect(info.returncode == 0, f"a partial bundle after SIGKILL at {delay} s: {info.stderr}")
                 inside = os.listdir(bundle)
-                expect("out" not in inside and all(n.startswith(".out.partial-") for n in inside if n.startswith(".")),
-                       inside)
+                expect("out" not in inside and all(n.startswith(".out.partial-") or n == ".lumiere-output"
+                                                   for n in inside if n.startswith(".")), inside)
             print(f"SIGKILL at {delay} s: {sorted(os.listdir(tmp))}, "
                   f"bundle {'whole' if os.path.exists(bundle) else 'absent'}")
         p = run(lumiere, *command[1:])

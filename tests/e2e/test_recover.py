@@ -188,6 +188,29 @@ def case_interrupted_run_leaves_nothing(lumiere, source):
                 expect("out" not in leftovers and all(n.startswith(".out.partial-") for n in leftovers), leftovers)
         code, err = recover(lumiere, os.path.join(fixture, "bundle"), out)
         expect(code == 0 and os.path.exists(os.path.join(out, "materials.json")), err)
+        # The killed run's staging folder was a dead run's: the rerun removed it.
+        expect(sorted(os.listdir(tmp)) == ["out"], f"left after the rerun: {sorted(os.listdir(tmp))}")
+
+
+def case_never_replaces_its_input(lumiere, source):
+    """--out the bundle, a folder above it, or a folder that is not lumiere's: refused (exit 2) before
+    any work, every file still there; a trailing slash is accepted."""
+    with tempfile.TemporaryDirectory() as tmp:
+        bundle = os.path.join(tmp, "room", "bundle")
+        shutil.copytree(os.path.join(source, "fixtures/room_diffuse/bundle"), bundle)
+        before = sorted(os.path.relpath(os.path.join(d, f), tmp) for d, _, fs in os.walk(tmp) for f in fs)
+        photos = os.path.join(tmp, "photos")
+        os.makedirs(photos)
+        open(os.path.join(photos, "holiday.jpg"), "w").write("x")
+        for out, says in ((bundle, "is the input"), (bundle + "/", "is the input"),
+                          (os.path.dirname(bundle), "holds the input"), (tmp, "holds the input"),
+                          (photos, "not an earlier lumiere output")):
+            start = time.monotonic()
+            code, err = recover(lumiere, bundle, out)
+            expect(code == 2 and says in err, f"--out {out}: exit {code}: {err}")
+            expect(time.monotonic() - start < 5, f"--out {out}: refused only after the work")
+        after = sorted(os.path.relpath(os.path.join(d, f), tmp) for d, _, fs in os.walk(tmp) for f in fs)
+        expect(after == sorted(before + ["photos/holiday.jpg"]), "an input changed")
 
 
 def rd_rms(objects, truth, label):

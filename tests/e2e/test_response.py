@@ -32,8 +32,8 @@ def case_recovers_the_true_curve(lumiere, source):
         p = run(lumiere, "response", os.path.join(fixture(source), "bundle"), "--out", out, "--json")
         expect(p.returncode == 0, p.stderr)
         summary = json.loads(p.stdout)
-        expect(sorted(os.listdir(out)) == ["radiance.exr", "response.json", "saturated.png", "summary.json"],
-               os.listdir(out))
+        expect(sorted(os.listdir(out)) == [".lumiere-output", "radiance.exr", "response.json", "saturated.png",
+                                           "summary.json"], os.listdir(out))
         response = json.load(open(os.path.join(out, "response.json")))
         expect(response["bits"] == 8 and len(response["channels"]) == 3, response.keys())
         expect(response["saturation_code"] == summary["saturation_code"] == 252, response["saturation_code"])

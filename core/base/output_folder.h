@@ -1,0 +1,39 @@
+// Where a command may write: an output never replaces or contains one of the
+// command's inputs, and an output folder replaces only an empty folder or an
+// earlier lumiere output (one holding kOutputMarker, which StagedDir writes),
+// unless the user forces it. Checked before any work, so a refused --out
+// costs nothing and exits 2 (docs/cli.md, "Outputs").
+#pragma once
+
+#include <filesystem>
+#include <set>
+#include <string>
+#include <vector>
+
+namespace lumiere {
+
+// The hidden file every staged output folder holds: "written by lumiere".
+inline constexpr const char* kOutputMarker = ".lumiere-output";
+
+// `out` (the value of option `flag`) for an output folder, normalised (a
+// trailing slash dropped). An InputError naming `flag` when it is one of
+// `inputs` or contains one (a folder above a bundle), when it exists as a
+// file, or when it is a folder that is neither empty nor an earlier lumiere
+// output, unless `force`. A folder inside an input (BUNDLE/out) is allowed.
+std::filesystem::path CheckOutputFolder(const std::string& flag, const std::filesystem::path& out,
+                                        const std::vector<std::filesystem::path>& inputs, bool force);
+
+// `out` for an output file, normalised: an InputError naming `flag` when it
+// is one of the `inputs` (a file read, or an input folder itself) or an
+// existing folder.
+std::filesystem::path CheckOutputFile(const std::string& flag, const std::filesystem::path& out,
+                                      const std::vector<std::filesystem::path>& inputs);
+
+// A file name made from `name` (an object's, say) that stays one name in
+// its folder: letters, digits, '-', '_' and '.' kept, anything else (a '/',
+// a space) as '_', no leading '.', at most 96 characters, "unnamed" when
+// nothing is left; then made unique against `taken` (by "-2", "-3", ...),
+// which it joins.
+std::string SafeFileName(const std::string& name, std::set<std::string>* taken);
+
+}  // namespace lumiere
