@@ -9,6 +9,7 @@
 #include "capture/frame_source.h"
 #include "cli/build_info.h"
 #include "cli/exit_codes.h"
+#include "cli/flags.h"
 #include "core/base/error.h"
 
 namespace {
@@ -43,6 +44,7 @@ int main(int argc, char** argv) {
   commands.emplace_back(nullptr, lumiere::AddCaptureCommand(app, [] { return g_interrupted != 0; }));
   commands.emplace_back(nullptr, lumiere::AddDevicesCommand(app));
   commands.emplace_back(nullptr, lumiere::AddBenchCommand(app));
+  lumiere::RefuseNonFiniteNumbers(&app);
   const auto subcommands = app.get_subcommands({});
   for (size_t i = 0; i < commands.size(); ++i) commands[i].first = subcommands[i];
 

@@ -274,6 +274,8 @@ BundleRegistration RegisterBundle(const Bundle& bundle, const RegisterOptions& o
     const std::string shown = options.reuse->string();
     out.registration = ReadRegistration(*options.reuse, shown);
     out.reused = shown;
+    if (auto why = ImplausiblePose(bundle.scene, out.registration.cam_from_world))
+      throw InputError(shown, "field 'cam_from_world.t'", *why);
     const Camera& c = out.registration.camera;
     if (c.width != out.photo_grey.width || c.height != out.photo_grey.height)
       throw InputError(shown, "field 'camera'",

@@ -102,7 +102,11 @@ TagDetector::~TagDetector() {
 }
 
 std::vector<TagDetection> TagDetector::Detect(const GreyImage& image) const {
-  if (image.width <= 0 || image.height <= 0) return {};
+  // Too small to hold a tag (kMinTagImageSide), or for the library's quad
+  // detection, which reads outside images of a few pixels a side once
+  // decimated (a 4 x 4 or 1 x 1000 image crashed it).
+  const double side = std::min(image.width, image.height);
+  if (side < kMinTagImageSide || side / options_.decimate < kMinTagImageSide / 2.0) return {};
   // The library reads but does not write the buffer.
   image_u8_t im{image.width, image.height, image.width, const_cast<uint8_t*>(image.pixels.data())};
   zarray_t* found = apriltag_detector_detect(impl_->detector, &im);

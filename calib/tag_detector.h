@@ -27,6 +27,11 @@ struct TagDetectorOptions {
   void Check() const;  // throws std::invalid_argument naming the option
 };
 
+// The smallest image side tags are looked for in (pixels): a tag36h11 is
+// 10 cells across with its white border, and the library needs a few pixels
+// a cell; below it (and below half of it once decimated) Detect finds none.
+inline constexpr int kMinTagImageSide = 24;
+
 struct TagDetection {
   int id = 0;
   // Corners in the library's order p[0..3] (bottom-left, bottom-right,

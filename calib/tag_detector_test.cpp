@@ -107,5 +107,20 @@ TEST(TagDetector, EmptyAndBlankImagesGiveNoDetections) {
   EXPECT_TRUE(detector.Detect(blank).empty());
 }
 
+// Images of a few pixels a side, or one pixel high (the library's quad
+// detection crashed on them), at full resolution and decimated: none found.
+TEST(TagDetector, TinyImagesGiveNoDetectionsAndNoCrash) {
+  for (double decimate : {1.0, 2.0, 4.0}) {
+    TagDetectorOptions options;
+    options.decimate = decimate;
+    const TagDetector detector(options);
+    for (auto [w, h] : {std::pair{1, 1}, {4, 4}, {1, 1000}, {1000, 1}, {3, 200}, {23, 23}, {40, 40}}) {
+      GreyImage image{w, h, std::vector<uint8_t>(size_t(w) * h, 0)};
+      for (size_t i = 0; i < image.pixels.size(); i += 3) image.pixels[i] = 255;  // edges to find quads on
+      EXPECT_TRUE(detector.Detect(image).empty()) << w << " x " << h << " at decimation " << decimate;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace lumiere

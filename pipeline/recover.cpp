@@ -351,6 +351,10 @@ RecoverResult Recover(RecoverRequest settings, ProgressSink& shown, const Cancel
   clock.Lap("register", "register (detect, pose, index map, mask)");
 
   PhotoStage photo = ReadPhoto(bundle, reg, settings.single_frame);
+  if (photo.photo.non_finite > 0)
+    sink.Warn({bundle.frames[photo.frame].file, "",
+               std::to_string(photo.photo.non_finite) +
+                   " pixels are not finite (NaN or infinite): left out of every measurement and fit"});
   clock.Lap("radiance_image", "radiance image");
 
   // The budget's seconds left now, less the reserve for writing (kWriteSecondsPerPixel).

@@ -104,6 +104,8 @@ RenderResult Render(RenderRequest request, ProgressSink& sink, const CancelToken
     const Registration registration = ReadRegistration(request.registration, request.registration);
     camera = registration.camera;
     cam_from_world = registration.cam_from_world;
+    if (auto why = ImplausiblePose(bundle.scene, cam_from_world))
+      throw InputError(request.registration, "field 'cam_from_world.t'", *why);
   } else if (bundle.KnownPose() && bundle.camera) {
     camera = bundle.camera->camera;
     cam_from_world = *bundle.KnownPose();

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <set>
+#include <sstream>
+#include <tuple>
 
 #include "core/base/json_field.h"
 #include "core/base/text_file.h"
@@ -127,6 +129,15 @@ Camera ParseIntrinsics(const JsonField& top) {
   c.fy = top["fy"].PositiveNumber();
   c.cx = top["cx"].Number();
   c.cy = top["cy"].Number();
+  // A field of view from about 0.1 to 179.9 degrees, the principal point
+  // within the image's width (height) of it.
+  for (const auto& [name, f, side] : {std::tuple{"fx", c.fx, c.width}, std::tuple{"fy", c.fy, c.height}})
+    if (!(f >= side / 1000.0 && f <= side * 1000.0))
+      top[name].Fail("a focal length from 1/1000 to 1000 times the image's side, in pixels");
+  if (!(c.cx >= -c.width && c.cx <= 2.0 * c.width))
+    top["cx"].Fail("a principal point within a width of the image");
+  if (!(c.cy >= -c.height && c.cy <= 2.0 * c.height))
+    top["cy"].Fail("a principal point within a height of the image");
   if (auto d = top.Optional("distortion")) {
     const size_t n = d->ArraySize();
     if (n != 0 && n != 4 && n != 5) d->Fail("[k1, k2, p1, p2, k3] (5 numbers, or 4 with k3 = 0)");
@@ -257,6 +268,17 @@ std::vector<Frame> ParseFrames(const std::string& text, const std::string& file,
   return out;
 }
 
+std::optional<std::string> ImplausiblePose(const Scene& scene, const Rigid3d& cam_from_world) {
+  const Eigen::AlignedBox3d bounds = scene.Bounds();
+  const double extent = std::max(bounds.sizes().maxCoeff(), kMinPlausibleExtent);
+  const double distance = (cam_from_world.SourceOriginInTarget() - bounds.center()).norm();
+  if (std::isfinite(distance) && distance <= kMaxCameraDistance * extent) return std::nullopt;
+  std::ostringstream why;
+  why << "the camera is " << distance << " m from the model's centre, more than " << kMaxCameraDistance
+      << " times its extent (" << extent << " m): the pose, or the model's units, are wrong";
+  return why.str();
+}
+
 std::string FramesJsonText(const std::vector<FrameRecord>& frames) {
   nlohmann::json list = nlohmann::json::array();
   for (const FrameRecord& f : frames) {
@@ -320,6 +342,9 @@ Bundle LoadBundle(const fs::path& root, const BundleOptions& options) {
   if (fs::exists(root / "camera.json")) {
     const std::string shown = Shown(root, "camera.json");
     b.camera = ParseCamera(ReadTextFile(root / "camera.json", shown), shown);
+    if (b.camera->cam_from_world)
+      if (auto why = ImplausiblePose(b.scene, *b.camera->cam_from_world))
+        throw InputError(shown, AtField("cam_from_world.t"), *why);
   }
   const std::string frames_shown = Shown(root, "frames.json");
   b.frames =
@@ -392,7 +417,7 @@ RadianceImage LoadRadiance(const Bundle& bundle, const Frame& frame, Image* valu
   const double black = frame.black_level.value_or(0.0);
   out.saturated.assign(size_t(image.width) * image.height, 0);
   for (size_t i = 0, n = out.saturated.size(); i < n; ++i) {
-    bool saturated = false;
+    bool saturated = false, unusable = false;
     for (int c = 0; c < 3; ++c) {
       float& v = image.pixels[i * 3 + c];
       // Float (EXR) frames carry no code ceiling: they do not saturate here.
@@ -400,8 +425,13 @@ RadianceImage LoadRadiance(const Bundle& bundle, const Frame& frame, Image* valu
       double linear = response.ToLinear(v, c) - black;
       if (!flat.pixels.empty()) linear /= flat.pixels[i * 3 + c];
       v = float(linear * inverse_scale);
+      if (!std::isfinite(v)) unusable = true;
     }
-    out.saturated[i] = saturated;
+    if (unusable) {  // NaN or an infinity (a damaged or hand-made EXR): never measured, never fitted
+      for (int c = 0; c < 3; ++c) image.pixels[i * 3 + c] = 0.f;
+      ++out.non_finite;
+    }
+    out.saturated[i] = saturated || unusable;
   }
   out.radiance = std::move(image);
   return out;

@@ -146,15 +146,27 @@ std::string FramesJsonText(const std::vector<FrameRecord>& frames);
 // The frame's pixels as radiance (linear / exposure_scale; linear alone when
 // the scale is unknown), and a mask of saturated pixels (1 where any channel
 // is at or past the response's saturation code).
+// Pixels whose radiance is not finite (NaN or an infinity in the file, or
+// from the response) are set to 0 and flagged as saturated too: no
+// measurement or fit ever sees them (`non_finite` counts them).
 struct RadianceImage {
   Image radiance;  // RGB, unit of Ke (or relative linear when !scale_known)
   std::vector<uint8_t> saturated;
   bool scale_known = false;
+  size_t non_finite = 0;
 };
 // `values` / `header`, when given: the frame as read, before the response
 // (core/checks/radiometric_check.h measures its noise on the codes).
 RadianceImage LoadRadiance(const Bundle& bundle, const Frame& frame, Image* values = nullptr,
                            ImageHeader* header = nullptr);
+
+// The farthest a camera may be from the model's centre, in model extents: a
+// room photographed from outside it is within a few; 1e20 m broke the ray
+// caster.
+inline constexpr double kMaxCameraDistance = 10.0;
+// Why a pose cannot be this model's (the camera farther than
+// kMaxCameraDistance extents, or not finite); nullopt when it can.
+std::optional<std::string> ImplausiblePose(const Scene& scene, const Rigid3d& cam_from_world);
 
 // Warnings about a model's scale (see kMaxPlausibleExtent), empty when fine.
 std::optional<std::string> ScaleWarning(double extent_m);

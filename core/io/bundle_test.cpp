@@ -3,6 +3,7 @@
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -210,6 +211,28 @@ TEST_F(FramesTest, RadianceIsLinearOverExposureScale) {
   EXPECT_TRUE(r.scale_known);
   EXPECT_EQ(r.saturated[0], 0);
   EXPECT_EQ(r.saturated[1], 1);
+}
+
+// A float frame with NaN and infinite pixels: zero radiance there, flagged
+// unusable (with the saturated), counted; its finite pixels as they are.
+TEST_F(FramesTest, NonFinitePixelsAreLeftOut) {
+  const fs::path exr = root_ / "frames" / "a.exr";
+  auto out = OIIO::ImageOutput::create(exr.string());
+  const float values[12] = {0.5f, 0.5f, 0.5f, NAN, 0.1f, 0.1f, 0.2f, INFINITY, 0.2f, -INFINITY, 1.f, 1.f};
+  ASSERT_TRUE(out->open(exr.string(), OIIO::ImageSpec(4, 1, 3, OIIO::TypeDesc::FLOAT)));
+  ASSERT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, values));
+  out->close();
+  Bundle b;
+  b.root = root_;
+  b.frames =
+      ParseFrames(R"({"frames": [{"file": "frames/a.exr", "response": "linear", "exposure_scale": 1}]})",
+                  "frames.json", root_, nullptr);
+  const RadianceImage r = LoadRadiance(b, b.frames[0]);
+  EXPECT_EQ(r.non_finite, 3u);
+  EXPECT_EQ(r.saturated, (std::vector<uint8_t>{0, 1, 1, 1}));
+  EXPECT_FLOAT_EQ(r.radiance.at(0, 0, 1), 0.5f);
+  for (int x = 1; x < 4; ++x)
+    for (int c = 0; c < 3; ++c) EXPECT_EQ(r.radiance.at(x, 0, c), 0.f) << x << " " << c;
 }
 
 TEST(Scale, SuggestsTheLikelyUnitMistake) {

@@ -179,6 +179,24 @@ def case_errors_still_print_with_quiet(lumiere, source):
     expect(p.returncode == 2 and "expected v4l2:" in p.stderr, p.stderr)
 
 
+def case_numeric_flags_refuse_nan_and_infinity(lumiere, source):
+    """NaN passes every range check (it compares false with any bound): each floating-point flag
+    refuses it and the infinities as bad usage (exit 2), naming the flag, before any work."""
+    bundle = fixture(source, "room_diffuse")
+    with tempfile.TemporaryDirectory() as tmp:
+        for args in (("recover", bundle, "--out", os.path.join(tmp, "a"), "--budget", "nan"),
+                     ("recover", bundle, "--out", os.path.join(tmp, "b"), "--element-size", "nan"),
+                     ("render", bundle, "--materials", os.path.join(tmp, "m.json"), "--out",
+                      os.path.join(tmp, "r.exr"), "--scale", "NaN"),
+                     ("register", bundle, "--out", os.path.join(tmp, "c"), "--huber-px", "inf")):
+            p = run(lumiere, *args)
+            flag = args[-2]
+            says = "finite" in p.stderr or (args[-1].endswith("inf") and "not in range" in p.stderr)
+            expect(p.returncode == 2 and flag in p.stderr and says,
+                   f"{' '.join(args[-2:])}: exit {p.returncode}: {p.stderr}")
+        expect(os.listdir(tmp) == [], f"written: {os.listdir(tmp)}")
+
+
 def stderr_on_a_terminal(lumiere, *args):
     """Runs lumiere with stderr on a pseudo-terminal; (exit code, what the terminal got)."""
     master, slave = pty.openpty()

@@ -150,6 +150,23 @@ def case_non_planar_polygon_warns(lumiere, b):
     expect(json.loads(out)["scene"]["objects"][3]["triangles"] == 2, out)
 
 
+def case_implausible_cameras_are_refused(lumiere, b):
+    """A focal length or principal point no camera has, or a camera 1e20 m from the room (it broke the
+    ray caster): a clear error at the field, exit 2."""
+    path = os.path.join(b, "camera.json")
+    good = json.load(open(path))
+    for field, value, says in (("fx", 1e300, "focal length"), ("fy", 1e-300, "focal length"),
+                               ("cx", 1e12, "principal point")):
+        json.dump(dict(good, **{field: value}), open(path, "w"))
+        expect_error(lumiere, b, ["camera.json", f"'{field}'", says])
+    far = dict(good, cam_from_world={"R": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "t": [0, 0, 1e20]})
+    json.dump(far, open(path, "w"))
+    expect_error(lumiere, b, ["camera.json", "cam_from_world.t", "times its extent"])
+    json.dump(dict(good, cam_from_world={"R": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "t": [0, 0, 3]}), open(path, "w"))
+    code, out, err = run(lumiere, "info", b)
+    expect(code == 0, f"a camera 3 m away refused: {err}")
+
+
 def case_scale_warning(lumiere, b):
     obj = open(os.path.join(b, "scene.obj")).read().splitlines()
     scaled = []
