@@ -1,6 +1,7 @@
 // `lumiere capture --source v4l2:/dev/videoN | libcamera:N | replay:DIR
 // --out BUNDLE [--then recover]`.
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <iostream>
 #include <sstream>
@@ -25,7 +26,7 @@ std::vector<double> ParseStops(const std::string& text) {
     try {
       size_t used = 0;
       stops.push_back(std::stod(item, &used));
-      if (used != item.size()) throw std::invalid_argument(item);
+      if (used != item.size() || !std::isfinite(stops.back())) throw std::invalid_argument(item);
     } catch (const std::exception&) {
       throw CaptureError("--bracket: '" + item + "' is not a number of stops (e.g. --bracket -2,-1,0,1,2)",
                          CaptureFailure::kRequest);
@@ -91,12 +92,11 @@ CommandRun AddCaptureCommand(CLI::App& app, const std::function<bool()>& interru
           "--then recover needs the room's model: give --scene DIR (scene.obj, scene.mtl, tags.json, "
           "camera.json)",
           CaptureFailure::kRequest);
-    options->capture.frames = options->frames >= 0                       ? options->frames
-                              : options->source.rfind("replay:", 0) == 0 ? 0
-                                                                         : 1;
-    const std::string replayed = options->source.rfind("replay:", 0) == 0 ? options->source.substr(7) : "";
-    options->out =
-        CheckOutputFolder("--out", options->out, {replayed, options->scene}, options->force).string();
+    const bool replay = options->source.rfind("replay:", 0) == 0;
+    options->capture.frames = options->frames >= 0 ? options->frames : replay ? 0 : 1;
+    const std::vector<std::filesystem::path> inputs = {replay ? options->source.substr(7) : "",
+                                                       options->scene};
+    options->out = CheckOutputFolder("--out", options->out, inputs, options->force, "bundle").string();
     std::unique_ptr<FrameSource> source = OpenFrameSource(options->source, options->width, options->realtime);
     // RunCapture asks `interrupted` once before each frame: the progress line counts them.
     ProgressLine line(options->output.quiet, interrupted);

@@ -30,7 +30,7 @@ CaptureSummary RunCapture(FrameSource& source, const CaptureOptions& options,
                           const std::filesystem::path& out, const std::function<bool()>& interrupted) {
   options.Check();
   const auto start = std::chrono::steady_clock::now();
-  StagedDir staged(out);
+  StagedDir staged(out, "bundle");
   std::filesystem::create_directories(staged.path() / "frames");
   if (options.scene) {
     for (const char* name : {"scene.obj", "scene.mtl", "tags.json", "camera.json", "groups.json"}) {

@@ -21,17 +21,18 @@ ExportFormat ExportFormatNamed(const std::string& name) {
 
 ExportResult Export(ExportRequest request) {
   const std::string file = (request.dir / "materials.json").string();
-  // Nothing read is ever written over: not the recover folder, its
-  // materials.json or the bundle (core/base/output_folder.h).
-  const std::vector<fs::path> inputs = {request.dir, file, request.bundle};
-  request.out = request.format == ExportFormat::kMaps ? CheckOutputFolder("--out", request.out, inputs, false)
-                                                      : CheckOutputFile("--out", request.out, inputs);
-  if (request.format == ExportFormat::kObj)
-    CheckOutputFile("--out", fs::path(request.out).replace_extension(".mtl"), inputs);  // the MTL beside it
   const nlohmann::json doc = ReadJsonFile(file, file);
   ExportResult result;
   result.bundle = request.bundle;
   if (result.bundle.empty()) result.bundle = JsonField(doc, file)["lumiere"]["bundle"].String();
+  // Nothing read is ever written over: not the recover folder, its
+  // materials.json or the bundle (core/base/output_folder.h).
+  const std::vector<fs::path> inputs = {request.dir, file, result.bundle};
+  request.out = request.format == ExportFormat::kMaps ? CheckOutputFolder("--out", request.out, inputs, false)
+                                                      : CheckOutputFile("--out", request.out, inputs);
+  if (request.format == ExportFormat::kObj)
+    CheckOutputFile("--out", fs::path(request.out).replace_extension(".mtl"), inputs);  // the MTL beside it
+
   const Bundle bundle = LoadBundle(result.bundle);
   result.warnings = bundle.warnings;
   const auto materials = ReadExportMaterials(file, doc, bundle.scene);

@@ -1,5 +1,6 @@
 #include "core/base/output_folder.h"
 
+#include <fstream>
 #include <system_error>
 
 #include "core/base/error.h"
@@ -31,10 +32,27 @@ bool Within(const fs::path& inner, const fs::path& outer) {
   return true;
 }
 
+// The first line of `folder`'s marker ("" without one).
+std::string MarkerOf(const fs::path& folder) {
+  std::ifstream marker(folder / kOutputMarker);
+  std::string line;
+  std::getline(marker, line);
+  return line;
+}
+
+// Whether a folder between `target` and the input folder `source` (both
+// resolved, `target` inside `source`) is an earlier lumiere output: then
+// `target` is an output's file, not the input's.
+bool InEarlierOutput(const fs::path& target, const fs::path& source) {
+  for (fs::path p = target.parent_path(); p != source && Within(p, source); p = p.parent_path())
+    if (MarkerOf(p) == MarkerLine("output")) return true;
+  return false;
+}
+
 }  // namespace
 
 fs::path CheckOutputFolder(const std::string& flag, const fs::path& out, const std::vector<fs::path>& inputs,
-                           bool force) {
+                           bool force, const std::string& kind) {
   const fs::path normalised = Normalised(out);
   if (normalised.empty()) throw InputError(flag, "", "an output folder is needed");
   const fs::path target = Resolved(normalised);
@@ -47,32 +65,49 @@ fs::path CheckOutputFolder(const std::string& flag, const fs::path& out, const s
                            (source == target ? "the input '" : "a folder that holds the input '") +
                            input.string() + "'; lumiere never replaces its input: choose another folder");
   }
+  // Inside an input (BUNDLE/out), only an empty folder or an earlier output of
+  // this kind is replaced, even with --force: BUNDLE/frames is the input too.
+  bool inside_input = false;
+  for (const fs::path& input : inputs)
+    if (!input.empty() && Within(target, Resolved(input))) inside_input = true;
   std::error_code ec;
   const fs::file_status status = fs::status(normalised, ec);
   if (!fs::exists(status)) return normalised;
   if (!fs::is_directory(status))
     throw InputError(flag, "", "'" + normalised.string() + "' exists and is not a folder");
   const bool empty = fs::is_empty(normalised, ec);
-  const bool ours = fs::exists(normalised / kOutputMarker, ec);
-  if (!empty && !ours && !force)
-    throw InputError(flag, "",
-                     "'" + normalised.string() +
-                         "' exists and is not an earlier lumiere output (it would be replaced whole): "
-                         "choose another folder, remove it, or pass --force");
+  const bool ours = MarkerOf(normalised) == MarkerLine(kind);
+  if (!empty && !ours && (!force || inside_input))
+    throw InputError(
+        flag, "",
+        "'" + normalised.string() + "' exists and is not an earlier lumiere " + kind +
+            " (it would be replaced whole): choose another folder, remove it" +
+            (inside_input ? " (it is inside an input: --force does not apply)" : ", or pass --force"));
   return normalised;
 }
+
+std::string MarkerLine(const std::string& kind) { return "written by lumiere: " + kind; }
 
 fs::path CheckOutputFile(const std::string& flag, const fs::path& out, const std::vector<fs::path>& inputs) {
   const fs::path normalised = Normalised(out);
   if (normalised.empty() || !normalised.has_filename())
     throw InputError(flag, "", "an output file name is needed");
   const fs::path target = Resolved(normalised);
-  for (const fs::path& input : inputs)
-    if (!input.empty() && Resolved(input) == target)
-      throw InputError(flag, "",
-                       "'" + normalised.string() + "' is the input '" + input.string() +
-                           "'; lumiere never overwrites its input: choose another name");
   std::error_code ec;
+  const bool exists = fs::exists(normalised, ec);
+  for (const fs::path& input : inputs) {
+    if (input.empty()) continue;
+    const fs::path source = Resolved(input);
+    // The input itself, or a file that exists inside an input folder (a
+    // bundle's scene.obj, its camera.json beside an output camera.exr),
+    // unless it is inside an earlier output there (BUNDLE/out/render.exr).
+    if (source == target || (exists && Within(target, source) && !InEarlierOutput(target, source)))
+      throw InputError(flag, "",
+                       "'" + normalised.string() + "' is " +
+                           (source == target ? "the input '" + input.string() + "'"
+                                             : "a file of the input '" + input.string() + "'") +
+                           "; lumiere never overwrites its input: choose another name");
+  }
   if (fs::is_directory(normalised, ec))
     throw InputError(flag, "", "'" + normalised.string() + "' is a folder; a file name is expected");
   return normalised;

@@ -19,13 +19,20 @@ inline constexpr const char* kOutputMarker = ".lumiere-output";
 // trailing slash dropped). An InputError naming `flag` when it is one of
 // `inputs` or contains one (a folder above a bundle), when it exists as a
 // file, or when it is a folder that is neither empty nor an earlier lumiere
-// output, unless `force`. A folder inside an input (BUNDLE/out) is allowed.
+// output of `kind` (its marker says so), unless `force`. A folder inside an
+// input (BUNDLE/out) is allowed, but there `force` does not apply.
 std::filesystem::path CheckOutputFolder(const std::string& flag, const std::filesystem::path& out,
-                                        const std::vector<std::filesystem::path>& inputs, bool force);
+                                        const std::vector<std::filesystem::path>& inputs, bool force,
+                                        const std::string& kind = "output");
+
+// The marker's first line for an output of `kind` ("output": what recover,
+// register, response and export write; "bundle": what capture writes), so
+// that one kind never replaces the other unasked.
+std::string MarkerLine(const std::string& kind);
 
 // `out` for an output file, normalised: an InputError naming `flag` when it
-// is one of the `inputs` (a file read, or an input folder itself) or an
-// existing folder.
+// is one of the `inputs` (a file read, or an input folder itself), an
+// existing file inside an input folder, or an existing folder.
 std::filesystem::path CheckOutputFile(const std::string& flag, const std::filesystem::path& out,
                                       const std::vector<std::filesystem::path>& inputs);
 

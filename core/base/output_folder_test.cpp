@@ -48,6 +48,12 @@ TEST_F(OutputFolderTest, NeverTheInputNorAFolderAboveIt) {
   EXPECT_NE(Refusal([&] { CheckOutputFolder("--out", bundle / "frames" / "..", {bundle}, true); }), "");
   // Inside the bundle is allowed (capture --then recover writes BUNDLE/out).
   EXPECT_EQ(CheckOutputFolder("--out", bundle / "out", {bundle}, false), bundle / "out");
+  // But not over what the bundle holds, even with --force.
+  std::ofstream(bundle / "frames" / "frame0.png") << "x";
+  EXPECT_NE(
+      Refusal([&] { CheckOutputFolder("--out", bundle / "frames", {bundle}, true); }).find("inside an input"),
+      std::string::npos);
+  EXPECT_TRUE(fs::exists(bundle / "frames" / "frame0.png"));
   EXPECT_TRUE(fs::exists(bundle / "scene.obj"));
 }
 
@@ -60,7 +66,10 @@ TEST_F(OutputFolderTest, ReplacesOnlyEmptyFoldersAndEarlierOutputs) {
   EXPECT_NE(refused.find("not an earlier lumiere output"), std::string::npos) << refused;
   EXPECT_NE(refused.find("--force"), std::string::npos) << refused;
   EXPECT_EQ(CheckOutputFolder("--out", other, {}, true), other);
-  std::ofstream(other / kOutputMarker) << "";
+  std::ofstream(other / kOutputMarker) << MarkerLine("bundle") << "\n";           // a captured bundle
+  EXPECT_NE(Refusal([&] { CheckOutputFolder("--out", other, {}, false); }), "");  // not an output
+  EXPECT_EQ(CheckOutputFolder("--out", other, {}, false, "bundle"), other);
+  std::ofstream(other / kOutputMarker) << MarkerLine("output") << "\n";
   EXPECT_EQ(CheckOutputFolder("--out", other.string() + "/", {}, false), other);  // trailing slash dropped
   std::ofstream(root_ / "file") << "x";
   EXPECT_NE(Refusal([&] { CheckOutputFolder("--out", root_ / "file", {}, true); }).find("not a folder"),
@@ -74,6 +83,21 @@ TEST_F(OutputFolderTest, AnOutputFileIsNeverAnInput) {
   EXPECT_NE(Refusal([&] { CheckOutputFile("--out", root_ / "bundle", {}); }).find("is a folder"),
             std::string::npos);
   EXPECT_EQ(CheckOutputFile("--out", root_ / "render.exr", {obj}), root_ / "render.exr");
+  // An existing file inside an input folder is the input's (render's table beside camera.exr).
+  std::ofstream(root_ / "bundle" / "camera.json") << "{}";
+  EXPECT_NE(Refusal([&] {
+              CheckOutputFile("--out", root_ / "bundle" / "camera.json", {root_ / "bundle"});
+            }).find("a file of the input"),
+            std::string::npos);
+  EXPECT_EQ(CheckOutputFile("--out", root_ / "bundle" / "render.exr", {root_ / "bundle"}),
+            root_ / "bundle" / "render.exr");  // a new file there is fine
+  // An earlier output's file inside the bundle (BUNDLE/out, as capture --then recover writes) is not the
+  // input's.
+  fs::create_directories(root_ / "bundle" / "out");
+  std::ofstream(root_ / "bundle" / "out" / kOutputMarker) << MarkerLine("output") << "\n";
+  std::ofstream(root_ / "bundle" / "out" / "render.exr") << "x";
+  EXPECT_EQ(CheckOutputFile("--out", root_ / "bundle" / "out" / "render.exr", {root_ / "bundle"}),
+            root_ / "bundle" / "out" / "render.exr");
 }
 
 TEST_F(OutputFolderTest, StagedFoldersCarryTheMarkerAndDeadRunsAreCleanedUp) {
@@ -91,6 +115,7 @@ TEST_F(OutputFolderTest, StagedFoldersCarryTheMarkerAndDeadRunsAreCleanedUp) {
     ASSERT_EQ(staged.stale_removed().size(), 1u);
     EXPECT_EQ(staged.stale_removed()[0], dead);
     EXPECT_FALSE(fs::exists(dead));
+    EXPECT_FALSE(fs::exists(dead.string() + ".lock"));
     EXPECT_TRUE(fs::exists(live));
     WriteFileAtomic(staged.path() / "a.txt", "a");
     staged.Commit();
@@ -100,6 +125,18 @@ TEST_F(OutputFolderTest, StagedFoldersCarryTheMarkerAndDeadRunsAreCleanedUp) {
   EXPECT_EQ(FilesUnder(out), std::vector<std::string>{(out / "a.txt").string()});  // the marker is not listed
   for (const auto& entry : fs::directory_iterator(root_))  // no lock or staging folder of this run left
     EXPECT_EQ(entry.path().string().find(".out.partial-" + std::to_string(::getpid())), std::string::npos);
+}
+
+// A run killed between Commit's two renames left the previous output as
+// STAGING.old and no folder in its place: the next run puts it back.
+TEST_F(OutputFolderTest, ADeadRunsPreviousOutputIsPutBack) {
+  const fs::path out = root_ / "out", dead = root_ / ".out.partial-999999";
+  fs::create_directories(dead.string() + ".old");
+  std::ofstream(dead.string() + ".old/materials.json") << "{}";
+  std::ofstream(dead.string() + ".lock") << "";
+  StagedDir staged(out);
+  EXPECT_TRUE(fs::exists(out / "materials.json"));
+  EXPECT_FALSE(fs::exists(dead.string() + ".old"));
 }
 
 TEST_F(OutputFolderTest, SpecialFilesAreRefusedNotRead) {

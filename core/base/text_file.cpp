@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -74,10 +75,22 @@ void WriteFileAtomic(const std::filesystem::path& path, const std::string& conte
 
 namespace {
 
+// Whether `fd` (locked) is still the file at `path`: another run may have
+// removed a dead run's lock file, and made a new one, between our open and
+// our flock.
+bool SameFile(int fd, const std::filesystem::path& path) {
+  struct stat held {
+  }, named{};
+  return ::fstat(fd, &held) == 0 && ::stat(path.c_str(), &named) == 0 && held.st_dev == named.st_dev &&
+         held.st_ino == named.st_ino;
+}
+
 // Removes the staging folders of dead runs beside `final_path`: those whose
-// lock file no live process holds.
-std::vector<std::filesystem::path> RemoveStale(const std::filesystem::path& parent,
-                                               const std::string& prefix) {
+// lock file no live process holds. A dead run's earlier output (STAGING.old,
+// when it died between Commit's two renames) goes back to `final_path` if
+// nothing took its place, else it is removed.
+std::vector<std::filesystem::path> RemoveStale(const std::filesystem::path& parent, const std::string& prefix,
+                                               const std::filesystem::path& final_path) {
   std::vector<std::filesystem::path> removed;
   std::error_code ec;
   for (const auto& entry : std::filesystem::directory_iterator(parent, ec)) {
@@ -86,10 +99,13 @@ std::vector<std::filesystem::path> RemoveStale(const std::filesystem::path& pare
       continue;
     const int fd = ::open(entry.path().c_str(), O_RDWR | O_CLOEXEC | O_NOFOLLOW);
     if (fd < 0) continue;
-    if (::flock(fd, LOCK_EX | LOCK_NB) == 0) {
+    if (::flock(fd, LOCK_EX | LOCK_NB) == 0 && SameFile(fd, entry.path())) {
       const std::filesystem::path staging = parent / name.substr(0, name.size() - 5);
+      const std::filesystem::path old = staging.string() + ".old";
+      if (std::filesystem::exists(old, ec) && !std::filesystem::exists(final_path, ec))
+        std::filesystem::rename(old, final_path, ec);
+      std::filesystem::remove_all(old, ec);
       std::filesystem::remove_all(staging, ec);
-      std::filesystem::remove_all(staging.string() + ".old", ec);
       std::filesystem::remove(entry.path(), ec);
       removed.push_back(staging);
     }
@@ -100,22 +116,40 @@ std::vector<std::filesystem::path> RemoveStale(const std::filesystem::path& pare
 
 }  // namespace
 
-StagedDir::StagedDir(const std::filesystem::path& final_path) : final_(final_path.lexically_normal()) {
+StagedDir::StagedDir(const std::filesystem::path& final_path, const std::string& kind)
+    : final_(final_path.lexically_normal()) {
   if (!final_.has_filename() && final_.has_parent_path()) final_ = final_.parent_path();  // "out/"
   std::filesystem::path parent = final_.parent_path();
   if (parent.empty()) parent = ".";
   std::filesystem::create_directories(parent);
-  const std::string prefix = "." + final_.filename().string() + ".partial-";
-  stale_removed_ = RemoveStale(parent, prefix);
+  std::string prefix = ".";  // (appended, not "." + name: GCC 12 warns falsely of an overlap there)
+  prefix.append(final_.filename().string()).append(".partial-");
+  stale_removed_ = RemoveStale(parent, prefix, final_);
   staging_ = parent / (prefix + std::to_string(::getpid()));
   lock_path_ = staging_.string() + ".lock";
-  lock_fd_ = ::open(lock_path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
-  if (lock_fd_ < 0 || ::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0)
+  // The lock: made and locked, and still the file of that name once locked
+  // (else a cleaning run took it for a dead one's in between: again).
+  for (int attempt = 0; attempt < 8 && lock_fd_ < 0; ++attempt) {
+    const int fd = ::open(lock_path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
+    if (fd < 0) break;
+    if (::flock(fd, LOCK_EX | LOCK_NB) == 0 && SameFile(fd, lock_path_))
+      lock_fd_ = fd;
+    else
+      ::close(fd);
+  }
+  if (lock_fd_ < 0)
     throw std::runtime_error("cannot lock " + lock_path_.string() + ": " + std::strerror(errno));
-  std::error_code ec;
-  std::filesystem::remove_all(staging_, ec);
-  std::filesystem::create_directories(staging_);
-  WriteFileAtomic(staging_ / kOutputMarker, "written by lumiere; a later run may replace this folder\n");
+  try {
+    std::error_code ec;
+    std::filesystem::remove_all(staging_, ec);
+    std::filesystem::create_directories(staging_);
+    WriteFileAtomic(staging_ / kOutputMarker, MarkerLine(kind) + "\n");
+  } catch (...) {
+    std::error_code ec;
+    std::filesystem::remove_all(staging_, ec);
+    Unlock();
+    throw;
+  }
 }
 
 void StagedDir::Unlock() {

@@ -35,7 +35,9 @@ std::vector<std::string> FilesUnder(const std::filesystem::path& folder);
 // when the next run stages the same folder (stale_removed() names them).
 class StagedDir {
  public:
-  explicit StagedDir(const std::filesystem::path& final_path);
+  // `kind`: what the marker says it holds (core/base/output_folder.h,
+  // MarkerLine): "output", or "bundle" for a capture.
+  explicit StagedDir(const std::filesystem::path& final_path, const std::string& kind = "output");
   ~StagedDir();
   StagedDir(const StagedDir&) = delete;
   StagedDir& operator=(const StagedDir&) = delete;

@@ -270,7 +270,8 @@ std::vector<Frame> ParseFrames(const std::string& text, const std::string& file,
 
 std::optional<std::string> ImplausiblePose(const Scene& scene, const Rigid3d& cam_from_world) {
   const Eigen::AlignedBox3d bounds = scene.Bounds();
-  const double extent = std::max(bounds.sizes().maxCoeff(), kMinPlausibleExtent);
+  const double extent =
+      std::max(bounds.sizes().maxCoeff(), 1.0);  // a small sample may be shot from metres away
   const double distance = (cam_from_world.SourceOriginInTarget() - bounds.center()).norm();
   if (std::isfinite(distance) && distance <= kMaxCameraDistance * extent) return std::nullopt;
   std::ostringstream why;

@@ -160,9 +160,9 @@ struct RadianceImage {
 RadianceImage LoadRadiance(const Bundle& bundle, const Frame& frame, Image* values = nullptr,
                            ImageHeader* header = nullptr);
 
-// The farthest a camera may be from the model's centre, in model extents: a
-// room photographed from outside it is within a few; 1e20 m broke the ray
-// caster.
+// The farthest a camera may be from the model's centre, in model extents (at
+// least 1 m): a room photographed from outside it is within a few; 1e20 m
+// broke the ray caster.
 inline constexpr double kMaxCameraDistance = 10.0;
 // Why a pose cannot be this model's (the camera farther than
 // kMaxCameraDistance extents, or not finite); nullopt when it can.
