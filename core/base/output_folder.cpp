@@ -56,6 +56,9 @@ fs::path CheckOutputFolder(const std::string& flag, const fs::path& out, const s
   const fs::path normalised = Normalised(out);
   if (normalised.empty()) throw InputError(flag, "", "an output folder is needed");
   const fs::path target = Resolved(normalised);
+  // Inside an input (BUNDLE/out), only an empty folder or an earlier output of
+  // this kind is replaced, even with --force: BUNDLE/frames is the input too.
+  bool inside_input = false;
   for (const fs::path& input : inputs) {
     if (input.empty()) continue;
     const fs::path source = Resolved(input);
@@ -64,12 +67,8 @@ fs::path CheckOutputFolder(const std::string& flag, const fs::path& out, const s
                        "'" + normalised.string() + "' is " +
                            (source == target ? "the input '" : "a folder that holds the input '") +
                            input.string() + "'; lumiere never replaces its input: choose another folder");
+    if (Within(target, source)) inside_input = true;
   }
-  // Inside an input (BUNDLE/out), only an empty folder or an earlier output of
-  // this kind is replaced, even with --force: BUNDLE/frames is the input too.
-  bool inside_input = false;
-  for (const fs::path& input : inputs)
-    if (!input.empty() && Within(target, Resolved(input))) inside_input = true;
   std::error_code ec;
   const fs::file_status status = fs::status(normalised, ec);
   if (!fs::exists(status)) return normalised;
