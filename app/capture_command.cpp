@@ -136,10 +136,10 @@ CommandRun AddCaptureCommand(CLI::App& app, const std::function<bool()>& interru
     RecoverSettings recover;
     recover.request.bundle = options->out;
     recover.request.out = (std::filesystem::path(options->out) / "out").string();
-    // With --json, recovery's text stays off stdout (its progress too): the
-    // one document holds the materials.
+    // With --json, recovery's text stays off stdout (its progress too).
     recover.quiet = options->output.quiet || options->output.json;
-    const RecoverResult recovered = RunRecover(recover, interrupted);
+    const RecoverResult recovered = RunRecover(
+        recover, interrupted, "the captured bundle " + options->out + " is whole; recover wrote nothing");
     if (!options->output.json) return 0;
     doc["recover"] = {{"out", recover.request.out}, {"materials", recovered.materials}};
     PrintJson(doc);

@@ -1,7 +1,6 @@
 // lumiere: a thin main (docs/architecture.md): parse, run, one catch.
 // Exit codes: 0 success, 1 runtime failure, 2 bad input or bad usage.
 #include <CLI/CLI.hpp>
-#include <csignal>
 #include <cstdio>
 #include <iostream>
 
@@ -10,12 +9,12 @@
 #include "cli/build_info.h"
 #include "cli/exit_codes.h"
 #include "cli/flags.h"
+#include "cli/signals.h"
 #include "core/base/error.h"
 
 namespace {
 
-volatile std::sig_atomic_t g_interrupted = 0;
-void OnSignal(int) { g_interrupted = 1; }
+bool Interrupted() { return lumiere::SignalReceived() != 0; }
 
 void PrintVersion() {
   std::cout << "lumiere " << lumiere::Version() << "\n";
@@ -33,15 +32,15 @@ int main(int argc, char** argv) {
 
   std::vector<std::pair<CLI::App*, lumiere::CommandRun>> commands;
   commands.emplace_back(nullptr, lumiere::AddInfoCommand(app));
-  commands.emplace_back(nullptr, lumiere::AddDetectCommand(app, [] { return g_interrupted != 0; }));
+  commands.emplace_back(nullptr, lumiere::AddDetectCommand(app, Interrupted));
   commands.emplace_back(nullptr, lumiere::AddRegisterCommand(app));
-  commands.emplace_back(nullptr, lumiere::AddCalibrateCommand(app, [] { return g_interrupted != 0; }));
-  commands.emplace_back(nullptr, lumiere::AddRecoverCommand(app, [] { return g_interrupted != 0; }));
-  commands.emplace_back(nullptr, lumiere::AddRenderCommand(app, [] { return g_interrupted != 0; }));
+  commands.emplace_back(nullptr, lumiere::AddCalibrateCommand(app, Interrupted));
+  commands.emplace_back(nullptr, lumiere::AddRecoverCommand(app, Interrupted));
+  commands.emplace_back(nullptr, lumiere::AddRenderCommand(app, Interrupted));
   commands.emplace_back(nullptr, lumiere::AddExportCommand(app));
   commands.emplace_back(nullptr, lumiere::AddResponseCommand(app));
   commands.emplace_back(nullptr, lumiere::AddFlatFieldCommand(app));
-  commands.emplace_back(nullptr, lumiere::AddCaptureCommand(app, [] { return g_interrupted != 0; }));
+  commands.emplace_back(nullptr, lumiere::AddCaptureCommand(app, Interrupted));
   commands.emplace_back(nullptr, lumiere::AddDevicesCommand(app));
   commands.emplace_back(nullptr, lumiere::AddBenchCommand(app));
   lumiere::RefuseNonFiniteNumbers(&app);
@@ -55,9 +54,8 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : 2;
   }
   // Ctrl-C and SIGTERM stop long work at its next progress report; staged
-  // outputs are then removed, so nothing is left half-written.
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
+  // outputs are then removed, so nothing is left half-written (cli/signals.h).
+  lumiere::InstallSignalHandlers();
   return lumiere::RunWithExitCodes(
       [&] {
         if (version) {
@@ -69,5 +67,5 @@ int main(int argc, char** argv) {
         std::cout << app.help();
         return 0;
       },
-      [] { return g_interrupted != 0; });
+      lumiere::SignalReceived);
 }

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <functional>
+#include <string>
 
 #include "pipeline/recover.h"
 
@@ -17,7 +18,9 @@ struct RecoverSettings {
 
 // Registers, simulates, recovers and writes the output folder whole (or
 // nothing). `interrupted` says whether Ctrl-C or SIGTERM arrived (the run
-// then throws Cancelled).
-RecoverResult RunRecover(const RecoverSettings& settings, const std::function<bool()>& interrupted);
+// then throws Cancelled, saying `left_if_cancelled` when given: what an
+// earlier step of the command did write).
+RecoverResult RunRecover(const RecoverSettings& settings, const std::function<bool()>& interrupted,
+                         const std::string& left_if_cancelled = "");
 
 }  // namespace lumiere

@@ -6,6 +6,7 @@
 
 #include "app/commands.h"
 #include "app/recover.h"
+#include "cli/flags.h"
 #include "cli/output.h"
 #include "core/base/json_field.h"
 
@@ -91,6 +92,7 @@ CommandRun AddRecoverCommand(CLI::App& app, const std::function<bool()>& interru
   command->add_option(
       "--registration", request.registration,
       "Reuse an earlier registration.json (from `lumiere register`) instead of detecting the tags");
+  AddMaxMemoryFlag(command, &request.max_memory_gib);
   command->add_flag("--quiet", options->quiet, "No progress or summary on the terminal");
   command->add_flag("--json", options->json, "Print materials.json on stdout");
   return [options, interrupted] {
@@ -99,9 +101,16 @@ CommandRun AddRecoverCommand(CLI::App& app, const std::function<bool()>& interru
   };
 }
 
-RecoverResult RunRecover(const RecoverSettings& settings, const std::function<bool()>& interrupted) {
+RecoverResult RunRecover(const RecoverSettings& settings, const std::function<bool()>& interrupted,
+                         const std::string& left_if_cancelled) {
   TerminalProgress progress(settings.quiet, interrupted);
-  RecoverResult result = Recover(settings.request, progress, CancelToken(interrupted));
+  RecoverResult result;
+  try {
+    result = Recover(settings.request, progress, CancelToken(interrupted));
+  } catch (const Cancelled&) {
+    if (left_if_cancelled.empty()) throw;
+    throw Cancelled(left_if_cancelled);
+  }
   progress.Done();
   if (settings.json)
     std::cout << ToJsonText(result.materials, 2) << "\n";

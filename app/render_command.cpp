@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "app/commands.h"
+#include "cli/flags.h"
 #include "cli/output.h"
 #include "pipeline/render.h"
 
@@ -83,6 +84,7 @@ CommandRun AddRenderCommand(CLI::App& app, const std::function<bool()>& interrup
       ->check([](const std::string& value) {
         return std::stoi(value) % 2 ? "hemicube cells must be even, got " + value : std::string();
       });
+  AddMaxMemoryFlag(command, &request.max_memory_gib);
   AddOutputFlags(command, &options->output,
                  "Print the radiance table (the JSON written beside the image) on stdout, with \"written\"");
   return [options, interrupted] {

@@ -149,6 +149,7 @@ std::optional<RadianceImage> MergedRadiance(const Bundle& bundle, nlohmann::json
   out.scale_known = b.scale_per_exposure.has_value();
   if (out.scale_known)
     for (float& v : out.radiance.pixels) v = float(v / *b.scale_per_exposure);
+  MaskUnusable(0.0, &out);
   nlohmann::json files = nlohmann::json::array();
   for (size_t i : b.frames) files.push_back(bundle.frames[i].file);
   *description = {{"shots", b.frames.size()},

@@ -8,12 +8,20 @@
 
 namespace lumiere {
 
-int RunWithExitCodes(const std::function<int()>& run, const std::function<bool()>& interrupted) {
+namespace {
+
+int Interrupted(int signal, const char* left = "no output written") {
+  std::cerr << "\ninterrupted: " << left << "\n";
+  return signal > 0 ? 128 + signal : 130;
+}
+
+}  // namespace
+
+int RunWithExitCodes(const std::function<int()>& run, const std::function<int()>& signal_received) {
   try {
     return run();
-  } catch (const Cancelled&) {
-    std::cerr << "\ninterrupted: no output written\n";
-    return 130;
+  } catch (const Cancelled& e) {
+    return Interrupted(signal_received(), e.what());
   } catch (const CaptureError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return e.kind() == CaptureFailure::kRequest ? 2 : 1;
@@ -21,10 +29,7 @@ int RunWithExitCodes(const std::function<int()>& run, const std::function<bool()
     std::cerr << "error: " << e.what() << "\n";
     return 2;
   } catch (const std::exception& e) {
-    if (interrupted()) {
-      std::cerr << "\ninterrupted: no output written\n";
-      return 130;
-    }
+    if (const int signal = signal_received()) return Interrupted(signal);
     std::cerr << "error: " << e.what() << "\n";
     return 1;
   } catch (...) {

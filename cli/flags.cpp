@@ -21,4 +21,13 @@ void RefuseNonFiniteNumbers(CLI::App* app) {
   for (CLI::App* command : app->get_subcommands({})) RefuseNonFiniteNumbers(command);
 }
 
+void AddMaxMemoryFlag(CLI::App* command, double* gib) {
+  command
+      ->add_option("--max-memory", *gib,
+                   "GiB the radiosity's form factors (or the hierarchy's links) may take; a larger mesh is "
+                   "refused before it is built (docs/limits.md)")
+      ->check(CLI::Range(0.01, 1024.0))
+      ->capture_default_str();
+}
+
 }  // namespace lumiere

@@ -11,4 +11,8 @@ namespace lumiere {
 // option. Call it once all options are added.
 void RefuseNonFiniteNumbers(CLI::App* app);
 
+// --max-memory GIB: the most the radiosity's form factors (and hierarchical
+// radiosity's links) may take before the command refuses (docs/limits.md).
+void AddMaxMemoryFlag(CLI::App* command, double* gib);
+
 }  // namespace lumiere

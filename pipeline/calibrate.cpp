@@ -30,14 +30,6 @@ std::array<int, 2> GridSizeOption(const std::string& option, const std::string& 
   return *size;
 }
 
-void CheckTarget(const std::string& option, const std::function<void()>& check) {
-  try {
-    check();
-  } catch (const std::invalid_argument& e) {
-    throw InputError(option, "", e.what());
-  }
-}
-
 }  // namespace
 
 namespace {
@@ -93,7 +85,7 @@ CalibrateResult CalibrateCamera(const CalibrateRequest& request, ProgressSink& s
     if (request.square <= 0)
       throw InputError("--square", "", "the chessboard needs its square side, a positive length in metres");
     board.square_m = request.square;
-    CheckTarget("--chessboard", [&] { board.Check(); });
+    CheckOptions("--chessboard", [&] { board.Check(); });
     target = "chessboard " + request.chessboard;
     calibration.min_corners = board.Corners();
     for (const std::string& file : request.inputs) {
@@ -111,7 +103,7 @@ CalibrateResult CalibrateCamera(const CalibrateRequest& request, ProgressSink& s
       throw InputError("--spacing", "", "the aprilgrid needs its tag spacing, a positive ratio (e.g. 0.3)");
     grid.tag_size_m = request.tag_size;
     grid.spacing = request.spacing;
-    CheckTarget("--aprilgrid", [&] { grid.Check(); });
+    CheckOptions("--aprilgrid", [&] { grid.Check(); });
     target = "aprilgrid " + request.aprilgrid;
     calibration.min_corners = kMinAprilgridCorners;
     TagDetectorOptions detector_options;

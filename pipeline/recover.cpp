@@ -331,6 +331,12 @@ RecoverResult Recover(RecoverRequest settings, ProgressSink& shown, const Cancel
   CancellableProgress sink(shown, cancel);
   auto progress = [&](const char* stage) { return sink.Stage(stage); };
   Stopwatch clock;
+  settings.forward.radiosity.max_memory_gib = settings.max_memory_gib;
+  CheckOptions("options", [&] {
+    settings.forward.Check();
+    settings.recovery.Check();
+    settings.ladder.Check();
+  });
   settings.out =
       CheckOutputFolder("--out", settings.out, {settings.bundle, settings.registration}, settings.force)
           .string();
@@ -355,6 +361,10 @@ RecoverResult Recover(RecoverRequest settings, ProgressSink& shown, const Cancel
     sink.Warn({bundle.frames[photo.frame].file, "",
                std::to_string(photo.photo.non_finite) +
                    " pixels are not finite (NaN or infinite): left out of every measurement and fit"});
+  if (photo.photo.negative > 0)
+    sink.Warn({bundle.frames[photo.frame].file, "",
+               std::to_string(photo.photo.negative) +
+                   " pixels are negative beyond the noise: left out of every measurement and fit"});
   clock.Lap("radiance_image", "radiance image");
 
   // The budget's seconds left now, less the reserve for writing (kWriteSecondsPerPixel).

@@ -89,6 +89,11 @@ RenderResult Render(RenderRequest request, ProgressSink& sink, const CancelToken
   CancellableProgress line(sink, cancel);
   const auto start = std::chrono::steady_clock::now();
   Stopwatch clock;
+  request.forward.radiosity.max_memory_gib = request.hierarchical.max_memory_gib = request.max_memory_gib;
+  CheckOptions("options", [&] {
+    request.forward.Check();
+    request.hierarchical.Check();
+  });
   const std::vector<std::filesystem::path> inputs = {request.bundle, request.materials, request.registration};
   request.out = CheckOutputFile("--out", request.out, inputs).string();
   CheckOutputFile("--out", std::filesystem::path(request.out).replace_extension(".json"),

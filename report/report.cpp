@@ -220,13 +220,17 @@ ReportInput::Histogram MakeHistogram(const std::string& object, const Image& pho
   for (size_t i : pixels) values.push_back(luminance(photo, i));
   if (values.empty()) return h;
   std::sort(values.begin(), values.end());
-  h.top = values[std::min(values.size() - 1, values.size() * 995 / 1000)] * 1.25 + 1e-12;
+  h.top = std::max(values[std::min(values.size() - 1, values.size() * 995 / 1000)] * 1.25, 0.0) + 1e-12;
   h.photo.assign(bins, 0);
   h.synthetic.assign(bins, 0);
+  // Negative values (noise about black) in the first bin, the top's outliers in the last.
+  auto bin = [&](double v) {
+    const double x = std::max(0.0, v) / h.top * bins;
+    return x < bins ? int(x) : bins - 1;
+  };
   for (size_t i : pixels) {
-    h.photo[std::min(bins - 1, int(luminance(photo, i) / h.top * bins))] += 1.0 / pixels.size();
-    h.synthetic[std::min(bins - 1, int(std::max(0.0, luminance(synthetic, i)) / h.top * bins))] +=
-        1.0 / pixels.size();
+    h.photo[bin(luminance(photo, i))] += 1.0 / pixels.size();
+    h.synthetic[bin(luminance(synthetic, i))] += 1.0 / pixels.size();
   }
   return h;
 }

@@ -23,6 +23,7 @@
 
 #include "bench/suite/common.h"
 #include "cli/exit_codes.h"
+#include "cli/signals.h"
 
 #ifndef LUMIERE_SOURCE_DIR
 #define LUMIERE_SOURCE_DIR "."
@@ -122,17 +123,11 @@ int BenchMain(int argc, char** argv, const std::function<bool()>& interrupted) {
 }  // namespace
 }  // namespace lumiere
 
-namespace {
-volatile std::sig_atomic_t g_interrupted = 0;
-void OnSignal(int) { g_interrupted = 1; }
-}  // namespace
-
 // Exit codes as lumiere's: 0 success, 1 runtime failure, 2 bad input or
 // usage, 130 interrupted (nothing written).
 int main(int argc, char** argv) {
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
+  lumiere::InstallSignalHandlers(/*watchdog=*/false);
   return lumiere::RunWithExitCodes(
-      [&] { return lumiere::BenchMain(argc, argv, [] { return g_interrupted != 0; }); },
-      [] { return g_interrupted != 0; });
+      [&] { return lumiere::BenchMain(argc, argv, [] { return lumiere::SignalReceived() != 0; }); },
+      lumiere::SignalReceived);
 }

@@ -32,4 +32,12 @@ std::string AtLineColumn(int line, int column) {
 
 std::string AtField(const std::string& path) { return "field '" + path + "'"; }
 
+void CheckOptions(const std::string& source, const std::function<void()>& check) {
+  try {
+    check();
+  } catch (const std::invalid_argument& e) {
+    throw InputError(source, "", e.what());
+  }
+}
+
 }  // namespace lumiere

@@ -8,6 +8,7 @@
 // Expected, recoverable oddities (a degenerate polygon) are Warnings instead.
 #pragma once
 
+#include <functional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -30,9 +31,20 @@ class InputError : public std::runtime_error {
   std::string detail_;
 };
 
+// A size guard (docs/limits.md): the input needs more than a limit allows,
+// found before the allocation. Bad input (exit 2); `remedy` names the option
+// that raises the limit or what else helps.
+class LimitError : public InputError {
+ public:
+  LimitError(const std::string& what, const std::string& remedy)
+      : InputError("", "", "size limit: " + what + "; " + remedy) {}
+};
+
+// what(): what the interruption leaves, as the user is told it
+// ("interrupted: WHAT"): by default that nothing was written.
 class Cancelled : public std::runtime_error {
  public:
-  Cancelled() : std::runtime_error("cancelled") {}
+  explicit Cancelled(const std::string& left = "no output written") : std::runtime_error(left) {}
 };
 
 // A non-fatal finding about the input, shown to the user and kept in reports.
@@ -50,5 +62,10 @@ using Warnings = std::vector<Warning>;
 std::string AtLine(int line);
 std::string AtLineColumn(int line, int column);
 std::string AtField(const std::string& path);
+
+// Runs `check` (an options struct's Check()) and turns the
+// std::invalid_argument it throws into an InputError of `source` (a flag, or
+// "options"): a value out of range is bad usage (exit 2), before any work.
+void CheckOptions(const std::string& source, const std::function<void()>& check);
 
 }  // namespace lumiere

@@ -13,6 +13,7 @@
 #include <system_error>
 
 #include "core/base/error.h"
+#include "core/base/interrupt.h"
 #include "core/base/output_folder.h"
 
 namespace lumiere {
@@ -63,6 +64,10 @@ void WriteFileAtomic(const std::filesystem::path& path, const std::string& conte
       std::filesystem::remove(temporary);
       throw std::runtime_error("write failed: " + temporary.string());
     }
+  }
+  if (Interrupted()) {  // not renamed into place after a SIGINT or SIGTERM: an output is whole or absent
+    std::filesystem::remove(temporary);
+    throw Cancelled();
   }
   std::error_code ec;
   std::filesystem::rename(temporary, path, ec);
@@ -169,6 +174,7 @@ StagedDir::~StagedDir() {
 }
 
 void StagedDir::Commit() {
+  ThrowIfInterrupted();  // the staging folder is then removed: the output is whole or absent
   std::error_code ec;
   std::filesystem::path old;
   if (std::filesystem::exists(final_, ec)) {

@@ -71,32 +71,75 @@ Eigen::Vector3d NewellNormal(const std::vector<Eigen::Vector3d>& loop) {
   return n;
 }
 
+namespace {
+
+// The loop projected onto the plane of its Newell normal, and the area
+// tolerance (of the loop's squared extent) that the turns are judged with.
+struct PlaneLoop {
+  std::vector<Eigen::Vector2d> p;
+  double area_eps = 0;
+  bool ok = false;  // false: fewer than 3 vertices or no area
+
+  explicit PlaneLoop(const std::vector<Eigen::Vector3d>& loop) {
+    const int n = int(loop.size());
+    if (n < 3) return;
+    const Eigen::Vector3d normal = NewellNormal(loop);
+    if (!(normal.norm() > 0)) return;
+    // Project onto the plane spanned by (u, w) with u x w = normal direction.
+    const Eigen::Vector3d z = normal.normalized();
+    const Eigen::Vector3d u = z.unitOrthogonal();
+    const Eigen::Vector3d w = z.cross(u);
+    p.resize(n);
+    for (int i = 0; i < n; ++i) p[i] = {loop[i].dot(u), loop[i].dot(w)};
+    double extent2 = 0;
+    for (int i = 1; i < n; ++i) extent2 = std::max(extent2, (p[i] - p[0]).squaredNorm());
+    area_eps = 1e-12 * extent2;
+    ok = true;
+  }
+  double Turn(int a, int b, int c) const {
+    return (p[b] - p[a]).x() * (p[c] - p[a]).y() - (p[b] - p[a]).y() * (p[c] - p[a]).x();
+  }
+  // No vertex farther than 1e-6 of the loop's extent inside the line through
+  // its neighbours (the turn is that distance times their distance): a
+  // polygon of many vertices written with 7 decimals is convex.
+  bool Convex() const {
+    const int n = int(p.size());
+    const double tolerance = 1e-6 * std::sqrt(area_eps / 1e-12);
+    for (int i = 0; i < n; ++i) {
+      const int a = (i + n - 1) % n, c = (i + 1) % n;
+      if (Turn(a, i, c) < -std::max(area_eps, tolerance * (p[c] - p[a]).norm())) return false;
+    }
+    return true;
+  }
+};
+
+}  // namespace
+
+bool IsConvexLoop(const std::vector<Eigen::Vector3d>& loop) {
+  const PlaneLoop plane(loop);
+  return plane.ok && plane.Convex();
+}
+
 std::vector<std::array<int, 3>> TriangulateLoop(const std::vector<Eigen::Vector3d>& loop) {
   std::vector<std::array<int, 3>> triangles;
+  const PlaneLoop plane(loop);
+  if (!plane.ok) return triangles;
   const int n = int(loop.size());
-  if (n < 3) return triangles;
-  const Eigen::Vector3d normal = NewellNormal(loop);
-  if (!(normal.norm() > 0)) return triangles;
-  // Project onto the plane spanned by (u, w) with u x w = normal direction.
-  const Eigen::Vector3d z = normal.normalized();
-  const Eigen::Vector3d u = z.unitOrthogonal();
-  const Eigen::Vector3d w = z.cross(u);
-  std::vector<Eigen::Vector2d> p(n);
-  for (int i = 0; i < n; ++i) p[i] = {loop[i].dot(u), loop[i].dot(w)};
-
+  const std::vector<Eigen::Vector2d>& p = plane.p;
+  const double area_eps = plane.area_eps;
   auto cross2 = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c) {
     return (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
   };
-  // Scale for the area tolerance: the loop's squared extent.
-  double extent2 = 0;
-  for (int i = 1; i < n; ++i) extent2 = std::max(extent2, (p[i] - p[0]).squaredNorm());
-  const double area_eps = 1e-12 * extent2;
-
-  std::vector<int> remaining(n);
-  std::iota(remaining.begin(), remaining.end(), 0);
   auto emit = [&](int a, int b, int c) {
     if (cross2(p[a], p[b], p[c]) > area_eps) triangles.push_back({a, b, c});
   };
+  if (plane.Convex()) {  // every vertex an ear: ear clipping's fan from the last vertex
+    for (int i = 0; i + 3 < n; ++i) emit(n - 1, i, i + 1);
+    emit(n - 3, n - 2, n - 1);
+    return triangles;
+  }
+  std::vector<int> remaining(n);
+  std::iota(remaining.begin(), remaining.end(), 0);
   while (remaining.size() > 3) {
     const int m = int(remaining.size());
     int ear = -1;

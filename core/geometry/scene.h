@@ -82,6 +82,11 @@ Eigen::Vector3d NewellNormal(const std::vector<Eigen::Vector3d>& loop);
 // Triangulates a simple polygon loop by ear clipping in the plane of its
 // Newell normal. Returns triangles as index triples into `loop`, each with the
 // loop's orientation; zero-area ears (collinear runs) are dropped.
+// A convex loop (no reflex vertex in the plane of its Newell normal, within
+// round-off) is triangulated as a fan from its last vertex in linear time:
+// the triangles ear clipping makes of it. Ear clipping of any other loop
+// costs about n^2 (see kMaxConcaveVertices in core/io/obj_reader.h).
 std::vector<std::array<int, 3>> TriangulateLoop(const std::vector<Eigen::Vector3d>& loop);
+bool IsConvexLoop(const std::vector<Eigen::Vector3d>& loop);
 
 }  // namespace lumiere

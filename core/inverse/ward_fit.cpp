@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "core/inverse/ward.h"
 
@@ -88,7 +89,10 @@ struct EnergyBound {
 
 // The Ward fits' bounds and solve: rd, rs in [0, 1] with rd + rs <= 1 (a
 // one-sided penalty), each alpha in [0.005, 1] (log parameters).
-void SolveWard(ceres::Problem* problem, double* rd, double* rs, double* log_alpha, int alphas) {
+// Returns whether the solution is usable: Ceres finished on finite values.
+// An unusable one gets no covariance (Ceres' SVD of a non-finite Jacobian
+// does not return) and no standard errors.
+bool SolveWard(ceres::Problem* problem, double* rd, double* rs, double* log_alpha, int alphas) {
   problem->AddResidualBlock(EnergyBound::Create(), nullptr, rd, rs);
   for (int c = 0; c < 3; ++c) {
     problem->SetParameterLowerBound(rd, c, 0.0), problem->SetParameterUpperBound(rd, c, 1.0);
@@ -111,6 +115,10 @@ void SolveWard(ceres::Problem* problem, double* rd, double* rs, double* log_alph
   solver.linear_solver_type = ceres::DENSE_QR;
   ceres::Solver::Summary summary;
   ceres::Solve(solver, problem, &summary);
+  bool finite = std::isfinite(summary.final_cost);
+  for (int c = 0; c < 3; ++c) finite = finite && std::isfinite(rd[c]) && std::isfinite(rs[c]);
+  for (int c = 0; c < alphas; ++c) finite = finite && std::isfinite(log_alpha[c]);
+  return finite && summary.IsSolutionUsable();
 }
 
 // SVD with the pseudo-inverse: a channel without highlight leaves rs and
@@ -166,7 +174,7 @@ Rung FitIsotropic(const SpecularView& view, const ObjectData& d, const std::vect
   for (size_t j : subset)
     problem.AddResidualBlock(WardResidual::Create(view, d.entries[j], d.L[j], d.S[j], d.G[j], Ke),
                              new ceres::HuberLoss(huber), rd, rs, &log_alpha);
-  SolveWard(&problem, rd, rs, &log_alpha, 1);
+  const bool usable = SolveWard(&problem, rd, rs, &log_alpha, 1);
 
   Rung out;
   out.kind = RungKind::kIsotropic;
@@ -185,7 +193,7 @@ Rung FitIsotropic(const SpecularView& view, const ObjectData& d, const std::vect
   const double variance = rss / std::max<double>(1, 3.0 * subset.size() - 7);
   ceres::Covariance covariance(WardCovarianceOptions());
   const std::vector<std::pair<const double*, const double*>> blocks = {{rs, rs}, {&log_alpha, &log_alpha}};
-  if (covariance.Compute(blocks, &problem)) {
+  if (usable && std::isfinite(variance) && covariance.Compute(blocks, &problem)) {
     double crs[9], ca;
     covariance.GetCovarianceBlock(rs, rs, crs);
     covariance.GetCovarianceBlock(&log_alpha, &log_alpha, &ca);
@@ -195,7 +203,8 @@ Rung FitIsotropic(const SpecularView& view, const ObjectData& d, const std::vect
   const Scores s = Score(d, [&](size_t j) {
     return Eigen::Vector3d(out.rd.cwiseProduct(d.S[j]) + out.rs.cwiseProduct(D[j] + d.G[j]));
   });
-  out.error = s.error;
+  // A fit Ceres could not finish is never accepted.
+  out.error = usable ? s.error : std::numeric_limits<double>::infinity();
   out.bic = Bic(s.sad, 3 * d.L.size(), 7);
   out.threshold = GlossyThreshold(d, terms, out, D);
   return out;
@@ -332,7 +341,7 @@ Rung FitAnisotropic(const SpecularView& view, const ObjectData& d, const std::ve
     problem.AddResidualBlock(new ceres::AutoDiffCostFunction<AnisotropicResidual, 3, 3, 3, 2, 1>(
                                  new AnisotropicResidual(view, d.entries[j], t0, d.L[j], d.S[j], d.G[j], Ke)),
                              new ceres::HuberLoss(huber), rd, rs, log_alpha, &theta);
-  SolveWard(&problem, rd, rs, log_alpha, 2);
+  const bool usable = SolveWard(&problem, rd, rs, log_alpha, 2);
   // The convention: alpha_x <= alpha_y (x the smoother axis, along the brushing).
   double ax = std::exp(log_alpha[0]), ay = std::exp(log_alpha[1]);
   if (ax > ay) std::swap(ax, ay), theta += M_PI / 2;
@@ -350,7 +359,8 @@ Rung FitAnisotropic(const SpecularView& view, const ObjectData& d, const std::ve
     rss += (d.L[j] - out.rd.cwiseProduct(d.S[j]) - out.rs.cwiseProduct(D[j] + d.G[j])).squaredNorm();
   const double variance = rss / std::max<double>(1, 3.0 * subset.size() - 9);
   ceres::Covariance covariance(WardCovarianceOptions());
-  if (covariance.Compute({{rs, rs}, {log_alpha, log_alpha}, {&theta, &theta}}, &problem)) {
+  if (usable && std::isfinite(variance) &&
+      covariance.Compute({{rs, rs}, {log_alpha, log_alpha}, {&theta, &theta}}, &problem)) {
     double crs[9], ca[4], ct;
     covariance.GetCovarianceBlock(rs, rs, crs);
     covariance.GetCovarianceBlock(log_alpha, log_alpha, ca);
@@ -364,7 +374,8 @@ Rung FitAnisotropic(const SpecularView& view, const ObjectData& d, const std::ve
   const Scores s = Score(d, [&](size_t j) {
     return Eigen::Vector3d(out.rd.cwiseProduct(d.S[j]) + out.rs.cwiseProduct(D[j] + d.G[j]));
   });
-  out.error = s.error;
+  // A fit Ceres could not finish is never accepted.
+  out.error = usable ? s.error : std::numeric_limits<double>::infinity();
   out.bic = Bic(s.sad, 3 * d.L.size(), 9);
   out.threshold = GlossyThreshold(d, terms, out, D);
   return out;

@@ -6,7 +6,9 @@
 #include <sstream>
 #include <tuple>
 
+#include "core/base/format.h"
 #include "core/base/json_field.h"
+#include "core/base/robust.h"
 #include "core/base/text_file.h"
 #include "core/io/bundle_paths.h"
 #include "core/io/image_io.h"
@@ -239,7 +241,12 @@ std::vector<Frame> ParseFrames(const std::string& text, const std::string& file,
       }
       responses[response] = frame.response;
     }
-    if (auto scale = f.Optional("exposure_scale")) frame.exposure_scale = scale->PositiveNumber();
+    if (auto scale = f.Optional("exposure_scale")) {
+      frame.exposure_scale = scale->PositiveNumber();
+      if (*frame.exposure_scale < kMinExposureScale || *frame.exposure_scale > kMaxExposureScale)
+        scale->Fail("an exposure scale in [" + Significant(kMinExposureScale, 3) + ", " +
+                    Significant(kMaxExposureScale, 3) + "] (linear pixel value per unit of Ke)");
+    }
     frame.shot = int(i);  // absent shot id: a shot of its own
     if (auto shot = f.Optional("shot")) frame.shot = shot->Integer();
     if (auto t = f.Optional("exposure_time_s")) frame.exposure_time_s = t->PositiveNumber();
@@ -278,6 +285,26 @@ std::optional<std::string> ImplausiblePose(const Scene& scene, const Rigid3d& ca
   why << "the camera is " << distance << " m from the model's centre, more than " << kMaxCameraDistance
       << " times its extent (" << extent << " m): the pose, or the model's units, are wrong";
   return why.str();
+}
+
+std::optional<FieldProblem> ImplausibleExposure(const Scene& scene, const std::vector<Frame>& frames) {
+  const Material* brightest = nullptr;
+  for (const Material& m : scene.materials)
+    if (!m.ke_unknown && m.Ke.maxCoeff() > 0 && (!brightest || m.Ke.maxCoeff() > brightest->Ke.maxCoeff()))
+      brightest = &m;
+  if (!brightest) return std::nullopt;
+  for (size_t i = 0; i < frames.size(); ++i) {
+    if (!frames[i].exposure_scale) continue;
+    const double pixel = brightest->Ke.maxCoeff() * *frames[i].exposure_scale;
+    if (pixel >= kMinEmitterPixel && pixel <= kMaxEmitterPixel) continue;
+    return FieldProblem{
+        "frames[" + std::to_string(i) + "].exposure_scale",
+        "the brightest emitter (material '" + brightest->name + "', Ke " +
+            Significant(brightest->Ke.maxCoeff(), 3) + ") would have a linear pixel value of " +
+            Significant(pixel, 3) + ", outside the plausible [" + Significant(kMinEmitterPixel, 3) + ", " +
+            Significant(kMaxEmitterPixel, 3) + "]: exposure_scale or Ke (in the MTL file) is wrong"};
+  }
+  return std::nullopt;
 }
 
 std::string FramesJsonText(const std::vector<FrameRecord>& frames) {
@@ -351,6 +378,9 @@ Bundle LoadBundle(const fs::path& root, const BundleOptions& options) {
   b.frames =
       ParseFrames(ReadTextFile(root / "frames.json", frames_shown), frames_shown, root, &b.bundle_version);
 
+  if (auto problem = ImplausibleExposure(b.scene, b.frames))
+    throw InputError(frames_shown, AtField(problem->field), problem->why);
+
   if (b.frames.empty() && !b.KnownPose())
     throw InputError(frames_shown, AtField("frames"),
                      "no frames: an empty list is allowed only in a render-only bundle, whose "
@@ -392,6 +422,43 @@ Bundle LoadBundle(const fs::path& root, const BundleOptions& options) {
   return b;
 }
 
+namespace {
+
+// The noise of `image` (all channels): the MAD estimate from horizontal
+// neighbours' differences, on at most about a million of them.
+double NoiseSigma(const Image& image) {
+  std::vector<float> d;
+  const size_t n = size_t(image.width) * image.height;
+  const size_t step = std::max<size_t>(1, n / 1000000);
+  for (size_t i = 0; i + 1 < n; i += step) {
+    if ((i + 1) % size_t(image.width) == 0) continue;  // the row's last pixel
+    for (int c = 0; c < 3; ++c)
+      d.push_back(std::abs(image.pixels[(i + 1) * 3 + c] - image.pixels[i * 3 + c]));
+  }
+  return MadSigma(&d, std::sqrt(2.0));
+}
+
+}  // namespace
+
+void MaskUnusable(double black, RadianceImage* out) {
+  Image& image = out->radiance;
+  out->saturated.resize(size_t(image.width) * image.height, 0);
+  auto mask = [&](size_t i, size_t* count) {
+    for (int c = 0; c < 3; ++c) image.pixels[i * 3 + c] = 0.f;
+    out->saturated[i] = 1;
+    ++*count;
+  };
+  for (size_t i = 0, n = out->saturated.size(); i < n; ++i) {
+    const float* v = &image.pixels[i * 3];
+    if (!std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2])) mask(i, &out->non_finite);
+  }
+  const double floor = -(kNegativeSigmas * NoiseSigma(image) + black);
+  for (size_t i = 0, n = out->saturated.size(); i < n; ++i) {
+    const float* v = &image.pixels[i * 3];
+    if (std::min({v[0], v[1], v[2]}) < floor) mask(i, &out->negative);
+  }
+}
+
 RadianceImage LoadRadiance(const Bundle& bundle, const Frame& frame, Image* values, ImageHeader* header_out) {
   RadianceImage out;
   ImageHeader header;
@@ -418,7 +485,7 @@ RadianceImage LoadRadiance(const Bundle& bundle, const Frame& frame, Image* valu
   const double black = frame.black_level.value_or(0.0);
   out.saturated.assign(size_t(image.width) * image.height, 0);
   for (size_t i = 0, n = out.saturated.size(); i < n; ++i) {
-    bool saturated = false, unusable = false;
+    bool saturated = false;
     for (int c = 0; c < 3; ++c) {
       float& v = image.pixels[i * 3 + c];
       // Float (EXR) frames carry no code ceiling: they do not saturate here.
@@ -426,15 +493,11 @@ RadianceImage LoadRadiance(const Bundle& bundle, const Frame& frame, Image* valu
       double linear = response.ToLinear(v, c) - black;
       if (!flat.pixels.empty()) linear /= flat.pixels[i * 3 + c];
       v = float(linear * inverse_scale);
-      if (!std::isfinite(v)) unusable = true;
     }
-    if (unusable) {  // NaN or an infinity (a damaged or hand-made EXR): never measured, never fitted
-      for (int c = 0; c < 3; ++c) image.pixels[i * 3 + c] = 0.f;
-      ++out.non_finite;
-    }
-    out.saturated[i] = saturated || unusable;
+    out.saturated[i] = saturated;
   }
   out.radiance = std::move(image);
+  MaskUnusable(black * inverse_scale, &out);
   return out;
 }
 

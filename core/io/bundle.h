@@ -149,12 +149,21 @@ std::string FramesJsonText(const std::vector<FrameRecord>& frames);
 // Pixels whose radiance is not finite (NaN or an infinity in the file, or
 // from the response) are set to 0 and flagged as saturated too: no
 // measurement or fit ever sees them (`non_finite` counts them).
+// So are pixels with a channel below -(kNegativeSigmas x the frame's noise +
+// its black level): a little under zero is noise about a dark value, more is
+// a damaged or hand-made frame (`negative` counts them). The noise is the
+// median absolute difference of horizontal neighbours (core/base/robust.h).
+inline constexpr double kNegativeSigmas = 5.0;
 struct RadianceImage {
   Image radiance;  // RGB, unit of Ke (or relative linear when !scale_known)
   std::vector<uint8_t> saturated;
   bool scale_known = false;
   size_t non_finite = 0;
+  size_t negative = 0;
 };
+// Zeroes and flags (in `saturated`) the non-finite and the negative pixels of
+// out->radiance, as LoadRadiance does (`black`: the black level in its unit).
+void MaskUnusable(double black, RadianceImage* out);
 // `values` / `header`, when given: the frame as read, before the response
 // (core/checks/radiometric_check.h measures its noise on the codes).
 RadianceImage LoadRadiance(const Bundle& bundle, const Frame& frame, Image* values = nullptr,
@@ -167,6 +176,23 @@ inline constexpr double kMaxCameraDistance = 10.0;
 // Why a pose cannot be this model's (the camera farther than
 // kMaxCameraDistance extents, or not finite); nullopt when it can.
 std::optional<std::string> ImplausiblePose(const Scene& scene, const Rigid3d& cam_from_world);
+
+// exposure_scale (linear pixel value per unit of Ke) must lie in
+// [kMinExposureScale, kMaxExposureScale]; and where it and an emitter's Ke are
+// both known, the brightest emitter's pixel value (Ke x exposure_scale, its
+// largest channel) must lie in [kMinEmitterPixel, kMaxEmitterPixel]: below,
+// every lit surface would be under one code of an 8-bit photo; above, beyond
+// what any camera's linear output holds. The fixtures' lamps are 1-160.
+inline constexpr double kMinExposureScale = 1e-9;
+inline constexpr double kMaxExposureScale = 1e9;
+inline constexpr double kMinEmitterPixel = 1e-4;
+inline constexpr double kMaxEmitterPixel = 1e6;
+// Why the frames' exposure cannot be this scene's (see kMinEmitterPixel), with
+// the field at fault; nullopt when it can.
+struct FieldProblem {
+  std::string field, why;
+};
+std::optional<FieldProblem> ImplausibleExposure(const Scene& scene, const std::vector<Frame>& frames);
 
 // Warnings about a model's scale (see kMaxPlausibleExtent), empty when fine.
 std::optional<std::string> ScaleWarning(double extent_m);

@@ -235,6 +235,35 @@ TEST_F(FramesTest, NonFinitePixelsAreLeftOut) {
     for (int c = 0; c < 3; ++c) EXPECT_EQ(r.radiance.at(x, 0, c), 0.f) << x << " " << c;
 }
 
+// Negative pixels: a little under zero (within the noise) is kept, far under
+// it is left out and counted.
+TEST_F(FramesTest, NegativePixelsBeyondTheNoiseAreLeftOut) {
+  const fs::path exr = root_ / "frames" / "a.exr";
+  const int width = 64;
+  std::vector<float> values;
+  for (int x = 0; x < width; ++x)
+    for (int c = 0; c < 3; ++c) values.push_back(0.01f * ((x * 7 + c * 3) % 5 - 2));  // noise of about 0.014
+  for (int c = 0; c < 3; ++c) values[10 * 3 + c] = -1.f, values[20 * 3 + c] = -0.5f;
+  values[30 * 3 + 1] = -0.02f;  // one channel a little under: noise
+  auto out = OIIO::ImageOutput::create(exr.string());
+  ASSERT_TRUE(out->open(exr.string(), OIIO::ImageSpec(width, 1, 3, OIIO::TypeDesc::FLOAT)));
+  ASSERT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, values.data()));
+  out->close();
+  Bundle b;
+  b.root = root_;
+  b.frames =
+      ParseFrames(R"({"frames": [{"file": "frames/a.exr", "response": "linear", "exposure_scale": 1}]})",
+                  "frames.json", root_, nullptr);
+  const RadianceImage r = LoadRadiance(b, b.frames[0]);
+  EXPECT_EQ(r.negative, 2u);
+  EXPECT_EQ(r.non_finite, 0u);
+  EXPECT_EQ(r.saturated[10], 1);
+  EXPECT_EQ(r.saturated[20], 1);
+  EXPECT_EQ(r.saturated[30], 0);
+  EXPECT_EQ(r.radiance.at(10, 0, 0), 0.f);
+  EXPECT_FLOAT_EQ(r.radiance.at(30, 0, 1), -0.02f);
+}
+
 TEST(Scale, SuggestsTheLikelyUnitMistake) {
   EXPECT_FALSE(ScaleWarning(5.0));
   EXPECT_NE(ScaleWarning(20000.0)->find("millimetres (20.0"), std::string::npos);

@@ -6,6 +6,7 @@
 #include <map>
 #include <set>
 
+#include "core/base/format.h"
 #include "core/base/text_file.h"
 #include "core/io/bundle_paths.h"
 
@@ -110,6 +111,10 @@ class ObjParser {
       const std::string_view key = s.tokens[0];
       if (key == "v") {
         out_.scene.positions.push_back(Numbers<3>(s, 3, 7, "v x y z"));
+        if (out_.scene.positions.back().cwiseAbs().maxCoeff() > kMaxCoordinate)
+          Fail(s, "a vertex " + Significant(out_.scene.positions.back().cwiseAbs().maxCoeff(), 3) +
+                      " m from the origin; lumiere reads models within " + Significant(kMaxCoordinate, 3) +
+                      " m of it (scene.obj is in metres)");
       } else if (key == "vt") {
         const auto uvw = Numbers<3>(s, 1, 3, "vt u [v [w]]");
         out_.scene.texcoords.emplace_back(uvw[0], uvw[1]);
@@ -228,6 +233,10 @@ class ObjParser {
       polygon.normal.push_back(n.empty() ? -1 : int(Resolve(s, n, out_.scene.normals.size(), "normal")));
       if (polygon.position.size() > 1'000'000) Fail(s, "a face with over a million vertices");
     }
+    triangles_ += polygon.position.size() >= 3 ? polygon.position.size() - 2 : 0;
+    if (triangles_ > kMaxTriangles)
+      Fail(s, "the model passes " + std::to_string(kMaxTriangles) +
+                  " triangles, the most lumiere reads: simplify it (or merge coplanar faces) first");
     out_.scene.objects.back().polygons.push_back(std::move(polygon));
   }
 
@@ -272,10 +281,11 @@ class ObjParser {
           continue;
         }
         std::vector<Eigen::Vector3d> loop;
-        for (int i : q.position) loop.push_back(scene.positions[i]);
-        double diameter = 0;
-        for (const auto& a : loop)
-          for (const auto& b : loop) diameter = std::max(diameter, (a - b).norm());
+        Eigen::AlignedBox3d box;
+        for (int i : q.position) loop.push_back(scene.positions[i]), box.extend(scene.positions[i]);
+        // The polygon's size for the tolerances: its bounding box's diagonal
+        // (linear in the vertices; the diameter itself, for a rectangle).
+        const double diameter = box.diagonal().norm();
         const Eigen::Vector3d newell = NewellNormal(loop);
         if (!(newell.norm() > 1e-12 * diameter * diameter) || !(diameter > 0)) {
           warnings_->push_back({file_, AtLine(p.line), where + "degenerate polygon (zero area) skipped"});
@@ -292,6 +302,11 @@ class ObjParser {
           warnings_->push_back({file_, AtLine(p.line),
                                 where + "non-planar polygon (a vertex " + std::to_string(off_plane) +
                                     " m off its plane) triangulated"});
+        if (loop.size() > kMaxConcaveVertices && !IsConvexLoop(loop))
+          throw InputError(file_, AtLine(p.line),
+                           where + "a non-convex polygon of " + std::to_string(loop.size()) +
+                               " vertices, more than the " + std::to_string(kMaxConcaveVertices) +
+                               " lumiere triangulates: split it into smaller faces");
         const int polygon_index = int(polygons.size());
         const size_t first_triangle = object.triangles.size();
         for (const auto& t : TriangulateLoop(loop)) {
@@ -322,6 +337,7 @@ class ObjParser {
   Warnings* warnings_;
   ObjFile out_;
   int material_ = -1;
+  size_t triangles_ = 0;
   std::map<std::string, int> object_lines_;
   std::set<std::string> unknown_;
 };
@@ -370,6 +386,11 @@ std::vector<Material> ParseMtl(std::string_view text, const std::string& file, W
         throw InputError(
             file, AtLine(s.line),
             "negative emission: 'Ke' takes radiances >= 0, or '-1 -1 -1' for an emitter of unknown radiance");
+      } else if (!ke.allFinite() || ke.maxCoeff() > kMaxEmission) {
+        throw InputError(
+            file, AtLine(s.line),
+            "emission out of range: 'Ke' takes finite radiances up to " + Significant(kMaxEmission, 3) +
+                " (in the scene's unit; exposure_scale in frames.json turns them into pixel values)");
       } else {
         m.Ke = ke;
         m.ke_unknown = false;

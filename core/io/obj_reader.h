@@ -35,6 +35,23 @@ namespace lumiere {
 // deliberately bent quad.
 inline constexpr double kNonPlanarTolerance = 1e-3;
 
+// The largest emission `Ke` (any channel) read from an MTL file. The unit is
+// the scene's own (exposure_scale turns it into pixel values), so the bound is
+// only against overflow: the solver squares radiances and their products, and
+// 1e9 squared twice stays far inside a double; 1e100 did not.
+inline constexpr double kMaxEmission = 1e9;
+
+// A vertex farther from the origin (metres, any axis) is refused: a room in
+// millimetres is within 1e5; 1e30 made every face round to zero area.
+inline constexpr double kMaxCoordinate = 1e7;
+// A scene of more triangles is refused while it is read (a scanned room's
+// million fits; each triangle also costs the radiosity at least one element,
+// core/render/radiosity.h's memory limit).
+inline constexpr size_t kMaxTriangles = 2'000'000;
+// A non-convex polygon of more vertices is refused: ear clipping costs about
+// n^2 (4,096: about 0.1 s). Convex polygons of any size are a linear fan.
+inline constexpr size_t kMaxConcaveVertices = 4096;
+
 struct ObjFile {
   Scene scene;                       // materials hold the names used (not yet defined)
   std::vector<std::string> mtllibs;  // as written in the file

@@ -74,7 +74,7 @@ BudgetPlan PlanBudget(const Scene& scene, const TagSet* tags, const Camera& came
   for (const BudgetSetting& s : kSettings) {
     MeshOptions mesh;
     mesh.element_size = default_element_size * s.element_factor;
-    const double elements = double(BuildMesh(scene, mesh).elements.size());
+    const double elements = double(CountElements(scene, mesh));
     const int k = s.emitter_samples;
     plan.setting = s;
     plan.element_size = mesh.element_size;

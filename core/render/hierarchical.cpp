@@ -9,6 +9,7 @@
 #include <string>
 
 #include "core/base/error.h"
+#include "core/base/format.h"
 #include "core/geometry/raycaster.h"
 #include "core/render/form_factor.h"
 
@@ -30,6 +31,8 @@ void HierarchicalOptions::Check() const {
     throw std::invalid_argument("hierarchical min contribution must be >= 0, got " +
                                 std::to_string(min_contribution));
   if (!(tolerance > 0)) throw std::invalid_argument("hierarchical tolerance must be positive");
+  if (!(max_memory_gib > 0) || !std::isfinite(max_memory_gib))
+    throw std::invalid_argument("the memory limit must be a positive number of GiB");
 }
 
 namespace {
@@ -85,7 +88,7 @@ Element Child(const Element& parent, const std::array<Eigen::Vector3d, 4>& v, in
 HierarchicalRadiosity::HierarchicalRadiosity(const Scene& scene, const std::vector<Eigen::Vector3d>& rho,
                                              const HierarchicalOptions& options, const RayCaster* occluders,
                                              const std::vector<Eigen::Vector3d>* Ke, const Progress& progress)
-    : options_(options), occluders_(occluders) {
+    : options_(options), occluders_(occluders), progress_(progress) {
   options.Check();
   if (rho.size() != scene.objects.size())
     throw std::invalid_argument("hierarchical radiosity: " + std::to_string(rho.size()) +
@@ -276,12 +279,27 @@ void HierarchicalRadiosity::Subdivide(int node) {
 // face do not; or rays all blocked between elements that face each other),
 // to be refined once q has radiosity.
 void HierarchicalRadiosity::Link(int p, int q, const HierarchicalLink& link) {
-  if (link.unoccluded > 0 || link.spread > 0) nodes_[p].links.push_back(link);
+  if (link.unoccluded > 0 || link.spread > 0) nodes_[p].links.push_back(link), ++links_made_;
+}
+
+void HierarchicalRadiosity::Guard() {
+  if (++steps_ % 4096 != 0) return;
+  // Links made (an upper bound on those held: re-refinement drops some),
+  // twice over for the slack of the nodes' growing link vectors.
+  const double bytes =
+      double(nodes_.size()) * sizeof(HierarchicalNode) + 2.0 * double(links_made_) * sizeof(HierarchicalLink);
+  if (bytes > options_.max_memory_gib * double(1ull << 30))
+    throw LimitError("hierarchical refinement made " + std::to_string(nodes_.size()) + " nodes and " +
+                         std::to_string(links_made_) + " links, more than " +
+                         Significant(options_.max_memory_gib, 3) + " GiB",
+                     "--max-memory raises the limit, a larger --epsilon refines less");
+  if (progress_ && !progress_(double(stats_.iterations) / options_.max_iterations)) throw Cancelled();
 }
 
 // HSA's Refine: link p <- q when its error is small enough or neither may be
 // subdivided, else subdivide the larger and refine its children's links.
 void HierarchicalRadiosity::Refine(int p, int q) {
+  Guard();
   if (!Reachable(p, q)) return;
   const HierarchicalLink link = EstimateLink(p, q);
   if (!TooCoarse(p, link)) return Link(p, q, link);

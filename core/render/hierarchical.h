@@ -58,6 +58,9 @@ struct HierarchicalOptions {
   int visibility_samples = 2;  // v: v^2 rays per link, receiver points to source points
   int max_iterations = 64;     // gather + push-pull + re-refinement sweeps
   double tolerance = 1e-4;     // stop when max |dB| over the leaves <= tolerance x max B
+  // The nodes and links may take this many GiB; refinement that would pass
+  // it stops with a LimitError (a small epsilon on a large scene).
+  double max_memory_gib = 4;
   void Check() const;
 };
 
@@ -150,6 +153,9 @@ class HierarchicalRadiosity {
   void Gather(int node);
   double PushPull(int node, const Eigen::Vector3d& down, const Eigen::Vector3d& down_indirect);
   bool Reachable(int p, int q) const;
+  // Every few thousand refinement steps: the memory limit and the progress
+  // callback (Cancelled when it says stop).
+  void Guard();
 
   HierarchicalOptions options_;
   const RayCaster* occluders_;
@@ -158,6 +164,8 @@ class HierarchicalRadiosity {
   std::map<std::pair<int, int>, std::vector<int>> polygon_roots_;  // (object, polygon) -> roots
   HierarchicalStats stats_;
   double floor_ = 0, min_area_ = 0;
+  Progress progress_;
+  size_t steps_ = 0, links_made_ = 0;
 };
 
 }  // namespace lumiere

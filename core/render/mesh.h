@@ -5,6 +5,8 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cstdint>
+#include <string>
 #include <vector>
 
 #include "core/geometry/scene.h"
@@ -13,6 +15,10 @@ namespace lumiere {
 
 struct MeshOptions {
   double element_size = 0.3;  // metres, the longest element edge
+  // BuildMesh refuses (LimitError) a mesh of more elements, counted before
+  // any is stored; 0: no limit. `max_elements_why` says where it comes from.
+  size_t max_elements = 0;
+  std::string max_elements_why;
   void Check() const;
 };
 
@@ -41,5 +47,9 @@ struct Mesh {
 };
 
 Mesh BuildMesh(const Scene& scene, const MeshOptions& options);
+
+// How many elements BuildMesh makes, counting no further than stop_after + 1
+// (no element is stored).
+size_t CountElements(const Scene& scene, const MeshOptions& options, size_t stop_after = SIZE_MAX);
 
 }  // namespace lumiere

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "core/base/error.h"
+#include "core/base/format.h"
 #include "core/render/form_factor_rows.h"
 
 namespace lumiere {
@@ -28,6 +29,8 @@ void RadiosityOptions::Check() const {
     throw std::invalid_argument("single-ray form-factor threshold must be 0 to 1, got " +
                                 std::to_string(single_ray_below));
   if (!(tolerance > 0)) throw std::invalid_argument("tolerance must be positive");
+  if (!(max_memory_gib > 0) || !std::isfinite(max_memory_gib))
+    throw std::invalid_argument("the memory limit must be a positive number of GiB");
   if (max_iterations < 1) throw std::invalid_argument("max iterations must be >= 1");
   if (hemicube_cells < 2 || hemicube_cells > 4096 || hemicube_cells % 2)
     throw std::invalid_argument("hemicube cells must be even, 2 to 4096, got " +
@@ -36,10 +39,26 @@ void RadiosityOptions::Check() const {
     throw std::invalid_argument("hemicube samples must be 1 to 16, got " + std::to_string(hemicube_samples));
 }
 
+size_t RadiosityOptions::MaxElements() const {
+  return size_t(std::sqrt(max_memory_gib * double(1ull << 30) / sizeof(float)));
+}
+
+namespace {
+
+MeshOptions LimitedMesh(const RadiosityOptions& options) {
+  options.Check();
+  MeshOptions mesh = options.mesh;
+  mesh.max_elements = options.MaxElements();
+  mesh.max_elements_why =
+      "their form factors would take more than " + Significant(options.max_memory_gib, 3) + " GiB";
+  return mesh;
+}
+
+}  // namespace
+
 RadiositySystem::RadiositySystem(const Scene& scene, const RadiosityOptions& options,
                                  const RayCaster* occluders, const Progress& progress)
-    : mesh_(BuildMesh(scene, options.mesh)) {
-  options.Check();
+    : mesh_(BuildMesh(scene, LimitedMesh(options))) {
   const int n = size();
   f_.assign(size_t(n) * n, 0.0f);
   const std::unique_ptr<FormFactorRows> rows = MakeFormFactorRows(scene, mesh_, options, occluders);

@@ -69,6 +69,12 @@ struct RadiosityOptions {
   bool hemicube_near_averaging = true;
   double tolerance = 1e-7;  // Gauss-Seidel: stop when max |dB| <= tolerance x max B
   int max_iterations = 500;
+  // The form factors are a dense n x n float matrix: a mesh whose matrix
+  // would pass this many GiB is refused before it is built (LimitError). 4
+  // GiB is 32,768 elements, some hours of form factors on two cores.
+  double max_memory_gib = 4;
+  // The most elements max_memory_gib allows.
+  size_t MaxElements() const;
   void Check() const;
 };
 
