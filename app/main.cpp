@@ -11,6 +11,7 @@
 #include "cli/flags.h"
 #include "cli/signals.h"
 #include "core/base/error.h"
+#include "core/base/notice.h"
 
 namespace {
 
@@ -56,6 +57,12 @@ int main(int argc, char** argv) {
   // Ctrl-C and SIGTERM stop long work at its next progress report; staged
   // outputs are then removed, so nothing is left half-written (cli/signals.h).
   lumiere::InstallSignalHandlers();
+  // Notices (a dead run's staging removed) as "note:" lines, unless --quiet.
+  bool quiet = false;
+  for (auto& [command, run] : commands)
+    if (const CLI::Option* q = command->parsed() ? command->get_option_no_throw("--quiet") : nullptr)
+      quiet = quiet || q->count() > 0;
+  if (!quiet) lumiere::SetNoticeSink([](const std::string& line) { std::cerr << "note: " << line << "\n"; });
   return lumiere::RunWithExitCodes(
       [&] {
         if (version) {

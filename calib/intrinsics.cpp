@@ -120,6 +120,16 @@ ViewCorners FindChessboardCorners(const GreyImage& image, const ChessboardTarget
   view.width = image.width;
   view.height = image.height;
   view.expected = board.Corners();
+  // Too small for the board's squares at 4 pixels each (either way round);
+  // OpenCV's adaptive threshold asserts on a few pixels.
+  const int small_side = std::min(image.width, image.height),
+            large_side = std::max(image.width, image.height);
+  if (small_side < 4 * (std::min(board.cols, board.rows) + 1) ||
+      large_side < 4 * (std::max(board.cols, board.rows) + 1)) {
+    view.notes.push_back("the image (" + SizeText(image.width, image.height) + ") is too small for a " +
+                         SizeText(board.cols, board.rows) + " chessboard (4 pixels a square at least)");
+    return view;
+  }
   const cv::Mat grey = AsMat(image);
   std::vector<cv::Point2f> corners;
   const bool found = cv::findChessboardCorners(grey, cv::Size(board.cols, board.rows), corners,

@@ -66,8 +66,12 @@ std::vector<ExportMaterial> ReadExportMaterials(const std::string& file, const n
     if (auto map = entry->Optional("map")) {
       m.map = map->String();
       // A map is read (and embedded, or copied) from the recover folder only.
-      if (!ResolveInside(std::filesystem::path(file).parent_path(), m.map))
-        map->Fail("a path inside the folder of materials.json (relative, not leaving it)");
+      const auto path = ResolveInside(std::filesystem::path(file).parent_path(), m.map);
+      if (!path) map->Fail("a path inside the folder of materials.json (relative, not leaving it)");
+      std::error_code ec;
+      if (!std::filesystem::is_regular_file(*path, ec))
+        map->Error("the map '" + m.map + "' is not in the folder of materials.json (" +
+                   (std::filesystem::exists(*path, ec) ? "not a regular file" : "not found") + ")");
     }
     if (model == MaterialModel::kTextured && m.map.empty()) (*entry)["map"].Fail("the path of the rd map");
     if (model == MaterialModel::kEmitter) {

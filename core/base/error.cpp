@@ -3,14 +3,36 @@
 namespace lumiere {
 namespace {
 
+// `text` fit for a terminal line: control characters (a NUL cut messages
+// short) as \xHH, tabs and newlines kept; over `max` bytes, its start and
+// its length (a 10 MB token was echoed whole).
+std::string Printable(const std::string& text, size_t max) {
+  std::string out;
+  size_t i = 0;
+  for (; i < text.size() && out.size() < max; ++i) {
+    const unsigned char c = text[i];
+    if ((c < 0x20 && c != '\n' && c != '\t') || c == 0x7f) {
+      static const char kHex[] = "0123456789abcdef";
+      out += "\\x";
+      out += kHex[c >> 4];
+      out += kHex[c & 15];
+    } else {
+      out += char(c);
+    }
+  }
+  if (i < text.size()) out += "... (" + std::to_string(text.size()) + " bytes in all)";
+  return out;
+}
+
 std::string Compose(const std::string& file, const std::string& where, const std::string& what) {
-  std::string s = file;
+  constexpr size_t kMaxPart = 2000;
+  std::string s = Printable(file, kMaxPart);
   if (!where.empty()) {
     if (!s.empty()) s.append(": ");
-    s.append(where);
+    s.append(Printable(where, kMaxPart));
   }
   if (!s.empty()) s.append(": ");
-  s.append(what);
+  s.append(Printable(what, kMaxPart));
   return s;
 }
 

@@ -10,6 +10,24 @@
 
 namespace lumiere {
 
+namespace {
+
+// "line L, column C" of byte `offset` of `text`.
+std::string LineColumnAt(std::string_view text, size_t offset) {
+  int line = 1, column = 1;
+  for (size_t i = 0; i < offset && i < text.size(); ++i) {
+    if (text[i] == '\n') {
+      ++line;
+      column = 1;
+    } else {
+      ++column;
+    }
+  }
+  return AtLineColumn(line, column);
+}
+
+}  // namespace
+
 nlohmann::json ParseJson(std::string_view text, const std::string& file) {
   try {
     return nlohmann::json::parse(text.begin(), text.end());
@@ -17,27 +35,26 @@ nlohmann::json ParseJson(std::string_view text, const std::string& file) {
     // e.byte is the 1-based offset of the offending byte (past the end for a
     // truncated document).
     const size_t offset = e.byte == 0 ? 0 : std::min<size_t>(e.byte - 1, text.size());
-    int line = 1, column = 1;
-    for (size_t i = 0; i < offset; ++i) {
-      if (text[i] == '\n') {
-        ++line;
-        column = 1;
-      } else {
-        ++column;
-      }
-    }
     // nlohmann's message starts "[json.exception.parse_error.101] parse error at line..";
     // keep only the part after the last ": ".
     std::string message = e.what();
     if (auto colon = message.rfind(": "); colon != std::string::npos) message = message.substr(colon + 2);
-    throw InputError(file, AtLineColumn(line, column), "JSON syntax error: " + message);
+    throw InputError(file, LineColumnAt(text, offset), "JSON syntax error: " + message);
   } catch (const nlohmann::json::exception& e) {
     // Not a syntax error but a value the parser cannot hold (error 406: a
     // number too large for a double, found by fuzzing).
     std::string message = e.what();
     if (auto bracket = message.find("] "); bracket != std::string::npos)
       message = message.substr(bracket + 2);
-    throw InputError(file, "", "JSON value out of range: " + message);
+    // The parser gives no position, but names the number ("... parsing '1e999'"):
+    // its first occurrence in the text is where it is.
+    std::string where;
+    const size_t open = message.find('\''), close = message.rfind('\'');
+    if (open != std::string::npos && close > open + 1)
+      if (const size_t at = text.find(message.substr(open + 1, close - open - 1));
+          at != std::string_view::npos)
+        where = LineColumnAt(text, at);
+    throw InputError(file, where, "JSON value out of range: " + message);
   }
 }
 

@@ -14,6 +14,7 @@
 
 #include "core/base/error.h"
 #include "core/base/interrupt.h"
+#include "core/base/notice.h"
 #include "core/base/output_folder.h"
 
 namespace lumiere {
@@ -130,6 +131,8 @@ StagedDir::StagedDir(const std::filesystem::path& final_path, const std::string&
   std::string prefix = ".";  // (appended, not "." + name: GCC 12 warns falsely of an overlap there)
   prefix.append(final_.filename().string()).append(".partial-");
   stale_removed_ = RemoveStale(parent, prefix, final_);
+  for (const std::filesystem::path& stale : stale_removed_)
+    Notice("removed " + stale.string() + ", the staging folder of a run that did not finish");
   staging_ = parent / (prefix + std::to_string(::getpid()));
   lock_path_ = staging_.string() + ".lock";
   // The lock: made and locked, and still the file of that name once locked
