@@ -55,6 +55,7 @@ std::string ReadTextFile(const std::filesystem::path& path, const std::string& s
 }
 
 void WriteFileAtomic(const std::filesystem::path& path, const std::string& contents) {
+  ThrowIfInterrupted();
   const std::filesystem::path temporary = path.string() + ".tmp." + std::to_string(::getpid());
   {
     std::ofstream out(temporary, std::ios::binary | std::ios::trunc);

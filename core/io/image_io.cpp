@@ -22,6 +22,7 @@
 #include <stdexcept>
 
 #include "core/base/error.h"
+#include "core/base/interrupt.h"
 #include "core/base/module_loader.h"
 #include "core/base/text_file.h"
 #include "core/io/image_codecs.h"
@@ -400,12 +401,17 @@ void WriteAtomically(const std::filesystem::path& path,
   name.append(path.filename().string()).append(".tmp.").append(std::to_string(::getpid()));
   name.append(path.extension().string());
   const std::string temporary = (path.parent_path() / name).string();
+  ThrowIfInterrupted();  // a signal stops a run of writes between files (core/base/interrupt.h)
   std::error_code ec;
   try {
     write(temporary);
   } catch (...) {
     std::filesystem::remove(temporary, ec);
     throw;
+  }
+  if (Interrupted()) {
+    std::filesystem::remove(temporary, ec);
+    throw Cancelled();
   }
   std::filesystem::rename(temporary, path, ec);
   if (ec) {
