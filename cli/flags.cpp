@@ -25,7 +25,7 @@ void AddMaxMemoryFlag(CLI::App* command, double* gib) {
   command
       ->add_option("--max-memory", *gib,
                    "GiB the radiosity's form factors (or the hierarchy's links) may take; a larger mesh is "
-                   "refused before it is built (docs/limits.md)")
+                   "refused before it is built (docs/reliability.md)")
       ->check(CLI::Range(0.01, 1024.0))
       ->capture_default_str();
 }

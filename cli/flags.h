@@ -12,7 +12,7 @@ namespace lumiere {
 void RefuseNonFiniteNumbers(CLI::App* app);
 
 // --max-memory GIB: the most the radiosity's form factors (and hierarchical
-// radiosity's links) may take before the command refuses (docs/limits.md).
+// radiosity's links) may take before the command refuses (docs/reliability.md).
 void AddMaxMemoryFlag(CLI::App* command, double* gib);
 
 }  // namespace lumiere

@@ -27,7 +27,7 @@ struct RecoverRequest {
   DiffuseRecoveryOptions recovery;
   LadderOptions ladder;
   double element_size = 0;    // metres; 0: the model's largest extent / 16
-  double max_memory_gib = 4;  // the form factors' (and the hierarchy's) limit: docs/limits.md
+  double max_memory_gib = 4;  // the form factors' (and the hierarchy's) limit: docs/reliability.md
   std::string registration;   // reuse this registration.json (no detection)
   bool single_frame = false;  // read one frame even when the shots form a bracket
   double budget = 0;  // seconds for the whole run (core/render/budget.h); 0: the defaults, no deadline

@@ -23,7 +23,7 @@ struct RenderRequest {
   std::string
       registration;  // camera and pose from this registration.json ("": camera.json's pose, else the tags)
   double element_size = 0;         // metres; 0: the model's largest extent / 16
-  double max_memory_gib = 4;       // the form factors' (and the hierarchy's) limit: docs/limits.md
+  double max_memory_gib = 4;       // the form factors' (and the hierarchy's) limit: docs/reliability.md
   double scale = 1;                // the output's resolution as a fraction of the camera's
   std::string method = "raycast";  // raycast, hemicube, abuffer or hierarchical
   int hemicube_cells = 0;          // 0: the default

@@ -217,7 +217,8 @@ ReportInput::Histogram MakeHistogram(const std::string& object, const Image& pho
     return 0.2126 * im.pixels[3 * i] + 0.7152 * im.pixels[3 * i + 1] + 0.0722 * im.pixels[3 * i + 2];
   };
   std::vector<double> values;
-  for (size_t i : pixels) values.push_back(luminance(photo, i));
+  for (size_t i : pixels)  // (a NaN would break the sort's ordering)
+    if (const double v = luminance(photo, i); std::isfinite(v)) values.push_back(v);
   if (values.empty()) return h;
   std::sort(values.begin(), values.end());
   h.top = std::max(values[std::min(values.size() - 1, values.size() * 995 / 1000)] * 1.25, 0.0) + 1e-12;

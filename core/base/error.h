@@ -31,7 +31,7 @@ class InputError : public std::runtime_error {
   std::string detail_;
 };
 
-// A size guard (docs/limits.md): the input needs more than a limit allows,
+// A size guard (docs/reliability.md): the input needs more than a limit allows,
 // found before the allocation. Bad input (exit 2); `remedy` names the option
 // that raises the limit or what else helps.
 class LimitError : public InputError {

@@ -32,7 +32,20 @@ TEST(JsonField, NumbersTooLargeForADoubleAreInputErrors) {
   } catch (const InputError& e) {
     EXPECT_EQ(e.file(), "groups.json");
     EXPECT_NE(std::string(e.what()).find("out of range"), std::string::npos) << e.what();
+    EXPECT_EQ(e.where(), "line 1, column 15");  // where the number starts
   }
+}
+
+// Messages are one printable line per part: control characters escaped, a
+// huge part cut with its length.
+TEST(Errors, MessagesArePrintableAndBounded) {
+  const InputError nul(std::string("a\0b.json", 8), "", std::string("bad \x01") + std::string(5000, 'x'));
+  const std::string what = nul.what();
+  EXPECT_EQ(what.rfind("a\\x00b.json: bad \\x01", 0), 0u) << what.substr(0, 40);
+  EXPECT_NE(what.find("... (5005 bytes in all)"), std::string::npos);
+  EXPECT_LT(what.size(), 2100u);
+  EXPECT_THROW(CheckOptions("--x", [] { throw std::invalid_argument("out of range"); }), InputError);
+  EXPECT_NO_THROW(CheckOptions("--x", [] {}));
 }
 
 TEST(JsonField, WrongTypesNameTheFieldPath) {

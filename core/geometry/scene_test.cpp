@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace lumiere {
 namespace {
 
@@ -44,6 +46,30 @@ TEST(Scene, DropsZeroAreaEarsOfCollinearRuns) {
 TEST(Scene, DegenerateLoopsGiveNoTriangles) {
   EXPECT_TRUE(TriangulateLoop({{0, 0, 0}, {1, 1, 1}}).empty());
   EXPECT_TRUE(TriangulateLoop({{0, 0, 0}, {1, 1, 1}, {2, 2, 2}}).empty());
+}
+
+// A convex polygon takes the linear fan; it is the triangulation ear
+// clipping made of it (the fan from the last vertex), and a many-sided one
+// written with 7 decimals still counts as convex.
+TEST(Scene, ConvexPolygonsAreAFanFromTheLastVertex) {
+  std::vector<Eigen::Vector3d> hexagon;
+  for (int k = 0; k < 6; ++k) hexagon.emplace_back(std::cos(k * M_PI / 3), std::sin(k * M_PI / 3), 0);
+  EXPECT_TRUE(IsConvexLoop(hexagon));
+  const auto triangles = TriangulateLoop(hexagon);
+  const std::vector<std::array<int, 3>> fan = {{5, 0, 1}, {5, 1, 2}, {5, 2, 3}, {3, 4, 5}};
+  EXPECT_EQ(triangles, fan);
+  std::vector<Eigen::Vector3d> disc;
+  const int n = 100000;
+  for (int k = 0; k < n; ++k)
+    disc.emplace_back(std::round(0.3 * std::cos(2 * M_PI * k / n) * 1e7) / 1e7,
+                      std::round(0.3 * std::sin(2 * M_PI * k / n) * 1e7) / 1e7, 0);
+  EXPECT_TRUE(IsConvexLoop(disc));
+  double area = 0;  // the fan's slivers near the apex may round to nothing: the area is what counts
+  for (const auto& t : TriangulateLoop(disc)) area += TriangleArea2d(disc, t, Eigen::Vector3d::UnitZ());
+  EXPECT_NEAR(area, 0.5 * NewellNormal(disc).z(), 1e-9);
+  const std::vector<Eigen::Vector3d> l_shape = {{0, 0, 0}, {2, 0, 0}, {2, 1, 0},
+                                                {1, 1, 0}, {1, 2, 0}, {0, 2, 0}};
+  EXPECT_FALSE(IsConvexLoop(l_shape));
 }
 
 }  // namespace

@@ -81,6 +81,27 @@ TEST_P(Radiosity, UnitCubeWithAnEmittingCeiling) {
   for (int wall = 2; wall < 6; ++wall) EXPECT_NEAR(b[wall], 0.181836, 0.181836 * 0.01) << wall;
 }
 
+// The element count is known before any element is stored, and a mesh
+// whose form factors pass the memory limit is refused (not allocated).
+TEST(RadiosityLimits, ElementsCountedAndTheMemoryLimitHolds) {
+  const Scene scene = UnitCube(0.0);
+  MeshOptions mesh;
+  mesh.element_size = 0.25;
+  EXPECT_EQ(CountElements(scene, mesh), BuildMesh(scene, mesh).elements.size());
+  EXPECT_EQ(CountElements(scene, mesh), 6u * 16);
+  EXPECT_EQ(CountElements(scene, mesh, 10), 11u);  // stops once past the limit
+  RadiosityOptions options;
+  options.mesh.element_size = 0.01;  // 60,000 elements: 14 GB of form factors
+  try {
+    const RadiositySystem system(scene, options, nullptr);
+    FAIL() << "no limit";
+  } catch (const LimitError& e) {
+    EXPECT_NE(std::string(e.what()).find("needs more than 32768 elements"), std::string::npos) << e.what();
+  }
+  options.max_memory_gib = 0;
+  EXPECT_THROW(options.Check(), std::invalid_argument);
+}
+
 TEST_P(Radiosity, RowSumsAreOneInAClosedRoomAndReciprocityHolds) {
   const Scene scene = UnitCube(0.0);
   RadiosityOptions options = Options();

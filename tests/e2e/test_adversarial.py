@@ -175,7 +175,7 @@ def case_tiny_images(lumiere, source):
         with tempfile.TemporaryDirectory() as tmp:
             bundle = os.path.join(tmp, "b")
             write_bundle(bundle, width=width, height=height, camera=False)
-            for command in (["detect", os.path.join(bundle, "frames/frame0.png")],
+            for command in (["detect", os.path.join(bundle, "frames/shot0.png")],
                             ["register", bundle, "--out", os.path.join(tmp, "r")],
                             ["recover", bundle, "--out", os.path.join(tmp, "o")],
                             ["calibrate", "--bundles", bundle, "--out", os.path.join(tmp, "c.json")]):
