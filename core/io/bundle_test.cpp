@@ -108,6 +108,20 @@ class FramesTest : public ::testing::Test {
     fs::create_directories(root_ / "frames");
   }
   void TearDown() override { fs::remove_all(root_); }
+  // frames/a.exr of `width` x 1 float RGB pixels, read as a linear frame of exposure_scale 1.
+  RadianceImage RadianceOf(const std::vector<float>& values, int width) {
+    const fs::path exr = root_ / "frames" / "a.exr";
+    auto out = OIIO::ImageOutput::create(exr.string());
+    EXPECT_TRUE(out->open(exr.string(), OIIO::ImageSpec(width, 1, 3, OIIO::TypeDesc::FLOAT)));
+    EXPECT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, values.data()));
+    out->close();
+    Bundle b;
+    b.root = root_;
+    b.frames =
+        ParseFrames(R"({"frames": [{"file": "frames/a.exr", "response": "linear", "exposure_scale": 1}]})",
+                    "frames.json", root_, nullptr);
+    return LoadRadiance(b, b.frames[0]);
+  }
   fs::path root_;
 };
 
@@ -216,18 +230,8 @@ TEST_F(FramesTest, RadianceIsLinearOverExposureScale) {
 // A float frame with NaN and infinite pixels: zero radiance there, flagged
 // unusable (with the saturated), counted; its finite pixels as they are.
 TEST_F(FramesTest, NonFinitePixelsAreLeftOut) {
-  const fs::path exr = root_ / "frames" / "a.exr";
-  auto out = OIIO::ImageOutput::create(exr.string());
-  const float values[12] = {0.5f, 0.5f, 0.5f, NAN, 0.1f, 0.1f, 0.2f, INFINITY, 0.2f, -INFINITY, 1.f, 1.f};
-  ASSERT_TRUE(out->open(exr.string(), OIIO::ImageSpec(4, 1, 3, OIIO::TypeDesc::FLOAT)));
-  ASSERT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, values));
-  out->close();
-  Bundle b;
-  b.root = root_;
-  b.frames =
-      ParseFrames(R"({"frames": [{"file": "frames/a.exr", "response": "linear", "exposure_scale": 1}]})",
-                  "frames.json", root_, nullptr);
-  const RadianceImage r = LoadRadiance(b, b.frames[0]);
+  const RadianceImage r =
+      RadianceOf({0.5f, 0.5f, 0.5f, NAN, 0.1f, 0.1f, 0.2f, INFINITY, 0.2f, -INFINITY, 1.f, 1.f}, 4);
   EXPECT_EQ(r.non_finite, 3u);
   EXPECT_EQ(r.saturated, (std::vector<uint8_t>{0, 1, 1, 1}));
   EXPECT_FLOAT_EQ(r.radiance.at(0, 0, 1), 0.5f);
@@ -238,23 +242,13 @@ TEST_F(FramesTest, NonFinitePixelsAreLeftOut) {
 // Negative pixels: a little under zero (within the noise) is kept, far under
 // it is left out and counted.
 TEST_F(FramesTest, NegativePixelsBeyondTheNoiseAreLeftOut) {
-  const fs::path exr = root_ / "frames" / "a.exr";
   const int width = 64;
   std::vector<float> values;
   for (int x = 0; x < width; ++x)
     for (int c = 0; c < 3; ++c) values.push_back(0.01f * ((x * 7 + c * 3) % 5 - 2));  // noise of about 0.014
   for (int c = 0; c < 3; ++c) values[10 * 3 + c] = -1.f, values[20 * 3 + c] = -0.5f;
   values[30 * 3 + 1] = -0.02f;  // one channel a little under: noise
-  auto out = OIIO::ImageOutput::create(exr.string());
-  ASSERT_TRUE(out->open(exr.string(), OIIO::ImageSpec(width, 1, 3, OIIO::TypeDesc::FLOAT)));
-  ASSERT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, values.data()));
-  out->close();
-  Bundle b;
-  b.root = root_;
-  b.frames =
-      ParseFrames(R"({"frames": [{"file": "frames/a.exr", "response": "linear", "exposure_scale": 1}]})",
-                  "frames.json", root_, nullptr);
-  const RadianceImage r = LoadRadiance(b, b.frames[0]);
+  const RadianceImage r = RadianceOf(values, width);
   EXPECT_EQ(r.negative, 2u);
   EXPECT_EQ(r.non_finite, 0u);
   EXPECT_EQ(r.saturated[10], 1);

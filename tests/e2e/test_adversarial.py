@@ -32,6 +32,17 @@ def room(source, tmp):
     return bundle
 
 
+def room_with_frame(source, tmp, *oiiotool_ops):
+    """room(), its EXR frame edited by oiiotool OPS (exit 77, skipped, without oiiotool)."""
+    oiiotool = shutil.which("oiiotool")
+    if not oiiotool:
+        sys.exit(77)
+    bundle = room(source, tmp)
+    frame = os.path.join(bundle, "frames/frame0.exr")
+    subprocess.run([oiiotool, frame, *oiiotool_ops, "-o", frame], check=True)
+    return bundle
+
+
 def lumiere_run(lumiere, *args, timeout=120):
     """Runs lumiere; a signal (a crash) fails the case at once."""
     p = subprocess.run([lumiere, *args], capture_output=True, text=True, timeout=timeout)
@@ -133,14 +144,9 @@ def case_exposure_out_of_range(lumiere, source):
 
 def case_non_finite_pixels(lumiere, source):
     """SAMPLE. An EXR frame with a block of NaN and of infinities: recovered without them, counted."""
-    oiiotool = shutil.which("oiiotool")
-    if not oiiotool:
-        sys.exit(77)
     with tempfile.TemporaryDirectory() as tmp:
-        bundle = room(source, tmp)
-        frame = os.path.join(bundle, "frames/frame0.exr")
-        subprocess.run([oiiotool, frame, "--fill:color=nan,nan,nan", "100x100+500+300",
-                        "--fill:color=inf,-inf,inf", "60x60+400+380", "-o", frame], check=True)
+        bundle = room_with_frame(source, tmp, "--fill:color=nan,nan,nan", "100x100+500+300",
+                                 "--fill:color=inf,-inf,inf", "60x60+400+380")
         p = lumiere_run(lumiere, "recover", bundle, "--out", os.path.join(tmp, "out"), "--json")
         expect(p.returncode == 0, p.stderr[-3000:])
         expect("13600 pixels are not finite" in p.stderr, p.stderr[-3000:])
@@ -150,19 +156,15 @@ def case_non_finite_pixels(lumiere, source):
 def case_negative_pixels(lumiere, source):
     """SAMPLE. Half the frame at -1 (the JSON writer crashed once; the report's histogram indexed
     below its start): those pixels left out and counted, every output whole."""
-    oiiotool = shutil.which("oiiotool")
-    if not oiiotool:
-        sys.exit(77)
     with tempfile.TemporaryDirectory() as tmp:
-        bundle = room(source, tmp)
+        bundle = room_with_frame(source, tmp, "--fill:color=-1,-1,-1", "320x480+320+0")
         frame = os.path.join(bundle, "frames/frame0.exr")
-        subprocess.run([oiiotool, frame, "--fill:color=-1,-1,-1", "320x480+320+0", "-o", frame], check=True)
         p = lumiere_run(lumiere, "recover", bundle, "--out", os.path.join(tmp, "out"), "--json")
         expect(p.returncode == 0, p.stderr[-3000:])
         expect("153600 pixels are negative beyond the noise" in p.stderr, p.stderr[-3000:])
         expect(json.loads(p.stdout)["objects"], "no objects")
         # Noise about black (a noisy dark frame) is kept: nothing counted.
-        subprocess.run([oiiotool, os.path.join(source, "fixtures/room_diffuse/bundle/frames/frame0.exr"),
+        subprocess.run([shutil.which("oiiotool"), os.path.join(source, "fixtures/room_diffuse/bundle/frames/frame0.exr"),
                         "--noise:type=gaussian:mean=0:stddev=0.05", "-o", frame], check=True)
         p = lumiere_run(lumiere, "recover", bundle, "--out", os.path.join(tmp, "out2"))
         expect(p.returncode in (0, 1) and "negative beyond" not in p.stderr, p.stderr[-3000:])
