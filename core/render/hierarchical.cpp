@@ -119,6 +119,15 @@ HierarchicalRadiosity::HierarchicalRadiosity(const Scene& scene, const std::vect
   stats_.floor = floor_;
   stats_.min_area = min_area_;
 
+  // Before any link: about half the pairs of a room's roots face each other,
+  // each at least one link (twice over, as Guard counts them).
+  const double root_links = 0.5 * double(roots_.size()) * double(roots_.size());
+  if (2.0 * root_links * sizeof(HierarchicalLink) > options.max_memory_gib * double(1ull << 30))
+    throw LimitError("hierarchical radiosity's " + std::to_string(roots_.size()) +
+                         " roots (the model's polygons and triangles) need some " +
+                         Significant(root_links, 3) + " links, more than " +
+                         Significant(options.max_memory_gib, 3) + " GiB",
+                     "--max-memory raises the limit; merging the model's faces lowers the count");
   for (int p : roots_)
     for (int q : roots_)
       if (p != q) Refine(p, q);

@@ -221,6 +221,9 @@ def case_many_triangles(lumiere, source):
         p = lumiere_run(lumiere, "recover", bundle, "--out", os.path.join(tmp, "o"), timeout=60)
         refused(p, "size limit", "triangles, each at least one element", "--max-memory", "--element-size")
         print(f"refused after {time.monotonic() - start:.1f} s")
+        p = lumiere_run(lumiere, "render", bundle, "--materials", diffuse_materials(bundle, tmp), "--out",
+                        os.path.join(tmp, "h.exr"), "--method", "hierarchical", timeout=60)
+        refused(p, "size limit", "roots", "--max-memory")  # before any link
 
 
 def case_huge_polygons(lumiere, source):
