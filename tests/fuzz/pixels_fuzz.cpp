@@ -40,6 +40,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   std::vector<size_t> pixels(size_t(width) * height);
   std::iota(pixels.begin(), pixels.end(), size_t(0));
   const auto h = lumiere::MakeHistogram("o", photo, r.radiance, pixels, 32);
-  if (h.photo.size() != 32 || h.synthetic.size() != 32) __builtin_trap();
+  // No finite photo value: no histogram (empty); else 32 bins each.
+  if (h.photo.size() != h.synthetic.size() || (!h.photo.empty() && h.photo.size() != 32)) __builtin_trap();
   return 0;
 }
