@@ -65,5 +65,7 @@ std::vector<std::filesystem::path> ModuleCandidates();
 
 }  // namespace lumiere::codecs
 
-// The module's one exported symbol.
-extern "C" const lumiere::codecs::Table* lumiere_image_codecs_table();
+// The module's one exported symbol: a codecs::Table, returned as the type the
+// loader calls it through (core/base/module_loader.h; another type is
+// undefined behaviour, which UBSan's -fsanitize=function reported).
+extern "C" const void* lumiere_image_codecs_table();

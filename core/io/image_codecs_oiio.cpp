@@ -184,6 +184,6 @@ constexpr Table kTable = {kAbiVersion, Open, Header, ReadRgb, Close, WriteImage,
 }  // namespace
 }  // namespace lumiere::codecs
 
-extern "C" __attribute__((visibility("default"))) const lumiere::codecs::Table* lumiere_image_codecs_table() {
+extern "C" __attribute__((visibility("default"))) const void* lumiere_image_codecs_table() {
   return &lumiere::codecs::kTable;
 }
