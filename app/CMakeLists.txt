@@ -14,5 +14,15 @@ add_executable(lumiere
   render_command.cpp
   response_command.cpp
   flatfield_command.cpp
+  serve_command.cpp
 )
-lumiere_layer(lumiere app lumiere_cli)
+lumiere_layer(lumiere app lumiere_cli lumiere_service)
+
+# `cmake --install`: the executable in bin/, its modules in lib/lumiere/
+# (core/base/module_loader.h looks there), the service's systemd unit
+# (service/CMakeLists.txt).
+install(TARGETS lumiere RUNTIME DESTINATION bin)
+install(TARGETS lumiere_image_codecs LIBRARY DESTINATION lib/lumiere)
+if(TARGET lumiere_libcamera)
+  install(TARGETS lumiere_libcamera LIBRARY DESTINATION lib/lumiere)
+endif()

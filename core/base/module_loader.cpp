@@ -40,7 +40,11 @@ std::vector<std::filesystem::path> ModuleCandidates(const char* file, const char
   std::vector<std::filesystem::path> out;
   std::error_code ec;
   const std::filesystem::path executable = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (!ec) out.push_back(executable.parent_path() / file);
+  if (!ec) {
+    out.push_back(executable.parent_path() / file);
+    // Where `cmake --install` puts the modules: PREFIX/lib/lumiere beside PREFIX/bin.
+    out.push_back(executable.parent_path().parent_path() / "lib" / "lumiere" / file);
+  }
   if (build_path && (out.empty() || out.front() != build_path)) out.emplace_back(build_path);
   return out;
 }

@@ -12,8 +12,8 @@
 namespace lumiere {
 
 // Where a module is looked for: the path that `variable` names when it is
-// set (that one only), else beside the executable, then `build_path` (its
-// place in the build tree, for the tests; null for none).
+// set (that one only), else beside the executable, then in ../lib/lumiere/ from it (the install tree), then
+// `build_path` (its place in the build tree, for the tests; null for none).
 std::vector<std::filesystem::path> ModuleCandidates(const char* file, const char* variable,
                                                     const char* build_path);
 

@@ -1,0 +1,270 @@
+#include "service/server.h"
+
+#include <chrono>
+#include <thread>
+
+#include "cli/build_info.h"
+#include "core/base/error.h"
+#include "service/context.h"
+#include "service/http.h"
+#include "service/web_assets.h"
+
+namespace lumiere {
+namespace service {
+
+void SendJson(httplib::Response& res, int status, const nlohmann::json& body) {
+  res.status = status;
+  res.set_content(ToJsonText(body, 1) + "\n", "application/json");
+}
+
+void SendError(httplib::Response& res, int status, const std::string& message) {
+  SendJson(res, status, {{"error", message}, {"status", status}});
+}
+
+bool TakeStream(Context& c) {
+  if (++c.streams > kMaxStreams) {
+    --c.streams;
+    return false;
+  }
+  return true;
+}
+
+namespace {
+
+bool ChangesState(const std::string& method) {
+  return method != "GET" && method != "HEAD" && method != "OPTIONS";
+}
+
+// Every request, before its route: the Host, the size of what it sends, the
+// Origin of a state change, the token. Handled: refused (the response set).
+httplib::Server::HandlerResponse Guard(Context& c, const httplib::Request& req, httplib::Response& res) {
+  using R = httplib::Server::HandlerResponse;
+  res.set_header("X-Content-Type-Options", "nosniff");
+  res.set_header("X-Frame-Options", "SAMEORIGIN");
+  res.set_header("Referrer-Policy", "no-referrer");
+  res.set_header("Cache-Control", "no-store");
+  if (!c.access.HostAllowed(req.get_header_value("Host"))) {
+    SendError(
+        res, 403,
+        "Host '" + req.get_header_value("Host") + "' is not this service's (start it with --host NAME)");
+    return R::Handled;
+  }
+  const bool upload = req.method == "PUT" && req.path == "/api/scene";
+  const uint64_t limit = upload ? kMaxSceneUpload : kMaxJsonBody;
+  if (req.has_header("Content-Length")) {
+    const std::string length = req.get_header_value("Content-Length");
+    if (length.size() > 18 || length.find_first_not_of("0123456789") != std::string::npos ||
+        std::stoull(length) > limit) {
+      SendError(res, 413, "the body is over " + std::to_string(limit / 1024) + " KiB");
+      return R::Handled;
+    }
+  } else if (req.has_header("Transfer-Encoding") && !upload) {
+    SendError(res, 411, "a body needs a Content-Length");
+    return R::Handled;
+  }
+  if (ChangesState(req.method) &&
+      !c.access.OriginAllowed(req.get_header_value("Origin"), req.get_header_value("Host"))) {
+    SendError(res, 403,
+              "Origin '" + req.get_header_value("Origin") + "' may not change this service's state");
+    return R::Handled;
+  }
+  const bool open = req.path.rfind("/api/", 0) != 0 || (req.method == "POST" && req.path == "/api/session");
+  if (!open && !c.access.Authorised(req.get_header_value("Authorization"), req.get_header_value("Cookie"))) {
+    SendJson(res, 401,
+             {{"error", "a token is needed: POST /api/session {\"token\": ...} or Authorization: Bearer"},
+              {"status", 401},
+              {"login", true}});
+    return R::Handled;
+  }
+  return R::Unhandled;
+}
+
+void AddStaticRoutes(httplib::Server& server, Context& c) {
+  for (const WebAsset& asset : WebAssets()) {
+    const std::string path = asset.path == std::string("/index.html") ? "/" : asset.path;
+    server.Get(path, [asset](const httplib::Request&, httplib::Response& res) {
+      res.set_header("Content-Security-Policy",
+                     "default-src 'self'; img-src 'self' data: blob:; style-src 'self'; frame-src 'self'; "
+                     "object-src 'none'; base-uri 'none'; form-action 'self'");
+      res.set_content(std::string(asset.body), asset.type);
+    });
+  }
+  server.Post("/api/session", [&c](const httplib::Request& req, httplib::Response& res) {
+    nlohmann::json body;
+    try {
+      body = nlohmann::json::parse(req.body);
+    } catch (const nlohmann::json::exception&) {
+      return SendError(res, 400, "the request body: expected JSON {\"token\": \"...\"}");
+    }
+    if (!body.is_object() || !body.contains("token") || !body["token"].is_string())
+      return SendError(res, 400, "the request body: field 'token': expected a string");
+    if (!c.access.token_required()) return SendJson(res, 200, {{"token_required", false}});
+    const std::optional<std::string> session = c.access.Login(body["token"].get<std::string>());
+    if (!session) return SendError(res, 401, "the token is not this service's");
+    res.set_header("Set-Cookie", std::string(Access::kCookie) + "=" + *session +
+                                     "; Path=/; HttpOnly; SameSite=Strict" + (c.tls ? "; Secure" : ""));
+    SendJson(res, 200, {{"token_required", true}, {"session", "started"}});
+  });
+}
+
+nlohmann::json StatusJson(Context& c) {
+  const std::shared_ptr<const PreviewFrame> latest = c.preview.Latest();
+  nlohmann::json preview = {{"input", c.preview.InputName()}, {"frames", c.preview.frames()}};
+  if (latest) preview["size"] = {latest->width, latest->height};
+  if (!c.preview.last_error().empty()) preview["error"] = c.preview.last_error();
+  const std::optional<std::string> running = c.jobs.Running();
+  return {{"service", "lumiere"},
+          {"version", Version()},
+          {"source", c.options.source},
+          {"scene_version", c.store.LatestScene()},
+          {"busy", running.has_value()},
+          {"running", running ? nlohmann::json(*running) : nlohmann::json(nullptr)},
+          {"preview", preview},
+          {"token_required", c.access.token_required()},
+          {"controls", c.preview.HoldsCamera() ? nlohmann::json::array({"exposure_us", "gain", "bracket"})
+                                               : nlohmann::json::array()},
+          {"free_bytes", c.store.FreeBytes()}};
+}
+
+void AddPreviewRoutes(httplib::Server& server, Context& c) {
+  server.Get("/api/status",
+             [&c](const httplib::Request&, httplib::Response& res) { SendJson(res, 200, StatusJson(c)); });
+  server.Get("/api/snapshot.jpg", [&c](const httplib::Request&, httplib::Response& res) {
+    std::shared_ptr<const PreviewFrame> frame = c.preview.Latest();
+    if (!frame) frame = c.preview.WaitNewer(0, std::chrono::seconds(2));
+    if (!frame)
+      return SendError(res, 503,
+                       "no preview frame yet" +
+                           (c.preview.last_error().empty() ? std::string() : ": " + c.preview.last_error()));
+    res.set_header("X-Frame-Sequence", std::to_string(frame->sequence));
+    res.set_content(frame->jpeg, "image/jpeg");
+  });
+  server.Get("/api/tags", [&c](const httplib::Request&, httplib::Response& res) {
+    std::shared_ptr<const PreviewFrame> frame = c.preview.Latest();
+    if (!frame) frame = c.preview.WaitNewer(0, std::chrono::seconds(2));
+    if (!frame) return SendError(res, 503, "no preview frame yet");
+    nlohmann::json body = frame->tags;
+    body["sequence"] = frame->sequence;
+    body["size"] = {frame->width, frame->height};
+    body["detect_ms"] = frame->detect_ms;
+    SendJson(res, 200, body);
+  });
+  server.Get("/api/preview.mjpg", [&c](const httplib::Request&, httplib::Response& res) {
+    if (!TakeStream(c))
+      return SendError(res, 503, "too many streams at once (" + std::to_string(kMaxStreams) + ")");
+    auto seen = std::make_shared<uint64_t>(0);
+    res.set_chunked_content_provider(
+        "multipart/x-mixed-replace; boundary=lumiereframe",
+        [&c, seen](size_t, httplib::DataSink& sink) {
+          while (!c.stopping) {
+            std::shared_ptr<const PreviewFrame> frame =
+                c.preview.WaitNewer(*seen, std::chrono::milliseconds(500));
+            if (!frame) continue;
+            *seen = frame->sequence;
+            const std::string head = "--lumiereframe\r\nContent-Type: image/jpeg\r\nContent-Length: " +
+                                     std::to_string(frame->jpeg.size()) + "\r\n\r\n";
+            return sink.write(head.data(), head.size()) &&
+                   sink.write(frame->jpeg.data(), frame->jpeg.size()) && sink.write("\r\n", 2);
+          }
+          return false;
+        },
+        [&c](bool) { --c.streams; });
+  });
+}
+
+void Configure(httplib::Server& server, Context& c) {
+  server.new_task_queue = [] { return new httplib::ThreadPool(kThreads); };
+  server.set_read_timeout(kReadTimeoutS, 0);
+  server.set_write_timeout(kWriteTimeoutS, 0);
+  server.set_keep_alive_timeout(5);
+  server.set_keep_alive_max_count(1000);
+  server.set_payload_max_length(kMaxSceneUpload);
+  server.set_pre_routing_handler(
+      [&c](const httplib::Request& req, httplib::Response& res) { return Guard(c, req, res); });
+  server.set_exception_handler([](const httplib::Request&, httplib::Response& res, std::exception_ptr e) {
+    try {
+      std::rethrow_exception(e);
+    } catch (const InputError& error) {
+      SendError(res, 400, error.what());
+    } catch (const std::exception& error) {
+      SendError(res, 500, error.what());
+    } catch (...) {
+      SendError(res, 500, "an unknown error");
+    }
+  });
+  server.set_error_handler([](const httplib::Request&, httplib::Response& res) {
+    if (res.body.empty()) SendError(res, res.status, res.status == 404 ? "no such resource" : "refused");
+  });
+}
+
+std::pair<std::string, int> SplitListen(const std::string& listen) {
+  const size_t colon = listen.rfind(':');
+  if (colon == std::string::npos || colon + 1 == listen.size())
+    throw InputError("--listen", "", "expected HOST:PORT (e.g. 127.0.0.1:8080), got '" + listen + "'");
+  std::string host = listen.substr(0, colon);
+  if (host.size() > 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
+  const std::string port = listen.substr(colon + 1);
+  if (port.find_first_not_of("0123456789") != std::string::npos || port.size() > 5 || std::stoi(port) > 65535)
+    throw InputError("--listen", "", "'" + port + "' is not a port (0-65535; 0: any free one)");
+  return {host, std::stoi(port)};
+}
+
+}  // namespace
+}  // namespace service
+
+void RunService(const ServiceOptions& options, const std::function<bool()>& stop,
+                const std::function<void(const ServiceStarted&)>& started) {
+  using namespace service;
+  const auto [host, port] = SplitListen(options.listen);
+  if (options.tls_cert.empty() != options.tls_key.empty())
+    throw InputError("--tls-cert and --tls-key", "", "give both, or neither");
+  ServiceStarted said;
+  std::string token;
+  if (!IsLoopback(host)) {
+    said.token_file = options.token_file.empty() ? options.data / "token" : options.token_file;
+    std::filesystem::create_directories(options.data);
+    bool created = false;
+    token = ReadOrCreateToken(said.token_file, &created);
+    if (created) said.token = token;
+  }
+  const bool replay = options.source.rfind("replay:", 0) == 0;
+  std::unique_ptr<PreviewInput> input = replay ? ReplayPreview(options.source.substr(7), options.preview_fps)
+                                               : DevicePreview(options.source, options.width);
+  std::filesystem::create_directories(options.data);
+  Context c(options, std::move(input), TagLayout{}, token);
+  if (!options.scene.empty()) c.store.AddScene(options.scene, /*move=*/false, /*same_as_latest=*/true);
+  said.scene_version = c.store.LatestScene();
+  if (said.scene_version > 0) c.preview.SetLayout(ReadTagLayout(c.store.SceneDir(said.scene_version)));
+
+  std::unique_ptr<httplib::Server> server;
+  if (!options.tls_cert.empty()) {
+    server = std::make_unique<httplib::SSLServer>(options.tls_cert.c_str(), options.tls_key.c_str());
+    if (!server->is_valid())
+      throw InputError("--tls-cert / --tls-key", "", "cannot load " + options.tls_cert.string());
+    c.tls = true;
+  } else {
+    server = std::make_unique<httplib::Server>();
+  }
+  Configure(*server, c);
+  AddStaticRoutes(*server, c);
+  AddPreviewRoutes(*server, c);
+  AddCaptureRoutes(*server, c);
+  AddSceneRoutes(*server, c);
+  said.port = port == 0 ? server->bind_to_any_port(host) : (server->bind_to_port(host, port) ? port : -1);
+  if (said.port < 0)
+    throw std::runtime_error("--listen " + options.listen + ": cannot listen there (in use?)");
+  const std::string shown_host = host.find(':') != std::string::npos ? "[" + host + "]" : host;
+  said.url =
+      std::string(c.tls ? "https" : "http") + "://" + shown_host + ":" + std::to_string(said.port) + "/";
+  c.preview.Start();
+  std::thread listener([&] { server->listen_after_bind(); });
+  started(said);
+  while (!stop()) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  c.stopping = true;
+  c.jobs.Shutdown();
+  server->stop();
+  listener.join();
+  c.preview.Stop();
+}
+
+}  // namespace lumiere
