@@ -6,6 +6,7 @@
 #include "app/commands.h"
 #include "cli/flags.h"
 #include "core/base/error.h"
+#include "core/base/interrupt.h"
 #include "service/server.h"
 
 namespace lumiere {
@@ -76,15 +77,20 @@ CommandRun AddServeCommand(CLI::App& app, const std::function<bool()>& interrupt
     s.keep_free = ParseSize(options->keep_free);
     s.executable = std::filesystem::read_symlink("/proc/self/exe");
     if (s.data.empty()) throw InputError("--data", "", "a folder is needed");
+    // The service ends its jobs itself on SIGTERM (Jobs::Shutdown) and must
+    // still write their records: the process-wide interrupt, which refuses
+    // every commit after the signal (core/base/interrupt.h), is not its.
+    SetInterruptCheck(nullptr);
     RunService(s, interrupted, [](const ServiceStarted& started) {
-      std::cout << "lumiere serve: listening on " << started.url << " (scene version "
-                << started.scene_version << ")\n";
+      // The token first: the "listening" line is the last that starting prints.
       if (!started.token.empty())
         std::cout << "token (shown once; kept in " << started.token_file.string() << "): " << started.token
                   << "\n";
       else if (!started.token_file.empty())
         std::cout << "clients need the token in " << started.token_file.string() << "\n";
-      std::cout << std::flush;
+      std::cout << "lumiere serve: listening on " << started.url << " (scene version "
+                << started.scene_version << ")\n"
+                << std::flush;
     });
     std::cout << "lumiere serve: stopped\n";
     return 0;

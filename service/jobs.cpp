@@ -6,7 +6,6 @@
 #include "capture/capture_session.h"
 #include "capture/devices.h"
 #include "core/base/error.h"
-#include "core/base/interrupt.h"
 #include "core/base/json_field.h"
 #include "service/worker.h"
 
@@ -192,7 +191,7 @@ void Jobs::Capture(nlohmann::json& record, const CaptureRequest& request) {
           last = std::chrono::steady_clock::now();
           Update(record, false);
         }
-        return cancel_.load() || Interrupted();
+        return cancel_.load();
       });
   record["capture"] = {{"frames", summary.frames},
                        {"dropped", summary.dropped},
@@ -213,7 +212,7 @@ void Jobs::Recover(nlohmann::json& record, const CaptureRequest& request) {
                               {"max_memory_gib", settings_.max_memory_gib}};
   WorkerProcess worker(settings_.executable, job, dir / "recover.log");
   std::optional<std::chrono::steady_clock::time_point> terminated;
-  nlohmann::json error;
+  nlohmann::json error = nlohmann::json::object();
   bool result = false;
   auto last_write = std::chrono::steady_clock::now();
   while (!worker.ended()) {
@@ -253,9 +252,9 @@ void Jobs::Recover(nlohmann::json& record, const CaptureRequest& request) {
     record["error"] = "cancelled during recovery; the bundle is kept, no recovery was written";
   } else {
     record["state"] = kFailed;
-    record["error"] = error.is_object() ? error.value("message", "")
-                                        : "the recovery process " + how + " (its log: recover.log)";
-    if (error.is_object()) record["error_kind"] = error["kind"];
+    record["error"] = !error.empty() ? error.value("message", "")
+                                     : "the recovery process " + how + " (its log: recover.log)";
+    if (!error.empty()) record["error_kind"] = error.value("kind", "");
   }
 }
 

@@ -51,7 +51,7 @@ class ReplayInput final : public PreviewInput {
     out.rgb.width = base.width;
     out.rgb.height = base.height;
     out.rgb.pixels.resize(base.pixels.size());
-    std::uniform_int_distribution<int> noise(-4, 4);
+    std::uniform_int_distribution<int> noise(-2, 2);
     const size_t row = size_t(base.width) * 3;
     for (int y = 0; y < base.height; ++y)
       for (int x = 0; x < base.width; ++x) {
@@ -161,9 +161,8 @@ void RegistrationVerdict(const GreyImage& grey, const std::vector<TagDetection>&
                 used == 1 ? "" : "s", r.rotation_sigma_deg, r.position_sigma_m * 1e3);
   (*verdict)["line"] = line;
   (*verdict)["ok"] = r.reliable;
-  if (!r.reliable)
-    (*verdict)["line"] = std::string(line) + "; but the tags fit the layout poorly (" +
-                         std::to_string(r.rms_px).substr(0, 4) + " px): check tags.json";
+  // Registration says why it would not be reliable (too few tags, a poor fit).
+  if (!r.reliable && !r.notes.empty()) (*verdict)["line"] = std::string(line) + "; " + r.notes.back();
 }
 
 }  // namespace

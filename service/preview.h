@@ -40,7 +40,7 @@ class PreviewInput {
 };
 
 // A recorded bundle's frames, looped, each one changed as a camera's would
-// be: sensor noise (uniform, +-4 codes) and a shift of 0-2 pixels, so that
+// be: sensor noise (uniform, +-2 codes) and a shift of 0-2 pixels, so that
 // every frame is encoded and its tags detected afresh. `fps`: the pace.
 std::unique_ptr<PreviewInput> ReplayPreview(const std::filesystem::path& bundle, double fps);
 // A camera (capture/devices.h's --source spec), opened with auto-exposure

@@ -39,6 +39,8 @@ lumiere_e2e(cli test_cli.py)
 lumiere_e2e(bench test_bench.py)
 lumiere_e2e(adversarial test_adversarial.py)
 lumiere_e2e(scenes test_scenes.py)
+lumiere_e2e(serve test_serve.py)
+lumiere_e2e(browser test_browser.py)
 
 # Checks against the fixtures' closed forms and Cycles renders, in C++.
 lumiere_test(fixture_checks_test SOURCES fixture_checks_test.cpp DEPS lumiere_core nlohmann_json::nlohmann_json)

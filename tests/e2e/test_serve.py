@@ -1,0 +1,340 @@
+"""`lumiere serve` end to end over HTTP (docs/api.md, docs/appliance.md): every
+endpoint on the replay source, each bad request refused with a JSON error
+and nothing changed, tokens off loopback, cancel, a crashed worker, restarts
+after SIGKILL, scene versions, and the systemd unit."""
+import io
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+import zipfile
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from harness import expect, main  # noqa: E402
+from service import Service, worker_pids  # noqa: E402
+
+FIXTURE = "fixtures/room_diffuse/bundle"
+
+
+def bundle_of(source):
+    return os.path.join(source, FIXTURE)
+
+
+def state_of(data):
+    """What the data folder holds: every file's path and size (to show a refused request changed nothing)."""
+    out = []
+    for root, _, files in os.walk(data):
+        for f in files:
+            path = os.path.join(root, f)
+            out.append((os.path.relpath(path, data), os.path.getsize(path)))
+    return sorted(out)
+
+
+def capture(s, body=None):
+    return s.json("POST", "/api/captures", body or {}, expect_status=202)["id"]
+
+
+def scene_zip(bundle, names=("scene.obj", "scene.mtl", "tags.json", "camera.json"), folder="room"):
+    data = io.BytesIO()
+    with zipfile.ZipFile(data, "w") as z:
+        for n in names:
+            z.write(os.path.join(bundle, n), f"{folder}/{n}" if folder else n)
+    return data.getvalue()
+
+
+def case_capture_end_to_end(lumiere, source):
+    with tempfile.TemporaryDirectory() as tmp:
+        data = os.path.join(tmp, "data")
+        with Service(lumiere, bundle_of(source), data) as s:
+            status = s.json("GET", "/api/status")
+            expect(status["busy"] is False and status["scene_version"] == 1, status)
+            expect(status["source"].startswith("replay:") and status["version"], status)
+            tags = s.json("GET", "/api/tags")
+            expect(len(tags["tags"]) == 4 and all(t["known"] for t in tags["tags"]), tags)
+            expect(tags["verdict"]["ok"] and "4 tags" in tags["verdict"]["line"], tags["verdict"])
+            # Snapshots: JPEGs of frames that change (noise and a shift: no cache stands in).
+            a = s.request("GET", "/api/snapshot.jpg")
+            time.sleep(0.3)
+            b = s.request("GET", "/api/snapshot.jpg")
+            for st, h, body in (a, b):
+                expect(st == 200 and h["content-type"] == "image/jpeg" and body[:2] == b"\xff\xd8", (st, h))
+            expect(int(b[1]["x-frame-sequence"]) > int(a[1]["x-frame-sequence"]) and a[2] != b[2], "snapshots equal")
+            frames = mjpeg_frames(s, 3)
+            expect(len(set(frames)) == 3 and all(f[:2] == b"\xff\xd8" for f in frames), "MJPEG frames")
+
+            first = capture(s)
+            record = s.wait_state(first)
+            expect(record["state"] == "done", record)
+            expect(record["scene_version"] == 1 and record["capture"]["frames"] >= 1, record)
+            names = {o["name"] for o in record["result"]["objects"]}
+            expect("floor" in names and len(names) >= 5, names)
+            events = sse_events(s, first)
+            expect(events and events[-1]["state"] == "done", events[-1:])
+
+            served = s.json("GET", f"/api/captures/{first}/files/materials.json")
+            direct = os.path.join(tmp, "direct")
+            p = subprocess.run([lumiere, "recover", os.path.join(data, "captures", first, "bundle"), "--out", direct,
+                                "--quiet"], capture_output=True, text=True)
+            expect(p.returncode == 0, p.stderr)
+            with open(os.path.join(direct, "materials.json")) as f:
+                cli = json.load(f)
+            for name, o in cli["objects"].items():
+                expect(served["objects"][name].get("rd") == o.get("rd"), f"{name}: the service and the CLI differ")
+            for name, kind in (("report.html", "text/html"), ("registration.json", "application/json"),
+                               ("synthetic.exr", "image/x-exr"), ("photo.png", "image/png")):
+                st, h, body = s.request("GET", f"/api/captures/{first}/files/{name}")
+                expect(st == 200 and h["content-type"].startswith(kind) and len(body) > 100, (name, st, h))
+
+            st, h, body = s.request("GET", f"/api/captures/{first}/export?format=gltf")
+            expect(st == 200 and json.loads(body)["asset"]["version"] == "2.0", (st, body[:200]))
+            expect("attachment" in h.get("content-disposition", ""), h)
+            for fmt, must in (("obj", (".obj", ".mtl")), ("maps", ("maps/maps.json",))):
+                st, h, body = s.request("GET", f"/api/captures/{first}/export?format={fmt}")
+                expect(st == 200 and h["content-type"] == "application/zip", (fmt, st))
+                listed = zipfile.ZipFile(io.BytesIO(body)).namelist()
+                expect(all(any(n.endswith(m) for n in listed) for m in must), (fmt, listed))
+
+            listing = s.json("GET", "/api/captures")["captures"]
+            expect([c["id"] for c in listing] == [first] and listing[0]["state"] == "done", listing)
+            st, _, _ = s.request("DELETE", f"/api/captures/{first}")
+            expect(st == 204, st)
+            s.json("GET", f"/api/captures/{first}", expect_status=404)
+            expect(not os.path.exists(os.path.join(data, "captures", first)), "the capture's folder is still there")
+            expect(s.stop() == 0, "serve did not exit 0 on SIGTERM")
+
+
+def mjpeg_frames(s, count):
+    import http.client
+    conn = http.client.HTTPConnection("127.0.0.1", s.port, timeout=10)
+    conn.request("GET", "/api/preview.mjpg", headers={"Host": s.host})
+    r = conn.getresponse()
+    expect(r.status == 200 and "multipart/x-mixed-replace" in r.getheader("Content-Type"), r.status)
+    frames = []
+    while len(frames) < count:
+        line = r.readline()
+        if line.lower().startswith(b"content-length:"):
+            length = int(line.split(b":")[1])
+            r.readline()
+            frames.append(r.read(length))
+    conn.close()
+    return frames
+
+
+def sse_events(s, capture_id):
+    import http.client
+    conn = http.client.HTTPConnection("127.0.0.1", s.port, timeout=30)
+    conn.request("GET", f"/api/captures/{capture_id}/events", headers={"Host": s.host})
+    r = conn.getresponse()
+    expect(r.status == 200 and r.getheader("Content-Type").startswith("text/event-stream"), r.status)
+    events = [json.loads(line[6:]) for line in r.read().decode().splitlines() if line.startswith("data: ")]
+    conn.close()
+    return events
+
+
+def case_bad_requests_change_nothing(lumiere, source):
+    with tempfile.TemporaryDirectory() as tmp:
+        data = os.path.join(tmp, "data")
+        bundle = bundle_of(source)
+        with Service(lumiere, bundle, data) as s:
+            done = capture(s)
+            s.wait_state(done)
+            # A link inside the recovery folder, which the files route must not follow.
+            os.symlink("/etc/passwd", os.path.join(data, "captures", done, "out", "leak.json"))
+            before = state_of(data)
+            big = b"{" + b" " * (70 * 1024) + b"}"
+            bad = [
+                ("GET", "/api/captures/nope", None, {}, 404),
+                ("GET", "/api/captures/..", None, {}, 404),
+                ("GET", "/api/captures/%2e%2e", None, {}, 404),
+                ("GET", "/api/captures/%2fetc%2fpasswd", None, {}, 404),
+                ("GET", f"/api/captures/{done}/files/../job.json", None, {}, 404),
+                ("GET", f"/api/captures/{done}/files/%2e%2e/job.json", None, {}, 404),
+                ("GET", f"/api/captures/{done}/files/%2e%2e%2fjob.json", None, {}, 404),
+                ("GET", f"/api/captures/{done}/files//etc/passwd", None, {}, 404),
+                ("GET", f"/api/captures/{done}/files/leak.json", None, {}, 404),
+                ("GET", f"/api/captures/{done}/files/nothing.json", None, {}, 404),
+                ("GET", f"/api/captures/{done}/export?format=pdf", None, {}, 400),
+                ("GET", f"/api/captures/{done}/export", None, {}, 400),
+                ("POST", "/api/captures", b"{not json", {"Content-Type": "application/json"}, 400),
+                ("POST", "/api/captures", {"frame": 1}, {}, 400),
+                ("POST", "/api/captures", {"frames": -3}, {}, 400),
+                ("POST", "/api/captures", {"bracket": [0, 1]}, {}, 400),
+                ("POST", "/api/captures", big, {"Content-Type": "application/json"}, 413),
+                ("POST", "/api/captures", {}, {"Origin": "http://evil.example"}, 403),
+                ("POST", "/api/captures", {}, {"Host": "evil.example:80"}, 403),
+                ("GET", "/api/status", None, {"Host": "rebound.example"}, 403),
+                ("POST", f"/api/captures/{done}/cancel", None, {}, 409),
+                ("POST", "/api/captures/nope/cancel", None, {}, 404),
+                ("DELETE", "/api/captures/nope", None, {}, 404),
+                ("PUT", "/api/scene", b"not a zip", {"Content-Type": "application/zip"}, 400),
+                ("PUT", "/api/scene", zip_of({"../escape.obj": b"v 0 0 0\n"}), {}, 400),
+                ("PUT", "/api/scene", zip_of({"/tmp/abs.obj": b"v 0 0 0\n"}), {}, 400),
+                ("PUT", "/api/scene", zip_with_link(), {}, 400),
+                ("PUT", "/api/scene", scene_zip(bundle, names=("scene.obj", "scene.mtl")), {}, 400),
+                ("PUT", "/api/scene", b"", {"Content-Length": str(300 << 20)}, 413),
+                ("POST", "/api/session", b"[]", {}, 400),
+                ("PATCH", "/api/captures", b"{}", {}, 404),
+            ]
+            for method, path, body, headers, want in bad:
+                status, h, reply = s.request(method, path, body, headers)
+                expect(status == want, f"{method} {path}: {status}, expected {want}: {reply[:200]!r}")
+                if want != 404 or reply:
+                    err = json.loads(reply)
+                    expect(err["status"] == want and err["error"], (path, err))
+            expect(not os.path.exists(os.path.join(tmp, "escape.obj")) and not os.path.exists("/tmp/abs.obj"), "escaped")
+            # A capture while one runs.
+            running = capture(s)
+            status, _, reply = s.request("POST", "/api/captures", {})
+            expect(status == 409 and b"running" in reply, (status, reply))
+            status, _, reply = s.request("DELETE", f"/api/captures/{running}")
+            expect(status in (204, 409), status)  # 409 while it runs; it may have finished already
+            s.wait_state(running)
+            st, _, _ = s.request("DELETE", f"/api/captures/{running}")
+            expect(st in (204, 404), st)
+            expect(state_of(data) == before, "a refused request changed the data folder")
+            expect(s.json("GET", "/api/status")["scene_version"] == 1, "a refused upload made a scene version")
+
+
+def zip_of(entries):
+    data = io.BytesIO()
+    with zipfile.ZipFile(data, "w") as z:
+        for name, content in entries.items():
+            info = zipfile.ZipInfo("x")
+            info.filename = name  # as written, unnormalised (zipfile would strip a leading '/')
+            z.writestr(info, content)
+    return data.getvalue()
+
+
+def zip_with_link():
+    data = io.BytesIO()
+    with zipfile.ZipFile(data, "w") as z:
+        info = zipfile.ZipInfo("room/scene.obj")
+        info.create_system = 3
+        info.external_attr = (0o120777 << 16)  # a symbolic link
+        z.writestr(info, "/etc/passwd")
+    return data.getvalue()
+
+
+def case_token_off_loopback(lumiere, source):
+    with tempfile.TemporaryDirectory() as tmp:
+        data = os.path.join(tmp, "data")
+        with Service(lumiere, bundle_of(source), data, listen="0.0.0.0:0") as s:
+            said = "".join(s.lines)
+            token_file = os.path.join(data, "token")
+            expect(os.path.exists(token_file) and oct(os.stat(token_file).st_mode & 0o777) == "0o600", said)
+            token = open(token_file).read().strip()
+            expect(token in said, "the new token was not printed")
+            s.host = f"127.0.0.1:{s.port}"
+            st, _, page = s.request("GET", "/")
+            expect(st == 200 and b"<title>lumiere</title>" in page, st)
+            for path in ("/api/status", "/api/snapshot.jpg", "/api/captures", "/api/preview.mjpg"):
+                st, _, reply = s.request("GET", path)
+                expect(st == 401 and json.loads(reply)["login"], (path, st))
+            st, _, _ = s.request("POST", "/api/captures", {})
+            expect(st == 401, st)
+            s.json("GET", "/api/status", headers={"Authorization": "Bearer " + token})
+            st, _, _ = s.request("POST", "/api/session", {"token": "wrong" * 8})
+            expect(st == 401, st)
+            st, h, _ = s.request("POST", "/api/session", {"token": token})
+            cookie = h.get("set-cookie", "")
+            expect(st == 200 and "HttpOnly" in cookie and "SameSite=Strict" in cookie, (st, cookie))
+            s.json("GET", "/api/status", headers={"Cookie": cookie.split(";")[0]})
+            s.stop()
+        with Service(lumiere, bundle_of(source), data, listen="0.0.0.0:0") as again:
+            expect(token not in "".join(again.lines), "the token was printed a second time")
+
+
+def case_cancel_crash_and_restart(lumiere, source):
+    with tempfile.TemporaryDirectory() as tmp:
+        data = os.path.join(tmp, "data")
+        bundle = bundle_of(source)
+        with Service(lumiere, bundle, data) as s:
+            # Cancel during the recovery: the bundle is kept, no recovery written.
+            cancelled = capture(s)
+            wait_for_worker(s)
+            s.json("POST", f"/api/captures/{cancelled}/cancel", expect_status=202)
+            record = s.wait_state(cancelled)
+            expect(record["state"] == "cancelled", record)
+            expect(not os.path.exists(os.path.join(data, "captures", cancelled, "out")), "a cancelled recovery wrote")
+            # A worker that crashes fails its job; the service goes on.
+            crashed = capture(s)
+            for pid in wait_for_worker(s):
+                os.kill(pid, signal.SIGSEGV)
+            record = s.wait_state(crashed)
+            expect(record["state"] == "failed" and "signal 11" in record["error"], record)
+            expect(s.json("GET", "/api/status")["busy"] is False, "busy after a crash")
+            # SIGKILL of the service mid-recovery: after a restart the job reads as interrupted.
+            killed = capture(s)
+            wait_for_worker(s)
+            s.stop(signal.SIGKILL)
+        with Service(lumiere, bundle, data) as s:
+            listing = {c["id"]: c for c in s.json("GET", "/api/captures")["captures"]}
+            expect(set(listing) == {cancelled, crashed, killed}, listing)
+            expect(listing[killed]["state"] == "interrupted" and "stopped" in listing[killed]["error"], listing[killed])
+            expect(s.json("GET", "/api/status")["scene_version"] == 1, "the same --scene made a new version")
+            # SIGTERM during a job: the job is cancelled and the service exits 0, promptly.
+            last = capture(s)
+            wait_for_worker(s)
+            t0 = time.time()
+            expect(s.stop(signal.SIGTERM) == 0, "serve did not exit 0 on SIGTERM")
+            expect(time.time() - t0 < 10, f"SIGTERM took {time.time() - t0:.1f} s")
+        with open(os.path.join(data, "captures", last, "job.json")) as f:
+            expect(json.load(f)["state"] == "cancelled", "the job stopped by SIGTERM is not cancelled")
+
+
+def wait_for_worker(s, timeout=30):
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        pids = worker_pids(s.proc.pid)
+        if pids:
+            return pids
+        time.sleep(0.02)
+    raise AssertionError("no recovery worker started")
+
+
+def case_scene_versions(lumiere, source):
+    with tempfile.TemporaryDirectory() as tmp:
+        data = os.path.join(tmp, "data")
+        bundle = bundle_of(source)
+        with Service(lumiere, bundle, data) as s:
+            first = capture(s)
+            s.wait_state(first)
+            reply = s.json("PUT", "/api/scene", scene_zip(bundle), expect_status=201,
+                           headers={"Content-Type": "application/zip"})
+            expect(reply["version"] == 2, reply)
+            scene = s.json("GET", "/api/scene")
+            expect(scene["version"] == 2 and "scene.obj" in scene["files"], scene)
+            second = capture(s)
+            record = s.wait_state(second)
+            expect(record["state"] == "done" and record["scene_version"] == 2, record)
+            expect(s.json("GET", f"/api/captures/{first}")["scene_version"] == 1, "the first capture's version moved")
+            expect(os.path.exists(os.path.join(data, "captures", first, "bundle", "scene.obj")), "no scene in the bundle")
+
+
+def case_systemd_unit_verifies(lumiere, source):
+    analyze = shutil.which("systemd-analyze")
+    if not analyze:
+        print("skipped: systemd-analyze is not installed (apt-get install systemd)")
+        sys.exit(77)
+    with tempfile.TemporaryDirectory() as tmp:
+        with open(os.path.join(source, "service", "lumiere.service")) as f:
+            unit = f.read()
+        expect("ProtectSystem=strict" in unit and "DeviceAllow=" in unit and "User=lumiere" in unit, "hardening")
+        # The unit as installed, with ExecStart pointing at this build's binary.
+        unit = unit.replace("/usr/local/bin/lumiere", os.path.abspath(lumiere))
+        path = os.path.join(tmp, "lumiere.service")
+        with open(path, "w") as f:
+            f.write(unit)
+        p = subprocess.run([analyze, "verify", path], capture_output=True, text=True, timeout=60)
+        # An unknown or misspelt directive is a warning naming the unit, with exit code 0.
+        complaints = [line for line in (p.stdout + p.stderr).splitlines() if path in line]
+        expect(p.returncode == 0, p.stdout + p.stderr)
+        expect(not complaints, complaints)
+
+
+if __name__ == "__main__":
+    sys.exit(main(globals()))
