@@ -20,7 +20,7 @@ add_library(lumiere_service access.cpp archive.cpp jobs.cpp jpeg.cpp preview.cpp
 lumiere_layer(lumiere_service service lumiere_cli)
 target_link_libraries(lumiere_service PUBLIC PkgConfig::HTTPLIB PkgConfig::TURBOJPEG PkgConfig::LIBARCHIVE)
 
-lumiere_test(lumiere_service_test SOURCES access_test.cpp archive_test.cpp jobs_test.cpp jpeg_test.cpp
+lumiere_test(lumiere_service_test SOURCES access_test.cpp archive_test.cpp jobs_test.cpp jpeg_test.cpp store_test.cpp
              DEPS lumiere_service)
 
 install(FILES lumiere.service DESTINATION lib/systemd/system)

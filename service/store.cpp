@@ -54,7 +54,8 @@ bool IsCaptureId(const std::string& id) {
   return id.size() == 20 && std::regex_match(id, form);
 }
 
-Store::Store(fs::path data) : data_(std::move(data)) {
+Store::Store(fs::path data, std::function<uint64_t()> free_bytes)
+    : data_(std::move(data)), free_bytes_(std::move(free_bytes)) {
   fs::create_directories(data_ / "captures");
   fs::create_directories(data_ / "scenes");
   for (nlohmann::json record : Records()) {
@@ -159,6 +160,7 @@ int Store::AddScene(const fs::path& folder, bool move, bool same_as_latest) {
 }
 
 uint64_t Store::FreeBytes() const {
+  if (free_bytes_) return free_bytes_();
   struct statvfs s {};
   if (statvfs(data_.c_str(), &s) != 0) return 0;
   return uint64_t(s.f_bavail) * s.f_frsize;

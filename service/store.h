@@ -12,6 +12,7 @@
 #pragma once
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -38,7 +39,9 @@ class Store {
  public:
   // Creates the folders; marks the records of jobs that were running (the
   // service was stopped or killed) as interrupted, saying so.
-  explicit Store(std::filesystem::path data);
+  // `free_bytes`: what the file system has free (statvfs of `data` when
+  // empty; a test's own count otherwise).
+  explicit Store(std::filesystem::path data, std::function<uint64_t()> free_bytes = {});
   const std::filesystem::path& data() const { return data_; }
 
   std::string NewCaptureId();
@@ -68,6 +71,7 @@ class Store {
 
  private:
   std::filesystem::path data_;
+  std::function<uint64_t()> free_bytes_;
   mutable std::mutex mutex_;
 };
 

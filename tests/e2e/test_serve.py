@@ -315,6 +315,78 @@ def case_scene_versions(lumiere, source):
             expect(os.path.exists(os.path.join(data, "captures", first, "bundle", "scene.obj")), "no scene in the bundle")
 
 
+def peak_mib(pid):
+    with open(f"/proc/{pid}/status") as f:
+        for line in f:
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024
+    return 0
+
+
+def case_load_bounded(lumiere, source):
+    """20 preview clients and 5 API pollers for 10 s, then a capture under that load: no request
+    fails, the streams keep coming, and the service's memory stays bounded (its rates are
+    `lumiere bench`'s, not asserted here)."""
+    import http.client
+    import threading
+    with tempfile.TemporaryDirectory() as tmp:
+        with Service(lumiere, bundle_of(source), os.path.join(tmp, "data")) as s:
+            stop = threading.Event()
+            failures, frames, polls = [], [0] * 20, [0] * 5
+
+            def viewer(i):
+                try:
+                    conn = http.client.HTTPConnection("127.0.0.1", s.port, timeout=10)
+                    conn.request("GET", "/api/preview.mjpg", headers={"Host": s.host})
+                    r = conn.getresponse()
+                    if r.status != 200:
+                        failures.append(f"viewer {i}: {r.status}")
+                        return
+                    while not stop.is_set():
+                        line = r.readline()
+                        if not line:
+                            failures.append(f"viewer {i}: the stream ended")
+                            return
+                        if line.lower().startswith(b"content-length:"):
+                            r.readline()
+                            r.read(int(line.split(b":")[1]))
+                            frames[i] += 1
+                    conn.close()
+                except Exception as e:  # noqa: BLE001 (any failure counts)
+                    failures.append(f"viewer {i}: {e!r}")
+
+            def poller(i):
+                paths = ["/api/status", "/api/tags", "/api/captures", "/api/snapshot.jpg"]
+                while not stop.is_set():
+                    try:
+                        st, _, _ = s.request("GET", paths[polls[i] % len(paths)], timeout=10)
+                        if st != 200:
+                            failures.append(f"poller {i}: {st}")
+                    except Exception as e:  # noqa: BLE001
+                        failures.append(f"poller {i}: {e!r}")
+                    polls[i] += 1
+                    time.sleep(0.1)
+
+            threads = [threading.Thread(target=viewer, args=(i,)) for i in range(20)]
+            threads += [threading.Thread(target=poller, args=(i,)) for i in range(5)]
+            for t in threads:
+                t.start()
+            time.sleep(10)
+            idle_frames = sum(frames)
+            record = s.wait_state(capture(s))
+            time.sleep(1)
+            stop.set()
+            for t in threads:
+                t.join(timeout=20)
+            expect(not failures, failures[:10])
+            expect(record["state"] == "done", record)
+            expect(min(frames) > 10, f"a viewer got only {min(frames)} frames")
+            mib = peak_mib(s.proc.pid)
+            print(f"frames: {idle_frames} to 20 viewers in 10 s, {sum(frames)} in all; {sum(polls)} polls; "
+                  f"the service's peak resident set {mib:.0f} MiB")
+            expect(mib < 400, f"the service's peak resident set is {mib:.0f} MiB")
+
+
 def case_systemd_unit_verifies(lumiere, source):
     analyze = shutil.which("systemd-analyze")
     if not analyze:
