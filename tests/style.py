@@ -24,7 +24,7 @@ import sys
 import tempfile
 from concurrent.futures import ThreadPoolExecutor
 
-FOLDERS = ["core", "calib", "capture", "report", "export", "pipeline", "cli", "app", "bench", "tests",
+FOLDERS = ["core", "calib", "capture", "report", "export", "pipeline", "cli", "service", "app", "bench", "tests",
            "fixtures/tools"]
 THRESHOLD = 120
 ALLOWLIST = pathlib.Path(__file__).with_name("function_size_allowlist.txt")
