@@ -256,6 +256,8 @@ ChildRun RunChild(const std::filesystem::path& program, const std::vector<std::s
                   const Progress& progress);
 
 // The items, one file each (bench/suite/ITEM.cpp).
+// `lumiere serve` under load: preview rates, the overlay, capture to materials, memory.
+Section Serve(const BenchSettings& s, const Machine& machine, Steps& steps);
 // recover on one photo with its model cut into more triangles.
 Section Tessellation(const BenchSettings& s, const Machine& machine, Steps& steps);
 // Item 1: form-factor error vs time per method on Howell's closed forms.

@@ -79,6 +79,7 @@ int BenchMain(int argc, char** argv, const std::function<bool()>& interrupted) {
     sections.push_back(ForwardVsCycles(settings, machine, cornell, steps));
     sections.push_back(RecoveryBudget(settings, machine, steps));
     sections.push_back(Tessellation(settings, machine, steps));
+    sections.push_back(Serve(settings, machine, steps));
     steps.Done();
     // All measured: write each file atomically.
     const std::filesystem::path out(options->out);
@@ -105,6 +106,7 @@ int BenchMain(int argc, char** argv, const std::function<bool()>& interrupted) {
                             {"forward_vs_cycles", sections[5].summary},
                             {"recovery_budget", sections[6].summary},
                             {"tessellation", sections[7].summary},
+                            {"serve", sections[8].summary},
                             {"not_implemented", kNotImplemented},
                             {"seconds", seconds},
                             {"written", written}};
