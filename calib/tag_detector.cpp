@@ -4,6 +4,8 @@
 #include <cstdlib>
 #include <functional>
 #include <map>
+#include <memory>
+#include <mutex>
 #include <stdexcept>
 
 extern "C" {
@@ -132,6 +134,29 @@ std::vector<TagDetection> TagDetector::Detect(const GreyImage& image) const {
     return false;
   });
   return out;
+}
+
+std::vector<TagDetection> DetectWithKeptDetector(const TagDetectorOptions& options, const GreyImage& image) {
+  struct Kept {
+    std::mutex use;
+    std::unique_ptr<TagDetector> detector;
+  };
+  static std::mutex mutex;
+  static std::map<std::string, std::unique_ptr<Kept>> kept;
+  char key[160];
+  std::snprintf(key, sizeof key, "%s %.17g %.17g %d %.17g %d %d", options.family.c_str(), options.decimate,
+                options.blur_sigma, int(options.refine_edges), options.decode_sharpening, options.max_hamming,
+                options.threads);
+  Kept* entry = nullptr;
+  {
+    std::lock_guard lock(mutex);
+    std::unique_ptr<Kept>& slot = kept[key];
+    if (!slot) slot = std::make_unique<Kept>();
+    entry = slot.get();
+  }
+  std::lock_guard lock(entry->use);
+  if (!entry->detector) entry->detector = std::make_unique<TagDetector>(options);
+  return entry->detector->Detect(image);
 }
 
 }  // namespace lumiere

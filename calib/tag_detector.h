@@ -69,4 +69,11 @@ class TagDetector {
   std::unique_ptr<Impl> impl_;
 };
 
+// Detect with a detector of these options kept for the life of the process:
+// building one builds its family's decode table (about 50 ms for tag36h11 at
+// two bits corrected), which a process that registers photo after photo (a
+// warm service's recoveries) pays once. Calls with the same options take
+// turns (the library's detector is not re-entrant).
+std::vector<TagDetection> DetectWithKeptDetector(const TagDetectorOptions& options, const GreyImage& image);
+
 }  // namespace lumiere

@@ -11,6 +11,7 @@
 
 #include "calib/bracket.h"
 #include "calib/photometric.h"
+#include "core/base/format.h"
 #include "core/base/json_field.h"
 #include "core/base/output_folder.h"
 #include "core/base/relative_error.h"
@@ -327,6 +328,87 @@ void LadderBudget(const Recovery& result, double seconds, BudgetStage* budget, P
 
 }  // namespace
 
+namespace {
+
+// What the cache is keyed by (RecoverCache): the bytes of every file of the
+// bundle but its frames, frames.json, camera.json and outputs, and the
+// element size.
+std::string CacheKey(const Bundle& bundle, double element_size) {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> files;
+  for (auto it = fs::recursive_directory_iterator(bundle.root); it != fs::recursive_directory_iterator();
+       ++it) {
+    const std::string name = it->path().filename().string();
+    if (it->is_directory() && (name == "frames" || name == "out" || name.rfind(".", 0) == 0)) {
+      it.disable_recursion_pending();
+      continue;
+    }
+    if (it->is_regular_file() && name != "frames.json" && name != "camera.json" && name != kOutputMarker)
+      files.push_back(it->path());
+  }
+  std::sort(files.begin(), files.end());
+  std::string key = Printf(element_size, "%.17g");
+  for (const fs::path& f : files) {
+    const std::string bytes = ReadTextFile(f, f.string());
+    key.append("\n").append(fs::relative(f, bundle.root).string());
+    key.append(" ").append(std::to_string(bytes.size()));
+    key.append(" ").append(std::to_string(std::hash<std::string>{}(bytes)));
+  }
+  return key;
+}
+
+bool SameCamera(const Camera& a, const Camera& b) {
+  return a.width == b.width && a.height == b.height && a.fx == b.fx && a.fy == b.fy && a.cx == b.cx &&
+         a.cy == b.cy && a.distortion == b.distortion;
+}
+
+// The forward model of the registered view, from the cache where it can.
+std::unique_ptr<const ForwardModel> ForwardFor(const Bundle& bundle, const Registration& r,
+                                               const RecoverRequest& settings, bool budget_plan,
+                                               const Progress& progress, bool* reused_geometry,
+                                               bool* reused_pixels) {
+  const TagSet* tags = bundle.tags ? &*bundle.tags : nullptr;
+  RecoverCache* cache = budget_plan ? nullptr : settings.cache;
+  if (!cache)
+    return std::make_unique<const ForwardModel>(bundle.scene, tags, r.camera, r.cam_from_world,
+                                                settings.forward, progress);
+  const std::string key = CacheKey(bundle, settings.forward.radiosity.mesh.element_size);
+  std::optional<RecoverCache::Entry>& last = cache->last;
+  if (last && last->key != key) last.reset();
+  std::shared_ptr<const PixelGeometry> pixels;
+  if (last && SameCamera(last->camera, r.camera)) {
+    const double rotation =
+        Eigen::AngleAxisd(last->cam_from_world.R.transpose() * r.cam_from_world.R).angle() * 180 / M_PI;
+    const double moved =
+        (last->cam_from_world.SourceOriginInTarget() - r.cam_from_world.SourceOriginInTarget()).norm();
+    if (rotation <= last->rotation_sigma_deg && moved <= last->position_sigma_m) pixels = last->pixels;
+  }
+  *reused_geometry = last.has_value();
+  *reused_pixels = pixels != nullptr;
+  // The progress of the two halves, as ForwardModel's own: form factors, then pixels.
+  auto half = [&](double offset) -> Progress {
+    if (!progress) return {};
+    return [=](double f) { return progress(offset + 0.5 * f); };
+  };
+  auto forward = std::make_unique<const ForwardModel>(
+      bundle.scene, tags, r.camera, r.cam_from_world,
+      last ? last->geometry : BuildForwardGeometry(bundle.scene, tags, settings.forward, half(0)), pixels,
+      half(0.5));
+  if (!pixels) {
+    // The new view becomes the one later photos are compared with.
+    last = RecoverCache::Entry{key,
+                               forward->geometry(),
+                               r.camera,
+                               r.cam_from_world,
+                               r.rotation_sigma_deg,
+                               r.position_sigma_m,
+                               forward->shared_pixels()};
+  }
+  return forward;
+}
+
+}  // namespace
+
 RecoverResult Recover(RecoverRequest settings, ProgressSink& shown, const CancelToken& cancel) {
   const auto started = ProcessStart();
   CancellableProgress sink(shown, cancel);
@@ -382,10 +464,9 @@ RecoverResult Recover(RecoverRequest settings, ProgressSink& shown, const Cancel
     budget = PlanForBudget(bundle, reg, budget_left(), &settings, sink);
     clock.Lap("budget", "budget plan (pilot)");
   }
-  const TagSet* tags = bundle.tags ? &*bundle.tags : nullptr;
-  auto forward = std::make_unique<const ForwardModel>(bundle.scene, tags, reg.registration.camera,
-                                                      reg.registration.cam_from_world, settings.forward,
-                                                      progress("radiosity"));
+  bool reused_geometry = false, reused_pixels = false;
+  auto forward = ForwardFor(bundle, reg.registration, settings, budget.plan.has_value(),
+                            progress("radiosity"), &reused_geometry, &reused_pixels);
   sink.Done();
   const size_t elements = forward->system().size();
   clock.Lap("form_factors_and_pixel_geometry",
@@ -432,6 +513,8 @@ RecoverResult Recover(RecoverRequest settings, ProgressSink& shown, const Cancel
   sink.Done();  // the terminal's line cleared before the summary
   out.stages = clock.stages();
   out.out = settings.out;
+  out.reused_geometry = reused_geometry;
+  out.reused_pixels = reused_pixels;
   return out;
 }
 

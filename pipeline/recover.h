@@ -7,7 +7,9 @@
 #pragma once
 
 #include <filesystem>
+#include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -19,6 +21,30 @@
 #include "report/report.h"
 
 namespace lumiere {
+
+// What a process that recovers photo after photo of one scene keeps between
+// them (lumiere serve's worker, service/worker.h): the scene's forward
+// geometry (occluders, form factors, tracer) and the pixel geometry of the
+// last view. A recovery takes the geometry when the bundle's files other
+// than its frames and camera.json (the scene, its materials and textures,
+// tags.json, groups.json) are byte for byte the last one's, with the same
+// element size and no --budget (whose plan changes the forward options);
+// and the pixel geometry as well when the camera's intrinsics are the same
+// and the new pose is within the last registration's expected error (1
+// sigma of rotation and of the camera's position). Not thread-safe: one
+// recovery at a time.
+class RecoverCache {
+ public:
+  struct Entry {
+    std::string key;
+    std::shared_ptr<const ForwardGeometry> geometry;
+    Camera camera;
+    Rigid3d cam_from_world;
+    double rotation_sigma_deg = 0, position_sigma_m = 0;
+    std::shared_ptr<const PixelGeometry> pixels;
+  };
+  std::optional<Entry> last;
+};
 
 struct RecoverRequest {
   std::string bundle;  // the bundle folder
@@ -34,6 +60,7 @@ struct RecoverRequest {
   // Replace `out` even when it is a folder that is not an earlier lumiere
   // output (never when it is the bundle or holds it: core/base/output_folder.h).
   bool force = false;
+  RecoverCache* cache = nullptr;  // kept between recoveries (a warm process), or none
 };
 
 // One object's verdict, as materials.json states it.
@@ -46,6 +73,8 @@ struct ObjectVerdict {
 
 struct RecoverResult {
   nlohmann::json materials;  // materials.json as written
+  // What came from the cache: the forward geometry, and the pixel geometry too.
+  bool reused_geometry = false, reused_pixels = false;
   std::vector<ObjectVerdict> objects;
   std::vector<ReportStage> stages;  // each stage's seconds and rays
   std::filesystem::path out;

@@ -200,22 +200,42 @@ void Jobs::Capture(nlohmann::json& record, const CaptureRequest& request) {
   if (!summary.ended.empty()) record["capture"]["ended"] = summary.ended;
 }
 
+void Jobs::Warm() {
+  if (worker_ && !worker_->ended()) return;
+  if (worker_) {
+    std::string how;
+    worker_->Wait(&how);
+  }
+  worker_.reset();
+  try {
+    worker_ = std::make_unique<WorkerProcess>(settings_.executable, store_.data() / "worker.log");
+  } catch (const std::exception&) {
+    worker_.reset();  // the next job tries again, and says why
+  }
+}
+
 void Jobs::Recover(nlohmann::json& record, const CaptureRequest& request) {
   const std::filesystem::path dir = store_.CaptureDir(record["id"]);
   record["state"] = kRecovering;
   record["stage"] = "start";
   record["fraction"] = 0;
   Update(record, true);
+  if (!worker_ || worker_->ended()) {
+    worker_.reset();
+    worker_ = std::make_unique<WorkerProcess>(settings_.executable, store_.data() / "worker.log");
+  }
   const nlohmann::json job = {{"bundle", (dir / "bundle").string()},
                               {"out", (dir / "out").string()},
+                              {"log", (dir / "recover.log").string()},
                               {"budget", request.budget},
                               {"max_memory_gib", settings_.max_memory_gib}};
-  WorkerProcess worker(settings_.executable, job, dir / "recover.log");
+  WorkerProcess& worker = *worker_;
   std::optional<std::chrono::steady_clock::time_point> terminated;
   nlohmann::json error = nlohmann::json::object();
   bool result = false;
   auto last_write = std::chrono::steady_clock::now();
-  while (!worker.ended()) {
+  const bool sent = worker.Send(job);
+  while (sent && !worker.ended() && !result && error.empty()) {
     if (cancel_ && !terminated) {
       worker.Terminate();
       terminated = std::chrono::steady_clock::now();
@@ -232,7 +252,8 @@ void Jobs::Recover(nlohmann::json& record, const CaptureRequest& request) {
     } else if (kind == "note" || kind == "warning") {
       AddLine(record, kind == "note" ? "notes" : "warnings", event->value("line", ""));
     } else if (kind == "result") {
-      record["result"] = {{"objects", (*event)["objects"]}, {"stages", (*event)["stages"]}};
+      record["result"] = {
+          {"objects", (*event)["objects"]}, {"stages", (*event)["stages"]}, {"reused", (*event)["reused"]}};
       result = true;
     } else if (kind == "error") {
       error = *event;
@@ -241,9 +262,18 @@ void Jobs::Recover(nlohmann::json& record, const CaptureRequest& request) {
     if (persist) last_write = std::chrono::steady_clock::now();
     Update(record, persist);
   }
-  std::string how;
-  const int code = worker.Wait(&how);
-  if (result && code == 0) {
+  std::string how = "ended";
+  if (!sent || worker.ended() || terminated) {
+    if (terminated && !worker.ended()) {
+      // Cancelled: the worker stops at its next progress report and exits.
+      while (!worker.ended() && std::chrono::steady_clock::now() - *terminated < settings_.kill_after)
+        worker.NextEvent(std::chrono::milliseconds(250));
+      if (!worker.ended()) worker.Kill();
+    }
+    worker.Wait(&how);
+    worker_.reset();
+  }
+  if (result) {
     record["state"] = kDone;
     record["stage"] = "done";
     record["fraction"] = 1;
@@ -264,6 +294,7 @@ void Jobs::Run(nlohmann::json record, CaptureRequest request) {
     Capture(record, request);
     if (cancel_) throw Cancelled("cancelled after the capture; the bundle is kept");
     Recover(record, request);
+    if (!shutting_down_) Warm();  // a worker that ended is replaced before the next job
   } catch (const Cancelled& e) {
     record["state"] = kCancelled;
     record["error"] = e.what();

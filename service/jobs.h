@@ -18,6 +18,7 @@
 
 #include "service/preview.h"
 #include "service/store.h"
+#include "service/worker.h"
 
 namespace lumiere {
 
@@ -70,6 +71,9 @@ class Jobs {
   uint64_t WaitChange(uint64_t seen, std::chrono::milliseconds timeout) const;
   // Cancels the running job and waits for it to end (SIGTERM of the service).
   void Shutdown();
+  // Starts the recovery worker ahead of the first job (service/worker.h), or
+  // again after one ended; call before the first Submit.
+  void Warm();
 
  private:
   void Run(nlohmann::json record, CaptureRequest request);
@@ -86,8 +90,9 @@ class Jobs {
   uint64_t version_ = 0;
   std::optional<nlohmann::json> live_;  // the running job's record
   std::atomic<bool> cancel_{false};
-  bool shutting_down_ = false;
+  std::atomic<bool> shutting_down_{false};
   std::thread thread_;
+  std::unique_ptr<WorkerProcess> worker_;  // the job thread's (and Warm's before any job)
 };
 
 }  // namespace lumiere

@@ -1,6 +1,7 @@
 #include "service/server.h"
 
 #include <chrono>
+#include <csignal>
 #include <thread>
 
 #include "cli/build_info.h"
@@ -215,6 +216,8 @@ std::pair<std::string, int> SplitListen(const std::string& listen) {
 void RunService(const ServiceOptions& options, const std::function<bool()>& stop,
                 const std::function<void(const ServiceStarted&)>& started) {
   using namespace service;
+  // A worker that has gone makes a write to its stdin fail with EPIPE, not a signal.
+  std::signal(SIGPIPE, SIG_IGN);
   const auto [host, port] = SplitListen(options.listen);
   if (options.tls_cert.empty() != options.tls_key.empty())
     throw InputError("--tls-cert and --tls-key", "", "give both, or neither");
@@ -256,6 +259,7 @@ void RunService(const ServiceOptions& options, const std::function<bool()>& stop
   const std::string shown_host = host.find(':') != std::string::npos ? "[" + host + "]" : host;
   said.url =
       std::string(c.tls ? "https" : "http") + "://" + shown_host + ":" + std::to_string(said.port) + "/";
+  c.jobs.Warm();
   c.preview.Start();
   std::thread listener([&] { server->listen_after_bind(); });
   started(said);

@@ -14,6 +14,7 @@
 
 #include "core/base/error.h"
 #include "core/base/json_field.h"
+#include "core/io/image_io.h"
 #include "pipeline/recover.h"
 
 extern char** environ;
@@ -21,7 +22,7 @@ extern char** environ;
 namespace lumiere {
 namespace {
 
-// Requests are a few hundred bytes; a larger stdin is not the service's.
+// Requests are a few hundred bytes; a longer line is not the service's.
 constexpr size_t kMaxRequestBytes = 64 * 1024;
 
 std::mutex g_out;
@@ -75,39 +76,66 @@ RecoverRequest ParseRequest(const std::string& text) {
 
 }  // namespace
 
-int RunRecoverWorker(const std::function<bool()>& interrupted) {
-  std::string text;
-  char buffer[4096];
-  for (ssize_t n; (n = ::read(STDIN_FILENO, buffer, sizeof buffer)) > 0;) {
-    text.append(buffer, size_t(n));
-    if (text.size() > kMaxRequestBytes) throw InputError("the worker's request", "", "over 64 KiB");
+namespace {
+
+// One job: its events, its stderr into the request's log.
+void RunJob(const std::string& line, const std::function<bool()>& interrupted, RecoverCache* cache) {
+  const nlohmann::json doc = ParseJson(line, "the worker's request");
+  if (doc.contains("log") && doc["log"].is_string()) {
+    const int fd =
+        ::open(doc["log"].get<std::string>().c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+    if (fd >= 0) {
+      ::dup2(fd, STDERR_FILENO);
+      ::close(fd);
+    }
   }
-  try {
-    EventSink sink(interrupted);
-    const RecoverResult result = Recover(ParseRequest(text), sink, CancelToken(interrupted));
-    nlohmann::json objects = nlohmann::json::array(), stages = nlohmann::json::array();
-    for (const ObjectVerdict& o : result.objects)
-      objects.push_back({{"name", o.name},
-                         {"model", std::string(ModelName(o.model))},
-                         {"reliable", o.reliable},
-                         {"why", o.why}});
-    for (const ReportStage& s : result.stages) stages.push_back({{"stage", s.key}, {"seconds", s.seconds}});
-    Emit({{"event", "result"}, {"objects", objects}, {"stages", stages}});
-    return 0;
-  } catch (const Cancelled& e) {
-    Emit({{"event", "error"}, {"kind", "cancelled"}, {"message", e.what()}});
-    throw;
-  } catch (const InputError& e) {
-    Emit({{"event", "error"}, {"kind", "input"}, {"message", e.what()}});
-    throw;
-  } catch (const std::exception& e) {
-    Emit({{"event", "error"}, {"kind", "runtime"}, {"message", e.what()}});
-    throw;
-  }
+  EventSink sink(interrupted);
+  RecoverRequest request = ParseRequest(line);
+  request.cache = cache;
+  const RecoverResult result = Recover(request, sink, CancelToken(interrupted));
+  nlohmann::json objects = nlohmann::json::array(), stages = nlohmann::json::array();
+  for (const ObjectVerdict& o : result.objects)
+    objects.push_back({{"name", o.name},
+                       {"model", std::string(ModelName(o.model))},
+                       {"reliable", o.reliable},
+                       {"why", o.why}});
+  for (const ReportStage& s : result.stages) stages.push_back({{"stage", s.key}, {"seconds", s.seconds}});
+  Emit(
+      {{"event", "result"},
+       {"objects", objects},
+       {"stages", stages},
+       {"reused", {{"forward_geometry", result.reused_geometry}, {"pixel_geometry", result.reused_pixels}}}});
 }
 
-WorkerProcess::WorkerProcess(const std::filesystem::path& executable, const nlohmann::json& request,
-                             const std::filesystem::path& log) {
+}  // namespace
+
+int RunRecoverWorker(const std::function<bool()>& interrupted) {
+  // Warm before the first job: the codecs that the outputs' pictures need.
+  LoadImageCodecs();
+  Emit({{"event", "ready"}});
+  RecoverCache cache;  // warm between jobs (pipeline/recover.h)
+  std::string line;
+  while (std::getline(std::cin, line)) {
+    if (line.size() > kMaxRequestBytes) {
+      Emit({{"event", "error"}, {"kind", "input"}, {"message", "the worker's request: over 64 KiB"}});
+      continue;
+    }
+    try {
+      RunJob(line, interrupted, &cache);
+    } catch (const Cancelled& e) {
+      Emit({{"event", "error"}, {"kind", "cancelled"}, {"message", e.what()}});
+      throw;  // the signal stays set: this worker is done
+    } catch (const InputError& e) {
+      Emit({{"event", "error"}, {"kind", "input"}, {"message", e.what()}});
+    } catch (const std::exception& e) {
+      Emit({{"event", "error"}, {"kind", "runtime"}, {"message", e.what()}});
+    }
+    if (interrupted()) throw Cancelled();
+  }
+  return 0;
+}
+
+WorkerProcess::WorkerProcess(const std::filesystem::path& executable, const std::filesystem::path& log) {
   int in[2], out[2];
   if (::pipe2(in, O_CLOEXEC) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
   if (::pipe2(out, O_CLOEXEC) != 0) {
@@ -132,18 +160,20 @@ WorkerProcess::WorkerProcess(const std::filesystem::path& executable, const nloh
     ::close(out[0]);
     throw std::runtime_error("cannot start the recovery process " + exe + ": " + std::strerror(spawned));
   }
+  in_fd_ = in[1];
   out_fd_ = out[0];
-  const std::string text = ToJsonText(request, -1);
-  // A pipe holds 64 KiB and the request is far smaller: one write, no wait.
-  const ssize_t written = ::write(in[1], text.data(), text.size());
-  ::close(in[1]);
-  if (written != ssize_t(text.size())) {
-    Kill();
-    throw std::runtime_error("cannot send the recovery process its request");
-  }
+}
+
+bool WorkerProcess::Send(const nlohmann::json& request) {
+  if (ended_ || in_fd_ < 0) return false;
+  const std::string text = ToJsonText(request, -1) + "\n";
+  // A pipe holds 64 KiB and a request is far smaller: one write, no wait. A
+  // worker gone makes it fail with EPIPE (SIGPIPE is ignored by the service).
+  return ::write(in_fd_, text.data(), text.size()) == ssize_t(text.size());
 }
 
 WorkerProcess::~WorkerProcess() {
+  if (in_fd_ >= 0) ::close(in_fd_);  // the end of stdin: an idle worker exits
   if (!reaped_ && pid_ > 0) {
     Kill();
     std::string how;

@@ -430,6 +430,7 @@ void WriteExr(const std::string& temporary, const std::string& shown, const Imag
   try {
     Imf::Header header(image.width, image.height);
     header.compression() = Imf::ZIP_COMPRESSION;
+    header.zipCompressionLevel() = 1;  // as the PNGs (core/io/image_codecs_oiio.cpp)
     const Imf::PixelType type = full_float ? Imf::FLOAT : Imf::HALF;
     // OpenEXR writes a channel from a slice of its own type only.
     std::vector<Imath::half> halves;

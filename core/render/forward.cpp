@@ -9,21 +9,48 @@
 
 namespace lumiere {
 
+namespace {
+
+// `progress` over [offset, offset + 0.5].
+Progress Half(const Progress& progress, double offset) {
+  if (!progress) return {};
+  return [=](double f) { return progress(offset + 0.5 * f); };
+}
+
+}  // namespace
+
+std::shared_ptr<const ForwardGeometry> BuildForwardGeometry(const Scene& scene, const TagSet* tags,
+                                                            const ForwardOptions& options,
+                                                            const Progress& progress) {
+  options.Check();
+  auto out = std::make_shared<ForwardGeometry>();
+  // Radiosity visibility against the scene alone: the tag papers are too
+  // small to matter to the light transport (they are a few mm proud of their wall).
+  out->occluders = std::make_unique<RayCaster>(scene);
+  out->system = std::make_unique<RadiositySystem>(scene, options.radiosity, out->occluders.get(), progress);
+  out->tracer = std::make_unique<SurfaceTracer>(scene, tags, *out->system, options.synthetic);
+  return out;
+}
+
 ForwardModel::ForwardModel(const Scene& scene, const TagSet* tags, const Camera& camera,
                            const Rigid3d& cam_from_world, const ForwardOptions& options,
                            const Progress& progress)
-    : scene_(scene), tags_(tags), camera_(camera), cam_from_world_(cam_from_world) {
-  options.Check();
-  // Radiosity visibility against the scene alone: the tag papers are too
-  // small to matter to the light transport (they are a few mm proud of their wall).
-  occluders_ = std::make_unique<RayCaster>(scene);
-  auto half = [&](double offset) -> Progress {
-    if (!progress) return {};
-    return [=](double f) { return progress(offset + 0.5 * f); };
-  };
-  system_ = std::make_unique<RadiositySystem>(scene, options.radiosity, occluders_.get(), half(0.0));
-  tracer_ = std::make_unique<SurfaceTracer>(scene, tags, *system_, options.synthetic);
-  pixels_ = tracer_->TraceCamera(camera, cam_from_world, half(0.5));
+    : ForwardModel(scene, tags, camera, cam_from_world,
+                   BuildForwardGeometry(scene, tags, options, Half(progress, 0)), nullptr,
+                   Half(progress, 0.5)) {}
+
+ForwardModel::ForwardModel(const Scene& scene, const TagSet* tags, const Camera& camera,
+                           const Rigid3d& cam_from_world, std::shared_ptr<const ForwardGeometry> geometry,
+                           std::shared_ptr<const PixelGeometry> pixels, const Progress& progress)
+    : scene_(scene),
+      tags_(tags),
+      geometry_(std::move(geometry)),
+      camera_(camera),
+      cam_from_world_(cam_from_world),
+      pixels_(std::move(pixels)) {
+  if (!pixels_)
+    pixels_ = std::make_shared<const PixelGeometry>(
+        geometry_->tracer->TraceCamera(camera, cam_from_world, progress));
 }
 
 std::vector<Eigen::Vector3d> ForwardModel::SceneKe() const { return scene_.KnownKe(); }
@@ -33,17 +60,17 @@ ForwardResult ForwardModel::Render(const std::vector<Eigen::Vector3d>& rho,
                                    const std::vector<Eigen::Vector3d>* mirror_light,
                                    const ReflectedLinks* links) const {
   ForwardResult out;
-  out.radiosity = system_->Solve(scene_, rho, &Ke, mirror_light, links);
-  const auto emission = system_->Emission(scene_, &Ke);
-  auto indirect = IndirectIrradiance(*system_, out.radiosity, emission);
+  out.radiosity = geometry_->system->Solve(scene_, rho, &Ke, mirror_light, links);
+  const auto emission = geometry_->system->Emission(scene_, &Ke);
+  auto indirect = IndirectIrradiance(*geometry_->system, out.radiosity, emission);
   if (mirror_light)
     for (size_t i = 0; i < indirect.size(); ++i) indirect[i] += (*mirror_light)[i];
   if (links)
     for (size_t i = 0; i < indirect.size(); ++i)
       indirect[i] += links->Gather(int(i), out.radiosity.B, emission);
-  out.indirect_vertex = VertexValues(system_->mesh(), indirect);
-  out.pixel_irradiance = PixelIrradiance(pixels_, out.indirect_vertex, Ke);
-  out.image = RenderSynthetic(scene_, tags_, *system_, pixels_, out.pixel_irradiance, rho, Ke);
+  out.indirect_vertex = VertexValues(geometry_->system->mesh(), indirect);
+  out.pixel_irradiance = PixelIrradiance(*pixels_, out.indirect_vertex, Ke);
+  out.image = RenderSynthetic(scene_, tags_, *geometry_->system, *pixels_, out.pixel_irradiance, rho, Ke);
   return out;
 }
 
@@ -53,7 +80,7 @@ IndirectDerivatives ForwardModel::Derivatives(const std::vector<Eigen::Vector3d>
                                               const std::vector<Eigen::Vector3d>* mirror_light,
                                               const ReflectedLinks* links,
                                               const IndirectDerivatives* start) const {
-  const RadiositySystem& system = *system_;
+  const RadiositySystem& system = *geometry_->system;
   const Mesh& mesh = system.mesh();
   const int n = system.size(), m = int(groups.size());
   IndirectDerivatives out;

@@ -1,7 +1,10 @@
 // The forward model of one registered view: the radiosity system of the
 // scene and the view's pixel geometry, both computed once; Render() then
 // gives the synthetic image for any reflectances and emitter radiances in
-// milliseconds (a Gauss-Seidel solve and per-pixel arithmetic).
+// milliseconds (a Gauss-Seidel solve and per-pixel arithmetic). What depends
+// on the scene alone (ForwardGeometry) and on the view (PixelGeometry) can be
+// shared by the models of several photos of one scene (a warm service's
+// recoveries: pipeline/recover.h, RecoverCache).
 #pragma once
 
 #include <memory>
@@ -54,10 +57,27 @@ struct IndirectDerivatives {
   }
 };
 
+// What a forward model computes from the scene, its tags and the options
+// alone: the occluders, the radiosity system (the mesh and its form
+// factors) and the surface tracer.
+struct ForwardGeometry {
+  std::unique_ptr<RayCaster> occluders;
+  std::unique_ptr<RadiositySystem> system;
+  std::unique_ptr<SurfaceTracer> tracer;
+};
+std::shared_ptr<const ForwardGeometry> BuildForwardGeometry(const Scene& scene, const TagSet* tags,
+                                                            const ForwardOptions& options,
+                                                            const Progress& progress = {});
+
 class ForwardModel {
  public:
   ForwardModel(const Scene& scene, const TagSet* tags, const Camera& camera, const Rigid3d& cam_from_world,
                const ForwardOptions& options, const Progress& progress = {});
+  // From a geometry built for this scene, tags and options, and the view's
+  // pixel geometry when it is known already (traced otherwise).
+  ForwardModel(const Scene& scene, const TagSet* tags, const Camera& camera, const Rigid3d& cam_from_world,
+               std::shared_ptr<const ForwardGeometry> geometry, std::shared_ptr<const PixelGeometry> pixels,
+               const Progress& progress = {});
 
   // rho and Ke per object (Ke used only where the material emits).
   // `mirror_light`: irradiance per element reflected by confirmed mirrors
@@ -82,10 +102,13 @@ class ForwardModel {
   // Ke per object from the scene's materials (0 where unknown or not emitting).
   std::vector<Eigen::Vector3d> SceneKe() const;
 
-  const RadiositySystem& system() const { return *system_; }
-  const PixelGeometry& pixels() const { return pixels_; }
+  const RadiositySystem& system() const { return *geometry_->system; }
+  const PixelGeometry& pixels() const { return *pixels_; }
   // For secondary rays (mirror reflections, core/inverse/specular.h).
-  const SurfaceTracer& tracer() const { return *tracer_; }
+  const SurfaceTracer& tracer() const { return *geometry_->tracer; }
+  // For the models of other photos of the scene.
+  const std::shared_ptr<const ForwardGeometry>& geometry() const { return geometry_; }
+  const std::shared_ptr<const PixelGeometry>& shared_pixels() const { return pixels_; }
   const TagSet* tags() const { return tags_; }
   const Camera& camera() const { return camera_; }
   const Rigid3d& cam_from_world() const { return cam_from_world_; }
@@ -94,12 +117,10 @@ class ForwardModel {
  private:
   const Scene& scene_;
   const TagSet* tags_;
-  std::unique_ptr<RayCaster> occluders_;
-  std::unique_ptr<RadiositySystem> system_;
-  std::unique_ptr<SurfaceTracer> tracer_;
+  std::shared_ptr<const ForwardGeometry> geometry_;
   Camera camera_;
   Rigid3d cam_from_world_;
-  PixelGeometry pixels_;
+  std::shared_ptr<const PixelGeometry> pixels_;
 };
 
 }  // namespace lumiere

@@ -98,6 +98,18 @@ def case_capture_end_to_end(lumiere, source):
                 listed = zipfile.ZipFile(io.BytesIO(body)).namelist()
                 expect(all(any(n.endswith(m) for n in listed) for m in must), (fmt, listed))
 
+            # A second capture from the same place: the warm worker reuses the scene's form factors
+            # and the view's pixel geometry, and recovers the same materials.
+            second = capture(s)
+            again = s.wait_state(second)
+            expect(again["state"] == "done", again)
+            expect(record["result"]["reused"] == {"forward_geometry": False, "pixel_geometry": False}, record)
+            expect(again["result"]["reused"] == {"forward_geometry": True, "pixel_geometry": True}, again)
+            warm = s.json("GET", f"/api/captures/{second}/files/materials.json")
+            for name, o in served["objects"].items():
+                expect(warm["objects"][name].get("rd") == o.get("rd"), f"{name}: the warm recovery differs")
+            s.request("DELETE", f"/api/captures/{second}")
+
             listing = s.json("GET", "/api/captures")["captures"]
             expect([c["id"] for c in listing] == [first] and listing[0]["state"] == "done", listing)
             st, _, _ = s.request("DELETE", f"/api/captures/{first}")
@@ -255,21 +267,21 @@ def case_cancel_crash_and_restart(lumiere, source):
         with Service(lumiere, bundle, data) as s:
             # Cancel during the recovery: the bundle is kept, no recovery written.
             cancelled = capture(s)
-            wait_for_worker(s)
+            wait_for_worker(s, cancelled)
             s.json("POST", f"/api/captures/{cancelled}/cancel", expect_status=202)
             record = s.wait_state(cancelled)
             expect(record["state"] == "cancelled", record)
             expect(not os.path.exists(os.path.join(data, "captures", cancelled, "out")), "a cancelled recovery wrote")
             # A worker that crashes fails its job; the service goes on.
             crashed = capture(s)
-            for pid in wait_for_worker(s):
+            for pid in wait_for_worker(s, crashed):
                 os.kill(pid, signal.SIGSEGV)
             record = s.wait_state(crashed)
             expect(record["state"] == "failed" and "signal 11" in record["error"], record)
             expect(s.json("GET", "/api/status")["busy"] is False, "busy after a crash")
             # SIGKILL of the service mid-recovery: after a restart the job reads as interrupted.
             killed = capture(s)
-            wait_for_worker(s)
+            wait_for_worker(s, killed)
             s.stop(signal.SIGKILL)
         with Service(lumiere, bundle, data) as s:
             listing = {c["id"]: c for c in s.json("GET", "/api/captures")["captures"]}
@@ -278,7 +290,7 @@ def case_cancel_crash_and_restart(lumiere, source):
             expect(s.json("GET", "/api/status")["scene_version"] == 1, "the same --scene made a new version")
             # SIGTERM during a job: the job is cancelled and the service exits 0, promptly.
             last = capture(s)
-            wait_for_worker(s)
+            wait_for_worker(s, last)
             t0 = time.time()
             expect(s.stop(signal.SIGTERM) == 0, "serve did not exit 0 on SIGTERM")
             expect(time.time() - t0 < 10, f"SIGTERM took {time.time() - t0:.1f} s")
@@ -286,14 +298,16 @@ def case_cancel_crash_and_restart(lumiere, source):
             expect(json.load(f)["state"] == "cancelled", "the job stopped by SIGTERM is not cancelled")
 
 
-def wait_for_worker(s, timeout=30):
+def wait_for_worker(s, capture_id, timeout=30):
+    """The worker's pids once the capture is recovering (the worker is started ahead of the job)."""
     deadline = time.time() + timeout
     while time.time() < deadline:
-        pids = worker_pids(s.proc.pid)
-        if pids:
-            return pids
-        time.sleep(0.02)
-    raise AssertionError("no recovery worker started")
+        if s.json("GET", f"/api/captures/{capture_id}")["state"] == "recovering":
+            pids = worker_pids(s.proc.pid)
+            if pids:
+                return pids
+        time.sleep(0.01)
+    raise AssertionError("the capture did not start recovering")
 
 
 def case_scene_versions(lumiere, source):
