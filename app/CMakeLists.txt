@@ -16,12 +16,14 @@ add_executable(lumiere
   flatfield_command.cpp
   serve_command.cpp
 )
-lumiere_layer(lumiere app lumiere_cli lumiere_service)
+lumiere_layer(lumiere app lumiere_cli)
+add_dependencies(lumiere lumiere-serve)  # `lumiere serve` runs it
 
-# `cmake --install`: the executable in bin/, its modules in lib/lumiere/
+# `cmake --install`: the executables in bin/ (lumiere and lumiere-serve, which
+# `lumiere serve` runs), its modules in lib/lumiere/
 # (core/base/module_loader.h looks there), the service's systemd unit
 # (service/CMakeLists.txt).
-install(TARGETS lumiere RUNTIME DESTINATION bin)
+install(TARGETS lumiere lumiere-serve RUNTIME DESTINATION bin)
 install(TARGETS lumiere_image_codecs LIBRARY DESTINATION lib/lumiere)
 if(TARGET lumiere_libcamera)
   install(TARGETS lumiere_libcamera LIBRARY DESTINATION lib/lumiere)

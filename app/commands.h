@@ -23,7 +23,7 @@ CommandRun AddFlatFieldCommand(CLI::App& app);
 CommandRun AddCaptureCommand(CLI::App& app, const std::function<bool()>& interrupted);
 CommandRun AddDevicesCommand(CLI::App& app);
 CommandRun AddBenchCommand(CLI::App& app);
-// `lumiere serve` (service/server.h).
-CommandRun AddServeCommand(CLI::App& app, const std::function<bool()>& interrupted);
+// `lumiere serve`: runs lumiere-serve (service/main.cpp).
+CommandRun AddServeCommand(CLI::App& app);
 
 }  // namespace lumiere

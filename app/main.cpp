@@ -12,7 +12,6 @@
 #include "cli/signals.h"
 #include "core/base/error.h"
 #include "core/base/notice.h"
-#include "service/worker.h"
 
 namespace {
 
@@ -27,12 +26,6 @@ void PrintVersion() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // `lumiere serve`'s recovery process (service/worker.h): not a command.
-  if (argc == 2 && std::string(argv[1]) == lumiere::kWorkerArgument) {
-    lumiere::InstallSignalHandlers();
-    return lumiere::RunWithExitCodes([] { return lumiere::RunRecoverWorker(Interrupted); },
-                                     lumiere::SignalReceived);
-  }
   CLI::App app{"lumiere: what every surface of a modelled room is made of, from one photo"};
   app.require_subcommand(0, 1);
   bool version = false;
@@ -51,7 +44,7 @@ int main(int argc, char** argv) {
   commands.emplace_back(nullptr, lumiere::AddCaptureCommand(app, Interrupted));
   commands.emplace_back(nullptr, lumiere::AddDevicesCommand(app));
   commands.emplace_back(nullptr, lumiere::AddBenchCommand(app));
-  commands.emplace_back(nullptr, lumiere::AddServeCommand(app, Interrupted));
+  commands.emplace_back(nullptr, lumiere::AddServeCommand(app));
   lumiere::RefuseNonFiniteNumbers(&app);
   const auto subcommands = app.get_subcommands({});
   for (size_t i = 0; i < commands.size(); ++i) commands[i].first = subcommands[i];
@@ -64,9 +57,7 @@ int main(int argc, char** argv) {
   }
   // Ctrl-C and SIGTERM stop long work at its next progress report; staged
   // outputs are then removed, so nothing is left half-written (cli/signals.h).
-  // The service stops its own work on the signal (a job's worker is told
-  // to stop and waited for): no watchdog ends it 0.8 s later.
-  lumiere::InstallSignalHandlers(!app.get_subcommand("serve")->parsed());
+  lumiere::InstallSignalHandlers();
   // Notices (a dead run's staging removed) as "note:" lines, unless --quiet.
   bool quiet = false;
   for (auto& [command, run] : commands)

@@ -80,6 +80,7 @@ DetectionPass CornersInLinearLight(const GreyImage& linear, const std::string& f
   options.family = family;
   options.decimate = 1.0;
   options.threads = threads;
+  const TagDetectorLease detector(options);
   const auto start = std::chrono::steady_clock::now();
   DetectionPass pass{1.0, 0, 0, true, 0};
   // Each tag again in its own window: a whole-frame pass costs several times
@@ -87,7 +88,7 @@ DetectionPass CornersInLinearLight(const GreyImage& linear, const std::string& f
   for (TagDetection& d : *detections) {
     const Window w = AroundTag(d, linear.width, linear.height);
     if (w.x1 - w.x0 < 8 || w.y1 - w.y0 < 8) continue;
-    const std::vector<TagDetection> found = DetectWithKeptDetector(options, Crop(linear, w));
+    const std::vector<TagDetection> found = detector->Detect(Crop(linear, w));
     const auto same = [&](const TagDetection& e) { return e.id == d.id; };
     if (std::count_if(found.begin(), found.end(), same) != 1) continue;
     ++pass.found;
@@ -116,8 +117,9 @@ std::vector<TagDetection> Detect(const GreyImage& image, const std::string& fami
   options.family = family;
   options.decimate = decimate;
   options.threads = threads;
+  const TagDetectorLease detector(options);
   const auto start = std::chrono::steady_clock::now();
-  auto found = DetectWithKeptDetector(options, image);
+  auto found = detector->Detect(image);
   passes->push_back(
       {decimate, found.size(),
        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count()});

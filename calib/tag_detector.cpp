@@ -1,6 +1,7 @@
 #include "calib/tag_detector.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cstdlib>
 #include <functional>
 #include <map>
@@ -136,7 +137,18 @@ std::vector<TagDetection> TagDetector::Detect(const GreyImage& image) const {
   return out;
 }
 
-std::vector<TagDetection> DetectWithKeptDetector(const TagDetectorOptions& options, const GreyImage& image) {
+namespace {
+std::atomic<bool> g_keep_detectors{false};
+}  // namespace
+
+void KeepTagDetectors(bool keep) { g_keep_detectors = keep; }
+
+TagDetectorLease::TagDetectorLease(const TagDetectorOptions& options) {
+  if (!g_keep_detectors) {
+    own_ = std::make_unique<TagDetector>(options);
+    detector_ = own_.get();
+    return;
+  }
   struct Kept {
     std::mutex use;
     std::unique_ptr<TagDetector> detector;
@@ -154,9 +166,9 @@ std::vector<TagDetection> DetectWithKeptDetector(const TagDetectorOptions& optio
     if (!slot) slot = std::make_unique<Kept>();
     entry = slot.get();
   }
-  std::lock_guard lock(entry->use);
+  lock_ = std::unique_lock(entry->use);
   if (!entry->detector) entry->detector = std::make_unique<TagDetector>(options);
-  return entry->detector->Detect(image);
+  detector_ = entry->detector.get();
 }
 
 }  // namespace lumiere

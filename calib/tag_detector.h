@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -69,11 +70,24 @@ class TagDetector {
   std::unique_ptr<Impl> impl_;
 };
 
-// Detect with a detector of these options kept for the life of the process:
-// building one builds its family's decode table (about 50 ms for tag36h11 at
-// two bits corrected), which a process that registers photo after photo (a
-// warm service's recoveries) pays once. Calls with the same options take
-// turns (the library's detector is not re-entrant).
-std::vector<TagDetection> DetectWithKeptDetector(const TagDetectorOptions& options, const GreyImage& image);
+// A detector of these options for a run of detections: its own, or, once
+// KeepTagDetectors(true) is called, one kept for the life of the process.
+// Building one builds its family's decode table (about 50 ms and tens of MB
+// for tag36h11 at two bits corrected), which a process that registers photo
+// after photo (the service's recovery worker) pays once, and a command does
+// not keep. A kept detector is the lease's alone while it lasts (the
+// library's detector is not re-entrant).
+class TagDetectorLease {
+ public:
+  explicit TagDetectorLease(const TagDetectorOptions& options);
+  const TagDetector& operator*() const { return *detector_; }
+  const TagDetector* operator->() const { return detector_; }
+
+ private:
+  std::unique_ptr<TagDetector> own_;
+  std::unique_lock<std::mutex> lock_;
+  const TagDetector* detector_ = nullptr;
+};
+void KeepTagDetectors(bool keep);
 
 }  // namespace lumiere

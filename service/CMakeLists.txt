@@ -15,10 +15,15 @@ add_custom_command(
   DEPENDS ${web_sources} ${CMAKE_CURRENT_SOURCE_DIR}/embed.cmake
   COMMENT "Embedding the service's page"
   VERBATIM)
-add_library(lumiere_service access.cpp archive.cpp jobs.cpp jpeg.cpp preview.cpp routes.cpp server.cpp store.cpp
+add_library(lumiere_service access.cpp archive.cpp calibration.cpp jobs.cpp jpeg.cpp preview.cpp routes.cpp server.cpp store.cpp
                             worker.cpp ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp)
 lumiere_layer(lumiere_service service lumiere_cli)
 target_link_libraries(lumiere_service PUBLIC PkgConfig::HTTPLIB PkgConfig::TURBOJPEG PkgConfig::LIBARCHIVE)
+
+# `lumiere serve` runs lumiere-serve beside lumiere (app/serve_command.cpp).
+add_executable(lumiere-serve main.cpp)
+lumiere_layer(lumiere-serve service lumiere_service)
+set_target_properties(lumiere-serve PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/app)
 
 lumiere_test(lumiere_service_test SOURCES access_test.cpp archive_test.cpp jobs_test.cpp jpeg_test.cpp store_test.cpp
              DEPS lumiere_service)

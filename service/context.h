@@ -31,8 +31,9 @@ struct Context {
   Access access;
   std::atomic<bool> stopping{false};
   std::atomic<int> streams{0};
-  std::mutex exports;  // one export at a time
-  std::mutex scenes;   // one upload at a time
+  std::mutex exports;      // one export at a time
+  std::mutex scenes;       // one upload at a time
+  std::mutex calibrating;  // the calibration's views and its run
   bool tls = false;
 };
 
@@ -44,5 +45,6 @@ bool TakeStream(Context& c);
 
 void AddCaptureRoutes(httplib::Server& server, Context& c);
 void AddSceneRoutes(httplib::Server& server, Context& c);
+void AddCalibrationRoutes(httplib::Server& server, Context& c);
 
 }  // namespace lumiere::service

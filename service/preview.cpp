@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <random>
 
 #include "calib/edge_blur.h"
@@ -44,10 +45,12 @@ class ReplayInput final : public PreviewInput {
           next_time_ - now, std::chrono::steady_clock::duration(std::chrono::milliseconds(timeout_ms))));
     else
       next_time_ = now;
-    const Rgb8& base = frames_[count_ % frames_.size()];
+    const size_t index = count_ % frames_.size();
+    const Rgb8& base = frames_[index];
     const int shift = int(count_ % 3);
     ++count_;
     Frame out;
+    out.source_frame = int(index);
     out.rgb.width = base.width;
     out.rgb.height = base.height;
     out.rgb.pixels.resize(base.pixels.size());
@@ -133,9 +136,11 @@ nlohmann::json DetectionsJson(const std::vector<TagDetection>& detections, const
   return tags;
 }
 
-// The verdict's line and numbers from a registration of the known tags.
+// The verdict's line and numbers from a registration of the known tags;
+// `projected`: where tags.json puts each used tag's corners under the pose.
 void RegistrationVerdict(const GreyImage& grey, const std::vector<TagDetection>& known,
-                         const TagLayout& layout, nlohmann::json* verdict) {
+                         const TagLayout& layout, nlohmann::json* verdict,
+                         std::map<int, nlohmann::json>* projected) {
   Camera camera = *layout.camera;
   if (camera.width != grey.width || camera.height != grey.height) {
     const double scale = double(grey.width) / camera.width;
@@ -148,6 +153,11 @@ void RegistrationVerdict(const GreyImage& grey, const std::vector<TagDetection>&
     camera = ScaledCamera(camera, scale);
   }
   const Registration r = Register(known, *layout.tags, camera, RegistrationOptions{});
+  for (const TagFit& fit : r.tags) {
+    nlohmann::json corners = nlohmann::json::array();
+    for (const Eigen::Vector2d& p : fit.projected) corners.push_back({p.x(), p.y()});
+    (*projected)[fit.id] = corners;
+  }
   const size_t used =
       size_t(std::count_if(r.tags.begin(), r.tags.end(), [](const TagFit& t) { return t.used; }));
   (*verdict)["tags_used"] = used;
@@ -188,6 +198,7 @@ TagLayout ReadTagLayout(const std::filesystem::path& scene_dir) {
 nlohmann::json JudgeFrame(const GreyImage& grey, const std::vector<TagDetection>& detections,
                           const TagLayout& layout) {
   nlohmann::json verdict = {{"ok", false}, {"detected", detections.size()}};
+  std::map<int, nlohmann::json> projected;
   const double clipped = ClippedFraction(grey);
   verdict["clipped_fraction"] = clipped;
   std::vector<TagDetection> known;
@@ -202,7 +213,7 @@ nlohmann::json JudgeFrame(const GreyImage& grey, const std::vector<TagDetection>
                                                " tag(s) in view, none of them in the scene's tags.json";
   } else {
     try {
-      RegistrationVerdict(grey, known, layout, &verdict);
+      RegistrationVerdict(grey, known, layout, &verdict, &projected);
     } catch (const std::exception& e) {
       verdict["line"] = std::string("registration failed: ") + e.what();
     }
@@ -213,7 +224,10 @@ nlohmann::json JudgeFrame(const GreyImage& grey, const std::vector<TagDetection>
     std::snprintf(line, sizeof line, "over-exposed: %.1f%% of the pixels clipped; ", 100 * clipped);
     verdict["line"] = line + verdict["line"].get<std::string>();
   }
-  return {{"tags", DetectionsJson(detections, layout)}, {"verdict", verdict}};
+  nlohmann::json tags = DetectionsJson(detections, layout);
+  for (nlohmann::json& tag : tags)
+    if (auto it = projected.find(tag["id"].get<int>()); it != projected.end()) tag["projected"] = it->second;
+  return {{"tags", tags}, {"verdict", verdict}};
 }
 
 Preview::Preview(std::unique_ptr<PreviewInput> input, TagLayout layout)
@@ -271,6 +285,7 @@ std::string Preview::last_error() const {
 
 std::shared_ptr<const PreviewFrame> Preview::Process(PreviewInput::Frame frame) {
   auto out = std::make_shared<PreviewFrame>();
+  out->source_frame = frame.source_frame;
   GreyImage grey;
   if (!frame.jpeg.empty()) {
     grey = DecodeJpegGrey(frame.jpeg, input_->Name());

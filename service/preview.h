@@ -29,6 +29,7 @@ class PreviewInput {
   struct Frame {
     Rgb8 rgb;
     std::string jpeg;
+    int source_frame = -1;  // the replayed bundle's frame, -1 from a camera
   };
   virtual std::optional<Frame> Next(int timeout_ms) = 0;
   virtual std::string Name() const = 0;
@@ -64,7 +65,8 @@ struct PreviewFrame {
   int width = 0, height = 0;
   double time_s = 0;  // seconds since the preview started
   nlohmann::json tags;
-  double detect_ms = 0;  // detection and verdict, this frame
+  double detect_ms = 0;   // detection and verdict, this frame
+  int source_frame = -1;  // the replayed bundle's frame it was made from, -1 from a camera
 };
 
 class Preview {

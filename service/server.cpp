@@ -148,6 +148,7 @@ void AddPreviewRoutes(httplib::Server& server, Context& c) {
     body["sequence"] = frame->sequence;
     body["size"] = {frame->width, frame->height};
     body["detect_ms"] = frame->detect_ms;
+    if (frame->source_frame >= 0) body["source_frame"] = frame->source_frame;
     SendJson(res, 200, body);
   });
   server.Get("/api/preview.mjpg", [&c](const httplib::Request&, httplib::Response& res) {
@@ -253,6 +254,7 @@ void RunService(const ServiceOptions& options, const std::function<bool()>& stop
   AddPreviewRoutes(*server, c);
   AddCaptureRoutes(*server, c);
   AddSceneRoutes(*server, c);
+  AddCalibrationRoutes(*server, c);
   said.port = port == 0 ? server->bind_to_any_port(host) : (server->bind_to_port(host, port) ? port : -1);
   if (said.port < 0)
     throw std::runtime_error("--listen " + options.listen + ": cannot listen there (in use?)");

@@ -12,6 +12,7 @@
 #include <iostream>
 #include <mutex>
 
+#include "calib/tag_detector.h"
 #include "core/base/error.h"
 #include "core/base/json_field.h"
 #include "core/io/image_io.h"
@@ -110,8 +111,10 @@ void RunJob(const std::string& line, const std::function<bool()>& interrupted, R
 }  // namespace
 
 int RunRecoverWorker(const std::function<bool()>& interrupted) {
-  // Warm before the first job: the codecs that the outputs' pictures need.
+  // Warm before the first job: the codecs that the outputs' pictures need;
+  // and kept between jobs: the tag detectors' decode tables.
   LoadImageCodecs();
+  KeepTagDetectors(true);
   Emit({{"event", "ready"}});
   RecoverCache cache;  // warm between jobs (pipeline/recover.h)
   std::string line;

@@ -35,7 +35,7 @@ ALLOWED.update({
     "pipeline": BELOW_PIPELINE + ["pipeline"],
     "cli": BELOW_PIPELINE + ["pipeline", "cli"],
     "service": BELOW_PIPELINE + ["pipeline", "cli", "service"],
-    "app": BELOW_PIPELINE + ["pipeline", "cli", "service", "app"],
+    "app": BELOW_PIPELINE + ["pipeline", "cli", "app"],
     "bench": BELOW_PIPELINE + ["pipeline", "cli", "bench"],
     "tests": BELOW_PIPELINE + ["pipeline", "cli", "bench", "tests"],
     "fixtures/tools": ALL_CORE + ["calib"],

@@ -29,10 +29,11 @@ class ServiceChild {
     posix_spawn_file_actions_init(&actions);
     posix_spawn_file_actions_adddup2(&actions, out[1], STDOUT_FILENO);
     posix_spawn_file_actions_addclose(&actions, out[0]);
-    posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
+                                     0644);
     const std::string exe = LumiereExecutable().string();
-    std::vector<std::string> args = {exe,      "serve",       "--source", "replay:" + bundle.string(),
-                                     "--scene", bundle.string(), "--data", data.string(),
+    std::vector<std::string> args = {exe,        "serve",         "--source", "replay:" + bundle.string(),
+                                     "--scene",  bundle.string(), "--data",   data.string(),
                                      "--listen", "127.0.0.1:0"};
     std::vector<char*> argv;
     for (std::string& a : args) argv.push_back(a.data());
@@ -124,7 +125,8 @@ class Load {
     const auto result = client.Get("/api/preview.mjpg", [&](const char* data, size_t n) {
       // Count the boundaries, also those split across two chunks.
       std::string seen = tail + std::string(data, n);
-      for (size_t at = seen.find("--lumiereframe"); at != std::string::npos; at = seen.find("--lumiereframe", at + 1))
+      for (size_t at = seen.find("--lumiereframe"); at != std::string::npos;
+           at = seen.find("--lumiereframe", at + 1))
         ++frames_[i];
       tail = seen.substr(seen.size() > 13 ? seen.size() - 13 : 0);
       return !stop_.load();
@@ -227,8 +229,8 @@ Section Serve(const BenchSettings& s, const Machine& machine, Steps& steps) {
       std::this_thread::sleep_for(std::chrono::milliseconds(300));
       const std::vector<uint64_t> before = five.Frames();
       std::this_thread::sleep_for(std::chrono::duration<double>(idle_s));
-      rows.push_back({room, "preview fps, 5 viewers, idle (lowest)", MinFps(before, five.Frames(), idle_s), ">= 15",
-                      "frames/s"});
+      rows.push_back({room, "preview fps, 5 viewers, idle (lowest)", MinFps(before, five.Frames(), idle_s),
+                      ">= 15", "frames/s"});
       httplib::Client client("127.0.0.1", service.port());
       std::vector<double> detect;
       for (int i = 0; i < 20; ++i) {
@@ -245,20 +247,21 @@ Section Serve(const BenchSettings& s, const Machine& machine, Steps& steps) {
       const CaptureRun second = Capture(service, &five);
       for (const CaptureRun* c : {&first, &second})
         if (!c->ok) failures.push_back(room + ": " + c->failure);
-      rows.push_back({room, "POST to materials.json, first capture", first.seconds, "registration + 1 s", "s"});
+      rows.push_back(
+          {room, "POST to materials.json, first capture", first.seconds, "registration + 1 s", "s"});
       rows.push_back({room, "POST to materials.json, second capture, same pose", second.seconds,
                       room == "room_diffuse" ? "<= 1" : "<= 4", "s"});
       rows.push_back({room, "preview fps while recovering, 5 viewers (lowest)", first.recovering_fps, ">= 5",
                       "frames/s"});
-      rows.push_back({room, "recovery worker peak resident set", std::max(first.worker_peak_mib, second.worker_peak_mib),
-                      "", "MiB"});
+      rows.push_back({room, "recovery worker peak resident set",
+                      std::max(first.worker_peak_mib, second.worker_peak_mib), "", "MiB"});
     }
     Load load(service.port(), 20, 5);
     std::this_thread::sleep_for(std::chrono::milliseconds(300));
     const std::vector<uint64_t> before = load.Frames();
     std::this_thread::sleep_for(std::chrono::duration<double>(load_s));
-    rows.push_back({room, "preview fps, 20 viewers + 5 pollers (lowest)", MinFps(before, load.Frames(), load_s), "",
-                    "frames/s"});
+    rows.push_back({room, "preview fps, 20 viewers + 5 pollers (lowest)",
+                    MinFps(before, load.Frames(), load_s), "", "frames/s"});
     const CaptureRun loaded = Capture(service, &load);
     if (!loaded.ok) failures.push_back(room + " under load: " + loaded.failure);
     rows.push_back({room, "POST to materials.json under that load", loaded.seconds, "", "s"});
@@ -270,10 +273,11 @@ Section Serve(const BenchSettings& s, const Machine& machine, Steps& steps) {
   steps.Done();
 
   Table table;
-  table.notes = {"`lumiere serve --source replay:BUNDLE` as a child process; viewers read /api/preview.mjpg, pollers "
-                 "GET /api/status, /api/tags, /api/captures and /api/snapshot.jpg every 100 ms; a capture is POST "
-                 "/api/captures {} polled every 10 ms until it ends (the worker's peak: its largest VmRSS seen)",
-                 "idle " + Fmt(idle_s) + " s, load " + Fmt(load_s) + " s; goals from the issue (docs/appliance.md)"};
+  table.notes = {
+      "`lumiere serve --source replay:BUNDLE` as a child process; viewers read /api/preview.mjpg, pollers "
+      "GET /api/status, /api/tags, /api/captures and /api/snapshot.jpg every 100 ms; a capture is POST "
+      "/api/captures {} polled every 10 ms until it ends (the worker's peak: its largest VmRSS seen)",
+      "idle " + Fmt(idle_s) + " s, load " + Fmt(load_s) + " s; goals from the issue (docs/appliance.md)"};
   table.columns = {"room", "metric", "value", "unit", "goal"};
   nlohmann::json summary = {{"rows", nlohmann::json::array()}, {"failures", failures}};
   std::vector<std::string> lines;

@@ -45,6 +45,17 @@ function drawTags(tags) {
     g.stroke();
     const [cx, cy] = tag.corners.reduce(([a, b], [x, y]) => [a + x / 4, b + y / 4], [0, 0]);
     g.fillText(String(tag.id), cx, cy);
+    if (tag.projected) {
+      // Where the scene's tags.json puts it under the registered pose.
+      g.save();
+      g.strokeStyle = "#3aa0ff";
+      g.setLineDash([4, 3]);
+      g.beginPath();
+      tag.projected.forEach(([x, y], i) => (i ? g.lineTo(x + 0.5, y + 0.5) : g.moveTo(x + 0.5, y + 0.5)));
+      g.closePath();
+      g.stroke();
+      g.restore();
+    }
   }
 }
 
@@ -222,6 +233,72 @@ async function refreshCaptures() {
   }
 }
 
+// --- calibration ----------------------------------------------------------
+
+function showViews(count) {
+  $("view-count").textContent = `${count} view${count === 1 ? "" : "s"}`;
+}
+
+async function refreshCalibration() {
+  try {
+    const c = await api("/api/calibration");
+    showViews(c.views.length);
+  } catch (e) {
+    /* shown by the status line */
+  }
+}
+
+async function takeView() {
+  $("calibration-error").textContent = "";
+  try {
+    const v = await api("/api/calibration/views", { method: "POST" });
+    showViews(v.views);
+  } catch (e) {
+    $("calibration-error").textContent = e.message;
+  }
+}
+
+async function clearViews() {
+  await api("/api/calibration/views", { method: "DELETE" }).catch((e) => ($("calibration-error").textContent = e.message));
+  $("apply-calibration").hidden = true;
+  $("calibration-result").textContent = "";
+  refreshCalibration();
+}
+
+async function calibrate(event) {
+  event.preventDefault();
+  $("calibration-error").textContent = "";
+  $("calibration-result").textContent = "calibrating…";
+  const target = { [$("target").value]: $("target-size").value.trim() };
+  const size = Number($("target-square").value);
+  if ($("target").value === "chessboard") target.square = size;
+  else Object.assign(target, { tag_size: size, spacing: Number($("target-spacing").value) });
+  try {
+    const { camera, summary } = await api("/api/calibration", {
+      method: "POST",
+      headers: { "Content-Type": "application/json" },
+      body: JSON.stringify(target),
+    });
+    $("calibration-result").textContent =
+      `fx ${camera.fx.toFixed(1)}, fy ${camera.fy.toFixed(1)}, centre (${camera.cx.toFixed(1)}, ${camera.cy.toFixed(1)}), ` +
+      `RMS ${Number(summary.rms_px).toFixed(3)} px over ${summary.used_views ?? "?"} views`;
+    $("apply-calibration").hidden = false;
+  } catch (e) {
+    $("calibration-result").textContent = "";
+    $("calibration-error").textContent = e.message;
+  }
+}
+
+async function applyCalibration() {
+  try {
+    const { version } = await api("/api/calibration/apply", { method: "POST" });
+    $("scene-line").textContent = `version ${version} (calibrated) in use`;
+    $("apply-calibration").hidden = true;
+  } catch (e) {
+    $("calibration-error").textContent = e.message;
+  }
+}
+
 // --- status, scene, login -------------------------------------------------
 
 async function refreshStatus() {
@@ -277,6 +354,11 @@ async function start() {
     api(`/api/captures/${id}/cancel`, { method: "POST" }).catch((e) => ($("job-error").textContent = e.message));
   });
   $("scene-form").addEventListener("submit", uploadScene);
+  $("take-view").addEventListener("click", takeView);
+  $("clear-views").addEventListener("click", clearViews);
+  $("calibration-form").addEventListener("submit", calibrate);
+  $("apply-calibration").addEventListener("click", applyCalibration);
+  refreshCalibration();
   for (const radio of document.querySelectorAll("input[name=view]"))
     radio.addEventListener("change", () => {
       const id = $("result-id").textContent;

@@ -25,7 +25,7 @@ from harness import expect, main, run  # noqa: E402
 
 TABLES = ["form_factors.csv", "form_factors_summary.csv", "form_factor_rows.csv", "radiosity.csv", "hierarchical.csv",
           "scaling_elements.csv", "scaling_pixels.csv", "detection.csv", "forward_vs_cycles.csv",
-          "recovery_budget.csv", "tessellation.csv"]
+          "recovery_budget.csv", "tessellation.csv", "serve.csv"]
 CHARTS = ["form_factors.svg", "radiosity.svg", "scaling_elements.svg", "scaling_pixels.svg", "detection.svg",
           "forward_vs_cycles.svg", "recovery_budget.svg", "tessellation.svg",
           "tessellation_memory.svg"]
@@ -138,6 +138,17 @@ def case_quick(lumiere, source):
         for r in rows:
             expect(r["failure"] == "" and float(r["rd_shift"]) <= 0.005 and r["models_changed"] == "0", r)
             expect(float(r["seconds"]) > 0 and float(r["peak_mib"]) > 10, r)
+
+        # The service: every measurement made, no request failed, both captures recovered (a failed
+        # capture is in the summary's failures), frames reached the viewers.
+        rows = {r["metric"]: r for r in tables["serve.csv"]}
+        expect(all(r["room"] == "room_diffuse" for r in rows.values()), rows)
+        expect(rows["failed requests under load"]["value"] == "0", rows["failed requests under load"])
+        for metric in ("preview fps, 5 viewers, idle (lowest)", "preview fps, 20 viewers + 5 pollers (lowest)",
+                       "POST to materials.json, first capture", "POST to materials.json, second capture, same pose",
+                       "tag overlay per frame (median)", "service peak resident set"):
+            expect(float(rows[metric]["value"]) > 0, rows[metric])
+        expect(doc["serve"]["failures"] == [], doc["serve"]["failures"])
 
         # Radiosity: progressive refinement converges on the Gauss-Seidel reference.
         shots = [r for r in tables["radiosity.csv"] if r["method"] == "progressive_refinement"]

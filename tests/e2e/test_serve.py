@@ -56,6 +56,11 @@ def case_capture_end_to_end(lumiere, source):
             tags = s.json("GET", "/api/tags")
             expect(len(tags["tags"]) == 4 and all(t["known"] for t in tags["tags"]), tags)
             expect(tags["verdict"]["ok"] and "4 tags" in tags["verdict"]["line"], tags["verdict"])
+            # Each known tag also where tags.json puts it: within a pixel or two of where it was found
+            # (the replay shifts frames by up to 2 px).
+            for t in tags["tags"]:
+                gap = max(abs(a - b) for p, q in zip(t["corners"], t["projected"]) for a, b in zip(p, q))
+                expect(gap < 3, f"tag {t['id']}: detected and projected corners {gap:.2f} px apart")
             # Snapshots: JPEGs of frames that change (noise and a shift: no cache stands in).
             a = s.request("GET", "/api/snapshot.jpg")
             time.sleep(0.3)
@@ -327,6 +332,60 @@ def case_scene_versions(lumiere, source):
             expect(record["state"] == "done" and record["scene_version"] == 2, record)
             expect(s.json("GET", f"/api/captures/{first}")["scene_version"] == 1, "the first capture's version moved")
             expect(os.path.exists(os.path.join(data, "captures", first, "bundle", "scene.obj")), "no scene in the bundle")
+
+
+def chessboard_bundle(source, tmp):
+    """A bundle whose frames are the rendered chessboard views (fixtures/calibration/chessboard, 640 x 480,
+    fx 560), for a replay source to show."""
+    views = os.path.join(source, "fixtures/calibration/chessboard")
+    bundle = os.path.join(tmp, "chessboard")
+    os.makedirs(os.path.join(bundle, "frames"))
+    frames = []
+    for name in sorted(f for f in os.listdir(views) if f.endswith(".png")):
+        shutil.copy(os.path.join(views, name), os.path.join(bundle, "frames", name))
+        frames.append({"file": "frames/" + name, "response": "srgb", "exposure_scale": None, "shot": len(frames)})
+    with open(os.path.join(bundle, "frames.json"), "w") as f:
+        json.dump({"bundle_version": 1, "frames": frames}, f)
+    for name in ("scene.obj", "scene.mtl"):  # a bundle has a model; this one's is the room's
+        shutil.copy(os.path.join(bundle_of(source), name), os.path.join(bundle, name))
+    return bundle, len(frames)
+
+
+def case_calibration_from_the_preview(lumiere, source):
+    with tempfile.TemporaryDirectory() as tmp:
+        board, count = chessboard_bundle(source, tmp)
+        room = bundle_of(source)
+        with Service(lumiere, board, os.path.join(tmp, "data"), scene=room) as s:
+            target = {"chessboard": "9x6", "square": 0.025}
+            s.json("POST", "/api/calibration", target, expect_status=400)  # no views yet
+            s.json("POST", "/api/calibration/apply", expect_status=409)   # nothing calibrated
+            s.json("POST", "/api/calibration", {"chessboard": "9x6"}, expect_status=400)  # no square
+            s.json("POST", "/api/calibration", {"board": "9x6", "square": 0.025}, expect_status=400)
+            taken = set()
+            deadline = time.time() + 30
+            while len(taken) < count and time.time() < deadline:
+                tags = s.json("GET", "/api/tags")
+                if tags["source_frame"] not in taken:
+                    view = s.json("POST", "/api/calibration/views", expect_status=201)
+                    taken.add(view["source_frame"])
+                time.sleep(0.02)
+            expect(len(taken) == count, f"views of {len(taken)} frames")
+            listed = s.json("GET", "/api/calibration")
+            expect(len(listed["views"]) >= count, listed)
+            result = s.json("POST", "/api/calibration", target)
+            camera = result["camera"]
+            # The preview's frames are the renders shifted by 0-2 px (the replay's camera motion):
+            # the principal point moves by about a pixel.
+            expect(abs(camera["fx"] / 560 - 1) < 0.01 and abs(camera["fy"] / 560 - 1) < 0.01, camera)
+            expect(abs(camera["cx"] - 319.5) < 3 and abs(camera["cy"] - 239.5) < 3, camera)
+            expect(result["summary"]["rms_px"] < 0.5, result["summary"])
+            applied = s.json("POST", "/api/calibration/apply", expect_status=201)
+            expect(applied == {"version": 2, "from_version": 1}, applied)
+            with open(os.path.join(tmp, "data", "scenes", "2", "camera.json")) as f:
+                expect(json.load(f)["fx"] == camera["fx"], "the new version's camera.json is not the calibration's")
+            expect(os.path.exists(os.path.join(tmp, "data", "scenes", "2", "scene.obj")), "the scene was not kept")
+            st, _, _ = s.request("DELETE", "/api/calibration/views")
+            expect(st == 204 and s.json("GET", "/api/calibration")["views"] == [], st)
 
 
 def peak_mib(pid):
