@@ -33,8 +33,7 @@ CaptureSummary RunCapture(FrameSource& source, const CaptureOptions& options,
   StagedDir staged(out, "bundle");
   std::filesystem::create_directories(staged.path() / "frames");
   if (options.scene) {
-    for (const char* name : {"scene.obj", "scene.mtl", "scene.gltf", "scene.bin", "scene.glb", "scene.ply",
-                             "tags.json", "camera.json", "groups.json"}) {
+    for (const char* name : kSceneFolderFiles) {
       const auto from = *options.scene / name;
       if (std::filesystem::exists(from)) std::filesystem::copy_file(from, staged.path() / name);
     }

@@ -14,6 +14,12 @@
 
 namespace lumiere {
 
+// The files a capture takes from its scene folder (CaptureOptions::scene),
+// where they exist.
+inline constexpr const char* kSceneFolderFiles[] = {"scene.obj", "scene.mtl",   "scene.gltf",
+                                                    "scene.bin", "scene.glb",   "scene.ply",
+                                                    "tags.json", "camera.json", "groups.json"};
+
 struct CaptureOptions {
   int frames = 1;                     // per exposure; 0: until the source ends (replay)
   std::optional<double> exposure_us;  // manual exposure; the base of a bracket

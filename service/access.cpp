@@ -108,8 +108,9 @@ bool Access::OriginAllowed(const std::string& origin, const std::string& host_he
 
 bool Access::Authorised(const std::string& authorization_header, const std::string& cookie_header) const {
   if (!token_required()) return true;
-  const std::string bearer = "Bearer ";
-  if (authorization_header.rfind(bearer, 0) == 0 &&
+  // The scheme's name is case-insensitive (RFC 7235).
+  const std::string bearer = "bearer ";
+  if (Lower(authorization_header.substr(0, bearer.size())) == bearer &&
       SameSecret(Trim(authorization_header.substr(bearer.size())), token_))
     return true;
   // Cookie: a=b; lumiere_session=VALUE; c=d

@@ -41,6 +41,7 @@ TEST(Access, TokenOrSessionCookie) {
   EXPECT_TRUE(access.token_required());
   EXPECT_FALSE(access.Authorised("", ""));
   EXPECT_TRUE(access.Authorised("Bearer " + token, ""));
+  EXPECT_TRUE(access.Authorised("bearer " + token, ""));  // the scheme is case-insensitive
   EXPECT_FALSE(access.Authorised("Bearer " + token.substr(1), ""));
   EXPECT_FALSE(access.Authorised("Basic " + token, ""));
   EXPECT_FALSE(access.Login("wrong").has_value());

@@ -98,11 +98,13 @@ void ExtractZip(const std::filesystem::path& zip, const std::filesystem::path& d
       throw InputError(shown, "entry '" + name + "'",
                        "a link or special file; only files and folders are taken");
     const std::filesystem::path target = dest / name;
-    if (type == AE_IFDIR) {
-      std::filesystem::create_directories(target);
-      continue;
-    }
-    std::filesystem::create_directories(target.parent_path());
+    std::error_code error;
+    // A name that is a file's and a folder's too ("a", then "a/b" or "a/").
+    if (!std::filesystem::create_directories(type == AE_IFDIR ? target : target.parent_path(), error) &&
+        error)
+      throw InputError(shown, "entry '" + name + "'",
+                       "its folder cannot be made (a file of that name came first?): " + error.message());
+    if (type == AE_IFDIR) continue;
     if (std::filesystem::is_symlink(target.parent_path()))
       throw InputError(shown, "entry '" + name + "'", "its folder is a link");
     WriteEntryData(in.get(), target, name, &unpacked, limits, shown);

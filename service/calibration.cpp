@@ -2,6 +2,7 @@
 // of a chessboard or an aprilgrid taken from the preview, the calibrate
 // pipeline on them (pipeline/calibrate.h), and a new scene version with the
 // camera.json it wrote.
+#include "calib/intrinsics.h"
 #include "core/base/error.h"
 #include "core/base/json_field.h"
 #include "core/base/output_folder.h"
@@ -88,10 +89,10 @@ void TakeView(Context& c, httplib::Response& res) {
             {"source_frame", frame->source_frame}});
 }
 
-void Calibrate(Context& c, const httplib::Request& req, httplib::Response& res) {
+void Calibrate(Context& c, const std::string& body, httplib::Response& res) {
   CalibrateRequest request;
   try {
-    request = ParseTarget(req.body);
+    request = ParseTarget(body);
   } catch (const InputError& e) {
     return SendError(res, 400, e.what());
   }
@@ -108,6 +109,8 @@ void Calibrate(Context& c, const httplib::Request& req, httplib::Response& res) 
   } catch (const InputError& e) {
     SendError(res, 400, e.what());
   } catch (const std::invalid_argument& e) {  // the target's options (calib/intrinsics.h)
+    SendError(res, 400, e.what());
+  } catch (const CalibrationError& e) {  // too few usable views, a degenerate set
     SendError(res, 400, e.what());
   }
 }
@@ -147,17 +150,18 @@ void Apply(Context& c, httplib::Response& res) {
 void AddCalibrationRoutes(httplib::Server& server, Context& c) {
   server.Get("/api/calibration",
              [&c](const httplib::Request&, httplib::Response& res) { SendJson(res, 200, Summary(c)); });
-  server.Post("/api/calibration/views",
-              [&c](const httplib::Request&, httplib::Response& res) { TakeView(c, res); });
-  server.Delete("/api/calibration/views", [&c](const httplib::Request&, httplib::Response& res) {
-    std::lock_guard lock(c.calibrating);
-    for (const fs::path& v : Views(c)) fs::remove(v);
-    res.status = 204;
-  });
-  server.Post("/api/calibration",
-              [&c](const httplib::Request& req, httplib::Response& res) { Calibrate(c, req, res); });
-  server.Post("/api/calibration/apply",
-              [&c](const httplib::Request&, httplib::Response& res) { Apply(c, res); });
+  server.Post("/api/calibration/views", WithBody([&c](const httplib::Request&, const std::string&,
+                                                      httplib::Response& res) { TakeView(c, res); }));
+  server.Delete("/api/calibration/views",
+                WithBody([&c](const httplib::Request&, const std::string&, httplib::Response& res) {
+                  std::lock_guard lock(c.calibrating);
+                  for (const fs::path& v : Views(c)) fs::remove(v);
+                  res.status = 204;
+                }));
+  server.Post("/api/calibration", WithBody([&c](const httplib::Request&, const std::string& body,
+                                                httplib::Response& res) { Calibrate(c, body, res); }));
+  server.Post("/api/calibration/apply", WithBody([&c](const httplib::Request&, const std::string&,
+                                                      httplib::Response& res) { Apply(c, res); }));
 }
 
 }  // namespace lumiere::service

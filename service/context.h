@@ -40,6 +40,13 @@ struct Context {
 void SendJson(httplib::Response& res, int status, const nlohmann::json& body);
 // {"error": message, "status": status}
 void SendError(httplib::Response& res, int status, const std::string& message);
+// A route's handler given the request's body, read here (Guard has checked
+// its length against kMaxJsonBody) rather than by the library: a POST with
+// no body and no Content-Length (curl -X POST) has an empty body, and a JSON
+// body sent with a form's Content-Type (curl -d) is read whole all the same.
+using BodyHandler = std::function<void(const httplib::Request&, const std::string& body, httplib::Response&)>;
+httplib::Server::HandlerWithContentReader WithBody(BodyHandler handler);
+
 // A stream's slot (kMaxStreams at once); false when all are taken.
 bool TakeStream(Context& c);
 

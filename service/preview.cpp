@@ -166,9 +166,14 @@ void RegistrationVerdict(const GreyImage& grey, const std::vector<TagDetection>&
   (*verdict)["position_sigma_mm"] = r.position_sigma_m * 1e3;
   if (std::optional<EdgeBlur> blur = MeasureEdgeBlur(grey, *layout.tags, r))
     (*verdict)["blur_px"] = blur->sigma_px;
-  char line[160];
-  std::snprintf(line, sizeof line, "%zu tag%s, registration expected within %.2g deg and %.2g mm", used,
-                used == 1 ? "" : "s", r.rotation_sigma_deg, r.position_sigma_m * 1e3);
+  char line[200];
+  const int n =
+      std::snprintf(line, sizeof line, "%zu tag%s, registration expected within %.2g deg and %.2g mm", used,
+                    used == 1 ? "" : "s", r.rotation_sigma_deg, r.position_sigma_m * 1e3);
+  // The blur of the tags' edges, shown and not judged (no rule for it was chosen on rooms).
+  if (verdict->contains("blur_px") && n > 0 && size_t(n) < sizeof line)
+    std::snprintf(line + n, sizeof line - size_t(n), "; tag edges blurred %.2g px",
+                  (*verdict)["blur_px"].get<double>());
   (*verdict)["line"] = line;
   (*verdict)["ok"] = r.reliable;
   // Registration says why it would not be reliable (too few tags, a poor fit).

@@ -191,42 +191,47 @@ void AddCaptureReads(httplib::Server& server, Context& c) {
 }
 
 void AddCaptureChanges(httplib::Server& server, Context& c) {
-  server.Post("/api/captures", [&c](const httplib::Request& req, httplib::Response& res) {
-    CaptureRequest request;
-    try {
-      request = ParseCaptureRequest(req.body);
-    } catch (const InputError& e) {
-      return SendError(res, 400, e.what());
-    }
-    try {
-      const std::string id = c.jobs.Submit(request);
-      res.set_header("Location", "/api/captures/" + id);
-      SendJson(res, 202, {{"id", id}});
-    } catch (const Busy& e) {
-      SendError(res, 409, e.what());
-    } catch (const std::runtime_error& e) {
-      const bool no_space = std::string(e.what()).find("--keep-free") != std::string::npos;
-      SendError(res, no_space ? 507 : 503, e.what());
-    }
-  });
-  server.Post(R"(/api/captures/([^/]+)/cancel)", [&c](const httplib::Request& req, httplib::Response& res) {
-    std::optional<nlohmann::json> r = CaptureOf(c, req, res);
-    if (!r) return;
-    if (!c.jobs.Cancel((*r)["id"]))
-      return SendError(res, 409,
-                       "capture " + (*r)["id"].get<std::string>() + " is not running (it is " +
-                           r->value("state", "") + ")");
-    SendJson(res, 202, {{"id", (*r)["id"]}, {"cancel_requested", true}});
-  });
-  server.Delete(R"(/api/captures/([^/]+))", [&c](const httplib::Request& req, httplib::Response& res) {
-    std::optional<nlohmann::json> r = CaptureOf(c, req, res);
-    if (!r) return;
-    if (!IsFinalState(r->value("state", "")))
-      return SendError(res, 409, "capture " + (*r)["id"].get<std::string>() + " is running: cancel it first");
-    std::lock_guard lock(c.exports);
-    c.store.Remove((*r)["id"]);
-    res.status = 204;
-  });
+  server.Post("/api/captures",
+              WithBody([&c](const httplib::Request&, const std::string& body, httplib::Response& res) {
+                CaptureRequest request;
+                try {
+                  request = ParseCaptureRequest(body);
+                } catch (const InputError& e) {
+                  return SendError(res, 400, e.what());
+                }
+                try {
+                  const std::string id = c.jobs.Submit(request);
+                  res.set_header("Location", "/api/captures/" + id);
+                  SendJson(res, 202, {{"id", id}});
+                } catch (const Busy& e) {
+                  SendError(res, 409, e.what());
+                } catch (const std::runtime_error& e) {
+                  const bool no_space = std::string(e.what()).find("--keep-free") != std::string::npos;
+                  SendError(res, no_space ? 507 : 503, e.what());
+                }
+              }));
+  server.Post(R"(/api/captures/([^/]+)/cancel)",
+              WithBody([&c](const httplib::Request& req, const std::string&, httplib::Response& res) {
+                std::optional<nlohmann::json> r = CaptureOf(c, req, res);
+                if (!r) return;
+                if (!c.jobs.Cancel((*r)["id"]))
+                  return SendError(res, 409,
+                                   "capture " + (*r)["id"].get<std::string>() + " is not running (it is " +
+                                       r->value("state", "") + ")");
+                SendJson(res, 202, {{"id", (*r)["id"]}, {"cancel_requested", true}});
+              }));
+  server.Delete(R"(/api/captures/([^/]+))",
+                WithBody([&c](const httplib::Request& req, const std::string&, httplib::Response& res) {
+                  std::optional<nlohmann::json> r = CaptureOf(c, req, res);
+                  if (!r) return;
+                  if (!IsFinalState(r->value("state", "")))
+                    return SendError(
+                        res, 409,
+                        "capture " + (*r)["id"].get<std::string>() + " is running: cancel it first");
+                  std::lock_guard lock(c.exports);
+                  c.store.Remove((*r)["id"]);
+                  res.status = 204;
+                }));
 }
 
 // An uploaded scene, unpacked in `folder`: where its files are (the folder,

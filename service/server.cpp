@@ -1,7 +1,10 @@
 #include "service/server.h"
 
+#include <unistd.h>
+
 #include <chrono>
 #include <csignal>
+#include <cstdio>
 #include <thread>
 
 #include "cli/build_info.h"
@@ -22,6 +25,18 @@ void SendError(httplib::Response& res, int status, const std::string& message) {
   SendJson(res, status, {{"error", message}, {"status", status}});
 }
 
+httplib::Server::HandlerWithContentReader WithBody(BodyHandler handler) {
+  return [handler](const httplib::Request& req, httplib::Response& res, const httplib::ContentReader& read) {
+    std::string body;
+    if (req.has_header("Content-Length") && req.get_header_value("Content-Length") != "0")
+      read([&](const char* data, size_t n) {
+        body.append(data, n);
+        return body.size() <= kMaxJsonBody;
+      });
+    handler(req, body, res);
+  };
+}
+
 bool TakeStream(Context& c) {
   if (++c.streams > kMaxStreams) {
     --c.streams;
@@ -32,6 +47,14 @@ bool TakeStream(Context& c) {
 
 namespace {
 
+// On every response, the refusals of the HTTP library's own parser too.
+void SetSafetyHeaders(httplib::Response& res) {
+  res.set_header("X-Content-Type-Options", "nosniff");
+  res.set_header("X-Frame-Options", "SAMEORIGIN");
+  res.set_header("Referrer-Policy", "no-referrer");
+  res.set_header("Cache-Control", "no-store");
+}
+
 bool ChangesState(const std::string& method) {
   return method != "GET" && method != "HEAD" && method != "OPTIONS";
 }
@@ -40,10 +63,7 @@ bool ChangesState(const std::string& method) {
 // Origin of a state change, the token. Handled: refused (the response set).
 httplib::Server::HandlerResponse Guard(Context& c, const httplib::Request& req, httplib::Response& res) {
   using R = httplib::Server::HandlerResponse;
-  res.set_header("X-Content-Type-Options", "nosniff");
-  res.set_header("X-Frame-Options", "SAMEORIGIN");
-  res.set_header("Referrer-Policy", "no-referrer");
-  res.set_header("Cache-Control", "no-store");
+  SetSafetyHeaders(res);
   if (!c.access.HostAllowed(req.get_header_value("Host"))) {
     SendError(
         res, 403,
@@ -52,17 +72,28 @@ httplib::Server::HandlerResponse Guard(Context& c, const httplib::Request& req, 
   }
   const bool upload = req.method == "PUT" && req.path == "/api/scene";
   const uint64_t limit = upload ? kMaxSceneUpload : kMaxJsonBody;
+  // A chunked body would pass a Content-Length check (the chunks win):
+  // only the scene upload, which counts what it reads, may send one.
+  if (req.has_header("Transfer-Encoding") && !upload) {
+    SendError(res, 411, "a body needs a Content-Length (chunked bodies: PUT /api/scene only)");
+    return R::Handled;
+  }
   if (req.has_header("Content-Length")) {
     const std::string length = req.get_header_value("Content-Length");
-    if (length.size() > 18 || length.find_first_not_of("0123456789") != std::string::npos ||
-        std::stoull(length) > limit) {
+    if (length.empty() || length.size() > 18 || length.find_first_not_of("0123456789") != std::string::npos) {
+      SendError(res, 400, "Content-Length: expected a number of bytes, got '" + length + "'");
+      return R::Handled;
+    }
+    if (std::stoull(length) > limit) {
       SendError(res, 413, "the body is over " + std::to_string(limit / 1024) + " KiB");
       return R::Handled;
     }
-  } else if (req.has_header("Transfer-Encoding") && !upload) {
-    SendError(res, 411, "a body needs a Content-Length");
-    return R::Handled;
   }
+  // Several ranges of one file: the library would send each as often as it
+  // is named (800 times the file for a 7 KB request), so the whole file is
+  // sent once instead, as a server may (RFC 9110, 14.2). The request is the
+  // library's own object, handed over as const.
+  if (req.ranges.size() > 1) const_cast<httplib::Request&>(req).ranges.clear();
   if (ChangesState(req.method) &&
       !c.access.OriginAllowed(req.get_header_value("Origin"), req.get_header_value("Host"))) {
     SendError(res, 403,
@@ -90,22 +121,24 @@ void AddStaticRoutes(httplib::Server& server, Context& c) {
       res.set_content(std::string(asset.body), asset.type);
     });
   }
-  server.Post("/api/session", [&c](const httplib::Request& req, httplib::Response& res) {
-    nlohmann::json body;
-    try {
-      body = nlohmann::json::parse(req.body);
-    } catch (const nlohmann::json::exception&) {
-      return SendError(res, 400, "the request body: expected JSON {\"token\": \"...\"}");
-    }
-    if (!body.is_object() || !body.contains("token") || !body["token"].is_string())
-      return SendError(res, 400, "the request body: field 'token': expected a string");
-    if (!c.access.token_required()) return SendJson(res, 200, {{"token_required", false}});
-    const std::optional<std::string> session = c.access.Login(body["token"].get<std::string>());
-    if (!session) return SendError(res, 401, "the token is not this service's");
-    res.set_header("Set-Cookie", std::string(Access::kCookie) + "=" + *session +
-                                     "; Path=/; HttpOnly; SameSite=Strict" + (c.tls ? "; Secure" : ""));
-    SendJson(res, 200, {{"token_required", true}, {"session", "started"}});
-  });
+  server.Post("/api/session",
+              WithBody([&c](const httplib::Request&, const std::string& text, httplib::Response& res) {
+                nlohmann::json body;
+                try {
+                  body = nlohmann::json::parse(text);
+                } catch (const nlohmann::json::exception&) {
+                  return SendError(res, 400, "the request body: expected JSON {\"token\": \"...\"}");
+                }
+                if (!body.is_object() || !body.contains("token") || !body["token"].is_string())
+                  return SendError(res, 400, "the request body: field 'token': expected a string");
+                if (!c.access.token_required()) return SendJson(res, 200, {{"token_required", false}});
+                const std::optional<std::string> session = c.access.Login(body["token"].get<std::string>());
+                if (!session) return SendError(res, 401, "the token is not this service's");
+                res.set_header("Set-Cookie", std::string(Access::kCookie) + "=" + *session +
+                                                 "; Path=/; HttpOnly; SameSite=Strict" +
+                                                 (c.tls ? "; Secure" : ""));
+                SendJson(res, 200, {{"token_required", true}, {"session", "started"}});
+              }));
 }
 
 nlohmann::json StatusJson(Context& c) {
@@ -161,6 +194,7 @@ void AddPreviewRoutes(httplib::Server& server, Context& c) {
           while (!c.stopping) {
             std::shared_ptr<const PreviewFrame> frame =
                 c.preview.WaitNewer(*seen, std::chrono::milliseconds(500));
+            if (!sink.is_writable()) return false;  // the viewer has gone (no frame came meanwhile)
             if (!frame) continue;
             *seen = frame->sequence;
             const std::string head = "--lumiereframe\r\nContent-Type: image/jpeg\r\nContent-Length: " +
@@ -194,8 +228,25 @@ void Configure(httplib::Server& server, Context& c) {
       SendError(res, 500, "an unknown error");
     }
   });
-  server.set_error_handler([](const httplib::Request&, httplib::Response& res) {
-    if (res.body.empty()) SendError(res, res.status, res.status == 404 ? "no such resource" : "refused");
+  // What the library refuses itself, before any route (and unknown paths).
+  server.set_error_handler([](const httplib::Request& req, httplib::Response& res) {
+    if (!res.has_header("X-Content-Type-Options")) SetSafetyHeaders(res);
+    if (!res.body.empty()) return;
+    switch (res.status) {
+      case 404:
+        return SendError(res, 404, "no such resource: " + req.method + " " + req.path);
+      case 400:
+        return SendError(res, 400,
+                         "a malformed request (its request line, a header, or a body with no length)");
+      case 413:
+        return SendError(res, 413, "the request is too large");
+      case 414:
+        return SendError(res, 414, "the request's path is over 8 KiB");
+      case 416:
+        return SendError(res, 416, "the range is not within the file");
+      default:
+        return SendError(res, res.status, "refused (HTTP " + std::to_string(res.status) + ")");
+    }
   });
 }
 
@@ -224,6 +275,16 @@ void RunService(const ServiceOptions& options, const std::function<bool()>& stop
     throw InputError("--tls-cert and --tls-key", "", "give both, or neither");
   ServiceStarted said;
   std::string token;
+  // The names the Host header may carry: the loopback names (Access), --host,
+  // the address listened on when it is one, and this machine's name (with
+  // .local, as mDNS announces it).
+  ServiceOptions named = options;
+  if (host != "0.0.0.0" && host != "::" && !host.empty()) named.hosts.push_back(host);
+  char machine[256] = {};
+  if (::gethostname(machine, sizeof machine - 1) == 0 && machine[0]) {
+    named.hosts.push_back(machine);
+    named.hosts.push_back(std::string(machine) + ".local");
+  }
   if (!IsLoopback(host)) {
     said.token_file = options.token_file.empty() ? options.data / "token" : options.token_file;
     std::filesystem::create_directories(options.data);
@@ -235,7 +296,7 @@ void RunService(const ServiceOptions& options, const std::function<bool()>& stop
   std::unique_ptr<PreviewInput> input = replay ? ReplayPreview(options.source.substr(7), options.preview_fps)
                                                : DevicePreview(options.source, options.width);
   std::filesystem::create_directories(options.data);
-  Context c(options, std::move(input), TagLayout{}, token);
+  Context c(named, std::move(input), TagLayout{}, token);
   if (!options.scene.empty()) c.store.AddScene(options.scene, /*move=*/false, /*same_as_latest=*/true);
   said.scene_version = c.store.LatestScene();
   if (said.scene_version > 0) c.preview.SetLayout(ReadTagLayout(c.store.SceneDir(said.scene_version)));
@@ -263,14 +324,30 @@ void RunService(const ServiceOptions& options, const std::function<bool()>& stop
       std::string(c.tls ? "https" : "http") + "://" + shown_host + ":" + std::to_string(said.port) + "/";
   c.jobs.Warm();
   c.preview.Start();
-  std::thread listener([&] { server->listen_after_bind(); });
+  std::atomic<bool> closed{false};
+  std::thread listener([&] {
+    server->listen_after_bind();
+    closed = true;
+  });
   started(said);
   while (!stop()) std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  c.stopping = true;
+  c.stopping = true;  // the streams end at their next frame or event
   c.jobs.Shutdown();
   server->stop();
-  listener.join();
+  // A client that trickles its request holds its connection's thread until
+  // the request is whole or a read times out (kReadTimeoutS without a byte):
+  // such connections get kStopSeconds, then the process ends with them (every
+  // record and output is whole by now: the job has ended).
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(kStopSeconds);
+  while (!closed && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
   c.preview.Stop();
+  if (!closed) {
+    std::fprintf(stdout, "lumiere serve: stopped, cutting connections still sending their request\n");
+    std::fflush(stdout);
+    ::_exit(0);
+  }
+  listener.join();
 }
 
 }  // namespace lumiere

@@ -35,6 +35,7 @@ inline constexpr int kMaxStreams = 32;  // MJPEG and event streams at once
 inline constexpr int kThreads = 64;     // connections served at once
 inline constexpr int kReadTimeoutS = 15;
 inline constexpr int kWriteTimeoutS = 15;
+inline constexpr int kStopSeconds = 3;  // what connections get to end after SIGTERM
 
 // What the service says once it listens, for the command line to print.
 struct ServiceStarted {

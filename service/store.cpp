@@ -8,7 +8,9 @@
 #include <ctime>
 #include <random>
 #include <regex>
+#include <set>
 
+#include "capture/capture_session.h"
 #include "core/base/json_field.h"
 #include "core/base/output_folder.h"
 #include "core/base/text_file.h"
@@ -27,19 +29,20 @@ std::string UtcNow(const char* format) {
   return text;
 }
 
-bool SameFiles(const fs::path& a, const fs::path& b) {
-  std::vector<std::string> left, right;
-  for (const auto& e : fs::recursive_directory_iterator(a))
-    if (e.is_regular_file() && e.path().filename() != kOutputMarker)
-      left.push_back(fs::relative(e.path(), a).string());
-  for (const auto& e : fs::recursive_directory_iterator(b))
-    if (e.is_regular_file() && e.path().filename() != "version.json" && e.path().filename() != kOutputMarker)
-      right.push_back(fs::relative(e.path(), b).string());
-  std::sort(left.begin(), left.end());
-  std::sort(right.begin(), right.end());
-  if (left != right) return false;
-  for (const std::string& name : left)
-    if (ReadTextFile(a / name, name) != ReadTextFile(b / name, name)) return false;
+// Whether scene folder `folder` holds what `version` does: the same scene
+// files (kSceneFolderFiles), byte for byte, and the version nothing else.
+bool SameScene(const fs::path& folder, const fs::path& version) {
+  std::set<std::string> names(std::begin(kSceneFolderFiles), std::end(kSceneFolderFiles));
+  for (const auto& e : fs::recursive_directory_iterator(version)) {
+    const std::string name = fs::relative(e.path(), version).string();
+    if (e.is_regular_file() && name != "version.json" && name != kOutputMarker && !names.count(name))
+      return false;
+  }
+  for (const std::string& name : names) {
+    const bool here = fs::is_regular_file(folder / name), there = fs::is_regular_file(version / name);
+    if (here != there) return false;
+    if (here && ReadTextFile(folder / name, name) != ReadTextFile(version / name, name)) return false;
+  }
   return true;
 }
 
@@ -61,6 +64,10 @@ Store::Store(fs::path data, std::function<uint64_t()> free_bytes)
   for (nlohmann::json record : Records()) {
     const std::string state = record.value("state", "");
     if (IsFinalState(state)) continue;
+    // A recovery that its worker committed as the service died is not this
+    // record's: removed, as the record says.
+    std::error_code ignored;
+    if (state == kRecovering) fs::remove_all(CaptureDir(record.value("id", "")) / "out", ignored);
     record["error"] =
         "the service stopped while this capture was " + state + "; nothing of that step was kept";
     record["interrupted_in"] = state;
@@ -142,14 +149,17 @@ fs::path Store::SceneDir(int version) const { return data_ / "scenes" / std::to_
 int Store::AddScene(const fs::path& folder, bool move, bool same_as_latest) {
   std::lock_guard lock(mutex_);
   const int latest = LatestScene();
-  if (same_as_latest && latest > 0 && SameFiles(folder, SceneDir(latest))) return latest;
+  if (same_as_latest && latest > 0 && SameScene(folder, SceneDir(latest))) return latest;
   const int version = latest + 1;
   StagedDir staged(SceneDir(version), "scene");
   if (move) {
     for (const auto& e : fs::directory_iterator(folder))
       fs::rename(e.path(), staged.path() / e.path().filename());
   } else {
-    fs::copy(folder, staged.path(), fs::copy_options::recursive | fs::copy_options::overwrite_existing);
+    // What a capture takes from a scene folder, and nothing else (a bundle
+    // given as the scene keeps its frames to itself).
+    for (const char* name : kSceneFolderFiles)
+      if (fs::is_regular_file(folder / name)) fs::copy_file(folder / name, staged.path() / name);
   }
   const nlohmann::json about = {{"version", version},
                                 {"created", UtcNow("%Y-%m-%dT%H:%M:%SZ")},

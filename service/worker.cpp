@@ -4,6 +4,7 @@
 #include <poll.h>
 #include <signal.h>
 #include <spawn.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -111,6 +112,10 @@ void RunJob(const std::string& line, const std::function<bool()>& interrupted, R
 }  // namespace
 
 int RunRecoverWorker(const std::function<bool()>& interrupted) {
+  // The service gone (killed), its worker stops too: SIGTERM, so that a job
+  // running stops at its next progress report with nothing committed.
+  ::prctl(PR_SET_PDEATHSIG, SIGTERM);
+  if (::getppid() == 1) return 0;  // it went before the line above
   // Warm before the first job: the codecs that the outputs' pictures need;
   // and kept between jobs: the tag detectors' decode tables.
   LoadImageCodecs();
@@ -151,6 +156,8 @@ WorkerProcess::WorkerProcess(const std::filesystem::path& executable, const std:
   posix_spawn_file_actions_adddup2(&actions, in[0], STDIN_FILENO);
   posix_spawn_file_actions_adddup2(&actions, out[1], STDOUT_FILENO);
   posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+  // Nothing else of the service's (its clients' sockets have no close-on-exec).
+  posix_spawn_file_actions_addclosefrom_np(&actions, 3);
   const std::string exe = executable.string();
   std::string argument = kWorkerArgument;
   char* argv[] = {const_cast<char*>(exe.c_str()), argument.data(), nullptr};

@@ -45,7 +45,14 @@ class Service:
         if isinstance(body, (dict, list)):
             body = json.dumps(body).encode()
             h.setdefault("Content-Type", "application/json")
-        conn.request(method, path, body=body, headers=h)
+        if h.get("Content-Length", "") is None:  # a request with no Content-Length at all
+            del h["Content-Length"]
+            conn.putrequest(method, path, skip_host=True, skip_accept_encoding=True)
+            for k, v in h.items():
+                conn.putheader(k, v)
+            conn.endheaders()
+        else:
+            conn.request(method, path, body=body, headers=h)
         r = conn.getresponse()
         data = r.read()
         out = (r.status, {k.lower(): v for k, v in r.getheaders()}, data)

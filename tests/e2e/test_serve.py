@@ -195,6 +195,14 @@ def case_bad_requests_change_nothing(lumiere, source):
                 ("PUT", "/api/scene", b"", {"Content-Length": str(300 << 20)}, 413),
                 ("POST", "/api/session", b"[]", {}, 400),
                 ("PATCH", "/api/captures", b"{}", {}, 404),
+                # A chunked body would slip past the length check (the chunks win).
+                ("POST", "/api/captures", b"5\r\n{\"a\":\r\n0\r\n\r\n",
+                 {"Transfer-Encoding": "chunked", "Content-Length": "5"}, 411),
+                ("POST", "/api/captures", b"{}", {"Content-Length": "+2"}, 400),
+                ("PUT", "/api/scene", zip_of({"room/a": b"x", "room/a/b": b"y"}), {}, 400),
+                # A bodiless POST, as `curl -X POST` sends it: no Content-Length at all.
+                ("POST", f"/api/captures/{done}/cancel", None, {"Content-Length": None}, 409),
+                ("POST", "/api/calibration", None, {"Content-Length": None}, 400),
             ]
             for method, path, body, headers, want in bad:
                 status, h, reply = s.request(method, path, body, headers)
@@ -203,6 +211,18 @@ def case_bad_requests_change_nothing(lumiere, source):
                     err = json.loads(reply)
                     expect(err["status"] == want and err["error"], (path, err))
             expect(not os.path.exists(os.path.join(tmp, "escape.obj")) and not os.path.exists("/tmp/abs.obj"), "escaped")
+            # Several ranges: the file once, whole (not each range as often as it is named).
+            status, h, body = s.request("GET", f"/api/captures/{done}/files/materials.json",
+                                        headers={"Range": ",".join(["bytes=0-999"] + ["0-999"] * 50)})
+            whole = os.path.getsize(os.path.join(data, "captures", done, "out", "materials.json"))
+            expect(status == 200 and len(body) == whole, (status, len(body), whole))
+            # Calibration on views without a target: a clear 400, naming the shortfall.
+            for _ in range(3):
+                s.json("POST", "/api/calibration/views", expect_status=201)
+            err = s.json("POST", "/api/calibration", {"chessboard": "9x6", "square": 0.025}, expect_status=400)
+            expect("usable views" in err["error"], err)
+            s.request("DELETE", "/api/calibration/views")
+            shutil.rmtree(os.path.join(data, "calibration"))
             # A capture while one runs.
             running = capture(s)
             status, _, reply = s.request("POST", "/api/captures", {})
@@ -254,6 +274,7 @@ def case_token_off_loopback(lumiere, source):
             st, _, _ = s.request("POST", "/api/captures", {})
             expect(st == 401, st)
             s.json("GET", "/api/status", headers={"Authorization": "Bearer " + token})
+            s.json("GET", "/api/status", headers={"Authorization": "bearer " + token})  # any case (RFC 7235)
             st, _, _ = s.request("POST", "/api/session", {"token": "wrong" * 8})
             expect(st == 401, st)
             st, h, _ = s.request("POST", "/api/session", {"token": token})
@@ -286,12 +307,18 @@ def case_cancel_crash_and_restart(lumiere, source):
             expect(s.json("GET", "/api/status")["busy"] is False, "busy after a crash")
             # SIGKILL of the service mid-recovery: after a restart the job reads as interrupted.
             killed = capture(s)
-            wait_for_worker(s, killed)
+            workers = wait_for_worker(s, killed)
             s.stop(signal.SIGKILL)
+            # Its worker stops with it (its parent's death signals it), committing nothing.
+            deadline = time.time() + 10
+            while time.time() < deadline and any(os.path.exists(f"/proc/{pid}") for pid in workers):
+                time.sleep(0.05)
+            expect(not any(os.path.exists(f"/proc/{pid}") for pid in workers), "the worker outlived the service")
         with Service(lumiere, bundle, data) as s:
             listing = {c["id"]: c for c in s.json("GET", "/api/captures")["captures"]}
             expect(set(listing) == {cancelled, crashed, killed}, listing)
             expect(listing[killed]["state"] == "interrupted" and "stopped" in listing[killed]["error"], listing[killed])
+            expect(not os.path.exists(os.path.join(data, "captures", killed, "out")), "an interrupted job has outputs")
             expect(s.json("GET", "/api/status")["scene_version"] == 1, "the same --scene made a new version")
             # SIGTERM during a job: the job is cancelled and the service exits 0, promptly.
             last = capture(s)
@@ -301,6 +328,26 @@ def case_cancel_crash_and_restart(lumiere, source):
             expect(time.time() - t0 < 10, f"SIGTERM took {time.time() - t0:.1f} s")
         with open(os.path.join(data, "captures", last, "job.json")) as f:
             expect(json.load(f)["state"] == "cancelled", "the job stopped by SIGTERM is not cancelled")
+
+
+def case_sigterm_with_a_slow_client(lumiere, source):
+    """A client that trickles its request (a byte now and then) cannot hold the service up when it
+    is told to stop: it exits 0 within a few seconds, the running job cancelled."""
+    import socket
+    with tempfile.TemporaryDirectory() as tmp:
+        data = os.path.join(tmp, "data")
+        with Service(lumiere, bundle_of(source), data) as s:
+            slow = socket.create_connection(("127.0.0.1", s.port))
+            slow.sendall(b"GET /api/status HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Slow: ")
+            job = capture(s)
+            wait_for_worker(s, job)
+            t0 = time.time()
+            code = s.stop(signal.SIGTERM)
+            took = time.time() - t0
+            slow.close()
+            expect(code == 0 and took < 8, f"exit {code} after {took:.1f} s")
+        with open(os.path.join(data, "captures", job, "job.json")) as f:
+            expect(json.load(f)["state"] == "cancelled", "the job was not cancelled")
 
 
 def wait_for_worker(s, capture_id, timeout=30):
@@ -386,6 +433,51 @@ def case_calibration_from_the_preview(lumiere, source):
             expect(os.path.exists(os.path.join(tmp, "data", "scenes", "2", "scene.obj")), "the scene was not kept")
             st, _, _ = s.request("DELETE", "/api/calibration/views")
             expect(st == 204 and s.json("GET", "/api/calibration")["views"] == [], st)
+
+
+def case_keep_free_refuses_what_cannot_fit(lumiere, source):
+    with tempfile.TemporaryDirectory() as tmp:
+        data = os.path.join(tmp, "data")
+        with Service(lumiere, bundle_of(source), data, extra=("--keep-free", "100000000G")) as s:
+            status, _, reply = s.request("POST", "/api/captures", {})
+            err = json.loads(reply)
+            expect(status == 507 and "--keep-free" in err["error"], (status, err))
+            expect(s.json("GET", "/api/captures")["captures"] == [], "a refused capture was listed")
+            expect(os.listdir(os.path.join(data, "captures")) == [], "a refused capture left a folder")
+        p = subprocess.run([lumiere, "serve", "--source", "replay:" + bundle_of(source), "--data", data,
+                            "--keep-free", "lots"], capture_output=True, text=True, timeout=30)
+        expect(p.returncode == 2 and "--keep-free" in p.stderr, (p.returncode, p.stderr))
+
+
+def case_full_disk_is_a_clear_error(lumiere, source):
+    """The data folder on a file system too small for a recovery's outputs (a 3 MiB tmpfs), then for
+    the capture itself (1 MiB): the job fails saying so, nothing half-written stays, the service
+    answers on. Needs root (mount); skipped otherwise."""
+    with tempfile.TemporaryDirectory() as tmp:
+        for size, failing in (("3M", "recovering"), ("1200k", "capturing")):
+            mnt = os.path.join(tmp, "fs" + size)
+            os.makedirs(mnt)
+            if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=" + size, "tmpfs", mnt],
+                              capture_output=True).returncode != 0:
+                print("skipped: cannot mount a tmpfs here (needs root)")
+                sys.exit(77)
+            try:
+                data = os.path.join(mnt, "data")
+                with Service(lumiere, bundle_of(source), data) as s:
+                    record = s.wait_state(capture(s))
+                    expect(record["state"] == "failed", record)
+                    expect("space" in record["error"].lower(), record["error"])
+                    folder = os.path.join(data, "captures", record["id"])
+                    left = sorted(os.listdir(folder))
+                    expect("out" not in left and not any("partial" in f for f in left), left)
+                    if failing == "capturing":
+                        expect("bundle" not in left, left)
+                    expect(s.json("GET", "/api/status")["busy"] is False, "busy after a full disk")
+                    st, _, _ = s.request("DELETE", f"/api/captures/{record['id']}")
+                    expect(st == 204, st)
+                    expect(s.stop() == 0, "serve did not stop cleanly")
+            finally:
+                subprocess.run(["umount", "-l", mnt])
 
 
 def peak_mib(pid):
