@@ -3,6 +3,7 @@
 add_executable(lumiere
   main.cpp
   bench_command.cpp
+  exec_beside.cpp
   calibrate_command.cpp
   capture_command.cpp
   devices_command.cpp

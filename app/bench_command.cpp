@@ -2,14 +2,8 @@
 // executable, lumiere-bench beside this one, so the device binary carries
 // none of it (no Blender runs, no OpenCV for the charts); this command runs
 // it with the same arguments (`lumiere bench --help` is its help).
-#include <unistd.h>
-
-#include <cerrno>
-#include <cstring>
-#include <filesystem>
-#include <stdexcept>
-
 #include "app/commands.h"
+#include "app/exec_beside.h"
 
 namespace lumiere {
 
@@ -20,18 +14,7 @@ CommandRun AddBenchCommand(CLI::App& app) {
       "`lumiere bench --help` for its options");
   command->prefix_command();
   command->set_help_flag();
-  return [command]() -> int {
-    const std::filesystem::path suite =
-        std::filesystem::read_symlink("/proc/self/exe").parent_path() / "lumiere-bench";
-    std::vector<std::string> args = {suite.string()};
-    for (const std::string& a : command->remaining()) args.push_back(a);
-    std::vector<char*> argv;
-    for (std::string& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    ::execv(suite.c_str(), argv.data());
-    throw std::runtime_error("cannot run " + suite.string() + ": " + std::strerror(errno) +
-                             " (lumiere bench needs lumiere-bench beside lumiere)");
-  };
+  return [command]() -> int { ExecBeside("lumiere-bench", command->remaining(), "lumiere bench"); };
 }
 
 }  // namespace lumiere

@@ -127,13 +127,7 @@ void Apply(Context& c, httplib::Response& res) {
   const fs::path staging = c.store.data() / "scenes" / (".deleted-calibrated-" + std::to_string(::getpid()));
   fs::remove_all(staging);
   fs::create_directories(staging);
-  struct Cleanup {
-    fs::path dir;
-    ~Cleanup() {
-      std::error_code ignored;
-      fs::remove_all(dir, ignored);
-    }
-  } cleanup{staging};
+  const RemovedOnExit cleanup{staging};
   for (const auto& e : fs::directory_iterator(c.store.SceneDir(latest))) {
     const std::string name = e.path().filename().string();
     if (name == "version.json" || name == kOutputMarker || name == "camera.json") continue;

@@ -47,6 +47,15 @@ void SendError(httplib::Response& res, int status, const std::string& message);
 using BodyHandler = std::function<void(const httplib::Request&, const std::string& body, httplib::Response&)>;
 httplib::Server::HandlerWithContentReader WithBody(BodyHandler handler);
 
+// A staging folder of the service's, removed however its scope ends.
+struct RemovedOnExit {
+  std::filesystem::path dir;
+  ~RemovedOnExit() {
+    std::error_code ignored;
+    std::filesystem::remove_all(dir, ignored);
+  }
+};
+
 // A stream's slot (kMaxStreams at once); false when all are taken.
 bool TakeStream(Context& c);
 

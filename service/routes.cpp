@@ -280,13 +280,7 @@ void AddSceneRoutes(httplib::Server& server, Context& c) {
     const fs::path staging = c.store.data() / "scenes" / (".deleted-upload-" + std::to_string(::getpid()));
     fs::remove_all(staging);
     fs::create_directories(staging / "unpacked");
-    struct Cleanup {
-      fs::path dir;
-      ~Cleanup() {
-        std::error_code ignored;
-        fs::remove_all(dir, ignored);
-      }
-    } cleanup{staging};
+    const RemovedOnExit cleanup{staging};
     const fs::path zip = staging / "scene.zip";
     {
       std::ofstream out(zip, std::ios::binary);
