@@ -41,6 +41,7 @@ int BenchMain(int argc, char** argv, const std::function<bool()>& interrupted) {
   struct Options {
     bool quick = false;
     std::string out;
+    std::vector<std::string> only;
     std::string fixtures = std::string(LUMIERE_SOURCE_DIR) + "/fixtures";
     OutputFlags output;
   };
@@ -48,6 +49,10 @@ int BenchMain(int argc, char** argv, const std::function<bool()>& interrupted) {
   CLI::App* command = &app;
   command->add_flag("--quick", options->quick, "Fewer settings and shorter timings (well under 2 minutes)");
   command->add_option("--out", options->out, "The folder to write the tables and charts into")->required();
+  command->add_option(
+      "--only", options->only,
+      "Measure only these sections (form_factors, form_factor_rows, radiosity, scaling, detection, "
+      "forward_vs_cycles, recovery_budget, tessellation, serve)");
   command
       ->add_option("--fixtures", options->fixtures,
                    "The fixtures folder (cornell, room_diffuse); default: the source tree's")
@@ -70,16 +75,31 @@ int BenchMain(int argc, char** argv, const std::function<bool()>& interrupted) {
     const Machine machine = Machine::This();
     Steps steps(options->output.quiet, interrupted, options->output.json);
     const Cornell cornell(settings.fixtures);
+    // The sections in order, each by its key in --json's document.
+    const std::vector<std::pair<std::string, std::function<Section()>>> items = {
+        {"form_factors", [&] { return FormFactors(settings, machine, steps); }},
+        {"form_factor_rows", [&] { return FormFactorRowsOnCornell(settings, machine, cornell, steps); }},
+        {"radiosity", [&] { return Radiosity(settings, machine, cornell, steps); }},
+        {"scaling", [&] { return Scaling(settings, machine, cornell, steps); }},
+        {"detection", [&] { return Detection(settings, machine, steps); }},
+        {"forward_vs_cycles", [&] { return ForwardVsCycles(settings, machine, cornell, steps); }},
+        {"recovery_budget", [&] { return RecoveryBudget(settings, machine, steps); }},
+        {"tessellation", [&] { return Tessellation(settings, machine, steps); }},
+        {"serve", [&] { return Serve(settings, machine, steps); }}};
+    for (const std::string& name : options->only)
+      if (std::none_of(items.begin(), items.end(), [&](const auto& item) { return item.first == name; }))
+        throw InputError(
+            "--only", "",
+            "'" + name +
+                "' is no section; expected one of form_factors, form_factor_rows, "
+                "radiosity, scaling, detection, forward_vs_cycles, recovery_budget, tessellation, serve");
     std::vector<Section> sections;
-    sections.push_back(FormFactors(settings, machine, steps));
-    sections.push_back(FormFactorRowsOnCornell(settings, machine, cornell, steps));
-    sections.push_back(Radiosity(settings, machine, cornell, steps));
-    sections.push_back(Scaling(settings, machine, cornell, steps));
-    sections.push_back(Detection(settings, machine, steps));
-    sections.push_back(ForwardVsCycles(settings, machine, cornell, steps));
-    sections.push_back(RecoveryBudget(settings, machine, steps));
-    sections.push_back(Tessellation(settings, machine, steps));
-    sections.push_back(Serve(settings, machine, steps));
+    std::vector<std::string> keys;
+    for (const auto& [key, measure] : items)
+      if (options->only.empty() || std::count(options->only.begin(), options->only.end(), key)) {
+        keys.push_back(key);
+        sections.push_back(measure());
+      }
     steps.Done();
     // All measured: write each file atomically.
     const std::filesystem::path out(options->out);
@@ -98,18 +118,10 @@ int BenchMain(int argc, char** argv, const std::function<bool()>& interrupted) {
                               {"cpu", machine.cpu},
                               {"date", machine.date},
                               {"load_average", machine.load}}},
-                            {"form_factors", sections[0].summary},
-                            {"form_factor_rows", sections[1].summary},
-                            {"radiosity", sections[2].summary},
-                            {"scaling", sections[3].summary},
-                            {"detection", sections[4].summary},
-                            {"forward_vs_cycles", sections[5].summary},
-                            {"recovery_budget", sections[6].summary},
-                            {"tessellation", sections[7].summary},
-                            {"serve", sections[8].summary},
                             {"not_implemented", kNotImplemented},
                             {"seconds", seconds},
                             {"written", written}};
+      for (size_t i = 0; i < sections.size(); ++i) doc[keys[i]] = sections[i].summary;
       PrintJson(doc);
       return 0;
     }

@@ -254,6 +254,19 @@ def case_help(lumiere, source):
     expect(p.returncode == 0 and all(f in p.stdout for f in ("--quick", "--out", "--json", "--quiet")), p.stdout)
 
 
+def case_only_some_sections(lumiere, source):
+    """--only measures the sections named and writes their files alone; an unknown name is exit 2."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "bench")
+        p = run(lumiere, "bench", "--quick", "--only", "detection", "--out", out, "--json", timeout=300)
+        expect(p.returncode == 0, p.stderr)
+        doc = json.loads(p.stdout)
+        expect("detection" in doc and "serve" not in doc and "form_factors" not in doc, sorted(doc))
+        expect(sorted(os.listdir(out)) == ["detection.csv", "detection.svg"], os.listdir(out))
+        p = run(lumiere, "bench", "--only", "nothing", "--out", out)
+        expect(p.returncode == 2 and "--only" in p.stderr and "'nothing'" in p.stderr, (p.returncode, p.stderr))
+
+
 def case_interrupted_writes_nothing(lumiere, source):
     """Ctrl-C (SIGINT) during the measurements: exit 130, no file in DIR."""
     with tempfile.TemporaryDirectory() as tmp:
