@@ -49,7 +49,9 @@ TEST(Access, TokenOrSessionCookie) {
   ASSERT_TRUE(session.has_value());
   EXPECT_EQ(session->size(), 64u);
   EXPECT_TRUE(access.Authorised("", "a=b; lumiere_session=" + *session + "; c=d"));
-  EXPECT_FALSE(access.Authorised("", "lumiere_session=" + session->substr(0, 63) + "0"));
+  std::string other = *session;
+  other.back() = other.back() == '0' ? '1' : '0';  // one digit changed
+  EXPECT_FALSE(access.Authorised("", "lumiere_session=" + other));
   EXPECT_FALSE(access.Authorised("", "other=" + *session));
 }
 
