@@ -124,11 +124,14 @@ void WriteFileAtomic(const std::filesystem::path& path, const std::string& conte
   {
     std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
     if (!out) throw std::runtime_error("cannot write " + temporary.string() + ": " + std::strerror(errno));
+    errno = 0;
     out << contents;
     out.flush();
     if (!out) {
+      // The stream keeps no reason; the failed write left it in errno (ENOSPC: a full disk).
+      const std::string why = errno ? std::strerror(errno) : "an error of the stream";
       std::filesystem::remove(temporary);
-      throw std::runtime_error("write failed: " + temporary.string());
+      throw std::runtime_error("cannot write " + path.string() + ": " + why);
     }
   }
   if (Interrupted()) {  // not renamed into place after a SIGINT or SIGTERM: an output is whole or absent

@@ -451,10 +451,10 @@ def case_keep_free_refuses_what_cannot_fit(lumiere, source):
 
 def case_full_disk_is_a_clear_error(lumiere, source):
     """The data folder on a file system too small for a recovery's outputs (a 3 MiB tmpfs), then for
-    the capture itself (1 MiB): the job fails saying so, nothing half-written stays, the service
+    the capture itself (800 KiB): the job fails saying so, nothing half-written stays, the service
     answers on. Needs root (mount); skipped otherwise."""
     with tempfile.TemporaryDirectory() as tmp:
-        for size, failing in (("3M", "recovering"), ("1200k", "capturing")):
+        for size, failing in (("3M", "recovering"), ("800k", "capturing")):
             mnt = os.path.join(tmp, "fs" + size)
             os.makedirs(mnt)
             if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=" + size, "tmpfs", mnt],
