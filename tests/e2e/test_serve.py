@@ -444,9 +444,12 @@ def case_keep_free_refuses_what_cannot_fit(lumiere, source):
             expect(status == 507 and "--keep-free" in err["error"], (status, err))
             expect(s.json("GET", "/api/captures")["captures"] == [], "a refused capture was listed")
             expect(os.listdir(os.path.join(data, "captures")) == [], "a refused capture left a folder")
-        p = subprocess.run([lumiere, "serve", "--source", "replay:" + bundle_of(source), "--data", data,
-                            "--keep-free", "lots"], capture_output=True, text=True, timeout=30)
-        expect(p.returncode == 2 and "--keep-free" in p.stderr, (p.returncode, p.stderr))
+        for flag, args in (("--keep-free", ["--keep-free", "lots"]), ("--source", ["--source", "bogus:1"]),
+                           ("--listen", ["--listen", "127.0.0.1:99999"]), ("--tls-cert", ["--tls-cert", "x.pem"])):
+            replay = [] if flag == "--source" else ["--source", "replay:" + bundle_of(source)]
+            argv = [lumiere, "serve", *replay, "--data", data, *args]
+            p = subprocess.run(argv, capture_output=True, text=True, timeout=30)
+            expect(p.returncode == 2 and flag in p.stderr and "At Most" not in p.stderr, (args, p.returncode, p.stderr))
 
 
 def case_full_disk_is_a_clear_error(lumiere, source):
