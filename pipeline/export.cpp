@@ -33,6 +33,15 @@ ExportResult Export(ExportRequest request) {
   if (request.format == ExportFormat::kObj)
     CheckOutputFile("--out", fs::path(request.out).replace_extension(".mtl"), inputs);  // the MTL beside it
 
+  // The folder an output file goes in is made, as the maps' folder is.
+  if (request.format != ExportFormat::kMaps && !request.out.parent_path().empty()) {
+    std::error_code error;
+    fs::create_directories(request.out.parent_path(), error);
+    if (error)
+      throw InputError(
+          "--out", "",
+          "cannot make the folder " + request.out.parent_path().string() + ": " + error.message());
+  }
   const Bundle bundle = LoadBundle(result.bundle);
   result.warnings = bundle.warnings;
   const auto materials = ReadExportMaterials(file, doc, bundle.scene);

@@ -123,7 +123,7 @@ void WriteFileAtomic(const std::filesystem::path& path, const std::string& conte
   const std::filesystem::path temporary = path.string() + ".tmp." + std::to_string(::getpid());
   {
     std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error("cannot write " + temporary.string() + ": " + std::strerror(errno));
+    if (!out) throw std::runtime_error("cannot write " + path.string() + ": " + std::strerror(errno));
     errno = 0;
     out << contents;
     out.flush();

@@ -258,6 +258,23 @@ def case_obj_mtl_ladder(lumiere, source):
         expect(len(vts) == 4, vts)
 
 
+def case_outputs_make_their_folder(lumiere, source):
+    """Every format makes the folder its --out names; an error names the path given, not a
+    temporary file."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out, _ = ladder_dir(source, tmp)
+        for fmt, name in (("gltf", "x.gltf"), ("obj", "x.obj"), ("json", "x.json"), ("maps", "maps")):
+            path = os.path.join(tmp, "new", fmt, name)
+            export(lumiere, out, fmt, path)
+            expect(os.path.exists(path), f"{fmt}: {path} not written")
+        expect(os.path.exists(os.path.join(tmp, "new", "obj", "x.mtl")), "no MTL beside the OBJ")
+        blocked = os.path.join(tmp, "a_file")
+        open(blocked, "w").close()
+        p = subprocess.run([lumiere, "export", out, "--format", "gltf", "--out", os.path.join(blocked, "x.gltf")],
+                           capture_output=True, text=True, timeout=120)
+        expect(p.returncode != 0 and blocked in p.stderr and ".tmp." not in p.stderr, (p.returncode, p.stderr))
+
+
 def case_json_export(lumiere, source):
     """One entry per object: its model, its parameters as given, and the glTF / MTL mappings."""
     with tempfile.TemporaryDirectory() as tmp:
