@@ -114,8 +114,10 @@ void RunJob(const std::string& line, const std::function<bool()>& interrupted, R
 int RunRecoverWorker(const std::function<bool()>& interrupted) {
   // The service gone (killed), its worker stops too: SIGTERM, so that a job
   // running stops at its next progress report with nothing committed.
+  // (A service that died before this line closed the worker's stdin: the
+  // loop below ends at once. Its parent's pid says nothing: the service may
+  // be pid 1 itself, in a container.)
   ::prctl(PR_SET_PDEATHSIG, SIGTERM);
-  if (::getppid() == 1) return 0;  // it went before the line above
   // Warm before the first job: the codecs that the outputs' pictures need;
   // and kept between jobs: the tag detectors' decode tables.
   LoadImageCodecs();
