@@ -435,6 +435,48 @@ def case_calibration_from_the_preview(lumiere, source):
             expect(st == 204 and s.json("GET", "/api/calibration")["views"] == [], st)
 
 
+def case_tls_serves_https(lumiere, source):
+    """--tls-cert/--tls-key: HTTPS with that certificate (a self-signed one made by openssl here);
+    off loopback the session cookie is Secure."""
+    import http.client
+    import ssl
+    openssl = shutil.which("openssl")
+    if not openssl:
+        print("skipped: openssl is not installed")
+        sys.exit(77)
+    with tempfile.TemporaryDirectory() as tmp:
+        cert, key = os.path.join(tmp, "cert.pem"), os.path.join(tmp, "key.pem")
+        p = subprocess.run([openssl, "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-keyout", key, "-out", cert,
+                            "-days", "2", "-subj", "/CN=localhost"], capture_output=True, text=True, timeout=60)
+        expect(p.returncode == 0, p.stderr)
+        data = os.path.join(tmp, "data")
+        with Service(lumiere, bundle_of(source), data, listen="0.0.0.0:0",
+                     extra=("--tls-cert", cert, "--tls-key", key)) as s:
+            expect(s.scheme == "https", s.lines)
+            context = ssl.create_default_context(cafile=cert)
+            context.check_hostname = False
+            conn = http.client.HTTPSConnection("127.0.0.1", s.port, context=context, timeout=10)
+            token = open(os.path.join(data, "token")).read().strip()
+            conn.request("POST", "/api/session", body=json.dumps({"token": token}),
+                         headers={"Host": f"127.0.0.1:{s.port}", "Content-Type": "application/json"})
+            r = conn.getresponse()
+            r.read()
+            cookie = r.getheader("Set-Cookie", "")
+            expect(r.status == 200 and "Secure" in cookie and "HttpOnly" in cookie, (r.status, cookie))
+            conn.request("GET", "/api/status", headers={"Host": f"127.0.0.1:{s.port}", "Cookie": cookie.split(";")[0]})
+            r = conn.getresponse()
+            expect(r.status == 200 and json.loads(r.read())["service"] == "lumiere", r.status)
+            conn.close()
+            # Plain HTTP on that port gets no answer of the service's.
+            plain = http.client.HTTPConnection("127.0.0.1", s.port, timeout=5)
+            try:
+                plain.request("GET", "/api/status", headers={"Host": f"127.0.0.1:{s.port}"})
+                status = plain.getresponse().status
+            except (http.client.HTTPException, OSError):
+                status = None
+            expect(status is None, f"plain HTTP answered {status}")
+
+
 def case_keep_free_refuses_what_cannot_fit(lumiere, source):
     with tempfile.TemporaryDirectory() as tmp:
         data = os.path.join(tmp, "data")
