@@ -1,27 +1,18 @@
 #include "service/jobs.h"
 
 #include <chrono>
-#include <ctime>
 
 #include "capture/capture_session.h"
 #include "capture/devices.h"
 #include "core/base/error.h"
 #include "core/base/json_field.h"
+#include "core/base/seconds.h"
 #include "service/worker.h"
 
 namespace lumiere {
 namespace {
 
 constexpr size_t kMaxLines = 200;  // notes and warnings kept in a record
-
-std::string UtcIso() {
-  const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char text[32];
-  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return text;
-}
 
 void AddLine(nlohmann::json& record, const char* key, const std::string& line) {
   nlohmann::json& lines = record[key];
@@ -87,7 +78,7 @@ std::string Jobs::Submit(const CaptureRequest& request) {
   const std::vector<std::string> removed = store_.EnsureFree(settings_.keep_free);
   if (thread_.joinable()) thread_.join();  // the last job's thread, finished
   nlohmann::json record = {{"id", store_.NewCaptureId()},
-                           {"created", UtcIso()},
+                           {"created", UtcNow()},
                            {"state", kQueued},
                            {"stage", "queued"},
                            {"fraction", 0},
@@ -289,7 +280,7 @@ void Jobs::Recover(nlohmann::json& record, const CaptureRequest& request) {
 }
 
 void Jobs::Run(nlohmann::json record, CaptureRequest request) {
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = SteadyClock::now();
   try {
     Capture(record, request);
     if (cancel_) throw Cancelled("cancelled after the capture; the bundle is kept");
@@ -302,8 +293,8 @@ void Jobs::Run(nlohmann::json record, CaptureRequest request) {
     record["state"] = kFailed;
     record["error"] = e.what();
   }
-  record["finished"] = UtcIso();
-  record["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  record["finished"] = UtcNow();
+  record["seconds"] = SecondsSince(start);
   record.erase("cancel_requested");
   try {
     store_.WriteRecord(record);

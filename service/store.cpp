@@ -5,7 +5,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <ctime>
 #include <random>
 #include <regex>
 #include <set>
@@ -13,21 +12,13 @@
 #include "capture/capture_session.h"
 #include "core/base/json_field.h"
 #include "core/base/output_folder.h"
+#include "core/base/seconds.h"
 #include "core/base/text_file.h"
 
 namespace lumiere {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string UtcNow(const char* format) {
-  const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char text[32];
-  std::strftime(text, sizeof text, format, &tm);
-  return text;
-}
 
 // Whether scene folder `folder` holds what `version` does: the same scene
 // files (kSceneFolderFiles), byte for byte, and the version nothing else.
@@ -161,9 +152,8 @@ int Store::AddScene(const fs::path& folder, bool move, bool same_as_latest) {
     for (const char* name : kSceneFolderFiles)
       if (fs::is_regular_file(folder / name)) fs::copy_file(folder / name, staged.path() / name);
   }
-  const nlohmann::json about = {{"version", version},
-                                {"created", UtcNow("%Y-%m-%dT%H:%M:%SZ")},
-                                {"from", move ? "upload" : fs::absolute(folder).string()}};
+  const nlohmann::json about = {
+      {"version", version}, {"created", UtcNow()}, {"from", move ? "upload" : fs::absolute(folder).string()}};
   WriteFileAtomic(staged.path() / "version.json", ToJsonText(about, 1) + "\n");
   staged.Commit();
   return version;

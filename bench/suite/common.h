@@ -78,10 +78,7 @@ struct Machine {
         break;
       }
     std::ifstream("/proc/loadavg") >> m.load;
-    const std::time_t now = std::time(nullptr);
-    char text[32];
-    std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
-    m.date = text;
+    m.date = UtcNow();
     return m;
   }
   std::string Line() const { return std::to_string(cores) + " cores, " + cpu + ", " + date; }
