@@ -119,11 +119,6 @@ std::optional<nlohmann::json> Jobs::Status(const std::string& id) const {
   return store_.Record(id);
 }
 
-uint64_t Jobs::Version() const {
-  std::lock_guard lock(mutex_);
-  return version_;
-}
-
 uint64_t Jobs::WaitChange(uint64_t seen, std::chrono::milliseconds timeout) const {
   std::unique_lock lock(mutex_);
   changed_.wait_for(lock, timeout, [&] { return version_ != seen || shutting_down_; });
@@ -191,15 +186,15 @@ void Jobs::Capture(nlohmann::json& record, const CaptureRequest& request) {
   if (!summary.ended.empty()) record["capture"]["ended"] = summary.ended;
 }
 
-void Jobs::Warm() {
-  if (worker_ && !worker_->ended()) return;
-  if (worker_) {
-    std::string how;
-    worker_->Wait(&how);
-  }
-  worker_.reset();
-  try {
+WorkerProcess& Jobs::Worker() {
+  if (!worker_ || worker_->ended())
     worker_ = std::make_unique<WorkerProcess>(settings_.executable, store_.data() / "worker.log");
+  return *worker_;
+}
+
+void Jobs::Warm() {
+  try {
+    Worker();
   } catch (const std::exception&) {
     worker_.reset();  // the next job tries again, and says why
   }
@@ -211,16 +206,12 @@ void Jobs::Recover(nlohmann::json& record, const CaptureRequest& request) {
   record["stage"] = "start";
   record["fraction"] = 0;
   Update(record, true);
-  if (!worker_ || worker_->ended()) {
-    worker_.reset();
-    worker_ = std::make_unique<WorkerProcess>(settings_.executable, store_.data() / "worker.log");
-  }
+  WorkerProcess& worker = Worker();
   const nlohmann::json job = {{"bundle", (dir / "bundle").string()},
                               {"out", (dir / "out").string()},
                               {"log", (dir / "recover.log").string()},
                               {"budget", request.budget},
                               {"max_memory_gib", settings_.max_memory_gib}};
-  WorkerProcess& worker = *worker_;
   std::optional<std::chrono::steady_clock::time_point> terminated;
   nlohmann::json error = nlohmann::json::object();
   bool result = false;

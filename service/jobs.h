@@ -65,9 +65,8 @@ class Jobs {
   std::optional<std::string> Running() const;
   // The record: the live one for the running job, else the stored one.
   std::optional<nlohmann::json> Status(const std::string& id) const;
-  // Counts every change of any job; WaitChange returns when it passes `seen`
-  // (or after `timeout`).
-  uint64_t Version() const;
+  // A count of every change of any job, once it passes `seen` (or after
+  // `timeout`): ~0 as `seen` gives the count at once.
   uint64_t WaitChange(uint64_t seen, std::chrono::milliseconds timeout) const;
   // Cancels the running job and waits for it to end (SIGTERM of the service).
   void Shutdown();
@@ -79,6 +78,8 @@ class Jobs {
   void Run(nlohmann::json record, CaptureRequest request);
   void Capture(nlohmann::json& record, const CaptureRequest& request);
   void Recover(nlohmann::json& record, const CaptureRequest& request);
+  // The recovery worker, started (again) when there is none or it has ended.
+  WorkerProcess& Worker();
   // Sets fields of the running job's record (and writes it when `persist`).
   void Update(nlohmann::json& record, bool persist);
 

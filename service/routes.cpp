@@ -98,8 +98,7 @@ fs::path ExportOf(Context& c, const std::string& id, const std::string& format) 
   const fs::path gltf = exports / (id + ".gltf");
   if (format == "gltf" && fs::is_regular_file(gltf)) return gltf;
   if (format != "gltf" && fs::is_regular_file(zip)) return zip;
-  fs::create_directories(exports);
-  ExportRequest request;
+  ExportRequest request;  // Export makes the folder of its output (and the staging below, its parent)
   request.dir = dir / "out";
   request.bundle = (dir / "bundle").string();
   request.format = ExportFormatNamed(format);

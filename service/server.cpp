@@ -9,6 +9,7 @@
 
 #include "cli/build_info.h"
 #include "core/base/error.h"
+#include "core/base/json_field.h"
 #include "service/context.h"
 #include "service/http.h"
 #include "service/web_assets.h"
@@ -123,16 +124,15 @@ void AddStaticRoutes(httplib::Server& server, Context& c) {
   }
   server.Post("/api/session",
               WithBody([&c](const httplib::Request&, const std::string& text, httplib::Response& res) {
-                nlohmann::json body;
+                std::string token;
                 try {
-                  body = nlohmann::json::parse(text);
-                } catch (const nlohmann::json::exception&) {
-                  return SendError(res, 400, "the request body: expected JSON {\"token\": \"...\"}");
+                  const nlohmann::json body = ParseJson(text, "the request body");
+                  token = JsonField(body, "the request body")["token"].String();
+                } catch (const InputError& e) {
+                  return SendError(res, 400, e.what());
                 }
-                if (!body.is_object() || !body.contains("token") || !body["token"].is_string())
-                  return SendError(res, 400, "the request body: field 'token': expected a string");
                 if (!c.access.token_required()) return SendJson(res, 200, {{"token_required", false}});
-                const std::optional<std::string> session = c.access.Login(body["token"].get<std::string>());
+                const std::optional<std::string> session = c.access.Login(token);
                 if (!session) return SendError(res, 401, "the token is not this service's");
                 res.set_header("Set-Cookie", std::string(Access::kCookie) + "=" + *session +
                                                  "; Path=/; HttpOnly; SameSite=Strict" +
@@ -164,8 +164,8 @@ void AddPreviewRoutes(httplib::Server& server, Context& c) {
   server.Get("/api/status",
              [&c](const httplib::Request&, httplib::Response& res) { SendJson(res, 200, StatusJson(c)); });
   server.Get("/api/snapshot.jpg", [&c](const httplib::Request&, httplib::Response& res) {
-    std::shared_ptr<const PreviewFrame> frame = c.preview.Latest();
-    if (!frame) frame = c.preview.WaitNewer(0, std::chrono::seconds(2));
+    // The newest frame, or the first within 2 s.
+    const std::shared_ptr<const PreviewFrame> frame = c.preview.WaitNewer(0, std::chrono::seconds(2));
     if (!frame)
       return SendError(res, 503,
                        "no preview frame yet" +
@@ -174,8 +174,7 @@ void AddPreviewRoutes(httplib::Server& server, Context& c) {
     res.set_content(frame->jpeg, "image/jpeg");
   });
   server.Get("/api/tags", [&c](const httplib::Request&, httplib::Response& res) {
-    std::shared_ptr<const PreviewFrame> frame = c.preview.Latest();
-    if (!frame) frame = c.preview.WaitNewer(0, std::chrono::seconds(2));
+    const std::shared_ptr<const PreviewFrame> frame = c.preview.WaitNewer(0, std::chrono::seconds(2));
     if (!frame) return SendError(res, 503, "no preview frame yet");
     nlohmann::json body = frame->tags;
     body["sequence"] = frame->sequence;
@@ -273,6 +272,7 @@ void RunService(const ServiceOptions& options, const std::function<bool()>& stop
   const auto [host, port] = SplitListen(options.listen);
   if (options.tls_cert.empty() != options.tls_key.empty())
     throw InputError("--tls-cert and --tls-key", "", "give both, or neither");
+  std::filesystem::create_directories(options.data);
   ServiceStarted said;
   std::string token;
   // The names the Host header may carry: the loopback names (Access), --host,
@@ -287,7 +287,6 @@ void RunService(const ServiceOptions& options, const std::function<bool()>& stop
   }
   if (!IsLoopback(host)) {
     said.token_file = options.token_file.empty() ? options.data / "token" : options.token_file;
-    std::filesystem::create_directories(options.data);
     bool created = false;
     token = ReadOrCreateToken(said.token_file, &created);
     if (created) said.token = token;
@@ -300,7 +299,6 @@ void RunService(const ServiceOptions& options, const std::function<bool()>& stop
                      "expected v4l2:/dev/videoN, libcamera:N or replay:BUNDLE, got '" + options.source + "'");
   std::unique_ptr<PreviewInput> input = replay ? ReplayPreview(options.source.substr(7), options.preview_fps)
                                                : DevicePreview(options.source, options.width);
-  std::filesystem::create_directories(options.data);
   Context c(named, std::move(input), TagLayout{}, token);
   if (!options.scene.empty()) c.store.AddScene(options.scene, /*move=*/false, /*same_as_latest=*/true);
   said.scene_version = c.store.LatestScene();

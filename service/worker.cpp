@@ -34,24 +34,24 @@ void Emit(const nlohmann::json& event) {
   std::cout << ToJsonText(event, -1) << "\n" << std::flush;
 }
 
-// Progress as events, a stage's fraction at most every 0.2 s.
+// Progress as events, a stage's fraction at most every 0.2 s. Stopping is
+// the pipeline's CancellableProgress's to ask (Recover's CancelToken).
 class EventSink final : public ProgressSink {
  public:
-  explicit EventSink(std::function<bool()> interrupted) : interrupted_(std::move(interrupted)) {}
   Progress Stage(const std::string& stage) override {
     auto last = std::make_shared<std::chrono::steady_clock::time_point>();
-    return [this, stage, last](double fraction) {
+    return [stage, last](double fraction) {
       const auto now = std::chrono::steady_clock::now();
       if (now - *last > std::chrono::milliseconds(200) || fraction >= 1) {
         *last = now;
         Emit({{"event", "stage"}, {"stage", stage}, {"fraction", fraction}});
       }
-      return !interrupted_();
+      return true;
     };
   }
   bool Count(const std::string& stage, size_t done, size_t total) override {
     Emit({{"event", "stage"}, {"stage", stage}, {"fraction", total ? double(done) / double(total) : 0.0}});
-    return !interrupted_();
+    return true;
   }
   void Begin(const std::string& stage) override {
     Emit({{"event", "stage"}, {"stage", stage}, {"fraction", 0}});
@@ -59,9 +59,6 @@ class EventSink final : public ProgressSink {
   void Done() override {}
   void Note(const std::string& line) override { Emit({{"event", "note"}, {"line", line}}); }
   void Warn(const Warning& warning) override { Emit({{"event", "warning"}, {"line", warning.ToString()}}); }
-
- private:
-  std::function<bool()> interrupted_;
 };
 
 RecoverRequest ParseRequest(const std::string& text) {
@@ -91,7 +88,7 @@ void RunJob(const std::string& line, const std::function<bool()>& interrupted, R
       ::close(fd);
     }
   }
-  EventSink sink(interrupted);
+  EventSink sink;
   RecoverRequest request = ParseRequest(line);
   request.cache = cache;
   const RecoverResult result = Recover(request, sink, CancelToken(interrupted));
