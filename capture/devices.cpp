@@ -65,32 +65,36 @@ nlohmann::json ListCameras() {
   return doc;
 }
 
+void CheckSourceSpec(const std::string& s) {
+  if (s.rfind("v4l2:", 0) == 0 || s.rfind("replay:", 0) == 0) return;
+#ifdef LUMIERE_HAVE_LIBCAMERA
+  if (s.rfind("libcamera:", 0) == 0) return;
+  throw CaptureError("--source '" + s + "': expected v4l2:/dev/videoN, libcamera:N or replay:BUNDLE",
+                     CaptureFailure::kRequest);
+#else
+  throw CaptureError("--source '" + s + "': expected v4l2:/dev/videoN or replay:BUNDLE" +
+                         (s.rfind("libcamera:", 0) == 0 ? " (this lumiere was built without libcamera)" : ""),
+                     CaptureFailure::kRequest);
+#endif
+}
+
 std::unique_ptr<FrameSource> OpenFrameSource(const std::string& s, int width, bool realtime) {
+  CheckSourceSpec(s);
   if (s.rfind("v4l2:", 0) == 0) {
     V4l2Options v4l2;
     v4l2.width = width;
     v4l2.height = width * 3 / 4;
     return std::make_unique<V4l2Source>(SystemV4l2Device(), s.substr(5), v4l2);
-#ifdef LUMIERE_HAVE_LIBCAMERA
-  } else if (s.rfind("libcamera:", 0) == 0) {
-    LibcameraOptions libcamera;
-    libcamera.width = width;
-    libcamera.height = width * 3 / 4;
-    return OpenLibcameraSource(s.substr(10), libcamera);
-#endif
-  } else if (s.rfind("replay:", 0) == 0) {
-    return std::make_unique<ReplaySource>(s.substr(7), realtime);
-  } else {
-#ifdef LUMIERE_HAVE_LIBCAMERA
-    throw CaptureError("--source '" + s + "': expected v4l2:/dev/videoN, libcamera:N or replay:BUNDLE",
-                       CaptureFailure::kRequest);
-#else
-    throw CaptureError(
-        "--source '" + s + "': expected v4l2:/dev/videoN or replay:BUNDLE" +
-            (s.rfind("libcamera:", 0) == 0 ? " (this lumiere was built without libcamera)" : ""),
-        CaptureFailure::kRequest);
-#endif
   }
+  if (s.rfind("replay:", 0) == 0) return std::make_unique<ReplaySource>(s.substr(7), realtime);
+#ifdef LUMIERE_HAVE_LIBCAMERA
+  LibcameraOptions libcamera;
+  libcamera.width = width;
+  libcamera.height = width * 3 / 4;
+  return OpenLibcameraSource(s.substr(10), libcamera);
+#else
+  throw std::logic_error("CheckSourceSpec let '" + s + "' through");
+#endif
 }
 
 }  // namespace lumiere

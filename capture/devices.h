@@ -19,5 +19,9 @@ nlohmann::json ListCameras();
 // `realtime` a replay at the bundle's frame times. A CaptureError of the
 // request for any other name.
 std::unique_ptr<FrameSource> OpenFrameSource(const std::string& spec, int width, bool realtime);
+// The CaptureError of the request OpenFrameSource throws for a spec of no
+// known form (a libcamera: spec where lumiere is built without it), without
+// opening anything: for a front end that opens its source later.
+void CheckSourceSpec(const std::string& spec);
 
 }  // namespace lumiere

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <thread>
 
+#include "capture/devices.h"
 #include "cli/build_info.h"
 #include "core/base/error.h"
 #include "core/base/json_field.h"
@@ -294,9 +295,7 @@ void RunService(const ServiceOptions& options, const std::function<bool()>& stop
   const bool replay = options.source.rfind("replay:", 0) == 0;
   // A camera that is absent or busy now is opened again every second (the
   // preview says why meanwhile); a spec of no known form is a usage error.
-  if (!replay && options.source.rfind("v4l2:", 0) != 0 && options.source.rfind("libcamera:", 0) != 0)
-    throw InputError("--source", "",
-                     "expected v4l2:/dev/videoN, libcamera:N or replay:BUNDLE, got '" + options.source + "'");
+  CheckSourceSpec(options.source);
   std::unique_ptr<PreviewInput> input = replay ? ReplayPreview(options.source.substr(7), options.preview_fps)
                                                : DevicePreview(options.source, options.width);
   Context c(named, std::move(input), TagLayout{}, token);
