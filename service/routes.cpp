@@ -240,15 +240,11 @@ fs::path CheckScene(const fs::path& folder) {
   std::vector<fs::path> entries;
   for (const auto& e : fs::directory_iterator(folder)) entries.push_back(e.path());
   if (entries.size() == 1 && fs::is_directory(entries[0])) root = entries[0];
-  const fs::path scene = SceneFile(root);
-  if (!fs::is_regular_file(scene))
+  if (!fs::is_regular_file(SceneFile(root)))
     throw InputError("the scene zip", "", "no scene.obj, scene.gltf, scene.glb or scene.ply");
-  Warnings warnings;
-  LoadSceneFile(scene, "the scene zip", &warnings);
-  for (const char* name : {"tags.json", "camera.json"})
-    if (!fs::is_regular_file(root / name)) throw InputError("the scene zip", "", std::string("no ") + name);
-  ParseTags(ReadTextFile(root / "tags.json", "tags.json"), "tags.json", &warnings);
-  ParseCamera(ReadTextFile(root / "camera.json", "camera.json"), "camera.json");
+  const Bundle scene = LoadSceneFolder(root, "the scene zip");
+  if (!scene.tags) throw InputError("the scene zip", "", "no tags.json");
+  if (!scene.camera) throw InputError("the scene zip", "", "no camera.json");
   return root;
 }
 

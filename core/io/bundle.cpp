@@ -381,33 +381,37 @@ Scene LoadSceneFile(const fs::path& file, const std::string& shown_dir, Warnings
   return scene;
 }
 
-Bundle LoadBundle(const fs::path& root, const BundleOptions& options) {
+Bundle LoadSceneFolder(const fs::path& root, const std::string& shown_dir) {
   std::error_code ec;
-  if (!fs::exists(root, ec)) throw InputError(root.string(), "", "bundle folder not found");
-  if (!fs::is_directory(root, ec))
-    throw InputError(root.string(), "", "expected a bundle folder, found a file");
+  if (!fs::exists(root, ec)) throw InputError(shown_dir, "", "bundle folder not found");
+  if (!fs::is_directory(root, ec)) throw InputError(shown_dir, "", "expected a bundle folder, found a file");
   Bundle b;
   b.root = root;
 
   const fs::path scene_file = SceneFile(root);
   b.scene_file = scene_file.filename().string();
-  b.scene = LoadSceneFile(scene_file, ShownDir(root), &b.warnings);
+  b.scene = LoadSceneFile(scene_file, shown_dir, &b.warnings);
 
   if (fs::exists(root / "groups.json")) {
-    const std::string shown = Shown(root, "groups.json");
+    const std::string shown = shown_dir + "/groups.json";
     b.groups = ParseGroups(ReadTextFile(root / "groups.json", shown), shown, b.scene);
   }
   if (fs::exists(root / "tags.json")) {
-    const std::string shown = Shown(root, "tags.json");
+    const std::string shown = shown_dir + "/tags.json";
     b.tags = ParseTags(ReadTextFile(root / "tags.json", shown), shown, &b.warnings);
   }
   if (fs::exists(root / "camera.json")) {
-    const std::string shown = Shown(root, "camera.json");
+    const std::string shown = shown_dir + "/camera.json";
     b.camera = ParseCamera(ReadTextFile(root / "camera.json", shown), shown);
     if (b.camera->cam_from_world)
       if (auto why = ImplausiblePose(b.scene, *b.camera->cam_from_world))
         throw InputError(shown, AtField("cam_from_world.t"), *why);
   }
+  return b;
+}
+
+Bundle LoadBundle(const fs::path& root, const BundleOptions& options) {
+  Bundle b = LoadSceneFolder(root, ShownDir(root));
   const std::string frames_shown = Shown(root, "frames.json");
   b.frames =
       ParseFrames(ReadTextFile(root / "frames.json", frames_shown), frames_shown, root, &b.bundle_version);

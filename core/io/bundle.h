@@ -112,6 +112,11 @@ inline constexpr double kMaxPlausibleExtent = 100.0;
 inline constexpr double kTagShapeTolerance = 0.02;
 
 Bundle LoadBundle(const std::filesystem::path& root, const BundleOptions& options = {});
+// What a bundle holds besides its frames (a scene folder, as `lumiere serve`
+// keeps its versions): the scene, groups.json, tags.json and camera.json,
+// read and checked as LoadBundle reads them; `frames` empty. `shown_dir`
+// names the folder in messages.
+Bundle LoadSceneFolder(const std::filesystem::path& root, const std::string& shown_dir);
 
 // The scene files a bundle may have, one of them (core/io/obj_reader.h,
 // core/io/assimp_reader.h).

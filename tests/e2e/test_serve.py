@@ -211,6 +211,12 @@ def case_bad_requests_change_nothing(lumiere, source):
                     err = json.loads(reply)
                     expect(err["status"] == want and err["error"], (path, err))
             expect(not os.path.exists(os.path.join(tmp, "escape.obj")) and not os.path.exists("/tmp/abs.obj"), "escaped")
+            # A scene whose groups.json names no object of it: checked as a bundle's is.
+            status, _, reply = s.request("PUT", "/api/scene", zip_of(
+                {**{f"room/{n}": open(os.path.join(bundle, n), "rb").read()
+                    for n in ("scene.obj", "scene.mtl", "tags.json", "camera.json")},
+                 "room/groups.json": b'{"groups": {"walls": ["no_such_object"]}}'}))
+            expect(status == 400 and "no_such_object" in json.loads(reply)["error"], (status, reply))
             # Several ranges: the file once, whole (not each range as often as it is named).
             status, h, body = s.request("GET", f"/api/captures/{done}/files/materials.json",
                                         headers={"Range": ",".join(["bytes=0-999"] + ["0-999"] * 50)})
