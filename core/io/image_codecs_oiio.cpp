@@ -149,8 +149,8 @@ bool WriteImage(const std::string& temporary, const std::string& path, const Ima
       exr ? (full_float ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::HALF) : OIIO::TypeDesc::UINT8;
   OIIO::ImageSpec spec(image.width, image.height, image.channels, type);
   if (exr) spec.attribute("compression", "zip");
-  // Deflate's level 1: a report's pictures written in a third of level 6's
-  // time, files 10-20% larger (docs/notes/measurements.md, 2026-12-24).
+  // Deflate's level 1, not 6: recover's pictures in about half the time, the
+  // files larger, the pixels the same (docs/notes/measurements.md, 2026-12-24).
   if (!exr) spec.attribute("png:compressionLevel", 1);
   return Write(temporary, path, spec, OIIO::TypeDesc::FLOAT, image.pixels.data(), error);
 } catch (const std::exception& e) {
