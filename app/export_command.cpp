@@ -1,4 +1,4 @@
-// `lumiere export DIR --format gltf|obj|json|maps --out PATH`: the recovered
+// `lumiere export DIR --format gltf|glb|obj|json|maps --out PATH`: the recovered
 // materials on the bundle's geometry, for renderers, engines and AR
 // (pipeline/export.h; the mappings in export/ and docs/export.md).
 #include <iostream>
@@ -17,17 +17,18 @@ CommandRun AddExportCommand(CLI::App& app) {
   };
   auto options = std::make_shared<Options>();
   CLI::App* command = app.add_subcommand(
-      "export", "Export recovered materials (glTF 2.0, OBJ + MTL, JSON, or per-object maps)");
+      "export", "Export recovered materials (glTF 2.0 / .glb, OBJ + MTL, JSON, or per-object maps)");
   command->add_option("DIR", options->dir, "A recover output folder (holding materials.json)")->required();
   command
       ->add_option("--format", options->format,
-                   "gltf (with the geometry), obj (+ .mtl), json (parameters and their glTF/MTL mappings), "
+                   "gltf (with the geometry and the registered camera), glb (the same, binary), obj (+ "
+                   ".mtl), json (parameters and their glTF/MTL mappings), "
                    "maps (a folder of EXR + PNG maps)")
-      ->check(CLI::IsMember({"gltf", "obj", "json", "maps"}))
+      ->check(CLI::IsMember({"gltf", "glb", "obj", "json", "maps"}))
       ->capture_default_str();
   command
       ->add_option("--out", options->out,
-                   "The file to write (.gltf, .obj with a .mtl beside it, .json), or for "
+                   "The file to write (.gltf, .glb, .obj with a .mtl beside it, .json), or for "
                    "maps the folder (written as a whole)")
       ->required();
   command->add_option("--bundle", options->bundle, "The bundle (default: the one materials.json names)");
@@ -40,14 +41,18 @@ CommandRun AddExportCommand(CLI::App& app) {
         {options->dir, ExportFormatNamed(options->format), options->out, options->bundle, options->map_size});
     PrintWarnings(options->output, result.warnings);
     if (options->output.json) {
-      nlohmann::json models = nlohmann::json::object();
+      nlohmann::json models = nlohmann::json::object(), maps = nlohmann::json::object();
       for (const auto& [name, model] : result.models) models[name] = model;
+      for (const ExportResult::Map& m : result.maps)
+        maps[m.object] = {{"png", m.png}, {"exr", m.exr}, {"unseen_texels_filled", m.unseen_texels}};
       PrintJson({{"format", options->format},
                  {"out", options->out},
                  {"bundle", result.bundle},
                  {"objects", result.objects},
                  {"triangles", result.triangles},
                  {"models", models},
+                 {"camera", result.camera},
+                 {"maps", maps},
                  {"written", result.written}});
       return 0;
     }

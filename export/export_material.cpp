@@ -9,10 +9,6 @@
 namespace lumiere {
 namespace {
 
-// glTF's dielectric F0 at its default index of refraction 1.5:
-// ((ior - 1) / (ior + 1))^2 (KHR_materials_specular, KHR_materials_ior).
-constexpr double kGltfDielectricF0 = 0.04;
-
 Eigen::Vector3d Reflectance(const JsonField& field) {
   const auto a = field.Numbers<3>();
   for (size_t i = 0; i < 3; ++i)
@@ -95,22 +91,30 @@ std::vector<ExportMaterial> ReadExportMaterials(const std::string& file, const n
 
 // The mappings (docs/export.md says the same, with what each loses):
 // - diffuse, textured, unobserved: baseColor = rd (both linear), metallic 0,
-//   roughness 1.
+//   roughness kLambertianRoughness, and KHR_materials_specular with factor 0 and colour 0: a
+//   Lambertian surface has no specular layer (F0 0; Blender's Specular 0).
 // - specular (a mirror, rd 0): a metal, baseColor = rs (the metal's F0),
 //   roughness 0.
 // - diffuse_specular, isotropic, anisotropic: a dielectric, baseColor = rd,
-//   with KHR_materials_specular setting its F0 to rs:
-//     F0 = min(0.04 * specularColorFactor, 1) * specularFactor, F90 = specularFactor,
-//   so specularFactor = max(rs) and specularColorFactor = rs / (0.04 max(rs))
-//   give F0 = rs exactly and F90 = max(rs): Schlick's curve runs from rs to
-//   max(rs), nearly lumiere's constant rs (exactly, for a grey rs).
-//   Roughness: glTF's GGX alpha = roughness^2 (glTF 2.0 spec, appendix B;
-//   Walter et al. 2007), and the Ward/Beckmann RMS slope alpha matches GGX's
-//   alpha to first order (Walter et al. 2007, section 5.2), so
-//   roughness = sqrt(alpha); 0 for diffuse_specular's mirror lobe.
-// - anisotropic: KHR_materials_anisotropy has alpha_t = mix(alpha, 1, s^2)
-//   along the tangent and alpha_b = alpha across it, alpha = roughness^2. With
-//   a = min(alpha_x, alpha_y), A = max(alpha_x, alpha_y):
+//   with KHR_materials_ior and KHR_materials_specular setting its F0 to rs:
+//     F0 = min(((ior - 1) / (ior + 1))^2 specularColorFactor, 1) specularFactor,
+//     F90 = specularFactor,
+//   so ior = IorOfF0(max(rs)), specularFactor 1 and specularColorFactor =
+//   rs / F0OfIor(ior) (rs / max(rs), 1 in its largest channel) give F0 = rs
+//   exactly, and F90 = 1 (Schlick's curve from rs at normal incidence to 1 at
+//   grazing, a dielectric's Fresnel). Blender 3.4's importer reads this as
+//   intended: it ignores specularFactor and sets Specular =
+//   luminance(specularColorFactor) F0OfIor(ior) / 0.08, i.e. its F0 (0.08
+//   Specular) is the luminance of rs. (An F0 carried by a large
+//   specularColorFactor at ior 1.5, as the extension also allows, reads in
+//   Blender as F0 ~ 1, a near mirror.)
+//   Roughness: glTF's GGX alpha = roughness^2 (glTF 2.0 spec, appendix B),
+//   and GgxRoughness gives the GGX alpha closest to the Ward lobe's
+//   (0.925 alpha; Walter et al. 2007, section 5.2, match them at equal
+//   alpha to first order); 0 for diffuse_specular's mirror lobe.
+// - anisotropic: KHR_materials_anisotropy has alpha_t = mix(r^2, 1, s^2)
+//   along the tangent and alpha_b = r^2 across it. With a and A the GGX
+//   alphas of min(alpha_x, alpha_y) and max(alpha_x, alpha_y):
 //     roughness = sqrt(a), s = sqrt((A - a) / (1 - a)),
 //   and the tangent (TANGENT, anisotropyRotation 0) along the rougher axis.
 GltfMapping MapToGltf(const ExportMaterial& m) {
@@ -122,11 +126,19 @@ GltfMapping MapToGltf(const ExportMaterial& m) {
     g.roughness = 0;
     return g;
   }
-  if (!m.HasSpecular()) return g;
   g.specular = true;
-  g.specular_factor = m.rs.maxCoeff();
-  g.specular_color = m.rs / (kGltfDielectricF0 * g.specular_factor);
-  const double a = std::min(m.alpha_x, m.alpha_y), big = std::max(m.alpha_x, m.alpha_y);
+  if (!m.HasSpecular()) {
+    // Lambertian: no specular layer at all (glTF's dielectric would keep F0
+    // 0.04, and Blender's importer Specular 0.5, without it).
+    g.specular_factor = 0;
+    g.specular_color = Eigen::Vector3d::Zero();
+    return g;
+  }
+  g.ior = IorOfF0(m.rs.maxCoeff());
+  g.specular_factor = 1;
+  g.specular_color = m.rs / F0OfIor(g.ior);
+  const double a = kGgxAlphaPerWard * std::min(m.alpha_x, m.alpha_y);
+  const double big = kGgxAlphaPerWard * std::max(m.alpha_x, m.alpha_y);
   g.roughness = std::sqrt(a);
   if (m.IsAnisotropic()) {
     g.anisotropy = true;
@@ -137,30 +149,44 @@ GltfMapping MapToGltf(const ExportMaterial& m) {
   return g;
 }
 
-// Kd = rd, Ks = rs (a mirror: Kd 0). Ns from the lobe's alpha through
-// PhongExponent; anisotropy has no MTL form, so alpha = sqrt(alpha_x alpha_y)
-// (the lobe's solid-angle width, Ward 1992). Mirror lobes (specular,
-// diffuse_specular) get Ns = kMaxPhongExponent and illum 3 (reflection on).
+// A diffuse surface: Kd = rd, Ka 0, no Ks (Blender: Specular 0), Ns for
+// kLambertianRoughness, illum 1. A mirror: a metal, Kd = Ks = rs, Ka 1 (Blender's
+// Metallic 1), Ns 1000 (roughness 0), illum 3. A dielectric with a lobe
+// (diffuse_specular, isotropic, anisotropic): Kd = rd, Ka 0, Ks = rs / 0.08
+// (Blender's Specular for F0 = rs; grey in Blender: the mean), Ns from the
+// roughness glTF gets (NsOfRoughness), illum 2 (illum 3 would make it a metal
+// in Blender). Anisotropy has no MTL form: alpha = sqrt(alpha_x alpha_y), the
+// lobe's solid-angle width (Ward 1992).
 MtlMapping MapToMtl(const ExportMaterial& m) {
   MtlMapping t;
   t.kd = m.rd;
-  t.ks = m.rs;
-  if (!m.HasSpecular()) return t;
-  const double alpha = std::sqrt(m.alpha_x * m.alpha_y);
-  if (alpha == 0) {
-    t.ns = kMaxPhongExponent;
+  if (m.model == MaterialModel::kSpecular) {
+    t.kd = t.ks = m.rs;
+    t.ka = Eigen::Vector3d::Ones();
+    t.ns = 1000;
+    t.roughness = 0;
+    t.metallic = 1;
     t.illum = 3;
-  } else {
-    t.ns = PhongExponent(alpha);
-    t.illum = 2;
+    return t;
   }
+  if (!m.HasSpecular()) return t;
+  t.ks = m.rs / kBlenderSpecularF0;
+  t.roughness = GgxRoughness(std::sqrt(m.alpha_x * m.alpha_y));
+  t.ns = NsOfRoughness(t.roughness);
+  t.illum = 2;
   return t;
 }
 
-double PhongExponent(double alpha) {
-  if (alpha <= 0) return kMaxPhongExponent;
-  return std::clamp(2 / (alpha * alpha) - 2, 0.0, kMaxPhongExponent);
+double GgxRoughness(double alpha) { return std::sqrt(kGgxAlphaPerWard * alpha); }
+
+double NsOfRoughness(double roughness) { return 1000 * std::pow(1 - std::clamp(roughness, 0.0, 1.0), 2); }
+
+double IorOfF0(double f0) {
+  const double r = std::sqrt(std::clamp(f0, 0.0, kMaxIorF0));
+  return (1 + r) / (1 - r);
 }
+
+double F0OfIor(double ior) { return std::pow((ior - 1) / (ior + 1), 2); }
 
 nlohmann::json MaterialJson(const ExportMaterial& m) {
   using nlohmann::json;
@@ -182,9 +208,11 @@ nlohmann::json MaterialJson(const ExportMaterial& m) {
   json gltf = {{"baseColorFactor", vec(g.base_color)},
                {"metallicFactor", g.metallic},
                {"roughnessFactor", g.roughness}};
-  if (g.specular)
+  if (g.specular) {
     gltf["KHR_materials_specular"] = {{"specularFactor", g.specular_factor},
                                       {"specularColorFactor", vec(g.specular_color)}};
+    if (g.specular_factor > 0) gltf["KHR_materials_ior"] = {{"ior", g.ior}};
+  }
   if (g.anisotropy)
     gltf["KHR_materials_anisotropy"] = {
         {"anisotropyStrength", g.anisotropy_strength},
@@ -193,7 +221,10 @@ nlohmann::json MaterialJson(const ExportMaterial& m) {
   if (emitter) gltf["emissive"] = vec(m.Ke);
   j["gltf"] = gltf;
   const MtlMapping t = MapToMtl(m);
-  j["mtl"] = {{"Kd", vec(t.kd)}, {"Ks", vec(t.ks)}, {"Ns", t.ns}, {"illum", t.illum}};
+  j["mtl"] = {
+      {"Kd", vec(t.kd)}, {"Ka", vec(t.ka)}, {"Pr", t.roughness}, {"Pm", t.metallic}, {"illum", t.illum}};
+  if (t.ks.maxCoeff() > 0) j["mtl"]["Ks"] = vec(t.ks);
+  if (t.ns >= 0) j["mtl"]["Ns"] = t.ns;
   if (emitter) j["mtl"]["Ke"] = vec(m.Ke);
   for (const auto& [key, value] : m.extras.items())
     if (key != "lumiere_model") j[key] = value;

@@ -8,17 +8,21 @@
 // anisotropic Ward, baseColorTexture for textured objects; emitters
 // emissiveFactor = Ke / max(Ke) with KHR_materials_emissive_strength =
 // max(Ke); lumiere's model, error and reliability in the material's extras.
-// OBJ + MTL: Kd, Ks, Ns, illum by MapToMtl, Ke for emitters, map_Kd (with
-// the object's texture coordinates) for objects whose entry names a map.
+// OBJ + MTL: Kd, Ka, Ks, Ns, Pr, Pm, illum by MapToMtl (for Blender's
+// importers), Ke for emitters, map_Kd (a PNG beside the OBJ, with the
+// object's texture coordinates) for objects whose entry names a map.
 // json: one entry per object, the model's parameters and both mappings.
 // maps: per object NAME_rd/_rs/_alpha... as linear EXR and sRGB PNG.
 // docs/export.md gives every mapping with its source and what it loses.
 #pragma once
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "core/geometry/camera.h"
+#include "core/geometry/rigid3.h"
 #include "core/geometry/scene.h"
 #include "export/export_material.h"
 
@@ -27,13 +31,38 @@ namespace lumiere {
 // `materials` holds one entry per object of `scene` (ReadExportMaterials);
 // `dir` is the recover folder their maps are relative to.
 
-// One self-contained glTF 2.0 document.
-std::string Gltf(const Scene& scene, const std::vector<ExportMaterial>& materials,
-                 const std::filesystem::path& dir);
+// The registered view, written as the glTF's camera node.
+struct ExportView {
+  Camera camera;
+  Rigid3d cam_from_world;
+};
+// The near plane of that camera, metres (glTF's zfar is left out: infinite).
+inline constexpr double kCameraNearM = 0.01;
 
-// PATH (.obj) and the .mtl beside it, each written atomically.
-void WriteObj(const Scene& scene, const std::vector<ExportMaterial>& materials,
-              const std::filesystem::path& dir, const std::filesystem::path& path);
+// One self-contained glTF 2.0 document (.gltf: buffers and textures as data
+// URIs), with the view's camera when given.
+std::string Gltf(const Scene& scene, const std::vector<ExportMaterial>& materials,
+                 const std::filesystem::path& dir, const std::optional<ExportView>& view = std::nullopt);
+// The same as a binary glTF (.glb): the buffer and the textures in its BIN chunk.
+std::string Glb(const Scene& scene, const std::vector<ExportMaterial>& materials,
+                const std::filesystem::path& dir, const std::optional<ExportView>& view = std::nullopt);
+
+// PATH (.obj), the .mtl beside it and, per textured object, its rd map as
+// PATH's stem_NAME_rd.png (8-bit sRGB, unseen texels filled with the mean
+// rd) and .exr (linear, unseen NaN), each written atomically.
+struct ObjMap {
+  std::string object, png, exr;  // file names beside the OBJ
+  size_t unseen_texels = 0;      // filled in the PNG
+};
+struct ObjExport {
+  std::vector<std::filesystem::path> written;  // the OBJ, the MTL, the maps
+  std::vector<ObjMap> maps;
+};
+// The maps' paths are checked against `inputs` (CheckOutputFile) before
+// anything is written.
+ObjExport WriteObj(const Scene& scene, const std::vector<ExportMaterial>& materials,
+                   const std::filesystem::path& dir, const std::filesystem::path& path,
+                   const std::vector<std::filesystem::path>& inputs);
 
 // The parameters and both mappings per object, as JSON text; `file` is the
 // materials.json they came from.

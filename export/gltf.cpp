@@ -1,7 +1,9 @@
 #include <unistd.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <fstream>
 #include <map>
@@ -85,20 +87,26 @@ struct GltfDocument {
   nlohmann::json meshes = nlohmann::json::array(), nodes = nlohmann::json::array();
   nlohmann::json materials = nlohmann::json::array(), images = nlohmann::json::array();
   nlohmann::json textures = nlohmann::json::array();
+  nlohmann::json cameras = nlohmann::json::array();
   std::set<std::string> extensions_used;
+  // A .glb's images are in its binary buffer, a .gltf's are data URIs.
+  bool binary = false;
 
-  // Appends `data` to the buffer (4-byte aligned) with its view and
-  // accessor; returns the accessor's index.
-  size_t Append(const std::vector<float>& data, int components, const char* type, int target) {
+  // Appends `bytes` to the buffer (4-byte aligned) with a view of them;
+  // returns the view's index.
+  size_t AppendView(std::string_view bytes) {
     while (buffer.size() % 4) buffer.push_back('\0');
-    const size_t offset = buffer.size(), bytes = data.size() * 4;
-    buffer.append(reinterpret_cast<const char*>(data.data()), bytes);
-    buffer_views.push_back(
-        {{"buffer", 0}, {"byteOffset", offset}, {"byteLength", bytes}, {"target", target}});
-    accessors.push_back({{"bufferView", buffer_views.size() - 1},
-                         {"componentType", 5126},
-                         {"count", data.size() / components},
-                         {"type", type}});
+    buffer_views.push_back({{"buffer", 0}, {"byteOffset", buffer.size()}, {"byteLength", bytes.size()}});
+    buffer.append(bytes);
+    return buffer_views.size() - 1;
+  }
+
+  // Appends `data` with its view and accessor; returns the accessor's index.
+  size_t Append(const std::vector<float>& data, int components, const char* type, int target) {
+    const size_t view = AppendView({reinterpret_cast<const char*>(data.data()), data.size() * 4});
+    buffer_views[view]["target"] = target;
+    accessors.push_back(
+        {{"bufferView", view}, {"componentType", 5126}, {"count", data.size() / components}, {"type", type}});
     return accessors.size() - 1;
   }
 
@@ -131,8 +139,12 @@ struct GltfDocument {
       // glTF's baseColorTexture is sRGB-encoded and multiplies baseColorFactor;
       // unseen texels (NaN) take the object's mean rd.
       const Image linear = ReadImageRgb(map.path, map.shown);
-      images.push_back({{"name", name + "_rd"},
-                        {"uri", "data:image/png;base64," + Base64(PngBytes(SrgbRgba(linear, false, m.rd)))}});
+      const std::string png = PngBytes(SrgbRgba(linear, false, m.rd));
+      if (binary)
+        images.push_back(
+            {{"name", name + "_rd"}, {"bufferView", AppendView(png)}, {"mimeType", "image/png"}});
+      else
+        images.push_back({{"name", name + "_rd"}, {"uri", "data:image/png;base64," + Base64(png)}});
       textures.push_back({{"source", images.size() - 1}});
       material["pbrMetallicRoughness"]["baseColorTexture"] = {{"index", textures.size() - 1}};
       material["pbrMetallicRoughness"]["baseColorFactor"] = {1.0, 1.0, 1.0, 1.0};
@@ -141,6 +153,7 @@ struct GltfDocument {
       extensions["KHR_materials_specular"] = {
           {"specularFactor", g.specular_factor},
           {"specularColorFactor", {g.specular_color.x(), g.specular_color.y(), g.specular_color.z()}}};
+      if (g.specular_factor > 0) extensions["KHR_materials_ior"] = {{"ior", g.ior}};
     }
     if (g.anisotropy)
       extensions["KHR_materials_anisotropy"] = {{"anisotropyStrength", g.anisotropy_strength},
@@ -156,41 +169,121 @@ struct GltfDocument {
   }
 };
 
-}  // namespace
+// The registered camera as a glTF camera and the node that places it. glTF's
+// camera looks down its -z with +y up, OpenCV's down +z with +y down: the
+// node's rotation is Q R^T diag(1, -1, -1), its translation Q C (C the camera
+// centre, R = cam_from_world.R, Q lumiere's +Z up to glTF's +Y up). glTF has
+// neither a principal point nor distortion: the camera's extras say by how
+// many pixels the principal point is off the image's centre and how far
+// (pixels, at most, over the image) the distortion moves a point.
+nlohmann::json CameraNode(const ExportView& view, nlohmann::json* cameras) {
+  const Camera& c = view.camera;
+  Eigen::Matrix3d q;
+  q << 1, 0, 0, 0, 0, 1, 0, -1, 0;
+  const Eigen::Matrix3d rotation =
+      q * view.cam_from_world.R.transpose() * Eigen::Vector3d(1, -1, -1).asDiagonal();
+  const Eigen::Quaterniond r(rotation);
+  const Eigen::Vector3d t = q * view.cam_from_world.SourceOriginInTarget();
+  double distortion_px = 0;
+  for (int i = 0; i <= 8; ++i)
+    for (int j = 0; j <= 8; ++j) {
+      const Eigen::Vector2d pixel((c.width - 1) * i / 8.0, (c.height - 1) * j / 8.0);
+      if (const auto ideal = c.UndistortPixel(pixel))
+        distortion_px = std::max(distortion_px, (*ideal - pixel).norm());
+    }
+  const nlohmann::json intrinsics = {
+      {"width", c.width},
+      {"height", c.height},
+      {"fx", c.fx},
+      {"fy", c.fy},
+      {"cx", c.cx},
+      {"cy", c.cy},
+      {"distortion", c.distortion},
+      {"principal_point_offset_px", {c.cx - (c.width - 1) / 2.0, c.cy - (c.height - 1) / 2.0}},
+      {"distortion_max_px", distortion_px}};
+  cameras->push_back({{"name", "registered camera"},
+                      {"type", "perspective"},
+                      {"perspective",
+                       {{"yfov", 2 * std::atan(c.height / (2 * c.fy))},
+                        {"aspectRatio", (c.width / c.fx) / (c.height / c.fy)},
+                        {"znear", kCameraNearM}}},
+                      {"extras", {{"lumiere_camera", intrinsics}}}});
+  return {{"name", "registered camera"},
+          {"camera", cameras->size() - 1},
+          {"rotation", {r.x(), r.y(), r.z(), r.w()}},
+          {"translation", {t.x(), t.y(), t.z()}}};
+}
 
-std::string Gltf(const Scene& scene, const std::vector<ExportMaterial>& materials, const fs::path& dir) {
+// The document, its buffer in doc->buffer.
+nlohmann::json Document(GltfDocument* doc, const Scene& scene, const std::vector<ExportMaterial>& materials,
+                        const fs::path& dir, const std::optional<ExportView>& view) {
   using nlohmann::json;
-  GltfDocument doc;
   for (size_t o = 0; o < scene.objects.size(); ++o) {
     const Object& object = scene.objects[o];
     const ExportMaterial& m = materials[o];
     const GltfMapping g = MapToGltf(m);
     const MapSource map = MapOf(dir, m);
     const bool textured = !map.path.empty() && ObjectHasUv(scene, object);
-    doc.AddMesh(o, object.name, Flat(scene, object, g, textured), g.anisotropy, textured);
-    doc.AddMaterial(object.name, m, g, map, textured);
+    doc->AddMesh(o, object.name, Flat(scene, object, g, textured), g.anisotropy, textured);
+    doc->AddMaterial(object.name, m, g, map, textured);
   }
+  if (view) doc->nodes.push_back(CameraNode(*view, &doc->cameras));
   json scene_nodes = json::array();
-  for (size_t i = 0; i < doc.nodes.size(); ++i) scene_nodes.push_back(i);
+  for (size_t i = 0; i < doc->nodes.size(); ++i) scene_nodes.push_back(i);
+  json buffer = {{"byteLength", doc->buffer.size()}};
+  if (!doc->binary) buffer["uri"] = "data:application/octet-stream;base64," + Base64(doc->buffer);
   json out = {{"asset", {{"version", "2.0"}, {"generator", "lumiere"}}},
               {"scene", 0},
               {"scenes", {{{"nodes", scene_nodes}}}},
-              {"nodes", doc.nodes},
-              {"meshes", doc.meshes},
-              {"materials", doc.materials},
-              {"accessors", doc.accessors},
-              {"bufferViews", doc.buffer_views},
-              {"buffers",
-               {{{"byteLength", doc.buffer.size()},
-                 {"uri", "data:application/octet-stream;base64," + Base64(doc.buffer)}}}}};
-  if (!doc.images.empty()) {
-    out["images"] = doc.images;
-    out["textures"] = doc.textures;
+              {"nodes", doc->nodes},
+              {"meshes", doc->meshes},
+              {"materials", doc->materials},
+              {"accessors", doc->accessors},
+              {"bufferViews", doc->buffer_views},
+              {"buffers", {buffer}}};
+  if (!doc->cameras.empty()) out["cameras"] = doc->cameras;
+  if (!doc->images.empty()) {
+    out["images"] = doc->images;
+    out["textures"] = doc->textures;
   }
   // Optional extensions only (extensionsUsed, not extensionsRequired): a
   // viewer without them still shows the metallic-roughness material.
-  if (!doc.extensions_used.empty()) out["extensionsUsed"] = doc.extensions_used;
-  return ToJsonText(out, 1) + "\n";
+  if (!doc->extensions_used.empty()) out["extensionsUsed"] = doc->extensions_used;
+  return out;
+}
+
+void AppendU32(std::string* out, uint32_t v) {
+  for (int i = 0; i < 4; ++i) out->push_back(char((v >> (8 * i)) & 0xff));
+}
+
+}  // namespace
+
+std::string Gltf(const Scene& scene, const std::vector<ExportMaterial>& materials, const fs::path& dir,
+                 const std::optional<ExportView>& view) {
+  GltfDocument doc;
+  return ToJsonText(Document(&doc, scene, materials, dir, view), 1) + "\n";
+}
+
+// glTF 2.0's binary container: a 12-byte header ("glTF", version 2, total
+// length), a JSON chunk padded with spaces and a BIN chunk padded with zeros
+// to 4 bytes, lengths little-endian.
+std::string Glb(const Scene& scene, const std::vector<ExportMaterial>& materials, const fs::path& dir,
+                const std::optional<ExportView>& view) {
+  GltfDocument doc;
+  doc.binary = true;
+  std::string json = Document(&doc, scene, materials, dir, view).dump();
+  while (json.size() % 4) json.push_back(' ');
+  while (doc.buffer.size() % 4) doc.buffer.push_back('\0');
+  std::string out = "glTF";
+  AppendU32(&out, 2);
+  AppendU32(&out, uint32_t(12 + 8 + json.size() + 8 + doc.buffer.size()));
+  AppendU32(&out, uint32_t(json.size()));
+  AppendU32(&out, 0x4E4F534Au);  // "JSON"
+  out += json;
+  AppendU32(&out, uint32_t(doc.buffer.size()));
+  AppendU32(&out, 0x004E4942u);  // "BIN\0"
+  out += doc.buffer;
+  return out;
 }
 
 }  // namespace lumiere

@@ -11,6 +11,7 @@
 #include "core/base/base64.h"
 #include "core/base/error.h"
 #include "core/base/json_field.h"
+#include "core/base/output_folder.h"
 #include "core/base/text_file.h"
 #include "core/io/display.h"
 #include "core/io/image_io.h"
@@ -32,23 +33,47 @@ std::string Triple(const Eigen::Vector3d& v) {
 
 }  // namespace
 
-void WriteObj(const Scene& scene, const std::vector<ExportMaterial>& materials, const fs::path& dir,
-              const fs::path& path) {
+// The MTL's lines of one material (MapToMtl).
+std::string MtlLines(const std::string& name, const ExportMaterial& mat) {
+  const MtlMapping t = MapToMtl(mat);
+  std::ostringstream m;
+  m.precision(9);
+  m << "newmtl " << name << "\n# model " << ModelName(mat.model) << "\nKd " << Triple(t.kd) << "\nKa "
+    << Triple(t.ka) << "\n";
+  if (t.ks.maxCoeff() > 0) m << "Ks " << Triple(t.ks) << "\n";
+  if (t.ns >= 0) m << "Ns " << t.ns << "\n";
+  m << "Pr " << t.roughness << "\nPm " << t.metallic << "\nillum " << t.illum << "\n";
+  if (mat.Ke.maxCoeff() > 0) m << "Ke " << Triple(mat.Ke) << "\n";
+  return m.str();
+}
+
+ObjExport WriteObj(const Scene& scene, const std::vector<ExportMaterial>& materials, const fs::path& dir,
+                   const fs::path& path, const std::vector<fs::path>& inputs) {
   const fs::path mtl = fs::path(path).replace_extension(".mtl");
+  ObjExport result;
+  // The maps' names, each checked against the inputs before anything is written.
+  std::vector<std::string> stems(scene.objects.size());
+  std::set<std::string> names;
+  for (size_t o = 0; o < scene.objects.size(); ++o) {
+    if (MapOf(dir, materials[o]).path.empty() || !ObjectHasUv(scene, scene.objects[o])) continue;
+    stems[o] = path.stem().string() + "_" + SafeFileName(scene.objects[o].name, &names) + "_rd";
+    for (const char* extension : {".png", ".exr"})
+      CheckOutputFile("--out", path.parent_path() / (stems[o] + extension), inputs);
+  }
   std::ostringstream obj, m;
   obj.precision(9);
-  obj << "# lumiere export: the recovered materials on the bundle's geometry\nmtllib "
+  obj << "# lumiere export: the recovered materials on the bundle's geometry (+Z up, metres)\nmtllib "
       << mtl.filename().string() << "\n";
-  m << "# lumiere export (docs/export.md): Kd = rd, Ks = rs (linear), Ns = 2 / alpha^2 - 2 capped at "
-    << kMaxPhongExponent
-    << " (Walter et al. 2007),\n# illum 3 for mirror lobes, Ke for emitters, map_Kd the rd map\n";
+  m << "# lumiere export (docs/export.md): written for Blender's OBJ importers, which read Kd as the base\n"
+       "# colour, mean(Ka) as metallic, mean(Ks) as Specular (F0 = 0.08 Specular) and Ns as roughness\n"
+       "# 1 - sqrt(Ns / 1000); Pr and Pm repeat roughness and metallic. Ke is radiance.\n";
   for (const auto& p : scene.positions) obj << "v " << p.x() << " " << p.y() << " " << p.z() << "\n";
   int vt_count = 0;
   for (size_t o = 0; o < scene.objects.size(); ++o) {
     const Object& object = scene.objects[o];
     const ExportMaterial& mat = materials[o];
     const MapSource map = MapOf(dir, mat);
-    const bool textured = !map.path.empty() && ObjectHasUv(scene, object);
+    const bool textured = !stems[o].empty();
     obj << "o " << object.name << "\nusemtl " << object.name << "_lumiere\n";
     for (const Polygon& p : object.polygons) {
       // Each textured polygon writes its own corners' vt (no sharing: the
@@ -64,21 +89,34 @@ void WriteObj(const Scene& scene, const std::vector<ExportMaterial>& materials, 
       obj << "\n";
       if (uv) vt_count += int(uv->size());
     }
-    const MtlMapping t = MapToMtl(mat);
-    m << "newmtl " << object.name << "_lumiere\n# model " << ModelName(mat.model) << "\nKd " << Triple(t.kd)
-      << "\nKs " << Triple(t.ks) << "\n";
-    if (mat.HasSpecular()) m << "Ns " << t.ns << "\n";
-    m << "illum " << t.illum << "\n";
-    if (mat.Ke.maxCoeff() > 0) m << "Ke " << Triple(mat.Ke) << "\n";
+    m << MtlLines(object.name + "_lumiere", mat);
     if (textured) {
-      std::error_code ec;
-      fs::path rel = fs::relative(fs::absolute(map.path), fs::absolute(mtl).parent_path(), ec);
-      if (ec || rel.empty()) rel = fs::absolute(map.path);
-      m << "map_Kd " << rel.generic_string() << "\n";
+      // Beside the OBJ: the rd map as an opaque 8-bit sRGB PNG (what OBJ
+      // viewers read; unseen texels take the mean rd, as in the glTF) and
+      // the linear EXR as recovered (unseen texels NaN).
+      const std::string& stem = stems[o];
+      const Image linear = ReadImageRgb(map.path, map.shown);
+      size_t unseen = 0;
+      for (int y = 0; y < linear.height; ++y)
+        for (int x = 0; x < linear.width; ++x)
+          for (int c = 0; c < 3; ++c)
+            if (!std::isfinite(linear.at(x, y, c))) {
+              ++unseen;
+              break;
+            }
+      const fs::path png = path.parent_path() / (stem + ".png"), exr = path.parent_path() / (stem + ".exr");
+      WriteImage(png, SrgbRgba(linear, false, mat.rd));
+      WriteImage(exr, linear, true);
+      result.written.push_back(png);
+      result.written.push_back(exr);
+      result.maps.push_back({object.name, png.filename().string(), exr.filename().string(), unseen});
+      m << "map_Kd " << png.filename().string() << "\n";
     }
   }
   WriteFileAtomic(mtl, m.str());
   WriteFileAtomic(path, obj.str());
+  result.written.insert(result.written.begin(), {path, mtl});
+  return result;
 }
 
 std::string JsonExport(const std::vector<ExportMaterial>& materials, const Scene& scene,

@@ -1,5 +1,6 @@
 #include "pipeline/export.h"
 
+#include "calib/register_bundle.h"
 #include "core/base/json_field.h"
 #include "core/base/output_folder.h"
 #include "core/base/text_file.h"
@@ -13,10 +14,11 @@ namespace fs = std::filesystem;
 
 ExportFormat ExportFormatNamed(const std::string& name) {
   if (name == "gltf") return ExportFormat::kGltf;
+  if (name == "glb") return ExportFormat::kGlb;
   if (name == "obj") return ExportFormat::kObj;
   if (name == "json") return ExportFormat::kJson;
   if (name == "maps") return ExportFormat::kMaps;
-  throw InputError("--format", "", "'" + name + "' is not one of gltf, obj, json, maps");
+  throw InputError("--format", "", "'" + name + "' is not one of gltf, glb, obj, json, maps");
 }
 
 ExportResult Export(ExportRequest request) {
@@ -46,14 +48,30 @@ ExportResult Export(ExportRequest request) {
   result.warnings = bundle.warnings;
   const auto materials = ReadExportMaterials(file, doc, bundle.scene);
   result.written = {request.out.string()};
+  std::optional<ExportView> view;
+  const fs::path registration = request.dir / "registration.json";
+  if (request.format == ExportFormat::kGltf || request.format == ExportFormat::kGlb) {
+    std::error_code error;
+    if (fs::is_regular_file(registration, error)) {
+      const Registration r = ReadRegistration(registration, registration.string());
+      view = ExportView{r.camera, r.cam_from_world};
+      result.camera = true;
+    }
+  }
   switch (request.format) {
     case ExportFormat::kGltf:
-      WriteFileAtomic(request.out, Gltf(bundle.scene, materials, request.dir));
+      WriteFileAtomic(request.out, Gltf(bundle.scene, materials, request.dir, view));
       break;
-    case ExportFormat::kObj:
-      WriteObj(bundle.scene, materials, request.dir, request.out);
-      result.written.push_back(fs::path(request.out).replace_extension(".mtl").string());
+    case ExportFormat::kGlb:
+      WriteFileAtomic(request.out, Glb(bundle.scene, materials, request.dir, view));
       break;
+    case ExportFormat::kObj: {
+      const ObjExport obj = WriteObj(bundle.scene, materials, request.dir, request.out, inputs);
+      result.written.clear();
+      for (const fs::path& p : obj.written) result.written.push_back(p.string());
+      for (const ObjMap& m : obj.maps) result.maps.push_back({m.object, m.png, m.exr, m.unseen_texels});
+      break;
+    }
     case ExportFormat::kJson:
       WriteFileAtomic(request.out, JsonExport(materials, bundle.scene, file));
       break;

@@ -11,15 +11,15 @@
 
 namespace lumiere {
 
-enum class ExportFormat { kGltf, kObj, kJson, kMaps };
+enum class ExportFormat { kGltf, kGlb, kObj, kJson, kMaps };
 
-// The format named on the command line ("gltf", "obj", "json", "maps").
+// The format named on the command line ("gltf", "glb", "obj", "json", "maps").
 ExportFormat ExportFormatNamed(const std::string& name);
 
 struct ExportRequest {
   std::filesystem::path dir;  // a recover output folder (holding materials.json)
   ExportFormat format = ExportFormat::kGltf;
-  std::filesystem::path out;  // the file (.gltf, .obj, .json), or the maps folder
+  std::filesystem::path out;  // the file (.gltf, .glb, .obj, .json), or the maps folder
   std::string bundle;         // default: the bundle materials.json names
   int map_size = 4;           // texels, the constant maps' edge (kMaps)
 };
@@ -30,10 +30,18 @@ struct ExportResult {
   size_t objects = 0, triangles = 0;
   std::vector<std::pair<std::string, std::string>> models;  // object name, model
   std::vector<std::string> written;                         // the files written
+  bool camera = false;  // glTF: DIR/registration.json's camera was written
+  // OBJ: the rd maps written beside it (object, PNG, EXR, unseen texels filled in the PNG).
+  struct Map {
+    std::string object, png, exr;
+    size_t unseen_texels = 0;
+  };
+  std::vector<Map> maps;
 };
 
 // Reads DIR/materials.json and the bundle, writes `out` (atomically; a maps
-// folder as a whole). Input errors are InputErrors naming file and field.
+// folder as a whole). A glTF gets DIR/registration.json's camera where the
+// folder has one. Input errors are InputErrors naming file and field.
 ExportResult Export(ExportRequest request);
 
 }  // namespace lumiere

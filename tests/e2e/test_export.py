@@ -1,13 +1,16 @@
 #!/usr/bin/env python3
 """End-to-end tests of `lumiere export`: the glTF's structure, the OBJ + MTL,
-JSON and maps exports (always), checked against the mappings of
-docs/export.md on a hand-made materials.json with every model of the ladder,
-and the import by Blender's own glTF importer (exit 77, skipped, without
-blender).
+JSON and maps exports, checked against the mappings of docs/export.md on a
+hand-made materials.json with every model of the ladder; every glTF through
+the Khronos validator (tests/js); and real clients: Blender's own importers
+(glTF, both OBJ importers) and a Cycles render from the exported camera
+against the photo (blender_check.py; scripts/setup installs blender, no
+skip).
 
 usage: test_export.py LUMIERE SOURCE_DIR CASE   (CASE 'list' prints the cases)"""
 import base64
 import json
+import math
 import os
 import shutil
 import struct
@@ -83,9 +86,11 @@ def close(a, b, tol=1e-6):
 
 
 def gltf_f0(material):
-    """glTF's dielectric F0 from KHR_materials_specular at ior 1.5."""
-    s = material["extensions"]["KHR_materials_specular"]
-    return [min(0.04 * c, 1) * s["specularFactor"] for c in s["specularColorFactor"]]
+    """glTF's dielectric F0 from KHR_materials_specular and KHR_materials_ior (default ior 1.5)."""
+    extensions = material["extensions"]
+    s = extensions["KHR_materials_specular"]
+    ior = extensions.get("KHR_materials_ior", {}).get("ior", 1.5)
+    return [min(((ior - 1) / (ior + 1)) ** 2 * c, 1) * s.get("specularFactor", 1) for c in s["specularColorFactor"]]
 
 
 def check_buffers(g):
@@ -123,11 +128,14 @@ def case_gltf_structure(lumiere, source):
         out, materials = recovered(lumiere, source, tmp)
         path = os.path.join(tmp, "room.gltf")
         export(lumiere, out, "gltf", path)
+        validate(path)
         g = json.load(open(path))
         expect(g["asset"]["version"] == "2.0", g["asset"])
         expect([m["name"] for m in g["materials"]] == list(materials) or
                sorted(m["name"] for m in g["materials"]) == sorted(materials), g["materials"])
-        expect(len(g["meshes"]) == len(materials) == len(g["nodes"]), len(g["meshes"]))
+        # A node per mesh, and the registered camera's.
+        expect(len(g["meshes"]) == len(materials) == len(g["nodes"]) - 1 and "camera" in g["nodes"][-1],
+               len(g["meshes"]))
         buffer = base64.b64decode(g["buffers"][0]["uri"].split(",", 1)[1])
         expect(len(buffer) == g["buffers"][0]["byteLength"], "buffer length")
         for accessor in g["accessors"]:
@@ -162,26 +170,36 @@ def case_gltf_ladder_models(lumiere, source):
         out, objects = ladder_dir(source, tmp)
         path = os.path.join(tmp, "ladder.gltf")
         export(lumiere, out, "gltf", path)
+        validate(path)
         g = json.load(open(path))
         buffer = check_buffers(g)
         by_name = {m["name"]: m for m in g["materials"]}
         expect(sorted(by_name) == sorted(objects), sorted(by_name))
         pbr = {n: m["pbrMetallicRoughness"] for n, m in by_name.items()}
+        expect("cameras" not in g, "a camera without registration.json")
         # A mirror: a smooth metal whose F0 (baseColor) is rs.
         mirror = pbr["ceiling"]
         expect(close(mirror["baseColorFactor"][:3], objects["ceiling"]["rs"]) and mirror["metallicFactor"] == 1 and
                mirror["roughnessFactor"] == 0 and "extensions" not in by_name["ceiling"], by_name["ceiling"])
-        # Dielectrics with a specular lobe: baseColor rd, F0 = rs, roughness sqrt(alpha) (0 for a mirror lobe).
-        for name, roughness in (("wall_left", 0.0), ("wall_right", 0.3), ("wall_front", 0.2)):
+        # Dielectrics with a specular lobe: baseColor rd, F0 = rs through KHR_materials_ior (specularFactor 1,
+        # specularColorFactor 1 in its largest channel), roughness sqrt(0.925 alpha) (0 for a mirror lobe).
+        for name, alpha in (("wall_left", 0.0), ("wall_right", 0.09), ("wall_front", 0.04)):
             m = objects[name]
             expect(close(pbr[name]["baseColorFactor"][:3], m["rd"]) and pbr[name]["metallicFactor"] == 0, pbr[name])
-            expect(close(pbr[name]["roughnessFactor"], roughness), (name, pbr[name]))
+            expect(close(pbr[name]["roughnessFactor"], (GGX_ALPHA_PER_WARD * alpha) ** 0.5), (name, pbr[name]))
             expect(close(gltf_f0(by_name[name]), m["rs"]), (name, by_name[name]["extensions"]))
-            expect(close(by_name[name]["extensions"]["KHR_materials_specular"]["specularFactor"], max(m["rs"])), name)
-        # Anisotropic: alpha_t = mix(r^2, 1, s^2) along the tangent = alpha_x = 0.16, alpha_b = r^2 = 0.04.
+            specular = by_name[name]["extensions"]["KHR_materials_specular"]
+            expect(specular["specularFactor"] == 1 and close(max(specular["specularColorFactor"]), 1), (name, specular))
+        # Lambertian surfaces: no specular layer (factor 0), roughness 0.4 (docs/export.md).
+        for name in ("floor", "wall_back", "red_cube", "grey_box"):
+            specular = by_name[name]["extensions"]["KHR_materials_specular"]
+            expect(specular["specularFactor"] == 0 and close(pbr[name]["roughnessFactor"], LAMBERTIAN_ROUGHNESS) and
+                   "KHR_materials_ior" not in by_name[name]["extensions"], (name, by_name[name]))
+        # Anisotropic: alpha_t = mix(r^2, 1, s^2) along the tangent = 0.925 alpha_x, alpha_b = r^2 = 0.925 alpha_y.
         aniso = by_name["wall_front"]["extensions"]["KHR_materials_anisotropy"]
         r2 = pbr["wall_front"]["roughnessFactor"] ** 2
-        expect(close(r2 + (1 - r2) * aniso["anisotropyStrength"] ** 2, 0.16) and close(r2, 0.04), aniso)
+        expect(close(r2 + (1 - r2) * aniso["anisotropyStrength"] ** 2, GGX_ALPHA_PER_WARD * 0.16) and
+               close(r2, GGX_ALPHA_PER_WARD * 0.04), aniso)
         names = [n["name"] for n in g["nodes"]]
         mesh = g["meshes"][g["nodes"][names.index("wall_front")]["mesh"]]
         attributes = mesh["primitives"][0]["attributes"]
@@ -208,7 +226,8 @@ def case_gltf_ladder_models(lumiere, source):
         used = set()
         for m in g["materials"]:
             used |= set(m.get("extensions", {}))
-        expect(used == {"KHR_materials_specular", "KHR_materials_anisotropy", "KHR_materials_emissive_strength"}, used)
+        expect(used == {"KHR_materials_specular", "KHR_materials_ior", "KHR_materials_anisotropy",
+                        "KHR_materials_emissive_strength"}, used)
         expect(sorted(g["extensionsUsed"]) == sorted(used) and "extensionsRequired" not in g, g.get("extensionsUsed"))
         expect(by_name["wall_right"]["extras"]["lumiere_model"] == "isotropic", by_name["wall_right"]["extras"])
 
@@ -227,28 +246,48 @@ def parse_mtl(text):
 
 
 def case_obj_mtl_ladder(lumiere, source):
-    """Kd = rd, Ks = rs, Ns = 2 / alpha^2 - 2, illum 3 for mirrors, Ke, map_Kd with texture coordinates."""
+    """docs/export.md's MTL table (written for Blender's importers): Kd, Ka (metallic), Ks = rs / 0.08, Ns from
+    the roughness, Pr, Pm, illum; Ke; map_Kd a PNG copied beside the OBJ with its EXR, unseen texels filled."""
     with tempfile.TemporaryDirectory() as tmp:
         out, objects = ladder_dir(source, tmp)
         os.makedirs(os.path.join(tmp, "export"))
         path = os.path.join(tmp, "export", "room.obj")
-        export(lumiere, out, "obj", path)
+        p = subprocess.run([lumiere, "export", out, "--format", "obj", "--out", path, "--json"], capture_output=True,
+                           text=True, timeout=120)
+        expect(p.returncode == 0, p.stderr)
+        report = json.loads(p.stdout)
         mtl = parse_mtl(open(os.path.join(tmp, "export", "room.mtl")).read())
         expect(sorted(mtl) == sorted(n + "_lumiere" for n in objects), sorted(mtl))
         get = {n: mtl[n + "_lumiere"] for n in objects}
+        ns = lambda r: 1000 * (1 - r) ** 2  # Blender: roughness = 1 - sqrt(Ns / 1000)
         for name, m in objects.items():
+            g = get[name]
+            if m["model"] == "specular":  # a metal: base colour rs, Ka 1 (Blender's metallic), smooth
+                expect(close(g["Kd"], m["rs"]) and g["Ka"] == [1, 1, 1] and g["Ns"] == [1000] and g["illum"] == [3] and
+                       g["Pm"] == [1] and g["Pr"] == [0], (name, g))
+                continue
             if "rd" in m:
-                expect(close(get[name]["Kd"], m["rd"]), (name, get[name]))
-            expect(close(get[name]["Ks"], m.get("rs", [0, 0, 0])), (name, get[name]))
-        expect(get["ceiling"]["illum"] == [3] and get["ceiling"]["Ns"] == [1000], get["ceiling"])
-        expect(get["wall_left"]["illum"] == [3], get["wall_left"])
-        expect(close(get["wall_right"]["Ns"][0], 2 / 0.09 ** 2 - 2, 1e-3) and get["wall_right"]["illum"] == [2],
-               get["wall_right"])
-        expect(close(get["wall_front"]["Ns"][0], 2 / (0.16 * 0.04) - 2, 1e-3), get["wall_front"])  # alpha^2 = ax ay
-        expect(get["floor"]["illum"] == [1] and "Ns" not in get["floor"], get["floor"])
+                expect(close(g["Kd"], m["rd"]), (name, g))
+            expect(g["Ka"] == [0, 0, 0] and g["Pm"] == [0], (name, g))
+            if "rs" in m:  # a dielectric with a lobe: Blender's Specular = mean(Ks) gives F0 = mean(rs)
+                expect(close(g["Ks"], [c / 0.08 for c in m["rs"]], 1e-6) and g["illum"] == [2], (name, g))
+            else:
+                expect("Ks" not in g and g["illum"] == [1], (name, g))
+            expect(close(g["Ns"][0], ns(g["Pr"][0]), 1e-3), (name, g))
+        expect(close(get["wall_right"]["Pr"][0], (GGX_ALPHA_PER_WARD * 0.09) ** 0.5, 1e-6), get["wall_right"])
+        expect(close(get["wall_front"]["Pr"][0], (GGX_ALPHA_PER_WARD * (0.16 * 0.04) ** 0.5) ** 0.5, 1e-6),
+               get["wall_front"])  # MTL has no anisotropy: the geometric mean alpha
+        expect(get["wall_left"]["Pr"] == [0], get["wall_left"])
+        expect(close(get["floor"]["Pr"][0], LAMBERTIAN_ROUGHNESS, 1e-6), get["floor"])
         expect(close(get["lamp"]["Ke"], objects["lamp"]["Ke"]), get["lamp"])
+        # The texture: an 8-bit sRGB PNG beside the OBJ (and the map's EXR), named in the export's JSON.
         texture = get["wall_back"]["map_Kd"]
-        expect(os.path.isfile(os.path.join(tmp, "export", texture)), texture)
+        expect(texture == "room_wall_back_rd.png" and os.path.isfile(os.path.join(tmp, "export", texture)), texture)
+        expect(os.path.isfile(os.path.join(tmp, "export", "room_wall_back_rd.exr")), os.listdir(os.path.join(tmp, "export")))
+        expect(report["maps"]["wall_back"] == {"png": "room_wall_back_rd.png", "exr": "room_wall_back_rd.exr",
+                                               "unseen_texels_filled": 0}, report["maps"])
+        expect(sorted(os.path.basename(w) for w in report["written"]) ==
+               ["room.mtl", "room.obj", "room_wall_back_rd.exr", "room_wall_back_rd.png"], report["written"])
         expect(all("map_Kd" not in v for n, v in get.items() if n != "wall_back"), get)
         obj = open(path).read().splitlines()
         start = obj.index("o wall_back")
@@ -290,11 +329,12 @@ def case_json_export(lumiere, source):
                 if key in m and not (key == "rd" and m["model"] == "emitter"):
                     expect(e[key] == m[key] if not isinstance(m[key], list) else close(e[key], m[key]), (name, key, e))
             expect("gltf" in e and "mtl" in e, e)
-        expect(j["wall_right"]["gltf"]["roughnessFactor"] == 0.3 or close(j["wall_right"]["gltf"]["roughnessFactor"], 0.3),
-               j["wall_right"])
+        expect(close(j["wall_right"]["gltf"]["roughnessFactor"], (GGX_ALPHA_PER_WARD * 0.09) ** 0.5), j["wall_right"])
         expect(j["ceiling"]["gltf"]["metallicFactor"] == 1, j["ceiling"])
-        expect(close(j["wall_front"]["gltf"]["KHR_materials_anisotropy"]["anisotropyStrength"], ((0.16 - 0.04) / 0.96) ** 0.5),
+        a, big = GGX_ALPHA_PER_WARD * 0.04, GGX_ALPHA_PER_WARD * 0.16
+        expect(close(j["wall_front"]["gltf"]["KHR_materials_anisotropy"]["anisotropyStrength"], ((big - a) / (1 - a)) ** 0.5),
                j["wall_front"])
+        expect(close(gltf_f0({"extensions": j["wall_right"]["gltf"]}), objects["wall_right"]["rs"]), j["wall_right"])
         expect(j["floor"]["pixels"] == 4000 and j["floor"]["reliable"] is True, j["floor"])
         p = subprocess.run([lumiere, "export", "--help"], capture_output=True, text=True)
         expect("json" in p.stdout and "maps" in p.stdout, p.stdout)
@@ -359,67 +399,236 @@ def case_bad_materials_are_named(lumiere, source):
             expect(not os.path.exists(os.path.join(tmp, "x.gltf")), "partial output")
 
 
-def blender_import(blender, path, tmp):
-    """Imports the glTF with Blender's own importer: {material: {base, metallic, roughness}}, mesh count."""
-    script = os.path.join(tmp, "check.py")
-    with open(script, "w") as f:
-        f.write(f"""
-import json, sys
-import numpy
-if not hasattr(numpy, "bool"):
-    numpy.bool = bool  # Debian's Blender 3.4 glTF importer predates numpy 1.24, which removed numpy.bool
-import bpy
-bpy.ops.wm.read_factory_settings(use_empty=True)
-bpy.ops.import_scene.gltf(filepath={path!r})
-found = {{}}
-for m in bpy.data.materials:
-    node = m.node_tree.nodes.get("Principled BSDF") if m.use_nodes else None
-    if node:
-        found[m.name] = {{"base": list(node.inputs["Base Color"].default_value)[:3],
-                         "metallic": node.inputs["Metallic"].default_value,
-                         "roughness": node.inputs["Roughness"].default_value,
-                         "textured": node.inputs["Base Color"].is_linked}}
-print("LUMIERE_RESULT " + json.dumps({{"materials": found, "meshes": len(bpy.data.meshes)}}))
-""")
-    # Blender embeds its own Python: keep this interpreter's settings out of it.
+def blender_env():
+    """Blender embeds its own Python: keep this interpreter's settings out of it."""
     env = {k: v for k, v in os.environ.items() if not k.startswith(("PYTHON", "PYENV"))}
     env["PATH"] = ":".join(d for d in env.get("PATH", "").split(":") if ".pyenv" not in d)
-    p = subprocess.run([blender, "-b", "--factory-startup", "-P", script], capture_output=True, text=True,
-                       timeout=300, env=env)
+    return env
+
+
+def blender_reads(path, fmt, tmp, **config):
+    """What Blender's own importer (gltf, obj: wm.obj_import, obj_legacy: import_scene.obj) makes of an export:
+    tests/e2e/blender_check.py's result."""
+    blender = shutil.which("blender")
+    expect(blender, "blender is not installed (scripts/setup installs it)")
+    config_path = os.path.join(tmp, f"blender_{fmt}.json")
+    with open(config_path, "w") as f:
+        json.dump({"format": fmt, "path": path, **config}, f)
+    script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "blender_check.py")
+    p = subprocess.run([blender, "-b", "--factory-startup", "-P", script, "--", config_path], capture_output=True,
+                       text=True, timeout=600, env=blender_env())
     lines = [l for l in p.stdout.splitlines() if l.startswith("LUMIERE_RESULT ")]
-    expect(lines, p.stdout[-2000:] + p.stderr[-2000:])
+    expect(lines, p.stdout[-3000:] + p.stderr[-2000:])
     return json.loads(lines[0][len("LUMIERE_RESULT "):])
 
 
-def case_blender_imports_the_gltf(lumiere, source):
-    blender = shutil.which("blender")
-    if not blender:
-        print("skipped: blender is not installed (apt-get install blender)")
-        sys.exit(77)
+def case_blender_reads_every_model(lumiere, source):
+    """Every model of the ladder (the hand-made materials.json) as glTF, .glb and OBJ, read by Blender's own
+    importers (glTF; wm.obj_import and the legacy import_scene.obj): each Principled BSDF as expected_principled
+    says, the floor's normal +Z; the .gltf and .glb pass the Khronos validator."""
     with tempfile.TemporaryDirectory() as tmp:
-        out, materials = recovered(lumiere, source, tmp)
-        path = os.path.join(tmp, "room.gltf")
-        export(lumiere, out, "gltf", path)
-        result = blender_import(blender, path, tmp)
-        print(f"blender imported {len(result['materials'])} materials, {result['meshes']} meshes (recovered room)")
-        expect(len(result["materials"]) == len(materials) and result["meshes"] == len(materials), result)
-        for name, m in materials.items():
-            if "rd" in m and m["model"] == "diffuse":
-                expect(close(result["materials"][name]["base"], m["rd"], 1e-5), (name, result["materials"][name]))
-        # Every rung of the ladder (hand-made materials.json): one material each, the factors as mapped.
         ladder, objects = ladder_dir(source, tmp)
-        path = os.path.join(tmp, "ladder.gltf")
-        export(lumiere, ladder, "gltf", path)
-        g = {m["name"]: m["pbrMetallicRoughness"] for m in json.load(open(path))["materials"]}
-        result = blender_import(blender, path, tmp)
-        print(f"blender imported {len(result['materials'])} materials, {result['meshes']} meshes (ladder models)")
-        expect(sorted(result["materials"]) == sorted(objects) and result["meshes"] == len(objects), result)
-        for name, m in result["materials"].items():
-            expect(close(m["metallic"], g[name]["metallicFactor"], 1e-5) and
-                   close(m["roughness"], g[name]["roughnessFactor"], 1e-5), (name, m, g[name]))
-            expect(m["textured"] == ("baseColorTexture" in g[name]), (name, m))
-            if not m["textured"]:
-                expect(close(m["base"], g[name]["baseColorFactor"][:3], 1e-5), (name, m, g[name]))
+        paths = {"gltf": os.path.join(tmp, "ladder.gltf"), "glb": os.path.join(tmp, "ladder.glb"),
+                 "obj": os.path.join(tmp, "obj", "ladder.obj")}
+        for fmt, path in paths.items():
+            export(lumiere, ladder, fmt, path)
+        validate(paths["gltf"], paths["glb"])
+        for fmt, path in (("gltf", paths["gltf"]), ("gltf", paths["glb"]), ("obj", paths["obj"]),
+                          ("obj_legacy", paths["obj"])):
+            result = blender_reads(path, fmt, tmp)
+            suffix = "" if fmt == "gltf" else "_lumiere"
+            expect(sorted(result["materials"]) == sorted(n + suffix for n in objects) and
+                   result["meshes"] == len(objects), (sorted(result["materials"]), result["meshes"]))
+            for name, m in objects.items():
+                check_principled(name, result["materials"][name + suffix], m, fmt)
+            expect(close(result["floor_normal"], [0, 0, 1], 1e-3), result["floor_normal"])
+            print(f"blender ({fmt}, {os.path.basename(path)}): {len(objects)} materials as expected, floor +Z")
+
+
+def validate(*paths):
+    """The Khronos glTF validator (tests/js, npm gltf-validator) on each file: 0 errors and 0 warnings."""
+    node = shutil.which("node")
+    expect(node, "node is not installed (scripts/setup installs nodejs)")
+    script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "js", "validate.mjs")
+    p = subprocess.run([node, script, *paths], capture_output=True, text=True, timeout=300)
+    expect(p.returncode == 0, p.stderr[-2000:])
+    for line in p.stdout.splitlines():
+        report = json.loads(line)
+        expect(report["errors"] == 0 and report["warnings"] == 0, report)
+    expect(len(p.stdout.splitlines()) == len(paths), p.stdout)
+
+
+def luminance(c):
+    return 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
+
+
+LAMBERTIAN_ROUGHNESS = 0.4  # export/export_material.h, kLambertianRoughness
+GGX_ALPHA_PER_WARD = 0.925  # export/export_material.h, kGgxAlphaPerWard
+LEGACY_MAX_F0 = 0.08  # Blender's legacy OBJ importer clamps Specular to 1 (F0 = 0.08 Specular)
+
+
+def expected_principled(m, fmt):
+    """What materials.json's entry m should become in a Principled BSDF: base colour, metallic, roughness, F0
+    (Blender's 0.08 Specular for a dielectric, as luminance: one number cannot hold a colour)."""
+    model = m["model"]
+    rd = m.get("rd") or [0.5] * 3
+    if model == "specular":
+        return {"base": m["rs"], "metallic": 1, "roughness": 0, "f0": None}
+    rs = m.get("rs") if model in ("diffuse_specular", "isotropic", "anisotropic") else None
+    if model == "isotropic":
+        roughness = (GGX_ALPHA_PER_WARD * m["alpha"]) ** 0.5
+    elif model == "anisotropic":  # glTF: the base roughness of KHR_materials_anisotropy; MTL: the geometric mean
+        a = min(m["alpha_x"], m["alpha_y"]) if fmt == "gltf" else (m["alpha_x"] * m["alpha_y"]) ** 0.5
+        roughness = (GGX_ALPHA_PER_WARD * a) ** 0.5
+    else:  # a Lambertian surface's: Blender's Burley diffuse is closest to Lambertian there (docs/export.md)
+        roughness = 0 if model == "diffuse_specular" else LAMBERTIAN_ROUGHNESS
+    f0 = luminance(rs) if rs else 0
+    return {"base": rd, "metallic": 0, "roughness": roughness, "f0": min(f0, LEGACY_MAX_F0) if fmt == "obj_legacy" else f0}
+
+
+def check_principled(name, got, m, fmt):
+    want = expected_principled(m, fmt)
+    if m["model"] == "textured":
+        expect(got["textured"], (name, got))
+    else:
+        expect(close(got["base"], want["base"], 0.02), (name, "base colour", got, want))
+    expect(close(got["metallic"], want["metallic"], 0.02), (name, "metallic", got, want))
+    expect(close(got["roughness"], want["roughness"], 0.02), (name, "roughness", got, want))
+    if want["f0"] is not None:
+        expect(close(0.08 * got["specular"], want["f0"], 0.02), (name, "F0", got, want))
+    if m["model"] == "emitter":
+        emitted = [c * got["emission_strength"] for c in got["emission"]]
+        expect(close(emitted, m["Ke"], 0.02 * max(m["Ke"])), (name, "emission", got, m["Ke"]))
+
+
+def check_render(result, what, looser):
+    """Per object, the Cycles render's mean colour from the exported camera within 10% of the photo's (relative
+    to the photo's colour's length), or within looser[name] = (bound, why). Returns the worst error and the
+    objects over their bound."""
+    worst, failed = 0, []
+    for name, r in sorted(result["render"].items()):
+        if r["blocks"] < 20:
+            continue
+        p = r["photo"]
+        error = sum((a - b) ** 2 for a, b in zip(r["render"], p)) ** 0.5 / max(1e-9, sum(b * b for b in p) ** 0.5)
+        bound = looser.get(name, (0.10, ""))[0]
+        print(f"  {what} {name:14s} {r['blocks']:5d} blocks: photo {p[0]:.4f} {p[1]:.4f} {p[2]:.4f}  "
+              f"render {r['render'][0]:.4f} {r['render'][1]:.4f} {r['render'][2]:.4f}  {100 * error:5.1f}%"
+              + (f" (bound {100 * bound:.0f}%: {looser[name][1]})" if name in looser else ""))
+        if name not in looser:
+            worst = max(worst, error)
+        if error > bound:
+            failed.append(name)
+    return worst, failed
+
+
+TRUTH_MODELS = {"diffuse": "diffuse", "emitter": "emitter", "specular": "specular",
+                "diffuse_specular": "diffuse_specular", "isotropic": "isotropic", "anisotropic": "anisotropic",
+                "textured": "textured"}
+
+
+def truth_folder(fixture, out, tmp):
+    """A copy of the recover folder `out` whose materials.json holds the fixture's true materials (truth.json;
+    the poster keeps its recovered map): what the exports must reproduce in a renderer, whatever recovery got."""
+    truth = json.load(open(os.path.join(fixture, "truth.json")))["materials"]
+    folder = os.path.join(tmp, "truth")
+    shutil.copytree(out, folder)
+    doc = json.load(open(os.path.join(folder, "materials.json")))
+    for name, t in truth.items():
+        m = {"model": TRUTH_MODELS[t["type"]]}
+        for key in ("rd", "rs", "alpha", "alpha_x", "alpha_y", "direction", "Ke"):
+            if key in t:
+                m[key] = t[key]
+        if m["model"] == "textured":
+            m["map"] = doc["objects"][name]["map"]
+        doc["objects"][name] = m
+    with open(os.path.join(folder, "materials.json"), "w") as f:
+        json.dump(doc, f)
+    return folder, doc
+
+
+def blender_check_ladder(lumiere, source, tmp, out, what, looser, fixture="room_ladder"):
+    """Exports the recover-like folder `out` as glTF and OBJ; Blender's importers must read every material as
+    its materials.json says, the floor +Z, the glTF's camera; a Cycles render from that camera per object
+    within 10% of the photo (check_render; looser: {format: {object: (bound, why)}})."""
+    bundle = os.path.join(source, "fixtures", fixture, "bundle")
+    doc = json.load(open(os.path.join(out, "materials.json")))
+    objects, registration = doc["objects"], json.load(open(os.path.join(out, "registration.json")))
+    gltf, obj = os.path.join(tmp, what + ".gltf"), os.path.join(tmp, what, "ladder.obj")
+    export(lumiere, out, "gltf", gltf)
+    export(lumiere, out, "obj", obj)
+    validate(gltf)
+    frame = json.load(open(os.path.join(bundle, "frames.json")))["frames"][0]
+    render = {"scale": 4, "samples": 64, "photo": os.path.join(bundle, frame["file"]),
+              "photo_scale": doc["lumiere"]["photometric_scale"]["exposure_scale"],
+              "index": os.path.join(out, "index.png"), "legend": registration["index_legend"]}
+    cam = registration["camera"]
+    R = registration["cam_from_world"]["R"]
+    world_from_camera = [[R[j][i] * (1 if j == 0 else -1) for j in range(3)] for i in range(3)]
+    camera = {"location": registration["camera_centre_world"], "rotation": world_from_camera,
+              "angle_y": 2 * math.atan(cam["height"] / (2 * cam["fy"]))}
+    failed = []
+    for fmt, path in (("gltf", gltf), ("obj", obj), ("obj_legacy", obj)):
+        with_render = fmt != "obj_legacy"
+        result = blender_reads(path, fmt, tmp, camera=camera,
+                               **({"render": {**render, "out": os.path.join(tmp, f"{what}_{fmt}.exr")}}
+                                  if with_render else {}))
+        suffix = "" if fmt == "gltf" else "_lumiere"
+        expect(sorted(result["materials"]) == sorted(n + suffix for n in objects), sorted(result["materials"]))
+        for name, m in objects.items():
+            check_principled(name, result["materials"][name + suffix], m, fmt)
+        expect(close(result["floor_normal"], [0, 0, 1], 1e-3), result["floor_normal"])
+        if fmt == "gltf":
+            expect(len(result["cameras"]) == 1, result["cameras"])
+            expect(close(result["cameras"][0]["location"], registration["camera_centre_world"], 1e-4) and
+                   close(result["cameras"][0]["angle_y"], camera["angle_y"], 1e-5), result["cameras"])
+        print(f"blender ({what}, {fmt}): {len(result['materials'])} materials as materials.json says, floor +Z" +
+              (", the camera imported" if fmt == "gltf" else ""))
+        if with_render:
+            worst, over = check_render(result, f"{what} {fmt}", looser.get(fmt, {}))
+            failed += [f"{fmt} {name}" for name in over]
+            print(f"blender ({what}, {fmt}): Cycles render within {100 * worst:.1f}% of the photo per object "
+                  f"(but {sorted(looser.get(fmt, {}))}), over the bound: {over}")
+    expect(not failed, (what, "renders over their bound", failed))
+
+
+def case_blender_renders_the_diffuse_room(lumiere, source):
+    """room_diffuse's true materials through the glTF and OBJ exports, rendered by Cycles from the exported
+    camera: each object within 10% of the photo (blender_check_ladder)."""
+    fixture = os.path.join(source, "fixtures/room_diffuse")
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "out")
+        p = subprocess.run([lumiere, "recover", os.path.join(fixture, "bundle"), "--out", out, "--quiet"],
+                           capture_output=True, text=True, timeout=600)
+        expect(p.returncode == 0, p.stderr)
+        truth, _ = truth_folder(fixture, out, tmp)
+        blender_check_ladder(lumiere, source, tmp, truth, "truth", {}, "room_diffuse")
+
+
+# Where Blender's GGX cannot be Ward's lobe (docs/export.md, "What is lost"): looser bounds, each with its why.
+_GGX_PEAK = (0.20, "GGX's lobe is not Ward's: the lamp's highlight spreads into GGX's long tails")
+_GGX_TAILS = (0.30, "GGX's tails catch the lamp 84 degrees from the mirror direction, where Ward's lobe is 0")
+LOBE_SHAPE = {
+    "gltf": {"panel": _GGX_PEAK, "panel_hidden": _GGX_TAILS,
+             "brushed": (float("inf"), "not compared: Blender 3.4 reads no KHR_materials_anisotropy, so it renders "
+                                       "the isotropic lobe of the smoother axis")},
+    "obj": {"panel": _GGX_PEAK, "panel_hidden": _GGX_TAILS,
+            "brushed": (0.30, "MTL has no anisotropy: the isotropic lobe of the geometric mean alpha")},
+}
+
+
+def case_blender_reads_the_ladder(lumiere, source):
+    """room_ladder (every rung), recovered and with its true materials, exported as glTF and OBJ and read by
+    Blender's own importers (blender_check_ladder)."""
+    fixture = os.path.join(source, "fixtures/room_ladder")
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "out")
+        p = subprocess.run([lumiere, "recover", os.path.join(fixture, "bundle"), "--out", out, "--quiet"],
+                           capture_output=True, text=True, timeout=600)
+        expect(p.returncode == 0, p.stderr)
+        truth, _ = truth_folder(fixture, out, tmp)
+        blender_check_ladder(lumiere, source, tmp, truth, "truth", LOBE_SHAPE)
+        blender_check_ladder(lumiere, source, tmp, out, "recovered", LOBE_SHAPE)
 
 
 def case_recovered_ladder_exports(lumiere, source):
@@ -449,14 +658,10 @@ def case_recovered_ladder_exports(lumiere, source):
                 expect(pbr["metallicFactor"] == 1 and close(pbr["baseColorFactor"][:3], m["rs"]), (name, gm))
             elif m["model"] in ("diffuse_specular", "isotropic"):
                 expect(close(gltf_f0(gm), m["rs"]) and close(pbr["baseColorFactor"][:3], m["rd"]), (name, gm))
-                expect(close(pbr["roughnessFactor"], m["alpha"] ** 0.5 if "alpha" in m else 0), (name, gm))
+                expect(close(pbr["roughnessFactor"], (GGX_ALPHA_PER_WARD * m["alpha"]) ** 0.5 if "alpha" in m else 0), (name, gm))
         print("models exported:", sorted(models))
         expect(models & {"specular", "diffuse_specular", "isotropic"}, models)
-        blender = shutil.which("blender")
-        if blender:
-            result = blender_import(blender, path, tmp)
-            print(f"blender imported {len(result['materials'])} materials, {result['meshes']} meshes (room_ladder)")
-            expect(len(result["materials"]) == len(objects) and result["meshes"] == len(objects), result)
+        validate(path)
 
 
 if __name__ == "__main__":
