@@ -68,6 +68,7 @@ TEST_F(ExportersTest, ObjWritesTheMtlBesideItWithTheMappedParameters) {
   EXPECT_NE(obj.find("f 1 2 3 4"), std::string::npos);
   EXPECT_NE(mtl.find("newmtl floor_lumiere"), std::string::npos);
   std::ostringstream ns;
+  ns.precision(9);  // as the MTL writes its numbers
   ns << "Ns " << MapToMtl(materials_[0]).ns;
   EXPECT_NE(mtl.find(ns.str()), std::string::npos) << mtl;
   EXPECT_NE(mtl.find("Kd 0.4 0.3 0.2"), std::string::npos) << mtl;
