@@ -12,7 +12,7 @@ import time
 
 
 class Browser:
-    def __init__(self, profile, width=1280, height=1000):
+    def __init__(self, profile, width=1280, height=1000, extra_args=()):
         chromium = shutil.which("chromium") or shutil.which("chromium-browser")
         if not chromium:
             raise FileNotFoundError("chromium")
@@ -28,7 +28,8 @@ class Browser:
         self.proc = subprocess.Popen(
             [chromium, "--headless=new", "--no-sandbox", "--disable-gpu", "--remote-debugging-pipe",
              "--disable-background-networking", "--disable-component-update", "--disable-sync", "--no-first-run",
-             "--disable-extensions", f"--user-data-dir={profile}", f"--window-size={width},{height}", "about:blank"],
+             "--disable-extensions", f"--user-data-dir={profile}", f"--window-size={width},{height}", *extra_args,
+             "about:blank"],
             pass_fds=(3, 4), preexec_fn=wire, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         os.close(commands_r)
         os.close(replies_w)

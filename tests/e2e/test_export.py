@@ -631,6 +631,109 @@ def case_blender_reads_the_ladder(lumiere, source):
         blender_check_ladder(lumiere, source, tmp, out, "recovered", LOBE_SHAPE)
 
 
+def serve_folder(routes):
+    """A loopback HTTP server in a thread: routes maps a URL prefix to a folder or a file. Returns (server, url)."""
+    import functools
+    import http.server
+    import threading
+
+    class Handler(http.server.SimpleHTTPRequestHandler):
+        def translate_path(self, path):
+            path = path.split("?", 1)[0]
+            for prefix, target in routes.items():
+                if path == prefix or (path.startswith(prefix) and prefix.endswith("/")):
+                    rest = path[len(prefix):]
+                    return os.path.join(target, rest) if rest else target
+            return "/nonexistent"
+
+        def log_message(self, *args):
+            pass
+
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), functools.partial(Handler, directory="/"))
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    return server, f"http://127.0.0.1:{server.server_address[1]}"
+
+
+def index_codes(path):
+    """A 16-bit grey PNG's codes (lumiere's index map), rows top first, through oiiotool."""
+    pixels = oiio_pixels(path)
+    expect(pixels is not None, "oiiotool is not installed (scripts/setup installs openimageio-tools)")
+    return [int(round(p[0] * 65535)) for p in pixels]
+
+
+def case_three_js_reads_the_gltf(lumiere, source):
+    """three.js (npm three, its own GLTFLoader) in Debian's Chromium reads room_ladder's glTF: every material as
+    docs/export.md maps it (F0 in three.js's own terms, KHR_materials_anisotropy, emission), the camera's field of
+    view, and an id pass rendered from the glTF's camera agrees with lumiere's index map pixel for pixel. (No
+    photo comparison: three.js has no global illumination, and the room is lit mostly by interreflection.)"""
+    from cdp import Browser
+    fixture = os.path.join(source, "fixtures/room_ladder")
+    js = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "js")
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "out")
+        p = subprocess.run([lumiere, "recover", os.path.join(fixture, "bundle"), "--out", out, "--quiet"],
+                           capture_output=True, text=True, timeout=600)
+        expect(p.returncode == 0, p.stderr)
+        objects = json.load(open(os.path.join(out, "materials.json")))["objects"]
+        registration = json.load(open(os.path.join(out, "registration.json")))
+        cam = registration["camera"]
+        path = os.path.join(tmp, "room.gltf")
+        export(lumiere, out, "gltf", path)
+        server, url = serve_folder({"/view.html": os.path.join(js, "view.html"), "/view.mjs": os.path.join(js, "view.mjs"),
+                                    "/three/": os.path.join(js, "node_modules", "three") + "/", "/room.gltf": path})
+        browser = Browser(os.path.join(tmp, "profile"), extra_args=("--use-angle=swiftshader", "--enable-unsafe-swiftshader"))
+        try:
+            browser.navigate(f"{url}/view.html?model=room.gltf&width={cam['width']}&height={cam['height']}")
+            browser.wait_for("window.lumiereResult || window.lumiereError", timeout=120, what="three.js's load")
+            error = browser.evaluate("window.lumiereError || null")
+            expect(error is None, error)
+            result = browser.evaluate("window.lumiereResult")
+        finally:
+            browser.close()
+            server.shutdown()
+        print(f"three.js r{result['three']}: {len(result['materials'])} materials, {len(result['meshes'])} meshes")
+        expect(sorted(result["materials"]) == sorted(objects), sorted(result["materials"]))
+        for name, m in objects.items():
+            got, want = result["materials"][name], expected_principled(m, "gltf")
+            expect(got["type"] == "MeshPhysicalMaterial" or m["model"] == "specular", (name, got))
+            if m["model"] != "textured":
+                expect(close(got["color"], want["base"], 1e-5), (name, got, want))
+            expect(got["textured"] == (m["model"] == "textured"), (name, got))
+            expect(close(got["metalness"], want["metallic"], 1e-6) and close(got["roughness"], want["roughness"], 1e-6),
+                   (name, got, want))
+            if got["specularColor"] is not None and m["model"] != "specular":  # three.js's dielectric F0
+                f0 = [min(((got["ior"] - 1) / (got["ior"] + 1)) ** 2 * c, 1) * got["specularIntensity"]
+                      for c in got["specularColor"]]
+                expect(close(f0, m.get("rs", [0, 0, 0]) if "rs" in m and m["model"] != "textured" else [0, 0, 0], 1e-5),
+                       (name, f0, m))
+            if m["model"] == "anisotropic":
+                expect(got["anisotropy"] and got["anisotropy"] > 0, (name, got))
+            if m["model"] == "emitter":
+                expect(close([c * got["emissiveIntensity"] for c in got["emissive"]], m["Ke"], 1e-4), (name, got))
+        fov = 2 * math.degrees(math.atan(cam["height"] / (2 * cam["fy"])))
+        expect(close(result["camera"]["fov"], fov, 1e-6) and
+               close(result["camera"]["aspect"], cam["width"] * cam["fy"] / (cam["height"] * cam["fx"]), 1e-9),
+               result["camera"])
+        expect(close(result["camera"]["position"], registration["camera_centre_world"][:1] +
+                     [registration["camera_centre_world"][2], -registration["camera_centre_world"][1]], 1e-5),
+               result["camera"])  # glTF's +Y up: (x, y, z) -> (x, z, -y)
+        ids = struct.unpack("<%dH" % (cam["width"] * cam["height"]), base64.b64decode(result["ids"]))
+        legend = {int(k): v for k, v in registration["index_legend"].items()}
+        mesh_of = {i + 1: name for i, name in enumerate(result["meshes"])}
+        codes = index_codes(os.path.join(out, "index.png"))
+        expect(len(codes) == len(ids), (len(codes), len(ids)))
+        compared = agree = 0
+        for code, id_ in zip(codes, ids):
+            name = legend.get(code)
+            if code == 0 or name is None or name.startswith("tag:"):
+                continue  # nothing, or a tag's paper (not in the glTF: three.js sees the wall behind it)
+            compared += 1
+            agree += mesh_of.get(id_) == name
+        print(f"three.js's id pass from the glTF camera: {agree} of {compared} pixels on lumiere's object "
+              f"({100 * agree / compared:.2f}%)")
+        expect(agree >= 0.995 * compared, (agree, compared))
+
+
 def case_recovered_ladder_exports(lumiere, source):
     """room_ladder's recovery (mirrors, diffuse + specular, isotropic Ward) exports with every object mapped."""
     bundle = os.path.join(source, "fixtures/room_ladder/bundle")
