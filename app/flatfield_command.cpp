@@ -65,7 +65,9 @@ CommandRun AddFlatFieldCommand(CLI::App& app) {
     }
     for (const std::string& f : options->dark) dark.push_back(read(f, nullptr));
     const FlatFieldFit fit = FitFlatField(uniform, saturated, dark);
-    WriteImage(options->out, fit.flat, /*full_float=*/true);
+    WriteImage(options->out, fit.flat, /*full_float=*/true,
+               LumiereMetadata("the flat field: each pixel's sensitivity relative to the mean (divide by it)",
+                               "ratio, 1 = the mean sensitivity"));
     const nlohmann::json summary = {
         {"flat_field", options->out},           {"black_level", fit.black_level},
         {"corner_falloff", fit.corner_falloff}, {"fit_rms", fit.fit_rms},

@@ -109,7 +109,12 @@ CommandRun AddResponseCommand(CLI::App& app) {
     file["lumiere"]["bundle"] = options->bundle;
     file["lumiere"]["frames"] = frames;
     WriteFileAtomic(dir / "response.json", ToJsonText(file, 1) + "\n");
-    WriteImage(dir / "radiance.exr", merged.radiance, /*full_float=*/true);
+    WriteImage(
+        dir / "radiance.exr", merged.radiance, /*full_float=*/true,
+        LumiereMetadata("the bracket merged through the fitted response (R G B)",
+                        bracket.scale_per_exposure
+                            ? "radiance in the bundle's unit (that of Ke; frames.json exposure_scale)"
+                            : "relative radiance: linear value per second of exposure_time_s x analog_gain"));
     Image mask(merged.radiance.width, merged.radiance.height, 1);
     for (size_t p = 0; p < pixels; ++p) mask.pixels[p] = merged.saturated[p] ? 1.f : 0.f;
     WriteImage(dir / "saturated.png", mask);

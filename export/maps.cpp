@@ -39,9 +39,23 @@ void WriteMaps(const Scene& scene, const std::vector<ExportMaterial>& materials,
     if (m.model == MaterialModel::kEmitter || m.model == MaterialModel::kUnobserved) continue;
     const std::string base = SafeFileName(scene.objects[o].name, &names);
     nlohmann::json files = nlohmann::json::object();
+    const MapSource map = MapOf(dir, m);
+    const std::string& object = scene.objects[o].name;
     auto write = [&](const std::string& what, const Image& linear, bool colour) {
       const std::string stem = base + "_" + what;
-      WriteImage(staged.path() / (stem + ".exr"), linear, true);
+      const bool reflectance = what == "rd" || what == "rs";
+      const std::string quantity =
+          (what == "rd"   ? "the diffuse reflectance rd"
+           : what == "rs" ? "the specular reflectance rs"
+                          : "the Ward lobe's " + what + " (RMS microfacet slope" +
+                                (what == "alpha_x"   ? " along `direction`)"
+                                 : what == "alpha_y" ? " across `direction`)"
+                                                     : ")")) +
+          (reflectance ? " (R G B)" : " (Y)") + " of object '" + object + "'" +
+          (reflectance && !map.path.empty() && what == "rd" ? ", NaN where no pixel saw the texel" : "");
+      WriteImage(
+          staged.path() / (stem + ".exr"), linear, true,
+          LumiereMetadata(quantity, reflectance ? kReflectanceUnits : "slope (tan of an angle), 0 to 1"));
       Image png = colour ? SrgbRgba(linear, true, Eigen::Vector3d::Zero()) : linear;
       if (!colour)
         for (float& v : png.pixels) v = std::isfinite(v) ? std::clamp(v, 0.f, 1.f) : 0.f;
@@ -53,7 +67,6 @@ void WriteMaps(const Scene& scene, const std::vector<ExportMaterial>& materials,
       for (size_t i = 0; i < image.pixels.size(); ++i) image.pixels[i] = float(v[i % 3]);
       return image;
     };
-    const MapSource map = MapOf(dir, m);
     write("rd", map.path.empty() ? constant(m.rd) : ReadImageRgb(map.path, map.shown), true);
     if (m.HasSpecular() || m.model == MaterialModel::kSpecular) write("rs", constant(m.rs), true);
     if (m.model == MaterialModel::kIsotropic)

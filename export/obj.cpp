@@ -106,7 +106,10 @@ ObjExport WriteObj(const Scene& scene, const std::vector<ExportMaterial>& materi
             }
       const fs::path png = path.parent_path() / (stem + ".png"), exr = path.parent_path() / (stem + ".exr");
       WriteImage(png, SrgbRgba(linear, false, mat.rd));
-      WriteImage(exr, linear, true);
+      WriteImage(exr, linear, true,
+                 LumiereMetadata("the diffuse reflectance rd (R G B) of object '" + object.name +
+                                     "', NaN where no pixel saw the texel",
+                                 kReflectanceUnits));
       result.written.push_back(png);
       result.written.push_back(exr);
       result.maps.push_back({object.name, png.filename().string(), exr.filename().string(), unseen});

@@ -8,6 +8,7 @@
 
 #include "core/base/format.h"
 #include "core/base/output_folder.h"
+#include "core/base/version.h"
 #include "pipeline/recover_stages.h"
 
 namespace lumiere {
@@ -302,7 +303,7 @@ nlohmann::json MaterialsDocument(const RecoverState& s, const nlohmann::json& ob
   const Recovery& result = s.result;
   return {
       {"lumiere",
-       {{"version", "0.1.0"},
+       {{"version", kLumiereVersion},
         {"bundle", settings.bundle},
         {"frame", frame.file},
         {"options",

@@ -220,7 +220,10 @@ void WriteTextureMaps(const ObjectsJson& objects, const std::filesystem::path& d
       }
       png.pixels[4 * t + 3] = seen ? 1.0f : 0.0f;
     }
-    WriteImage(dir / "maps" / (textured.stem + "_rd.exr"), linear, true);
+    ImageMetadata metadata = LumiereMetadata("the diffuse reflectance rd (R G B) of object '" +
+                                                 textured.name + "', NaN where no pixel saw the texel",
+                                             kReflectanceUnits);
+    WriteImage(dir / "maps" / (textured.stem + "_rd.exr"), linear, true, metadata);
     WriteImage(dir / "maps" / (textured.stem + "_rd.png"), png);
   }
 }
@@ -284,11 +287,23 @@ void WriteOutputs(const OutputsInput& in, Stopwatch& clock) {
   StagedDir out(in.settings.out);
   const auto& dir = out.path();
   WriteFileAtomic(dir / "materials.json", ToJsonText(in.materials, 1) + "\n");
-  WriteImage(dir / "synthetic.exr", in.result.image);
+  const Frame& frame = in.bundle.frames[in.photo.frame];
+  auto radiance = [&](const std::string& quantity) {
+    ImageMetadata m = LumiereMetadata(quantity, kRadianceUnits);
+    m.insert(m.end(), {{"lumiere:frame", frame.file}, {"lumiere:shot", std::to_string(frame.shot)}});
+    const nlohmann::json& scale = in.materials["lumiere"]["photometric_scale"];
+    if (scale.contains("exposure_scale") && scale["exposure_scale"].is_number())
+      m.push_back({"lumiere:exposure_scale", Significant(scale["exposure_scale"].get<double>(), 9)});
+    if (scale.contains("source") && scale["source"].is_string())
+      m.push_back({"lumiere:exposure_scale_source", scale["source"].get<std::string>()});
+    return m;
+  };
+  WriteImage(dir / "synthetic.exr", in.result.image, false,
+             radiance("the photo re-rendered with the recovered materials (R G B), on its pixel grid"));
   WriteTextureMaps(in.objects, dir);
   Image difference = recovery.radiance;
   for (size_t i = 0; i < difference.pixels.size(); ++i) difference.pixels[i] -= in.result.image.pixels[i];
-  WriteImage(dir / "difference.exr", difference);
+  WriteImage(dir / "difference.exr", difference, false, radiance("the photo minus synthetic.exr (R G B)"));
   for (size_t i = 0; i < in.usable.size(); ++i)  // the report's picture shows the usable pixels only
     if (!in.usable[i])
       difference.pixels[3 * i] = difference.pixels[3 * i + 1] = difference.pixels[3 * i + 2] = 0;

@@ -201,7 +201,10 @@ RenderResult Render(RenderRequest request, ProgressSink& sink, const CancelToken
     line.Warn(w);
   const nlohmann::json table = ObjectTable(bundle.scene, mesh, rendered.B, g, rendered.image);
   clock.Lap("table", "table");
-  WriteImage(request.out, rendered.image);
+  WriteImage(
+      request.out, rendered.image, false,
+      LumiereMetadata("the scene rendered with the given materials from the bundle's camera (R G B)",
+                      "radiance in the bundle's unit (that of Ke in scene.mtl; W sr^-1 m^-2 where Ke is)"));
   clock.Lap("image", "image");
   // Since the command began (the process's own start and the libraries'
   // loading come before it: docs/forward.md).

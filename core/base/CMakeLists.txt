@@ -4,3 +4,4 @@ add_library(lumiere_core_base base64.cpp error.cpp format.cpp interrupt.cpp json
                                    text_file.cpp)
 lumiere_layer(lumiere_core_base core/base)
 target_link_libraries(lumiere_core_base PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE ${CMAKE_DL_LIBS})
+target_compile_definitions(lumiere_core_base PUBLIC LUMIERE_VERSION="${PROJECT_VERSION}")  # core/base/version.h

@@ -6,6 +6,7 @@
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfInputFile.h>
 #include <OpenEXR/ImfOutputFile.h>
+#include <OpenEXR/ImfStringAttribute.h>
 #include <OpenEXR/ImfVersion.h>
 #include <unistd.h>
 #include <zlib.h>
@@ -25,6 +26,7 @@
 #include "core/base/interrupt.h"
 #include "core/base/module_loader.h"
 #include "core/base/text_file.h"
+#include "core/base/version.h"
 #include "core/io/image_codecs.h"
 
 namespace lumiere {
@@ -425,12 +427,14 @@ void WriteAtomically(const std::filesystem::path& path,
 // OpenImageIO names 1 to 4 channels (Y; R G; R G B; R G B A), the data and
 // display windows the image. Float pixels become half by rounding to the
 // nearest (Imath's half(float), as OpenImageIO converts).
-void WriteExr(const std::string& temporary, const std::string& shown, const Image& image, bool full_float) {
+void WriteExr(const std::string& temporary, const std::string& shown, const Image& image, bool full_float,
+              const ImageMetadata& metadata) {
   static const char* const kNames[4][4] = {{"Y"}, {"R", "G"}, {"R", "G", "B"}, {"R", "G", "B", "A"}};
   try {
     Imf::Header header(image.width, image.height);
     header.compression() = Imf::ZIP_COMPRESSION;
     header.zipCompressionLevel() = 1;  // as the PNGs (core/io/image_codecs_oiio.cpp)
+    for (const auto& [name, value] : metadata) header.insert(name, Imf::StringAttribute(value));
     const Imf::PixelType type = full_float ? Imf::FLOAT : Imf::HALF;
     // OpenEXR writes a channel from a slice of its own type only.
     std::vector<Imath::half> halves;
@@ -455,13 +459,18 @@ void WriteExr(const std::string& temporary, const std::string& shown, const Imag
 
 }  // namespace
 
-void WriteImage(const std::filesystem::path& path, const Image& image, bool full_float) {
+ImageMetadata LumiereMetadata(const std::string& quantity, const std::string& units) {
+  return {{"lumiere:version", kLumiereVersion}, {"lumiere:quantity", quantity}, {"lumiere:units", units}};
+}
+
+void WriteImage(const std::filesystem::path& path, const Image& image, bool full_float,
+                const ImageMetadata& metadata) {
   if (image.pixels.size() != size_t(image.width) * image.height * image.channels)
     throw std::invalid_argument("WriteImage: the image's pixels do not match its size");
   const bool exr = Lowercase(path.extension().string()) == ".exr";
   WriteAtomically(path, [&](const std::string& temporary) {
     if (exr && image.width > 0 && image.height > 0 && image.channels >= 1 && image.channels <= 4) {
-      WriteExr(temporary, path.string(), image, full_float);
+      WriteExr(temporary, path.string(), image, full_float, metadata);
       return;
     }
     std::string error;

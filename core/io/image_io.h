@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/io/image.h"
@@ -42,10 +43,27 @@ Image ReadImageRgb(const std::filesystem::path& path, const std::string& shown, 
 Image DecodeImageRgb(const std::string& bytes, const std::string& extension, const std::string& shown,
                      ImageHeader* header = nullptr, int64_t max_pixels = kMaxImagePixels);
 
+// String attributes of an EXR's header (name, value): what the pixels are
+// (lumiere:quantity, lumiere:units), where they came from (lumiere:version,
+// lumiere:frame, lumiere:shot).
+using ImageMetadata = std::vector<std::pair<std::string, std::string>>;
+
+// lumiere:version, lumiere:quantity and lumiere:units.
+ImageMetadata LumiereMetadata(const std::string& quantity, const std::string& units);
+
+// The units of lumiere's reflectances (rd, rs) and of its radiances.
+inline constexpr const char* kReflectanceUnits = "reflectance, linear, 0 to 1 (1: all light reflected)";
+inline constexpr const char* kRadianceUnits =
+    "radiance in the bundle's unit (that of Ke in scene.mtl; W sr^-1 m^-2 where Ke is): the frame's linear "
+    "value divided by its exposure_scale (frames.json, or lumiere's estimate: materials.json, "
+    "lumiere.photometric_scale)";
+
 // Writes an image atomically (temporary file, then rename); the format
-// follows the extension. Float data goes to EXR as half unless `full_float`;
-// to PNG/JPEG as 8-bit (values clamped to [0, 1], no transfer curve applied).
-void WriteImage(const std::filesystem::path& path, const Image& image, bool full_float = false);
+// follows the extension. Float data goes to EXR as half unless `full_float`,
+// with `metadata` in its header (other formats have none); to PNG/JPEG as
+// 8-bit (values clamped to [0, 1], no transfer curve applied).
+void WriteImage(const std::filesystem::path& path, const Image& image, bool full_float = false,
+                const ImageMetadata& metadata = {});
 
 // Writes 16-bit integer codes (an index map) atomically; PNG or TIFF.
 void WriteImageU16(const std::filesystem::path& path, int width, int height, int channels,

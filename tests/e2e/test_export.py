@@ -375,6 +375,43 @@ def case_maps_export(lumiere, source):
         expect(len(oiio_pixels(os.path.join(folder, "floor_rd.exr"))) == 4, "map size")
 
 
+def exr_metadata(path):
+    """An EXR's lumiere:* header attributes, through oiiotool."""
+    tool = shutil.which("oiiotool")
+    expect(tool, "oiiotool is not installed (scripts/setup installs openimageio-tools)")
+    p = subprocess.run([tool, "--info", "-v", path], capture_output=True, text=True)
+    expect(p.returncode == 0, p.stderr)
+    found = {}
+    for line in p.stdout.splitlines():
+        key, _, value = line.strip().partition(": ")
+        if key.startswith("lumiere:"):
+            found[key] = value.strip('"')
+    return found
+
+
+def case_exr_outputs_say_what_they_hold(lumiere, source):
+    """Every EXR lumiere writes names lumiere's version, what its pixels are and their units (radiance or
+    reflectance), and the radiance images the frame and shot they came from."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out, _ = recovered(lumiere, source, tmp)
+        version = subprocess.run([lumiere, "--version"], capture_output=True, text=True).stdout.split()[1]
+        for name in ("synthetic.exr", "difference.exr"):
+            m = exr_metadata(os.path.join(out, name))
+            expect(m.get("lumiere:version") == version and "radiance" in m.get("lumiere:units", "") and
+                   m.get("lumiere:frame", "").startswith("frames/") and m.get("lumiere:shot") == "0" and
+                   "lumiere:exposure_scale" in m and m.get("lumiere:quantity"), (name, m))
+        ladder, _ = ladder_dir(source, tmp)
+        export(lumiere, ladder, "maps", os.path.join(tmp, "maps"))
+        export(lumiere, ladder, "obj", os.path.join(tmp, "obj", "room.obj"))
+        for path, what in ((os.path.join(tmp, "maps", "wall_back_rd.exr"), "diffuse reflectance"),
+                           (os.path.join(tmp, "maps", "wall_right_alpha.exr"), "alpha"),
+                           (os.path.join(tmp, "obj", "room_wall_back_rd.exr"), "diffuse reflectance")):
+            m = exr_metadata(path)
+            expect(m.get("lumiere:version") == version and what in m.get("lumiere:quantity", "") and
+                   m.get("lumiere:units"), (path, m))
+        print("EXR metadata:", exr_metadata(os.path.join(out, "synthetic.exr")))
+
+
 def case_bad_materials_are_named(lumiere, source):
     """Bad input stops with an error naming materials.json and the field."""
     def drop_alpha(o):
