@@ -17,6 +17,25 @@
 
 namespace lumiere {
 
+namespace {
+
+constexpr const char* kRelative = "relative: linear value per second of exposure_time_s x analog_gain";
+
+// The fit's figures per channel, for summary.json.
+nlohmann::json FitJson(const RecoveredResponse& response) {
+  nlohmann::json fit = nlohmann::json::array();
+  for (int c = 0; c < 3; ++c)
+    fit.push_back({{"channel", std::string(1, "RGB"[c])},
+                   {"rms_stops", response.rms_stops[c]},
+                   {"samples", response.samples[c]},
+                   {"measurements", response.measurements[c]},
+                   {"monotonic_fixes", response.monotonic_fixes[c]},
+                   {"measured_codes", response.measured_codes[c]}});
+  return fit;
+}
+
+}  // namespace
+
 CommandRun AddResponseCommand(CLI::App& app) {
   struct Options {
     std::string bundle, out;
@@ -77,14 +96,7 @@ CommandRun AddResponseCommand(CLI::App& app) {
                         {"shot", f.shot},
                         {"relative_exposure", bracket.bracket.exposures[j].relative_exposure}});
     }
-    nlohmann::json fit = nlohmann::json::array();
-    for (int c = 0; c < 3; ++c)
-      fit.push_back({{"channel", std::string(1, "RGB"[c])},
-                     {"rms_stops", response.rms_stops[c]},
-                     {"samples", response.samples[c]},
-                     {"measurements", response.measurements[c]},
-                     {"monotonic_fixes", response.monotonic_fixes[c]},
-                     {"measured_codes", response.measured_codes[c]}});
+    const nlohmann::json fit = FitJson(response);
     const size_t pixels = merged.saturated.size();
     nlohmann::json summary = {
         {"bundle", options->bundle},
@@ -98,9 +110,7 @@ CommandRun AddResponseCommand(CLI::App& app) {
         {"saturated_in_all_frames", merged.saturated_pixels},
         {"black_in_all_frames", merged.black_pixels},
         {"radiance", "radiance.exr"},
-        {"radiance_unit", bracket.scale_per_exposure
-                              ? "Ke (frames.json exposure_scale)"
-                              : "relative: linear value per second of exposure_time_s x analog_gain"}};
+        {"radiance_unit", bracket.scale_per_exposure ? "Ke (frames.json exposure_scale)" : kRelative}};
     if (bracket.scale_per_exposure) summary["scale_per_exposure"] = *bracket.scale_per_exposure;
 
     StagedDir out(options->out);
@@ -109,12 +119,11 @@ CommandRun AddResponseCommand(CLI::App& app) {
     file["lumiere"]["bundle"] = options->bundle;
     file["lumiere"]["frames"] = frames;
     WriteFileAtomic(dir / "response.json", ToJsonText(file, 1) + "\n");
-    WriteImage(
-        dir / "radiance.exr", merged.radiance, /*full_float=*/true,
-        LumiereMetadata("the bracket merged through the fitted response (R G B)",
-                        bracket.scale_per_exposure
-                            ? "radiance in the bundle's unit (that of Ke; frames.json exposure_scale)"
-                            : "relative radiance: linear value per second of exposure_time_s x analog_gain"));
+    WriteImage(dir / "radiance.exr", merged.radiance, /*full_float=*/true,
+               LumiereMetadata("the bracket merged through the fitted response (R G B)",
+                               bracket.scale_per_exposure
+                                   ? "radiance in the bundle's unit (that of Ke; frames.json exposure_scale)"
+                                   : kRelative));
     Image mask(merged.radiance.width, merged.radiance.height, 1);
     for (size_t p = 0; p < pixels; ++p) mask.pixels[p] = merged.saturated[p] ? 1.f : 0.f;
     WriteImage(dir / "saturated.png", mask);
