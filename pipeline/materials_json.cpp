@@ -9,6 +9,7 @@
 #include "core/base/format.h"
 #include "core/base/output_folder.h"
 #include "core/base/version.h"
+#include "core/inverse/ward_fit.h"
 #include "pipeline/recover_stages.h"
 
 namespace lumiere {
@@ -247,6 +248,32 @@ nlohmann::json RaysJson(const std::vector<ReportStage>& stages) {
 
 }  // namespace
 
+// The fitted parameters of `j` that lie on a bound of their fit (within
+// kAtBoundTolerance): rd and rs per channel at 0 or 1, a Ward alpha at
+// kWardAlphaMin or kWardAlphaMax.
+constexpr double kAtBoundTolerance = 5e-4;
+nlohmann::json AtBounds(const nlohmann::json& j) {
+  nlohmann::json out = nlohmann::json::array();
+  const std::string model = j["model"];
+  auto check = [&](const std::string& what, double v, double lo, double hi) {
+    if (v <= lo + kAtBoundTolerance) out.push_back(what + " = " + Significant(lo, 3) + " (its lower bound)");
+    if (v >= hi - kAtBoundTolerance) out.push_back(what + " = " + Significant(hi, 3) + " (its upper bound)");
+  };
+  static const char* const kChannel[3] = {"red", "green", "blue"};
+  // rd is fitted by the diffuse and glossy rungs (a textured object's is its
+  // map's mean), rs by the specular and glossy ones.
+  const bool glossy = model == "diffuse_specular" || model == "isotropic" || model == "anisotropic";
+  const bool fitted[2] = {model == "diffuse" || glossy, model == "specular" || glossy};
+  for (int k = 0; k < 2; ++k) {
+    const char* key = k == 0 ? "rd" : "rs";
+    if (!fitted[k] || !j.contains(key)) continue;
+    for (int c = 0; c < 3; ++c) check(std::string(key) + " " + kChannel[c], j[key][c].get<double>(), 0, 1);
+  }
+  for (const char* key : {"alpha", "alpha_x", "alpha_y"})
+    if (j.contains(key)) check(key, j[key].get<double>(), kWardAlphaMin, kWardAlphaMax);
+  return out;
+}
+
 ObjectsJson MaterialsObjects(const RecoverState& s) {
   ObjectsJson out;
   const BundleRegistration& reg = s.reg;
@@ -264,6 +291,11 @@ ObjectsJson MaterialsObjects(const RecoverState& s) {
     Verdict verdict(&j, f.why);
     if (f.role == ObjectRole::kEmitter) {
       j["Ke"] = Vec(f.Ke);
+      bool unknown = false;  // any face of Ke -1 -1 -1: the emitter's radiance was fitted
+      for (const Polygon& p : s.bundle.scene.objects[o].polygons)
+        if (const Material* m = s.bundle.scene.MaterialOf(p)) unknown |= m->ke_unknown;
+      j["Ke_source"] = unknown ? "fitted to the photo (scene.mtl gives Ke -1 -1 -1)"
+                               : "scene.mtl (the model's value, not measured)";
     } else if (on_ladder) {
       LadderEntry(f, lo, name, j, verdict, &out);
     } else {
@@ -275,6 +307,8 @@ ObjectsJson MaterialsObjects(const RecoverState& s) {
     }
     ErrorHistory(s.result, o, name, j, &out);
     PhotoVerdicts(s, o, j, verdict);
+    if (f.role != ObjectRole::kEmitter && f.role != ObjectRole::kUnobserved)
+      if (nlohmann::json bounds = AtBounds(j); !bounds.empty()) j["at_bound"] = bounds;
     if (!reg.registration.reliable && f.role != ObjectRole::kUnobserved) {
       // Every measurement goes through the pose: a poor one spoils them all.
       j["reliable"] = false;

@@ -33,20 +33,29 @@ std::string Thousands(uint64_t n) {
   return out;
 }
 
+// The error a history ends on when the passes do not show it: the final
+// synthetic image's (with the specular terms), or an object's under its
+// chosen model; drawn as a square after the last pass.
+struct FinalError {
+  double value = -1;  // < 0: none
+  std::string label;  // what it is: "as isotropic"
+};
+
 // An inline SVG line chart of an error history over the diffuse passes of
 // every round (x: pass 1..n; y: log scale, whole decades): a dashed line
 // where each later round begins (each round's passes drawn as their own
 // line), gaps where y < 0 (not fitted in that pass), the last value written
-// at its end.
+// at its end, and `final` as a square beyond it.
 std::string HistoryChart(const std::vector<double>& y, const std::vector<int>& round_start,
-                         const std::string& label, double w, double h) {
+                         const std::string& label, double w, double h, const FinalError& final = {}) {
   double high = 0, low = 1e300;
   for (double v : y)
     if (v >= 0) high = std::max(high, v), low = std::min(low, std::max(v, 1e-4));
+  if (final.value >= 0) high = std::max(high, final.value), low = std::min(low, std::max(final.value, 1e-4));
   if (high <= 0) return "";
   const int decade_low = int(std::floor(std::log10(low))),
             decade_high = std::max(decade_low + 1, int(std::ceil(std::log10(high))));
-  const double left = 40, right = 44, up = 14, bottom = h - 30;
+  const double left = 40, right = final.value >= 0 ? 136 : 44, up = 14, bottom = h - 30;
   auto X = [&](double i) { return left + (w - left - right) * (y.size() == 1 ? 0.5 : i / (y.size() - 1)); };
   auto Y = [&](double e) {
     const double t = (std::log10(std::max(e, 1e-4)) - decade_low) / (decade_high - decade_low);
@@ -93,6 +102,13 @@ std::string HistoryChart(const std::vector<double>& y, const std::vector<int>& r
   if (last < y.size())
     s << "<text x=" << X(last) + 5 << " y=" << Y(y[last]) + 3 << " font-size=9 fill=#c33>"
       << Fixed(y[last], 4) << "</text>";
+  if (final.value >= 0) {
+    const double x = X(double(y.size() - 1)) + 44, yf = Y(final.value);
+    s << "<rect class=final x=" << x - 3.5 << " y=" << yf - 3.5 << " width=7 height=7 fill=#222 />"
+      << "<text class=final-value x=" << x + 7 << " y=" << yf + 3 << " font-size=9>final "
+      << Fixed(final.value, 4) << "</text><text x=" << x + 7 << " y=" << yf + 13 << " font-size=8 fill=#555>"
+      << EscapeXml(final.label) << "</text>";
+  }
   // Pass numbers: the first, each round's first and the last.
   std::vector<size_t> ticks = {0, y.size() - 1};
   for (int first : round_start)
@@ -136,12 +152,21 @@ std::string LadderChart(const std::string& name, const nlohmann::json& m) {
       << EscapeXml(label) << "</text>"
       << "<text x=" << x + 22 << " y=" << bottom + 23 << " font-size=9 text-anchor=middle>" << Fixed(e, 4)
       << "</text>";
+    // A glossy rung is judged by its own threshold (docs/ladder.md): drawn over its bar.
+    if (rungs[r].contains("threshold")) {
+      const double t = y(rungs[r]["threshold"].get<double>());
+      s << "<line class=rung-threshold x1=" << x - 4 << " y1=" << t << " x2=" << x + 48 << " y2=" << t
+        << " stroke=#e80 stroke-width=2 stroke-dasharray=3,2 />"
+        << "<text x=" << x + 22 << " y=" << t + 10 << " font-size=9 text-anchor=middle fill=#e80>own "
+        << Fixed(rungs[r]["threshold"], 3) << "</text>";
+    }
   }
   if (m.contains("threshold"))
     s << "<line x1=" << pad << " y1=" << y(m["threshold"].get<double>()) << " x2=" << w - 4
       << " y2=" << y(m["threshold"].get<double>()) << " stroke=#c33 stroke-dasharray=4,3 />"
       << "<text x=" << w - 4 << " y=" << y(m["threshold"].get<double>()) - 3
-      << " font-size=9 text-anchor=end fill=#c33>threshold " << Fixed(m["threshold"], 3) << "</text>";
+      << " font-size=9 text-anchor=end fill=#c33>object's threshold " << Fixed(m["threshold"], 3)
+      << "</text>";
   s << "</svg>";
   return s.str();
 }
@@ -285,6 +310,29 @@ Image Diverging(const Image& d, float range) {
 
 namespace {
 
+// The verdict cell: reliable or not and why; an emitter's Ke source in
+// place of a verdict (it is the model's, not measured, unless fitted); the
+// parameters at a bound of their fit; and what could not be tested (the
+// rungs above the one kept, when they were not tried).
+std::string Verdict(const nlohmann::json& m) {
+  std::ostringstream h;
+  if (m["model"] == "emitter" && m.contains("Ke_source")) {
+    h << "<span class=ke-source>Ke from " << EscapeXml(m["Ke_source"].get<std::string>()) << "</span>";
+  } else {
+    h << (m.value("reliable", true) ? "yes" : "<span class=bad>no</span>");
+    if (m.contains("why")) h << ": " << EscapeXml(m["why"].get<std::string>());
+  }
+  if (m.contains("at_bound")) {
+    h << "<div class=at-bound><span class=bad>at a bound of its fit:</span> ";
+    for (size_t i = 0; i < m["at_bound"].size(); ++i)
+      h << (i ? "; " : "") << EscapeXml(m["at_bound"][i].get<std::string>());
+    h << "</div>";
+  }
+  if (m.contains("higher_rungs"))
+    h << "<div class=untested>not tested: " << EscapeXml(m["higher_rungs"].get<std::string>()) << "</div>";
+  return h.str();
+}
+
 // The materials table: per object its model, parameters with their
 // standard errors, error, threshold, pixels, rungs tried and verdict.
 std::string MaterialsTable(const nlohmann::json& objects) {
@@ -317,7 +365,12 @@ std::string MaterialsTable(const nlohmann::json& objects) {
       h << "x " << Fixed(m["alpha_x"], 4) << " (" << Fixed(m.value("alpha_x_stderr", 0.0), 4) << "), y "
         << Fixed(m["alpha_y"], 4) << " (" << Fixed(m.value("alpha_y_stderr", 0.0), 4) << ")";
     h << "</td><td>" << (m.contains("error") ? Fixed(m["error"], 4) : "") << "</td><td>"
-      << (m.contains("threshold") ? Fixed(m["threshold"], 4) : "") << "</td><td>" << m.value("pixels", 0);
+      << (m.contains("threshold") ? Fixed(m["threshold"], 4) : "") << "</td><td>";
+    const bool emitter = m["model"] == "emitter";
+    if (emitter)
+      h << "&ndash;";  // an emitter is not fitted to its pixels
+    else
+      h << m.value("pixels", 0);
     if (m.contains("pixels_through_mirror"))
       h << " + " << m["pixels_through_mirror"].get<size_t>() << " in mirrors";
     h << "</td><td class=l>";
@@ -326,9 +379,7 @@ std::string MaterialsTable(const nlohmann::json& objects) {
         h << (r.contains("variant") ? r["variant"].get<std::string>() + " mirror"
                                     : r["model"].get<std::string>())
           << " " << Fixed(r["error"], 4) << "<br>";
-    h << "</td><td class=l>" << (m.value("reliable", true) ? "yes" : "<span class=bad>no</span>");
-    if (m.contains("why")) h << ": " << EscapeXml(m["why"].get<std::string>());
-    h << "</td></tr>";
+    h << "</td><td class=l>" << Verdict(m) << "</td></tr>";
   }
   h << "</table>";
   return h.str();
@@ -426,20 +477,24 @@ void WriteReport(const std::filesystem::path& path, const ReportInput& in) {
     for (const auto& histogram : in.histograms) h << HistogramChart(histogram) << " ";
   }
   h << "<h2>Convergence</h2><p>The error (the spec's, relative L1) in every diffuse pass of every round of "
-       "the "
-       "ladder, in order; a dashed line where a round begins (the later rounds hold the confirmed specular "
-       "objects "
-       "and observe the surfaces seen in mirrors). Log scale.</p>"
-    << HistoryChart(in.error_per_iteration, in.round_start, "error (all observed pixels) per pass", 760, 200);
+       "the ladder, in order; a dashed line where a round begins (the later rounds hold the confirmed "
+       "specular objects and observe the surfaces seen in mirrors). Log scale. The passes' error is the "
+       "diffuse solve's own; the square after them is the final error, of the final synthetic image with "
+       "every object's chosen model over the usable pixels: the one figure under Run figures.</p>"
+    << HistoryChart(in.error_per_iteration, in.round_start, "error (all observed pixels) per pass", 760, 200,
+                    {in.final_error, "every model"});
   if (!in.object_error_per_iteration.empty()) {
     h << "<h3 style=\"font-size:15px\">Error per pass, per object</h3><p>Each fitted object's error on its "
-         "own "
-         "pixels as a diffuse surface (the rungs above diffuse are in the ladder's charts); gaps where it "
-         "was not "
-         "fitted (a confirmed specular object, held in the later rounds). Log scale.</p><div class=objects>";
-    for (const auto& [name, history] : in.object_error_per_iteration)
+         "own pixels as a diffuse surface in each pass; gaps where it was not fitted (a confirmed specular "
+         "object, held in the later rounds); the square: its final error under the model chosen for it (the "
+         "materials table's). Log scale.</p><div class=objects>";
+    for (const auto& [name, history] : in.object_error_per_iteration) {
+      const nlohmann::json& m = in.materials["objects"][name];
+      const FinalError final = {m.contains("error") ? m["error"].get<double>() : -1.0,
+                                "as " + m["model"].get<std::string>()};
       h << "<div class=object id=\"convergence-" << EscapeXml(name) << "\">"
-        << HistoryChart(history, in.round_start, name, 300, 150) << "</div>";
+        << HistoryChart(history, in.round_start, name, 300, 150, final) << "</div>";
+    }
     h << "</div>";
   }
   h << "<h2>Run figures</h2><p>" << in.elements << " radiosity elements; " << in.error_per_iteration.size()

@@ -88,7 +88,7 @@ struct EnergyBound {
 };
 
 // The Ward fits' bounds and solve: rd, rs in [0, 1] with rd + rs <= 1 (a
-// one-sided penalty), each alpha in [0.005, 1] (log parameters).
+// one-sided penalty), each alpha in [kWardAlphaMin, kWardAlphaMax] (log parameters).
 // Returns whether the solution is usable: Ceres finished on finite values.
 // An unusable one gets no covariance (Ceres' SVD of a non-finite Jacobian
 // does not return) and no standard errors.
@@ -99,8 +99,8 @@ bool SolveWard(ceres::Problem* problem, double* rd, double* rs, double* log_alph
     problem->SetParameterLowerBound(rs, c, 0.0), problem->SetParameterUpperBound(rs, c, 1.0);
   }
   for (int c = 0; c < alphas; ++c)
-    problem->SetParameterLowerBound(log_alpha, c, std::log(0.005)),
-        problem->SetParameterUpperBound(log_alpha, c, 0.0);
+    problem->SetParameterLowerBound(log_alpha, c, std::log(kWardAlphaMin)),
+        problem->SetParameterUpperBound(log_alpha, c, std::log(kWardAlphaMax));
   ceres::Solver::Options solver;
   solver.max_num_iterations = 50;
   // Stop once a step lowers the cost by less than 1e-4 of it: a change of

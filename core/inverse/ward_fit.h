@@ -13,6 +13,11 @@
 
 namespace lumiere {
 
+// The Ward fits' bounds: rd, rs in [0, 1] per channel, each alpha in
+// [kWardAlphaMin, kWardAlphaMax] (RMS slopes).
+inline constexpr double kWardAlphaMin = 0.005;
+inline constexpr double kWardAlphaMax = 1.0;
+
 // Isotropic Ward: alpha by variable projection on a log grid (rd, rs linear
 // for each alpha), then rd, rs, alpha refined together by Ceres (Huber loss
 // at 3 sigma of the noise), on about 1000 pixels spread over the object.

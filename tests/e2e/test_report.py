@@ -119,6 +119,68 @@ def check_convergence(materials, html):
     return errors, starts
 
 
+def fixed(v, digits):
+    return f"{v:.{digits}f}"
+
+
+def row_of(html, name):
+    """The materials table's row of object `name`."""
+    m = re.search(r"<tr><td class=l>" + re.escape(name) + r"</td>(.*?)</tr>", html)
+    assert m, f"no row for {name}"
+    return m.group(1)
+
+
+def check_ladder_report(materials, html):
+    """The report's fixes, each checked on room_ladder's report: every glossy rung's own threshold drawn on its
+    ladder chart; one final error (the convergence chart's square is the run figures' number); each object's
+    history ending on its final error; an emitter's Ke source instead of a verdict; parameters at a bound of
+    their fit marked; what could not be tested beside the verdict."""
+    objects = materials["objects"]
+    charts = dict(re.findall(r'<svg [^>]*aria-label="ladder of ([^"]+)">(.*?)</svg>', html))
+    own = 0
+    for name, m in objects.items():
+        if name not in charts:
+            continue
+        for rung in m.get("rungs", []):
+            if "threshold" in rung:
+                own += 1
+                assert f"own {fixed(rung['threshold'], 3)}" in charts[name], (name, rung)
+        assert charts[name].count("class=rung-threshold") == sum("threshold" in r for r in m["rungs"]), name
+    assert own >= 3, own  # brushed (isotropic, anisotropic), panel, poster
+    # One final error: the run figures' number is the convergence chart's square.
+    final = re.search(r"final error ([0-9.]+) \(all usable pixels", html).group(1)
+    chart = re.search(r'<svg [^>]*aria-label="error \(all observed pixels\) per pass">(.*?)</svg>', html).group(1)
+    assert f"<rect class=final" in chart and f">final {final}<" in chart, (final, "not on the convergence chart")
+    # Each object's history ends on its final error (the model kept), not the diffuse pass's.
+    for name, m in objects.items():
+        block = re.search(f'<div class=object id="convergence-{re.escape(name)}">(.*?)</div>', html)
+        if block and "error" in m:
+            assert f">final {fixed(m['error'], 4)}<" in block.group(1) and f"as {m['model']}<" in block.group(1), name
+    # An emitter: its Ke's source, no "reliable yes", no usable pixels.
+    for name, m in objects.items():
+        if m["model"] == "emitter":
+            row = row_of(html, name)
+            assert m["Ke_source"].startswith("scene.mtl") and "Ke from scene.mtl" in row, (name, row)
+            assert ">yes" not in row and "&ndash;" in row, (name, row)
+    # At a bound: materials.json lists them, the table marks them.
+    bounded = {name: m["at_bound"] for name, m in objects.items() if "at_bound" in m}
+    assert "rs red = 1 (its upper bound)" in bounded.get("mirror", []), bounded  # the perfect mirror, rs 1
+    assert "rd red = 0 (its lower bound)" in bounded.get("brushed", []), bounded  # truth rd 0.05
+    for name, bounds in bounded.items():
+        row = row_of(html, name)
+        assert "class=at-bound" in row and all(b in row for b in bounds), (name, row)
+    for name, m in objects.items():
+        if "at_bound" not in m:
+            assert "class=at-bound" not in row_of(html, name), name
+    # What could not be tested, beside the verdict: panel_hidden is reliable as diffuse, but no highlight could
+    # show, so the glossy rungs were never tried.
+    hidden = objects["panel_hidden"]
+    assert hidden["model"] == "diffuse" and hidden["reliable"] and "could not be tested" in hidden["higher_rungs"]
+    row = row_of(html, "panel_hidden")
+    assert "class=untested" in row and "could not be tested" in row.split("class=untested", 1)[1], row
+    return len(bounded)
+
+
 def main():
     lumiere, source = sys.argv[1], sys.argv[2]
     chromium = shutil.which("chromium") or shutil.which("chromium-browser")
@@ -141,6 +203,10 @@ def main():
         assert textured, "no textured object"
         for name in textured:
             assert f'class=map alt="{name} rd map"' in html, name
+        bounded = check_ladder_report(materials, html)
+        print(f"room_ladder's report: own thresholds, one final error, per-object finals, the lamp's Ke source, "
+              f"{bounded} objects at a bound and the untested rungs shown")
+        ladder_report = os.path.join(tmp, "ladder", "report.html")
 
         out = os.path.join(tmp, "out")
         materials, html = recover(lumiere, os.path.join(source, "fixtures/room_diffuse/bundle"), out)
@@ -163,6 +229,27 @@ def main():
         assert os.path.exists(shot), p.stderr[-2000:]
         console = [line for line in p.stderr.splitlines() if "CONSOLE" in line]
         assert not console, console
+        # room_ladder's report as Chromium lays it out: the marks above are on the page people read.
+        sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+        from cdp import Browser
+        browser = Browser(os.path.join(tmp, "profile-ladder"))
+        try:
+            browser.navigate("file://" + ladder_report)
+            seen = browser.evaluate("""({
+                finals: document.querySelectorAll('svg rect.final').length,
+                own: document.querySelectorAll('svg line.rung-threshold').length,
+                bounds: [...document.querySelectorAll('div.at-bound')].filter(e => e.offsetHeight > 0).length,
+                untested: [...document.querySelectorAll('div.untested')].map(e => e.innerText),
+                ke: [...document.querySelectorAll('span.ke-source')].map(e => e.innerText)})""")
+        finally:
+            browser.close()
+        objects = json.load(open(os.path.join(tmp, "ladder", "materials.json")))["objects"]
+        assert seen["finals"] == 1 + sum("error" in m and "error_per_iteration" in m for m in objects.values()), seen
+        assert seen["own"] == sum("threshold" in r for m in objects.values() for r in m.get("rungs", [])), seen
+        assert seen["bounds"] == sum("at_bound" in m for m in objects.values()), seen
+        assert any("could not be tested" in t for t in seen["untested"]) and seen["ke"] and \
+            all(t.startswith("Ke from") for t in seen["ke"]), seen
+        print(f"in Chromium: {seen['finals']} final errors, {seen['own']} own thresholds, {seen['bounds']} at a bound")
         width, height, bpp, rows = png_rows(shot)
         # Not blank: many distinct colours, and pictures (not just text on white).
         colours = set()
