@@ -95,14 +95,15 @@ fs::path ExportOf(Context& c, const std::string& id, const std::string& format) 
   const fs::path dir = c.store.CaptureDir(id);
   const fs::path exports = dir / "export";
   const fs::path zip = exports / (id + "-" + format + ".zip");
-  const fs::path gltf = exports / (id + ".gltf");
-  if (format == "gltf" && fs::is_regular_file(gltf)) return gltf;
-  if (format != "gltf" && fs::is_regular_file(zip)) return zip;
+  const bool single = format == "gltf" || format == "glb";  // one file; the others are zipped
+  const fs::path gltf = exports / (id + "." + format);
+  if (single && fs::is_regular_file(gltf)) return gltf;
+  if (!single && fs::is_regular_file(zip)) return zip;
   ExportRequest request;  // Export makes the folder of its output (and the staging below, its parent)
   request.dir = dir / "out";
   request.bundle = (dir / "bundle").string();
   request.format = ExportFormatNamed(format);
-  if (format == "gltf") {
+  if (single) {
     request.out = gltf;
     Export(request);
     return gltf;
@@ -143,8 +144,8 @@ void AddCaptureReads(httplib::Server& server, Context& c) {
     std::optional<nlohmann::json> r = CaptureOf(c, req, res);
     if (!r) return;
     const std::string format = req.get_param_value("format");
-    if (format != "gltf" && format != "obj" && format != "maps")
-      return SendError(res, 400, "format: expected gltf, obj or maps, got '" + format + "'");
+    if (format != "gltf" && format != "glb" && format != "obj" && format != "maps")
+      return SendError(res, 400, "format: expected gltf, glb, obj or maps, got '" + format + "'");
     if ((*r).value("state", "") != kDone)
       return SendError(res, 409,
                        "capture " + (*r)["id"].get<std::string>() + " has no recovery to export (it is " +

@@ -189,6 +189,7 @@ async function showResult(id) {
   }
   $("dl-materials").href = `${files}/materials.json`;
   $("dl-gltf").href = `/api/captures/${id}/export?format=gltf`;
+  $("dl-glb").href = `/api/captures/${id}/export?format=glb`;
   $("dl-obj").href = `/api/captures/${id}/export?format=obj`;
   $("dl-maps").href = `/api/captures/${id}/export?format=maps`;
   $("dl-report").href = `${files}/report.html`;

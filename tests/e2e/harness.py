@@ -63,3 +63,20 @@ def edit_json(path, change):
     with open(path, "w") as f:
         json.dump(document, f)
     return document
+
+
+def validate_gltf(*paths):
+    """The Khronos glTF validator (tests/js, npm gltf-validator) on each file: 0 errors and 0 warnings."""
+    import json
+    import os
+    import shutil
+    import subprocess
+    node = shutil.which("node")
+    expect(node, "node is not installed (scripts/setup installs nodejs)")
+    script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "js", "validate.mjs")
+    p = subprocess.run([node, script, *paths], capture_output=True, text=True, timeout=300)
+    expect(p.returncode == 0, p.stderr[-2000:])
+    for line in p.stdout.splitlines():
+        report = json.loads(line)
+        expect(report["errors"] == 0 and report["warnings"] == 0, report)
+    expect(len(p.stdout.splitlines()) == len(paths), p.stdout)

@@ -20,7 +20,7 @@ import tempfile
 import zlib
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from harness import expect, main, oiio_pixels  # noqa: E402
+from harness import expect, main, oiio_pixels, validate_gltf as validate  # noqa: E402
 
 
 def recovered(lumiere, source, tmp):
@@ -480,19 +480,6 @@ def case_blender_reads_every_model(lumiere, source):
                 check_principled(name, result["materials"][name + suffix], m, fmt)
             expect(close(result["floor_normal"], [0, 0, 1], 1e-3), result["floor_normal"])
             print(f"blender ({fmt}, {os.path.basename(path)}): {len(objects)} materials as expected, floor +Z")
-
-
-def validate(*paths):
-    """The Khronos glTF validator (tests/js, npm gltf-validator) on each file: 0 errors and 0 warnings."""
-    node = shutil.which("node")
-    expect(node, "node is not installed (scripts/setup installs nodejs)")
-    script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "js", "validate.mjs")
-    p = subprocess.run([node, script, *paths], capture_output=True, text=True, timeout=300)
-    expect(p.returncode == 0, p.stderr[-2000:])
-    for line in p.stdout.splitlines():
-        report = json.loads(line)
-        expect(report["errors"] == 0 and report["warnings"] == 0, report)
-    expect(len(p.stdout.splitlines()) == len(paths), p.stdout)
 
 
 def luminance(c):

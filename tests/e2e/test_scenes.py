@@ -11,7 +11,7 @@ import subprocess
 import sys
 import tempfile
 
-from harness import expect, main, run
+from harness import expect, main, run, validate_gltf
 
 ASSIMP_OBJ = "/usr/share/assimp/models/OBJ"
 
@@ -169,6 +169,10 @@ def case_gltf_glb_and_ply_twins(lumiere, source):
         expect(p.returncode == 0, p.stderr)
         p = run(lumiere, "export", os.path.join(tmp, "obj"), "--out", os.path.join(tmp, "scene.gltf"))
         expect(p.returncode == 0, p.stderr)
+        own_glb = os.path.join(tmp, "own.glb")
+        p = run(lumiere, "export", os.path.join(tmp, "obj"), "--format", "glb", "--out", own_glb)
+        expect(p.returncode == 0, p.stderr)
+        validate_gltf(os.path.join(tmp, "scene.gltf"), own_glb)
         twin = os.path.join(tmp, "twin")
         shutil.copytree(bundle, twin)
         os.remove(os.path.join(twin, "scene.obj"))
@@ -197,6 +201,7 @@ def case_gltf_glb_and_ply_twins(lumiere, source):
                            capture_output=True, text=True)
         expect(p.returncode == 0, p.stdout + p.stderr)
         expect(names(info(glb)) == names(obj), names(info(glb)))
+        expect(names(info(own_glb)) == names(obj), names(info(own_glb)))  # lumiere's own .glb
         ply = os.path.join(tmp, "scene.ply")
         p = subprocess.run(["assimp", "export", os.path.join(bundle, "scene.obj"), ply, "-fply"],
                            capture_output=True, text=True)

@@ -14,7 +14,7 @@ import time
 import zipfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from harness import expect, main  # noqa: E402
+from harness import expect, main, validate_gltf  # noqa: E402
 from service import Service, worker_pids  # noqa: E402
 
 FIXTURE = "fixtures/room_diffuse/bundle"
@@ -97,6 +97,13 @@ def case_capture_end_to_end(lumiere, source):
             st, h, body = s.request("GET", f"/api/captures/{first}/export?format=gltf")
             expect(st == 200 and json.loads(body)["asset"]["version"] == "2.0", (st, body[:200]))
             expect("attachment" in h.get("content-disposition", ""), h)
+            expect("cameras" in json.loads(body), "the glTF has no camera")
+            exported = [os.path.join(tmp, "served.gltf"), os.path.join(tmp, "served.glb")]
+            open(exported[0], "wb").write(body)
+            st, h, body = s.request("GET", f"/api/captures/{first}/export?format=glb")
+            expect(st == 200 and h["content-type"] == "model/gltf-binary" and body[:4] == b"glTF", (st, h, body[:8]))
+            open(exported[1], "wb").write(body)
+            validate_gltf(*exported)
             for fmt, must in (("obj", (".obj", ".mtl")), ("maps", ("maps/maps.json",))):
                 st, h, body = s.request("GET", f"/api/captures/{first}/export?format={fmt}")
                 expect(st == 200 and h["content-type"] == "application/zip", (fmt, st))
