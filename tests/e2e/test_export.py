@@ -571,7 +571,7 @@ def truth_folder(fixture, out, tmp):
     return folder, doc
 
 
-def blender_check_ladder(lumiere, source, tmp, out, what, looser, fixture="room_ladder"):
+def blender_check(lumiere, source, tmp, out, what, looser, fixture="room_ladder"):
     """Exports the recover-like folder `out` as glTF and OBJ; Blender's importers must read every material as
     its materials.json says, the floor +Z, the glTF's camera; a Cycles render from that camera per object
     within 10% of the photo (check_render; looser: {format: {object: (bound, why)}})."""
@@ -616,17 +616,22 @@ def blender_check_ladder(lumiere, source, tmp, out, what, looser, fixture="room_
     expect(not failed, (what, "renders over their bound", failed))
 
 
+def recover_fixture(lumiere, fixture, tmp):
+    """FIXTURE/bundle recovered into tmp/out; its path."""
+    out = os.path.join(tmp, "out")
+    p = subprocess.run([lumiere, "recover", os.path.join(fixture, "bundle"), "--out", out, "--quiet"],
+                       capture_output=True, text=True, timeout=600)
+    expect(p.returncode == 0, p.stderr)
+    return out
+
+
 def case_blender_renders_the_diffuse_room(lumiere, source):
     """room_diffuse's true materials through the glTF and OBJ exports, rendered by Cycles from the exported
-    camera: each object within 10% of the photo (blender_check_ladder)."""
+    camera: each object within 10% of the photo (blender_check)."""
     fixture = os.path.join(source, "fixtures/room_diffuse")
     with tempfile.TemporaryDirectory() as tmp:
-        out = os.path.join(tmp, "out")
-        p = subprocess.run([lumiere, "recover", os.path.join(fixture, "bundle"), "--out", out, "--quiet"],
-                           capture_output=True, text=True, timeout=600)
-        expect(p.returncode == 0, p.stderr)
-        truth, _ = truth_folder(fixture, out, tmp)
-        blender_check_ladder(lumiere, source, tmp, truth, "truth", {}, "room_diffuse")
+        truth, _ = truth_folder(fixture, recover_fixture(lumiere, fixture, tmp), tmp)
+        blender_check(lumiere, source, tmp, truth, "truth", {}, "room_diffuse")
 
 
 # Where Blender's GGX cannot be Ward's lobe (docs/export.md, "What is lost"): looser bounds, each with its why.
@@ -643,16 +648,13 @@ LOBE_SHAPE = {
 
 def case_blender_reads_the_ladder(lumiere, source):
     """room_ladder (every rung), recovered and with its true materials, exported as glTF and OBJ and read by
-    Blender's own importers (blender_check_ladder)."""
+    Blender's own importers (blender_check)."""
     fixture = os.path.join(source, "fixtures/room_ladder")
     with tempfile.TemporaryDirectory() as tmp:
-        out = os.path.join(tmp, "out")
-        p = subprocess.run([lumiere, "recover", os.path.join(fixture, "bundle"), "--out", out, "--quiet"],
-                           capture_output=True, text=True, timeout=600)
-        expect(p.returncode == 0, p.stderr)
+        out = recover_fixture(lumiere, fixture, tmp)
         truth, _ = truth_folder(fixture, out, tmp)
-        blender_check_ladder(lumiere, source, tmp, truth, "truth", LOBE_SHAPE)
-        blender_check_ladder(lumiere, source, tmp, out, "recovered", LOBE_SHAPE)
+        blender_check(lumiere, source, tmp, truth, "truth", LOBE_SHAPE)
+        blender_check(lumiere, source, tmp, out, "recovered", LOBE_SHAPE)
 
 
 def serve_folder(routes):
@@ -687,17 +689,14 @@ def index_codes(path):
 
 def case_three_js_reads_the_gltf(lumiere, source):
     """three.js (npm three, its own GLTFLoader) in Debian's Chromium reads room_ladder's glTF: every material as
-    docs/export.md maps it (F0 in three.js's own terms, KHR_materials_anisotropy, emission), the camera's field of
-    view, and an id pass rendered from the glTF's camera agrees with lumiere's index map pixel for pixel. (No
+    docs/export.md maps it (F0 in three.js's own terms, KHR_materials_anisotropy, emission), the floor's normal
+    +Y, the camera's field of view, and an id pass rendered from the glTF's camera agrees with lumiere's index map pixel for pixel. (No
     photo comparison: three.js has no global illumination, and the room is lit mostly by interreflection.)"""
     from cdp import Browser
     fixture = os.path.join(source, "fixtures/room_ladder")
     js = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "js")
     with tempfile.TemporaryDirectory() as tmp:
-        out = os.path.join(tmp, "out")
-        p = subprocess.run([lumiere, "recover", os.path.join(fixture, "bundle"), "--out", out, "--quiet"],
-                           capture_output=True, text=True, timeout=600)
-        expect(p.returncode == 0, p.stderr)
+        out = recover_fixture(lumiere, fixture, tmp)
         objects = json.load(open(os.path.join(out, "materials.json")))["objects"]
         registration = json.load(open(os.path.join(out, "registration.json")))
         cam = registration["camera"]
@@ -734,6 +733,7 @@ def case_three_js_reads_the_gltf(lumiere, source):
                 expect(got["anisotropy"] and got["anisotropy"] > 0, (name, got))
             if m["model"] == "emitter":
                 expect(close([c * got["emissiveIntensity"] for c in got["emissive"]], m["Ke"], 1e-4), (name, got))
+        expect(close(result["normals"]["floor"], [0, 1, 0], 1e-5), result["normals"]["floor"])  # glTF's +Y up
         fov = 2 * math.degrees(math.atan(cam["height"] / (2 * cam["fy"])))
         expect(close(result["camera"]["fov"], fov, 1e-6) and
                close(result["camera"]["aspect"], cam["width"] * cam["fy"] / (cam["height"] * cam["fx"]), 1e-9),

@@ -33,6 +33,19 @@ async function main() {
   scene.traverse((o) => { if (o.isMesh) meshes.push(o); });
   const materials = {};
   for (const mesh of meshes) materials[mesh.material.name] = describe(mesh.material);
+  // Each mesh's area-weighted world normal (its triangles', through the node's transform).
+  const normals = {};
+  for (const mesh of meshes) {
+    const p = mesh.geometry.attributes.position, sum = new THREE.Vector3();
+    const a = new THREE.Vector3(), b = new THREE.Vector3(), c = new THREE.Vector3();
+    for (let i = 0; i + 2 < p.count; i += 3) {
+      a.fromBufferAttribute(p, i).applyMatrix4(mesh.matrixWorld);
+      b.fromBufferAttribute(p, i + 1).applyMatrix4(mesh.matrixWorld);
+      c.fromBufferAttribute(p, i + 2).applyMatrix4(mesh.matrixWorld);
+      sum.add(new THREE.Vector3().crossVectors(b.sub(a), c.sub(a)));
+    }
+    normals[mesh.name] = sum.normalize().toArray();
+  }
   const camera = gltf.cameras[0];
   if (!camera) throw new Error("the glTF has no camera");
   const fov = camera.fov, aspect = camera.aspect;  // as three.js read them
@@ -75,6 +88,7 @@ async function main() {
     three: THREE.REVISION,
     materials,
     meshes: names,
+    normals,
     camera: { fov, aspect, position: position.toArray(), forward: forward.toArray() },
     ids: btoa(binary),
   };
