@@ -70,6 +70,7 @@ std::vector<ExportMaterial> ReadExportMaterials(const std::string& file, const n
                    (std::filesystem::exists(*path, ec) ? "not a regular file" : "not found") + ")");
     }
     if (model == MaterialModel::kTextured && m.map.empty()) (*entry)["map"].Fail("the path of the rd map");
+    if (model != MaterialModel::kTextured) m.map.clear();  // only the textured rung has an rd map
     if (model == MaterialModel::kEmitter) {
       const JsonField ke = (*entry)["Ke"];
       const auto a = ke.Numbers<3>();
@@ -127,14 +128,16 @@ GltfMapping MapToGltf(const ExportMaterial& m) {
     return g;
   }
   g.specular = true;
-  if (!m.HasSpecular()) {
-    // Lambertian: no specular layer at all (glTF's dielectric would keep F0
-    // 0.04, and Blender's importer Specular 0.5, without it).
+  g.ior = IorOfF0(m.rs.maxCoeff());
+  if (!m.HasSpecular() || !(F0OfIor(g.ior) > 0)) {
+    // Lambertian (or an rs so small that its ior rounds to 1): no specular
+    // layer at all (glTF's dielectric would keep F0 0.04, and Blender's
+    // importer Specular 0.5, without it).
+    g.ior = 1.5;
     g.specular_factor = 0;
     g.specular_color = Eigen::Vector3d::Zero();
     return g;
   }
-  g.ior = IorOfF0(m.rs.maxCoeff());
   g.specular_factor = 1;
   g.specular_color = m.rs / F0OfIor(g.ior);
   const double a = kGgxAlphaPerWard * std::min(m.alpha_x, m.alpha_y);

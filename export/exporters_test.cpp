@@ -153,6 +153,20 @@ TEST_F(ExportersTest, GlbIsTheBinaryContainer) {
   EXPECT_EQ(bin + 8 + u32(bin), glb.size());
 }
 
+// A name with a newline (a glTF node may have one) cannot start a
+// statement of its own in the OBJ or the MTL.
+TEST_F(ExportersTest, ObjNamesCannotWriteStatements) {
+  scene_.objects[0].name = "floor\nmap_Kd /etc/passwd\nf 1 2 3";
+  WriteObj(scene_, materials_, dir_, dir_ / "room.obj", {});
+  for (const char* file : {"room.obj", "room.mtl"}) {
+    std::istringstream lines(ReadTextFile(dir_ / file, file));
+    for (std::string line; std::getline(lines, line);)
+      EXPECT_NE(line.rfind("map_Kd", 0), 0u) << file << ": " << line;
+  }
+  EXPECT_NE(ReadTextFile(dir_ / "room.obj", "room.obj").find("o floor_map_Kd /etc/passwd_f 1 2 3\n"),
+            std::string::npos);
+}
+
 TEST_F(ExportersTest, MapsHoldEachParameterOfEachObject) {
   WriteMaps(scene_, materials_, dir_, dir_ / "maps", 2);
   const nlohmann::json index = ReadJsonFile(dir_ / "maps" / "maps.json", "maps.json");

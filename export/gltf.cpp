@@ -159,8 +159,10 @@ struct GltfDocument {
       extensions["KHR_materials_anisotropy"] = {{"anisotropyStrength", g.anisotropy_strength},
                                                 {"anisotropyRotation", 0.0}};
     if (m.Ke.maxCoeff() > 0) {
-      const double peak = m.Ke.maxCoeff();
-      material["emissiveFactor"] = {m.Ke.x() / peak, m.Ke.y() / peak, m.Ke.z() / peak};
+      // emissiveFactor holds at most 1: a brighter Ke is its direction times
+      // KHR_materials_emissive_strength.
+      const double peak = m.Ke.maxCoeff(), scale = std::max(peak, 1.0);
+      material["emissiveFactor"] = {m.Ke.x() / scale, m.Ke.y() / scale, m.Ke.z() / scale};
       if (peak > 1) extensions["KHR_materials_emissive_strength"] = {{"emissiveStrength", peak}};
     }
     for (const auto& [extension, value] : extensions.items()) extensions_used.insert(extension);

@@ -31,6 +31,23 @@ std::string Triple(const Eigen::Vector3d& v) {
   return s.str();
 }
 
+// An object's name on an `o`, `usemtl` or `newmtl` line: control
+// characters (a newline would start a statement of its own) as '_'.
+std::string ObjName(const std::string& name) {
+  std::string out = name;
+  for (char& c : out)
+    if ((unsigned char)c < 0x20 || c == 0x7f) c = '_';
+  return out;
+}
+
+// A textured object's rd map, read before anything is written.
+struct PendingMap {
+  size_t object = 0;
+  std::string stem;
+  Image linear;
+  size_t unseen = 0;
+};
+
 }  // namespace
 
 // The MTL's lines of one material (MapToMtl).
@@ -60,6 +77,21 @@ ObjExport WriteObj(const Scene& scene, const std::vector<ExportMaterial>& materi
     for (const char* extension : {".png", ".exr"})
       CheckOutputFile("--out", path.parent_path() / (stems[o] + extension), inputs);
   }
+  // Every map read (and its unseen texels counted) before anything is written.
+  std::vector<PendingMap> pending;
+  for (size_t o = 0; o < scene.objects.size(); ++o) {
+    if (stems[o].empty()) continue;
+    const MapSource map = MapOf(dir, materials[o]);
+    PendingMap p{o, stems[o], ReadImageRgb(map.path, map.shown), 0};
+    for (int y = 0; y < p.linear.height; ++y)
+      for (int x = 0; x < p.linear.width; ++x)
+        for (int c = 0; c < 3; ++c)
+          if (!std::isfinite(p.linear.at(x, y, c))) {
+            ++p.unseen;
+            break;
+          }
+    pending.push_back(std::move(p));
+  }
   std::ostringstream obj, m;
   obj.precision(9);
   obj << "# lumiere export: the recovered materials on the bundle's geometry (+Z up, metres)\nmtllib "
@@ -71,10 +103,9 @@ ObjExport WriteObj(const Scene& scene, const std::vector<ExportMaterial>& materi
   int vt_count = 0;
   for (size_t o = 0; o < scene.objects.size(); ++o) {
     const Object& object = scene.objects[o];
-    const ExportMaterial& mat = materials[o];
-    const MapSource map = MapOf(dir, mat);
     const bool textured = !stems[o].empty();
-    obj << "o " << object.name << "\nusemtl " << object.name << "_lumiere\n";
+    const std::string name = ObjName(object.name);
+    obj << "o " << name << "\nusemtl " << name << "_lumiere\n";
     for (const Polygon& p : object.polygons) {
       // Each textured polygon writes its own corners' vt (no sharing: the
       // quads without OBJ texcoords get the spec's layout).
@@ -89,32 +120,24 @@ ObjExport WriteObj(const Scene& scene, const std::vector<ExportMaterial>& materi
       obj << "\n";
       if (uv) vt_count += int(uv->size());
     }
-    m << MtlLines(object.name + "_lumiere", mat);
-    if (textured) {
-      // Beside the OBJ: the rd map as an opaque 8-bit sRGB PNG (what OBJ
-      // viewers read; unseen texels take the mean rd, as in the glTF) and
-      // the linear EXR as recovered (unseen texels NaN).
-      const std::string& stem = stems[o];
-      const Image linear = ReadImageRgb(map.path, map.shown);
-      size_t unseen = 0;
-      for (int y = 0; y < linear.height; ++y)
-        for (int x = 0; x < linear.width; ++x)
-          for (int c = 0; c < 3; ++c)
-            if (!std::isfinite(linear.at(x, y, c))) {
-              ++unseen;
-              break;
-            }
-      const fs::path png = path.parent_path() / (stem + ".png"), exr = path.parent_path() / (stem + ".exr");
-      WriteImage(png, SrgbRgba(linear, false, mat.rd));
-      WriteImage(exr, linear, true,
-                 LumiereMetadata("the diffuse reflectance rd (R G B) of object '" + object.name +
-                                     "', NaN where no pixel saw the texel",
-                                 kReflectanceUnits));
-      result.written.push_back(png);
-      result.written.push_back(exr);
-      result.maps.push_back({object.name, png.filename().string(), exr.filename().string(), unseen});
-      m << "map_Kd " << png.filename().string() << "\n";
-    }
+    m << MtlLines(name + "_lumiere", materials[o]);
+    if (textured) m << "map_Kd " << stems[o] << ".png\n";
+  }
+  // Beside the OBJ: each rd map as an opaque 8-bit sRGB PNG (what OBJ viewers
+  // read; unseen texels take the mean rd, as in the glTF) and the linear EXR
+  // as recovered (unseen texels NaN); then the MTL and the OBJ.
+  MakeParentFolder("--out", path);
+  for (const PendingMap& p : pending) {
+    const Object& object = scene.objects[p.object];
+    const fs::path png = path.parent_path() / (p.stem + ".png"), exr = path.parent_path() / (p.stem + ".exr");
+    WriteImage(png, SrgbRgba(p.linear, false, materials[p.object].rd));
+    WriteImage(exr, p.linear, true,
+               LumiereMetadata("the diffuse reflectance rd (R G B) of object '" + object.name +
+                                   "', NaN where no pixel saw the texel",
+                               kReflectanceUnits));
+    result.written.push_back(png);
+    result.written.push_back(exr);
+    result.maps.push_back({object.name, png.filename().string(), exr.filename().string(), p.unseen});
   }
   WriteFileAtomic(mtl, m.str());
   WriteFileAtomic(path, obj.str());

@@ -32,17 +32,20 @@ ExportResult Export(ExportRequest request) {
   const std::vector<fs::path> inputs = {request.dir, file, result.bundle};
   request.out = request.format == ExportFormat::kMaps ? CheckOutputFolder("--out", request.out, inputs, false)
                                                       : CheckOutputFile("--out", request.out, inputs);
-  if (request.format == ExportFormat::kObj)
-    CheckOutputFile("--out", fs::path(request.out).replace_extension(".mtl"), inputs);  // the MTL beside it
-
-  // The folder an output file goes in is made, as the maps' folder is.
-  if (request.format != ExportFormat::kMaps && !request.out.parent_path().empty()) {
-    std::error_code error;
-    fs::create_directories(request.out.parent_path(), error);
-    if (error)
-      throw InputError(
-          "--out", "",
-          "cannot make the folder " + request.out.parent_path().string() + ": " + error.message());
+  if (request.format == ExportFormat::kObj) {
+    const fs::path mtl = fs::path(request.out).replace_extension(".mtl");
+    if (mtl == request.out)
+      throw InputError("--out", "",
+                       request.out.string() +
+                           " would be the OBJ and its MTL at once: name the .obj (the .mtl "
+                           "is written beside it)");
+    // `mtllib` names the MTL on one line that readers split at spaces.
+    const std::string stem = request.out.stem().string();
+    if (stem.find_first_of(" \t") != std::string::npos)
+      throw InputError("--out", "",
+                       "'" + request.out.filename().string() +
+                           "': an OBJ's file name must have no spaces (its mtllib line names the MTL)");
+    CheckOutputFile("--out", mtl, inputs);  // the MTL beside it
   }
   const Bundle bundle = LoadBundle(result.bundle);
   result.warnings = bundle.warnings;
@@ -58,12 +61,18 @@ ExportResult Export(ExportRequest request) {
       result.camera = true;
     }
   }
+  // Each format reads all it needs before it makes the output's folder
+  // (as the maps' folder is made) and writes.
+  auto write = [&](const std::string& text) {
+    MakeParentFolder("--out", request.out);
+    WriteFileAtomic(request.out, text);
+  };
   switch (request.format) {
     case ExportFormat::kGltf:
-      WriteFileAtomic(request.out, Gltf(bundle.scene, materials, request.dir, view));
+      write(Gltf(bundle.scene, materials, request.dir, view));
       break;
     case ExportFormat::kGlb:
-      WriteFileAtomic(request.out, Glb(bundle.scene, materials, request.dir, view));
+      write(Glb(bundle.scene, materials, request.dir, view));
       break;
     case ExportFormat::kObj: {
       const ObjExport obj = WriteObj(bundle.scene, materials, request.dir, request.out, inputs);
@@ -73,7 +82,7 @@ ExportResult Export(ExportRequest request) {
       break;
     }
     case ExportFormat::kJson:
-      WriteFileAtomic(request.out, JsonExport(materials, bundle.scene, file));
+      write(JsonExport(materials, bundle.scene, file));
       break;
     case ExportFormat::kMaps:
       WriteMaps(bundle.scene, materials, request.dir, request.out, request.map_size);

@@ -128,4 +128,13 @@ std::string SafeFileName(const std::string& name, std::set<std::string>* taken) 
   return unique;
 }
 
+void MakeParentFolder(const std::string& flag, const std::filesystem::path& out) {
+  if (out.parent_path().empty()) return;
+  std::error_code error;
+  std::filesystem::create_directories(out.parent_path(), error);
+  if (error)
+    throw InputError(flag, "",
+                     "cannot make the folder " + out.parent_path().string() + ": " + error.message());
+}
+
 }  // namespace lumiere

@@ -36,6 +36,12 @@ std::string MarkerLine(const std::string& kind);
 std::filesystem::path CheckOutputFile(const std::string& flag, const std::filesystem::path& out,
                                       const std::vector<std::filesystem::path>& inputs);
 
+// Makes the folder an output file `out` (the value of option `flag`) goes
+// in, when it does not exist: called once the inputs have been read and
+// checked, so that a refused command leaves no folder behind. An InputError
+// naming `flag` and the folder when it cannot be made.
+void MakeParentFolder(const std::string& flag, const std::filesystem::path& out);
+
 // A file name made from `name` (an object's, say) that stays one name in
 // its folder: letters, digits, '-', '_' and '.' kept, anything else (a '/',
 // a space) as '_', no leading '.', at most 96 characters, "unnamed" when

@@ -375,6 +375,37 @@ def case_maps_export(lumiere, source):
         expect(len(oiio_pixels(os.path.join(folder, "floor_rd.exr"))) == 4, "map size")
 
 
+def case_edge_inputs_export_cleanly(lumiere, source):
+    """What an adversarial review found: an rs so small its ior rounds to 1 (a valid glTF, no specular layer), an
+    emitter under 1 (emissiveFactor = Ke, not brighter), `--out x.mtl` for the OBJ (refused), a map that cannot
+    be read (nothing written, not even the folder), a `map` on a model that has none (ignored)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        def tiny(objects):
+            objects["wall_left"]["rs"] = [1e-40] * 3
+            objects["lamp"]["Ke"] = [0.5, 0.25, 0.1]
+            objects["ceiling"]["map"] = "maps/wall_back_rd.png"  # a mirror: no rd map
+        out, _ = ladder_dir(source, tmp, tiny)
+        for fmt in ("gltf", "glb"):
+            path = os.path.join(tmp, "x." + fmt)
+            export(lumiere, out, fmt, path)
+            validate(path)
+        g = {m["name"]: m for m in json.load(open(os.path.join(tmp, "x.gltf")))["materials"]}
+        expect(g["wall_left"]["extensions"]["KHR_materials_specular"]["specularFactor"] == 0, g["wall_left"])
+        expect(close(g["lamp"]["emissiveFactor"], [0.5, 0.25, 0.1]) and
+               "KHR_materials_emissive_strength" not in g["lamp"].get("extensions", {}), g["lamp"])
+        expect("baseColorTexture" not in g["ceiling"]["pbrMetallicRoughness"], g["ceiling"])
+        p = subprocess.run([lumiere, "export", out, "--format", "obj", "--out", os.path.join(tmp, "o", "x.mtl")],
+                           capture_output=True, text=True, timeout=120)
+        expect(p.returncode == 2 and "x.mtl" in p.stderr and not os.path.exists(os.path.join(tmp, "o")), p.stderr)
+        open(os.path.join(out, "maps", "wall_back_rd.png"), "w").write("not a PNG")
+        for fmt, name in (("obj", "x.obj"), ("gltf", "x.gltf")):
+            folder = os.path.join(tmp, "bad_" + fmt)
+            p = subprocess.run([lumiere, "export", out, "--format", fmt, "--out", os.path.join(folder, name)],
+                               capture_output=True, text=True, timeout=120)
+            expect(p.returncode != 0 and "wall_back_rd.png" in p.stderr and not os.path.exists(folder),
+                   (fmt, p.returncode, p.stderr, os.path.exists(folder)))
+
+
 def exr_metadata(path):
     """An EXR's lumiere:* header attributes, through oiiotool."""
     tool = shutil.which("oiiotool")

@@ -160,7 +160,7 @@ def check_ladder_report(materials, html):
     for name, m in objects.items():
         if m["model"] == "emitter":
             row = row_of(html, name)
-            assert m["Ke_source"].startswith("scene.mtl") and "Ke from scene.mtl" in row, (name, row)
+            assert m["Ke_source"].startswith("the scene file") and "Ke from the scene file" in row, (name, row)
             assert ">yes" not in row and "&ndash;" in row, (name, row)
     # At a bound: materials.json lists them, the table marks them.
     bounded = {name: m["at_bound"] for name, m in objects.items() if "at_bound" in m}
