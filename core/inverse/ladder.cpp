@@ -541,14 +541,16 @@ class LadderRun {
     return true;
   }
 
-  // Where a confirmed diffuse object's highlight could not have shown, over
-  // all its pixels: where the highlight would show may be saturated (or at a
-  // contour), and then it could not be tested either.
+  // Whether each object shows a highlight (some pixel's mirror direction
+  // sees an emitter: materials.json's highlight_visible, for every object),
+  // and where a confirmed diffuse object's highlight could not have shown,
+  // over all its pixels: where the highlight would show may be saturated (or
+  // at a contour), and then it could not be tested either.
   void NoteUntestable() {
     std::vector<uint8_t> sees(pixels_, 0);
     tbb::parallel_for(size_t(0), pixels_, [&](size_t i) {
       const int o = g_.object[i];
-      if (o >= 0 && g_.front[i] && !candidate_[o] && out_.diffuse.objects[o].role == ObjectRole::kDiffuse)
+      if (o >= 0 && g_.front[i] && out_.diffuse.objects[o].role != ObjectRole::kEmitter)
         sees[i] = MirrorSeesEmitter(forward_, i);
     });
     std::vector<bool> seen_usable(objects_, false);

@@ -113,12 +113,13 @@ struct LadderObject {
   std::vector<Rung> rungs;  // every rung tried, in ladder order
   int chosen = -1;          // index into rungs, -1: not on the ladder (emitter, unobserved)
   double threshold = 0, noise = 0;
-  bool confirmed = false;          // the chosen rung is under the threshold
-  std::string untested;            // why the higher rungs were not tested, when they were not
-  std::string overturned;          // why a diffuse confirmation was set aside (a mirror explains it better)
-  std::string cut;                 // why a time limit (LadderOptions::seconds) left its climb out
-  bool highlight_visible = false;  // some pixel's mirror direction sees an emitter
-  double known_fraction = 0;       // of its pixels, those whose mirror direction sees something known
+  bool confirmed = false;  // the chosen rung is under the threshold
+  std::string untested;    // why the higher rungs were not tested, when they were not
+  std::string overturned;  // why a diffuse confirmation was set aside (a mirror explains it better)
+  std::string cut;         // why a time limit (LadderOptions::seconds) left its climb out
+  bool highlight_visible =
+      false;                  // some pixel's mirror direction sees an emitter (any object but an emitter)
+  double known_fraction = 0;  // of its pixels, those whose mirror direction sees something known
 
   const Rung* Chosen() const { return chosen >= 0 ? &rungs[chosen] : nullptr; }
   // The rung of that kind tried; nullptr if none was.

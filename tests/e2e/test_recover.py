@@ -96,6 +96,9 @@ def case_ladder_room(lumiere, source):
         expect(max(abs(panel["rs"][c] - materials["panel"]["rs"][c]) for c in range(3)) <= 0.05, panel)
         hidden = objects["panel_hidden"]
         expect(hidden["model"] == "diffuse" and not hidden["highlight_visible"], hidden)
+        # highlight_visible for every object, the glossy ones too (it was false for all that climbed).
+        for name, visible in truth["highlight_visible"].items():
+            expect(objects[name]["highlight_visible"] == visible, (name, visible, objects[name]["highlight_visible"]))
         expect("could not be tested" in hidden.get("higher_rungs", ""), hidden)
         brushed = objects["brushed"]  # its parameters: case_anisotropic_rung
         expect(brushed["model"] == "anisotropic" and brushed["reliable"], brushed)
