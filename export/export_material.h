@@ -1,7 +1,7 @@
 // The recovered materials as `lumiere export` reads them (materials.json,
 // docs/bundle_format.md) and their mappings onto glTF 2.0's metallic-roughness
-// model and onto MTL's Phong parameters. The maths and sources of each
-// mapping are beside its function and in docs/export.md.
+// model and onto MTL as Blender's importers read it. The maths and sources of
+// each mapping are beside its function and in docs/export.md.
 #pragma once
 
 #include <Eigen/Core>

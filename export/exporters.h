@@ -1,16 +1,18 @@
 // The exporters behind `lumiere export`: the recovered materials on the
 // bundle's geometry, for renderers, engines and AR.
 //
-// glTF 2.0 (one self-contained .gltf, buffers and textures as data URIs):
-// one mesh and one material per object, mapped by MapToGltf
-// (export_material.h): metallic-roughness, KHR_materials_specular for the
-// specular lobe's F0, KHR_materials_anisotropy (with a TANGENT attribute) for
+// glTF 2.0 (one self-contained .gltf, buffers and textures as data URIs, or
+// a .glb): one mesh and one material per object, mapped by MapToGltf
+// (export_material.h): metallic-roughness, KHR_materials_ior and
+// KHR_materials_specular for the specular lobe's F0 (factor 0 on Lambertian
+// surfaces), KHR_materials_anisotropy (with a TANGENT attribute) for
 // anisotropic Ward, baseColorTexture for textured objects; emitters
-// emissiveFactor = Ke / max(Ke) with KHR_materials_emissive_strength =
-// max(Ke); lumiere's model, error and reliability in the material's extras.
+// emissiveFactor = Ke (over 1: Ke / max(Ke) with
+// KHR_materials_emissive_strength = max(Ke)); lumiere's model, error and
+// reliability in the material's extras; the registered camera's node; +Y up.
 // OBJ + MTL: Kd, Ka, Ks, Ns, Pr, Pm, illum by MapToMtl (for Blender's
 // importers), Ke for emitters, map_Kd (a PNG beside the OBJ, with the
-// object's texture coordinates) for objects whose entry names a map.
+// object's texture coordinates) for textured objects.
 // json: one entry per object, the model's parameters and both mappings.
 // maps: per object NAME_rd/_rs/_alpha... as linear EXR and sRGB PNG.
 // docs/export.md gives every mapping with its source and what it loses.
