@@ -291,11 +291,9 @@ ObjectsJson MaterialsObjects(const RecoverState& s) {
     Verdict verdict(&j, f.why);
     if (f.role == ObjectRole::kEmitter) {
       j["Ke"] = Vec(f.Ke);
-      bool unknown = false;  // any face of Ke -1 -1 -1: the emitter's radiance was fitted
-      for (const Polygon& p : s.bundle.scene.objects[o].polygons)
-        if (const Material* m = s.bundle.scene.MaterialOf(p)) unknown |= m->ke_unknown;
-      j["Ke_source"] = unknown ? "fitted to the photo (the scene file gives Ke -1 -1 -1)"
-                               : "the scene file (the model's value, not measured)";
+      j["Ke_source"] = s.bundle.scene.ObjectKeUnknown(s.bundle.scene.objects[o])
+                           ? "fitted to the photo (the scene file gives Ke -1 -1 -1)"
+                           : "the scene file (the model's value, not measured)";
     } else if (on_ladder) {
       LadderEntry(f, lo, name, j, verdict, &out);
     } else {

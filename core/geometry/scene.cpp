@@ -43,6 +43,13 @@ bool Scene::ObjectEmits(const Object& object) const {
                      [&](const Polygon& p) { return PolygonEmits(p); });
 }
 
+bool Scene::ObjectKeUnknown(const Object& object) const {
+  return std::any_of(object.polygons.begin(), object.polygons.end(), [&](const Polygon& p) {
+    const Material* m = MaterialOf(p);
+    return m && m->ke_unknown;
+  });
+}
+
 std::vector<Eigen::Vector3d> Scene::KnownKe() const {
   std::vector<Eigen::Vector3d> ke(objects.size(), Eigen::Vector3d::Zero());
   for (size_t o = 0; o < objects.size(); ++o)

@@ -73,6 +73,8 @@ struct Scene {
   bool PolygonEmits(const Polygon& polygon) const;
   // An object emits when any of its polygons does.
   bool ObjectEmits(const Object& object) const;
+  // Whether any of an object's polygons has a material of unknown Ke (`Ke -1 -1 -1`).
+  bool ObjectKeUnknown(const Object& object) const;
   // Ke per object from its materials (0 where unknown or not emitting).
   std::vector<Eigen::Vector3d> KnownKe() const;
 

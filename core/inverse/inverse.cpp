@@ -182,10 +182,7 @@ class DiffuseRun {
   // or (unseen) fitted to the paper.
   void EmitterKe(size_t o) {
     ObjectFit& f = out_.objects[o];
-    bool unknown = false;
-    for (const Polygon& p : scene_.objects[o].polygons)
-      if (const Material* m = scene_.MaterialOf(p); m && m->ke_unknown) unknown = true;
-    if (!unknown) return;
+    if (!scene_.ObjectKeUnknown(scene_.objects[o])) return;
     if (members_[o].empty()) {
       // Unseen: a free parameter, scaled each pass so that the tags' paper
       // of known albedo matches the photo (the solution is linear in the
