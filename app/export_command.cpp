@@ -43,7 +43,7 @@ CommandRun AddExportCommand(CLI::App& app) {
     if (options->output.json) {
       nlohmann::json models = nlohmann::json::object(), maps = nlohmann::json::object();
       for (const auto& [name, model] : result.models) models[name] = model;
-      for (const ExportResult::Map& m : result.maps)
+      for (const ObjMap& m : result.maps)
         maps[m.object] = {{"png", m.png}, {"exr", m.exr}, {"unseen_texels_filled", m.unseen_texels}};
       PrintJson({{"format", options->format},
                  {"out", options->out},

@@ -78,7 +78,7 @@ ExportResult Export(ExportRequest request) {
       const ObjExport obj = WriteObj(bundle.scene, materials, request.dir, request.out, inputs);
       result.written.clear();
       for (const fs::path& p : obj.written) result.written.push_back(p.string());
-      for (const ObjMap& m : obj.maps) result.maps.push_back({m.object, m.png, m.exr, m.unseen_texels});
+      result.maps = obj.maps;
       break;
     }
     case ExportFormat::kJson:

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/base/error.h"
+#include "export/exporters.h"
 
 namespace lumiere {
 
@@ -30,13 +31,8 @@ struct ExportResult {
   size_t objects = 0, triangles = 0;
   std::vector<std::pair<std::string, std::string>> models;  // object name, model
   std::vector<std::string> written;                         // the files written
-  bool camera = false;  // glTF: DIR/registration.json's camera was written
-  // OBJ: the rd maps written beside it (object, PNG, EXR, unseen texels filled in the PNG).
-  struct Map {
-    std::string object, png, exr;
-    size_t unseen_texels = 0;
-  };
-  std::vector<Map> maps;
+  bool camera = false;       // glTF: DIR/registration.json's camera was written
+  std::vector<ObjMap> maps;  // OBJ: the rd maps written beside it (export/exporters.h)
 };
 
 // Reads DIR/materials.json and the bundle, writes `out` (atomically; a maps
