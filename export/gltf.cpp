@@ -25,6 +25,12 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// lumiere's +Z up as glTF's +Y up: -90 degrees about x, (x, y, z) ->
+// (x, z, -y), as Blender's exporter turns its scenes (and
+// core/io/assimp_reader.h turns back). The mesh nodes' rotation, and the
+// turn of the camera node's pose.
+const Eigen::Quaterniond kYUpFromZUp(Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitX()));
+
 // An object's triangles flat-shaded: three vertices of their own per
 // triangle, with its normal (and, where needed, its tangent and texture
 // coordinates), and the positions' bounds.
@@ -120,10 +126,8 @@ struct GltfDocument {
     if (tangents) attributes["TANGENT"] = Append(mesh.tangents, 4, "VEC4", 34962);
     if (textured) attributes["TEXCOORD_0"] = Append(mesh.uvs, 2, "VEC2", 34962);
     meshes.push_back({{"name", name}, {"primitives", {{{"attributes", attributes}, {"material", o}}}}});
-    // lumiere's +Z up as glTF's +Y up: -90 degrees about x, (x, y, z) ->
-    // (x, z, -y), as Blender's exporter turns its scenes (and
-    // core/io/assimp_reader.h turns back).
-    nodes.push_back({{"name", name}, {"mesh", o}, {"rotation", {-M_SQRT1_2, 0.0, 0.0, M_SQRT1_2}}});
+    const Eigen::Quaterniond& up = kYUpFromZUp;
+    nodes.push_back({{"name", name}, {"mesh", o}, {"rotation", {up.x(), up.y(), up.z(), up.w()}}});
   }
 
   // An object's material (its rd map, when textured, as an embedded PNG).
@@ -174,14 +178,13 @@ struct GltfDocument {
 // The registered camera as a glTF camera and the node that places it. glTF's
 // camera looks down its -z with +y up, OpenCV's down +z with +y down: the
 // node's rotation is Q R^T diag(1, -1, -1), its translation Q C (C the camera
-// centre, R = cam_from_world.R, Q lumiere's +Z up to glTF's +Y up). glTF has
+// centre, R = cam_from_world.R, Q kYUpFromZUp). glTF has
 // neither a principal point nor distortion: the camera's extras say by how
 // many pixels the principal point is off the image's centre and how far
 // (pixels, at most, over the image) the distortion moves a point.
 nlohmann::json CameraNode(const ExportView& view, nlohmann::json* cameras) {
   const Camera& c = view.camera;
-  Eigen::Matrix3d q;
-  q << 1, 0, 0, 0, 0, 1, 0, -1, 0;
+  const Eigen::Matrix3d q = kYUpFromZUp.toRotationMatrix();
   const Eigen::Matrix3d rotation =
       q * view.cam_from_world.R.transpose() * Eigen::Vector3d(1, -1, -1).asDiagonal();
   const Eigen::Quaterniond r(rotation);
