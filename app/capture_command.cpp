@@ -11,6 +11,7 @@
 #include "capture/capture_session.h"
 #include "capture/devices.h"
 #include "cli/output.h"
+#include "cli/signals.h"
 #include "core/base/json_field.h"
 #include "core/base/output_folder.h"
 #include "core/base/text_file.h"
@@ -110,6 +111,9 @@ CommandRun AddCaptureCommand(CLI::App& app, const std::function<bool()>& interru
       return !line.Count("capture", expected ? std::min(n, expected) : n, expected);
     });
     line.Done();
+    // From here the bundle is whole: a stop before recover's own says so.
+    const std::string left = "the captured bundle " + options->out + " is whole; recover wrote nothing";
+    if (!options->then.empty()) SetWatchdogNote(left);
     const std::string device = source->Device();
     source.reset();  // the camera is free before the long work
     nlohmann::json doc = {
@@ -138,8 +142,7 @@ CommandRun AddCaptureCommand(CLI::App& app, const std::function<bool()>& interru
     recover.request.out = (std::filesystem::path(options->out) / "out").string();
     // With --json, recovery's text stays off stdout (its progress too).
     recover.quiet = options->output.quiet || options->output.json;
-    const RecoverResult recovered = RunRecover(
-        recover, interrupted, "the captured bundle " + options->out + " is whole; recover wrote nothing");
+    const RecoverResult recovered = RunRecover(recover, interrupted, left);
     if (!options->output.json) return 0;
     doc["recover"] = {{"out", recover.request.out}, {"materials", recovered.materials}};
     PrintJson(doc);

@@ -112,6 +112,11 @@ RecoverResult RunRecover(const RecoverSettings& settings, const std::function<bo
   } catch (const Cancelled&) {
     if (left_if_cancelled.empty()) throw;
     throw Cancelled(left_if_cancelled);
+  } catch (const std::exception&) {
+    // A failure after a signal is the signal's (as RunWithExitCodes takes
+    // it), and what is left is what the caller says.
+    if (left_if_cancelled.empty() || !interrupted()) throw;
+    throw Cancelled(left_if_cancelled);
   }
   progress.Done();
   if (settings.json)

@@ -4,6 +4,8 @@
 // outputs. Each stage hands a typed result to the next.
 #include "pipeline/recover.h"
 
+#include <malloc.h>
+
 #include <algorithm>
 #include <cmath>
 #include <memory>
@@ -512,6 +514,11 @@ RecoverResult Recover(RecoverRequest settings, ProgressSink& shown, const Cancel
   photo.photo.radiance = Image();
   result.diffuse.final.pixel_irradiance = {};
   result.diffuse.final.image = Image();
+  // What was freed lies mostly in the middle of the heap (glibc raises its
+  // mmap threshold after the first large free, so later buffers come from
+  // the heap): handed back to the system here, else the outputs' pictures
+  // are added on top of the recovery's peak.
+  malloc_trim(0);
   clock.Lap("recovery", "recovery (" + std::to_string(result.error_per_iteration.size()) +
                             " diffuse passes, " + std::to_string(result.rounds) +
                             (result.rounds == 1 ? " round)" : " rounds)"));

@@ -111,37 +111,39 @@ NoiseBias MeasureNoiseBias(const Image& values, const ImageHeader& header, const
   if (out.measured) {
     const std::vector<float> clean = CleanCodes(values, set);
     // Horizontal neighbours of one set, per channel: their codes' difference,
-    // and the lower and higher of their clean codes.
-    struct Pair {
-      float d, low, high;
-      int set;
+    // and the lower and higher of their clean codes. Codes within three sigma
+    // of the clip at 0 or of full scale spread less than the noise: sigma from
+    // the pairs whose clean codes are clear of both (the first sigma from all
+    // pairs). A set with too few such pairs takes the photo's. The pairs are
+    // visited again for each margin rather than held (three floats and a set
+    // for each of 3 n, the largest buffer of a recovery at 1280 x 960).
+    auto for_each_pair = [&](double margin, auto&& take) {
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x + 1 < w; ++x) {
+          const size_t i = size_t(y) * w + x;
+          if (!kept(i) || !kept(i + 1) || set[i + 1] != set[i]) continue;
+          for (int c = 0; c < 3; ++c) {
+            const float a = clean[3 * i + c], b = clean[3 * (i + 1) + c];
+            if (std::min(a, b) > margin && std::max(a, b) < 1.0 - margin)
+              take(set[i], std::abs(values.pixels[3 * (i + 1) + c] - values.pixels[3 * i + c]));
+          }
+        }
     };
-    std::vector<Pair> pairs;
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x + 1 < w; ++x) {
-        const size_t i = size_t(y) * w + x;
-        if (!kept(i) || !kept(i + 1) || set[i + 1] != set[i]) continue;
-        for (int c = 0; c < 3; ++c)
-          pairs.push_back({std::abs(values.pixels[3 * (i + 1) + c] - values.pixels[3 * i + c]),
-                           std::min(clean[3 * i + c], clean[3 * (i + 1) + c]),
-                           std::max(clean[3 * i + c], clean[3 * (i + 1) + c]), set[i]});
-      }
-    // Codes within three sigma of the clip at 0 or of full scale spread less
-    // than the noise: sigma from the pairs whose clean codes are clear of
-    // both (the first sigma from all pairs). A set with too few such pairs
-    // takes the photo's.
-    auto sigma_of = [&](int s, double margin) {
+    auto sigma_of = [](std::vector<float>& d) { return d.size() >= 3 * kMinNoisePairs ? SigmaOf(d) : -1.0; };
+    auto photo_sigma = [&](double margin) {
       std::vector<float> d;
-      for (const Pair& p : pairs)
-        if ((s < 0 || p.set == s) && p.low > margin && p.high < 1.0 - margin) d.push_back(p.d);
-      return d.size() >= 3 * kMinNoisePairs ? SigmaOf(d) : -1.0;
+      for_each_pair(margin, [&](int, float di) { d.push_back(di); });
+      return sigma_of(d);
     };
-    const double first = std::max(sigma_of(-1, -1.0), 0.0);
-    const double clear = sigma_of(-1, 3 * first);
+    const double first = std::max(photo_sigma(-1.0), 0.0);
+    const double clear = photo_sigma(3 * first);
     out.sigma = clear >= 0 ? clear : first;
+    std::vector<std::vector<float>> own(sets);
+    for_each_pair(3 * out.sigma, [&](int s, float di) { own[s].push_back(di); });
     for (size_t s = 0; s < sets; ++s) {
-      const double own = sigma_of(int(s), 3 * out.sigma);
-      stats[s].sigma = own >= 0 ? own : out.sigma;
+      const double sigma = sigma_of(own[s]);
+      stats[s].sigma = sigma >= 0 ? sigma : out.sigma;
+      std::vector<float>().swap(own[s]);
     }
     // Histogram of the clean codes per set and channel, a quarter code a bin.
     const int bins = header.bits > 0 && header.bits <= 10 ? 4 << header.bits : 4096;

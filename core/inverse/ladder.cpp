@@ -82,7 +82,10 @@ constexpr int kPilotGlossy = 2;
 double NoiseError(const Image& radiance, const std::vector<size_t>& members,
                   const std::vector<int>& member_of, int object, int width, double* sigma_out,
                   double* curved_out = nullptr) {
-  std::vector<double> d[3], d2[3];
+  // Floats: the differences of float pixels are floats, and the median
+  // picks one of them, so nothing is lost to half the buffer.
+  std::vector<float> d[3], d2[3];
+  for (int c = 0; c < 3; ++c) d[c].reserve(members.size()), d2[c].reserve(members.size());
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (size_t i : members) {
     mean += PixelRgb(radiance, i);
