@@ -274,18 +274,39 @@ std::vector<Corner> WithoutStraightCorners(const Scene& scene, std::vector<Corne
   return loop;
 }
 
+// The plane a region keeps to. Exact: the seed's own, faces within
+// kCoplanarAngle and `distance` of it. Near (`near`): the area-weighted
+// least-squares plane of the faces taken so far, faces within
+// kNearPlanarAngle and kNearPlanarDistance of it.
+struct RegionPlane {
+  Eigen::Vector3d weighted_normal = Eigen::Vector3d::Zero(), weighted_centre = Eigen::Vector3d::Zero();
+  double area = 0;
+  void Add(const Scene& scene, const Polygon& q) {
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+    for (int i : q.position) centre += scene.positions[i];
+    weighted_normal += q.area * q.front, weighted_centre += q.area * centre / double(q.position.size());
+    area += q.area;
+  }
+  Eigen::Vector3d Normal() const { return weighted_normal.normalized(); }
+  double Offset() const { return Normal().dot(weighted_centre / area); }
+};
+
 // Faces of `object` grown from `seed` across shared edges while they keep to
-// its plane and material and their texture coordinates agree.
+// its plane (RegionPlane) and material and their texture coordinates agree.
 std::vector<int> Region(const Scene& scene, const Object& object, int seed,
                         const std::unordered_map<uint64_t, std::vector<EdgeUse>>& uses,
-                        const std::vector<int>& id, double distance, std::vector<char>* taken) {
+                        const std::vector<int>& id, double distance, bool near, std::vector<char>* taken) {
   const Polygon& s = object.polygons[seed];
-  const Eigen::Vector3d n = s.front;
-  const double offset = n.dot(scene.positions[s.position[0]]);
+  RegionPlane plane;
+  plane.Add(scene, s);
+  const double cos_angle = std::cos(near ? kNearPlanarAngle : kCoplanarAngle);
+  const double limit = near ? kNearPlanarDistance : distance;
   auto fits = [&](const Polygon& q) {
-    if (!q.planar || q.material != s.material || q.front.dot(n) < std::cos(kCoplanarAngle)) return false;
+    const Eigen::Vector3d n = near ? plane.Normal() : s.front;
+    const double offset = near ? plane.Offset() : n.dot(scene.positions[s.position[0]]);
+    if (!q.planar || q.material != s.material || q.front.dot(n) < cos_angle) return false;
     for (int i : q.position)
-      if (std::abs(n.dot(scene.positions[i]) - offset) > distance) return false;
+      if (std::abs(n.dot(scene.positions[i]) - offset) > limit) return false;
     return true;
   };
   std::vector<int> region{seed};
@@ -308,16 +329,30 @@ std::vector<int> Region(const Scene& scene, const Object& object, int seed,
           continue;
         (*taken)[u.polygon] = 1;
         region.push_back(u.polygon);
+        plane.Add(scene, q);
       }
     }
   }
   return region;
 }
 
+// The largest distance of a region's vertices from the plane (n, offset).
+double LargestDistance(const Scene& scene, const Object& object, const std::vector<int>& region,
+                       const Eigen::Vector3d& n, double offset) {
+  double largest = 0;
+  for (int p : region)
+    for (int i : object.polygons[p].position)
+      largest = std::max(largest, std::abs(n.dot(scene.positions[i]) - offset));
+  return largest;
+}
+
 // The region as one polygon with its triangles, or false where it cannot be.
+// Near-planar (`near`): the plane is the outline's own (Newell's normal, the
+// corners' mean), every vertex of the region within kNearPlanarDistance of
+// it, and the outline's corners projected onto it, in `points`.
 bool MergedPolygon(const Scene& scene, const Object& object, const std::vector<int>& region,
-                   const std::vector<int>& id, double tolerance, Polygon* merged,
-                   std::vector<std::array<int, 3>>* triangles) {
+                   const std::vector<int>& id, bool near, double tolerance, Polygon* merged,
+                   std::vector<std::array<int, 3>>* triangles, std::vector<Eigen::Vector3d>* outline) {
   std::vector<Corner> loop = WithoutStraightCorners(scene, Outline(object, region, id), tolerance);
   if (loop.size() < 3) return false;
   // From the first face's first corner where the outline has it: a polygon
@@ -326,11 +361,25 @@ bool MergedPolygon(const Scene& scene, const Object& object, const std::vector<i
   const auto first =
       std::find_if(loop.begin(), loop.end(), [&](const Corner& c) { return id[c.position] == start; });
   if (first != loop.end()) std::rotate(loop.begin(), first, loop.end());
-  std::vector<Eigen::Vector3d> points;
+  std::vector<Eigen::Vector3d>& points = *outline;
+  points.clear();
   for (const Corner& c : loop) points.push_back(scene.positions[c.position]);
+  Eigen::Vector3d front = object.polygons[region[0]].front;
+  if (near) {
+    Eigen::Vector3d newell = Eigen::Vector3d::Zero(), centre = Eigen::Vector3d::Zero();
+    for (size_t k = 0; k < points.size(); ++k)
+      newell += points[k].cross(points[(k + 1) % points.size()]), centre += points[k];
+    if (!(newell.norm() > 0)) return false;
+    front = newell.normalized();
+    const double offset = front.dot(centre) / double(points.size());
+    if (LargestDistance(scene, object, region, front, offset) > kNearPlanarDistance) return false;
+    for (Eigen::Vector3d& x : points) x -= (front.dot(x) - offset) * front;
+  }
   if (points.size() > kMaxConcaveVertices && !IsConvexLoop(points)) return false;
+  // The faces' areas as the outline's plane sees them (a near-planar
+  // region's faces tilt by up to kNearPlanarAngle).
   double area = 0;
-  for (int p : region) area += object.polygons[p].area;
+  for (int p : region) area += object.polygons[p].area * std::abs(object.polygons[p].front.dot(front));
   *triangles = TriangulateLoop(points);
   double merged_area = 0;
   for (const auto& t : *triangles)
@@ -343,6 +392,7 @@ bool MergedPolygon(const Scene& scene, const Object& object, const std::vector<i
         merged->normal.push_back(c.normal);
   for (int p : region) merged->line = std::min(merged->line, object.polygons[p].line);
   merged->area = merged_area;
+  merged->front = front;
   return true;
 }
 
@@ -366,11 +416,38 @@ CoplanarMerge MergeCoplanar(Scene* scene) {
     std::vector<Triangle> triangles;
     for (size_t seed = 0; seed < object.polygons.size(); ++seed) {
       if (taken[seed]) continue;
-      const std::vector<int> region = Region(*scene, object, int(seed), uses, id, distance, &taken);
       Polygon merged;
       std::vector<std::array<int, 3>> loop_triangles;
-      if (region.size() > 1 &&
-          MergedPolygon(*scene, object, region, id, distance, &merged, &loop_triangles)) {
+      std::vector<Eigen::Vector3d> outline;
+      // Near-planar first; where that region is not one polygon within
+      // kNearPlanarDistance of its plane, the exactly coplanar one.
+      std::vector<int> region = Region(*scene, object, int(seed), uses, id, distance, true, &taken);
+      bool done = false, flattened = false;
+      if (region.size() > 1) {
+        const Polygon& s = object.polygons[seed];
+        const bool exact = LargestDistance(*scene, object, region, s.front,
+                                           s.front.dot(scene->positions[s.position[0]])) <= distance;
+        done = MergedPolygon(*scene, object, region, id, !exact, exact ? distance : kNearPlanarDistance,
+                             &merged, &loop_triangles, &outline);
+        flattened = done && !exact;
+        if (!done && !exact) {
+          for (int p : region) taken[p] = 0;
+          region = Region(*scene, object, int(seed), uses, id, distance, false, &taken);
+          done = region.size() > 1 && MergedPolygon(*scene, object, region, id, false, distance, &merged,
+                                                    &loop_triangles, &outline);
+        }
+      }
+      if (done) {
+        if (flattened) {  // the corners that moved become positions of their own
+          ++stats.flattened_polygons;
+          for (size_t k = 0; k < outline.size(); ++k) {
+            const double moved = (outline[k] - scene->positions[merged.position[k]]).norm();
+            if (moved <= distance) continue;
+            stats.largest_move = std::max(stats.largest_move, moved);
+            merged.position[k] = int(scene->positions.size());
+            scene->positions.push_back(outline[k]);
+          }
+        }
         for (const auto& t : loop_triangles)
           triangles.push_back(
               {{merged.position[t[0]], merged.position[t[1]], merged.position[t[2]]}, int(polygons.size())});

@@ -21,7 +21,13 @@
 //   wall, not how an exporter happened to cut it. A merge needs one boundary
 //   loop (a region with a hole, or touching itself at a vertex, stays as it
 //   was), agreeing texture coordinates along shared edges, and faces within
-//   kCoplanarAngle and kCoplanarDistance of the first face's plane.
+//   kCoplanarAngle and kCoplanarDistance of the first face's plane; or, near-
+//   planar, faces within kNearPlanarAngle and kNearPlanarDistance of the
+//   region's least-squares plane, onto which the merged outline is then
+//   projected (its moved corners become new positions; the faces it replaces
+//   are gone, so the ray caster, the index map and the radiosity mesh all see
+//   the flattened polygon). A region that is not one polygon near-planar is
+//   tried exactly coplanar.
 #pragma once
 
 #include <string>
@@ -38,6 +44,17 @@ inline constexpr double kCoplanarAngle = 1e-4;
 // ... or whose vertices lie farther from the first face's plane than this
 // fraction of the scene's extent (1e-6: 10 micrometres in a 10 m room).
 inline constexpr double kCoplanarDistance = 1e-6;
+// Near-planar regions (a scan's or an exporter's noise on a flat wall) merge
+// too, flattened onto their least-squares plane: every vertex within this
+// many metres of it (1 mm: below what registration resolves, about 2 mm on
+// the rooms measured, and below a 640-pixel-wide photo's pixel at 1 m; a
+// form factor changes by about this over the distance, < 0.4% at the 0.3 m
+// elements' size) ...
+inline constexpr double kNearPlanarDistance = 1e-3;
+// ... and every face's normal within this angle of the plane's (radians, 20
+// degrees: a face tilted more lies within 1 mm of the plane only if it is
+// under 3 mm across).
+inline constexpr double kNearPlanarAngle = 0.35;
 
 // One object's repair.
 struct OrientationRepair {
@@ -52,6 +69,8 @@ std::vector<OrientationRepair> RepairOrientation(Scene* scene);
 struct CoplanarMerge {
   size_t polygons_before = 0, polygons_after = 0;
   size_t triangles_before = 0, triangles_after = 0;
+  size_t flattened_polygons = 0;  // merged near-planar regions
+  double largest_move = 0;        // metres, the farthest a corner was moved onto its plane
 };
 
 CoplanarMerge MergeCoplanar(Scene* scene);

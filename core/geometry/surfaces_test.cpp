@@ -104,14 +104,15 @@ TEST(RepairOrientation, DuplicatedVerticesStillConnectFaces) {
 
 // A 2 m x 1 m wall cut into cells x cells squares, each two triangles,
 // sharing vertices; `jitter` moves every inner vertex off the plane.
-std::string TriangulatedWall(int cells, double jitter = 0, bool own_vertices = false) {
+std::string TriangulatedWall(int cells, double jitter = 0, bool own_vertices = false,
+                             bool edges_too = false) {
   std::ostringstream out;
   out.precision(10);
   out << "o wall\n";
   std::mt19937 random(7);
   std::uniform_real_distribution<double> offset(-jitter, jitter);
   auto vertex = [&](int i, int j) {
-    const bool inner = i > 0 && j > 0 && i < cells && j < cells;
+    const bool inner = edges_too || (i > 0 && j > 0 && i < cells && j < cells);
     out << "v " << 2.0 * i / cells << " " << 1.0 * j / cells << " " << (inner ? offset(random) : 0.0) << "\n";
   };
   if (!own_vertices)
@@ -149,10 +150,37 @@ TEST(MergeCoplanar, ATriangulatedWallBecomesOneQuad) {
   }
 }
 
-TEST(MergeCoplanar, LeavesJitteredHolesMaterialsAndTextureSeamsAlone) {
-  Scene jittered = Parse(TriangulatedWall(8, 0.0005));  // a scan: 0.5 mm off the plane
-  MergeCoplanar(&jittered);
-  EXPECT_GT(jittered.objects[0].polygons.size(), 100u);
+TEST(MergeCoplanar, FlattensAWallWithinAMillimetreOfItsPlane) {
+  // A scan: inner vertices up to 0.5 mm off the plane; the outline is exact.
+  Scene inner = Parse(TriangulatedWall(8, 0.0005));
+  CoplanarMerge stats = MergeCoplanar(&inner);
+  ASSERT_EQ(inner.objects[0].polygons.size(), 1u);
+  EXPECT_EQ(inner.objects[0].polygons[0].position.size(), 4u);
+  EXPECT_EQ(stats.flattened_polygons, 1u);
+  EXPECT_EQ(stats.largest_move, 0.0);
+  EXPECT_NEAR(inner.objects[0].polygons[0].front.z(), 1.0, 1e-6);
+  EXPECT_NEAR(inner.objects[0].polygons[0].area, 2.0, 1e-9);
+  // Every vertex jittered: the outline's corners move onto the fitted plane.
+  Scene all = Parse(TriangulatedWall(8, 0.0005, false, true));
+  stats = MergeCoplanar(&all);
+  ASSERT_EQ(all.objects[0].polygons.size(), 1u);
+  const Polygon& wall = all.objects[0].polygons[0];
+  EXPECT_GT(stats.largest_move, 0.0);
+  EXPECT_LE(stats.largest_move, kNearPlanarDistance);
+  const double offset = wall.front.dot(all.positions[wall.position[0]]);
+  for (int i : wall.position) EXPECT_NEAR(wall.front.dot(all.positions[i]), offset, 1e-12);
+  for (const Triangle& t : all.objects[0].triangles)
+    for (int i : t.v) EXPECT_NEAR(wall.front.dot(all.positions[i]), offset, 1e-12);
+}
+
+TEST(MergeCoplanar, LeavesRoughSurfacesHolesMaterialsAndTextureSeamsAlone) {
+  Scene rough = Parse(TriangulatedWall(8, 0.003));  // 3 mm off the plane: not flat
+  const CoplanarMerge stats = MergeCoplanar(&rough);
+  // Two triangles whose four corners happen to lie within 1 mm of a plane
+  // merge; no larger region does.
+  EXPECT_GT(rough.objects[0].polygons.size(), 64u);
+  for (const Polygon& p : rough.objects[0].polygons) EXPECT_LE(p.position.size(), 4u);
+  EXPECT_LT(stats.flattened_polygons, 32u);
   // A square ring of eight quads: its outline is two loops.
   std::string ring = "o ring\n";
   for (int j = 0; j < 4; ++j)
