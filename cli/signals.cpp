@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "core/base/interrupt.h"
+#include "core/base/text_file.h"
 
 namespace lumiere {
 namespace {
@@ -30,8 +31,9 @@ void Watchdog() {
   while (!g_signal) std::this_thread::sleep_for(std::chrono::milliseconds(50));
   std::this_thread::sleep_for(std::chrono::duration<double>(kWatchdogSeconds));
   static const char kLine[] =
-      "\ninterrupted: stopped where no progress is reported; nothing was committed (what was staged is "
-      "removed by the next run)\n";
+      "\ninterrupted: stopped where no progress is reported; nothing was committed, what was staged is "
+      "removed\n";
+  RemoveStagedOutputs();  // as the cooperative stop would have (no commit follows a signal)
   const char* note = g_note.load();
   const char* line = note ? note : kLine;
   [[maybe_unused]] const ssize_t written = ::write(STDERR_FILENO, line, std::strlen(line));

@@ -34,6 +34,7 @@ lumiere_test(lumiere_core_test
     render/form_factor_test.cpp
     render/hierarchical_test.cpp
     render/radiosity_test.cpp
+    render/synthetic_test.cpp
     inverse/climb_test.cpp
     inverse/inverse_test.cpp
     inverse/specular_test.cpp

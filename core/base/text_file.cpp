@@ -9,6 +9,8 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <mutex>
+#include <set>
 #include <sstream>
 #include <system_error>
 
@@ -55,6 +57,21 @@ std::string ReadTextFile(const std::filesystem::path& path, const std::string& s
 }
 
 namespace {
+
+// What this process has staged and not yet committed or removed
+// (RemoveStagedOutputs): paths, each removed as a whole.
+std::mutex g_staged_mutex;
+std::set<std::string>& Staged() {
+  static std::set<std::string> staged;
+  return staged;
+}
+void Stage(const std::filesystem::path& path, bool staged) {
+  const std::lock_guard<std::mutex> lock(g_staged_mutex);
+  if (staged)
+    Staged().insert(path.string());
+  else
+    Staged().erase(path.string());
+}
 
 void AppendUtf8(char32_t c, std::string* out) {
   if (c < 0x80) {
@@ -121,6 +138,7 @@ std::string AsUtf8(std::string bytes, const std::string& shown_name, std::string
 void WriteFileAtomic(const std::filesystem::path& path, const std::string& contents) {
   ThrowIfInterrupted();
   const std::filesystem::path temporary = path.string() + ".tmp." + std::to_string(::getpid());
+  const StagedPath staged(temporary);
   {
     std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
     if (!out) throw std::runtime_error("cannot write " + path.string() + ": " + std::strerror(errno));
@@ -190,6 +208,18 @@ std::vector<std::filesystem::path> RemoveStale(const std::filesystem::path& pare
 
 }  // namespace
 
+StagedPath::StagedPath(std::filesystem::path path) : path_(std::move(path)) { Stage(path_, true); }
+StagedPath::~StagedPath() { Stage(path_, false); }
+
+void RemoveStagedOutputs() {
+  const std::lock_guard<std::mutex> lock(g_staged_mutex);
+  for (const std::string& path : Staged()) {
+    std::error_code ec;
+    std::filesystem::remove_all(path, ec);
+  }
+  Staged().clear();
+}
+
 StagedDir::StagedDir(const std::filesystem::path& final_path, const std::string& kind)
     : final_(final_path.lexically_normal()) {
   if (!final_.has_filename() && final_.has_parent_path()) final_ = final_.parent_path();  // "out/"
@@ -215,6 +245,8 @@ StagedDir::StagedDir(const std::filesystem::path& final_path, const std::string&
   }
   if (lock_fd_ < 0)
     throw std::runtime_error("cannot lock " + lock_path_.string() + ": " + std::strerror(errno));
+  Stage(lock_path_, true);
+  Stage(staging_, true);
   try {
     std::error_code ec;
     std::filesystem::remove_all(staging_, ec);
@@ -223,6 +255,7 @@ StagedDir::StagedDir(const std::filesystem::path& final_path, const std::string&
   } catch (...) {
     std::error_code ec;
     std::filesystem::remove_all(staging_, ec);
+    Stage(staging_, false);
     Unlock();
     throw;
   }
@@ -232,6 +265,7 @@ void StagedDir::Unlock() {
   if (lock_fd_ < 0) return;
   std::error_code ec;
   std::filesystem::remove(lock_path_, ec);
+  Stage(lock_path_, false);
   ::close(lock_fd_);
   lock_fd_ = -1;
 }
@@ -240,6 +274,7 @@ StagedDir::~StagedDir() {
   if (!committed_) {
     std::error_code ec;
     std::filesystem::remove_all(staging_, ec);
+    Stage(staging_, false);
   }
   Unlock();
 }
@@ -259,6 +294,7 @@ void StagedDir::Commit() {
     throw std::runtime_error("cannot write " + final_.string() + ": " + ec.message());
   }
   committed_ = true;
+  Stage(staging_, false);
   if (!old.empty()) std::filesystem::remove_all(old, ec);
   Unlock();
 }

@@ -27,6 +27,24 @@ void CheckRegularFile(const std::filesystem::path& path, const std::string& show
 // Writes `contents` to `path` atomically. Throws std::runtime_error on failure.
 void WriteFileAtomic(const std::filesystem::path& path, const std::string& contents);
 
+// Removes every staging folder (and its lock) and temporary file that this
+// process has open: for a stop that cannot wait for the cooperative one
+// (the signal watchdog, cli/signals.h), just before it ends the process.
+void RemoveStagedOutputs();
+
+// A temporary path written for as long as it lives (RemoveStagedOutputs
+// removes it while it does).
+class StagedPath {
+ public:
+  explicit StagedPath(std::filesystem::path path);
+  ~StagedPath();
+  StagedPath(const StagedPath&) = delete;
+  StagedPath& operator=(const StagedPath&) = delete;
+
+ private:
+  std::filesystem::path path_;
+};
+
 // The regular files under `folder` (recursively, sorted), each as
 // `folder`/NAME: what a file-writing command reports as "written".
 std::vector<std::string> FilesUnder(const std::filesystem::path& folder);

@@ -307,6 +307,11 @@ std::vector<int> Region(const Scene& scene, const Object& object, int seed,
     if (!q.planar || q.material != s.material || q.front.dot(n) < cos_angle) return false;
     for (int i : q.position)
       if (std::abs(n.dot(scene.positions[i]) - offset) > limit) return false;
+    // Corner normals that say the surface curves (a smooth-shaded vase whose
+    // facets lie within the distance of one plane) keep their faces.
+    for (int i : q.normal)
+      if (i >= 0 && scene.normals[i].dot(n) < std::cos(kFlatNormalAngle) * scene.normals[i].norm())
+        return false;
     return true;
   };
   std::vector<int> region{seed};
@@ -387,9 +392,10 @@ bool MergedPolygon(const Scene& scene, const Object& object, const std::vector<i
   if (std::abs(merged_area - area) > 1e-6 * area) return false;  // the outline crosses itself
   *merged = object.polygons[region[0]];
   merged->position.clear(), merged->texcoord.clear(), merged->normal.clear();
+  // A merged polygon is flat: its corners keep no normal of their own.
   for (const Corner& c : loop)
     merged->position.push_back(c.position), merged->texcoord.push_back(c.texcoord),
-        merged->normal.push_back(c.normal);
+        merged->normal.push_back(-1);
   for (int p : region) merged->line = std::min(merged->line, object.polygons[p].line);
   merged->area = merged_area;
   merged->front = front;

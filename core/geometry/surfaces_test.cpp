@@ -173,6 +173,29 @@ TEST(MergeCoplanar, FlattensAWallWithinAMillimetreOfItsPlane) {
     for (int i : t.v) EXPECT_NEAR(wall.front.dot(all.positions[i]), offset, 1e-12);
 }
 
+TEST(MergeCoplanar, KeepsTheFacesOfASmoothShadedCurve) {
+  // Two faces of a cylinder of radius 3 m, 5.4 cm wide each: the second's far
+  // corners within 0.97 mm of the first's plane, their corner normals 1.03
+  // degrees apart.
+  std::string obj = "o strip\n";
+  for (int k = 0; k <= 2; ++k) {
+    const double a = 0.018 * (k - 1), x = 3 * std::sin(a), z = 3 * std::cos(a) - 3;
+    obj += "v " + std::to_string(x) + " 0 " + std::to_string(z) + "\nv " + std::to_string(x) + " 1 " +
+           std::to_string(z) + "\nvn " + std::to_string(std::sin(a)) + " 0 " + std::to_string(std::cos(a)) +
+           "\n";
+  }
+  const std::string faces = "f 1//1 3//2 4//2 2//1\nf 3//2 5//3 6//3 4//2\n";
+  Scene smooth = Parse(obj + faces);
+  MergeCoplanar(&smooth);
+  EXPECT_EQ(smooth.objects[0].polygons.size(), 2u);
+  // The same faces written without normals: one flat polygon.
+  Scene flat = Parse(obj + "f 1 3 4 2\nf 3 5 6 4\n");
+  const CoplanarMerge stats = MergeCoplanar(&flat);
+  ASSERT_EQ(flat.objects[0].polygons.size(), 1u);
+  EXPECT_EQ(stats.flattened_polygons, 1u);
+  for (int n : flat.objects[0].polygons[0].normal) EXPECT_EQ(n, -1);
+}
+
 TEST(MergeCoplanar, LeavesRoughSurfacesHolesMaterialsAndTextureSeamsAlone) {
   Scene rough = Parse(TriangulatedWall(8, 0.003));  // 3 mm off the plane: not flat
   const CoplanarMerge stats = MergeCoplanar(&rough);

@@ -403,6 +403,7 @@ void WriteAtomically(const std::filesystem::path& path,
   name.append(path.filename().string()).append(".tmp.").append(std::to_string(::getpid()));
   name.append(path.extension().string());
   const std::string temporary = (path.parent_path() / name).string();
+  const StagedPath staged(temporary);
   ThrowIfInterrupted();  // a signal stops a run of writes between files (core/base/interrupt.h)
   std::error_code ec;
   try {

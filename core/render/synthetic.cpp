@@ -2,6 +2,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <stdexcept>
@@ -51,6 +52,7 @@ SurfaceTracer::SurfaceTracer(const Scene& scene, const TagSet* tags, const Mesh&
     for (const auto& t : TriangulateLoop(papers[p].loop))
       tris.push_back({{papers[p].loop[t[0]], papers[p].loop[t[1]], papers[p].loop[t[2]]}, n + int(p)});
   surfaces_ = std::make_unique<RayCaster>(std::move(tris), n + int(papers.size()));
+  SmoothFaces(scene);
   shadows_ = std::make_unique<RayCaster>(scene, papers);
   planes_ = std::make_unique<OccluderPlanes>(*shadows_);
   for (size_t o = 0; o < scene.objects.size(); ++o) {
@@ -81,6 +83,61 @@ SurfaceTracer::SurfaceTracer(const Scene& scene, const TagSet* tags, const Mesh&
 }
 
 SurfaceTracer::~SurfaceTracer() = default;
+
+void SurfaceTracer::SmoothFaces(const Scene& scene) {
+  // Each polygon's smooth faces once, its elements pointing at them.
+  std::vector<std::vector<std::pair<size_t, size_t>>> range(scene.objects.size());
+  for (size_t o = 0; o < scene.objects.size(); ++o) {
+    const Object& object = scene.objects[o];
+    range[o].assign(object.polygons.size(), {0, 0});
+    for (size_t pi = 0; pi < object.polygons.size(); ++pi) {
+      const Polygon& p = object.polygons[pi];
+      if (std::find(p.normal.begin(), p.normal.end(), -1) != p.normal.end()) continue;
+      const size_t begin = smooth_.size();
+      for (const Triangle& t : object.triangles) {
+        if (t.polygon != int(pi)) continue;
+        SmoothFace f;
+        for (int c = 0; c < 3; ++c) {
+          const size_t k = std::find(p.position.begin(), p.position.end(), t.v[c]) - p.position.begin();
+          f.p[c] = scene.positions[t.v[c]];
+          f.n[c] = k < p.normal.size() ? scene.normals[p.normal[k]].normalized() : p.front;
+        }
+        smooth_.push_back(f);
+      }
+      range[o][pi] = {begin, smooth_.size()};
+    }
+  }
+  smooth_begin_.assign(2 * mesh_.elements.size(), 0);
+  for (size_t e = 0; e < mesh_.elements.size(); ++e) {
+    const auto [begin, end] = range[mesh_.elements[e].object][mesh_.elements[e].polygon];
+    smooth_begin_[2 * e] = begin, smooth_begin_[2 * e + 1] = end;
+  }
+}
+
+Eigen::Vector3d SurfaceTracer::ShadingNormal(int element, const Eigen::Vector3d& point) const {
+  const Eigen::Vector3d& flat = mesh_.elements[element].normal;
+  const size_t begin = smooth_begin_[2 * element], end = smooth_begin_[2 * element + 1];
+  if (begin == end) return flat;
+  // The face the point lies in: the one whose smallest barycentric
+  // coordinate is largest (all >= 0 inside it).
+  double best = -1e300;
+  Eigen::Vector3d normal = flat;
+  for (size_t k = begin; k < end; ++k) {
+    const SmoothFace& f = smooth_[k];
+    const Eigen::Vector3d e1 = f.p[1] - f.p[0], e2 = f.p[2] - f.p[0], q = point - f.p[0];
+    const double d11 = e1.dot(e1), d12 = e1.dot(e2), d22 = e2.dot(e2), det = d11 * d22 - d12 * d12;
+    if (!(det > 0)) continue;
+    const double b1 = (d22 * q.dot(e1) - d12 * q.dot(e2)) / det,
+                 b2 = (d11 * q.dot(e2) - d12 * q.dot(e1)) / det;
+    const Eigen::Vector3d b(1 - b1 - b2, b1, b2);
+    if (b.minCoeff() <= best) continue;
+    best = b.minCoeff();
+    const Eigen::Vector3d w = b.cwiseMax(0.0);
+    normal = w[0] * f.n[0] + w[1] * f.n[1] + w[2] * f.n[2];
+  }
+  // A normal that turns away from the face, or none, leaves it flat.
+  return normal.norm() > 0 && normal.dot(flat) > 0 ? Eigen::Vector3d(normal.normalized()) : flat;
+}
 
 PixelGeometry SurfaceTracer::Allocate(int width, int height) const {
   PixelGeometry g;
@@ -124,19 +181,22 @@ std::optional<SurfaceHit> SurfaceTracer::Trace(const Eigen::Vector3d& origin, co
   g->vertex[i] = {e.vertex[corners[0]], e.vertex[corners[1]], e.vertex[corners[2]]};
   g->weight[i] = {float(u), float(v)};
   const Eigen::Vector3d point = origin + hit->t * d + 1e-5 * e.normal;
+  // Direct light by the shading normal, as a smooth-shaded face is lit; the
+  // shadow rays leave the face itself (its flat normal).
+  const Eigen::Vector3d normal = ShadingNormal(surface->surface, point);
   const size_t slots = emitters_.size();
   std::optional<OccluderPlanes::Sides> sides;  // the point's, once a polygon is seen
   for (const EmitterPolygon& ep : polygons_) {
-    const double f = PointToPolygonFormFactor(point, e.normal, ep.loop);
+    const double f = PointToPolygonFormFactor(point, normal, ep.loop);
     if (f <= 0) continue;
     if (!sides) sides = planes_->Classify({point});
     // Rays only where an occluder can come between (the same visibility: raycaster.h).
     const double visible = planes_->MayOcclude(*sides, ep.sides)
-                               ? Visibility(*shadows_, point, e.normal, ep.samples, 1e-4)
-                               : UnoccludedVisibility(point, e.normal, ep.samples);
+                               ? Visibility(*shadows_, point, normal, ep.samples, 1e-4)
+                               : UnoccludedVisibility(point, normal, ep.samples);
     g->g[i * slots + ep.slot] += float(f * visible);
   }
-  return SurfaceHit{point, e.normal};
+  return SurfaceHit{point, normal};
 }
 
 PixelGeometry ComputePixelGeometry(const Scene& scene, const TagSet* tags, const RadiositySystem& system,

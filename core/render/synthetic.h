@@ -53,8 +53,11 @@ class RayCaster;
 class OccluderPlanes;
 
 struct SurfaceHit {
-  Eigen::Vector3d point;   // just off the surface, on its front
-  Eigen::Vector3d normal;  // the element's unit normal
+  Eigen::Vector3d point;  // just off the surface, on its front
+  // The unit shading normal: the face's corner normals (OBJ `vn`)
+  // interpolated at the point where every corner of its polygon has one,
+  // else the element's (flat) normal.
+  Eigen::Vector3d normal;
 };
 
 // Rays into the scene's radiosity elements and tag papers: fills one entry of
@@ -93,6 +96,15 @@ class SurfaceTracer {
   // not cast, with the same visibility.
   std::unique_ptr<OccluderPlanes> planes_;
   std::vector<std::array<int, 3>> tri_corners_;  // which element corners each triangle spans
+  // The smooth-shaded faces (corner positions and normals) of each element's
+  // polygon: [smooth_begin_[e], smooth_begin_[e + 1]) of smooth_.
+  struct SmoothFace {
+    std::array<Eigen::Vector3d, 3> p, n;
+  };
+  std::vector<SmoothFace> smooth_;
+  std::vector<size_t> smooth_begin_;
+  void SmoothFaces(const Scene& scene);
+  Eigen::Vector3d ShadingNormal(int element, const Eigen::Vector3d& point) const;
   std::vector<int> emitters_;
   std::vector<EmitterPolygon> polygons_;
 };

@@ -1,0 +1,81 @@
+#include "core/render/synthetic.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <string>
+
+#include "core/io/obj_reader.h"
+#include "core/render/mesh.h"
+
+namespace lumiere {
+namespace {
+
+// A UV sphere of radius r about the origin, `rings` x 2 `rings` faces wound
+// outward, with its exact normals as `vn` where `smooth`.
+std::string SphereObj(double r, int rings, bool smooth) {
+  std::string obj = "o ball\n";
+  const int segments = 2 * rings;
+  auto id = [&](int i, int j) { return i * segments + (j % segments) + 1; };
+  for (int i = 0; i <= rings; ++i)
+    for (int j = 0; j < segments; ++j) {
+      const double theta = M_PI * i / rings, phi = 2 * M_PI * j / segments;
+      const Eigen::Vector3d n(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi),
+                              std::cos(theta));
+      obj += "v " + std::to_string(r * n.x()) + " " + std::to_string(r * n.y()) + " " +
+             std::to_string(r * n.z()) + "\n";
+      if (smooth)
+        obj +=
+            "vn " + std::to_string(n.x()) + " " + std::to_string(n.y()) + " " + std::to_string(n.z()) + "\n";
+    }
+  auto corner = [&](int v) { return " " + std::to_string(v) + (smooth ? "//" + std::to_string(v) : ""); };
+  for (int i = 0; i < rings; ++i)
+    for (int j = 0; j < segments; ++j) {
+      const int a = id(i, j), b = id(i + 1, j), c = id(i + 1, j + 1), d = id(i, j + 1);
+      if (i > 0) obj += "f" + corner(a) + corner(b) + corner(d) + "\n";
+      if (i + 1 < rings) obj += "f" + corner(d) + corner(b) + corner(c) + "\n";
+    }
+  return obj;
+}
+
+// The mean angle (radians) between the traced normal and the sphere's own
+// at the hit, over rays from a point outside aimed at points of the sphere.
+double MeanNormalError(bool smooth) {
+  Warnings warnings;
+  const Scene scene = ParseObj(SphereObj(0.5, 12, smooth), "ball.obj", &warnings).scene;
+  MeshOptions options;
+  options.element_size = 0.05;
+  const Mesh mesh = BuildMesh(scene, options);
+  const SurfaceTracer tracer(scene, nullptr, mesh, SyntheticOptions{});
+  PixelGeometry g = tracer.Allocate(1, 1);
+  std::mt19937 random(3);
+  std::uniform_real_distribution<double> u(-0.35, 0.35);
+  const Eigen::Vector3d eye(0.3, -0.2, 3.0);
+  double sum = 0;
+  int hits = 0;
+  for (int k = 0; k < 2000; ++k) {
+    const Eigen::Vector3d target(u(random), u(random), 0.0);
+    const auto hit = tracer.Trace(eye, (target - eye).normalized(), 0.0, &g, 0);
+    if (!hit) continue;
+    sum += std::acos(std::clamp(hit->normal.dot(hit->point.normalized()), -1.0, 1.0));
+    ++hits;
+  }
+  EXPECT_GT(hits, 1900);
+  return sum / std::max(hits, 1);
+}
+
+TEST(SurfaceTracer, CornerNormalsGiveTheCurvedSurfacesOwnNormal) {
+  // A sphere of 24 x 12 flat faces (15 degrees each): the faces' own normals
+  // are off by about 4 degrees on average. Its corners' normals are their
+  // positions over r, so interpolated with a point's barycentric weights they
+  // give that point over r: the sphere's normal there, exactly (the point
+  // lies 1e-5 m off the face).
+  const double flat = MeanNormalError(false), smooth = MeanNormalError(true);
+  std::printf("mean normal error: flat %.3f deg, vn %.5f deg\n", flat * 180 / M_PI, smooth * 180 / M_PI);
+  EXPECT_GT(flat, 2.0 * M_PI / 180);
+  EXPECT_LT(smooth, 0.01 * M_PI / 180);
+}
+
+}  // namespace
+}  // namespace lumiere
