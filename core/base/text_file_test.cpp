@@ -2,7 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
 #include "core/base/error.h"
+#include "core/base/output_folder.h"
 
 namespace lumiere {
 namespace {
@@ -14,6 +17,31 @@ std::string Utf16(const std::u16string& text, bool big_endian) {
     bytes += big_endian ? std::string{hi, lo} : std::string{lo, hi};
   }
   return bytes;
+}
+
+TEST(RemoveStagedOutputs, RemovesTheStagingAndTheTemporaryFilesOpenNow) {
+  const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) / "staged_outputs";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  {
+    StagedDir staged(dir / "out");
+    WriteFileAtomic(staged.path() / "a.txt", "a\n");
+    const StagedPath temporary(dir / "x.tmp");
+    WriteFileAtomic(dir / "x.tmp", "partial\n");
+    ASSERT_TRUE(std::filesystem::exists(staged.path()));
+    RemoveStagedOutputs();  // as the signal watchdog does before it ends the process
+    EXPECT_FALSE(std::filesystem::exists(staged.path()));
+    EXPECT_FALSE(std::filesystem::exists(dir / "x.tmp"));
+  }
+  EXPECT_TRUE(std::filesystem::is_empty(dir));
+  // A committed folder is not staged any more: it stays.
+  {
+    StagedDir staged(dir / "kept");
+    staged.Commit();
+  }
+  RemoveStagedOutputs();
+  EXPECT_TRUE(std::filesystem::exists(dir / "kept" / kOutputMarker));
+  std::filesystem::remove_all(dir);
 }
 
 TEST(AsUtf8, KeepsUtf8AndDropsItsByteOrderMark) {
