@@ -211,6 +211,79 @@ def case_gltf_glb_and_ply_twins(lumiere, source):
         expect(abs(one["area_m2"] - obj["area_m2"]) < 1e-4 * obj["area_m2"], (one["area_m2"], obj["area_m2"]))
 
 
+def cut_and_jitter(obj_in, obj_out, n, jitter, seed=1):
+    """Rewrites OBJ_IN's quads as n x n grids of cells, two triangles each, their inner vertices
+    moved up to JITTER metres along the quad's normal (a scan's noise; the outline as written);
+    other faces as fans. Returns the number of triangles written."""
+    import random
+    rand = random.Random(seed)
+    positions, out, count, triangles = [], [], 0, 0
+    for line in open(obj_in):
+        if line.startswith("v "):
+            positions.append([float(x) for x in line.split()[1:4]])
+    for line in open(obj_in):
+        if line.startswith("v "):
+            continue
+        if not line.startswith("f "):
+            out.append(line.rstrip("\n"))
+            continue
+        corners = [positions[int(t.split("/")[0]) - 1] for t in line.split()[1:]]
+        if len(corners) != 4:
+            fan = [(corners[0], corners[k], corners[k + 1]) for k in range(1, len(corners) - 1)]
+            for tri in fan:
+                out.extend("v %.7f %.7f %.7f" % tuple(p) for p in tri)
+                out.append("f %d %d %d" % (count + 1, count + 2, count + 3))
+                count, triangles = count + 3, triangles + 1
+            continue
+        a, b, c, d = corners
+        e1, e2 = [b[k] - a[k] for k in range(3)], [d[k] - a[k] for k in range(3)]
+        normal = [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]]
+        length = math.sqrt(sum(x * x for x in normal))
+        index = {}
+        for i in range(n + 1):
+            for j in range(n + 1):
+                s, t = i / n, j / n
+                p = [(1 - s) * (1 - t) * a[k] + s * (1 - t) * b[k] + s * t * c[k] + (1 - s) * t * d[k] for k in range(3)]
+                if 0 < i < n and 0 < j < n:
+                    move = rand.uniform(-jitter, jitter)
+                    p = [p[k] + move * normal[k] / length for k in range(3)]
+                out.append("v %.7f %.7f %.7f" % tuple(p))
+                count += 1
+                index[i, j] = count
+        for i in range(n):
+            for j in range(n):
+                out.append("f %d %d %d" % (index[i, j], index[i + 1, j], index[i + 1, j + 1]))
+                out.append("f %d %d %d" % (index[i, j], index[i + 1, j + 1], index[i, j + 1]))
+                triangles += 2
+    open(obj_out, "w").write("\n".join(out) + "\n")
+    return triangles
+
+
+def case_scanned_walls_recover_as_written(lumiere, source):
+    """room_diffuse with every quad cut into 8 x 8 cells whose inner vertices lie up to 0.5 mm off
+    their plane (a scan's noise, which no exact merge undoes): read back as the walls it was cut
+    from (near-planar merge, 1 mm), it recovers the materials of the model as written within the
+    tessellation goal's 0.005, on the same rungs (it took 93 s at 6 x 6 before; 2.3 s after)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        bundle = os.path.join(source, "fixtures/room_diffuse/bundle")
+        scan = os.path.join(tmp, "scan")
+        shutil.copytree(bundle, scan)
+        triangles = cut_and_jitter(os.path.join(bundle, "scene.obj"), os.path.join(scan, "scene.obj"), 8, 0.0005)
+        p = run(lumiere, "info", scan, "--json")
+        expect(p.returncode == 0, p.stderr)
+        scene = json.loads(p.stdout)["scene"]
+        print(f"{triangles} triangles written, {scene['triangles_read']} read, {scene['triangles']} after merging")
+        expect(scene["triangles_read"] == triangles and scene["triangles"] < 100, scene)
+        for name, folder in (("written", bundle), ("scanned", scan)):
+            p = run(lumiere, "recover", folder, "--out", os.path.join(tmp, name), "--quiet")
+            expect(p.returncode == 0, p.stderr)
+        a, b = materials_of(os.path.join(tmp, "written")), materials_of(os.path.join(tmp, "scanned"))
+        expect(all(a[n]["model"] == b[n]["model"] for n in a), (a, b))
+        worst = largest_difference(a, b)
+        print(f"largest material difference {worst:.2e}")
+        expect(worst <= 0.005, worst)
+
+
 def case_one_scene_file_per_bundle(lumiere, source):
     """Two scene files in a bundle, or a glTF buffer outside it, are errors naming the file."""
     with tempfile.TemporaryDirectory() as tmp:
