@@ -121,12 +121,13 @@ void LadderEntry(const ObjectFit& f, const LadderObject& lo, const std::string& 
   j["highlight_visible"] = lo.highlight_visible;
   if (!lo.untested.empty()) j["higher_rungs"] = lo.untested;
   if (!lo.overturned.empty()) j["ladder_note"] = lo.overturned;
+  // The kept rung's own threshold where it has one (the glossy rungs'), else the object's.
+  const double threshold = r.threshold > 0 ? r.threshold : lo.threshold;
   if (!lo.confirmed)
-    verdict.Unreliable(!lo.cut.empty()
-                           ? lo.cut + " (kept: " + Name(r.model()) + ")"
-                           : std::string("no rung tried explains its pixels within its threshold ") +
-                                 std::to_string(lo.threshold).substr(0, 5) + " (kept: " + Name(r.model()) +
-                                 ", error " + std::to_string(r.error).substr(0, 5) + ")");
+    verdict.Unreliable(!lo.cut.empty() ? lo.cut + " (kept: " + Name(r.model()) + ")"
+                                       : std::string("no rung tried explains its pixels within its threshold (kept: ") +
+                                             Name(r.model()) + ", error " + std::to_string(r.error).substr(0, 5) +
+                                             ", threshold " + std::to_string(threshold).substr(0, 5) + ")");
 }
 
 // The object's error in every diffuse pass of every round (-1, null in

@@ -99,15 +99,13 @@ Section Tessellation(const BenchSettings& s, const Machine& machine, Steps& step
   const std::filesystem::path bundle = s.fixtures / fixture / "bundle";
   const Bundle original = LoadBundle(bundle);
   const double extent = original.scene.Bounds().sizes().maxCoeff();
-  // Steps of extent / N: N 6, 12 (--quick), 30, 100 (about 340, 1.3k, 8k and 95k triangles on
-  // room_diffuse), and the jittered cuts at 6 and 12.
+  // Steps of extent / N: N 6, 12 (--quick), 30, 100, 320 (about 340, 1.3k, 8k, 95k and 1M
+  // triangles on room_diffuse), planar and jittered (the jittered cuts in the full run only).
   std::vector<std::pair<std::string, double>> cuts = {
       {"as written", 0}, {"planar", extent / 6}, {"planar", extent / 12}};
   if (!s.quick) {
-    cuts.push_back({"planar", extent / 30});
-    cuts.push_back({"planar", extent / 100});
-    cuts.push_back({"jitter 0.5 mm", extent / 6});
-    cuts.push_back({"jitter 0.5 mm", extent / 12});
+    for (double n : {30, 100, 320}) cuts.push_back({"planar", extent / n});
+    for (double n : {6, 12, 30, 100, 320}) cuts.push_back({"jitter 0.5 mm", extent / n});
   }
   std::vector<CutPoint> points;
   nlohmann::json reference;
@@ -169,11 +167,10 @@ Section Tessellation(const BenchSettings& s, const Machine& machine, Steps& step
   chart.y_label = "seconds (whole recover process)";
   chart.notes = {
       "planar: cuts that keep the geometry (merged back into the written polygons); jitter 0.5 mm: "
-      "cannot be merged",
+      "merged back as near-planar (within 1 mm of the outline's plane)",
       machine.Line()};
-  ChartSeries planar{"planar cut", {}, {}, true, true}, jittered{"jitter 0.5 mm", {}, {}, false, false};
-  ChartSeries planar_mib{"planar cut", {}, {}, true, true},
-      jittered_mib{"jitter 0.5 mm", {}, {}, false, false};
+  ChartSeries planar{"planar cut", {}, {}, true, true}, jittered{"jitter 0.5 mm", {}, {}, true, true};
+  ChartSeries planar_mib{"planar cut", {}, {}, true, true}, jittered_mib{"jitter 0.5 mm", {}, {}, true, true};
   for (const CutPoint& p : points) {
     const std::string shift = std::isnan(p.rd_shift) ? std::string() : Fmt(p.rd_shift, "%.2e");
     table.rows.push_back({p.cut, p.step > 0 ? Fmt(p.step, "%.4f") : "", std::to_string(p.triangles),

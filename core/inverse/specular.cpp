@@ -24,16 +24,17 @@ struct PrimaryHit {
   Eigen::Vector3d point, normal, view;  // view: unit, towards the camera
 };
 
-// The surface seen through pixel i's centre (the scene and the tag papers).
+// The surface seen through pixel i's centre (the scene and the tag papers),
+// with its shading normal (a smooth-shaded face's interpolated `vn`).
 std::optional<PrimaryHit> Primary(const ForwardModel& forward, size_t i) {
   const Camera& camera = forward.camera();
   const auto ray = camera.Unproject({double(i % camera.width), double(i / camera.width)});
   if (!ray) return std::nullopt;
   const Rigid3d world_from_cam = forward.cam_from_world().Inverse();
   const Eigen::Vector3d d = world_from_cam.R * ray->normalized();
-  const auto hit = forward.tracer().shadows().Intersect(world_from_cam.t, d);
-  if (!hit || !hit->front) return std::nullopt;
-  return PrimaryHit{world_from_cam.t + hit->t * d + 1e-5 * hit->normal, hit->normal, -d};
+  const auto hit = forward.tracer().Shade(world_from_cam.t, d);
+  if (!hit) return std::nullopt;
+  return PrimaryHit{hit->point, hit->normal, -d};
 }
 
 Eigen::Vector3d Reflect(const Eigen::Vector3d& view, const Eigen::Vector3d& n) {

@@ -199,6 +199,15 @@ std::optional<SurfaceHit> SurfaceTracer::Trace(const Eigen::Vector3d& origin, co
   return SurfaceHit{point, normal};
 }
 
+std::optional<SurfaceHit> SurfaceTracer::Shade(const Eigen::Vector3d& origin, const Eigen::Vector3d& d,
+                                               double t_near) const {
+  const auto hit = surfaces_->Intersect(origin, d, t_near);
+  if (!hit || !hit->front) return std::nullopt;
+  const Eigen::Vector3d point = origin + hit->t * d + 1e-5 * hit->normal;
+  if (hit->surface >= int(mesh_.elements.size())) return SurfaceHit{point, hit->normal};
+  return SurfaceHit{point, ShadingNormal(hit->surface, point)};
+}
+
 PixelGeometry ComputePixelGeometry(const Scene& scene, const TagSet* tags, const RadiositySystem& system,
                                    const Camera& camera, const Rigid3d& cam_from_world,
                                    const SyntheticOptions& options, const Progress& progress) {

@@ -82,6 +82,11 @@ class SurfaceTracer {
   // or a tag paper's back.
   std::optional<SurfaceHit> Trace(const Eigen::Vector3d& origin, const Eigen::Vector3d& d, double t_near,
                                   PixelGeometry* g, size_t i) const;
+  // The first surface along origin + t d (t > t_near, d unit) seen from its
+  // front, with its shading normal (a tag paper's own normal), nullopt for
+  // none or a back: what Trace finds, without the pixel geometry.
+  std::optional<SurfaceHit> Shade(const Eigen::Vector3d& origin, const Eigen::Vector3d& d,
+                                  double t_near = 0.0) const;
   // Every pixel centre of the camera.
   PixelGeometry TraceCamera(const Camera& camera, const Rigid3d& cam_from_world,
                             const Progress& progress = {}) const;

@@ -6,6 +6,7 @@ usage: test_recover.py LUMIERE SOURCE_DIR CASE   (CASE 'list' prints the cases)"
 import json
 import math
 import os
+import re
 import resource
 import shutil
 import signal
@@ -546,6 +547,46 @@ def case_peak_memory_of_a_1280x960_photo(lumiere, source):
         print(f"peak resident set {peak_mib:.1f} MiB; rd RMS {rms:.4f} over {count} objects")
         expect(peak_mib < 300, peak_mib)
         expect(count == 6 and rms <= 0.02, (count, rms))
+
+
+def case_curved_room(lumiere, source):
+    """fixtures/room_curved (Cycles): a glossy sphere (isotropic Ward alpha 0.08, 1,152 flat faces)
+    and a diffuse cylinder written with their corners' exact normals (vn), rendered smooth-shaded
+    with those normals. The ladder's goals as on room_ladder: the diffuse objects diffuse, their rd
+    RMS <= 0.02 (the cylinder's too); the sphere isotropic, alpha within 25%, rs within 0.05, rd
+    within 0.02. The same OBJ without its vn (flat faces, which is not what was rendered): the
+    sphere's fit misses by more than twice as much (measured 0.133 against 0.040), so the fit
+    follows the shading normals."""
+    fixture = os.path.join(source, "fixtures/room_curved")
+    truth = json.load(open(os.path.join(fixture, "truth.json")))
+    materials = truth["materials"]
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "out")
+        code, err = recover(lumiere, os.path.join(fixture, "bundle"), out)
+        expect(code == 0, err)
+        found = json.load(open(os.path.join(out, "materials.json")))
+        objects = found["objects"]
+        for name, t in materials.items():
+            if t["type"] == "diffuse" and objects[name]["pixels"] >= 64:
+                expect(objects[name]["model"] == "diffuse", (name, objects[name]))
+        expect_rd_goal(found, truth, "room_curved", 5)
+        ball, true_ball = objects["ball"], materials["ball"]
+        print(f"ball: {ball['model']} rd {ball['rd']} rs {ball['rs']} alpha {ball['alpha']} error {ball['error']}")
+        expect(ball["model"] == "isotropic", ball)
+        expect(abs(ball["alpha"] / true_ball["alpha"] - 1) <= 0.25, ball)
+        expect(max(abs(ball["rs"][c] - true_ball["rs"][c]) for c in range(3)) <= 0.05, ball)
+        expect(max(abs(ball["rd"][c] - true_ball["rd"][c]) for c in range(3)) <= 0.02, ball)
+        flat = os.path.join(tmp, "flat")
+        shutil.copytree(os.path.join(fixture, "bundle"), flat)
+        obj = os.path.join(flat, "scene.obj")
+        lines = [line for line in open(obj) if not line.startswith("vn ")]
+        open(obj, "w").writelines(re.sub(r"//\d+", "", line) for line in lines)
+        code, err = recover(lumiere, flat, os.path.join(tmp, "flat_out"))
+        expect(code == 0, err)
+        flat_ball = json.load(open(os.path.join(tmp, "flat_out", "materials.json")))["objects"]["ball"]
+        print(f"ball without vn: {flat_ball['model']} rs {flat_ball.get('rs')} alpha {flat_ball.get('alpha')} "
+              f"error {flat_ball['error']}")
+        expect(flat_ball["error"] > 2 * ball["error"], (flat_ball["error"], ball["error"]))
 
 
 if __name__ == "__main__":
