@@ -124,10 +124,11 @@ void LadderEntry(const ObjectFit& f, const LadderObject& lo, const std::string& 
   // The kept rung's own threshold where it has one (the glossy rungs'), else the object's.
   const double threshold = r.threshold > 0 ? r.threshold : lo.threshold;
   if (!lo.confirmed)
-    verdict.Unreliable(!lo.cut.empty() ? lo.cut + " (kept: " + Name(r.model()) + ")"
-                                       : std::string("no rung tried explains its pixels within its threshold (kept: ") +
-                                             Name(r.model()) + ", error " + std::to_string(r.error).substr(0, 5) +
-                                             ", threshold " + std::to_string(threshold).substr(0, 5) + ")");
+    verdict.Unreliable(!lo.cut.empty()
+                           ? lo.cut + " (kept: " + Name(r.model()) + ")"
+                           : std::string("no rung tried explains its pixels within its threshold (kept: ") +
+                                 Name(r.model()) + ", error " + std::to_string(r.error).substr(0, 5) +
+                                 ", threshold " + std::to_string(threshold).substr(0, 5) + ")");
 }
 
 // The object's error in every diffuse pass of every round (-1, null in
