@@ -25,6 +25,15 @@ def recover(lumiere, bundle, out, *extra):
     return p.returncode, p.stderr
 
 
+def recover_fixture(lumiere, source, name, tmp):
+    """Recovers fixtures/NAME/bundle into TMP/out: (its truth.json, the materials.json written)."""
+    fixture = os.path.join(source, "fixtures", name)
+    out = os.path.join(tmp, "out")
+    code, err = recover(lumiere, os.path.join(fixture, "bundle"), out)
+    expect(code == 0, err)
+    return json.load(open(os.path.join(fixture, "truth.json"))), json.load(open(os.path.join(out, "materials.json")))
+
+
 def case_room_diffuse_reflectances(lumiere, source):
     """The rd goal: diffuse rd RMS error <= 0.02 on the observed objects."""
     fixture = os.path.join(source, "fixtures/room_diffuse")
@@ -67,14 +76,10 @@ def case_ladder_room(lumiere, source):
     higher, the glossy panel whose highlight cannot show left diffuse with the
     reason, the wall seen only in the mirror observed there, and the poster
     textured with its per-texel rd."""
-    fixture = os.path.join(source, "fixtures/room_ladder")
-    truth = json.load(open(os.path.join(fixture, "truth.json")))
-    materials = truth["materials"]
     with tempfile.TemporaryDirectory() as tmp:
-        out = os.path.join(tmp, "out")
-        code, err = recover(lumiere, os.path.join(fixture, "bundle"), out)
-        expect(code == 0, err)
-        objects = json.load(open(os.path.join(out, "materials.json")))["objects"]
+        truth, found = recover_fixture(lumiere, source, "room_ladder", tmp)
+        materials, objects = truth["materials"], found["objects"]
+        fixture, out = os.path.join(source, "fixtures/room_ladder"), os.path.join(tmp, "out")
         for name, o in sorted(objects.items()):
             print(f"{name}: {o['model']} rd {o.get('rd')} rs {o.get('rs')} alpha {o.get('alpha')} "
                   f"error {o.get('error')} (true {materials[name]})"[:400])
@@ -558,14 +563,9 @@ def case_curved_room(lumiere, source):
     sphere's fit misses by more than twice as much (measured 0.133 against 0.040), so the fit
     follows the shading normals."""
     fixture = os.path.join(source, "fixtures/room_curved")
-    truth = json.load(open(os.path.join(fixture, "truth.json")))
-    materials = truth["materials"]
     with tempfile.TemporaryDirectory() as tmp:
-        out = os.path.join(tmp, "out")
-        code, err = recover(lumiere, os.path.join(fixture, "bundle"), out)
-        expect(code == 0, err)
-        found = json.load(open(os.path.join(out, "materials.json")))
-        objects = found["objects"]
+        truth, found = recover_fixture(lumiere, source, "room_curved", tmp)
+        materials, objects = truth["materials"], found["objects"]
         for name, t in materials.items():
             if t["type"] == "diffuse" and objects[name]["pixels"] >= 64:
                 expect(objects[name]["model"] == "diffuse", (name, objects[name]))
