@@ -58,6 +58,27 @@ std::vector<Eigen::Vector3d> Scene::KnownKe() const {
   return ke;
 }
 
+std::vector<ShadingFace> CornerNormalFaces(const Scene& scene) {
+  std::vector<ShadingFace> faces;
+  for (size_t o = 0; o < scene.objects.size(); ++o) {
+    const Object& object = scene.objects[o];
+    for (const Triangle& t : object.triangles) {
+      const Polygon& p = object.polygons[t.polygon];
+      if (p.normal.empty() || std::find(p.normal.begin(), p.normal.end(), -1) != p.normal.end()) continue;
+      ShadingFace f;
+      f.object = int(o);
+      bool found = true;
+      for (int c = 0; c < 3; ++c) {
+        const size_t k = std::find(p.position.begin(), p.position.end(), t.v[c]) - p.position.begin();
+        found = found && k < p.normal.size();
+        f.position[c] = t.v[c], f.normal[c] = found ? p.normal[k] : -1;
+      }
+      if (found) faces.push_back(f);
+    }
+  }
+  return faces;
+}
+
 size_t Scene::TriangleCount() const {
   size_t n = 0;
   for (const Object& o : objects) n += o.triangles.size();

@@ -54,6 +54,15 @@ struct Object {
   double Area() const;
 };
 
+// A triangle of a face with a normal at every corner (OBJ `vn`), as read:
+// what shading interpolates (core/render/synthetic.h), kept when the merge
+// of near-planar faces (core/geometry/surfaces.h) replaces the face.
+struct ShadingFace {
+  std::array<int, 3> position{};  // indices into Scene::positions
+  std::array<int, 3> normal{};    // indices into Scene::normals
+  int object = 0;
+};
+
 struct Scene {
   std::vector<Eigen::Vector3d> positions;  // metres, world frame
   std::vector<Eigen::Vector2d> texcoords;  // OBJ (u, v); (0, 0) is the image's bottom-left
@@ -63,6 +72,9 @@ struct Scene {
   // Triangles as the file gave them, before coplanar faces were merged
   // (core/geometry/surfaces.h); 0 where nothing was merged.
   size_t triangles_read = 0;
+  // The smooth-shaded faces as read, once MergeCoplanar has run (it may
+  // have merged some away); before, CornerNormalFaces(*this) gives them.
+  std::vector<ShadingFace> shading_faces;
 
   // Index of the object with this name, or nullopt.
   std::optional<int> FindObject(const std::string& name) const;
@@ -82,6 +94,9 @@ struct Scene {
   // Bounds of the vertices that faces use.
   Eigen::AlignedBox3d Bounds() const;
 };
+
+// The triangles of every face of `scene` with a normal at each corner.
+std::vector<ShadingFace> CornerNormalFaces(const Scene& scene);
 
 // Newell's normal of a vertex loop: its direction is the right-handed normal
 // of the loop and its length twice the area of a planar loop.

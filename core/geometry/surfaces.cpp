@@ -307,11 +307,6 @@ std::vector<int> Region(const Scene& scene, const Object& object, int seed,
     if (!q.planar || q.material != s.material || q.front.dot(n) < cos_angle) return false;
     for (int i : q.position)
       if (std::abs(n.dot(scene.positions[i]) - offset) > limit) return false;
-    // Corner normals that say the surface curves (a smooth-shaded vase whose
-    // facets lie within the distance of one plane) keep their faces.
-    for (int i : q.normal)
-      if (i >= 0 && scene.normals[i].dot(n) < std::cos(kFlatNormalAngle) * scene.normals[i].norm())
-        return false;
     return true;
   };
   std::vector<int> region{seed};
@@ -406,6 +401,8 @@ bool MergedPolygon(const Scene& scene, const Object& object, const std::vector<i
 
 CoplanarMerge MergeCoplanar(Scene* scene) {
   CoplanarMerge stats;
+  // Shading keeps the faces as read (their corner normals), merged or not.
+  if (scene->shading_faces.empty()) scene->shading_faces = CornerNormalFaces(*scene);
   const Eigen::AlignedBox3d bounds = scene->Bounds();
   const double extent = bounds.sizes().maxCoeff();
   const std::vector<int> id = WeldedIds(*scene, bounds);

@@ -27,7 +27,10 @@
 //   projected (its moved corners become new positions; the faces it replaces
 //   are gone, so the ray caster, the index map and the radiosity mesh all see
 //   the flattened polygon). A region that is not one polygon near-planar is
-//   tried exactly coplanar.
+//   tried exactly coplanar. A merged polygon is flat (no corner normals);
+//   the faces it replaced keep their corner normals for shading
+//   (Scene::shading_faces), so a smooth-shaded curve flattened within 1 mm
+//   for the radiosity mesh is still shaded as the curve.
 #pragma once
 
 #include <string>
@@ -55,11 +58,6 @@ inline constexpr double kNearPlanarDistance = 1e-3;
 // degrees: a face tilted more lies within 1 mm of the plane only if it is
 // under 3 mm across).
 inline constexpr double kNearPlanarAngle = 0.35;
-// Faces whose corners carry normals (OBJ `vn`) merge only where every one is
-// within this angle of the plane's normal (radians, 1 degree: below the
-// narrowest Ward lobe the ladder fits, alpha 0.02, 1.1 degrees), so that a
-// smooth-shaded curved object keeps the normals its highlights follow.
-inline constexpr double kFlatNormalAngle = 0.0175;
 
 // One object's repair.
 struct OrientationRepair {

@@ -173,10 +173,10 @@ TEST(MergeCoplanar, FlattensAWallWithinAMillimetreOfItsPlane) {
     for (int i : t.v) EXPECT_NEAR(wall.front.dot(all.positions[i]), offset, 1e-12);
 }
 
-TEST(MergeCoplanar, KeepsTheFacesOfASmoothShadedCurve) {
-  // Two faces of a cylinder of radius 3 m, 5.4 cm wide each: the second's far
-  // corners within 0.97 mm of the first's plane, their corner normals 1.03
-  // degrees apart.
+// Two faces of a cylinder of radius 3 m about the y axis, 5.4 cm wide each
+// (the second's far corners within 0.97 mm of the first's plane), with their
+// corners' exact normals (1.03 degrees apart) where `smooth`.
+std::string CurvedStrip(bool smooth) {
   std::string obj = "o strip\n";
   for (int k = 0; k <= 2; ++k) {
     const double a = 0.018 * (k - 1), x = 3 * std::sin(a), z = 3 * std::cos(a) - 3;
@@ -184,16 +184,22 @@ TEST(MergeCoplanar, KeepsTheFacesOfASmoothShadedCurve) {
            std::to_string(z) + "\nvn " + std::to_string(std::sin(a)) + " 0 " + std::to_string(std::cos(a)) +
            "\n";
   }
-  const std::string faces = "f 1//1 3//2 4//2 2//1\nf 3//2 5//3 6//3 4//2\n";
-  Scene smooth = Parse(obj + faces);
-  MergeCoplanar(&smooth);
-  EXPECT_EQ(smooth.objects[0].polygons.size(), 2u);
-  // The same faces written without normals: one flat polygon.
-  Scene flat = Parse(obj + "f 1 3 4 2\nf 3 5 6 4\n");
-  const CoplanarMerge stats = MergeCoplanar(&flat);
-  ASSERT_EQ(flat.objects[0].polygons.size(), 1u);
-  EXPECT_EQ(stats.flattened_polygons, 1u);
-  for (int n : flat.objects[0].polygons[0].normal) EXPECT_EQ(n, -1);
+  return obj + (smooth ? "f 1//1 3//2 4//2 2//1\nf 3//2 5//3 6//3 4//2\n" : "f 1 3 4 2\nf 3 5 6 4\n");
+}
+
+TEST(MergeCoplanar, FlattensASmoothShadedCurveAndKeepsItsShadingFaces) {
+  for (bool smooth : {false, true}) {
+    Scene strip = Parse(CurvedStrip(smooth));
+    const CoplanarMerge stats = MergeCoplanar(&strip);
+    ASSERT_EQ(strip.objects[0].polygons.size(), 1u);
+    EXPECT_EQ(stats.flattened_polygons, 1u);
+    for (int n : strip.objects[0].polygons[0].normal) EXPECT_EQ(n, -1);  // the merged polygon is flat
+    // The faces as read, for shading: four triangles with their corners' normals.
+    ASSERT_EQ(strip.shading_faces.size(), smooth ? 4u : 0u);
+    for (const ShadingFace& f : strip.shading_faces)
+      for (int c = 0; c < 3; ++c)
+        EXPECT_NEAR(strip.normals[f.normal[c]].x(), strip.positions[f.position[c]].x() / 3, 1e-5);
+  }
 }
 
 TEST(MergeCoplanar, LeavesRoughSurfacesHolesMaterialsAndTextureSeamsAlone) {

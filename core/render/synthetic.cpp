@@ -9,6 +9,7 @@
 
 #include "core/base/error.h"
 #include "core/geometry/raycaster.h"
+#include "core/geometry/surfaces.h"
 #include "core/render/form_factor.h"
 #include "core/render/index_map.h"
 
@@ -52,7 +53,7 @@ SurfaceTracer::SurfaceTracer(const Scene& scene, const TagSet* tags, const Mesh&
     for (const auto& t : TriangulateLoop(papers[p].loop))
       tris.push_back({{papers[p].loop[t[0]], papers[p].loop[t[1]], papers[p].loop[t[2]]}, n + int(p)});
   surfaces_ = std::make_unique<RayCaster>(std::move(tris), n + int(papers.size()));
-  SmoothFaces(scene);
+  ShadingFaces(scene);
   shadows_ = std::make_unique<RayCaster>(scene, papers);
   planes_ = std::make_unique<OccluderPlanes>(*shadows_);
   for (size_t o = 0; o < scene.objects.size(); ++o) {
@@ -84,57 +85,35 @@ SurfaceTracer::SurfaceTracer(const Scene& scene, const TagSet* tags, const Mesh&
 
 SurfaceTracer::~SurfaceTracer() = default;
 
-void SurfaceTracer::SmoothFaces(const Scene& scene) {
-  // Each polygon's smooth faces once, its elements pointing at them.
-  std::vector<std::vector<std::pair<size_t, size_t>>> range(scene.objects.size());
-  for (size_t o = 0; o < scene.objects.size(); ++o) {
-    const Object& object = scene.objects[o];
-    range[o].assign(object.polygons.size(), {0, 0});
-    for (size_t pi = 0; pi < object.polygons.size(); ++pi) {
-      const Polygon& p = object.polygons[pi];
-      if (std::find(p.normal.begin(), p.normal.end(), -1) != p.normal.end()) continue;
-      const size_t begin = smooth_.size();
-      for (const Triangle& t : object.triangles) {
-        if (t.polygon != int(pi)) continue;
-        SmoothFace f;
-        for (int c = 0; c < 3; ++c) {
-          const size_t k = std::find(p.position.begin(), p.position.end(), t.v[c]) - p.position.begin();
-          f.p[c] = scene.positions[t.v[c]];
-          f.n[c] = k < p.normal.size() ? scene.normals[p.normal[k]].normalized() : p.front;
-        }
-        smooth_.push_back(f);
-      }
-      range[o][pi] = {begin, smooth_.size()};
-    }
+void SurfaceTracer::ShadingFaces(const Scene& scene) {
+  const std::vector<ShadingFace> faces =
+      scene.shading_faces.empty() ? CornerNormalFaces(scene) : scene.shading_faces;
+  if (faces.empty()) return;
+  std::vector<RayCaster::Tri> tris;
+  for (const ShadingFace& f : faces) {
+    tris.push_back(
+        {{scene.positions[f.position[0]], scene.positions[f.position[1]], scene.positions[f.position[2]]},
+         f.object});
+    std::array<Eigen::Vector3f, 3> n;
+    for (int c = 0; c < 3; ++c) n[c] = scene.normals[f.normal[c]].normalized().cast<float>();
+    shading_normals_.push_back(n);
   }
-  smooth_begin_.assign(2 * mesh_.elements.size(), 0);
-  for (size_t e = 0; e < mesh_.elements.size(); ++e) {
-    const auto [begin, end] = range[mesh_.elements[e].object][mesh_.elements[e].polygon];
-    smooth_begin_[2 * e] = begin, smooth_begin_[2 * e + 1] = end;
-  }
+  shading_ = std::make_unique<RayCaster>(std::move(tris), int(scene.objects.size()));
 }
 
-Eigen::Vector3d SurfaceTracer::ShadingNormal(int element, const Eigen::Vector3d& point) const {
-  const Eigen::Vector3d& flat = mesh_.elements[element].normal;
-  const size_t begin = smooth_begin_[2 * element], end = smooth_begin_[2 * element + 1];
-  if (begin == end) return flat;
-  // The face the point lies in: the one whose smallest barycentric
-  // coordinate is largest (all >= 0 inside it).
-  double best = -1e300;
-  Eigen::Vector3d normal = flat;
-  for (size_t k = begin; k < end; ++k) {
-    const SmoothFace& f = smooth_[k];
-    const Eigen::Vector3d e1 = f.p[1] - f.p[0], e2 = f.p[2] - f.p[0], q = point - f.p[0];
-    const double d11 = e1.dot(e1), d12 = e1.dot(e2), d22 = e2.dot(e2), det = d11 * d22 - d12 * d12;
-    if (!(det > 0)) continue;
-    const double b1 = (d22 * q.dot(e1) - d12 * q.dot(e2)) / det,
-                 b2 = (d11 * q.dot(e2) - d12 * q.dot(e1)) / det;
-    const Eigen::Vector3d b(1 - b1 - b2, b1, b2);
-    if (b.minCoeff() <= best) continue;
-    best = b.minCoeff();
-    const Eigen::Vector3d w = b.cwiseMax(0.0);
-    normal = w[0] * f.n[0] + w[1] * f.n[1] + w[2] * f.n[2];
-  }
+Eigen::Vector3d SurfaceTracer::ShadingNormal(int object, const Eigen::Vector3d& origin,
+                                             const Eigen::Vector3d& d, double t,
+                                             const Eigen::Vector3d& flat) const {
+  if (!shading_) return flat;
+  // A face as read lies within kNearPlanarDistance of the element (the
+  // flattening of a merge): that far along the normal, farther along a
+  // slanting ray.
+  const double reach = (kNearPlanarDistance + 1e-4) / std::max(std::abs(d.dot(flat)), 0.05);
+  const auto hit = shading_->Intersect(origin, d, std::max(0.0, t - reach), t + reach);
+  if (!hit || hit->surface != object) return flat;
+  const std::array<Eigen::Vector3f, 3>& n = shading_normals_[hit->triangle];
+  const double u = hit->barycentric.x(), v = hit->barycentric.y();
+  const Eigen::Vector3d normal = ((1 - u - v) * n[0] + u * n[1] + v * n[2]).cast<double>();
   // A normal that turns away from the face, or none, leaves it flat.
   return normal.norm() > 0 && normal.dot(flat) > 0 ? Eigen::Vector3d(normal.normalized()) : flat;
 }
@@ -181,9 +160,8 @@ std::optional<SurfaceHit> SurfaceTracer::Trace(const Eigen::Vector3d& origin, co
   g->vertex[i] = {e.vertex[corners[0]], e.vertex[corners[1]], e.vertex[corners[2]]};
   g->weight[i] = {float(u), float(v)};
   const Eigen::Vector3d point = origin + hit->t * d + 1e-5 * e.normal;
-  // Direct light by the shading normal, as a smooth-shaded face is lit; the
-  // shadow rays leave the face itself (its flat normal).
-  const Eigen::Vector3d normal = ShadingNormal(surface->surface, point);
+  // Direct light by the shading normal, as a smooth-shaded face is lit.
+  const Eigen::Vector3d normal = ShadingNormal(e.object, origin, d, surface->t, e.normal);
   const size_t slots = emitters_.size();
   std::optional<OccluderPlanes::Sides> sides;  // the point's, once a polygon is seen
   for (const EmitterPolygon& ep : polygons_) {
@@ -205,7 +183,8 @@ std::optional<SurfaceHit> SurfaceTracer::Shade(const Eigen::Vector3d& origin, co
   if (!hit || !hit->front) return std::nullopt;
   const Eigen::Vector3d point = origin + hit->t * d + 1e-5 * hit->normal;
   if (hit->surface >= int(mesh_.elements.size())) return SurfaceHit{point, hit->normal};
-  return SurfaceHit{point, ShadingNormal(hit->surface, point)};
+  return SurfaceHit{point,
+                    ShadingNormal(mesh_.elements[hit->surface].object, origin, d, hit->t, hit->normal)};
 }
 
 PixelGeometry ComputePixelGeometry(const Scene& scene, const TagSet* tags, const RadiositySystem& system,

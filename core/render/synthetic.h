@@ -101,15 +101,16 @@ class SurfaceTracer {
   // not cast, with the same visibility.
   std::unique_ptr<OccluderPlanes> planes_;
   std::vector<std::array<int, 3>> tri_corners_;  // which element corners each triangle spans
-  // The smooth-shaded faces (corner positions and normals) of each element's
-  // polygon: [smooth_begin_[e], smooth_begin_[e + 1]) of smooth_.
-  struct SmoothFace {
-    std::array<Eigen::Vector3d, 3> p, n;
-  };
-  std::vector<SmoothFace> smooth_;
-  std::vector<size_t> smooth_begin_;
-  void SmoothFaces(const Scene& scene);
-  Eigen::Vector3d ShadingNormal(int element, const Eigen::Vector3d& point) const;
+  // The smooth-shaded faces as read (Scene::shading_faces; their surface the
+  // object) and their corners' unit normals; none where the scene has none.
+  std::unique_ptr<RayCaster> shading_;
+  std::vector<std::array<Eigen::Vector3f, 3>> shading_normals_;
+  void ShadingFaces(const Scene& scene);
+  // The shading normal where the ray origin + t d meets `object` (flat: the
+  // element's normal there): the corner normals of the face as read that
+  // the ray meets within the merge's flattening of t, interpolated.
+  Eigen::Vector3d ShadingNormal(int object, const Eigen::Vector3d& origin, const Eigen::Vector3d& d, double t,
+                                const Eigen::Vector3d& flat) const;
   std::vector<int> emitters_;
   std::vector<EmitterPolygon> polygons_;
 };

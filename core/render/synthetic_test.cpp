@@ -6,6 +6,7 @@
 #include <random>
 #include <string>
 
+#include "core/geometry/surfaces.h"
 #include "core/io/obj_reader.h"
 #include "core/render/mesh.h"
 
@@ -75,6 +76,39 @@ TEST(SurfaceTracer, CornerNormalsGiveTheCurvedSurfacesOwnNormal) {
   std::printf("mean normal error: flat %.3f deg, vn %.5f deg\n", flat * 180 / M_PI, smooth * 180 / M_PI);
   EXPECT_GT(flat, 2.0 * M_PI / 180);
   EXPECT_LT(smooth, 0.01 * M_PI / 180);
+}
+
+TEST(SurfaceTracer, AMergedSmoothCurveIsShadedAsTheCurve) {
+  // Two faces of a cylinder of radius 3 m (5.4 cm wide each, their corners'
+  // normals exact), merged into one flat polygon (within 1 mm): rays from
+  // above see the faces' interpolated normals, not the polygon's.
+  std::string obj = "o strip\n";
+  for (int k = 0; k <= 2; ++k) {
+    const double a = 0.018 * (k - 1), x = 3 * std::sin(a), z = 3 * std::cos(a) - 3;
+    obj += "v " + std::to_string(x) + " 0 " + std::to_string(z) + "\nv " + std::to_string(x) + " 1 " +
+           std::to_string(z) + "\nvn " + std::to_string(std::sin(a)) + " 0 " + std::to_string(std::cos(a)) +
+           "\n";
+  }
+  obj += "f 1//1 3//2 4//2 2//1\nf 3//2 5//3 6//3 4//2\n";
+  Warnings warnings;
+  Scene scene = ParseObj(obj, "strip.obj", &warnings).scene;
+  MergeCoplanar(&scene);
+  ASSERT_EQ(scene.objects[0].polygons.size(), 1u);
+  const Mesh mesh = BuildMesh(scene, MeshOptions{});
+  const SurfaceTracer tracer(scene, nullptr, mesh, SyntheticOptions{});
+  PixelGeometry g = tracer.Allocate(1, 1);
+  double worst = 0, flat_worst = 0;
+  for (double x : {-0.045, -0.02, 0.0, 0.02, 0.045}) {
+    const auto hit = tracer.Trace({x, 0.5, 1.0}, {0, 0, -1}, 0.0, &g, 0);
+    ASSERT_TRUE(hit);
+    const Eigen::Vector3d curve(x / 3, 0, std::sqrt(1 - x * x / 9));  // the cylinder's normal at x
+    worst = std::max(worst, std::acos(std::min(1.0, hit->normal.dot(curve))));
+    flat_worst = std::max(flat_worst, std::acos(std::min(1.0, mesh.elements[0].normal.dot(curve))));
+  }
+  std::printf("largest normal error: %.4f deg (the flat polygon's %.4f deg)\n", worst * 180 / M_PI,
+              flat_worst * 180 / M_PI);
+  EXPECT_GT(flat_worst, 0.8 * M_PI / 180);
+  EXPECT_LT(worst, 0.1 * flat_worst);
 }
 
 }  // namespace

@@ -554,6 +554,16 @@ def case_peak_memory_of_a_1280x960_photo(lumiere, source):
         expect(count == 6 and rms <= 0.02, (count, rms))
 
 
+def case_two_lamps(lumiere, source):
+    """fixtures/room_two_lamps (Cycles): room_diffuse with a second, bluish lamp behind the camera
+    (never in view): the rd goal, RMS <= 0.02 over the observed objects (measured 0.0033)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        truth, found = recover_fixture(lumiere, source, "room_two_lamps", tmp)
+        for name in ("lamp", "lamp_back"):
+            expect(found["objects"][name]["model"] == "emitter", found["objects"][name])
+        expect_rd_goal(found, truth, "room_two_lamps", 6)
+
+
 def case_curved_room(lumiere, source):
     """fixtures/room_curved (Cycles): a glossy sphere (isotropic Ward alpha 0.08, 1,152 flat faces)
     and a diffuse cylinder written with their corners' exact normals (vn), rendered smooth-shaded
