@@ -143,6 +143,7 @@ CommandRun AddCaptureCommand(CLI::App& app, const std::function<bool()>& interru
     // With --json, recovery's text stays off stdout (its progress too).
     recover.quiet = options->output.quiet || options->output.json;
     const RecoverResult recovered = RunRecover(recover, interrupted, left);
+    SetWatchdogNote("the captured bundle " + options->out + " and its recovery are whole");
     if (!options->output.json) return 0;
     doc["recover"] = {{"out", recover.request.out}, {"materials", recovered.materials}};
     PrintJson(doc);

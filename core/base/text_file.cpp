@@ -60,13 +60,18 @@ namespace {
 
 // What this process has staged and not yet committed or removed
 // (RemoveStagedOutputs): paths, each removed as a whole.
-std::mutex g_staged_mutex;
+// Never destroyed: the signal watchdog may read them while the process's
+// statics are being destroyed.
+std::mutex& StagedMutex() {
+  static std::mutex* mutex = new std::mutex;
+  return *mutex;
+}
 std::set<std::string>& Staged() {
-  static std::set<std::string> staged;
-  return staged;
+  static std::set<std::string>* staged = new std::set<std::string>;
+  return *staged;
 }
 void Stage(const std::filesystem::path& path, bool staged) {
-  const std::lock_guard<std::mutex> lock(g_staged_mutex);
+  const std::lock_guard<std::mutex> lock(StagedMutex());
   if (staged)
     Staged().insert(path.string());
   else
@@ -212,11 +217,17 @@ StagedPath::StagedPath(std::filesystem::path path) : path_(std::move(path)) { St
 StagedPath::~StagedPath() { Stage(path_, false); }
 
 void RemoveStagedOutputs() {
-  const std::lock_guard<std::mutex> lock(g_staged_mutex);
-  for (const std::string& path : Staged()) {
-    std::error_code ec;
-    std::filesystem::remove_all(path, ec);
-  }
+  const std::lock_guard<std::mutex> lock(StagedMutex());
+  // Folders and files first; a staging folder's lock only once the folder is
+  // gone (a lock without its folder would hide a leftover from the next run).
+  std::error_code ec;
+  for (const std::string& path : Staged())
+    if (path.size() < 5 || path.compare(path.size() - 5, 5, ".lock") != 0)
+      std::filesystem::remove_all(path, ec);
+  for (const std::string& path : Staged())
+    if (path.size() >= 5 && path.compare(path.size() - 5, 5, ".lock") == 0 &&
+        !std::filesystem::exists(path.substr(0, path.size() - 5), ec))
+      std::filesystem::remove(path, ec);
   Staged().clear();
 }
 

@@ -73,6 +73,13 @@ std::vector<ShadingFace> CornerNormalFaces(const Scene& scene) {
         found = found && k < p.normal.size();
         f.position[c] = t.v[c], f.normal[c] = found ? p.normal[k] : -1;
       }
+      // Corner normals far from the face's own say no curve the face could
+      // sample (a box exported smooth-shaded: 54.7 degrees): shaded flat.
+      const Eigen::Vector3d a = scene.positions[t.v[0]], b = scene.positions[t.v[1]],
+                            c = scene.positions[t.v[2]];
+      const Eigen::Vector3d own = (b - a).cross(c - a).normalized();
+      for (int k = 0; k < 3 && found; ++k)
+        found = scene.normals[f.normal[k]].normalized().dot(own) >= std::cos(kMaxShadingTilt);
       if (found) faces.push_back(f);
     }
   }

@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <array>
+#include <cmath>
 #include <optional>
 #include <string>
 #include <vector>
@@ -95,7 +96,15 @@ struct Scene {
   Eigen::AlignedBox3d Bounds() const;
 };
 
-// The triangles of every face of `scene` with a normal at each corner.
+// The largest angle between a corner normal and its face's own normal that
+// shading follows (radians, 30 degrees: a curve's faces lean from its
+// normals by half the angle each spans, under 30 degrees for any curve of 6
+// faces or more round; a box exported smooth-shaded averages its corners'
+// normals 54.7 degrees off every face).
+inline constexpr double kMaxShadingTilt = M_PI / 6;
+
+// The triangles of every face of `scene` with a normal at each corner, each
+// within kMaxShadingTilt of the face's own normal.
 std::vector<ShadingFace> CornerNormalFaces(const Scene& scene);
 
 // Newell's normal of a vertex loop: its direction is the right-handed normal

@@ -72,5 +72,24 @@ TEST(Scene, ConvexPolygonsAreAFanFromTheLastVertex) {
   EXPECT_FALSE(IsConvexLoop(l_shape));
 }
 
+TEST(Scene, CornerNormalFacesLeaveOutNormalsNoCurveCouldHave) {
+  Scene scene;
+  scene.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+  const double k = 1 / std::sqrt(3.0);
+  // A box's corner as a smooth-shaded export writes it: 54.7 degrees off.
+  scene.normals = {{0.34, 0, 0.94}, {-k, -k, k}};
+  Object object;
+  Polygon p;
+  p.position = {0, 1, 2, 3};
+  p.normal = {0, 0, 0, 0};
+  p.texcoord = {-1, -1, -1, -1};
+  object.polygons = {p};
+  object.triangles = {{{0, 1, 2}, 0}, {{0, 2, 3}, 0}};
+  scene.objects = {object};
+  EXPECT_EQ(CornerNormalFaces(scene).size(), 2u);  // 20 degrees: shaded
+  scene.objects[0].polygons[0].normal = {1, 1, 1, 1};
+  EXPECT_TRUE(CornerNormalFaces(scene).empty());
+}
+
 }  // namespace
 }  // namespace lumiere

@@ -295,7 +295,8 @@ struct RegionPlane {
 // its plane (RegionPlane) and material and their texture coordinates agree.
 std::vector<int> Region(const Scene& scene, const Object& object, int seed,
                         const std::unordered_map<uint64_t, std::vector<EdgeUse>>& uses,
-                        const std::vector<int>& id, double distance, bool near, std::vector<char>* taken) {
+                        const std::vector<int>& id, double distance, bool near,
+                        const std::vector<char>& tried, std::vector<char>* taken) {
   const Polygon& s = object.polygons[seed];
   RegionPlane plane;
   plane.Add(scene, s);
@@ -321,7 +322,7 @@ std::vector<int> Region(const Scene& scene, const Object& object, int seed,
       if (it == uses.end() || it->second.size() != 2) continue;
       for (const EdgeUse& u : it->second) {
         const Polygon& q = object.polygons[u.polygon];
-        if ((*taken)[u.polygon] || u.forward == (a < b) || !fits(q)) continue;
+        if ((*taken)[u.polygon] || (near && tried[u.polygon]) || u.forward == (a < b) || !fits(q)) continue;
         // The neighbour runs the edge from b to a: its corner u.corner is b.
         const size_t j1 = (u.corner + 1) % q.position.size();
         if (!SameUv(scene, q.texcoord[u.corner], p.texcoord[k1]) ||
@@ -415,6 +416,10 @@ CoplanarMerge MergeCoplanar(Scene* scene) {
     for (size_t t = 0; t < object.triangles.size(); ++t)
       triangles_of[object.triangles[t].polygon].push_back(int(t));
     std::vector<char> taken(object.polygons.size(), 0);
+    // Faces of a near-planar region that could not be one polygon: never
+    // tried near-planar again (else every face of a large wall with a hole
+    // would grow the same region once more: quadratic time).
+    std::vector<char> tried(object.polygons.size(), 0);
     std::vector<Polygon> polygons;
     std::vector<Triangle> triangles;
     for (size_t seed = 0; seed < object.polygons.size(); ++seed) {
@@ -424,7 +429,8 @@ CoplanarMerge MergeCoplanar(Scene* scene) {
       std::vector<Eigen::Vector3d> outline;
       // Near-planar first; where that region is not one polygon within
       // kNearPlanarDistance of its plane, the exactly coplanar one.
-      std::vector<int> region = Region(*scene, object, int(seed), uses, id, distance, true, &taken);
+      std::vector<int> region =
+          Region(*scene, object, int(seed), uses, id, distance, !tried[seed], tried, &taken);
       bool done = false, flattened = false;
       if (region.size() > 1) {
         const Polygon& s = object.polygons[seed];
@@ -434,8 +440,8 @@ CoplanarMerge MergeCoplanar(Scene* scene) {
                              &merged, &loop_triangles, &outline);
         flattened = done && !exact;
         if (!done && !exact) {
-          for (int p : region) taken[p] = 0;
-          region = Region(*scene, object, int(seed), uses, id, distance, false, &taken);
+          for (int p : region) taken[p] = 0, tried[p] = 1;
+          region = Region(*scene, object, int(seed), uses, id, distance, false, tried, &taken);
           done = region.size() > 1 && MergedPolygon(*scene, object, region, id, false, distance, &merged,
                                                     &loop_triangles, &outline);
         }

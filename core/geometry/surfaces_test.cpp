@@ -202,6 +202,35 @@ TEST(MergeCoplanar, FlattensASmoothShadedCurveAndKeepsItsShadingFaces) {
   }
 }
 
+TEST(MergeCoplanar, AJitteredWallWithAHoleStaysAsItWas) {
+  // 80 x 80 cells of a scan (inner vertices 0.5 mm off), the middle 20 x 20
+  // cut out: the near-planar region's outline is two loops, so no merge; each
+  // face is tried near-planar once (the merge stays about linear in faces).
+  const int n = 80;
+  std::string obj = "o wall\n";
+  std::mt19937 random(5);
+  std::uniform_real_distribution<double> offset(-0.0005, 0.0005);
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) {
+      const bool inner = i > 0 && j > 0 && i < n && j < n;
+      obj += "v " + std::to_string(4.0 * i / n) + " " + std::to_string(2.5 * j / n) + " " +
+             std::to_string(inner ? offset(random) : 0.0) + "\n";
+    }
+  size_t faces = 0;
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      if (i >= 30 && i < 50 && j >= 30 && j < 50) continue;
+      const int a = j * (n + 1) + i + 1, b = a + 1, c = a + n + 2, d = a + n + 1;
+      obj += "f " + std::to_string(a) + " " + std::to_string(b) + " " + std::to_string(c) + "\nf " +
+             std::to_string(a) + " " + std::to_string(c) + " " + std::to_string(d) + "\n";
+      faces += 2;
+    }
+  Scene holed = Parse(obj);
+  const CoplanarMerge stats = MergeCoplanar(&holed);
+  EXPECT_EQ(stats.flattened_polygons, 0u);
+  EXPECT_GT(holed.objects[0].polygons.size(), faces / 2);
+}
+
 TEST(MergeCoplanar, LeavesRoughSurfacesHolesMaterialsAndTextureSeamsAlone) {
   Scene rough = Parse(TriangulatedWall(8, 0.003));  // 3 mm off the plane: not flat
   const CoplanarMerge stats = MergeCoplanar(&rough);

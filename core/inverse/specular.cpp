@@ -22,6 +22,7 @@ namespace {
 
 struct PrimaryHit {
   Eigen::Vector3d point, normal, view;  // view: unit, towards the camera
+  Eigen::Vector3d face;                 // the face's own normal (normal: the shading one)
 };
 
 // The surface seen through pixel i's centre (the scene and the tag papers),
@@ -34,7 +35,7 @@ std::optional<PrimaryHit> Primary(const ForwardModel& forward, size_t i) {
   const Eigen::Vector3d d = world_from_cam.R * ray->normalized();
   const auto hit = forward.tracer().Shade(world_from_cam.t, d);
   if (!hit) return std::nullopt;
-  return PrimaryHit{hit->point, hit->normal, -d};
+  return PrimaryHit{hit->point, hit->normal, -d, hit->face};
 }
 
 Eigen::Vector3d Reflect(const Eigen::Vector3d& view, const Eigen::Vector3d& n) {
@@ -102,7 +103,9 @@ SpecularView ComputeSpecularView(const ForwardModel& forward, const std::vector<
       const double r = l.norm();
       l /= r;
       const double cos_l = l.dot(hit->normal), cos_e = -l.dot(e.normal);
-      if (cos_l <= 0 || cos_e <= 0) continue;
+      // Light from behind the face itself is blocked by it (a shading normal
+      // may lean towards it; the shadow ray would step over the face).
+      if (cos_l <= 0 || cos_e <= 0 || l.dot(hit->face) <= 0) continue;
       if (tracer.shadows().Occluded(hit->point, l, 1e-4, r - 1e-4)) continue;
       samples[k].push_back({e.slot, l.cast<float>(), float(cos_l * e.area * cos_e / (r * r))});
     }

@@ -20,6 +20,29 @@ void SyntheticOptions::Check() const {
     throw std::invalid_argument("emitter samples must be 1 to 16");
 }
 
+namespace {
+
+// Visibility from a smooth-shaded point: the targets in front of its shading
+// plane are counted (as Visibility counts those in front of its plane), and
+// those behind the face's own plane are blocked by the face itself, which the
+// shadow rays, leaving the point at 1e-4 m, would step over. `caster` null:
+// nothing else can be in the way (OccluderPlanes).
+double ShadedVisibility(const RayCaster* caster, const Eigen::Vector3d& x, const Eigen::Vector3d& shading,
+                        const Eigen::Vector3d& face, const std::vector<Eigen::Vector3d>& targets) {
+  int visible = 0, counted = 0;
+  for (const Eigen::Vector3d& target : targets) {
+    const Eigen::Vector3d d = target - x;
+    if (d.dot(shading) <= 0) continue;
+    ++counted;
+    if (d.dot(face) <= 0) continue;
+    const double length = d.norm();
+    if (!caster || length <= 2e-4 || !caster->Occluded(x, d / length, 1e-4, length - 1e-4)) ++visible;
+  }
+  return counted ? double(visible) / counted : 0.0;
+}
+
+}  // namespace
+
 struct SurfaceTracer::EmitterPolygon {
   int slot;
   std::vector<Eigen::Vector3d> loop;
@@ -169,12 +192,16 @@ std::optional<SurfaceHit> SurfaceTracer::Trace(const Eigen::Vector3d& origin, co
     if (f <= 0) continue;
     if (!sides) sides = planes_->Classify({point});
     // Rays only where an occluder can come between (the same visibility: raycaster.h).
-    const double visible = planes_->MayOcclude(*sides, ep.sides)
-                               ? Visibility(*shadows_, point, normal, ep.samples, 1e-4)
-                               : UnoccludedVisibility(point, normal, ep.samples);
+    const bool may_occlude = planes_->MayOcclude(*sides, ep.sides);
+    double visible;
+    if (normal != e.normal)
+      visible = ShadedVisibility(may_occlude ? shadows_.get() : nullptr, point, normal, e.normal, ep.samples);
+    else
+      visible = may_occlude ? Visibility(*shadows_, point, normal, ep.samples, 1e-4)
+                            : UnoccludedVisibility(point, normal, ep.samples);
     g->g[i * slots + ep.slot] += float(f * visible);
   }
-  return SurfaceHit{point, normal};
+  return SurfaceHit{point, normal, e.normal};
 }
 
 std::optional<SurfaceHit> SurfaceTracer::Shade(const Eigen::Vector3d& origin, const Eigen::Vector3d& d,
@@ -182,9 +209,9 @@ std::optional<SurfaceHit> SurfaceTracer::Shade(const Eigen::Vector3d& origin, co
   const auto hit = surfaces_->Intersect(origin, d, t_near);
   if (!hit || !hit->front) return std::nullopt;
   const Eigen::Vector3d point = origin + hit->t * d + 1e-5 * hit->normal;
-  if (hit->surface >= int(mesh_.elements.size())) return SurfaceHit{point, hit->normal};
-  return SurfaceHit{point,
-                    ShadingNormal(mesh_.elements[hit->surface].object, origin, d, hit->t, hit->normal)};
+  if (hit->surface >= int(mesh_.elements.size())) return SurfaceHit{point, hit->normal, hit->normal};
+  return SurfaceHit{point, ShadingNormal(mesh_.elements[hit->surface].object, origin, d, hit->t, hit->normal),
+                    hit->normal};
 }
 
 PixelGeometry ComputePixelGeometry(const Scene& scene, const TagSet* tags, const RadiositySystem& system,

@@ -58,6 +58,7 @@ struct SurfaceHit {
   // interpolated at the point where every corner of its polygon has one,
   // else the element's (flat) normal.
   Eigen::Vector3d normal;
+  Eigen::Vector3d face;  // the unit geometric normal of the face hit (what blocks light from behind it)
 };
 
 // Rays into the scene's radiosity elements and tag papers: fills one entry of

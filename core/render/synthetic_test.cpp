@@ -111,5 +111,29 @@ TEST(SurfaceTracer, AMergedSmoothCurveIsShadedAsTheCurve) {
   EXPECT_LT(worst, 0.1 * flat_worst);
 }
 
+TEST(SurfaceTracer, LightFromBehindTheFaceItselfIsBlockedWhateverItsShadingNormal) {
+  // A floor facing +z whose corner normals lean 20 degrees towards +x, and a
+  // lamp at x 1-1.5 just below the floor's plane (z -0.1), facing it: in
+  // front of the shading plane, behind the face. No light reaches the point.
+  const double s = std::sin(20 * M_PI / 180), c = std::cos(20 * M_PI / 180);
+  const std::string vn = "vn " + std::to_string(s) + " 0 " + std::to_string(c) + "\n";
+  std::string obj = "o floor\nusemtl floor\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\n" + vn +
+                    "f 1//1 2//1 3//1 4//1\n"
+                    "o lamp\nusemtl lamp\nv 1.5 -0.5 -0.1\nv 1.5 0.5 -0.1\nv 1 0.5 -0.3\nv 1 -0.5 -0.3\n"
+                    "f 5 6 7 8\n";
+  Warnings warnings;
+  Scene scene = ParseObj(obj, "floor.obj", &warnings).scene;
+  Material& lamp = scene.materials[*scene.FindMaterial("lamp")];
+  lamp.Ke = Eigen::Vector3d::Constant(10), lamp.defined = true;
+  const Mesh mesh = BuildMesh(scene, MeshOptions{});
+  const SurfaceTracer tracer(scene, nullptr, mesh, SyntheticOptions{});
+  PixelGeometry g = tracer.Allocate(1, 1);
+  const auto hit = tracer.Trace({0.2, 0.0, 1.0}, {0, 0, -1}, 0.0, &g, 0);
+  ASSERT_TRUE(hit);
+  EXPECT_GT(hit->normal.x(), 0.3);  // shaded by the leaning normal
+  ASSERT_EQ(g.emitters.size(), 1u);
+  EXPECT_EQ(g.g[0], 0.0f);
+}
+
 }  // namespace
 }  // namespace lumiere
