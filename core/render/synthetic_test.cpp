@@ -7,6 +7,7 @@
 #include <string>
 
 #include "core/geometry/surfaces.h"
+#include "core/geometry/test_shapes.h"
 #include "core/io/obj_reader.h"
 #include "core/render/mesh.h"
 
@@ -82,14 +83,7 @@ TEST(SurfaceTracer, AMergedSmoothCurveIsShadedAsTheCurve) {
   // Two faces of a cylinder of radius 3 m (5.4 cm wide each, their corners'
   // normals exact), merged into one flat polygon (within 1 mm): rays from
   // above see the faces' interpolated normals, not the polygon's.
-  std::string obj = "o strip\n";
-  for (int k = 0; k <= 2; ++k) {
-    const double a = 0.018 * (k - 1), x = 3 * std::sin(a), z = 3 * std::cos(a) - 3;
-    obj += "v " + std::to_string(x) + " 0 " + std::to_string(z) + "\nv " + std::to_string(x) + " 1 " +
-           std::to_string(z) + "\nvn " + std::to_string(std::sin(a)) + " 0 " + std::to_string(std::cos(a)) +
-           "\n";
-  }
-  obj += "f 1//1 3//2 4//2 2//1\nf 3//2 5//3 6//3 4//2\n";
+  const std::string obj = CurvedStripObj(true);
   Warnings warnings;
   Scene scene = ParseObj(obj, "strip.obj", &warnings).scene;
   MergeCoplanar(&scene);
