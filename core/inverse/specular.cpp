@@ -42,6 +42,14 @@ Eigen::Vector3d Reflect(const Eigen::Vector3d& view, const Eigen::Vector3d& n) {
   return 2 * view.dot(n) * n - view;
 }
 
+// The mirror direction at a hit: about its shading normal, or about the
+// face's own where that would send the ray into the face (a shading normal
+// leaning away from a grazing view).
+Eigen::Vector3d MirrorDirection(const PrimaryHit& hit) {
+  const Eigen::Vector3d r = Reflect(hit.view, hit.normal);
+  return r.dot(hit.face) > 0 ? r : Reflect(hit.view, hit.face);
+}
+
 // Stratified points on every emitting triangle, with their area and normal.
 struct EmitterSample {
   Eigen::Vector3d point, normal;
@@ -96,7 +104,7 @@ SpecularView ComputeSpecularView(const ForwardModel& forward, const std::vector<
     if (!hit) return;
     view.view[k] = hit->view;
     view.normal[k] = hit->normal;
-    tracer.Trace(hit->point, Reflect(hit->view, hit->normal), 0.0, &view.reflected, k);
+    tracer.Trace(hit->point, MirrorDirection(*hit), 0.0, &view.reflected, k);
     if (!options.glossy) return;
     for (const EmitterSample& e : emitters) {
       Eigen::Vector3d l = e.point - hit->point;
@@ -154,7 +162,7 @@ void AppendSpecularView(SpecularView* to, SpecularView more) {
 bool MirrorSeesEmitter(const ForwardModel& forward, size_t pixel) {
   const auto hit = Primary(forward, pixel);
   if (!hit) return false;
-  const auto seen = forward.tracer().shadows().Intersect(hit->point, Reflect(hit->view, hit->normal));
+  const auto seen = forward.tracer().shadows().Intersect(hit->point, MirrorDirection(*hit));
   const Scene& scene = forward.scene();
   return seen && seen->front && seen->surface < int(scene.objects.size()) &&
          scene.ObjectEmits(scene.objects[seen->surface]);
