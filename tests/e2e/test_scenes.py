@@ -116,7 +116,10 @@ def case_assimp_obj_set(lumiere, source):
                 continue
             expect(p.returncode == 0, name + ": " + p.stderr)
             scene = json.loads(p.stdout)["scene"]
-            # As read, before coplanar faces merge (the area and bounds do not change).
+            # As read, before coplanar faces merge. The area and bounds do not
+            # change but for the near-planar merge's flattening, at most 1 mm
+            # (kNearPlanarDistance, docs/bundle_format.md): a smooth-shaded model
+            # (WusonOBJ.obj) moves its bounds by up to 0.05 mm.
             expect(scene["triangles_read"] == count,
                    "%s: %d triangles, assimp %d" % (name, scene["triangles_read"], count))
             # assimp's PLY has 6 to 7 significant digits
@@ -124,7 +127,7 @@ def case_assimp_obj_set(lumiere, source):
                    "%s: area %r, assimp %r" % (name, scene["area_m2"], area))
             size = max(hi[k] - lo[k] for k in range(3))
             for ours, theirs in ((scene["bounds_min"], lo), (scene["bounds_max"], hi)):
-                expect(all(abs(ours[k] - theirs[k]) <= 1e-5 * size for k in range(3)),
+                expect(all(abs(ours[k] - theirs[k]) <= 1e-5 * size + 1e-3 for k in range(3)),
                        "%s: bounds %r, assimp %r" % (name, ours, theirs))
             read += 1
     print("assimp OBJ set: %d read as assimp reads them, %d refused with a clear error" % (read, refused))
