@@ -196,7 +196,7 @@ std::vector<OrientationRepair> RepairOrientation(Scene* scene) {
 namespace {
 
 struct Corner {
-  int position, texcoord, normal;
+  int position, texcoord;
 };
 
 // The texture coordinate of a corner (NaN for none), for comparing two faces'.
@@ -228,8 +228,7 @@ std::vector<Corner> Outline(const Object& object, const std::vector<int>& region
       const int a = id[poly.position[k]], b = id[poly.position[(k + 1) % n]];
       if (directed[DirectedKey(a, b)] != 1) return {};
       if (directed.count(DirectedKey(b, a))) continue;  // inside the region
-      if (!next.emplace(a, std::make_pair(Corner{poly.position[k], poly.texcoord[k], poly.normal[k]}, b))
-               .second)
+      if (!next.emplace(a, std::make_pair(Corner{poly.position[k], poly.texcoord[k]}, b)).second)
         return {};  // two boundary edges leave one vertex
       ++boundary;
     }
@@ -275,8 +274,8 @@ std::vector<Corner> WithoutStraightCorners(const Scene& scene, std::vector<Corne
 }
 
 // The plane a region keeps to. Exact: the seed's own, faces within
-// kCoplanarAngle and `distance` of it. Near (`near`): the area-weighted
-// least-squares plane of the faces taken so far, faces within
+// kCoplanarAngle and `distance` of it. Near (`near`): the plane of the
+// faces taken so far (their area-weighted mean normal and centre), faces within
 // kNearPlanarAngle and kNearPlanarDistance of it.
 struct RegionPlane {
   Eigen::Vector3d weighted_normal = Eigen::Vector3d::Zero(), weighted_centre = Eigen::Vector3d::Zero();
