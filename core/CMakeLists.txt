@@ -31,6 +31,7 @@ lumiere_test(lumiere_core_test
     io/material_model_test.cpp
     io/obj_reader_test.cpp
     io/response_test.cpp
+    render/clusters_test.cpp
     render/form_factor_test.cpp
     render/hierarchical_test.cpp
     render/radiosity_test.cpp

@@ -61,7 +61,10 @@ Rendered RenderHierarchical(const Scene& scene, const TagSet* tags, const Camera
   const HierarchicalRadiosity solution(scene, materials.rho, options, &occluders, &materials.Ke,
                                        line.Stage("hierarchical radiosity"));
   clock.Lap("hierarchy", "hierarchy");
-  out.mesh = std::make_unique<Mesh>(BuildMesh(scene, forward.radiosity.mesh));
+  // Sampled polygon by polygon (HierarchicalRadiosity::LeafAt): no clusters.
+  MeshOptions sampled = forward.radiosity.mesh;
+  sampled.cluster = false;
+  out.mesh = std::make_unique<Mesh>(BuildMesh(scene, sampled));
   out.tracer = std::make_unique<SurfaceTracer>(scene, tags, *out.mesh, forward.synthetic);
   out.pixels = out.tracer->TraceCamera(camera, cam_from_world, line.Stage("pixels"));
   line.Done();

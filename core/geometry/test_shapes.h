@@ -1,7 +1,9 @@
 // OBJ text of small shapes shared by the tests of the merge
-// (core/geometry/surfaces_test.cpp) and of shading (core/render/synthetic_test.cpp).
+// (core/geometry/surfaces_test.cpp), of shading (core/render/synthetic_test.cpp)
+// and of clusters (core/render/clusters_test.cpp).
 #pragma once
 
+#include <Eigen/Core>
 #include <cmath>
 #include <string>
 
@@ -19,6 +21,33 @@ inline std::string CurvedStripObj(bool smooth) {
            "\n";
   }
   return obj + (smooth ? "f 1//1 3//2 4//2 2//1\nf 3//2 5//3 6//3 4//2\n" : "f 1 3 4 2\nf 3 5 6 4\n");
+}
+
+// A UV sphere of radius r about the origin, `rings` x 2 `rings` faces wound
+// outward, with its exact normals as `vn` where `smooth`.
+inline std::string SphereObj(double r, int rings, bool smooth) {
+  std::string obj = "o ball\n";
+  const int segments = 2 * rings;
+  auto id = [&](int i, int j) { return i * segments + (j % segments) + 1; };
+  for (int i = 0; i <= rings; ++i)
+    for (int j = 0; j < segments; ++j) {
+      const double theta = M_PI * i / rings, phi = 2 * M_PI * j / segments;
+      const Eigen::Vector3d n(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi),
+                              std::cos(theta));
+      obj += "v " + std::to_string(r * n.x()) + " " + std::to_string(r * n.y()) + " " +
+             std::to_string(r * n.z()) + "\n";
+      if (smooth)
+        obj +=
+            "vn " + std::to_string(n.x()) + " " + std::to_string(n.y()) + " " + std::to_string(n.z()) + "\n";
+    }
+  auto corner = [&](int v) { return " " + std::to_string(v) + (smooth ? "//" + std::to_string(v) : ""); };
+  for (int i = 0; i < rings; ++i)
+    for (int j = 0; j < segments; ++j) {
+      const int a = id(i, j), b = id(i + 1, j), c = id(i + 1, j + 1), d = id(i, j + 1);
+      if (i > 0) obj += "f" + corner(a) + corner(b) + corner(d) + "\n";
+      if (i + 1 < rings) obj += "f" + corner(d) + corner(b) + corner(c) + "\n";
+    }
+  return obj;
 }
 
 }  // namespace lumiere

@@ -144,14 +144,11 @@ IndirectDerivatives ForwardModel::Derivatives(const std::vector<Eigen::Vector3d>
   // Per vertex: the area-weighted mean of the elements around it (VertexValues).
   out.vertex.assign(size_t(mesh.vertex_count) * m, Eigen::Vector3d::Zero());
   std::vector<double> weight(mesh.vertex_count, 0.0);
-  for (int i = 0; i < n; ++i) {
-    const Element& e = mesh.elements[i];
-    for (int c = 0; c < e.corners; ++c) {
-      for (int k = 0; k < m; ++k)
-        out.vertex[size_t(e.vertex[c]) * m + k] += e.area * indirect[size_t(i) * m + k];
-      weight[e.vertex[c]] += e.area;
-    }
-  }
+  for (int i = 0; i < n; ++i)
+    ForEachVertexWeight(mesh.elements[i], [&](int vertex, double w) {
+      for (int k = 0; k < m; ++k) out.vertex[size_t(vertex) * m + k] += w * indirect[size_t(i) * m + k];
+      weight[vertex] += w;
+    });
   for (int v = 0; v < mesh.vertex_count; ++v)
     if (weight[v] > 0)
       for (int k = 0; k < m; ++k) out.vertex[size_t(v) * m + k] /= weight[v];

@@ -97,6 +97,7 @@ HierarchicalRadiosity::HierarchicalRadiosity(const Scene& scene, const std::vect
   // polygon (core/render/mesh.h's meshing with no size limit).
   MeshOptions whole;
   whole.element_size = std::numeric_limits<double>::max() / 4;
+  whole.cluster = false;
   const Mesh top = BuildMesh(scene, whole);
   double emitted = 0, area = 0;
   for (const Element& e : top.elements) {

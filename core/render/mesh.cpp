@@ -2,12 +2,13 @@
 
 #include <cmath>
 #include <functional>
-#include <map>
 #include <stdexcept>
 #include <tuple>
+#include <unordered_map>
 
 #include "core/base/error.h"
 #include "core/base/format.h"
+#include "core/render/clusters.h"
 #include "core/render/form_factor.h"
 
 namespace lumiere {
@@ -18,6 +19,7 @@ void MeshOptions::Check() const {
 }
 
 std::vector<Eigen::Vector3d> Element::Points(int k) const {
+  if (Cluster()) return ClusterPoints(faces, k);
   if (corners == 3) return TrianglePoints({v[0], v[1], v[2]}, k);
   std::vector<Eigen::Vector3d> points;
   for (int i = 0; i < k; ++i)
@@ -59,6 +61,36 @@ bool ConvexPlanarQuad(const Scene& scene, const Polygon& p) {
   return true;
 }
 
+// The grid of a convex planar quadrilateral: nu x nv cells no longer than `size`.
+std::pair<int, int> QuadGrid(const Scene& scene, const Polygon& p, double size) {
+  const Eigen::Vector3d a = scene.positions[p.position[0]], b = scene.positions[p.position[1]],
+                        c = scene.positions[p.position[2]], d = scene.positions[p.position[3]];
+  const int nu = std::max(1, int(std::ceil(std::max((b - a).norm(), (c - d).norm()) / size - 1e-9)));
+  const int nv = std::max(1, int(std::ceil(std::max((d - a).norm(), (c - b).norm()) / size - 1e-9)));
+  return {nu, nv};
+}
+
+// The cuts of a triangle: n x n sub-triangles no longer than `size`.
+int TriangleCuts(const Scene& scene, const Triangle& t, double size) {
+  const Eigen::Vector3d a = scene.positions[t.v[0]], b = scene.positions[t.v[1]], c = scene.positions[t.v[2]];
+  const double longest = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
+  return std::max(1, int(std::ceil(longest / size - 1e-9)));
+}
+
+// How many elements the polygon is meshed into on its own (of any area).
+size_t OwnElements(const Scene& scene, const Object& object, const Polygon& p,
+                   const std::vector<int>& triangles, double size) {
+  if (ConvexPlanarQuad(scene, p)) {
+    const auto [nu, nv] = QuadGrid(scene, p, size);
+    return size_t(nu) * nv;
+  }
+  size_t count = 0;
+  for (int t : triangles)
+    count += size_t(TriangleCuts(scene, object.triangles[t], size)) *
+             TriangleCuts(scene, object.triangles[t], size);
+  return count;
+}
+
 // Calls `visit` with each element of non-zero area, object by object, until
 // it returns false.
 void ForEachElement(const Scene& scene, const MeshOptions& options,
@@ -79,15 +111,29 @@ void ForEachElement(const Scene& scene, const MeshOptions& options,
     std::vector<std::vector<int>> triangles_of(object.polygons.size());
     for (size_t t = 0; t < object.triangles.size(); ++t)
       triangles_of[object.triangles[t].polygon].push_back(int(t));
+    ObjectClusters clusters;
+    if (options.cluster) {
+      // Polygons whose own elements would average under an eighth of a full
+      // one: the regular cuts of a large triangle are a quarter or more (a
+      // right isosceles triangle's a quarter), a small face's or a thin
+      // strip's less (clusters.h).
+      std::vector<uint8_t> small(object.polygons.size(), 0);
+      const double eighth = options.element_size * options.element_size / 8;
+      for (size_t pi = 0; pi < object.polygons.size(); ++pi) {
+        const Polygon& p = object.polygons[pi];
+        small[pi] =
+            !scene.PolygonEmits(p) &&
+            p.area < eighth * double(OwnElements(scene, object, p, triangles_of[pi], options.element_size));
+      }
+      clusters = ClusterObject(scene, object, options.element_size, small);
+    }
     for (size_t pi = 0; pi < object.polygons.size() && more; ++pi) {
+      if (!clusters.clustered.empty() && clusters.clustered[pi]) continue;
       const Polygon& p = object.polygons[pi];
       if (ConvexPlanarQuad(scene, p)) {
         const Eigen::Vector3d a = scene.positions[p.position[0]], b = scene.positions[p.position[1]],
                               c = scene.positions[p.position[2]], d = scene.positions[p.position[3]];
-        const int nu = std::max(
-            1, int(std::ceil(std::max((b - a).norm(), (c - d).norm()) / options.element_size - 1e-9)));
-        const int nv = std::max(
-            1, int(std::ceil(std::max((d - a).norm(), (c - b).norm()) / options.element_size - 1e-9)));
+        const auto [nu, nv] = QuadGrid(scene, p, options.element_size);
         auto at = [&](int i, int j) {
           const double s = double(i) / nu, t = double(j) / nv;
           return Eigen::Vector3d((1 - s) * (1 - t) * a + s * (1 - t) * b + s * t * c + (1 - s) * t * d);
@@ -101,8 +147,7 @@ void ForEachElement(const Scene& scene, const MeshOptions& options,
         const Triangle& t = object.triangles[ti];
         const Eigen::Vector3d a = scene.positions[t.v[0]], b = scene.positions[t.v[1]],
                               c = scene.positions[t.v[2]];
-        const double longest = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
-        const int n = std::max(1, int(std::ceil(longest / options.element_size - 1e-9)));
+        const int n = TriangleCuts(scene, t, options.element_size);
         const Eigen::Vector3d e1 = (b - a) / n, e2 = (c - a) / n;
         for (int i = 0; i < n && more; ++i)
           for (int j = 0; i + j < n && more; ++j) {
@@ -111,6 +156,16 @@ void ForEachElement(const Scene& scene, const MeshOptions& options,
             if (i + j + 1 < n) add({q + e1, q + e1 + e2, q + e2, Eigen::Vector3d::Zero()}, 3, int(pi));
           }
       }
+    }
+    for (size_t c = 0; c < clusters.groups.size() && more; ++c) {
+      Element e = ClusterElement(int(o), clusters, c);
+      if (e.area > 0) more = visit(std::move(e));
+    }
+    for (int f : clusters.leftover) {
+      const ClusterFace& face = clusters.faces[f];
+      add({face.v[0].cast<double>(), face.v[1].cast<double>(), face.v[2].cast<double>(),
+           Eigen::Vector3d::Zero()},
+          3, clusters.polygon[f]);
     }
     if (!more) return;
   }
@@ -133,7 +188,7 @@ Mesh BuildMesh(const Scene& scene, const MeshOptions& options) {
       throw LimitError("the radiosity mesh at element size " + Significant(options.element_size, 3) +
                            " m needs more than " + std::to_string(options.max_elements) + " elements (" +
                            options.max_elements_why + "; the model has " +
-                           std::to_string(scene.TriangleCount()) + " triangles, each at least one element)",
+                           std::to_string(scene.TriangleCount()) + " triangles)",
                        "--max-memory raises the limit, a larger --element-size lowers the count");
   }
   Mesh mesh;
@@ -146,24 +201,39 @@ Mesh BuildMesh(const Scene& scene, const MeshOptions& options) {
   for (const Element& e : mesh.elements) ++mesh.object_begin[e.object + 1];
   for (size_t o = 0; o < scene.objects.size(); ++o) mesh.object_begin[o + 1] += mesh.object_begin[o];
   // Shared vertices: corners within 1e-7 m of each other, of one object, on
-  // elements whose normals agree within 1 degree.
-  std::map<std::tuple<long long, long long, long long, int>, std::vector<std::pair<int, Eigen::Vector3d>>>
-      buckets;
-  for (Element& e : mesh.elements) {
-    for (int c = 0; c < e.corners; ++c) {
-      const Eigen::Vector3d& p = e.v[c];
-      const auto key = std::make_tuple(std::llround(p.x() * 1e7), std::llround(p.y() * 1e7),
-                                       std::llround(p.z() * 1e7), e.object);
-      auto& bucket = buckets[key];
-      int id = -1;
-      for (const auto& [vertex, normal] : bucket)
-        if (normal.dot(e.normal) > std::cos(M_PI / 180)) id = vertex;
-      if (id < 0) {
-        id = mesh.vertex_count++;
-        bucket.emplace_back(id, e.normal);
-      }
-      e.vertex[c] = id;
+  // elements whose normals agree within 1 degree; a cluster's faces' corners
+  // among the object's clusters' faces whose fronts agree within
+  // kClusterCone (a curved surface interpolates across its clusters).
+  using Key = std::tuple<long long, long long, long long, int>;
+  struct KeyHash {
+    size_t operator()(const Key& k) const {
+      return std::hash<long long>()(std::get<0>(k) * 73856093LL ^ std::get<1>(k) * 19349663LL ^
+                                    std::get<2>(k) * 83492791LL ^ std::get<3>(k));
     }
+  };
+  std::unordered_map<Key, std::vector<std::pair<int, Eigen::Vector3d>>, KeyHash> buckets;
+  auto share = [&](const Eigen::Vector3d& p, int group, const Eigen::Vector3d& front, double agree) {
+    const Key key{std::llround(p.x() * 1e7), std::llround(p.y() * 1e7), std::llround(p.z() * 1e7), group};
+    auto& bucket = buckets[key];
+    int id = -1;
+    for (const auto& [vertex, normal] : bucket)
+      if (normal.dot(front) > agree) id = vertex;
+    if (id < 0) {
+      id = mesh.vertex_count++;
+      bucket.emplace_back(id, front);
+    }
+    return id;
+  };
+  const int objects = int(scene.objects.size());
+  for (Element& e : mesh.elements) {
+    for (ClusterFace& f : e.faces) {
+      const Eigen::Vector3f cross = (f.v[1] - f.v[0]).cross(f.v[2] - f.v[0]);
+      const Eigen::Vector3d front = cross.cast<double>().normalized();
+      for (int c = 0; c < 3; ++c)
+        f.vertex[c] = share(f.v[c].cast<double>(), objects + e.object, front, std::cos(kClusterCone));
+    }
+    if (e.Cluster()) continue;
+    for (int c = 0; c < e.corners; ++c) e.vertex[c] = share(e.v[c], e.object, e.normal, std::cos(M_PI / 180));
   }
   return mesh;
 }

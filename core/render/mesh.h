@@ -1,6 +1,8 @@
 // Meshing for radiosity: a planar convex quadrilateral becomes a grid of
 // quadrilateral elements, any other polygon its triangles split regularly;
-// no element edge is longer than `element_size`.
+// no element edge is longer than `element_size`. Small faces of one object
+// that turn by little become clusters (core/render/clusters.h), one element
+// each, so that the count follows the element size, not the tessellation.
 #pragma once
 
 #include <Eigen/Core>
@@ -19,7 +21,17 @@ struct MeshOptions {
   // any is stored; 0: no limit. `max_elements_why` says where it comes from.
   size_t max_elements = 0;
   std::string max_elements_why;
+  // Group small faces into clusters; false: each face is at least one
+  // element (the roots hierarchical radiosity refines).
+  bool cluster = true;
   void Check() const;
+};
+
+// A face a cluster element stands for: one triangle of the model.
+struct ClusterFace {
+  std::array<Eigen::Vector3f, 3> v;       // counter-clockwise seen from the front
+  std::array<int, 3> vertex{-1, -1, -1};  // shared mesh vertices of its corners
+  float area = 0;
 };
 
 struct Element {
@@ -31,9 +43,16 @@ struct Element {
   int object = 0;                             // index into Scene::objects
   int polygon = 0;                            // index into Object::polygons
   std::array<int, 4> vertex{-1, -1, -1, -1};  // shared mesh vertices of its corners
+  // A cluster's faces (core/render/clusters.h), where rays meet it and its
+  // points lie; v is then its planar proxy (what form factors integrate
+  // over: area is the proxy's, the faces' area projected onto its plane) and
+  // centroid a point on a face. Empty: the element is the polygon v.
+  std::vector<ClusterFace> faces;
+  bool Cluster() const { return !faces.empty(); }
 
   // k^2 points stratified over the element (a k x k grid of cell centres on a
-  // quadrilateral, the centroids of the k^2 sub-triangles on a triangle).
+  // quadrilateral, the centroids of the k^2 sub-triangles on a triangle, a
+  // cluster's by area over its faces).
   std::vector<Eigen::Vector3d> Points(int k) const;
 };
 
@@ -45,6 +64,18 @@ struct Mesh {
   // Elements of object o are [object_begin[o], object_begin[o + 1]).
   std::vector<int> object_begin;
 };
+
+// Calls visit(vertex, weight) for each mesh vertex an element's value
+// spreads to: its corners, or a cluster's faces' corners, by area.
+template <class Visit>
+void ForEachVertexWeight(const Element& e, Visit&& visit) {
+  if (e.Cluster()) {
+    for (const ClusterFace& f : e.faces)
+      for (int c = 0; c < 3; ++c) visit(f.vertex[c], double(f.area));
+    return;
+  }
+  for (int c = 0; c < e.corners; ++c) visit(e.vertex[c], e.area);
+}
 
 Mesh BuildMesh(const Scene& scene, const MeshOptions& options);
 

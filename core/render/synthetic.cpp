@@ -65,11 +65,18 @@ SurfaceTracer::SurfaceTracer(const Scene& scene, const TagSet* tags, const Mesh&
   const int n = int(mesh.elements.size());
   for (int i = 0; i < n; ++i) {
     const Element& e = mesh.elements[i];
+    if (e.Cluster()) {  // its faces, not its proxy
+      for (const ClusterFace& f : e.faces) {
+        tris.push_back({{f.v[0].cast<double>(), f.v[1].cast<double>(), f.v[2].cast<double>()}, i});
+        tri_vertices_.push_back(f.vertex);
+      }
+      continue;
+    }
     tris.push_back({{e.v[0], e.v[1], e.v[2]}, i});
-    tri_corners_.push_back({0, 1, 2});
+    tri_vertices_.push_back({e.vertex[0], e.vertex[1], e.vertex[2]});
     if (e.corners == 4) {
       tris.push_back({{e.v[0], e.v[2], e.v[3]}, i});
-      tri_corners_.push_back({0, 2, 3});
+      tri_vertices_.push_back({e.vertex[0], e.vertex[2], e.vertex[3]});
     }
   }
   for (size_t p = 0; p < papers.size(); ++p)
@@ -178,13 +185,15 @@ std::optional<SurfaceHit> SurfaceTracer::Trace(const Eigen::Vector3d& origin, co
     if (!hit->front) return std::nullopt;
   }
   const Element& e = mesh.elements[surface->surface];
-  const auto& corners = tri_corners_[surface->triangle];
   const double u = surface->barycentric.x(), v = surface->barycentric.y();
-  g->vertex[i] = {e.vertex[corners[0]], e.vertex[corners[1]], e.vertex[corners[2]]};
+  g->vertex[i] = tri_vertices_[surface->triangle];
   g->weight[i] = {float(u), float(v)};
-  const Eigen::Vector3d point = origin + hit->t * d + 1e-5 * e.normal;
+  // The face's own normal (a polygon's element lies in its plane; a
+  // cluster's proxy does not).
+  const Eigen::Vector3d flat = e.Cluster() ? surface->normal : e.normal;
+  const Eigen::Vector3d point = origin + hit->t * d + 1e-5 * flat;
   // Direct light by the shading normal, as a smooth-shaded face is lit.
-  const Eigen::Vector3d normal = ShadingNormal(e.object, origin, d, surface->t, e.normal);
+  const Eigen::Vector3d normal = ShadingNormal(e.object, origin, d, surface->t, flat);
   const size_t slots = emitters_.size();
   std::optional<OccluderPlanes::Sides> sides;  // the point's, once a polygon is seen
   for (const EmitterPolygon& ep : polygons_) {
@@ -194,14 +203,14 @@ std::optional<SurfaceHit> SurfaceTracer::Trace(const Eigen::Vector3d& origin, co
     // Rays only where an occluder can come between (the same visibility: raycaster.h).
     const bool may_occlude = planes_->MayOcclude(*sides, ep.sides);
     double visible;
-    if (normal != e.normal)
-      visible = ShadedVisibility(may_occlude ? shadows_.get() : nullptr, point, normal, e.normal, ep.samples);
+    if (normal != flat)
+      visible = ShadedVisibility(may_occlude ? shadows_.get() : nullptr, point, normal, flat, ep.samples);
     else
       visible = may_occlude ? Visibility(*shadows_, point, normal, ep.samples, 1e-4)
                             : UnoccludedVisibility(point, normal, ep.samples);
     g->g[i * slots + ep.slot] += float(f * visible);
   }
-  return SurfaceHit{point, normal, e.normal};
+  return SurfaceHit{point, normal, flat};
 }
 
 std::optional<SurfaceHit> SurfaceTracer::Shade(const Eigen::Vector3d& origin, const Eigen::Vector3d& d,
@@ -258,13 +267,11 @@ std::vector<Eigen::Vector3d> IndirectIrradiance(const RadiositySystem& system,
 std::vector<Eigen::Vector3d> VertexValues(const Mesh& mesh, const std::vector<Eigen::Vector3d>& per_element) {
   std::vector<Eigen::Vector3d> sum(mesh.vertex_count, Eigen::Vector3d::Zero());
   std::vector<double> weight(mesh.vertex_count, 0.0);
-  for (size_t i = 0; i < mesh.elements.size(); ++i) {
-    const Element& e = mesh.elements[i];
-    for (int c = 0; c < e.corners; ++c) {
-      sum[e.vertex[c]] += e.area * per_element[i];
-      weight[e.vertex[c]] += e.area;
-    }
-  }
+  for (size_t i = 0; i < mesh.elements.size(); ++i)
+    ForEachVertexWeight(mesh.elements[i], [&](int vertex, double w) {
+      sum[vertex] += w * per_element[i];
+      weight[vertex] += w;
+    });
   for (int v = 0; v < mesh.vertex_count; ++v)
     if (weight[v] > 0) sum[v] /= weight[v];
   return sum;

@@ -101,7 +101,7 @@ class SurfaceTracer {
   // Which shadow rays something can block (core/geometry/raycaster.h): the others are
   // not cast, with the same visibility.
   std::unique_ptr<OccluderPlanes> planes_;
-  std::vector<std::array<int, 3>> tri_corners_;  // which element corners each triangle spans
+  std::vector<std::array<int, 3>> tri_vertices_;  // the mesh vertices of each triangle's corners
   // The smooth-shaded faces as read (Scene::shading_faces; their surface the
   // object) and their corners' unit normals; none where the scene has none.
   std::unique_ptr<RayCaster> shading_;

@@ -228,16 +228,23 @@ def case_fifo_frame(lumiere, source):
 
 
 def case_many_triangles(lumiere, source):
-    """SAMPLE. An object of 10^5 triangles off one plane (bad_alloc after 8.7 s once): refused before
-    the form factors are allocated, naming the limit and the options."""
+    """SAMPLE. An object of 10^5 triangles off one plane, its slopes up to 40 degrees (bad_alloc
+    after 8.7 s once; refused later, each triangle at least one element): its small faces are
+    clustered into a few hundred elements, so it renders (about 6 s); hierarchical radiosity (whose
+    roots are the triangles) is refused before any link. (case_element_limit refuses a mesh over
+    the memory allowed.)"""
     with tempfile.TemporaryDirectory() as tmp:
         bundle = room(source, tmp)
         append_grid(os.path.join(bundle, "scene.obj"), "dense", 224, bumps=0.002)
+        materials = diffuse_materials(bundle, tmp)
         start = time.monotonic()
-        p = lumiere_run(lumiere, "recover", bundle, "--out", os.path.join(tmp, "o"), timeout=60)
-        refused(p, "size limit", "triangles, each at least one element", "--max-memory", "--element-size")
-        print(f"refused after {time.monotonic() - start:.1f} s")
-        p = lumiere_run(lumiere, "render", bundle, "--materials", diffuse_materials(bundle, tmp), "--out",
+        p = lumiere_run(lumiere, "render", bundle, "--materials", materials, "--out", os.path.join(tmp, "r.exr"),
+                        "--json", "--quiet", timeout=120)
+        expect(p.returncode == 0, p.stderr[-2000:])
+        elements = json.loads(p.stdout)["elements"]
+        print(f"rendered with {elements} elements in {time.monotonic() - start:.1f} s")
+        expect(elements < 2000, elements)  # the room alone has 1017
+        p = lumiere_run(lumiere, "render", bundle, "--materials", materials, "--out",
                         os.path.join(tmp, "h.exr"), "--method", "hierarchical", timeout=60)
         refused(p, "size limit", "roots", "--max-memory")  # before any link
 

@@ -129,15 +129,20 @@ def case_quick(lumiere, source):
             expect(float(rows[("abuffer", cells)]["l1_vs_raycast"]) < float(rows[("zbuffer", cells)]["l1_vs_raycast"]),
                    (rows[("abuffer", cells)], rows[("zbuffer", cells)]))
 
-        # Tessellation: the model as written and cut (planar) into 10x and 40x its triangles; the
-        # cuts merge back, so every object keeps its model and rd moves by under 0.005.
+        # Tessellation: room_diffuse as written and cut (planar) into 10x and 40x its triangles (the
+        # cuts merge back, so every object keeps its model and rd moves by under 0.005), and
+        # room_curved as written and with its ball cut 2 x 2 onto the sphere (clustered: the same
+        # models, rd within the goal's 0.005 too).
         rows = tables["tessellation.csv"]
-        expect([r["cut"] for r in rows] == ["as written", "planar", "planar"], rows)
+        expect([(r["fixture"], r["cut"]) for r in rows] ==
+               [("room_diffuse", "as written"), ("room_diffuse", "planar"), ("room_diffuse", "planar"),
+                ("room_curved", "as written"), ("room_curved", "curved")], rows)
         counts = [int(r["triangles"]) for r in rows]
-        expect(counts[1] >= 8 * counts[0] and counts[2] >= 3 * counts[1], counts)
+        expect(counts[1] >= 8 * counts[0] and counts[2] >= 3 * counts[1] and counts[4] >= 3 * counts[3], counts)
         for r in rows:
             expect(r["failure"] == "" and float(r["rd_shift"]) <= 0.005 and r["models_changed"] == "0", r)
             expect(float(r["seconds"]) > 0 and float(r["peak_mib"]) > 10, r)
+        expect(set(doc["tessellation"]["slopes"]) == {"planar", "curved"}, doc["tessellation"]["slopes"])
 
         # The service: every measurement made, no request failed, both captures recovered (a failed
         # capture is in the summary's failures), frames reached the viewers.
