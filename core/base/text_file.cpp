@@ -9,8 +9,8 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <map>
 #include <mutex>
-#include <set>
 #include <sstream>
 #include <system_error>
 
@@ -59,21 +59,22 @@ std::string ReadTextFile(const std::filesystem::path& path, const std::string& s
 namespace {
 
 // What this process has staged and not yet committed or removed
-// (RemoveStagedOutputs): paths, each removed as a whole.
+// (RemoveStagedOutputs): paths, each removed as a whole, each with the
+// staging folder it locks (a lock; empty for the others).
 // Never destroyed: the signal watchdog may read them while the process's
 // statics are being destroyed.
 std::mutex& StagedMutex() {
   static std::mutex* mutex = new std::mutex;
   return *mutex;
 }
-std::set<std::string>& Staged() {
-  static std::set<std::string>* staged = new std::set<std::string>;
+std::map<std::string, std::string>& Staged() {
+  static std::map<std::string, std::string>* staged = new std::map<std::string, std::string>;
   return *staged;
 }
-void Stage(const std::filesystem::path& path, bool staged) {
+void Stage(const std::filesystem::path& path, bool staged, const std::filesystem::path& locks = {}) {
   const std::lock_guard<std::mutex> lock(StagedMutex());
   if (staged)
-    Staged().insert(path.string());
+    Staged()[path.string()] = locks.string();
   else
     Staged().erase(path.string());
 }
@@ -221,13 +222,10 @@ void RemoveStagedOutputs() {
   // Folders and files first; a staging folder's lock only once the folder is
   // gone (a lock without its folder would hide a leftover from the next run).
   std::error_code ec;
-  for (const std::string& path : Staged())
-    if (path.size() < 5 || path.compare(path.size() - 5, 5, ".lock") != 0)
-      std::filesystem::remove_all(path, ec);
-  for (const std::string& path : Staged())
-    if (path.size() >= 5 && path.compare(path.size() - 5, 5, ".lock") == 0 &&
-        !std::filesystem::exists(path.substr(0, path.size() - 5), ec))
-      std::filesystem::remove(path, ec);
+  for (const auto& [path, locked] : Staged())
+    if (locked.empty()) std::filesystem::remove_all(path, ec);
+  for (const auto& [path, locked] : Staged())
+    if (!locked.empty() && !std::filesystem::exists(locked, ec)) std::filesystem::remove(path, ec);
   Staged().clear();
 }
 
@@ -256,7 +254,7 @@ StagedDir::StagedDir(const std::filesystem::path& final_path, const std::string&
   }
   if (lock_fd_ < 0)
     throw std::runtime_error("cannot lock " + lock_path_.string() + ": " + std::strerror(errno));
-  Stage(lock_path_, true);
+  Stage(lock_path_, true, staging_);
   Stage(staging_, true);
   try {
     std::error_code ec;

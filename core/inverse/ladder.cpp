@@ -150,7 +150,7 @@ std::vector<ObjectData> Gather(const ForwardModel& forward, const SpecularView& 
     d.texel.push_back(texel);
     const int seen = view.reflected.object[k];
     d.known.push_back(
-        seen < 0 || forward.scene().ObjectEmits(forward.scene().objects[seen]) ||
+        seen < 0 || forward.tracer().Emits(seen) ||
         (diffuse.objects[seen].role == ObjectRole::kDiffuse &&
          (diffuse.objects[seen].pixels > 0 || diffuse.objects[seen].pixels_through_mirror > 0)));
   }
@@ -472,7 +472,7 @@ class LadderRun {
       const Rung& r = out_.ladder[o].rungs[out_.ladder[o].chosen];
       if (!IsMirror(r, options_.min_mirror_rs)) continue;
       const int seen = view_.reflected.object[k];
-      if (seen < 0 || constraints->held[seen] || scene_.ObjectEmits(scene_.objects[seen])) continue;
+      if (seen < 0 || constraints->held[seen] || forward_.tracer().Emits(seen)) continue;
       constraints->mirror_entries.push_back(k);
       constraints->mirror_rd.push_back(r.rd);
       constraints->mirror_rs.push_back(r.rs);

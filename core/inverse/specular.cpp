@@ -165,7 +165,7 @@ bool MirrorSeesEmitter(const ForwardModel& forward, size_t pixel) {
   const auto seen = forward.tracer().shadows().Intersect(hit->point, MirrorDirection(*hit));
   const Scene& scene = forward.scene();
   return seen && seen->front && seen->surface < int(scene.objects.size()) &&
-         scene.ObjectEmits(scene.objects[seen->surface]);
+         forward.tracer().Emits(seen->surface);
 }
 
 std::vector<Eigen::Vector3d> ReflectedRadiance(const ForwardModel& forward, const SpecularView& view,

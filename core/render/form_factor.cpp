@@ -113,13 +113,21 @@ double PolygonToPolygonFormFactor(const std::vector<Eigen::Vector3d>& receiver,
 
 double Visibility(const RayCaster& caster, const Eigen::Vector3d& x, const Eigen::Vector3d& n,
                   const std::vector<Eigen::Vector3d>& targets, double epsilon) {
+  return ShadedVisibility(&caster, x, n, n, targets, epsilon);
+}
+
+double ShadedVisibility(const RayCaster* caster, const Eigen::Vector3d& x, const Eigen::Vector3d& shading,
+                        const Eigen::Vector3d& face, const std::vector<Eigen::Vector3d>& targets,
+                        double epsilon) {
   int visible = 0, counted = 0;
   for (const Eigen::Vector3d& target : targets) {
     const Eigen::Vector3d d = target - x;
-    if (d.dot(n) <= 0) continue;
+    if (d.dot(shading) <= 0) continue;
     ++counted;
+    if (d.dot(face) <= 0) continue;
     const double length = d.norm();
-    if (length <= 2 * epsilon || !caster.Occluded(x, d / length, epsilon, length - epsilon)) ++visible;
+    if (!caster || length <= 2 * epsilon || !caster->Occluded(x, d / length, epsilon, length - epsilon))
+      ++visible;
   }
   return counted ? double(visible) / counted : 0.0;
 }

@@ -45,6 +45,15 @@ std::vector<Eigen::Vector3d> TrianglePoints(const std::array<Eigen::Vector3d, 3>
 double Visibility(const RayCaster& caster, const Eigen::Vector3d& x, const Eigen::Vector3d& n,
                   const std::vector<Eigen::Vector3d>& targets, double epsilon = 1e-4);
 
+// Visibility from a smooth-shaded point: the targets in front of its shading
+// plane (normal `shading`) are counted, as above, and those behind the
+// face's own plane (normal `face`) are blocked by the face itself, which the
+// rays, leaving x at epsilon, would step over. `caster` null: nothing else
+// can be in the way (OccluderPlanes). Visibility is the case shading = face.
+double ShadedVisibility(const RayCaster* caster, const Eigen::Vector3d& x, const Eigen::Vector3d& shading,
+                        const Eigen::Vector3d& face, const std::vector<Eigen::Vector3d>& targets,
+                        double epsilon = 1e-4);
+
 // Area-to-area visibility: the fraction of the rays from origins[a] to
 // targets[(a + shift) % m] that are unoccluded, one ray per origin (origins
 // spread over the receiver, targets over the emitter; a receiver partly

@@ -20,29 +20,6 @@ void SyntheticOptions::Check() const {
     throw std::invalid_argument("emitter samples must be 1 to 16");
 }
 
-namespace {
-
-// Visibility from a smooth-shaded point: the targets in front of its shading
-// plane are counted (as Visibility counts those in front of its plane), and
-// those behind the face's own plane are blocked by the face itself, which the
-// shadow rays, leaving the point at 1e-4 m, would step over. `caster` null:
-// nothing else can be in the way (OccluderPlanes).
-double ShadedVisibility(const RayCaster* caster, const Eigen::Vector3d& x, const Eigen::Vector3d& shading,
-                        const Eigen::Vector3d& face, const std::vector<Eigen::Vector3d>& targets) {
-  int visible = 0, counted = 0;
-  for (const Eigen::Vector3d& target : targets) {
-    const Eigen::Vector3d d = target - x;
-    if (d.dot(shading) <= 0) continue;
-    ++counted;
-    if (d.dot(face) <= 0) continue;
-    const double length = d.norm();
-    if (!caster || length <= 2e-4 || !caster->Occluded(x, d / length, 1e-4, length - 1e-4)) ++visible;
-  }
-  return counted ? double(visible) / counted : 0.0;
-}
-
-}  // namespace
-
 struct SurfaceTracer::EmitterPolygon {
   int slot;
   std::vector<Eigen::Vector3d> loop;
@@ -86,8 +63,10 @@ SurfaceTracer::SurfaceTracer(const Scene& scene, const TagSet* tags, const Mesh&
   ShadingFaces(scene);
   shadows_ = std::make_unique<RayCaster>(scene, papers);
   planes_ = std::make_unique<OccluderPlanes>(*shadows_);
+  emits_.assign(scene.objects.size(), 0);
   for (size_t o = 0; o < scene.objects.size(); ++o) {
     if (!scene.ObjectEmits(scene.objects[o])) continue;
+    emits_[o] = 1;
     emitters_.push_back(int(o));
     for (size_t p = 0; p < scene.objects[o].polygons.size(); ++p) {
       const Polygon& polygon = scene.objects[o].polygons[p];
@@ -116,8 +95,9 @@ SurfaceTracer::SurfaceTracer(const Scene& scene, const TagSet* tags, const Mesh&
 SurfaceTracer::~SurfaceTracer() = default;
 
 void SurfaceTracer::ShadingFaces(const Scene& scene) {
-  const std::vector<ShadingFace> faces =
-      scene.shading_faces.empty() ? CornerNormalFaces(scene) : scene.shading_faces;
+  std::vector<ShadingFace> computed;
+  if (scene.shading_faces.empty()) computed = CornerNormalFaces(scene);
+  const std::vector<ShadingFace>& faces = scene.shading_faces.empty() ? computed : scene.shading_faces;
   if (faces.empty()) return;
   std::vector<RayCaster::Tri> tris;
   for (const ShadingFace& f : faces) {

@@ -93,6 +93,8 @@ class SurfaceTracer {
                             const Progress& progress = {}) const;
   const RayCaster& shadows() const { return *shadows_; }
   const std::vector<int>& emitters() const { return emitters_; }
+  // Whether object o emits (Scene::ObjectEmits, kept: that looks at every polygon).
+  bool Emits(int o) const { return emits_[o] != 0; }
 
  private:
   struct EmitterPolygon;
@@ -113,6 +115,7 @@ class SurfaceTracer {
   Eigen::Vector3d ShadingNormal(int object, const Eigen::Vector3d& origin, const Eigen::Vector3d& d, double t,
                                 const Eigen::Vector3d& flat) const;
   std::vector<int> emitters_;
+  std::vector<uint8_t> emits_;  // per object
   std::vector<EmitterPolygon> polygons_;
 };
 
