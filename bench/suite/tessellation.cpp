@@ -259,10 +259,8 @@ Section Tessellation(const BenchSettings& s, const Machine& machine, Steps& step
   chart.x_label = "triangles in scene.obj";
   chart.y_label = "seconds (whole recover process)";
   chart.notes = {
-      "planar: cuts of " + fixture + " that keep the geometry (merged back into the written polygons); " +
-          "jitter 0.5 mm: merged back as near-planar (within 1 mm of the outline's plane); curved: " +
-          curved + "'s ball cut finer (clustered)",
-      machine.Line()};
+      "planar: " + fixture + " cut, the geometry kept (merged back); jitter 0.5 mm: merged back near-planar",
+      "curved: " + curved + "'s ball cut finer onto its sphere (its faces clustered)", machine.Line()};
   // Each series: the as-written run of its fixture, then its cuts.
   std::map<std::string, ChartSeries> time_of, memory_of;
   const std::vector<std::string> kinds = {"planar", "jitter 0.5 mm", "curved"};
