@@ -133,7 +133,8 @@ void ForEachElement(const Scene& scene, const MeshOptions& options,
       if (ConvexPlanarQuad(scene, p)) {
         const Eigen::Vector3d a = scene.positions[p.position[0]], b = scene.positions[p.position[1]],
                               c = scene.positions[p.position[2]], d = scene.positions[p.position[3]];
-        const auto [nu, nv] = QuadGrid(scene, p, options.element_size);
+        const std::pair<int, int> grid = QuadGrid(scene, p, options.element_size);
+        const int nu = grid.first, nv = grid.second;  // (a lambda below reads them: no structured binding)
         auto at = [&](int i, int j) {
           const double s = double(i) / nu, t = double(j) / nv;
           return Eigen::Vector3d((1 - s) * (1 - t) * a + s * (1 - t) * b + s * t * c + (1 - s) * t * d);
