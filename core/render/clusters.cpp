@@ -3,9 +3,9 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
-#include <climits>
 #include <cmath>
 #include <limits>
+#include <queue>
 
 namespace lumiere {
 namespace {
@@ -66,61 +66,89 @@ void Proxy(const std::vector<ClusterFace>& faces, const Eigen::Vector3d& sum, co
   e->area = 4 * h1 * h2;
 }
 
+// The triangle (a, b, c) halved across its longest edge until no edge is
+// longer than `piece` (a sliver gives about 2 L / piece pieces, not the
+// (L / piece)^2 of a regular cut); each piece keeps the triangle's winding.
+void Bisect(Eigen::Vector3d a, Eigen::Vector3d b, Eigen::Vector3d c, double piece, int polygon,
+            ObjectClusters* out) {
+  std::vector<std::array<Eigen::Vector3d, 3>> stack{{a, b, c}};
+  while (!stack.empty()) {
+    const auto t = stack.back();
+    stack.pop_back();
+    const double ab = (t[1] - t[0]).squaredNorm(), bc = (t[2] - t[1]).squaredNorm(),
+                 ca = (t[0] - t[2]).squaredNorm();
+    if (std::max({ab, bc, ca}) > piece * piece) {
+      // Rotate so that the longest edge is (p, q), r opposite.
+      const int k = ab >= bc && ab >= ca ? 0 : bc >= ca ? 1 : 2;
+      const Eigen::Vector3d p = t[k], q = t[(k + 1) % 3], r = t[(k + 2) % 3], m = 0.5 * (p + q);
+      stack.push_back({p, m, r});
+      stack.push_back({m, q, r});
+      continue;
+    }
+    ClusterFace f;
+    f.v = {t[0].cast<float>(), t[1].cast<float>(), t[2].cast<float>()};
+    f.area = float(0.5 * (t[1] - t[0]).cross(t[2] - t[0]).norm());
+    if (!(f.area > 0)) continue;
+    out->faces.push_back(f);
+    out->polygon.push_back(polygon);
+  }
+}
+
+// Which pieces meet at each corner (corners within 0.1 micrometre are one:
+// files that repeat a position for each face meet as those that share it).
+struct Corners {
+  std::vector<std::array<int, 3>> of;  // per piece, its corners' ids
+  std::vector<int> start, piece;       // corner c's pieces: piece[start[c]] .. piece[start[c + 1] - 1]
+};
+
+Corners MeetAt(const std::vector<ClusterFace>& faces) {
+  using Key = std::array<long long, 3>;
+  std::vector<std::pair<Key, int>> at;  // (corner, 3 piece + k)
+  at.reserve(3 * faces.size());
+  for (size_t f = 0; f < faces.size(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3f& x = faces[f].v[k];
+      at.push_back({Key{std::llround(double(x.x()) * 1e7), std::llround(double(x.y()) * 1e7),
+                        std::llround(double(x.z()) * 1e7)},
+                    int(3 * f + k)});
+    }
+  std::sort(at.begin(), at.end());
+  Corners out;
+  out.of.resize(faces.size());
+  out.piece.reserve(at.size());
+  for (size_t i = 0; i < at.size(); ++i) {
+    if (i == 0 || at[i].first != at[i - 1].first) out.start.push_back(int(i));
+    out.of[at[i].second / 3][at[i].second % 3] = int(out.start.size()) - 1;
+    out.piece.push_back(at[i].second / 3);
+  }
+  out.start.push_back(int(at.size()));
+  return out;
+}
+
 }  // namespace
 
 ObjectClusters ClusterObject(const Scene& scene, const Object& object, double element_size,
                              const std::vector<uint8_t>& small) {
   ObjectClusters out;
   out.clustered.assign(object.polygons.size(), 0);
-  // The pieces: each triangle of a small polygon, cut regularly into pieces
-  // no longer than half the element size (a thin polygon's too).
-  const double piece = element_size / 2;
-  for (const Triangle& t : object.triangles) {
-    if (!small[t.polygon]) continue;
-    const Eigen::Vector3d a = scene.positions[t.v[0]], b = scene.positions[t.v[1]],
-                          c = scene.positions[t.v[2]];
-    const double longest = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
-    const int n = std::max(1, int(std::ceil(longest / piece - 1e-9)));
-    const Eigen::Vector3d e1 = (b - a) / n, e2 = (c - a) / n;
-    auto add = [&](const Eigen::Vector3d& p, const Eigen::Vector3d& q, const Eigen::Vector3d& r) {
-      ClusterFace f;
-      f.v = {p.cast<float>(), q.cast<float>(), r.cast<float>()};
-      f.area = float(0.5 * (q - p).cross(r - p).norm());
-      if (!(f.area > 0)) return;
-      out.faces.push_back(f);
-      out.polygon.push_back(t.polygon);
-    };
-    for (int i = 0; i < n; ++i)
-      for (int j = 0; i + j < n; ++j) {
-        const Eigen::Vector3d q = a + i * e1 + j * e2;
-        add(q, q + e1, q + e2);
-        if (i + j + 1 < n) add(q + e1, q + e1 + e2, q + e2);
-      }
-  }
+  // The pieces: each triangle of a small polygon halved until no edge is
+  // longer than half the element size.
+  for (const Triangle& t : object.triangles)
+    if (small[t.polygon])
+      Bisect(scene.positions[t.v[0]], scene.positions[t.v[1]], scene.positions[t.v[2]], element_size / 2,
+             t.polygon, &out);
   const size_t n = out.faces.size();
   std::vector<Box> boxes(n);
-  std::vector<Eigen::Vector3f> fronts(n);
-  // (corner, face) of each piece's corners, sorted: its neighbours are the
-  // pieces with a corner within 0.1 micrometre of one of its own (files that
-  // repeat a position for each face meet as those that share it).
-  using Corner = std::array<long long, 3>;
-  auto corner = [](const Eigen::Vector3f& x) {
-    return Corner{std::llround(double(x.x()) * 1e7), std::llround(double(x.y()) * 1e7),
-                  std::llround(double(x.z()) * 1e7)};
-  };
-  std::vector<std::pair<Corner, int>> at;
-  at.reserve(3 * n);
+  std::vector<Eigen::Vector3f> fronts(n), centres(n);
   for (size_t f = 0; f < n; ++f) {
     const ClusterFace& face = out.faces[f];
-    for (const Eigen::Vector3f& v : face.v) {
-      boxes[f].Add(v.cast<double>());
-      at.emplace_back(corner(v), int(f));
-    }
+    for (const Eigen::Vector3f& v : face.v) boxes[f].Add(v.cast<double>());
     fronts[f] = (face.v[1] - face.v[0]).cross(face.v[2] - face.v[0]).normalized();
+    centres[f] = (face.v[0] + face.v[1] + face.v[2]) / 3.0f;
   }
-  std::sort(at.begin(), at.end());
+  const Corners corners = MeetAt(out.faces);
   const double keep = std::cos(kClusterCone), turn = std::cos(2 * kClusterCone);
-  std::vector<int> owner(n, -1), seen(n, -1);
+  std::vector<int> owner(n, -1), seen(n, -1), corner_seen(corners.start.size(), -1);
   for (size_t seed = 0; seed < n; ++seed) {
     if (owner[seed] >= 0) continue;
     const int id = int(seed);
@@ -132,31 +160,42 @@ ObjectClusters ClusterObject(const Scene& scene, const Object& object, double el
     Eigen::Vector3d sum = double(out.faces[seed].area) * fronts[seed].cast<double>();
     double area = out.faces[seed].area;
     bool several = false;  // of more than one polygon
-    // Grown breadth first; a neighbour turned too far from the mean, one that
-    // would leave the mean plane less than cos(kClusterCone) of the area, or
-    // one that would make the box too large stays for another cluster.
-    for (size_t q = 0; q < group.size(); ++q)
-      for (const Eigen::Vector3f& v : out.faces[group[q]].v) {
-        const Corner key = corner(v);
-        for (auto it = std::lower_bound(at.begin(), at.end(), std::make_pair(key, INT_MIN));
-             it != at.end() && it->first == key; ++it) {
-          const int f = it->second;
-          if (owner[f] >= 0 || seen[f] == id) continue;
-          seen[f] = id;
-          const Eigen::Vector3d front = fronts[f].cast<double>();
-          const double a = out.faces[f].area;
-          if (front.dot(sum) < turn * sum.norm() || (sum + a * front).norm() < keep * (area + a)) continue;
-          Box grown = box;
-          grown.Add(boxes[f]);
-          if (grown.Diagonal() > element_size) continue;
-          box = grown;
-          sum += a * front;
-          area += a;
-          owner[f] = id;
-          group.push_back(f);
-          several = several || out.polygon[f] != out.polygon[seed];
+    // Grown nearest first (a compact patch, not a breadth-first spray of
+    // slivers), each corner's pieces looked at once per cluster. A neighbour
+    // turned too far from the mean, one that would leave the mean plane less
+    // than cos(kClusterCone) of the area, or one that would make the box too
+    // large stays for another cluster.
+    std::priority_queue<std::pair<float, int>, std::vector<std::pair<float, int>>, std::greater<>> next;
+    auto reach = [&](int f) {
+      for (int c : corners.of[f]) {
+        if (corner_seen[c] == id) continue;
+        corner_seen[c] = id;
+        for (int i = corners.start[c]; i < corners.start[c + 1]; ++i) {
+          const int g = corners.piece[i];
+          if (owner[g] >= 0 || seen[g] == id) continue;
+          seen[g] = id;
+          next.push({(centres[g] - centres[seed]).squaredNorm(), g});
         }
       }
+    };
+    reach(id);
+    while (!next.empty()) {
+      const int f = next.top().second;
+      next.pop();
+      const Eigen::Vector3d front = fronts[f].cast<double>();
+      const double a = out.faces[f].area;
+      if (front.dot(sum) < turn * sum.norm() || (sum + a * front).norm() < keep * (area + a)) continue;
+      Box grown = box;
+      grown.Add(boxes[f]);
+      if (grown.Diagonal() > std::sqrt(2.0) * element_size) continue;
+      box = grown;
+      sum += a * front;
+      area += a;
+      owner[f] = id;
+      group.push_back(f);
+      several = several || out.polygon[f] != out.polygon[seed];
+      reach(f);
+    }
     // One polygon's pair of pieces is its own element as well: a cluster
     // keeps several polygons, or three pieces or more of one.
     if (several || group.size() >= 3) {
@@ -221,11 +260,13 @@ std::vector<Eigen::Vector3d> ClusterPoints(const std::vector<ClusterFace>& faces
   for (int s = 0; s < count; ++s) {
     const double at = (s + 0.5) / count * total;
     while (f + 1 < faces.size() && before + faces[f].area < at) before += faces[f++].area;
-    // The sample's share of face f, warped to a point spread over it.
+    // The sample's share of face f and a second coordinate from the golden
+    // ratio's sequence, warped to a point of the triangle (uniform in area).
     const double r = std::sqrt(std::clamp((at - before) / faces[f].area, 0.0, 1.0));
+    const double w = std::fmod(0.5 + s * 0.6180339887498949, 1.0);
     const Eigen::Vector3d v0 = faces[f].v[0].cast<double>(), v1 = faces[f].v[1].cast<double>(),
                           v2 = faces[f].v[2].cast<double>();
-    points.push_back((1 - r) * v0 + 0.5 * r * (v1 + v2));
+    points.push_back((1 - r) * v0 + r * (1 - w) * v1 + r * w * v2);
   }
   return points;
 }

@@ -8,11 +8,11 @@
 // area: small faces and thin strips), of at least two polygons or three
 // pieces, whose area projected onto their mean plane is at least
 // cos(kClusterCone) of their area, none turned more than twice kClusterCone
-// from their mean, and whose bounding box has a diagonal no longer than the
-// element size. It is one element (one radiosity unknown): its faces,
-// the model's own triangles, are what rays meet and where its sample points
-// lie; a planar proxy rectangle (the faces' mean plane, the area their
-// fronts project onto it) is what its form factors integrate over.
+// from their mean, and whose bounding box has a diagonal no longer than a
+// full element's (a square of the element size: sqrt(2) times it). It is one element (one radiosity unknown):
+// its faces, the model's own triangles, are what rays meet and where its sample points lie; a planar proxy
+// rectangle (the faces' mean plane, the area their fronts project onto it) is what its form factors integrate
+// over.
 #pragma once
 
 #include <vector>
@@ -32,12 +32,13 @@ inline constexpr double kClusterCone = M_PI / 6;
 
 // An object's clusters.
 struct ObjectClusters {
-  // The pieces of its small polygons: each triangle cut regularly into
-  // pieces no longer than half the element size; their polygons.
+  // The pieces of its small polygons: each triangle halved across its
+  // longest edge until no edge is longer than half the element size; their
+  // polygons.
   std::vector<ClusterFace> faces;
   std::vector<int> polygon;
   // The faces of each cluster: adjacent (a corner in common), of at least two
-  // polygons or three pieces, in the order grown.
+  // polygons or three pieces, in the order grown (nearest the first first).
   std::vector<std::vector<int>> groups;
   // Per polygon: some of its faces are in a cluster; its faces that are in
   // none are `leftover`, each its own element. The other polygons are meshed
@@ -45,8 +46,8 @@ struct ObjectClusters {
   std::vector<uint8_t> clustered;
   std::vector<int> leftover;
 };
-// small[p]: polygon p may be clustered (mesh.cpp: none emitting, and its own
-// elements would be under an eighth of element_size^2 on average).
+// small[p]: polygon p may be clustered (mesh.cpp: none emitting or textured,
+// and its own elements would be under an eighth of element_size^2 on average).
 ObjectClusters ClusterObject(const Scene& scene, const Object& object, double element_size,
                              const std::vector<uint8_t>& small);
 

@@ -63,7 +63,7 @@ TEST(Clusters, EveryFaceOnceWithinTheTurnAndTheSize) {
       for (const auto& v : f.v) lo = lo.cwiseMin(v.cast<double>()), hi = hi.cwiseMax(v.cast<double>());
       face_area += f.area;
     }
-    EXPECT_LE((hi - lo).norm(), options.element_size + 1e-6);
+    EXPECT_LE((hi - lo).norm(), std::sqrt(2.0) * options.element_size + 1e-6);
     // The proxy: its area the faces' projected onto its plane, at most theirs.
     double own = 0;
     Eigen::Vector3d projected = Eigen::Vector3d::Zero();
@@ -97,6 +97,35 @@ TEST(Clusters, TheCountFollowsTheElementSizeNotTheTessellation) {
   EXPECT_LT(double(fine), 1.5 * double(coarse));
   options.cluster = false;
   EXPECT_GT(BuildMesh(Sphere(0.5, 96), options).elements.size(), 18000u);  // each triangle its own
+}
+
+// A polygon of n corners on a circle of radius r in z = 0 (a fan of slivers
+// once triangulated), facing +z.
+Scene Disc(int n, double r) {
+  std::string obj = "o disc\n";
+  for (int k = 0; k < n; ++k)
+    obj += "v " + std::to_string(r * std::cos(2 * M_PI * k / n)) + " " +
+           std::to_string(r * std::sin(2 * M_PI * k / n)) + " 0\n";
+  obj += "f";
+  for (int k = 1; k <= n; ++k) obj += " " + std::to_string(k);
+  Warnings warnings;
+  return ParseObj(obj + "\n", "disc.obj", &warnings).scene;
+}
+
+// Slivers (a fan's) are halved along their length, not cut n x n, and the
+// clusters grow compact: the count follows the area, as a grid's would.
+TEST(Clusters, AFanOfSliversGivesAboutTheAreaOverTheElementSize) {
+  const Scene scene = Disc(2000, 1.9);
+  MeshOptions options;
+  options.element_size = 0.25;
+  const Mesh mesh = BuildMesh(scene, options);
+  const double area = M_PI * 1.9 * 1.9, full = options.element_size * options.element_size;
+  printf("%zu elements for %.1f m^2 (%.0f of a full element each)\n", mesh.elements.size(), area,
+         area / full);
+  EXPECT_LT(double(mesh.elements.size()), 4 * area / full);
+  double sum = 0;
+  for (const Element& e : mesh.elements) sum += e.Cluster() ? e.area : e.area;
+  EXPECT_NEAR(sum, area, 0.01 * area);  // flat: the proxies' areas are the pieces'
 }
 
 TEST(Clusters, PointsLieOnTheFacesSpreadByArea) {
@@ -134,7 +163,7 @@ TEST(Clusters, RowSumsAreOneInsideAClosedSphere) {
   ASSERT_LT(scene.objects[0].polygons[0].front.dot(scene.positions[scene.objects[0].polygons[0].position[0]]),
             0);
   RadiosityOptions options;
-  options.mesh.element_size = 0.5;
+  options.mesh.element_size = 0.35;
   const RayCaster caster(scene);
   const RadiositySystem system(scene, options, &caster);
   const int n = system.size();

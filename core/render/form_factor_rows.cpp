@@ -144,9 +144,18 @@ class HemicubeRows : public FormFactorRows {
         options_(options),
         samples_(options.hemicube_samples),
         hemicubes_([cells = options.hemicube_cells, buffer] { return Hemicube(cells, buffer); }) {
+    // A cluster is drawn as its faces (its proxy would leave gaps where the
+    // surface is: the cells between proxies of a curved object).
+    for (const Element& e : mesh.elements)
+      for (const ClusterFace& f : e.faces)
+        faces_.push_back({f.v[0].cast<double>(), f.v[1].cast<double>(), f.v[2].cast<double>()});
+    size_t face = 0;
     for (size_t j = 0; j < mesh.elements.size(); ++j) {
       const Element& e = mesh.elements[j];
-      polygons_.push_back({e.v.data(), e.corners, int(j)});
+      if (e.Cluster())
+        for (size_t k = 0; k < e.faces.size(); ++k) polygons_.push_back({faces_[face++].data(), 3, int(j)});
+      else
+        polygons_.push_back({e.v.data(), e.corners, int(j)});
       receiver_points_.push_back(e.Points(options.near_samples));
       emits_.push_back(scene.PolygonEmits(scene.objects[e.object].polygons[e.polygon]));
     }
@@ -200,7 +209,7 @@ class HemicubeRows : public FormFactorRows {
   std::vector<std::vector<Eigen::Vector3d>> receiver_points_;
   std::vector<uint8_t> emits_;
   int samples_;
-  std::vector<std::array<Eigen::Vector3d, 3>> extra_;
+  std::vector<std::array<Eigen::Vector3d, 3>> extra_, faces_;  // (faces_: the clusters')
   std::vector<HemicubePolygon> polygons_;
   mutable tbb::enumerable_thread_specific<Hemicube> hemicubes_;
 };

@@ -122,7 +122,7 @@ void ForEachElement(const Scene& scene, const MeshOptions& options,
       for (size_t pi = 0; pi < object.polygons.size(); ++pi) {
         const Polygon& p = object.polygons[pi];
         small[pi] =
-            !scene.PolygonEmits(p) &&
+            !scene.PolygonEmits(p) && !p.HasTexcoords() &&  // a texture's map needs its polygon's plane
             p.area < eighth * double(OwnElements(scene, object, p, triangles_of[pi], options.element_size));
       }
       clusters = ClusterObject(scene, object, options.element_size, small);
@@ -183,21 +183,23 @@ size_t CountElements(const Scene& scene, const MeshOptions& options, size_t stop
 
 Mesh BuildMesh(const Scene& scene, const MeshOptions& options) {
   options.Check();
-  if (options.max_elements > 0) {
-    const size_t count = CountElements(scene, options, options.max_elements);
-    if (count > options.max_elements)
-      throw LimitError("the radiosity mesh at element size " + Significant(options.element_size, 3) +
-                           " m needs more than " + std::to_string(options.max_elements) + " elements (" +
-                           options.max_elements_why + "; the model has " +
-                           std::to_string(scene.TriangleCount()) + " triangles)",
-                       "--max-memory raises the limit, a larger --element-size lowers the count");
-  }
   Mesh mesh;
   for (size_t o = 0; o <= scene.objects.size(); ++o) mesh.object_begin.push_back(0);
+  // Counted as they are made: refused at the first element over the limit,
+  // having stored no more than the limit (one pass: the clusters are not
+  // grown twice).
+  bool over = false;
   ForEachElement(scene, options, [&](Element&& e) {
+    if (options.max_elements > 0 && mesh.elements.size() >= options.max_elements) return !(over = true);
     mesh.elements.push_back(std::move(e));
     return true;
   });
+  if (over)
+    throw LimitError("the radiosity mesh at element size " + Significant(options.element_size, 3) +
+                         " m needs more than " + std::to_string(options.max_elements) + " elements (" +
+                         options.max_elements_why + "; the model has " +
+                         std::to_string(scene.TriangleCount()) + " triangles)",
+                     "--max-memory raises the limit, a larger --element-size lowers the count");
   // object_begin from the elements' objects (objects with no element have an empty range).
   for (const Element& e : mesh.elements) ++mesh.object_begin[e.object + 1];
   for (size_t o = 0; o < scene.objects.size(); ++o) mesh.object_begin[o + 1] += mesh.object_begin[o];

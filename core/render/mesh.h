@@ -17,8 +17,9 @@ namespace lumiere {
 
 struct MeshOptions {
   double element_size = 0.3;  // metres, the longest element edge
-  // BuildMesh refuses (LimitError) a mesh of more elements, counted before
-  // any is stored; 0: no limit. `max_elements_why` says where it comes from.
+  // BuildMesh refuses (LimitError) a mesh of more elements, counted as they
+  // are made (no more than this many are stored); 0: no limit.
+  // `max_elements_why` says where it comes from.
   size_t max_elements = 0;
   std::string max_elements_why;
   // Group small faces into clusters; false: each face is at least one
