@@ -7,7 +7,8 @@ lumiere_layer(lumiere_bench_metrics bench lumiere_core)
 
 add_executable(lumiere-bench suite/main.cpp suite/common.cpp suite/detection.cpp suite/form_factor_rows.cpp
                              suite/form_factors.cpp suite/forward_vs_cycles.cpp suite/radiosity.cpp
-                             suite/recovery_budget.cpp suite/scaling.cpp suite/serve.cpp suite/tessellation.cpp)
+                             suite/recovery_budget.cpp suite/scaling.cpp suite/serve.cpp suite/tessellation.cpp
+                             suite/family.cpp)
 lumiere_layer(lumiere-bench bench lumiere_cli lumiere_bench_metrics)
 target_link_libraries(lumiere-bench PRIVATE opencv_core opencv_imgproc PkgConfig::HTTPLIB)
 set_target_properties(lumiere-bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/app)

@@ -257,6 +257,8 @@ ChildRun RunChild(const std::filesystem::path& program, const std::vector<std::s
 Section Serve(const BenchSettings& s, const Machine& machine, Steps& steps);
 // recover on one photo with its model cut into more triangles.
 Section Tessellation(const BenchSettings& s, const Machine& machine, Steps& steps);
+// The randomised room family (fixtures/random/): rungs, errors, reliability.
+Section Family(const BenchSettings& s, const Machine& machine, Steps& steps);
 // Item 1: form-factor error vs time per method on Howell's closed forms.
 Section FormFactors(const BenchSettings& s, const Machine& machine, Steps& steps);
 // Item 1 on the Cornell box: one form-factor row per method against ray casting's.

@@ -52,7 +52,7 @@ int BenchMain(int argc, char** argv, const std::function<bool()>& interrupted) {
   command->add_option(
       "--only", options->only,
       "Measure only these sections (form_factors, form_factor_rows, radiosity, scaling, detection, "
-      "forward_vs_cycles, recovery_budget, tessellation, serve)");
+      "forward_vs_cycles, recovery_budget, tessellation, family, serve)");
   command
       ->add_option("--fixtures", options->fixtures,
                    "The fixtures folder (cornell, room_diffuse); default: the source tree's")
@@ -85,14 +85,15 @@ int BenchMain(int argc, char** argv, const std::function<bool()>& interrupted) {
         {"forward_vs_cycles", [&] { return ForwardVsCycles(settings, machine, cornell, steps); }},
         {"recovery_budget", [&] { return RecoveryBudget(settings, machine, steps); }},
         {"tessellation", [&] { return Tessellation(settings, machine, steps); }},
+        {"family", [&] { return Family(settings, machine, steps); }},
         {"serve", [&] { return Serve(settings, machine, steps); }}};
     for (const std::string& name : options->only)
       if (std::none_of(items.begin(), items.end(), [&](const auto& item) { return item.first == name; }))
-        throw InputError(
-            "--only", "",
-            "'" + name +
-                "' is no section; expected one of form_factors, form_factor_rows, "
-                "radiosity, scaling, detection, forward_vs_cycles, recovery_budget, tessellation, serve");
+        throw InputError("--only", "",
+                         "'" + name +
+                             "' is no section; expected one of form_factors, form_factor_rows, "
+                             "radiosity, scaling, detection, forward_vs_cycles, recovery_budget, "
+                             "tessellation, family, serve");
     std::vector<Section> sections;
     std::vector<std::string> keys;
     for (const auto& [key, measure] : items)

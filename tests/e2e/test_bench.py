@@ -25,10 +25,11 @@ from harness import expect, main, run  # noqa: E402
 
 TABLES = ["form_factors.csv", "form_factors_summary.csv", "form_factor_rows.csv", "radiosity.csv", "hierarchical.csv",
           "scaling_elements.csv", "scaling_pixels.csv", "detection.csv", "forward_vs_cycles.csv",
-          "recovery_budget.csv", "tessellation.csv", "serve.csv"]
+          "recovery_budget.csv", "tessellation.csv", "family.csv", "family_rooms.csv", "family_confusion.csv",
+          "serve.csv"]
 CHARTS = ["form_factors.svg", "radiosity.svg", "scaling_elements.svg", "scaling_pixels.svg", "detection.svg",
           "forward_vs_cycles.svg", "recovery_budget.svg", "tessellation.svg",
-          "tessellation_memory.svg"]
+          "tessellation_memory.svg", "family.svg"]
 FORWARD_COLUMNS = ["renderer", "series", "setting", "value", "width", "height", "elements", "relative_error",
                    "seconds", "cpu_seconds", "timing", "default"]
 LUMIERE_SERIES = {"raycast_elements", "zbuffer", "abuffer", "hierarchical", "emitter_samples", "render_process"}
@@ -143,6 +144,21 @@ def case_quick(lumiere, source):
             expect(r["failure"] == "" and float(r["rd_shift"]) <= 0.005 and r["models_changed"] == "0", r)
             expect(float(r["seconds"]) > 0 and float(r["peak_mib"]) > 10, r)
         expect(set(doc["tessellation"]["slopes"]) == {"planar", "curved"}, doc["tessellation"]["slopes"])
+
+        # The randomised family (--quick: its first two tuning rooms): every room recovered and
+        # scored, each observed object on a row with its truth's rungs (what the rules are judged
+        # by is the full run's; docs/benchmarks.md).
+        rooms = tables["family_rooms.csv"]
+        expect([r["room"] for r in rooms] == ["random_001", "random_002"] and all(r["failure"] == "" for r in rooms),
+               rooms)
+        objects = tables["family.csv"]
+        expect(len(objects) >= 10 and {r["room"] for r in objects} == {"random_001", "random_002"}, objects)
+        for r in objects:
+            expect(r["right"] == ("1" if r["chosen"] in r["right_rungs"].split("|") else "0"), r)
+        summary = doc["family"]["tuning"]
+        expect(summary["rooms"] == 2 and summary["observed_objects"] == len(objects), summary)
+        expect(sum(int(r["objects"]) for r in tables["family_confusion.csv"]) == len(objects),
+               tables["family_confusion.csv"])
 
         # The service: every measurement made, no request failed, both captures recovered (a failed
         # capture is in the summary's failures), frames reached the viewers.
