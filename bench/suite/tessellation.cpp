@@ -164,6 +164,7 @@ struct CutPoint {
   double peak_mib = 0;
   double rd_shift = std::numeric_limits<double>::quiet_NaN();  // largest |rd - rd as written|, any channel
   int models_changed = 0;
+  int reliable_changed = 0;  // of those, objects reliable as written
 };
 
 // One whole `lumiere recover` of cut p (its fixture's scene `written`):
@@ -202,7 +203,9 @@ void RunCut(const BenchSettings& s, const Bundle& written, std::map<std::string,
   for (const auto& [name, o] : objects.items()) {
     if (!reference.contains(name)) continue;
     const nlohmann::json& r = reference.at(name);
-    p.models_changed += o.at("model") != r.at("model");
+    const bool changed = o.at("model") != r.at("model");
+    p.models_changed += changed;
+    p.reliable_changed += changed && r.value("reliable", true);
     if (o.contains("rd") && r.contains("rd"))
       for (int c = 0; c < 3; ++c)
         p.rd_shift = std::max(p.rd_shift, std::abs(o["rd"][c].get<double>() - r["rd"][c].get<double>()));
@@ -250,8 +253,8 @@ Section Tessellation(const BenchSettings& s, const Machine& machine, Steps& step
       "seconds: the whole process; peak_mib: its largest resident set (wait4's ru_maxrss); rd_shift: "
       "the largest |rd - rd of the model as written| over objects and channels; models_changed: "
       "objects whose model differs from the model as written's"};
-  table.columns = {"fixture",     "cut",      "step",     "triangles",      "seconds",
-                   "cpu_seconds", "peak_mib", "rd_shift", "models_changed", "failure"};
+  table.columns = {"fixture",  "cut",      "step",           "triangles",        "seconds", "cpu_seconds",
+                   "peak_mib", "rd_shift", "models_changed", "reliable_changed", "failure"};
   nlohmann::json rows = nlohmann::json::array();
   std::vector<std::string> lines;
   Chart chart;
@@ -271,7 +274,8 @@ Section Tessellation(const BenchSettings& s, const Machine& machine, Steps& step
     const std::string shift = std::isnan(p.rd_shift) ? std::string() : Fmt(p.rd_shift, "%.2e");
     table.rows.push_back({p.fixture, p.cut, p.step > 0 ? Fmt(p.step, "%.4g") : "",
                           std::to_string(p.triangles), Fmt(p.seconds.wall), Fmt(p.seconds.cpu),
-                          Fmt(p.peak_mib, "%.0f"), shift, std::to_string(p.models_changed), p.failure});
+                          Fmt(p.peak_mib, "%.0f"), shift, std::to_string(p.models_changed),
+                          std::to_string(p.reliable_changed), p.failure});
     rows.push_back(
         {{"fixture", p.fixture},
          {"cut", p.cut},
@@ -280,7 +284,8 @@ Section Tessellation(const BenchSettings& s, const Machine& machine, Steps& step
          {"peak_mib", p.peak_mib},
          {"ok", p.ok},
          {"rd_shift", std::isnan(p.rd_shift) ? nlohmann::json(nullptr) : nlohmann::json(p.rd_shift)},
-         {"models_changed", p.models_changed}});
+         {"models_changed", p.models_changed},
+         {"reliable_changed", p.reliable_changed}});
     for (const std::string& kind : kinds) {
       // The as-written run starts each series of its fixture.
       const bool mine =

@@ -132,8 +132,9 @@ def case_quick(lumiere, source):
 
         # Tessellation: room_diffuse as written and cut (planar) into 10x and 40x its triangles (the
         # cuts merge back, so every object keeps its model and rd moves by under 0.005), and
-        # room_curved as written and with its ball cut 2 x 2 onto the sphere (clustered: the same
-        # models, rd within the goal's 0.005 too).
+        # room_curved as written and with its ball cut 2 x 2 onto the sphere (clustered: rd within
+        # the goal's 0.005 too, every object reliable as written on the same model; its glossy ball
+        # is not reliable, and its model may change: docs/benchmarks.md).
         rows = tables["tessellation.csv"]
         expect([(r["fixture"], r["cut"]) for r in rows] ==
                [("room_diffuse", "as written"), ("room_diffuse", "planar"), ("room_diffuse", "planar"),
@@ -141,7 +142,8 @@ def case_quick(lumiere, source):
         counts = [int(r["triangles"]) for r in rows]
         expect(counts[1] >= 8 * counts[0] and counts[2] >= 3 * counts[1] and counts[4] >= 3 * counts[3], counts)
         for r in rows:
-            expect(r["failure"] == "" and float(r["rd_shift"]) <= 0.005 and r["models_changed"] == "0", r)
+            expect(r["failure"] == "" and float(r["rd_shift"]) <= 0.005 and r["reliable_changed"] == "0", r)
+            expect(r["models_changed"] == "0" or (r["fixture"] == "room_curved" and r["models_changed"] == "1"), r)
             expect(float(r["seconds"]) > 0 and float(r["peak_mib"]) > 10, r)
         expect(set(doc["tessellation"]["slopes"]) == {"planar", "curved"}, doc["tessellation"]["slopes"])
 
