@@ -205,13 +205,10 @@ ObjectClusters ClusterObject(const Scene& scene, const Object& object, double el
       for (int f : group) owner[f] = -1;  // a later cluster may take them
     }
   }
-  // The faces of a polygon that is partly clustered and in no cluster: its
-  // own elements.
-  std::vector<uint8_t> in_group(n, 0);
-  for (const auto& g : out.groups)
-    for (int f : g) in_group[f] = 1;
+  // The faces of a polygon that is partly clustered and in no cluster (no
+  // owner: a group too small gave its faces back): their own elements.
   for (size_t f = 0; f < n; ++f)
-    if (!in_group[f] && out.clustered[out.polygon[f]]) out.leftover.push_back(int(f));
+    if (owner[f] < 0 && out.clustered[out.polygon[f]]) out.leftover.push_back(int(f));
   return out;
 }
 
@@ -232,13 +229,12 @@ Element ClusterElement(int o, const ObjectClusters& clusters, size_t group) {
   const Eigen::Vector3d centroid = moment / area;
   // The centroid of the face nearest the area centroid: a point on the surface.
   size_t nearest = 0;
+  Eigen::Vector3d on = Eigen::Vector3d::Zero();
   double best = std::numeric_limits<double>::infinity();
   for (size_t i = 0; i < e.faces.size(); ++i) {
     const Eigen::Vector3d c = ((e.faces[i].v[0] + e.faces[i].v[1] + e.faces[i].v[2]) / 3.0f).cast<double>();
-    if ((c - centroid).squaredNorm() < best) best = (c - centroid).squaredNorm(), nearest = i;
+    if ((c - centroid).squaredNorm() < best) best = (c - centroid).squaredNorm(), nearest = i, on = c;
   }
-  const ClusterFace& middle = e.faces[nearest];
-  const Eigen::Vector3d on = ((middle.v[0] + middle.v[1] + middle.v[2]) / 3.0f).cast<double>();
   if (!(sum.norm() > 0)) {  // faces that cancel out (none can, by the growth's rule)
     e.area = 0;
     return e;

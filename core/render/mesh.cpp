@@ -85,9 +85,10 @@ size_t OwnElements(const Scene& scene, const Object& object, const Polygon& p,
     return size_t(nu) * nv;
   }
   size_t count = 0;
-  for (int t : triangles)
-    count += size_t(TriangleCuts(scene, object.triangles[t], size)) *
-             TriangleCuts(scene, object.triangles[t], size);
+  for (int t : triangles) {
+    const size_t n = TriangleCuts(scene, object.triangles[t], size);
+    count += n * n;
+  }
   return count;
 }
 
