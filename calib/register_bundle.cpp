@@ -353,6 +353,7 @@ nlohmann::json RegistrationJson(const Bundle& bundle, const BundleRegistration& 
   if (!r.from_known_pose && r.reused.empty()) {
     out["position_sigma_m"] = reg.position_sigma_m;
     out["rotation_sigma_deg"] = reg.rotation_sigma_deg;
+    out["image_sigma_px"] = reg.image_sigma_px;
   }
   out["intrinsics_refined"] = reg.intrinsics_refined == IntrinsicsRefinement::kNone ? "none"
                               : reg.intrinsics_refined == IntrinsicsRefinement::kFocal

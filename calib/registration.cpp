@@ -28,13 +28,15 @@ constexpr double kReliableRmsPx = 1.0;
 // room: 0.20-0.25 px RMS per tag), the floor of the noise assumed for the
 // pose's uncertainty.
 constexpr double kCornerNoisePx = 0.2;
-// A pose whose expected error is over twice the registration goal (1 cm,
-// 0.1 degree) is flagged unreliable: the tags cannot fix it well enough
-// (too few, too small, too blurred, too grazing). On the degraded fixtures
-// the measured error is 0.6-2.4 times the expected one while several tags
-// are seen (docs/registration.md).
-constexpr double kReliablePositionSigmaM = 0.02;
-constexpr double kReliableRotationSigmaDeg = 0.2;
+// A pose whose expected displacement of the model's projection (1 sigma,
+// ImageSigmaPx) is over half a pixel is flagged unreliable: the tags cannot
+// fix it well enough (too few, too small, too blurred, too grazing) for the
+// usable pixels' margin, which allows one pixel of misregistration beyond the
+// mixed pixels of a contour (core/checks/usable_mask.h), to hold two sigma of
+// it. In pixels, not metres, as what the pose serves is which pixel sees
+// which surface: the same pose error is three pixels in a 1280-wide photo and
+// one in a 320-wide one (docs/registration.md).
+constexpr double kReliableImageSigmaPx = 0.5;
 // Ten times the goals: a pose the tags cannot fix at all (one or two small
 // tags, a blurred photo) is an error, not an unreliable result.
 constexpr double kMaxPositionSigmaM = 0.1;
@@ -294,6 +296,44 @@ double PredictionSigmaPx(const Observation& o, const Rigid3d& at, const Camera& 
   return std::sqrt((J * cov * J.transpose()).trace() / 4);
 }
 
+// How far (RMS over the image, pixels) the pose's uncertainty alone may move
+// the projection of what the photo shows: the rays through a 9 x 9 grid of
+// the image (its pixel centres at 5% to 95% of each side), each at the median
+// depth of the used tags' corners, projected under the perturbed pose. The
+// displacements near the tags are small, those far from them large (a
+// rotation and a translation that the tags cannot tell apart cancel at their
+// depth only); the RMS over the grid is what a usable-pixel margin has to hold.
+double ImageSigmaPx(const std::vector<Observation>& used, const Rigid3d& at, const Camera& camera,
+                    const PoseCov& cov) {
+  std::vector<double> depths;
+  for (const Observation& o : used)
+    for (const Eigen::Vector3d& w : o.world) depths.push_back((at * w).z());
+  if (depths.empty()) return INFINITY;
+  std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
+  const double depth = depths[depths.size() / 2];
+  constexpr int kGrid = 9;
+  std::vector<Eigen::Vector3d> points;  // world
+  const Rigid3d world_from_cam = at.Inverse();
+  for (int gy = 0; gy < kGrid; ++gy)
+    for (int gx = 0; gx < kGrid; ++gx) {
+      const Eigen::Vector2d pixel((0.05 + 0.9 * gx / (kGrid - 1)) * camera.width,
+                                  (0.05 + 0.9 * gy / (kGrid - 1)) * camera.height);
+      const auto ray = camera.Unproject(pixel);
+      if (ray && ray->z() > 1e-6)
+        points.push_back(world_from_cam * Eigen::Vector3d(*ray * (depth / ray->z())));
+    }
+  if (points.empty()) return INFINITY;
+  double sum = 0;
+  for (const Eigen::Vector3d& w : points) {
+    const auto J = NumericJacobian<2>(at, [&](const double* p) {
+      const auto px = camera.Project(PoseOf(p) * w);
+      return px ? Eigen::Vector2d(*px) : Eigen::Vector2d(1e6, 1e6);
+    });
+    sum += (J * cov * J.transpose()).trace();
+  }
+  return std::sqrt(sum / double(points.size()));
+}
+
 }  // namespace
 
 void RegistrationOptions::Check() const {
@@ -470,6 +510,7 @@ void PoseVerdict(const std::vector<Observation>& used, const RegistrationOptions
       cov ? PoseUncertainty(out->cam_from_world, *cov) : std::make_pair(double(INFINITY), double(INFINITY));
   out->position_sigma_m = uncertainty.first;
   out->rotation_sigma_deg = uncertainty.second;
+  out->image_sigma_px = cov ? ImageSigmaPx(used, out->cam_from_world, out->camera, *cov) : double(INFINITY);
   out->reliable = out->rms_px <= kReliableRmsPx;
   if (!out->reliable)
     out->notes.push_back("reprojection RMS " + Fixed(out->rms_px, 2) + " px is over " +
@@ -484,15 +525,14 @@ void PoseVerdict(const std::vector<Observation>& used, const RegistrationOptions
         ") its expected error is " + Fixed(out->position_sigma_m * 1000, 0) + " mm and " +
         Fixed(out->rotation_sigma_deg, 2) + " degrees (at most " + Fixed(kMaxPositionSigmaM * 1000, 0) +
         " mm and " + Fixed(kMaxRotationSigmaDeg, 1) + " can be used): show more tags, larger or sharper");
-  if (out->position_sigma_m > kReliablePositionSigmaM ||
-      out->rotation_sigma_deg > kReliableRotationSigmaDeg) {
+  if (!(out->image_sigma_px <= kReliableImageSigmaPx)) {
     out->reliable = false;
-    out->notes.push_back(
-        "the tags fix the pose poorly: its expected error is " + Fixed(out->position_sigma_m * 1000, 0) +
-        " mm and " + Fixed(out->rotation_sigma_deg, 2) + " degrees (over " +
-        Fixed(kReliablePositionSigmaM * 1000, 0) + " mm or " + Fixed(kReliableRotationSigmaDeg, 1) +
-        "), from " + std::to_string(used.size()) + " tag(s) at " + Fixed(sigma_px, 2) +
-        " px corner noise: the registration, and what is measured with it, is unreliable");
+    out->notes.push_back("the tags fix the pose poorly: its expected error moves the model's projection by " +
+                         Fixed(out->image_sigma_px, 2) + " px (over " + Fixed(kReliableImageSigmaPx, 1) +
+                         " px; " + Fixed(out->position_sigma_m * 1000, 0) + " mm and " +
+                         Fixed(out->rotation_sigma_deg, 2) + " degrees), from " +
+                         std::to_string(used.size()) + " tag(s) at " + Fixed(sigma_px, 2) +
+                         " px corner noise: the registration, and what is measured with it, is unreliable");
   }
 }
 

@@ -75,7 +75,10 @@ struct Registration {
   // corners' noise): camera centre in metres, rotation in degrees.
   double position_sigma_m = 0;
   double rotation_sigma_deg = 0;
-  bool reliable = true;            // rms_px <= 1 px (see registration.cpp)
+  // The same in the image: how far (1 sigma, RMS over the image at the
+  // tags' depth) the pose's uncertainty moves the model's projection.
+  double image_sigma_px = 0;
+  bool reliable = true;            // rms_px <= 1 px and image_sigma_px <= 0.5 px (registration.cpp)
   std::vector<TagFit> tags;        // every detection, used or not
   std::string initialisation;      // which candidate won ("tag 3 (IPPE)", "all corners (SQPnP)")
   std::vector<std::string> notes;  // anything the user should know (ambiguity, rejections)

@@ -178,6 +178,32 @@ void RadiometricVerdict(const RecoverState& s, size_t o, nlohmann::json& j, Verd
         Significant(curve_error, 2) + ", over " + Significant(goal, 2));
 }
 
+// Where the tags' paper gives the exposure scale: how far the scale is
+// uncertain for lack of agreement between the tags (the standard error of
+// the mean of their own scales, relative), and what that makes of this
+// object's rd (its largest channel); over the paper's rd goal
+// (max_paper_error), unreliable. Two tags at least; one cannot disagree.
+void ScaleVerdict(const RecoverState& s, size_t o, Verdict& verdict) {
+  const auto& per_tag = s.result.diffuse.scale_per_tag;
+  const ObjectFit& f = s.result.diffuse.objects[o];
+  if (s.photo.photo.scale_known || per_tag.size() < 2 || f.role == ObjectRole::kUnobserved ||
+      f.role == ObjectRole::kEmitter)
+    return;
+  double mean = 0, squares = 0;
+  for (const auto& [id, scale] : per_tag) mean += scale / double(per_tag.size());
+  if (!(mean > 0)) return;
+  for (const auto& [id, scale] : per_tag) squares += std::pow(scale / mean - 1, 2);
+  const double n = double(per_tag.size());
+  const double relative = std::sqrt(squares / (n - 1) / n);
+  const double rd_error = relative * f.rd.maxCoeff();
+  if (rd_error > s.settings.recovery.max_paper_error)
+    verdict.Unreliable("the tags' paper gives exposure scales that disagree (their mean uncertain by " +
+                       Significant(100 * relative, 2) + "% over " + std::to_string(per_tag.size()) +
+                       " tags): this object's rd is uncertain by " + Significant(rd_error, 2) + ", over " +
+                       Significant(s.settings.recovery.max_paper_error, 2) +
+                       " (a tag in a shadow or a reflection the model misses, or a moved tag)");
+}
+
 // The checks after recovery that can make an observed object unreliable
 // (docs/stability.md): the tags' paper, the photo's edges, clipped
 // highlights, the unobserved objects' light, noise and the response curve.
@@ -219,6 +245,7 @@ void PhotoVerdicts(const RecoverState& s, size_t o, nlohmann::json& j, Verdict& 
   if (f.role != ObjectRole::kUnobserved && f.role != ObjectRole::kEmitter &&
       o < s.photo.noise.objects.size() && s.photo.noise.objects[o].pixels > 0)
     RadiometricVerdict(s, o, j, verdict);
+  ScaleVerdict(s, o, verdict);
 }
 
 // Where the exposure scale came from, and how well the tags agree.

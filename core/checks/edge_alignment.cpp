@@ -68,10 +68,15 @@ EdgeAlignment MeasureEdgeAlignment(const Image& photo, const IndexMap& map, int 
     for (int x = radius; x < w - radius - 1; ++x) {
       // Against nothing (id 0: the photo there is whatever lies beyond the
       // model, often a dark void whose floored log is all noise) no pair.
+      // Nor a tag's paper: its black square lies an eighth of the tag
+      // inside the paper's outline, at far more contrast than the paper
+      // against its wall, so the outline moved onto it would outscore the
+      // true offset (at 320 x 240, tags of 30-40 px: 4-5 px off).
+      auto counts = [](uint16_t v) { return v != 0 && v < kTagIndexBase; };
       const uint16_t id = map.at(x, y);
-      if (id == 0) continue;
-      if (map.at(x + 1, y) != id && map.at(x + 1, y) != 0) pairs.push_back({x, y, true});
-      if (map.at(x, y + 1) != id && map.at(x, y + 1) != 0) pairs.push_back({x, y, false});
+      if (!counts(id)) continue;
+      if (map.at(x + 1, y) != id && counts(map.at(x + 1, y))) pairs.push_back({x, y, true});
+      if (map.at(x, y + 1) != id && counts(map.at(x, y + 1))) pairs.push_back({x, y, false});
     }
   out.contour_pairs = pairs.size();
   if (pairs.size() < kMinPairs) return out;

@@ -1,7 +1,8 @@
 // Does the model land on the photo where the photo's own edges are? A check
 // of the pose (and of the model's geometry) that needs no tags: the index
 // map's contours (where one pixel sees another surface than its neighbour;
-// not against nothing, index 0) against the photo's steps in log luminance. For each whole-pixel offset
+// not against nothing, index 0, nor a tag's paper, whose black square the
+// tags already fix) against the photo's steps in log luminance. For each whole-pixel offset
 // in a window, the mean absolute step of the photo across every contour
 // pixel pair, moved by that offset; the offset of the largest mean, refined
 // to a fraction of a pixel by a parabola through its neighbours, is where

@@ -93,7 +93,7 @@ def case_moved_tag_is_rejected(lumiere, source):
     # Three tags left (two on one wall): the pose is less constrained than
     # with four; measured 23 mm and 0.40 degree. Bounds: 3 cm, 0.5 degree.
     expect(r["rms_px"] <= 0.3 and d <= 0.03 and angle <= 0.5, (r["rms_px"], d, angle))
-    # Beyond twice the goals, so it must say so (expected error 15 mm, 0.25 degree).
+    # Over half a pixel of expected displacement, so it must say so (15 mm, 0.25 degree: 0.61 px).
     expect(not r["reliable"] and any("fix the pose poorly" in n for n in r["notes"]), r["notes"])
 
 
