@@ -94,6 +94,9 @@ nlohmann::json RungsTried(const ObjectFit& f, const LadderObject& lo) {
     nlohmann::json rj = {{"model", Name(t.model())}, {"error", Round(StatedError(f, lo, t))}};
     if (const std::string_view variant = NameOf(t.kind).variant; !variant.empty()) rj["variant"] = variant;
     if (lo.rungs.size() > 1) rj["bic"] = Round(t.bic);
+    if (t.kind == RungKind::kDiffuseSpecular || t.kind == RungKind::kIsotropic ||
+        t.kind == RungKind::kAnisotropic)
+      rj["specular_peak"] = Round(t.peak);
     if (t.threshold > 0) rj["threshold"] = Round(t.threshold);  // a glossy rung's own (docs/ladder.md)
     rungs.push_back(rj);
   }

@@ -5,10 +5,43 @@
 #include <string>
 #include <utility>
 
+#include "core/base/format.h"
 #include "core/inverse/ward_fit.h"
+#include "core/io/material_model.h"
 
 namespace lumiere {
 namespace {
+
+// Why a rung cannot be the answer whatever its fit (docs/ladder.md,
+// "Plausible rungs"), or empty:
+// - a specular colour unlike grey's or any metal's: rs's smallest channel
+//   under a quarter of its largest (gold's, the most coloured metal's, is
+//   about 0.3 of it), or rs zero in every channel (the rung is diffuse with
+//   parameters to spare);
+// - a Ward lobe whose lamp light is nowhere a quarter of the diffuse light
+//   (Rung::peak, the 99th percentile of rs D / rd S): a highlight that
+//   does not show, whose fit only reweighs the direct light against the
+//   indirect.
+// Chosen on the randomised family's tuning half: the spurious lobes of its
+// diffuse walls and floors peak under 0.15 but for three, its posters'
+// lobes and mirror terms are coloured (rs 0 in one channel, 0.9 in another),
+// the lobes fitted to its glossy objects' highlights peak at 0.22-3.6 with
+// grey rs.
+constexpr double kMinSpecularChroma = 0.25;
+constexpr double kMinLobePeak = 0.25;
+std::string Implausible(const Rung& r) {
+  if (r.kind == RungKind::kDiffuse || r.kind == RungKind::kPerfectMirror || r.kind == RungKind::kTextured)
+    return "";
+  const double most = r.rs.maxCoeff(), least = r.rs.minCoeff();
+  if (!(most > 0)) return "rs is zero in every channel";
+  if (least < kMinSpecularChroma * most)
+    return "its specular colour is unlike grey's or any metal's (rs " + Significant(r.rs[0], 2) + ", " +
+           Significant(r.rs[1], 2) + ", " + Significant(r.rs[2], 2) + ")";
+  if ((r.kind == RungKind::kIsotropic || r.kind == RungKind::kAnisotropic) && r.peak < kMinLobePeak)
+    return "its lobe's lamp light is at most " + Significant(r.peak, 2) +
+           " of the diffuse light (a highlight that does not show)";
+  return "";
+}
 
 // The rungs tried on one object so far, and the one confirmed.
 class Climb {
@@ -19,25 +52,38 @@ class Climb {
     out_->confirmed = false;
     out_->chosen = -1;
   }
-  // Adds a rung, scored by `s` (or by its fit, already); true when it is
-  // confirmed: under its threshold (the object's, or a glossy rung's own)
-  // with a lower BIC than every rung below it.
-  bool Add(Rung r, const std::optional<Scores>& s) {
-    if (s) r.error = s->error, r.bic = Bic(s->sad, n_, r.parameters);
+  // Adds a rung, scored by `s` (or by its fit, already; its BIC from
+  // `bic_sad` where given); true when it is confirmed: under its threshold
+  // (the object's, or a glossy rung's own) with a lower BIC than every rung
+  // below it.
+  bool Add(Rung r, const std::optional<Scores>& s, double bic_sad = -1) {
+    if (s) r.error = s->error, r.bic = Bic(bic_sad >= 0 ? bic_sad : s->sad, n_, r.parameters);
     out_->rungs.push_back(std::move(r));
     const Rung& added = out_->rungs.back();
     if (out_->rungs.size() == 1) {
       lowest_bic_ = added.bic;
       return false;
     }
+    const std::string implausible = Implausible(added);
+    if (!implausible.empty()) {
+      const RungName name = NameOf(added.kind);
+      Untested(std::string(name.variant.empty() ? ModelName(name.model) : name.variant) +
+               (name.variant.empty() ? "" : " mirror") + " set aside: " + implausible);
+      return false;
+    }
     if (added.error <= (added.threshold > 0 ? added.threshold : out_->threshold) && added.bic < lowest_bic_) {
       out_->chosen = int(out_->rungs.size()) - 1;
       out_->confirmed = true;
-      return true;
+      lowest_bic_ = added.bic;
+      // Diffuse + specular's mirror term and the Ward rungs' lobes are
+      // rival accounts of the same light: a confirmed mirror term is weighed
+      // against the lobes still to come by BIC, not taken first.
+      return added.kind != RungKind::kDiffuseSpecular;
     }
     lowest_bic_ = std::min(lowest_bic_, added.bic);
     return false;
   }
+  bool Confirmed() const { return out_->confirmed; }
   // Why a higher rung was not tried, after any earlier reason.
   void Untested(const std::string& why) { out_->untested += (out_->untested.empty() ? "" : "; ") + why; }
   // None explains the pixels within the threshold: the rung of lowest BIC,
@@ -47,8 +93,11 @@ class Climb {
     const std::vector<Rung>& rungs = out_->rungs;
     int best = 0;
     for (size_t r = 1; r < rungs.size(); ++r)
-      if (rungs[r].bic < rungs[best].bic) best = int(r);
+      if (rungs[r].bic < rungs[best].bic && Implausible(rungs[r]).empty()) best = int(r);
     out_->chosen = best > 0 && rungs[0].error - rungs[best].error > out_->threshold ? best : 0;
+    // Diffuse within the threshold, climbed for a highlight that no
+    // plausible rung confirmed: diffuse, confirmed.
+    out_->confirmed = out_->chosen == 0 && rungs[0].error <= out_->threshold;
   }
   const std::vector<Rung>& rungs() const { return out_->rungs; }
 
@@ -64,7 +113,20 @@ class Climb {
 bool LinearRungs(const ObjectData& d, const Eigen::Vector3d& rd_diffuse, Climb* climb) {
   Rung diffuse;
   diffuse.kind = RungKind::kDiffuse, diffuse.parameters = 3, diffuse.rd = rd_diffuse;
-  climb->Add(diffuse, Score(d, [&](size_t j) { return Eigen::Vector3d(rd_diffuse.cwiseProduct(d.S[j])); }));
+  // Its error is the recovery's rd's (what it reports, against the
+  // threshold); its BIC, against which the higher rungs are weighed, is that
+  // of rd refitted as they are fitted (the same pixels, the same L1 fit):
+  // the recovery's rd is fitted by least squares on all the object's pixels
+  // with the room's light, and a higher rung that only refits rd on the
+  // climb's pixels (diffuse + specular with rs at 0 on a wall) would win by
+  // the difference of the fits, not by what it adds.
+  const Eigen::Vector3d rd_refit =
+      FitTwo(
+          d, [&](size_t j) { return d.S[j]; }, [](size_t) { return Eigen::Vector3d::Zero().eval(); })
+          .first;
+  const Scores refit = Score(d, [&](size_t j) { return Eigen::Vector3d(rd_refit.cwiseProduct(d.S[j])); });
+  climb->Add(diffuse, Score(d, [&](size_t j) { return Eigen::Vector3d(rd_diffuse.cwiseProduct(d.S[j])); }),
+             refit.sad);
 
   Rung perfect;
   perfect.kind = RungKind::kPerfectMirror, perfect.rs = Eigen::Vector3d::Ones();
@@ -142,11 +204,13 @@ void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vec
         "the isotropic lobe explains almost nothing of the diffuse rung's error, so the anisotropic rung "
         "was not tried");
   }
-  // Not textured where a specular rung explains at least a tenth of the
-  // diffuse rung's error (the anisotropic rule's tenth, the other way): a
-  // texture would bake the reflection in.
+  if (climb.Confirmed()) return;  // diffuse + specular, which no lobe beat
+  // Not textured where a plausible specular rung explains at least a tenth
+  // of the diffuse rung's error (the anisotropic rule's tenth, the other
+  // way): a texture would bake the reflection in.
   double specular_best = diffuse_error;
-  for (const Rung& r : climb.rungs()) specular_best = std::min(specular_best, r.error);
+  for (const Rung& r : climb.rungs())
+    if (Implausible(r).empty()) specular_best = std::min(specular_best, r.error);
   if (specular_best < 0.9 * diffuse_error) {
     climb.Untested(
         "a specular rung explains more than a tenth of the diffuse rung's error, so the textured rung, "

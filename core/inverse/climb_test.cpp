@@ -148,13 +148,47 @@ TEST(Climb, ADiffusePatchStaysDiffuse) {
   patch.Photograph([&](size_t j) { return Eigen::Vector3d(kRd.cwiseProduct(patch.data.S[j])); });
   const LadderObject lo = patch.Climb(kRd);
   // Nothing above diffuse explains more than its extra parameters buy on
-  // noise: the diffuse rung kept, unconfirmed (the ladder is climbed only
-  // by objects over their threshold), the higher rungs' reasons said.
-  EXPECT_FALSE(lo.confirmed);
+  // noise: the diffuse rung kept, confirmed as its error is within the
+  // threshold (a climb that finds nothing better does not spoil it), the
+  // higher rungs' reasons said.
+  ASSERT_LE(lo.rungs[0].error, lo.threshold);
+  EXPECT_TRUE(lo.confirmed);
   EXPECT_EQ(lo.Chosen()->kind, RungKind::kDiffuse);
   EXPECT_NE(lo.untested.find("anisotropic rung was not tried"), std::string::npos) << lo.untested;
   EXPECT_NE(lo.untested.find("no texture frame"), std::string::npos) << lo.untested;
   EXPECT_EQ(lo.Tried(RungKind::kAnisotropic), nullptr);
+}
+
+// A mirror term coloured as no metal is (rs 0.3 in red, 0.02 elsewhere: a
+// red reflection on a blue-green surface is what a poster's pattern looks
+// like to the mirror rungs): set aside, whatever its fit, and said so.
+TEST(Climb, AColouredMirrorTermIsSetAside) {
+  Patch patch;
+  const Eigen::Vector3d rs(0.3, 0.02, 0.02);
+  patch.Photograph([&](size_t j) {
+    return Eigen::Vector3d(kRd.cwiseProduct(patch.data.S[j]) + rs.cwiseProduct(patch.data.R[j]));
+  });
+  const LadderObject lo = patch.Climb(kRd);
+  const Rung* both = lo.Tried(RungKind::kDiffuseSpecular);
+  ASSERT_NE(both, nullptr);
+  EXPECT_LT(both->error, lo.threshold);  // it fits: only its colour rules it out
+  EXPECT_NE(lo.Chosen()->kind, RungKind::kDiffuseSpecular);
+  EXPECT_NE(lo.untested.find("unlike grey's or any metal's"), std::string::npos) << lo.untested;
+}
+
+// A diffuse photo and a diffuse rung whose rd (the recovery's) is off by
+// 10%: diffuse + mirror refits rd and wins on error with rs at 0, but its
+// BIC is weighed against rd refitted the same way, and rs 0 is no specular
+// term: it is not kept.
+TEST(Climb, ARefittedRdIsNotAMirrorTerm) {
+  Patch patch;
+  patch.Photograph([&](size_t j) { return Eigen::Vector3d(kRd.cwiseProduct(patch.data.S[j])); });
+  const LadderObject lo = patch.Climb(0.9 * kRd);
+  const Rung* both = lo.Tried(RungKind::kDiffuseSpecular);
+  ASSERT_NE(both, nullptr);
+  EXPECT_LT(both->error, lo.rungs[0].error);
+  EXPECT_GT(both->bic, lo.rungs[0].bic);  // the refitted diffuse's BIC
+  EXPECT_NE(lo.Chosen()->kind, RungKind::kDiffuseSpecular);
 }
 
 // A glossy patch under 5% noise: no rung gets under its threshold, the Ward

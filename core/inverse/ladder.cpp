@@ -349,7 +349,13 @@ class LadderRun {
       ObjectData k = std::move(Gather(forward_, mv, out_.diffuse, objects_, frames_)[o]);
       k.KeepKnown();
       if (k.L.size() < diffuse_options_.min_pixels / 4) continue;
-      const Eigen::Vector3d rd = out_.diffuse.objects[o].rd;
+      // rd refitted on the sample as rs is (the same L1 fit): the
+      // recovery's rd, fitted by least squares on all the object's pixels,
+      // would lose to any fit of the sample's own.
+      const Eigen::Vector3d rd =
+          FitTwo(
+              k, [&](size_t j) { return k.S[j]; }, [](size_t) { return Eigen::Vector3d::Zero().eval(); })
+              .first;
       const Scores diffuse = Score(k, [&](size_t j) { return Eigen::Vector3d(rd.cwiseProduct(k.S[j])); });
       const Eigen::Vector3d rs =
           FitTwo(

@@ -23,10 +23,14 @@
 // parameters) beats every lower rung's: the improvement must be larger than
 // its extra parameters would buy on noise alone. When no rung gets under
 // T_o, the rung of lowest BIC is kept and the object is flagged unreliable.
-// One exception to "stop at the first rung under the threshold": a mirror
-// with no more parameters than diffuse (perfect: none; imperfect: rs) that
-// fits better is never passed over for diffuse (the order of the ladder
-// breaks ties of complexity, it does not excuse a worse fit).
+// Exceptions to "stop at the first rung under the threshold" (docs/ladder.md,
+// "Choosing a rung"): a mirror with no more parameters than diffuse
+// (perfect: none; imperfect: rs) that fits better is never passed over for
+// diffuse (those objects climb too); a confirmed diffuse + mirror rung is still
+// weighed against the Ward rungs; diffuse's BIC is that of rd refitted as
+// the higher rungs are fitted. A rung whose specular part is implausible (a
+// colour unlike grey's or a metal's, or a term nowhere a quarter of the
+// diffuse light) is set aside.
 //
 // Rounds: a diffuse recovery of everything; the ladder for the objects above
 // their threshold; then a diffuse recovery again with the confirmed specular
@@ -89,6 +93,12 @@ struct Rung {
   // The glossy rungs' own threshold (docs/ladder.md, "Thresholds"); 0: the object's.
   double threshold = 0;
   double bic = 0;
+  // The specular rungs with a diffuse part (diffuse + specular, the Ward
+  // rungs): how bright their specular term is against the diffuse light
+  // where it is brightest, the 99th percentile over the object's pixels of
+  // rs X / rd S (X: the mirror term R, or the lobe's lamp light D; channels
+  // summed). Under a quarter, the rung is set aside (climb.cpp).
+  double peak = 0;
   int parameters = 0;
   // The rung's parameters: those its kind uses (RungKind's comments), the
   // others zero.

@@ -1,5 +1,7 @@
 #include "core/inverse/rung_fit.h"
 
+#include <algorithm>
+
 namespace lumiere {
 
 // A texel's rd; the map's mean where the texel is unknown or unseen.
@@ -25,6 +27,21 @@ double GlossyThreshold(const ObjectData& d, const ThresholdTerms& terms, const R
   }
   const double bias = photo > 0 ? (terms.bias * radiosity + kLobeBias * lobe) / photo : terms.bias;
   return terms.factor * std::max(terms.curved_noise, bias);
+}
+
+// The 99th percentile over d's entries of rs X / rd S (channels summed):
+// how bright a specular term X is against the diffuse light where it is
+// brightest.
+double Peak(const ObjectData& d, const Eigen::Vector3d& rd, const Eigen::Vector3d& rs,
+            const std::vector<Eigen::Vector3d>& X) {
+  std::vector<double> ratio;
+  ratio.reserve(d.L.size());
+  for (size_t j = 0; j < d.L.size(); ++j)
+    ratio.push_back(rs.cwiseProduct(X[j]).sum() / std::max(rd.cwiseProduct(d.S[j]).sum(), 1e-12));
+  if (ratio.empty()) return 0;
+  const auto at = ratio.begin() + std::ptrdiff_t(0.99 * double(ratio.size() - 1));
+  std::nth_element(ratio.begin(), at, ratio.end());
+  return *at;
 }
 
 // BIC with Laplace-distributed residuals (the spec's error is L1, and the

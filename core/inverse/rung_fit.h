@@ -84,6 +84,12 @@ struct ThresholdTerms {
 double GlossyThreshold(const ObjectData& d, const ThresholdTerms& terms, const Rung& r,
                        const std::vector<Eigen::Vector3d>& D);
 
+// The 99th percentile over d's entries of rs X / rd S (channels summed):
+// how bright a specular term X is against the diffuse light where it is
+// brightest (Rung::peak).
+double Peak(const ObjectData& d, const Eigen::Vector3d& rd, const Eigen::Vector3d& rs,
+            const std::vector<Eigen::Vector3d>& X);
+
 template <typename Predict>
 Scores Score(const ObjectData& d, Predict predict) {
   RelativeL1 e;

@@ -207,6 +207,7 @@ Rung FitIsotropic(const SpecularView& view, const ObjectData& d, const std::vect
   out.error = usable ? s.error : std::numeric_limits<double>::infinity();
   out.bic = Bic(s.sad, 3 * d.L.size(), 7);
   out.threshold = GlossyThreshold(d, terms, out, D);
+  out.peak = Peak(d, out.rd, out.rs, D);
   return out;
 }
 
@@ -378,6 +379,7 @@ Rung FitAnisotropic(const SpecularView& view, const ObjectData& d, const std::ve
   out.error = usable ? s.error : std::numeric_limits<double>::infinity();
   out.bic = Bic(s.sad, 3 * d.L.size(), 9);
   out.threshold = GlossyThreshold(d, terms, out, D);
+  out.peak = Peak(d, out.rd, out.rs, D);
   return out;
 }
 
