@@ -187,23 +187,28 @@ void RadiometricVerdict(const RecoverState& s, size_t o, nlohmann::json& j, Verd
 // object's rd (its largest channel); over the paper's rd goal
 // (max_paper_error), unreliable. Two tags at least; one cannot disagree.
 void ScaleVerdict(const RecoverState& s, size_t o, Verdict& verdict) {
-  const auto& per_tag = s.result.diffuse.scale_per_tag;
   const ObjectFit& f = s.result.diffuse.objects[o];
-  if (s.photo.photo.scale_known || per_tag.size() < 2 || f.role == ObjectRole::kUnobserved ||
-      f.role == ObjectRole::kEmitter)
+  if (s.photo.photo.scale_known || f.role == ObjectRole::kUnobserved || f.role == ObjectRole::kEmitter)
     return;
+  std::vector<double> scales;  // the tags that see light (a tag the model lights not at all has none)
+  for (const auto& [id, scale] : s.result.diffuse.scale_per_tag)
+    if (scale > 0 && std::isfinite(scale)) scales.push_back(scale);
+  if (scales.size() < 2) return;
   double mean = 0, squares = 0;
-  for (const auto& [id, scale] : per_tag) mean += scale / double(per_tag.size());
-  if (!(mean > 0)) return;
-  for (const auto& [id, scale] : per_tag) squares += std::pow(scale / mean - 1, 2);
-  const double n = double(per_tag.size());
+  for (double scale : scales) mean += scale / double(scales.size());
+  for (double scale : scales) squares += std::pow(scale / mean - 1, 2);
+  const double n = double(scales.size());
   const double relative = std::sqrt(squares / (n - 1) / n);
-  const double rd_error = relative * f.rd.maxCoeff();
+  // The reflectances it reports: the chosen rung's rd and rs.
+  const LadderObject& lo = s.result.ladder[o];
+  const Rung* chosen = lo.Chosen();
+  const double largest = chosen ? std::max(chosen->rd.maxCoeff(), chosen->rs.maxCoeff()) : f.rd.maxCoeff();
+  const double rd_error = relative * largest;
   if (rd_error > s.settings.recovery.max_paper_error)
     verdict.Unreliable("the tags' paper gives exposure scales that disagree (their mean uncertain by " +
-                       Significant(100 * relative, 2) + "% over " + std::to_string(per_tag.size()) +
-                       " tags): this object's rd is uncertain by " + Significant(rd_error, 2) + ", over " +
-                       Significant(s.settings.recovery.max_paper_error, 2) +
+                       Significant(100 * relative, 2) + "% over " + std::to_string(scales.size()) +
+                       " tags): this object's reflectance is uncertain by " + Significant(rd_error, 2) +
+                       ", over " + Significant(s.settings.recovery.max_paper_error, 2) +
                        " (a tag in a shadow or a reflection the model misses, or a moved tag)");
 }
 

@@ -33,7 +33,7 @@ std::string Implausible(const Rung& r) {
   if (r.kind == RungKind::kDiffuse || r.kind == RungKind::kPerfectMirror || r.kind == RungKind::kTextured)
     return "";
   const double most = r.rs.maxCoeff(), least = r.rs.minCoeff();
-  if (!(most > 0)) return "rs is zero in every channel";
+  if (!(most > 0)) return "rs is zero in every channel (or the fit did not finish)";
   if (least < kMinSpecularChroma * most)
     return "its specular colour is unlike grey's or any metal's (rs " + Significant(r.rs[0], 2) + ", " +
            Significant(r.rs[1], 2) + ", " + Significant(r.rs[2], 2) + ")";
@@ -95,9 +95,10 @@ class Climb {
     for (size_t r = 1; r < rungs.size(); ++r)
       if (rungs[r].bic < rungs[best].bic && Implausible(rungs[r]).empty()) best = int(r);
     out_->chosen = best > 0 && rungs[0].error - rungs[best].error > out_->threshold ? best : 0;
-    // Diffuse within the threshold, climbed for a highlight that no
-    // plausible rung confirmed: diffuse, confirmed.
-    out_->confirmed = out_->chosen == 0 && rungs[0].error <= out_->threshold;
+    // Diffuse within the threshold on all its pixels, climbed because a
+    // mirror explained a sample better (`overturned`), and no plausible
+    // rung confirmed: diffuse, confirmed.
+    out_->confirmed = out_->chosen == 0 && !out_->overturned.empty() && rungs[0].error <= out_->threshold;
   }
   const std::vector<Rung>& rungs() const { return out_->rungs; }
 
@@ -109,7 +110,8 @@ class Climb {
 
 // The rungs whose parameters are linear in the predictors (diffuse S, mirror
 // R), added to the climb in ladder order up to the first confirmed one; true
-// when one is.
+// when one is and ends the climb (a confirmed diffuse + mirror does not: the
+// Ward rungs are weighed against it).
 bool LinearRungs(const ObjectData& d, const Eigen::Vector3d& rd_diffuse, Climb* climb) {
   Rung diffuse;
   diffuse.kind = RungKind::kDiffuse, diffuse.parameters = 3, diffuse.rd = rd_diffuse;
@@ -146,6 +148,7 @@ bool LinearRungs(const ObjectData& d, const Eigen::Vector3d& rd_diffuse, Climb* 
   both.kind = RungKind::kDiffuseSpecular, both.parameters = 6;
   std::tie(both.rd, both.rs) = FitTwo(
       d, [&](size_t j) { return d.S[j]; }, [&](size_t j) { return d.R[j]; });
+  both.peak = Peak(d, both.rd, both.rs, d.R);  // reported; no floor on it (docs/ladder.md)
   return climb->Add(both, Score(d, [&](size_t j) {
                       return Eigen::Vector3d(both.rd.cwiseProduct(d.S[j]) + both.rs.cwiseProduct(d.R[j]));
                     }));
@@ -168,7 +171,9 @@ Rung TexturedRung(const TextureFrame& frame, const ObjectData& all, const Object
 }  // namespace
 
 // Climbs the ladder for one object from its diffuse rung (rd given), rung by
-// rung, stopping at the first confirmed one. Every rung is fitted and scored
+// rung, stopping at the first confirmed one (a confirmed diffuse + mirror
+// rung is weighed against the Ward rungs first; implausible rungs are set
+// aside: docs/ladder.md, "Choosing a rung"). Every rung is fitted and scored
 // on the pixels whose mirror direction sees something known (ObjectData::
 // known) when there are at least `min_known` of them, else on all.
 void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vector<Eigen::Vector3d>& Ke,

@@ -1,6 +1,7 @@
 // One object's climb of the ladder (core/inverse/ladder.h): its rungs fitted
 // and scored in ladder order on the photo and predictors of its pixels
-// (ObjectData, core/inverse/rung_fit.h), up to the first confirmed one.
+// (ObjectData, core/inverse/rung_fit.h), up to the first confirmed one (but
+// a confirmed diffuse + mirror rung, which the Ward rungs may still beat).
 #pragma once
 
 #include <string>
@@ -14,7 +15,9 @@
 namespace lumiere {
 
 // Climbs the ladder for one object from its diffuse rung (rd given), rung by
-// rung, stopping at the first confirmed one. Every rung is fitted and scored
+// rung, stopping at the first confirmed one (a confirmed diffuse + mirror
+// rung is weighed against the Ward rungs first; implausible rungs are set
+// aside: docs/ladder.md, "Choosing a rung"). Every rung is fitted and scored
 // on the pixels whose mirror direction sees something known (ObjectData::
 // known) when there are at least `min_known` of them, else on all.
 void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vector<Eigen::Vector3d>& Ke,

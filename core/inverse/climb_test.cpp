@@ -75,8 +75,9 @@ struct Patch {
 
   // The climb from a diffuse rung of rd `rd_diffuse`, under the object's
   // threshold 0.03; the glossy rungs' own come from bias 0.005 and factor 4.7.
-  LadderObject Climb(const Eigen::Vector3d& rd_diffuse) const {
-    LadderObject out;
+  LadderObject Climb(const Eigen::Vector3d& rd_diffuse, LadderObject* into = nullptr) const {
+    LadderObject local;
+    LadderObject& out = into ? *into : local;
     out.threshold = 0.03;
     ThresholdTerms terms;
     terms.factor = 4.7, terms.bias = 0.005, terms.curved_noise = 0.001;
@@ -148,15 +149,28 @@ TEST(Climb, ADiffusePatchStaysDiffuse) {
   patch.Photograph([&](size_t j) { return Eigen::Vector3d(kRd.cwiseProduct(patch.data.S[j])); });
   const LadderObject lo = patch.Climb(kRd);
   // Nothing above diffuse explains more than its extra parameters buy on
-  // noise: the diffuse rung kept, confirmed as its error is within the
-  // threshold (a climb that finds nothing better does not spoil it), the
-  // higher rungs' reasons said.
-  ASSERT_LE(lo.rungs[0].error, lo.threshold);
-  EXPECT_TRUE(lo.confirmed);
+  // noise: the diffuse rung kept, unconfirmed (the ladder is climbed only
+  // by objects over their threshold, or overturned by a mirror), the higher
+  // rungs' reasons said.
+  EXPECT_FALSE(lo.confirmed);
   EXPECT_EQ(lo.Chosen()->kind, RungKind::kDiffuse);
   EXPECT_NE(lo.untested.find("anisotropic rung was not tried"), std::string::npos) << lo.untested;
   EXPECT_NE(lo.untested.find("no texture frame"), std::string::npos) << lo.untested;
   EXPECT_EQ(lo.Tried(RungKind::kAnisotropic), nullptr);
+}
+
+// The same, climbed because a mirror explained a sample of it better: its
+// diffuse error within the threshold, nothing plausible above it, so
+// diffuse is confirmed (the climb does not spoil it).
+TEST(Climb, AnOverturnedDiffusePatchIsConfirmed) {
+  Patch patch;
+  patch.Photograph([&](size_t j) { return Eigen::Vector3d(kRd.cwiseProduct(patch.data.S[j])); });
+  LadderObject lo;
+  lo.overturned = "a mirror explained a sample better";
+  patch.Climb(kRd, &lo);
+  ASSERT_LE(lo.rungs[0].error, lo.threshold);
+  EXPECT_EQ(lo.Chosen()->kind, RungKind::kDiffuse);
+  EXPECT_TRUE(lo.confirmed);
 }
 
 // A mirror term coloured as no metal is (rs 0.3 in red, 0.02 elsewhere: a

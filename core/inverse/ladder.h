@@ -97,7 +97,8 @@ struct Rung {
   // rungs): how bright their specular term is against the diffuse light
   // where it is brightest, the 99th percentile over the object's pixels of
   // rs X / rd S (X: the mirror term R, or the lobe's lamp light D; channels
-  // summed). Under a quarter, the rung is set aside (climb.cpp).
+  // summed). Under a quarter, a Ward rung is set aside (climb.cpp); diffuse +
+  // specular's is only reported.
   double peak = 0;
   int parameters = 0;
   // The rung's parameters: those its kind uses (RungKind's comments), the
