@@ -140,7 +140,9 @@ std::string LadderChart(const std::string& name, const nlohmann::json& m) {
     s << "<text x=" << pad - 3 << " y=" << y(e) + 3 << " font-size=9 text-anchor=end>" << e << "</text>"
       << "<line x1=" << pad << " y1=" << y(e) << " x2=" << w - 4 << " y2=" << y(e) << " stroke=#eee />";
   for (size_t r = 0; r < rungs.size(); ++r) {
-    const double e = rungs[r]["error"].get<double>(), x = pad + 10 + 70.0 * r;
+    // A fit that did not finish has no error (null in materials.json): drawn at the top, as "-".
+    const bool scored = rungs[r]["error"].is_number();
+    const double e = scored ? rungs[r]["error"].get<double>() : 10.0, x = pad + 10 + 70.0 * r;
     const bool kept =
         rungs[r]["model"] == m["model"] && rungs[r].value("variant", "") == m.value("variant", "");
     s << "<rect x=" << x << " y=" << y(e) << " width=44 height=" << bottom - y(e)
@@ -150,10 +152,10 @@ std::string LadderChart(const std::string& name, const nlohmann::json& m) {
     if (label == "diffuse_specular") label = "diff.+mirror";
     s << "<text x=" << x + 22 << " y=" << bottom + 12 << " font-size=9 text-anchor=middle>"
       << EscapeXml(label) << "</text>"
-      << "<text x=" << x + 22 << " y=" << bottom + 23 << " font-size=9 text-anchor=middle>" << Fixed(e, 4)
-      << "</text>";
+      << "<text x=" << x + 22 << " y=" << bottom + 23 << " font-size=9 text-anchor=middle>"
+      << (scored ? Fixed(e, 4) : std::string("-")) << "</text>";
     // A glossy rung is judged by its own threshold (docs/ladder.md): drawn over its bar.
-    if (rungs[r].contains("threshold")) {
+    if (rungs[r].contains("threshold") && rungs[r]["threshold"].is_number()) {
       const double t = y(rungs[r]["threshold"].get<double>());
       s << "<line class=rung-threshold x1=" << x - 4 << " y1=" << t << " x2=" << x + 48 << " y2=" << t
         << " stroke=#e80 stroke-width=2 stroke-dasharray=3,2 />"
@@ -378,7 +380,7 @@ std::string MaterialsTable(const nlohmann::json& objects) {
       for (const auto& r : m["rungs"])
         h << (r.contains("variant") ? r["variant"].get<std::string>() + " mirror"
                                     : r["model"].get<std::string>())
-          << " " << Fixed(r["error"], 4) << "<br>";
+          << " " << (r["error"].is_number() ? Fixed(r["error"], 4) : std::string("-")) << "<br>";
     h << "</td><td class=l>" << Verdict(m) << "</td></tr>";
   }
   h << "</table>";

@@ -59,5 +59,20 @@ TEST(Report, ShowsEveryObjectItsVerdictAndTheCharts) {
   EXPECT_NE(html.find("too small in the photo"), std::string::npos);
 }
 
+// A Ward fit Ceres could not finish has no error (materials.json writes
+// null): the report is still written, that rung's bar marked "-".
+TEST(Report, ARungWithoutAnErrorIsDrawnNotFatal) {
+  ReportInput in = SmallReport();
+  in.materials["objects"]["panel <A>"]["rungs"].push_back(
+      {{"model", "anisotropic"}, {"error", nullptr}, {"threshold", nullptr}});
+  const fs::path path =
+      fs::temp_directory_path() / ("lumiere-report-null-" + std::to_string(getpid()) + ".html");
+  WriteReport(path, in);
+  const std::string html = ReadTextFile(path, path.string());
+  fs::remove(path);
+  EXPECT_NE(html.find("anisotropic"), std::string::npos);
+  EXPECT_NE(html.find(">-</text>"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace lumiere
