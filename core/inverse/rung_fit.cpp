@@ -1,6 +1,7 @@
 #include "core/inverse/rung_fit.h"
 
 #include <algorithm>
+#include <cmath>
 
 namespace lumiere {
 
@@ -36,8 +37,10 @@ double Peak(const ObjectData& d, const Eigen::Vector3d& rd, const Eigen::Vector3
             const std::vector<Eigen::Vector3d>& X) {
   std::vector<double> ratio;
   ratio.reserve(d.L.size());
-  for (size_t j = 0; j < d.L.size(); ++j)
-    ratio.push_back(rs.cwiseProduct(X[j]).sum() / std::max(rd.cwiseProduct(d.S[j]).sum(), 1e-12));
+  for (size_t j = 0; j < d.L.size(); ++j) {
+    const double r = rs.cwiseProduct(X[j]).sum() / std::max(rd.cwiseProduct(d.S[j]).sum(), 1e-12);
+    if (std::isfinite(r)) ratio.push_back(r);  // a fit that did not finish may leave NaN
+  }
   if (ratio.empty()) return 0;
   const auto at = ratio.begin() + std::ptrdiff_t(0.99 * double(ratio.size() - 1));
   std::nth_element(ratio.begin(), at, ratio.end());
