@@ -283,17 +283,25 @@ std::pair<double, double> PoseUncertainty(const Rigid3d& at, const PoseCov& cov)
           std::sqrt((Jr * cov * Jr.transpose()).trace()) * 180 / M_PI};
 }
 
-// How far (RMS over its corners, pixels) the pose's uncertainty alone may
-// move the projection of a tag: what a prediction of it can be trusted to.
+// How far (RMS over the points, pixels) the pose's uncertainty alone may
+// move the projection of the world points `world`.
+double ProjectionSigmaPx(const std::vector<Eigen::Vector3d>& world, const Rigid3d& at, const Camera& camera,
+                         const PoseCov& cov) {
+  if (world.empty()) return INFINITY;
+  double sum = 0;
+  for (const Eigen::Vector3d& w : world) {
+    const auto J = NumericJacobian<2>(at, [&](const double* p) {
+      const auto px = camera.Project(PoseOf(p) * w);
+      return px ? Eigen::Vector2d(*px) : Eigen::Vector2d::Zero().eval();
+    });
+    sum += (J * cov * J.transpose()).trace();
+  }
+  return std::sqrt(sum / double(world.size()));
+}
+
+// The same over a tag's corners: what a prediction of it can be trusted to.
 double PredictionSigmaPx(const Observation& o, const Rigid3d& at, const Camera& camera, const PoseCov& cov) {
-  const auto J = NumericJacobian<8>(at, [&](const double* p) {
-    Eigen::Matrix<double, 8, 1> v = Eigen::Matrix<double, 8, 1>::Zero();
-    const Rigid3d T = PoseOf(p);
-    for (int c = 0; c < 4; ++c)
-      if (const auto px = camera.Project(T * o.world[c])) v.segment<2>(2 * c) = *px;
-    return v;
-  });
-  return std::sqrt((J * cov * J.transpose()).trace() / 4);
+  return ProjectionSigmaPx({o.world.begin(), o.world.end()}, at, camera, cov);
 }
 
 // How far (RMS over the image, pixels) the pose's uncertainty alone may move
@@ -322,16 +330,7 @@ double ImageSigmaPx(const std::vector<Observation>& used, const Rigid3d& at, con
       if (ray && ray->z() > 1e-6)
         points.push_back(world_from_cam * Eigen::Vector3d(*ray * (depth / ray->z())));
     }
-  if (points.empty()) return INFINITY;
-  double sum = 0;
-  for (const Eigen::Vector3d& w : points) {
-    const auto J = NumericJacobian<2>(at, [&](const double* p) {
-      const auto px = camera.Project(PoseOf(p) * w);
-      return px ? Eigen::Vector2d(*px) : Eigen::Vector2d(1e6, 1e6);
-    });
-    sum += (J * cov * J.transpose()).trace();
-  }
-  return std::sqrt(sum / double(points.size()));
+  return ProjectionSigmaPx(points, at, camera, cov);
 }
 
 }  // namespace

@@ -122,10 +122,7 @@ bool LinearRungs(const ObjectData& d, const Eigen::Vector3d& rd_diffuse, Climb* 
   // with the room's light, and a higher rung that only refits rd on the
   // climb's pixels (diffuse + specular with rs at 0 on a wall) would win by
   // the difference of the fits, not by what it adds.
-  const Eigen::Vector3d rd_refit =
-      FitTwo(
-          d, [&](size_t j) { return d.S[j]; }, [](size_t) { return Eigen::Vector3d::Zero().eval(); })
-          .first;
+  const Eigen::Vector3d rd_refit = FitDiffuse(d);
   const Scores refit = Score(d, [&](size_t j) { return Eigen::Vector3d(rd_refit.cwiseProduct(d.S[j])); });
   climb->Add(diffuse, Score(d, [&](size_t j) { return Eigen::Vector3d(rd_diffuse.cwiseProduct(d.S[j])); }),
              refit.sad);

@@ -73,6 +73,9 @@ struct Patch {
     }
   }
 
+  // The photo of diffuse + mirror: kRd S + rs R.
+  void PhotographDiffuseSpecular(const Eigen::Vector3d& rs);
+
   // The climb from a diffuse rung of rd `rd_diffuse`, under the object's
   // threshold 0.03; the glossy rungs' own come from bias 0.005 and factor 4.7.
   LadderObject Climb(const Eigen::Vector3d& rd_diffuse, LadderObject* into = nullptr) const {
@@ -87,6 +90,11 @@ struct Patch {
 };
 
 const Eigen::Vector3d kRd(0.3, 0.4, 0.5);
+
+void Patch::PhotographDiffuseSpecular(const Eigen::Vector3d& rs) {
+  Photograph(
+      [&](size_t j) { return Eigen::Vector3d(kRd.cwiseProduct(data.S[j]) + rs.cwiseProduct(data.R[j])); });
+}
 
 TEST(Climb, APerfectMirrorStopsAtThePerfectMirror) {
   Patch patch;
@@ -112,9 +120,7 @@ TEST(Climb, AnImperfectMirrorFindsItsReflectance) {
 TEST(Climb, DiffusePlusMirrorFindsBothTerms) {
   Patch patch;
   const Eigen::Vector3d rs(0.2, 0.25, 0.3);
-  patch.Photograph([&](size_t j) {
-    return Eigen::Vector3d(kRd.cwiseProduct(patch.data.S[j]) + rs.cwiseProduct(patch.data.R[j]));
-  });
+  patch.PhotographDiffuseSpecular(rs);
   const LadderObject lo = patch.Climb(kRd);
   ASSERT_TRUE(lo.confirmed);
   ASSERT_EQ(lo.Chosen()->kind, RungKind::kDiffuseSpecular);
@@ -179,9 +185,7 @@ TEST(Climb, AnOverturnedDiffusePatchIsConfirmed) {
 TEST(Climb, AColouredMirrorTermIsSetAside) {
   Patch patch;
   const Eigen::Vector3d rs(0.3, 0.02, 0.02);
-  patch.Photograph([&](size_t j) {
-    return Eigen::Vector3d(kRd.cwiseProduct(patch.data.S[j]) + rs.cwiseProduct(patch.data.R[j]));
-  });
+  patch.PhotographDiffuseSpecular(rs);
   const LadderObject lo = patch.Climb(kRd);
   const Rung* both = lo.Tried(RungKind::kDiffuseSpecular);
   ASSERT_NE(both, nullptr);

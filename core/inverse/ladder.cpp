@@ -352,10 +352,7 @@ class LadderRun {
       // rd refitted on the sample as rs is (the same L1 fit): the
       // recovery's rd, fitted by least squares on all the object's pixels,
       // would lose to any fit of the sample's own.
-      const Eigen::Vector3d rd =
-          FitTwo(
-              k, [&](size_t j) { return k.S[j]; }, [](size_t) { return Eigen::Vector3d::Zero().eval(); })
-              .first;
+      const Eigen::Vector3d rd = FitDiffuse(k);
       const Scores diffuse = Score(k, [&](size_t j) { return Eigen::Vector3d(rd.cwiseProduct(k.S[j])); });
       const Eigen::Vector3d rs =
           FitTwo(

@@ -138,6 +138,14 @@ std::pair<Eigen::Vector3d, Eigen::Vector3d> FitTwo(const ObjectData& d, X x, Y y
   return {a, b};
 }
 
+// rd alone fitted to d's pixels by FitTwo (L = rd S): diffuse refitted as
+// the higher rungs are fitted, for comparing them fairly.
+inline Eigen::Vector3d FitDiffuse(const ObjectData& d) {
+  return FitTwo(
+             d, [&](size_t j) { return d.S[j]; }, [](size_t) { return Eigen::Vector3d::Zero().eval(); })
+      .first;
+}
+
 // A texel's rd; the map's mean where the texel is unknown or unseen.
 Eigen::Vector3d TexelRd(const TextureMap& map, int texel);
 
