@@ -124,6 +124,8 @@ void LadderEntry(const ObjectFit& f, const LadderObject& lo, const std::string& 
   j["highlight_visible"] = lo.highlight_visible;
   if (!lo.untested.empty()) j["higher_rungs"] = lo.untested;
   if (!lo.overturned.empty()) j["ladder_note"] = lo.overturned;
+  if (lo.mirror_error_ratio > 0) j["mirror_error_ratio"] = Round(lo.mirror_error_ratio);
+  if (!lo.lookalike.empty()) verdict.Unreliable(lo.lookalike);
   // The kept rung's own threshold where it has one (the glossy rungs'), else the object's.
   const double threshold = r.threshold > 0 ? r.threshold : lo.threshold;
   if (!lo.confirmed)
@@ -243,7 +245,9 @@ void PhotoVerdicts(const RecoverState& s, size_t o, nlohmann::json& j, Verdict& 
     if (unobserved.rd_error[o] > s.settings.recovery.max_paper_error) {
       std::ostringstream text;
       text << std::setprecision(2)
-           << "no tags' paper is seen to check the light of the unobserved objects, whose "
+           << (unobserved.paper_scale ? "the tags' paper sets the exposure scale but cannot also check"
+                                      : "no tags' paper is seen to check")
+           << " the light of the unobserved objects, whose "
            << "rd is a guess (the observed objects' mean): moved by their spread ("
            << unobserved.spread.mean() << "), this rd moves by " << unobserved.rd_error[o] << ", over "
            << s.settings.recovery.max_paper_error;
@@ -338,6 +342,13 @@ ObjectsJson MaterialsObjects(const RecoverState& s) {
       if (f.role == ObjectRole::kDiffuse) {  // observed only through mirrors: not on the ladder
         j["rd_stderr"] = Vec(f.rd_stderr);
         j["error"] = Round(f.error);
+        j["through_mirror_rd_error"] = Round(f.through_mirror_rd_error);
+        if (f.through_mirror_rd_error > s.settings.recovery.max_paper_error)
+          verdict.Unreliable(
+              "seen only through mirrors, whose fits leave its light uncertain: its rd may be off by " +
+              Significant(f.through_mirror_rd_error, 2) + ", over " +
+              Significant(s.settings.recovery.max_paper_error, 2) +
+              " (the mirrors' relative errors over the share of their light that is the reflection)");
       }
     }
     ErrorHistory(s.result, o, name, j, &out);

@@ -178,6 +178,7 @@ std::vector<size_t> ClippedAboveDiffuse(const Bundle& bundle, const BundleRegist
 RecoveryChecks CheckRecovery(const Bundle& bundle, const BundleRegistration& reg, const PhotoStage& photo,
                              const ForwardModel& forward, const Recovery& result,
                              const PhotometricReference& bias_reference,
+                             const PhotometricReference* scale_reference,
                              const DiffuseRecoveryOptions& options) {
   RecoveryChecks c;
   const DiffuseRecovery& recovery = result.diffuse;
@@ -198,11 +199,13 @@ RecoveryChecks CheckRecovery(const Bundle& bundle, const BundleRegistration& reg
   // the unobserved objects, whose rd is a guess (the observed mean): how far
   // that guess moves each observed rd (core/checks/unobserved_light.h). With
   // the paper in view it sets the scale or fits them, and this is not measured.
+  // Where the paper set the scale instead (the exposure unknown), the
+  // unobserved rd is the guess too, and the paper's irradiance moves with it.
   std::vector<size_t> guessed;
-  if (bias_reference.pixels.empty())
+  if (bias_reference.pixels.empty() || scale_reference)
     for (size_t o = 0; o < recovery.objects.size(); ++o)
       if (recovery.objects[o].role == ObjectRole::kUnobserved) guessed.push_back(o);
-  c.unobserved = MeasureUnobservedSensitivity(forward, recovery, guessed);
+  c.unobserved = MeasureUnobservedSensitivity(forward, recovery, guessed, scale_reference);
   c.clipped_above = ClippedAboveDiffuse(bundle, reg, photo, forward, result);
   return c;
 }
@@ -502,8 +505,9 @@ RecoverResult Recover(RecoverRequest settings, ProgressSink& shown, const Cancel
                        photo.photo.scale_known ? nullptr : &photo.reference, progress("recovery"),
                        bias_reference.pixels.empty() ? nullptr : &bias_reference);
   if (budget.plan) LadderBudget(result, settings.ladder.seconds, &budget, sink);
-  const RecoveryChecks checks =
-      CheckRecovery(bundle, reg, photo, *forward, result, bias_reference, settings.recovery);
+  const RecoveryChecks checks = CheckRecovery(
+      bundle, reg, photo, *forward, result, bias_reference,
+      scale_fixed || photo.reference.pixels.empty() ? nullptr : &photo.reference, settings.recovery);
   sink.Done();
   // Writing needs none of the forward model, the photo as read (recovery has
   // it in radiance) or the last pass's per-pixel irradiance: released here,

@@ -6,7 +6,8 @@ namespace lumiere {
 
 UnobservedSensitivity MeasureUnobservedSensitivity(const ForwardModel& forward,
                                                    const DiffuseRecovery& recovery,
-                                                   const std::vector<size_t>& guessed) {
+                                                   const std::vector<size_t>& guessed,
+                                                   const PhotometricReference* scale_reference) {
   UnobservedSensitivity out;
   const size_t objects = recovery.objects.size();
   out.rd_error.assign(objects, 0.0);
@@ -39,6 +40,7 @@ UnobservedSensitivity MeasureUnobservedSensitivity(const ForwardModel& forward,
                          .cwiseSqrt()
                          .eval();
   out.measured = true;
+  out.paper_scale = scale_reference != nullptr;
   const Mesh& mesh = system.mesh();
   std::vector<uint8_t> is_guessed(objects, 0);
   for (size_t o : guessed) is_guessed[o] = 1;
@@ -58,20 +60,40 @@ UnobservedSensitivity MeasureUnobservedSensitivity(const ForwardModel& forward,
       for (int v : unseen) h += double(system.F(u, v)) * dB[v];
       dB[u] = out.spread.cwiseProduct(solution.H[u]) + recovery.rho[mesh.elements[u].object].cwiseProduct(h);
     }
+  auto moved = [&](int i) {
+    Eigen::Vector3d dh = Eigen::Vector3d::Zero();
+    for (int u : unseen) dh += double(system.F(i, u)) * dB[u];
+    return dh;
+  };
   std::vector<Eigen::Vector3d> dH(objects, Eigen::Vector3d::Zero()), H(objects, Eigen::Vector3d::Zero());
   for (int i = 0; i < n; ++i) {
     const Element& e = mesh.elements[i];
     if (!observed(e.object)) continue;
-    Eigen::Vector3d dh = Eigen::Vector3d::Zero();
-    for (int u : unseen) dh += double(system.F(i, u)) * dB[u];
-    dH[e.object] += e.area * dh;
+    dH[e.object] += e.area * moved(i);
     H[e.object] += e.area * solution.H[i];
+  }
+  // Where the paper sets the scale, every rd is the object's photo over its
+  // irradiance times the paper's irradiance over its photo: the guess moves
+  // each rd by its own relative change less the paper's (the paper's
+  // pixels' elements, each pixel once).
+  Eigen::Vector3d paper = Eigen::Vector3d::Zero();
+  if (scale_reference) {
+    const std::vector<int>& element = forward.pixels().element;
+    Eigen::Vector3d dh = Eigen::Vector3d::Zero(), h = Eigen::Vector3d::Zero();
+    std::vector<Eigen::Vector3d> cache(n, Eigen::Vector3d::Constant(-1));
+    for (size_t p : scale_reference->pixels) {
+      const int e = p < element.size() ? element[p] : -1;
+      if (e < 0 || e >= n) continue;
+      if (cache[e][0] < 0) cache[e] = moved(e);
+      dh += cache[e], h += solution.H[e];
+    }
+    for (int c = 0; c < 3; ++c) paper[c] = h[c] > 0 ? dh[c] / h[c] : 0.0;
   }
   for (size_t o = 0; o < objects; ++o) {
     if (!observed(o)) continue;
     double squares = 0;
     for (int c = 0; c < 3; ++c)
-      if (H[o][c] > 0) squares += std::pow(recovery.objects[o].rd[c] * dH[o][c] / H[o][c], 2);
+      if (H[o][c] > 0) squares += std::pow(recovery.objects[o].rd[c] * (dH[o][c] / H[o][c] - paper[c]), 2);
     out.rd_error[o] = std::sqrt(squares / 3.0);
   }
   return out;

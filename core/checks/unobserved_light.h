@@ -27,6 +27,7 @@ namespace lumiere {
 
 struct UnobservedSensitivity {
   bool measured = false;
+  bool paper_scale = false;  // the paper set the scale (its own light moved with the guess)
   Eigen::Vector3d spread = Eigen::Vector3d::Zero();
   std::vector<double> rd_error;  // per object (0 where not observed): RMS over channels of rd_c r_c
 };
@@ -35,9 +36,11 @@ struct UnobservedSensitivity {
 // observed objects' rd per channel (with Bessel's correction for their
 // effective number; sqrt(1/12), rd uniform on [0, 1], for a single one), how
 // far another surface of this room may be from their mean. `guessed`: the unobserved objects whose rd is the
-// mean.
+// mean. `scale_reference`: the tags' paper where it set the photometric scale
+// (the exposure unknown), whose irradiance the guess moves too, or null.
 UnobservedSensitivity MeasureUnobservedSensitivity(const ForwardModel& forward,
                                                    const DiffuseRecovery& recovery,
-                                                   const std::vector<size_t>& guessed);
+                                                   const std::vector<size_t>& guessed,
+                                                   const PhotometricReference* scale_reference = nullptr);
 
 }  // namespace lumiere

@@ -152,6 +152,20 @@ class DiffuseRun {
     return {seen, hit_irradiance[k].cast<double>() / M_PI};
   }
 
+  // The relative error of observation u's radiance, as its mirror's fit
+  // leaves it: the mirror rung's relative error e_m over the share of the
+  // mirror pixel's light that is the reflection, (L - rd_m S_m) / L (1 for a
+  // perfect mirror; a faint mirror term magnifies its error), that share at
+  // least 0.05.
+  double ThroughError(size_t u) const {
+    const size_t k = constraints_->mirror_entries[u], i = mview_->pixels[k];
+    const Eigen::Vector3d L = PixelRgb(out_.radiance, i);
+    const Eigen::Vector3d Sm = out_.final.pixel_irradiance[i].cast<double>() / M_PI;
+    const double share =
+        L.sum() > 0 ? (L - constraints_->mirror_rd[u].cwiseProduct(Sm)).sum() / L.sum() : 1.0;
+    return constraints_->mirror_error[u] / std::clamp(share, 0.05, 1.0);
+  }
+
   // Each object's role: an emitter (EmitterKe), held, unobserved, or fitted.
   void Classify() {
     fit_.assign(objects_, false);
@@ -623,13 +637,16 @@ class DiffuseRun {
     if (members_[o].empty() && !mirrored_[o].empty()) {
       // Seen only through mirrors: the error of the observations there.
       const auto irradiance = PixelIrradiance(mview_->reflected, out_.final.indirect_vertex, out_.Ke);
+      double relative = 0;
       for (size_t u : mirrored_[o]) {
         const auto [seen, S] = Through(u, irradiance);
         const Eigen::Vector3d r = seen - out_.rho[o].cwiseProduct(S);
         e.Add(seen, Eigen::Vector3d(out_.rho[o].cwiseProduct(S)));
         residual2 += r.cwiseProduct(r);
         ss += S.cwiseProduct(S);
+        relative += ThroughError(u) / double(mirrored_[o].size());
       }
+      f.through_mirror_rd_error = std::sqrt(out_.rho[o].squaredNorm() / 3) * relative;
     }
     f.error = e.Value();
     // Least-squares standard error: sigma / sqrt(sum S^2), sigma from the

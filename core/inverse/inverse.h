@@ -78,6 +78,10 @@ struct ObjectFit {
   Eigen::Vector3d rd_stderr = Eigen::Vector3d::Zero();
   Eigen::Vector3d Ke = Eigen::Vector3d::Zero();  // emitters
   double error = 0;                              // the spec's relative L1 error on its usable pixels
+  // Seen only through mirrors: how far its rd may be off through what the
+  // mirrors' fits leave unexplained (rd, RMS over channels, x the mean of
+  // ThroughError over its observations; docs/ladder.md).
+  double through_mirror_rd_error = 0;
   bool reliable = true;
   std::string why;  // when not reliable, or how Ke was found
 };
@@ -107,6 +111,7 @@ struct DiffuseConstraints {
   const SpecularView* mirror_view = nullptr;
   std::vector<size_t> mirror_entries;                 // the entries used
   std::vector<Eigen::Vector3d> mirror_rd, mirror_rs;  // per used entry: its mirror's
+  std::vector<double> mirror_error;                   // per used entry: its mirror rung's relative error
   // The emitters' light the confirmed mirrors reflect onto the elements, with
   // each mirror's rs (in light->mirrors order).
   const MirrorLight* light = nullptr;

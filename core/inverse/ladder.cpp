@@ -61,6 +61,13 @@ namespace {
 // otherwise be the largest thing recover holds.
 constexpr size_t kOverturnSample = 32768;
 
+// A diffuse object whose imperfect mirror's error beyond the noise (on the
+// mirror check's sample) is under this multiple of its diffuse error beyond
+// the noise is a lookalike (NoteLookalikes): unreliable. Chosen on the
+// randomised family's 40 tuning rooms (docs/ladder.md, "Lookalikes"): at 2 it flags 22 objects that came out
+// wrong and one that came out right; at 1.7, 18 and 1; at 2.5, 25 and 3.
+constexpr double kMirrorLookalike = 2.0;
+
 using Clock = SteadyClock;
 
 // The glossy sample counts a time limit chooses from (k, k^2 per emitter
@@ -257,6 +264,7 @@ class LadderRun {
     for (int round = 1; round <= 3; ++round)
       if (!Round(round)) break;
     NoteUntestable();
+    NoteLookalikes();
     SyntheticImage();
     return std::move(out_);
   }
@@ -347,7 +355,12 @@ class LadderRun {
       if (sample.empty()) continue;
       const SpecularView mv = ComputeSpecularView(forward_, sample, mirror_only);
       ObjectData k = std::move(Gather(forward_, mv, out_.diffuse, objects_, frames_)[o]);
-      k.KeepKnown();
+      // Where too few of them see something known, the lookalike test alone
+      // (not the climb) takes them all: what they reflect is lit by the
+      // solution, its rd a guess whose scale rs takes up.
+      const bool known =
+          size_t(std::count(k.known.begin(), k.known.end(), uint8_t(1))) >= diffuse_options_.min_pixels / 4;
+      if (known) k.KeepKnown();
       if (k.L.size() < diffuse_options_.min_pixels / 4) continue;
       // rd refitted on the sample as rs is (the same L1 fit): the
       // recovery's rd, fitted by least squares on all the object's pixels,
@@ -359,8 +372,13 @@ class LadderRun {
               k, [](size_t) { return Eigen::Vector3d::Zero().eval(); }, [&](size_t j) { return k.R[j]; })
               .second;
       const Scores mirror = Score(k, [&](size_t j) { return Eigen::Vector3d(rs.cwiseProduct(k.R[j])); });
-      if (mirror.error < diffuse.error) {
-        LadderObject& lo = out_.ladder[o];
+      LadderObject& lo = out_.ladder[o];
+      // Each error beyond the noise's (in quadrature: noise alone brings the
+      // two together, a noisy photo's walls at 0.30 and 0.40).
+      auto beyond_noise = [&](double e) { return std::sqrt(std::max(e * e - lo.noise * lo.noise, 0.0)); };
+      if (beyond_noise(diffuse.error) > 0)
+        lo.mirror_error_ratio = beyond_noise(mirror.error) / beyond_noise(diffuse.error);
+      if (known && mirror.error < diffuse.error) {
         lo.confirmed = false;
         lo.overturned =
             "diffuse was within the threshold, but a mirror explains its pixels better with as many "
@@ -479,6 +497,7 @@ class LadderRun {
       constraints->mirror_entries.push_back(k);
       constraints->mirror_rd.push_back(r.rd);
       constraints->mirror_rs.push_back(r.rs);
+      constraints->mirror_error.push_back(r.error);
     }
     if (!mirror_objects.empty()) {
       *light = ComputeMirrorLight(forward_, mirror_objects);
@@ -579,6 +598,23 @@ class LadderRun {
         lo.untested =
             "no pixel's mirror direction sees an emitter: a highlight could not show from this view, so "
             "the glossy rungs could not be tested";
+    }
+  }
+
+  // The objects left diffuse that a mirror explains almost as well
+  // (LadderObject::mirror_error_ratio under kMirrorLookalike): a mirror
+  // facing a plain surface, or a glossy one reflecting the room, whose rd
+  // then holds what it reflects.
+  void NoteLookalikes() {
+    for (size_t o = 0; o < objects_; ++o) {
+      LadderObject& lo = out_.ladder[o];
+      const double ratio = lo.mirror_error_ratio;
+      if (lo.chosen != 0 || !(ratio > 0) || ratio >= kMirrorLookalike) continue;
+      lo.lookalike = "a mirror explains its pixels almost as well as diffuse (its error beyond the noise " +
+                     std::to_string(ratio).substr(0, 4) + " times the diffuse rung's, under " +
+                     std::to_string(kMirrorLookalike).substr(0, 3) +
+                     "): from this photo it may as well reflect what it faces, and its rd may hold reflected "
+                     "light";
     }
   }
 

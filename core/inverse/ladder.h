@@ -131,6 +131,13 @@ struct LadderObject {
   bool highlight_visible =
       false;                  // some pixel's mirror direction sees an emitter (any object but an emitter)
   double known_fraction = 0;  // of its pixels, those whose mirror direction sees something known
+  // The mirror check's (Overturn, on a sample of its known pixels): the
+  // imperfect mirror's error over the refitted diffuse rung's, each beyond
+  // the noise's; 0 where it was not checked. Diffuse with a mirror within kMirrorLookalike of it is
+  // reported unreliable (`lookalike` says why): the photo does not tell the
+  // two apart.
+  double mirror_error_ratio = 0;
+  std::string lookalike;
 
   const Rung* Chosen() const { return chosen >= 0 ? &rungs[chosen] : nullptr; }
   // The rung of that kind tried; nullptr if none was.

@@ -172,10 +172,12 @@ def check_ladder_report(materials, html):
     for name, m in objects.items():
         if "at_bound" not in m:
             assert "class=at-bound" not in row_of(html, name), name
-    # What could not be tested, beside the verdict: panel_hidden is reliable as diffuse, but no highlight could
-    # show, so the glossy rungs were never tried.
+    # What could not be tested, beside the verdict: panel_hidden stays diffuse, as no highlight could show, so
+    # the glossy rungs were never tried; and it is unreliable, as a mirror explains its pixels almost as well
+    # (its rd holds the room its lobe reflects: 0.18, 0.30, 0.53 for the truth's 0.1, 0.2, 0.4).
     hidden = objects["panel_hidden"]
-    assert hidden["model"] == "diffuse" and hidden["reliable"] and "could not be tested" in hidden["higher_rungs"]
+    assert hidden["model"] == "diffuse" and "could not be tested" in hidden["higher_rungs"], hidden
+    assert not hidden["reliable"] and "a mirror explains its pixels almost as well" in hidden["why"], hidden
     row = row_of(html, "panel_hidden")
     assert "class=untested" in row and "could not be tested" in row.split("class=untested", 1)[1], row
     return len(bounded)

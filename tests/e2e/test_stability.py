@@ -380,9 +380,20 @@ def case_recovery_without_paper(lumiere, source):
         flagged = [n for n in over if not m["objects"][n]["reliable"] and
                    "no tags' paper is seen to check the light of the unobserved objects" in m["objects"][n]["why"]]
         expect(flagged == over, (flagged, errors))  # never silently wrong
-        # With the paper seen, the check is not run.
+        # With the paper seen and the exposure known, the paper fits the unobserved rd: not run.
         _, objects = recover_objects(lumiere, png_bundle(source, tmp, "full"), os.path.join(tmp, "full_out"))
         expect(all("unobserved_rd_error" not in o for _, o, _ in objects), objects)
+        # With the paper setting the scale (the exposure unknown), the guess is checked, the paper's own
+        # change taken out: the ceiling, lit most by the unseen walls, is over the goal and flagged; the
+        # objects lit by them as the paper is are not.
+        _, objects = recover_objects(lumiere, png_bundle(source, tmp, "unknown", exposure_scale=None),
+                                     os.path.join(tmp, "unknown_out"))
+        expect(all("unobserved_rd_error" in o for _, o, _ in objects), objects)
+        flagged = {n for n, o, _ in objects if not o["reliable"]}
+        errors = {n: e for n, _, e in objects}
+        expect(flagged == {"ceiling"} and errors["ceiling"] > GOAL_RD, (flagged, errors))
+        ceiling = next(o for n, o, _ in objects if n == "ceiling")
+        expect("the tags' paper sets the exposure scale but cannot also check" in ceiling["why"], ceiling)
 
 
 if __name__ == "__main__":
