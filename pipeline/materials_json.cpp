@@ -242,6 +242,8 @@ void PhotoVerdicts(const RecoverState& s, size_t o, nlohmann::json& j, Verdict& 
   const UnobservedSensitivity& unobserved = checks.unobserved;
   if (unobserved.measured && f.role == ObjectRole::kDiffuse) {
     j["unobserved_rd_error"] = Round(unobserved.rd_error[o]);
+    if (o < unobserved.largest_source.size() && unobserved.largest_source[o] >= 0)
+      j["unobserved_light_from"] = s.bundle.scene.objects[unobserved.largest_source[o]].name;
     if (unobserved.rd_error[o] > s.settings.recovery.max_paper_error) {
       std::ostringstream text;
       text << std::setprecision(2)
@@ -251,6 +253,9 @@ void PhotoVerdicts(const RecoverState& s, size_t o, nlohmann::json& j, Verdict& 
            << "rd is a guess (the observed objects' mean): moved by their spread ("
            << unobserved.spread.mean() << "), this rd moves by " << unobserved.rd_error[o] << ", over "
            << s.settings.recovery.max_paper_error;
+      if (j.contains("unobserved_light_from"))
+        text << " (most through " << j["unobserved_light_from"].get<std::string>()
+             << ": a photo that shows it would fix it)";
       verdict.Unreliable(text.str());
     }
   }

@@ -1,6 +1,7 @@
 #include "core/checks/unobserved_light.h"
 
 #include <cmath>
+#include <map>
 
 namespace lumiere {
 
@@ -66,11 +67,22 @@ UnobservedSensitivity MeasureUnobservedSensitivity(const ForwardModel& forward,
     return dh;
   };
   std::vector<Eigen::Vector3d> dH(objects, Eigen::Vector3d::Zero()), H(objects, Eigen::Vector3d::Zero());
+  std::vector<std::map<int, double>> from(objects);  // per observed object: each unobserved one's share of dH
   for (int i = 0; i < n; ++i) {
     const Element& e = mesh.elements[i];
     if (!observed(e.object)) continue;
-    dH[e.object] += e.area * moved(i);
+    for (int u : unseen) {
+      const Eigen::Vector3d dh = double(system.F(i, u)) * dB[u];
+      dH[e.object] += e.area * dh;
+      from[e.object][mesh.elements[u].object] += e.area * dh.sum();
+    }
     H[e.object] += e.area * solution.H[i];
+  }
+  out.largest_source.assign(objects, -1);
+  for (size_t o = 0; o < objects; ++o) {
+    double most = 0;
+    for (const auto& [u, share] : from[o])
+      if (share > most) most = share, out.largest_source[o] = u;
   }
   // Where the paper sets the scale, every rd is the object's photo over its
   // irradiance times the paper's irradiance over its photo: the guess moves

@@ -30,6 +30,9 @@ struct UnobservedSensitivity {
   bool paper_scale = false;  // the paper set the scale (its own light moved with the guess)
   Eigen::Vector3d spread = Eigen::Vector3d::Zero();
   std::vector<double> rd_error;  // per object (0 where not observed): RMS over channels of rd_c r_c
+  // Per object: the unobserved object whose guess moves its light most (the
+  // one to photograph), -1 none.
+  std::vector<int> largest_source;
 };
 
 // d = the spread of the guess: the area-weighted standard deviation of the

@@ -64,8 +64,9 @@ constexpr size_t kOverturnSample = 32768;
 // A diffuse object whose imperfect mirror's error beyond the noise (on the
 // mirror check's sample) is under this multiple of its diffuse error beyond
 // the noise is a lookalike (NoteLookalikes): unreliable. Chosen on the
-// randomised family's 40 tuning rooms (docs/ladder.md, "Lookalikes"): at 2 it flags 22 objects that came out
-// wrong and one that came out right; at 1.7, 18 and 1; at 2.5, 25 and 3.
+// randomised family's 40 tuning rooms (docs/ladder.md, "Lookalikes"): at 2
+// it flags 22 objects that came out wrong and one that came out right; at
+// 1.7, 18 and 1; at 2.5, 25 and 3.
 constexpr double kMirrorLookalike = 2.0;
 
 using Clock = SteadyClock;

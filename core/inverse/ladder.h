@@ -131,11 +131,11 @@ struct LadderObject {
   bool highlight_visible =
       false;                  // some pixel's mirror direction sees an emitter (any object but an emitter)
   double known_fraction = 0;  // of its pixels, those whose mirror direction sees something known
-  // The mirror check's (Overturn, on a sample of its known pixels): the
-  // imperfect mirror's error over the refitted diffuse rung's, each beyond
-  // the noise's; 0 where it was not checked. Diffuse with a mirror within kMirrorLookalike of it is
-  // reported unreliable (`lookalike` says why): the photo does not tell the
-  // two apart.
+  // The mirror check's (Overturn, on a sample of its pixels: those that see
+  // something known, or all where too few do): the imperfect mirror's error
+  // over the refitted diffuse rung's, each beyond the noise's; 0 where it was
+  // not checked. Left diffuse with this under kMirrorLookalike, the object is
+  // unreliable (`lookalike` says why): the photo does not tell the two apart.
   double mirror_error_ratio = 0;
   std::string lookalike;
 

@@ -394,6 +394,9 @@ def case_recovery_without_paper(lumiere, source):
         expect(flagged == {"ceiling"} and errors["ceiling"] > GOAL_RD, (flagged, errors))
         ceiling = next(o for n, o, _ in objects if n == "ceiling")
         expect("the tags' paper sets the exposure scale but cannot also check" in ceiling["why"], ceiling)
+        # Which unseen surface to photograph: one of the two walls behind the camera.
+        expect(ceiling.get("unobserved_light_from") in ("wall_front", "wall_right") and
+               f"most through {ceiling['unobserved_light_from']}: a photo that shows it" in ceiling["why"], ceiling)
 
 
 if __name__ == "__main__":
