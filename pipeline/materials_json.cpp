@@ -124,7 +124,8 @@ void LadderEntry(const ObjectFit& f, const LadderObject& lo, const std::string& 
   j["highlight_visible"] = lo.highlight_visible;
   if (!lo.untested.empty()) j["higher_rungs"] = lo.untested;
   if (!lo.overturned.empty()) j["ladder_note"] = lo.overturned;
-  if (lo.mirror_error_ratio > 0) j["mirror_error_ratio"] = Round(lo.mirror_error_ratio);
+  if (lo.mirror_error_ratio >= 0 && std::isfinite(lo.mirror_error_ratio))
+    j["mirror_error_ratio"] = Round(lo.mirror_error_ratio);
   if (!lo.lookalike.empty()) verdict.Unreliable(lo.lookalike);
   // The kept rung's own threshold where it has one (the glossy rungs'), else the object's.
   const double threshold = r.threshold > 0 ? r.threshold : lo.threshold;

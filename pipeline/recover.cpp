@@ -195,12 +195,12 @@ RecoveryChecks CheckRecovery(const Bundle& bundle, const BundleRegistration& reg
   // ratio is the merge's own (room_bracket: 1.39 with every rd within the
   // goal; docs/stability.md), not a measure of one frame's curve.
   c.chain = photo.merged ? CurveCheck{} : CheckCurve(c.paper, photo.noise);
-  // Where no paper is seen at all, nothing in the photo checks the light of
-  // the unobserved objects, whose rd is a guess (the observed mean): how far
-  // that guess moves each observed rd (core/checks/unobserved_light.h). With
-  // the paper in view it sets the scale or fits them, and this is not measured.
-  // Where the paper set the scale instead (the exposure unknown), the
-  // unobserved rd is the guess too, and the paper's irradiance moves with it.
+  // Where no paper is seen, or it sets the scale (the exposure unknown),
+  // nothing in the photo checks the light of the unobserved objects, whose
+  // rd is a guess (the observed mean): how far that guess moves each
+  // observed rd, the scale with it where the paper sets it
+  // (core/checks/unobserved_light.h). Where the paper fits the unobserved rd
+  // (the exposure known), this is not measured.
   std::vector<size_t> guessed;
   if (bias_reference.pixels.empty() || scale_reference)
     for (size_t o = 0; o < recovery.objects.size(); ++o)

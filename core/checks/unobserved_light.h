@@ -2,9 +2,9 @@
 // the objects recovery could not see (the method: "objects not seen still take
 // part in the illumination with a documented default"). That default, the
 // observed objects' area-weighted mean rd, is a guess: a surface lit much by
-// unseen ones inherits the guess's error. Used where no tags' paper is seen
-// (app/recover_command.cpp, docs/stability.md): the paper otherwise sets the
-// scale or fits the unobserved rd itself.
+// unseen ones inherits the guess's error. Used wherever the tags' paper does
+// not fit the unobserved rd (pipeline/recover.cpp, docs/stability.md): no
+// paper is seen, or it sets the photometric scale (the exposure unknown).
 //
 // First order, from the recovered solution: an observed object's radiosity
 // is pinned by its pixels (B = pi L), so a change d of the unobserved
@@ -12,6 +12,10 @@
 // irradiance, and their light on each other) and each observed element's
 // irradiance by dH_i = sum_u F_iu dB_u. With r_c the object's area-weighted
 // dH / H per channel, its rd (photo / irradiance) moves by about r_c rd_c.
+// Where the paper sets the scale s, s follows the paper's irradiance, and
+// the observed radiosity (pi photo x s) follows s: with beta the share of an
+// irradiance the observed surfaces give, d ln s = r_p / (1 - beta_p) over
+// the paper's pixels, and rd moves by rd_c ((1 - beta_c) d ln s - r_c).
 // The unobserved objects all take the same mean, so their errors are taken
 // to go together (taken as independent, added in quadrature, the prediction
 // fell to half the measured error at 1/16 scale: docs/stability.md).

@@ -108,6 +108,10 @@ class DiffuseRun {
       if (usable[i] && g_.object[i] >= 0 && g_.element[i] >= 0 && g_.front[i])
         members_[g_.object[i]].push_back(i);
     // Observations through confirmed mirrors (usable entries hitting an object's front).
+    if (constraints && (constraints->mirror_rd.size() != constraints->mirror_entries.size() ||
+                        constraints->mirror_rs.size() != constraints->mirror_entries.size() ||
+                        constraints->mirror_error.size() != constraints->mirror_entries.size()))
+      throw std::invalid_argument("the mirror constraints' rd, rs and errors do not match their entries");
     mirrored_.resize(objects_);
     if (mview_)
       for (size_t u = 0; u < constraints->mirror_entries.size(); ++u) {
@@ -153,7 +157,7 @@ class DiffuseRun {
   }
 
   // The relative error of observation u's radiance, as its mirror's fit
-  // leaves it: the mirror rung's relative error e_m over the share of the
+  // leaves it: the mirror rung's relative error beyond the noise e_m over the share of the
   // mirror pixel's light that is the reflection, (L - rd_m S_m) / L (1 for a
   // perfect mirror; a faint mirror term magnifies its error), that share at
   // least 0.05.

@@ -111,7 +111,7 @@ struct DiffuseConstraints {
   const SpecularView* mirror_view = nullptr;
   std::vector<size_t> mirror_entries;                 // the entries used
   std::vector<Eigen::Vector3d> mirror_rd, mirror_rs;  // per used entry: its mirror's
-  std::vector<double> mirror_error;                   // per used entry: its mirror rung's relative error
+  std::vector<double> mirror_error;  // per used entry: its mirror rung's relative error beyond the noise
   // The emitters' light the confirmed mirrors reflect onto the elements, with
   // each mirror's rs (in light->mirrors order).
   const MirrorLight* light = nullptr;

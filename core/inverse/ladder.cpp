@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <stdexcept>
 #include <utility>
@@ -70,6 +71,11 @@ constexpr size_t kOverturnSample = 32768;
 constexpr double kMirrorLookalike = 2.0;
 
 using Clock = SteadyClock;
+
+// A relative error beyond the noise's, in quadrature.
+double BeyondNoise(double error, double noise) {
+  return std::sqrt(std::max(error * error - noise * noise, 0.0));
+}
 
 // The glossy sample counts a time limit chooses from (k, k^2 per emitter
 // triangle), most first; the pilot climbs at the last but one (k = 2).
@@ -350,6 +356,7 @@ class LadderRun {
     for (size_t o = 0; o < objects_; ++o) {
       if (candidate_[o] || out_.diffuse.objects[o].role != ObjectRole::kDiffuse || !out_.ladder[o].confirmed)
         continue;
+      out_.ladder[o].mirror_error_ratio = -1;  // this round's check, or none
       std::vector<size_t> sample;
       const size_t stride = std::max<size_t>(4, (members_[o].size() + kOverturnSample - 1) / kOverturnSample);
       for (size_t j = 0; j < members_[o].size(); j += stride) sample.push_back(members_[o][j]);
@@ -375,10 +382,10 @@ class LadderRun {
       const Scores mirror = Score(k, [&](size_t j) { return Eigen::Vector3d(rs.cwiseProduct(k.R[j])); });
       LadderObject& lo = out_.ladder[o];
       // Each error beyond the noise's (in quadrature: noise alone brings the
-      // two together, a noisy photo's walls at 0.30 and 0.40).
-      auto beyond_noise = [&](double e) { return std::sqrt(std::max(e * e - lo.noise * lo.noise, 0.0)); };
-      if (beyond_noise(diffuse.error) > 0)
-        lo.mirror_error_ratio = beyond_noise(mirror.error) / beyond_noise(diffuse.error);
+      // two together, a noisy photo's walls at 0.30 and 0.40); both within
+      // the noise: 1, the two alike.
+      const double d = BeyondNoise(diffuse.error, lo.noise), m = BeyondNoise(mirror.error, lo.noise);
+      lo.mirror_error_ratio = d > 0 ? m / d : (m > 0 ? std::numeric_limits<double>::infinity() : 1.0);
       if (known && mirror.error < diffuse.error) {
         lo.confirmed = false;
         lo.overturned =
@@ -498,7 +505,7 @@ class LadderRun {
       constraints->mirror_entries.push_back(k);
       constraints->mirror_rd.push_back(r.rd);
       constraints->mirror_rs.push_back(r.rs);
-      constraints->mirror_error.push_back(r.error);
+      constraints->mirror_error.push_back(BeyondNoise(r.error, out_.ladder[o].noise));
     }
     if (!mirror_objects.empty()) {
       *light = ComputeMirrorLight(forward_, mirror_objects);
@@ -610,7 +617,7 @@ class LadderRun {
     for (size_t o = 0; o < objects_; ++o) {
       LadderObject& lo = out_.ladder[o];
       const double ratio = lo.mirror_error_ratio;
-      if (lo.chosen != 0 || !(ratio > 0) || ratio >= kMirrorLookalike) continue;
+      if (lo.chosen != 0 || !(ratio >= 0) || ratio >= kMirrorLookalike) continue;
       lo.lookalike = "a mirror explains its pixels almost as well as diffuse (its error beyond the noise " +
                      std::to_string(ratio).substr(0, 4) + " times the diffuse rung's, under " +
                      std::to_string(kMirrorLookalike).substr(0, 3) +

@@ -133,10 +133,11 @@ struct LadderObject {
   double known_fraction = 0;  // of its pixels, those whose mirror direction sees something known
   // The mirror check's (Overturn, on a sample of its pixels: those that see
   // something known, or all where too few do): the imperfect mirror's error
-  // over the refitted diffuse rung's, each beyond the noise's; 0 where it was
-  // not checked. Left diffuse with this under kMirrorLookalike, the object is
-  // unreliable (`lookalike` says why): the photo does not tell the two apart.
-  double mirror_error_ratio = 0;
+  // over the refitted diffuse rung's, each beyond the noise's (1 where both
+  // are within it; -1 where it was not checked). Left diffuse with this
+  // under kMirrorLookalike, the object is unreliable (`lookalike` says why):
+  // the photo does not tell the two apart.
+  double mirror_error_ratio = -1;
   std::string lookalike;
 
   const Rung* Chosen() const { return chosen >= 0 ? &rungs[chosen] : nullptr; }

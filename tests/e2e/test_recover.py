@@ -112,7 +112,7 @@ def case_ladder_room(lumiere, source):
             seen = objects[name]
             expect(seen["model"] == "diffuse" and seen.get("pixels_through_mirror", 0) >= 64, (name, seen))
             expect(max(abs(seen["rd"][c] - materials[name]["rd"][c]) for c in range(3)) <= 0.05, (name, seen))
-            # Its uncertainty through the mirrors' fits (0.010 for 0.008 off): within the goal, so reliable.
+            # Its uncertainty through the mirrors' fits (0.007 for 0.008 off): within the goal, so reliable.
             expect(0 < seen["through_mirror_rd_error"] <= 0.02 and seen["reliable"], (name, seen))
         # The textured rung: per-texel rd RMS <= 0.04 (the ladder goal), the map read
         # at the centre of each of the truth's texels (both maps' first row is

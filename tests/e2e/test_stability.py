@@ -346,7 +346,9 @@ def case_recovery_without_paper(lumiere, source):
     0.042, silently wrong before the check). The unobserved-light check flags every observed
     object over the goal (measured 0.021-0.052, predicted 0.023-0.062; the floor, 0.0206, was
     predicted 0.019 before the spread took Bessel's correction: docs/stability.md). With the
-    paper in view (the full-size photo and its tags) it is not run."""
+    paper in view (the full-size photo and its tags) and the exposure known, the paper fits the
+    unobserved rd and the check is not run; with the exposure unknown, the paper sets the scale and
+    the check runs with the scale's own change: the ceiling alone is flagged."""
     truth = json.load(open(os.path.join(source, "fixtures/room_diffuse/truth.json")))
     with tempfile.TemporaryDirectory() as tmp:
         bundle = png_bundle(source, tmp, "small")
