@@ -133,10 +133,7 @@ bool LinearRungs(const ObjectData& d, const Eigen::Vector3d& rd_diffuse, Climb* 
 
   Rung imperfect;
   imperfect.kind = RungKind::kImperfectMirror, imperfect.parameters = 3;
-  imperfect.rs =
-      FitTwo(
-          d, [](size_t) { return Eigen::Vector3d::Zero().eval(); }, [&](size_t j) { return d.R[j]; })
-          .second;
+  imperfect.rs = FitMirror(d);
   if (climb->Add(imperfect,
                  Score(d, [&](size_t j) { return Eigen::Vector3d(imperfect.rs.cwiseProduct(d.R[j])); })))
     return true;

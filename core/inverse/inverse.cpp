@@ -156,17 +156,14 @@ class DiffuseRun {
     return {seen, hit_irradiance[k].cast<double>() / M_PI};
   }
 
-  // The relative error of observation u's radiance, as its mirror's fit
-  // leaves it: the mirror rung's relative error beyond the noise e_m over the share of the
-  // mirror pixel's light that is the reflection, (L - rd_m S_m) / L (1 for a
-  // perfect mirror; a faint mirror term magnifies its error), that share at
-  // least 0.05.
-  double ThroughError(size_t u) const {
-    const size_t k = constraints_->mirror_entries[u], i = mview_->pixels[k];
-    const Eigen::Vector3d L = PixelRgb(out_.radiance, i);
-    const Eigen::Vector3d Sm = out_.final.pixel_irradiance[i].cast<double>() / M_PI;
-    const double share =
-        L.sum() > 0 ? (L - constraints_->mirror_rd[u].cwiseProduct(Sm)).sum() / L.sum() : 1.0;
+  // The relative error of observation u's radiance `seen` (Through), as its
+  // mirror's fit leaves it: the mirror rung's relative error beyond the
+  // noise e_m over the share of the mirror pixel's light that is the
+  // reflection, rs_m seen / L = (L - rd_m S_m) / L (1 for a perfect mirror; a
+  // faint mirror term magnifies its error), that share at least 0.05.
+  double ThroughError(size_t u, const Eigen::Vector3d& seen) const {
+    const Eigen::Vector3d L = PixelRgb(out_.radiance, mview_->pixels[constraints_->mirror_entries[u]]);
+    const double share = L.sum() > 0 ? constraints_->mirror_rs[u].cwiseProduct(seen).sum() / L.sum() : 1.0;
     return constraints_->mirror_error[u] / std::clamp(share, 0.05, 1.0);
   }
 
@@ -648,7 +645,7 @@ class DiffuseRun {
         e.Add(seen, Eigen::Vector3d(out_.rho[o].cwiseProduct(S)));
         residual2 += r.cwiseProduct(r);
         ss += S.cwiseProduct(S);
-        relative += ThroughError(u) / double(mirrored_[o].size());
+        relative += ThroughError(u, seen) / double(mirrored_[o].size());
       }
       f.through_mirror_rd_error = std::sqrt(out_.rho[o].squaredNorm() / 3) * relative;
     }

@@ -375,10 +375,7 @@ class LadderRun {
       // would lose to any fit of the sample's own.
       const Eigen::Vector3d rd = FitDiffuse(k);
       const Scores diffuse = Score(k, [&](size_t j) { return Eigen::Vector3d(rd.cwiseProduct(k.S[j])); });
-      const Eigen::Vector3d rs =
-          FitTwo(
-              k, [](size_t) { return Eigen::Vector3d::Zero().eval(); }, [&](size_t j) { return k.R[j]; })
-              .second;
+      const Eigen::Vector3d rs = FitMirror(k);
       const Scores mirror = Score(k, [&](size_t j) { return Eigen::Vector3d(rs.cwiseProduct(k.R[j])); });
       LadderObject& lo = out_.ladder[o];
       // Each error beyond the noise's (in quadrature: noise alone brings the

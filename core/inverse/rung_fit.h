@@ -146,6 +146,13 @@ inline Eigen::Vector3d FitDiffuse(const ObjectData& d) {
       .first;
 }
 
+// rs alone fitted to d's pixels by FitTwo (L = rs R): the imperfect mirror.
+inline Eigen::Vector3d FitMirror(const ObjectData& d) {
+  return FitTwo(
+             d, [](size_t) { return Eigen::Vector3d::Zero().eval(); }, [&](size_t j) { return d.R[j]; })
+      .second;
+}
+
 // A texel's rd; the map's mean where the texel is unknown or unseen.
 Eigen::Vector3d TexelRd(const TextureMap& map, int texel);
 
