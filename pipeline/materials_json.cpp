@@ -126,6 +126,7 @@ void LadderEntry(const ObjectFit& f, const LadderObject& lo, const std::string& 
   if (!lo.overturned.empty()) j["ladder_note"] = lo.overturned;
   if (lo.mirror_error_ratio >= 0 && std::isfinite(lo.mirror_error_ratio))
     j["mirror_error_ratio"] = Round(lo.mirror_error_ratio);
+  if (lo.lobe_rd_shift > 0) j["lobe_rd_shift"] = Round(lo.lobe_rd_shift), j["lobe_alpha"] = lo.lobe_alpha;
   if (!lo.lookalike.empty()) verdict.Unreliable(lo.lookalike);
   // The kept rung's own threshold where it has one (the glossy rungs'), else the object's.
   const double threshold = r.threshold > 0 ? r.threshold : lo.threshold;
@@ -240,6 +241,15 @@ void PhotoVerdicts(const RecoverState& s, size_t o, nlohmann::json& j, Verdict& 
         " of its pixels where the diffuse rung predicts less than the clipped value by more than "
         "its threshold: light it cannot explain (a clipped highlight), on pixels that cannot be "
         "fitted");
+  if (checks.clipped_highlight[o] > 0) {
+    j["clipped_highlight_pixels"] = checks.clipped_highlight[o];
+    verdict.Unreliable("the photo is saturated on " + std::to_string(checks.clipped_highlight[o]) +
+                       " of its pixels whose mirror direction sees a lamp, at more than " +
+                       Significant(1 / kClippedHighlight, 2) +
+                       " times what the diffuse rung predicts there: a clipped highlight, the lamp reflected "
+                       "(glossy or a mirror, its rd holding light it reflects), on pixels that cannot be "
+                       "fitted (a shorter exposure would show them)");
+  }
   const UnobservedSensitivity& unobserved = checks.unobserved;
   if (unobserved.measured && f.role == ObjectRole::kDiffuse) {
     j["unobserved_rd_error"] = Round(unobserved.rd_error[o]);

@@ -20,6 +20,7 @@
 #include "core/base/seconds.h"
 #include "core/base/text_file.h"
 #include "core/checks/usable_mask.h"
+#include "core/inverse/specular.h"
 #include "core/io/display.h"
 #include "core/render/index_map.h"
 #include "pipeline/recover_stages.h"
@@ -155,12 +156,16 @@ size_t UsablePixels(const BundleRegistration& reg, const PhotoStage& photo, cons
 // cannot be fitted: a clipped highlight (docs/ladder.md, "Highlights
 // clipped in every frame"). Compared in the pixel's brightest channel (the
 // clipped one; the others are measurements, not bounds), on the mask's
-// pixels off the contours.
-std::vector<size_t> ClippedAboveDiffuse(const Bundle& bundle, const BundleRegistration& reg,
-                                        const PhotoStage& photo, const ForwardModel& forward,
-                                        const Recovery& result) {
+// pixels off the contours. Counted apart (`highlight`): those where the
+// pixel's mirror direction sees an emitter and the photo is at least
+// 1 / kClippedHighlight times the prediction, a lamp's reflection.
+void ClippedAboveDiffuse(const Bundle& bundle, const BundleRegistration& reg, const PhotoStage& photo,
+                         const ForwardModel& forward, const Recovery& result, RecoveryChecks* checks) {
   const DiffuseRecovery& recovery = result.diffuse;
-  std::vector<size_t> clipped_above(bundle.scene.objects.size(), 0);
+  std::vector<size_t>& above = checks->clipped_above;
+  std::vector<size_t>& highlight = checks->clipped_highlight;
+  above.assign(bundle.scene.objects.size(), 0);
+  highlight.assign(bundle.scene.objects.size(), 0);
   for (size_t i = 0; i < reg.mask.usable.size(); ++i) {
     if (!photo.photo.saturated[i] || !reg.mask.usable[i] || reg.index_map.ids[i] < 1) continue;
     const size_t o = reg.index_map.ids[i] - 1;
@@ -169,9 +174,10 @@ std::vector<size_t> ClippedAboveDiffuse(const Bundle& bundle, const BundleRegist
       continue;
     const float* L = &recovery.radiance.pixels[3 * i];
     const int c = int(std::max_element(L, L + 3) - L);
-    if (result.image.pixels[3 * i + c] < (1 - result.ladder[o].threshold) * L[c]) ++clipped_above[o];
+    const float predicted = result.image.pixels[3 * i + c];
+    if (predicted < (1 - result.ladder[o].threshold) * L[c]) ++above[o];
+    if (predicted < kClippedHighlight * L[c] && MirrorSeesEmitter(forward, i)) ++highlight[o];
   }
-  return clipped_above;
 }
 
 // The checks of every verdict that need the forward model (docs/stability.md).
@@ -206,7 +212,7 @@ RecoveryChecks CheckRecovery(const Bundle& bundle, const BundleRegistration& reg
     for (size_t o = 0; o < recovery.objects.size(); ++o)
       if (recovery.objects[o].role == ObjectRole::kUnobserved) guessed.push_back(o);
   c.unobserved = MeasureUnobservedSensitivity(forward, recovery, guessed, scale_reference);
-  c.clipped_above = ClippedAboveDiffuse(bundle, reg, photo, forward, result);
+  ClippedAboveDiffuse(bundle, reg, photo, forward, result, &c);
   return c;
 }
 

@@ -57,7 +57,19 @@ struct RecoveryChecks {
   CurveCheck chain;          // the chain's error beyond what the noise explains
   UnobservedSensitivity unobserved;
   std::vector<size_t> clipped_above;  // per object: saturated pixels a diffuse rung cannot explain
+  // Per object: those of them where the mirror direction sees an emitter
+  // and the diffuse prediction is under kClippedHighlight of the clipped
+  // value (a lamp's reflection; one is enough to flag it).
+  std::vector<size_t> clipped_highlight;
 };
+
+// The diffuse prediction's largest share of a saturated pixel's value where
+// a clipped pixel that mirrors a lamp counts as a highlight. Chosen on the
+// randomised family's 40 tuning rooms: on their diffuse objects the diffuse
+// prediction at such pixels is never under 0.71 of the clipped value (the
+// near-field light of a lamp on a wall), on the glossy ones left diffuse it
+// is 0.12-0.67 (docs/ladder.md, "Highlights clipped in every frame").
+constexpr double kClippedHighlight = 0.5;
 
 // Everything materials.json is written from.
 struct RecoverState {

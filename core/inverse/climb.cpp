@@ -3,6 +3,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <tuple>
 #include <utility>
 
 #include "core/base/format.h"
@@ -162,7 +163,37 @@ Rung TexturedRung(const TextureFrame& frame, const ObjectData& all, const Object
   return textured;
 }
 
+// The roughnesses the lobe test (FindLobe) tries: the family's range
+// (0.01-0.4), a factor of about 2 apart.
+constexpr double kLobeAlphas[] = {0.02, 0.05, 0.1, 0.2, 0.4};
+
 }  // namespace
+
+LobeEvidence FindLobe(const SpecularView& view, const ObjectData& d, const std::vector<Eigen::Vector3d>& Ke) {
+  LobeEvidence best;
+  const size_t n = 3 * d.L.size();
+  if (d.L.empty()) return best;
+  const Eigen::Vector3d rd0 = FitDiffuse(d);
+  const double diffuse_bic =
+      Bic(Score(d, [&](size_t j) { return Eigen::Vector3d(rd0.cwiseProduct(d.S[j])); }).sad, n, 3);
+  std::vector<Eigen::Vector3d> D(d.L.size());
+  for (double alpha : kLobeAlphas) {
+    for (size_t j = 0; j < d.L.size(); ++j)
+      D[j] = GlossyDirect(view, d.entries[j], Ke, alpha, alpha, view.normal[d.entries[j]].unitOrthogonal());
+    Rung lobe;
+    lobe.kind = RungKind::kIsotropic, lobe.parameters = 7, lobe.alpha = alpha;
+    std::tie(lobe.rd, lobe.rs) = FitTwo(
+        d, [&](size_t j) { return d.S[j]; }, [&](size_t j) { return D[j]; });
+    lobe.peak = Peak(d, lobe.rd, lobe.rs, D);
+    const Scores scores = Score(d, [&](size_t j) {
+      return Eigen::Vector3d(lobe.rd.cwiseProduct(d.S[j]) + lobe.rs.cwiseProduct(D[j]));
+    });
+    const double gain = diffuse_bic - Bic(scores.sad, n, lobe.parameters);
+    if (gain > best.bic_gain && Implausible(lobe).empty())
+      best = {true, alpha, gain, (lobe.rd - rd0).cwiseAbs().maxCoeff(), lobe.rs};
+  }
+  return best;
+}
 
 // Climbs the ladder for one object from its diffuse rung (rd given), rung by
 // rung, stopping at the first confirmed one (a confirmed diffuse + mirror

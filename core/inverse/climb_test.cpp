@@ -238,6 +238,45 @@ TEST(Climb, AReClimbStartsFresh) {
   EXPECT_EQ(lo.untested.find(reason, first + 1), std::string::npos) << lo.untested;
 }
 
+// The lobe check (FindLobe) on a patch with a lamp's highlight and no room
+// light through its lobe: it finds the lobe, at the alpha of the family's
+// grid nearest the truth's, and says how far diffuse's rd (which took the
+// highlight in) is from the lobe's.
+TEST(FindLobe, FindsAHighlightAndTheRdItMoves) {
+  Patch patch;
+  const Eigen::Vector3d rs = Eigen::Vector3d::Constant(0.1);
+  patch.Photograph([&](size_t j) {
+    const Eigen::Vector3d D = GlossyDirect(patch.view, j, patch.Ke, 0.1, 0.1, Eigen::Vector3d::UnitX());
+    return Eigen::Vector3d(kRd.cwiseProduct(patch.data.S[j]) + rs.cwiseProduct(D));
+  });
+  const LobeEvidence lobe = FindLobe(patch.view, patch.data, patch.Ke);
+  ASSERT_TRUE(lobe.found);
+  EXPECT_EQ(lobe.alpha, 0.1);
+  EXPECT_LT((lobe.rs - rs).cwiseAbs().maxCoeff(), 0.01);
+  EXPECT_GT(lobe.bic_gain, 0);
+  // Diffuse alone refits rd on the highlight's pixels too: the shift is
+  // what it took in (the lobe's own rd within 0.002 of the truth).
+  const Eigen::Vector3d rd = FitDiffuse(patch.data);
+  EXPECT_NEAR(lobe.rd_shift, (rd - kRd).cwiseAbs().maxCoeff(), 0.002);
+}
+
+TEST(FindLobe, FindsNoneOnADiffusePatch) {
+  Patch patch;
+  patch.Photograph([&](size_t j) { return Eigen::Vector3d(kRd.cwiseProduct(patch.data.S[j])); });
+  EXPECT_FALSE(FindLobe(patch.view, patch.data, patch.Ke).found);
+}
+
+// A coloured lobe (rs in one channel only) is no lobe: set aside as
+// Implausible sets aside a climb's rung.
+TEST(FindLobe, SetsAsideAColouredLobe) {
+  Patch patch;
+  patch.Photograph([&](size_t j) {
+    const Eigen::Vector3d D = GlossyDirect(patch.view, j, patch.Ke, 0.1, 0.1, Eigen::Vector3d::UnitX());
+    return Eigen::Vector3d(kRd.cwiseProduct(patch.data.S[j]) + Eigen::Vector3d(0.1, 0, 0).cwiseProduct(D));
+  });
+  EXPECT_FALSE(FindLobe(patch.view, patch.data, patch.Ke).found);
+}
+
 TEST(Bic, PenalisesParametersThatBuyNothing) {
   // The same residuals with more parameters score worse; a fit that halves
   // the residuals beats three more parameters on 1,000 channels.

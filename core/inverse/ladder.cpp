@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "core/base/error.h"
+#include "core/base/format.h"
 #include "core/base/robust.h"
 #include "core/base/seconds.h"
 #include "core/inverse/climb.h"
@@ -69,6 +70,12 @@ constexpr size_t kOverturnSample = 32768;
 // it flags 22 objects that came out wrong and one that came out right; at
 // 1.7, 18 and 1; at 2.5, 25 and 3.
 constexpr double kMirrorLookalike = 2.0;
+
+// The most pixels of one object the lobe test takes (CheckLobe): all of a
+// small object's, whose highlight may be a few pixels; every n-th of a wall's.
+constexpr size_t kLobeSample = 4096;
+// Its glossy samples (k, k^2 per emitter triangle): a test, not a fit.
+constexpr int kLobeGlossy = 3;
 
 using Clock = SteadyClock;
 
@@ -394,7 +401,44 @@ class LadderRun {
         added = true;
       }
     }
+    // Under a time limit, only while as much is left as the first diffuse
+    // recovery took (the check costs a fraction of it).
+    if (!lobes_checked_ && options_.seconds > 0 && Left() < diffuse_s_) {
+      out_.plan.skipped.push_back("the lobe check (" + std::to_string(std::max(Left(), 0.0)).substr(0, 4) +
+                                  " s were left)");
+      lobes_checked_ = true;
+    }
+    if (!lobes_checked_)
+      for (size_t o = 0; o < objects_; ++o)
+        if (!candidate_[o] && out_.diffuse.objects[o].role == ObjectRole::kDiffuse &&
+            out_.ladder[o].confirmed)
+          CheckLobe(o);
+    lobes_checked_ = true;
     return added;
+  }
+
+  // A highlight off the mirror ray: whether the lamps' light through a
+  // plausible Ward lobe explains an object that diffuse explains within its
+  // threshold better than diffuse (FindLobe, on its usable pixels, every
+  // n-th past kLobeSample), and how far its rd would move if so
+  // (LadderObject::lobe_rd_shift; NoteLookalikes flags it). Once, on the
+  // first diffuse solution: the lamps' light does not change with the
+  // rounds. Not a reason to climb: the Ward rungs' fits on such objects (a
+  // few hundred pixels, the highlight a few) came out further off than
+  // diffuse on the tuning rooms (docs/ladder.md).
+  void CheckLobe(size_t o) {
+    std::vector<size_t> sample;
+    const size_t stride = std::max<size_t>(1, (members_[o].size() + kLobeSample - 1) / kLobeSample);
+    for (size_t j = 0; j < members_[o].size(); j += stride) sample.push_back(members_[o][j]);
+    if (sample.size() < diffuse_options_.min_pixels) return;
+    SpecularOptions coarse = options_.specular;
+    coarse.emitter_samples = std::min(coarse.emitter_samples, kLobeGlossy);
+    const SpecularView view = ComputeSpecularView(forward_, sample, coarse);
+    const ObjectData k = std::move(Gather(forward_, view, out_.diffuse, objects_, frames_)[o]);
+    const LobeEvidence lobe = FindLobe(view, k, out_.diffuse.Ke);
+    LadderObject& lo = out_.ladder[o];
+    lo.lobe_rd_shift = lobe.found ? lobe.rd_shift : 0.0;
+    lo.lobe_alpha = lobe.found ? lobe.alpha : 0.0;
   }
 
   // Climbs the candidates not yet climbed (climbed_), seen in `on`, into
@@ -613,9 +657,16 @@ class LadderRun {
   void NoteLookalikes() {
     for (size_t o = 0; o < objects_; ++o) {
       LadderObject& lo = out_.ladder[o];
+      if (lo.chosen == 0 && lo.lobe_rd_shift > diffuse_options_.max_paper_error)
+        lo.lookalike =
+            "the lamps' light through a Ward lobe (alpha " + Significant(lo.lobe_alpha, 2) +
+            ") explains its pixels better than diffuse: it may be glossy, and its rd would then be "
+            "off by " +
+            Significant(lo.lobe_rd_shift, 2) + ", over " + Significant(diffuse_options_.max_paper_error, 2);
       const double ratio = lo.mirror_error_ratio;
       if (lo.chosen != 0 || !(ratio >= 0) || ratio >= kMirrorLookalike) continue;
-      lo.lookalike = "a mirror explains its pixels almost as well as diffuse (its error beyond the noise " +
+      lo.lookalike = (lo.lookalike.empty() ? "" : lo.lookalike + "; ") +
+                     "a mirror explains its pixels almost as well as diffuse (its error beyond the noise " +
                      std::to_string(ratio).substr(0, 4) + " times the diffuse rung's, under " +
                      std::to_string(kMirrorLookalike).substr(0, 3) +
                      "): from this photo it may as well reflect what it faces, and its rd may hold reflected "
@@ -674,6 +725,7 @@ class LadderRun {
   // first climb redoes only the objects that joined (the view of a pixel does
   // not depend on which other pixels it is computed with).
   std::vector<bool> climbed_;
+  bool lobes_checked_ = false;          // CheckLobe has run (round 1)
   std::vector<ObjectFit> first_round_;  // the first diffuse recovery's objects
 
   SpecularOptions specular_;  // the view's (the plan's glossy samples)

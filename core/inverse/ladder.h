@@ -138,6 +138,13 @@ struct LadderObject {
   // under kMirrorLookalike, the object is unreliable (`lookalike` says why):
   // the photo does not tell the two apart.
   double mirror_error_ratio = -1;
+  // The lobe check's (CheckLobe, once, on an object diffuse explained within
+  // its threshold in the first round): how far its rd would move under the
+  // plausible Ward lobe that explains its pixels better than diffuse, and
+  // that lobe's alpha (0, 0: none does; -1: not checked). Left diffuse with
+  // the shift over the rd goal (DiffuseRecoveryOptions::max_paper_error),
+  // the object is unreliable (`lookalike`).
+  double lobe_rd_shift = -1, lobe_alpha = 0;
   std::string lookalike;
 
   const Rung* Chosen() const { return chosen >= 0 ? &rungs[chosen] : nullptr; }
