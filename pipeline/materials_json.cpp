@@ -126,6 +126,7 @@ void LadderEntry(const ObjectFit& f, const LadderObject& lo, const std::string& 
   if (!lo.overturned.empty()) j["ladder_note"] = lo.overturned;
   if (lo.mirror_error_ratio >= 0 && std::isfinite(lo.mirror_error_ratio))
     j["mirror_error_ratio"] = Round(lo.mirror_error_ratio);
+  if (lo.mirror_term_rd_shift > 0) j["mirror_term_rd_shift"] = Round(lo.mirror_term_rd_shift);
   if (lo.lobe_rd_shift > 0) j["lobe_rd_shift"] = Round(lo.lobe_rd_shift), j["lobe_alpha"] = lo.lobe_alpha;
   if (!lo.lookalike.empty()) verdict.Unreliable(lo.lookalike);
   // The kept rung's own threshold where it has one (the glossy rungs'), else the object's.

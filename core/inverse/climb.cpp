@@ -11,10 +11,8 @@
 #include "core/io/material_model.h"
 
 namespace lumiere {
-namespace {
 
-// Why a rung cannot be the answer whatever its fit (docs/ladder.md,
-// "Plausible rungs"), or empty:
+// Implausible (climb.h): the rules, from docs/ladder.md "Plausible rungs":
 // - a specular colour unlike grey's or any metal's: rs's smallest channel
 //   under a quarter of its largest (gold's, the most coloured metal's, is
 //   about 0.3 of it), or rs zero in every channel (the rung is diffuse with
@@ -43,6 +41,8 @@ std::string Implausible(const Rung& r) {
            " of the diffuse light (a highlight that does not show)";
   return "";
 }
+
+namespace {
 
 // The rungs tried on one object so far, and the one confirmed.
 class Climb {

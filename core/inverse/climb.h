@@ -24,6 +24,12 @@ void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vec
                  const Eigen::Vector3d& rd_diffuse, double sigma, const ThresholdTerms& terms,
                  size_t min_known, const TextureFrame* frame, const std::string& no_frame, LadderObject* out);
 
+// Why a rung cannot be the answer whatever its fit (docs/ladder.md,
+// "Plausible rungs": a specular colour unlike grey's or any metal's, rs zero,
+// a Ward lobe whose lamp light is nowhere a quarter of the diffuse light),
+// or empty.
+std::string Implausible(const Rung& r);
+
 // Whether the lamps' light through a Ward lobe explains an object's pixels
 // better than diffuse alone (docs/ladder.md, "Highlights off the mirror
 // ray"): L = rd S + rs D(alpha), fitted at each alpha of the family's range

@@ -7,6 +7,7 @@
 #include <limits>
 #include <optional>
 #include <stdexcept>
+#include <tuple>
 #include <utility>
 
 #include "core/base/error.h"
@@ -70,6 +71,14 @@ constexpr size_t kOverturnSample = 32768;
 // it flags 22 objects that came out wrong and one that came out right; at
 // 1.7, 18 and 1; at 2.5, 25 and 3.
 constexpr double kMirrorLookalike = 2.0;
+
+// An object left diffuse is unreliable where diffuse + mirror, fitted on the
+// mirror check's sample with a plausible rs, beats diffuse by BIC and puts rd
+// more than this away from diffuse's (NoteLookalikes). Chosen on the
+// randomised family's 60 tuning rooms (docs/ladder.md, "Lookalikes"): at
+// 0.12 it flags 7 objects that came out wrong and reliable and 1 right one;
+// at 0.1, 11 and 4; at 0.08, 13 and 7.
+constexpr double kMirrorTermShift = 0.12;
 
 // The most pixels of one object the lobe test takes (CheckLobe): all of a
 // small object's, whose highlight may be a few pixels; every n-th of a wall's.
@@ -364,6 +373,7 @@ class LadderRun {
       if (candidate_[o] || out_.diffuse.objects[o].role != ObjectRole::kDiffuse || !out_.ladder[o].confirmed)
         continue;
       out_.ladder[o].mirror_error_ratio = -1;  // this round's check, or none
+      out_.ladder[o].mirror_term_rd_shift = -1;
       std::vector<size_t> sample;
       const size_t stride = std::max<size_t>(4, (members_[o].size() + kOverturnSample - 1) / kOverturnSample);
       for (size_t j = 0; j < members_[o].size(); j += stride) sample.push_back(members_[o][j]);
@@ -390,6 +400,20 @@ class LadderRun {
       // the noise: 1, the two alike.
       const double d = BeyondNoise(diffuse.error, lo.noise), m = BeyondNoise(mirror.error, lo.noise);
       lo.mirror_error_ratio = d > 0 ? m / d : (m > 0 ? std::numeric_limits<double>::infinity() : 1.0);
+      // Diffuse + mirror on the same sample: how far rd would move where a
+      // plausible mirror term beats diffuse by BIC (NoteLookalikes).
+      Rung both;
+      both.kind = RungKind::kDiffuseSpecular, both.parameters = 6;
+      std::tie(both.rd, both.rs) = FitTwo(
+          k, [&](size_t j) { return k.S[j]; }, [&](size_t j) { return k.R[j]; });
+      const Scores two = Score(k, [&](size_t j) {
+        return Eigen::Vector3d(both.rd.cwiseProduct(k.S[j]) + both.rs.cwiseProduct(k.R[j]));
+      });
+      const size_t n = 3 * k.L.size();
+      lo.mirror_term_rd_shift =
+          Bic(two.sad, n, both.parameters) < Bic(diffuse.sad, n, 3) && Implausible(both).empty()
+              ? (both.rd - rd).cwiseAbs().maxCoeff()
+              : 0.0;
       if (known && mirror.error < diffuse.error) {
         lo.confirmed = false;
         lo.overturned =
@@ -663,6 +687,13 @@ class LadderRun {
             ") explains its pixels better than diffuse: it may be glossy, and its rd would then be "
             "off by " +
             Significant(lo.lobe_rd_shift, 2) + ", over " + Significant(diffuse_options_.max_paper_error, 2);
+      if (lo.chosen == 0 && lo.mirror_term_rd_shift > kMirrorTermShift)
+        lo.lookalike =
+            (lo.lookalike.empty() ? "" : lo.lookalike + "; ") +
+            "a diffuse + mirror account explains its pixels better than diffuse, with rd " +
+            Significant(lo.mirror_term_rd_shift, 2) +
+            " away: its rd may hold the room's reflection (a glossy surface whose highlight does not "
+            "show)";
       const double ratio = lo.mirror_error_ratio;
       if (lo.chosen != 0 || !(ratio >= 0) || ratio >= kMirrorLookalike) continue;
       lo.lookalike = (lo.lookalike.empty() ? "" : lo.lookalike + "; ") +

@@ -145,6 +145,11 @@ struct LadderObject {
   // the shift over the rd goal (DiffuseRecoveryOptions::max_paper_error),
   // the object is unreliable (`lookalike`).
   double lobe_rd_shift = -1, lobe_alpha = 0;
+  // The mirror check's diffuse + mirror fit (on its sample): how far it puts
+  // rd from diffuse's where its rs is plausible and it beats diffuse by BIC
+  // (0: it does not; -1: not checked). Left diffuse with this over
+  // kMirrorTermShift (0.12), the object is unreliable (`lookalike`).
+  double mirror_term_rd_shift = -1;
   std::string lookalike;
 
   const Rung* Chosen() const { return chosen >= 0 ? &rungs[chosen] : nullptr; }
