@@ -601,5 +601,38 @@ def case_curved_room(lumiere, source):
         expect(flat_ball["error"] > 2 * ball["error"], (flat_ball["error"], ball["error"]))
 
 
+
+def case_glossy_objects_left_diffuse_are_flagged(lumiere, source):
+    """fixtures/random/tuning/random_001 (Cycles, one of the family's tuning rooms): two glossy
+    objects the ladder leaves diffuse, each flagged by one of docs/ladder.md's checks, and no
+    diffuse object flagged by them. sphere_0 (isotropic, its highlight in view but clipped):
+    `clipped_highlight_pixels`; anisotropic_2 (its highlight cannot show, rd measured 0.19 over
+    the truth's with the room it reflects): `mirror_term_rd_shift` over 0.12, about that error."""
+    with tempfile.TemporaryDirectory() as tmp:
+        truth, found = recover_fixture(lumiere, source, "random/tuning/random_001", tmp)
+        materials, objects = truth["materials"], found["objects"]
+
+        def rd_off(name):
+            return max(abs(objects[name]["rd"][c] - materials[name]["rd"][c]) for c in range(3))
+
+        sphere = objects["sphere_0"]
+        expect(materials["sphere_0"]["type"] == "isotropic" and truth["highlight_visible"]["sphere_0"], truth)
+        expect(sphere["model"] == "diffuse" and not sphere["reliable"], sphere)
+        expect(sphere.get("clipped_highlight_pixels", 0) >= 1 and "clipped highlight" in sphere["why"], sphere)
+        brushed = objects["anisotropic_2"]
+        expect(brushed["model"] == "diffuse" and not brushed["reliable"], brushed)
+        print(f"anisotropic_2: rd off by {rd_off('anisotropic_2'):.3f}, "
+              f"mirror_term_rd_shift {brushed.get('mirror_term_rd_shift')}")
+        expect(rd_off("anisotropic_2") > 0.1, brushed)
+        expect(brushed.get("mirror_term_rd_shift", 0) > 0.12 and "room's reflection" in brushed["why"], brushed)
+        expect(abs(brushed["mirror_term_rd_shift"] / rd_off("anisotropic_2") - 1) < 0.25, brushed)
+        for name, t in materials.items():
+            o = objects.get(name, {})
+            if t["type"] != "diffuse" or o.get("model") != "diffuse":
+                continue
+            expect("clipped_highlight_pixels" not in o, (name, o))
+            expect(o.get("lobe_rd_shift", 0) <= 0.02 and o.get("mirror_term_rd_shift", 0) <= 0.12, (name, o))
+
+
 if __name__ == "__main__":
     sys.exit(main(globals()))
