@@ -156,9 +156,10 @@ size_t UsablePixels(const BundleRegistration& reg, const PhotoStage& photo, cons
 // cannot be fitted: a clipped highlight (docs/ladder.md, "Highlights
 // clipped in every frame"). Compared in the pixel's brightest channel (the
 // clipped one; the others are measurements, not bounds), on the mask's
-// pixels off the contours. Counted apart (`highlight`): those where the
-// pixel's mirror direction sees an emitter and the photo is at least
-// 1 / kClippedHighlight times the prediction, a lamp's reflection.
+// pixels off the contours. Counted apart (`highlight`, whatever the
+// threshold): the saturated pixels whose mirror direction sees an emitter
+// where the photo is more than 1 / kClippedHighlight times the prediction,
+// a lamp's reflection.
 void ClippedAboveDiffuse(const Bundle& bundle, const BundleRegistration& reg, const PhotoStage& photo,
                          const ForwardModel& forward, const Recovery& result, RecoveryChecks* checks) {
   const DiffuseRecovery& recovery = result.diffuse;

@@ -57,9 +57,9 @@ struct RecoveryChecks {
   CurveCheck chain;          // the chain's error beyond what the noise explains
   UnobservedSensitivity unobserved;
   std::vector<size_t> clipped_above;  // per object: saturated pixels a diffuse rung cannot explain
-  // Per object: those of them where the mirror direction sees an emitter
-  // and the diffuse prediction is under kClippedHighlight of the clipped
-  // value (a lamp's reflection; one is enough to flag it).
+  // Per object: its saturated pixels (as above) whose mirror direction sees
+  // an emitter, where the diffuse prediction is under kClippedHighlight of
+  // the clipped value (a lamp's reflection; one is enough to flag it).
   std::vector<size_t> clipped_highlight;
 };
 

@@ -163,7 +163,7 @@ Rung TexturedRung(const TextureFrame& frame, const ObjectData& all, const Object
   return textured;
 }
 
-// The roughnesses the lobe test (FindLobe) tries: the family's range
+// The roughnesses the lobe check (FindLobe) tries, over the family's range
 // (0.01-0.4), a factor of about 2 apart.
 constexpr double kLobeAlphas[] = {0.02, 0.05, 0.1, 0.2, 0.4};
 

@@ -31,19 +31,20 @@ void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vec
 std::string Implausible(const Rung& r);
 
 // Whether the lamps' light through a Ward lobe explains an object's pixels
-// better than diffuse alone (docs/ladder.md, "Highlights off the mirror
-// ray"): L = rd S + rs D(alpha), fitted at each alpha of the family's range
-// (0.02-0.4, a factor of about 2 apart) without the room's light through
-// the lobe (which trades with rd wherever no highlight shows); the best by
-// BIC (7 parameters against diffuse's 3, refitted on the same pixels) where
-// it beats diffuse and its lobe is plausible (Implausible: rs grey or a
-// metal's colour, its lamp light at least a quarter of the diffuse light
-// somewhere). `view` must hold the glossy samples of d's entries.
+// better than diffuse alone (docs/ladder.md, "Choosing a rung": a lamp's
+// highlight off the mirror ray): L = rd S + rs D(alpha), fitted at each
+// alpha of 0.02, 0.05, 0.1, 0.2, 0.4 (the family's range, 0.01-0.4, a factor
+// of about 2 apart) without the room's light through the lobe (which trades
+// with rd wherever no highlight shows). Of the plausible lobes (Implausible:
+// rs grey or a metal's colour, its lamp light at least a quarter of the
+// diffuse light somewhere), the one of lowest BIC (7 parameters against
+// diffuse's 3, refitted on the same pixels), where it beats diffuse.
+// `view` must hold the glossy samples of d's entries.
 struct LobeEvidence {
   bool found = false;
   double alpha = 0;
   double bic_gain = 0;  // diffuse's BIC minus the lobe's
-  double rd_shift = 0;  // the largest |rd - diffuse's rd| over the channels
+  double rd_shift = 0;  // the largest |rd - refitted diffuse's rd| over the channels
   Eigen::Vector3d rs = Eigen::Vector3d::Zero();
 };
 LobeEvidence FindLobe(const SpecularView& view, const ObjectData& d, const std::vector<Eigen::Vector3d>& Ke);

@@ -239,10 +239,9 @@ TEST(Climb, AReClimbStartsFresh) {
 }
 
 // The lobe check (FindLobe) on a patch with a lamp's highlight and no room
-// light through its lobe: it finds the lobe, at the alpha of the family's
-// grid nearest the truth's, and says how far diffuse's rd (which took the
-// highlight in) is from the lobe's.
-TEST(FindLobe, FindsAHighlightAndTheRdItMoves) {
+// light through its lobe: it finds the lobe at the truth's alpha (one of
+// its grid's) and its rs.
+TEST(FindLobe, FindsAHighlight) {
   Patch patch;
   const Eigen::Vector3d rs = Eigen::Vector3d::Constant(0.1);
   patch.Photograph([&](size_t j) {
@@ -253,10 +252,24 @@ TEST(FindLobe, FindsAHighlightAndTheRdItMoves) {
   ASSERT_TRUE(lobe.found);
   EXPECT_EQ(lobe.alpha, 0.1);
   EXPECT_LT((lobe.rs - rs).cwiseAbs().maxCoeff(), 0.01);
-  EXPECT_GT(lobe.bic_gain, 0);
-  // Diffuse alone refits rd on the highlight's pixels too: the shift is
-  // what it took in (the lobe's own rd within 0.002 of the truth).
+}
+
+// A rough lobe lights most of the patch: diffuse takes much of it into rd
+// (0.065 here), and the shift is what it took in (the lobe's own rd within
+// 0.002 of the truth).
+TEST(FindLobe, ARoughLobeMovesDiffusesRd) {
+  Patch patch;
+  const Eigen::Vector3d rs = Eigen::Vector3d::Constant(0.3);
+  patch.Photograph([&](size_t j) {
+    const Eigen::Vector3d D = GlossyDirect(patch.view, j, patch.Ke, 0.4, 0.4, Eigen::Vector3d::UnitX());
+    return Eigen::Vector3d(kRd.cwiseProduct(patch.data.S[j]) + rs.cwiseProduct(D));
+  });
+  const LobeEvidence lobe = FindLobe(patch.view, patch.data, patch.Ke);
+  ASSERT_TRUE(lobe.found);
+  EXPECT_EQ(lobe.alpha, 0.4);
+  EXPECT_LT((lobe.rs - rs).cwiseAbs().maxCoeff(), 0.01);
   const Eigen::Vector3d rd = FitDiffuse(patch.data);
+  EXPECT_GT((rd - kRd).cwiseAbs().maxCoeff(), 0.05);
   EXPECT_NEAR(lobe.rd_shift, (rd - kRd).cwiseAbs().maxCoeff(), 0.002);
 }
 

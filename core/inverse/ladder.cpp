@@ -75,12 +75,13 @@ constexpr double kMirrorLookalike = 2.0;
 // An object left diffuse is unreliable where diffuse + mirror, fitted on the
 // mirror check's sample with a plausible rs, beats diffuse by BIC and puts rd
 // more than this away from diffuse's (NoteLookalikes). Chosen on the
-// randomised family's 60 tuning rooms (docs/ladder.md, "Lookalikes"): at
+// randomised family's 60 tuning rooms (docs/ladder.md, "Choosing a rung": a
+// diffuse + mirror account): at
 // 0.12 it flags 7 objects that came out wrong and reliable and 1 right one;
 // at 0.1, 11 and 4; at 0.08, 13 and 7.
 constexpr double kMirrorTermShift = 0.12;
 
-// The most pixels of one object the lobe test takes (CheckLobe): all of a
+// The most pixels of one object the lobe check takes (CheckLobe): all of a
 // small object's, whose highlight may be a few pixels; every n-th of a wall's.
 constexpr size_t kLobeSample = 4096;
 // Its glossy samples (k, k^2 per emitter triangle): a test, not a fit.
@@ -286,6 +287,7 @@ class LadderRun {
     first_round_ = out_.diffuse.objects;
     for (int round = 1; round <= 3; ++round)
       if (!Round(round)) break;
+    CheckLobes();
     NoteUntestable();
     NoteLookalikes();
     SyntheticImage();
@@ -363,8 +365,10 @@ class LadderRun {
   // apart), where the mirror direction sees something known; after each
   // round, since what a mirror shows may have become known then. One object
   // at a time: its view and data are all that is held (a view of every
-  // object's sample was most of recover's peak memory). True when an
-  // object joined the candidates.
+  // object's sample was most of recover's peak memory). The same sample
+  // gives the lookalike figures (LadderObject::mirror_error_ratio and
+  // mirror_term_rd_shift, NoteLookalikes). True when an object joined the
+  // candidates.
   bool Overturn() {
     bool added = false;
     SpecularOptions mirror_only = options_.specular;
@@ -425,31 +429,36 @@ class LadderRun {
         added = true;
       }
     }
-    // Under a time limit, only while as much is left as the first diffuse
-    // recovery took (the check costs a fraction of it).
-    if (!lobes_checked_ && options_.seconds > 0 && Left() < diffuse_s_) {
-      out_.plan.skipped.push_back("the lobe check (" + std::to_string(std::max(Left(), 0.0)).substr(0, 4) +
-                                  " s were left)");
-      lobes_checked_ = true;
-    }
-    if (!lobes_checked_)
-      for (size_t o = 0; o < objects_; ++o)
-        if (!candidate_[o] && out_.diffuse.objects[o].role == ObjectRole::kDiffuse &&
-            out_.ladder[o].confirmed)
-          CheckLobe(o);
-    lobes_checked_ = true;
     return added;
   }
 
+  // The lobe check (CheckLobe) of every object left diffuse and confirmed,
+  // after the rounds, on the last diffuse solution: it changes verdicts, not
+  // rungs. Under a time limit, only while time is left, the objects it
+  // leaves out named in the plan.
+  void CheckLobes() {
+    size_t left_out = 0;
+    for (size_t o = 0; o < objects_; ++o) {
+      const LadderObject& lo = out_.ladder[o];
+      if (out_.diffuse.objects[o].role != ObjectRole::kDiffuse || lo.chosen != 0 || !lo.confirmed) continue;
+      if (options_.seconds > 0 && Left() <= 0)
+        ++left_out;
+      else
+        CheckLobe(o);
+    }
+    if (left_out > 0)
+      out_.plan.skipped.push_back("the lobe check of " + std::to_string(left_out) +
+                                  " object(s) left diffuse (no time was left)");
+  }
+
   // A highlight off the mirror ray: whether the lamps' light through a
-  // plausible Ward lobe explains an object that diffuse explains within its
-  // threshold better than diffuse (FindLobe, on its usable pixels, every
-  // n-th past kLobeSample), and how far its rd would move if so
-  // (LadderObject::lobe_rd_shift; NoteLookalikes flags it). Once, on the
-  // first diffuse solution: the lamps' light does not change with the
-  // rounds. Not a reason to climb: the Ward rungs' fits on such objects (a
-  // few hundred pixels, the highlight a few) came out further off than
-  // diffuse on the tuning rooms (docs/ladder.md).
+  // plausible Ward lobe explains an object left diffuse better than diffuse
+  // (FindLobe, on its usable pixels, every n-th past kLobeSample), and how
+  // far the lobe's rd is from diffuse's refitted on the same pixels
+  // (LadderObject::lobe_rd_shift; NoteLookalikes flags it). Not a reason to
+  // climb: the Ward rungs' fits on such objects (a few hundred pixels, the
+  // highlight a few) came out further off than diffuse on the tuning rooms
+  // (docs/ladder.md).
   void CheckLobe(size_t o) {
     std::vector<size_t> sample;
     const size_t stride = std::max<size_t>(1, (members_[o].size() + kLobeSample - 1) / kLobeSample);
@@ -682,18 +691,18 @@ class LadderRun {
     for (size_t o = 0; o < objects_; ++o) {
       LadderObject& lo = out_.ladder[o];
       if (lo.chosen == 0 && lo.lobe_rd_shift > diffuse_options_.max_paper_error)
-        lo.lookalike =
-            "the lamps' light through a Ward lobe (alpha " + Significant(lo.lobe_alpha, 2) +
-            ") explains its pixels better than diffuse: it may be glossy, and its rd would then be "
-            "off by " +
-            Significant(lo.lobe_rd_shift, 2) + ", over " + Significant(diffuse_options_.max_paper_error, 2);
+        lo.lookalike = "the lamps' light through a Ward lobe (alpha " + Significant(lo.lobe_alpha, 2) +
+                       ") explains its pixels better than diffuse: it may be glossy, and that lobe's rd is " +
+                       Significant(lo.lobe_rd_shift, 2) +
+                       " from diffuse's (both fitted on the same pixels), over " +
+                       Significant(diffuse_options_.max_paper_error, 2);
       if (lo.chosen == 0 && lo.mirror_term_rd_shift > kMirrorTermShift)
         lo.lookalike =
             (lo.lookalike.empty() ? "" : lo.lookalike + "; ") +
             "a diffuse + mirror account explains its pixels better than diffuse, with rd " +
             Significant(lo.mirror_term_rd_shift, 2) +
-            " away: its rd may hold the room's reflection (a glossy surface whose highlight does not "
-            "show)";
+            " from diffuse's (both fitted on the same pixels): its rd may hold the room's reflection (a "
+            "glossy surface whose highlight does not show)";
       const double ratio = lo.mirror_error_ratio;
       if (lo.chosen != 0 || !(ratio >= 0) || ratio >= kMirrorLookalike) continue;
       lo.lookalike = (lo.lookalike.empty() ? "" : lo.lookalike + "; ") +
@@ -756,7 +765,6 @@ class LadderRun {
   // first climb redoes only the objects that joined (the view of a pixel does
   // not depend on which other pixels it is computed with).
   std::vector<bool> climbed_;
-  bool lobes_checked_ = false;          // CheckLobe has run (round 1)
   std::vector<ObjectFit> first_round_;  // the first diffuse recovery's objects
 
   SpecularOptions specular_;  // the view's (the plan's glossy samples)

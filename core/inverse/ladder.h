@@ -62,7 +62,8 @@ struct LadderOptions {
   // --budget`); 0: no limit. With a limit, a pilot of the ladder chooses the
   // glossy samples (at most specular.emitter_samples) that fit what the
   // first diffuse recovery leaves, and later climbs and rounds that would not
-  // fit are skipped, each named in Recovery::plan (docs/budget.md).
+  // fit are skipped, each named in Recovery::plan, as the lobe checks left
+  // when no time is (docs/budget.md).
   double seconds = 0;
   SpecularOptions specular;
   void Check() const;
@@ -138,17 +139,18 @@ struct LadderObject {
   // under kMirrorLookalike, the object is unreliable (`lookalike` says why):
   // the photo does not tell the two apart.
   double mirror_error_ratio = -1;
-  // The lobe check's (CheckLobe, once, on an object diffuse explained within
-  // its threshold in the first round): how far its rd would move under the
-  // plausible Ward lobe that explains its pixels better than diffuse, and
-  // that lobe's alpha (0, 0: none does; -1: not checked). Left diffuse with
-  // the shift over the rd goal (DiffuseRecoveryOptions::max_paper_error),
-  // the object is unreliable (`lookalike`).
+  // The lobe check's (CheckLobe, after the rounds, on an object left diffuse
+  // and confirmed): how far the rd of the plausible Ward lobe that explains
+  // its pixels better than diffuse is from diffuse's refitted on the same
+  // pixels, and that lobe's alpha (0, 0: none does; -1: not checked). Over
+  // the rd goal (DiffuseRecoveryOptions::max_paper_error), the object is
+  // unreliable (`lookalike`).
   double lobe_rd_shift = -1, lobe_alpha = 0;
-  // The mirror check's diffuse + mirror fit (on its sample): how far it puts
-  // rd from diffuse's where its rs is plausible and it beats diffuse by BIC
-  // (0: it does not; -1: not checked). Left diffuse with this over
-  // kMirrorTermShift (0.12), the object is unreliable (`lookalike`).
+  // The mirror check's diffuse + mirror fit (on its sample; the last check's):
+  // how far it puts rd from diffuse's refitted on the same pixels where its
+  // rs is plausible and it beats diffuse by BIC (0: it does not; -1: not
+  // checked). Left diffuse with this over kMirrorTermShift (0.12), the
+  // object is unreliable (`lookalike`).
   double mirror_term_rd_shift = -1;
   std::string lookalike;
 
@@ -164,7 +166,7 @@ struct LadderPlan {
   double predicted_s = 0;            // the ladder's predicted seconds at that k
   double available_s = 0;            // what the first diffuse recovery left
   bool fits = true;                  // false: even the fewest samples were predicted over
-  std::vector<std::string> skipped;  // the climbs and rounds left out for time, and why
+  std::vector<std::string> skipped;  // the climbs, rounds and lobe checks left out for time, and why
 };
 
 struct Recovery {

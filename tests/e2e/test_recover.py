@@ -603,11 +603,13 @@ def case_curved_room(lumiere, source):
 
 
 def case_glossy_objects_left_diffuse_are_flagged(lumiere, source):
-    """fixtures/random/tuning/random_001 (Cycles, one of the family's tuning rooms): two glossy
-    objects the ladder leaves diffuse, each flagged by one of docs/ladder.md's checks, and no
-    diffuse object flagged by them. sphere_0 (isotropic, its highlight in view but clipped):
-    `clipped_highlight_pixels`; anisotropic_2 (its highlight cannot show, rd measured 0.19 over
-    the truth's with the room it reflects): `mirror_term_rd_shift` over 0.12, about that error."""
+    """fixtures/random/tuning/random_001 (Cycles, one of the family's tuning rooms): three
+    reflecting objects the ladder leaves diffuse, each flagged by one of docs/ladder.md's checks,
+    and no diffuse object flagged by them. sphere_0 (isotropic, its highlight in view but
+    clipped): `clipped_highlight_pixels`; anisotropic_2 (its highlight cannot show, rd measured
+    0.19 over the truth's with the room it reflects): `mirror_term_rd_shift` over 0.12, about that
+    error; mirror_tinted_1 (a tinted mirror, rd 0.37 off): the lamp through a rough lobe,
+    `lobe_rd_shift` over 0.02."""
     with tempfile.TemporaryDirectory() as tmp:
         truth, found = recover_fixture(lumiere, source, "random/tuning/random_001", tmp)
         materials, objects = truth["materials"], found["objects"]
@@ -626,12 +628,19 @@ def case_glossy_objects_left_diffuse_are_flagged(lumiere, source):
         expect(rd_off("anisotropic_2") > 0.1, brushed)
         expect(brushed.get("mirror_term_rd_shift", 0) > 0.12 and "room's reflection" in brushed["why"], brushed)
         expect(abs(brushed["mirror_term_rd_shift"] / rd_off("anisotropic_2") - 1) < 0.25, brushed)
+        mirror = objects["mirror_tinted_1"]
+        expect(materials["mirror_tinted_1"]["type"] == "specular" and rd_off("mirror_tinted_1") > 0.1, mirror)
+        expect(mirror["model"] == "diffuse" and not mirror["reliable"], mirror)
+        expect(mirror.get("lobe_rd_shift", 0) > 0.02 and "Ward lobe" in mirror["why"], mirror)
+        checked = 0
         for name, t in materials.items():
             o = objects.get(name, {})
             if t["type"] != "diffuse" or o.get("model") != "diffuse":
                 continue
+            checked += 1
             expect("clipped_highlight_pixels" not in o, (name, o))
             expect(o.get("lobe_rd_shift", 0) <= 0.02 and o.get("mirror_term_rd_shift", 0) <= 0.12, (name, o))
+        expect(checked >= 5, checked)
 
 
 if __name__ == "__main__":
