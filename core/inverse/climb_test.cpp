@@ -238,20 +238,29 @@ TEST(Climb, AReClimbStartsFresh) {
   EXPECT_EQ(lo.untested.find(reason, first + 1), std::string::npos) << lo.untested;
 }
 
-// The lobe check (FindLobe) on a patch with a lamp's highlight and no room
-// light through its lobe: it finds the lobe at the truth's alpha (one of
-// its grid's) and its rs.
+// The photo of a lamp's highlight through an isotropic lobe, without the
+// room's light through it: kRd S + rs D(alpha).
+void PhotographLobe(Patch* patch, const Eigen::Vector3d& rs, double alpha) {
+  patch->Photograph([&](size_t j) {
+    const Eigen::Vector3d D = GlossyDirect(patch->view, j, patch->Ke, alpha, alpha, Eigen::Vector3d::UnitX());
+    return Eigen::Vector3d(kRd.cwiseProduct(patch->data.S[j]) + rs.cwiseProduct(D));
+  });
+}
+
+// The lobe check (FindLobe) on such a photo, expected to find that lobe
+// (alpha one of its grid's) and its rs.
+LobeEvidence ExpectLobe(Patch* patch, const Eigen::Vector3d& rs, double alpha) {
+  PhotographLobe(patch, rs, alpha);
+  const LobeEvidence lobe = FindLobe(patch->view, patch->data, patch->Ke);
+  EXPECT_TRUE(lobe.found);
+  EXPECT_EQ(lobe.alpha, alpha);
+  EXPECT_LT((lobe.rs - rs).cwiseAbs().maxCoeff(), 0.01);
+  return lobe;
+}
+
 TEST(FindLobe, FindsAHighlight) {
   Patch patch;
-  const Eigen::Vector3d rs = Eigen::Vector3d::Constant(0.1);
-  patch.Photograph([&](size_t j) {
-    const Eigen::Vector3d D = GlossyDirect(patch.view, j, patch.Ke, 0.1, 0.1, Eigen::Vector3d::UnitX());
-    return Eigen::Vector3d(kRd.cwiseProduct(patch.data.S[j]) + rs.cwiseProduct(D));
-  });
-  const LobeEvidence lobe = FindLobe(patch.view, patch.data, patch.Ke);
-  ASSERT_TRUE(lobe.found);
-  EXPECT_EQ(lobe.alpha, 0.1);
-  EXPECT_LT((lobe.rs - rs).cwiseAbs().maxCoeff(), 0.01);
+  ExpectLobe(&patch, Eigen::Vector3d::Constant(0.1), 0.1);
 }
 
 // A rough lobe lights most of the patch: diffuse takes much of it into rd
@@ -259,15 +268,7 @@ TEST(FindLobe, FindsAHighlight) {
 // 0.002 of the truth).
 TEST(FindLobe, ARoughLobeMovesDiffusesRd) {
   Patch patch;
-  const Eigen::Vector3d rs = Eigen::Vector3d::Constant(0.3);
-  patch.Photograph([&](size_t j) {
-    const Eigen::Vector3d D = GlossyDirect(patch.view, j, patch.Ke, 0.4, 0.4, Eigen::Vector3d::UnitX());
-    return Eigen::Vector3d(kRd.cwiseProduct(patch.data.S[j]) + rs.cwiseProduct(D));
-  });
-  const LobeEvidence lobe = FindLobe(patch.view, patch.data, patch.Ke);
-  ASSERT_TRUE(lobe.found);
-  EXPECT_EQ(lobe.alpha, 0.4);
-  EXPECT_LT((lobe.rs - rs).cwiseAbs().maxCoeff(), 0.01);
+  const LobeEvidence lobe = ExpectLobe(&patch, Eigen::Vector3d::Constant(0.3), 0.4);
   const Eigen::Vector3d rd = FitDiffuse(patch.data);
   EXPECT_GT((rd - kRd).cwiseAbs().maxCoeff(), 0.05);
   EXPECT_NEAR(lobe.rd_shift, (rd - kRd).cwiseAbs().maxCoeff(), 0.002);
@@ -283,10 +284,7 @@ TEST(FindLobe, FindsNoneOnADiffusePatch) {
 // Implausible sets aside a climb's rung.
 TEST(FindLobe, SetsAsideAColouredLobe) {
   Patch patch;
-  patch.Photograph([&](size_t j) {
-    const Eigen::Vector3d D = GlossyDirect(patch.view, j, patch.Ke, 0.1, 0.1, Eigen::Vector3d::UnitX());
-    return Eigen::Vector3d(kRd.cwiseProduct(patch.data.S[j]) + Eigen::Vector3d(0.1, 0, 0).cwiseProduct(D));
-  });
+  PhotographLobe(&patch, Eigen::Vector3d(0.1, 0, 0), 0.1);
   EXPECT_FALSE(FindLobe(patch.view, patch.data, patch.Ke).found);
 }
 
