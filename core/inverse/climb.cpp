@@ -139,14 +139,9 @@ bool LinearRungs(const ObjectData& d, const Eigen::Vector3d& rd_diffuse, Climb* 
                  Score(d, [&](size_t j) { return Eigen::Vector3d(imperfect.rs.cwiseProduct(d.R[j])); })))
     return true;
 
-  Rung both;
-  both.kind = RungKind::kDiffuseSpecular, both.parameters = 6;
-  std::tie(both.rd, both.rs) = FitTwo(
-      d, [&](size_t j) { return d.S[j]; }, [&](size_t j) { return d.R[j]; });
-  both.peak = Peak(d, both.rd, both.rs, d.R);  // reported; no floor on it (docs/ladder.md)
-  return climb->Add(both, Score(d, [&](size_t j) {
-                      return Eigen::Vector3d(both.rd.cwiseProduct(d.S[j]) + both.rs.cwiseProduct(d.R[j]));
-                    }));
+  Scores scores;
+  Rung both = DiffuseMirrorRung(d, &scores);
+  return climb->Add(std::move(both), scores);
 }
 
 // Textured: rd per texel, fitted on all the object's pixels (`all`), scored
@@ -168,6 +163,18 @@ Rung TexturedRung(const TextureFrame& frame, const ObjectData& all, const Object
 constexpr double kLobeAlphas[] = {0.02, 0.05, 0.1, 0.2, 0.4};
 
 }  // namespace
+
+Rung DiffuseMirrorRung(const ObjectData& d, Scores* scores) {
+  Rung both;
+  both.kind = RungKind::kDiffuseSpecular, both.parameters = 6;
+  std::tie(both.rd, both.rs) = FitTwo(
+      d, [&](size_t j) { return d.S[j]; }, [&](size_t j) { return d.R[j]; });
+  both.peak = Peak(d, both.rd, both.rs, d.R);  // reported; no floor on it (docs/ladder.md)
+  *scores = Score(d, [&](size_t j) {
+    return Eigen::Vector3d(both.rd.cwiseProduct(d.S[j]) + both.rs.cwiseProduct(d.R[j]));
+  });
+  return both;
+}
 
 LobeEvidence FindLobe(const SpecularView& view, const ObjectData& d, const std::vector<Eigen::Vector3d>& Ke) {
   LobeEvidence best;

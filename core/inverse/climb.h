@@ -30,6 +30,11 @@ void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vec
 // or empty.
 std::string Implausible(const Rung& r);
 
+// The diffuse + mirror rung fitted to d's pixels (rd S + rs R, FitTwo), its
+// peak set, and its scores (the climb's rung 4, and the mirror check's
+// diffuse + mirror account).
+Rung DiffuseMirrorRung(const ObjectData& d, Scores* scores);
+
 // Whether the lamps' light through a Ward lobe explains an object's pixels
 // better than diffuse alone (docs/ladder.md, "Choosing a rung": a lamp's
 // highlight off the mirror ray): L = rd S + rs D(alpha), fitted at each

@@ -7,7 +7,6 @@
 #include <limits>
 #include <optional>
 #include <stdexcept>
-#include <tuple>
 #include <utility>
 
 #include "core/base/error.h"
@@ -406,13 +405,8 @@ class LadderRun {
       lo.mirror_error_ratio = d > 0 ? m / d : (m > 0 ? std::numeric_limits<double>::infinity() : 1.0);
       // Diffuse + mirror on the same sample: how far rd would move where a
       // plausible mirror term beats diffuse by BIC (NoteLookalikes).
-      Rung both;
-      both.kind = RungKind::kDiffuseSpecular, both.parameters = 6;
-      std::tie(both.rd, both.rs) = FitTwo(
-          k, [&](size_t j) { return k.S[j]; }, [&](size_t j) { return k.R[j]; });
-      const Scores two = Score(k, [&](size_t j) {
-        return Eigen::Vector3d(both.rd.cwiseProduct(k.S[j]) + both.rs.cwiseProduct(k.R[j]));
-      });
+      Scores two;
+      const Rung both = DiffuseMirrorRung(k, &two);
       const size_t n = 3 * k.L.size();
       lo.mirror_term_rd_shift =
           Bic(two.sad, n, both.parameters) < Bic(diffuse.sad, n, 3) && Implausible(both).empty()
