@@ -36,10 +36,15 @@ PhotometricReference TagPaperReference(const Bundle& bundle, const BundleRegistr
       return true;
     };
     const uint16_t value = uint16_t(kTagIndexBase + tag->id);
+    // Per albedo (black, white): the tag's unclipped pixels of it, and how
+    // many are clipped. Where more than kPaperClippedShare are, those left
+    // are the ones something darkens: none is kept.
+    std::vector<size_t> kept[2];
+    size_t clipped[2] = {0, 0};
     for (int y = 0; y + 1 < map.height; ++y)
       for (int x = 0; x + 1 < map.width; ++x) {
         const size_t i = size_t(y) * map.width + x;
-        if (map.ids[i] != value || saturated[i]) continue;
+        if (map.ids[i] != value) continue;
         Eigen::Vector2d c, cx, cy;
         if (!cells(x, y, &c) || !cells(x + 1, y, &cx) || !cells(x, y + 1, &cy)) continue;
         const double footprint = std::max((cx - c).norm(), (cy - c).norm());  // cells per pixel
@@ -48,10 +53,19 @@ PhotometricReference TagPaperReference(const Bundle& bundle, const BundleRegistr
         if (col < 0 || row < 0 || col >= bitmap.cells.width || row >= bitmap.cells.height) continue;
         const double fx = c.x() - col, fy = c.y() - row;
         if (fx < margin || fx > 1 - margin || fy < margin || fy > 1 - margin) continue;
-        ref.pixels.push_back(i);
-        ref.albedo.push_back(bitmap.cells.at(col, row) > 127 ? albedo.white : albedo.black);
-        ref.tag.push_back(tag->id);
+        const int white = bitmap.cells.at(col, row) > 127;
+        if (saturated[i])
+          ++clipped[white];
+        else
+          kept[white].push_back(i);
       }
+    for (int white = 0; white < 2; ++white)
+      if (double(clipped[white]) <= kPaperClippedShare * double(clipped[white] + kept[white].size()))
+        for (size_t i : kept[white]) {
+          ref.pixels.push_back(i);
+          ref.albedo.push_back(white ? albedo.white : albedo.black);
+          ref.tag.push_back(tag->id);
+        }
   }
   ref.source = "the tags' paper (paper_albedo)";
   return ref;

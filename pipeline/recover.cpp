@@ -69,13 +69,18 @@ PhotoStage ReadPhoto(const Bundle& bundle, const BundleRegistration& reg, bool s
   Image frame_values;  // the frame's codes, for the noise check (core/checks/radiometric_check.h)
   s.photo =
       merged ? std::move(*merged) : LoadRadiance(bundle, bundle.frames[s.frame], &frame_values, &s.header);
-  s.tag_paper = TagPaperReference(bundle, reg, s.photo.saturated);
+  // In a JPEG's blocks that hold a clipped pixel, the pixels near the
+  // ceiling may be clipped too (core/checks/usable_mask.h): not measured on.
+  s.clipped = !s.merged && s.header.format == "jpeg"
+                  ? ClippedBlocks(s.photo.saturated, frame_values, kJpegBlock)
+                  : s.photo.saturated;
+  s.tag_paper = TagPaperReference(bundle, reg, s.clipped);
   // What noise through the response curve does to each object's mean (a
   // merged bracket has no one frame of codes: not measured there).
   if (!s.merged)
     s.noise = MeasureNoiseBias(frame_values, s.header, *bundle.frames[s.frame].response,
                                bundle.frames[s.frame].black_level.value_or(0.0), reg.index_map,
-                               reg.mask.usable, s.photo.saturated, bundle.scene.objects.size(), s.tag_paper);
+                               reg.mask.usable, s.clipped, bundle.scene.objects.size(), s.tag_paper);
   // Where the photo's edges are against the model's (core/checks/edge_alignment.h).
   s.edges = MeasureEdgeAlignment(s.photo.radiance, reg.index_map);
   s.edges_off = s.edges.measured && s.edges.Offset() > reg.mask_radius;
@@ -83,8 +88,7 @@ PhotoStage ReadPhoto(const Bundle& bundle, const BundleRegistration& reg, bool s
   if (!s.photo.scale_known) {
     s.reference = s.tag_paper;
     std::string no_emitter;
-    if (s.reference.pixels.empty())
-      s.reference = EmitterReference(bundle, reg, s.photo.saturated, &no_emitter);
+    if (s.reference.pixels.empty()) s.reference = EmitterReference(bundle, reg, s.clipped, &no_emitter);
     if (s.reference.pixels.empty())
       throw std::runtime_error("frames.json gives no exposure_scale for " + bundle.frames[s.frame].file +
                                ", and neither the tags' paper nor an emitter can give it (" + no_emitter +
@@ -136,14 +140,14 @@ BudgetStage PlanForBudget(const Bundle& bundle, const BundleRegistration& reg, d
   return b;
 }
 
-// The pixels recovery fits: in the mask, unsaturated, on the object the
+// The pixels recovery fits: in the mask, unclipped, on the object the
 // model puts there; a JPEG's blocks that an edge crosses hold the coding's
 // error and are dropped (core/checks/usable_mask.h). Returns the count dropped.
 size_t UsablePixels(const BundleRegistration& reg, const PhotoStage& photo, const ForwardModel& forward,
                     size_t min_pixels, std::vector<uint8_t>* usable) {
   usable->assign(reg.mask.usable.size(), 0);
   for (size_t i = 0; i < usable->size(); ++i)
-    (*usable)[i] = reg.mask.usable[i] && !photo.photo.saturated[i] && reg.index_map.ids[i] >= 1 &&
+    (*usable)[i] = reg.mask.usable[i] && !photo.clipped[i] && reg.index_map.ids[i] >= 1 &&
                    int(reg.index_map.ids[i]) - 1 == forward.pixels().object[i];
   if (!photo.merged && photo.header.format == "jpeg")
     return DropCompressionBlocks(reg.index_map, kJpegBlock, min_pixels, usable);

@@ -29,7 +29,10 @@ struct PhotoStage {
   bool merged = false;          // an exposure bracket merged into one radiance image
   nlohmann::json bracket_used;  // the merge's description (null: one frame)
   RadianceImage photo;
-  ImageHeader header;              // the frame's, as read (not for a merged bracket)
+  ImageHeader header;  // the frame's, as read (not for a merged bracket)
+  // Per pixel, 1 where the photo is or may be clipped: saturated, or in a
+  // JPEG's coding block that holds a saturated pixel (ClippedBlocks).
+  std::vector<uint8_t> clipped;
   PhotometricReference tag_paper;  // the tags' paper seen unsaturated
   PhotometricReference reference;  // what fixes the scale without exposure_scale
   NoiseBias noise;                 // the photo's noise through its response (not for a merged bracket)

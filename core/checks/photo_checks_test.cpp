@@ -225,5 +225,31 @@ TEST(JpegBlocks, DropsTheBlocksAnEdgeCrossesAndKeepsSmallObjects) {
   EXPECT_EQ(dropped, zeros);
 }
 
+// 48 x 16 codes (normalised), three 16 x 16 blocks: a clipped pixel at
+// (5, 5) in the first; the second all at 250 / 255 but for a clipped pixel
+// at (32, 8), the third's first column, one around the second block.
+TEST(JpegBlocks, CountsNearCeilingPixelsInClippedBlocksAsClipped) {
+  Image codes(48, 16, 3, 200.f / 255);
+  std::vector<uint8_t> saturated(48 * 16, 0);
+  auto at = [&](int x, int y) { return size_t(y) * 48 + x; };
+  saturated[at(5, 5)] = 1;
+  codes.at(6, 5, 1) = 1 - 7.f / 255;  // 7 codes under the ceiling in one channel: clipped
+  codes.at(7, 5, 0) = 1 - 9.f / 255;  // 9: a measurement
+  for (int y = 0; y < 16; ++y)
+    for (int x = 16; x < 32; ++x)
+      for (int c = 0; c < 3; ++c) codes.at(x, y, c) = 250.f / 255;
+  saturated[at(32, 8)] = 1;
+  const std::vector<uint8_t> clipped = ClippedBlocks(saturated, codes, 16);
+  EXPECT_EQ(clipped[at(5, 5)], 1);
+  EXPECT_EQ(clipped[at(6, 5)], 1);
+  EXPECT_EQ(clipped[at(7, 5)], 0);
+  EXPECT_EQ(clipped[at(0, 0)], 0);   // 200: far under the ceiling
+  EXPECT_EQ(clipped[at(20, 3)], 1);  // the clipped pixel at x = 32 is one around this block
+  EXPECT_EQ(clipped[at(40, 8)], 0);  // its own block's other pixels are at 200
+  size_t count = 0;
+  for (uint8_t v : clipped) count += v;
+  EXPECT_EQ(count, 2u + 16 * 16 + 1);
+}
+
 }  // namespace
 }  // namespace lumiere

@@ -58,24 +58,36 @@ UsableMask ComputeUsableMask(const IndexMap& map, const UsableMaskOptions& optio
   return out;
 }
 
+namespace {
+
+// Sets `mark` in `out` on every pixel of each block (aligned to the image's
+// origin) that `hit` finds in: hit(x, y, x0, y0) for each pixel (x, y) of
+// the block and a pixel around it (the decoder's chroma upsampling blends
+// across block borders), (x0, y0) the first of them.
+template <class Hit>
+void MarkBlocks(int w, int h, int block, const Hit& hit, uint8_t mark, std::vector<uint8_t>* out) {
+  for (int by = 0; by < h; by += block)
+    for (int bx = 0; bx < w; bx += block) {
+      const int x0 = std::max(bx - 1, 0), y0 = std::max(by - 1, 0);
+      const int x1 = std::min(bx + block + 1, w), y1 = std::min(by + block + 1, h);
+      bool found = false;
+      for (int y = y0; y < y1 && !found; ++y)
+        for (int x = x0; x < x1 && !found; ++x) found = hit(x, y, x0, y0);
+      if (!found) continue;
+      for (int y = by; y < std::min(by + block, h); ++y)
+        for (int x = bx; x < std::min(bx + block, w); ++x) (*out)[size_t(y) * w + x] = mark;
+    }
+}
+
+}  // namespace
+
 size_t DropCompressionBlocks(const IndexMap& map, int block, size_t min_pixels,
                              std::vector<uint8_t>* usable) {
   const int w = map.width, h = map.height;
   std::vector<uint8_t> kept = *usable;
-  for (int by = 0; by < h; by += block)
-    for (int bx = 0; bx < w; bx += block) {
-      // The block and a pixel around it (the decoder's chroma upsampling
-      // blends across block borders): one index value, or it is dropped.
-      const int x0 = std::max(bx - 1, 0), y0 = std::max(by - 1, 0);
-      const int x1 = std::min(bx + block + 1, w), y1 = std::min(by + block + 1, h);
-      const uint16_t id = map.at(x0, y0);
-      bool mixed = false;
-      for (int y = y0; y < y1 && !mixed; ++y)
-        for (int x = x0; x < x1 && !mixed; ++x) mixed = map.at(x, y) != id;
-      if (!mixed) continue;
-      for (int y = by; y < std::min(by + block, h); ++y)
-        for (int x = bx; x < std::min(bx + block, w); ++x) kept[size_t(y) * w + x] = 0;
-    }
+  // One index value over the block, or it is dropped.
+  MarkBlocks(
+      w, h, block, [&](int x, int y, int x0, int y0) { return map.at(x, y) != map.at(x0, y0); }, 0, &kept);
   // An object the blocks would leave with fewer than min_pixels keeps its
   // pixels: too small to measure either way, it is not made unobserved here.
   std::map<uint16_t, size_t> after;
@@ -85,6 +97,23 @@ size_t DropCompressionBlocks(const IndexMap& map, int block, size_t min_pixels,
   for (size_t i = 0; i < kept.size(); ++i)
     if ((*usable)[i] && !kept[i] && after[map.ids[i]] >= min_pixels) (*usable)[i] = 0, ++dropped;
   return dropped;
+}
+
+std::vector<uint8_t> ClippedBlocks(const std::vector<uint8_t>& saturated, const Image& codes, int block) {
+  const int w = codes.width;
+  std::vector<uint8_t> near(saturated.size(), 0);
+  MarkBlocks(
+      w, codes.height, block, [&](int x, int y, int, int) { return saturated[size_t(y) * w + x] != 0; }, 1,
+      &near);
+  std::vector<uint8_t> out = saturated;
+  for (size_t i = 0; i < out.size(); ++i) {
+    if (!near[i]) continue;
+    float brightest = 0;
+    for (int c = 0; c < codes.channels; ++c)
+      brightest = std::max(brightest, codes.pixels[i * codes.channels + c]);
+    if (brightest >= 1 - kJpegClipMargin) out[i] = 1;
+  }
+  return out;
 }
 
 }  // namespace lumiere

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/io/image.h"
 #include "core/render/index_map.h"
 
 namespace lumiere {
@@ -43,5 +44,17 @@ UsableMask ComputeUsableMask(const IndexMap& map, const UsableMaskOptions& optio
 // object fewer than `min_pixels`. Returns the pixels dropped.
 inline constexpr int kJpegBlock = 16;
 size_t DropCompressionBlocks(const IndexMap& map, int block, size_t min_pixels, std::vector<uint8_t>* usable);
+
+// A clipped pixel is an edge in value: the coding's error around it (ringing
+// a few codes under the ceiling) stays inside the blocks it lies in, so a
+// pixel there within kJpegClipMargin of the ceiling may be clipped too.
+// Returns `saturated` (1 = clipped, per pixel of `codes`) with those pixels
+// set: in a block that holds a saturated pixel, a pixel around it included,
+// those whose brightest channel code (normalised to [0, 1]) is at least
+// 1 - kJpegClipMargin. The margin, 8 codes of 255: on the tuning rooms'
+// JPEGs with clipped areas (docs/ladder.md), the codes pile up above their
+// flat count from 7 codes under the ceiling, none from 9.
+inline constexpr double kJpegClipMargin = 8.0 / 255.0;
+std::vector<uint8_t> ClippedBlocks(const std::vector<uint8_t>& saturated, const Image& codes, int block);
 
 }  // namespace lumiere

@@ -234,11 +234,14 @@ class DiffuseRun {
     // (The paper fixes one unknown: the unseen emitters' Ke when there are any.)
     paper_fit_ = paper_ && !reference_ && !paper_->pixels.empty() && paper_->emission.empty() &&
                  !unobserved_.empty() && ke_fit_.empty();
+    // Else kJoint holds their rd at the observed mean of the solution, not
+    // of the first pass: its condition is one more row of the Newton system.
+    mean_fit_ = !paper_fit_ && !unobserved_.empty() && options_.solver == DiffuseSolver::kJoint;
     last_step_.assign(objects_, Eigen::Vector3d::Zero());
     for (size_t o = 0; o < objects_; ++o)
       if (fit_[o]) groups_.push_back({int(o)});
     fitted_groups_ = int(groups_.size());
-    if (paper_fit_) groups_.emplace_back(unobserved_.begin(), unobserved_.end());
+    if (paper_fit_ || mean_fit_) groups_.emplace_back(unobserved_.begin(), unobserved_.end());
     sum_ls_.resize(objects_), sum_ss_.resize(objects_), sum_ls_scaled_.resize(objects_);
   }
 
@@ -324,9 +327,10 @@ class DiffuseRun {
     if (joint && joint_moved < 0) ++out_.joint_fallbacks;
     moved = std::max(moved, joint_moved >= 0 ? joint_moved : IterationStep());
     // The unobserved objects' default is the observed mean after the first
-    // pass, then frozen (updated every pass it feeds back into the objects
-    // lit mostly by them, a ceiling, and the loop oscillates), or from then
-    // on fitted to the paper (kJoint: in the Newton step).
+    // pass; kJoint's Newton step then keeps it the mean of the solution (its
+    // MeanRows) or fits it to the paper. The iteration freezes it (updated
+    // every pass it feeds back into the objects lit mostly by them, a
+    // ceiling, and the loop oscillates), or fits it to the paper.
     if (out_.iterations == 1)
       FillUnobserved();
     else if (paper_fit_ && joint_moved < 0)
@@ -422,7 +426,9 @@ class DiffuseRun {
     Eigen::MatrixXd J = Eigen::MatrixXd::Zero(N, N);
     Eigen::VectorXd cond = Eigen::VectorXd::Zero(N);
     ObjectRows(ScaleDerivatives(), &J, &cond);
-    const Eigen::Vector3i paper_free = paper_fit_ ? PaperRows(&J, &cond) : Eigen::Vector3i::Zero();
+    const Eigen::Vector3i paper_free = paper_fit_  ? PaperRows(&J, &cond)
+                                       : mean_fit_ ? MeanRows(&J, &cond)
+                                                   : Eigen::Vector3i::Zero();
     Eigen::VectorXd delta = J.colPivHouseholderQr().solve(-cond);
     if (!delta.allFinite() || (J * delta + cond).norm() > 1e-6 * std::max(cond.norm(), 1e-300)) return -1.0;
     if (HoldAtBounds(delta, paper_free, &J, &cond)) {
@@ -543,8 +549,32 @@ class DiffuseRun {
     return paper_free;
   }
 
+  // The unobserved objects' rows when the paper does not fit them: their
+  // shared rd u is the fitted objects' area-weighted mean,
+  //   u - sum_o A_o rd_o / sum_o A_o = 0,
+  // in every channel.
+  Eigen::Vector3i MeanRows(Eigen::MatrixXd* J, Eigen::VectorXd* cond) const {
+    const int r = fitted_groups_;
+    double area = 0;
+    for (int k = 0; k < fitted_groups_; ++k) area += scene_.objects[size_t(groups_[k][0])].Area();
+    if (!(area > 0)) area = 1;
+    const Eigen::Vector3d u = out_.rho[unobserved_[0]];
+    for (int c = 0; c < 3; ++c) {
+      double mean = 0;
+      for (int k = 0; k < fitted_groups_; ++k) {
+        const size_t o = size_t(groups_[k][0]);
+        const double w = scene_.objects[o].Area() / area;
+        mean += w * out_.rho[o][c];
+        (*J)(3 * r + c, 3 * k + c) = -w;
+      }
+      (*J)(3 * r + c, 3 * r + c) = 1;
+      (*cond)[3 * r + c] = u[c] - mean;
+    }
+    return Eigen::Vector3i::Ones();
+  }
+
   // Unknowns the step takes past a bound (rd in [0, 1], the unobserved one
-  // in [0, 0.95]) are held there and the others solved again (an active
+  // in [0, SharedBound()]) are held there and the others solved again (an active
   // set, once): a step computed for a move that cannot happen moves the
   // others wrongly. True when one was.
   bool HoldAtBounds(const Eigen::VectorXd& delta, const Eigen::Vector3i& paper_free, Eigen::MatrixXd* J,
@@ -555,7 +585,7 @@ class DiffuseRun {
         const bool shared = r == fitted_groups_;
         if (shared && !paper_free[c]) continue;
         const double now = out_.rho[size_t(shared ? unobserved_[0] : groups_[r][0])][c];
-        const double to = std::clamp(now + delta[3 * r + c], 0.0, shared ? 0.95 : 1.0);
+        const double to = std::clamp(now + delta[3 * r + c], 0.0, shared ? SharedBound() : 1.0);
         if (to == now + delta[3 * r + c]) continue;
         J->row(3 * r + c).setZero();
         (*J)(3 * r + c, 3 * r + c) = 1;
@@ -564,6 +594,11 @@ class DiffuseRun {
       }
     return bounded;
   }
+
+  // The unobserved objects' shared rd's upper bound: fitted to the paper,
+  // 0.95 (the paper could ask for more light than any wall gives); their
+  // observed mean, 1 as any rd's.
+  double SharedBound() const { return paper_fit_ ? 0.95 : 1.0; }
 
   // The step applied to the reflectances; returns the largest move.
   double Apply(const Eigen::VectorXd& delta, const Eigen::Vector3i& paper_free) {
@@ -574,12 +609,14 @@ class DiffuseRun {
       moved = std::max(moved, (rd - out_.rho[o]).cwiseAbs().maxCoeff());
       out_.rho[o] = rd;
     }
-    if (paper_fit_) {
+    if (paper_fit_ || mean_fit_) {
       const Eigen::Vector3d shared = out_.rho[unobserved_[0]];
       Eigen::Vector3d next = shared;
       for (int c = 0; c < 3; ++c)
-        if (paper_free[c])
-          next[c] = std::clamp(shared[c] + delta[3 * fitted_groups_ + c], 0.0, 0.95), paper_fitted_[c] = 1;
+        if (paper_free[c]) {
+          next[c] = std::clamp(shared[c] + delta[3 * fitted_groups_ + c], 0.0, SharedBound());
+          if (paper_fit_) paper_fitted_[c] = 1;
+        }
       for (size_t o : unobserved_) out_.rho[o] = next;
       moved = std::max(moved, (next - shared).cwiseAbs().maxCoeff());
     }
@@ -678,6 +715,7 @@ class DiffuseRun {
   std::vector<size_t> ke_fit_;      // the unseen emitters of unknown Ke
   std::vector<size_t> unobserved_;  // the unobserved objects
   bool paper_fit_ = false;          // their shared rd fitted to the paper
+  bool mean_fit_ = false;           // or held at the fitted objects' mean by kJoint
   Eigen::Vector3d paper_step_ = Eigen::Vector3d::Zero();
   Eigen::Vector3i paper_fitted_ = Eigen::Vector3i::Zero();  // per channel: 1 once a step was taken
   std::vector<Eigen::Vector3d> last_step_;                  // the iteration's last step per object

@@ -51,7 +51,8 @@ struct DiffuseRecoveryOptions {
   double derivative_tolerance = 1e-4;
   // Fewer usable pixels than this (an 8 x 8 patch) and an object is
   // `unobserved`: it still takes part in the illumination, with the
-  // area-weighted mean rd of the observed objects after the first pass;
+  // area-weighted mean rd of the observed objects (kJoint: at the solution,
+  // one more condition of its Newton step; kIterate: after the first pass);
   // or, with the exposure known and a paper of known albedo seen, with one
   // reflectance (per channel) shared by the unobserved objects, fitted so
   // that the paper's predicted radiance matches the photo (RecoverDiffuse).

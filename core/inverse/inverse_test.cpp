@@ -339,5 +339,40 @@ TEST(JointDiffuse, FitsTheUnobservedWallToThePaper) {
     EXPECT_LT((joint.objects[o].rd - truth[o]).cwiseAbs().maxCoeff(), kCubeTolerance) << o;
 }
 
+// The exposure unknown and one wall unseen: the paper then sets the scale
+// and cannot also fix the wall, which takes the observed objects' mean rd.
+// The photo is rendered with the wall at the mean of the others' truth, so
+// the joint solver, which keeps the wall at the mean of its solution (a row
+// of its Newton step), recovers every rd; the iteration keeps the first
+// pass's mean (the cube's faces have one area: a plain mean).
+TEST(JointDiffuse, KeepsTheUnobservedWallAtTheObservedMean) {
+  CubeRecovery cube;
+  const PixelGeometry& g = cube.forward.pixels();
+  for (size_t i = 0; i < g.object.size(); ++i)
+    if (g.object[i] == 5) cube.usable[i] = 0;
+  const PhotometricReference reference = FloorReference(g);
+  std::vector<Eigen::Vector3d> truth = kGreyFloorTruth;
+  truth[5] = (truth[0] + truth[2] + truth[3] + truth[4]) / 4;
+  const double exposure = 3.7;
+  cube.photo = cube.forward.Render(truth, cube.forward.SceneKe()).image;
+  for (float& v : cube.photo.pixels) v *= float(exposure);
+  const auto joint = RecoverDiffuse(cube.forward, cube.photo, cube.usable,
+                                    cube.Options(DiffuseSolver::kJoint), &reference, {}, &cube.held);
+  const auto iterate = RecoverDiffuse(cube.forward, cube.photo, cube.usable,
+                                      cube.Options(DiffuseSolver::kIterate), &reference, {}, &cube.held);
+  ASSERT_EQ(joint.objects[5].role, ObjectRole::kUnobserved);
+  EXPECT_EQ(joint.joint_fallbacks, 0);
+  const Eigen::Vector3d mean = (joint.rho[0] + joint.rho[2] + joint.rho[3] + joint.rho[4]) / 4;
+  EXPECT_LT((joint.rho[5] - mean).cwiseAbs().maxCoeff(), 1e-6) << joint.rho[5].transpose();
+  EXPECT_NEAR(joint.scale, exposure, exposure * kCubeTolerance);
+  for (int o : {0, 2, 3, 4})
+    EXPECT_LT((joint.objects[o].rd - truth[o]).cwiseAbs().maxCoeff(), kCubeTolerance) << o;
+  const Eigen::Vector3d iterate_mean =
+      (iterate.rho[0] + iterate.rho[2] + iterate.rho[3] + iterate.rho[4]) / 4;
+  std::printf(
+      "cube, wall unseen, exposure unknown: the wall %.4f from the observed mean (iterate), %.2g (joint)\n",
+      (iterate.rho[5] - iterate_mean).cwiseAbs().maxCoeff(), (joint.rho[5] - mean).cwiseAbs().maxCoeff());
+}
+
 }  // namespace
 }  // namespace lumiere

@@ -643,5 +643,35 @@ def case_glossy_objects_left_diffuse_are_flagged(lumiere, source):
         expect(checked >= 5, checked)
 
 
+def case_clipped_tag_paper_leaves_the_scale_right(lumiere, source):
+    """Two of the family's tuning rooms, exposure unknown, whose tags' white paper is clipped but
+    for a few pixels: random_004 (PNG; 10 white pixels left, each mixed with a black cell) and
+    random_112 (JPEG; the white pixels left read 250-254, clipped but for the coding's error).
+    Those pixels set the scale at 0.70 and 0.46 for the render's 2.0, every rd 1.5 x the truth's
+    (docs/stability.md, "The tags' paper partly clipped" and "Clipped JPEG blocks"). With a
+    tag's white cells left out where any is clipped, and a JPEG's near-ceiling pixels in clipped
+    blocks counted as clipped, the black cells set it: within 5% of the truth (measured 2.07,
+    1.97), the tags within 5% of each other (1.9%, 1.3%), the diffuse objects' median rd error
+    at most 0.03 (0.027, 0.024)."""
+    for room in ("random_004", "random_112"):
+        with tempfile.TemporaryDirectory() as tmp:
+            truth, found = recover_fixture(lumiere, source, "random/tuning/" + room, tmp)
+            frames = json.load(open(os.path.join(source, "fixtures/random/tuning", room, "bundle/frames.json")))
+            expect(frames["frames"][0]["exposure_scale"] is None, frames)
+            scale = found["lumiere"]["photometric_scale"]
+            true_scale = truth["render"]["exposure_scale"]
+            errors = sorted(max(abs(o["rd"][c] - t["rd"][c]) for c in range(3))
+                            for name, t in truth["materials"].items()
+                            for o in [found["objects"].get(name, {})]
+                            if t["type"] == "diffuse" and o.get("model") == "diffuse")
+            median = errors[len(errors) // 2] if errors else 1.0
+            print(f"{room}: scale {scale['exposure_scale']:.3f} (truth {true_scale}), tags "
+                  f"{scale['largest_tag_deviation']:.3f} apart, diffuse rd error median {median:.3f} "
+                  f"over {len(errors)}")
+            expect(abs(scale["exposure_scale"] / true_scale - 1) <= 0.05, (room, scale))
+            expect(scale["largest_tag_deviation"] <= 0.05, (room, scale))
+            expect(len(errors) >= 5 and median <= 0.03, (room, errors))
+
+
 if __name__ == "__main__":
     sys.exit(main(globals()))

@@ -255,17 +255,24 @@ def case_recovery_noise(lumiere, source):
     """20 codes of noise (the worst fixture): every object within the goal (rd RMS 0.0076
     measured), and reliable but where the noise check's prediction is over it (the ceiling,
     lit only indirectly: predicted 0.036, measured 0.0055; docs/stability.md). 30 codes
-    (rd RMS 0.034, silently wrong before the check): every object over the goal is flagged,
-    the noise named."""
+    (rd RMS 0.0132; 0.034 before a tag's white paper was left out where more than a tenth of it
+    clips, as the noise makes it clip on two of the four tags: docs/stability.md): every object
+    within the goal, the noise check flagging some. 40 codes (rd RMS 0.037): every object over the
+    goal is flagged, the noise named."""
     with tempfile.TemporaryDirectory() as tmp:
         _, objects = recover_objects(lumiere, os.path.join(degraded(source, "noise_20"), "bundle"), tmp)
         expect(all(e <= GOAL_RD for _, _, e in objects), objects)
         expect(sum(o["reliable"] for _, o, _ in objects) >= len(objects) - 1, objects)
         expect(all(o["reliable"] or "the photo's noise" in o["why"] for _, o, _ in objects), objects)
-        m, objects = recover_objects(lumiere, noisy_png_bundle(source, tmp, 30), tmp)
+        _, objects = recover_objects(lumiere, noisy_png_bundle(source, tmp, 30), tmp)
+        print("30 codes: rd RMS %.4f" % math.sqrt(sum(e * e for _, _, e in objects) / len(objects)))
+        expect(all(e <= GOAL_RD for _, _, e in objects), objects)
+        expect_never_silently_wrong(objects, "the photo's noise")
+        m, objects = recover_objects(lumiere, noisy_png_bundle(source, tmp, 40), tmp)
+        print("40 codes: rd RMS %.4f" % math.sqrt(sum(e * e for _, _, e in objects) / len(objects)))
         expect(sum(e > GOAL_RD for _, _, e in objects) >= 3, objects)  # beyond the break, or it tests nothing
         expect_never_silently_wrong(objects, "the photo's noise")
-        expect(25 <= m["lumiere"]["radiometric_check"]["noise_codes"] <= 35, m["lumiere"]["radiometric_check"])
+        expect(35 <= m["lumiere"]["radiometric_check"]["noise_codes"] <= 45, m["lumiere"]["radiometric_check"])
 
 
 def case_recovery_wrong_response(lumiere, source):
@@ -386,15 +393,16 @@ def case_recovery_without_paper(lumiere, source):
         _, objects = recover_objects(lumiere, png_bundle(source, tmp, "full"), os.path.join(tmp, "full_out"))
         expect(all("unobserved_rd_error" not in o for _, o, _ in objects), objects)
         # With the paper setting the scale (the exposure unknown), the guess is checked, the paper's own
-        # change taken out: the ceiling, lit most by the unseen walls, is over the goal and flagged; the
+        # change taken out: the ceiling, lit most by the unseen walls, is flagged (the guess could move
+        # it over the goal; measured 0.010 off, 0.026 while the guess was the first pass's mean); the
         # objects lit by them as the paper is are not.
         _, objects = recover_objects(lumiere, png_bundle(source, tmp, "unknown", exposure_scale=None),
                                      os.path.join(tmp, "unknown_out"))
         expect(all("unobserved_rd_error" in o for _, o, _ in objects), objects)
         flagged = {n for n, o, _ in objects if not o["reliable"]}
         errors = {n: e for n, _, e in objects}
-        expect(flagged == {"ceiling"} and errors["ceiling"] > GOAL_RD, (flagged, errors))
         ceiling = next(o for n, o, _ in objects if n == "ceiling")
+        expect(flagged == {"ceiling"} and ceiling["unobserved_rd_error"] > GOAL_RD, (flagged, errors, ceiling))
         expect("the tags' paper sets the exposure scale but cannot also check" in ceiling["why"], ceiling)
         # Which unseen surface to photograph: one of the two walls behind the camera.
         expect(ceiling.get("unobserved_light_from") in ("wall_front", "wall_right") and
