@@ -7,7 +7,7 @@
 namespace lumiere {
 
 PhotometricReference TagPaperReference(const Bundle& bundle, const BundleRegistration& r,
-                                       const std::vector<uint8_t>& saturated) {
+                                       const std::vector<uint8_t>& clipped_pixels) {
   PhotometricReference ref;
   if (!bundle.tags || !bundle.tags->paper_albedo) return ref;
   const PaperAlbedo albedo = *bundle.tags->paper_albedo;
@@ -54,7 +54,7 @@ PhotometricReference TagPaperReference(const Bundle& bundle, const BundleRegistr
         const double fx = c.x() - col, fy = c.y() - row;
         if (fx < margin || fx > 1 - margin || fy < margin || fy > 1 - margin) continue;
         const int white = bitmap.cells.at(col, row) > 127;
-        if (saturated[i])
+        if (clipped_pixels[i])
           ++clipped[white];
         else
           kept[white].push_back(i);

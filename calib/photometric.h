@@ -3,12 +3,14 @@
 // cells, with that cell's albedo (white or black), read from the tag's
 // bitmap. Pixels within (0.5 + rms_px + 3 sigma) pixel footprints of a cell
 // boundary are left out (mixed pixels, misregistration, and the photo's blur
-// sigma measured at the tags' edges: calib/edge_blur.h). Where more than
-// kPaperClippedShare of a tag's white (or black) pixels are saturated, none
-// of its white (black) pixels is kept: the unclipped ones left are those
+// sigma measured at the tags' edges: calib/edge_blur.h), and so are the
+// `clipped_pixels` (1 per pixel: saturated, or possibly so). Where more than
+// kPaperClippedShare of a tag's white (or black) pixels are clipped, none of
+// its white (black) pixels is kept: the unclipped ones left are those
 // something darkens (a neighbouring cell mixed in, a shadow), a biased
-// sample that would set the scale low. 3 sigma: a blurred step still moves a pixel 2.3% of the
-// black-white contrast at 2 sigma, 0.13% at 3 (a black cell of albedo 0.04 is 5% of it).
+// sample that would set the scale low. 3 sigma: a blurred step still moves
+// a pixel 2.3% of the black-white contrast at 2 sigma, 0.13% at 3 (a black
+// cell of albedo 0.04 is 5% of it).
 #pragma once
 
 #include <vector>
@@ -19,14 +21,15 @@
 namespace lumiere {
 
 inline constexpr double kPaperBlurSigmas = 3.0;
-// A tenth: where the noise alone clips pixels of a paper well under the
-// ceiling, the share clipped is 0-5% (room_degraded/noise_20's tags), and the
-// mean of the rest is low by about 0.2 sigma at a tenth (a normal
-// distribution cut at its top 10%); where the paper's own light is over the
-// ceiling it is 75-100% (the randomised family's tuning rooms).
+// A tenth: where noise alone clips pixels of a paper under the ceiling, the
+// share clipped is 0-5% at 20 codes of noise (room_degraded/noise_20's tags)
+// and 2-17% at 30, and the mean of the rest is low by about 0.2 sigma at a
+// tenth (a normal distribution cut at its top 10%); where the paper's own
+// light is over the ceiling it is 75-100% (the randomised family's tuning
+// rooms).
 inline constexpr double kPaperClippedShare = 0.1;
 PhotometricReference TagPaperReference(const Bundle& bundle, const BundleRegistration& registration,
-                                       const std::vector<uint8_t>& saturated);
+                                       const std::vector<uint8_t>& clipped_pixels);
 
 // The other reference (docs/bundle_format.md, exposure_scale): the usable,
 // unsaturated pixels of the visible emitters of known Ke, each predicted as

@@ -72,7 +72,8 @@ PhotoStage ReadPhoto(const Bundle& bundle, const BundleRegistration& reg, bool s
   // In a JPEG's blocks that hold a clipped pixel, the pixels near the
   // ceiling may be clipped too (core/checks/usable_mask.h): not measured on.
   s.clipped = !s.merged && s.header.format == "jpeg"
-                  ? ClippedBlocks(s.photo.saturated, frame_values, kJpegBlock)
+                  ? ClippedBlocks(s.photo.saturated, frame_values,
+                                  bundle.frames[s.frame].response->SaturationLevel(), kJpegBlock)
                   : s.photo.saturated;
   s.tag_paper = TagPaperReference(bundle, reg, s.clipped);
   // What noise through the response curve does to each object's mean (a
@@ -273,7 +274,7 @@ ReportInput ReportOf(const OutputsInput& in, const std::filesystem::path& dir, f
        dir / "overlay.png"},
       {"Index map", "the surface each pixel sees, from the registered camera (tags brighter)",
        dir / "index_colour.png"},
-      {"Usable pixels", "white: used for fitting (contours thickened, saturated pixels dropped)",
+      {"Usable pixels", "white: used for fitting (contours thickened, clipped pixels dropped)",
        dir / "mask.png"}};
   for (const ObjectsJson::Textured& t : in.objects.textured)
     report.pictures.push_back({t.name + " rd map",

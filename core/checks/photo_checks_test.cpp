@@ -239,7 +239,7 @@ TEST(JpegBlocks, CountsNearCeilingPixelsInClippedBlocksAsClipped) {
     for (int x = 16; x < 32; ++x)
       for (int c = 0; c < 3; ++c) codes.at(x, y, c) = 250.f / 255;
   saturated[at(32, 8)] = 1;
-  const std::vector<uint8_t> clipped = ClippedBlocks(saturated, codes, 16);
+  const std::vector<uint8_t> clipped = ClippedBlocks(saturated, codes, 1.0, 16);
   EXPECT_EQ(clipped[at(5, 5)], 1);
   EXPECT_EQ(clipped[at(6, 5)], 1);
   EXPECT_EQ(clipped[at(7, 5)], 0);

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <deque>
 #include <map>
+#include <stdexcept>
 
 namespace lumiere {
 
@@ -99,7 +100,10 @@ size_t DropCompressionBlocks(const IndexMap& map, int block, size_t min_pixels,
   return dropped;
 }
 
-std::vector<uint8_t> ClippedBlocks(const std::vector<uint8_t>& saturated, const Image& codes, int block) {
+std::vector<uint8_t> ClippedBlocks(const std::vector<uint8_t>& saturated, const Image& codes, double ceiling,
+                                   int block) {
+  if (saturated.size() != size_t(codes.width) * codes.height)
+    throw std::invalid_argument("ClippedBlocks: the saturated mask is not the image's size");
   const int w = codes.width;
   std::vector<uint8_t> near(saturated.size(), 0);
   MarkBlocks(
@@ -111,7 +115,7 @@ std::vector<uint8_t> ClippedBlocks(const std::vector<uint8_t>& saturated, const 
     float brightest = 0;
     for (int c = 0; c < codes.channels; ++c)
       brightest = std::max(brightest, codes.pixels[i * codes.channels + c]);
-    if (brightest >= 1 - kJpegClipMargin) out[i] = 1;
+    if (brightest >= ceiling - kJpegClipMargin) out[i] = 1;
   }
   return out;
 }

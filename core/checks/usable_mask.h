@@ -51,10 +51,11 @@ size_t DropCompressionBlocks(const IndexMap& map, int block, size_t min_pixels, 
 // Returns `saturated` (1 = clipped, per pixel of `codes`) with those pixels
 // set: in a block that holds a saturated pixel, a pixel around it included,
 // those whose brightest channel code (normalised to [0, 1]) is at least
-// 1 - kJpegClipMargin. The margin, 8 codes of 255: on the tuning rooms'
-// JPEGs with clipped areas (docs/ladder.md), the codes pile up above their
-// flat count from 7 codes under the ceiling, none from 9.
+// `ceiling` (the response's lowest saturated code) - kJpegClipMargin. The margin, 8 codes of 255: on the
+// tuning rooms' JPEGs with clipped areas (docs/ladder.md), the codes pile up above their flat count from 7
+// codes under the ceiling, none from 9.
 inline constexpr double kJpegClipMargin = 8.0 / 255.0;
-std::vector<uint8_t> ClippedBlocks(const std::vector<uint8_t>& saturated, const Image& codes, int block);
+std::vector<uint8_t> ClippedBlocks(const std::vector<uint8_t>& saturated, const Image& codes, double ceiling,
+                                   int block);
 
 }  // namespace lumiere

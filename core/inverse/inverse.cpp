@@ -222,8 +222,8 @@ class DiffuseRun {
 
   // The reflectances to start from, the unobserved objects (fitted to the
   // paper when it can fix them) and kJoint's unknowns: each fitted object's
-  // rd, then, when fitted to the paper, the unobserved objects' shared rd;
-  // one derivative group per unknown.
+  // rd, then the unobserved objects' shared rd (fitted to the paper, or held
+  // at the observed mean); one derivative group per unknown.
   void Unknowns() {
     out_.rho.assign(objects_, Eigen::Vector3d::Constant(0.5));
     for (size_t o = 0; o < objects_; ++o)
@@ -234,13 +234,16 @@ class DiffuseRun {
     // (The paper fixes one unknown: the unseen emitters' Ke when there are any.)
     paper_fit_ = paper_ && !reference_ && !paper_->pixels.empty() && paper_->emission.empty() &&
                  !unobserved_.empty() && ke_fit_.empty();
-    // Else kJoint holds their rd at the observed mean of the solution, not
-    // of the first pass: its condition is one more row of the Newton system.
-    mean_fit_ = !paper_fit_ && !unobserved_.empty() && options_.solver == DiffuseSolver::kJoint;
     last_step_.assign(objects_, Eigen::Vector3d::Zero());
+    double fitted_area = 0;
     for (size_t o = 0; o < objects_; ++o)
-      if (fit_[o]) groups_.push_back({int(o)});
+      if (fit_[o]) groups_.push_back({int(o)}), fitted_area += scene_.objects[o].Area();
     fitted_groups_ = int(groups_.size());
+    // Else kJoint holds their rd at the observed mean of the solution, not
+    // of the first pass: its condition is one more row of the Newton system
+    // (none without a fitted object of some area: they keep FillUnobserved's).
+    mean_fit_ =
+        !paper_fit_ && !unobserved_.empty() && options_.solver == DiffuseSolver::kJoint && fitted_area > 0;
     if (paper_fit_ || mean_fit_) groups_.emplace_back(unobserved_.begin(), unobserved_.end());
     sum_ls_.resize(objects_), sum_ss_.resize(objects_), sum_ls_scaled_.resize(objects_);
   }
@@ -410,7 +413,8 @@ class DiffuseRun {
   //   dL_p = -L_p ds / s,  ds = sum_q (v_q - 2 s P_q) a_q dS_q / sum_q P_q^2
   // over the reference's pixels q (P = a S + e: the scale couples the
   // channels); the paper's condition on the unobserved rd u:
-  //   h = sum_q v_q P_q - sum_q P_q^2 (its scale photo / predicted is 1).
+  //   h = sum_q v_q P_q - sum_q P_q^2 (its scale photo / predicted is 1),
+  // or, where the paper does not fit it, the observed mean's (MeanRows).
   // Returns the largest move, or -1 where the system has no solution.
   double JointStep() {
     const int m = int(groups_.size()), N = 3 * m;
@@ -555,9 +559,8 @@ class DiffuseRun {
   // in every channel.
   Eigen::Vector3i MeanRows(Eigen::MatrixXd* J, Eigen::VectorXd* cond) const {
     const int r = fitted_groups_;
-    double area = 0;
+    double area = 0;  // over 0 (mean_fit_)
     for (int k = 0; k < fitted_groups_; ++k) area += scene_.objects[size_t(groups_[k][0])].Area();
-    if (!(area > 0)) area = 1;
     const Eigen::Vector3d u = out_.rho[unobserved_[0]];
     for (int c = 0; c < 3; ++c) {
       double mean = 0;
@@ -583,7 +586,8 @@ class DiffuseRun {
     for (int r = 0; r < int(groups_.size()); ++r)
       for (int c = 0; c < 3; ++c) {
         const bool shared = r == fitted_groups_;
-        if (shared && !paper_free[c]) continue;
+        // (The observed mean of rd held in [0, 1] is in [0, 1]: not held.)
+        if (shared && (!paper_free[c] || mean_fit_)) continue;
         const double now = out_.rho[size_t(shared ? unobserved_[0] : groups_[r][0])][c];
         const double to = std::clamp(now + delta[3 * r + c], 0.0, shared ? SharedBound() : 1.0);
         if (to == now + delta[3 * r + c]) continue;
@@ -719,7 +723,8 @@ class DiffuseRun {
   Eigen::Vector3d paper_step_ = Eigen::Vector3d::Zero();
   Eigen::Vector3i paper_fitted_ = Eigen::Vector3i::Zero();  // per channel: 1 once a step was taken
   std::vector<Eigen::Vector3d> last_step_;                  // the iteration's last step per object
-  // kJoint: the unknowns' groups (the fitted objects' first, then the paper's).
+  // kJoint: the unknowns' groups (the fitted objects' first, then the
+  // unobserved objects' shared rd when paper_fit_ or mean_fit_).
   std::vector<std::vector<int>> groups_;
   int fitted_groups_ = 0;
   IndirectDerivatives derivatives_;

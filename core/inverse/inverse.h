@@ -29,9 +29,9 @@ namespace lumiere {
 //    radiosity solve per pass.
 //  - kJoint: Newton on all those least-squares conditions at once
 //    (sum_p (L_p - rd_o S_p) S_p = 0 for every observed object o and
-//    channel, with the photometric scale and the paper's condition on the
-//    unobserved objects' rd when they are fitted), whose Jacobian takes the
-//    irradiance's derivatives by every rd from the radiosity system
+//    channel, with the photometric scale, and the unobserved objects' shared
+//    rd fitted to the paper or held at the observed objects' mean), whose
+//    Jacobian takes the irradiance's derivatives by every rd from the radiosity system
 //    (ForwardModel::Derivatives): one solve for the pass and one right-hand
 //    side per unknown. The same fixed point, reached in fewer passes.
 enum class DiffuseSolver { kIterate, kJoint };

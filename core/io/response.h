@@ -19,6 +19,8 @@ class Response {
   virtual double ToLinear(double v, int channel) const = 0;
   // True when v is at or past the code where the sensor saturates.
   virtual bool Saturated(double v) const { return v >= 1.0; }
+  // The lowest normalised code that is saturated.
+  virtual double SaturationLevel() const { return 1.0; }
   // The bit depth a table response is defined for; 0 for analytic curves.
   virtual int Bits() const { return 0; }
   // As written in frames.json ("srgb", "gamma:2.2", "linear", or the file).
@@ -58,6 +60,7 @@ class TableResponse final : public Response {
   TableResponse(const JsonField& json, std::string name);
   double ToLinear(double v, int channel) const override;
   bool Saturated(double v) const override;
+  double SaturationLevel() const override { return saturation_code_ / double((1 << bits_) - 1); }
   int Bits() const override { return bits_; }
   std::string Name() const override { return name_; }
   int saturation_code() const { return saturation_code_; }

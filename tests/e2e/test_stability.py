@@ -349,10 +349,9 @@ def case_recovery_misregistration(lumiere, source):
 def case_recovery_without_paper(lumiere, source):
     """room_diffuse's PNG and camera scaled to 1/16 (40 x 30 pixels, box filter), the true pose
     given without tags, so that no paper is seen: the ceiling becomes unobserved and its guessed
-    rd (the observed mean, 0.5 against its true 0.8) takes the others over the goal (rd RMS
-    0.042, silently wrong before the check). The unobserved-light check flags every observed
-    object over the goal (measured 0.021-0.052, predicted 0.023-0.062; the floor, 0.0206, was
-    predicted 0.019 before the spread took Bessel's correction: docs/stability.md). With the
+    rd (the observed mean, against its true 0.8) takes the others over the goal (rd RMS 0.034,
+    silently wrong before the check). The unobserved-light check flags every observed object over
+    the goal (measured 0.028-0.043, predicted 0.039-0.060; docs/stability.md). With the
     paper in view (the full-size photo and its tags) and the exposure known, the paper fits the
     unobserved rd and the check is not run; with the exposure unknown, the paper sets the scale and
     the check runs with the scale's own change: the ceiling alone is flagged."""
