@@ -252,6 +252,12 @@ struct CubeRecovery {
     c.held[1] = kCubeTruth[1];
     return c;
   }();
+  // Object o's pixels made unusable: it becomes unobserved.
+  void Unsee(int o) {
+    const PixelGeometry& g = forward.pixels();
+    for (size_t i = 0; i < g.object.size(); ++i)
+      if (g.object[i] == o) usable[i] = 0;
+  }
   DiffuseRecoveryOptions Options(DiffuseSolver solver) const {
     DiffuseRecoveryOptions o;
     o.solver = solver;
@@ -319,10 +325,8 @@ TEST(JointDiffuse, FitsThePhotometricScaleWithTheReflectances) {
 // of the Newton step beside the observed ones.
 TEST(JointDiffuse, FitsTheUnobservedWallToThePaper) {
   CubeRecovery cube;
-  const PixelGeometry& g = cube.forward.pixels();
-  for (size_t i = 0; i < g.object.size(); ++i)
-    if (g.object[i] == 5) cube.usable[i] = 0;
-  const PhotometricReference paper = FloorReference(g);
+  cube.Unsee(5);
+  const PhotometricReference paper = FloorReference(cube.forward.pixels());
   const std::vector<Eigen::Vector3d>& truth = kGreyFloorTruth;
   cube.photo = cube.forward.Render(truth, cube.forward.SceneKe()).image;
   const auto iterate = RecoverDiffuse(cube.forward, cube.photo, cube.usable,
@@ -347,10 +351,8 @@ TEST(JointDiffuse, FitsTheUnobservedWallToThePaper) {
 // pass's mean (the cube's faces have one area: a plain mean).
 TEST(JointDiffuse, KeepsTheUnobservedWallAtTheObservedMean) {
   CubeRecovery cube;
-  const PixelGeometry& g = cube.forward.pixels();
-  for (size_t i = 0; i < g.object.size(); ++i)
-    if (g.object[i] == 5) cube.usable[i] = 0;
-  const PhotometricReference reference = FloorReference(g);
+  cube.Unsee(5);
+  const PhotometricReference reference = FloorReference(cube.forward.pixels());
   std::vector<Eigen::Vector3d> truth = kGreyFloorTruth;
   truth[5] = (truth[0] + truth[2] + truth[3] + truth[4]) / 4;
   const double exposure = 3.7;
