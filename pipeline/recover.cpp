@@ -71,7 +71,7 @@ PhotoStage ReadPhoto(const Bundle& bundle, const BundleRegistration& reg, bool s
       merged ? std::move(*merged) : LoadRadiance(bundle, bundle.frames[s.frame], &frame_values, &s.header);
   // In a JPEG's blocks that hold a clipped pixel, the pixels near the
   // ceiling may be clipped too (core/checks/usable_mask.h): not measured on.
-  s.clipped = !s.merged && s.header.format == "jpeg"
+  s.clipped = s.CodedInBlocks()
                   ? ClippedBlocks(s.photo.saturated, frame_values,
                                   bundle.frames[s.frame].response->SaturationLevel(), kJpegBlock)
                   : s.photo.saturated;
@@ -150,8 +150,7 @@ size_t UsablePixels(const BundleRegistration& reg, const PhotoStage& photo, cons
   for (size_t i = 0; i < usable->size(); ++i)
     (*usable)[i] = reg.mask.usable[i] && !photo.clipped[i] && reg.index_map.ids[i] >= 1 &&
                    int(reg.index_map.ids[i]) - 1 == forward.pixels().object[i];
-  if (!photo.merged && photo.header.format == "jpeg")
-    return DropCompressionBlocks(reg.index_map, kJpegBlock, min_pixels, usable);
+  if (photo.CodedInBlocks()) return DropCompressionBlocks(reg.index_map, kJpegBlock, min_pixels, usable);
   return 0;
 }
 

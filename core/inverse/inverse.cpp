@@ -235,27 +235,38 @@ class DiffuseRun {
     paper_fit_ = paper_ && !reference_ && !paper_->pixels.empty() && paper_->emission.empty() &&
                  !unobserved_.empty() && ke_fit_.empty();
     last_step_.assign(objects_, Eigen::Vector3d::Zero());
-    double fitted_area = 0;
     for (size_t o = 0; o < objects_; ++o)
-      if (fit_[o]) groups_.push_back({int(o)}), fitted_area += scene_.objects[o].Area();
+      if (fit_[o]) groups_.push_back({int(o)});
     fitted_groups_ = int(groups_.size());
     // Else kJoint holds their rd at the observed mean of the solution, not
     // of the first pass: its condition is one more row of the Newton system
     // (none without a fitted object of some area: they keep FillUnobserved's).
     mean_fit_ =
-        !paper_fit_ && !unobserved_.empty() && options_.solver == DiffuseSolver::kJoint && fitted_area > 0;
+        !paper_fit_ && !unobserved_.empty() && options_.solver == DiffuseSolver::kJoint && FittedArea() > 0;
     if (paper_fit_ || mean_fit_) groups_.emplace_back(unobserved_.begin(), unobserved_.end());
     sum_ls_.resize(objects_), sum_ss_.resize(objects_), sum_ls_scaled_.resize(objects_);
+  }
+
+  // The fitted objects' area, and their area-weighted mean rd (0.5 without
+  // any area).
+  double FittedArea() const {
+    double area = 0;
+    for (size_t o = 0; o < objects_; ++o)
+      if (fit_[o]) area += scene_.objects[o].Area();
+    return area;
+  }
+  Eigen::Vector3d ObservedMean() const {
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (size_t o = 0; o < objects_; ++o)
+      if (fit_[o]) sum += scene_.objects[o].Area() * out_.rho[o];
+    const double area = FittedArea();
+    return area > 0 ? Eigen::Vector3d(sum / area) : Eigen::Vector3d::Constant(0.5);
   }
 
   // The unobserved objects (and any not fitted nor held): the observed
   // objects' area-weighted mean rd.
   void FillUnobserved() {
-    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    double area = 0;
-    for (size_t o = 0; o < objects_; ++o)
-      if (fit_[o]) sum += scene_.objects[o].Area() * out_.rho[o], area += scene_.objects[o].Area();
-    const Eigen::Vector3d mean = area > 0 ? Eigen::Vector3d(sum / area) : Eigen::Vector3d::Constant(0.5);
+    const Eigen::Vector3d mean = ObservedMean();
     for (size_t o = 0; o < objects_; ++o)
       if (!fit_[o] && !Held(o)) out_.rho[o] = mean;
   }
@@ -559,19 +570,13 @@ class DiffuseRun {
   // in every channel.
   Eigen::Vector3i MeanRows(Eigen::MatrixXd* J, Eigen::VectorXd* cond) const {
     const int r = fitted_groups_;
-    double area = 0;  // over 0 (mean_fit_)
-    for (int k = 0; k < fitted_groups_; ++k) area += scene_.objects[size_t(groups_[k][0])].Area();
-    const Eigen::Vector3d u = out_.rho[unobserved_[0]];
+    const double area = FittedArea();  // over 0 (mean_fit_)
+    const Eigen::Vector3d residual = out_.rho[unobserved_[0]] - ObservedMean();
     for (int c = 0; c < 3; ++c) {
-      double mean = 0;
-      for (int k = 0; k < fitted_groups_; ++k) {
-        const size_t o = size_t(groups_[k][0]);
-        const double w = scene_.objects[o].Area() / area;
-        mean += w * out_.rho[o][c];
-        (*J)(3 * r + c, 3 * k + c) = -w;
-      }
+      for (int k = 0; k < fitted_groups_; ++k)
+        (*J)(3 * r + c, 3 * k + c) = -scene_.objects[size_t(groups_[k][0])].Area() / area;
       (*J)(3 * r + c, 3 * r + c) = 1;
-      (*cond)[3 * r + c] = u[c] - mean;
+      (*cond)[3 * r + c] = residual[c];
     }
     return Eigen::Vector3i::Ones();
   }
