@@ -308,11 +308,35 @@ BundleRegistration RegisterBundle(const Bundle& bundle, const RegisterOptions& o
   out.index_map =
       RenderIndexMap(bundle.scene, tags, out.registration.camera, out.registration.cam_from_world);
   out.seen_from_behind = PixelsSeenFromBehind(bundle.scene, out.index_map);
+  if (out.registration.pose_covariance)
+    out.object_sigma_px =
+        ObjectProjectionSigmas(out.registration, out.index_map, bundle.scene.objects.size());
   out.mask_radius = ContourRadius(out.registration.rms_px);
   UsableMaskOptions mask_options;
   mask_options.radius = out.mask_radius;
   out.mask = ComputeUsableMask(out.index_map, mask_options);
   return out;
+}
+
+std::vector<double> ObjectProjectionSigmas(const Registration& registration, const IndexMap& map,
+                                           size_t objects) {
+  std::vector<std::vector<size_t>> pixels(objects);
+  for (size_t i = 0; i < map.ids.size(); ++i)
+    if (map.ids[i] >= 1 && map.ids[i] <= objects && std::isfinite(map.depth[i]))
+      pixels[map.ids[i] - 1].push_back(i);
+  const Rigid3d world_from_cam = registration.cam_from_world.Inverse();
+  std::vector<double> sigma(objects, INFINITY);
+  for (size_t o = 0; o < objects; ++o) {
+    std::vector<Eigen::Vector3d> points;
+    const size_t n = pixels[o].size(), step = std::max<size_t>(1, n / kSigmaPoints);
+    for (size_t k = step / 2; k < n; k += step) {
+      const size_t i = pixels[o][k];
+      const auto ray = registration.camera.Unproject({double(i % map.width), double(i / map.width)});
+      if (ray) points.push_back(world_from_cam * Eigen::Vector3d(ray->normalized() * map.depth[i]));
+    }
+    if (!points.empty()) sigma[o] = ProjectionSigmaPx(registration, points);
+  }
+  return sigma;
 }
 
 nlohmann::json RegistrationJson(const Bundle& bundle, const BundleRegistration& r) {

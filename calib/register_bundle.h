@@ -69,7 +69,23 @@ struct BundleRegistration {
   GreyImage photo_grey;          // what was detected on (for the overlay)
   GreyImage photo_linear;        // the same in linear light (ReadDetectionPictures)
   std::optional<EdgeBlur> blur;  // measured at the used tags' edges (calib/edge_blur.h)
+  // Per object, how far the pose's uncertainty moves the projection of what
+  // the photo shows of it (1 sigma, RMS over its pixels' surface points,
+  // ObjectProjectionSigmas); +inf where it shows nothing. Empty without a
+  // pose covariance (a known or reused pose).
+  std::vector<double> object_sigma_px;
 };
+
+// The objects' projection sigmas: for each object, up to kSigmaPoints of its
+// pixels of `map` (evenly spread over them), each at the point of the model
+// it sees (the ray at the map's depth), through ProjectionSigmaPx. The
+// tags' depth alone (Registration::image_sigma_px) misses a pose whose
+// rotation and translation cancel there: in the randomised family, with the
+// tags on the far walls, objects at half the tags' depth moved up to 2.7 px
+// where image_sigma_px read 0.3.
+inline constexpr size_t kSigmaPoints = 64;
+std::vector<double> ObjectProjectionSigmas(const Registration& registration, const IndexMap& map,
+                                           size_t objects);
 
 // The frame detections run on: the first frame with integer codes (an 8- or
 // 16-bit photo as the camera wrote it), else the first frame.

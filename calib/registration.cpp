@@ -20,23 +20,10 @@ namespace {
 // A registration with a larger RMS than this is an error, not a result: ten
 // times the 0.3 px goal means the model, the tags or the intrinsics are wrong.
 constexpr double kMaxRmsPx = 3.0;
-// Over this RMS the registration is flagged unreliable: contours would be off
-// by more than the usable-pixel mask's thickening covers. 1 px is about three
-// times the worst corner noise of the detector on the peer photographs.
-constexpr double kReliableRmsPx = 1.0;
 // The detector's corner noise on clean renders of 30-45 px tags (the diffuse
 // room: 0.20-0.25 px RMS per tag), the floor of the noise assumed for the
 // pose's uncertainty.
 constexpr double kCornerNoisePx = 0.2;
-// A pose whose expected displacement of the model's projection (1 sigma,
-// ImageSigmaPx) is over half a pixel is flagged unreliable: the tags cannot
-// fix it well enough (too few, too small, too blurred, too grazing) for the
-// usable pixels' margin, which allows one pixel of misregistration beyond the
-// mixed pixels of a contour (core/checks/usable_mask.h), to hold two sigma of
-// it. In pixels, not metres, as what the pose serves is which pixel sees
-// which surface: the same pose error is three pixels in a 1280-wide photo and
-// one in a 320-wide one (docs/registration.md).
-constexpr double kReliableImageSigmaPx = 0.5;
 // Ten times the goals: a pose the tags cannot fix at all (one or two small
 // tags, a blurred photo) is an error, not an unreliable result.
 constexpr double kMaxPositionSigmaM = 0.1;
@@ -335,6 +322,12 @@ double ImageSigmaPx(const std::vector<Observation>& used, const Rigid3d& at, con
 
 }  // namespace
 
+double ProjectionSigmaPx(const Registration& registration, const std::vector<Eigen::Vector3d>& world) {
+  if (!registration.pose_covariance) return INFINITY;
+  return ProjectionSigmaPx(world, registration.cam_from_world, registration.camera,
+                           *registration.pose_covariance);
+}
+
 void RegistrationOptions::Check() const {
   if (!(huber_px > 0)) throw std::invalid_argument("the Huber scale must be positive (pixels)");
   if (!(outlier_floor_px > 0)) throw std::invalid_argument("the outlier floor must be positive (pixels)");
@@ -510,6 +503,7 @@ void PoseVerdict(const std::vector<Observation>& used, const RegistrationOptions
   out->position_sigma_m = uncertainty.first;
   out->rotation_sigma_deg = uncertainty.second;
   out->image_sigma_px = cov ? ImageSigmaPx(used, out->cam_from_world, out->camera, *cov) : double(INFINITY);
+  if (cov) out->pose_covariance = *cov;
   out->reliable = out->rms_px <= kReliableRmsPx;
   if (!out->reliable)
     out->notes.push_back("reprojection RMS " + Fixed(out->rms_px, 2) + " px is over " +

@@ -78,7 +78,11 @@ struct Registration {
   // The same in the image: how far (1 sigma, RMS over the image at the
   // tags' depth) the pose's uncertainty moves the model's projection.
   double image_sigma_px = 0;
-  bool reliable = true;            // rms_px <= 1 px and image_sigma_px <= 0.5 px (registration.cpp)
+  bool reliable = true;  // rms_px <= kReliableRmsPx and image_sigma_px <= kReliableImageSigmaPx
+  // The pose's covariance (its six parameters, registration.cpp), from
+  // which ProjectionSigmaPx takes any point's; absent where it could not
+  // be computed (and for a pose not registered here).
+  std::optional<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>> pose_covariance;
   std::vector<TagFit> tags;        // every detection, used or not
   std::string initialisation;      // which candidate won ("tag 3 (IPPE)", "all corners (SQPnP)")
   std::vector<std::string> notes;  // anything the user should know (ambiguity, rejections)
@@ -86,5 +90,24 @@ struct Registration {
 
 Registration Register(const std::vector<TagDetection>& detections, const TagSet& tags, const Camera& camera,
                       const RegistrationOptions& options);
+
+// Over this RMS the registration is flagged unreliable: contours would be off
+// by more than the usable-pixel mask's thickening covers. 1 px is about three
+// times the worst corner noise of the detector on the peer photographs.
+inline constexpr double kReliableRmsPx = 1.0;
+// A pose whose expected displacement of the model's projection (1 sigma,
+// ImageSigmaPx) is over half a pixel is flagged unreliable: the tags cannot
+// fix it well enough (too few, too small, too blurred, too grazing) for the
+// usable pixels' margin, which allows one pixel of misregistration beyond the
+// mixed pixels of a contour (core/checks/usable_mask.h), to hold two sigma of
+// it. In pixels, not metres, as what the pose serves is which pixel sees
+// which surface: the same pose error is three pixels in a 1280-wide photo and
+// one in a 320-wide one (docs/registration.md).
+inline constexpr double kReliableImageSigmaPx = 0.5;
+
+// How far (1 sigma, RMS over the points, pixels) the pose's uncertainty
+// alone moves the projection of the world points `world`; +inf without a
+// covariance or without points.
+double ProjectionSigmaPx(const Registration& registration, const std::vector<Eigen::Vector3d>& world);
 
 }  // namespace lumiere

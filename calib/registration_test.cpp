@@ -6,6 +6,8 @@
 
 #include <random>
 
+#include "calib/register_bundle.h"
+
 namespace lumiere {
 namespace {
 
@@ -166,6 +168,57 @@ TEST(Registration, FailsClearlyWhenTheTagsDoNotFitTheCamera) {
   } catch (const RegistrationError& e) {
     EXPECT_NE(std::string(e.what()).find("do not fit"), std::string::npos);
   }
+}
+
+// A pose uncertain only in its x translation (sigma 1 cm): a point at depth
+// z moves fx x 0.01 / z pixels, so the tags' depth alone cannot speak for
+// an object nearer the camera.
+Registration UncertainSideways(Camera* camera) {
+  camera->width = 64, camera->height = 48, camera->fx = camera->fy = 200, camera->cx = 31.5,
+  camera->cy = 23.5;
+  Registration r;
+  r.camera = *camera;
+  Eigen::Matrix<double, 6, 6, Eigen::RowMajor> cov = Eigen::Matrix<double, 6, 6, Eigen::RowMajor>::Zero();
+  cov(3, 3) = 0.01 * 0.01;
+  r.pose_covariance = cov;
+  return r;
+}
+
+TEST(ProjectionSigma, GoesAsOneOverDepth) {
+  Camera camera;
+  const Registration r = UncertainSideways(&camera);
+  EXPECT_NEAR(ProjectionSigmaPx(r, {{0, 0, 2}}), 200 * 0.01 / 2, 1e-5);
+  EXPECT_NEAR(ProjectionSigmaPx(r, {{0, 0, 2}, {0, 0, 4}}), std::sqrt((1.0 * 1.0 + 0.5 * 0.5) / 2), 1e-5);
+  EXPECT_TRUE(std::isinf(ProjectionSigmaPx(r, {})));
+  Registration without = r;
+  without.pose_covariance.reset();
+  EXPECT_TRUE(std::isinf(ProjectionSigmaPx(without, {{0, 0, 2}})));
+}
+
+TEST(ProjectionSigma, EachObjectAtItsOwnDepth) {
+  Camera camera;
+  const Registration r = UncertainSideways(&camera);
+  IndexMap map;
+  map.width = camera.width, map.height = camera.height;
+  map.ids.assign(size_t(map.width) * map.height, 0);
+  map.depth.assign(map.ids.size(), std::numeric_limits<float>::infinity());
+  // Object 1 the left half at 2 m along each ray, object 2 the right half at
+  // 4 m; object 3 shows nothing.
+  for (int y = 0; y < map.height; ++y)
+    for (int x = 0; x < map.width; ++x) {
+      const size_t i = size_t(y) * map.width + x;
+      map.ids[i] = x < map.width / 2 ? 1 : 2;
+      map.depth[i] = x < map.width / 2 ? 2.0f : 4.0f;
+    }
+  const std::vector<double> sigma = ObjectProjectionSigmas(r, map, 3);
+  ASSERT_EQ(sigma.size(), 3u);
+  // Off the axis a point at 2 m along its ray is nearer than 2 m in z: a
+  // little over fx x 0.01 / 2 (at most 2% at this field of view's corners).
+  EXPECT_GT(sigma[0], 1.0);
+  EXPECT_LT(sigma[0], 1.02);
+  EXPECT_GT(sigma[1], 0.5);
+  EXPECT_LT(sigma[1], 0.51);
+  EXPECT_TRUE(std::isinf(sigma[2]));
 }
 
 }  // namespace

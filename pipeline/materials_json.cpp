@@ -277,6 +277,17 @@ void PhotoVerdicts(const RecoverState& s, size_t o, nlohmann::json& j, Verdict& 
   ScaleVerdict(s, o, verdict);
 }
 
+// Why the pose spoils every object's measurements ("" where it does not):
+// the note that made the registration unreliable (an RMS over 1 px, or a
+// pose the tags fix poorly), not whichever note came last.
+std::string RegistrationDoubt(const BundleRegistration& reg) {
+  const Registration& r = reg.registration;
+  if (r.reliable) return "";
+  for (auto note = r.notes.rbegin(); note != r.notes.rend(); ++note)
+    if (note->find("unreliable") != std::string::npos) return *note;
+  return "see registration.json";
+}
+
 // Where the exposure scale came from, and how well the tags agree.
 nlohmann::json PhotometricJson(bool known, const Frame& frame, const DiffuseRecovery& recovery,
                                const PhotometricReference& reference) {
@@ -372,13 +383,14 @@ ObjectsJson MaterialsObjects(const RecoverState& s) {
     PhotoVerdicts(s, o, j, verdict);
     if (f.role != ObjectRole::kEmitter && f.role != ObjectRole::kUnobserved)
       if (nlohmann::json bounds = AtBounds(j); !bounds.empty()) j["at_bound"] = bounds;
-    if (!reg.registration.reliable && f.role != ObjectRole::kUnobserved) {
+    if (o < reg.object_sigma_px.size() && std::isfinite(reg.object_sigma_px[o]))
+      j["projection_sigma_px"] = Round(reg.object_sigma_px[o]);
+    if (const std::string doubt = RegistrationDoubt(reg);
+        !doubt.empty() && f.role != ObjectRole::kUnobserved) {
       // Every measurement goes through the pose: a poor one spoils them all.
       j["reliable"] = false;
-      j["why"] = (verdict.why().empty() ? "" : verdict.why() + "; ") +
-                 std::string("the registration is unreliable (") +
-                 (reg.registration.notes.empty() ? "see registration.json" : reg.registration.notes.back()) +
-                 ")";
+      j["why"] = (verdict.why().empty() ? "" : verdict.why() + "; ") + "the registration is unreliable (" +
+                 doubt + ")";
     } else if (!verdict.why().empty()) {
       j["why"] = verdict.why();
     }
