@@ -5,10 +5,28 @@
 #include "core/render/index_map.h"
 
 namespace lumiere {
+namespace {
+
+// Whether the bitmap is of one colour (`white` or not) over the square of
+// half side `margin` (cells) about `c`: sampled on a 3 x 3 grid, which the
+// margin, under half a cell, keeps from stepping over a cell.
+bool OneColour(const TagBitmap& bitmap, const Eigen::Vector2d& c, double margin, int white) {
+  for (int dy = -1; dy <= 1; ++dy)
+    for (int dx = -1; dx <= 1; ++dx) {
+      const int col = int(std::floor(c.x() + dx * margin)), row = int(std::floor(c.y() + dy * margin));
+      if (col < 0 || row < 0 || col >= bitmap.cells.width || row >= bitmap.cells.height) return false;
+      if ((bitmap.cells.at(col, row) > 127) != bool(white)) return false;
+    }
+  return true;
+}
+
+}  // namespace
 
 PhotometricReference TagPaperReference(const Bundle& bundle, const BundleRegistration& r,
-                                       const std::vector<uint8_t>& clipped_pixels) {
+                                       const std::vector<uint8_t>& clipped_pixels,
+                                       std::vector<uint8_t>* cell_colour) {
   PhotometricReference ref;
+  if (cell_colour) cell_colour->assign(r.index_map.ids.size(), kNoCellColour);
   if (!bundle.tags || !bundle.tags->paper_albedo) return ref;
   const PaperAlbedo albedo = *bundle.tags->paper_albedo;
   const Camera& camera = r.registration.camera;
@@ -54,6 +72,8 @@ PhotometricReference TagPaperReference(const Bundle& bundle, const BundleRegistr
         const double fx = c.x() - col, fy = c.y() - row;
         if (fx < margin || fx > 1 - margin || fy < margin || fy > 1 - margin) continue;
         const int white = bitmap.cells.at(col, row) > 127;
+        if (cell_colour && OneColour(bitmap, c, margin, white))
+          (*cell_colour)[i] = white ? kWhiteCell : kBlackCell;
         if (clipped_pixels[i])
           ++clipped[white];
         else
@@ -69,6 +89,35 @@ PhotometricReference TagPaperReference(const Bundle& bundle, const BundleRegistr
   }
   ref.source = "the tags' paper (paper_albedo)";
   return ref;
+}
+
+PhotometricReference PaperInWholeBlocks(const PhotometricReference& paper,
+                                        const std::vector<uint8_t>& cell_colour, const IndexMap& map,
+                                        int block) {
+  if (!paper.emission.empty()) return paper;
+  // Per block (aligned to the image's origin): whether every pixel of it
+  // is of one cell colour on one tag.
+  const int columns = (map.width + block - 1) / block, rows = (map.height + block - 1) / block;
+  std::vector<uint8_t> whole(size_t(columns) * rows, 1);
+  for (int y = 0; y < map.height; ++y)
+    for (int x = 0; x < map.width; ++x) {
+      const size_t i = size_t(y) * map.width + x;
+      const size_t first = size_t(y / block * block) * map.width + x / block * block;
+      if (cell_colour[i] == kNoCellColour || cell_colour[i] != cell_colour[first] ||
+          map.ids[i] != map.ids[first])
+        whole[size_t(y / block) * columns + x / block] = 0;
+    }
+  PhotometricReference out;
+  out.source = paper.source;
+  for (size_t k = 0; k < paper.pixels.size(); ++k) {
+    const size_t i = paper.pixels[k];
+    const int x = int(i % map.width), y = int(i / map.width);
+    if (!whole[size_t(y / block) * columns + x / block]) continue;
+    out.pixels.push_back(i);
+    out.albedo.push_back(paper.albedo[k]);
+    out.tag.push_back(paper.tag[k]);
+  }
+  return out;
 }
 
 PhotometricReference EmitterReference(const Bundle& bundle, const BundleRegistration& r,

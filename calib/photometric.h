@@ -28,8 +28,28 @@ inline constexpr double kPaperBlurSigmas = 3.0;
 // light is over the ceiling it is 75-100% (the randomised family's tuning
 // rooms).
 inline constexpr double kPaperClippedShare = 0.1;
+// `cell_colour` (optional, per pixel): kBlackCell or kWhiteCell where the
+// pixel's square of that margin lies in cells of one colour, kNoCellColour
+// elsewhere (clipped or not; off the tags).
+inline constexpr uint8_t kNoCellColour = 0, kBlackCell = 1, kWhiteCell = 2;
 PhotometricReference TagPaperReference(const Bundle& bundle, const BundleRegistration& registration,
-                                       const std::vector<uint8_t>& clipped_pixels);
+                                       const std::vector<uint8_t>& clipped_pixels,
+                                       std::vector<uint8_t>* cell_colour = nullptr);
+
+// The paper pixels of `paper` whose whole coding block (block x block
+// pixels, aligned to the image's origin) lies in cells of one colour on
+// one tag (`cell_colour`, TagPaperReference's). JPEG codes each block on
+// its own: in a block that a black-white step crosses, the quantisation
+// leaves ringing, which on the randomised family's tags (30-40 px, 4-5 px
+// cells, quality 90) put the black cells at 0.97-1.20 x the white cells'
+// scale, where the same rooms' PNGs read 0.95-1.02 and the objects' rds
+// were no further off; in a block of one colour it leaves only the block's
+// mean, which the coding keeps (core/checks/radiometric_check.h,
+// CodingRdError). With 16-pixel blocks, cells of about 8 px or more are
+// needed. An emitter reference is returned as it is.
+PhotometricReference PaperInWholeBlocks(const PhotometricReference& paper,
+                                        const std::vector<uint8_t>& cell_colour, const IndexMap& map,
+                                        int block);
 
 // The other reference (docs/bundle_format.md, exposure_scale): the usable,
 // unsaturated pixels of the visible emitters of known Ke, each predicted as

@@ -171,6 +171,17 @@ void RadiometricVerdict(const RecoverState& s, size_t o, nlohmann::json& j, Verd
                             {"noise_rd_error", Round(noise_error)},
                             {"curve_rd_error", Round(curve_error)}};
   const double goal = s.settings.recovery.max_paper_error;
+  if (s.photo.coding && noise.measured) {
+    const double coding_error = CodingRdError(stats, *s.photo.coding, rd);
+    j["radiometric_check"]["coding_rd_error"] = Round(coding_error);
+    if (coding_error > goal)
+      verdict.Unreliable("the JPEG's quantisation (DC steps " + std::to_string(s.photo.coding->dc_step[0]) +
+                         ", " + std::to_string(s.photo.coding->dc_step[1]) + ", " +
+                         std::to_string(s.photo.coding->dc_step[2]) +
+                         ") keeps a block's mean only to within half a step: this object's rd to within " +
+                         Significant(coding_error, 2) + ", over " + Significant(goal, 2) +
+                         " (a higher JPEG quality, or PNG, would fix it)");
+  }
   if (noise.measured && noise_error > goal)
     verdict.Unreliable("the photo's noise (" + Significant(s.photo.Codes(stats.sigma), 3) +
                        " codes) through its response curve, clipped and with saturated codes dropped, moves "
@@ -426,7 +437,9 @@ nlohmann::json MaterialsDocument(const RecoverState& s, const nlohmann::json& ob
           {"black_level", frame.black_level.value_or(0.0)},
           {"flat_field", frame.flat_field ? nlohmann::json(*frame.flat_field) : nlohmann::json(nullptr)},
           {"bracket", s.photo.bracket_used},
-          {"jpeg_block_pixels_dropped", s.jpeg_dropped}}},
+          {"jpeg_block_pixels_dropped", s.jpeg_dropped},
+          {"jpeg_dc_steps",
+           s.photo.coding ? nlohmann::json(s.photo.coding->dc_step) : nlohmann::json(nullptr)}}},
         {"paper_check",
          {{"measured", paper_check.measured},
           {"white_pixels", paper_check.white_pixels},

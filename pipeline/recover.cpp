@@ -75,7 +75,8 @@ PhotoStage ReadPhoto(const Bundle& bundle, const BundleRegistration& reg, bool s
                   ? ClippedBlocks(s.photo.saturated, frame_values,
                                   bundle.frames[s.frame].response->SaturationLevel(), kJpegBlock)
                   : s.photo.saturated;
-  s.tag_paper = TagPaperReference(bundle, reg, s.clipped);
+  s.tag_paper = TagPaperReference(bundle, reg, s.clipped, &s.paper_colour);
+  if (s.CodedInBlocks()) s.coding = ReadJpegCoding(bundle.frames[s.frame].path, bundle.frames[s.frame].file);
   // What noise through the response curve does to each object's mean (a
   // merged bracket has no one frame of codes: not measured there).
   if (!s.merged)
@@ -193,8 +194,13 @@ RecoveryChecks CheckRecovery(const Bundle& bundle, const BundleRegistration& reg
                              const DiffuseRecoveryOptions& options) {
   RecoveryChecks c;
   const DiffuseRecovery& recovery = result.diffuse;
-  // The tags' paper as a test of the radiometric chain (core/inverse/inverse.h, docs/stability.md).
-  c.paper = CheckPaper(recovery, bias_reference, options.min_pixels);
+  // The tags' paper as a test of the radiometric chain (core/inverse/inverse.h,
+  // docs/stability.md); in a JPEG, only on its blocks of one cell colour.
+  c.paper = CheckPaper(recovery,
+                       photo.CodedInBlocks()
+                           ? PaperInWholeBlocks(bias_reference, photo.paper_colour, reg.index_map, kJpegBlock)
+                           : bias_reference,
+                       options.min_pixels);
   c.paper_wrong = c.paper.Error() > options.max_paper_error;
   c.paper_why = "the tags' paper of known albedo comes out wrong in this photo: its black cells at " +
                 std::to_string(c.paper.ratio).substr(0, 5) + " x the white cells' scale, an rd error of " +

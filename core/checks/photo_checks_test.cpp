@@ -97,6 +97,45 @@ TEST(NoiseBias, FloatFramesHaveNoCodes) {
   EXPECT_GT(b.objects[0].pixels, 0u);  // the mean is still measured
 }
 
+// The code slope is d(mean g) / d(code) over mean g, as the least squares
+// weigh it: 1 / v for a linear response at code v, g'(v) / g(v) for sRGB.
+TEST(NoiseBias, TheCodeSlopeIsTheCurvesRelativeSlope) {
+  const LinearResponse linear;
+  const SrgbResponse srgb;
+  const NoisyPhoto p = Noisy(0.2, 0, 1);  // code 124 (sRGB of 0.2)
+  const double v = std::round(255.0 * (1.055 * std::pow(0.2, 1 / 2.4) - 0.055)) / 255.0;
+  const NoiseBias b = MeasureNoiseBias(p.values, p.header, linear, 0.0, p.map, p.usable, p.saturated, 2, {});
+  // The clean codes' histogram holds a quarter code a bin.
+  EXPECT_NEAR(b.objects[0].code_slope[0], 1 / v, 0.01 / v);
+  const NoiseBias s = MeasureNoiseBias(p.values, p.header, srgb, 0.0, p.map, p.usable, p.saturated, 2, {});
+  const double g = srgb.ToLinear(v, 0), dg = (srgb.ToLinear(v + 1e-4, 0) - srgb.ToLinear(v - 1e-4, 0)) / 2e-4;
+  EXPECT_NEAR(s.objects[0].code_slope[1], dg / g, 0.01 * dg / g);
+}
+
+// IJG's quality-50 tables (DC steps 16, 17, 17): a block's mean within 1
+// code of luma and 17 / 16 of each chroma, through JFIF's conversion.
+TEST(CodingCheck, BoundsEachChannelByTheHalfSteps) {
+  JpegCoding coding;
+  coding.components = 3, coding.dc_step = {16, 17, 17};
+  const Eigen::Vector3d bound = CodingCodeBound(coding);
+  const double cb = 17.0 / 16, cr = 17.0 / 16;
+  EXPECT_NEAR(bound[0], 1 + 1.402 * cr, 1e-12);
+  EXPECT_NEAR(bound[1], 1 + 0.344136 * cb + 0.714136 * cr, 1e-12);
+  EXPECT_NEAR(bound[2], 1 + 1.772 * cb, 1e-12);
+  CodeStatistics stats;
+  stats.code_slope = {2.0, 3.0, 4.0};
+  const Eigen::Vector3d rd(0.5, 0.4, 0.3);
+  const double expected =
+      std::sqrt((std::pow(0.5 * 2 * bound[0] / 255, 2) + std::pow(0.4 * 3 * bound[1] / 255, 2) +
+                 std::pow(0.3 * 4 * bound[2] / 255, 2)) /
+                3);
+  EXPECT_NEAR(CodingRdError(stats, coding, rd), expected, 1e-12);
+  // A grey JPEG has its luma only.
+  JpegCoding grey;
+  grey.components = 1, grey.dc_step = {16, 0, 0};
+  EXPECT_EQ(CodingCodeBound(grey), Eigen::Vector3d::Constant(1.0));
+}
+
 TEST(CurveCheck, TakesTheBlackPapersErrorForEveryObjects) {
   PaperCheck paper;
   paper.measured = true, paper.white_albedo = 0.8, paper.black_albedo = 0.04;

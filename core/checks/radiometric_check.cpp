@@ -157,11 +157,14 @@ NoiseBias MeasureNoiseBias(const Image& values, const ImageHeader& header, const
     for (size_t s = 0; s < sets; ++s) {
       if (stats[s].pixels == 0) continue;
       for (int c = 0; c < 3; ++c) {
-        double noisy = 0, squares = 0;
+        double noisy = 0, squares = 0, sloped = 0, plain = 0;
         const std::vector<uint32_t>& hist = histogram[3 * s + c];
         for (int b = 0; b < bins; ++b) {
           if (hist[b] == 0) continue;
           const double v = double(b) / (bins - 1), g = response.ToLinear(v, c) - black_level;
+          const double dv = 0.5 / top, lo = std::max(v - dv, 0.0), hi = std::min(v + dv, 1.0);
+          sloped += hist[b] * g * (response.ToLinear(hi, c) - response.ToLinear(lo, c)) / (hi - lo);
+          plain += hist[b] * g * g;
           double seen = 0, retained = 0;
           for (size_t k = 0; k < nodes.z.size(); ++k) {
             const double u = std::clamp(v + stats[s].sigma * nodes.z[k], 0.0, 1.0);
@@ -171,6 +174,7 @@ NoiseBias MeasureNoiseBias(const Image& values, const ImageHeader& header, const
           noisy += hist[b] * g * seen, squares += hist[b] * g * g * retained;
         }
         if (squares > 0) stats[s].noise_bias[c] = noisy / squares - 1.0;
+        if (plain > 0) stats[s].code_slope[c] = sloped / plain;
       }
     }
   }
@@ -181,6 +185,18 @@ NoiseBias MeasureNoiseBias(const Image& values, const ImageHeader& header, const
 
 double NoiseRdError(const CodeStatistics& s, const Eigen::Vector3d& rd) {
   return std::sqrt(rd.cwiseProduct(s.noise_bias).squaredNorm() / 3.0);
+}
+
+Eigen::Vector3d CodingCodeBound(const JpegCoding& coding) {
+  const double y = coding.dc_step[0] / 16.0;
+  if (coding.components < 3) return Eigen::Vector3d::Constant(y);
+  const double cb = coding.dc_step[1] / 16.0, cr = coding.dc_step[2] / 16.0;
+  return {y + 1.402 * cr, y + 0.344136 * cb + 0.714136 * cr, y + 1.772 * cb};
+}
+
+double CodingRdError(const CodeStatistics& s, const JpegCoding& coding, const Eigen::Vector3d& rd) {
+  const Eigen::Vector3d relative = s.code_slope.cwiseProduct(CodingCodeBound(coding)) / 255.0;
+  return std::sqrt(rd.cwiseProduct(relative).squaredNorm() / 3.0);
 }
 
 CurveCheck CheckCurve(const PaperCheck& paper, const NoiseBias& noise) {

@@ -30,6 +30,7 @@
 
 #include "core/inverse/inverse.h"
 #include "core/io/image.h"
+#include "core/io/image_io.h"
 #include "core/io/response.h"
 #include "core/render/index_map.h"
 
@@ -41,6 +42,9 @@ struct CodeStatistics {
   double sigma = 0;                                       // noise, normalised code units (1 = full scale)
   Eigen::Vector3d mean_linear = Eigen::Vector3d::Zero();  // mean g(v) - black level, per channel
   Eigen::Vector3d noise_bias = Eigen::Vector3d::Zero();   // predicted relative bias of that mean
+  // The relative change of the least-squares mean (as noise_bias weighs it)
+  // per unit shift of every clean code (normalised units): sum g g' / sum g^2.
+  Eigen::Vector3d code_slope = Eigen::Vector3d::Zero();
 };
 
 struct NoiseBias {
@@ -75,6 +79,19 @@ NoiseBias MeasureNoiseBias(const Image& values, const ImageHeader& header, const
 // it cancels part of the bias on a surface lit mostly indirectly (measured:
 // docs/stability.md), so this errs on the side of flagging.
 double NoiseRdError(const CodeStatistics& s, const Eigen::Vector3d& rd);
+
+// What a JPEG's quantisation can do to an object's mean, whatever the
+// blocks hold: a block's mean code is kept to within half its DC step
+// (step / 16 codes, core/io/image_io.h JpegCoding), the luma's and each
+// chroma's, and on a surface of one colour the chroma's rounding is the same
+// in every block, so it does not average out. Through the JFIF conversion to
+// RGB (R = Y + 1.402 Cr, G = Y - 0.344 Cb - 0.714 Cr, B = Y + 1.772 Cb),
+// each channel's code is kept to within the sum of those halves, and the
+// object's least-squares mean to within code_slope times that. A bound, not
+// an estimate: its rd error is the RMS over channels of rd_c x that bound.
+// 8-bit codes (the JPEG's).
+Eigen::Vector3d CodingCodeBound(const JpegCoding& coding);
+double CodingRdError(const CodeStatistics& s, const JpegCoding& coding, const Eigen::Vector3d& rd);
 
 // The chain's error the paper shows, after the noise's part.
 struct CurveCheck {

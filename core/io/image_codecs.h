@@ -23,7 +23,7 @@
 namespace lumiere::codecs {
 
 // The table's layout; the loader refuses a module of another version.
-inline constexpr int kAbiVersion = 1;
+inline constexpr int kAbiVersion = 2;
 
 // The module's file name, and the environment variable that may name its path.
 inline constexpr const char* kModuleFile = "liblumiere_image_codecs.so";
@@ -53,6 +53,8 @@ struct Table {
   // A JPEG's luma codes as libjpeg decodes them to grey (OpenCV's imread,
   // IMREAD_GRAYSCALE).
   bool (*read_jpeg_luma)(const std::string& path, LumaCodes* out, std::string* error);
+  // A JPEG's quantisation as far as its blocks' means go (libjpeg's header).
+  bool (*read_jpeg_coding)(const std::string& path, JpegCoding* out, std::string* error);
 };
 
 // The first of `candidates` that loads as the module, or a std::runtime_error

@@ -4,8 +4,11 @@
 // the size after) as image_io.h says.
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
+#include <jpeglib.h>
 
 #include <algorithm>
+#include <csetjmp>
+#include <cstdio>
 #include <exception>
 #include <memory>
 #include <opencv2/imgcodecs.hpp>
@@ -182,7 +185,55 @@ bool ReadJpegLuma(const std::string& path, LumaCodes* out, std::string* error) t
   return false;
 }
 
-constexpr Table kTable = {kAbiVersion, Open, Header, ReadRgb, Close, WriteImage, WriteU16, ReadJpegLuma};
+// libjpeg reports a fatal error through error_exit, which by default ends
+// the process: here it jumps back to ReadJpegCoding with the message.
+struct JpegError {
+  jpeg_error_mgr manager;
+  std::jmp_buf back;
+  char message[JMSG_LENGTH_MAX];
+};
+
+void JumpBack(j_common_ptr info) {
+  JpegError* error = reinterpret_cast<JpegError*>(info->err);
+  (*info->err->format_message)(info, error->message);
+  std::longjmp(error->back, 1);
+}
+
+bool ReadJpegCoding(const std::string& path, JpegCoding* out, std::string* error) {
+  std::FILE* file = std::fopen(path.c_str(), "rb");
+  if (!file) {
+    *error = "cannot open the file";
+    return false;
+  }
+  jpeg_decompress_struct info;
+  JpegError jpeg_error;
+  info.err = jpeg_std_error(&jpeg_error.manager);
+  jpeg_error.manager.error_exit = JumpBack;
+  if (setjmp(jpeg_error.back)) {
+    *error = std::string("not a JPEG that libjpeg reads: ") + jpeg_error.message;
+    jpeg_destroy_decompress(&info);
+    std::fclose(file);
+    return false;
+  }
+  jpeg_create_decompress(&info);
+  jpeg_stdio_src(&info, file);
+  jpeg_read_header(&info, TRUE);
+  out->components = std::min(info.num_components, 3);
+  for (int c = 0; c < out->components; ++c) {
+    const JQUANT_TBL* table = info.quant_tbl_ptrs[info.comp_info[c].quant_tbl_no];
+    out->dc_step[c] = table ? int(table->quantval[0]) : 0;
+  }
+  out->chroma_subsampling =
+      info.num_components >= 3 && info.comp_info[1].h_samp_factor > 0
+          ? std::max(1, info.comp_info[0].h_samp_factor / info.comp_info[1].h_samp_factor)
+          : 1;
+  jpeg_destroy_decompress(&info);
+  std::fclose(file);
+  return true;
+}
+
+constexpr Table kTable = {kAbiVersion, Open,     Header,       ReadRgb,       Close,
+                          WriteImage,  WriteU16, ReadJpegLuma, ReadJpegCoding};
 
 }  // namespace
 }  // namespace lumiere::codecs

@@ -390,6 +390,14 @@ LumaCodes ReadJpegLuma(const std::filesystem::path& path, const std::string& sho
   return out;
 }
 
+JpegCoding ReadJpegCoding(const std::filesystem::path& path, const std::string& shown) {
+  CheckRegularFile(path, shown);
+  JpegCoding out;
+  std::string error;
+  if (!Codecs().read_jpeg_coding(path.string(), &out, &error)) throw InputError(shown, "", error);
+  return out;
+}
+
 void LoadImageCodecs() { Codecs(); }
 
 namespace {

@@ -9,6 +9,7 @@
 // default, and never more) or more than kMaxImageChannels channels.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -79,6 +80,20 @@ struct LumaCodes {
 // A JPEG's luma (Y) as libjpeg decodes it to grey (OpenCV's imread with
 // IMREAD_GRAYSCALE), for the tag detector (calib/grey_image.h).
 LumaCodes ReadJpegLuma(const std::filesystem::path& path, const std::string& shown);
+
+// How a JPEG was quantised, as far as a block's mean goes: the DC step of
+// each component's quantisation table (Y, Cb, Cr; in libjpeg's scaling, 8
+// times the block's mean in codes, so a block's mean code is kept to within
+// step / 16), and the chroma's subsampling (1: none; 2: its blocks cover
+// 16 pixels a side).
+struct JpegCoding {
+  int components = 0;
+  std::array<int, 3> dc_step{0, 0, 0};
+  int chroma_subsampling = 1;
+};
+
+// A JPEG's coding (libjpeg reads its header); an InputError where it is no JPEG.
+JpegCoding ReadJpegCoding(const std::filesystem::path& path, const std::string& shown);
 
 // Loads the codec module now rather than at the first image that needs it
 // (a fuzzer, so that its coverage is there from the start).

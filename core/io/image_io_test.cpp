@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
+#include <tuple>
 
 #include "core/base/error.h"
 #include "core/io/image_codecs.h"
@@ -361,6 +362,37 @@ TEST_F(ImageIoTest, PngAndJpegGoThroughTheModule) {
   ASSERT_EQ(luma.codes.size(), 16u);
   for (uint8_t code : luma.codes) EXPECT_NEAR(code, 120, 2);
   EXPECT_THROW(ReadJpegLuma(dir_ / "w.png.missing", "missing.jpg"), InputError);
+}
+
+// A JPEG's quantisation as libjpeg reads it: IJG's standard tables, which
+// libjpeg scales to a quality, have DC steps 16 (luma) and 17 (chroma) at
+// quality 50 and 3 and 3 at quality 90 ((step x (200 - 2 q) + 50) / 100).
+TEST_F(ImageIoTest, AJpegsCodingIsItsTablesDcSteps) {
+  for (const auto& [quality, luma, chroma] : {std::tuple{50, 16, 17}, std::tuple{90, 3, 3}}) {
+    const fs::path path = dir_ / ("q" + std::to_string(quality) + ".jpg");
+    const std::vector<uint8_t> codes(16 * 16 * 3, 100);
+    auto out = OIIO::ImageOutput::create(path.string());
+    ASSERT_TRUE(out);
+    OIIO::ImageSpec spec(16, 16, 3, OIIO::TypeDesc::UINT8);
+    spec.attribute("Compression", "jpeg:" + std::to_string(quality));
+    spec.attribute("jpeg:subsampling", "4:2:0");
+    ASSERT_TRUE(out->open(path.string(), spec));
+    ASSERT_TRUE(out->write_image(OIIO::TypeDesc::UINT8, codes.data()));
+    out->close();
+    const JpegCoding coding = ReadJpegCoding(path, path.filename().string());
+    EXPECT_EQ(coding.components, 3);
+    EXPECT_EQ(coding.dc_step, (std::array<int, 3>{luma, chroma, chroma})) << quality;
+    EXPECT_EQ(coding.chroma_subsampling, 2);
+  }
+  std::ofstream(dir_ / "not.jpg") << "not a JPEG";
+  try {
+    ReadJpegCoding(dir_ / "not.jpg", "not.jpg");
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("not.jpg"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("JPEG"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(ReadJpegCoding(dir_ / "missing.jpg", "missing.jpg"), InputError);
 }
 
 TEST_F(ImageIoTest, AModuleThatCannotBeLoadedIsAnErrorNamingItAndWhereItWasLooked) {

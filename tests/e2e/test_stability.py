@@ -291,18 +291,27 @@ def case_recovery_wrong_response(lumiere, source):
         expect_flagged_by_the_paper(measured, check)
 
 
+CODING = "the JPEG's quantisation"
+
+
 def case_recovery_jpeg(lumiere, source):
     """JPEG: the blocks an edge crosses are dropped (their pixels hold the coding's error).
-    Quality 50: every object reliable and within the goal (rd RMS 0.0107 measured). Quality
-    20 (0.028 before, silently wrong): every object over the goal is flagged by the paper's
-    chain check."""
+    Quality 50: every object within the goal (rd RMS 0.0107 measured), and reliable but where
+    the coding's bound, from the file's own tables, is over the goal (the ceiling: 0.014 off,
+    bound 0.039). Quality 20 (0.028 before, silently wrong): every object over the goal is
+    flagged by that bound. Every object's bound is at least its error."""
     with tempfile.TemporaryDirectory() as tmp:
         m, objects = recover_objects(lumiere, os.path.join(degraded(source, "jpeg_50"), "bundle"), tmp)
         expect(m["lumiere"]["radiometry"]["jpeg_block_pixels_dropped"] > 0, m["lumiere"]["radiometry"])
-        expect(all(o["reliable"] and e <= GOAL_RD for _, o, e in objects), objects)
-        _, objects = recover_objects(lumiere, os.path.join(degraded(source, "jpeg_20"), "bundle"), tmp)
+        expect(m["lumiere"]["radiometry"]["jpeg_dc_steps"] == [16, 17, 17], m["lumiere"]["radiometry"])
+        expect(all(e <= GOAL_RD for _, _, e in objects), objects)
+        expect(all(o["reliable"] or CODING in o["why"] for _, o, _ in objects), objects)
+        expect(sum(o["reliable"] for _, o, _ in objects) >= 4, objects)
+        for quality in ("jpeg_50", "jpeg_20"):
+            _, objects = recover_objects(lumiere, os.path.join(degraded(source, quality), "bundle"), tmp)
+            expect(all(o["radiometric_check"]["coding_rd_error"] >= e for _, o, e in objects), objects)
         expect(any(e > GOAL_RD for _, _, e in objects), objects)
-        expect_never_silently_wrong(objects, "the tags' paper shows the photo's values off linear")
+        expect_never_silently_wrong(objects, CODING)
 
 
 def turned(cam_from_world, pixels, fx):
