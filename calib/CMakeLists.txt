@@ -18,6 +18,6 @@ lumiere_layer(lumiere_calib calib lumiere_core)
 target_link_libraries(lumiere_calib PRIVATE apriltag::apriltag opencv_core opencv_imgproc opencv_calib3d Ceres::ceres)
 
 lumiere_test(lumiere_calib_test
-  SOURCES edge_blur_test.cpp intrinsics_test.cpp registration_test.cpp response_recovery_test.cpp
+  SOURCES edge_blur_test.cpp intrinsics_test.cpp photometric_test.cpp registration_test.cpp response_recovery_test.cpp
           tag_detector_test.cpp
   DEPS lumiere_calib opencv_core opencv_imgproc opencv_calib3d)

@@ -1,5 +1,6 @@
 #include "calib/photometric.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/render/index_map.h"
@@ -8,12 +9,14 @@ namespace lumiere {
 namespace {
 
 // Whether the bitmap is of one colour (`white` or not) over the square of
-// half side `margin` (cells) about `c`: sampled on a 3 x 3 grid, which the
-// margin, under half a cell, keeps from stepping over a cell.
+// half side `margin` (cells) about `c`: sampled at most half a cell apart,
+// so that no cell inside it is stepped over.
 bool OneColour(const TagBitmap& bitmap, const Eigen::Vector2d& c, double margin, int white) {
-  for (int dy = -1; dy <= 1; ++dy)
-    for (int dx = -1; dx <= 1; ++dx) {
-      const int col = int(std::floor(c.x() + dx * margin)), row = int(std::floor(c.y() + dy * margin));
+  const int steps = std::max(2, int(std::ceil(4 * margin)));
+  for (int a = 0; a <= steps; ++a)
+    for (int b = 0; b <= steps; ++b) {
+      const double dx = margin * (2.0 * a / steps - 1), dy = margin * (2.0 * b / steps - 1);
+      const int col = int(std::floor(c.x() + dx)), row = int(std::floor(c.y() + dy));
       if (col < 0 || row < 0 || col >= bitmap.cells.width || row >= bitmap.cells.height) return false;
       if ((bitmap.cells.at(col, row) > 127) != bool(white)) return false;
     }
@@ -69,11 +72,13 @@ PhotometricReference TagPaperReference(const Bundle& bundle, const BundleRegistr
         const double margin = (0.5 + r.registration.rms_px + kPaperBlurSigmas * blur_px) * footprint;
         const int col = int(std::floor(c.x())), row = int(std::floor(c.y()));
         if (col < 0 || row < 0 || col >= bitmap.cells.width || row >= bitmap.cells.height) continue;
-        const double fx = c.x() - col, fy = c.y() - row;
-        if (fx < margin || fx > 1 - margin || fy < margin || fy > 1 - margin) continue;
         const int white = bitmap.cells.at(col, row) > 127;
+        // One colour about it, across cells of that colour too (the coding
+        // test asks what the block holds, not which cell).
         if (cell_colour && OneColour(bitmap, c, margin, white))
           (*cell_colour)[i] = white ? kWhiteCell : kBlackCell;
+        const double fx = c.x() - col, fy = c.y() - row;
+        if (fx < margin || fx > 1 - margin || fy < margin || fy > 1 - margin) continue;
         if (clipped_pixels[i])
           ++clipped[white];
         else

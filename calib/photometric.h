@@ -45,8 +45,9 @@ PhotometricReference TagPaperReference(const Bundle& bundle, const BundleRegistr
 // scale, where the same rooms' PNGs read 0.95-1.02 and the objects' rds
 // were no further off; in a block of one colour it leaves only the block's
 // mean, which the coding keeps (core/checks/radiometric_check.h,
-// CodingRdError). With 16-pixel blocks, cells of about 8 px or more are
-// needed. An emitter reference is returned as it is.
+// CodingRdError). A 16-pixel block must fit in a region of one colour in
+// line with the grid: cells of about 10 px or more. An emitter reference is
+// returned as it is.
 PhotometricReference PaperInWholeBlocks(const PhotometricReference& paper,
                                         const std::vector<uint8_t>& cell_colour, const IndexMap& map,
                                         int block);

@@ -328,9 +328,9 @@ std::vector<double> ObjectProjectionSigmas(const Registration& registration, con
   std::vector<double> sigma(objects, INFINITY);
   for (size_t o = 0; o < objects; ++o) {
     std::vector<Eigen::Vector3d> points;
-    const size_t n = pixels[o].size(), step = std::max<size_t>(1, n / kSigmaPoints);
-    for (size_t k = step / 2; k < n; k += step) {
-      const size_t i = pixels[o][k];
+    const size_t n = pixels[o].size(), count = std::min(n, kSigmaPoints);
+    for (size_t k = 0; k < count; ++k) {
+      const size_t i = pixels[o][(2 * k + 1) * n / (2 * count)];  // evenly spread over them
       const auto ray = registration.camera.Unproject({double(i % map.width), double(i / map.width)});
       if (ray) points.push_back(world_from_cam * Eigen::Vector3d(ray->normalized() * map.depth[i]));
     }

@@ -153,6 +153,13 @@ void ErrorHistory(const Recovery& result, size_t o, const std::string& name, nlo
   out->histories.emplace_back(name, std::move(history));
 }
 
+// A JPEG's DC steps, one per component.
+nlohmann::json DcSteps(const JpegCoding& coding) {
+  nlohmann::json steps = nlohmann::json::array();
+  for (int c = 0; c < coding.components; ++c) steps.push_back(coding.dc_step[c]);
+  return steps;
+}
+
 // What the photo's noise and response curve do to this rd, predicted from
 // the photo (core/checks/radiometric_check.h); over the goal, it is not a
 // measurement of the surface.
@@ -171,13 +178,11 @@ void RadiometricVerdict(const RecoverState& s, size_t o, nlohmann::json& j, Verd
                             {"noise_rd_error", Round(noise_error)},
                             {"curve_rd_error", Round(curve_error)}};
   const double goal = s.settings.recovery.max_paper_error;
-  if (s.photo.coding && noise.measured) {
+  if (s.photo.coding && s.photo.coding->colour != JpegCoding::Colour::kOther && noise.measured) {
     const double coding_error = CodingRdError(stats, *s.photo.coding, rd);
     j["radiometric_check"]["coding_rd_error"] = Round(coding_error);
     if (coding_error > goal)
-      verdict.Unreliable("the JPEG's quantisation (DC steps " + std::to_string(s.photo.coding->dc_step[0]) +
-                         ", " + std::to_string(s.photo.coding->dc_step[1]) + ", " +
-                         std::to_string(s.photo.coding->dc_step[2]) +
+      verdict.Unreliable("the JPEG's quantisation (DC steps " + DcSteps(*s.photo.coding).dump() +
                          ") keeps a block's mean only to within half a step: this object's rd to within " +
                          Significant(coding_error, 2) + ", over " + Significant(goal, 2) +
                          " (a higher JPEG quality, or PNG, would fix it)");
@@ -438,8 +443,7 @@ nlohmann::json MaterialsDocument(const RecoverState& s, const nlohmann::json& ob
           {"flat_field", frame.flat_field ? nlohmann::json(*frame.flat_field) : nlohmann::json(nullptr)},
           {"bracket", s.photo.bracket_used},
           {"jpeg_block_pixels_dropped", s.jpeg_dropped},
-          {"jpeg_dc_steps",
-           s.photo.coding ? nlohmann::json(s.photo.coding->dc_step) : nlohmann::json(nullptr)}}},
+          {"jpeg_dc_steps", s.photo.coding ? DcSteps(*s.photo.coding) : nlohmann::json(nullptr)}}},
         {"paper_check",
          {{"measured", paper_check.measured},
           {"white_pixels", paper_check.white_pixels},

@@ -75,14 +75,20 @@ PhotoStage ReadPhoto(const Bundle& bundle, const BundleRegistration& reg, bool s
                   ? ClippedBlocks(s.photo.saturated, frame_values,
                                   bundle.frames[s.frame].response->SaturationLevel(), kJpegBlock)
                   : s.photo.saturated;
-  s.tag_paper = TagPaperReference(bundle, reg, s.clipped, &s.paper_colour);
+  std::vector<uint8_t> paper_colour;
+  s.tag_paper = TagPaperReference(bundle, reg, s.clipped, &paper_colour);
+  // What the paper's checks measure: in a JPEG, only its whole coding blocks
+  // of one cell colour (calib/photometric.h).
+  s.checked_paper = s.CodedInBlocks()
+                        ? PaperInWholeBlocks(s.tag_paper, paper_colour, reg.index_map, kJpegBlock)
+                        : s.tag_paper;
   if (s.CodedInBlocks()) s.coding = ReadJpegCoding(bundle.frames[s.frame].path, bundle.frames[s.frame].file);
   // What noise through the response curve does to each object's mean (a
   // merged bracket has no one frame of codes: not measured there).
   if (!s.merged)
     s.noise = MeasureNoiseBias(frame_values, s.header, *bundle.frames[s.frame].response,
                                bundle.frames[s.frame].black_level.value_or(0.0), reg.index_map,
-                               reg.mask.usable, s.clipped, bundle.scene.objects.size(), s.tag_paper);
+                               reg.mask.usable, s.clipped, bundle.scene.objects.size(), s.checked_paper);
   // Where the photo's edges are against the model's (core/checks/edge_alignment.h).
   s.edges = MeasureEdgeAlignment(s.photo.radiance, reg.index_map);
   s.edges_off = s.edges.measured && s.edges.Offset() > reg.mask_radius;
@@ -196,10 +202,7 @@ RecoveryChecks CheckRecovery(const Bundle& bundle, const BundleRegistration& reg
   const DiffuseRecovery& recovery = result.diffuse;
   // The tags' paper as a test of the radiometric chain (core/inverse/inverse.h,
   // docs/stability.md); in a JPEG, only on its blocks of one cell colour.
-  c.paper = CheckPaper(recovery,
-                       photo.CodedInBlocks()
-                           ? PaperInWholeBlocks(bias_reference, photo.paper_colour, reg.index_map, kJpegBlock)
-                           : bias_reference,
+  c.paper = CheckPaper(recovery, bias_reference.emission.empty() ? photo.checked_paper : bias_reference,
                        options.min_pixels);
   c.paper_wrong = c.paper.Error() > options.max_paper_error;
   c.paper_why = "the tags' paper of known albedo comes out wrong in this photo: its black cells at " +

@@ -33,13 +33,13 @@ struct PhotoStage {
   // Per pixel, 1 where the photo is or may be clipped: saturated, or in a
   // JPEG's coding block that holds a saturated pixel (ClippedBlocks).
   std::vector<uint8_t> clipped;
-  PhotometricReference tag_paper;     // the tags' paper seen unclipped
-  std::vector<uint8_t> paper_colour;  // per pixel, the cell colour well inside it (TagPaperReference)
-  PhotometricReference reference;     // what fixes the scale without exposure_scale
-  NoiseBias noise;                    // the photo's noise through its response (not for a merged bracket)
-  std::optional<JpegCoding> coding;   // a JPEG frame's quantisation (core/io/image_io.h)
-  EdgeAlignment edges;                // the photo's edges against the model's
-  bool edges_off = false;             // further off than the usable mask's margin
+  PhotometricReference tag_paper;      // the tags' paper seen unclipped
+  PhotometricReference checked_paper;  // what the paper's checks measure (a JPEG's whole blocks)
+  PhotometricReference reference;      // what fixes the scale without exposure_scale
+  NoiseBias noise;                     // the photo's noise through its response (not for a merged bracket)
+  std::optional<JpegCoding> coding;    // a JPEG frame's quantisation (core/io/image_io.h)
+  EdgeAlignment edges;                 // the photo's edges against the model's
+  bool edges_off = false;              // further off than the usable mask's margin
 
   // A JPEG frame (not a merged bracket): coded in blocks, whose errors stay
   // inside them (core/checks/usable_mask.h).

@@ -116,7 +116,7 @@ TEST(NoiseBias, TheCodeSlopeIsTheCurvesRelativeSlope) {
 // code of luma and 17 / 16 of each chroma, through JFIF's conversion.
 TEST(CodingCheck, BoundsEachChannelByTheHalfSteps) {
   JpegCoding coding;
-  coding.components = 3, coding.dc_step = {16, 17, 17};
+  coding.colour = JpegCoding::Colour::kYCbCr, coding.components = 3, coding.dc_step = {16, 17, 17};
   const Eigen::Vector3d bound = CodingCodeBound(coding);
   const double cb = 17.0 / 16, cr = 17.0 / 16;
   EXPECT_NEAR(bound[0], 1 + 1.402 * cr, 1e-12);
@@ -130,10 +130,16 @@ TEST(CodingCheck, BoundsEachChannelByTheHalfSteps) {
                  std::pow(0.3 * 4 * bound[2] / 255, 2)) /
                 3);
   EXPECT_NEAR(CodingRdError(stats, coding, rd), expected, 1e-12);
-  // A grey JPEG has its luma only.
+  // A grey JPEG has its luma only, an RGB one each channel's own step; CMYK is not derived.
   JpegCoding grey;
-  grey.components = 1, grey.dc_step = {16, 0, 0};
+  grey.colour = JpegCoding::Colour::kGrey, grey.components = 1, grey.dc_step = {16, 0, 0};
   EXPECT_EQ(CodingCodeBound(grey), Eigen::Vector3d::Constant(1.0));
+  JpegCoding rgb;
+  rgb.colour = JpegCoding::Colour::kRgb, rgb.components = 3, rgb.dc_step = {16, 32, 48};
+  EXPECT_EQ(CodingCodeBound(rgb), Eigen::Vector3d(1, 2, 3));
+  JpegCoding cmyk;
+  cmyk.colour = JpegCoding::Colour::kOther, cmyk.components = 3, cmyk.dc_step = {16, 17, 17};
+  EXPECT_TRUE(CodingCodeBound(cmyk).array().isNaN().all());
 }
 
 TEST(CurveCheck, TakesTheBlackPapersErrorForEveryObjects) {

@@ -163,7 +163,7 @@ NoiseBias MeasureNoiseBias(const Image& values, const ImageHeader& header, const
           if (hist[b] == 0) continue;
           const double v = double(b) / (bins - 1), g = response.ToLinear(v, c) - black_level;
           const double dv = 0.5 / top, lo = std::max(v - dv, 0.0), hi = std::min(v + dv, 1.0);
-          sloped += hist[b] * g * (response.ToLinear(hi, c) - response.ToLinear(lo, c)) / (hi - lo);
+          sloped += hist[b] * std::abs(g) * (response.ToLinear(hi, c) - response.ToLinear(lo, c)) / (hi - lo);
           plain += hist[b] * g * g;
           double seen = 0, retained = 0;
           for (size_t k = 0; k < nodes.z.size(); ++k) {
@@ -188,10 +188,22 @@ double NoiseRdError(const CodeStatistics& s, const Eigen::Vector3d& rd) {
 }
 
 Eigen::Vector3d CodingCodeBound(const JpegCoding& coding) {
-  const double y = coding.dc_step[0] / 16.0;
-  if (coding.components < 3) return Eigen::Vector3d::Constant(y);
-  const double cb = coding.dc_step[1] / 16.0, cr = coding.dc_step[2] / 16.0;
-  return {y + 1.402 * cr, y + 0.344136 * cb + 0.714136 * cr, y + 1.772 * cb};
+  using Colour = JpegCoding::Colour;
+  const Eigen::Vector3d half =
+      Eigen::Vector3d(coding.dc_step[0], coding.dc_step[1], coding.dc_step[2]) / 16.0;
+  switch (coding.colour) {
+    case Colour::kGrey:
+      return Eigen::Vector3d::Constant(half[0]);
+    case Colour::kRgb:
+      return coding.components >= 3 ? half : Eigen::Vector3d::Constant(half[0]);
+    case Colour::kYCbCr:
+      if (coding.components < 3) return Eigen::Vector3d::Constant(half[0]);
+      return {half[0] + 1.402 * half[2], half[0] + 0.344136 * half[1] + 0.714136 * half[2],
+              half[0] + 1.772 * half[1]};
+    case Colour::kOther:
+      break;
+  }
+  return Eigen::Vector3d::Constant(NAN);
 }
 
 double CodingRdError(const CodeStatistics& s, const JpegCoding& coding, const Eigen::Vector3d& rd) {

@@ -43,7 +43,7 @@ struct CodeStatistics {
   Eigen::Vector3d mean_linear = Eigen::Vector3d::Zero();  // mean g(v) - black level, per channel
   Eigen::Vector3d noise_bias = Eigen::Vector3d::Zero();   // predicted relative bias of that mean
   // The relative change of the least-squares mean (as noise_bias weighs it)
-  // per unit shift of every clean code (normalised units): sum g g' / sum g^2.
+  // per unit shift of every clean code (normalised units): sum |g| g' / sum g^2.
   Eigen::Vector3d code_slope = Eigen::Vector3d::Zero();
 };
 
@@ -86,10 +86,12 @@ double NoiseRdError(const CodeStatistics& s, const Eigen::Vector3d& rd);
 // chroma's, and on a surface of one colour the chroma's rounding is the same
 // in every block, so it does not average out. Through the JFIF conversion to
 // RGB (R = Y + 1.402 Cr, G = Y - 0.344 Cb - 0.714 Cr, B = Y + 1.772 Cb),
-// each channel's code is kept to within the sum of those halves, and the
-// object's least-squares mean to within code_slope times that. A bound, not
-// an estimate: its rd error is the RMS over channels of rd_c x that bound.
-// 8-bit codes (the JPEG's).
+// each channel's code is kept to within the sum of those halves (an RGB
+// JPEG: its own half; a grey one: the luma's), and the object's
+// least-squares mean to within code_slope times that. A bound to first
+// order, not an estimate: what the decoder's rounding and clamping of each
+// pixel add is left out. Its rd error is the RMS over channels of rd_c x
+// that bound. CMYK and YCCK JPEGs: NaN, not derived. 8-bit codes.
 Eigen::Vector3d CodingCodeBound(const JpegCoding& coding);
 double CodingRdError(const CodeStatistics& s, const JpegCoding& coding, const Eigen::Vector3d& rd);
 

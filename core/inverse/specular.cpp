@@ -290,9 +290,14 @@ MirrorLight ComputeMirrorLight(const ForwardModel& forward, const std::vector<in
           d /= r;
           const double cos_i = d.dot(element.normal), cos_e = -d.dot(image_normal);
           if (cos_i <= 0 || cos_e <= 0) continue;
-          const auto hit = caster.Intersect(x, d, 1e-6, r);
-          if (!hit || hit->surface != mirrors[m] || !hit->front) continue;
-          const Eigen::Vector3d on_mirror = x + hit->t * d + 1e-5 * nm;
+          // Seen through this face, not another face of the same object
+          // (a curved mirror's faces each mirror the lamp in their own plane:
+          // counting every face whose image the object lets through counted
+          // a sphere's light many times over).
+          const auto q = Crossing(scene, polygon, x, image);
+          if (!q) continue;
+          if (caster.Occluded(x, d, 1e-6, (*q - x).norm() * (1 - 1e-6))) continue;
+          const Eigen::Vector3d on_mirror = *q + 1e-5 * nm;
           const Eigen::Vector3d to_lamp = e.point - on_mirror;
           const double s = to_lamp.norm();
           if (caster.Occluded(on_mirror, to_lamp / s, 1e-4, s - 1e-4)) continue;

@@ -108,6 +108,61 @@ TEST(Specular, GlossyDirectIntegratesTheLobeOverTheLamp) {
 // 0.1 m lamp at z = 1 facing down over a mirror floor, and a 0.2 m receiver
 // at z = 1 facing down, 0.5 m beside it. Irradiance = rs Ke A cos cos / r^2
 // to the lamp's image at z = -1 (small source: within 2%).
+// The scene of MirrorLightIsTheLampsImage, its mirror floor given as `floor` (faces).
+Scene LampOverMirror(const std::string& floor) {
+  Warnings w;
+  const std::string obj = R"(
+v 0 0 0
+v 1 0 0
+v 1 1 0
+v 0 1 0
+v 0.45 0.7 1
+v 0.55 0.7 1
+v 0.55 0.8 1
+v 0.45 0.8 1
+v 0.4 0.15 1
+v 0.6 0.15 1
+v 0.6 0.35 1
+v 0.4 0.35 1
+o floor
+)" + floor + R"(
+o lamp
+usemtl lamp
+f 5 8 7 6
+usemtl wall
+o receiver
+f 9 12 11 10
+)";
+  Scene scene = ParseObj(obj, "mirror_light.obj", &w).scene;
+  scene.materials[0].Ke = Eigen::Vector3d(10, 5, 2);
+  scene.materials[0].defined = true;
+  return scene;
+}
+
+// Each face of a mirror reflects the lamp in its own plane, seen through
+// that face only: the floor as two triangles throws the light it throws as
+// one quad (each triangle counted the whole image before, twice the light;
+// a sphere's hundreds of faces many times).
+TEST(Specular, MirrorLightOfAMirrorOfManyFacesIsCountedOnce) {
+  const Camera camera = SmallCamera();
+  std::vector<double> received;
+  for (const std::string& floor :
+       {std::string("f 1 2 3 4"), std::string("f 1 2 3\nf 1 3 4"), std::string("f 1 2 4\nf 2 3 4")}) {
+    const Scene scene = LampOverMirror(floor);
+    const ForwardModel forward(scene, nullptr, camera, CamFromWorldLookingAt({0.5, -1, 0.5}, {0.5, 0.5, 0.5}),
+                               Options());
+    const MirrorLight light = ComputeMirrorLight(forward, {0}, 8);
+    const auto h = light.Irradiance({Eigen::Vector3d::Ones()}, forward.SceneKe());
+    const Mesh& mesh = forward.system().mesh();
+    for (size_t i = 0; i < mesh.elements.size(); ++i)
+      if (mesh.elements[i].object == 2) received.push_back(h[i].x());
+  }
+  ASSERT_EQ(received.size(), 3u);
+  EXPECT_GT(received[0], 0);
+  EXPECT_NEAR(received[1], received[0], 1e-6 * received[0]);
+  EXPECT_NEAR(received[2], received[0], 1e-6 * received[0]);
+}
+
 TEST(Specular, MirrorLightIsTheLampsImage) {
   Warnings w;
   const std::string obj = R"(

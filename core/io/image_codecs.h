@@ -1,6 +1,6 @@
 // The interface between core/io/image_io.cpp and lumiere's image codec module,
-// liblumiere_image_codecs.so: OpenImageIO and OpenCV's imgcodecs behind a
-// table of functions, loaded with dlopen by the first read or write that
+// liblumiere_image_codecs.so: OpenImageIO, OpenCV's imgcodecs and libjpeg
+// behind a table of functions, loaded with dlopen by the first read or write that
 // needs them. Debian's OpenImageIO and imgcodecs bring about 260 shared
 // libraries (GDAL, OpenVDB, FFmpeg, DCMTK...), which the dynamic loader took
 // 0.6-1.2 s to map and bind at every start of `lumiere`; image_io.cpp reads

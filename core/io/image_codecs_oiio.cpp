@@ -1,5 +1,6 @@
 // liblumiere_image_codecs.so: image_codecs.h's table over OpenImageIO (every
-// format it reads and writes) and OpenCV's imgcodecs (a JPEG's luma). Loaded
+// format it reads and writes), OpenCV's imgcodecs (a JPEG's luma) and
+// libjpeg (a JPEG's quantisation tables). Loaded
 // by core/io/image_io.cpp, which checks what it opens (the EXR header before,
 // the size after) as image_io.h says.
 #include <OpenImageIO/filesystem.h>
@@ -186,7 +187,8 @@ bool ReadJpegLuma(const std::string& path, LumaCodes* out, std::string* error) t
 }
 
 // libjpeg reports a fatal error through error_exit, which by default ends
-// the process: here it jumps back to ReadJpegCoding with the message.
+// the process: here it jumps back to ReadJpegCoding with the message; its
+// warnings (a truncated file's) are not printed.
 struct JpegError {
   jpeg_error_mgr manager;
   std::jmp_buf back;
@@ -199,7 +201,29 @@ void JumpBack(j_common_ptr info) {
   std::longjmp(error->back, 1);
 }
 
-bool ReadJpegCoding(const std::string& path, JpegCoding* out, std::string* error) {
+void Quiet(j_common_ptr) {}
+
+// The header's tables, for JpegCoding; false (with why) where one is missing.
+bool CodingOf(const jpeg_decompress_struct& info, JpegCoding* out, std::string* error) {
+  using Colour = JpegCoding::Colour;
+  out->colour = info.jpeg_color_space == JCS_GRAYSCALE ? Colour::kGrey
+                : info.jpeg_color_space == JCS_YCbCr   ? Colour::kYCbCr
+                : info.jpeg_color_space == JCS_RGB     ? Colour::kRgb
+                                                       : Colour::kOther;
+  out->components = std::min(info.num_components, 3);
+  for (int c = 0; c < out->components; ++c) {
+    const int table = info.comp_info[c].quant_tbl_no;
+    const JQUANT_TBL* q = table >= 0 && table < NUM_QUANT_TBLS ? info.quant_tbl_ptrs[table] : nullptr;
+    if (!q || q->quantval[0] == 0) {
+      *error = "not a JPEG that libjpeg reads: component " + std::to_string(c) + " has no quantisation table";
+      return false;
+    }
+    out->dc_step[c] = int(q->quantval[0]);
+  }
+  return true;
+}
+
+bool ReadJpegCoding(const std::string& path, JpegCoding* out, std::string* error) try {
   std::FILE* file = std::fopen(path.c_str(), "rb");
   if (!file) {
     *error = "cannot open the file";
@@ -209,6 +233,7 @@ bool ReadJpegCoding(const std::string& path, JpegCoding* out, std::string* error
   JpegError jpeg_error;
   info.err = jpeg_std_error(&jpeg_error.manager);
   jpeg_error.manager.error_exit = JumpBack;
+  jpeg_error.manager.output_message = Quiet;
   if (setjmp(jpeg_error.back)) {
     *error = std::string("not a JPEG that libjpeg reads: ") + jpeg_error.message;
     jpeg_destroy_decompress(&info);
@@ -218,18 +243,13 @@ bool ReadJpegCoding(const std::string& path, JpegCoding* out, std::string* error
   jpeg_create_decompress(&info);
   jpeg_stdio_src(&info, file);
   jpeg_read_header(&info, TRUE);
-  out->components = std::min(info.num_components, 3);
-  for (int c = 0; c < out->components; ++c) {
-    const JQUANT_TBL* table = info.quant_tbl_ptrs[info.comp_info[c].quant_tbl_no];
-    out->dc_step[c] = table ? int(table->quantval[0]) : 0;
-  }
-  out->chroma_subsampling =
-      info.num_components >= 3 && info.comp_info[1].h_samp_factor > 0
-          ? std::max(1, info.comp_info[0].h_samp_factor / info.comp_info[1].h_samp_factor)
-          : 1;
+  const bool read = CodingOf(info, out, error);
   jpeg_destroy_decompress(&info);
   std::fclose(file);
-  return true;
+  return read;
+} catch (const std::exception& e) {
+  *error = std::string("cannot read the JPEG's tables: ") + e.what();
+  return false;
 }
 
 constexpr Table kTable = {kAbiVersion, Open,     Header,       ReadRgb,       Close,

@@ -82,14 +82,16 @@ struct LumaCodes {
 LumaCodes ReadJpegLuma(const std::filesystem::path& path, const std::string& shown);
 
 // How a JPEG was quantised, as far as a block's mean goes: the DC step of
-// each component's quantisation table (Y, Cb, Cr; in libjpeg's scaling, 8
-// times the block's mean in codes, so a block's mean code is kept to within
-// step / 16), and the chroma's subsampling (1: none; 2: its blocks cover
-// 16 pixels a side).
+// each component's quantisation table. In the JPEG standard's DCT
+// normalisation the DC coefficient of an 8 x 8 block is 8 times its mean, so
+// a block's mean code is kept to within step / 16. `colour`: what the
+// components are (grey: one, luma; YCbCr: JFIF's luma and chroma; RGB: the
+// channels themselves; other: CMYK or YCCK, whose bound is not derived).
 struct JpegCoding {
+  enum class Colour { kGrey, kYCbCr, kRgb, kOther };
+  Colour colour = Colour::kOther;
   int components = 0;
   std::array<int, 3> dc_step{0, 0, 0};
-  int chroma_subsampling = 1;
 };
 
 // A JPEG's coding (libjpeg reads its header); an InputError where it is no JPEG.

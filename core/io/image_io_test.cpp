@@ -375,14 +375,13 @@ TEST_F(ImageIoTest, AJpegsCodingIsItsTablesDcSteps) {
     ASSERT_TRUE(out);
     OIIO::ImageSpec spec(16, 16, 3, OIIO::TypeDesc::UINT8);
     spec.attribute("Compression", "jpeg:" + std::to_string(quality));
-    spec.attribute("jpeg:subsampling", "4:2:0");
     ASSERT_TRUE(out->open(path.string(), spec));
     ASSERT_TRUE(out->write_image(OIIO::TypeDesc::UINT8, codes.data()));
     out->close();
     const JpegCoding coding = ReadJpegCoding(path, path.filename().string());
     EXPECT_EQ(coding.components, 3);
     EXPECT_EQ(coding.dc_step, (std::array<int, 3>{luma, chroma, chroma})) << quality;
-    EXPECT_EQ(coding.chroma_subsampling, 2);
+    EXPECT_EQ(coding.colour, JpegCoding::Colour::kYCbCr);
   }
   std::ofstream(dir_ / "not.jpg") << "not a JPEG";
   try {
@@ -390,7 +389,7 @@ TEST_F(ImageIoTest, AJpegsCodingIsItsTablesDcSteps) {
     ADD_FAILURE() << "no error";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("not.jpg"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("JPEG"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("Not a JPEG file"), std::string::npos) << e.what();  // libjpeg's own
   }
   EXPECT_THROW(ReadJpegCoding(dir_ / "missing.jpg", "missing.jpg"), InputError);
 }
