@@ -108,7 +108,8 @@ TEST(Specular, GlossyDirectIntegratesTheLobeOverTheLamp) {
 // 0.1 m lamp at z = 1 facing down over a mirror floor, and a 0.2 m receiver
 // at z = 1 facing down, 0.5 m beside it. Irradiance = rs Ke A cos cos / r^2
 // to the lamp's image at z = -1 (small source: within 2%).
-// The scene of MirrorLightIsTheLampsImage, its mirror floor given as `floor` (faces).
+// A 0.1 m lamp over a mirror floor whose faces are `floor`, and a receiver
+// beside the lamp (MirrorLightIsTheLampsImage below).
 Scene LampOverMirror(const std::string& floor) {
   Warnings w;
   const std::string obj = R"(
@@ -164,32 +165,7 @@ TEST(Specular, MirrorLightOfAMirrorOfManyFacesIsCountedOnce) {
 }
 
 TEST(Specular, MirrorLightIsTheLampsImage) {
-  Warnings w;
-  const std::string obj = R"(
-v 0 0 0
-v 1 0 0
-v 1 1 0
-v 0 1 0
-v 0.45 0.7 1
-v 0.55 0.7 1
-v 0.55 0.8 1
-v 0.45 0.8 1
-v 0.4 0.15 1
-v 0.6 0.15 1
-v 0.6 0.35 1
-v 0.4 0.35 1
-o floor
-f 1 2 3 4
-o lamp
-usemtl lamp
-f 5 8 7 6
-usemtl wall
-o receiver
-f 9 12 11 10
-)";
-  Scene scene = ParseObj(obj, "mirror_light.obj", &w).scene;
-  scene.materials[0].Ke = Eigen::Vector3d(10, 5, 2);
-  scene.materials[0].defined = true;
+  const Scene scene = LampOverMirror("f 1 2 3 4");
   const Camera camera = SmallCamera();
   const ForwardModel forward(scene, nullptr, camera, CamFromWorldLookingAt({0.5, -1, 0.5}, {0.5, 0.5, 0.5}),
                              Options());
