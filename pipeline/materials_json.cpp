@@ -274,12 +274,16 @@ void PhotoVerdicts(const RecoverState& s, size_t o, nlohmann::json& j, Verdict& 
       j["unobserved_light_from"] = s.bundle.scene.objects[unobserved.largest_source[o]].name;
     if (unobserved.rd_error[o] > s.settings.recovery.max_paper_error) {
       std::ostringstream text;
-      text << std::setprecision(2)
-           << (unobserved.paper_scale ? "the tags' paper sets the exposure scale but cannot also check"
-                                      : "no tags' paper is seen to check")
-           << " the light of the unobserved objects, whose "
-           << "rd is a guess (the observed objects' mean): moved by their spread ("
-           << unobserved.spread.mean() << "), this rd moves by " << unobserved.rd_error[o] << ", over "
+      text << std::setprecision(2);
+      if (unobserved.fit_at_bound)
+        text << "the tags' paper fits the unobserved objects' rd only to a bound of rd (0 or 1), so it does "
+                "not check their light: moved by the observed objects' spread (";
+      else
+        text << (unobserved.paper_scale ? "the tags' paper sets the exposure scale but cannot also check"
+                                        : "no tags' paper is seen to check")
+             << " the light of the unobserved objects, whose rd is a guess (the observed objects' mean): "
+             << "moved by their spread (";
+      text << unobserved.spread.mean() << "), this rd moves by " << unobserved.rd_error[o] << ", over "
            << s.settings.recovery.max_paper_error;
       if (j.contains("unobserved_light_from"))
         text << " (most through " << j["unobserved_light_from"].get<std::string>()

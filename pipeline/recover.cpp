@@ -220,12 +220,16 @@ RecoveryChecks CheckRecovery(const Bundle& bundle, const BundleRegistration& reg
   // rd is a guess (the observed mean): how far that guess moves each
   // observed rd, the scale with it where the paper sets it
   // (core/checks/unobserved_light.h). Where the paper fits the unobserved rd
-  // (the exposure known), this is not measured.
-  std::vector<size_t> guessed;
-  if (bias_reference.pixels.empty() || scale_reference)
-    for (size_t o = 0; o < recovery.objects.size(); ++o)
-      if (recovery.objects[o].role == ObjectRole::kUnobserved) guessed.push_back(o);
-  c.unobserved = MeasureUnobservedSensitivity(forward, recovery, guessed, scale_reference);
+  // (the exposure known), this is not measured, unless the fit stopped at a
+  // bound of rd (0 or 1 in a channel): that is no measurement either.
+  std::vector<size_t> unobserved;
+  for (size_t o = 0; o < recovery.objects.size(); ++o)
+    if (recovery.objects[o].role == ObjectRole::kUnobserved) unobserved.push_back(o);
+  const bool fitted = !bias_reference.pixels.empty() && !scale_reference;
+  const bool at_bound = recovery.unobserved_fit_at_bound;
+  c.unobserved = MeasureUnobservedSensitivity(
+      forward, recovery, fitted && !at_bound ? std::vector<size_t>{} : unobserved, scale_reference);
+  c.unobserved.fit_at_bound = fitted && at_bound && c.unobserved.measured;
   ClippedAboveDiffuse(bundle, reg, photo, forward, result, &c);
   return c;
 }

@@ -4,7 +4,8 @@
 // observed objects' area-weighted mean rd, is a guess: a surface lit much by
 // unseen ones inherits the guess's error. Used wherever the tags' paper does
 // not fit the unobserved rd (pipeline/recover.cpp, docs/stability.md): no
-// paper is seen, or it sets the photometric scale (the exposure unknown).
+// paper is seen, it sets the photometric scale (the exposure unknown), or its
+// fit stopped at a bound of rd (then the guess is that bound).
 //
 // First order, from the recovered solution: an observed object's radiosity
 // is pinned by its pixels (B = pi L), so a change d of the unobserved
@@ -31,7 +32,8 @@ namespace lumiere {
 
 struct UnobservedSensitivity {
   bool measured = false;
-  bool paper_scale = false;  // the paper set the scale (its own light moved with the guess)
+  bool paper_scale = false;   // the paper set the scale (its own light moved with the guess)
+  bool fit_at_bound = false;  // the paper fitted the unobserved rd, but only to a bound of rd (0 or 1)
   Eigen::Vector3d spread = Eigen::Vector3d::Zero();
   std::vector<double> rd_error;  // per object (0 where not observed): RMS over channels of rd_c r_c
   // Per object: the unobserved object whose guess moves its light most (the

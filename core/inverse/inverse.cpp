@@ -292,7 +292,7 @@ class DiffuseRun {
       double step = (1.0 - s[c]) / slope;
       if (step * paper_step_[c] < 0) step *= 0.5;
       paper_step_[c] = step;
-      next[c] = std::clamp(shared[c] + step, 0.0, 0.95);
+      next[c] = std::clamp(shared[c] + step, 0.0, kPaperFitRdBound);
       paper_fitted_[c] = 1;
     }
     for (size_t o : unobserved_) out_.rho[o] = next;
@@ -605,9 +605,8 @@ class DiffuseRun {
   }
 
   // The unobserved objects' shared rd's upper bound: fitted to the paper,
-  // 0.95 (the paper could ask for more light than any wall gives); their
-  // observed mean, 1 as any rd's.
-  double SharedBound() const { return paper_fit_ ? 0.95 : 1.0; }
+  // kPaperFitRdBound; their observed mean, 1 as any rd's.
+  double SharedBound() const { return paper_fit_ ? kPaperFitRdBound : 1.0; }
 
   // The step applied to the reflectances; returns the largest move.
   double Apply(const Eigen::VectorXd& delta, const Eigen::Vector3i& paper_free) {
@@ -635,14 +634,17 @@ class DiffuseRun {
   // How the unobserved objects' rd was found, when the paper could fit it.
   void NoteUnobserved() {
     if (!paper_fit_) return;
+    for (size_t o : unobserved_)  // at a bound to within 1e-6 (a step may stop a hair inside it)
+      out_.unobserved_fit_at_bound |=
+          paper_fitted_.minCoeff() != 0 &&
+          (out_.rho[o].maxCoeff() >= kPaperFitRdBound - 1e-6 || out_.rho[o].minCoeff() <= 1e-6);
     for (size_t o : unobserved_) {
       ObjectFit& f = out_.objects[o];
       if (paper_fitted_.minCoeff() == 0)
         f.why +=
-            "; rd the observed objects' mean (their light hardly reaches the tags' paper, so the paper "
-            "cannot "
-            "fix it)";
-      else if (out_.rho[o].maxCoeff() >= 0.95 || out_.rho[o].minCoeff() <= 0.0)
+            "; rd the observed objects' mean (their light hardly reaches the tags' paper, so the "
+            "paper cannot fix it)";
+      else if (out_.unobserved_fit_at_bound)
         f.why +=
             "; rd fitted to the tags' paper of known albedo, and at its bound: the paper asks for light the "
             "unobserved objects cannot give, so the forward model misses light elsewhere";

@@ -142,7 +142,16 @@ struct DiffuseRecovery {
   double scale = 1.0;
   std::vector<std::pair<int, double>> scale_per_tag;
   Image radiance;
+  // The tags' paper fitted the unobserved objects' shared rd, and the fit
+  // stopped at a bound of its range (0, or kPaperFitRdBound, in a channel):
+  // the paper asks for light the model cannot give, so the fit is no
+  // measurement of their light.
+  bool unobserved_fit_at_bound = false;
 };
+
+// The upper bound of the unobserved objects' shared rd fitted to the paper
+// (the paper could ask for more light than any wall gives).
+inline constexpr double kPaperFitRdBound = 0.95;
 
 // `photo`: the photo in radiance (unit of Ke), or, with a `reference`, in
 // linear values of unknown scale: the scale is then fitted in each pass as
