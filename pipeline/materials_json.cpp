@@ -276,7 +276,8 @@ void PhotoVerdicts(const RecoverState& s, size_t o, nlohmann::json& j, Verdict& 
       std::ostringstream text;
       text << std::setprecision(2);
       if (unobserved.fit_at_bound)
-        text << "the tags' paper fits the unobserved objects' rd only to a bound of rd (0 or 1), so it does "
+        text << "the tags' paper fits the unobserved objects' rd only to a bound of rd (0 or 0.95), so it "
+                "does "
                 "not check their light: moved by the observed objects' spread (";
       else
         text << (unobserved.paper_scale ? "the tags' paper sets the exposure scale but cannot also check"

@@ -75,8 +75,8 @@ PhotoStage ReadPhoto(const Bundle& bundle, const BundleRegistration& reg, bool s
                   ? ClippedBlocks(s.photo.saturated, frame_values,
                                   bundle.frames[s.frame].response->SaturationLevel(), kJpegBlock)
                   : s.photo.saturated;
-  std::vector<uint8_t> paper_colour;
-  s.tag_paper = TagPaperReference(bundle, reg, s.clipped, &paper_colour);
+  std::vector<uint8_t> paper_colour;  // only a JPEG's checks need it
+  s.tag_paper = TagPaperReference(bundle, reg, s.clipped, s.CodedInBlocks() ? &paper_colour : nullptr);
   // What the paper's checks measure: in a JPEG, only its whole coding blocks
   // of one cell colour (calib/photometric.h).
   s.checked_paper = s.CodedInBlocks()
@@ -221,15 +221,15 @@ RecoveryChecks CheckRecovery(const Bundle& bundle, const BundleRegistration& reg
   // observed rd, the scale with it where the paper sets it
   // (core/checks/unobserved_light.h). Where the paper fits the unobserved rd
   // (the exposure known), this is not measured, unless the fit stopped at a
-  // bound of rd (0 or 1 in a channel): that is no measurement either.
+  // bound of rd (0, or kPaperFitRdBound, in a channel): no measurement either.
   std::vector<size_t> unobserved;
   for (size_t o = 0; o < recovery.objects.size(); ++o)
     if (recovery.objects[o].role == ObjectRole::kUnobserved) unobserved.push_back(o);
   const bool fitted = !bias_reference.pixels.empty() && !scale_reference;
-  const bool at_bound = recovery.unobserved_fit_at_bound;
+  const bool at_bound = recovery.unobserved_fit_at_bound;  // set only where the paper fitted them
   c.unobserved = MeasureUnobservedSensitivity(
       forward, recovery, fitted && !at_bound ? std::vector<size_t>{} : unobserved, scale_reference);
-  c.unobserved.fit_at_bound = fitted && at_bound && c.unobserved.measured;
+  c.unobserved.fit_at_bound = at_bound && c.unobserved.measured;
   ClippedAboveDiffuse(bundle, reg, photo, forward, result, &c);
   return c;
 }

@@ -33,7 +33,7 @@ namespace lumiere {
 struct UnobservedSensitivity {
   bool measured = false;
   bool paper_scale = false;   // the paper set the scale (its own light moved with the guess)
-  bool fit_at_bound = false;  // the paper fitted the unobserved rd, but only to a bound of rd (0 or 1)
+  bool fit_at_bound = false;  // the paper fitted the unobserved rd, but only to a bound (0 or 0.95)
   Eigen::Vector3d spread = Eigen::Vector3d::Zero();
   std::vector<double> rd_error;  // per object (0 where not observed): RMS over channels of rd_c r_c
   // Per object: the unobserved object whose guess moves its light most (the
