@@ -128,6 +128,8 @@ void LadderEntry(const ObjectFit& f, const LadderObject& lo, const std::string& 
     j["mirror_error_ratio"] = Round(lo.mirror_error_ratio);
   if (lo.mirror_term_rd_shift > 0) j["mirror_term_rd_shift"] = Round(lo.mirror_term_rd_shift);
   if (lo.lobe_rd_shift > 0) j["lobe_rd_shift"] = Round(lo.lobe_rd_shift), j["lobe_alpha"] = lo.lobe_alpha;
+  if (lo.room_lobe_rd_shift > 0)
+    j["room_lobe_rd_shift"] = Round(lo.room_lobe_rd_shift), j["room_lobe_alpha"] = lo.room_lobe_alpha;
   if (!lo.lookalike.empty()) verdict.Unreliable(lo.lookalike);
   // The kept rung's own threshold where it has one (the glossy rungs'), else the object's.
   const double threshold = r.threshold > 0 ? r.threshold : lo.threshold;

@@ -158,10 +158,6 @@ Rung TexturedRung(const TextureFrame& frame, const ObjectData& all, const Object
   return textured;
 }
 
-// The roughnesses the lobe check (FindLobe) tries, over the family's range
-// (0.01-0.4), a factor of about 2 apart.
-constexpr double kLobeAlphas[] = {0.02, 0.05, 0.1, 0.2, 0.4};
-
 }  // namespace
 
 Rung DiffuseMirrorRung(const ObjectData& d, Scores* scores) {
@@ -176,7 +172,8 @@ Rung DiffuseMirrorRung(const ObjectData& d, Scores* scores) {
   return both;
 }
 
-LobeEvidence FindLobe(const SpecularView& view, const ObjectData& d, const std::vector<Eigen::Vector3d>& Ke) {
+LobeEvidence FindLobe(const SpecularView& view, const ObjectData& d, const std::vector<Eigen::Vector3d>& Ke,
+                      const std::vector<std::vector<Eigen::Vector3d>>* room) {
   LobeEvidence best;
   const size_t n = 3 * d.L.size();
   if (d.L.empty()) return best;
@@ -184,9 +181,12 @@ LobeEvidence FindLobe(const SpecularView& view, const ObjectData& d, const std::
   const double diffuse_bic =
       Bic(Score(d, [&](size_t j) { return Eigen::Vector3d(rd0.cwiseProduct(d.S[j])); }).sad, n, 3);
   std::vector<Eigen::Vector3d> D(d.L.size());
-  for (double alpha : kLobeAlphas) {
-    for (size_t j = 0; j < d.L.size(); ++j)
+  for (size_t a = 0; a < std::size(kLobeAlphas); ++a) {
+    const double alpha = kLobeAlphas[a];
+    for (size_t j = 0; j < d.L.size(); ++j) {
       D[j] = GlossyDirect(view, d.entries[j], Ke, alpha, alpha, view.normal[d.entries[j]].unitOrthogonal());
+      if (room) D[j] += (*room)[a][d.entries[j]];
+    }
     Rung lobe;
     lobe.kind = RungKind::kIsotropic, lobe.parameters = 7, lobe.alpha = alpha;
     std::tie(lobe.rd, lobe.rs) = FitTwo(

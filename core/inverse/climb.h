@@ -38,13 +38,14 @@ Rung DiffuseMirrorRung(const ObjectData& d, Scores* scores);
 // Whether the lamps' light through a Ward lobe explains an object's pixels
 // better than diffuse alone (docs/ladder.md, "Choosing a rung": a lamp's
 // highlight off the mirror ray): L = rd S + rs D(alpha), fitted at each
-// alpha of 0.02, 0.05, 0.1, 0.2, 0.4 (the family's range, 0.01-0.4, a factor
-// of about 2 apart) without the room's light through the lobe (which trades
-// with rd wherever no highlight shows). Of the plausible lobes (Implausible:
-// rs grey or a metal's colour, its lamp light at least a quarter of the
-// diffuse light somewhere), the one of lowest BIC (7 parameters against
-// diffuse's 3, refitted on the same pixels), where it beats diffuse.
-// `view` must hold the glossy samples of d's entries.
+// alpha of kLobeAlphas. Without `room`, the room's light through the lobe is
+// left out (on a flat surface it trades with rd wherever no highlight
+// shows); with it, L = rd S + rs (D(alpha) + E(alpha)), E the room's light
+// through the lobe (LobeRadiance). Of the plausible lobes (Implausible: rs
+// grey or a metal's colour, its light at least a quarter of the diffuse
+// light somewhere), the one of lowest BIC (7 parameters against diffuse's
+// 3, refitted on the same pixels), where it beats diffuse. `view` must hold
+// the glossy samples of d's entries.
 struct LobeEvidence {
   bool found = false;
   double alpha = 0;
@@ -52,6 +53,11 @@ struct LobeEvidence {
   double rd_shift = 0;  // the largest |rd - refitted diffuse's rd| over the channels
   Eigen::Vector3d rs = Eigen::Vector3d::Zero();
 };
-LobeEvidence FindLobe(const SpecularView& view, const ObjectData& d, const std::vector<Eigen::Vector3d>& Ke);
+// The roughnesses the lobe check tries, over the family's range (0.01-0.4),
+// a factor of about 2 apart.
+inline constexpr double kLobeAlphas[] = {0.02, 0.05, 0.1, 0.2, 0.4};
+// `room`: per alpha of kLobeAlphas, per entry of `view`, E (LobeRadiance).
+LobeEvidence FindLobe(const SpecularView& view, const ObjectData& d, const std::vector<Eigen::Vector3d>& Ke,
+                      const std::vector<std::vector<Eigen::Vector3d>>* room = nullptr);
 
 }  // namespace lumiere

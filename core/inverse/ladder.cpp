@@ -11,7 +11,6 @@
 
 #include "core/base/error.h"
 #include "core/base/format.h"
-#include "core/base/robust.h"
 #include "core/base/seconds.h"
 #include "core/inverse/climb.h"
 #include "core/inverse/rung_fit.h"
@@ -85,6 +84,21 @@ constexpr double kMirrorTermShift = 0.12;
 constexpr size_t kLobeSample = 4096;
 // Its glossy samples (k, k^2 per emitter triangle): a test, not a fit.
 constexpr int kLobeGlossy = 3;
+// The room's light through the lobe (LobeRadiance) on at most this many of
+// those pixels, with n x n rays per pixel and roughness.
+constexpr size_t kRoomLobeSample = 1024;
+constexpr int kRoomLobeRays = 4;
+// An object left diffuse is unreliable where the lamps' and the room's light
+// through a plausible Ward lobe beats diffuse by BIC and puts rd more than
+// kRoomLobeShift from diffuse's, at a roughness under kRoomLobeMaxAlpha
+// (NoteLookalikes): through the broadest lobe tried (0.4) the room's light
+// is nearly uniform, and trades with rd as the diffuse light does. Chosen on
+// the randomised family's 120 tuning rooms (docs/ladder.md, "Lookalikes"):
+// at 0.06 it flags 33 objects that came out reliable but wrong and 7 right
+// ones; at 0.05, 34 and 13; at 0.08, 31 and 5; with the 0.4 lobes too, 37
+// and 18.
+constexpr double kRoomLobeShift = 0.06;
+constexpr double kRoomLobeMaxAlpha = 0.3;
 
 using Clock = SteadyClock;
 
@@ -97,46 +111,6 @@ double BeyondNoise(double error, double noise) {
 // triangle), most first; the pilot climbs at the last but one (k = 2).
 constexpr int kGlossyChoices[] = {6, 5, 4, 3, 2, 1};
 constexpr int kPilotGlossy = 2;
-
-// The relative L1 error that image noise alone gives on an object's pixels:
-// sigma per channel from the differences of horizontally neighbouring usable
-// pixels of the object (1.4826 median |d| / sqrt 2, robust to its edges and
-// shading gradients), E|n| = sigma sqrt(2 / pi), over the mean radiance.
-//
-// `curved_out`: the same from second differences L(i-1) - 2 L(i) + L(i+1)
-// (variance 6 sigma^2), which cancel the shading's local slope: a highlight's
-// steep gradient passes for noise in first differences (room_ladder's brushed
-// plate: 0.0246 from them, 0.0017 from second differences; on its diffuse
-// objects the two agree within 5-19%). The glossy rungs' thresholds use it
-// (GlossyThreshold).
-double NoiseError(const Image& radiance, const std::vector<size_t>& members,
-                  const std::vector<int>& member_of, int object, int width, double* sigma_out,
-                  double* curved_out = nullptr) {
-  // Floats: the differences of float pixels are floats, and the median
-  // picks one of them, so nothing is lost to half the buffer.
-  std::vector<float> d[3], d2[3];
-  for (int c = 0; c < 3; ++c) d[c].reserve(members.size()), d2[c].reserve(members.size());
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (size_t i : members) {
-    mean += PixelRgb(radiance, i);
-    if ((i + 1) % width == 0 || member_of[i + 1] != object) continue;
-    for (int c = 0; c < 3; ++c)
-      d[c].push_back(std::abs(radiance.pixels[3 * (i + 1) + c] - radiance.pixels[3 * i + c]));
-    if (i % width == 0 || member_of[i - 1] != object) continue;
-    for (int c = 0; c < 3; ++c)
-      d2[c].push_back(std::abs(radiance.pixels[3 * (i + 1) + c] - 2 * radiance.pixels[3 * i + c] +
-                               radiance.pixels[3 * (i - 1) + c]));
-  }
-  if (members.empty() || d[0].size() < 16) return 0;
-  mean /= double(members.size());
-  double sigma = 0, sigma2 = 0;
-  for (int c = 0; c < 3; ++c)
-    sigma += MadSigma(&d[c], std::sqrt(2.0)), sigma2 += MadSigma(&d2[c], std::sqrt(6.0));
-  if (sigma_out) *sigma_out = sigma / 3;
-  if (curved_out)
-    *curved_out = mean.sum() > 0 && d2[0].size() >= 16 ? sigma2 * std::sqrt(2 / M_PI) / mean.sum() : 0.0;
-  return mean.sum() > 0 ? sigma * std::sqrt(2 / M_PI) / mean.sum() : 0.0;
-}
 
 // The photo and predictors for the view's entries of each object.
 std::vector<ObjectData> Gather(const ForwardModel& forward, const SpecularView& view,
@@ -449,10 +423,11 @@ class LadderRun {
   // plausible Ward lobe explains an object left diffuse better than diffuse
   // (FindLobe, on its usable pixels, every n-th past kLobeSample), and how
   // far the lobe's rd is from diffuse's refitted on the same pixels
-  // (LadderObject::lobe_rd_shift; NoteLookalikes flags it). Not a reason to
-  // climb: the Ward rungs' fits on such objects (a few hundred pixels, the
-  // highlight a few) came out further off than diffuse on the tuning rooms
-  // (docs/ladder.md).
+  // (LadderObject::lobe_rd_shift; NoteLookalikes flags it); and the same
+  // with the room's light through the lobe (room_lobe_rd_shift). Not a
+  // reason to climb: the Ward rungs' fits on such objects (a few hundred
+  // pixels, the highlight a few) came out further off than diffuse on the
+  // tuning rooms (docs/ladder.md).
   void CheckLobe(size_t o) {
     std::vector<size_t> sample;
     const size_t stride = std::max<size_t>(1, (members_[o].size() + kLobeSample - 1) / kLobeSample);
@@ -466,6 +441,16 @@ class LadderRun {
     LadderObject& lo = out_.ladder[o];
     lo.lobe_rd_shift = lobe.found ? lobe.rd_shift : 0.0;
     lo.lobe_alpha = lobe.found ? lobe.alpha : 0.0;
+    // The same with the room's light through the lobe (LobeRadiance), on
+    // fewer of the pixels: a glossy surface whose highlight does not show
+    // still reflects the room, which its diffuse rd takes in.
+    const ObjectData few = k.Every(std::max<size_t>(1, (k.L.size() + kRoomLobeSample - 1) / kRoomLobeSample));
+    const std::vector<std::vector<Eigen::Vector3d>> room = LobeRadiance(
+        forward_, view, out_.diffuse.final.radiosity.B,
+        std::vector<double>(std::begin(kLobeAlphas), std::end(kLobeAlphas)), kRoomLobeRays, few.entries);
+    const LobeEvidence with_room = FindLobe(view, few, out_.diffuse.Ke, &room);
+    lo.room_lobe_rd_shift = with_room.found ? with_room.rd_shift : 0.0;
+    lo.room_lobe_alpha = with_room.found ? with_room.alpha : 0.0;
   }
 
   // Climbs the candidates not yet climbed (climbed_), seen in `on`, into
@@ -690,6 +675,14 @@ class LadderRun {
                        Significant(lo.lobe_rd_shift, 2) +
                        " from diffuse's (both fitted on the same pixels), over " +
                        Significant(diffuse_options_.max_paper_error, 2);
+      if (lo.chosen == 0 && lo.room_lobe_rd_shift > kRoomLobeShift && lo.room_lobe_alpha < kRoomLobeMaxAlpha)
+        lo.lookalike =
+            (lo.lookalike.empty() ? "" : lo.lookalike + "; ") +
+            "the lamps' and the room's light through a Ward lobe (alpha " +
+            Significant(lo.room_lobe_alpha, 2) +
+            ") explains its pixels better than diffuse: it may be glossy and reflect the room, and "
+            "then its rd is " +
+            Significant(lo.room_lobe_rd_shift, 2) + " off (over " + Significant(kRoomLobeShift, 2) + ")";
       if (lo.chosen == 0 && lo.mirror_term_rd_shift > kMirrorTermShift)
         lo.lookalike =
             (lo.lookalike.empty() ? "" : lo.lookalike + "; ") +

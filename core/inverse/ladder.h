@@ -146,6 +146,10 @@ struct LadderObject {
   // the rd goal (DiffuseRecoveryOptions::max_paper_error), the object is
   // unreliable (`lookalike`).
   double lobe_rd_shift = -1, lobe_alpha = 0;
+  // The same with the room's light through the lobe (LobeRadiance) added to
+  // the lamps'. Over kRoomLobeShift (0.06) at an alpha under 0.3, the object
+  // is unreliable (`lookalike`).
+  double room_lobe_rd_shift = -1, room_lobe_alpha = 0;
   // The mirror check's diffuse + mirror fit (on its sample; the last check's):
   // how far it puts rd from diffuse's refitted on the same pixels where its
   // rs is plausible and it beats diffuse by BIC (0: it does not; -1: not

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/base/robust.h"
+#include "core/inverse/inverse.h"
+
 namespace lumiere {
 
 // A texel's rd; the map's mean where the texel is unknown or unseen.
@@ -78,6 +81,46 @@ std::pair<double, double> TwoTermFit(double xx, double xy, double yy, double lx,
   return *std::min_element(candidates.begin(), candidates.end(), [&](const auto& p, const auto& q) {
     return rss(p.first, p.second) < rss(q.first, q.second);
   });
+}
+
+// The relative L1 error that image noise alone gives on an object's pixels:
+// sigma per channel from the differences of horizontally neighbouring usable
+// pixels of the object (1.4826 median |d| / sqrt 2, robust to its edges and
+// shading gradients), E|n| = sigma sqrt(2 / pi), over the mean radiance.
+//
+// `curved_out`: the same from second differences L(i-1) - 2 L(i) + L(i+1)
+// (variance 6 sigma^2), which cancel the shading's local slope: a highlight's
+// steep gradient passes for noise in first differences (room_ladder's brushed
+// plate: 0.0246 from them, 0.0017 from second differences; on its diffuse
+// objects the two agree within 5-19%). The glossy rungs' thresholds use it
+// (GlossyThreshold).
+double NoiseError(const Image& radiance, const std::vector<size_t>& members,
+                  const std::vector<int>& member_of, int object, int width, double* sigma_out,
+                  double* curved_out) {
+  // Floats: the differences of float pixels are floats, and the median
+  // picks one of them, so nothing is lost to half the buffer.
+  std::vector<float> d[3], d2[3];
+  for (int c = 0; c < 3; ++c) d[c].reserve(members.size()), d2[c].reserve(members.size());
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (size_t i : members) {
+    mean += PixelRgb(radiance, i);
+    if ((i + 1) % width == 0 || member_of[i + 1] != object) continue;
+    for (int c = 0; c < 3; ++c)
+      d[c].push_back(std::abs(radiance.pixels[3 * (i + 1) + c] - radiance.pixels[3 * i + c]));
+    if (i % width == 0 || member_of[i - 1] != object) continue;
+    for (int c = 0; c < 3; ++c)
+      d2[c].push_back(std::abs(radiance.pixels[3 * (i + 1) + c] - 2 * radiance.pixels[3 * i + c] +
+                               radiance.pixels[3 * (i - 1) + c]));
+  }
+  if (members.empty() || d[0].size() < 16) return 0;
+  mean /= double(members.size());
+  double sigma = 0, sigma2 = 0;
+  for (int c = 0; c < 3; ++c)
+    sigma += MadSigma(&d[c], std::sqrt(2.0)), sigma2 += MadSigma(&d2[c], std::sqrt(6.0));
+  if (sigma_out) *sigma_out = sigma / 3;
+  if (curved_out)
+    *curved_out = mean.sum() > 0 && d2[0].size() >= 16 ? sigma2 * std::sqrt(2 / M_PI) / mean.sum() : 0.0;
+  return mean.sum() > 0 ? sigma * std::sqrt(2 / M_PI) / mean.sum() : 0.0;
 }
 
 }  // namespace lumiere

@@ -57,6 +57,21 @@ struct ObjectData {
   }
 };
 
+// The relative L1 error that image noise alone gives on an object's pixels:
+// sigma per channel from the differences of horizontally neighbouring usable
+// pixels of the object (1.4826 median |d| / sqrt 2, robust to its edges and
+// shading gradients), E|n| = sigma sqrt(2 / pi), over the mean radiance.
+//
+// `curved_out`: the same from second differences L(i-1) - 2 L(i) + L(i+1)
+// (variance 6 sigma^2), which cancel the shading's local slope: a highlight's
+// steep gradient passes for noise in first differences (room_ladder's brushed
+// plate: 0.0246 from them, 0.0017 from second differences; on its diffuse
+// objects the two agree within 5-19%). The glossy rungs' thresholds use it
+// (GlossyThreshold).
+double NoiseError(const Image& radiance, const std::vector<size_t>& members,
+                  const std::vector<int>& member_of, int object, int width, double* sigma_out,
+                  double* curved_out = nullptr);
+
 struct Scores {
   double error = 0, sad = 0;  // the spec's relative L1 error; the sum of absolute residuals
 };

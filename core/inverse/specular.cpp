@@ -181,6 +181,39 @@ std::vector<Eigen::Vector3d> ReflectedRadiance(const ForwardModel& forward, cons
   return out;
 }
 
+std::vector<std::vector<Eigen::Vector3d>> LobeRadiance(const ForwardModel& forward, const SpecularView& view,
+                                                       const std::vector<Eigen::Vector3d>& B,
+                                                       const std::vector<double>& alphas, int n,
+                                                       const std::vector<size_t>& entries) {
+  const SurfaceTracer& tracer = forward.tracer();
+  const Mesh& mesh = forward.system().mesh();
+  const size_t count = view.pixels.size(), per = size_t(n) * size_t(n);
+  std::vector<std::vector<Eigen::Vector3d>> out(alphas.size(),
+                                                std::vector<Eigen::Vector3d>(count, Eigen::Vector3d::Zero()));
+  tbb::parallel_for(size_t(0), entries.size(), [&](size_t j) {
+    const size_t k = entries[j];
+    if (view.normal[k].isZero()) return;
+    const auto hit = Primary(forward, view.pixels[k]);
+    if (!hit) return;
+    const WardFrame frame(view.normal[k], view.normal[k].unitOrthogonal());
+    const Eigen::Vector3d v = frame.ToLocal(view.view[k]);
+    for (size_t a = 0; a < alphas.size(); ++a) {
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+      for (size_t s = 0; s < per; ++s) {
+        const WardSample sample = SampleWard(v, alphas[a], alphas[a], (double(s / size_t(n)) + 0.5) / n,
+                                             (double(s % size_t(n)) + 0.5) / n);
+        if (sample.pdf <= 0) continue;
+        const Eigen::Vector3d l = frame.ToWorld(sample.l);
+        if (l.dot(hit->face) <= 0) continue;
+        const int e = tracer.ElementAlong(hit->point, l);
+        if (e >= 0 && !tracer.Emits(mesh.elements[e].object)) sum += sample.weight * B[e] / M_PI;
+      }
+      out[a][k] = sum / double(per);
+    }
+  });
+  return out;
+}
+
 Eigen::Vector3d GlossyDirect(const SpecularView& view, size_t k, const std::vector<Eigen::Vector3d>& Ke,
                              double ax, double ay, const Eigen::Vector3d& x) {
   const WardFrame frame(view.normal[k], x);

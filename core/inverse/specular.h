@@ -74,6 +74,21 @@ std::vector<Eigen::Vector3d> ReflectedRadiance(const ForwardModel& forward, cons
 Eigen::Vector3d GlossyDirect(const SpecularView& view, size_t k, const std::vector<Eigen::Vector3d>& Ke,
                              double ax, double ay, const Eigen::Vector3d& x);
 
+// The room's light reflected by an isotropic Ward lobe at each entry of
+// `view`, emitters left out (GlossyDirect has their light): for each
+// roughness alpha of `alphas`,
+//   E_k = 1 / n^2 sum_s w_s B_e(s) / pi,
+// over n x n stratified lobe samples l_s about the entry's view (SampleWard,
+// w = f_s cos / pdf), B_e(s) the radiosity of the element each sample ray
+// hits (0 for nothing, an emitter, or a direction into the face). rs E is
+// what a glossy surface adds to its pixel besides its highlight: the room it
+// reflects, blurred by its lobe. Returns [alpha][entry of the view], for
+// the given entries (the others 0).
+std::vector<std::vector<Eigen::Vector3d>> LobeRadiance(const ForwardModel& forward, const SpecularView& view,
+                                                       const std::vector<Eigen::Vector3d>& B,
+                                                       const std::vector<double>& alphas, int n,
+                                                       const std::vector<size_t>& entries);
+
 // The emitters' light reflected once by planar mirrors onto the radiosity
 // elements (METHOD.md, "Specular transport in radiosity": each emitter's
 // mirror image is a virtual emitter seen through the mirror): for element i,

@@ -42,6 +42,18 @@ f 5 8 7 6
   }
 };
 
+// The corners of the unit cube (OBJ vertices 1-4 at z = 0, 5-8 at z = 1).
+const std::string kUnitCube = R"(
+v 0 0 0
+v 1 0 0
+v 1 1 0
+v 0 1 0
+v 0 0 1
+v 1 0 1
+v 1 1 1
+v 0 1 1
+)";
+
 ForwardOptions Options() {
   ForwardOptions o;
   o.radiosity.mesh.element_size = 0.25;
@@ -196,15 +208,7 @@ TEST(Specular, MirrorLightIsTheLampsImage) {
 // reflects, the walls lose what falls on the floor.
 TEST(Specular, MirrorInAFurnaceKeepsTheRadiosityUniform) {
   Warnings w;
-  const std::string obj = R"(
-v 0 0 0
-v 1 0 0
-v 1 1 0
-v 0 1 0
-v 0 0 1
-v 1 0 1
-v 1 1 1
-v 0 1 1
+  const std::string obj = kUnitCube + R"(
 o mirror
 f 1 2 3 4
 o walls
@@ -236,6 +240,52 @@ f 4 3 7 8
     lowest_without = std::min(lowest_without, without.B[i].x());
   }
   EXPECT_LT(lowest_without, 2 * M_PI * 0.9);
+}
+
+// The room's light through a lobe (LobeRadiance) in a closed unit cube seen
+// from above its floor's centre: with every element at radiosity pi (radiance
+// 1), E is the lobe's albedo (WardAlbedo, by a finer rule); with only the
+// ceiling lit, a narrow lobe about the near-vertical mirror direction still
+// sees all of it, and a broad one less.
+TEST(Specular, LobeRadianceIsTheLobesAlbedoInAUniformRoom) {
+  Warnings w;
+  const std::string obj = kUnitCube + R"(
+o floor
+f 1 2 3 4
+o ceiling
+f 8 7 6 5
+o walls
+f 1 4 8 5
+f 6 7 3 2
+f 5 6 2 1
+f 4 3 7 8
+)";
+  const Scene scene = ParseObj(obj, "lobe_room.obj", &w).scene;
+  const Camera camera = SmallCamera();
+  const ForwardModel forward(scene, nullptr, camera,
+                             CamFromWorldLookingAt({0.5, 0.4, 0.9}, {0.5, 0.5, 0}, {0, 1, 0}), Options());
+  const size_t centre = 5 * 11 + 5;
+  ASSERT_EQ(forward.pixels().object[centre], 0);
+  const SpecularView view = ComputeSpecularView(forward, {centre}, SpecularOptions{});
+  const Mesh& mesh = forward.system().mesh();
+  const std::vector<Eigen::Vector3d> uniform(mesh.elements.size(), Eigen::Vector3d::Constant(M_PI));
+  std::vector<Eigen::Vector3d> ceiling(mesh.elements.size(), Eigen::Vector3d::Zero());
+  for (size_t e = 0; e < mesh.elements.size(); ++e)
+    if (mesh.elements[e].object == 1) ceiling[e] = Eigen::Vector3d::Constant(M_PI);
+  const std::vector<double> alphas = {0.05, 0.3};
+  const auto all = LobeRadiance(forward, view, uniform, alphas, 8, {0});
+  const auto top = LobeRadiance(forward, view, ceiling, alphas, 8, {0});
+  const Eigen::Vector3d v = view.view[0];  // the floor's normal is z: local = world
+  for (size_t a = 0; a < alphas.size(); ++a) {
+    const double albedo = WardAlbedo(v, alphas[a], alphas[a], 64);
+    EXPECT_NEAR(all[a][0].x(), albedo, 0.03 * albedo) << "alpha " << alphas[a];
+    EXPECT_NEAR(all[a][0].x(), all[a][0].z(), 1e-12);
+  }
+  EXPECT_NEAR(top[0][0].x(), all[0][0].x(), 0.01 * all[0][0].x());  // alpha 0.05: within the ceiling
+  EXPECT_LT(top[1][0].x(), 0.9 * all[1][0].x());                    // alpha 0.3: walls too
+  // No element lit: nothing.
+  const std::vector<Eigen::Vector3d> dark(mesh.elements.size(), Eigen::Vector3d::Zero());
+  EXPECT_EQ(LobeRadiance(forward, view, dark, alphas, 4, {0})[1][0], Eigen::Vector3d::Zero());
 }
 
 }  // namespace

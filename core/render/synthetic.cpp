@@ -210,6 +210,15 @@ PixelGeometry ComputePixelGeometry(const Scene& scene, const TagSet* tags, const
   return tracer.TraceCamera(camera, cam_from_world, progress);
 }
 
+int SurfaceTracer::ElementAlong(const Eigen::Vector3d& origin, const Eigen::Vector3d& d,
+                                double t_near) const {
+  const int n = int(mesh_.elements.size());
+  auto hit = surfaces_->Intersect(origin, d, t_near);
+  if (!hit || !hit->front) return -1;
+  while (hit && hit->surface >= n) hit = surfaces_->Intersect(origin, d, hit->t + 1e-6);
+  return hit && hit->front ? hit->surface : -1;
+}
+
 PixelGeometry SurfaceTracer::TraceCamera(const Camera& camera, const Rigid3d& cam_from_world,
                                          const Progress& progress) const {
   PixelGeometry g = Allocate(camera.width, camera.height);

@@ -88,6 +88,10 @@ class SurfaceTracer {
   // none or a back: what Trace finds, without the pixel geometry.
   std::optional<SurfaceHit> Shade(const Eigen::Vector3d& origin, const Eigen::Vector3d& d,
                                   double t_near = 0.0) const;
+  // The radiosity element first seen along origin + t d (t > t_near, d
+  // unit) from its front, past tag papers (a paper lies on its element);
+  // -1 for none or a back.
+  int ElementAlong(const Eigen::Vector3d& origin, const Eigen::Vector3d& d, double t_near = 0.0) const;
   // Every pixel centre of the camera.
   PixelGeometry TraceCamera(const Camera& camera, const Rigid3d& cam_from_world,
                             const Progress& progress = {}) const;

@@ -602,6 +602,12 @@ def case_curved_room(lumiere, source):
 
 
 
+def diffuse_left_diffuse(materials, objects):
+    """The (name, recovered object) of every truly diffuse object recovered diffuse."""
+    return [(name, objects[name]) for name, t in materials.items()
+            if t["type"] == "diffuse" and objects.get(name, {}).get("model") == "diffuse"]
+
+
 def case_glossy_objects_left_diffuse_are_flagged(lumiere, source):
     """fixtures/random/tuning/random_001 (Cycles, one of the family's tuning rooms): three
     reflecting objects the ladder leaves diffuse, each flagged by one of docs/ladder.md's checks,
@@ -632,15 +638,38 @@ def case_glossy_objects_left_diffuse_are_flagged(lumiere, source):
         expect(materials["mirror_tinted_1"]["type"] == "specular" and rd_off("mirror_tinted_1") > 0.1, mirror)
         expect(mirror["model"] == "diffuse" and not mirror["reliable"], mirror)
         expect(mirror.get("lobe_rd_shift", 0) > 0.02 and "Ward lobe" in mirror["why"], mirror)
-        checked = 0
-        for name, t in materials.items():
-            o = objects.get(name, {})
-            if t["type"] != "diffuse" or o.get("model") != "diffuse":
-                continue
-            checked += 1
+        diffuse = diffuse_left_diffuse(materials, objects)
+        expect(len(diffuse) >= 5, diffuse)
+        for name, o in diffuse:
             expect("clipped_highlight_pixels" not in o, (name, o))
             expect(o.get("lobe_rd_shift", 0) <= 0.02 and o.get("mirror_term_rd_shift", 0) <= 0.12, (name, o))
-        expect(checked >= 5, checked)
+
+
+def case_glossy_object_reflecting_the_room_is_flagged(lumiere, source):
+    """fixtures/random/tuning/random_318 (Cycles): isotropic_2 (Ward, rs 0.30, alpha 0.10), whose
+    highlight cannot show from the camera, is left diffuse with rd high by the room it reflects
+    (measured 0.156 over the truth's). The lobe check with the room's light through the lobe
+    (docs/ladder.md, "The room through a lobe") finds a lobe (alpha 0.05) that puts rd 0.163
+    away: unreliable, the shift within a quarter of the error. No diffuse object of the room is
+    flagged by it."""
+    with tempfile.TemporaryDirectory() as tmp:
+        truth, found = recover_fixture(lumiere, source, "random/tuning/random_318", tmp)
+        materials, objects = truth["materials"], found["objects"]
+        glossy = objects["isotropic_2"]
+        off = max(abs(glossy["rd"][c] - materials["isotropic_2"]["rd"][c]) for c in range(3))
+        print(f"isotropic_2: rd off by {off:.3f}, room_lobe_rd_shift {glossy.get('room_lobe_rd_shift')}, "
+              f"alpha {glossy.get('room_lobe_alpha')}")
+        expect(materials["isotropic_2"]["type"] == "isotropic" and not truth["highlight_visible"]["isotropic_2"],
+               truth)
+        expect(glossy["model"] == "diffuse" and not glossy["reliable"], glossy)
+        expect(off > 0.1, glossy)
+        expect(glossy.get("room_lobe_rd_shift", 0) > 0.06 and "room's light through a Ward lobe" in glossy["why"],
+               glossy)
+        expect(abs(glossy["room_lobe_rd_shift"] / off - 1) < 0.25, glossy)
+        diffuse = diffuse_left_diffuse(materials, objects)
+        expect(len(diffuse) >= 5, diffuse)
+        for name, o in diffuse:
+            expect("room's light through a Ward lobe" not in o.get("why", ""), (name, o))
 
 
 def case_clipped_tag_paper_leaves_the_scale_right(lumiere, source):
