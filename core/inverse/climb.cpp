@@ -210,8 +210,8 @@ LobeEvidence FindLobe(const SpecularView& view, const ObjectData& d, const std::
 // known) when there are at least `min_known` of them, else on all.
 void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vector<Eigen::Vector3d>& Ke,
                  const Eigen::Vector3d& rd_diffuse, double sigma, const ThresholdTerms& terms,
-                 size_t min_known, const TextureFrame* frame, const std::string& no_frame,
-                 LadderObject* out) {
+                 size_t min_known, const TextureFrame* frame, const std::string& no_frame, LadderObject* out,
+                 const RoomLight* room) {
   const ObjectData known = all.Known();
   const ObjectData& d = known.L.size() >= min_known ? known : all;
   out->known_fraction = all.L.empty() ? 0.0 : double(known.L.size()) / double(all.L.size());
@@ -223,8 +223,9 @@ void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vec
   Climb climb(out, 3 * d.L.size());
   if (LinearRungs(d, rd_diffuse, &climb)) return;
 
-  const Rung ward = FitIsotropic(view, d, Ke, sigma, terms,
-                                 seed_isotropic ? &*seed_isotropic : nullptr);  // scored by the fit itself
+  std::vector<Eigen::Vector3d> room_light;
+  const Rung ward = FitIsotropic(view, d, Ke, sigma, terms, seed_isotropic ? &*seed_isotropic : nullptr, room,
+                                 &room_light);  // scored by the fit itself
   if (climb.Add(ward, std::nullopt)) return;
   // A lobe to shape: the anisotropic search only where the isotropic lobe
   // explains at least a tenth of the diffuse rung's error (a poster or a
@@ -232,9 +233,12 @@ void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vec
   // ladder's costliest step).
   const double diffuse_error = climb.rungs()[0].error;
   if (ward.error < 0.9 * diffuse_error) {
-    if (climb.Add(
-            FitAnisotropic(view, d, Ke, sigma, ward, terms, seed_anisotropic ? &*seed_anisotropic : nullptr),
-            std::nullopt))
+    // The room's light through the isotropic lobe stands for the anisotropic one's.
+    ObjectData with_room;
+    if (room) with_room = d, with_room.G = room_light;
+    if (climb.Add(FitAnisotropic(view, room ? with_room : d, Ke, sigma, ward, terms,
+                                 seed_anisotropic ? &*seed_anisotropic : nullptr),
+                  std::nullopt))
       return;
   } else {
     climb.Untested(

@@ -22,7 +22,8 @@ namespace lumiere {
 // known) when there are at least `min_known` of them, else on all.
 void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vector<Eigen::Vector3d>& Ke,
                  const Eigen::Vector3d& rd_diffuse, double sigma, const ThresholdTerms& terms,
-                 size_t min_known, const TextureFrame* frame, const std::string& no_frame, LadderObject* out);
+                 size_t min_known, const TextureFrame* frame, const std::string& no_frame, LadderObject* out,
+                 const RoomLight* room = nullptr);
 
 // Why a rung cannot be the answer whatever its fit (docs/ladder.md,
 // "Plausible rungs": a specular colour unlike grey's or any metal's, rs zero,

@@ -261,6 +261,7 @@ class LadderRun {
     for (int round = 1; round <= 3; ++round)
       if (!Round(round)) break;
     CheckLobes();
+    ClimbRoomLobes();
     NoteUntestable();
     NoteLookalikes();
     SyntheticImage();
@@ -419,6 +420,63 @@ class LadderRun {
                                   " object(s) left diffuse (no time was left)");
   }
 
+  // The objects left diffuse whose lobe check with the room's light
+  // (room_lobe_rd_shift over kRoomLobeShift, at an alpha under
+  // kRoomLobeMaxAlpha) found a lobe climb, on the last diffuse solution,
+  // their Ward rungs with the room's light through the lobe. Under a time
+  // limit, only while time is left.
+  void ClimbRoomLobes() {
+    const std::vector<LadderObject> before = out_.ladder;
+    std::vector<size_t> joined;
+    size_t left_out = 0;
+    for (size_t o = 0; o < objects_; ++o) {
+      LadderObject& lo = out_.ladder[o];
+      if (candidate_[o] || out_.diffuse.objects[o].role != ObjectRole::kDiffuse || lo.chosen != 0 ||
+          !lo.confirmed ||
+          !(lo.room_lobe_rd_shift > kRoomLobeShift && lo.room_lobe_alpha < kRoomLobeMaxAlpha))
+        continue;
+      if (options_.seconds > 0 && Left() <= 0) {
+        ++left_out;
+        continue;
+      }
+      lo.confirmed = false;
+      lo.overturned =
+          "diffuse was within the threshold, but the lamps' and the room's light through a Ward lobe "
+          "explains its pixels better (rd " +
+          Significant(lo.room_lobe_rd_shift, 2) + " from diffuse's)";
+      Candidate(o);
+      climbed_[o] = false;
+      joined.insert(joined.end(), members_[o].begin(), members_[o].end());
+    }
+    if (left_out > 0)
+      out_.plan.skipped.push_back(
+          "the climb of " + std::to_string(left_out) +
+          " object(s) whose lobe check with the room's light found a lobe (no time was left)");
+    if (joined.empty()) return;
+    AppendSpecularView(&view_, ComputeSpecularView(forward_, NotInView(view_, joined, pixels_), specular_));
+    for (size_t o : ClimbInto(view_, out_.diffuse, &out_.ladder)) {
+      climbed_[o] = true;
+      // Only a lobe or a mirror is taken from this climb: a diffuse + mirror
+      // account of such an object stands for the room's light through a
+      // lobe without its blur (docs/ladder.md). What is taken is unreliable:
+      // diffuse explained the pixels too, and the fit was not refined by a
+      // round of its own.
+      LadderObject& lo = out_.ladder[o];
+      const Rung* chosen = lo.Chosen();
+      if (!chosen || chosen->kind == RungKind::kDiffuse || chosen->kind == RungKind::kDiffuseSpecular) {
+        lo = before[o];
+        candidate_[o] = false;
+      } else {
+        const RungName name = NameOf(chosen->kind);
+        lo.lookalike = "diffuse explained its pixels within the threshold too; the " +
+                       std::string(name.variant.empty() ? ModelName(name.model) : name.variant) +
+                       (name.variant.empty() ? "" : " mirror") +
+                       " rung, which explains them better, was climbed to after the rounds (the room's light "
+                       "through a Ward lobe found it), on the last diffuse solution";
+      }
+    }
+  }
+
   // A highlight off the mirror ray: whether the lamps' light through a
   // plausible Ward lobe explains an object left diffuse better than diffuse
   // (FindLobe, on its usable pixels, every n-th past kLobeSample), and how
@@ -453,11 +511,25 @@ class LadderRun {
     lo.room_lobe_alpha = with_room.found ? with_room.alpha : 0.0;
   }
 
+  // The room's light through a lobe (LobeRadiance) on the entries of `on`,
+  // from `diffuse`'s radiosity solution.
+  RoomLight RoomLightOn(const SpecularView& on, const DiffuseRecovery& diffuse) const {
+    return [this, &on, &diffuse](double alpha, const ObjectData& d, const std::vector<size_t>& js) {
+      std::vector<size_t> entries(js.size());
+      for (size_t t = 0; t < js.size(); ++t) entries[t] = d.entries[js[t]];
+      const auto E = LobeRadiance(forward_, on, diffuse.final.radiosity.B, {alpha}, kRoomLobeRays, entries);
+      std::vector<Eigen::Vector3d> out(d.L.size(), Eigen::Vector3d::Zero());
+      for (size_t t = 0; t < js.size(); ++t) out[js[t]] = E[0][entries[t]];
+      return out;
+    };
+  }
+
   // Climbs the candidates not yet climbed (climbed_), seen in `on`, into
   // `into`; returns those it climbed.
   std::vector<size_t> ClimbInto(const SpecularView& on, const DiffuseRecovery& diffuse,
                                 std::vector<LadderObject>* into) const {
     const std::vector<ObjectData> data = Gather(forward_, on, diffuse, objects_, frames_);
+    const RoomLight room = RoomLightOn(on, diffuse);
     std::vector<size_t> climbing;
     for (size_t o = 0; o < objects_; ++o)
       if (candidate_[o] && !climbed_[o] && !data[o].L.empty()) climbing.push_back(o);
@@ -473,7 +545,7 @@ class LadderRun {
               cap > 0 && count > cap ? data[o].Every((count + cap - 1) / cap) : ObjectData();
           ClimbLadder(on, sampled.L.empty() ? data[o] : sampled, diffuse.Ke, diffuse.objects[o].rd, sigma_[o],
                       {options_.threshold_factor, out_.bias, curved_noise_[o]}, diffuse_options_.min_pixels,
-                      frames_[o] ? &*frames_[o] : nullptr, no_frame_[o], &(*into)[o]);
+                      frames_[o] ? &*frames_[o] : nullptr, no_frame_[o], &(*into)[o], &room);
         },
         tbb::simple_partitioner());
     return climbing;
@@ -714,13 +786,23 @@ class LadderRun {
     SpecularView full = std::move(view_);
     AppendSpecularView(&full, ComputeSpecularView(forward_, NotInView(full, all, pixels_), specular_));
     const std::vector<ObjectData> data = Gather(forward_, full, out_.diffuse, objects_, frames_);
+    const RoomLight room = RoomLightOn(full, out_.diffuse);
     for (size_t o = 0; o < objects_; ++o) {
       const ObjectData& d = data[o];
       if (d.L.empty() || !candidate_[o] || out_.ladder[o].chosen <= 0) continue;
       const Rung& r = out_.ladder[o].rungs[out_.ladder[o].chosen];
+      // A Ward rung's room light through its lobe (the anisotropic one's
+      // through the isotropic lobe of its rung below, as it was fitted).
+      std::vector<Eigen::Vector3d> G = d.G;
+      if (r.kind == RungKind::kIsotropic || r.kind == RungKind::kAnisotropic) {
+        const Rung* iso = out_.ladder[o].Tried(RungKind::kIsotropic);
+        std::vector<size_t> all(d.L.size());
+        for (size_t j = 0; j < all.size(); ++j) all[j] = j;
+        G = room(iso ? iso->alpha : r.alpha, d, all);
+      }
       for (size_t j = 0; j < d.L.size(); ++j) {
         const size_t k = d.entries[j], i = full.pixels[k];
-        const Eigen::Vector3d L = Predict(r, full, k, d.S[j], d.R[j], d.G[j], out_.diffuse.Ke, d.texel[j]);
+        const Eigen::Vector3d L = Predict(r, full, k, d.S[j], d.R[j], G[j], out_.diffuse.Ke, d.texel[j]);
         for (int c = 0; c < 3; ++c) out_.image.pixels[3 * i + c] = float(L[c]);
       }
     }

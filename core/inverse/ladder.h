@@ -148,7 +148,8 @@ struct LadderObject {
   double lobe_rd_shift = -1, lobe_alpha = 0;
   // The same with the room's light through the lobe (LobeRadiance) added to
   // the lamps'. Over kRoomLobeShift (0.06) at an alpha under 0.3, the object
-  // is unreliable (`lookalike`).
+  // is unreliable (`lookalike`) and climbs after the rounds; a Ward rung or a
+  // mirror that climb ends on is taken, unreliable too.
   double room_lobe_rd_shift = -1, room_lobe_alpha = 0;
   // The mirror check's diffuse + mirror fit (on its sample; the last check's):
   // how far it puts rd from diffuse's refitted on the same pixels where its

@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <tuple>
 #include <utility>
 #include <vector>
@@ -20,6 +21,9 @@ namespace lumiere {
 // Per entry of one object: the photo L and the predictors of its rungs.
 struct ObjectData {
   std::vector<size_t> entries;  // into the SpecularView
+  // The photo, S = H / pi, the mirror direction's radiance and G, the room's
+  // light besides the lamps' (the indirect irradiance / pi as gathered; the
+  // Ward fits replace it by the room through their lobe, RoomLight).
   std::vector<Eigen::Vector3d> L, S, R, G;
   // R is known: the mirror direction sees an emitter, a tag's paper, nothing,
   // or a surface observed directly. (What it sees of a surface observed only
@@ -71,6 +75,12 @@ struct ObjectData {
 double NoiseError(const Image& radiance, const std::vector<size_t>& members,
                   const std::vector<int>& member_of, int object, int width, double* sigma_out,
                   double* curved_out = nullptr);
+
+// The room's light through an isotropic Ward lobe of roughness alpha at the
+// entries js of d (LobeRadiance), in a vector of d's size (zero elsewhere):
+// what the Ward rungs add to the lamps' light through their lobe.
+using RoomLight = std::function<std::vector<Eigen::Vector3d>(double alpha, const ObjectData& d,
+                                                             const std::vector<size_t>& js)>;
 
 struct Scores {
   double error = 0, sad = 0;  // the spec's relative L1 error; the sum of absolute residuals

@@ -7,14 +7,12 @@
 // The model of an object's pixel, in radiance (the BRDF of the spec,
 // f = rd / pi + rs f_s):
 //   L = rd S + rs R                       (mirror, diffuse + mirror)
-//   L = rd S + rs (D(alpha) + A G)        (isotropic Ward)
+//   L = rd S + rs (D(alpha) + E(alpha))   (isotropic Ward)
 // S = H / pi (H the irradiance of the radiosity solution at the pixel), R the
 // radiance along the mirror direction (the radiosity solution at the
 // surface hit there, or an emitter's Ke), D the Ward lobe over the
 // emitters' samples, D = sum_k Ke f_s(l_k, v) cos(theta_k) d omega_k, and
-// A G the lobe's albedo times the indirect irradiance / pi: the rest of the
-// room reflected by the lobe, taken as uniform (exact for a uniform room,
-// an approximation elsewhere; docs/ladder.md).
+// E the rest of the room reflected by the lobe (LobeRadiance; docs/ladder.md).
 #pragma once
 
 #include <Eigen/Core>

@@ -149,30 +149,32 @@ std::vector<Eigen::Vector3d> GlossyAll(const SpecularView& view, const ObjectDat
 // `seed`, an earlier climb's isotropic rung of this object (or null): its
 // alpha joins the grid.
 Rung FitIsotropic(const SpecularView& view, const ObjectData& d, const std::vector<Eigen::Vector3d>& Ke,
-                  double sigma, const ThresholdTerms& terms, const Rung* seed) {
+                  double sigma, const ThresholdTerms& terms, const Rung* seed, const RoomLight* room,
+                  std::vector<Eigen::Vector3d>* room_out) {
   std::vector<size_t> subset;
   const size_t step = std::max<size_t>(1, d.L.size() / 1000);
   for (size_t j = 0; j < d.L.size(); j += step) subset.push_back(j);
   double best = 1e300, best_alpha = 0.1;
   Eigen::Vector3d rd0 = Eigen::Vector3d::Zero(), rs0 = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3d> G = d.G;  // the room's light at the best grid alpha
   std::vector<double> grid;
   for (int g = 0; g <= 24; ++g) grid.push_back(0.01 * std::pow(60.0, g / 24.0));  // 0.01 .. 0.6
   if (seed && seed->kind == RungKind::kIsotropic && seed->alpha > 0) grid.push_back(seed->alpha);
   for (double alpha : grid) {
     const auto D = GlossyAll(view, d, Ke, alpha, subset);
+    const std::vector<Eigen::Vector3d> E = room ? (*room)(alpha, d, subset) : d.G;
     const auto [rd, rs] = FitTwo(
-        d, [&](size_t j) { return d.S[j]; }, [&](size_t j) { return Eigen::Vector3d(D[j] + d.G[j]); },
-        &subset);
+        d, [&](size_t j) { return d.S[j]; }, [&](size_t j) { return Eigen::Vector3d(D[j] + E[j]); }, &subset);
     double rss = 0;
     for (size_t j : subset)
-      rss += (d.L[j] - rd.cwiseProduct(d.S[j]) - rs.cwiseProduct(D[j] + d.G[j])).cwiseAbs().sum();
-    if (rss < best) best = rss, best_alpha = alpha, rd0 = rd, rs0 = rs;
+      rss += (d.L[j] - rd.cwiseProduct(d.S[j]) - rs.cwiseProduct(D[j] + E[j])).cwiseAbs().sum();
+    if (rss < best) best = rss, best_alpha = alpha, rd0 = rd, rs0 = rs, G = E;
   }
   double rd[3] = {rd0[0], rd0[1], rd0[2]}, rs[3] = {rs0[0], rs0[1], rs0[2]}, log_alpha = std::log(best_alpha);
   ceres::Problem problem;
   const double huber = 3 * std::max(sigma, 1e-6);
   for (size_t j : subset)
-    problem.AddResidualBlock(WardResidual::Create(view, d.entries[j], d.L[j], d.S[j], d.G[j], Ke),
+    problem.AddResidualBlock(WardResidual::Create(view, d.entries[j], d.L[j], d.S[j], G[j], Ke),
                              new ceres::HuberLoss(huber), rd, rs, &log_alpha);
   const bool usable = SolveWard(&problem, rd, rs, &log_alpha, 1);
 
@@ -182,14 +184,22 @@ Rung FitIsotropic(const SpecularView& view, const ObjectData& d, const std::vect
   out.rd = {rd[0], rd[1], rd[2]};
   out.rs = {rs[0], rs[1], rs[2]};
   out.alpha = std::exp(log_alpha);
+  std::vector<size_t> all(d.L.size());
+  for (size_t j = 0; j < all.size(); ++j) all[j] = j;
+  // The room's light at the fit's alpha, on every pixel.
+  ObjectData with_room;
+  if (room) {
+    with_room = d;
+    with_room.G = (*room)(out.alpha, d, all);
+    if (room_out) *room_out = with_room.G;
+  }
+  const ObjectData& dr = room ? with_room : d;
   // Standard errors: Ceres' (J^T J)^-1 times the residual variance (pixels
   // treated as independent: a lower bound).
   double rss = 0;
-  std::vector<size_t> all(d.L.size());
-  for (size_t j = 0; j < all.size(); ++j) all[j] = j;
-  const auto D = GlossyAll(view, d, Ke, out.alpha, all);
+  const auto D = GlossyAll(view, dr, Ke, out.alpha, all);
   for (size_t j : subset)
-    rss += (d.L[j] - out.rd.cwiseProduct(d.S[j]) - out.rs.cwiseProduct(D[j] + d.G[j])).squaredNorm();
+    rss += (dr.L[j] - out.rd.cwiseProduct(dr.S[j]) - out.rs.cwiseProduct(D[j] + dr.G[j])).squaredNorm();
   const double variance = rss / std::max<double>(1, 3.0 * subset.size() - 7);
   ceres::Covariance covariance(WardCovarianceOptions());
   const std::vector<std::pair<const double*, const double*>> blocks = {{rs, rs}, {&log_alpha, &log_alpha}};
@@ -200,14 +210,14 @@ Rung FitIsotropic(const SpecularView& view, const ObjectData& d, const std::vect
     for (int c = 0; c < 3; ++c) out.rs_stderr[c] = std::sqrt(std::max(0.0, crs[4 * c] * variance));
     out.alpha_stderr = out.alpha * std::sqrt(std::max(0.0, ca * variance));
   }
-  const Scores s = Score(d, [&](size_t j) {
-    return Eigen::Vector3d(out.rd.cwiseProduct(d.S[j]) + out.rs.cwiseProduct(D[j] + d.G[j]));
+  const Scores s = Score(dr, [&](size_t j) {
+    return Eigen::Vector3d(out.rd.cwiseProduct(dr.S[j]) + out.rs.cwiseProduct(D[j] + dr.G[j]));
   });
   // A fit Ceres could not finish is never accepted.
   out.error = usable ? s.error : std::numeric_limits<double>::infinity();
-  out.bic = Bic(s.sad, 3 * d.L.size(), 7);
-  out.threshold = GlossyThreshold(d, terms, out, D);
-  out.peak = Peak(d, out.rd, out.rs, D);
+  out.bic = Bic(s.sad, 3 * dr.L.size(), 7);
+  out.threshold = GlossyThreshold(dr, terms, out, D);
+  out.peak = Peak(dr, out.rd, out.rs, D);
   return out;
 }
 

@@ -672,6 +672,29 @@ def case_glossy_object_reflecting_the_room_is_flagged(lumiere, source):
             expect("room's light through a Ward lobe" not in o.get("why", ""), (name, o))
 
 
+def case_objects_the_room_lobe_finds_climb_after_the_rounds(lumiere, source):
+    """fixtures/random/tuning/random_215 (Cycles): sphere_4 (isotropic Ward, alpha 0.161, its
+    highlight in view) and mirror_tinted_2 (rs 0.60, 0.63, 0.62) pass as diffuse within their
+    thresholds; the lobe check with the room's light through the lobe finds both, and they climb
+    after the rounds (docs/ladder.md, "Climbing what the room through a lobe found"). Measured:
+    the sphere isotropic with alpha 0.167 and rd within 0.03, the mirror an imperfect mirror with
+    rs 0.050 off; both unreliable, as that climb's rungs are."""
+    with tempfile.TemporaryDirectory() as tmp:
+        truth, found = recover_fixture(lumiere, source, "random/tuning/random_215", tmp)
+        materials, objects = truth["materials"], found["objects"]
+        sphere, mirror = objects["sphere_4"], objects["mirror_tinted_2"]
+        print(f"sphere_4: {sphere['model']} alpha {sphere.get('alpha')} rd {sphere['rd']}; "
+              f"mirror_tinted_2: {mirror['model']} rs {mirror.get('rs')}")
+        expect(materials["sphere_4"]["type"] == "isotropic" and truth["highlight_visible"]["sphere_4"], truth)
+        expect(sphere["model"] == "isotropic" and not sphere["reliable"], sphere)
+        expect("climbed to after the rounds" in sphere["why"], sphere)
+        expect(abs(sphere["alpha"] / materials["sphere_4"]["alpha"] - 1) <= 0.25, sphere)
+        expect(max(abs(sphere["rd"][c] - materials["sphere_4"]["rd"][c]) for c in range(3)) <= 0.05, sphere)
+        expect(materials["mirror_tinted_2"]["type"] == "specular", materials["mirror_tinted_2"])
+        expect(mirror["model"] == "specular" and not mirror["reliable"], mirror)
+        expect(max(abs(mirror["rs"][c] - materials["mirror_tinted_2"]["rs"][c]) for c in range(3)) <= 0.08, mirror)
+
+
 def case_clipped_tag_paper_leaves_the_scale_right(lumiere, source):
     """Two of the family's tuning rooms, exposure unknown, whose tags' white paper is clipped but
     for a few pixels: random_004 (PNG; 10 white pixels left, each mixed with a black cell) and
