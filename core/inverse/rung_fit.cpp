@@ -5,6 +5,7 @@
 
 #include "core/base/robust.h"
 #include "core/inverse/inverse.h"
+#include "core/inverse/specular.h"
 
 namespace lumiere {
 
@@ -121,6 +122,78 @@ double NoiseError(const Image& radiance, const std::vector<size_t>& members,
   if (curved_out)
     *curved_out = mean.sum() > 0 && d2[0].size() >= 16 ? sigma2 * std::sqrt(2 / M_PI) / mean.sum() : 0.0;
   return mean.sum() > 0 ? sigma * std::sqrt(2 / M_PI) / mean.sum() : 0.0;
+}
+
+// The photo and predictors for the view's entries of each object.
+std::vector<ObjectData> Gather(const ForwardModel& forward, const SpecularView& view,
+                               const DiffuseRecovery& diffuse, size_t objects,
+                               const std::vector<std::optional<TextureFrame>>& frames) {
+  const Rigid3d world_from_cam = forward.cam_from_world().Inverse();
+  const Mesh& mesh = forward.system().mesh();
+  const auto R = ReflectedRadiance(forward, view, diffuse.final, diffuse.rho, diffuse.Ke);
+  const PixelGeometry& g = forward.pixels();
+  const size_t slots = g.emitters.size();
+  std::vector<ObjectData> data(objects);
+  for (size_t k = 0; k < view.pixels.size(); ++k) {
+    const int o = view.object[k];
+    if (o < 0 || view.normal[k].isZero()) continue;
+    const size_t i = view.pixels[k];
+    const Eigen::Vector3d H = diffuse.final.pixel_irradiance[i].cast<double>();
+    Eigen::Vector3d direct = Eigen::Vector3d::Zero();
+    for (size_t e = 0; e < slots; ++e)
+      direct += M_PI * double(g.g[i * slots + e]) * diffuse.Ke[g.emitters[e]];
+    ObjectData& d = data[o];
+    d.entries.push_back(k);
+    d.L.push_back(PixelRgb(diffuse.radiance, i));
+    d.S.push_back(H / M_PI);
+    d.R.push_back(R[k]);
+    d.G.push_back((H - direct).cwiseMax(0.0) / M_PI);
+    // Its texel: the pixel centre's ray on the plane of the element it sees.
+    int texel = -1;
+    if (frames[o] && g.element[i] >= 0) {
+      const Element& e = mesh.elements[g.element[i]];
+      const auto ray = forward.camera().Unproject({double(i % g.width), double(i / g.width)});
+      if (ray) {
+        const Eigen::Vector3d dir = world_from_cam.R * *ray;
+        const double den = dir.dot(e.normal);
+        if (std::abs(den) > 1e-12) {
+          const Eigen::Vector3d p =
+              world_from_cam.t + (e.centroid - world_from_cam.t).dot(e.normal) / den * dir;
+          if (const auto uv = frames[o]->Uv(p)) texel = frames[o]->Texel(*uv);
+        }
+      }
+    }
+    d.texel.push_back(texel);
+    const int seen = view.reflected.object[k];
+    d.known.push_back(
+        seen < 0 || forward.tracer().Emits(seen) ||
+        (diffuse.objects[seen].role == ObjectRole::kDiffuse &&
+         (diffuse.objects[seen].pixels > 0 || diffuse.objects[seen].pixels_through_mirror > 0)));
+  }
+  return data;
+}
+
+// A rung's prediction at entry k of `view` (its S, R, G and texel given).
+Eigen::Vector3d Predict(const Rung& r, const SpecularView& view, size_t k, const Eigen::Vector3d& S,
+                        const Eigen::Vector3d& R, const Eigen::Vector3d& G,
+                        const std::vector<Eigen::Vector3d>& Ke, int texel) {
+  switch (r.kind) {
+    case RungKind::kIsotropic:
+      return r.rd.cwiseProduct(S) +
+             r.rs.cwiseProduct(GlossyDirect(view, k, Ke, r.alpha, r.alpha, view.normal[k].unitOrthogonal()) +
+                               G);
+    case RungKind::kAnisotropic:
+      return r.rd.cwiseProduct(S) +
+             r.rs.cwiseProduct(GlossyDirect(view, k, Ke, r.alpha, r.alpha_y, r.direction) + G);
+    case RungKind::kTextured:
+      return TexelRd(*r.texture, texel).cwiseProduct(S);
+    case RungKind::kDiffuse:
+    case RungKind::kPerfectMirror:
+    case RungKind::kImperfectMirror:
+    case RungKind::kDiffuseSpecular:
+      break;
+  }
+  return r.rd.cwiseProduct(S) + r.rs.cwiseProduct(R);
 }
 
 }  // namespace lumiere

@@ -8,12 +8,14 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <optional>
 #include <tuple>
 #include <utility>
 #include <vector>
 
 #include "core/base/relative_error.h"
 #include "core/inverse/ladder.h"
+#include "core/inverse/specular.h"
 #include "core/inverse/texture.h"
 
 namespace lumiere {
@@ -81,6 +83,18 @@ double NoiseError(const Image& radiance, const std::vector<size_t>& members,
 // what the Ward rungs add to the lamps' light through their lobe.
 using RoomLight = std::function<std::vector<Eigen::Vector3d>(double alpha, const ObjectData& d,
                                                              const std::vector<size_t>& js)>;
+
+// The photo and predictors for the view's entries of each object (from the
+// diffuse solution: S, R by ReflectedRadiance, G the indirect irradiance /
+// pi; each entry's texel in its object's frame).
+std::vector<ObjectData> Gather(const ForwardModel& forward, const SpecularView& view,
+                               const DiffuseRecovery& diffuse, size_t objects,
+                               const std::vector<std::optional<TextureFrame>>& frames);
+
+// A rung's prediction at entry k of `view` (its S, R, G and texel given).
+Eigen::Vector3d Predict(const Rung& r, const SpecularView& view, size_t k, const Eigen::Vector3d& S,
+                        const Eigen::Vector3d& R, const Eigen::Vector3d& G,
+                        const std::vector<Eigen::Vector3d>& Ke, int texel);
 
 struct Scores {
   double error = 0, sad = 0;  // the spec's relative L1 error; the sum of absolute residuals

@@ -610,12 +610,14 @@ def diffuse_left_diffuse(materials, objects):
 
 def case_glossy_objects_left_diffuse_are_flagged(lumiere, source):
     """fixtures/random/tuning/random_001 (Cycles, one of the family's tuning rooms): three
-    reflecting objects the ladder leaves diffuse, each flagged by one of docs/ladder.md's checks,
+    reflecting objects that pass for diffuse, each flagged by one of docs/ladder.md's checks,
     and no diffuse object flagged by them. sphere_0 (isotropic, its highlight in view but
     clipped): `clipped_highlight_pixels`; anisotropic_2 (its highlight cannot show, rd measured
     0.19 over the truth's with the room it reflects): `mirror_term_rd_shift` over 0.12, about that
-    error; mirror_tinted_1 (a tinted mirror, rd 0.37 off): the lamp through a rough lobe,
-    `lobe_rd_shift` over 0.02."""
+    error; mirror_tinted_1 (a tinted mirror passing for diffuse, rd 0.37 off): the lamp through a
+    rough lobe, `lobe_rd_shift` over 0.02, and the room through a lobe, over 0.06, which makes it
+    climb after the rounds to the imperfect mirror (rs 0.29, 0.35, 0.58 for 0.80, 0.55, 0.69),
+    unreliable as that climb's rungs are."""
     with tempfile.TemporaryDirectory() as tmp:
         truth, found = recover_fixture(lumiere, source, "random/tuning/random_001", tmp)
         materials, objects = truth["materials"], found["objects"]
@@ -635,9 +637,10 @@ def case_glossy_objects_left_diffuse_are_flagged(lumiere, source):
         expect(brushed.get("mirror_term_rd_shift", 0) > 0.12 and "room's reflection" in brushed["why"], brushed)
         expect(abs(brushed["mirror_term_rd_shift"] / rd_off("anisotropic_2") - 1) < 0.25, brushed)
         mirror = objects["mirror_tinted_1"]
-        expect(materials["mirror_tinted_1"]["type"] == "specular" and rd_off("mirror_tinted_1") > 0.1, mirror)
-        expect(mirror["model"] == "diffuse" and not mirror["reliable"], mirror)
-        expect(mirror.get("lobe_rd_shift", 0) > 0.02 and "Ward lobe" in mirror["why"], mirror)
+        expect(materials["mirror_tinted_1"]["type"] == "specular", materials["mirror_tinted_1"])
+        expect(mirror.get("lobe_rd_shift", 0) > 0.02 and mirror.get("room_lobe_rd_shift", 0) > 0.06, mirror)
+        expect(mirror["model"] == "specular" and not mirror["reliable"], mirror)
+        expect("climbed to after the rounds" in mirror["why"], mirror)
         diffuse = diffuse_left_diffuse(materials, objects)
         expect(len(diffuse) >= 5, diffuse)
         for name, o in diffuse:

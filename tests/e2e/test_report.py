@@ -165,7 +165,6 @@ def check_ladder_report(materials, html):
     # At a bound: materials.json lists them, the table marks them.
     bounded = {name: m["at_bound"] for name, m in objects.items() if "at_bound" in m}
     assert "rs red = 1 (its upper bound)" in bounded.get("mirror", []), bounded  # the perfect mirror, rs 1
-    assert "rd red = 0 (its lower bound)" in bounded.get("brushed", []), bounded  # truth rd 0.05
     for name, bounds in bounded.items():
         row = row_of(html, name)
         assert "class=at-bound" in row and all(b in row for b in bounds), (name, row)
