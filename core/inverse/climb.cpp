@@ -185,7 +185,7 @@ LobeEvidence FindLobe(const SpecularView& view, const ObjectData& d, const std::
     const double alpha = kLobeAlphas[a];
     for (size_t j = 0; j < d.L.size(); ++j) {
       D[j] = GlossyDirect(view, d.entries[j], Ke, alpha, alpha, view.normal[d.entries[j]].unitOrthogonal());
-      if (room) D[j] += (*room)[a][d.entries[j]];
+      if (room) D[j] += (*room)[a][j];
     }
     Rung lobe;
     lobe.kind = RungKind::kIsotropic, lobe.parameters = 7, lobe.alpha = alpha;

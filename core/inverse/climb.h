@@ -57,7 +57,7 @@ struct LobeEvidence {
 // The roughnesses the lobe check tries, over the family's range (0.01-0.4),
 // a factor of about 2 apart.
 inline constexpr double kLobeAlphas[] = {0.02, 0.05, 0.1, 0.2, 0.4};
-// `room`: per alpha of kLobeAlphas, per entry of `view`, E (LobeRadiance).
+// `room`: per alpha of kLobeAlphas, per entry of d, E (LobeRadiance).
 LobeEvidence FindLobe(const SpecularView& view, const ObjectData& d, const std::vector<Eigen::Vector3d>& Ke,
                       const std::vector<std::vector<Eigen::Vector3d>>* room = nullptr);
 

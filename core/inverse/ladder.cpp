@@ -356,7 +356,7 @@ class LadderRun {
   // limit, only while time is left.
   void ClimbRoomLobes() {
     const std::vector<LadderObject> before = out_.ladder;
-    std::vector<size_t> joined;
+    std::vector<size_t> joined, rising;
     size_t left_out = 0;
     for (size_t o = 0; o < objects_; ++o) {
       LadderObject& lo = out_.ladder[o];
@@ -374,7 +374,7 @@ class LadderRun {
           "explains its pixels better (rd " +
           Significant(lo.room_lobe_rd_shift, 2) + " from diffuse's)";
       Candidate(o);
-      climbed_[o] = false;
+      rising.push_back(o);
       joined.insert(joined.end(), members_[o].begin(), members_[o].end());
     }
     if (left_out > 0)
@@ -383,16 +383,25 @@ class LadderRun {
           " object(s) whose lobe check with the room's light found a lobe (no time was left)");
     if (joined.empty()) return;
     AppendSpecularView(&view_, ComputeSpecularView(forward_, NotInView(view_, joined, pixels_), specular_));
-    for (size_t o : ClimbInto(view_, out_.diffuse, &out_.ladder)) {
+    // Only these climb: the rounds' candidates keep their fits (a climb
+    // the time limit skipped leaves them not climbed).
+    const std::vector<bool> was_climbed = climbed_;
+    climbed_.assign(objects_, true);
+    for (size_t o : rising) climbed_[o] = false;
+    const std::vector<size_t> climbed = ClimbInto(view_, out_.diffuse, &out_.ladder);
+    climbed_ = was_climbed;
+    for (size_t o : climbed) {
       climbed_[o] = true;
       // Only a lobe or a mirror is taken from this climb: a diffuse + mirror
       // account of such an object stands for the room's light through a
-      // lobe without its blur (docs/ladder.md). What is taken is unreliable:
+      // lobe without its blur, a texture bakes it in (docs/ladder.md). What is taken is unreliable:
       // diffuse explained the pixels too, and the fit was not refined by a
       // round of its own.
       LadderObject& lo = out_.ladder[o];
       const Rung* chosen = lo.Chosen();
-      if (!chosen || chosen->kind == RungKind::kDiffuse || chosen->kind == RungKind::kDiffuseSpecular) {
+      if (!chosen ||
+          !(chosen->kind == RungKind::kIsotropic || chosen->kind == RungKind::kAnisotropic ||
+            chosen->kind == RungKind::kPerfectMirror || chosen->kind == RungKind::kImperfectMirror)) {
         lo = before[o];
         candidate_[o] = false;
       } else {
@@ -448,7 +457,7 @@ class LadderRun {
       for (size_t t = 0; t < js.size(); ++t) entries[t] = d.entries[js[t]];
       const auto E = LobeRadiance(forward_, on, diffuse.final.radiosity.B, {alpha}, kRoomLobeRays, entries);
       std::vector<Eigen::Vector3d> out(d.L.size(), Eigen::Vector3d::Zero());
-      for (size_t t = 0; t < js.size(); ++t) out[js[t]] = E[0][entries[t]];
+      for (size_t t = 0; t < js.size(); ++t) out[js[t]] = E[0][t];
       return out;
     };
   }
@@ -725,9 +734,9 @@ class LadderRun {
       std::vector<Eigen::Vector3d> G = d.G;
       if (r.kind == RungKind::kIsotropic || r.kind == RungKind::kAnisotropic) {
         const Rung* iso = out_.ladder[o].Tried(RungKind::kIsotropic);
-        std::vector<size_t> all(d.L.size());
-        for (size_t j = 0; j < all.size(); ++j) all[j] = j;
-        G = room(iso ? iso->alpha : r.alpha, d, all);
+        std::vector<size_t> every(d.L.size());
+        for (size_t j = 0; j < every.size(); ++j) every[j] = j;
+        G = room(iso ? iso->alpha : r.alpha, d, every);
       }
       for (size_t j = 0; j < d.L.size(); ++j) {
         const size_t k = d.entries[j], i = full.pixels[k];

@@ -187,9 +187,9 @@ std::vector<std::vector<Eigen::Vector3d>> LobeRadiance(const ForwardModel& forwa
                                                        const std::vector<size_t>& entries) {
   const SurfaceTracer& tracer = forward.tracer();
   const Mesh& mesh = forward.system().mesh();
-  const size_t count = view.pixels.size(), per = size_t(n) * size_t(n);
-  std::vector<std::vector<Eigen::Vector3d>> out(alphas.size(),
-                                                std::vector<Eigen::Vector3d>(count, Eigen::Vector3d::Zero()));
+  const size_t per = size_t(n) * size_t(n);
+  std::vector<std::vector<Eigen::Vector3d>> out(
+      alphas.size(), std::vector<Eigen::Vector3d>(entries.size(), Eigen::Vector3d::Zero()));
   tbb::parallel_for(size_t(0), entries.size(), [&](size_t j) {
     const size_t k = entries[j];
     if (view.normal[k].isZero()) return;
@@ -208,7 +208,7 @@ std::vector<std::vector<Eigen::Vector3d>> LobeRadiance(const ForwardModel& forwa
         const int e = tracer.ElementAlong(hit->point, l);
         if (e >= 0 && !tracer.Emits(mesh.elements[e].object)) sum += sample.weight * B[e] / M_PI;
       }
-      out[a][k] = sum / double(per);
+      out[a][j] = sum / double(per);
     }
   });
   return out;

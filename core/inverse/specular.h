@@ -80,8 +80,8 @@ Eigen::Vector3d GlossyDirect(const SpecularView& view, size_t k, const std::vect
 // w = f_s cos / pdf), B_e(s) the radiosity of the element each sample ray
 // hits (0 for nothing, an emitter, or a direction into the face). rs E is
 // what a glossy surface adds to its pixel besides its highlight: the room it
-// reflects, blurred by its lobe. Returns [alpha][entry of the view], for
-// the given entries (the others 0).
+// reflects, blurred by its lobe. Returns [alpha][j] for the view's entry
+// entries[j].
 std::vector<std::vector<Eigen::Vector3d>> LobeRadiance(const ForwardModel& forward, const SpecularView& view,
                                                        const std::vector<Eigen::Vector3d>& B,
                                                        const std::vector<double>& alphas, int n,
