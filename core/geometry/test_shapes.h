@@ -1,6 +1,7 @@
 // OBJ text of small shapes shared by the tests of the merge
-// (core/geometry/surfaces_test.cpp), of shading (core/render/synthetic_test.cpp)
-// and of clusters (core/render/clusters_test.cpp).
+// (core/geometry/surfaces_test.cpp), of shading (core/render/synthetic_test.cpp),
+// of clusters (core/render/clusters_test.cpp), of radiosity and of the
+// specular rungs.
 #pragma once
 
 #include <Eigen/Core>
@@ -8,6 +9,18 @@
 #include <string>
 
 namespace lumiere {
+
+// The unit cube's corners (OBJ vertices 1-4 at z = 0, 5-8 at z = 1).
+inline const std::string kUnitCubeVertices = R"(
+v 0 0 0
+v 1 0 0
+v 1 1 0
+v 0 1 0
+v 0 0 1
+v 1 0 1
+v 1 1 1
+v 0 1 1
+)";
 
 // Two faces of a cylinder of radius 3 m about the y axis, 5.4 cm wide each
 // (the second's far corners within 0.97 mm of the first's plane), with their

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/geometry/test_shapes.h"
 #include "core/inverse/ward.h"
 #include "core/io/obj_reader.h"
 
@@ -41,18 +42,6 @@ f 5 8 7 6
     cam_from_world = CamFromWorldLookingAt({0.5, 0.25, 1}, {0.5, 0.5, 0}, {0, 1, 0});
   }
 };
-
-// The corners of the unit cube (OBJ vertices 1-4 at z = 0, 5-8 at z = 1).
-const std::string kUnitCube = R"(
-v 0 0 0
-v 1 0 0
-v 1 1 0
-v 0 1 0
-v 0 0 1
-v 1 0 1
-v 1 1 1
-v 0 1 1
-)";
 
 ForwardOptions Options() {
   ForwardOptions o;
@@ -208,7 +197,7 @@ TEST(Specular, MirrorLightIsTheLampsImage) {
 // reflects, the walls lose what falls on the floor.
 TEST(Specular, MirrorInAFurnaceKeepsTheRadiosityUniform) {
   Warnings w;
-  const std::string obj = kUnitCube + R"(
+  const std::string obj = kUnitCubeVertices + R"(
 o mirror
 f 1 2 3 4
 o walls
@@ -249,7 +238,7 @@ f 4 3 7 8
 // sees all of it, and a broad one less.
 TEST(Specular, LobeRadianceIsTheLobesAlbedoInAUniformRoom) {
   Warnings w;
-  const std::string obj = kUnitCube + R"(
+  const std::string obj = kUnitCubeVertices + R"(
 o floor
 f 1 2 3 4
 o ceiling

@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "core/geometry/raycaster.h"
+#include "core/geometry/test_shapes.h"
 #include "core/io/obj_reader.h"
 
 namespace lumiere {
@@ -13,16 +14,7 @@ namespace {
 // The unit cube's six inner faces, facing in; the ceiling's material emits.
 Scene UnitCube(double ke) {
   Warnings w;
-  const std::string obj = R"(mtllib none.mtl
-v 0 0 0
-v 1 0 0
-v 1 1 0
-v 0 1 0
-v 0 0 1
-v 1 0 1
-v 1 1 1
-v 0 1 1
-o floor
+  const std::string obj = "mtllib none.mtl" + kUnitCubeVertices + R"(o floor
 f 1 2 3 4
 o ceiling
 usemtl lamp
