@@ -93,7 +93,8 @@ constexpr int kRoomLobeRays = 4;
 // kRoomLobeShift from diffuse's, at a roughness under kRoomLobeMaxAlpha
 // (NoteLookalikes): through the broadest lobe tried (0.4) the room's light
 // is nearly uniform, and trades with rd as the diffuse light does. Chosen on
-// the randomised family's 120 tuning rooms (docs/ladder.md, "Lookalikes"):
+// the randomised family's 120 tuning rooms (docs/ladder.md, "The room through
+// a lobe"):
 // at 0.06 it flags 33 objects that came out reliable but wrong and 7 right
 // ones; at 0.05, 34 and 13; at 0.08, 31 and 5; with the 0.4 lobes too, 37
 // and 18.
@@ -394,9 +395,9 @@ class LadderRun {
       climbed_[o] = true;
       // Only a lobe or a mirror is taken from this climb: a diffuse + mirror
       // account of such an object stands for the room's light through a
-      // lobe without its blur, a texture bakes it in (docs/ladder.md). What is taken is unreliable:
-      // diffuse explained the pixels too, and the fit was not refined by a
-      // round of its own.
+      // lobe without its blur, a texture bakes it in (docs/ladder.md). What
+      // is taken is unreliable: diffuse explained the pixels too, and the
+      // fit was not refined by a round of its own.
       LadderObject& lo = out_.ladder[o];
       const Rung* chosen = lo.Chosen();
       if (!chosen ||
@@ -420,10 +421,11 @@ class LadderRun {
   // (FindLobe, on its usable pixels, every n-th past kLobeSample), and how
   // far the lobe's rd is from diffuse's refitted on the same pixels
   // (LadderObject::lobe_rd_shift; NoteLookalikes flags it); and the same
-  // with the room's light through the lobe (room_lobe_rd_shift). Not a
-  // reason to climb: the Ward rungs' fits on such objects (a few hundred
-  // pixels, the highlight a few) came out further off than diffuse on the
-  // tuning rooms (docs/ladder.md).
+  // with the room's light through the lobe (room_lobe_rd_shift, which
+  // ClimbRoomLobes climbs). The lamps' lobe alone is not a reason to climb:
+  // the Ward rungs' fits on such objects (a few hundred pixels, the
+  // highlight a few) came out further off than diffuse on the tuning rooms
+  // (docs/ladder.md).
   void CheckLobe(size_t o) {
     std::vector<size_t> sample;
     const size_t stride = std::max<size_t>(1, (members_[o].size() + kLobeSample - 1) / kLobeSample);

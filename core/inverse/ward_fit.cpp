@@ -162,7 +162,9 @@ Rung FitIsotropic(const SpecularView& view, const ObjectData& d, const std::vect
   if (seed && seed->kind == RungKind::kIsotropic && seed->alpha > 0) grid.push_back(seed->alpha);
   for (double alpha : grid) {
     const auto D = GlossyAll(view, d, Ke, alpha, subset);
-    const std::vector<Eigen::Vector3d> E = room ? (*room)(alpha, d, subset) : d.G;
+    std::vector<Eigen::Vector3d> at_alpha;
+    if (room) at_alpha = (*room)(alpha, d, subset);
+    const std::vector<Eigen::Vector3d>& E = room ? at_alpha : d.G;
     const auto [rd, rs] = FitTwo(
         d, [&](size_t j) { return d.S[j]; }, [&](size_t j) { return Eigen::Vector3d(D[j] + E[j]); }, &subset);
     double rss = 0;
