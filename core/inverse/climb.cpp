@@ -223,9 +223,9 @@ void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vec
   Climb climb(out, 3 * d.L.size());
   if (LinearRungs(d, rd_diffuse, &climb)) return;
 
-  std::vector<Eigen::Vector3d> room_light;
+  ObjectData with_room;  // d with the room's light through the isotropic lobe
   const Rung ward = FitIsotropic(view, d, Ke, sigma, terms, seed_isotropic ? &*seed_isotropic : nullptr, room,
-                                 &room_light);  // scored by the fit itself
+                                 &with_room);  // scored by the fit itself
   if (climb.Add(ward, std::nullopt)) return;
   // A lobe to shape: the anisotropic search only where the isotropic lobe
   // explains at least a tenth of the diffuse rung's error (a poster or a
@@ -234,8 +234,6 @@ void ClimbLadder(const SpecularView& view, const ObjectData& all, const std::vec
   const double diffuse_error = climb.rungs()[0].error;
   if (ward.error < 0.9 * diffuse_error) {
     // The room's light through the isotropic lobe stands for the anisotropic one's.
-    ObjectData with_room;
-    if (room) with_room = d, with_room.G = room_light;
     if (climb.Add(FitAnisotropic(view, room ? with_room : d, Ke, sigma, ward, terms,
                                  seed_anisotropic ? &*seed_anisotropic : nullptr),
                   std::nullopt))

@@ -356,8 +356,8 @@ class LadderRun {
   // their Ward rungs with the room's light through the lobe. Under a time
   // limit, only while time is left.
   void ClimbRoomLobes() {
-    const std::vector<LadderObject> before = out_.ladder;
     std::vector<size_t> joined, rising;
+    std::vector<LadderObject> before;  // the rising objects' ladders, as they were
     size_t left_out = 0;
     for (size_t o = 0; o < objects_; ++o) {
       LadderObject& lo = out_.ladder[o];
@@ -369,6 +369,7 @@ class LadderRun {
         ++left_out;
         continue;
       }
+      before.push_back(lo);
       lo.confirmed = false;
       lo.overturned =
           "diffuse was within the threshold, but the lamps' and the room's light through a Ward lobe "
@@ -391,8 +392,9 @@ class LadderRun {
     for (size_t o : rising) climbed_[o] = false;
     const std::vector<size_t> climbed = ClimbInto(view_, out_.diffuse, &out_.ladder);
     climbed_ = was_climbed;
-    for (size_t o : climbed) {
-      climbed_[o] = true;
+    for (size_t o : climbed) climbed_[o] = true;
+    for (size_t r = 0; r < rising.size(); ++r) {
+      const size_t o = rising[r];
       // Only a lobe or a mirror is taken from this climb: a diffuse + mirror
       // account of such an object stands for the room's light through a
       // lobe without its blur, a texture bakes it in (docs/ladder.md). What
@@ -403,7 +405,7 @@ class LadderRun {
       if (!chosen ||
           !(chosen->kind == RungKind::kIsotropic || chosen->kind == RungKind::kAnisotropic ||
             chosen->kind == RungKind::kPerfectMirror || chosen->kind == RungKind::kImperfectMirror)) {
-        lo = before[o];
+        lo = before[r];
         candidate_[o] = false;
       } else {
         const RungName name = NameOf(chosen->kind);

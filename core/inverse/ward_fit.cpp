@@ -150,13 +150,13 @@ std::vector<Eigen::Vector3d> GlossyAll(const SpecularView& view, const ObjectDat
 // alpha joins the grid.
 Rung FitIsotropic(const SpecularView& view, const ObjectData& d, const std::vector<Eigen::Vector3d>& Ke,
                   double sigma, const ThresholdTerms& terms, const Rung* seed, const RoomLight* room,
-                  std::vector<Eigen::Vector3d>* room_out) {
+                  ObjectData* with_room) {
   std::vector<size_t> subset;
   const size_t step = std::max<size_t>(1, d.L.size() / 1000);
   for (size_t j = 0; j < d.L.size(); j += step) subset.push_back(j);
   double best = 1e300, best_alpha = 0.1;
   Eigen::Vector3d rd0 = Eigen::Vector3d::Zero(), rs0 = Eigen::Vector3d::Zero();
-  std::vector<Eigen::Vector3d> G = d.G;  // the room's light at the best grid alpha
+  std::vector<Eigen::Vector3d> best_room;  // the room's light at the best grid alpha
   std::vector<double> grid;
   for (int g = 0; g <= 24; ++g) grid.push_back(0.01 * std::pow(60.0, g / 24.0));  // 0.01 .. 0.6
   if (seed && seed->kind == RungKind::kIsotropic && seed->alpha > 0) grid.push_back(seed->alpha);
@@ -170,8 +170,9 @@ Rung FitIsotropic(const SpecularView& view, const ObjectData& d, const std::vect
     double rss = 0;
     for (size_t j : subset)
       rss += (d.L[j] - rd.cwiseProduct(d.S[j]) - rs.cwiseProduct(D[j] + E[j])).cwiseAbs().sum();
-    if (rss < best) best = rss, best_alpha = alpha, rd0 = rd, rs0 = rs, G = E;
+    if (rss < best) best = rss, best_alpha = alpha, rd0 = rd, rs0 = rs, best_room = std::move(at_alpha);
   }
+  const std::vector<Eigen::Vector3d>& G = room ? best_room : d.G;
   double rd[3] = {rd0[0], rd0[1], rd0[2]}, rs[3] = {rs0[0], rs0[1], rs0[2]}, log_alpha = std::log(best_alpha);
   ceres::Problem problem;
   const double huber = 3 * std::max(sigma, 1e-6);
@@ -189,13 +190,13 @@ Rung FitIsotropic(const SpecularView& view, const ObjectData& d, const std::vect
   std::vector<size_t> all(d.L.size());
   for (size_t j = 0; j < all.size(); ++j) all[j] = j;
   // The room's light at the fit's alpha, on every pixel.
-  ObjectData with_room;
+  ObjectData own;
+  ObjectData& room_data = with_room ? *with_room : own;
   if (room) {
-    with_room = d;
-    with_room.G = (*room)(out.alpha, d, all);
-    if (room_out) *room_out = with_room.G;
+    room_data = d;
+    room_data.G = (*room)(out.alpha, d, all);
   }
-  const ObjectData& dr = room ? with_room : d;
+  const ObjectData& dr = room ? room_data : d;
   // Standard errors: Ceres' (J^T J)^-1 times the residual variance (pixels
   // treated as independent: a lower bound).
   double rss = 0;

@@ -24,11 +24,11 @@ inline constexpr double kWardAlphaMax = 1.0;
 // `seed`, an earlier climb's isotropic rung of this object (or null): its
 // alpha joins the grid. The rest of the room through the lobe is `room`'s
 // (at each grid alpha; held at the grid's best while Ceres refines, then
-// taken again at the fit's alpha, written to `room_out`), or d.G where
-// `room` is null.
+// taken again at the fit's alpha: `with_room`, where given, gets d with
+// that as its G), or d.G where `room` is null.
 Rung FitIsotropic(const SpecularView& view, const ObjectData& d, const std::vector<Eigen::Vector3d>& Ke,
                   double sigma, const ThresholdTerms& terms, const Rung* seed,
-                  const RoomLight* room = nullptr, std::vector<Eigen::Vector3d>* room_out = nullptr);
+                  const RoomLight* room = nullptr, ObjectData* with_room = nullptr);
 
 // Anisotropic Ward: the direction by a search of its angle about the normal
 // (docs/method.md, "Anisotropy direction": sampled every 7.5 degrees over -90..90,

@@ -143,6 +143,18 @@ PixelGeometry SurfaceTracer::Allocate(int width, int height) const {
   return g;
 }
 
+namespace {
+
+// The first hit at or past `hit` that is not a tag's paper (surfaces past
+// the mesh's `elements`): the element a paper lies on.
+std::optional<RayHit> PastPapers(const RayCaster& caster, int elements, const Eigen::Vector3d& origin,
+                                 const Eigen::Vector3d& d, std::optional<RayHit> hit) {
+  while (hit && hit->surface >= elements) hit = caster.Intersect(origin, d, hit->t + 1e-6);
+  return hit;
+}
+
+}  // namespace
+
 std::optional<SurfaceHit> SurfaceTracer::Trace(const Eigen::Vector3d& origin, const Eigen::Vector3d& d,
                                                double t_near, PixelGeometry* g, size_t i) const {
   const int n = int(mesh_.elements.size());
@@ -152,8 +164,7 @@ std::optional<SurfaceHit> SurfaceTracer::Trace(const Eigen::Vector3d& origin, co
   auto surface = hit;
   if (hit->surface >= n) {
     // A tag's paper: lit as the surface it lies on, found past it.
-    surface = surfaces_->Intersect(origin, d, hit->t + 1e-6);
-    while (surface && surface->surface >= n) surface = surfaces_->Intersect(origin, d, surface->t + 1e-6);
+    surface = PastPapers(*surfaces_, n, origin, d, hit);
     g->object[i] = -2;
     g->front[i] = hit->front;
     if (!surface || !hit->front) return std::nullopt;
@@ -212,11 +223,10 @@ PixelGeometry ComputePixelGeometry(const Scene& scene, const TagSet* tags, const
 
 int SurfaceTracer::ElementAlong(const Eigen::Vector3d& origin, const Eigen::Vector3d& d,
                                 double t_near) const {
-  const int n = int(mesh_.elements.size());
-  auto hit = surfaces_->Intersect(origin, d, t_near);
+  const auto hit = surfaces_->Intersect(origin, d, t_near);
   if (!hit || !hit->front) return -1;
-  while (hit && hit->surface >= n) hit = surfaces_->Intersect(origin, d, hit->t + 1e-6);
-  return hit && hit->front ? hit->surface : -1;
+  const auto element = PastPapers(*surfaces_, int(mesh_.elements.size()), origin, d, hit);
+  return element && element->front ? element->surface : -1;
 }
 
 PixelGeometry SurfaceTracer::TraceCamera(const Camera& camera, const Rigid3d& cam_from_world,
